@@ -1,0 +1,19 @@
+# PPO hyperparameters for GimBall, in rl-baselines3-zoo's format (keyed by env id):
+#   python train.py                                   (this project's entry point)
+#   python -m rl_zoo3.train --algo ppo --env GimBall-v0 --gym-packages gimball_env -conf agents/hyperparams/ppo.yml
+GimBall-v0:
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.99)"
+  n_steps: 512
+  batch_size: 256
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_epochs: 10
+  ent_coef: 0.0
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  vf_coef: 0.5
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128, 128], vf=[128, 128]))"

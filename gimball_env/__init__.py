@@ -1,0 +1,17 @@
+"""GimBall: a MuJoCo simulator and RL benchmark of a pendulum-driven spherical robot."""
+
+from gymnasium.envs.registration import register
+
+from gimball_env.params import ContactParams, RobotParams, SimParams
+
+__version__ = "0.1.0"
+
+MAX_EPISODE_STEPS = 600  # 30 s at the default dt = 0.05 s
+
+register(
+    id="GimBall-v0",
+    entry_point="gimball_env.env:GimBallEnv",
+    max_episode_steps=MAX_EPISODE_STEPS,
+)
+
+__all__ = ["ContactParams", "RobotParams", "SimParams", "MAX_EPISODE_STEPS"]

@@ -1,0 +1,150 @@
+"""Slip measurement at the floor-shell contact: the one slip measure.
+
+The contact model itself (point or patch, and how it maps onto MuJoCo) is
+:class:`gimball_env.params.ContactParams` together with the ``<pair>`` that
+:mod:`gimball_env.model` writes from it.  This module measures what the
+contact does.  The env, the validation rig, the slip sweep and the tests all
+call :func:`measure_slip` (or :class:`SlipMeter`, its cached form).
+
+Definitions (world frame, flat floor z = 0, shell centre c, radius R):
+
+- ``slip_speed``: horizontal speed of the shell's material point at the
+  contact, |(v_c + w x (-R e_z))_xy| (m/s).  Zero for rolling without slip.
+- ``spin_slip``: the shell's angular velocity about the ground vertical,
+  w . e_z (rad/s): the relative spin at the contact, the floor being at rest.
+  The kinematic (patch) model has none; the dynamic (point) model spins freely.
+- ``cone_usage``: |tangential force| / (mu * normal force) of the contact.
+- ``torsion_usage``: |torsional moment| / (mu_torsion * normal force) (patch
+  only, 0 otherwise), and ``friction_usage`` the elliptic-cone norm of both,
+  which MuJoCo keeps <= 1.
+- ``normal_force`` (N), and ``airborne`` (no floor contact).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from gimball_env import model as mdl
+
+SLIP_FIELDS = (
+    "slip_speed",
+    "spin_slip",
+    "cone_usage",
+    "torsion_usage",
+    "friction_usage",
+    "normal_force",
+    "airborne",
+)
+
+# MuJoCo's soft contact creeps even when it should stick: PHYSICS.md measured a
+# floor of about 1e-3 m/s.  "Slipping" means above this threshold.
+SLIP_SPEED_THRESHOLD = 5e-3  # m/s
+
+
+class Slip(NamedTuple):
+    slip_speed: float
+    spin_slip: float
+    cone_usage: float
+    torsion_usage: float
+    friction_usage: float
+    normal_force: float
+    airborne: bool
+
+    def as_info(self) -> dict:
+        return self._asdict()
+
+
+def shell_rotation(qpos_quat: np.ndarray) -> np.ndarray:
+    """3x3 rotation of the shell from its free-joint quaternion.
+
+    Built from ``qpos`` rather than ``data.xmat``: right after ``mj_step`` the
+    kinematics in ``data`` describe the state before the step (PHYSICS.md).
+    """
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, qpos_quat)
+    return mat.reshape(3, 3)
+
+
+def shell_frame(qpos_free, qvel_free):
+    """Shell axes and world angular velocity from the free joint's qpos (7) and qvel (6).
+
+    Returns ``(ex, axle, ez, w)``: the shell's local x, y (= axle) and z axes in
+    world coordinates and its angular velocity in world coordinates (the free
+    joint's qvel holds it in the body frame).  Scalar math: it runs every step.
+    """
+    qw, qx, qy, qz = qpos_free[3], qpos_free[4], qpos_free[5], qpos_free[6]
+    ex = (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qw * qz), 2 * (qx * qz - qw * qy))
+    a = (2 * (qx * qy - qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz + qw * qx))
+    ez = (2 * (qx * qz + qw * qy), 2 * (qy * qz - qw * qx), 1 - 2 * (qx * qx + qy * qy))
+    bx, by, bz = qvel_free[3], qvel_free[4], qvel_free[5]
+    w = (
+        ex[0] * bx + a[0] * by + ez[0] * bz,
+        ex[1] * bx + a[1] * by + ez[1] * bz,
+        ex[2] * bx + a[2] * by + ez[2] * bz,
+    )
+    return ex, a, ez, w
+
+
+def contact_point_velocity(qvel_free, w, radius: float) -> tuple[float, float, float]:
+    """World velocity of the shell's material point at the bottom of the sphere:
+    v_centre + w x (0, 0, -R), with ``w`` the world angular velocity."""
+    return (qvel_free[0] - w[1] * radius, qvel_free[1] + w[0] * radius, qvel_free[2])
+
+
+class SlipMeter:
+    """Measures :class:`Slip` for one compiled GimBall model (ids cached)."""
+
+    def __init__(self, model: mujoco.MjModel):
+        self.model = model
+        self.radius = float(model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, mdl.SHELL), 0])
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, mdl.ROOT_JOINT)
+        self.qpos_adr = int(model.jnt_qposadr[jid])
+        self.qvel_adr = int(model.jnt_dofadr[jid])
+        self._force = np.zeros(6)
+
+    def __call__(self, data: mujoco.MjData, frame=None) -> Slip:
+        """Slip of ``data``; ``frame`` may pass a :func:`shell_frame` already computed."""
+        qv = data.qvel[self.qvel_adr : self.qvel_adr + 6]
+        if frame is None:
+            frame = shell_frame(data.qpos[self.qpos_adr : self.qpos_adr + 7], qv)
+        w = frame[3]
+        vx, vy, _ = contact_point_velocity(qv, w, self.radius)
+        fn = ft = tz = 0.0
+        mu = mu_t = 0.0
+        f = self._force
+        # Only the floor-shell <pair> makes contacts in this model.
+        ncon = data.ncon
+        if ncon:
+            con = data.contact
+            frictions, dims = con.friction, con.dim
+            for i in range(ncon):
+                mujoco.mj_contactForce(self.model, data, i, f)
+                fn += f[0]
+                ft += math.hypot(f[1], f[2])
+                mu = frictions[i, 0]
+                if dims[i] >= 4:
+                    tz += abs(f[3])
+                    mu_t = frictions[i, 2]
+        airborne = fn <= 0.0
+        cone = tors = 0.0
+        if not airborne:
+            cone = ft / (mu * fn)
+            tors = tz / (mu_t * fn) if mu_t > 0 else 0.0
+        return Slip(
+            float(math.hypot(vx, vy)),
+            float(w[2]),
+            float(cone),
+            float(tors),
+            float(math.hypot(cone, tors)),
+            float(fn),
+            bool(airborne),
+        )
+
+
+def measure_slip(model: mujoco.MjModel, data: mujoco.MjData) -> Slip:
+    """One-off form of :class:`SlipMeter` (builds the id cache each call)."""
+    return SlipMeter(model)(data)

@@ -1,0 +1,444 @@
+"""GimBall-v0: path tracking with a pendulum-driven spherical robot."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces, utils
+from gymnasium.envs.mujoco import MujocoEnv
+
+from gimball_env import model as mdl
+from gimball_env.contact import SLIP_SPEED_THRESHOLD, SlipMeter, shell_frame
+from gimball_env.params import ContactParams, RobotParams, SimParams, _check_positive
+from gimball_env.paths import PATHS, SAMPLE_SPACING, Path, make_path
+
+DEFAULT_CAMERA_CONFIG = {"trackbodyid": 2, "distance": 3.0, "elevation": -25.0, "azimuth": 135.0}
+
+PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
+_PREVIEW_OFFSETS = np.round(PREVIEW_DISTANCES / SAMPLE_SPACING).astype(np.intp)
+
+OBS_NAMES = (
+    "cross_track_error",
+    "sin_heading_error",
+    "cos_heading_error",
+    "forward_speed",
+    "lateral_speed",
+    "target_speed",
+    "lean",
+    "lean_rate",
+    "pendulum_swing",
+    "pendulum_swing_rate",
+    "tilt_angle",
+    "tilt_rate",
+    "rolling_rate",
+    "shell_spin",
+    "yaw_rate",
+    "path_curvature",
+    *(f"preview_{c}_{d:g}m" for d in PREVIEW_DISTANCES for c in "xy"),
+    "previous_drive",
+    "previous_tilt",
+)
+
+REWARD_TERMS = ("cross_track", "heading", "progress", "slip", "spin", "ctrl")
+
+
+class GimBallEnv(MujocoEnv, utils.EzPickle):
+    r"""
+    ## Description
+    GimBall (Aalto University) is a spherical robot: a shell of radius R rolls on
+    the floor, driven by an internal two-axis pendulum. The *drive* motor swings
+    the pendulum forward about the axle, which rolls the ball; the *tilt* servo
+    swings it sideways, which leans the rolling axis and makes the ball turn.
+    The task is to follow a reference path on the floor at a target speed
+    without slipping. The floor contact is either an ideal point contact (the
+    ball turns on a wider circle than its lean suggests and spins about the
+    vertical: the paper's *dynamic* model) or a finite contact patch (it rolls
+    like a cone, on radius R / tan(lean): the *kinematic* model), each with the
+    friction coefficient `friction`.
+
+    The robot's numbers (`gimball_env.params.RobotParams`) default to the
+    paper's GimBall: R = 0.226 m, 5.1 kg, I0 = 0.0633 kg m^2, I = 1.18 I0,
+    pendulum 1.795 kg at 0.065 m.
+
+    ## Action Space
+    `Box(-1, 1, (2,), float32)`. Out-of-range actions are clipped to [-1, 1];
+    a NaN or infinite action raises `ValueError` and the simulation is not
+    touched.
+
+    | Num | Action | Min | Max | Actuator | Unit |
+    |-----|--------|-----|-----|----------|------|
+    | 0 | drive command u: torque k (u - q_drive'/omega0), capped at the torque limit; u sets the rolling speed u * R * omega0 | -1 | 1 | `drive` (hinge `drive`) | torque (N m) |
+    | 1 | tilt command: servo set-point u * tilt_range for the pendulum's sideways angle; positive leans left and turns left | -1 | 1 | `tilt` (hinge `tilt`) | torque (N m) |
+
+    ## Observation Space
+    `Box(-inf, inf, (26,), float64)`, egocentric: positions and headings are in
+    the robot's heading frame (x forward, y left, the frame precessing with the
+    ball, not rolling with it).
+
+    | Num | Observation | Unit |
+    |-----|-------------|------|
+    | 0 | cross-track error: signed distance of the ball's contact from the closest path point, + = robot left of path | m |
+    | 1-2 | sin, cos of heading error (path heading - robot heading) | - |
+    | 3 | forward speed of the ball centre | m/s |
+    | 4 | lateral speed of the ball centre | m/s |
+    | 5 | target speed | m/s |
+    | 6 | lean of the axle, + = leaning left | rad |
+    | 7 | lean rate | rad/s |
+    | 8 | pendulum swing: the pendulum's angle from the vertical in the rolling plane, + = forward | rad |
+    | 9 | pendulum swing rate | rad/s |
+    | 10 | tilt angle: pendulum's sideways angle, + = left | rad |
+    | 11 | tilt rate | rad/s |
+    | 12 | rolling rate: shell angular velocity about its axle | rad/s |
+    | 13 | shell spin: shell angular velocity about the ground vertical | rad/s |
+    | 14 | yaw rate of the heading | rad/s |
+    | 15 | path curvature at the closest point, + = left | 1/m |
+    | 16-23 | path preview: (x, y) of the path 0.5, 1, 1.5, 2 m ahead of the closest point, robot frame | m |
+    | 24-25 | previous action (drive, tilt) | - |
+
+    ## Rewards
+    reward = cross_track + heading + progress + slip + spin + ctrl, each term
+    also in `info["reward_<term>"]`:
+
+    | Term | Value | Weight kwarg |
+    |------|-------|--------------|
+    | `cross_track` | w exp(-(e / tracking_scale)^2), e the cross-track error | `cross_track_weight` |
+    | `heading` | w cos(heading error) | `heading_weight` |
+    | `progress` | w clip(1 - abs(v_s - v_t) / v_t, -1, 1), v_s the speed along the path, v_t the target: going faster than the target pays less, never more | `progress_weight` |
+    | `slip` | -w * slip speed of the shell's contact point (m/s) | `slip_weight` |
+    | `spin` | -w * abs(shell spin about the vertical) (rad/s) | `spin_weight` |
+    | `ctrl` | -w * sum(action^2) | `ctrl_cost_weight` |
+
+    ## Starting State
+    The ball rests on the floor at the origin, pendulum hanging, heading along
+    +x where every path starts. Uniform noise of scale `reset_noise_scale` is
+    added to the position (m), heading (rad), pendulum angles (rad) and all
+    velocities. A `"random"` path is drawn anew each episode from the env's RNG.
+
+    ## Episode End
+    - Termination: the ball is farther than `max_path_error` from the path, or
+      the robot is in a state it cannot recover from (|lean| > `max_lean`, or the
+      pendulum swung over the top, |pendulum swing| > `max_swing`), or the
+      path has run out.
+    - Truncation: the time limit (`max_episode_steps = 600`, 30 s at the
+      default dt = 0.05 s), or a MuJoCo instability (any `data.warning` or a
+      non-finite state), which sets `info["sim_unstable"] = True` and returns the
+      last finite observation.
+
+    ## Arguments
+    | Parameter | Default | Description |
+    |-----------|---------|-------------|
+    | `contact_model` | `"point"` | `"point"` (ideal point contact, condim 3) or `"patch"` (finite patch, condim 4) |
+    | `friction` | `0.2` | floor-shell Coulomb coefficient mu > 0 (acrylic, as in the paper); a pair `(low, high)` draws mu log-uniformly per episode |
+    | `patch_diameter` | `0.01` | patch diameter d (m) for `"patch"`; torsion coefficient mu d / 3 must be >= 1e-5 m |
+    | `path` | `"random"` | `"random"`, `"circle"` or `"figure8"`. Random is the default: a new curvature-limited path each episode, so a policy cannot memorise one shape and must learn to follow whatever is ahead |
+    | `path_radius` | `2.0` | radius of `"circle"` and of each `"figure8"` lobe (m) |
+    | `max_curvature` | `0.5` | curvature bound of `"random"` paths (1/m): radius >= 2 m, which the robot turns at 0.5 m/s with a lean of about 0.12 rad |
+    | `target_speed` | `0.5` | speed the task asks for (m/s), in (0, R * omega0] |
+    | `cross_track_weight`, `heading_weight`, `progress_weight` | `1.0`, `0.5`, `1.0` | tracking and progress weights |
+    | `slip_weight`, `spin_weight`, `ctrl_cost_weight` | `10.0`, `0.05`, `0.02` | penalty weights |
+    | `tracking_scale` | `0.1` | cross-track error (m) at which the tracking reward falls to 1/e |
+    | `max_path_error` | `1.0` | termination distance from the path (m) |
+    | `max_lean`, `max_swing` | `0.9`, `2.2` | unrecoverable-state limits (rad) |
+    | `reset_noise_scale` | `0.01` | scale of the uniform reset noise |
+    | `frame_skip` | `25` | MuJoCo steps per env step (dt = frame_skip * timestep) |
+    | `timestep`, `integrator` | `0.002`, `"RK4"` | MuJoCo step and integrator; defaults from `benchmarks/convergence_study.py` |
+    | `robot` | `None` | `RobotParams`, or a dict of overrides of its fields (e.g. `{"radius": 0.2}`) |
+    | `render_mode`, `width`, `height`, `camera_name`, `camera_id` | `None`, 480, 480, `"track"`, `None` | as Gymnasium's MuJoCo envs |
+
+    ## Version History
+    - v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
+
+    def __init__(
+        self,
+        contact_model: str = "point",
+        friction: float | tuple[float, float] = 0.2,
+        patch_diameter: float = 0.01,
+        path: str = "random",
+        path_radius: float = 2.0,
+        max_curvature: float = 0.5,
+        target_speed: float = 0.5,
+        cross_track_weight: float = 1.0,
+        heading_weight: float = 0.5,
+        progress_weight: float = 1.0,
+        slip_weight: float = 10.0,
+        spin_weight: float = 0.05,
+        ctrl_cost_weight: float = 0.02,
+        tracking_scale: float = 0.1,
+        max_path_error: float = 1.0,
+        max_lean: float = 0.9,
+        max_swing: float = 2.2,
+        reset_noise_scale: float = 0.01,
+        frame_skip: int = 25,
+        timestep: float = SimParams.timestep,
+        integrator: str = SimParams.integrator,
+        robot: RobotParams | dict | None = None,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        camera_name: str | None = None,
+        camera_id: int | None = None,
+        default_camera_config: dict | None = None,
+        max_episode_seconds: float | None = None,
+    ):
+        utils.EzPickle.__init__(
+            self, contact_model, friction, patch_diameter, path, path_radius, max_curvature,
+            target_speed, cross_track_weight, heading_weight, progress_weight, slip_weight,
+            spin_weight, ctrl_cost_weight, tracking_scale, max_path_error, max_lean,
+            max_swing, reset_noise_scale, frame_skip, timestep, integrator, robot,
+            render_mode, width, height, camera_name, camera_id, default_camera_config,
+            max_episode_seconds,
+        )  # fmt: skip
+        if robot is None:
+            robot = RobotParams()
+        elif isinstance(robot, dict):
+            robot = RobotParams(**robot)
+        elif not isinstance(robot, RobotParams):
+            raise ValueError(f"robot must be a RobotParams, a dict of its fields or None, got {robot!r}")
+        self.robot = robot
+
+        # friction: a value, or a (low, high) range drawn log-uniformly per episode
+        if isinstance(friction, (tuple, list)):
+            if len(friction) != 2:
+                raise ValueError(f"friction range must be (low, high), got {friction!r}")
+            lo = _check_positive("friction", friction[0])
+            hi = _check_positive("friction", friction[1])
+            if lo > hi:
+                raise ValueError(f"friction range must have low <= high, got {friction!r}")
+            self._friction_range = (lo, hi)
+            nominal = math.sqrt(lo * hi)
+        else:
+            self._friction_range = None
+            nominal = friction
+        # A patch's torsion floor must hold at the lowest friction it will see.
+        self.contact = ContactParams(
+            contact_model, self._friction_range[0] if self._friction_range else nominal, patch_diameter
+        ).replace(friction=_check_positive("friction", nominal))
+        self.sim = SimParams(timestep=timestep, integrator=integrator)
+
+        if path not in PATHS:
+            raise ValueError(f"path must be one of {PATHS}, got {path!r}")
+        self.path_kind = path
+        self.path_radius = _check_positive("path_radius", path_radius)
+        self.max_curvature = _check_positive("max_curvature", max_curvature)
+        if not 0 < float(target_speed) <= robot.top_speed:
+            raise ValueError(
+                f"target_speed must be in (0, {robot.top_speed:.3g}] m/s (R * drive_no_load_speed), got {target_speed!r}"
+            )
+        self.target_speed = float(target_speed)
+        self._weights = {
+            "cross_track": _check_positive("cross_track_weight", cross_track_weight, allow_zero=True),
+            "heading": _check_positive("heading_weight", heading_weight, allow_zero=True),
+            "progress": _check_positive("progress_weight", progress_weight, allow_zero=True),
+            "slip": _check_positive("slip_weight", slip_weight, allow_zero=True),
+            "spin": _check_positive("spin_weight", spin_weight, allow_zero=True),
+            "ctrl": _check_positive("ctrl_cost_weight", ctrl_cost_weight, allow_zero=True),
+        }
+        self.tracking_scale = _check_positive("tracking_scale", tracking_scale)
+        self.max_path_error = _check_positive("max_path_error", max_path_error)
+        self.max_lean = _check_positive("max_lean", max_lean)
+        self.max_swing = _check_positive("max_swing", max_swing)
+        self.reset_noise_scale = _check_positive("reset_noise_scale", reset_noise_scale, allow_zero=True)
+        if int(frame_skip) != frame_skip or frame_skip < 1:
+            raise ValueError(f"frame_skip must be an integer >= 1, got {frame_skip!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if camera_name is None and camera_id is None:
+            camera_name = mdl.CAMERA
+
+        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / (timestep * frame_skip))))
+        MujocoEnv.__init__(
+            self,
+            __file__,  # unused: _initialize_simulation builds the model from params
+            int(frame_skip),
+            observation_space=spaces.Box(-np.inf, np.inf, (len(OBS_NAMES),), np.float64),
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            camera_id=camera_id,
+            default_camera_config=default_camera_config,
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+        m = self.model
+        self._meter = SlipMeter(m)
+        self._qd = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.DRIVE)])
+        self._qt = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.TILT)])
+        self._vd = int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.DRIVE)])
+        self._vt = int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.TILT)])
+        self._mocap = int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, mdl.TARGET)])
+        # path long enough for the robot at top speed for the whole episode
+        seconds = max_episode_seconds if max_episode_seconds is not None else 600 * self.dt
+        self._path_length = robot.top_speed * seconds * 1.2 + 5.0
+        self.path: Path | None = None
+        self._hint = 0
+        self._prev_action = np.zeros(2)
+        self._friction = self.contact.friction
+        self._obs_buf = np.zeros(len(OBS_NAMES))
+        self._last_obs = np.zeros(len(OBS_NAMES))
+
+    # -- MujocoEnv hooks -------------------------------------------------
+    def _step_mujoco_simulation(self, ctrl, n_frames):
+        # No mj_rnePostConstraint: nothing here reads cacc/cfrc, and it costs per step.
+        self.data.ctrl[:] = ctrl
+        mujoco.mj_step(self.model, self.data, nstep=n_frames)
+
+    def _initialize_simulation(self):
+        model = mdl.build_model(self.robot, self.contact, self.sim, offwidth=self.width, offheight=self.height)
+        return model, mujoco.MjData(model)
+
+    # -- state ---------------------------------------------------------------
+    def _kinematics(self):
+        """Heading-frame quantities of the shell from qpos/qvel (scalar math: this is the hot path)."""
+        q, v = self.data.qpos, self.data.qvel
+        frame = shell_frame(q, v)  # the free joint comes first in qpos/qvel
+        ex, a, ez, w = frame
+        adot = (w[1] * a[2] - w[2] * a[1], w[2] * a[0] - w[0] * a[2], w[0] * a[1] - w[1] * a[0])
+        h2 = a[0] * a[0] + a[1] * a[1]
+        heading = math.atan2(-a[0], a[1])  # forward = axle x e_z
+        c, s = math.cos(heading), math.sin(heading)
+        qd = q[self._qd]
+        sq, cq = math.sin(qd), math.cos(qd)
+        pend = [sq * ex[i] - cq * ez[i] for i in range(3)]  # pendulum direction (yoke -z), world
+        roll = w[0] * a[0] + w[1] * a[1] + w[2] * a[2]
+        return {
+            "frame": frame,
+            "x": q[0],
+            "y": q[1],
+            "heading": heading,
+            "cos": c,
+            "sin": s,
+            "forward_speed": c * v[0] + s * v[1],
+            "lateral_speed": -s * v[0] + c * v[1],
+            "lean": -math.asin(max(-1.0, min(1.0, a[2]))),
+            "lean_rate": -adot[2] / max(math.sqrt(h2), 1e-9),
+            "swing": math.atan2(c * pend[0] + s * pend[1], -pend[2]),
+            "swing_rate": v[self._vd] - roll,
+            "rolling_rate": roll,
+            "spin": w[2],
+            "yaw_rate": (a[0] * adot[1] - a[1] * adot[0]) / max(h2, 1e-9),
+        }
+
+    def _observe(self, k, pp):
+        c, s = k["cos"], k["sin"]
+        herr = pp.heading - k["heading"]
+        q, v = self.data.qpos, self.data.qvel
+        obs = self._obs_buf
+        obs[:16] = (
+            pp.cross_track, math.sin(herr), math.cos(herr), k["forward_speed"], k["lateral_speed"],
+            self.target_speed, k["lean"], k["lean_rate"], k["swing"], k["swing_rate"], q[self._qt],
+            v[self._vt], k["rolling_rate"], k["spin"], k["yaw_rate"], pp.curvature,
+        )  # fmt: skip
+        pts = self.path.points
+        idx = pp.index + _PREVIEW_OFFSETS
+        if idx[-1] >= len(pts):
+            idx = np.minimum(idx, len(pts) - 1)
+        ahead = pts[idx]
+        dx = ahead[:, 0] - k["x"]
+        dy = ahead[:, 1] - k["y"]
+        obs[16:24:2] = c * dx + s * dy
+        obs[17:24:2] = -s * dx + c * dy
+        obs[24:26] = self._prev_action
+        return obs.copy()
+
+    # -- Gymnasium API ------------------------------------------------------
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {a.shape}")
+        a0, a1 = float(a[0]), float(a[1])
+        if not (math.isfinite(a0) and math.isfinite(a1)):
+            raise ValueError(f"action must be finite, got {action!r}")
+        a = np.array((min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))))
+        s_before = self._progress
+        self._step_mujoco_simulation(a, self.frame_skip)
+
+        d = self.data
+        unstable = bool(d.warning.number.any()) or not math.isfinite(d.qpos.sum() + d.qvel.sum())
+        if unstable:
+            info = {"sim_unstable": True}
+            return self._last_obs.copy(), 0.0, False, True, info
+
+        k = self._kinematics()
+        pp = self.path.locate((k["x"], k["y"]), self._hint)
+        self._hint = pp.index
+        self._progress = pp.progress
+        slip = self._meter(d, k["frame"])
+        self._prev_action = a
+
+        v_s = (pp.progress - s_before) / self.dt
+        herr = pp.heading - k["heading"]
+        w = self._weights
+        terms = {
+            "cross_track": w["cross_track"] * math.exp(-((pp.cross_track / self.tracking_scale) ** 2)),
+            "heading": w["heading"] * math.cos(herr),
+            "progress": w["progress"] * min(1.0, max(-1.0, 1.0 - abs(v_s - self.target_speed) / self.target_speed)),
+            "slip": -w["slip"] * slip.slip_speed,
+            "spin": -w["spin"] * abs(slip.spin_slip),
+            "ctrl": -w["ctrl"] * float(a @ a),
+        }
+        reward = sum(terms.values())
+
+        off_path = abs(pp.cross_track) > self.max_path_error
+        fallen = abs(k["lean"]) > self.max_lean or abs(k["swing"]) > self.max_swing
+        path_end = pp.progress >= self.path.length - PREVIEW_DISTANCES[-1]
+        terminated = bool(off_path or fallen or path_end)
+
+        obs = self._observe(k, pp)
+        self._last_obs = obs
+        self.data.mocap_pos[self._mocap, :2] = self.path.points[pp.index]
+        info = {
+            **{f"reward_{n}": v for n, v in terms.items()},
+            **slip.as_info(),
+            "slipping": slip.slip_speed > SLIP_SPEED_THRESHOLD,
+            "cross_track_error": pp.cross_track,
+            "heading_error": math.atan2(math.sin(herr), math.cos(herr)),
+            "progress": pp.progress,
+            "path_speed": v_s,
+            "speed": math.hypot(self.data.qvel[0], self.data.qvel[1]),
+            "lean": k["lean"],
+            "x_position": float(k["x"]),
+            "y_position": float(k["y"]),
+            "friction": self._friction,
+            "sim_unstable": False,
+        }
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, False, info
+
+    def reset_model(self):
+        rng = self.np_random
+        if self._friction_range is not None:
+            lo, hi = self._friction_range
+            self._friction = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+            mdl.set_friction(self.model, self._friction)
+        self.path = make_path(
+            self.path_kind, rng=rng, length=self._path_length, radius=self.path_radius, max_curvature=self.max_curvature
+        )
+        noise = self.reset_noise_scale
+        qpos = self.init_qpos.copy()
+        qvel = self.init_qvel + rng.uniform(-noise, noise, self.model.nv)
+        qpos[0:2] += rng.uniform(-noise, noise, 2)
+        yaw = rng.uniform(-noise, noise)
+        qpos[3:7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+        qpos[self._qd] += rng.uniform(-noise, noise)
+        qpos[self._qt] += rng.uniform(-noise, noise)
+        self.set_state(qpos, qvel)
+        self._hint = 0
+        self._prev_action = np.zeros(2)
+        k = self._kinematics()
+        pp = self.path.locate((k["x"], k["y"]), 0)
+        self._progress = pp.progress
+        self.data.mocap_pos[self._mocap, :2] = self.path.points[pp.index]
+        obs = self._observe(k, pp)
+        self._last_obs = obs
+        return obs
+
+    def _get_reset_info(self) -> dict[str, Any]:
+        return {"friction": self._friction, "path": self.path_kind}

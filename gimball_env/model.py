@@ -1,0 +1,160 @@
+"""The MuJoCo model of GimBall, built in one place from :mod:`gimball_env.params`.
+
+Body tree (every element named)::
+
+    world
+    +- floor            plane; contacts the shell only through the pair below
+    +- target           mocap marker showing the path's closest point (visual)
+    +- shell            free joint "root"; sphere geom "shell"; explicit inertia
+       |                (I, I0, I) with I0 on the local y axis = the axle
+       +- yoke          hinge "drive" about the axle (axis -y, so a positive
+          |             drive angle swings the pendulum forward, +x, and a
+          |             positive drive torque rolls the ball forward)
+          +- pendulum   hinge "tilt" about the yoke's x axis (forward);
+                        centre of mass pendulum_length below the axle
+
+Actuators: "drive" (DC-motor-like: torque = k (u - qdot/omega0), capped) and
+"tilt" (PD servo to u * tilt_range, capped).  Both take ctrl in [-1, 1].
+
+The floor-shell contact is one explicit ``<pair>`` whose condim, friction,
+solref come from :class:`~gimball_env.params.ContactParams` and
+:class:`~gimball_env.params.SimParams`; geom contacts are switched off
+(contype = conaffinity = 0) so nothing else can override mu.
+"""
+
+from __future__ import annotations
+
+import mujoco
+
+from gimball_env.params import ContactParams, RobotParams, SimParams
+
+# Name constants used by the env, the slip measure and the tests.
+FLOOR = "floor"
+SHELL = "shell"
+YOKE = "yoke"
+PENDULUM = "pendulum"
+ROOT_JOINT = "root"
+DRIVE = "drive"
+TILT = "tilt"
+PAIR = "floor_shell"
+TARGET = "target"
+CAMERA = "track"
+
+
+def _f(x: float) -> str:
+    return repr(float(x))
+
+
+def pair_friction(contact: ContactParams) -> tuple[float, float, float, float, float]:
+    """The 5-vector of the floor-shell ``<pair>``: slide, slide, torsion, roll, roll.
+
+    Rolling friction stays tiny and unused (condim <= 4): condim 6 makes a
+    rolling ball slide (PHYSICS.md).
+    """
+    mu = contact.friction
+    torsion = contact.torsion_coefficient if contact.model == "patch" else 1e-5
+    return (mu, mu, torsion, 1e-5, 1e-5)
+
+
+def mjcf(
+    robot: RobotParams = RobotParams(),
+    contact: ContactParams = ContactParams(),
+    sim: SimParams = SimParams(),
+    *,
+    offwidth: int = 640,
+    offheight: int = 480,
+) -> str:
+    """Return the MJCF text of the robot on a floor."""
+    R = robot.radius
+    l = robot.pendulum_length
+    I0 = robot.shell_axial_inertia
+    I = robot.shell_transverse_inertia
+    Ip = robot.pendulum_inertia
+    k = robot.drive_stall_torque
+    kp = robot.tilt_kp
+    friction = " ".join(_f(x) for x in pair_friction(contact))
+    bob = 0.35 * R
+    return f"""
+<mujoco model="gimball">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{_f(sim.timestep)}" integrator="{sim.integrator}" cone="elliptic"
+          solver="Newton" impratio="{_f(contact.impratio)}"/>
+  <visual>
+    <global offwidth="{int(offwidth)}" offheight="{int(offheight)}"/>
+    <quality shadowsize="2048"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.7 0.72 0.75"
+             width="512" height="512" mark="edge" markrgb="0.5 0.5 0.5"/>
+    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>
+    <material name="shell" rgba="0.55 0.75 0.95 0.35"/>
+    <material name="pendulum" rgba="0.85 0.35 0.2 1"/>
+  </asset>
+  <default>
+    <default class="visual">
+      <geom contype="0" conaffinity="0" group="1" density="0"/>
+    </default>
+  </default>
+  <worldbody>
+    <light name="sun" pos="0 0 6" dir="0 0 -1" directional="true"/>
+    <geom name="{FLOOR}" type="plane" size="0 0 0.05" material="grid" contype="0" conaffinity="0"/>
+    <body name="{TARGET}" mocap="true">
+      <geom name="target_marker" class="visual" type="cylinder" size="0.03 0.002" rgba="0.1 0.7 0.2 0.8"/>
+    </body>
+    <body name="{SHELL}" pos="0 0 {_f(R)}">
+      <joint name="{ROOT_JOINT}" type="free"/>
+      <inertial pos="0 0 0" mass="{_f(robot.shell_mass)}" diaginertia="{_f(I)} {_f(I0)} {_f(I)}"/>
+      <geom name="{SHELL}" type="sphere" size="{_f(R)}" material="shell" contype="0" conaffinity="0"/>
+      <geom name="equator" class="visual" type="cylinder" size="{_f(R * 1.001)} 0.004"
+            euler="1.5707963 0 0" rgba="0.2 0.3 0.5 0.6"/>
+      <camera name="{CAMERA}" mode="trackcom" pos="-1.6 -1.6 1.3" xyaxes="0.7071 -0.7071 0 0.35 0.35 0.87"/>
+      <body name="{YOKE}">
+        <joint name="{DRIVE}" type="hinge" axis="0 -1 0"/>
+        <inertial pos="0 0 0" mass="{_f(robot.yoke_mass)}" diaginertia="1e-5 1e-5 1e-5"/>
+        <geom name="axle" class="visual" type="capsule" size="0.008"
+              fromto="0 {_f(-0.95 * R)} 0 0 {_f(0.95 * R)} 0" rgba="0.3 0.3 0.3 1"/>
+        <body name="{PENDULUM}">
+          <joint name="{TILT}" type="hinge" axis="1 0 0" range="{_f(-robot.tilt_range - 0.1)} {_f(robot.tilt_range + 0.1)}"/>
+          <inertial pos="0 0 {_f(-l)}" mass="{_f(robot.pendulum_mass)}" diaginertia="{_f(Ip)} {_f(Ip)} {_f(Ip)}"/>
+          <geom name="pendulum_rod" class="visual" type="capsule" size="0.01" fromto="0 0 0 0 0 {_f(-l)}"
+                material="pendulum"/>
+          <geom name="pendulum_bob" class="visual" type="box" pos="0 0 {_f(-l)}"
+                size="{_f(bob / 2)} {_f(bob / 2)} {_f(bob / 4)}" material="pendulum"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <contact>
+    <pair name="{PAIR}" geom1="{FLOOR}" geom2="{SHELL}" condim="{contact.condim}"
+          friction="{friction}" solref="{_f(sim.solref_timeconst)} 1"/>
+  </contact>
+  <actuator>
+    <general name="{DRIVE}" joint="{DRIVE}" ctrlrange="-1 1"
+             forcerange="{_f(-robot.drive_torque_limit)} {_f(robot.drive_torque_limit)}"
+             gainprm="{_f(k)}" biastype="affine" biasprm="0 0 {_f(-k / robot.drive_no_load_speed)}"/>
+    <general name="{TILT}" joint="{TILT}" ctrlrange="-1 1"
+             forcerange="{_f(-robot.tilt_torque_limit)} {_f(robot.tilt_torque_limit)}"
+             gainprm="{_f(kp * robot.tilt_range)}" biastype="affine"
+             biasprm="0 {_f(-kp)} {_f(-robot.tilt_kv)}"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def build_model(
+    robot: RobotParams = RobotParams(),
+    contact: ContactParams = ContactParams(),
+    sim: SimParams = SimParams(),
+    **render_size,
+) -> mujoco.MjModel:
+    """Compile the GimBall model."""
+    return mujoco.MjModel.from_xml_string(mjcf(robot, contact, sim, **render_size))
+
+
+def set_friction(model: mujoco.MjModel, friction: float) -> None:
+    """Change mu of the floor-shell pair in a compiled model (torsion follows mu*d/3)."""
+    pid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, PAIR)
+    old_mu = model.pair_friction[pid, 0]
+    model.pair_friction[pid, 0:2] = friction
+    if model.pair_dim[pid] >= 4:
+        model.pair_friction[pid, 2] *= friction / old_mu

@@ -1,0 +1,218 @@
+"""The robot's numbers and the simulation settings: the one place they live.
+
+Every consumer -- the MuJoCo model builder (:mod:`gimball_env.model`), the
+analytic precession models (:mod:`gimball_env.analytic`), the environment and
+the documentation tables -- reads :class:`RobotParams`; none repeats a value.
+The defaults are the Aalto GimBall of the paper (PHYSICS.md, "The paper's
+reference numbers").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+GRAVITY = 9.81  # m/s^2, as in the paper and PHYSICS.md
+
+
+def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
+    """Return ``value`` as float or raise ``ValueError`` naming ``name``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(v) or (v < 0 if allow_zero else v <= 0):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Physical parameters of a pendulum-driven spherical robot.
+
+    Frames: the shell's axle (rolling axis, zeta in the paper) is the shell
+    body's local y axis; positive drive rolls the ball towards the yoke's +x
+    ("forward").  The pendulum hangs ``pendulum_length`` below the axle.
+
+    Attributes (SI units):
+        radius: shell radius R (m).
+        total_mass: mass of the whole robot m (kg).
+        shell_axial_inertia: shell moment of inertia I0 about the axle (kg m^2).
+        shell_inertia_ratio: I / I0, the shell's inertia about the two other
+            principal axes over I0.
+        pendulum_mass: pendulum mass (kg).
+        pendulum_length: axle-to-pendulum-centre-of-mass distance l (m).
+        pendulum_inertia: the pendulum's main moment of inertia about its own
+            centre of mass (kg m^2); the paper gives one value, the model takes
+            the pendulum's inertia isotropic.
+        yoke_mass: mass of the light yoke between the drive and tilt hinges
+            (kg); the shell gets ``total_mass - pendulum_mass - yoke_mass``.
+        drive_stall_torque: drive motor torque at full command and zero speed
+            (N m), before the torque limit.
+        drive_no_load_speed: relative shell/yoke speed at which a full command
+            gives zero torque (rad/s): the back-EMF.  ``R * drive_no_load_speed``
+            is the top straight speed.
+        drive_torque_limit: drive torque cap (N m), near m_p g l so that a full
+            command swings the pendulum far forward without flipping it.
+        tilt_range: tilt servo set-point range, +-rad (pendulum angle from the
+            yoke's vertical).
+        tilt_kp, tilt_kv: tilt servo stiffness (N m/rad) and damping (N m s/rad).
+        tilt_torque_limit: tilt servo torque cap (N m).
+    """
+
+    radius: float = 0.226
+    total_mass: float = 5.1
+    shell_axial_inertia: float = 0.0633
+    shell_inertia_ratio: float = 1.18
+    pendulum_mass: float = 1.795
+    pendulum_length: float = 0.065
+    pendulum_inertia: float = 0.0074
+    yoke_mass: float = 0.01
+    drive_stall_torque: float = 2.5
+    drive_no_load_speed: float = 8.0
+    drive_torque_limit: float = 1.2
+    tilt_range: float = 1.4
+    tilt_kp: float = 12.0
+    tilt_kv: float = 0.5
+    tilt_torque_limit: float = 2.5
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, _check_positive(f.name, getattr(self, f.name)))
+        if self.pendulum_mass + self.yoke_mass >= self.total_mass:
+            raise ValueError(
+                "pendulum_mass + yoke_mass must be < total_mass (the shell needs mass), got "
+                f"{self.pendulum_mass} + {self.yoke_mass} >= {self.total_mass}"
+            )
+        if self.pendulum_length >= self.radius:
+            raise ValueError(
+                f"pendulum_length must be < radius ({self.radius} m), got {self.pendulum_length}"
+            )
+        if self.tilt_range >= math.pi / 2:
+            raise ValueError(f"tilt_range must be in (0, pi/2) rad, got {self.tilt_range}")
+
+    # Derived values (never stored twice).
+    @property
+    def shell_mass(self) -> float:
+        return self.total_mass - self.pendulum_mass - self.yoke_mass
+
+    @property
+    def shell_transverse_inertia(self) -> float:
+        """I, the shell's inertia about the two axes normal to the axle."""
+        return self.shell_inertia_ratio * self.shell_axial_inertia
+
+    @property
+    def pendulum_gravity_torque(self) -> float:
+        """m_p g l: the largest torque the hanging pendulum can exert (N m)."""
+        return self.pendulum_mass * GRAVITY * self.pendulum_length
+
+    @property
+    def pendulum_vertical_inertia(self) -> float:
+        """The paper's worst-case scalar Ipz = I_p + m_p l^2 (PHYSICS.md: 0.015 kg m^2)."""
+        return self.pendulum_inertia + self.pendulum_mass * self.pendulum_length**2
+
+    @property
+    def top_speed(self) -> float:
+        """Straight-line speed at full drive command, R * no-load speed (m/s)."""
+        return self.radius * self.drive_no_load_speed
+
+    def replace(self, **changes) -> "RobotParams":
+        return dataclasses.replace(self, **changes)
+
+
+CONTACT_MODELS = ("point", "patch")
+
+# MuJoCo refuses torsional friction coefficients below this (m): PHYSICS.md.
+MIN_TORSION_COEFFICIENT = 1e-5
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Floor-shell contact: an ideal point contact or a finite circular patch.
+
+    Attributes:
+        model: ``"point"`` (condim 3, elliptic cone) or ``"patch"`` (condim 4,
+            torsional coefficient ``friction * patch_diameter / 3``: a uniform
+            pressure disc, PHYSICS.md eq. 33).
+        friction: Coulomb coefficient mu between floor and shell, set through
+            one explicit MuJoCo ``<pair>`` (geom frictions combine by maximum).
+        patch_diameter: patch diameter d (m), used by ``"patch"`` only.
+        patch_impratio: MuJoCo ``impratio`` used with the patch: the default 1
+            regularises torsion into a weak damper; 1e4 behaves as Coulomb
+            friction (PHYSICS.md).
+    """
+
+    model: str = "point"
+    friction: float = 0.2
+    patch_diameter: float = 0.01
+    patch_impratio: float = 1e4
+
+    def __post_init__(self):
+        if self.model not in CONTACT_MODELS:
+            raise ValueError(f"contact_model must be one of {CONTACT_MODELS}, got {self.model!r}")
+        object.__setattr__(self, "friction", _check_positive("friction", self.friction))
+        object.__setattr__(
+            self, "patch_diameter", _check_positive("patch_diameter", self.patch_diameter)
+        )
+        object.__setattr__(
+            self, "patch_impratio", _check_positive("patch_impratio", self.patch_impratio)
+        )
+        if self.model == "patch" and self.torsion_coefficient < MIN_TORSION_COEFFICIENT:
+            raise ValueError(
+                f"patch_diameter must be >= {3 * MIN_TORSION_COEFFICIENT / self.friction:.3g} m "
+                f"at friction={self.friction}: MuJoCo refuses torsional coefficients "
+                f"friction*patch_diameter/3 below {MIN_TORSION_COEFFICIENT} m; "
+                f"got patch_diameter={self.patch_diameter}. Use contact_model='point' instead."
+            )
+
+    @property
+    def condim(self) -> int:
+        return 3 if self.model == "point" else 4
+
+    @property
+    def torsion_coefficient(self) -> float:
+        """mu * d / 3 (m): pure spin of a uniform-pressure disc gives eq. (33)."""
+        return self.friction * self.patch_diameter / 3.0 if self.model == "patch" else 0.0
+
+    @property
+    def impratio(self) -> float:
+        return self.patch_impratio if self.model == "patch" else 1.0
+
+    def replace(self, **changes) -> "ContactParams":
+        return dataclasses.replace(self, **changes)
+
+
+INTEGRATORS = ("Euler", "implicitfast", "RK4")
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Numerical settings; the defaults come from ``benchmarks/convergence_study.py``.
+
+    Attributes:
+        timestep: MuJoCo step h (s).
+        integrator: one of ``INTEGRATORS``.
+        solref_factor: contact time constant in units of h (solref = factor*h, 1).
+    """
+
+    timestep: float = 0.002
+    integrator: str = "RK4"
+    solref_factor: float = 2.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "timestep", _check_positive("timestep", self.timestep))
+        object.__setattr__(
+            self, "solref_factor", _check_positive("solref_factor", self.solref_factor)
+        )
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
+        if self.solref_factor < 2.0:
+            raise ValueError(
+                f"solref_factor must be >= 2 (MuJoCo clamps solref below 2h), got {self.solref_factor}"
+            )
+
+    @property
+    def solref_timeconst(self) -> float:
+        return self.solref_factor * self.timestep

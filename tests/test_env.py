@@ -1,0 +1,247 @@
+"""GimBall-v0 against the Gymnasium / SB3 API and its documented behaviour."""
+
+import math
+import os
+import pickle
+import shutil
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.envs.mujoco.utils import check_mujoco_reset_state
+from gymnasium.utils.env_checker import check_env
+from gymnasium.utils.passive_env_checker import env_render_passive_checker
+
+import gimball_env  # noqa: F401  (registers GimBall-v0)
+from gimball_env.env import OBS_NAMES, REWARD_TERMS, GimBallEnv
+
+
+def test_registered_with_time_limit_and_module_prefix():
+    env = gym.make("gimball_env:GimBall-v0")
+    assert env.spec.max_episode_steps == gimball_env.MAX_EPISODE_STEPS
+    assert env.unwrapped.metadata["render_fps"] == round(1 / env.unwrapped.dt) == 20
+    assert env.observation_space.shape == (len(OBS_NAMES),)
+    assert env.action_space == gym.spaces.Box(-1, 1, (2,), np.float32)
+
+
+@pytest.mark.parametrize("render_mode", [None, "rgb_array", "depth_array"])
+def test_gymnasium_check_env(render_mode):
+    """check_env in-process; its render check would also make a 'human' env,
+    which needs a window, so that part runs in test_gymnasium_check_env_human_mode."""
+    env = gym.make("GimBall-v0", render_mode=render_mode, width=64, height=64)
+    check_env(env.unwrapped, skip_render_check=True)
+    if render_mode is not None:
+        env_render_passive_checker(env.unwrapped)
+        env.reset(seed=0)
+        frame = env.render()
+        assert frame.shape[:2] == (64, 64) and np.isfinite(frame).all()
+        assert frame.std() > 0  # the scene, not a blank buffer
+    env.close()
+
+
+HUMAN_CHECK = """
+import gymnasium as gym, gimball_env
+from gymnasium.utils.env_checker import check_env
+from gymnasium.utils.passive_env_checker import env_render_passive_checker
+env = gym.make("GimBall-v0", render_mode="human", width=64, height=64)
+check_env(env.unwrapped)  # also makes and checks every mode in metadata["render_modes"]
+env.close()
+print("HUMAN_OK")
+"""
+
+
+def test_gymnasium_check_env_human_mode():
+    """'human' opens a window: run it on the display, or under Xvfb when there is none
+    (.ci/run installs xvfb).  A subprocess, because GLFW aborts without a display."""
+    cmd = [sys.executable, "-c", HUMAN_CHECK]
+    if not os.environ.get("DISPLAY"):
+        if shutil.which("xvfb-run") is None:
+            pytest.skip("no DISPLAY and no xvfb-run: cannot open a window for render_mode='human'")
+        cmd = ["xvfb-run", "-a"] + cmd
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env={**os.environ, "MUJOCO_GL": "egl"})
+    assert "HUMAN_OK" in out.stdout, out.stderr[-2000:]
+
+
+def test_sb3_check_env():
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    sb3_check_env(gym.make("GimBall-v0").unwrapped, warn=True)
+
+
+def _rollout(env, seed, n=60):
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    traj = [obs]
+    for _ in range(n):
+        obs, r, term, trunc, info = env.step(env.action_space.sample())
+        traj.append(np.concatenate([obs, [r]]))
+        if term or trunc:
+            break
+    return traj
+
+
+def test_same_seed_same_trajectory_and_different_seeds_differ():
+    a = _rollout(gym.make("GimBall-v0"), 3)
+    b = _rollout(gym.make("GimBall-v0"), 3)
+    c = _rollout(gym.make("GimBall-v0"), 4)
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_reset_state_is_deterministic():
+    check_mujoco_reset_state(gym.make("GimBall-v0").unwrapped)
+
+
+def test_random_paths_differ_between_episodes_and_are_reproducible():
+    env = gym.make("GimBall-v0").unwrapped
+    env.reset(seed=0)
+    p0 = env.path.points.copy()
+    env.reset()
+    p1 = env.path.points.copy()
+    env.reset(seed=0)
+    assert not np.allclose(p0[:1000], p1[:1000])
+    np.testing.assert_array_equal(p0, env.path.points)
+    assert np.abs(env.path.curvature).max() <= env.max_curvature + 1e-6
+
+
+def test_reward_terms_sum_to_reward_and_observation_is_finite():
+    env = gym.make("GimBall-v0")
+    env.reset(seed=1)
+    env.action_space.seed(1)
+    for _ in range(50):
+        obs, r, term, trunc, info = env.step(env.action_space.sample())
+        assert np.isfinite(obs).all() and obs.dtype == np.float64
+        assert r == pytest.approx(sum(info[f"reward_{t}"] for t in REWARD_TERMS), abs=1e-12)
+        for k in ("slip_speed", "spin_slip", "cone_usage", "torsion_usage", "normal_force", "airborne"):
+            assert k in info
+        if term or trunc:
+            break
+
+
+def test_overspeed_does_not_pay():
+    """The progress term peaks at the target speed: going faster earns less
+    (a prototype policy learnt to overspeed and steer by speed)."""
+    env = GimBallEnv(path="circle", path_radius=100.0, target_speed=0.5)  # nearly straight
+    rewards = {}
+    for u in (0.28, 0.6):  # steady speeds ~0.5 and ~1.08 m/s along a straight start
+        env.reset(seed=0)
+        vals = []
+        for i in range(60):
+            _, _, _, _, info = env.step(np.array([u, 0.0]))
+            if i >= 40:
+                vals.append(info["reward_progress"])
+        rewards[u] = np.mean(vals)
+    assert rewards[0.28] > 0.8 * env._weights["progress"]
+    assert rewards[0.6] < rewards[0.28] - 0.5
+
+
+def test_nan_action_raises_and_leaves_state_untouched():
+    env = gym.make("GimBall-v0").unwrapped
+    env.reset(seed=0)
+    env.step(np.array([0.5, 0.1]))
+    before = (env.data.qpos.copy(), env.data.qvel.copy(), env.data.time)
+    for bad in (np.array([np.nan, 0.0]), np.array([0.0, np.inf])):
+        with pytest.raises(ValueError, match="finite"):
+            env.step(bad)
+    np.testing.assert_array_equal(env.data.qpos, before[0])
+    np.testing.assert_array_equal(env.data.qvel, before[1])
+    assert env.data.time == before[2]
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3))
+
+
+def test_out_of_range_actions_are_clipped():
+    a, b = GimBallEnv(), GimBallEnv()
+    a.reset(seed=5)
+    b.reset(seed=5)
+    oa = a.step(np.array([7.0, -3.0]))[0]
+    ob = b.step(np.array([1.0, -1.0]))[0]
+    np.testing.assert_array_equal(oa, ob)
+    np.testing.assert_array_equal(a.data.ctrl, [1.0, -1.0])
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"friction": -0.1}, "friction"),
+        ({"friction": float("nan")}, "friction"),
+        ({"friction": 0.0}, "friction"),
+        ({"friction": (0.5, 0.1)}, "friction"),
+        ({"contact_model": "soft"}, "contact_model"),
+        ({"contact_model": "patch", "patch_diameter": -0.01}, "patch_diameter"),
+        ({"contact_model": "patch", "patch_diameter": 1e-5}, "patch_diameter"),
+        ({"robot": {"radius": 0.0}}, "radius"),
+        ({"robot": {"radius": -1.0}}, "radius"),
+        ({"robot": {"total_mass": -5.0}}, "total_mass"),
+        ({"robot": {"total_mass": 1.0}}, "total_mass"),
+        ({"path": "spiral"}, "path"),
+        ({"path_radius": 0}, "path_radius"),
+        ({"target_speed": 5.0}, "target_speed"),
+        ({"frame_skip": 0}, "frame_skip"),
+        ({"integrator": "RK45"}, "integrator"),
+        ({"timestep": -0.001}, "timestep"),
+        ({"render_mode": "ascii"}, "render_mode"),
+    ],
+)
+def test_invalid_kwargs_raise_value_error_naming_the_parameter(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        gym.make("GimBall-v0", **kwargs)
+
+
+def test_unstable_simulation_truncates_with_finite_observation():
+    env = gym.make("GimBall-v0").unwrapped
+    obs0, _ = env.reset(seed=0)
+    env.data.qvel[3:6] = 1e12  # an absurd spin: MuJoCo flags bad acceleration
+    obs, r, term, trunc, info = env.step(np.zeros(2))
+    assert info["sim_unstable"] is True
+    assert trunc and not term
+    assert np.isfinite(obs).all()
+
+
+def test_pickles_and_runs_in_a_subprocess_vector_env():
+    env = GimBallEnv(contact_model="patch", friction=0.3, path="figure8")
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.contact == env.contact and clone.path_kind == "figure8"
+    venv = gym.vector.AsyncVectorEnv([lambda: gym.make("GimBall-v0", path="circle")] * 2)
+    obs, _ = venv.reset(seed=0)
+    obs, r, term, trunc, info = venv.step(np.zeros((2, 2), np.float32))
+    assert obs.shape == (2, len(OBS_NAMES)) and np.isfinite(obs).all()
+    venv.close()
+
+
+def test_friction_range_draws_per_episode_within_bounds():
+    env = gym.make("GimBall-v0", friction=(0.05, 1.0)).unwrapped
+    seen = []
+    for s in range(8):
+        _, info = env.reset(seed=s)
+        assert 0.05 <= info["friction"] <= 1.0
+        assert env.model.pair_friction[0, 0] == pytest.approx(info["friction"])
+        seen.append(info["friction"])
+    assert np.ptp(seen) > 0.1
+
+
+def test_terminates_when_far_from_path():
+    env = gym.make("GimBall-v0", path="circle", max_path_error=0.3)
+    env.reset(seed=0)
+    for i in range(400):
+        _, _, term, trunc, info = env.step(np.array([0.6, 0.0]))  # straight off the circle
+        if term:
+            break
+    assert term and abs(info["cross_track_error"]) > 0.3
+
+
+def test_cross_track_sign_and_preview_frame():
+    """+ cross-track = robot left of path; the preview of a CCW circle bends left (+y)."""
+    env = GimBallEnv(path="circle", reset_noise_scale=0.0)
+    obs, _ = env.reset(seed=0)
+    assert obs[OBS_NAMES.index("cross_track_error")] == pytest.approx(0.0, abs=1e-9)
+    assert obs[OBS_NAMES.index("preview_y_2m")] > 0.5
+    assert obs[OBS_NAMES.index("preview_x_0.5m")] == pytest.approx(0.5, abs=0.01)
+    assert obs[OBS_NAMES.index("path_curvature")] == pytest.approx(1 / env.path_radius, rel=1e-3)
+    env.data.qpos[1] = 0.2  # move the ball 0.2 m to the left (+y) of the start
+    obs = env.step(np.zeros(2))[0]
+    assert obs[0] == pytest.approx(0.2, abs=0.02)

@@ -102,16 +102,26 @@ class SlipMeter:
         self.model = model
         self.radius = float(model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, mdl.SHELL), 0])
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, mdl.ROOT_JOINT)
-        self.qpos_adr = int(model.jnt_qposadr[jid])
-        self.qvel_adr = int(model.jnt_dofadr[jid])
+        # The robot's shell is free-jointed (fast path from qpos/qvel); other
+        # models (the lean rig) are read through mj_objectVelocity, which uses
+        # the kinematics of the last mj_forward / mj_step.
+        self.free = jid >= 0 and model.jnt_type[jid] == mujoco.mjtJoint.mjJNT_FREE
+        self.qpos_adr = int(model.jnt_qposadr[jid]) if self.free else -1
+        self.qvel_adr = int(model.jnt_dofadr[jid]) if self.free else -1
+        self.body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mdl.SHELL)
         self._force = np.zeros(6)
+        self._vel = np.zeros(6)
 
     def __call__(self, data: mujoco.MjData, frame=None) -> Slip:
         """Slip of ``data``; ``frame`` may pass a :func:`shell_frame` already computed."""
-        qv = data.qvel[self.qvel_adr : self.qvel_adr + 6]
-        if frame is None:
-            frame = shell_frame(data.qpos[self.qpos_adr : self.qpos_adr + 7], qv)
-        w = frame[3]
+        if self.free:
+            qv = data.qvel[self.qvel_adr : self.qvel_adr + 6]
+            if frame is None:
+                frame = shell_frame(data.qpos[self.qpos_adr : self.qpos_adr + 7], qv)
+            w = frame[3]
+        else:
+            mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_BODY, self.body, self._vel, 0)
+            w, qv = self._vel[0:3], (*self._vel[3:6], 0.0, 0.0, 0.0)
         vx, vy, _ = contact_point_velocity(qv, w, self.radius)
         fn = ft = tz = 0.0
         mu = mu_t = 0.0

@@ -56,6 +56,23 @@ def pair_friction(contact: ContactParams) -> tuple[float, float, float, float, f
     return (mu, mu, torsion, 1e-5, 1e-5)
 
 
+def option_xml(contact: ContactParams, sim: SimParams) -> str:
+    """The ``<option>`` both the robot and the validation rig use."""
+    return (
+        f'<option timestep="{_f(sim.timestep)}" integrator="{sim.integrator}" cone="elliptic" '
+        f'solver="Newton" impratio="{_f(contact.impratio)}"/>'
+    )
+
+
+def pair_xml(contact: ContactParams, sim: SimParams, geom1: str = FLOOR, geom2: str = SHELL) -> str:
+    """The one floor-shell ``<pair>``: condim, friction triple and solref from the contact model."""
+    friction = " ".join(_f(x) for x in pair_friction(contact))
+    return (
+        f'<pair name="{PAIR}" geom1="{geom1}" geom2="{geom2}" condim="{contact.condim}" '
+        f'friction="{friction}" solref="{_f(sim.solref_timeconst)} 1"/>'
+    )
+
+
 def mjcf(
     robot: RobotParams = RobotParams(),
     contact: ContactParams = ContactParams(),
@@ -72,13 +89,11 @@ def mjcf(
     Ip = robot.pendulum_inertia
     k = robot.drive_stall_torque
     kp = robot.tilt_kp
-    friction = " ".join(_f(x) for x in pair_friction(contact))
     bob = 0.35 * R
     return f"""
 <mujoco model="gimball">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{_f(sim.timestep)}" integrator="{sim.integrator}" cone="elliptic"
-          solver="Newton" impratio="{_f(contact.impratio)}"/>
+  {option_xml(contact, sim)}
   <visual>
     <global offwidth="{int(offwidth)}" offheight="{int(offheight)}"/>
     <quality shadowsize="2048"/>
@@ -125,8 +140,7 @@ def mjcf(
     </body>
   </worldbody>
   <contact>
-    <pair name="{PAIR}" geom1="{FLOOR}" geom2="{SHELL}" condim="{contact.condim}"
-          friction="{friction}" solref="{_f(sim.solref_timeconst)} 1"/>
+    {pair_xml(contact, sim)}
   </contact>
   <actuator>
     <general name="{DRIVE}" joint="{DRIVE}" ctrlrange="-1 1"

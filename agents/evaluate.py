@@ -1,0 +1,203 @@
+"""Evaluate a policy on GimBall-v0 across friction settings and contact models.
+
+    python -m agents.evaluate --policy runs/ppo/GimBall-v0_1          # a run dir or a .zip
+    python -m agents.evaluate --policy model-based                     # the analytic controller
+    python -m agents.evaluate --policy zero --friction 0.05 0.2 1.0 --contact point patch
+
+Runs deterministic episodes on held-out seeds (default 1000..), prints one
+table row per (contact model, friction): mean +- std return, mean and max
+cross-track error, mean speed, mean and max slip speed, fraction of time
+slipping, and episodes terminated early.
+
+A policy .zip and its VecNormalize .pkl are unpickled: they can run code, so
+load only files you trust; only the paths you name are loaded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import gimball_env  # noqa: F401
+
+HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
+
+
+@dataclass
+class EvalRow:
+    contact_model: str
+    friction: float
+    episodes: int
+    return_mean: float
+    return_std: float
+    cross_track_mean: float
+    cross_track_max: float
+    speed_mean: float
+    slip_mean: float
+    slip_max: float
+    slipping_fraction: float
+    terminated: int
+
+
+def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
+    """A run/agent directory (best_model.zip or *.zip inside) or a .zip; the stats beside it."""
+    if path.is_dir():
+        for name in ("best_model.zip", "model.zip", "GimBall-v0.zip"):
+            if (path / name).exists():
+                zip_path = path / name
+                break
+        else:
+            raise SystemExit(f"--policy: no best_model.zip / model.zip / GimBall-v0.zip in {path}")
+    elif path.suffix == ".zip" and path.exists():
+        zip_path = path
+    else:
+        raise SystemExit(f"--policy: {path} is neither a directory nor an existing .zip")
+    stats = None
+    for cand in ("vecnormalize_best.pkl" if zip_path.name == "best_model.zip" else "", "vecnormalize.pkl"):
+        if cand and (zip_path.parent / cand).exists():
+            stats = zip_path.parent / cand
+            break
+    return zip_path, stats
+
+
+class SB3Policy:
+    """A PPO .zip with its VecNormalize observation statistics, applied by hand per env."""
+
+    def __init__(self, path: Path, device: str = "cpu"):
+        import pickle
+
+        from stable_baselines3 import PPO
+
+        zip_path, stats = resolve_policy_files(Path(path))
+        self.model = PPO.load(str(zip_path), device=device)
+        self.obs_rms, self.clip_obs, self.epsilon = None, 10.0, 1e-8
+        if stats is not None:
+            with open(stats, "rb") as f:
+                vn = pickle.load(f)  # trusted file named by the user (see module docstring)
+            if vn.norm_obs:
+                self.obs_rms, self.clip_obs, self.epsilon = vn.obs_rms, vn.clip_obs, vn.epsilon
+        self.name = str(zip_path)
+
+    def reset(self, env):
+        pass
+
+    def __call__(self, obs, env):
+        if self.obs_rms is not None:
+            obs = np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs, self.clip_obs)
+        action, _ = self.model.predict(obs, deterministic=True)
+        return action
+
+
+class ConstantPolicy:
+    def __init__(self, kind: str, seed: int = 0):
+        self.kind, self.rng, self.name = kind, np.random.default_rng(seed), kind
+
+    def reset(self, env):
+        pass
+
+    def __call__(self, obs, env):
+        if self.kind == "zero":
+            return np.zeros(2, np.float32)
+        return self.rng.uniform(-1, 1, 2).astype(np.float32)
+
+
+def make_policy(spec: str, device: str = "cpu"):
+    if spec in ("zero", "random"):
+        return ConstantPolicy(spec)
+    if spec == "model-based":
+        from agents.model_based import ModelBasedController
+
+        return ModelBasedController()
+    return SB3Policy(Path(spec), device=device)
+
+
+def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED) -> tuple[EvalRow, list[dict]]:
+    env = gym.make("GimBall-v0", **env_kwargs)
+    returns, terminated = [], 0
+    xte, speed, slip, slipping = [], [], [], []
+    per_episode = []
+    for ep in range(episodes):
+        obs, info = env.reset(seed=seed + ep)
+        policy.reset(env.unwrapped)
+        total, done = 0.0, False
+        ep_xte = []
+        while not done:
+            obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
+            total += r
+            done = term or trunc
+            ep_xte.append(abs(info.get("cross_track_error", np.nan)))
+            xte.append(ep_xte[-1])
+            speed.append(info.get("speed", np.nan))
+            slip.append(info.get("slip_speed", np.nan))
+            slipping.append(info.get("slipping", False))
+        terminated += int(term)
+        returns.append(total)
+        per_episode.append({"seed": seed + ep, "return": total, "cross_track_mean": float(np.mean(ep_xte)),
+                            "steps": len(ep_xte), "terminated": bool(term)})  # fmt: skip
+    env.close()
+    row = EvalRow(
+        contact_model=env_kwargs.get("contact_model", "point"),
+        friction=float(env_kwargs.get("friction", 0.2)),
+        episodes=episodes,
+        return_mean=float(np.mean(returns)),
+        return_std=float(np.std(returns)),
+        cross_track_mean=float(np.nanmean(xte)),
+        cross_track_max=float(np.nanmax(xte)),
+        speed_mean=float(np.nanmean(speed)),
+        slip_mean=float(np.nanmean(slip)),
+        slip_max=float(np.nanmax(slip)),
+        slipping_fraction=float(np.mean(slipping)),
+        terminated=terminated,
+    )
+    return row, per_episode
+
+
+def format_table(rows: list[EvalRow]) -> str:
+    lines = [
+        "| contact | μ | episodes | return | cross-track mean / max (cm) | speed (m/s) | slip mean / max (cm/s) | time slipping | terminated early |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r.contact_model} | {r.friction:g} | {r.episodes} | {r.return_mean:.0f} ± {r.return_std:.0f} "
+            f"| {100 * r.cross_track_mean:.2f} / {100 * r.cross_track_max:.1f} | {r.speed_mean:.3f} "
+            f"| {100 * r.slip_mean:.3f} / {100 * r.slip_max:.1f} | {100 * r.slipping_fraction:.1f} % | {r.terminated} |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--policy", required=True, help="run/agent dir, .zip, 'model-based', 'zero' or 'random'")
+    ap.add_argument("--friction", type=float, nargs="+", default=[0.2])
+    ap.add_argument("--contact", nargs="+", default=["point"], choices=["point", "patch"])
+    ap.add_argument("--path", default="random")
+    ap.add_argument("--episodes", type=int, default=5)
+    ap.add_argument("--seed", type=int, default=HELD_OUT_SEED, help="first held-out seed")
+    ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
+    ap.add_argument("--device", default="cpu")
+    args = ap.parse_args(argv)
+    from train import parse_kv
+
+    policy = make_policy(args.policy, args.device)
+    extra = parse_kv(args.env_kwargs)
+    rows = []
+    for contact in args.contact:
+        for mu in args.friction:
+            kw = {"contact_model": contact, "friction": mu, "path": args.path, **extra}
+            rows.append(run_episodes(policy, kw, args.episodes, args.seed)[0])
+    print(f"policy: {getattr(policy, 'name', args.policy)}, path: {args.path}, seeds {args.seed}..{args.seed + args.episodes - 1}")
+    print(format_table(rows))
+    if args.json:
+        args.json.write_text(json.dumps([asdict(r) for r in rows], indent=1))
+    return rows
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,244 @@
+"""The paper's kinematic and dynamic precession models (PHYSICS.md), pure numpy.
+
+Equation numbers are the paper's.  Conventions: theta is the lean of the
+rolling axis, omega the rolling rate relative to the precessing frame, Omega
+the precession (heading) rate, Tz the external vertical torque on the ball,
+counted positive in the sense of Omega.  Inertias: I0 about the rolling axis,
+I about the two others, Ipz an extra inertia about the ground vertical (the
+pendulum).  No MuJoCo import: controllers, plots and tests use this alone.
+
+``python -m gimball_env.analytic`` prints the paper's reference numbers
+recomputed from :class:`gimball_env.params.RobotParams`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from gimball_env.params import GRAVITY, RobotParams
+
+# ---------------------------------------------------------------- kinematics
+
+
+def ball_speed(omega, theta, radius):
+    """Ball-centre speed v = omega R cos(theta): effective rolling radius R cos(theta)."""
+    return omega * radius * np.cos(theta)
+
+
+def rolling_constraint_radius(omega, Omega, theta, radius):
+    """(10) general rolling constraint r Omega = omega R cos(theta), solved for r."""
+    return omega * radius * np.cos(theta) / Omega
+
+
+def kinematic_precession_rate(omega, theta):
+    """(3) finite patch, no spin: Omega = omega sin(theta)."""
+    return omega * np.sin(theta)
+
+
+def kinematic_path_radius(theta, radius):
+    """(6) r_c = R / tan(theta): the tilted axle's extension meets the ground at the centre."""
+    return radius / np.tan(theta)
+
+
+# ------------------------------------------------------------------- dynamics
+
+
+def vertical_inertia(theta, I, I0, Ipz=0.0):
+    """J(theta) = I cos^2 + I0 sin^2 + Ipz: inertia about the ground vertical."""
+    return I * np.cos(theta) ** 2 + I0 * np.sin(theta) ** 2 + Ipz
+
+
+def vertical_angular_momentum(omega, Omega, theta, I, I0, Ipz=0.0):
+    """H_Z = I0 omega sin(theta) - Omega J(theta)."""
+    return I0 * omega * np.sin(theta) - Omega * vertical_inertia(theta, I, I0, Ipz)
+
+
+def dynamic_precession_acceleration(omega, omega_dot, Omega, theta, theta_dot, I, I0, Ipz=0.0, Tz=0.0):
+    """(13) Omega_dot = [Tz + I0 (omega_dot sin + omega theta_dot cos) + 2 (I - I0) Omega theta_dot sin cos] / J."""
+    s, c = np.sin(theta), np.cos(theta)
+    num = Tz + I0 * (omega_dot * s + omega * theta_dot * c) + 2.0 * (I - I0) * Omega * theta_dot * s * c
+    return num / vertical_inertia(theta, I, I0, Ipz)
+
+
+def dynamic_precession_acceleration_constant_lean(omega_dot, theta, I, I0, Ipz=0.0):
+    """(14) constant lean, Tz = 0: Omega_dot = I0 omega_dot sin(theta) / J."""
+    return I0 * omega_dot * np.sin(theta) / vertical_inertia(theta, I, I0, Ipz)
+
+
+def dynamic_precession_rate(omega, theta, I, I0, Ipz=0.0):
+    """(15) from rest at constant lean: Omega = I0 omega sin(theta) / J."""
+    return I0 * omega * np.sin(theta) / vertical_inertia(theta, I, I0, Ipz)
+
+
+def dynamic_path_radius(theta, radius, I, I0, Ipz=0.0):
+    """(17) r = R cos(theta) J / (I0 sin(theta))."""
+    return radius * np.cos(theta) * vertical_inertia(theta, I, I0, Ipz) / (I0 * np.sin(theta))
+
+
+def radius_ratio(theta, I, I0, Ipz=0.0):
+    """(18) r_dynamic / r_kinematic = J / I0."""
+    return vertical_inertia(theta, I, I0, Ipz) / I0
+
+
+def precession_gain(model: str, theta, I=None, I0=None, Ipz=0.0):
+    """k in Omega = k omega: sin(theta) (kinematic) or I0 sin(theta) / J (dynamic)."""
+    if model == "kinematic":
+        return np.sin(theta)
+    if model == "dynamic":
+        return I0 * np.sin(theta) / vertical_inertia(theta, I, I0, Ipz)
+    raise ValueError(f"model must be 'kinematic' or 'dynamic', got {model!r}")
+
+
+# --------------------------------------------------------------- trajectories
+
+
+@dataclass(frozen=True)
+class AccelerationProfile:
+    """(19-21) omega_dot = a for 0 <= t <= Ta, else 0; omega = a min(t, Ta)."""
+
+    accel: float = 1.0  # rad/s^2
+    accel_time: float = 1.0  # s
+
+    def omega(self, t):
+        return self.accel * np.minimum(np.asarray(t, float), self.accel_time)
+
+    def omega_dot(self, t):
+        t = np.asarray(t, float)
+        return np.where(t <= self.accel_time, self.accel, 0.0)
+
+    def angle(self, t):
+        """Rolled angle q(t) = integral of omega."""
+        t = np.asarray(t, float)
+        ta, a = self.accel_time, self.accel
+        return np.where(t <= ta, 0.5 * a * t**2, 0.5 * a * ta**2 + a * ta * (t - ta))
+
+
+def trajectory(t, k, theta, radius, profile: AccelerationProfile = AccelerationProfile()):
+    """(22-25) heading phi(t) and position (x, y) for Omega = k omega, from the origin heading +x.
+
+    Closed form: phi = k q(t) with q the rolled angle, and since
+    dx/dphi = R cos(theta) cos(phi) / k the path is the circle
+    x = (R cos(theta)/k) sin(phi), y = (R cos(theta)/k) (1 - cos(phi)),
+    exact for any omega(t) that starts from rest.  Returns (phi, x, y).
+    """
+    phi = k * profile.angle(t)
+    r = radius * np.cos(theta) / k
+    return phi, r * np.sin(phi), r * (1.0 - np.cos(phi))
+
+
+def trajectory_quadrature(t_end, k, theta, radius, profile: AccelerationProfile = AccelerationProfile(),
+                          panels: int = 4000, order: int = 10):
+    """(25) by composite Gauss-Legendre quadrature of x' = omega R cos(theta) cos(phi),
+    the check of :func:`trajectory` (the paper used adaptive Gauss-Kronrod).
+
+    Panels are split at Ta, where omega_dot jumps.  Returns (x, y) at t_end.
+    """  # fmt: skip
+    nodes, weights = np.polynomial.legendre.leggauss(order)
+    edges = np.unique(np.concatenate([np.linspace(0, min(t_end, profile.accel_time), panels // 4 + 1),
+                                      np.linspace(min(t_end, profile.accel_time), t_end, panels + 1)]))  # fmt: skip
+    a, b = edges[:-1, None], edges[1:, None]
+    tt = 0.5 * (b - a) * nodes[None, :] + 0.5 * (a + b)
+    ww = 0.5 * (b - a) * weights[None, :]
+    phi = k * profile.angle(tt)
+    v = profile.omega(tt) * radius * np.cos(theta)
+    return float(np.sum(ww * v * np.cos(phi))), float(np.sum(ww * v * np.sin(phi)))
+
+
+# ----------------------------------------------------------------------- slip
+
+
+def needed_friction_torque(omega_dot, theta, I, I0, Ipz=0.0):
+    """(27) vertical friction torque for the kinematic path: Tz = omega_dot sin(theta) (J - I0)."""
+    return omega_dot * np.sin(theta) * (vertical_inertia(theta, I, I0, Ipz) - I0)
+
+
+def lateral_friction_share(omega, omega_dot, theta, radius, g=GRAVITY):
+    """(29-31) mu_a = sqrt((R omega_dot cos)^2 + (omega^2 R sin cos)^2) / g on the kinematic path."""
+    s, c = np.sin(theta), np.cos(theta)
+    return np.hypot(radius * omega_dot * c, omega**2 * radius * s * c) / g
+
+
+def patch_torque_capacity(mu_T, mass, diameter, g=GRAVITY):
+    """(33) uniform-pressure circular patch: Tz_max = mu_T m g d / 3."""
+    return mu_T * mass * g * diameter / 3.0
+
+
+def necessary_patch_diameter(Tz, mu, mu_a, mass, g=GRAVITY, boundary: str = "linear"):
+    """Smallest patch diameter that supplies Tz without slip.
+
+    ``boundary="linear"``: the paper's (35) with its budget (28) mu_a + mu_T <= mu,
+    d = 3 |Tz| / (m g (mu - mu_a)).  ``boundary="elliptic"``: MuJoCo's elliptic
+    cone (mu_a/mu)^2 + (Tz / (mu d/3 m g))^2 <= 1, d = 3 |Tz| / (m g sqrt(mu^2 - mu_a^2)).
+    Infinite where mu_a >= mu (the lateral force alone exhausts friction).
+    """
+    mu, mu_a = np.asarray(mu, float), np.asarray(mu_a, float)
+    if boundary == "linear":
+        margin = mu - mu_a
+    elif boundary == "elliptic":
+        margin = np.sqrt(np.clip(mu**2 - mu_a**2, 0.0, None)) * (mu_a < mu)
+    else:
+        raise ValueError(f"boundary must be 'linear' or 'elliptic', got {boundary!r}")
+    with np.errstate(divide="ignore"):
+        d = np.where(margin > 0, 3.0 * np.abs(Tz) / (mass * g * np.where(margin > 0, margin, 1.0)), np.inf)
+    return d if d.ndim else float(d)
+
+
+def lateral_share_limit_speed(mu, omega_dot, theta, radius, g=GRAVITY):
+    """Rolling rate omega at which mu_a (29-31) reaches mu: slip must start there.
+
+    Solves (R omega_dot c)^2 + (omega^2 R s c)^2 = (mu g)^2; nan if the forward
+    acceleration alone exceeds mu g.
+    """
+    s, c = np.sin(theta), np.cos(theta)
+    rest = (mu * g) ** 2 - (radius * omega_dot * c) ** 2
+    return np.where(rest >= 0, np.sqrt(np.sqrt(np.clip(rest, 0, None)) / (radius * s * c)), np.nan)
+
+
+# -------------------------------------------------------------- paper numbers
+
+
+def paper_numbers(robot: RobotParams = RobotParams(), theta: float = 0.2, mu: float = 0.2,
+                  omega: float = 1.0, omega_dot: float = 1.0) -> list[tuple[str, float, float, str]]:
+    """The paper's reference numbers recomputed: (name, computed, paper, unit)."""  # fmt: skip
+    R, I0, I, m = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia, robot.total_mass
+    Ipz = robot.pendulum_vertical_inertia
+    mu_a = lateral_friction_share(omega, omega_dot, theta, R)
+    rows = []
+    rows.append(("kinematic path radius R/tan(theta)", kinematic_path_radius(theta, R), 1.1, "m"))
+    rows.append(("dynamic vs kinematic radius, shell", 100 * (radius_ratio(theta, I, I0) - 1), 17.0, "%"))
+    rows.append(("dynamic vs kinematic radius, with Ipz", 100 * (radius_ratio(theta, I, I0, Ipz) - 1), 41.0, "%"))
+    tz0 = needed_friction_torque(omega_dot, theta, I, I0)
+    tz1 = needed_friction_torque(omega_dot, theta, I, I0, Ipz)
+    rows.append(("needed friction torque, shell", 1e3 * tz0, 2.17, "mN m"))
+    rows.append(("needed friction torque, with Ipz", 1e3 * tz1, 5.15, "mN m"))
+    rows.append(("lateral friction share mu_a", mu_a, float("nan"), "-"))
+    for label, tz, paper in (("shell", tz0, 0.75), ("with Ipz", tz1, 1.76)):
+        rows.append((f"necessary patch diameter (35), {label}", 1e3 * necessary_patch_diameter(tz, mu, mu_a, m), paper, "mm"))
+        rows.append((f"necessary patch diameter, elliptic cone, {label}",
+                     1e3 * necessary_patch_diameter(tz, mu, mu_a, m, boundary="elliptic"), float("nan"), "mm"))  # fmt: skip
+    rows.append(("pendulum Ipz = I_p + m_p l^2", Ipz, 0.015, "kg m^2"))
+    return rows
+
+
+def format_paper_numbers(rows) -> str:
+    lines = ["| quantity | computed | paper | unit |", "|---|---|---|---|"]
+    for name, value, paper, unit in rows:
+        p = "–" if math.isnan(paper) else f"{paper:g}"
+        lines.append(f"| {name} | {value:.4g} | {p} | {unit} |")
+    return "\n".join(lines)
+
+
+def main():
+    robot = RobotParams()
+    print("GimBall: the paper's reference numbers recomputed from RobotParams()")
+    print(f"(R = {robot.radius} m, m = {robot.total_mass} kg, I0 = {robot.shell_axial_inertia} kg m^2, "
+          f"I/I0 = {robot.shell_inertia_ratio}; theta = 0.2 rad, mu = 0.2, omega = 1 rad/s, omega_dot = 1 rad/s^2)\n")  # fmt: skip
+    print(format_paper_numbers(paper_numbers(robot)))
+    print("\nThe paper's patch diameters are ~1.5 % above what (35) gives: its inputs were rounded (PHYSICS.md).")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,209 @@
+"""The ideal lean rig: MuJoCo checked against the analytic precession models.
+
+The shell is held at a fixed lean theta by a carriage that transmits
+horizontal torques but no vertical torque and no force::
+
+    world -- slide x, y, z --> carriage (near massless, cannot rotate)
+          -- hinge "yaw" about the vertical through the ball centre --> yaw frame
+             (optional extra inertia Ipz about the vertical)
+          -- fixed lean: the shell frame rotated by -theta about the heading x
+          -- hinge "spin" about the tilted axle (shell local y) --> shell
+             (mass m, diaginertia I, I0, I with I0 on the axle)
+
+The drive acts on the spin hinge, between yaw frame and shell, so it adds no
+external vertical torque.  It imposes omega(t) with a PD torque on the
+reference angle plus feed-forward.  Floor contact: the same
+:class:`~gimball_env.params.ContactParams` and the same ``<pair>`` as the
+robot (:func:`gimball_env.model.pair_xml`).  Positive lean turns left.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from gimball_env import analytic as an
+from gimball_env.model import FLOOR, SHELL, _f, option_xml, pair_xml
+from gimball_env.params import ContactParams, RobotParams, SimParams
+
+# Rig numerics: Euler with solref = 2h; PHYSICS.md measured point-contact creep
+# ~ v h (0.056 mm over the 22 m run at h = 0.25 ms).
+RIG_SIM = SimParams(timestep=2.5e-4, integrator="Euler")
+CARRIAGE_MASS = 1e-6  # kg: the holding structure should carry (almost) nothing
+YAW_FRAME_INERTIA = 1e-9  # kg m^2 about the vertical when Ipz = 0 (counted in J)
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    theta: float = 0.2
+    inertia_ratio: float | None = None  # I / I0; None: the robot's
+    Ipz: float = 0.0
+    profile: an.AccelerationProfile = field(default_factory=an.AccelerationProfile)
+    drive_kp: float = 400.0  # N m / rad
+    drive_kv: float = 20.0  # N m s / rad
+
+
+def rig_mjcf(cfg: RigConfig, robot: RobotParams = RobotParams(), contact: ContactParams = ContactParams(),
+             sim: SimParams = RIG_SIM) -> str:  # fmt: skip
+    R, I0 = robot.radius, robot.shell_axial_inertia
+    I = I0 * (cfg.inertia_ratio if cfg.inertia_ratio is not None else robot.shell_inertia_ratio)
+    izz = cfg.Ipz + YAW_FRAME_INERTIA  # the frame only turns about the vertical: only izz acts
+    return f"""
+<mujoco model="gimball_lean_rig">
+  <compiler angle="radian" autolimits="true"/>
+  {option_xml(contact, sim)}
+  <worldbody>
+    <geom name="{FLOOR}" type="plane" size="0 0 0.05" contype="0" conaffinity="0"/>
+    <body name="carriage" pos="0 0 {_f(R)}">
+      <joint name="x" type="slide" axis="1 0 0"/>
+      <joint name="y" type="slide" axis="0 1 0"/>
+      <joint name="z" type="slide" axis="0 0 1"/>
+      <inertial pos="0 0 0" mass="{_f(CARRIAGE_MASS)}" diaginertia="1e-9 1e-9 1e-9"/>
+      <body name="yaw_frame">
+        <joint name="yaw" type="hinge" axis="0 0 1"/>
+        <inertial pos="0 0 0" mass="{_f(CARRIAGE_MASS)}" diaginertia="{_f(izz / 2)} {_f(izz / 2)} {_f(izz)}"/>
+        <body name="{SHELL}" euler="{_f(-cfg.theta)} 0 0">
+          <joint name="spin" type="hinge" axis="0 1 0"/>
+          <inertial pos="0 0 0" mass="{_f(robot.total_mass)}" diaginertia="{_f(I)} {_f(I0)} {_f(I)}"/>
+          <geom name="{SHELL}" type="sphere" size="{_f(R)}" contype="0" conaffinity="0"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <contact>
+    {pair_xml(contact, sim)}
+  </contact>
+  <actuator>
+    <general name="drive_pd" joint="spin" gainprm="{_f(cfg.drive_kp)}" biastype="affine"
+             biasprm="0 {_f(-cfg.drive_kp)} {_f(-cfg.drive_kv)}"/>
+    <motor name="drive_ff" joint="spin"/>
+  </actuator>
+</mujoco>
+"""
+
+
+@dataclass
+class RigRun:
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    spin: np.ndarray
+    yaw_rate: np.ndarray
+    spin_rate: np.ndarray
+    J: float  # vertical inertia of the model (shell + yaw frame), kg m^2
+    I0: float
+    theta: float
+    radius: float
+
+    @property
+    def spin_slip(self):
+        """Vertical angular velocity of the shell: Omega - omega sin(theta) (0 for the kinematic model)."""
+        return self.yaw_rate - self.spin_rate * math.sin(self.theta)
+
+
+def run_rig(cfg: RigConfig = RigConfig(), duration: float = 100.0, *, robot: RobotParams = RobotParams(),
+            contact: ContactParams = ContactParams(), sim: SimParams = RIG_SIM, record_every: float = 0.05) -> RigRun:  # fmt: skip
+    """Run the rig from rest under ``cfg.profile`` and record every ``record_every`` s."""
+    model = mujoco.MjModel.from_xml_string(rig_mjcf(cfg, robot, contact, sim))
+    data = mujoco.MjData(model)
+    h = model.opt.timestep
+    n = int(round(duration / h))
+    every = max(int(round(record_every / h)), 1)
+    jx, jy, jyaw, jspin = (int(model.jnt_qposadr[model.joint(nm).id]) for nm in ("x", "y", "yaw", "spin"))
+    vyaw, vspin = int(model.jnt_dofadr[model.joint("yaw").id]), int(model.jnt_dofadr[model.joint("spin").id])
+    shell = model.body(SHELL).id
+    I0 = float(model.body_inertia[shell, 1])
+    J = float(an.vertical_inertia(cfg.theta, model.body_inertia[shell, 0], I0) + model.body_inertia[shell - 1, 2])
+    # Effective spin inertia for the feed-forward: I0 plus the rolling mass m (R cos theta)^2.
+    i_eff = I0 + robot.total_mass * (robot.radius * math.cos(cfg.theta)) ** 2
+    prof, kv = cfg.profile, cfg.drive_kv
+    # settle the contact at rest first (solref transients), then start the clock
+    mujoco.mj_step(model, data, nstep=int(round(0.05 / h)))
+    data.qpos[[jx, jy]] = 0.0
+    data.qvel[:] = 0.0
+    data.time = 0.0
+    mujoco.mj_forward(model, data)
+    # Open-loop controls, step i acting over [i h, (i+1) h] and computed from the
+    # state at i h: PD target angle(i h), velocity feed-forward kv*omega(i h),
+    # inertial feed-forward on omega_dot over the step.
+    t = np.arange(n) * h
+    control = np.stack([prof.angle(t), kv * prof.omega(t) + i_eff * prof.omega_dot(t + 0.5 * h)], axis=1)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state, spec)
+    # state layout (FULLPHYSICS): time, qpos, qvel, act, ...
+    nq = model.nq
+    rec = [state[[0, 1 + jx, 1 + jy, 1 + jyaw, 1 + jspin, 1 + nq + vyaw, 1 + nq + vspin]]]
+    for i in range(0, n, every):
+        out, _ = rollout.rollout(model, data, state, control[None, i : i + every], initial_warmstart=data.qacc_warmstart)
+        state = out[0, -1]
+        rec.append(state[[0, 1 + jx, 1 + jy, 1 + jyaw, 1 + jspin, 1 + nq + vyaw, 1 + nq + vspin]])
+    arr = np.array(rec)
+    return RigRun(*arr.T, J=J, I0=I0, theta=cfg.theta, radius=robot.radius)
+
+
+def max_friction_usage(cfg: RigConfig, contact: ContactParams, *, robot: RobotParams = RobotParams(),
+                       sim: SimParams = RIG_SIM, until: float | None = None) -> tuple[float, float]:
+    """Run the acceleration phase stepping in Python and return the largest
+    elliptic friction usage of the contact (the slip measure of
+    :class:`gimball_env.contact.SlipMeter`, 1 = on the cone: sliding) and the
+    largest |spin slip| (rad/s) over it."""  # fmt: skip
+    from gimball_env.contact import SlipMeter
+
+    model = mujoco.MjModel.from_xml_string(rig_mjcf(cfg, robot, contact, sim))
+    data = mujoco.MjData(model)
+    h = model.opt.timestep
+    meter = SlipMeter(model)
+    prof, kv = cfg.profile, cfg.drive_kv
+    shell = model.body(SHELL).id
+    i_eff = float(model.body_inertia[shell, 1]) + robot.total_mass * (robot.radius * math.cos(cfg.theta)) ** 2
+    mujoco.mj_step(model, data, nstep=int(round(0.05 / h)))
+    data.qvel[:] = 0.0
+    data.time = 0.0
+    jspin = model.joint("spin").id
+    vyaw, vspin = int(model.jnt_dofadr[model.joint("yaw").id]), int(model.jnt_dofadr[jspin])
+    qspin = int(model.jnt_qposadr[jspin])
+    q0 = data.qpos[qspin]
+    n = int(round((until if until is not None else prof.accel_time) / h))
+    usage = slip = 0.0
+    sin_t = math.sin(cfg.theta)
+    for i in range(n):
+        t = i * h
+        data.ctrl[0] = q0 + prof.angle(t)
+        data.ctrl[1] = kv * prof.omega(t) + i_eff * prof.omega_dot(t + 0.5 * h)
+        mujoco.mj_step(model, data)
+        if t > 0.02:  # past the start-up transient of the drive
+            usage = max(usage, meter(data).friction_usage)
+            slip = max(slip, abs(data.qvel[vyaw] - data.qvel[vspin] * sin_t))
+    return usage, slip
+
+
+def slip_onset_diameter(mu: float, cfg: RigConfig = RigConfig(), *, robot: RobotParams = RobotParams(),
+                        sim: SimParams = RIG_SIM, lo: float = 5e-5, hi: float = 0.02, rtol: float = 1e-3,
+                        usage_limit: float = 1.0 - 1e-3) -> float:
+    """Smallest patch diameter (m) at which the spin does not slip during the acceleration.
+
+    "Slips" means the contact reaches MuJoCo's elliptic friction cone
+    (usage >= ``usage_limit``: the solver's 1e-3 tolerance below 1).  Bisection
+    on log d to relative width ``rtol``; lo is raised to MuJoCo's torsion floor.
+    """  # fmt: skip
+    from gimball_env.params import MIN_TORSION_COEFFICIENT
+
+    lo = max(lo, 3 * MIN_TORSION_COEFFICIENT / mu * 1.0001)
+
+    def slips(d):
+        return max_friction_usage(cfg, ContactParams("patch", mu, d), robot=robot, sim=sim)[0] >= usage_limit
+
+    if not slips(lo):
+        return lo
+    if slips(hi):
+        return math.inf
+    while hi / lo - 1 > rtol:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if slips(mid) else (lo, mid)
+    return hi

@@ -1,0 +1,354 @@
+"""Does the simulation agree with the paper?  MuJoCo against the analytic models.
+
+Experiments (each a function returning numbers):
+
+1. :func:`figure5` -- the paper's run (theta = 0.2, 1 rad/s^2 for 1 s, then
+   1 rad/s to t = 100 s) on the lean rig for several I/I0 and once with the
+   pendulum's Ipz, against the dynamic closed form (19-25); plus the error's
+   scaling with the timestep.
+2. :func:`radius_ratio_table` -- steady r_dynamic / r_kinematic against (18).
+3. :func:`patch_to_kinematic` -- a patch holds the kinematic path (Omega/omega
+   = sin theta); as d -> 0 the path returns to the dynamic one.
+4. :func:`slip_onset_table` -- smallest patch diameter without spin slip during
+   the acceleration, by bisection, against the elliptic-cone boundary and the
+   paper's linear (35).
+5. :func:`figure6_data` -- necessary patch diameter against ball speed.
+6. :func:`free_robot` -- the full GimBall model (not the rig) turning at
+   constant lean and speed, against (17) with the model's own inertias (point)
+   and (6) (patch).
+
+``python -m gimball_env.validation [--quick] [--out docs/validation]`` prints
+the tables, writes ``results.md``, ``results.json`` and the PNGs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from gimball_env import analytic as an
+from gimball_env.params import ContactParams, RobotParams, SimParams
+from gimball_env.rig import RIG_SIM, RigConfig, run_rig, slip_onset_diameter
+
+ROBOT = RobotParams()
+IPZ = ROBOT.pendulum_vertical_inertia  # the paper's worst-case scalar, 0.015 kg m^2
+POINT = ContactParams("point", friction=1.0)  # ideal point contact; mu high enough never to slide
+
+
+# --------------------------------------------------------------- experiment 1
+
+
+def figure5(ratios=(1.0, 1.18, 1.5, 2.0), with_ipz: bool = True, duration: float = 100.0,
+            theta: float = 0.2, sim: SimParams = RIG_SIM, keep_runs: bool = False):
+    """Max |MuJoCo - closed form| position difference over the run, per configuration."""  # fmt: skip
+    configs = [(r, 0.0) for r in ratios] + ([(ROBOT.shell_inertia_ratio, IPZ)] if with_ipz else [])
+    rows, runs = [], []
+    for ratio, ipz in configs:
+        run = run_rig(RigConfig(theta=theta, inertia_ratio=ratio, Ipz=ipz), duration, contact=POINT, sim=sim)
+        k = run.I0 * math.sin(theta) / run.J
+        _, x, y = an.trajectory(run.t, k, theta, ROBOT.radius)
+        err = np.hypot(run.x - x, run.y - y)
+        path = float(np.sum(np.hypot(np.diff(run.x), np.diff(run.y))))
+        rows.append({"I/I0": ratio, "Ipz": ipz, "distance_m": path, "max_error_mm": 1e3 * float(err.max()),
+                     "final_error_mm": 1e3 * float(err[-1])})  # fmt: skip
+        if keep_runs:
+            runs.append((ratio, ipz, run, x, y))
+    return (rows, runs) if keep_runs else rows
+
+
+def figure5_timestep_scaling(steps=(1e-3, 5e-4, 2.5e-4, 1.25e-4), duration: float = 100.0):
+    return [
+        {"h_ms": 1e3 * h, **figure5((ROBOT.shell_inertia_ratio,), False, duration, sim=SimParams(h, "Euler"))[0]}
+        for h in steps
+    ]
+
+
+# --------------------------------------------------------------- experiment 2
+
+
+def steady_ratio(run) -> float:
+    """r / r_kinematic = omega sin(theta) / Omega at the end of a run."""
+    return float(run.spin_rate[-1] * math.sin(run.theta) / run.yaw_rate[-1])
+
+
+def radius_ratio_table(ratios=(1.0, 1.18, 1.5), ipzs=(0.0, IPZ), thetas=(0.1, 0.2, 0.4), duration: float = 5.0):
+    rows = []
+    for theta in thetas:
+        for ratio in ratios:
+            for ipz in ipzs:
+                run = run_rig(RigConfig(theta=theta, inertia_ratio=ratio, Ipz=ipz), duration, contact=POINT)
+                predicted = float(an.radius_ratio(theta, ratio * ROBOT.shell_axial_inertia, ROBOT.shell_axial_inertia, ipz))
+                measured = steady_ratio(run)
+                rows.append({"theta": theta, "I/I0": ratio, "Ipz": ipz, "measured": measured, "eq18": predicted,
+                             "rel_diff": measured / predicted - 1})  # fmt: skip
+    return rows
+
+
+# --------------------------------------------------------------- experiment 3
+
+
+def patch_to_kinematic(diameters=(0.02, 0.005, 0.002, 0.001, 5e-4, 3e-4, 1.6e-4), mu: float = 0.2,
+                       theta: float = 0.2, duration: float = 5.0):
+    """Omega/omega at the end of the acceleration (t = 1 s) and at ``duration``,
+    as a fraction f of the way from the dynamic (f = 0) to the kinematic (f = 1) value."""  # fmt: skip
+    I0, I = ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia
+    k_dyn = float(an.precession_gain("dynamic", theta, I, I0))
+    k_kin = math.sin(theta)
+    rows = []
+    for d in diameters:
+        run = run_rig(RigConfig(theta=theta), duration, contact=ContactParams("patch", mu, d), record_every=0.01)
+        i_acc = int(np.argmin(np.abs(run.t - 1.0)))
+        k_acc = run.yaw_rate[i_acc] / run.spin_rate[i_acc]
+        k_end = run.yaw_rate[-1] / run.spin_rate[-1]
+        rows.append({"d_mm": 1e3 * d, "Omega/omega @1s": k_acc, "Omega/omega end": k_end,
+                     "f @1s": (k_acc - k_dyn) / (k_kin - k_dyn), "f end": (k_end - k_dyn) / (k_kin - k_dyn),
+                     "end vs sin(theta)": k_end / k_kin - 1})  # fmt: skip
+    return rows, {"k_dynamic": k_dyn, "k_kinematic": k_kin}
+
+
+# --------------------------------------------------------------- experiment 4
+
+
+def onset_prediction(mu, omega, omega_dot, theta, ipz):
+    I0, I, m, R = ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia, ROBOT.total_mass, ROBOT.radius
+    tz = an.needed_friction_torque(omega_dot, theta, I, I0, ipz)
+    mua = an.lateral_friction_share(omega, omega_dot, theta, R)
+    return (an.necessary_patch_diameter(tz, mu, mua, m, boundary="elliptic"),
+            an.necessary_patch_diameter(tz, mu, mua, m, boundary="linear"))  # fmt: skip
+
+
+def slip_onset_table(mus=(0.1, 0.2, 0.4, 0.8), ipzs=(0.0,), theta: float = 0.2, omega_end: float = 1.0,
+                     accel: float = 1.0, rtol: float = 1e-3):
+    rows = []
+    for ipz in ipzs:
+        for mu in mus:
+            cfg = RigConfig(theta=theta, Ipz=ipz, profile=an.AccelerationProfile(accel, omega_end / accel))
+            measured = slip_onset_diameter(mu, cfg, rtol=rtol)
+            ell, lin = onset_prediction(mu, omega_end, accel, theta, ipz)
+            rows.append({"mu": mu, "Ipz": ipz, "speed_m_s": float(an.ball_speed(omega_end, theta, ROBOT.radius)),
+                         "measured_mm": 1e3 * measured, "elliptic_mm": 1e3 * ell, "linear35_mm": 1e3 * lin,
+                         "vs_elliptic": measured / ell - 1, "linear_vs_measured": lin / measured - 1})  # fmt: skip
+    return rows
+
+
+# --------------------------------------------------------------- experiment 5
+
+
+def figure6_data(mus=(0.1, 0.2, 0.4), theta: float = 0.2, accel: float = 1.0, speeds=None,
+                 simulate_speeds=(0.3, 0.6, 0.9)):
+    """Analytic curves d(v) for each mu (shell / with Ipz, linear / elliptic) and simulated onset points."""  # fmt: skip
+    R = ROBOT.radius
+    speeds = np.linspace(0.02, 1.6, 200) if speeds is None else np.asarray(speeds)
+    omega = speeds / (R * math.cos(theta))
+    curves = {}
+    for mu in mus:
+        for ipz in (0.0, IPZ):
+            ell, lin = onset_prediction(mu, omega, accel, theta, ipz)
+            curves[(mu, ipz)] = {"elliptic": ell, "linear": lin}
+    points = []
+    for mu in mus:
+        for ipz in (0.0, IPZ):
+            for v in simulate_speeds:
+                w = v / (R * math.cos(theta))
+                ell, _ = onset_prediction(mu, w, accel, theta, ipz)
+                if not np.isfinite(ell) or ell > 0.02:
+                    continue
+                row = slip_onset_table((mu,), (ipz,), theta, w, accel, rtol=3e-3)[0]
+                points.append({"mu": mu, "Ipz": ipz, "speed": v, "measured_mm": row["measured_mm"],
+                               "elliptic_mm": row["elliptic_mm"]})  # fmt: skip
+    return speeds, curves, points
+
+
+# --------------------------------------------------------------- experiment 6
+
+
+def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, seconds: float = 20.0, window: float = 6.0):
+    """The full GimBall model turning under constant drive and tilt commands
+    (a constant-speed, constant-lean controller: the motor's back-EMF holds the
+    speed, the servo the pendulum's side angle, and the lean settles).  Returns
+    the measured steady radius, the lean, and the model's inertias."""
+    from gimball_env.contact import shell_frame
+    from gimball_env.model import PENDULUM, SHELL, YOKE, build_model
+
+    m = build_model(ROBOT, contact, SimParams())
+    d = mujoco.MjData(m)
+    h = m.opt.timestep
+    pend, shell, yoke = m.body(PENDULUM).id, m.body(SHELL).id, m.body(YOKE).id
+    leans, speeds, yaws, ipzs, rolls = [], [], [], [], []
+    for i in range(int(round(seconds / h))):
+        t = i * h
+        d.ctrl[:] = (drive, tilt * min(1.0, max(0.0, (t - 3.0) / 3.0)))
+        mujoco.mj_step(m, d)
+        if t >= seconds - window:
+            mujoco.mj_kinematics(m, d)
+            _, a, _, w = shell_frame(d.qpos, d.qvel)
+            a, w = np.array(a), np.array(w)
+            adot = np.cross(w, a)
+            yaw = (a[0] * adot[1] - a[1] * adot[0]) / (a[0] ** 2 + a[1] ** 2)
+            leans.append(-math.asin(a[2]))
+            speeds.append(math.hypot(d.qvel[0], d.qvel[1]))
+            yaws.append(yaw)
+            # rolling rate relative to the precessing frame: w . axle minus the frame's share
+            rolls.append(float(w @ a) - yaw * a[2])
+            # pendulum (and yoke) inertia about the vertical through the ball centre
+            ipz = 0.0
+            for b in (pend, yoke):
+                r = d.xipos[b] - d.xpos[shell]
+                rot = d.ximat[b].reshape(3, 3)
+                izz_body = float((rot @ np.diag(m.body_inertia[b]) @ rot.T)[2, 2])
+                ipz += izz_body + m.body_mass[b] * (r[0] ** 2 + r[1] ** 2)
+            ipzs.append(ipz)
+    lean, speed, yaw, ipz = float(np.mean(leans)), float(np.mean(speeds)), float(np.mean(yaws)), float(np.mean(ipzs))
+    R, I0, I = ROBOT.radius, ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia
+    measured = speed / yaw
+    return {
+        "contact": contact.model,
+        "lean": lean,
+        "lean_ptp": float(np.ptp(leans)),
+        "speed": speed,
+        "measured_radius": measured,
+        "eq17_radius": float(an.dynamic_path_radius(lean, R, I, I0, ipz)),
+        "eq17_no_pendulum": float(an.dynamic_path_radius(lean, R, I, I0, 0.0)),
+        "eq6_radius": float(an.kinematic_path_radius(lean, R)),
+        "pendulum_Ipz": ipz,
+        "rolling_constraint_radius": float(an.rolling_constraint_radius(np.mean(rolls), yaw, lean, R)),
+    }
+
+
+# ------------------------------------------------------------------ reporting
+
+
+def _md_table(rows, fmt=None):
+    keys = list(rows[0])
+    fmt = fmt or {}
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    for r in rows:
+        cells = []
+        for k in keys:
+            v = r[k]
+            f = fmt.get(k)
+            cells.append(format(v, f) if f else (f"{v:.6g}" if isinstance(v, float) else str(v)))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def plot_figure5(runs, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 6))
+    for ratio, ipz, run, x, y in runs:
+        label = f"I/I0 = {ratio:g}" + (f", Ipz = {ipz:.3f}" if ipz else "")
+        sel = slice(None, None, max(len(run.t) // 60, 1))
+        (line,) = ax.plot(x[sel], y[sel], "o", mfc="none", ms=6, label=f"{label} (analytic)")
+        ax.plot(run.x[sel], run.y[sel], "x", color=line.get_color(), ms=5, label=f"{label} (MuJoCo)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title("Figure 5: lean 0.2 rad, 1 rad/s² for 1 s, then 1 rad/s to 100 s\n'o' dynamic closed form, 'x' MuJoCo rig")
+    ax.legend(fontsize=7, ncol=2, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_figure6(speeds, curves, points, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    colors = {}
+    for ax, boundary in zip(axes, ("linear", "elliptic")):
+        for (mu, ipz), c in curves.items():
+            style = "--" if ipz else "-"
+            kw = {"color": colors[mu]} if mu in colors else {}
+            (line,) = ax.plot(speeds, 1e3 * c[boundary], style, label=f"μ = {mu:g}" + (" + Ipz" if ipz else ""), **kw)
+            colors.setdefault(mu, line.get_color())
+        for p in points:
+            ax.plot(p["speed"], p["measured_mm"], "x" if p["Ipz"] else "o", color=colors[p["mu"]], mfc="none", ms=7)
+        ax.set_yscale("log")
+        ax.set_xlabel("ball speed at the end of the 1 rad/s² acceleration (m/s)")
+        ax.set_title({"linear": "paper's (35): μa + μT ≤ μ", "elliptic": "elliptic cone (MuJoCo)"}[boundary])
+        ax.grid(alpha=0.3, which="both")
+    axes[0].set_ylabel("necessary patch diameter (mm)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Figure 6: necessary patch diameter, lean 0.2 rad (dashed: with pendulum Ipz; markers: MuJoCo onset, o shell, x + Ipz)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="MuJoCo against the paper's precession models")
+    ap.add_argument("--out", type=Path, default=Path("docs/validation"))
+    ap.add_argument("--quick", action="store_true", help="shorter runs, fewer points (a smoke run)")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    q = args.quick
+    t0 = time.time()
+    sections, results = [], {}
+
+    f5_rows, f5_runs = figure5(duration=20.0 if q else 100.0, keep_runs=True)
+    scaling = figure5_timestep_scaling(duration=20.0 if q else 100.0)
+    plot_figure5(f5_runs, args.out / "figure5.png")
+    results["figure5"], results["figure5_timestep"] = f5_rows, scaling
+    sections.append("## 1. Figure 5: lean rig against the dynamic closed form (19–25)\n\n"
+                    f"h = {RIG_SIM.timestep * 1e3:g} ms, {RIG_SIM.integrator}, solref = 2h, point contact.\n\n"
+                    + _md_table(f5_rows) + "\n\nTimestep scaling (I/I0 = 1.18): the error is a sideways creep of the soft contact, ∝ h.\n\n"
+                    + _md_table(scaling) + "\n\n![Figure 5](figure5.png)")  # fmt: skip
+    print(sections[-1], flush=True)
+
+    rr = radius_ratio_table(thetas=(0.2,) if q else (0.1, 0.2, 0.4))
+    results["radius_ratio"] = rr
+    sections.append("## 2. Steady radius ratio r_dynamic / r_kinematic against (18)\n\n" + _md_table(rr))
+    print(sections[-1], flush=True)
+
+    pk, ks = patch_to_kinematic()
+    results["patch_to_kinematic"] = {"rows": pk, **ks}
+    sections.append("## 3. Patch ⇒ kinematic path; d → 0 ⇒ dynamic path (μ = 0.2, lean 0.2)\n\n"
+                    f"f = 0: dynamic Ω/ω = {ks['k_dynamic']:.6f}; f = 1: kinematic sin θ = {ks['k_kinematic']:.6f}. "
+                    "A patch that slips during the acceleration keeps pulling the precession towards the kinematic "
+                    "value afterwards (its torque only stops when the spin does), so f grows with time; "
+                    "at d → 0 it stays at the dynamic value.\n\n" + _md_table(pk))  # fmt: skip
+    print(sections[-1], flush=True)
+
+    so = slip_onset_table(mus=(0.1, 0.2, 0.4, 0.8), ipzs=(0.0,) if q else (0.0, IPZ))
+    results["slip_onset"] = so
+    sections.append("## 4. Slip onset: smallest patch diameter without spin slip (ω̇ = 1 rad/s² to 1 rad/s, lean 0.2)\n\n"
+                    "Measured by bisection on the rig (slip = the contact reaches MuJoCo's elliptic friction cone), "
+                    "against the elliptic boundary and the paper's linear (35).\n\n" + _md_table(so))  # fmt: skip
+    print(sections[-1], flush=True)
+
+    speeds, curves, points = figure6_data(simulate_speeds=(0.5,) if q else (0.3, 0.6, 0.9))
+    plot_figure6(speeds, curves, points, args.out / "figure6.png")
+    results["figure6_points"] = points
+    sections.append("## 5. Figure 6: necessary patch diameter against speed\n\n" + _md_table(points)
+                    + "\n\n![Figure 6](figure6.png)")  # fmt: skip
+    print(sections[-1], flush=True)
+
+    fr = [free_robot(ContactParams("point", 0.5)), free_robot(ContactParams("patch", 0.5, 0.02))]
+    for r in fr:
+        r["vs_prediction"] = r["measured_radius"] / (r["eq17_radius"] if r["contact"] == "point" else r["eq6_radius"]) - 1
+    results["free_robot"] = fr
+    sections.append("## 6. The free robot (full GimBall model), drive 0.5, tilt 0.6\n\n" + _md_table(fr))
+    print(sections[-1], flush=True)
+
+    head = (f"# Does the simulation agree with the paper?\n\nProduced by `python -m gimball_env.validation` "
+            f"({'--quick, ' if q else ''}{time.time() - t0:.0f} s on 2 cores); numbers in results.json.\n")  # fmt: skip
+    (args.out / "results.md").write_text(head + "\n\n".join(sections) + "\n")
+    (args.out / "results.json").write_text(json.dumps(results, indent=1, default=float))
+    print(f"\nwrote {args.out / 'results.md'}, results.json, figure5.png, figure6.png in {time.time() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,99 @@
+"""The paper's equations: reference numbers, identities and limits."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gimball_env import analytic as an
+from gimball_env.params import RobotParams
+
+P = RobotParams()
+R, I0, I, M = P.radius, P.shell_axial_inertia, P.shell_transverse_inertia, P.total_mass
+IPZ = 0.015  # the paper's rounded worst-case pendulum inertia about the vertical
+
+
+def test_paper_reference_numbers_within_2_percent():
+    """The paper's figures (PHYSICS.md table) from the GimBall parameters.  2 %:
+    its inputs were rounded (the patch diameters are ~1.5 % above what (35) gives)."""
+    theta, mu = 0.2, 0.2
+    assert 100 * (an.radius_ratio(theta, I, I0) - 1) == pytest.approx(17, rel=0.02)
+    assert 100 * (an.radius_ratio(theta, I, I0, IPZ) - 1) == pytest.approx(41, rel=0.02)
+    tz0, tz1 = an.needed_friction_torque(1.0, theta, I, I0), an.needed_friction_torque(1.0, theta, I, I0, IPZ)
+    assert 1e3 * tz0 == pytest.approx(2.17, rel=0.02)
+    assert 1e3 * tz1 == pytest.approx(5.15, rel=0.02)
+    mua = an.lateral_friction_share(1.0, 1.0, theta, R)
+    assert 1e3 * an.necessary_patch_diameter(tz0, mu, mua, M) == pytest.approx(0.75, rel=0.02)
+    assert 1e3 * an.necessary_patch_diameter(tz1, mu, mua, M) == pytest.approx(1.76, rel=0.02)
+    # PHYSICS.md: the exact values of (35) with these inputs (rounding of the table only)
+    assert 1e3 * an.necessary_patch_diameter(tz0, mu, mua, M) == pytest.approx(0.737, abs=5e-4)
+    assert 1e3 * an.necessary_patch_diameter(tz1, mu, mua, M) == pytest.approx(1.746, abs=5e-4)
+    assert an.kinematic_path_radius(theta, R) == pytest.approx(1.1, rel=0.02)
+    assert P.pendulum_vertical_inertia == pytest.approx(IPZ, rel=0.02)
+
+
+def test_uniform_shell_without_pendulum_is_kinematic():
+    """I = I0, Ipz = 0: the dynamic model gives exactly the kinematic path."""
+    for theta in (0.05, 0.2, 0.7):
+        assert an.dynamic_precession_rate(1.3, theta, I0, I0) == pytest.approx(an.kinematic_precession_rate(1.3, theta), rel=1e-14)
+        assert an.dynamic_path_radius(theta, R, I0, I0) == pytest.approx(an.kinematic_path_radius(theta, R), rel=1e-14)
+        assert an.radius_ratio(theta, I0, I0) == pytest.approx(1.0, rel=1e-14)
+        assert an.needed_friction_torque(1.0, theta, I0, I0) == pytest.approx(0.0, abs=1e-18)
+
+
+def test_dynamic_equations_are_consistent():
+    theta, omega = 0.3, 2.0
+    Om = an.dynamic_precession_rate(omega, theta, I, I0, IPZ)
+    # (15) conserves H_Z = 0 from rest
+    assert an.vertical_angular_momentum(omega, Om, theta, I, I0, IPZ) == pytest.approx(0.0, abs=1e-15)
+    # (10) with (15) gives (17)
+    assert an.rolling_constraint_radius(omega, Om, theta, R) == pytest.approx(an.dynamic_path_radius(theta, R, I, I0, IPZ), rel=1e-13)
+    # (13) reduces to (14) at constant lean, Tz = 0
+    assert an.dynamic_precession_acceleration(omega, 0.7, Om, theta, 0.0, I, I0, IPZ) == pytest.approx(
+        an.dynamic_precession_acceleration_constant_lean(0.7, theta, I, I0, IPZ), rel=1e-14)
+    # (13): the external torque adds Tz / J
+    d = an.dynamic_precession_acceleration(omega, 0.7, Om, theta, 0.1, I, I0, IPZ, Tz=1e-3) - \
+        an.dynamic_precession_acceleration(omega, 0.7, Om, theta, 0.1, I, I0, IPZ)
+    assert d == pytest.approx(1e-3 / an.vertical_inertia(theta, I, I0, IPZ), rel=1e-10)
+    # (13) with lean rate: d(H_Z)/dt = Tz (finite-difference check of the whole equation)
+    th_dot, om_dot, tz = 0.4, 0.7, 2e-3
+    Om_dot = an.dynamic_precession_acceleration(omega, om_dot, Om, theta, th_dot, I, I0, IPZ, tz)
+    eps = 1e-6
+    h1 = an.vertical_angular_momentum(omega + om_dot * eps, Om + Om_dot * eps, theta + th_dot * eps, I, I0, IPZ)
+    h0 = an.vertical_angular_momentum(omega - om_dot * eps, Om - Om_dot * eps, theta - th_dot * eps, I, I0, IPZ)
+    # H_Z = I0 w sin - Omega J, so dH/dt = -Tz in this sign convention (Tz counted with Omega)
+    assert (h1 - h0) / (2 * eps) == pytest.approx(-tz, rel=1e-6)
+
+
+def test_patch_limits():
+    """d -> infinity: the lateral share may use all of mu (d is finite iff mu_a < mu);
+    the elliptic boundary is never larger than the paper's linear one."""
+    tz = an.needed_friction_torque(1.0, 0.2, I, I0)
+    mus = np.linspace(0.05, 1.0, 20)
+    for mu in mus:
+        mua_lim = an.lateral_friction_share(an.lateral_share_limit_speed(mu, 1.0, 0.2, R), 1.0, 0.2, R)
+        assert mua_lim == pytest.approx(mu, rel=1e-12)
+        for mua in (0.0, 0.5 * mu, 0.99 * mu):
+            lin = an.necessary_patch_diameter(tz, mu, mua, M)
+            ell = an.necessary_patch_diameter(tz, mu, mua, M, boundary="elliptic")
+            assert 0 < ell <= lin < math.inf
+        assert an.necessary_patch_diameter(tz, mu, mu, M) == math.inf
+        assert an.necessary_patch_diameter(tz, mu, 1.01 * mu, M, boundary="elliptic") == math.inf
+    # capacity (33) of the necessary diameter at mu_a = 0 is exactly the needed torque
+    d = an.necessary_patch_diameter(tz, 0.2, 0.0, M)
+    assert an.patch_torque_capacity(0.2, M, d) == pytest.approx(tz, rel=1e-14)
+    with pytest.raises(ValueError, match="boundary"):
+        an.necessary_patch_diameter(tz, 0.2, 0.0, M, boundary="square")
+
+
+def test_closed_form_trajectory_matches_quadrature():
+    """(19-25): the closed form against composite Gauss-Legendre quadrature of (25)
+    over the paper's 100 s run; agreement to 1e-9 m (the quadrature's accuracy)."""
+    prof = an.AccelerationProfile(1.0, 1.0)
+    for k in (math.sin(0.2), float(an.precession_gain("dynamic", 0.2, I, I0, IPZ))):
+        for t_end in (0.5, 1.0, 37.3, 100.0):
+            _, x, y = an.trajectory(np.array([t_end]), k, 0.2, R, prof)
+            xq, yq = an.trajectory_quadrature(t_end, k, 0.2, R, prof)
+            assert xq == pytest.approx(x[0], abs=1e-9) and yq == pytest.approx(y[0], abs=1e-9)
+    # the ball rolls the paper's 22 m
+    assert an.ball_speed(1.0, 0.2, R) * 99.5 == pytest.approx(22.0, rel=0.01)

@@ -130,7 +130,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     ## Arguments
     | Parameter | Default | Description |
     |-----------|---------|-------------|
-    | `contact_model` | `"point"` | `"point"` (ideal point contact, condim 3) or `"patch"` (finite patch, condim 4) |
+    | `contact_model` | `"point"` | `"point"` (ideal point contact, condim 3) or `"patch"` (finite patch, condim 4); a sequence such as `("point", "patch")` draws one per episode |
     | `friction` | `0.2` | floor-shell Coulomb coefficient mu > 0 (acrylic, as in the paper); a pair `(low, high)` draws mu log-uniformly per episode |
     | `patch_diameter` | `0.01` | patch diameter d (m) for `"patch"`; torsion coefficient mu d / 3 must be >= 1e-5 m |
     | `path` | `"random"` | `"random"`, `"circle"` or `"figure8"`. Random is the default: a new curvature-limited path each episode, so a policy cannot memorise one shape and must learn to follow whatever is ahead |
@@ -156,7 +156,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     def __init__(
         self,
-        contact_model: str = "point",
+        contact_model: str | tuple[str, ...] = "point",
         friction: float | tuple[float, float] = 0.2,
         patch_diameter: float = 0.01,
         path: str = "random",
@@ -211,14 +211,18 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             if lo > hi:
                 raise ValueError(f"friction range must have low <= high, got {friction!r}")
             self._friction_range = (lo, hi)
-            nominal = math.sqrt(lo * hi)
         else:
             self._friction_range = None
-            nominal = friction
-        # A patch's torsion floor must hold at the lowest friction it will see.
-        self.contact = ContactParams(
-            contact_model, self._friction_range[0] if self._friction_range else nominal, patch_diameter
-        ).replace(friction=_check_positive("friction", nominal))
+            lo = hi = _check_positive("friction", friction)
+        # contact model: one, or several drawn uniformly per episode
+        models = (contact_model,) if isinstance(contact_model, str) else tuple(contact_model)
+        if not models:
+            raise ValueError("contact_model must be 'point', 'patch' or a non-empty sequence of them")
+        for cm in models:
+            # validates the model name, and the patch torsion floor at the lowest friction
+            ContactParams(cm, lo, patch_diameter)
+        self._contact_models = models
+        self.contact = ContactParams(models[0], math.sqrt(lo * hi), patch_diameter)
         self.sim = SimParams(timestep=timestep, integrator=integrator)
 
         if path not in PATHS:
@@ -406,6 +410,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             "x_position": float(k["x"]),
             "y_position": float(k["y"]),
             "friction": self._friction,
+            "contact_model": self.contact.model,
             "sim_unstable": False,
         }
         if self.render_mode == "human":
@@ -414,10 +419,15 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     def reset_model(self):
         rng = self.np_random
-        if self._friction_range is not None:
-            lo, hi = self._friction_range
-            self._friction = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-            mdl.set_friction(self.model, self._friction)
+        if self._friction_range is not None or len(self._contact_models) > 1:
+            mu = self.contact.friction
+            if self._friction_range is not None:
+                lo, hi = self._friction_range
+                mu = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+            cm = self._contact_models[int(rng.integers(len(self._contact_models)))]
+            self.contact = self.contact.replace(model=cm, friction=mu)
+            mdl.apply_contact(self.model, self.contact)
+            self._friction = mu
         self.path = make_path(
             self.path_kind, rng=rng, length=self._path_length, radius=self.path_radius, max_curvature=self.max_curvature
         )
@@ -441,4 +451,4 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         return obs
 
     def _get_reset_info(self) -> dict[str, Any]:
-        return {"friction": self._friction, "path": self.path_kind}
+        return {"friction": self._friction, "contact_model": self.contact.model, "path": self.path_kind}

@@ -165,10 +165,11 @@ def build_model(
     return mujoco.MjModel.from_xml_string(mjcf(robot, contact, sim, **render_size))
 
 
-def set_friction(model: mujoco.MjModel, friction: float) -> None:
-    """Change mu of the floor-shell pair in a compiled model (torsion follows mu*d/3)."""
+def apply_contact(model: mujoco.MjModel, contact: ContactParams) -> None:
+    """Switch a compiled model's floor-shell pair to ``contact`` in place (the
+    same condim, friction 5-vector and impratio :func:`mjcf` writes); used to
+    draw friction or the contact model per episode without recompiling."""
     pid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, PAIR)
-    old_mu = model.pair_friction[pid, 0]
-    model.pair_friction[pid, 0:2] = friction
-    if model.pair_dim[pid] >= 4:
-        model.pair_friction[pid, 2] *= friction / old_mu
+    model.pair_dim[pid] = contact.condim
+    model.pair_friction[pid] = pair_friction(contact)
+    model.opt.impratio = contact.impratio

@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from gymnasium.envs.mujoco.utils import check_mujoco_reset_state
@@ -245,3 +246,32 @@ def test_cross_track_sign_and_preview_frame():
     env.data.qpos[1] = 0.2  # move the ball 0.2 m to the left (+y) of the start
     obs = env.step(np.zeros(2))[0]
     assert obs[0] == pytest.approx(0.2, abs=0.02)
+
+
+def test_contact_model_drawn_per_episode_matches_a_fixed_model():
+    """A sequence of contact models draws one per episode, and the switched pair
+    behaves exactly like an env built with that model (same seed, same steps)."""
+    mixed = GimBallEnv(contact_model=("point", "patch"), friction=(0.1, 0.1 + 1e-12))
+    seen = set()
+    for seed in range(12):
+        _, info = mixed.reset(seed=seed)
+        seen.add(info["contact_model"])
+        if info["contact_model"] == "patch" and seed >= 0:
+            patch_seed = seed
+    assert seen == {"point", "patch"}
+    mixed.reset(seed=patch_seed)
+    fixed = GimBallEnv(contact_model="patch", friction=(0.1, 0.1 + 1e-12))
+    fixed.reset(seed=patch_seed)
+    assert mixed.model.pair_dim[0] == 4 and mixed.model.opt.impratio == fixed.model.opt.impratio
+    np.testing.assert_allclose(mixed.model.pair_friction, fixed.model.pair_friction, rtol=1e-12)
+    # the draw consumes the RNG differently: give both the same state and path
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(mixed.model, spec))
+    mujoco.mj_getState(mixed.model, mixed.data, state, spec)
+    mujoco.mj_setState(fixed.model, fixed.data, state, spec)
+    fixed.path, fixed._progress, fixed._hint = mixed.path, mixed._progress, mixed._hint
+    for _ in range(40):
+        a = np.array([0.8, 0.5])
+        oa, ob = mixed.step(a)[0], fixed.step(a)[0]
+    # identical models and states step identically (to rounding)
+    np.testing.assert_allclose(oa, ob, rtol=0, atol=1e-9)

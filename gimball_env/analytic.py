@@ -155,10 +155,16 @@ def needed_friction_torque(omega_dot, theta, I, I0, Ipz=0.0):
     return omega_dot * np.sin(theta) * (vertical_inertia(theta, I, I0, Ipz) - I0)
 
 
-def lateral_friction_share(omega, omega_dot, theta, radius, g=GRAVITY):
-    """(29-31) mu_a = sqrt((R omega_dot cos)^2 + (omega^2 R sin cos)^2) / g on the kinematic path."""
+def lateral_friction_share(omega, omega_dot, theta, radius, g=GRAVITY, k=None):
+    """(29-31) mu_a = sqrt((R omega_dot cos)^2 + (omega^2 R sin cos)^2) / g on the kinematic path.
+
+    ``k``: precession gain Omega = k omega of another path (e.g. the dynamic
+    one, :func:`precession_gain`); the centripetal term is v Omega = k omega^2 R cos.
+    The default k = sin(theta) is the paper's kinematic path.
+    """
     s, c = np.sin(theta), np.cos(theta)
-    return np.hypot(radius * omega_dot * c, omega**2 * radius * s * c) / g
+    k = s if k is None else k
+    return np.hypot(radius * omega_dot * c, k * omega**2 * radius * c) / g
 
 
 def patch_torque_capacity(mu_T, mass, diameter, g=GRAVITY):
@@ -186,15 +192,16 @@ def necessary_patch_diameter(Tz, mu, mu_a, mass, g=GRAVITY, boundary: str = "lin
     return d if d.ndim else float(d)
 
 
-def lateral_share_limit_speed(mu, omega_dot, theta, radius, g=GRAVITY):
+def lateral_share_limit_speed(mu, omega_dot, theta, radius, g=GRAVITY, k=None):
     """Rolling rate omega at which mu_a (29-31) reaches mu: slip must start there.
 
-    Solves (R omega_dot c)^2 + (omega^2 R s c)^2 = (mu g)^2; nan if the forward
-    acceleration alone exceeds mu g.
+    Solves (R omega_dot c)^2 + (k omega^2 R c)^2 = (mu g)^2 (k = sin(theta) on
+    the kinematic path); nan if the forward acceleration alone exceeds mu g.
     """
     s, c = np.sin(theta), np.cos(theta)
+    k = s if k is None else k
     rest = (mu * g) ** 2 - (radius * omega_dot * c) ** 2
-    return np.where(rest >= 0, np.sqrt(np.sqrt(np.clip(rest, 0, None)) / (radius * s * c)), np.nan)
+    return np.where(rest >= 0, np.sqrt(np.sqrt(np.clip(rest, 0, None)) / (radius * k * c)), np.nan)
 
 
 # -------------------------------------------------------------- paper numbers

@@ -89,10 +89,25 @@ def shell_frame(qpos_free, qvel_free):
     return ex, a, ez, w
 
 
-def contact_point_velocity(qvel_free, w, radius: float) -> tuple[float, float, float]:
-    """World velocity of the shell's material point at the bottom of the sphere:
-    v_centre + w x (0, 0, -R), with ``w`` the world angular velocity."""
-    return (qvel_free[0] - w[1] * radius, qvel_free[1] + w[0] * radius, qvel_free[2])
+def contact_slip(vx, vy, wx, wy, wz, radius):
+    """(slip speed, spin slip) from the shell centre's horizontal velocity and its
+    world angular velocity: the material point at the bottom moves at
+    v + w x (0, 0, -R) = (vx - R wy, vy + R wx).  Floats or arrays alike."""
+    sx = vx - radius * wy
+    sy = vy + radius * wx
+    return (sx * sx + sy * sy) ** 0.5, wz
+
+
+def friction_usage(normal, tangential, torsional, mu, mu_torsion):
+    """(cone usage, torsion usage, elliptic norm) from contact force magnitudes.
+
+    ``tangential`` = |f_t|, ``torsional`` = |moment about the normal|; all 0
+    where there is no normal force.  Floats or arrays alike."""
+    normal = np.asarray(normal, float)
+    safe = np.where(normal > 0, normal, 1.0)
+    cone = np.where(normal > 0, tangential / (mu * safe), 0.0)
+    tors = np.where((normal > 0) & (np.asarray(mu_torsion) > 0), torsional / (np.where(mu_torsion > 0, mu_torsion, 1.0) * safe), 0.0)
+    return cone, tors, np.hypot(cone, tors)
 
 
 class SlipMeter:
@@ -122,7 +137,7 @@ class SlipMeter:
         else:
             mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_BODY, self.body, self._vel, 0)
             w, qv = self._vel[0:3], (*self._vel[3:6], 0.0, 0.0, 0.0)
-        vx, vy, _ = contact_point_velocity(qv, w, self.radius)
+        slip_speed, spin = contact_slip(qv[0], qv[1], w[0], w[1], w[2], self.radius)
         fn = ft = tz = 0.0
         mu = mu_t = 0.0
         f = self._force
@@ -141,12 +156,12 @@ class SlipMeter:
                     mu_t = frictions[i, 2]
         airborne = fn <= 0.0
         cone = tors = 0.0
-        if not airborne:
+        if not airborne:  # scalar form of friction_usage (hot path)
             cone = ft / (mu * fn)
             tors = tz / (mu_t * fn) if mu_t > 0 else 0.0
         return Slip(
-            float(math.hypot(vx, vy)),
-            float(w[2]),
+            float(slip_speed),
+            float(spin),
             float(cone),
             float(tors),
             float(math.hypot(cone, tors)),

@@ -77,6 +77,10 @@ def rig_mjcf(cfg: RigConfig, robot: RobotParams = RobotParams(), contact: Contac
   <contact>
     {pair_xml(contact, sim)}
   </contact>
+  <sensor>
+    <!-- net contact force and moment in the world frame, for batched (rollout) runs -->
+    <contact name="floor_contact" geom1="{FLOOR}" geom2="{SHELL}" data="found force torque" reduce="netforce"/>
+  </sensor>
   <actuator>
     <general name="drive_pd" joint="spin" gainprm="{_f(cfg.drive_kp)}" biastype="affine"
              biasprm="0 {_f(-cfg.drive_kp)} {_f(-cfg.drive_kv)}"/>

@@ -1,0 +1,124 @@
+"""A non-learning baseline: the analytic precession models plus simple feedback.
+
+- Curvature: pure pursuit on the path preview point 1 m ahead (observation).
+- Lean from curvature: the kinematic relation (6) tan(lean) = R kappa for a
+  patch, the dynamic one (17) for a point contact (solved for the lean, with
+  the pendulum's own inertia as Ipz).
+- Tilt from lean: the steady lean under a side tilt beta of the pendulum,
+  lean = sin(beta) / (1 + v^2 / V0^2), measured on the model
+  (``python -m agents.model_based --calibrate``), plus PD feedback on lean.
+- Speed from the friction budget: the lateral share (29-31) v^2 kappa / g stays
+  below ``budget`` * mu, and the drive command is rate-limited so that the
+  forward acceleration stays below ``budget`` * mu * g.
+- Drive: the motor's back-EMF makes u = v / (R omega0) the steady command,
+  plus proportional feedback on speed.
+
+    python -m agents.evaluate --policy model-based
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from gimball_env import analytic as an
+from gimball_env.env import OBS_NAMES
+from gimball_env.params import GRAVITY
+
+V0_SQ = 0.2346  # m^2/s^2, fitted by --calibrate on RobotParams() (see module docstring)
+_I = {n: i for i, n in enumerate(OBS_NAMES)}
+
+
+def lean_for_curvature(kappa: float, contact_model: str, robot) -> float:
+    """The lean that turns on curvature ``kappa`` (1/m, signed)."""
+    R, I0, I = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia
+    k = abs(kappa)
+    if k < 1e-9:
+        return 0.0
+    if contact_model == "patch":
+        lean = math.atan(R * k)  # (6)
+    else:
+        # (17): 1/r = I0 sin / (R cos J(lean)); fixed point on tan(lean) = R k J / I0
+        lean = math.atan(R * k)
+        for _ in range(8):
+            J = float(an.vertical_inertia(lean, I, I0, robot.pendulum_inertia))
+            lean = math.atan(R * k * J / I0)
+    return math.copysign(lean, kappa)
+
+
+class ModelBasedController:
+    name = "model-based"
+
+    def __init__(self, budget: float = 0.5, k_lean: float = 1.0, k_lean_rate: float = 0.3,
+                 k_speed: float = 0.5, lookahead_index: int = 1):  # fmt: skip
+        self.budget, self.k_lean, self.k_lean_rate, self.k_speed = budget, k_lean, k_lean_rate, k_speed
+        self.look = lookahead_index  # preview point: 0.5, 1.0, 1.5, 2.0 m
+        self.u_drive = 0.0
+
+    def reset(self, env):
+        self.u_drive = 0.0
+
+    def __call__(self, obs, env):
+        robot, mu = env.robot, env.contact.friction
+        R, w0 = robot.radius, robot.drive_no_load_speed
+        v = obs[_I["forward_speed"]]
+        lean, lean_rate = obs[_I["lean"]], obs[_I["lean_rate"]]
+        x = obs[_I["preview_x_0.5m"] + 2 * self.look]
+        y = obs[_I["preview_y_0.5m"] + 2 * self.look]
+        kappa = 2.0 * y / max(x * x + y * y, 1e-6)  # pure pursuit
+        # speed from the friction budget over the path ahead
+        ahead = env.path.curvature[env._hint : env._hint + 300]
+        k_max = max(abs(kappa), float(np.abs(ahead).max()) if len(ahead) else 0.0, 1e-6)
+        v_des = min(env.target_speed, math.sqrt(self.budget * mu * GRAVITY / k_max))
+        # drive: steady command + feedback, rate-limited to the acceleration budget
+        u = v_des / (R * w0) + self.k_speed * (v_des - v)
+        du_max = self.budget * mu * GRAVITY / (R * w0) * env.dt
+        self.u_drive += float(np.clip(u - self.u_drive, -du_max, du_max))
+        # tilt: steady map lean -> pendulum side angle, plus PD on lean
+        lean_des = lean_for_curvature(kappa, env.contact.model, robot)
+        s = lean_des * (1.0 + v * v / V0_SQ) + self.k_lean * (lean_des - lean) - self.k_lean_rate * lean_rate
+        beta = math.asin(float(np.clip(s, -0.985, 0.985)))
+        return np.array([np.clip(self.u_drive, -1, 1), np.clip(beta / robot.tilt_range, -1, 1)], np.float32)
+
+
+def calibrate():
+    """Fit V0^2 in lean = sin(beta) / (1 + v^2/V0^2) from open-loop steady turns."""
+    import mujoco
+
+    from gimball_env.contact import shell_frame
+    from gimball_env.model import build_model
+    from gimball_env.params import ContactParams, RobotParams
+
+    robot = RobotParams()
+    m = build_model(robot, ContactParams(friction=1.0))
+    xs, ys = [], []
+    for ud in (0.15, 0.25, 0.35, 0.5, 0.7):
+        for ut in (0.1, 0.3):
+            d = mujoco.MjData(m)
+            leans, speeds = [], []
+            for i in range(int(16 / m.opt.timestep)):
+                t = i * m.opt.timestep
+                d.ctrl[:] = (ud, ut * min(1.0, max(0.0, (t - 3) / 3)))
+                mujoco.mj_step(m, d)
+                if t > 11:
+                    _, a, _, _ = shell_frame(d.qpos, d.qvel)
+                    leans.append(-math.asin(a[2]))
+                    speeds.append(math.hypot(d.qvel[0], d.qvel[1]))
+            lean, v = np.mean(leans), np.mean(speeds)
+            beta = ut * robot.tilt_range
+            # sin(beta)/lean - 1 = v^2 / V0^2
+            xs.append(v * v)
+            ys.append(math.sin(beta) / lean - 1.0)
+    xs, ys = np.array(xs), np.array(ys)
+    v0sq = float(np.sum(xs * xs) / np.sum(xs * ys))
+    print(f"V0^2 = {v0sq:.4f} m^2/s^2 (least squares through the origin over {len(xs)} steady turns)")
+    return v0sq
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--calibrate", action="store_true")
+    if ap.parse_args().calibrate:
+        calibrate()

@@ -267,7 +267,7 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
             wz = Om - W * math.sin(theta)
             slip, spin = contact_slip(qv[b, :n_valid, vx], qv[b, :n_valid, vy], wx, wy, wz, R)
             f = sens[b, :n_valid]
-            mu_t = contact.torsion_coefficient * contact.friction / contact.friction if contact.model == "patch" else 0.0
+            mu_t = contact.torsion_coefficient  # 0 for a point contact
             _, _, usage = friction_usage(f[:, 3], np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), contact.friction, mu_t)
             t = (c0 + np.arange(n_valid)) * h
             live = t > 0.02  # past the drive's start-up transient
@@ -280,12 +280,9 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
             st["usage_max"] = max(st["usage_max"], float(usage[live].max()) if live.any() else 0.0)
             st["slipping"] += int(slipping.sum())
             if math.isnan(st["first"]) and slipping.any():
+                # slip onset: the first step on the cone; its ball speed is the onset speed
                 i = int(np.argmax(slipping))
                 st["first"] = float(t[i])
-                # onset speed: ball speed at the first tangential slip
-            sliding = (slip > SLIP_SPEED_THRESHOLD) & live
-            if math.isnan(st["onset_speed"]) and sliding.any():
-                i = int(np.argmax(sliding))
                 st["onset_speed"] = float(np.hypot(qv[b, i, vx], qv[b, i, vy]))
     results = []
     for b, (cell, m, theta, omega_dot, contact) in enumerate(items):
@@ -511,7 +508,8 @@ def plots(rows: list[dict], out: Path):
         ax.set_ylabel("time on the friction cone (%)")
         ax.set_title(f"{man}: slip vs friction")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        if groups:
+            ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "slip_vs_mu.png", dpi=110)
     plt.close(fig)
@@ -559,7 +557,8 @@ def plots(rows: list[dict], out: Path):
     ax.set_ylabel("ball speed at slip onset (m/s)")
     ax.set_title("Speed ramp (1 rad/s², lean 0.2) until slip")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    if groups:
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "onset_speed.png", dpi=110)
     plt.close(fig)

@@ -144,7 +144,12 @@ def main(argv=None) -> Path:
         if key in hp:
             hp[key] = _schedule(hp[key])
 
-    run = next_run_dir(args.log_dir, args.env_id)
+    stats_path = None
+    if args.resume is not None:
+        if not args.resume.exists():
+            raise SystemExit(f"--resume: {args.resume} does not exist")
+        stats_path = _stats_for(args.resume)
+    run = next_run_dir(args.log_dir, args.env_id)  # only after every check passed
     torch.set_num_threads(1)
     vec_cls = SubprocVecEnv if args.vec_env == "subproc" else DummyVecEnv
     venv = make_vec_env(args.env_id, n_envs=n_envs, seed=args.seed, env_kwargs=env_kwargs, vec_env_cls=vec_cls)
@@ -152,9 +157,7 @@ def main(argv=None) -> Path:
 
     start_steps = 0
     if args.resume is not None:
-        if not args.resume.exists():
-            raise SystemExit(f"--resume: {args.resume} does not exist")
-        stats = _stats_for(args.resume)
+        stats = stats_path
         venv = VecNormalize.load(str(stats), venv)
         venv.training = True
         model = PPO.load(str(args.resume), env=venv, device=args.device, tensorboard_log=str(run / "tb"))

@@ -11,7 +11,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco import MujocoEnv
 
 from gimball_env import model as mdl
-from gimball_env.contact import SLIP_SPEED_THRESHOLD, SlipMeter, shell_frame
+from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, SlipMeter, shell_frame
 from gimball_env.params import ContactParams, RobotParams, SimParams, _check_positive
 from gimball_env.paths import PATHS, SAMPLE_SPACING, Path, make_path
 
@@ -43,6 +43,20 @@ OBS_NAMES = (
 )
 
 REWARD_TERMS = ("cross_track", "heading", "progress", "slip", "spin", "ctrl")
+
+
+def cross_track_reward(error: float, scale: float) -> float:
+    """exp(-(e / scale)^2) in (0, 1]: 1 on the path, 1/e at ``scale`` metres off it."""
+    return math.exp(-((error / scale) ** 2))
+
+
+def progress_reward(path_speed: float, target_speed: float) -> float:
+    """clip(1 - |v_s - v_t| / v_t, -1, 1): peaks at the target speed.
+
+    Symmetric about the target, so going faster earns less, never more (a
+    prototype policy learnt to overspeed and steer by speed), and going
+    backwards along the path costs."""
+    return min(1.0, max(-1.0, 1.0 - abs(path_speed - target_speed) / target_speed))
 
 
 class GimBallEnv(MujocoEnv, utils.EzPickle):
@@ -359,7 +373,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         a0, a1 = float(a[0]), float(a[1])
         if not (math.isfinite(a0) and math.isfinite(a1)):
             raise ValueError(f"action must be finite, got {action!r}")
-        a = np.array((min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))))
+        a0, a1 = min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))  # clipped, as documented
+        a = np.array((a0, a1))
         s_before = self._progress
         self._step_mujoco_simulation(a, self.frame_skip)
 
@@ -379,15 +394,15 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         v_s = (pp.progress - s_before) / self.dt
         herr = pp.heading - k["heading"]
         w = self._weights
-        terms = {
-            "cross_track": w["cross_track"] * math.exp(-((pp.cross_track / self.tracking_scale) ** 2)),
-            "heading": w["heading"] * math.cos(herr),
-            "progress": w["progress"] * min(1.0, max(-1.0, 1.0 - abs(v_s - self.target_speed) / self.target_speed)),
-            "slip": -w["slip"] * slip.slip_speed,
-            "spin": -w["spin"] * abs(slip.spin_slip),
-            "ctrl": -w["ctrl"] * float(a @ a),
+        info = {
+            "reward_cross_track": w["cross_track"] * cross_track_reward(pp.cross_track, self.tracking_scale),
+            "reward_heading": w["heading"] * math.cos(herr),
+            "reward_progress": w["progress"] * progress_reward(v_s, self.target_speed),
+            "reward_slip": -w["slip"] * slip.slip_speed,
+            "reward_spin": -w["spin"] * abs(slip.spin_slip),
+            "reward_ctrl": -w["ctrl"] * (a0 * a0 + a1 * a1),
         }
-        reward = sum(terms.values())
+        reward = sum(info.values())
 
         off_path = abs(pp.cross_track) > self.max_path_error
         fallen = abs(k["lean"]) > self.max_lean or abs(k["swing"]) > self.max_swing
@@ -397,9 +412,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         obs = self._observe(k, pp)
         self._last_obs = obs
         self.data.mocap_pos[self._mocap, :2] = self.path.points[pp.index]
-        info = {
-            **{f"reward_{n}": v for n, v in terms.items()},
-            **slip.as_info(),
+        info.update(zip(SLIP_FIELDS, slip))
+        info.update({
             "slipping": slip.slip_speed > SLIP_SPEED_THRESHOLD,
             "cross_track_error": pp.cross_track,
             "heading_error": math.atan2(math.sin(herr), math.cos(herr)),
@@ -412,7 +426,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             "friction": self._friction,
             "contact_model": self.contact.model,
             "sim_unstable": False,
-        }
+        })  # fmt: skip
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info

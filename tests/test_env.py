@@ -275,3 +275,15 @@ def test_contact_model_drawn_per_episode_matches_a_fixed_model():
         oa, ob = mixed.step(a)[0], fixed.step(a)[0]
     # identical models and states step identically (to rounding)
     np.testing.assert_allclose(oa, ob, rtol=0, atol=1e-9)
+
+
+def test_progress_reward_peaks_at_target_and_penalises_overspeed():
+    from gimball_env.env import progress_reward
+
+    v_t = 0.5
+    speeds = np.linspace(-0.5, 1.5, 201)
+    r = np.array([progress_reward(v, v_t) for v in speeds])
+    assert progress_reward(v_t, v_t) == 1.0 and r.max() == 1.0
+    faster = speeds > v_t
+    assert np.all(np.diff(r[faster]) <= 0)  # every extra m/s above the target costs
+    assert progress_reward(2 * v_t, v_t) == 0.0 < progress_reward(0.75 * v_t, v_t)

@@ -1,0 +1,84 @@
+"""Evaluate every shipped policy and the baselines; write agents/RESULTS.md and the learning curves.
+
+    python -m agents.report [--episodes 10]
+
+For each shipped policy (agents/ppo_*/) and the model-based, zero-action and
+random baselines: held-out seeds (1000...), the default random-path task,
+mu in {0.05, 0.1, 0.2, 0.5, 1.0}, both contact models.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from agents.evaluate import format_table, make_policy, run_episodes
+
+AGENTS = Path(__file__).resolve().parent
+FRICTIONS = (0.05, 0.1, 0.2, 0.5, 1.0)
+CONTACTS = ("point", "patch")
+
+
+def shipped() -> list[Path]:
+    return sorted(p for p in AGENTS.glob("ppo_*") if (p / "model.zip").exists())
+
+
+def learning_curves(out: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for p in shipped():
+        d = np.load(p / "evaluations.npz")
+        r = d["results"].mean(axis=1)
+        ax.plot(d["timesteps"], r, label=p.name)
+    ax.set_xlabel("training steps")
+    ax.set_ylabel("mean evaluation return (5 episodes, held-out env seed)")
+    ax.set_title("PPO on GimBall-v0 (EvalCallback during training)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--out", type=Path, default=AGENTS / "RESULTS.md")
+    args = ap.parse_args(argv)
+    sections = [f"# Shipped baselines: evaluation\n\nProduced by `python -m agents.report --episodes {args.episodes}` "
+                f"(held-out seeds 1000..{999 + args.episodes}, random paths never seen in training, "
+                "deterministic actions).\n"]  # fmt: skip
+    data = {}
+    for name in [*map(str, shipped()), "model-based", "zero", "random"]:
+        policy = make_policy(name)
+        rows = [run_episodes(policy, {"contact_model": c, "friction": mu}, args.episodes)[0]
+                for c in CONTACTS for mu in FRICTIONS]  # fmt: skip
+        label = Path(name).name
+        extra = ""
+        if Path(name).is_dir():
+            cfg = yaml.safe_load((Path(name) / "config.yml").read_text())
+            summ = yaml.safe_load((Path(name) / "train_summary.yml").read_text())
+            extra = (f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "
+                     f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores.")  # fmt: skip
+        sections.append(f"## {label}{extra}\n\n{format_table(rows)}")
+        data[label] = [asdict(r) for r in rows]
+        print(sections[-1], flush=True)
+    if shipped():
+        learning_curves(AGENTS / "learning_curves.png")
+        sections.append("![learning curves](learning_curves.png)")
+    args.out.write_text("\n\n".join(sections) + "\n")
+    (args.out.with_suffix(".json")).write_text(json.dumps(data, indent=1))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

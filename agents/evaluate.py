@@ -42,6 +42,8 @@ class EvalRow:
     slip_max: float
     slipping_fraction: float
     terminated: int
+    progress_ratio: float  # path covered / (target speed x time): 1 = on schedule
+    lag_mean: float  # mean |target speed x t - progress| (m): how far behind schedule
 
 
 def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
@@ -119,17 +121,21 @@ def make_policy(spec: str, device: str = "cpu"):
 def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED) -> tuple[EvalRow, list[dict]]:
     env = gym.make("GimBall-v0", **env_kwargs)
     returns, terminated = [], 0
-    xte, speed, slip, slipping = [], [], [], []
+    xte, speed, slip, slipping, lag, ratio = [], [], [], [], [], []
     per_episode = []
     for ep in range(episodes):
         obs, info = env.reset(seed=seed + ep)
         policy.reset(env.unwrapped)
         total, done = 0.0, False
         ep_xte = []
+        u = env.unwrapped
+        s0, t = u._progress, 0.0
         while not done:
             obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
             total += r
             done = term or trunc
+            t += u.dt
+            lag.append(abs(u.target_speed * t - (info["progress"] - s0)))
             ep_xte.append(abs(info.get("cross_track_error", np.nan)))
             xte.append(ep_xte[-1])
             speed.append(info.get("speed", np.nan))
@@ -137,6 +143,7 @@ def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_S
             slipping.append(info.get("slipping", False))
         terminated += int(term)
         returns.append(total)
+        ratio.append((info["progress"] - s0) / (u.target_speed * t))
         per_episode.append({"seed": seed + ep, "return": total, "cross_track_mean": float(np.mean(ep_xte)),
                             "steps": len(ep_xte), "terminated": bool(term)})  # fmt: skip
     env.close()
@@ -153,19 +160,21 @@ def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_S
         slip_max=float(np.nanmax(slip)),
         slipping_fraction=float(np.mean(slipping)),
         terminated=terminated,
+        progress_ratio=float(np.mean(ratio)),
+        lag_mean=float(np.mean(lag)),
     )
     return row, per_episode
 
 
 def format_table(rows: list[EvalRow]) -> str:
     lines = [
-        "| contact | μ | episodes | return | cross-track mean / max (cm) | speed (m/s) | slip mean / max (cm/s) | time slipping | terminated early |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| contact | μ | episodes | return | cross-track mean / max (cm) | progress / schedule | speed (m/s) | slip mean / max (cm/s) | time slipping | terminated early |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r.contact_model} | {r.friction:g} | {r.episodes} | {r.return_mean:.0f} ± {r.return_std:.0f} "
-            f"| {100 * r.cross_track_mean:.2f} / {100 * r.cross_track_max:.1f} | {r.speed_mean:.3f} "
+            f"| {100 * r.cross_track_mean:.2f} / {100 * r.cross_track_max:.1f} | {r.progress_ratio:.3f} | {r.speed_mean:.3f} "
             f"| {100 * r.slip_mean:.3f} / {100 * r.slip_max:.1f} | {100 * r.slipping_fraction:.1f} % | {r.terminated} |"
         )
     return "\n".join(lines)

@@ -244,7 +244,7 @@ def plot_figure5(runs, path: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 6))
+    fig, ax = plt.subplots(figsize=(7, 8))
     for ratio, ipz, run, x, y in runs:
         label = f"I/I0 = {ratio:g}" + (f", Ipz = {ipz:.3f}" if ipz else "")
         sel = slice(None, None, max(len(run.t) // 60, 1))
@@ -254,7 +254,7 @@ def plot_figure5(runs, path: Path):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("Figure 5: lean 0.2 rad, 1 rad/s² for 1 s, then 1 rad/s to 100 s\n'o' dynamic closed form, 'x' MuJoCo rig")
-    ax.legend(fontsize=7, ncol=2, loc="upper right")
+    ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.09))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -340,7 +340,22 @@ def main(argv=None):
     for r in fr:
         r["vs_prediction"] = r["measured_radius"] / (r["eq17_radius"] if r["contact"] == "point" else r["eq6_radius"]) - 1
     results["free_robot"] = fr
-    sections.append("## 6. The free robot (full GimBall model), drive 0.5, tilt 0.6\n\n" + _md_table(fr))
+    pt, pa = fr
+    sections.append(
+        "## 6. The free robot (full GimBall model), drive 0.5, tilt 0.6\n\n"
+        "Constant drive and tilt commands: the motor's back-EMF holds the speed and the servo the pendulum's side "
+        "angle; the lean settles (a small nutation remains, lean_ptp). Radius = speed / yaw rate over the last 6 s.\n\n"
+        + _md_table(fr)
+        + f"\n\nPoint contact: the measured radius is {100 * pt['vs_prediction']:+.2f} % from (17) evaluated with the "
+        f"model's own inertias: the shell's I = {ROBOT.shell_transverse_inertia:.4g} and I0 = {ROBOT.shell_axial_inertia:.4g} "
+        f"kg m², and Ipz = {pt['pendulum_Ipz']:.4f} kg m² that the pendulum and yoke contribute about the vertical "
+        f"through the ball centre at their steady pose (the paper's worst case is {IPZ:.4f}); without the pendulum (17) "
+        f"would be {100 * (pt['measured_radius'] / pt['eq17_no_pendulum'] - 1):+.1f} % off. The residual is the "
+        "pendulum not being a scalar Ipz: it hangs off-centre and sideways, so its linear momentum on its own circle "
+        "adds vertical angular momentum about the ball centre, and its inertia about the vertical changes with the "
+        f"tilt. Patch: the radius is {100 * pa['vs_prediction']:+.3f} % from the kinematic R/tan(lean) (6). "
+        "The rolling constraint (10) holds in both (last column)."
+    )
     print(sections[-1], flush=True)
 
     head = (f"# Does the simulation agree with the paper?\n\nProduced by `python -m gimball_env.validation` "

@@ -1,0 +1,3 @@
+interrupted: false
+timesteps: 1003520
+wall_seconds: 895.7

@@ -4,9 +4,10 @@
 
 For each env: the time of env.step (through gym.make's wrappers, and on the
 unwrapped env) over random actions, divided by the time of
-mj_step(model, data, nstep=frame_skip) on the same model, all measured in
-this one run, interleaved, best of ``--repeats``.  Ratios, not absolute
-times, are what compare across machines.
+mj_step(model, data, nstep=frame_skip) on the same model from the same
+state with the same control (paired step by step), all measured in this one
+run, best of ``--repeats``.  Ratios, not absolute times, are what compare
+across machines.
 """
 
 from __future__ import annotations
@@ -21,53 +22,50 @@ import numpy as np
 import gimball_env  # noqa: F401
 
 
-def _time(fn, n):
-    t0 = time.perf_counter()
-    for _ in range(n):
-        fn()
-    return (time.perf_counter() - t0) / n
-
-
 def measure(env_id: str, steps: int, repeats: int, **kwargs):
+    """Paired timing: before each env.step the full physics state is saved; the
+    raw reference steps a second MjData from that same state with the same
+    (clipped) control, so both see the same contacts and solver work."""
     env = gym.make(env_id, **kwargs)
-    env.reset(seed=0)
     u = env.unwrapped
+    m = u.model
+    raw = mujoco.MjData(m)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(m, spec))
     rng = np.random.default_rng(0)
-    actions = rng.uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32) * 0.3
-
-    def run(e):
-        i = [0]
-
-        def step():
-            _, _, term, trunc, _ = e.step(actions[i[0] % steps])
-            i[0] += 1
-            if term or trunc:
-                e.reset()
-
-        return step
-
-    m, d = u.model, u.data
-    raw_d = mujoco.MjData(m)
-    raw_d.qpos[:] = d.qpos
-    best = {"wrapped": np.inf, "unwrapped": np.inf, "raw": np.inf}
-    for _ in range(repeats):
-        env.reset(seed=0)
-        best["wrapped"] = min(best["wrapped"], _time(run(env), steps))
-        env.reset(seed=0)
-        best["unwrapped"] = min(best["unwrapped"], _time(run(u), steps))
-        mujoco.mj_resetData(m, raw_d)
-        raw_d.qpos[:] = u.init_qpos
-        raw_d.ctrl[:] = actions[0]
-        best["raw"] = min(best["raw"], _time(lambda: mujoco.mj_step(m, raw_d, nstep=u.frame_skip), steps))
+    lo, hi = env.action_space.low, env.action_space.high
+    best = {"wrapped": np.inf, "unwrapped": np.inf}
+    for rep in range(repeats):
+        for target, key in ((env, "wrapped"), (u, "unwrapped")):
+            env.reset(seed=rep)
+            t_env = t_raw = 0.0
+            for i in range(steps):
+                a = (rng.uniform(lo, hi) * 0.3).astype(np.float32)
+                mujoco.mj_getState(m, u.data, state, spec)
+                t0 = time.perf_counter()
+                _, _, term, trunc, _ = target.step(a)
+                t1 = time.perf_counter()
+                mujoco.mj_setState(m, raw, state, spec)
+                raw.ctrl[:] = np.clip(a, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1])
+                t2 = time.perf_counter()
+                mujoco.mj_step(m, raw, nstep=u.frame_skip)
+                t3 = time.perf_counter()
+                t_env += t1 - t0
+                t_raw += t3 - t2
+                if term or trunc:
+                    env.reset()
+            best[key] = min(best[key], t_env / t_raw)
+            best[key + "_us"] = 1e6 * t_env / steps
+            best["raw_us"] = 1e6 * t_raw / steps
     env.close()
     return {
         "env": env_id,
         "frame_skip": u.frame_skip,
-        "raw_us": 1e6 * best["raw"],
-        "step_us": 1e6 * best["wrapped"],
-        "unwrapped_us": 1e6 * best["unwrapped"],
-        "ratio": best["wrapped"] / best["raw"],
-        "ratio_unwrapped": best["unwrapped"] / best["raw"],
+        "raw_us": best["raw_us"],
+        "step_us": best["wrapped_us"],
+        "unwrapped_us": best["unwrapped_us"],
+        "ratio": best["wrapped"],
+        "ratio_unwrapped": best["unwrapped"],
     }
 
 

@@ -130,9 +130,9 @@ class SlipMeter:
     def __call__(self, data: mujoco.MjData, frame=None) -> Slip:
         """Slip of ``data``; ``frame`` may pass a :func:`shell_frame` already computed."""
         if self.free:
-            qv = data.qvel[self.qvel_adr : self.qvel_adr + 6]
+            qv = data.qvel[self.qvel_adr : self.qvel_adr + 6].tolist()
             if frame is None:
-                frame = shell_frame(data.qpos[self.qpos_adr : self.qpos_adr + 7], qv)
+                frame = shell_frame(data.qpos[self.qpos_adr : self.qpos_adr + 7].tolist(), qv)
             w = frame[3]
         else:
             mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_BODY, self.body, self._vel, 0)
@@ -148,12 +148,13 @@ class SlipMeter:
             frictions, dims = con.friction, con.dim
             for i in range(ncon):
                 mujoco.mj_contactForce(self.model, data, i, f)
-                fn += f[0]
-                ft += math.hypot(f[1], f[2])
-                mu = frictions[i, 0]
+                f0, f1, f2, f3 = f[:4].tolist()
+                fn += f0
+                ft += math.hypot(f1, f2)
+                mu = float(frictions[i, 0])
                 if dims[i] >= 4:
-                    tz += abs(f[3])
-                    mu_t = frictions[i, 2]
+                    tz += abs(f3)
+                    mu_t = float(frictions[i, 2])
         airborne = fn <= 0.0
         cone = tors = 0.0
         if not airborne:  # scalar form of friction_usage (hot path)

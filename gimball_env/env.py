@@ -18,7 +18,7 @@ from gimball_env.paths import PATHS, SAMPLE_SPACING, Path, make_path
 DEFAULT_CAMERA_CONFIG = {"trackbodyid": 2, "distance": 3.0, "elevation": -25.0, "azimuth": 135.0}
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
-_PREVIEW_OFFSETS = np.round(PREVIEW_DISTANCES / SAMPLE_SPACING).astype(np.intp)
+_PREVIEW_OFFSETS_LIST = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]
 
 OBS_NAMES = (
     "cross_track_error",
@@ -296,9 +296,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self._path_length = robot.top_speed * seconds * 1.2 + 5.0
         self.path: Path | None = None
         self._hint = 0
-        self._prev_action = np.zeros(2)
+        self._prev_action = (0.0, 0.0)
         self._friction = self.contact.friction
-        self._obs_buf = np.zeros(len(OBS_NAMES))
         self._last_obs = np.zeros(len(OBS_NAMES))
 
     # -- MujocoEnv hooks -------------------------------------------------
@@ -314,7 +313,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     # -- state ---------------------------------------------------------------
     def _kinematics(self):
         """Heading-frame quantities of the shell from qpos/qvel (scalar math: this is the hot path)."""
-        q, v = self.data.qpos, self.data.qvel
+        # Python floats: scalar math on numpy scalars is several times slower
+        q, v = self.data.qpos.tolist(), self.data.qvel.tolist()
         frame = shell_frame(q, v)  # the free joint comes first in qpos/qvel
         ex, a, ez, w = frame
         adot = (w[1] * a[2] - w[2] * a[1], w[2] * a[0] - w[0] * a[2], w[0] * a[1] - w[1] * a[0])
@@ -327,6 +327,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         roll = w[0] * a[0] + w[1] * a[1] + w[2] * a[2]
         return {
             "frame": frame,
+            "q": q,
+            "v": v,
             "x": q[0],
             "y": q[1],
             "heading": heading,
@@ -346,24 +348,20 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     def _observe(self, k, pp):
         c, s = k["cos"], k["sin"]
         herr = pp.heading - k["heading"]
-        q, v = self.data.qpos, self.data.qvel
-        obs = self._obs_buf
-        obs[:16] = (
+        q, v = k["q"], k["v"]
+        x, y = k["x"], k["y"]
+        px, py = self.path.xs, self.path.ys
+        last = len(px) - 1
+        preview = []
+        for off in _PREVIEW_OFFSETS_LIST:
+            j = min(pp.index + off, last)
+            dx, dy = px[j] - x, py[j] - y
+            preview += (c * dx + s * dy, -s * dx + c * dy)
+        return np.array((
             pp.cross_track, math.sin(herr), math.cos(herr), k["forward_speed"], k["lateral_speed"],
             self.target_speed, k["lean"], k["lean_rate"], k["swing"], k["swing_rate"], q[self._qt],
-            v[self._vt], k["rolling_rate"], k["spin"], k["yaw_rate"], pp.curvature,
-        )  # fmt: skip
-        pts = self.path.points
-        idx = pp.index + _PREVIEW_OFFSETS
-        if idx[-1] >= len(pts):
-            idx = np.minimum(idx, len(pts) - 1)
-        ahead = pts[idx]
-        dx = ahead[:, 0] - k["x"]
-        dy = ahead[:, 1] - k["y"]
-        obs[16:24:2] = c * dx + s * dy
-        obs[17:24:2] = -s * dx + c * dy
-        obs[24:26] = self._prev_action
-        return obs.copy()
+            v[self._vt], k["rolling_rate"], k["spin"], k["yaw_rate"], pp.curvature, *preview, *self._prev_action,
+        ))  # fmt: skip
 
     # -- Gymnasium API ------------------------------------------------------
     def step(self, action):
@@ -374,7 +372,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         if not (math.isfinite(a0) and math.isfinite(a1)):
             raise ValueError(f"action must be finite, got {action!r}")
         a0, a1 = min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))  # clipped, as documented
-        a = np.array((a0, a1))
+        a = (a0, a1)
         s_before = self._progress
         self._step_mujoco_simulation(a, self.frame_skip)
 
@@ -419,7 +417,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             "heading_error": math.atan2(math.sin(herr), math.cos(herr)),
             "progress": pp.progress,
             "path_speed": v_s,
-            "speed": math.hypot(self.data.qvel[0], self.data.qvel[1]),
+            "speed": math.hypot(k["v"][0], k["v"][1]),
             "lean": k["lean"],
             "x_position": float(k["x"]),
             "y_position": float(k["y"]),
@@ -455,7 +453,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         qpos[self._qt] += rng.uniform(-noise, noise)
         self.set_state(qpos, qvel)
         self._hint = 0
-        self._prev_action = np.zeros(2)
+        self._prev_action = (0.0, 0.0)
         k = self._kinematics()
         pp = self.path.locate((k["x"], k["y"]), 0)
         self._progress = pp.progress

@@ -47,16 +47,20 @@ class Path:
         # Curvature = d(heading)/ds, central differences on the samples.
         self.curvature = np.gradient(self.heading, self.s)
         self.tangent = np.stack([np.cos(self.heading), np.sin(self.heading)], axis=1)
+        # Python-list copies for the per-step scalar lookups (faster than numpy scalars)
+        self.xs, self.ys = pts[:, 0].tolist(), pts[:, 1].tolist()
+        self._tx, self._ty = self.tangent[:, 0].tolist(), self.tangent[:, 1].tolist()
+        self._s, self._heading, self._kappa = self.s.tolist(), self.heading.tolist(), self.curvature.tolist()
 
     @property
     def length(self) -> float:
         return float(self.s[-1])
 
-    def locate(self, xy, hint: int = 0, back: int = 30, ahead: int = 60) -> PathPoint:
+    def locate(self, xy, hint: int = 0, back: int = 15, ahead: int = 40) -> PathPoint:
         """Closest point to ``xy`` among samples ``hint - back .. hint + ahead``.
 
-        The default window (0.3 m back, 0.6 m ahead) covers one env step at top
-        speed several times over; :meth:`locate_global` searches everything.
+        The default window (0.15 m back, 0.4 m ahead) covers an env step at top
+        speed (0.09 m) four times over; :meth:`locate_global` searches everything.
         """
         lo = max(hint - back, 0)
         hi = min(hint + ahead, len(self.s))
@@ -65,11 +69,11 @@ class Path:
         dx = p[:, 0] - x
         dy = p[:, 1] - y
         i = lo + int((dx * dx + dy * dy).argmin())
-        tx, ty = self.tangent[i]
-        rx, ry = x - self.points[i, 0], y - self.points[i, 1]
+        tx, ty = self._tx[i], self._ty[i]
+        rx, ry = x - self.xs[i], y - self.ys[i]
         along = rx * tx + ry * ty
         cross = tx * ry - ty * rx
-        return PathPoint(i, float(self.s[i] + along), float(cross), float(self.heading[i]), float(self.curvature[i]))
+        return PathPoint(i, self._s[i] + along, cross, self._heading[i], self._kappa[i])
 
     def locate_global(self, xy) -> PathPoint:
         return self.locate(xy, 0, back=0, ahead=len(self.s))

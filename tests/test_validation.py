@@ -72,3 +72,16 @@ def test_onset_is_a_kinematic_slip():
     below = max_friction_usage(RigConfig(), ContactParams("patch", 0.2, 0.9 * ell))
     assert above[0] < 1.0 - 1e-3 and below[0] >= 1.0 - 1e-3
     assert below[1] > 3 * above[1]
+
+
+def test_free_robot_turns_on_the_predicted_circles():
+    """The full GimBall model (not the rig) at constant drive and tilt: point contact
+    within 3 % of (17) with the model's own inertias (the issue's target; measured
+    -0.6 %, the rest is the pendulum not being a scalar Ipz), patch within 1 % of (6)
+    (measured 0.01 %), and the point contact clearly not kinematic."""
+    point = val.free_robot(ContactParams("point", 0.5), seconds=14.0, window=4.0)
+    patch = val.free_robot(ContactParams("patch", 0.5, 0.02), seconds=14.0, window=4.0)
+    assert point["measured_radius"] == pytest.approx(point["eq17_radius"], rel=0.03)
+    assert point["measured_radius"] > 1.2 * point["eq6_radius"]
+    assert patch["measured_radius"] == pytest.approx(patch["eq6_radius"], rel=0.01)
+    assert 0.005 < point["pendulum_Ipz"] < val.IPZ  # the pendulum adds less than the paper's worst case

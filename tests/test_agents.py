@@ -25,8 +25,10 @@ def _check_beats(row, trivial, max_cross_track=0.02):
     assert row.progress_ratio >= 0.9
     # zero action: stays at the start (small cross-track, no progress)
     assert trivial["zero"].progress_ratio < 0.05 < row.progress_ratio - 0.8
-    # random action: far off the path or terminated, and slipping
-    assert trivial["random"].cross_track_mean > 5 * row.cross_track_mean
+    # random action: knocked over or far off the path, and far behind schedule
+    rnd = trivial["random"]
+    assert rnd.terminated > 0 or rnd.cross_track_mean > 5 * row.cross_track_mean
+    assert rnd.progress_ratio < 0.5 < row.progress_ratio
     assert row.return_mean > trivial["zero"].return_mean + 300 and row.return_mean > trivial["random"].return_mean + 300
 
 

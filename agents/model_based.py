@@ -87,7 +87,7 @@ def calibrate():
     """Fit V0^2 in lean = sin(beta) / (1 + v^2/V0^2) from open-loop steady turns."""
     import mujoco
 
-    from gimball_env.contact import shell_frame
+    from gimball_env.contact import axle_kinematics, shell_frame
     from gimball_env.model import build_model
     from gimball_env.params import ContactParams, RobotParams
 
@@ -103,8 +103,8 @@ def calibrate():
                 d.ctrl[:] = (ud, ut * min(1.0, max(0.0, (t - 3) / 3)))
                 mujoco.mj_step(m, d)
                 if t > 11:
-                    _, a, _, _ = shell_frame(d.qpos, d.qvel)
-                    leans.append(-math.asin(a[2]))
+                    _, a, _, w = shell_frame(d.qpos, d.qvel)
+                    leans.append(axle_kinematics(a, w)[1])
                     speeds.append(math.hypot(d.qvel[0], d.qvel[1]))
             lean, v = np.mean(leans), np.mean(speeds)
             beta = ut * robot.tilt_range

@@ -20,7 +20,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from gimball_env.contact import SlipMeter, shell_rotation
+from gimball_env.contact import SlipMeter, axle_kinematics, shell_frame
 from gimball_env.model import build_model
 from gimball_env.params import ContactParams, RobotParams, SimParams
 
@@ -37,21 +37,16 @@ def turn(contact: ContactParams, sim: SimParams, drive=0.5, tilt=0.5):
     n = int(round(T_END / h))
     leans, yaws, speeds, slips = [], [], [], []
     t0 = time.perf_counter()
-    heading_prev = None
     for i in range(n):
         t = i * h
         d.ctrl[0] = drive
         d.ctrl[1] = tilt * min(1.0, max(0.0, (t - 2.0) / 2.0))
         mujoco.mj_step(m, d)
         if WINDOW[0] <= t < WINDOW[1]:
-            rot = shell_rotation(d.qpos[3:7])
-            axle = rot[:, 1]
-            fwd = np.cross(axle, [0, 0, 1.0])
-            heading = np.arctan2(fwd[1], fwd[0])
-            if heading_prev is not None:
-                yaws.append(np.angle(np.exp(1j * (heading - heading_prev))) / h)
-            heading_prev = heading
-            leans.append(-np.arcsin(axle[2]))
+            _, axle, _, w = shell_frame(d.qpos, d.qvel)
+            _, lean, yaw, _ = axle_kinematics(axle, w)
+            yaws.append(yaw)
+            leans.append(lean)
             speeds.append(np.hypot(*d.qvel[:2]))
             slips.append(meter(d).slip_speed)
     wall = time.perf_counter() - t0

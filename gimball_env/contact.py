@@ -89,6 +89,21 @@ def shell_frame(qpos_free, qvel_free):
     return ex, a, ez, w
 
 
+def axle_kinematics(a, w):
+    """(heading, lean, yaw rate, lean rate) of the shell from its axle ``a`` and
+    world angular velocity ``w`` (3-sequences): the one definition of the
+    heading frame.  Heading: the direction of forward rolling, a x e_z; lean:
+    the axle's tilt from the horizontal, + = leaning left (its left end down),
+    which turns the ball left.  Scalar math (the env's hot path)."""
+    adot0, adot1, adot2 = w[1] * a[2] - w[2] * a[1], w[2] * a[0] - w[0] * a[2], w[0] * a[1] - w[1] * a[0]
+    h2 = a[0] * a[0] + a[1] * a[1]
+    heading = math.atan2(-a[0], a[1])
+    lean = -math.asin(max(-1.0, min(1.0, a[2])))
+    yaw_rate = (a[0] * adot1 - a[1] * adot0) / max(h2, 1e-18)
+    lean_rate = -adot2 / max(math.sqrt(h2), 1e-9)
+    return heading, lean, yaw_rate, lean_rate
+
+
 def contact_slip(vx, vy, wx, wy, wz, radius):
     """(slip speed, spin slip) from the shell centre's horizontal velocity and its
     world angular velocity: the material point at the bottom moves at

@@ -11,7 +11,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco import MujocoEnv
 
 from gimball_env import model as mdl
-from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, SlipMeter, shell_frame
+from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, SlipMeter, axle_kinematics, shell_frame
 from gimball_env.params import ContactParams, RobotParams, SimParams, _check_positive
 from gimball_env.paths import PATHS, SAMPLE_SPACING, Path, make_path
 
@@ -297,7 +297,6 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self.path: Path | None = None
         self._hint = 0
         self._prev_action = (0.0, 0.0)
-        self._friction = self.contact.friction
         self._last_obs = np.zeros(len(OBS_NAMES))
 
     # -- MujocoEnv hooks -------------------------------------------------
@@ -317,9 +316,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         q, v = self.data.qpos.tolist(), self.data.qvel.tolist()
         frame = shell_frame(q, v)  # the free joint comes first in qpos/qvel
         ex, a, ez, w = frame
-        adot = (w[1] * a[2] - w[2] * a[1], w[2] * a[0] - w[0] * a[2], w[0] * a[1] - w[1] * a[0])
-        h2 = a[0] * a[0] + a[1] * a[1]
-        heading = math.atan2(-a[0], a[1])  # forward = axle x e_z
+        heading, lean, yaw_rate, lean_rate = axle_kinematics(a, w)
         c, s = math.cos(heading), math.sin(heading)
         qd = q[self._qd]
         sq, cq = math.sin(qd), math.cos(qd)
@@ -336,13 +333,13 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             "sin": s,
             "forward_speed": c * v[0] + s * v[1],
             "lateral_speed": -s * v[0] + c * v[1],
-            "lean": -math.asin(max(-1.0, min(1.0, a[2]))),
-            "lean_rate": -adot[2] / max(math.sqrt(h2), 1e-9),
+            "lean": lean,
+            "lean_rate": lean_rate,
             "swing": math.atan2(c * pend[0] + s * pend[1], -pend[2]),
             "swing_rate": v[self._vd] - roll,
             "rolling_rate": roll,
             "spin": w[2],
-            "yaw_rate": (a[0] * adot[1] - a[1] * adot[0]) / max(h2, 1e-9),
+            "yaw_rate": yaw_rate,
         }
 
     def _observe(self, k, pp):
@@ -421,7 +418,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             "lean": k["lean"],
             "x_position": float(k["x"]),
             "y_position": float(k["y"]),
-            "friction": self._friction,
+            "friction": self.contact.friction,
             "contact_model": self.contact.model,
             "sim_unstable": False,
         })  # fmt: skip
@@ -439,7 +436,6 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             cm = self._contact_models[int(rng.integers(len(self._contact_models)))]
             self.contact = self.contact.replace(model=cm, friction=mu)
             mdl.apply_contact(self.model, self.contact)
-            self._friction = mu
         self.path = make_path(
             self.path_kind, rng=rng, length=self._path_length, radius=self.path_radius, max_curvature=self.max_curvature
         )
@@ -463,4 +459,4 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         return obs
 
     def _get_reset_info(self) -> dict[str, Any]:
-        return {"friction": self._friction, "contact_model": self.contact.model, "path": self.path_kind}
+        return {"friction": self.contact.friction, "contact_model": self.contact.model, "path": self.path_kind}

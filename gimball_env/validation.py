@@ -173,7 +173,7 @@ def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, se
     (a constant-speed, constant-lean controller: the motor's back-EMF holds the
     speed, the servo the pendulum's side angle, and the lean settles).  Returns
     the measured steady radius, the lean, and the model's inertias."""
-    from gimball_env.contact import shell_frame
+    from gimball_env.contact import axle_kinematics, shell_frame
     from gimball_env.model import PENDULUM, SHELL, YOKE, build_model
 
     m = build_model(ROBOT, contact, SimParams())
@@ -188,14 +188,13 @@ def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, se
         if t >= seconds - window:
             mujoco.mj_kinematics(m, d)
             _, a, _, w = shell_frame(d.qpos, d.qvel)
-            a, w = np.array(a), np.array(w)
-            adot = np.cross(w, a)
-            yaw = (a[0] * adot[1] - a[1] * adot[0]) / (a[0] ** 2 + a[1] ** 2)
-            leans.append(-math.asin(a[2]))
+            _, lean, yaw, _ = axle_kinematics(a, w)
+            a = np.array(a)
+            leans.append(lean)
             speeds.append(math.hypot(d.qvel[0], d.qvel[1]))
             yaws.append(yaw)
             # rolling rate relative to the precessing frame: w . axle minus the frame's share
-            rolls.append(float(w @ a) - yaw * a[2])
+            rolls.append(float(np.dot(w, a)) - yaw * a[2])
             # pendulum (and yoke) inertia about the vertical through the ball centre
             ipz = 0.0
             for b in (pend, yoke):

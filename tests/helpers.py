@@ -7,14 +7,9 @@ import math
 import mujoco
 import numpy as np
 
-from gimball_env.contact import SlipMeter, shell_frame
+from gimball_env.contact import SlipMeter, axle_kinematics, shell_frame
 from gimball_env.model import build_model
 from gimball_env.params import ContactParams, RobotParams, SimParams
-
-
-def yaw_rate(a, w):
-    adot = np.cross(w, a)
-    return (a[0] * adot[1] - a[1] * adot[0]) / (a[0] ** 2 + a[1] ** 2)
 
 
 def open_loop(drive, tilt, seconds, contact=ContactParams(friction=1.0), robot=RobotParams(),
@@ -39,9 +34,10 @@ def open_loop(drive, tilt, seconds, contact=ContactParams(friction=1.0), robot=R
         all_slips.append(s.slip_speed)
         if t >= seconds - window:
             _, a, _, w = shell_frame(d.qpos, d.qvel)
-            leans.append(-math.asin(a[2]))
+            _, lean, yaw_rate, _ = axle_kinematics(a, w)
+            leans.append(lean)
             speeds.append(math.hypot(d.qvel[0], d.qvel[1]))
-            yaws.append(yaw_rate(np.array(a), np.array(w)))
+            yaws.append(yaw_rate)
             slips.append(s.slip_speed)
     lean, speed, yaw = np.mean(leans), np.mean(speeds), np.mean(yaws)
     return {

@@ -80,3 +80,24 @@ def test_patch_reports_torsional_share():
         contact = ContactParams(model, friction=0.5, patch_diameter=0.01)
         tors = [SlipMeter(m)(d).torsion_usage for m, d in _slipping_states(contact)]
         assert (max(tors) > 0.01) is expect
+
+
+def test_slip_meter_and_batched_formulas_agree():
+    """SlipMeter's scalar fast path and the array formulas the slip sweep uses
+    (friction_usage, contact_slip) are one measure: equal to rounding."""
+    from gimball_env.contact import contact_slip, friction_usage, shell_frame
+
+    contact = ContactParams("patch", friction=0.05, patch_diameter=0.03)
+    for m, d in _slipping_states(contact):
+        s = SlipMeter(m)(d)
+        f = np.zeros(6)
+        mujoco.mj_contactForce(m, d, 0, f)
+        c = d.contact[0]
+        cone, tors, total = friction_usage(f[0], np.hypot(f[1], f[2]), abs(f[3]), c.friction[0], c.friction[2])
+        assert s.cone_usage == pytest.approx(float(cone), rel=1e-12)
+        assert s.torsion_usage == pytest.approx(float(tors), rel=1e-12)
+        assert s.friction_usage == pytest.approx(float(total), rel=1e-12)
+        _, _, _, w = shell_frame(d.qpos, d.qvel)
+        slip, spin = contact_slip(d.qvel[0], d.qvel[1], w[0], w[1], w[2], SlipMeter(m).radius)
+        assert s.slip_speed == pytest.approx(slip, rel=1e-12, abs=1e-15)
+        assert s.spin_slip == pytest.approx(spin, rel=1e-12, abs=1e-15)

@@ -90,6 +90,9 @@ def test_slip_meter_and_batched_formulas_agree():
     contact = ContactParams("patch", friction=0.05, patch_diameter=0.03)
     for m, d in _slipping_states(contact):
         s = SlipMeter(m)(d)
+        if d.ncon == 0:  # hopping while sliding (see above): nothing to compare
+            assert s.airborne
+            continue
         f = np.zeros(6)
         mujoco.mj_contactForce(m, d, 0, f)
         c = d.contact[0]

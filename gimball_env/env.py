@@ -458,5 +458,15 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self._last_obs = obs
         return obs
 
+    def render(self):
+        """Render as Gymnasium's MujocoEnv does, with the path ahead drawn as markers."""
+        if self.render_mode is not None and self.path is not None:
+            viewer = self.mujoco_renderer._get_viewer(self.render_mode)
+            last = len(self.path.xs) - 1
+            for j in range(self._hint, min(self._hint + 400, last), 10):  # 4 m ahead, a dot every 10 cm
+                viewer.add_marker(pos=np.array([self.path.xs[j], self.path.ys[j], 0.002]), size=np.full(3, 0.012),
+                                  rgba=np.array([0.1, 0.6, 0.2, 0.9]), type=mujoco.mjtGeom.mjGEOM_SPHERE, label="")  # fmt: skip
+        return super().render()
+
     def _get_reset_info(self) -> dict[str, Any]:
         return {"friction": self.contact.friction, "contact_model": self.contact.model, "path": self.path_kind}

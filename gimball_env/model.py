@@ -24,6 +24,8 @@ solref come from :class:`~gimball_env.params.ContactParams` and
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 
 from gimball_env.params import ContactParams, RobotParams, SimParams
@@ -90,6 +92,12 @@ def mjcf(
     k = robot.drive_stall_torque
     kp = robot.tilt_kp
     bob = 0.35 * R
+    # small dots on the shell's great circle normal to the axle: they show the rolling
+    markers = "\n".join(
+        f'      <geom name="shell_mark{i}" class="visual" type="sphere" size="0.012" '
+        f'pos="{_f(R * math.cos(a))} 0 {_f(R * math.sin(a))}" rgba="0.15 0.25 0.5 0.9"/>'
+        for i, a in enumerate(2 * math.pi * k / 8 for k in range(8))
+    )
     return f"""
 <mujoco model="gimball">
   <compiler angle="radian" autolimits="true"/>
@@ -120,8 +128,7 @@ def mjcf(
       <joint name="{ROOT_JOINT}" type="free"/>
       <inertial pos="0 0 0" mass="{_f(robot.shell_mass)}" diaginertia="{_f(I)} {_f(I0)} {_f(I)}"/>
       <geom name="{SHELL}" type="sphere" size="{_f(R)}" material="shell" contype="0" conaffinity="0"/>
-      <geom name="equator" class="visual" type="cylinder" size="{_f(R * 1.001)} 0.004"
-            euler="1.5707963 0 0" rgba="0.2 0.3 0.5 0.6"/>
+{markers}
       <camera name="{CAMERA}" mode="trackcom" pos="-1.6 -1.6 1.3" xyaxes="0.7071 -0.7071 0 0.35 0.35 0.87"/>
       <body name="{YOKE}">
         <joint name="{DRIVE}" type="hinge" axis="0 -1 0"/>

@@ -341,8 +341,10 @@ def _scripted_row(cell: Cell, res: list[dict]) -> dict:
             # elliptic cone: mu_a^2 + (Tz / (mu_t m g))^2 = mu^2 with the patch's torsion
             tz = an.needed_friction_torque(omega_dot, theta, I, I0)
             cap = an.patch_torque_capacity(cell.mu, m, c.patch_diameter)
-            mu_eff = cell.mu * math.sqrt(max(1 - (tz / cap) ** 2, 0.0)) if cap > tz else 0.0
-            w = an.lateral_share_limit_speed(mu_eff, omega_dot, theta, R)
+            if cap <= tz:  # the patch cannot carry (27) at all: it slips from the start
+                w = 0.0
+            else:
+                w = an.lateral_share_limit_speed(cell.mu * math.sqrt(1 - (tz / cap) ** 2), omega_dot, theta, R)
         row["pred_onset_speed"] = float(an.ball_speed(w, theta, R))
     return row
 
@@ -564,6 +566,56 @@ def plots(rows: list[dict], out: Path):
     plt.close(fig)
 
 
+def report(rows: list[dict]) -> str:
+    """Markdown: where simulation and prediction agree and where they part."""
+
+    def f(r, k):
+        return float(r[k])
+
+    out = ["# Slip sweep report", ""]
+    on = sorted((r for r in rows if r["manoeuvre"] == "onset" and int(r["seed"]) == 0), key=lambda r: f(r, "mu"))
+    if on:
+        out += ["## Onset diameter (acceleration 1 rad/s² to 1 rad/s, lean 0.2): scan vs prediction", "",
+                "| μ | measured (mm) | elliptic (mm) | diff | paper's (35) (mm) | (35) vs measured |", "|---|---|---|---|---|---|"]  # fmt: skip
+        for r in on:
+            out.append(f"| {f(r, 'mu'):g} | {f(r, 'onset_d_mm'):.4f} | {f(r, 'pred_d_elliptic_mm'):.4f} "
+                       f"| {100 * (f(r, 'onset_d_mm') / f(r, 'pred_d_elliptic_mm') - 1):+.2f} % | {f(r, 'pred_d_linear_mm'):.4f} "
+                       f"| {100 * (f(r, 'pred_d_linear_mm') / f(r, 'onset_d_mm') - 1):+.1f} % |")  # fmt: skip
+        out += ["", "The elliptic boundary is what MuJoCo's cone implements; the scan resolves it to its ~1 % "
+                "spacing. The paper's linear budget parts from the simulation by the amounts in the last column: "
+                "it is conservative, most at low μ.", ""]  # fmt: skip
+    ramp = sorted((r for r in rows if r["manoeuvre"] == "ramp" and int(r["seed"]) == 0),
+                  key=lambda r: (r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu")))  # fmt: skip
+    if ramp:
+        out += ["## Onset speed under a 1 rad/s² speed ramp: measured vs predicted", "",
+                "| contact | μ | measured (m/s) | predicted (m/s) | diff |", "|---|---|---|---|---|"]  # fmt: skip
+        for r in ramp:
+            c = "point" if r["contact_model"] == "point" else f"patch {f(r, 'patch_diameter_mm'):g} mm"
+            m, p = f(r, "onset_speed"), f(r, "pred_onset_speed")
+            if p == 0.0:
+                diff = "slips at once, as predicted" if m < 0.05 else "predicted to slip at once"
+            elif math.isfinite(m) and math.isfinite(p):
+                diff = f"{100 * (m / p - 1):+.2f} %"
+            else:
+                diff = "no slip in the run" if math.isfinite(p) else "–"
+            out.append(f"| {c} | {f(r, 'mu'):g} | {m:.4f} | {p:.4f} | {diff} |")
+        out += ["", "Predicted: the speed at which the lateral share (29-31) on the model's path (kinematic for a "
+                "patch, dynamic for a point contact) exhausts μ, reduced on a patch by the torsion it must carry "
+                "(elliptic cone). 'no slip in the run': the ramp ended before the predicted speed.", ""]  # fmt: skip
+    circ = [r for r in rows if r["manoeuvre"] == "circle" and int(r["seed"]) == 0]
+    if circ:
+        held = [r for r in circ if f(r, "friction_usage_max") < USAGE_SLIP]
+        worst_kin = max((abs(f(r, "radius_err_kinematic")) for r in held if r["contact_model"] == "patch"), default=math.nan)
+        worst_dyn = max((abs(f(r, "radius_err_dynamic")) for r in held if r["contact_model"] == "point"), default=math.nan)
+        out += ["## Circles", "",
+                f"Cells that never reached the cone: {len(held)} of {len(circ)}. Their steady radius matches the "
+                f"kinematic R/tan θ (patch) within {100 * worst_kin:.3f} % and the dynamic (17) (point) within "
+                f"{100 * worst_dyn:.3f} %. Cells that slid during the acceleration end between the two models "
+                "(a patch too small for the needed torque, eq. 27) and are flagged in `left_path` when the steady "
+                "circle is off both by more than 5 %.", ""]  # fmt: skip
+    return "\n".join(out) + "\n"
+
+
 def build_parser():
     ap = argparse.ArgumentParser(description="Slip across friction settings (GimBall lean rig and env)")
     ap.add_argument("--mu", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.4, 0.8])
@@ -609,9 +661,10 @@ def main(argv=None):
     rows = read_csv(csv_path)
     print(f"{len(todo)} cells run ({len(cells) - len(todo)} skipped) in {wall:.1f} s"
           f" ({len(todo) / wall if wall > 0 and todo else 0:.1f} cells/s, backend {args.backend}); wrote {csv_path}")  # fmt: skip
+    (args.out / "report.md").write_text(report(rows))
     if not args.no_plots:
         plots(rows, args.out)
-        print(f"plots: {args.out}/slip_vs_mu.png, onset_map.png, onset_speed.png")
+        print(f"plots: {args.out}/slip_vs_mu.png, onset_map.png, onset_speed.png; report: {args.out}/report.md")
     return rows
 
 

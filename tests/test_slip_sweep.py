@@ -128,3 +128,12 @@ def test_invalid_grids_raise(kwargs, match):
     grid = {"mus": [0.2], "contacts": ["point"], "manoeuvres": ["circle"], **kwargs}
     with pytest.raises(ValueError, match=match):
         sw.make_grid(grid["mus"], grid["contacts"], grid["manoeuvres"])
+
+
+def test_policy_manoeuvre_runs_the_env(tmp_path):
+    """A policy cell runs GimBall-v0 episodes; the model-based controller does not
+    slip at mu = 0.5 and stays on the path."""
+    cells = sw.make_grid([0.5], ["point"], ["policy"], policy="model-based", duration=3.0)
+    (row,) = sw.run_sweep(cells, progress=False)
+    assert row["manoeuvre"] == "policy" and row["left_path"] is False
+    assert row["slip_fraction"] == 0.0 and row["slip_max"] < 0.005

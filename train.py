@@ -18,7 +18,6 @@ Loading a model or statistics file unpickles code: load only files you trust.
 from __future__ import annotations
 
 import argparse
-import ast
 import os
 import re
 import sys
@@ -27,22 +26,10 @@ from pathlib import Path
 
 import yaml
 
+from agents.cli import parse_kv
+
 DEFAULT_HYPERPARAMS = Path(__file__).resolve().parent / "agents" / "hyperparams" / "ppo.yml"
 ENV_ID = "GimBall-v0"
-
-
-def parse_kv(items: list[str]) -> dict:
-    """``["friction=0.1", "contact_model=patch", "friction=(0.05, 1.0)"]`` -> dict."""
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise SystemExit(f"--env-kwargs: expected key=value, got {item!r}")
-        key, value = item.split("=", 1)
-        try:
-            out[key] = ast.literal_eval(value)
-        except (ValueError, SyntaxError):
-            out[key] = value
-    return out
 
 
 def _eval_zoo_string(value):

@@ -24,6 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 import gimball_env  # noqa: F401
+from agents.cli import parse_kv
 
 HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
 
@@ -70,12 +71,15 @@ def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
 class SB3Policy:
     """A PPO .zip with its VecNormalize observation statistics, applied by hand per env."""
 
-    def __init__(self, path: Path, device: str = "cpu"):
+    def __init__(self, path: Path, device: str = "cpu", stats: Path | None = None):
+        """``path``: an agent/run directory or a .zip; ``stats``: its VecNormalize
+        file when it is not the one beside the model (e.g. a checkpoint's)."""
         import pickle
 
         from stable_baselines3 import PPO
 
-        zip_path, stats = resolve_policy_files(Path(path))
+        zip_path, found = resolve_policy_files(Path(path))
+        stats = stats if stats is not None else found
         self.model = PPO.load(str(zip_path), device=device)
         self.obs_rms, self.clip_obs, self.epsilon = None, 10.0, 1e-8
         if stats is not None:
@@ -192,8 +196,6 @@ def main(argv=None):
     ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
     ap.add_argument("--device", default="cpu")
     args = ap.parse_args(argv)
-    from train import parse_kv
-
     policy = make_policy(args.policy, args.device)
     extra = parse_kv(args.env_kwargs)
     rows = []

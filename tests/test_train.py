@@ -7,6 +7,7 @@ import pytest
 import yaml
 
 import train
+from agents.cli import parse_kv
 from agents import evaluate as ev
 
 SMALL = {
@@ -92,7 +93,7 @@ def test_shipped_hyperparameters_are_zoo_format():
 
 
 def test_parse_env_kwargs():
-    assert train.parse_kv(["contact_model=patch", "friction=(0.05, 1.0)", "path_radius=3"]) == {
+    assert parse_kv(["contact_model=patch", "friction=(0.05, 1.0)", "path_radius=3"]) == {
         "contact_model": "patch", "friction": (0.05, 1.0), "path_radius": 3}  # fmt: skip
     with pytest.raises(SystemExit, match="key=value"):
-        train.parse_kv(["friction"])
+        parse_kv(["friction"])

@@ -27,7 +27,7 @@ Output: ``cells.csv`` (one row per cell and seed), ``settings.json``, and PNGs.
 batched ``mujoco.rollout`` over threads; the default, fastest here, see
 ``benchmarks/sweep_backends.py``), ``process`` (a process pool), ``ray``
 (``--backend ray --address ...``, optional).  Results do not depend on the
-backend: every cell starts each time chunk from a cold solver warm-start.
+backend: each cell's solver warm start is carried from its own state.
 """
 
 from __future__ import annotations
@@ -239,6 +239,13 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
     state = np.array(initial)
     nb = len(models)
     final = state
+    nv = models[0].nv
+    # qacc warm start carried across chunks: with the rig's Euler integrator
+    # qvel(n+1) = qvel(n) + h qacc(n) exactly, so the last two states give it.
+    # (A cold start at every chunk let the stiff torsion solve stop early and
+    # moved the onset by 2 % at mu = 0.07.)
+    assert RIG_SIM.integrator == "Euler"
+    warm = np.zeros((nb, nv))
     for c0 in range(0, nstep, CHUNK):
         c1 = min(c0 + CHUNK, nstep)
         ctrl = np.zeros((nb, c1 - c0, 2))
@@ -247,9 +254,10 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
             ctrl[b, : len(seg)] = seg
             if len(seg) < c1 - c0:  # shorter cells hold their last command
                 ctrl[b, len(seg):] = cc[-1]
-        out, sens = mujoco.rollout.rollout(models, datas, state, ctrl,
-                                           initial_warmstart=np.zeros((nb, models[0].nv)))  # fmt: skip
+        out, sens = mujoco.rollout.rollout(models, datas, state, ctrl, initial_warmstart=warm)
         state = out[:, -1]
+        if out.shape[1] >= 2:
+            warm = (out[:, -1, 1 + nq : 1 + nq + nv] - out[:, -2, 1 + nq : 1 + nq + nv]) / h
         final = state
         # per-step quantities, (nb, chunk)
         qv = out[:, :, 1 + nq : 1 + nq + models[0].nv]

@@ -64,8 +64,10 @@ def test_patch_suppresses_spin_slip(small):
 
 def test_onset_diameter_and_speed_agree_with_predictions():
     """Onset scan within 2 % of the elliptic boundary (scan spacing ~1 %); speed ramp
-    onset within 5 % of the speed at which (29-31) reaches mu (measured 0.1 %)."""
-    cells = sw.make_grid([0.2, 0.8], ["patch:20"], ["onset", "ramp"], duration=8.0)
+    onset within 5 % of the speed at which (29-31) reaches mu (measured 0.1 %).
+    mu = 0.07 guards the solver warm start across rollout chunks (a cold start
+    moved its onset by 2.4 %)."""
+    cells = sw.make_grid([0.07, 0.2, 0.8], ["patch:20"], ["onset", "ramp"], duration=8.0)
     rows = sw.run_sweep(cells, progress=False)
     for r in _by(rows, manoeuvre="onset"):
         assert r["onset_d_mm"] == pytest.approx(r["pred_d_elliptic_mm"], rel=0.02)

@@ -15,7 +15,6 @@ from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, SlipMeter, ax
 from gimball_env.params import ContactParams, RobotParams, SimParams, _check_positive
 from gimball_env.paths import PATHS, SAMPLE_SPACING, Path, make_path
 
-DEFAULT_CAMERA_CONFIG = {"trackbodyid": 2, "distance": 3.0, "elevation": -25.0, "azimuth": 135.0}
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
 _PREVIEW_OFFSETS_LIST = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]
@@ -160,7 +159,14 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `frame_skip` | `25` | MuJoCo steps per env step (dt = frame_skip * timestep) |
     | `timestep`, `integrator` | `0.002`, `"RK4"` | MuJoCo step and integrator; defaults from `benchmarks/convergence_study.py` |
     | `robot` | `None` | `RobotParams`, or a dict of overrides of its fields (e.g. `{"radius": 0.2}`) |
-    | `render_mode`, `width`, `height`, `camera_name`, `camera_id` | `None`, 480, 480, `"track"`, `None` | as Gymnasium's MuJoCo envs |
+    | `render_mode`, `width`, `height`, `camera_name`, `camera_id`, `default_camera_config` | `None`, 480, 480, `"track"`, `None`, `None` | as Gymnasium's MuJoCo envs; frames show the path ahead as green dots |
+    | `max_episode_seconds` | `None` | episode length the random path is sized for (default: 600 steps); pass it with a longer `max_episode_steps` |
+
+    ## Notes
+    Raising the penalty weights until the per-step reward turns negative makes
+    ending an episode early the best policy (termination carries no penalty,
+    as in Gymnasium's MuJoCo envs); a PPO run with `slip_weight=100` learnt to
+    fall over within 2 s.
 
     ## Version History
     - v0: initial release.

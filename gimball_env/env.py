@@ -166,7 +166,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     Raising the penalty weights until the per-step reward turns negative makes
     ending an episode early the best policy (termination carries no penalty,
     as in Gymnasium's MuJoCo envs); a PPO run with `slip_weight=100` learnt to
-    fall over within 2 s.
+    end its episodes by termination within 2 s (mean length 35 steps at 250k steps).
 
     ## Version History
     - v0: initial release.

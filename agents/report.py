@@ -70,6 +70,17 @@ def main(argv=None):
             extra = (f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "
                      f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores.")  # fmt: skip
         sections.append(f"## {label}{extra}\n\n{format_table(rows)}")
+        if Path(name).is_dir():
+            (Path(name) / "README.md").write_text(
+                f"# {label}\n\nPPO policy for GimBall-v0: `model.zip` with its VecNormalize statistics "
+                f"`vecnormalize.pkl`; hyperparameters and env kwargs in `config.yml` "
+                f"(from `{cfg['hyperparams_file'].split('/')[-1]}`, zoo format), evaluation history in "
+                f"`evaluations.npz`.{extra}\n\nReproduce: `{cfg['command']}`, then "
+                f"`python -m agents.ship runs/.../GimBall-v0_1 agents/{label}`.\n\nEvaluate: "
+                f"`python -m agents.evaluate --policy agents/{label} --friction 0.05 0.1 0.2 0.5 1.0 --contact point patch`"
+                f"\n\nEvaluation ({args.episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"
+                "Loading executes pickled code: load only files you trust.\n"
+            )
         data[label] = [asdict(r) for r in rows]
         print(sections[-1], flush=True)
     if shipped():

@@ -23,9 +23,10 @@ robot's numbers, so the analytic predictions apply exactly:
 :class:`gimball_env.contact.SlipMeter`, computed from the rig's contact sensor.
 
 Output: ``cells.csv`` (one row per cell and seed), ``settings.json``, and PNGs.
-``--resume`` skips cells already in the CSV.  Backends: ``rollout`` (MuJoCo's
-batched ``mujoco.rollout`` over threads; the default, fastest here, see
-``benchmarks/sweep_backends.py``), ``process`` (a process pool), ``ray``
+``--resume`` skips cells already in the CSV.  Backends: ``process`` (a
+process pool, each worker running its cells as one batched ``mujoco.rollout``;
+the default: fastest on these machines, see ``benchmarks/sweep_backends.py``),
+``rollout`` (one batched ``mujoco.rollout`` over threads), ``ray``
 (``--backend ray --address ...``, optional).  Results do not depend on the
 backend: each cell's solver warm start is carried from its own state.
 """
@@ -425,7 +426,7 @@ def _chunks(cells, n):
     return [cells[i::n] for i in range(n)]
 
 
-def run_sweep(cells: list[Cell], backend: str = "rollout", workers: int | None = None, address: str | None = None,
+def run_sweep(cells: list[Cell], backend: str = "process", workers: int | None = None, address: str | None = None,
               progress: bool = True, on_rows=None, batch: int = 25) -> list[dict]:
     """Run ``cells`` on a backend; ``on_rows`` is called with each finished batch of rows."""  # fmt: skip
     workers = workers or os.cpu_count() or 1
@@ -635,7 +636,8 @@ def build_parser():
     ap.add_argument("--omega-dot", type=float, default=1.0)
     ap.add_argument("--omega-end", type=float, default=1.0)
     ap.add_argument("--policy", default=None, help="for manoeuvre 'policy': SB3 zip / run dir, or 'model-based'")
-    ap.add_argument("--backend", choices=["rollout", "process", "ray"], default="rollout")
+    ap.add_argument("--backend", choices=["process", "rollout", "ray"], default="process",
+                    help="process (default, fastest here), rollout (threads), ray")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--address", default=None, help="Ray cluster address (backend ray)")
     ap.add_argument("--out", type=Path, default=Path("slip_sweep_out"))

@@ -79,7 +79,7 @@ def test_onset_diameter_and_speed_agree_with_predictions():
 def test_same_seed_identical_and_backends_agree(small):
     cells, rows = small
     again = sw.run_sweep(cells, progress=False)
-    proc = sw.run_sweep(cells, backend="process", workers=2, progress=False)
+    proc = sw.run_sweep(cells, backend="rollout", workers=2, progress=False)
     for a, b, c in zip(rows, again, proc):
         _same(a, b)
         _same(a, c)
@@ -98,8 +98,9 @@ def test_ray_backend_matches_local(small):
 
 
 def test_resume_skips_finished_cells(tmp_path, monkeypatch):
+    # in-process backend, so that the counting stand-in for run_cells is the one called
     args = ["--mu", "0.2", "--contact", "point", "--manoeuvre", "circle", "--duration", "1", "--out", str(tmp_path),
-            "--no-progress", "--no-plots"]  # fmt: skip
+            "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
     sw.main(args)
     calls = []
     real = sw.run_cells

@@ -6,6 +6,7 @@ env_kwargs:
   friction:
   - 0.05
   - 1.0
+  slip_weight: 30
 hyperparams:
   n_envs: 8
   n_timesteps: 1000000.0
@@ -26,8 +27,8 @@ hyperparams:
 hyperparams_file: /work/main/agents/hyperparams/ppo.yml
 n_envs: 8
 total_timesteps: 1500000
-seed: 3
+seed: 5
 vec_env: dummy
 resumed_from: null
-command: python train.py --log-dir runs/robust --no-progress --seed 3 --timesteps
-  1500000 --env-kwargs contact_model=('point','patch') friction=(0.05,1.0)
+command: python train.py --log-dir runs/robust3 --no-progress --seed 5 --timesteps
+  1500000 --env-kwargs contact_model=('point','patch') friction=(0.05,1.0) slip_weight=30

@@ -1,3 +1,3 @@
 interrupted: false
 timesteps: 1503232
-wall_seconds: 1322.8
+wall_seconds: 1396.7

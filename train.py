@@ -18,8 +18,8 @@ Loading a model or statistics file unpickles code: load only files you trust.
 from __future__ import annotations
 
 import argparse
-import os
 import re
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -168,7 +168,7 @@ def main(argv=None) -> Path:
         "seed": args.seed,
         "vec_env": args.vec_env,
         "resumed_from": str(args.resume) if args.resume else None,
-        "command": " ".join([os.path.basename(sys.executable), *sys.argv]),
+        "command": shlex.join(["python", *sys.argv]),
     }
     (run / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
 

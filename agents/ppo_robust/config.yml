@@ -22,13 +22,11 @@ hyperparams:
   clip_range: 0.2
   max_grad_norm: 0.5
   vf_coef: 0.5
-  policy_kwargs: dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128,
-    128], vf=[128, 128]))
+  policy_kwargs: dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128, 128], vf=[128, 128]))
 hyperparams_file: /work/main/agents/hyperparams/ppo.yml
 n_envs: 8
 total_timesteps: 1500000
 seed: 5
 vec_env: dummy
 resumed_from: null
-command: python train.py --log-dir runs/robust3 --no-progress --seed 5 --timesteps
-  1500000 --env-kwargs contact_model=('point','patch') friction=(0.05,1.0) slip_weight=30
+command: python train.py --log-dir runs/robust3 --no-progress --seed 5 --timesteps 1500000 --env-kwargs "contact_model=('point','patch')" "friction=(0.05,1.0)" slip_weight=30

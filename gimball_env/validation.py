@@ -255,7 +255,7 @@ def plot_figure5(runs, path: Path):
     ax.set_title("Figure 5: lean 0.2 rad, 1 rad/s² for 1 s, then 1 rad/s to 100 s\n'o' dynamic closed form, 'x' MuJoCo rig")
     ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.09))
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -283,7 +283,7 @@ def plot_figure6(speeds, curves, points, path: Path):
     axes[0].legend(fontsize=8)
     fig.suptitle("Figure 6: necessary patch diameter, lean 0.2 rad (dashed: with pendulum Ipz; markers: MuJoCo onset, o shell, x + Ipz)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 

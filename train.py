@@ -81,6 +81,15 @@ def _stats_for(model_path: Path) -> Path:
     raise SystemExit(f"--resume: no VecNormalize statistics found beside {model_path}")
 
 
+def _repo_relative(path: Path) -> str:
+    """``path`` relative to this repository when inside it (no machine paths in configs)."""
+    root = Path(__file__).resolve().parent
+    try:
+        return str(Path(path).resolve().relative_to(root))
+    except ValueError:
+        return str(path)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description="Train PPO on GimBall-v0 (stable-baselines3).")
     ap.add_argument("--env-id", default=ENV_ID)
@@ -162,7 +171,7 @@ def main(argv=None) -> Path:
         "env_id": args.env_id,
         "env_kwargs": env_kwargs,
         "hyperparams": load_hyperparams(args.hyperparams, args.env_id),
-        "hyperparams_file": str(args.hyperparams),
+        "hyperparams_file": _repo_relative(args.hyperparams),
         "n_envs": n_envs,
         "total_timesteps": total,
         "seed": args.seed,

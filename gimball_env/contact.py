@@ -4,7 +4,8 @@ The contact model itself (point or patch, and how it maps onto MuJoCo) is
 :class:`gimball_env.params.ContactParams` together with the ``<pair>`` that
 :mod:`gimball_env.model` writes from it.  This module measures what the
 contact does.  The env, the validation rig, the slip sweep and the tests all
-call :func:`measure_slip` (or :class:`SlipMeter`, its cached form).
+call :class:`SlipMeter` (or, on batched arrays, :func:`contact_slip` and
+:func:`friction_usage`, the same formulas).
 
 Definitions (world frame, flat floor z = 0, shell centre c, radius R):
 
@@ -53,20 +54,6 @@ class Slip(NamedTuple):
     friction_usage: float
     normal_force: float
     airborne: bool
-
-    def as_info(self) -> dict:
-        return self._asdict()
-
-
-def shell_rotation(qpos_quat: np.ndarray) -> np.ndarray:
-    """3x3 rotation of the shell from its free-joint quaternion.
-
-    Built from ``qpos`` rather than ``data.xmat``: right after ``mj_step`` the
-    kinematics in ``data`` describe the state before the step (PHYSICS.md).
-    """
-    mat = np.empty(9)
-    mujoco.mju_quat2Mat(mat, qpos_quat)
-    return mat.reshape(3, 3)
 
 
 def shell_frame(qpos_free, qvel_free):
@@ -184,8 +171,3 @@ class SlipMeter:
             float(fn),
             bool(airborne),
         )
-
-
-def measure_slip(model: mujoco.MjModel, data: mujoco.MjData) -> Slip:
-    """One-off form of :class:`SlipMeter` (builds the id cache each call)."""
-    return SlipMeter(model)(data)

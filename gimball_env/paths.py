@@ -60,7 +60,7 @@ class Path:
         """Closest point to ``xy`` among samples ``hint - back .. hint + ahead``.
 
         The default window (0.15 m back, 0.4 m ahead) covers an env step at top
-        speed (0.09 m) four times over; :meth:`locate_global` searches everything.
+        speed (0.09 m) four times over; ``back=0, ahead=len(path.s)`` searches everything.
         """
         lo = max(hint - back, 0)
         hi = min(hint + ahead, len(self.s))
@@ -74,14 +74,6 @@ class Path:
         along = rx * tx + ry * ty
         cross = tx * ry - ty * rx
         return PathPoint(i, self._s[i] + along, cross, self._heading[i], self._kappa[i])
-
-    def locate_global(self, xy) -> PathPoint:
-        return self.locate(xy, 0, back=0, ahead=len(self.s))
-
-    def sample_ahead(self, index: int, distances: np.ndarray) -> np.ndarray:
-        """World points at arc lengths ``s[index] + distances`` (clamped to the end)."""
-        offsets = np.round(np.asarray(distances) / SAMPLE_SPACING).astype(np.intp)
-        return self.points[np.minimum(index + offsets, len(self.s) - 1)]
 
 
 def _resample(points: np.ndarray) -> np.ndarray:

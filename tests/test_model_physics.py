@@ -21,6 +21,10 @@ def test_model_masses_and_inertia_come_from_params():
     assert m.body_subtreemass[shell] == pytest.approx(p.total_mass, rel=1e-12)
     # I0 on the axle (local y), I = 1.18 I0 about the other axes
     np.testing.assert_allclose(m.body_inertia[shell], [1.18 * 0.0633, 0.0633, 1.18 * 0.0633], rtol=1e-12)
+    # drive torque cap near the pendulum's m g l = 1.14 N m: a full command swings
+    # the pendulum far forward without flipping it over the top (PHYSICS.md)
+    assert p.pendulum_gravity_torque == pytest.approx(1.795 * 9.81 * 0.065)
+    assert 1.0 < p.drive_torque_limit / p.pendulum_gravity_torque < 1.2
     pend = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "pendulum")
     assert m.body_mass[pend] == pytest.approx(1.795)
     np.testing.assert_allclose(m.body_ipos[pend], [0, 0, -0.065])

@@ -23,7 +23,7 @@ hyperparams:
   max_grad_norm: 0.5
   vf_coef: 0.5
   policy_kwargs: dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128, 128], vf=[128, 128]))
-hyperparams_file: /work/main/agents/hyperparams/ppo.yml
+hyperparams_file: agents/hyperparams/ppo.yml
 n_envs: 8
 total_timesteps: 1500000
 seed: 5

@@ -369,21 +369,20 @@ def _policy_row(cell: Cell) -> dict:
 
     policy = make_policy(cell.policy)
     c = cell.contact_params()
-    env = gym.make("GimBall-v0", contact_model=c.model, friction=cell.mu, patch_diameter=c.patch_diameter,
-                   max_episode_steps=int(round(cell.duration / 0.05)))  # fmt: skip
+    env = gym.make("GimBall-v0", contact_model=c.model, friction=cell.mu, patch_diameter=c.patch_diameter)
     obs, _ = env.reset(seed=cell.seed)
     policy.reset(env.unwrapped)
-    slips, spins, usage, first, term, t = [], [], [], math.nan, False, 0.0
-    done = False
-    while not done:
+    dt = env.unwrapped.dt
+    slips, spins, usage, first, term = [], [], [], math.nan, False
+    for i in range(max(int(round(cell.duration / dt)), 1)):
         obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
-        t += env.unwrapped.dt
         slips.append(info["slip_speed"])
         spins.append(abs(info["spin_slip"]))
         usage.append(info["friction_usage"])
         if math.isnan(first) and info["slipping"]:
-            first = t
-        done = term or trunc
+            first = (i + 1) * dt
+        if term or trunc:
+            break
     env.close()
     slips = np.array(slips)
     row = {k: math.nan for k in COLUMNS}

@@ -439,6 +439,10 @@ def run_sweep(cells: list[Cell], backend: str = "process", workers: int | None =
         except ImportError:
             pass
     out = []
+    order = {c.key: i for i, c in enumerate(cells)}
+
+    def rank(row):
+        return order[row["cell"]]
 
     def done(rows):
         out.extend(rows)
@@ -454,23 +458,22 @@ def run_sweep(cells: list[Cell], backend: str = "process", workers: int | None =
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(workers) as ex:
-            for rows in ex.map(run_cells, [c for b in batches for c in _chunks(b, workers)]):
-                done(rows)
+            for b in batches:  # a batch's cells split over the workers, rows back in grid order
+                done(sorted((r for rows in ex.map(run_cells, _chunks(b, workers)) for r in rows), key=rank))
     elif backend == "ray":
         import ray
 
         if not ray.is_initialized():
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
         remote = ray.remote(run_cells)
-        futures = [remote.remote(c) for b in batches for c in _chunks(b, workers)]
-        for f in futures:
-            done(ray.get(f))
+        for b in batches:
+            futures = [remote.remote(c) for c in _chunks(b, workers)]
+            done(sorted((r for f in futures for r in ray.get(f)), key=rank))
     else:
         raise ValueError(f"backend must be 'rollout', 'process' or 'ray', got {backend!r}")
     if bar is not None:
         bar.close()
-    order = {c.key: i for i, c in enumerate(cells)}
-    return sorted(out, key=lambda r: order[r["cell"]])
+    return sorted(out, key=rank)
 
 
 # ------------------------------------------------------------------ files

@@ -60,8 +60,14 @@ def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
                        "--env-kwargs", "path=circle", "friction=0.3"])  # fmt: skip
     assert run2.name == "GimBall-v0_2"
     assert yaml.safe_load((run2 / "train_summary.yml").read_text())["timesteps"] == 1536
+    steps0 = int(ckpts[0].name.split("_")[2])
+    with open(ckpts[0].with_name(f"rl_model_vecnormalize_{steps0}_steps.pkl"), "rb") as f:
+        count0 = pickle.load(f).obs_rms.count
     with open(run2 / "vecnormalize.pkl", "rb") as f:
-        assert pickle.load(f).obs_rms.count > vn.obs_rms.count - 600  # continued, not restarted
+        count1 = pickle.load(f).obs_rms.count
+    # continued from the checkpoint's statistics (a restart would hold only the new
+    # 1536 - steps0 samples); VecNormalize also counts the 2 envs' reset observations
+    assert count1 == pytest.approx(count0 + (1536 - steps0), abs=2 + 0.5)
 
 
 def test_bad_arguments_fail_clearly(tmp_path, hp):

@@ -28,6 +28,15 @@ def shipped() -> list[Path]:
     return sorted(p for p in AGENTS.glob("ppo_*") if (p / "model.zip").exists())
 
 
+def task_kwargs(agent: Path) -> dict:
+    """The task a shipped policy was trained for (its target speed; friction and
+    contact model are what the evaluation varies)."""
+    if not (agent / "config.yml").exists():
+        return {}
+    kw = yaml.safe_load((agent / "config.yml").read_text()).get("env_kwargs") or {}
+    return {k: kw[k] for k in ("target_speed",) if k in kw}
+
+
 def learning_curves(out: Path):
     import matplotlib
 
@@ -60,11 +69,13 @@ def main(argv=None):
     data = {}
     for name in [*map(str, shipped()), "model-based", "zero", "random"]:
         policy = make_policy(name)
-        rows = [run_episodes(policy, {"contact_model": c, "friction": mu}, args.episodes)[0]
+        task = task_kwargs(Path(name))
+        rows = [run_episodes(policy, {"contact_model": c, "friction": mu, **task}, args.episodes)[0]
                 for c in CONTACTS for mu in FRICTIONS]  # fmt: skip
-        label = Path(name).name
+        label = Path(name).name + (f" (task: {task})" if task else "")
         extra = ""
         if Path(name).is_dir():
+            label = Path(name).name
             cfg = yaml.safe_load((Path(name) / "config.yml").read_text())
             summ = yaml.safe_load((Path(name) / "train_summary.yml").read_text())
             extra = (f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "

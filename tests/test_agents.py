@@ -39,11 +39,16 @@ def test_policies_are_shipped():
 
 @pytest.mark.parametrize("path", shipped(), ids=lambda p: p.name)
 def test_shipped_policy_beats_zero_and_random(path, trivial):
+    from agents.report import task_kwargs
+
     policy = ev.SB3Policy(path)
     assert policy.obs_rms is not None  # VecNormalize statistics shipped and loaded
     contact = "patch" if "patch" in path.name else "point"
-    row, _ = ev.run_episodes(policy, {"friction": 0.2, "contact_model": contact}, 1, SEED)
-    _check_beats(row, trivial)
+    task = task_kwargs(path)  # the target speed the policy was trained for
+    row, _ = ev.run_episodes(policy, {"friction": 0.2, "contact_model": contact, **task}, 1, SEED)
+    # 2 cm is the target on the default task (0.5 m/s); a policy trained for a
+    # faster task is held to the random-path target, 5 cm
+    _check_beats(row, trivial, max_cross_track=0.02 if task.get("target_speed", 0.5) == 0.5 else 0.05)
 
 
 def test_model_based_controller_beats_zero_and_random(trivial):

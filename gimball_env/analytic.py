@@ -192,6 +192,16 @@ def necessary_patch_diameter(Tz, mu, mu_a, mass, g=GRAVITY, boundary: str = "lin
     return d if d.ndim else float(d)
 
 
+def onset_diameters(mu, omega, omega_dot, theta, robot: RobotParams = RobotParams(), Ipz: float = 0.0):
+    """(elliptic, linear) necessary patch diameter (m) for the paper's manoeuvre:
+    the torque (27) with the lateral share (29-31) at (omega, omega_dot), lean theta."""
+    I0, I = robot.shell_axial_inertia, robot.shell_transverse_inertia
+    tz = needed_friction_torque(omega_dot, theta, I, I0, Ipz)
+    mua = lateral_friction_share(omega, omega_dot, theta, robot.radius)
+    return (necessary_patch_diameter(tz, mu, mua, robot.total_mass, boundary="elliptic"),
+            necessary_patch_diameter(tz, mu, mua, robot.total_mass, boundary="linear"))  # fmt: skip
+
+
 def lateral_share_limit_speed(mu, omega_dot, theta, radius, g=GRAVITY, k=None):
     """Rolling rate omega at which mu_a (29-31) reaches mu: slip must start there.
 

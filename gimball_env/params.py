@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 GRAVITY = 9.81  # m/s^2, as in the paper and PHYSICS.md
 

@@ -110,6 +110,27 @@ class RigRun:
         return self.yaw_rate - self.spin_rate * math.sin(self.theta)
 
 
+def settle(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """Let the shell settle on the floor at rest (the soft contact's transient),
+    then restart the clock at the origin.  Returns the spin hinge's angle."""
+    mujoco.mj_step(model, data, nstep=int(round(0.05 / model.opt.timestep)))
+    data.qpos[[model.joint("x").qposadr[0], model.joint("y").qposadr[0]]] = 0.0
+    data.qvel[:] = 0.0
+    data.time = 0.0
+    mujoco.mj_forward(model, data)
+    return float(data.qpos[model.joint("spin").qposadr[0]])
+
+
+def drive_commands(model: mujoco.MjModel, theta: float, kv: float, angle, omega, omega_dot,
+                   robot: RobotParams = RobotParams()) -> np.ndarray:
+    """Open-loop controls (n, 2) imposing omega(t) on the spin hinge: step i acts
+    over [i h, (i+1) h] from the state at i h, with the PD target angle[i],
+    velocity feed-forward kv omega[i] and inertial feed-forward i_eff omega_dot[i],
+    i_eff = I0 + m (R cos theta)^2 (the spin plus the rolling mass)."""  # fmt: skip
+    i_eff = float(model.body_inertia[model.body(SHELL).id, 1]) + robot.total_mass * (robot.radius * math.cos(theta)) ** 2
+    return np.stack([np.asarray(angle, float), kv * np.asarray(omega, float) + i_eff * np.asarray(omega_dot, float)], axis=1)
+
+
 def run_rig(cfg: RigConfig = RigConfig(), duration: float = 100.0, *, robot: RobotParams = RobotParams(),
             contact: ContactParams = ContactParams(), sim: SimParams = RIG_SIM, record_every: float = 0.05) -> RigRun:  # fmt: skip
     """Run the rig from rest under ``cfg.profile`` and record every ``record_every`` s."""
@@ -123,20 +144,11 @@ def run_rig(cfg: RigConfig = RigConfig(), duration: float = 100.0, *, robot: Rob
     shell = model.body(SHELL).id
     I0 = float(model.body_inertia[shell, 1])
     J = float(an.vertical_inertia(cfg.theta, model.body_inertia[shell, 0], I0) + model.body_inertia[shell - 1, 2])
-    # Effective spin inertia for the feed-forward: I0 plus the rolling mass m (R cos theta)^2.
-    i_eff = I0 + robot.total_mass * (robot.radius * math.cos(cfg.theta)) ** 2
-    prof, kv = cfg.profile, cfg.drive_kv
-    # settle the contact at rest first (solref transients), then start the clock
-    mujoco.mj_step(model, data, nstep=int(round(0.05 / h)))
-    data.qpos[[jx, jy]] = 0.0
-    data.qvel[:] = 0.0
-    data.time = 0.0
-    mujoco.mj_forward(model, data)
-    # Open-loop controls, step i acting over [i h, (i+1) h] and computed from the
-    # state at i h: PD target angle(i h), velocity feed-forward kv*omega(i h),
-    # inertial feed-forward on omega_dot over the step.
+    prof = cfg.profile
+    q0 = settle(model, data)
     t = np.arange(n) * h
-    control = np.stack([prof.angle(t), kv * prof.omega(t) + i_eff * prof.omega_dot(t + 0.5 * h)], axis=1)
+    control = drive_commands(model, cfg.theta, cfg.drive_kv, q0 + prof.angle(t), prof.omega(t),
+                             prof.omega_dot(t + 0.5 * h), robot)  # fmt: skip
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(model, spec))
     mujoco.mj_getState(model, data, state, spec)
@@ -163,23 +175,18 @@ def max_friction_usage(cfg: RigConfig, contact: ContactParams, *, robot: RobotPa
     data = mujoco.MjData(model)
     h = model.opt.timestep
     meter = SlipMeter(model)
-    prof, kv = cfg.profile, cfg.drive_kv
-    shell = model.body(SHELL).id
-    i_eff = float(model.body_inertia[shell, 1]) + robot.total_mass * (robot.radius * math.cos(cfg.theta)) ** 2
-    mujoco.mj_step(model, data, nstep=int(round(0.05 / h)))
-    data.qvel[:] = 0.0
-    data.time = 0.0
-    jspin = model.joint("spin").id
-    vyaw, vspin = int(model.jnt_dofadr[model.joint("yaw").id]), int(model.jnt_dofadr[jspin])
-    qspin = int(model.jnt_qposadr[jspin])
-    q0 = data.qpos[qspin]
+    prof = cfg.profile
+    q0 = settle(model, data)
+    vyaw, vspin = int(model.joint("yaw").dofadr[0]), int(model.joint("spin").dofadr[0])
     n = int(round((until if until is not None else prof.accel_time) / h))
+    ts = np.arange(n) * h
+    control = drive_commands(model, cfg.theta, cfg.drive_kv, q0 + prof.angle(ts), prof.omega(ts),
+                             prof.omega_dot(ts + 0.5 * h), robot)  # fmt: skip
     usage = slip = 0.0
     sin_t = math.sin(cfg.theta)
     for i in range(n):
         t = i * h
-        data.ctrl[0] = q0 + prof.angle(t)
-        data.ctrl[1] = kv * prof.omega(t) + i_eff * prof.omega_dot(t + 0.5 * h)
+        data.ctrl[:] = control[i]
         mujoco.mj_step(model, data)
         if t > 0.02:  # past the start-up transient of the drive
             usage = max(usage, meter(data).friction_usage)

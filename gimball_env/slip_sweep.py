@@ -39,7 +39,7 @@ import json
 import math
 import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -47,8 +47,8 @@ import numpy as np
 
 from gimball_env import analytic as an
 from gimball_env.contact import SLIP_SPEED_THRESHOLD, contact_slip, friction_usage
-from gimball_env.params import ContactParams, RobotParams, SimParams
-from gimball_env.rig import RIG_SIM, RigConfig, rig_mjcf
+from gimball_env.params import ContactParams, RobotParams
+from gimball_env.rig import RIG_SIM, RigConfig, drive_commands, rig_mjcf, settle
 
 MANOEUVRES = ("circle", "brake", "ramp", "onset", "policy")
 USAGE_SLIP = 1.0 - 1e-3  # on the cone, to the solver's tolerance
@@ -190,21 +190,12 @@ def _rig_models(cell: Cell):
     cfg = RigConfig(theta=theta)
     robot = RobotParams()
     if cell.manoeuvre == "onset":
-        ell, _ = _predicted_diameters(cell.mu, theta, omega_dot, cell.omega_end)
+        ell, _ = an.onset_diameters(cell.mu, cell.omega_end, omega_dot, theta)
         diam = ell * 1e3 * np.geomspace(0.8, 1.25, ONSET_SCAN)
         contacts = [cell.contact_params(float(d)) for d in diam]
     else:
         contacts = [cell.contact_params()]
     return [(mujoco.MjModel.from_xml_string(rig_mjcf(cfg, robot, c, RIG_SIM)), theta, omega_dot, c) for c in contacts]
-
-
-def _predicted_diameters(mu, theta, omega_dot, omega):
-    robot = RobotParams()
-    I0, I = robot.shell_axial_inertia, robot.shell_transverse_inertia
-    tz = an.needed_friction_torque(omega_dot, theta, I, I0)
-    mua = an.lateral_friction_share(omega, omega_dot, theta, robot.radius)
-    return (float(an.necessary_patch_diameter(tz, mu, mua, robot.total_mass, boundary="elliptic")),
-            float(an.necessary_patch_diameter(tz, mu, mua, robot.total_mass)))  # fmt: skip
 
 
 def simulate_batch(items, nthread: int = 1) -> list[dict]:
@@ -214,17 +205,12 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
     R = robot.radius
     h = RIG_SIM.timestep
     models, ctrls, initial, stats = [], [], [], []
-    kp_kv = RigConfig()
+    kv = RigConfig().drive_kv
     for cell, m, theta, omega_dot, contact in items:
         t, w, wd, angle = _omega_profile(cell, theta, omega_dot)
-        shell = m.body("shell").id
-        i_eff = float(m.body_inertia[shell, 1]) + robot.total_mass * (R * math.cos(theta)) ** 2
-        ctrls.append(np.stack([angle, kp_kv.drive_kv * w + i_eff * wd], axis=1))
         d = mujoco.MjData(m)
-        mujoco.mj_step(m, d, nstep=int(round(0.05 / h)))  # settle on the floor
-        d.qvel[:] = 0.0
-        d.time = 0.0
-        d.qpos[[m.joint("x").qposadr[0], m.joint("y").qposadr[0]]] = 0.0
+        q0 = settle(m, d)
+        ctrls.append(drive_commands(m, theta, kv, q0 + angle, w, wd, robot))
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         s = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d, s, spec)
@@ -316,7 +302,7 @@ def _scripted_row(cell: Cell, res: list[dict]) -> dict:
     row = {k: math.nan for k in COLUMNS}
     row.update(cell=cell.key, mu=cell.mu, manoeuvre=cell.manoeuvre, seed=cell.seed, theta=theta, omega_dot=omega_dot,
                omega_end=cell.omega_end, duration=cell.duration, contact_model=res[0]["contact"].model)  # fmt: skip
-    ell, lin = _predicted_diameters(cell.mu, theta, omega_dot, cell.omega_end)
+    ell, lin = (float(d) for d in an.onset_diameters(cell.mu, cell.omega_end, omega_dot, theta))
     row.update(pred_d_elliptic_mm=1e3 * ell, pred_d_linear_mm=1e3 * lin,
                pred_mu_a=float(an.lateral_friction_share(cell.omega_end, omega_dot, theta, R)))  # fmt: skip
     if cell.manoeuvre == "onset":
@@ -538,8 +524,7 @@ def plots(rows: list[dict], out: Path):
     if on:
         ax.plot([f(r, "mu") for r in on], [f(r, "onset_d_mm") for r in on], "k*", ms=10, label="measured onset (scan)")
     mus = np.geomspace(0.03, 1.5, 200)
-    ell = [1e3 * _predicted_diameters(m, 0.2, 1.0, 1.0)[0] for m in mus]
-    lin = [1e3 * _predicted_diameters(m, 0.2, 1.0, 1.0)[1] for m in mus]
+    ell, lin = (1e3 * d for d in an.onset_diameters(mus, 1.0, 1.0, 0.2))
     ax.plot(mus, ell, "-", color="C0", label="elliptic cone boundary")
     ax.plot(mus, lin, "--", color="C1", label="paper's (35), linear budget")
     ax.plot([], [], "x", color="C3", label="slipped")

@@ -115,14 +115,6 @@ def patch_to_kinematic(diameters=(0.02, 0.005, 0.002, 0.001, 5e-4, 3e-4, 1.6e-4)
 # --------------------------------------------------------------- experiment 4
 
 
-def onset_prediction(mu, omega, omega_dot, theta, ipz):
-    I0, I, m, R = ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia, ROBOT.total_mass, ROBOT.radius
-    tz = an.needed_friction_torque(omega_dot, theta, I, I0, ipz)
-    mua = an.lateral_friction_share(omega, omega_dot, theta, R)
-    return (an.necessary_patch_diameter(tz, mu, mua, m, boundary="elliptic"),
-            an.necessary_patch_diameter(tz, mu, mua, m, boundary="linear"))  # fmt: skip
-
-
 def slip_onset_table(mus=(0.1, 0.2, 0.4, 0.8), ipzs=(0.0,), theta: float = 0.2, omega_end: float = 1.0,
                      accel: float = 1.0, rtol: float = 1e-3):
     rows = []
@@ -130,7 +122,7 @@ def slip_onset_table(mus=(0.1, 0.2, 0.4, 0.8), ipzs=(0.0,), theta: float = 0.2, 
         for mu in mus:
             cfg = RigConfig(theta=theta, Ipz=ipz, profile=an.AccelerationProfile(accel, omega_end / accel))
             measured = slip_onset_diameter(mu, cfg, rtol=rtol)
-            ell, lin = onset_prediction(mu, omega_end, accel, theta, ipz)
+            ell, lin = an.onset_diameters(mu, omega_end, accel, theta, ROBOT, ipz)
             rows.append({"mu": mu, "Ipz": ipz, "speed_m_s": float(an.ball_speed(omega_end, theta, ROBOT.radius)),
                          "measured_mm": 1e3 * measured, "elliptic_mm": 1e3 * ell, "linear35_mm": 1e3 * lin,
                          "vs_elliptic": measured / ell - 1, "linear_vs_measured": lin / measured - 1})  # fmt: skip
@@ -149,14 +141,14 @@ def figure6_data(mus=(0.1, 0.2, 0.4), theta: float = 0.2, accel: float = 1.0, sp
     curves = {}
     for mu in mus:
         for ipz in (0.0, IPZ):
-            ell, lin = onset_prediction(mu, omega, accel, theta, ipz)
+            ell, lin = an.onset_diameters(mu, omega, accel, theta, ROBOT, ipz)
             curves[(mu, ipz)] = {"elliptic": ell, "linear": lin}
     points = []
     for mu in mus:
         for ipz in (0.0, IPZ):
             for v in simulate_speeds:
                 w = v / (R * math.cos(theta))
-                ell, _ = onset_prediction(mu, w, accel, theta, ipz)
+                ell, _ = an.onset_diameters(mu, w, accel, theta, ROBOT, ipz)
                 if not np.isfinite(ell) or ell > 0.02:
                     continue
                 row = slip_onset_table((mu,), (ipz,), theta, w, accel, rtol=3e-3)[0]

@@ -1,6 +1,5 @@
 """GimBall-v0 against the Gymnasium / SB3 API and its documented behaviour."""
 
-import math
 import os
 import pickle
 import shutil

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from gimball_env.model import PAIR, build_model, mjcf
+from gimball_env.model import build_model, mjcf
 from gimball_env.params import ContactParams, RobotParams
 from helpers import open_loop
 

@@ -3,7 +3,6 @@
 import csv
 import math
 
-import numpy as np
 import pytest
 
 from gimball_env import slip_sweep as sw

@@ -1,13 +1,12 @@
 """MuJoCo on the ideal lean rig against the analytic models (reduced experiments 1-4)."""
 
-import math
 
 import numpy as np
 import pytest
 
 from gimball_env import analytic as an
 from gimball_env import validation as val
-from gimball_env.params import ContactParams, SimParams
+from gimball_env.params import ContactParams
 from gimball_env.rig import RigConfig, run_rig
 
 
@@ -67,7 +66,7 @@ def test_onset_is_a_kinematic_slip():
     against just above it): the force criterion marks a real change of motion."""
     from gimball_env.rig import max_friction_usage
 
-    ell, _ = val.onset_prediction(0.2, 1.0, 1.0, 0.2, 0.0)
+    ell, _ = an.onset_diameters(0.2, 1.0, 1.0, 0.2)
     above = max_friction_usage(RigConfig(), ContactParams("patch", 0.2, 1.02 * ell))
     below = max_friction_usage(RigConfig(), ContactParams("patch", 0.2, 0.9 * ell))
     assert above[0] < 1.0 - 1e-3 and below[0] >= 1.0 - 1e-3

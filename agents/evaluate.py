@@ -26,6 +26,15 @@ import numpy as np
 import gimball_env  # noqa: F401
 from agents.cli import parse_kv
 
+GRAVITY = 9.81
+# "Tight bends": where the path needs more lateral acceleration at the task's
+# target speed than the lowest evaluated friction (mu = 0.05) can give. The same
+# held-out seeds give the same paths at every mu, so the speed there shows
+# whether a policy slows down where friction demands it.
+TIGHT_BEND_ACCEL = 0.05 * GRAVITY
+# env kwargs that define the task a policy was trained for; the evaluation keeps
+# them and varies friction and contact model
+TASK_KWARGS = ("target_speed", "max_curvature", "observe_friction")
 HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
 
 
@@ -45,6 +54,25 @@ class EvalRow:
     terminated: int
     progress_ratio: float  # path covered / (target speed x time): 1 = on schedule
     lag_mean: float  # mean |target speed x t - progress| (m): how far behind schedule
+    tight_bend_speed: float  # mean speed where target_speed^2 |curvature| > TIGHT_BEND_ACCEL (nan: none)
+    tight_bend_fraction: float  # fraction of steps on such bends
+
+
+def task_kwargs(agent: Path) -> dict:
+    """The task a trained policy was made for, from its run's ``config.yml``
+    (target speed, curvature bound, friction observation); {} when there is none."""
+    import yaml
+
+    agent = Path(agent)
+    if not agent.exists():  # 'model-based', 'zero', 'random'
+        return {}
+    here = agent if agent.is_dir() else agent.parent
+    # a run's config.yml is beside its models, one level above its checkpoints/
+    cfg = next((d / "config.yml" for d in (here, here.parent) if (d / "config.yml").exists()), None)
+    if cfg is None:
+        return {}
+    kw = yaml.safe_load(cfg.read_text()).get("env_kwargs") or {}
+    return {k: kw[k] for k in TASK_KWARGS if k in kw}
 
 
 def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
@@ -88,9 +116,15 @@ class SB3Policy:
             if vn.norm_obs:
                 self.obs_rms, self.clip_obs, self.epsilon = vn.obs_rms, vn.clip_obs, vn.epsilon
         self.name = str(zip_path)
+        self.task = task_kwargs(zip_path)
 
     def reset(self, env):
-        pass
+        want, got = self.model.observation_space.shape, env.observation_space.shape
+        if want != got:
+            raise ValueError(
+                f"{self.name} takes observations of shape {want}, the env gives {got}: evaluate it on the task "
+                f"it was trained for (its config.yml env_kwargs {self.task}; observe_friction adds one entry)"
+            )
 
     def __call__(self, obs, env):
         if self.obs_rms is not None:
@@ -125,14 +159,15 @@ def make_policy(spec: str, device: str = "cpu"):
 def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED) -> tuple[EvalRow, list[dict]]:
     env = gym.make("GimBall-v0", **env_kwargs)
     returns, terminated = [], 0
-    xte, speed, slip, slipping, lag, ratio = [], [], [], [], [], []
+    xte, speed, slip, slipping, lag, ratio, tight = [], [], [], [], [], [], []
     per_episode = []
     for ep in range(episodes):
         obs, info = env.reset(seed=seed + ep)
-        policy.reset(env.unwrapped)
+        u = env.unwrapped
+        policy.reset(u)
         total, done = 0.0, False
         ep_xte = []
-        u = env.unwrapped
+        bend = u.target_speed**2
         s0, t = u._progress, 0.0
         while not done:
             obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
@@ -145,6 +180,7 @@ def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_S
             speed.append(info.get("speed", np.nan))
             slip.append(info.get("slip_speed", np.nan))
             slipping.append(info.get("slipping", False))
+            tight.append(bend * abs(info["path_curvature"]) > TIGHT_BEND_ACCEL)
         terminated += int(term)
         returns.append(total)
         ratio.append((info["progress"] - s0) / (u.target_speed * t))
@@ -166,20 +202,29 @@ def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_S
         terminated=terminated,
         progress_ratio=float(np.mean(ratio)),
         lag_mean=float(np.mean(lag)),
+        tight_bend_speed=float(np.mean(np.asarray(speed)[tight])) if any(tight) else float("nan"),
+        tight_bend_fraction=float(np.mean(tight)),
     )
     return row, per_episode
 
 
+def _bend(r: EvalRow) -> str:
+    if not r.tight_bend_fraction:
+        return "– (none)"
+    return f"{r.tight_bend_speed:.3f} ({100 * r.tight_bend_fraction:.0f} %)"
+
+
 def format_table(rows: list[EvalRow]) -> str:
     lines = [
-        "| contact | μ | episodes | return | cross-track mean / max (cm) | progress / schedule | speed (m/s) | slip mean / max (cm/s) | time slipping | terminated early |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| contact | μ | episodes | return | cross-track mean / max (cm) | progress / schedule | speed (m/s) "
+        "| speed on tight bends (m/s, share of time) | slip mean / max (cm/s) | time slipping | terminated early |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r.contact_model} | {r.friction:g} | {r.episodes} | {r.return_mean:.0f} ± {r.return_std:.0f} "
             f"| {100 * r.cross_track_mean:.2f} / {100 * r.cross_track_max:.1f} | {r.progress_ratio:.3f} | {r.speed_mean:.3f} "
-            f"| {100 * r.slip_mean:.3f} / {100 * r.slip_max:.1f} | {100 * r.slipping_fraction:.1f} % | {r.terminated} |"
+            f"| {_bend(r)} | {100 * r.slip_mean:.3f} / {100 * r.slip_max:.1f} | {100 * r.slipping_fraction:.1f} % | {r.terminated} |"
         )
     return "\n".join(lines)
 
@@ -198,12 +243,13 @@ def main(argv=None):
     args = ap.parse_args(argv)
     policy = make_policy(args.policy, args.device)
     extra = parse_kv(args.env_kwargs)
+    task = getattr(policy, "task", {})  # a trained policy's own task; --env-kwargs override it
     rows = []
     for contact in args.contact:
         for mu in args.friction:
-            kw = {"contact_model": contact, "friction": mu, "path": args.path, **extra}
+            kw = {**task, "contact_model": contact, "friction": mu, "path": args.path, **extra}
             rows.append(run_episodes(policy, kw, args.episodes, args.seed)[0])
-    print(f"policy: {getattr(policy, 'name', args.policy)}, path: {args.path}, seeds {args.seed}..{args.seed + args.episodes - 1}")
+    print(f"policy: {getattr(policy, 'name', args.policy)}, task: {task or 'defaults'}, path: {args.path}, seeds {args.seed}..{args.seed + args.episodes - 1}")
     print(format_table(rows))
     if args.json:
         args.json.write_text(json.dumps([asdict(r) for r in rows], indent=1))

@@ -9,7 +9,11 @@
   (``python -m agents.model_based --calibrate``), plus PD feedback on lean.
 - Speed from the friction budget: the lateral share (29-31) v^2 kappa / g stays
   below ``budget`` * mu, and the drive command is rate-limited so that the
-  forward acceleration stays below ``budget`` * mu * g.
+  forward acceleration stays below ``budget`` times the smaller of mu g and
+  the pendulum's limit m_p g l / (R (m + I0 / R^2)) (the acceleration that
+  needs the pendulum held horizontal; beyond it the pendulum swings over).
+- Speed from the lean limit: at most the speed at which the needed lean is
+  ``LEAN_MARGIN`` of the steady lean at full tilt, sin(beta_max) / (1 + v^2 / V0^2).
 - Drive: the motor's back-EMF makes u = v / (R omega0) the steady command,
   plus proportional feedback on speed.
 
@@ -28,6 +32,8 @@ from gimball_env.env import OBS_NAMES
 from gimball_env.params import GRAVITY
 
 V0_SQ = 0.2346  # m^2/s^2, fitted by --calibrate on RobotParams() (see module docstring)
+SIN_BETA_MAX = 0.985  # largest side tilt used, sin(beta)
+LEAN_MARGIN = 0.8  # plan speeds for at most this share of the largest steady lean
 _I = {n: i for i, n in enumerate(OBS_NAMES)}
 
 
@@ -72,14 +78,18 @@ class ModelBasedController:
         ahead = env.path.curvature[env._hint : env._hint + 300]
         k_max = max(abs(kappa), float(np.abs(ahead).max()) if len(ahead) else 0.0, 1e-6)
         v_des = min(env.target_speed, math.sqrt(self.budget * mu * GRAVITY / k_max))
+        # ... and from the lean the pendulum can hold at speed v: sin(beta_max) / (1 + v^2 / V0^2)
+        lean_need = abs(lean_for_curvature(k_max, env.contact.model, robot))
+        v_des = min(v_des, math.sqrt(V0_SQ * max(0.0, LEAN_MARGIN * SIN_BETA_MAX / lean_need - 1.0)))
         # drive: steady command + feedback, rate-limited to the acceleration budget
         u = v_des / (R * w0) + self.k_speed * (v_des - v)
-        du_max = self.budget * mu * GRAVITY / (R * w0) * env.dt
+        a_pend = robot.pendulum_gravity_torque / (R * (robot.total_mass + robot.shell_axial_inertia / R**2))
+        du_max = self.budget * min(mu * GRAVITY, a_pend) / (R * w0) * env.dt
         self.u_drive += float(np.clip(u - self.u_drive, -du_max, du_max))
         # tilt: steady map lean -> pendulum side angle, plus PD on lean
         lean_des = lean_for_curvature(kappa, env.contact.model, robot)
         s = lean_des * (1.0 + v * v / V0_SQ) + self.k_lean * (lean_des - lean) - self.k_lean_rate * lean_rate
-        beta = math.asin(float(np.clip(s, -0.985, 0.985)))
+        beta = math.asin(float(np.clip(s, -SIN_BETA_MAX, SIN_BETA_MAX)))
         return np.array([np.clip(self.u_drive, -1, 1), np.clip(beta / robot.tilt_range, -1, 1)], np.float32)
 
 

@@ -2,9 +2,11 @@
 
     python -m agents.report [--episodes 10]
 
-For each shipped policy (agents/ppo_*/) and the model-based, zero-action and
-random baselines: held-out seeds (1000...), the default random-path task,
-mu in {0.05, 0.1, 0.2, 0.5, 1.0}, both contact models.
+For each shipped policy (agents/ppo_*/) on the task it was trained for (its
+config.yml: target speed, curvature bound, friction observation), the
+model-based, zero-action and random baselines on the default task, and the
+model-based one also on each shipped policy's task: held-out seeds (1000...),
+random paths, mu in {0.05, 0.1, 0.2, 0.5, 1.0}, both contact models.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from agents.evaluate import format_table, make_policy, run_episodes
+from agents.evaluate import format_table, make_policy, run_episodes, task_kwargs
 
 AGENTS = Path(__file__).resolve().parent
 FRICTIONS = (0.05, 0.1, 0.2, 0.5, 1.0)
@@ -26,15 +28,6 @@ CONTACTS = ("point", "patch")
 
 def shipped() -> list[Path]:
     return sorted(p for p in AGENTS.glob("ppo_*") if (p / "model.zip").exists())
-
-
-def task_kwargs(agent: Path) -> dict:
-    """The task a shipped policy was trained for (its target speed; friction and
-    contact model are what the evaluation varies)."""
-    if not (agent / "config.yml").exists():
-        return {}
-    kw = yaml.safe_load((agent / "config.yml").read_text()).get("env_kwargs") or {}
-    return {k: kw[k] for k in ("target_speed",) if k in kw}
 
 
 def learning_curves(out: Path):
@@ -67,9 +60,14 @@ def main(argv=None):
                 f"(held-out seeds 1000..{999 + args.episodes}, random paths never seen in training, "
                 "deterministic actions).\n"]  # fmt: skip
     data = {}
-    for name in [*map(str, shipped()), "model-based", "zero", "random"]:
+    entries = [(str(p), task_kwargs(p)) for p in shipped()]
+    # the baselines on the default task, and the model-based one also on each shipped policy's own task
+    entries += [("model-based", {}), ("zero", {}), ("random", {})]
+    for t in sorted({tuple(sorted((k, v) for k, v in t.items() if k != "observe_friction")) for _, t in entries}):
+        if t:  # the model-based controller reads mu itself: observe_friction does not matter to it
+            entries.append(("model-based", dict(t)))
+    for name, task in entries:
         policy = make_policy(name)
-        task = task_kwargs(Path(name))
         rows = [run_episodes(policy, {"contact_model": c, "friction": mu, **task}, args.episodes)[0]
                 for c in CONTACTS for mu in FRICTIONS]  # fmt: skip
         label = Path(name).name + (f" (task: {task})" if task else "")
@@ -92,7 +90,7 @@ def main(argv=None):
                 f"\n\nEvaluation ({args.episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"
                 "Loading executes pickled code: load only files you trust.\n"
             )
-        data[label] = [asdict(r) for r in rows]
+        data[label] = {"task": task, "rows": [asdict(r) for r in rows]}
         print(sections[-1], flush=True)
     if shipped():
         learning_curves(AGENTS / "learning_curves.png")

@@ -27,5 +27,5 @@ for ck in ckpts:
     steps = int(re.findall(r"\d+", ck.name)[0])
     stats = ck.with_name(f"rl_model_vecnormalize_{steps}_steps.pkl")
     policy = SB3Policy(ck, stats=stats)  # the checkpoint with its own statistics
-    row, _ = run_episodes(policy, kw, args.episodes)
+    row, _ = run_episodes(policy, {**policy.task, **kw}, args.episodes)  # the run's own task
     print(f"| {steps} | {100 * row.cross_track_mean:.2f} | {row.progress_ratio:.3f} | {row.terminated} |", flush=True)

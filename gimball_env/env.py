@@ -87,9 +87,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | 1 | tilt command: servo set-point u * tilt_range for the pendulum's sideways angle; positive leans left and turns left | -1 | 1 | `tilt` (hinge `tilt`) | torque (N m) |
 
     ## Observation Space
-    `Box(-inf, inf, (26,), float64)`, egocentric: positions and headings are in
-    the robot's heading frame (x forward, y left, the frame precessing with the
-    ball, not rolling with it).
+    `Box(-inf, inf, (26,), float64)` (27 with `observe_friction=True`),
+    egocentric: positions and headings are in the robot's heading frame (x
+    forward, y left, the frame precessing with the ball, not rolling with it).
 
     | Num | Observation | Unit |
     |-----|-------------|------|
@@ -110,6 +110,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | 15 | path curvature at the closest point, + = left | 1/m |
     | 16-23 | path preview: (x, y) of the path 0.5, 1, 1.5, 2 m ahead of the closest point, robot frame | m |
     | 24-25 | previous action (drive, tilt) | - |
+    | 26 | only with `observe_friction=True`: the floor's friction coefficient mu this episode | - |
+
+    The names are `env.obs_names` (`gimball_env.env.OBS_NAMES` without the optional one).
 
     ## Rewards
     reward = cross_track + heading + progress + slip + spin + ctrl, each term
@@ -160,6 +163,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `timestep`, `integrator` | `0.002`, `"RK4"` | MuJoCo step and integrator; defaults from `benchmarks/convergence_study.py` |
     | `robot` | `None` | `RobotParams`, or a dict of overrides of its fields (e.g. `{"radius": 0.2}`) |
     | `render_mode`, `width`, `height`, `camera_name`, `camera_id`, `default_camera_config` | `None`, 480, 480, `"track"`, `None`, `None` | as Gymnasium's MuJoCo envs; frames show the path ahead as green dots |
+    | `observe_friction` | `False` | append mu to the observation, as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
     | `max_episode_seconds` | `None` | episode length the random path is sized for (default: 600 steps); pass it with a longer `max_episode_steps` |
 
     ## Notes
@@ -205,6 +209,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         camera_id: int | None = None,
         default_camera_config: dict | None = None,
         max_episode_seconds: float | None = None,
+        observe_friction: bool = False,
     ):
         utils.EzPickle.__init__(
             self, contact_model, friction, patch_diameter, path, path_radius, max_curvature,
@@ -212,7 +217,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             spin_weight, ctrl_cost_weight, tracking_scale, max_path_error, max_lean,
             max_swing, reset_noise_scale, frame_skip, timestep, integrator, robot,
             render_mode, width, height, camera_name, camera_id, default_camera_config,
-            max_episode_seconds,
+            max_episode_seconds, observe_friction,
         )  # fmt: skip
         if robot is None:
             robot = RobotParams()
@@ -268,6 +273,10 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self.max_lean = _check_positive("max_lean", max_lean)
         self.max_swing = _check_positive("max_swing", max_swing)
         self.reset_noise_scale = _check_positive("reset_noise_scale", reset_noise_scale, allow_zero=True)
+        if not isinstance(observe_friction, (bool, np.bool_)):
+            raise ValueError(f"observe_friction must be True or False, got {observe_friction!r}")
+        self.observe_friction = bool(observe_friction)
+        self.obs_names = OBS_NAMES + (("friction",) if self.observe_friction else ())
         if int(frame_skip) != frame_skip or frame_skip < 1:
             raise ValueError(f"frame_skip must be an integer >= 1, got {frame_skip!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -280,7 +289,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             self,
             __file__,  # unused: _initialize_simulation builds the model from params
             int(frame_skip),
-            observation_space=spaces.Box(-np.inf, np.inf, (len(OBS_NAMES),), np.float64),
+            observation_space=spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float64),
             render_mode=render_mode,
             width=width,
             height=height,
@@ -303,7 +312,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self.path: Path | None = None
         self._hint = 0
         self._prev_action = (0.0, 0.0)
-        self._last_obs = np.zeros(len(OBS_NAMES))
+        self._last_obs = np.zeros(len(self.obs_names))
 
     # -- MujocoEnv hooks -------------------------------------------------
     def _step_mujoco_simulation(self, ctrl, n_frames):
@@ -360,10 +369,12 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             j = min(pp.index + off, last)
             dx, dy = px[j] - x, py[j] - y
             preview += (c * dx + s * dy, -s * dx + c * dy)
+        told = (self.contact.friction,) if self.observe_friction else ()
         return np.array((
             pp.cross_track, math.sin(herr), math.cos(herr), k["forward_speed"], k["lateral_speed"],
             self.target_speed, k["lean"], k["lean_rate"], k["swing"], k["swing_rate"], q[self._qt],
             v[self._vt], k["rolling_rate"], k["spin"], k["yaw_rate"], pp.curvature, *preview, *self._prev_action,
+            *told,
         ))  # fmt: skip
 
     # -- Gymnasium API ------------------------------------------------------
@@ -417,6 +428,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         info.update({
             "slipping": slip.slip_speed > SLIP_SPEED_THRESHOLD,
             "cross_track_error": pp.cross_track,
+            "path_curvature": pp.curvature,
             "heading_error": math.atan2(math.sin(herr), math.cos(herr)),
             "progress": pp.progress,
             "path_speed": v_s,

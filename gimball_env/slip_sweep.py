@@ -355,7 +355,8 @@ def _policy_row(cell: Cell) -> dict:
 
     policy = make_policy(cell.policy)
     c = cell.contact_params()
-    env = gym.make("GimBall-v0", contact_model=c.model, friction=cell.mu, patch_diameter=c.patch_diameter)
+    task = getattr(policy, "task", {})  # a trained policy runs on the task it was trained for
+    env = gym.make("GimBall-v0", **task, contact_model=c.model, friction=cell.mu, patch_diameter=c.patch_diameter)
     obs, _ = env.reset(seed=cell.seed)
     policy.reset(env.unwrapped)
     dt = env.unwrapped.dt

@@ -185,11 +185,29 @@ def test_out_of_range_actions_are_clipped():
         ({"integrator": "RK45"}, "integrator"),
         ({"timestep": -0.001}, "timestep"),
         ({"render_mode": "ascii"}, "render_mode"),
+        ({"observe_friction": "yes"}, "observe_friction"),
     ],
 )
 def test_invalid_kwargs_raise_value_error_naming_the_parameter(kwargs, name):
     with pytest.raises(ValueError, match=name):
         gym.make("GimBall-v0", **kwargs)
+
+
+def test_observe_friction_appends_this_episodes_mu():
+    env = gym.make("GimBall-v0", friction=(0.05, 1.0), observe_friction=True)
+    u = env.unwrapped
+    assert env.observation_space.shape == (len(OBS_NAMES) + 1,) and u.obs_names[-1] == "friction"
+    seen = set()
+    for seed in range(4):
+        obs, info = env.reset(seed=seed)
+        assert obs[-1] == info["friction"] == u.contact.friction  # the drawn mu, exactly
+        obs, *_ = env.step(np.zeros(2))
+        assert obs[-1] == info["friction"]
+        seen.add(obs[-1])
+    assert len(seen) == 4  # drawn anew each episode
+    # the other 26 entries are the default observation, unchanged
+    plain = gym.make("GimBall-v0", friction=(0.05, 1.0))
+    np.testing.assert_array_equal(plain.reset(seed=3)[0], env.reset(seed=3)[0][:-1])
 
 
 def test_unstable_simulation_truncates_with_finite_observation():

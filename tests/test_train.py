@@ -51,6 +51,10 @@ def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
     np.testing.assert_allclose(policy.obs_rms.mean, pickle.load(open(run / "vecnormalize_best.pkl", "rb")).obs_rms.mean)
     row, eps = ev.run_episodes(policy, {"path": "circle", "max_episode_steps": 50}, episodes=1)
     assert eps[0]["steps"] == 50 and np.isfinite(row.return_mean)
+    # the policy knows its task from config.yml; on another observation layout it refuses clearly
+    assert policy.task == {} and ev.task_kwargs(run / "best_model.zip") == {}
+    with pytest.raises(ValueError, match="observe_friction"):
+        ev.run_episodes(policy, {"path": "circle", "observe_friction": True, "max_episode_steps": 5}, episodes=1)
 
     # --resume continues from a checkpoint with its statistics and step count
     ckpts = sorted((run / "checkpoints").glob("rl_model_*_steps.zip"))

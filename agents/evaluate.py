@@ -156,7 +156,10 @@ def make_policy(spec: str, device: str = "cpu"):
     return SB3Policy(Path(spec), device=device)
 
 
-def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED) -> tuple[EvalRow, list[dict]]:
+def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED,
+                 traces: bool = False) -> tuple[EvalRow, list[dict]]:  # fmt: skip
+    """Deterministic episodes on seeds ``seed ..``: the table row, and one dict per
+    episode (with ``traces``: its per-step progress, speed, slip speed and path curvature)."""
     env = gym.make("GimBall-v0", **env_kwargs)
     returns, terminated = [], 0
     xte, speed, slip, slipping, lag, ratio, tight = [], [], [], [], [], [], []
@@ -166,7 +169,7 @@ def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_S
         u = env.unwrapped
         policy.reset(u)
         total, done = 0.0, False
-        ep_xte = []
+        ep_xte, trace = [], []
         bend = u.target_speed**2
         s0, t = u._progress, 0.0
         while not done:
@@ -181,11 +184,15 @@ def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_S
             slip.append(info.get("slip_speed", np.nan))
             slipping.append(info.get("slipping", False))
             tight.append(bend * abs(info["path_curvature"]) > TIGHT_BEND_ACCEL)
+            if traces:
+                trace.append((info["progress"] - s0, info["speed"], info["slip_speed"], info["path_curvature"]))
         terminated += int(term)
         returns.append(total)
         ratio.append((info["progress"] - s0) / (u.target_speed * t))
         per_episode.append({"seed": seed + ep, "return": total, "cross_track_mean": float(np.mean(ep_xte)),
                             "steps": len(ep_xte), "terminated": bool(term)})  # fmt: skip
+        if traces:
+            per_episode[-1].update(zip(("progress", "speed", "slip_speed", "path_curvature"), map(list, zip(*trace))))
     env.close()
     row = EvalRow(
         contact_model=env_kwargs.get("contact_model", "point"),

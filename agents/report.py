@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from agents.evaluate import format_table, make_policy, run_episodes, task_kwargs
+from agents.evaluate import TIGHT_BEND_ACCEL, format_table, make_policy, run_episodes, task_kwargs
 
 AGENTS = Path(__file__).resolve().parent
 FRICTIONS = (0.05, 0.1, 0.2, 0.5, 1.0)
@@ -43,9 +43,39 @@ def learning_curves(out: Path):
         ax.plot(d["timesteps"], r, label=p.name)
     ax.set_xlabel("training steps")
     ax.set_ylabel("mean eval return (5 episodes)")
-    ax.set_title("PPO on GimBall-v0: EvalCallback during training\n(each run's own reward weights: ppo_robust has slip_weight 30)", fontsize=10)
+    ax.set_title("PPO on GimBall-v0: EvalCallback during training\n(each run's own task and weights: the ppo_robust ones run at 1 m/s with slip_weight 30)", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend()
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def slow_down_figure(out: Path, seed: int = 1000):
+    """ppo_robust's speed along one held-out path at three frictions, beside
+    ppo_robust_blind's at the lowest, with the tight bends shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    runs = [("ppo_robust", mu, "-") for mu in (1.0, 0.2, 0.05)] + [("ppo_robust_blind", 0.05, ":")]
+    for name, mu, style in runs:
+        policy = make_policy(str(AGENTS / name))
+        _, (ep,) = run_episodes(policy, {**policy.task, "friction": mu}, 1, seed, traces=True)
+        s, v = np.array(ep["progress"]), np.array(ep["speed"])
+        ax.plot(s, v, style, lw=1.3, label=f"{name}, μ = {mu:g}")
+    v_t = policy.task["target_speed"]
+    tight = v_t**2 * np.abs(np.array(ep["path_curvature"])) > TIGHT_BEND_ACCEL
+    ax.fill_between(s, 0, 1, where=tight, transform=ax.get_xaxis_transform(), color="0.85", lw=0,
+                    label=f"bends needing > 0.05 g at {v_t:g} m/s")  # fmt: skip
+    ax.set_xlabel("distance along the path (m)")
+    ax.set_ylabel("speed (m/s)")
+    ax.set_ylim(0, 1.1 * v_t)
+    ax.set_title(f"Held-out random path (seed {seed}), point contact, target {v_t:g} m/s", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
@@ -95,6 +125,9 @@ def main(argv=None):
     if shipped():
         learning_curves(AGENTS / "learning_curves.png")
         sections.append("![learning curves](learning_curves.png)")
+    if {"ppo_robust", "ppo_robust_blind"} <= {p.name for p in shipped()}:
+        slow_down_figure(AGENTS / "slow_down.png")
+        sections.append("![ppo_robust slows down on low friction](slow_down.png)")
     args.out.write_text("\n\n".join(sections) + "\n")
     (args.out.with_suffix(".json")).write_text(json.dumps(data, indent=1))
     print(f"wrote {args.out}")

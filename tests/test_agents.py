@@ -17,14 +17,14 @@ def trivial():
     return {name: ev.run_episodes(ev.make_policy(name), kw, 1, SEED)[0] for name in ("zero", "random")}
 
 
-def _check_beats(row, trivial, max_cross_track=0.02):
+def _check_beats(row, trivial, max_cross_track=0.02, min_progress=0.9):
     # The default task asks for 0.5 m/s along a new random path: a PPO tracker stays
     # within 2 cm on average (the issue's target) and keeps >= 90 % of the schedule.
     assert row.terminated == 0
     assert row.cross_track_mean <= max_cross_track
-    assert row.progress_ratio >= 0.9
+    assert row.progress_ratio >= min_progress
     # zero action: stays at the start (small cross-track, no progress)
-    assert trivial["zero"].progress_ratio < 0.05 < row.progress_ratio - 0.8
+    assert trivial["zero"].progress_ratio < 0.05 < row.progress_ratio - 0.75
     # random action: knocked over or far off the path, and far behind schedule
     rnd = trivial["random"]
     assert rnd.terminated > 0 or rnd.cross_track_mean > 5 * row.cross_track_mean
@@ -34,7 +34,7 @@ def _check_beats(row, trivial, max_cross_track=0.02):
 
 def test_policies_are_shipped():
     names = {p.name for p in shipped()}
-    assert {"ppo_point_mu0.2", "ppo_patch_mu0.2", "ppo_robust"} <= names
+    assert {"ppo_point_mu0.2", "ppo_patch_mu0.2", "ppo_robust", "ppo_robust_blind"} <= names
 
 
 @pytest.mark.parametrize("path", shipped(), ids=lambda p: p.name)
@@ -44,11 +44,32 @@ def test_shipped_policy_beats_zero_and_random(path, trivial):
     policy = ev.SB3Policy(path)
     assert policy.obs_rms is not None  # VecNormalize statistics shipped and loaded
     contact = "patch" if "patch" in path.name else "point"
-    task = task_kwargs(path)  # the target speed the policy was trained for
+    task = task_kwargs(path)  # the task the policy was trained for
+    assert policy.task == task
     row, _ = ev.run_episodes(policy, {"friction": 0.2, "contact_model": contact, **task}, 1, SEED)
-    # 2 cm is the issue's target on the default task (0.5 m/s); a policy trained for a
-    # faster task is held to the random-path target, 5 cm
-    _check_beats(row, trivial, max_cross_track=0.02 if task.get("target_speed", 0.5) == 0.5 else 0.05)
+    if task.get("target_speed", 0.5) == 0.5:
+        _check_beats(row, trivial)
+    else:
+        # The faster task (1 m/s, curvature up to 1/m) asks for more lateral acceleration
+        # on its tight bends than the pendulum can lean for (about 0.075 g at full tilt),
+        # so every policy must run below the schedule there: held to the random-path
+        # target of 5 cm and 80 % of the schedule (ppo_robust: 0.92 over 10 seeds at mu 0.2).
+        _check_beats(row, trivial, max_cross_track=0.05, min_progress=0.8)
+
+
+def test_friction_robust_policy_slows_down_on_low_friction_instead_of_sliding():
+    """Same held-out path at mu = 0.05 and 1: on the bends that need more than 0.05 g
+    at the target speed, ppo_robust runs slower on the slippery floor, stays on the
+    path and barely slides. Measured on seed 4242: 0.707 vs 0.848 m/s (ratio 0.83),
+    slip 0.008 cm/s, cross-track 1.5 cm; 0.95 leaves room for a retrained policy
+    while failing one that cannot see mu (ppo_robust_blind, seed 4242: ratio 0.99, slip 1.05 cm/s)."""
+    policy = ev.SB3Policy(AGENTS / "ppo_robust")
+    rows = {mu: ev.run_episodes(policy, {**policy.task, "friction": mu}, 1, SEED)[0] for mu in (0.05, 1.0)}
+    slow, fast = rows[0.05], rows[1.0]
+    assert slow.terminated == 0 and slow.tight_bend_fraction > 0.05  # the path has such bends
+    assert slow.tight_bend_speed < 0.95 * fast.tight_bend_speed
+    assert slow.slip_mean <= 0.01  # m/s: the issue's 1 cm/s, held at mu = 0.05 too
+    assert slow.cross_track_mean <= 0.05
 
 
 def test_model_based_controller_beats_zero_and_random(trivial):

@@ -7,6 +7,9 @@ env_kwargs:
   - 0.05
   - 1.0
   slip_weight: 30
+  target_speed: 1.0
+  max_curvature: 1.0
+  observe_friction: true
 hyperparams:
   n_envs: 8
   n_timesteps: 1000000.0
@@ -22,11 +25,14 @@ hyperparams:
   clip_range: 0.2
   max_grad_norm: 0.5
   vf_coef: 0.5
-  policy_kwargs: dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128, 128], vf=[128, 128]))
+  policy_kwargs: dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128,
+    128], vf=[128, 128]))
 hyperparams_file: agents/hyperparams/ppo.yml
 n_envs: 8
 total_timesteps: 1500000
-seed: 5
+seed: 12
 vec_env: dummy
 resumed_from: null
-command: python train.py --log-dir runs/robust3 --no-progress --seed 5 --timesteps 1500000 --env-kwargs "contact_model=('point','patch')" "friction=(0.05,1.0)" slip_weight=30
+command: python train.py --log-dir runs/fast_aware --no-progress --seed 12 --timesteps
+  1500000 --env-kwargs 'contact_model=('"'"'point'"'"','"'"'patch'"'"')' 'friction=(0.05,1.0)'
+  slip_weight=30 target_speed=1.0 max_curvature=1.0 observe_friction=True

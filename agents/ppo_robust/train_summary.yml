@@ -1,3 +1,3 @@
 interrupted: false
 timesteps: 1503232
-wall_seconds: 1396.7
+wall_seconds: 1364.6

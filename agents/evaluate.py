@@ -25,8 +25,8 @@ import numpy as np
 
 import gimball_env  # noqa: F401
 from agents.cli import parse_kv
+from gimball_env.params import GRAVITY
 
-GRAVITY = 9.81
 # "Tight bends": where the path needs more lateral acceleration at the task's
 # target speed than the lowest evaluated friction (mu = 0.05) can give. The same
 # held-out seeds give the same paths at every mu, so the speed there shows

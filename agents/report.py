@@ -20,6 +20,7 @@ import numpy as np
 import yaml
 
 from agents.evaluate import TIGHT_BEND_ACCEL, format_table, make_policy, run_episodes, task_kwargs
+from gimball_env.params import GRAVITY
 
 AGENTS = Path(__file__).resolve().parent
 FRICTIONS = (0.05, 0.1, 0.2, 0.5, 1.0)
@@ -69,7 +70,7 @@ def slow_down_figure(out: Path, seed: int = 1000):
     v_t = policy.task["target_speed"]
     tight = v_t**2 * np.abs(np.array(ep["path_curvature"])) > TIGHT_BEND_ACCEL
     ax.fill_between(s, 0, 1, where=tight, transform=ax.get_xaxis_transform(), color="0.85", lw=0,
-                    label=f"bends needing > 0.05 g at {v_t:g} m/s")  # fmt: skip
+                    label=f"bends needing > {TIGHT_BEND_ACCEL / GRAVITY:g} g at {v_t:g} m/s")  # fmt: skip
     ax.set_xlabel("distance along the path (m)")
     ax.set_ylabel("speed (m/s)")
     ax.set_ylim(0, 1.1 * v_t)

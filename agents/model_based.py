@@ -6,7 +6,8 @@
   the pendulum's own inertia as Ipz).
 - Tilt from lean: the steady lean under a side tilt beta of the pendulum,
   lean = sin(beta) / (1 + v^2 / V0^2), measured on the model
-  (``python -m agents.model_based --calibrate``), plus PD feedback on lean.
+  (``python -m agents.model_based --calibrate``), plus PD feedback on lean,
+  its gains scaled with the same factor 1 + v^2 / V0^2 (gain scheduling).
 - Speed from the friction budget: the lateral share (29-31) v^2 kappa / g stays
   below ``budget`` * mu, and the drive command is rate-limited so that the
   forward acceleration stays below ``budget`` times the smaller of mu g and
@@ -34,6 +35,7 @@ from gimball_env.params import GRAVITY
 V0_SQ = 0.2346  # m^2/s^2, fitted by --calibrate on RobotParams() (see module docstring)
 SIN_BETA_MAX = 0.985  # largest side tilt used, sin(beta)
 LEAN_MARGIN = 0.8  # plan speeds for at most this share of the largest steady lean
+REFERENCE_SPEED = 0.7  # m/s at which the lean gains k_lean, k_lean_rate apply as given
 _I = {n: i for i, n in enumerate(OBS_NAMES)}
 
 
@@ -57,7 +59,7 @@ def lean_for_curvature(kappa: float, contact_model: str, robot) -> float:
 class ModelBasedController:
     name = "model-based"
 
-    def __init__(self, budget: float = 0.5, k_lean: float = 1.0, k_lean_rate: float = 0.3,
+    def __init__(self, budget: float = 0.5, k_lean: float = 0.5, k_lean_rate: float = 0.6,
                  k_speed: float = 0.5, lookahead_index: int = 1):  # fmt: skip
         self.budget, self.k_lean, self.k_lean_rate, self.k_speed = budget, k_lean, k_lean_rate, k_speed
         self.look = lookahead_index  # preview point: 0.5, 1.0, 1.5, 2.0 m
@@ -88,7 +90,11 @@ class ModelBasedController:
         self.u_drive += float(np.clip(u - self.u_drive, -du_max, du_max))
         # tilt: steady map lean -> pendulum side angle, plus PD on lean
         lean_des = lean_for_curvature(kappa, env.contact.model, robot)
-        s = lean_des * (1.0 + v * v / V0_SQ) + self.k_lean * (lean_des - lean) - self.k_lean_rate * lean_rate
+        # the lean's steady gain falls as 1 / (1 + v^2 / V0^2): scale the feedback with it, so the
+        # lightly damped lean mode (a tilt step at 1 m/s rings with a period of about 1.4 s) is damped at every speed
+        stiff = 1.0 + v * v / V0_SQ
+        gain = stiff / (1.0 + REFERENCE_SPEED**2 / V0_SQ)
+        s = lean_des * stiff + gain * (self.k_lean * (lean_des - lean) - self.k_lean_rate * lean_rate)
         beta = math.asin(float(np.clip(s, -SIN_BETA_MAX, SIN_BETA_MAX)))
         return np.array([np.clip(self.u_drive, -1, 1), np.clip(beta / robot.tilt_range, -1, 1)], np.float32)
 

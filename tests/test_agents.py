@@ -73,10 +73,24 @@ def test_friction_robust_policy_slows_down_on_low_friction_instead_of_sliding():
 
 
 def test_model_based_controller_beats_zero_and_random(trivial):
-    """The analytic baseline cuts corners (pure pursuit 1 m ahead, measured 1.6-2.2 cm):
+    """The analytic baseline cuts corners (pure pursuit 1 m ahead; 1.5-1.6 cm mean over
+    held-out seeds 1000-1009 in agents/RESULTS.md):
     held to the random-path target of 5 cm instead of PPO's 2 cm."""
     row, _ = ev.run_episodes(ev.make_policy("model-based"), {"friction": 0.2}, 1, SEED)
     _check_beats(row, trivial, max_cross_track=0.05)
+
+
+def test_model_based_controller_slows_down_on_the_faster_task_at_low_friction():
+    """At 1 m/s on tight random bends it reads mu and plans its speed from the friction
+    budget: measured on seed 4242, mean speed 0.67 m/s at mu = 0.05 against 0.87 at
+    mu = 1, slip 0.005 cm/s mean, cross-track 3.2 cm, no early end. 0.9 and 1 cm/s are margins for
+    retuning, still failing a controller that ignores mu."""
+    task = {"target_speed": 1.0, "max_curvature": 1.0}
+    rows = {mu: ev.run_episodes(ev.make_policy("model-based"), {**task, "friction": mu}, 1, SEED)[0]
+            for mu in (0.05, 1.0)}  # fmt: skip
+    assert rows[0.05].terminated == 0 and rows[1.0].terminated == 0
+    assert rows[0.05].speed_mean < 0.9 * rows[1.0].speed_mean
+    assert rows[0.05].slip_mean <= 0.01 and rows[0.05].cross_track_mean <= 0.05
 
 
 def test_policy_paths_resolve_only_inside_what_the_user_names(tmp_path):

@@ -6,7 +6,7 @@ from gimball_env.params import ContactParams, RobotParams, SimParams
 
 __version__ = "0.1.0"
 
-MAX_EPISODE_STEPS = 600  # 30 s at the default dt = 0.05 s
+from gimball_env.task import DEFAULT_EPISODE_STEPS as MAX_EPISODE_STEPS  # 30 s at the default dt = 0.05 s
 
 register(
     id="GimBall-v0",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any
 
 import mujoco
@@ -11,9 +12,11 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco import MujocoEnv
 
 from gimball_env import model as mdl
+from gimball_env.checks import _describe
 from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, SlipMeter, axle_kinematics, shell_frame
-from gimball_env.params import ContactParams, RobotParams, SimParams, _check_positive
-from gimball_env.paths import PATHS, SAMPLE_SPACING, Path, make_path
+from gimball_env.params import ContactParams, RobotParams, SimParams
+from gimball_env.paths import SAMPLE_SPACING, Path, make_path
+from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, TaskParams, path_length_for
 
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
@@ -56,6 +59,34 @@ def progress_reward(path_speed: float, target_speed: float) -> float:
     prototype policy learnt to overspeed and steer by speed), and going
     backwards along the path costs."""
     return min(1.0, max(-1.0, 1.0 - abs(path_speed - target_speed) / target_speed))
+
+
+_FLOAT_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
+
+
+def _check_action(action) -> tuple[float, float]:
+    """Two real numbers from a list, tuple or real-valued array of shape (2,); else TypeError/ValueError."""
+    if isinstance(action, np.ma.MaskedArray):
+        raise TypeError("action must be a plain array of 2 real numbers, got a masked array")
+    if isinstance(action, (str, bytes)):
+        raise TypeError(f"action must be 2 real numbers, got {type(action).__name__}")
+    try:
+        a = np.asarray(action)
+    except (OverflowError, ValueError) as e:
+        raise ValueError(f"action must be 2 finite real numbers, got {_describe(action)} ({e})") from None
+    if a.dtype == object:  # e.g. Python ints beyond float range, or mixed objects
+        if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) for v in a.ravel()):
+            raise TypeError(f"action must be 2 real numbers, got {_describe(action)}")
+        try:
+            a = np.array([float(v) for v in a.ravel()]).reshape(a.shape)
+        except OverflowError:
+            raise ValueError(f"action must be finite, got {_describe(action)}") from None
+    if a.dtype.kind not in "iuf":
+        raise TypeError(f"action must be 2 real numbers, got dtype {a.dtype} ({_describe(action)})")
+    if a.shape != (2,):
+        raise ValueError(f"action must have shape (2,), got {a.shape}")
+    a0, a1 = float(a[0]), float(a[1])
+    return a0, a1
 
 
 class GimBallEnv(MujocoEnv, utils.EzPickle):
@@ -219,68 +250,39 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             render_mode, width, height, camera_name, camera_id, default_camera_config,
             max_episode_seconds, observe_friction,
         )  # fmt: skip
-        if robot is None:
-            robot = RobotParams()
-        elif isinstance(robot, dict):
-            robot = RobotParams(**robot)
-        elif not isinstance(robot, RobotParams):
-            raise ValueError(f"robot must be a RobotParams, a dict of its fields or None, got {robot!r}")
-        self.robot = robot
-
-        # friction: a value, or a (low, high) range drawn log-uniformly per episode
-        if isinstance(friction, (tuple, list)):
-            if len(friction) != 2:
-                raise ValueError(f"friction range must be (low, high), got {friction!r}")
-            lo = _check_positive("friction", friction[0])
-            hi = _check_positive("friction", friction[1])
-            if lo > hi:
-                raise ValueError(f"friction range must have low <= high, got {friction!r}")
-            self._friction_range = (lo, hi)
-        else:
-            self._friction_range = None
-            lo = hi = _check_positive("friction", friction)
-        # contact model: one, or several drawn uniformly per episode
-        models = (contact_model,) if isinstance(contact_model, str) else tuple(contact_model)
-        if not models:
-            raise ValueError("contact_model must be 'point', 'patch' or a non-empty sequence of them")
-        for cm in models:
-            # validates the model name, and the patch torsion floor at the lowest friction
-            ContactParams(cm, lo, patch_diameter)
-        self._contact_models = models
-        self.contact = ContactParams(models[0], math.sqrt(lo * hi), patch_diameter)
-        self.sim = SimParams(timestep=timestep, integrator=integrator)
-
-        if path not in PATHS:
-            raise ValueError(f"path must be one of {PATHS}, got {path!r}")
-        self.path_kind = path
-        self.path_radius = _check_positive("path_radius", path_radius)
-        self.max_curvature = _check_positive("max_curvature", max_curvature)
-        if not 0 < float(target_speed) <= robot.top_speed:
-            raise ValueError(
-                f"target_speed must be in (0, {robot.top_speed:.3g}] m/s (R * drive_no_load_speed), got {target_speed!r}"
-            )
-        self.target_speed = float(target_speed)
-        self._weights = {
-            "cross_track": _check_positive("cross_track_weight", cross_track_weight, allow_zero=True),
-            "heading": _check_positive("heading_weight", heading_weight, allow_zero=True),
-            "progress": _check_positive("progress_weight", progress_weight, allow_zero=True),
-            "slip": _check_positive("slip_weight", slip_weight, allow_zero=True),
-            "spin": _check_positive("spin_weight", spin_weight, allow_zero=True),
-            "ctrl": _check_positive("ctrl_cost_weight", ctrl_cost_weight, allow_zero=True),
-        }
-        self.tracking_scale = _check_positive("tracking_scale", tracking_scale)
-        self.max_path_error = _check_positive("max_path_error", max_path_error)
-        self.max_lean = _check_positive("max_lean", max_lean)
-        self.max_swing = _check_positive("max_swing", max_swing)
-        self.reset_noise_scale = _check_positive("reset_noise_scale", reset_noise_scale, allow_zero=True)
-        if not isinstance(observe_friction, (bool, np.bool_)):
-            raise ValueError(f"observe_friction must be True or False, got {observe_friction!r}")
-        self.observe_friction = bool(observe_friction)
+        # Every argument is checked here, once, before MuJoCo is touched.
+        task = TaskParams(
+            contact_model=contact_model, friction=friction, patch_diameter=patch_diameter, path=path,
+            path_radius=path_radius, max_curvature=max_curvature, target_speed=target_speed,
+            cross_track_weight=cross_track_weight, heading_weight=heading_weight, progress_weight=progress_weight,
+            slip_weight=slip_weight, spin_weight=spin_weight, ctrl_cost_weight=ctrl_cost_weight,
+            tracking_scale=tracking_scale, max_path_error=max_path_error, max_lean=max_lean, max_swing=max_swing,
+            reset_noise_scale=reset_noise_scale, frame_skip=frame_skip, timestep=timestep, integrator=integrator,
+            robot=robot, render_mode=render_mode, width=width, height=height, camera_name=camera_name,
+            camera_id=camera_id, default_camera_config=default_camera_config,
+            max_episode_seconds=max_episode_seconds, observe_friction=observe_friction,
+        )  # fmt: skip
+        self.task = task
+        self.robot = robot = task.robot
+        self._friction_range = task.friction_range
+        self._contact_models = task.contact_model
+        lo, hi = task.friction_range or (task.friction, task.friction)
+        self.contact = ContactParams(self._contact_models[0], math.sqrt(lo * hi), task.patch_diameter)
+        self.sim = SimParams(timestep=task.timestep, integrator=task.integrator)
+        self.path_kind = task.path
+        self.path_radius = task.path_radius
+        self.max_curvature = task.max_curvature
+        self.target_speed = task.target_speed
+        self._weights = task.weights
+        self.tracking_scale = task.tracking_scale
+        self.max_path_error = task.max_path_error
+        self.max_lean = task.max_lean
+        self.max_swing = task.max_swing
+        self.reset_noise_scale = task.reset_noise_scale
+        self.observe_friction = task.observe_friction
         self.obs_names = OBS_NAMES + (("friction",) if self.observe_friction else ())
-        if int(frame_skip) != frame_skip or frame_skip < 1:
-            raise ValueError(f"frame_skip must be an integer >= 1, got {frame_skip!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        frame_skip, timestep, width, height = task.frame_skip, task.timestep, task.width, task.height
+        camera_id, default_camera_config = task.camera_id, task.default_camera_config
         if camera_name is None and camera_id is None:
             camera_name = mdl.CAMERA
 
@@ -288,7 +290,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         MujocoEnv.__init__(
             self,
             __file__,  # unused: _initialize_simulation builds the model from params
-            int(frame_skip),
+            frame_skip,
             observation_space=spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float64),
             render_mode=render_mode,
             width=width,
@@ -306,9 +308,17 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self._vd = int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.DRIVE)])
         self._vt = int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.TILT)])
         self._mocap = int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, mdl.TARGET)])
-        # path long enough for the robot at top speed for the whole episode
-        seconds = max_episode_seconds if max_episode_seconds is not None else 600 * self.dt
-        self._path_length = robot.top_speed * seconds * 1.2 + 5.0
+        # Path memory: max_episode_seconds fixes the path's length; otherwise the path starts as
+        # long as 600 steps (or 120 s) need at top speed and is extended as the robot nears its
+        # end, up to MAX_PATH_LENGTH (see _extend_path).
+        if task.max_episode_seconds is not None:
+            self._path_length, self._path_grows = path_length_for(task.max_episode_seconds, robot), False
+        else:
+            seconds = min(DEFAULT_EPISODE_STEPS * self.dt, 120.0)
+            self._path_length, self._path_grows = min(path_length_for(seconds, robot), MAX_PATH_LENGTH), True
+        # the closest-point search covers twice a step at top speed (40 samples at the default dt)
+        self._locate_ahead = max(40, int(math.ceil(2 * robot.top_speed * self.dt / SAMPLE_SPACING)))
+        self._extend_margin = self._locate_ahead + _PREVIEW_OFFSETS_LIST[-1] + 3
         self.path: Path | None = None
         self._hint = 0
         self._prev_action = (0.0, 0.0)
@@ -379,12 +389,12 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     # -- Gymnasium API ------------------------------------------------------
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (2,):
-            raise ValueError(f"action must have shape (2,), got {a.shape}")
-        a0, a1 = float(a[0]), float(a[1])
+        if type(action) is np.ndarray and action.dtype in _FLOAT_DTYPES and action.shape == (2,):
+            a0, a1 = action.tolist()  # the common case, checked cheaply
+        else:
+            a0, a1 = _check_action(action)
         if not (math.isfinite(a0) and math.isfinite(a1)):
-            raise ValueError(f"action must be finite, got {action!r}")
+            raise ValueError(f"action must be finite, got {_describe(action)}")
         a0, a1 = min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))  # clipped, as documented
         a = (a0, a1)
         s_before = self._progress
@@ -397,7 +407,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             return self._last_obs.copy(), 0.0, False, True, info
 
         k = self._kinematics()
-        pp = self.path.locate((k["x"], k["y"]), self._hint)
+        if self._path_grows and self._hint + self._extend_margin >= len(self.path.xs):
+            self._extend_path()
+        pp = self.path.locate((k["x"], k["y"]), self._hint, ahead=self._locate_ahead)
         self._hint = pp.index
         self._progress = pp.progress
         slip = self._meter(d, k["frame"])
@@ -418,7 +430,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
         off_path = abs(pp.cross_track) > self.max_path_error
         fallen = abs(k["lean"]) > self.max_lean or abs(k["swing"]) > self.max_swing
-        path_end = pp.progress >= self.path.length - PREVIEW_DISTANCES[-1]
+        path_end = not self._path_grows and pp.progress >= self.path.length - PREVIEW_DISTANCES[-1]
         terminated = bool(off_path or fallen or path_end)
 
         obs = self._observe(k, pp)
@@ -457,6 +469,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self.path = make_path(
             self.path_kind, rng=rng, length=self._path_length, radius=self.path_radius, max_curvature=self.max_curvature
         )
+        self._path_grows = self.task.max_episode_seconds is None and self._path_length < MAX_PATH_LENGTH
         noise = self.reset_noise_scale
         qpos = self.init_qpos.copy()
         qvel = self.init_qvel + rng.uniform(-noise, noise, self.model.nv)
@@ -475,6 +488,14 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         obs = self._observe(k, pp)
         self._last_obs = obs
         return obs
+
+    def _extend_path(self):
+        """Double the path (its samples so far unchanged, paths.Path.extended), up to MAX_PATH_LENGTH;
+        at the cap it stops growing and the episode ends where it runs out."""
+        new = min(2.0 * self.path.length, MAX_PATH_LENGTH)
+        self.path = self.path.extended(new)
+        if new >= MAX_PATH_LENGTH:
+            self._path_grows = False
 
     def render(self):
         """Render as Gymnasium's MujocoEnv does, with the path ahead drawn as markers."""

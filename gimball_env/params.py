@@ -13,19 +13,14 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from gimball_env.checks import choice, real
+
 GRAVITY = 9.81  # m/s^2, as in the paper and PHYSICS.md
 
-
-def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
-    """Return ``value`` as float or raise ``ValueError`` naming ``name``."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v) or (v < 0 if allow_zero else v <= 0):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
-    return v
+# Upper bounds of the robot's numbers: far beyond any hand-held spherical robot,
+# there only so that no value overflows the model's arithmetic.
+ROBOT_LIMITS = {"radius": 10.0, "shell_inertia_ratio": 100.0}
+ROBOT_LIMIT = 1e6
 
 
 @dataclass(frozen=True)
@@ -80,7 +75,14 @@ class RobotParams:
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
-            object.__setattr__(self, f.name, _check_positive(f.name, getattr(self, f.name)))
+            hi = ROBOT_LIMITS.get(f.name, ROBOT_LIMIT)
+            object.__setattr__(self, f.name, real(f.name, getattr(self, f.name), lo=0.0, hi=hi))
+        if self.shell_inertia_ratio < 0.5:
+            # principal moments (I, I0, I) of a real body obey I0 <= I + I
+            raise ValueError(
+                f"shell_inertia_ratio must be >= 0.5 (a body's principal moments obey I0 <= 2 I), "
+                f"got {self.shell_inertia_ratio}"
+            )
         if self.pendulum_mass + self.yoke_mass >= self.total_mass:
             raise ValueError(
                 "pendulum_mass + yoke_mass must be < total_mass (the shell needs mass), got "
@@ -123,6 +125,7 @@ class RobotParams:
 
 
 CONTACT_MODELS = ("point", "patch")
+MAX_FRICTION = 10.0  # mu above 10 is no floor material; it only stiffens the solver
 
 # MuJoCo refuses torsional friction coefficients below this (m): PHYSICS.md.
 MIN_TORSION_COEFFICIENT = 1e-5
@@ -150,15 +153,10 @@ class ContactParams:
     patch_impratio: float = 1e4
 
     def __post_init__(self):
-        if self.model not in CONTACT_MODELS:
-            raise ValueError(f"contact_model must be one of {CONTACT_MODELS}, got {self.model!r}")
-        object.__setattr__(self, "friction", _check_positive("friction", self.friction))
-        object.__setattr__(
-            self, "patch_diameter", _check_positive("patch_diameter", self.patch_diameter)
-        )
-        object.__setattr__(
-            self, "patch_impratio", _check_positive("patch_impratio", self.patch_impratio)
-        )
+        choice("contact_model", self.model, CONTACT_MODELS)
+        object.__setattr__(self, "friction", real("friction", self.friction, lo=0.0, hi=MAX_FRICTION))
+        object.__setattr__(self, "patch_diameter", real("patch_diameter", self.patch_diameter, lo=0.0, hi=1.0))
+        object.__setattr__(self, "patch_impratio", real("patch_impratio", self.patch_impratio, lo=0.0, hi=1e8))
         if self.model == "patch" and self.torsion_coefficient < MIN_TORSION_COEFFICIENT:
             raise ValueError(
                 f"patch_diameter must be >= {3 * MIN_TORSION_COEFFICIENT / self.friction:.3g} m "
@@ -185,6 +183,10 @@ class ContactParams:
 
 
 INTEGRATORS = ("Euler", "implicitfast", "RK4")
+# MuJoCo step bounds (s): below 10 us a second of simulation costs 10^5 steps; above
+# 10 ms (5x the converged default, benchmarks/results/convergence.md) the contact's
+# time constant 2h no longer resolves the ball's dynamics.
+MIN_TIMESTEP, MAX_TIMESTEP = 1e-5, 0.01
 
 
 @dataclass(frozen=True)
@@ -202,16 +204,10 @@ class SimParams:
     solref_factor: float = 2.0
 
     def __post_init__(self):
-        object.__setattr__(self, "timestep", _check_positive("timestep", self.timestep))
-        object.__setattr__(
-            self, "solref_factor", _check_positive("solref_factor", self.solref_factor)
-        )
-        if self.integrator not in INTEGRATORS:
-            raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
-        if self.solref_factor < 2.0:
-            raise ValueError(
-                f"solref_factor must be >= 2 (MuJoCo clamps solref below 2h), got {self.solref_factor}"
-            )
+        object.__setattr__(self, "timestep", real("timestep", self.timestep, lo=MIN_TIMESTEP, hi=MAX_TIMESTEP, lo_open=False))
+        # MuJoCo clamps solref below 2h; above 100 h the floor is a sponge
+        object.__setattr__(self, "solref_factor", real("solref_factor", self.solref_factor, lo=2.0, hi=100.0, lo_open=False))
+        choice("integrator", self.integrator, INTEGRATORS)
 
     @property
     def solref_timeconst(self) -> float:

@@ -56,6 +56,21 @@ class Path:
     def length(self) -> float:
         return float(self.s[-1])
 
+    # A generated path (circle, figure-8, random) can be regenerated longer: the
+    # samples it has are recomputed identically (the same curvature profile,
+    # integrated by the same cumulative sums), more are appended.
+    _regenerate = None
+
+    @property
+    def extendable(self) -> bool:
+        return self._regenerate is not None
+
+    def extended(self, length: float) -> "Path":
+        """The same path, ``length`` long (its samples so far unchanged)."""
+        if self._regenerate is None:
+            raise ValueError(f"path {self.name!r} was not generated from a curvature profile and cannot be extended")
+        return self._regenerate(length)
+
     def locate(self, xy, hint: int = 0, back: int = 15, ahead: int = 40) -> PathPoint:
         """Closest point to ``xy`` among samples ``hint - back .. hint + ahead``.
 
@@ -97,9 +112,15 @@ def _from_curvature(kappa_fn, length: float) -> np.ndarray:
     return xy
 
 
+def _generated(kappa_fn, length: float, name: str) -> Path:
+    path = Path(_from_curvature(kappa_fn, length), name)
+    path._regenerate = lambda new_length: _generated(kappa_fn, new_length, name)
+    return path
+
+
 def circle(radius: float, length: float) -> Path:
     """Counter-clockwise circle of ``radius`` through the origin, centre (0, radius)."""
-    return Path(_from_curvature(lambda s: np.full_like(s, 1.0 / radius), length), "circle")
+    return _generated(lambda s: np.full_like(s, 1.0 / radius), length, "circle")
 
 
 def figure8(radius: float, length: float) -> Path:
@@ -109,7 +130,7 @@ def figure8(radius: float, length: float) -> Path:
     def kappa(s):
         return np.where(np.floor(s / lap) % 2 == 0, 1.0, -1.0) / radius
 
-    return Path(_from_curvature(kappa, length), "figure8")
+    return _generated(kappa, length, "figure8")
 
 
 def random_path(rng: np.random.Generator, max_curvature: float, length: float, n_modes: int = 4) -> Path:
@@ -129,7 +150,7 @@ def random_path(rng: np.random.Generator, max_curvature: float, length: float, n
         k = amp * k / np.sum(np.abs(weights))  # |k| <= amp <= max_curvature
         return k * np.clip(s / 1.0, 0.0, 1.0)
 
-    return Path(_from_curvature(kappa, length), "random")
+    return _generated(kappa, length, "random")
 
 
 def make_path(kind: str, *, rng: np.random.Generator, length: float, radius: float, max_curvature: float) -> Path:

@@ -1,0 +1,246 @@
+"""The task's parameters: every ``GimBall-v0`` constructor argument, validated once.
+
+:class:`TaskParams` is the one place where an env argument is checked. The
+env builds one before it touches MuJoCo and then trusts its fields; the CLIs
+build one from ``--env-kwargs`` before they create a run folder or start a
+pool (:func:`check_env_kwargs`). A wrong kind of value raises ``TypeError``,
+a value out of range ``ValueError``; both name the parameter and what it takes
+(:mod:`gimball_env.checks`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from gimball_env import model as mdl
+from gimball_env.checks import choice, flag, integer, optional, real
+from gimball_env.params import CONTACT_MODELS, MAX_FRICTION, ContactParams, RobotParams, SimParams
+from gimball_env.paths import PATHS
+
+RENDER_MODES = ("human", "rgb_array", "depth_array")
+CAMERAS = (mdl.CAMERA,)  # the model's cameras, by id
+MAX_RENDER_SIZE = 4096  # pixels a side: MuJoCo's offscreen buffer is allocated at this size
+MAX_DT = 1.0  # s per env step (frame_skip * timestep)
+MAX_FRAME_SKIP = 100_000
+# The path is sampled every 1 cm, about 28 MB per km (paths.SAMPLE_SPACING). A
+# path grows as the robot nears its end (GimBallEnv._extend_path) up to this cap,
+# where it ends; max_episode_seconds asking for more is refused.
+MAX_PATH_LENGTH = 1000.0  # m
+DEFAULT_EPISODE_STEPS = 600  # the registered TimeLimit (gimball_env.MAX_EPISODE_STEPS)
+CAMERA_CONFIG_KEYS = ("type", "fixedcamid", "trackbodyid", "lookat", "distance", "azimuth", "elevation",
+                      "orthographic")  # fmt: skip
+WEIGHT_LIMIT = 1e6  # reward weights: above this a per-step reward can overflow a float32 buffer's range of use
+
+
+def path_length_for(seconds: float, robot: RobotParams) -> float:
+    """Length (m) of the path an episode of ``seconds`` needs: the robot at top
+    speed for the whole episode, with 20 % and 5 m to spare."""
+    return robot.top_speed * seconds * 1.2 + 5.0
+
+
+@dataclass(frozen=True)
+class TaskParams:
+    """Every argument of ``GimBallEnv`` (see its docstring for the meaning of each).
+
+    Normalised on construction: ``contact_model`` becomes a tuple of names,
+    ``friction`` a float or a ``(low, high)`` tuple of floats, ``robot`` a
+    :class:`RobotParams`.
+    """
+
+    contact_model: Any = "point"
+    friction: Any = 0.2
+    patch_diameter: float = 0.01
+    path: str = "random"
+    path_radius: float = 2.0
+    max_curvature: float = 0.5
+    target_speed: float = 0.5
+    cross_track_weight: float = 1.0
+    heading_weight: float = 0.5
+    progress_weight: float = 1.0
+    slip_weight: float = 10.0
+    spin_weight: float = 0.05
+    ctrl_cost_weight: float = 0.02
+    tracking_scale: float = 0.1
+    max_path_error: float = 1.0
+    max_lean: float = 0.9
+    max_swing: float = 2.2
+    reset_noise_scale: float = 0.01
+    frame_skip: int = 25
+    timestep: float = SimParams.timestep
+    integrator: str = SimParams.integrator
+    robot: Any = None
+    render_mode: str | None = None
+    width: int = 480
+    height: int = 480
+    camera_name: str | None = None
+    camera_id: int | None = None
+    default_camera_config: dict | None = field(default=None, hash=False)
+    max_episode_seconds: float | None = None
+    observe_friction: bool = False
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
+        set_("robot", _robot(self.robot))
+        set_("friction", _friction(self.friction))
+        set_("contact_model", _contact_models(self.contact_model))
+        set_("patch_diameter", real("patch_diameter", self.patch_diameter, lo=0.0, hi=self.robot.radius))
+        lo = self.friction[0] if isinstance(self.friction, tuple) else self.friction
+        for cm in self.contact_model:  # the torsion floor binds at the lowest friction
+            ContactParams(cm, lo, self.patch_diameter)
+        set_("path", choice("path", self.path, PATHS))
+        set_("path_radius", real("path_radius", self.path_radius, lo=0.1, hi=1e4, lo_open=False))
+        set_("max_curvature", real("max_curvature", self.max_curvature, lo=0.0, hi=10.0))
+        top = self.robot.top_speed
+        try:
+            set_("target_speed", real("target_speed", self.target_speed, lo=0.0, hi=top))
+        except ValueError:
+            raise ValueError(f"target_speed must be in (0, {top:.3g}] m/s (R * drive_no_load_speed), "
+                             f"got {self.target_speed!r}") from None  # fmt: skip
+        for name in ("cross_track_weight", "heading_weight", "progress_weight", "slip_weight", "spin_weight",
+                     "ctrl_cost_weight"):  # fmt: skip
+            set_(name, real(name, getattr(self, name), lo=0.0, hi=WEIGHT_LIMIT, lo_open=False))
+        set_("tracking_scale", real("tracking_scale", self.tracking_scale, lo=1e-3, hi=100.0, lo_open=False))
+        set_("max_path_error", real("max_path_error", self.max_path_error, lo=0.0, hi=1e3))
+        set_("max_lean", real("max_lean", self.max_lean, lo=0.0, hi=math.pi / 2))
+        set_("max_swing", real("max_swing", self.max_swing, lo=0.0, hi=math.pi))
+        set_("reset_noise_scale", real("reset_noise_scale", self.reset_noise_scale, lo=0.0, hi=1.0, lo_open=False))
+        set_("frame_skip", integer("frame_skip", self.frame_skip, lo=1, hi=MAX_FRAME_SKIP))
+        SimParams(timestep=self.timestep, integrator=self.integrator)  # validates both
+        set_("timestep", float(self.timestep))
+        if self.dt > MAX_DT:
+            raise ValueError(f"frame_skip * timestep (the env's dt) must be <= {MAX_DT} s, got "
+                             f"{self.frame_skip} * {self.timestep} = {self.dt:g} s")  # fmt: skip
+        if self.render_mode is not None:
+            choice("render_mode", self.render_mode, RENDER_MODES)
+        set_("width", integer("width", self.width, lo=1, hi=MAX_RENDER_SIZE))
+        set_("height", integer("height", self.height, lo=1, hi=MAX_RENDER_SIZE))
+        if self.camera_name is not None and self.camera_id is not None:
+            raise ValueError("camera_name and camera_id cannot both be given: name one camera")
+        if self.camera_name is not None:
+            choice("camera_name", self.camera_name, CAMERAS)
+        set_("camera_id", optional(integer, "camera_id", self.camera_id, lo=-1, hi=len(CAMERAS) - 1))
+        set_("default_camera_config", _camera_config(self.default_camera_config))
+        set_("max_episode_seconds", optional(real, "max_episode_seconds", self.max_episode_seconds, lo=0.0))
+        if self.max_episode_seconds is not None:
+            self.check_path_length(self.max_episode_seconds, "max_episode_seconds")
+        set_("observe_friction", flag("observe_friction", self.observe_friction))
+
+    # -- derived -------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return self.frame_skip * self.timestep
+
+    @property
+    def friction_range(self) -> tuple[float, float] | None:
+        return self.friction if isinstance(self.friction, tuple) else None
+
+    @property
+    def weights(self) -> dict[str, float]:
+        """Reward-term weights, keyed by term name (env.REWARD_TERMS)."""
+        return {"cross_track": self.cross_track_weight, "heading": self.heading_weight,
+                "progress": self.progress_weight, "slip": self.slip_weight, "spin": self.spin_weight,
+                "ctrl": self.ctrl_cost_weight}  # fmt: skip
+
+    def check_path_length(self, seconds: float, name: str) -> float:
+        length = path_length_for(seconds, self.robot)
+        if length > MAX_PATH_LENGTH:
+            most = (MAX_PATH_LENGTH - 5.0) / (1.2 * self.robot.top_speed)
+            raise ValueError(
+                f"{name}: an episode of {seconds:g} s needs a {length:.0f} m path at the robot's top speed, above "
+                f"the {MAX_PATH_LENGTH:g} m cap (about {MAX_PATH_LENGTH * 0.028:.0f} MB); episodes may last at "
+                f"most {most:.0f} s"
+            )
+        return length
+
+    def as_kwargs(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+FIELDS = tuple(f.name for f in dataclasses.fields(TaskParams))
+# keyword arguments gym.make takes besides the env's own
+MAKE_KWARGS = ("max_episode_steps", "disable_env_checker", "autoreset", "apply_api_compatibility")
+
+
+def _robot(robot) -> RobotParams:
+    if robot is None:
+        return RobotParams()
+    if isinstance(robot, RobotParams):
+        return robot
+    if not isinstance(robot, dict):
+        raise TypeError(f"robot must be a RobotParams, a dict of its fields or None, got {type(robot).__name__}")
+    names = [f.name for f in dataclasses.fields(RobotParams)]
+    for key in robot:
+        if key not in names:
+            raise TypeError(f"robot: unknown field {key!r}{_did_you_mean(key, names)}; fields: {names}")
+    try:
+        return RobotParams(**robot)
+    except (TypeError, ValueError) as e:
+        raise type(e)(f"robot: {e}") from None
+
+
+def _friction(friction):
+    if isinstance(friction, (tuple, list)):
+        if len(friction) != 2:
+            raise ValueError(f"friction range must be (low, high), got {friction!r}")
+        lo = real("friction", friction[0], lo=0.0, hi=MAX_FRICTION)
+        hi = real("friction", friction[1], lo=0.0, hi=MAX_FRICTION)
+        if lo > hi:
+            raise ValueError(f"friction range must have low <= high, got {friction!r}")
+        return (lo, hi)
+    return real("friction", friction, lo=0.0, hi=MAX_FRICTION)
+
+
+def _contact_models(contact_model) -> tuple[str, ...]:
+    if isinstance(contact_model, str):
+        return (choice("contact_model", contact_model, CONTACT_MODELS),)
+    if not isinstance(contact_model, (tuple, list)) or not contact_model:
+        raise TypeError(
+            f"contact_model must be 'point', 'patch' or a non-empty sequence of them, got {contact_model!r}"
+        )
+    return tuple(choice("contact_model", cm, CONTACT_MODELS) for cm in contact_model)
+
+
+def _camera_config(cfg):
+    if cfg is None:
+        return None
+    if not isinstance(cfg, dict):
+        raise TypeError(f"default_camera_config must be a dict or None, got {type(cfg).__name__}")
+    out = {}
+    for key, value in cfg.items():
+        if key not in CAMERA_CONFIG_KEYS:
+            raise ValueError(f"default_camera_config: unknown key {key!r}; keys: {CAMERA_CONFIG_KEYS}")
+        name = f"default_camera_config[{key!r}]"
+        if key == "lookat":
+            if not isinstance(value, (tuple, list)) or len(value) != 3:
+                raise TypeError(f"{name} must be 3 numbers, got {value!r}")
+            out[key] = [real(name, v) for v in value]
+        elif key in ("type", "fixedcamid", "trackbodyid"):
+            out[key] = integer(name, value, lo=-1)
+        elif key == "orthographic":
+            out[key] = integer(name, int(flag(name, value)) if isinstance(value, bool) else value, lo=0, hi=1)
+        else:
+            out[key] = real(name, value, lo=0.0 if key == "distance" else None)
+    return out
+
+
+def _did_you_mean(name, options) -> str:
+    close = difflib.get_close_matches(str(name), list(options), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def check_env_kwargs(kwargs: dict) -> TaskParams:
+    """Validate ``--env-kwargs`` (and ``gym.make`` extras) as the env would, without building it.
+
+    Unknown names raise ``TypeError`` with the closest known one."""
+    for key, value in kwargs.items():
+        if key in MAKE_KWARGS:
+            if key == "max_episode_steps":
+                optional(integer, key, value, lo=1)
+            continue
+        if key not in FIELDS:
+            raise TypeError(f"unknown env kwarg {key!r}{_did_you_mean(key, FIELDS + MAKE_KWARGS)}")
+    return TaskParams(**{k: v for k, v in kwargs.items() if k in FIELDS})

@@ -1,0 +1,246 @@
+"""Every constructor argument and every action, valid or not (property-based, with hypothesis).
+
+The documented behaviour (gimball_env.task, gimball_env.checks): an invalid
+argument raises TypeError (wrong kind) or ValueError (out of range) whose
+message names the parameter, before MuJoCo is touched; a valid one gives an
+env whose steps return finite observations and rewards, or truncate with
+info["sim_unstable"].
+"""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import gimball_env  # noqa: F401
+from gimball_env.env import GimBallEnv
+from gimball_env.task import MAX_PATH_LENGTH, check_env_kwargs
+
+# -- valid values: each chosen so that any combination of them is valid too
+# (dt <= 50 * 5 ms, torsion mu d / 3 >= 0.01 * 5 mm / 3 > 1e-5 m, target speed
+# below the slowest robot's top speed 0.15 m * 8 rad/s)
+VALID = {
+    "contact_model": st.sampled_from(["point", "patch", ("point", "patch"), ["patch"]]),
+    "friction": st.one_of(st.floats(0.01, 5.0), st.tuples(st.floats(0.01, 0.1), st.floats(0.1, 5.0)), st.integers(1, 3)),
+    "patch_diameter": st.floats(0.005, 0.05),
+    "path": st.sampled_from(["random", "circle", "figure8"]),
+    "path_radius": st.floats(0.5, 100.0),
+    "max_curvature": st.floats(0.05, 2.0),
+    "target_speed": st.floats(0.05, 1.0),
+    "cross_track_weight": st.floats(0.0, 100.0),
+    "heading_weight": st.floats(0.0, 100.0),
+    "progress_weight": st.floats(0.0, 100.0),
+    "slip_weight": st.floats(0.0, 1000.0),
+    "spin_weight": st.floats(0.0, 10.0),
+    "ctrl_cost_weight": st.floats(0.0, 10.0),
+    "tracking_scale": st.floats(0.01, 10.0),
+    "max_path_error": st.floats(0.1, 10.0),
+    "max_lean": st.floats(0.1, 1.5),
+    "max_swing": st.floats(0.5, 3.1),
+    "reset_noise_scale": st.floats(0.0, 0.2),
+    "frame_skip": st.integers(1, 50),
+    "timestep": st.floats(1e-4, 0.005),
+    "integrator": st.sampled_from(["Euler", "implicitfast", "RK4"]),
+    "robot": st.one_of(st.none(), st.fixed_dictionaries({}, optional={
+        "radius": st.floats(0.15, 0.4), "shell_inertia_ratio": st.floats(0.6, 3.0), "pendulum_mass": st.floats(0.5, 2.5),
+        "drive_no_load_speed": st.floats(8.0, 20.0)})),  # fmt: skip
+    "max_episode_seconds": st.one_of(st.none(), st.floats(0.5, 60.0)),
+    "observe_friction": st.booleans(),
+    "camera_id": st.sampled_from([None, -1, 0]),
+}
+
+NOT_A_NUMBER = ["0.2", None, True, 1j, [0.2], b"1"]
+NON_FINITE = [math.nan, math.inf, -math.inf, 10**400]
+
+
+def _reals(lo_bad, hi_bad=()):
+    return st.sampled_from(NOT_A_NUMBER + NON_FINITE + list(lo_bad) + list(hi_bad))
+
+
+INVALID = {
+    "contact_model": st.sampled_from([3, None, "points", (), ("point", 3), {"point"}, True]),
+    "friction": st.one_of(_reals([0.0, -0.1], [11.0, 1e308]), st.sampled_from([(0.5, 0.1), (0.1,), (0.1, "1"),
+                                                                               (0.0, 1.0), (0.1, math.nan)])),
+    "patch_diameter": _reals([0.0, -0.01], [5.0, 1e308]),
+    "path": st.sampled_from(["spiral", 1, None, "Random"]),
+    "path_radius": _reals([0.0, -2.0, 0.01], [1e5, 1e308]),
+    "max_curvature": _reals([0.0, -1.0], [11.0, 1e308]),
+    "target_speed": _reals([0.0, -0.5], [5.0, 1e308]),
+    "cross_track_weight": _reals([-1.0], [1e7, 1e308]),
+    "slip_weight": _reals([-0.1], [1e308]),
+    "tracking_scale": _reals([0.0, 5e-324, -1.0], [1e308]),
+    "max_path_error": _reals([0.0, -1.0], [1e308]),
+    "max_lean": _reals([0.0], [2.0, 1e308]),
+    "max_swing": _reals([0.0], [4.0]),
+    "reset_noise_scale": _reals([-0.01], [1e308, 2.0]),
+    "frame_skip": st.sampled_from([0, -1, 2.5, 25.0, True, "25", None, math.nan, math.inf, 10**400]),
+    "timestep": _reals([0.0, -0.001, 5e-324], [5.0, 0.2]),
+    "integrator": st.sampled_from(["RK45", "rk4", 4, None]),
+    "robot": st.sampled_from([{"shell_inertia_ratio": 0.3}, {"radius": 1e6}, {"radius": "0.2"}, {"mass": 5.0},
+                              {"total_mass": 1.0}, {"pendulum_length": 0.3}, "gimball", 3, {"radius": True}]),
+    "render_mode": st.sampled_from(["ascii", "rgb", 1, True]),
+    "width": st.sampled_from([0, -1, 10**6, "x", 1.5, None, True]),
+    "height": st.sampled_from([0, -1, 10**6, "64", 64.0]),
+    "camera_name": st.sampled_from(["nope", 3, "Track"]),
+    "camera_id": st.sampled_from([99, 1, -2, 0.0, "0", True]),
+    "default_camera_config": st.sampled_from([{"distance": -1.0}, {"zoom": 2}, "far", {"lookat": [0, 0]},
+                                              {"azimuth": "90"}]),
+    "max_episode_seconds": st.sampled_from([math.nan, math.inf, -10.0, 0.0, "30", 1e6, True]),
+    "observe_friction": st.sampled_from(["yes", 1, 0, None, "False"]),
+}
+
+
+def _expect_named(kwargs, name, make=GimBallEnv):
+    with pytest.raises((TypeError, ValueError)) as err:
+        make(**kwargs)
+    assert name in str(err.value), (name, kwargs, str(err.value))
+    return err.value
+
+
+ACTIONS = st.one_of(
+    st.tuples(st.floats(-5, 5), st.floats(-5, 5)).map(np.array),
+    st.tuples(st.floats(-1, 1), st.floats(-1, 1)).map(lambda a: np.array(a, np.float32)),
+    st.tuples(st.integers(-2, 2), st.integers(-2, 2)).map(list),
+)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(kwargs=st.fixed_dictionaries({}, optional=VALID), actions=st.lists(ACTIONS, min_size=50, max_size=50))
+def test_valid_kwargs_step_finite_or_truncate_unstable(kwargs, actions):
+    env = gym.make("GimBall-v0", **kwargs)
+    obs, info = env.reset(seed=0)
+    assert np.isfinite(obs).all() and env.observation_space.contains(obs)
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        if info["sim_unstable"]:
+            assert trunc and not term and np.isfinite(obs).all()
+            break
+        assert np.isfinite(obs).all() and math.isfinite(r)
+        if term or trunc:
+            obs, info = env.reset()
+    env.close()
+
+
+@settings(max_examples=150, deadline=None)
+@given(base=st.fixed_dictionaries({}, optional=VALID), data=st.data())
+def test_any_invalid_kwarg_raises_naming_it(base, data):
+    name = data.draw(st.sampled_from(sorted(INVALID)))
+    bad = data.draw(INVALID[name])
+    kwargs = {**base, name: bad}
+    if name == "camera_name":
+        kwargs.pop("camera_id", None)  # both given is its own error
+    _expect_named(kwargs, name)
+    # the CLIs' edge check says the same without building anything
+    with pytest.raises((TypeError, ValueError)) as err:
+        check_env_kwargs(kwargs)
+    assert name in str(err.value)
+
+
+@settings(max_examples=60, deadline=None)
+@given(bad=st.one_of(
+    st.sampled_from(["ab", b"xy", None, [None, 0], [1j, 0], np.array([1 + 1j, 0]), np.array(["1", "0"]),
+                     [10**400, 0], [0.0], [[0.0, 0.0]], [0, 0, 0], np.ma.array([0.1, 0.2]), [True, False],
+                     {"drive": 0}, np.zeros((2, 1))]),
+    st.tuples(st.sampled_from([math.nan, math.inf, -math.inf]), st.floats(-1, 1)).map(np.array),
+))  # fmt: skip
+def test_invalid_action_raises_and_leaves_the_simulation_untouched(bad):
+    env = GimBallEnv()
+    env.reset(seed=1)
+    before = (env.data.qpos.copy(), env.data.qvel.copy(), env.data.time)
+    with pytest.raises((TypeError, ValueError), match="action"):
+        env.step(bad)
+    np.testing.assert_array_equal(env.data.qpos, before[0])
+    np.testing.assert_array_equal(env.data.qvel, before[1])
+    assert env.data.time == before[2]
+
+
+# Inputs that once went wrong (the workflows issue's list), kept as explicit cases.
+ONCE_FAILED = [
+    ({"target_speed": "fast"}, "target_speed"),
+    ({"target_speed": None}, "target_speed"),
+    ({"timestep": "0.2"}, "timestep"),
+    ({"frame_skip": math.nan}, "frame_skip"),
+    ({"contact_model": 3}, "contact_model"),
+    ({"width": "x"}, "width"),
+    ({"robot": {"shell_inertia_ratio": 0.3}}, "shell_inertia_ratio"),
+    ({"max_episode_seconds": math.nan}, "max_episode_seconds"),
+    ({"max_episode_seconds": math.inf}, "max_episode_seconds"),
+    ({"max_episode_seconds": -10}, "max_episode_seconds"),
+    ({"max_episode_seconds": -1}, "max_episode_seconds"),
+    ({"frame_skip": math.inf}, "frame_skip"),
+    ({"timestep": 5e-324}, "timestep"),
+    ({"reset_noise_scale": 1e308}, "reset_noise_scale"),
+    ({"timestep": 5.0}, "timestep"),
+    ({"robot": {"radius": 1e6}}, "radius"),
+    ({"width": 0}, "width"),
+    ({"width": -1}, "width"),
+    ({"height": 10**6}, "height"),
+    ({"camera_id": 99}, "camera_id"),
+    ({"camera_name": "nope"}, "camera_name"),
+    ({"frame_skip": True}, "frame_skip"),
+    ({"friction": "0.2"}, "friction"),
+    ({"slip_weight": True}, "slip_weight"),
+    ({"frame_skip": 400, "timestep": 0.005}, "frame_skip * timestep"),
+    ({"max_episode_seconds": 1000.0}, "max_episode_seconds"),
+]
+
+
+@pytest.mark.parametrize("kwargs,name", ONCE_FAILED, ids=[f"{k}" for k, _ in ONCE_FAILED])
+def test_inputs_that_once_went_wrong(kwargs, name):
+    _expect_named(kwargs, name, make=lambda **kw: gym.make("GimBall-v0", **kw))
+
+
+def test_path_memory_follows_the_episode_and_is_capped():
+    """The path starts as long as 600 steps need at top speed and grows as the robot nears
+    its end, with the samples it had unchanged; at MAX_PATH_LENGTH it stops and the episode
+    ends there. An env with dt = 0.5 s no longer allocates its 300 s path up front."""
+    from gimball_env import task
+
+    env = gym.make("GimBall-v0", path="circle").unwrapped
+    env.reset(seed=0)
+    top = env.robot.top_speed
+    assert env.path.length == pytest.approx(top * 30.0 * 1.2 + 5.0, abs=0.02)  # path_length_for(600 x 0.05 s)
+    # (nearly straight and a far termination distance: the straight drive stays on it)
+    # (and max_swing near pi: at dt = 0.5 s the pendulum swings far between commands)
+    slow = GimBallEnv(path="random", max_curvature=0.01, max_path_error=1e3, max_swing=3.1, frame_skip=100,
+                      timestep=0.005, reset_noise_scale=0.0)  # fmt: skip
+    slow.reset(seed=3)
+    first = slow.path
+    assert first.length == pytest.approx(top * 120.0 * 1.2 + 5.0, abs=0.02)  # started at the 120 s cap
+    n = len(first.s) - 2  # the last two samples' heading/curvature use one-sided differences
+    steps = 0
+    while slow.path is first:
+        obs, r, term, trunc, info = slow.step(np.array([1.0, 0.0]))
+        steps += 1
+        assert not term, info
+    np.testing.assert_array_equal(slow.path.points[:n], first.points[:n])
+    np.testing.assert_array_equal(slow.path.curvature[:n], first.curvature[:n])
+    assert slow.path.length == pytest.approx(2 * first.length, abs=0.02)
+    # the growth stops at the cap, and the path then ends the episode
+    old = task.MAX_PATH_LENGTH
+    try:
+        import gimball_env.env as envmod
+
+        envmod.MAX_PATH_LENGTH = 30.0
+        capped = GimBallEnv(path="random", max_curvature=0.01, max_path_error=1e3, reset_noise_scale=0.0)
+        capped.reset(seed=0)
+        for _ in range(2000):
+            obs, r, term, trunc, info = capped.step(np.array([0.6, 0.0]))
+            if term:
+                break
+        assert term and capped.path.length == pytest.approx(30.0, abs=0.02)
+        assert info["progress"] >= 30.0 - 2.0 - 0.1
+    finally:
+        envmod.MAX_PATH_LENGTH = old
+    with pytest.raises(ValueError, match="max_episode_seconds.*cap"):
+        GimBallEnv(max_episode_seconds=600.0)
+
+
+def test_unknown_env_kwarg_is_named_with_a_suggestion():
+    with pytest.raises(TypeError, match="'frictoin'.*did you mean 'friction'"):
+        check_env_kwargs({"frictoin": 0.1})
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        check_env_kwargs({"max_episode_steps": 0})

@@ -3,14 +3,27 @@
 
     python train.py                                    # defaults: agents/hyperparams/ppo.yml
     python train.py --env-kwargs contact_model=patch friction=0.1 --timesteps 300000
-    python train.py --resume runs/ppo/GimBall-v0_1/checkpoints/rl_model_200000_steps.zip
+    python train.py --resume runs/ppo/GimBall-v0_1     # continue a run (its latest model)
 
 Runs are laid out as rl-baselines3-zoo's: ``<log-dir>/ppo/<env-id>_<n>/`` holds
 ``<env-id>.zip`` (final model), ``vecnormalize.pkl`` (its observation/reward
 statistics), ``best_model.zip`` + ``vecnormalize_best.pkl`` (best evaluation),
-``config.yml`` (resolved hyperparameters, env kwargs, command line),
-``checkpoints/`` and TensorBoard logs in ``tb/``.  Ctrl-C saves the model and
-statistics before exiting.
+``config.yml`` (the hyperparameters as used, env kwargs, command line),
+``train_summary.yml``, ``checkpoints/`` and TensorBoard logs in ``tb/``.
+
+Stopping: Ctrl-C (SIGINT) or SIGTERM saves the model and statistics, then
+exits with status 0; further signals while it saves are ignored. Every file is
+written to a temporary file and renamed into place, so a kill at any instant
+leaves the previous file or the new one, never a broken one.
+
+Resuming: ``--resume RUN_OR_MODEL`` continues the same run in a new run folder.
+The env id, env kwargs, number of envs, hyperparameters and normalisation come
+from the run's ``config.yml`` (and the model file); a command-line value that
+conflicts with the run's is refused, naming both, unless ``--override`` is
+given (then the new config records it). ``--timesteps`` is the run's *total*
+(as ``n_timesteps`` is for a fresh run): by default the run's planned total,
+so an interrupted run resumes to where it was meant to end; a total the model
+has already reached is refused.
 
 Loading a model or statistics file unpickles code: load only files you trust.
 """
@@ -18,18 +31,24 @@ Loading a model or statistics file unpickles code: load only files you trust.
 from __future__ import annotations
 
 import argparse
+import pickle
 import re
 import shlex
+import signal
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
-from agents.cli import parse_kv
+from agents.cli import HelpFormatter, UsageError, check_kwargs, make_env, parse_kv, run as run_cli
+from agents.runs import checkpoint_steps, find_run_config, load_model, load_stats, read_yaml, stats_for
+from gimball_env.files import atomic_write, atomic_write_text
 
 DEFAULT_HYPERPARAMS = Path(__file__).resolve().parent / "agents" / "hyperparams" / "ppo.yml"
 ENV_ID = "GimBall-v0"
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize")  # zoo entries that are not PPO kwargs
 
 
 def _eval_zoo_string(value):
@@ -50,35 +69,254 @@ def _schedule(value):
 
 
 def load_hyperparams(path: Path, env_id: str = ENV_ID) -> dict:
-    with open(path) as f:
-        table = yaml.safe_load(f)
+    table = read_yaml(path, "--hyperparams")
     if env_id not in table:
-        raise SystemExit(f"--hyperparams: {path} has no entry for {env_id!r} (keys: {list(table)})")
-    return dict(table[env_id])
+        raise UsageError(f"--hyperparams: {path} has no entry for {env_id!r} (keys: {list(table)})")
+    entry = table[env_id]
+    if not isinstance(entry, dict):
+        raise UsageError(f"--hyperparams: {path}: the {env_id!r} entry must be a mapping")
+    return dict(entry)
+
+
+@dataclass
+class Hyperparams:
+    """A zoo entry resolved: what PPO gets, and the entry as used (for config.yml)."""
+
+    entry: dict  # zoo format, with n_envs and n_timesteps as used
+    policy: str
+    ppo_kwargs: dict
+    norm_kwargs: dict | None
+    n_envs: int
+    total: int
+
+
+def resolve_hyperparams(entry: dict, n_envs: int | None, total: int | None, source: str) -> Hyperparams:
+    from stable_baselines3 import PPO
+    import inspect
+
+    entry = dict(entry)
+    try:
+        n_envs = int(n_envs if n_envs is not None else entry.get("n_envs", 1))
+        total = int(total if total is not None else entry["n_timesteps"])
+    except KeyError:
+        raise UsageError(f"{source}: no n_timesteps; give --timesteps") from None
+    except (TypeError, ValueError) as e:
+        raise UsageError(f"{source}: n_envs / n_timesteps must be numbers ({e})") from None
+    if n_envs < 1:
+        raise UsageError(f"--n-envs must be >= 1, got {n_envs}")
+    if total < 1:
+        raise UsageError(f"--timesteps must be >= 1, got {total}")
+    entry["n_envs"], entry["n_timesteps"] = n_envs, total
+    ppo_args = set(inspect.signature(PPO).parameters)
+    unknown = [k for k in entry if k not in ZOO_KEYS and k not in ppo_args]
+    if unknown:
+        raise UsageError(f"{source}: unknown hyperparameters {unknown} (neither zoo keys {ZOO_KEYS} nor PPO arguments)")
+    ppo_kwargs = {k: v for k, v in entry.items() if k not in ZOO_KEYS}
+    normalize = entry.get("normalize", False)
+    try:
+        norm_kwargs = _eval_zoo_string(normalize) if isinstance(normalize, str) else ({} if normalize else None)
+        if "policy_kwargs" in ppo_kwargs:
+            ppo_kwargs["policy_kwargs"] = _eval_zoo_string(ppo_kwargs["policy_kwargs"])
+    except Exception as e:  # noqa: BLE001  (a typo in the YAML's Python expression)
+        raise UsageError(f"{source}: cannot evaluate normalize / policy_kwargs: {e}") from None
+    for key in ("learning_rate", "clip_range"):
+        if key in ppo_kwargs:
+            ppo_kwargs[key] = _schedule(ppo_kwargs[key])
+    return Hyperparams(entry, entry.get("policy", "MlpPolicy"), ppo_kwargs, norm_kwargs, n_envs, total)
 
 
 def next_run_dir(log_dir: Path, env_id: str) -> Path:
     base = log_dir / "ppo"
     base.mkdir(parents=True, exist_ok=True)
-    ids = [int(m.group(1)) for p in base.iterdir() if (m := re.fullmatch(rf"{re.escape(env_id)}_(\d+)", p.name))]
-    run = base / f"{env_id}_{max(ids, default=0) + 1}"
-    run.mkdir()
-    return run
+    while True:
+        ids = [int(m.group(1)) for p in base.iterdir() if (m := re.fullmatch(rf"{re.escape(env_id)}_(\d+)", p.name))]
+        run = base / f"{env_id}_{max(ids, default=0) + 1}"
+        try:
+            run.mkdir()  # exclusive: two trainings started at once get different folders
+            return run
+        except FileExistsError:
+            continue
 
 
-def _stats_for(model_path: Path) -> Path:
-    """The VecNormalize file saved beside a model or checkpoint."""
-    m = re.fullmatch(r"rl_model_(\d+)_steps\.zip", model_path.name)
-    candidates = []
-    if m:
-        candidates.append(model_path.with_name(f"rl_model_vecnormalize_{m.group(1)}_steps.pkl"))
-    if model_path.name == "best_model.zip":
-        candidates.append(model_path.with_name("vecnormalize_best.pkl"))
-    candidates += [model_path.with_name("vecnormalize.pkl"), model_path.parent.parent / "vecnormalize.pkl"]
-    for c in candidates:
-        if c.exists():
-            return c
-    raise SystemExit(f"--resume: no VecNormalize statistics found beside {model_path}")
+@dataclass
+class ResumeSource:
+    model: Path
+    stats: Path | None
+    config: dict
+    config_path: Path
+    steps: int
+
+
+def resume_source(path: Path) -> ResumeSource:
+    """What ``--resume PATH`` continues: a run folder (its final model, else its latest
+    checkpoint) or a model .zip, with the run's config.yml and the statistics saved with it."""
+    if not path.exists():
+        raise UsageError(f"--resume: {path} does not exist")
+    cfg_path = find_run_config(path)
+    if cfg_path is None:
+        raise UsageError(f"--resume: no config.yml in or above {path}: cannot tell which task and "
+                         "hyperparameters the run used")  # fmt: skip
+    config = read_yaml(cfg_path, "--resume")
+    for key in ("env_id", "hyperparams"):
+        if key not in config:
+            raise UsageError(f"--resume: {cfg_path} has no {key!r}: not a train.py run config")
+    if path.is_dir():
+        final = path / f"{config['env_id']}.zip"
+        ckpts = sorted((path / "checkpoints").glob("rl_model_*_steps.zip"), key=checkpoint_steps)
+        model = final if final.exists() else (ckpts[-1] if ckpts else None)
+        if model is None:
+            raise UsageError(f"--resume: {path} has neither {final.name} nor checkpoints/rl_model_*_steps.zip")
+    elif path.suffix == ".zip":
+        model = path
+    else:
+        raise UsageError(f"--resume: {path} is neither a run folder nor a model .zip")
+    return ResumeSource(model, stats_for(model), config, cfg_path, steps=-1)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="train.py", description="Train PPO on GimBall-v0 (stable-baselines3).",
+        formatter_class=HelpFormatter,
+        epilog="On --resume, --env-id, --env-kwargs, --n-envs and --hyperparams default to the run's own; "
+               "a different value is refused unless --override is given.",
+    )  # fmt: skip
+    ap.add_argument("--env-id", default=None, help=f"registered env id (default: {ENV_ID})")
+    ap.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE",
+                    help="any GimBall-v0 kwarg, e.g. contact_model=patch friction=0.1 (default: none: the env's defaults)")
+    ap.add_argument("--timesteps", type=float, default=None,
+                    help="the run's total steps (default: n_timesteps of the YAML; on --resume the run's planned total)")
+    ap.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: n_envs of the YAML)")
+    ap.add_argument("--vec-env", choices=["dummy", "subproc"], default="dummy",
+                    help="DummyVecEnv (one process) or SubprocVecEnv (a process per env)")
+    ap.add_argument("--seed", type=int, default=None,
+                    help="seed of the model and envs (default: 0; on --resume the run's seed + its steps)")
+    ap.add_argument("--hyperparams", type=Path, default=None, help=f"zoo-format YAML (default: {DEFAULT_HYPERPARAMS.name} in agents/hyperparams)")
+    ap.add_argument("--log-dir", type=Path, default=Path("runs"), help="runs go to <log-dir>/ppo/<env-id>_<n>/")
+    ap.add_argument("--resume", type=Path, default=None, help="run folder or model/checkpoint .zip to continue")
+    ap.add_argument("--override", action="store_true", help="on --resume, apply command-line env kwargs / n-envs that differ from the run's")
+    ap.add_argument("--eval-freq", type=int, default=25_000, help="evaluate every N total steps (0: never)")
+    ap.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
+    ap.add_argument("--checkpoint-freq", type=int, default=100_000, help="checkpoint every N total steps (0: never)")
+    ap.add_argument("--device", default="cpu", help="torch device")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return ap  # fmt: skip
+
+
+@dataclass
+class Plan:
+    """Everything a run needs, validated before anything is written."""
+
+    env_id: str
+    env_kwargs: dict
+    hp: Hyperparams
+    seed: int
+    resume: ResumeSource | None = None
+    overrides: dict = field(default_factory=dict)
+    hyperparams_file: str | None = None
+
+
+def _is_gimball(env_id: str) -> bool:
+    import gymnasium as gym
+
+    return str(gym.spec(env_id).entry_point).startswith("gimball_env")
+
+
+def plan_run(args) -> Plan:
+    """Validate every input (files, env id, env kwargs, hyperparameters, resume source)."""
+    import gymnasium as gym
+
+    import gimball_env  # noqa: F401  (registers GimBall-v0)
+
+    for name in ("eval_freq", "eval_episodes", "checkpoint_freq"):
+        if getattr(args, name) < 0 or (name == "eval_episodes" and args.eval_episodes < 1):
+            raise UsageError(f"--{name.replace('_', '-')} must be >= {1 if name == 'eval_episodes' else 0}")
+    if args.timesteps is not None and (args.timesteps != int(args.timesteps) or args.timesteps < 1):
+        raise UsageError(f"--timesteps must be a whole number >= 1, got {args.timesteps:g}")
+    cli_kwargs = parse_kv(args.env_kwargs) if args.env_kwargs is not None else None
+    overrides = {}
+    if args.resume is None:
+        if args.override:
+            raise UsageError("--override only applies with --resume")
+        env_id = args.env_id or ENV_ID
+        env_kwargs = cli_kwargs or {}
+        hp_file = args.hyperparams or DEFAULT_HYPERPARAMS
+        _check_env_id(env_id)
+        hp = resolve_hyperparams(load_hyperparams(hp_file, env_id), args.n_envs, args.timesteps, f"--hyperparams {hp_file}")
+        seed = 0 if args.seed is None else args.seed
+        resume, hp_source = None, _repo_relative(hp_file)
+    else:
+        resume = resume_source(args.resume)
+        cfg = resume.config
+        env_id = cfg["env_id"]
+        if args.env_id is not None and args.env_id != env_id:
+            raise UsageError(f"--env-id {args.env_id} conflicts with the run's env id {env_id} ({resume.config_path}): "
+                             "a run continues on its own environment")  # fmt: skip
+        if args.hyperparams is not None:
+            raise UsageError(f"--hyperparams conflicts with --resume: the hyperparameters come from the run "
+                             f"({resume.config_path}) and its model file")  # fmt: skip
+        env_kwargs = dict(cfg.get("env_kwargs") or {})
+        if cli_kwargs and _is_gimball(env_id):
+            check_kwargs(cli_kwargs)  # an unknown or invalid kwarg is its own error, not a conflict
+        for key, value in (cli_kwargs or {}).items():  # command-line kwargs change the run's, one by one
+            old = env_kwargs.get(key, "<default>")
+            if _plain(old) != _plain(value):  # (a YAML list is the tuple it was given as)
+                overrides[f"env_kwargs.{key}"] = {"run": old, "now": value}
+        run_n_envs = int(cfg.get("n_envs") or cfg["hyperparams"].get("n_envs", 1))
+        if args.n_envs is not None and args.n_envs != run_n_envs:
+            overrides["n_envs"] = {"run": run_n_envs, "now": args.n_envs}
+        if overrides and not args.override:
+            diff = "; ".join(f"{k}: the run has {v['run']!r}, the command line {v['now']!r}" for k, v in overrides.items())
+            raise UsageError(f"--resume: the command line conflicts with the run ({resume.config_path}): {diff}. "
+                             "Drop those flags to continue the run as it was, or add --override to change them")  # fmt: skip
+        env_kwargs.update(cli_kwargs or {})
+        planned = int(cfg.get("total_timesteps") or cfg["hyperparams"].get("n_timesteps"))
+        hp = resolve_hyperparams(cfg["hyperparams"], args.n_envs or run_n_envs,
+                                 args.timesteps if args.timesteps is not None else planned,
+                                 f"--resume {resume.config_path}")  # fmt: skip
+        seed = args.seed
+        hp_source = cfg.get("hyperparams_file")
+    if _is_gimball(env_id):
+        check_kwargs(env_kwargs)
+    try:
+        probe = gym.make(env_id, **env_kwargs)
+    except (TypeError, ValueError) as e:
+        raise UsageError(f"--env-kwargs: {e}") from None
+    obs_space, act_space = probe.observation_space, probe.action_space
+    probe.close()
+
+    if resume is not None:
+        model = load_model(resume.model, "--resume")
+        resume.steps = int(model.num_timesteps)
+        if model.observation_space.shape != obs_space.shape:
+            raise UsageError(f"--resume: {resume.model} takes observations of shape {model.observation_space.shape}, "
+                             f"the env with {env_kwargs} gives {obs_space.shape}")  # fmt: skip
+        if model.action_space.shape != act_space.shape:
+            raise UsageError(f"--resume: {resume.model} acts with shape {model.action_space.shape}, the env takes {act_space.shape}")
+        if hp.norm_kwargs is not None:
+            if resume.stats is None:
+                raise UsageError(f"--resume: no VecNormalize statistics saved with {resume.model} (the run normalises "
+                                 "its observations; expected vecnormalize.pkl or rl_model_vecnormalize_<steps>_steps.pkl)")  # fmt: skip
+            vn = load_stats(resume.stats, "--resume")
+            if vn.obs_rms.mean.shape != obs_space.shape:
+                raise UsageError(f"--resume: {resume.stats} holds statistics of observations of shape "
+                                 f"{vn.obs_rms.mean.shape}, the env gives {obs_space.shape}")  # fmt: skip
+        if hp.total <= resume.steps:
+            asked = "the total asked for" if args.timesteps is not None else "the run's planned total"
+            raise UsageError(f"--resume: {resume.model} already has {resume.steps} steps and {asked} is "
+                             f"{hp.total}: nothing to train. --timesteps is the total to reach (not steps to add): "
+                             f"pass more than {resume.steps}")  # fmt: skip
+        if seed is None:  # continue the env streams instead of replaying the run's first episodes
+            seed = int(resume.config.get("seed") or 0) + resume.steps
+    return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source)
+
+
+def _check_env_id(env_id: str):
+    import gymnasium as gym
+
+    try:
+        gym.spec(env_id)
+    except gym.error.Error as e:
+        raise UsageError(f"--env-id: {e}") from None
 
 
 def _repo_relative(path: Path) -> str:
@@ -90,143 +328,211 @@ def _repo_relative(path: Path) -> str:
         return str(path)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description="Train PPO on GimBall-v0 (stable-baselines3).")
-    ap.add_argument("--env-id", default=ENV_ID)
-    ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
-                    help="any GimBall-v0 kwarg, e.g. contact_model=patch friction=0.1")
-    ap.add_argument("--timesteps", type=float, default=None, help="total steps (default: n_timesteps of the YAML)")
-    ap.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: n_envs of the YAML)")
-    ap.add_argument("--vec-env", choices=["dummy", "subproc"], default="dummy")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--hyperparams", type=Path, default=DEFAULT_HYPERPARAMS, help="zoo-format YAML")
-    ap.add_argument("--log-dir", type=Path, default=Path("runs"))
-    ap.add_argument("--resume", type=Path, default=None, help="model/checkpoint .zip to continue from")
-    ap.add_argument("--eval-freq", type=int, default=25_000, help="evaluate every N total steps (0: never)")
-    ap.add_argument("--eval-episodes", type=int, default=5)
-    ap.add_argument("--checkpoint-freq", type=int, default=100_000, help="checkpoint every N total steps")
-    ap.add_argument("--device", default="cpu")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return ap  # fmt: skip
+class _Signals:
+    """SIGINT and SIGTERM stop training the same way (KeyboardInterrupt out of ``learn``);
+    once a stop is under way, or while the run saves, further signals are ignored."""
+
+    def __init__(self):
+        self.received = None
+        self.saving = False
+        self._old = {}
+
+    def __enter__(self):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        name = signal.Signals(signum).name
+        if self.received is None and not self.saving:
+            self.received = name
+            raise KeyboardInterrupt(name)
+        print(f"{name} received: already saving, please wait", file=sys.stderr, flush=True)
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
+
+
+def close_vec_env(env, interrupted: bool):
+    """Close a vec env; after an interruption, subprocess workers are terminated instead: an
+    interrupted step may have left their pipes mid-message, where a polite close would wait forever."""
+    base = env
+    while hasattr(base, "venv"):
+        base = base.venv
+    procs = getattr(base, "processes", None)
+    if interrupted and procs:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.join(timeout=10)
+        base.closed = True
+        return
+    env.close()
+
+
+def save_model(model, path: Path):
+    atomic_write(path, lambda f: model.save(f))
+
+
+def save_stats(venv, path: Path):
+    atomic_write(path, lambda f: pickle.dump(venv, f))  # what VecNormalize.save writes
+
+
+def _schedule_text(value):
+    if isinstance(value, str) and value.startswith("lin_"):
+        return f"linear from {float(value[4:]):g} at the start to 0 at the end"
+    return value
+
+
+def _plain(value):
+    """A YAML-safe rendering of a hyperparameter value (classes by their import path)."""
+    if isinstance(value, type):
+        return f"{value.__module__}.{value.__qualname__}"
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (bool, int, float, str)) or value is None:
+        return value
+    return repr(value)
+
+
+def resolved_ppo(model, hp: Hyperparams, vecnorm) -> dict:
+    """The values the model trains with, SB3's defaults included (config.yml's ``ppo_resolved``)."""
+    out = {"policy": type(model.policy).__name__}
+    for key in ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef", "vf_coef", "max_grad_norm",
+                "target_kl", "normalize_advantage", "use_sde", "sde_sample_freq"):  # fmt: skip
+        out[key] = _plain(getattr(model, key))
+    for key in ("learning_rate", "clip_range"):
+        value = hp.entry.get(key, getattr(model, key) if key == "learning_rate" else 0.2)
+        out[key] = _schedule_text(value) if not callable(value) else repr(value)
+    out["policy_kwargs"] = _plain(model.policy_kwargs)
+    if vecnorm is not None:
+        out["normalize"] = {k: _plain(getattr(vecnorm, k)) for k in ("norm_obs", "norm_reward", "clip_obs", "clip_reward",
+                                                                      "gamma", "epsilon")}  # fmt: skip
+    else:
+        out["normalize"] = None
+    return out
 
 
 def main(argv=None) -> Path:
-    args = build_parser().parse_args(argv)
+    return run_cli("train.py", _main, argv)
 
-    import gymnasium as gym
+
+def _main(argv=None) -> Path:
+    args = build_parser().parse_args(argv)
+    plan = plan_run(args)  # every input checked: nothing is written before this
+
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    import gimball_env  # noqa: F401  (registers GimBall-v0)
-
-    hp = load_hyperparams(args.hyperparams, args.env_id)
-    env_kwargs = parse_kv(args.env_kwargs)
-    gym.spec(args.env_id)  # fail early on an unknown id
-    gym.make(args.env_id, **env_kwargs).close()  # fail early (ValueError) on a bad kwarg
-
-    n_envs = args.n_envs or int(hp.pop("n_envs", 1))
-    hp.pop("n_envs", None)
-    total = int(args.timesteps if args.timesteps is not None else hp.pop("n_timesteps"))
-    hp.pop("n_timesteps", None)
-    policy = hp.pop("policy", "MlpPolicy")
-    normalize = hp.pop("normalize", False)
-    norm_kwargs = _eval_zoo_string(normalize) if isinstance(normalize, str) else ({} if normalize else None)
-    if "policy_kwargs" in hp:
-        hp["policy_kwargs"] = _eval_zoo_string(hp["policy_kwargs"])
-    for key in ("learning_rate", "clip_range"):
-        if key in hp:
-            hp[key] = _schedule(hp[key])
-
-    stats_path = None
-    if args.resume is not None:
-        if not args.resume.exists():
-            raise SystemExit(f"--resume: {args.resume} does not exist")
-        stats_path = _stats_for(args.resume)
-    run = next_run_dir(args.log_dir, args.env_id)  # only after every check passed
+    hp, env_id, env_kwargs = plan.hp, plan.env_id, plan.env_kwargs
+    run = next_run_dir(args.log_dir, env_id)
     torch.set_num_threads(1)
     vec_cls = SubprocVecEnv if args.vec_env == "subproc" else DummyVecEnv
-    venv = make_vec_env(args.env_id, n_envs=n_envs, seed=args.seed, env_kwargs=env_kwargs, vec_env_cls=vec_cls)
-    eval_env = make_vec_env(args.env_id, n_envs=1, seed=args.seed + 10_000, env_kwargs=env_kwargs)
+    env_kwargs_with_id = {"env_id": env_id, **env_kwargs}
+    venv = make_vec_env(make_env, n_envs=hp.n_envs, seed=plan.seed, env_kwargs=env_kwargs_with_id, vec_env_cls=vec_cls)
+    eval_env = make_vec_env(make_env, n_envs=1, seed=plan.seed + 10_000, env_kwargs=env_kwargs_with_id)
 
     start_steps = 0
-    if args.resume is not None:
-        stats = stats_path
-        venv = VecNormalize.load(str(stats), venv)
-        venv.training = True
-        model = PPO.load(str(args.resume), env=venv, device=args.device, tensorboard_log=str(run / "tb"))
+    if plan.resume is not None:
+        src = plan.resume
+        if hp.norm_kwargs is not None:
+            venv = VecNormalize.load(str(src.stats), venv)
+            venv.training = True
+        model = PPO.load(str(src.model), env=venv, device=args.device, tensorboard_log=str(run / "tb"))
         start_steps = model.num_timesteps
-        print(f"Resuming from {args.resume} ({start_steps} steps) with statistics {stats}")
+        print(f"Resuming {src.model} ({start_steps} steps, statistics {src.stats}) towards {hp.total} steps")
     else:
-        if norm_kwargs is not None:
-            venv = VecNormalize(venv, **norm_kwargs)
-        model = PPO(policy, venv, seed=args.seed, device=args.device, verbose=0,
-                    tensorboard_log=str(run / "tb"), **hp)  # fmt: skip
-    if isinstance(venv, VecNormalize):
+        if hp.norm_kwargs is not None:
+            venv = VecNormalize(venv, **hp.norm_kwargs)
+        model = PPO(hp.policy, venv, seed=plan.seed, device=args.device, verbose=0,
+                    tensorboard_log=str(run / "tb"), **hp.ppo_kwargs)  # fmt: skip
+    normalized = isinstance(venv, VecNormalize)
+    if normalized:
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, gamma=venv.gamma)
 
     config = {
-        "env_id": args.env_id,
+        "env_id": env_id,
+        "ppo_resolved": resolved_ppo(model, hp, venv if normalized else None),
         "env_kwargs": env_kwargs,
-        "hyperparams": load_hyperparams(args.hyperparams, args.env_id),
-        "hyperparams_file": _repo_relative(args.hyperparams),
-        "n_envs": n_envs,
-        "total_timesteps": total,
-        "seed": args.seed,
+        "hyperparams": hp.entry,  # zoo format, as used: n_envs and n_timesteps are this run's
+        "hyperparams_file": plan.hyperparams_file,
+        "n_envs": hp.n_envs,
+        "total_timesteps": hp.total,
+        "seed": plan.seed,
         "vec_env": args.vec_env,
-        "resumed_from": str(args.resume) if args.resume else None,
-        "command": shlex.join(["python", *sys.argv]),
+        "resumed_from": str(plan.resume.model) if plan.resume else None,
+        "resumed_at_timesteps": start_steps if plan.resume else None,
+        "overrides": plan.overrides or None,
+        "command": shlex.join(["python", "train.py", *(argv if argv is not None else sys.argv[1:])]),
     }
-    (run / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
+    atomic_write_text(run / "config.yml", yaml.safe_dump(config, sort_keys=False))
 
-    def save_best_stats(_locals=None, _globals=None):
-        if isinstance(venv, VecNormalize):
-            venv.save(str(run / "vecnormalize_best.pkl"))
-        return True
+    class SaveBest(BaseCallback):
+        """On a new best evaluation: the model and the statistics it was evaluated with."""
 
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    class SaveStatsOnBest(BaseCallback):
         def _on_step(self) -> bool:
-            return save_best_stats()
+            save_model(self.model, run / "best_model.zip")
+            if normalized:
+                save_stats(venv, run / "vecnormalize_best.pkl")
+            return True
 
-    callbacks = [
-        CheckpointCallback(max(args.checkpoint_freq // n_envs, 1), str(run / "checkpoints"), save_vecnormalize=True)
-    ]
+    class AtomicCheckpoint(CheckpointCallback):
+        def _on_step(self) -> bool:
+            if self.n_calls % self.save_freq == 0:
+                save_model(self.model, Path(self._checkpoint_path(extension="zip")))
+                if normalized:
+                    save_stats(venv, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
+            return True
+
+    callbacks = []
+    if args.checkpoint_freq > 0:
+        callbacks.append(AtomicCheckpoint(max(args.checkpoint_freq // hp.n_envs, 1), str(run / "checkpoints")))
     if args.eval_freq > 0:
         callbacks.append(
-            EvalCallback(eval_env, best_model_save_path=str(run), log_path=str(run / "eval"),
-                         eval_freq=max(args.eval_freq // n_envs, 1), n_eval_episodes=args.eval_episodes,
-                         deterministic=True, callback_on_new_best=SaveStatsOnBest(), verbose=0)  # fmt: skip
+            EvalCallback(eval_env, best_model_save_path=None, log_path=str(run / "eval"),
+                         eval_freq=max(args.eval_freq // hp.n_envs, 1), n_eval_episodes=args.eval_episodes,
+                         deterministic=True, callback_on_new_best=SaveBest(), verbose=1)  # fmt: skip
         )
 
-    print(f"Training PPO on {args.env_id} {env_kwargs or ''} for {total} steps with {n_envs} envs")
+    print(f"Training PPO on {env_id} {env_kwargs or ''} for {hp.total} steps with {hp.n_envs} envs")
     print(f"Writing to {run}")
-    print(f"Watch it with: tensorboard --logdir {run / 'tb'}")
+    print(f"Watch it with: tensorboard --logdir {run / 'tb'}", flush=True)
     t0 = time.time()
-    interrupted = False
-    try:
-        model.learn(total_timesteps=max(total - start_steps, 0), callback=CallbackList(callbacks),
-                    progress_bar=not args.no_progress, reset_num_timesteps=args.resume is None,
-                    tb_log_name="PPO")  # fmt: skip
-    except KeyboardInterrupt:
-        interrupted = True
-        print("Interrupted: saving the model and statistics")
-    model.save(str(run / f"{args.env_id}.zip"))
-    if isinstance(venv, VecNormalize):
-        venv.save(str(run / "vecnormalize.pkl"))
-    wall = time.time() - t0
-    (run / "train_summary.yml").write_text(
-        yaml.safe_dump({"timesteps": int(model.num_timesteps), "wall_seconds": round(wall, 1),
-                        "interrupted": interrupted})  # fmt: skip
-    )
-    print(f"Saved {run / (args.env_id + '.zip')} after {model.num_timesteps} steps in {wall:.0f} s")
-    venv.close()
-    eval_env.close()
+    with _Signals() as signals:
+        try:
+            model.learn(total_timesteps=hp.total - start_steps, callback=CallbackList(callbacks),
+                        progress_bar=not args.no_progress, reset_num_timesteps=plan.resume is None,
+                        tb_log_name="PPO")  # fmt: skip
+        except KeyboardInterrupt:
+            signals.received = signals.received or "SIGINT"
+            print(f"\nInterrupted ({signals.received}): saving the model and statistics", file=sys.stderr)
+        signals.saving = True
+        save_model(model, run / f"{env_id}.zip")
+        if normalized:
+            save_stats(venv, run / "vecnormalize.pkl")
+        wall = time.time() - t0
+        summary = {"timesteps": int(model.num_timesteps), "wall_seconds": round(wall, 1),
+                   "interrupted": signals.received is not None, "signal": signals.received}  # fmt: skip
+        atomic_write_text(run / "train_summary.yml", yaml.safe_dump(summary, sort_keys=False))
+        print(f"Saved {run / (env_id + '.zip')} after {model.num_timesteps} steps in {wall:.0f} s")
+        for env in (venv, eval_env):  # the run is saved: a failure to close does not fail it
+            try:
+                close_vec_env(env, interrupted=signals.received is not None)
+            except Exception as e:  # noqa: BLE001
+                print(f"warning: closing the envs failed after the run was saved: {type(e).__name__}: {e}",
+                      file=sys.stderr)  # fmt: skip
     return run
 
 
 if __name__ == "__main__":
     main()
+    # saved and closed: a late Ctrl-C / SIGTERM during interpreter shutdown changes nothing
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)

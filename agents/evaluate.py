@@ -23,18 +23,18 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-import gimball_env  # noqa: F401
-from agents.cli import parse_kv
+import gimball_env  # noqa: F401  (registers GimBall-v0)
+from agents.cli import HelpFormatter, UsageError, check_kwargs, parse_kv, run as run_cli
+from agents.runs import load_model, load_stats, resolve_policy_files, run_config, task_kwargs, trained_normalized
+from gimball_env.files import atomic_write_text
 from gimball_env.params import GRAVITY
+from gimball_env.paths import PATHS
 
 # "Tight bends": where the path needs more lateral acceleration at the task's
 # target speed than the lowest evaluated friction (mu = 0.05) can give. The same
 # held-out seeds give the same paths at every mu, so the speed there shows
 # whether a policy slows down where friction demands it.
 TIGHT_BEND_ACCEL = 0.05 * GRAVITY
-# env kwargs that define the task a policy was trained for; the evaluation keeps
-# them and varies friction and contact model
-TASK_KWARGS = ("target_speed", "max_curvature", "observe_friction")
 HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
 
 
@@ -58,70 +58,44 @@ class EvalRow:
     tight_bend_fraction: float  # fraction of steps on such bends
 
 
-def task_kwargs(agent: Path) -> dict:
-    """The task a trained policy was made for, from its run's ``config.yml``
-    (target speed, curvature bound, friction observation); {} when there is none."""
-    import yaml
-
-    agent = Path(agent)
-    if not agent.exists():  # 'model-based', 'zero', 'random'
-        return {}
-    here = agent if agent.is_dir() else agent.parent
-    # a run's config.yml is beside its models, one level above its checkpoints/
-    cfg = next((d / "config.yml" for d in (here, here.parent) if (d / "config.yml").exists()), None)
-    if cfg is None:
-        return {}
-    kw = yaml.safe_load(cfg.read_text()).get("env_kwargs") or {}
-    return {k: kw[k] for k in TASK_KWARGS if k in kw}
-
-
-def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
-    """A run/agent directory (best_model.zip or *.zip inside) or a .zip; the stats beside it."""
-    if path.is_dir():
-        for name in ("best_model.zip", "model.zip", "GimBall-v0.zip"):
-            if (path / name).exists():
-                zip_path = path / name
-                break
-        else:
-            raise SystemExit(f"--policy: no best_model.zip / model.zip / GimBall-v0.zip in {path}")
-    elif path.suffix == ".zip" and path.exists():
-        zip_path = path
-    else:
-        raise SystemExit(f"--policy: {path} is neither a directory nor an existing .zip")
-    stats = None
-    for cand in ("vecnormalize_best.pkl" if zip_path.name == "best_model.zip" else "", "vecnormalize.pkl"):
-        if cand and (zip_path.parent / cand).exists():
-            stats = zip_path.parent / cand
-            break
-    return zip_path, stats
-
-
 class SB3Policy:
-    """A PPO .zip with its VecNormalize observation statistics, applied by hand per env."""
+    """A PPO .zip with its VecNormalize observation statistics, applied by hand per env.
 
-    def __init__(self, path: Path, device: str = "cpu", stats: Path | None = None):
-        """``path``: an agent/run directory or a .zip; ``stats``: its VecNormalize
-        file when it is not the one beside the model (e.g. a checkpoint's)."""
-        import pickle
+    ``path``: an agent/run directory or a .zip; ``stats``: its VecNormalize file when it
+    is not the one saved beside the model (e.g. a checkpoint's). A policy trained with
+    VecNormalize (its config.yml says so, or there is no config.yml to say otherwise)
+    is refused when no statistics can be found, unless ``allow_unnormalized``: without
+    them its observations reach it unscaled and it acts on nonsense."""
 
-        from stable_baselines3 import PPO
-
+    def __init__(self, path: Path, device: str = "cpu", stats: Path | None = None, allow_unnormalized: bool = False):
         zip_path, found = resolve_policy_files(Path(path))
-        stats = stats if stats is not None else found
-        self.model = PPO.load(str(zip_path), device=device)
+        stats = Path(stats) if stats is not None else found
+        self.model = load_model(zip_path, "--policy", device=device)
+        config, cfg_path = run_config(zip_path)
         self.obs_rms, self.clip_obs, self.epsilon = None, 10.0, 1e-8
+        want = self.model.observation_space.shape
         if stats is not None:
-            with open(stats, "rb") as f:
-                vn = pickle.load(f)  # trusted file named by the user (see module docstring)
+            if not stats.is_file():
+                raise UsageError(f"--stats: {stats} does not exist")
+            vn = load_stats(stats, "--stats")
+            if vn.obs_rms.mean.shape != want:
+                raise UsageError(f"--stats: {stats} holds statistics of observations of shape {vn.obs_rms.mean.shape}, "
+                                 f"but {zip_path} takes {want}: they are not this model's")  # fmt: skip
             if vn.norm_obs:
                 self.obs_rms, self.clip_obs, self.epsilon = vn.obs_rms, vn.clip_obs, vn.epsilon
+        elif not allow_unnormalized and trained_normalized(config) is not False:
+            why = (f"its {cfg_path} says it was trained with VecNormalize" if config is not None
+                   else "there is no config.yml to say it was trained without VecNormalize")  # fmt: skip
+            raise UsageError(f"--policy: no VecNormalize statistics saved with {zip_path}, and {why}. Name them "
+                             "with --stats FILE, or pass --unnormalized to run it on raw observations anyway")  # fmt: skip
+        self.stats = stats
         self.name = str(zip_path)
         self.task = task_kwargs(zip_path)
 
     def reset(self, env):
         want, got = self.model.observation_space.shape, env.observation_space.shape
         if want != got:
-            raise ValueError(
+            raise UsageError(
                 f"{self.name} takes observations of shape {want}, the env gives {got}: evaluate it on the task "
                 f"it was trained for (its config.yml env_kwargs {self.task}; observe_friction adds one entry)"
             )
@@ -146,14 +120,16 @@ class ConstantPolicy:
         return self.rng.uniform(-1, 1, 2).astype(np.float32)
 
 
-def make_policy(spec: str, device: str = "cpu"):
+def make_policy(spec: str, device: str = "cpu", stats: Path | None = None, allow_unnormalized: bool = False):
+    if spec in ("zero", "random", "model-based") and stats is not None:
+        raise UsageError(f"--stats applies to a trained policy, not to {spec!r}")
     if spec in ("zero", "random"):
         return ConstantPolicy(spec)
     if spec == "model-based":
         from agents.model_based import ModelBasedController
 
         return ModelBasedController()
-    return SB3Policy(Path(spec), device=device)
+    return SB3Policy(Path(spec), device=device, stats=stats, allow_unnormalized=allow_unnormalized)
 
 
 def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED,
@@ -236,30 +212,47 @@ def format_table(rows: list[EvalRow]) -> str:
     return "\n".join(lines)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def build_parser():
+    ap = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0],
+                                 formatter_class=HelpFormatter)  # fmt: skip
     ap.add_argument("--policy", required=True, help="run/agent dir, .zip, 'model-based', 'zero' or 'random'")
-    ap.add_argument("--friction", type=float, nargs="+", default=[0.2])
-    ap.add_argument("--contact", nargs="+", default=["point"], choices=["point", "patch"])
-    ap.add_argument("--path", default="random")
-    ap.add_argument("--episodes", type=int, default=5)
+    ap.add_argument("--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)")
+    ap.add_argument("--unnormalized", action="store_true",
+                    help="run a policy trained with VecNormalize without its statistics (diagnosis only)")
+    ap.add_argument("--friction", type=float, nargs="+", default=[0.2], help="floor friction coefficients mu")
+    ap.add_argument("--contact", nargs="+", default=["point"], choices=["point", "patch"], help="contact models")
+    ap.add_argument("--path", default="random", choices=list(PATHS), help="reference path")
+    ap.add_argument("--episodes", type=int, default=5, help="episodes per (contact, mu) cell")
     ap.add_argument("--seed", type=int, default=HELD_OUT_SEED, help="first held-out seed")
-    ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="change the policy's task (default: the task of its config.yml)")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
-    ap.add_argument("--device", default="cpu")
-    args = ap.parse_args(argv)
-    policy = make_policy(args.policy, args.device)
+    ap.add_argument("--device", default="cpu", help="torch device")
+    return ap
+
+
+def main(argv=None):
+    return run_cli("agents.evaluate", _main, argv)
+
+
+def _main(argv=None):
+    args = build_parser().parse_args(argv)
+    if args.episodes < 1:
+        raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {args.seed}")
     extra = parse_kv(args.env_kwargs)
-    task = getattr(policy, "task", {})  # a trained policy's own task; --env-kwargs override it
-    rows = []
-    for contact in args.contact:
-        for mu in args.friction:
-            kw = {**task, "contact_model": contact, "friction": mu, "path": args.path, **extra}
-            rows.append(run_episodes(policy, kw, args.episodes, args.seed)[0])
+    policy = make_policy(args.policy, args.device, stats=args.stats, allow_unnormalized=args.unnormalized)
+    task = getattr(policy, "task", {})  # a trained policy's own task; --env-kwargs change it
+    grid = [{**task, "contact_model": c, "friction": mu, "path": args.path, **extra}
+            for c in args.contact for mu in args.friction]  # fmt: skip
+    for kw in grid:  # every cell checked before the first episode runs
+        check_kwargs(kw)
+    rows = [run_episodes(policy, kw, args.episodes, args.seed)[0] for kw in grid]
     print(f"policy: {getattr(policy, 'name', args.policy)}, task: {task or 'defaults'}, path: {args.path}, seeds {args.seed}..{args.seed + args.episodes - 1}")
     print(format_table(rows))
     if args.json:
-        args.json.write_text(json.dumps([asdict(r) for r in rows], indent=1))
+        atomic_write_text(args.json, json.dumps([asdict(r) for r in rows], indent=1))
     return rows
 
 

@@ -94,7 +94,7 @@ def test_model_based_controller_slows_down_on_the_faster_task_at_low_friction():
 
 
 def test_policy_paths_resolve_only_inside_what_the_user_names(tmp_path):
-    with pytest.raises(SystemExit, match="neither"):
+    with pytest.raises(ValueError, match="does not exist"):
         ev.resolve_policy_files(tmp_path / "missing.zip")
-    with pytest.raises(SystemExit, match="no best_model"):
+    with pytest.raises(ValueError, match="no best_model"):
         ev.resolve_policy_files(tmp_path)

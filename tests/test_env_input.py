@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 import gimball_env  # noqa: F401
 from gimball_env.env import GimBallEnv
-from gimball_env.task import MAX_PATH_LENGTH, check_env_kwargs
+from gimball_env.task import check_env_kwargs
 
 # -- valid values: each chosen so that any combination of them is valid too
 # (dt <= 50 * 5 ms, torsion mu d / 3 >= 0.01 * 5 mm / 3 > 1e-5 m, target speed

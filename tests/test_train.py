@@ -1,15 +1,22 @@
-"""train.py and the agents' evaluation, CI-sized."""
+"""train.py: runs, resume, stops and saves; CI-sized (a few hundred PPO steps each)."""
 
+import os
 import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
 import train
-from agents.cli import parse_kv
 from agents import evaluate as ev
+from agents.cli import parse_kv
 
+REPO = Path(train.__file__).resolve().parent
 SMALL = {
     "GimBall-v0": {
         "n_envs": 2,
@@ -23,6 +30,7 @@ SMALL = {
         "policy_kwargs": "dict(net_arch=[16, 16], activation_fn=nn.Tanh)",
     }
 }
+QUIET = ["--no-progress", "--eval-freq", "0"]
 
 
 @pytest.fixture
@@ -32,6 +40,21 @@ def hp(tmp_path):
     return p
 
 
+def _runs(log):
+    base = log / "ppo"
+    return sorted(p.name for p in base.iterdir()) if base.exists() else []
+
+
+def _usage_error(capsys, argv):
+    """train.py refuses: exit status 2 and one line on stderr naming the problem."""
+    with pytest.raises(SystemExit) as e:
+        train.main(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("train.py: error: "), err
+    return err
+
+
 def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
     run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "1024",
                       "--eval-freq", "512", "--eval-episodes", "1", "--checkpoint-freq", "512", "--no-progress",
@@ -39,49 +62,213 @@ def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
     assert run == tmp_path / "runs" / "ppo" / "GimBall-v0_1"
     for f in ("GimBall-v0.zip", "vecnormalize.pkl", "best_model.zip", "vecnormalize_best.pkl", "config.yml"):
         assert (run / f).exists(), f
+    assert not list(run.rglob(".*.tmp"))  # every atomic write renamed into place
     config = yaml.safe_load((run / "config.yml").read_text())
     assert config["env_kwargs"] == {"path": "circle", "friction": 0.3}
+    # the hyperparameters as used: --timesteps replaces the YAML's n_timesteps, schedules and
+    # policy kwargs resolved (SB3's own defaults included)
+    assert config["hyperparams"]["n_timesteps"] == 1024 == config["total_timesteps"]
+    resolved = config["ppo_resolved"]
+    assert resolved["learning_rate"].startswith("linear from 0.0003")
+    assert resolved["policy_kwargs"] == {"net_arch": [16, 16], "activation_fn": "torch.nn.modules.activation.Tanh"}
+    assert resolved["gae_lambda"] == 0.95 and resolved["normalize"]["norm_obs"] is True
     summary = yaml.safe_load((run / "train_summary.yml").read_text())
-    assert summary["timesteps"] == 1024
+    assert summary["timesteps"] == 1024 and summary["interrupted"] is False
     with open(run / "vecnormalize.pkl", "rb") as f:
         vn = pickle.load(f)
     assert vn.obs_rms.count > 1000  # statistics were accumulated and saved
     policy = ev.SB3Policy(run)
-    assert policy.obs_rms is not None
+    assert policy.obs_rms is not None and policy.stats == run / "vecnormalize_best.pkl"
     np.testing.assert_allclose(policy.obs_rms.mean, pickle.load(open(run / "vecnormalize_best.pkl", "rb")).obs_rms.mean)
     row, eps = ev.run_episodes(policy, {"path": "circle", "max_episode_steps": 50}, episodes=1)
     assert eps[0]["steps"] == 50 and np.isfinite(row.return_mean)
-    # the policy knows its task from config.yml; on another observation layout it refuses clearly
-    assert policy.task == {} and ev.task_kwargs(run / "best_model.zip") == {}
+    # the policy's task is its run's env kwargs less the evaluation grid's (contact, friction, path)
+    assert policy.task == {}
     with pytest.raises(ValueError, match="observe_friction"):
         ev.run_episodes(policy, {"path": "circle", "observe_friction": True, "max_episode_steps": 5}, episodes=1)
 
-    # --resume continues from a checkpoint with its statistics and step count
-    ckpts = sorted((run / "checkpoints").glob("rl_model_*_steps.zip"))
-    assert ckpts
-    run2 = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "1536",
-                       "--eval-freq", "0", "--no-progress", "--resume", str(ckpts[0]),
-                       "--env-kwargs", "path=circle", "friction=0.3"])  # fmt: skip
-    assert run2.name == "GimBall-v0_2"
+
+@pytest.fixture
+def patch_run(tmp_path, hp):
+    """A finished run on a non-default task: patch contact, mu = 0.1, 3 envs, 768 steps."""
+    log = tmp_path / "runs"
+    run = train.main(["--hyperparams", str(hp), "--log-dir", str(log), "--timesteps", "768", "--n-envs", "3",
+                      "--checkpoint-freq", "384", "--seed", "5", *QUIET,
+                      "--env-kwargs", "contact_model=patch", "friction=0.1", "path=circle"])  # fmt: skip
+    return log, run
+
+
+def test_resume_continues_the_same_run(patch_run):
+    """With no other flag, --resume RUN continues on the run's env kwargs, n_envs and
+    hyperparameters (not the YAML's defaults) from its statistics, to a new total."""
+    log, run = patch_run
+    ckpt = run / "checkpoints" / "rl_model_384_steps.zip"
+    run2 = train.main(["--log-dir", str(log), "--resume", str(ckpt), "--timesteps", "1536", *QUIET])
+    cfg = yaml.safe_load((run2 / "config.yml").read_text())
+    assert cfg["env_kwargs"] == {"contact_model": "patch", "friction": 0.1, "path": "circle"}
+    assert cfg["n_envs"] == 3 and cfg["hyperparams"]["n_steps"] == 128 and cfg["hyperparams"]["n_envs"] == 3
+    assert cfg["resumed_from"] == str(ckpt) and cfg["resumed_at_timesteps"] == 384
+    assert cfg["seed"] == 5 + 384  # the envs continue instead of replaying the run's first episodes
     assert yaml.safe_load((run2 / "train_summary.yml").read_text())["timesteps"] == 1536
-    steps0 = int(ckpts[0].name.split("_")[2])
-    with open(ckpts[0].with_name(f"rl_model_vecnormalize_{steps0}_steps.pkl"), "rb") as f:
+    with open(run / "checkpoints" / "rl_model_vecnormalize_384_steps.pkl", "rb") as f:
         count0 = pickle.load(f).obs_rms.count
     with open(run2 / "vecnormalize.pkl", "rb") as f:
         count1 = pickle.load(f).obs_rms.count
     # continued from the checkpoint's statistics (a restart would hold only the new
-    # 1536 - steps0 samples); VecNormalize also counts the 2 envs' reset observations
-    assert count1 == pytest.approx(count0 + (1536 - steps0), abs=2 + 0.5)
+    # 1536 - 384 samples); VecNormalize also counts the 3 envs' reset observations
+    assert count1 == pytest.approx(count0 + (1536 - 384), abs=3 + 0.5)
+    # a run folder resumes from its final model
+    run3 = train.main(["--log-dir", str(log), "--resume", str(run2), "--timesteps", "2048", *QUIET])
+    assert yaml.safe_load((run3 / "config.yml").read_text())["resumed_at_timesteps"] == 1536
 
 
-def test_bad_arguments_fail_clearly(tmp_path, hp):
-    with pytest.raises(ValueError, match="friction"):
-        train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--env-kwargs", "friction=-1"])
-    with pytest.raises(SystemExit, match="no entry"):
-        train.main(["--hyperparams", str(hp), "--env-id", "Hopper-v5", "--log-dir", str(tmp_path)])
-    with pytest.raises(SystemExit, match="does not exist"):
-        train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--resume", str(tmp_path / "nope.zip")])
-    assert not (tmp_path / "ppo").exists() or not any((tmp_path / "ppo").iterdir())  # nothing half-written
+def test_resume_refuses_conflicts_and_no_ops_before_writing_anything(patch_run, capsys):
+    log, run = patch_run
+    before = _runs(log)
+    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), *QUIET])
+    assert "already has 768 steps" in err and "planned total is 768" in err
+    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "500", *QUIET])
+    assert "already has 768 steps" in err and "not steps to add" in err
+    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000", "--n-envs", "8",
+                                "--env-kwargs", "friction=0.2", *QUIET])  # fmt: skip
+    assert "friction: the run has 0.1, the command line 0.2" in err and "n_envs: the run has 3" in err
+    assert "--override" in err
+    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000",
+                                "--env-kwargs", "frictoin=0.2", *QUIET])  # fmt: skip
+    assert "did you mean 'friction'" in err
+    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000",
+                                "--env-kwargs", "observe_friction=True", "--override", *QUIET])  # fmt: skip
+    assert "(26,)" in err and "(27,)" in err
+    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--hyperparams", "x.yml", *QUIET])
+    assert "--hyperparams" in err
+    (run / "vecnormalize.pkl").write_bytes(b"\x80\x04not a pickle")
+    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000", *QUIET])
+    assert str(run / "vecnormalize.pkl") in err
+    assert _runs(log) == before  # no folder for any refused resume
+
+
+def test_resume_override_applies_and_is_recorded(patch_run):
+    log, run = patch_run
+    run2 = train.main(["--log-dir", str(log), "--resume", str(run), "--timesteps", "1152", "--override",
+                       "--env-kwargs", "friction=0.2", *QUIET])  # fmt: skip
+    cfg = yaml.safe_load((run2 / "config.yml").read_text())
+    assert cfg["env_kwargs"] == {"contact_model": "patch", "friction": 0.2, "path": "circle"}
+    assert cfg["overrides"] == {"env_kwargs.friction": {"run": 0.1, "now": 0.2}}
+
+
+def test_bad_arguments_fail_clearly_and_write_nothing(tmp_path, hp, capsys):
+    log = tmp_path / "runs"
+    common = ["--hyperparams", str(hp), "--log-dir", str(log)]
+    assert "friction must be in (0, 10]" in _usage_error(capsys, [*common, "--env-kwargs", "friction=-1"])
+    assert "unknown env kwarg 'frictoin'" in _usage_error(capsys, [*common, "--env-kwargs", "frictoin=0.1"])
+    assert "no entry for 'Hopper-v5'" in _usage_error(capsys, [*common, "--env-id", "Hopper-v5"])
+    assert "does not exist" in _usage_error(capsys, [*common, "--resume", str(tmp_path / "nope.zip")])
+    bad = tmp_path / "bad.yml"
+    bad.write_text("GimBall-v0: [")
+    assert f"{bad} is not valid YAML (line 1" in _usage_error(capsys, ["--hyperparams", str(bad), "--log-dir", str(log)])
+    assert "--timesteps must be a whole number" in _usage_error(capsys, [*common, "--timesteps", "0"])
+    assert not log.exists() or _runs(log) == []  # nothing half-written
+
+
+def test_subproc_vec_env_trains(tmp_path, hp):
+    """--vec-env subproc: forkserver workers import gimball_env themselves (agents.cli.make_env)."""
+    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
+                      "--vec-env", "subproc", "--checkpoint-freq", "0", *QUIET])  # fmt: skip
+    assert yaml.safe_load((run / "train_summary.yml").read_text())["timesteps"] == 256
+    assert yaml.safe_load((run / "config.yml").read_text())["vec_env"] == "subproc"
+
+
+def _start_long_run(tmp_path, hp, *extra):
+    cmd = [sys.executable, str(REPO / "train.py"), "--hyperparams", str(hp), "--log-dir", str(tmp_path),
+           "--timesteps", "10000000", "--checkpoint-freq", "0", *QUIET, *extra]  # fmt: skip
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env)
+    for line in proc.stdout:  # training has started once it names its folder
+        if line.startswith("Writing to"):
+            return proc, Path(line.split("Writing to", 1)[1].strip())
+    raise AssertionError(proc.stderr.read())
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_signal_saves_the_run_like_ctrl_c(tmp_path, hp, sig):
+    """SIGTERM (a scheduler's stop) saves exactly as Ctrl-C does; more signals while it saves
+    are ignored; the exit status is 0 and the saved model and statistics load."""
+    proc, run = _start_long_run(tmp_path, hp, "--vec-env", "subproc", "--n-envs", "2")
+    time.sleep(3.0)  # into learn()
+    proc.send_signal(sig)
+    time.sleep(0.2)  # (pending signals are handled in signal-number order: let this one act first)
+    t0 = time.time()
+    while proc.poll() is None and time.time() - t0 < 2.0:  # keep signalling while it saves and closes
+        proc.send_signal(signal.SIGINT if sig == signal.SIGTERM else signal.SIGTERM)
+        time.sleep(0.01)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    summary = yaml.safe_load((run / "train_summary.yml").read_text())
+    assert summary["interrupted"] is True and summary["signal"] == sig.name
+    policy = ev.SB3Policy(run)  # final model + statistics, both readable
+    assert policy.model.num_timesteps == summary["timesteps"] > 0
+    assert "Traceback" not in err
+
+
+def test_a_signal_during_the_final_save_cannot_break_it(tmp_path, hp, monkeypatch):
+    """A second Ctrl-C arriving while the model is written is ignored (the save completes)."""
+    original = train.save_model
+
+    def save_with_interrupt(model, path):
+        os.kill(os.getpid(), signal.SIGINT)  # delivered during the write below
+        time.sleep(0.05)
+        original(model, path)
+
+    monkeypatch.setattr(train, "save_model", save_with_interrupt)
+    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
+                      "--checkpoint-freq", "0", *QUIET])  # fmt: skip
+    from stable_baselines3 import PPO
+
+    assert PPO.load(run / "GimBall-v0.zip").num_timesteps == 256
+
+
+KILLED_WRITER = """
+import sys, time
+from gimball_env.files import atomic_write
+def slow(f):
+    for i in range(100):
+        f.write(b"x" * 100_000)
+        if i == 10:
+            print("writing", flush=True)
+            time.sleep(60)
+atomic_write(sys.argv[1], slow)
+"""
+
+
+def test_a_killed_save_leaves_the_old_file(tmp_path):
+    """SIGKILL in the middle of an atomic write: the target keeps its old content."""
+    target = tmp_path / "GimBall-v0.zip"
+    target.write_bytes(b"old model")
+    proc = subprocess.Popen([sys.executable, "-c", KILLED_WRITER, str(target)], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "writing"
+    proc.kill()
+    proc.wait()
+    assert target.read_bytes() == b"old model"
+    # an exception (a full disk, a KeyboardInterrupt) removes the temporary file too
+    from gimball_env.files import atomic_write
+
+    def full_disk(f):
+        f.write(b"partial")
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(OSError):
+        atomic_write(target, full_disk)
+    assert target.read_bytes() == b"old model"
+    assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp") and str(proc.pid) not in p.name] == []
+
+
+def test_help_shows_defaults(capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "250")  # one option a line
+    with pytest.raises(SystemExit) as e:
+        train.main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert "(default: 25000)" in out and "(default: runs)" in out and "(default: dummy)" in out and "--override" in out
 
 
 def test_shipped_hyperparameters_are_zoo_format():
@@ -103,7 +290,9 @@ def test_shipped_hyperparameters_are_zoo_format():
 
 
 def test_parse_env_kwargs():
+    from agents.cli import UsageError
+
     assert parse_kv(["contact_model=patch", "friction=(0.05, 1.0)", "path_radius=3"]) == {
         "contact_model": "patch", "friction": (0.05, 1.0), "path_radius": 3}  # fmt: skip
-    with pytest.raises(SystemExit, match="key=value"):
+    with pytest.raises(UsageError, match="key=value"):
         parse_kv(["friction"])

@@ -1,0 +1,137 @@
+"""Run folders and the files in them: one definition of where a run keeps what, and how it is read.
+
+A run of ``train.py`` (and a shipped agent, ``agents/<name>/``) holds a model
+``.zip``, the VecNormalize statistics saved with it, and ``config.yml`` (the
+env id, env kwargs and hyperparameters it was trained with). Every reader --
+``train.py --resume``, ``agents.evaluate``, the slip sweep's policy cells, the
+report -- finds and loads them through this module, and every load error is a
+:class:`~agents.cli.UsageError` that names the file.
+
+Loading a model or statistics file unpickles code: load only files you trust.
+"""
+
+from __future__ import annotations
+
+import pickle
+import re
+from pathlib import Path
+
+import yaml
+
+from agents.cli import UsageError
+
+# env kwargs an evaluation sets itself (its grid); every other kwarg of a run's
+# config -- target speed, curvature, reward weights, patch diameter, the
+# friction observation -- is the policy's task and is kept.
+EVAL_GRID_KWARGS = ("contact_model", "friction", "path")
+MODEL_NAMES = ("best_model.zip", "model.zip", "GimBall-v0.zip")  # in a run/agent folder, in this order
+
+
+def read_yaml(path: Path, what: str) -> dict:
+    """A YAML mapping, or a UsageError naming the file."""
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except OSError as e:
+        raise UsageError(f"{what}: cannot read {path}: {e.strerror or e}") from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        raise UsageError(f"{what}: {path} is not valid YAML{where}: {getattr(e, 'problem', e)}") from None
+    if not isinstance(data, dict):
+        raise UsageError(f"{what}: {path} must hold a YAML mapping, got {type(data).__name__}")
+    return data
+
+
+def stats_for(model_path: Path) -> Path | None:
+    """The VecNormalize file saved beside a model or checkpoint (None when there is none)."""
+    m = re.fullmatch(r"rl_model_(\d+)_steps\.zip", model_path.name)
+    candidates = []
+    if m:
+        candidates.append(model_path.with_name(f"rl_model_vecnormalize_{m.group(1)}_steps.pkl"))
+    elif model_path.name == "best_model.zip":
+        candidates.append(model_path.with_name("vecnormalize_best.pkl"))
+    else:
+        candidates.append(model_path.with_name("vecnormalize.pkl"))
+    return next((c for c in candidates if c.exists()), None)
+
+
+def checkpoint_steps(p: Path) -> int:
+    m = re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name)
+    return int(m.group(1)) if m else -1
+
+
+def find_run_config(model: Path) -> Path | None:
+    """A run's config.yml: beside its final/best model, one level above its checkpoints/."""
+    here = model if model.is_dir() else model.parent
+    return next((d / "config.yml" for d in (here, here.parent) if (d / "config.yml").exists()), None)
+
+
+def load_stats(path: Path, what: str):
+    """A VecNormalize pickle, or a UsageError naming the file."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    try:
+        with open(path, "rb") as f:
+            vn = pickle.load(f)  # trusted file named by the user (module docstring)
+    except Exception as e:  # noqa: BLE001  (a truncated or foreign file fails in many ways)
+        raise UsageError(f"{what}: {path} is not readable VecNormalize statistics ({type(e).__name__}: {e})") from None
+    if not isinstance(vn, VecNormalize):
+        raise UsageError(f"{what}: {path} holds a {type(vn).__name__}, not VecNormalize statistics")
+    return vn
+
+
+def load_model(path: Path, what: str, device: str = "cpu", **kwargs):
+    from stable_baselines3 import PPO
+
+    try:
+        return PPO.load(str(path), device=device, **kwargs)
+    except Exception as e:  # noqa: BLE001
+        raise UsageError(f"{what}: {path} is not a loadable SB3 PPO model ({type(e).__name__}: {e})") from None
+
+
+
+
+def run_config(model: Path) -> tuple[dict | None, Path | None]:
+    """The run's config.yml as a dict (and its path), or (None, None) when there is none."""
+    path = find_run_config(Path(model))
+    return (read_yaml(path, "config"), path) if path is not None else (None, None)
+
+
+def trained_normalized(config: dict | None) -> bool | None:
+    """Whether the run normalised its observations (config's hyperparams.normalize); None: unknown."""
+    if config is None or "hyperparams" not in config:
+        return None
+    normalize = (config.get("hyperparams") or {}).get("normalize", False)
+    if isinstance(normalize, str):
+        return "norm_obs=False" not in normalize.replace(" ", "")
+    return bool(normalize)
+
+
+def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
+    """A run/agent directory (its best_model.zip, model.zip or final model) or a .zip;
+    and the statistics saved with that model (None when there are none)."""
+    path = Path(path)
+    if path.is_dir():
+        zip_path = next((path / n for n in MODEL_NAMES if (path / n).exists()), None)
+        if zip_path is None:
+            raise UsageError(f"--policy: no {' / '.join(MODEL_NAMES)} in {path}")
+    elif path.suffix == ".zip" and path.is_file():
+        zip_path = path
+    elif not path.exists():
+        raise UsageError(f"--policy: {path} does not exist (a run or agent folder, a .zip, 'model-based', 'zero' or 'random')")
+    else:
+        raise UsageError(f"--policy: {path} is neither a folder nor a .zip")
+    return zip_path, stats_for(zip_path)
+
+
+def task_kwargs(agent: Path) -> dict:
+    """The task a trained policy was made for: its run's env kwargs less those an evaluation
+    sets itself (EVAL_GRID_KWARGS); {} when it has no config.yml."""
+    agent = Path(agent)
+    if not agent.exists():  # 'model-based', 'zero', 'random'
+        return {}
+    config, _ = run_config(agent)
+    if config is None:
+        return {}
+    kw = config.get("env_kwargs") or {}
+    return {k: v for k, v in kw.items() if k not in EVAL_GRID_KWARGS}

@@ -101,9 +101,11 @@ def test_resume_skips_finished_cells(tmp_path, monkeypatch):
     args = ["--mu", "0.2", "--contact", "point", "--manoeuvre", "circle", "--duration", "1", "--out", str(tmp_path),
             "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
     sw.main(args)
+    from gimball_env.slip_sweep import simulate
+
     calls = []
-    real = sw.run_cells
-    monkeypatch.setattr(sw, "run_cells", lambda cells, nthread=1: calls.append(len(cells)) or real(cells, nthread))
+    real = simulate.run_cells
+    monkeypatch.setattr(simulate, "run_cells", lambda cells, nthread=1: calls.append(len(cells)) or real(cells, nthread))
     rows = sw.main(args + ["--resume"])
     assert calls == [] and len(rows) == 1
     sw.main(["--mu", "0.2", "0.4"] + args[2:] + ["--resume"])  # one new cell
@@ -139,3 +141,170 @@ def test_policy_manoeuvre_runs_the_env(tmp_path):
     (row,) = sw.run_sweep(cells, progress=False)
     assert row["manoeuvre"] == "policy" and row["left_path"] is False
     assert row["slip_fraction"] == 0.0 and row["slip_max"] < 0.005
+
+
+# -- the results store: crash-safe, resumable, refusing what it must -------------------------
+
+import os  # noqa: E402
+import signal  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+GRID = ["--mu", "0.1", "0.4", "--contact", "point", "patch:1", "--manoeuvre", "circle", "brake", "ramp",
+        "--duration", "6", "--batch", "2", "--workers", "2", "--no-progress", "--no-plots"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The table of an uninterrupted run of GRID."""
+    out = tmp_path_factory.mktemp("reference")
+    sw.main([*GRID, "--out", str(out)])
+    return (out / "cells.csv").read_bytes()
+
+
+def _sweep_process(out, *extra):
+    cmd = [sys.executable, "-m", "gimball_env.slip_sweep", *GRID, "--out", str(out), *extra]
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def _data_rows(path):
+    return max(len(path.read_text().splitlines()) - 1, 0) if path.exists() else 0
+
+
+def test_resume_after_sigkill_gives_the_uninterrupted_table(tmp_path, reference):
+    csv_path = tmp_path / "cells.csv"
+    proc = _sweep_process(tmp_path, "--batch", "1")
+    t0 = time.time()
+    while _data_rows(csv_path) < 2 and time.time() - t0 < 60:  # the first batch is recorded
+        time.sleep(0.005)
+    proc.kill()  # SIGKILL: no handler runs
+    proc.wait()
+    recorded = _data_rows(csv_path)
+    assert 2 <= recorded < 12, recorded  # killed mid-run, with finished cells on disk
+    sw.main([*GRID, "--out", str(tmp_path), "--resume"])
+    assert csv_path.read_bytes() == reference
+
+
+@pytest.mark.parametrize("cut", ["last characters", "half the last line", "a middle line"])
+def test_resume_after_a_damaged_table_gives_the_uninterrupted_table(tmp_path, reference, cut, capsys):
+    csv_path = tmp_path / "cells.csv"
+    lines = reference.decode().splitlines(keepends=True)
+    if cut == "last characters":  # e.g. a copy cut short: the row still parses, its value is wrong
+        damaged = "".join(lines)[:-4]
+    elif cut == "half the last line":
+        damaged = "".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2]
+    else:  # a hand edit of one value in the middle of the table
+        fields = lines[4].split(",")
+        fields[sw.COLUMNS.index("slip_max")] += "7"
+        damaged = "".join(lines[:4]) + ",".join(fields) + "".join(lines[5:])
+    csv_path.write_text(damaged)
+    import json
+
+    from gimball_env.slip_sweep import cli, store
+
+    settings = store.result_settings(cli.build_parser().parse_args([*GRID, "--out", "x"]))
+    (tmp_path / "settings.json").write_text(json.dumps({"results": settings}))
+    sw.main([*GRID, "--out", str(tmp_path), "--resume"])
+    assert "damaged rows" in capsys.readouterr().err
+    assert csv_path.read_bytes() == reference
+
+
+@pytest.fixture
+def _refused(refused):
+    return lambda argv: refused(sw.main, argv, "slip_sweep")
+
+
+def test_resume_with_other_settings_is_refused(tmp_path, _refused):
+    args = ["--mu", "0.2", "--contact", "point", "--manoeuvre", "circle", "--duration", "1", "--out", str(tmp_path),
+            "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
+    sw.main(args)
+    before = (tmp_path / "cells.csv").read_bytes()
+    err = _refused([*args[:6], "--duration", "5", *args[8:], "--resume"])
+    assert "duration: 1.0 in settings.json, 5.0 now" in err
+    err = _refused([*args, "--theta", "0.3", "--resume"])
+    assert "theta: 0.2" in err
+    assert "exists: pass --resume" in _refused(args)  # a fresh run does not overwrite finished work
+    assert (tmp_path / "cells.csv").read_bytes() == before
+
+
+@pytest.mark.parametrize("bad, name", [
+    (["--duration", "0"], "duration"), (["--duration", "-1"], "duration"), (["--duration", "nan"], "duration"),
+    (["--duration", "1e9"], "duration"), (["--omega-dot", "0"], "omega_dot"), (["--omega-end", "-1"], "omega_end"),
+    (["--theta", "2"], "theta"), (["--brake-decel", "0"], "brake_decel"), (["--mu", "inf"], "mu"),
+    (["--seeds", "-1"], "seed"), (["--contact", "patch:abc"], "contact"), (["--workers", "0"], "workers"),
+    (["--manoeuvre", "brake", "--duration", "1.5"], "duration must cover the brake"),
+    (["--manoeuvre", "policy"], "policy"), (["--manoeuvre", "policy", "--policy", "nope/"], "nope"),
+])  # fmt: skip
+def test_every_setting_is_validated_before_anything_runs(tmp_path, _refused, bad, name):
+    base = {"--mu": ["0.2"], "--contact": ["point"], "--manoeuvre": ["circle"]}
+    for i in range(0, len(bad), 2):
+        base[bad[i]] = [bad[i + 1]]
+    argv = [x for k, v in base.items() for x in (k, *v)] + [a for a in bad if a not in base and a not in sum(base.values(), [])]
+    err = _refused([*argv, "--out", str(tmp_path / "o"), "--no-progress"])
+    assert name in err
+    assert not (tmp_path / "o").exists()  # nothing written
+
+
+def _children(pid):
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid):
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to find the workers")
+def test_sigterm_stops_the_worker_pool(tmp_path):
+    proc = _sweep_process(tmp_path, "--duration", "60")  # long enough to be stopped mid-run
+    t0 = time.time()
+    workers = []
+    while len(workers) < 2 and time.time() - t0 < 60:
+        time.sleep(0.02)
+        workers = _children(proc.pid)
+    assert len(workers) >= 2
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert "rerun with --resume" in err and "Traceback" not in err
+    time.sleep(0.5)
+    assert [p for p in workers if _alive(p)] == []
+
+
+def test_policy_sweep_reports_and_plots_its_episodes(tmp_path, monkeypatch):
+    from gimball_env.slip_sweep import reporting as rp
+
+    empty = []
+    real = rp._nothing
+    monkeypatch.setattr(rp, "_nothing", lambda ax, what: empty.append(what) or real(ax, what))
+    sw.main(["--mu", "0.05", "0.5", "--contact", "point", "--manoeuvre", "policy", "--policy", "model-based",
+             "--duration", "2", "--out", str(tmp_path), "--no-progress", "--backend", "rollout"])  # fmt: skip
+    text = (tmp_path / "report.md").read_text()
+    assert "## Policy episodes" in text
+    assert "| point | 0.05 | 0 |" in text and "| point | 0.5 | 0 |" in text
+    # the slip figure has its policy panel; the onset figures say there is nothing to show
+    assert empty == ["patch circle or onset cells", "ramp cells"]
+
+
+def test_report_says_where_slid_patch_circles_end():
+    """A 1 mm patch at mu = 0.1 slides while accelerating (eq. 27 needs more torque than it
+    carries) and then rolls on the kinematic radius: the report says so, from the rows."""
+    rows = sw.run_sweep(sw.make_grid([0.1], ["patch:1"], ["circle"], duration=3.0), progress=False)
+    assert rows[0]["friction_usage_max"] >= sw.USAGE_SLIP
+    from gimball_env.slip_sweep import store
+
+    text = sw.report([{k: store._text(v) for k, v in r.items()} for r in rows])
+    assert "1 ends on the kinematic radius" in text and "between the two models" not in text

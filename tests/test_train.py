@@ -45,14 +45,10 @@ def _runs(log):
     return sorted(p.name for p in base.iterdir()) if base.exists() else []
 
 
-def _usage_error(capsys, argv):
+@pytest.fixture
+def _usage_error(refused):
     """train.py refuses: exit status 2 and one line on stderr naming the problem."""
-    with pytest.raises(SystemExit) as e:
-        train.main(argv)
-    assert e.value.code == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and err.startswith("train.py: error: "), err
-    return err
+    return lambda argv: refused(train.main, argv, "train.py")
 
 
 def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
@@ -122,27 +118,27 @@ def test_resume_continues_the_same_run(patch_run):
     assert yaml.safe_load((run3 / "config.yml").read_text())["resumed_at_timesteps"] == 1536
 
 
-def test_resume_refuses_conflicts_and_no_ops_before_writing_anything(patch_run, capsys):
+def test_resume_refuses_conflicts_and_no_ops_before_writing_anything(patch_run, _usage_error):
     log, run = patch_run
     before = _runs(log)
-    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), *QUIET])
+    err = _usage_error(["--log-dir", str(log), "--resume", str(run), *QUIET])
     assert "already has 768 steps" in err and "planned total is 768" in err
-    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "500", *QUIET])
+    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "500", *QUIET])
     assert "already has 768 steps" in err and "not steps to add" in err
-    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000", "--n-envs", "8",
+    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000", "--n-envs", "8",
                                 "--env-kwargs", "friction=0.2", *QUIET])  # fmt: skip
     assert "friction: the run has 0.1, the command line 0.2" in err and "n_envs: the run has 3" in err
     assert "--override" in err
-    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000",
+    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000",
                                 "--env-kwargs", "frictoin=0.2", *QUIET])  # fmt: skip
     assert "did you mean 'friction'" in err
-    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000",
+    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000",
                                 "--env-kwargs", "observe_friction=True", "--override", *QUIET])  # fmt: skip
     assert "(26,)" in err and "(27,)" in err
-    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--hyperparams", "x.yml", *QUIET])
+    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--hyperparams", "x.yml", *QUIET])
     assert "--hyperparams" in err
     (run / "vecnormalize.pkl").write_bytes(b"\x80\x04not a pickle")
-    err = _usage_error(capsys, ["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000", *QUIET])
+    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000", *QUIET])
     assert str(run / "vecnormalize.pkl") in err
     assert _runs(log) == before  # no folder for any refused resume
 
@@ -156,17 +152,17 @@ def test_resume_override_applies_and_is_recorded(patch_run):
     assert cfg["overrides"] == {"env_kwargs.friction": {"run": 0.1, "now": 0.2}}
 
 
-def test_bad_arguments_fail_clearly_and_write_nothing(tmp_path, hp, capsys):
+def test_bad_arguments_fail_clearly_and_write_nothing(tmp_path, hp, _usage_error):
     log = tmp_path / "runs"
     common = ["--hyperparams", str(hp), "--log-dir", str(log)]
-    assert "friction must be in (0, 10]" in _usage_error(capsys, [*common, "--env-kwargs", "friction=-1"])
-    assert "unknown env kwarg 'frictoin'" in _usage_error(capsys, [*common, "--env-kwargs", "frictoin=0.1"])
-    assert "no entry for 'Hopper-v5'" in _usage_error(capsys, [*common, "--env-id", "Hopper-v5"])
-    assert "does not exist" in _usage_error(capsys, [*common, "--resume", str(tmp_path / "nope.zip")])
+    assert "friction must be in (0, 10]" in _usage_error([*common, "--env-kwargs", "friction=-1"])
+    assert "unknown env kwarg 'frictoin'" in _usage_error([*common, "--env-kwargs", "frictoin=0.1"])
+    assert "no entry for 'Hopper-v5'" in _usage_error([*common, "--env-id", "Hopper-v5"])
+    assert "does not exist" in _usage_error([*common, "--resume", str(tmp_path / "nope.zip")])
     bad = tmp_path / "bad.yml"
     bad.write_text("GimBall-v0: [")
-    assert f"{bad} is not valid YAML (line 1" in _usage_error(capsys, ["--hyperparams", str(bad), "--log-dir", str(log)])
-    assert "--timesteps must be a whole number" in _usage_error(capsys, [*common, "--timesteps", "0"])
+    assert f"{bad} is not valid YAML (line 1" in _usage_error(["--hyperparams", str(bad), "--log-dir", str(log)])
+    assert "--timesteps must be a whole number" in _usage_error([*common, "--timesteps", "0"])
     assert not log.exists() or _runs(log) == []  # nothing half-written
 
 

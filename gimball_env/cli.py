@@ -1,0 +1,78 @@
+"""Command-line helpers shared by every command: train.py, the agents', the package's.
+
+A user's mistake (an unknown or invalid ``--env-kwargs`` entry, a missing or
+unreadable file, an incompatible policy) is a :class:`UsageError`: the
+command prints it as one line, ``<prog>: error: <what is wrong>``, and exits
+with status 2, as argparse does for a bad flag. Tracebacks are left for bugs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import sys
+from typing import Callable
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` shows every option's default: appended unless the help text already says it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "default" in text or action.default in (None, argparse.SUPPRESS) or action.option_strings == [] \
+                or isinstance(action, (argparse._HelpAction, argparse._StoreTrueAction)):  # fmt: skip
+            return text
+        default = " ".join(map(str, action.default)) if isinstance(action.default, (list, tuple)) else action.default
+        return f"{text} (default: {default})".strip()
+
+
+class UsageError(ValueError):
+    """A mistake in what the user asked for; printed as one line, exit status 2.
+
+    A ValueError, so that library callers who catch bad input keep catching it."""
+
+
+def parse_kv(items: list[str] | None, flag: str = "--env-kwargs") -> dict:
+    """``["friction=0.1", "contact_model=patch", "friction=(0.05, 1.0)"]`` -> dict.
+
+    Values are Python literals where they parse as one, strings otherwise."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise UsageError(f"{flag}: expected key=value, got {item!r}")
+        key, value = item.split("=", 1)
+        if not key.isidentifier():
+            raise UsageError(f"{flag}: {key!r} is not a parameter name (in {item!r})")
+        try:
+            out[key] = ast.literal_eval(value)
+        except (ValueError, SyntaxError, MemoryError, RecursionError):
+            out[key] = value
+    return out
+
+
+def env_kwargs(items: list[str] | None, flag: str = "--env-kwargs") -> dict:
+    """Parse and validate ``--env-kwargs`` as GimBall-v0 would, without building anything."""
+
+    kwargs = parse_kv(items, flag)
+    check_kwargs(kwargs, flag)
+    return kwargs
+
+
+def check_kwargs(kwargs: dict, flag: str = "--env-kwargs"):
+    from gimball_env.task import check_env_kwargs
+
+    try:
+        check_env_kwargs(kwargs)
+    except (TypeError, ValueError) as e:
+        raise UsageError(f"{flag}: {e}") from None
+
+
+def run(prog: str, main: Callable, argv=None):
+    """Run ``main(argv)``; a UsageError becomes one line on stderr and exit status 2."""
+    try:
+        return main(argv)
+    except UsageError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+

@@ -1,0 +1,3 @@
+from gimball_env.slip_sweep.cli import main
+
+main()

@@ -1,0 +1,138 @@
+"""``python -m gimball_env.slip_sweep``: run a grid, record it crash-safely, report it.
+
+Exit status: 0 done; 2 a mistake in the command (one line says which); 1 the
+output could not be written (the cells recorded before are kept); 128 + the
+signal number after SIGINT / SIGTERM (the finished cells are recorded: rerun
+with ``--resume`` to compute the rest).
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from pathlib import Path
+
+from gimball_env.cli import HelpFormatter, UsageError, run as run_cli
+from gimball_env.slip_sweep import store
+from gimball_env.slip_sweep.grid import MANOEUVRES, make_grid
+from gimball_env.slip_sweep.reporting import plots, report
+from gimball_env.slip_sweep.simulate import BACKENDS, Stopped, run_sweep
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog="python -m gimball_env.slip_sweep", formatter_class=HelpFormatter,
+                                 description="Slip across friction settings (GimBall lean rig and env)")  # fmt: skip
+    ap.add_argument("--mu", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.4, 0.8], help="friction coefficients")
+    ap.add_argument("--contact", nargs="+", default=["point", "patch:0.5", "patch:1", "patch:2"],
+                    help="'point' or 'patch:<diameter mm>'")
+    ap.add_argument("--manoeuvre", nargs="+", default=["circle", "brake", "ramp", "onset"], choices=MANOEUVRES,
+                    metavar="MANOEUVRE", help=f"any of {', '.join(MANOEUVRES)}")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="0: the nominal manoeuvre; others jitter it by 5 %%")
+    ap.add_argument("--duration", type=float, default=10.0, help="s per scripted run or policy episode")
+    ap.add_argument("--theta", type=float, default=0.2, help="the rig's lean (rad)")
+    ap.add_argument("--omega-dot", type=float, default=1.0, help="rolling acceleration (rad/s^2)")
+    ap.add_argument("--omega-end", type=float, default=1.0, help="final rolling rate (rad/s)")
+    ap.add_argument("--brake-decel", type=float, default=4.0, help="brake deceleration (rad/s^2)")
+    ap.add_argument("--policy", default=None, help="for manoeuvre 'policy': SB3 zip / run dir, or 'model-based'")
+    ap.add_argument("--backend", choices=BACKENDS, default="process",
+                    help="process (fastest here), rollout (threads), ray")
+    ap.add_argument("--workers", type=int, default=None, help="processes / threads (default: the CPU count)")
+    ap.add_argument("--batch", type=int, default=25, help="cells per batch: the table is saved after each")
+    ap.add_argument("--address", default=None, help="Ray cluster address (backend ray)")
+    ap.add_argument("--out", type=Path, default=Path("slip_sweep_out"), help="output folder")
+    ap.add_argument("--resume", action="store_true", help="keep the cells already in <out>/cells.csv")
+    ap.add_argument("--overwrite", action="store_true", help="replace an existing <out>/cells.csv")
+    ap.add_argument("--no-plots", action="store_true", help="no PNGs")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return ap
+
+
+
+def main(argv=None):
+    return run_cli("slip_sweep", _main, argv)
+
+
+def _main(argv=None):
+    args = build_parser().parse_args(argv)
+    if args.resume and args.overwrite:
+        raise UsageError("--resume and --overwrite exclude each other")
+    for name in ("workers", "batch"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise UsageError(f"--{name} must be >= 1, got {value}")
+    try:
+        cells = make_grid(args.mu, args.contact, args.manoeuvre, args.seeds, duration=args.duration,
+                          theta=args.theta, omega_dot=args.omega_dot, omega_end=args.omega_end,
+                          brake_decel=args.brake_decel, policy=args.policy)  # fmt: skip
+    except (TypeError, ValueError) as e:
+        raise UsageError(str(e)) from None
+    if args.policy is not None and "policy" in args.manoeuvre:
+        from agents.evaluate import make_policy
+
+        make_policy(args.policy)  # a missing or unreadable policy is refused before anything runs
+    settings = store.result_settings(args)
+    csv_path = args.out / "cells.csv"
+    rows = []
+    if args.resume:
+        try:
+            store.check_resume(args.out, settings)
+            rows, damaged = store.read_rows(csv_path)
+        except store.StoreError as e:
+            raise UsageError(str(e)) from None
+        if damaged:
+            print(f"slip_sweep: {len(damaged)} damaged rows in {csv_path} will be computed again: {damaged}",
+                  file=sys.stderr)  # fmt: skip
+    elif csv_path.exists() and not args.overwrite:
+        raise UsageError(f"{csv_path} exists: pass --resume to continue it, --overwrite to replace it, "
+                         "or another --out")  # fmt: skip
+    keys = [c.key for c in cells]
+    done = {r["cell"] for r in rows}
+    todo = [c for c in cells if c.key not in done]
+    args.out.mkdir(parents=True, exist_ok=True)
+    invocation = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
+    store.write_settings(args.out, settings, {**invocation, "cells": len(cells), "skipped": len(cells) - len(todo)})
+    if not args.resume or not csv_path.exists():
+        store.write_table(csv_path, store.ordered(rows, keys))
+
+    def record(new_rows):
+        rows.extend({k: store._text(v) for k, v in r.items()} for r in new_rows)
+        store.write_table(csv_path, store.ordered(rows, keys))
+
+    # SIGINT / SIGTERM ask the sweep to stop (polled by run_sweep): no exception is raised
+    # inside the pool's locks, and the workers are terminated on the way out
+    received = []
+    old = {sig: signal.signal(sig, lambda signum, frame: received.append(signum)) for sig in (signal.SIGTERM, signal.SIGINT)}
+    t0 = time.time()
+    try:
+        run_sweep(todo, args.backend, args.workers, args.address, progress=not args.no_progress, on_rows=record,
+                  batch=args.batch, stop=lambda: bool(received))  # fmt: skip
+        if received:
+            raise Stopped()
+    except Stopped:
+        signum = received[0]
+        recorded = len(set(keys) & {r["cell"] for r in rows})
+        print(f"\nslip_sweep: stopped by {signal.Signals(signum).name}: {recorded} of "
+              f"{len(cells)} cells are recorded in {csv_path}; rerun with --resume to compute the rest", file=sys.stderr)
+        raise SystemExit(128 + signum) from None
+    except OSError as e:
+        print(f"slip_sweep: cannot write {csv_path}: {e.strerror or e}; the cells recorded before are kept",
+              file=sys.stderr)  # fmt: skip
+        raise SystemExit(1) from None
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    wall = time.time() - t0
+    store.write_table(csv_path, store.ordered(rows, keys))
+    rows = store.read_csv(csv_path)
+    print(f"{len(todo)} cells run ({len(cells) - len(todo)} skipped) in {wall:.1f} s"
+          f" ({len(todo) / wall if wall > 0 and todo else 0:.1f} cells/s, backend {args.backend}); wrote {csv_path}")  # fmt: skip
+    from gimball_env.files import atomic_write_text
+
+    atomic_write_text(args.out / "report.md", report(rows))
+    if not args.no_plots:
+        plots(rows, args.out)
+        print(f"plots: {args.out}/slip_vs_mu.png, onset_map.png, onset_speed.png; report: {args.out}/report.md")
+    return rows
+

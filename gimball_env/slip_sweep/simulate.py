@@ -1,0 +1,375 @@
+"""Running cells: scripted manoeuvres on the lean rig (batched ``mujoco.rollout``), policy
+episodes in GimBall-v0, and the backends that spread cells over cores.
+
+"Slipping" is the contact on MuJoCo's elliptic friction cone (friction usage
+>= 1 - 1e-3, the solver's tolerance) -- the same measure as
+:class:`gimball_env.contact.SlipMeter`, computed from the rig's contact sensor.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sys
+
+import mujoco
+import numpy as np
+
+from gimball_env import analytic as an
+from gimball_env.contact import SLIP_SPEED_THRESHOLD, contact_slip, friction_usage
+from gimball_env.params import RobotParams
+from gimball_env.rig import RIG_SIM, RigConfig, drive_commands, rig_mjcf, settle
+from gimball_env.slip_sweep.grid import BRAKE_HOLD, Cell
+from gimball_env.slip_sweep.store import COLUMNS
+
+USAGE_SLIP = 1.0 - 1e-3  # on the cone, to the solver's tolerance
+ONSET_SCAN = 48  # diameters in an onset scan
+CHUNK = 200  # rollout steps per chunk (0.05 s at h = 0.25 ms)
+BACKENDS = ("process", "rollout", "ray")
+
+
+# ------------------------------------------------------------- scripted runs
+
+
+def _omega_profile(cell: Cell, theta: float, omega_dot: float):
+    """omega(t), omega_dot(t), angle(t) arrays for a manoeuvre."""
+    h = RIG_SIM.timestep
+    duration = cell.duration if cell.manoeuvre != "onset" else cell.omega_end / omega_dot + 0.05
+    t = np.arange(int(round(duration / h))) * h
+    ta = cell.omega_end / omega_dot
+    if cell.manoeuvre == "ramp":
+        w = omega_dot * t
+        wd = np.full_like(t, omega_dot)
+    else:
+        w = omega_dot * np.minimum(t, ta)
+        wd = np.where(t < ta, omega_dot, 0.0)
+        if cell.manoeuvre == "brake":
+            tb = ta + BRAKE_HOLD
+            tstop = tb + cell.omega_end / cell.brake_decel
+            w = np.where(t < tb, w, np.maximum(cell.omega_end - cell.brake_decel * (t - tb), 0.0))
+            wd = np.where((t >= tb) & (t < tstop), -cell.brake_decel, wd)
+    # angle by the trapezoid rule of omega, exact for piecewise-linear omega
+    angle = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * h)])
+    return t, w, wd, angle
+
+
+def _rig_models(cell: Cell):
+    """[(model, theta, omega_dot, contact)] for a cell (one, or the onset scan's diameters)."""
+    theta, omega_dot = cell.jittered()
+    cfg = RigConfig(theta=theta)
+    robot = RobotParams()
+    if cell.manoeuvre == "onset":
+        ell, _ = an.onset_diameters(cell.mu, cell.omega_end, omega_dot, theta)
+        diam = ell * 1e3 * np.geomspace(0.8, 1.25, ONSET_SCAN)
+        contacts = [cell.contact_params(float(d)) for d in diam]
+    else:
+        contacts = [cell.contact_params()]
+    return [(mujoco.MjModel.from_xml_string(rig_mjcf(cfg, robot, c, RIG_SIM)), theta, omega_dot, c) for c in contacts]
+
+
+def simulate_batch(items, nthread: int = 1) -> list[dict]:
+    """Run rig items ``[(cell, model, theta, omega_dot, contact)]`` in one batched
+    ``mujoco.rollout``, chunk by chunk, and reduce each to per-step statistics."""
+    robot = RobotParams()
+    R = robot.radius
+    h = RIG_SIM.timestep
+    models, ctrls, initial, stats = [], [], [], []
+    kv = RigConfig().drive_kv
+    for cell, m, theta, omega_dot, contact in items:
+        t, w, wd, angle = _omega_profile(cell, theta, omega_dot)
+        d = mujoco.MjData(m)
+        q0 = settle(m, d)
+        ctrls.append(drive_commands(m, theta, kv, q0 + angle, w, wd, robot))
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        s = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, s, spec)
+        initial.append(s)
+        models.append(m)
+        stats.append({"n": 0, "slip_sum": 0.0, "slip_max": 0.0, "spin_sum": 0.0, "spin_max": 0.0, "first": math.nan,
+                      "slipping": 0, "usage_max": 0.0, "onset_speed": math.nan})  # fmt: skip
+    nstep = max(len(c) for c in ctrls)
+    nq = models[0].nq
+    jx, jy, jyaw, jspin = (int(models[0].joint(n).qposadr[0]) for n in ("x", "y", "yaw", "spin"))
+    vx, vy, vyaw, vspin = (int(models[0].joint(n).dofadr[0]) for n in ("x", "y", "yaw", "spin"))
+    datas = [mujoco.MjData(models[0]) for _ in range(max(nthread, 1))]
+    state = np.array(initial)
+    nb = len(models)
+    final = state
+    nv = models[0].nv
+    # qacc warm start carried across chunks: with the rig's Euler integrator
+    # qvel(n+1) = qvel(n) + h qacc(n) exactly, so the last two states give it.
+    # (A cold start at every chunk let the stiff torsion solve stop early and
+    # moved the onset by 2 % at mu = 0.07.)
+    assert RIG_SIM.integrator == "Euler"
+    warm = np.zeros((nb, nv))
+    for c0 in range(0, nstep, CHUNK):
+        c1 = min(c0 + CHUNK, nstep)
+        ctrl = np.zeros((nb, c1 - c0, 2))
+        for b, cc in enumerate(ctrls):
+            seg = cc[c0:c1]
+            ctrl[b, : len(seg)] = seg
+            if len(seg) < c1 - c0:  # shorter cells hold their last command
+                ctrl[b, len(seg):] = cc[-1]
+        out, sens = mujoco.rollout.rollout(models, datas, state, ctrl, initial_warmstart=warm)
+        state = out[:, -1]
+        if out.shape[1] >= 2:
+            warm = (out[:, -1, 1 + nq : 1 + nq + nv] - out[:, -2, 1 + nq : 1 + nq + nv]) / h
+        final = state
+        # per-step quantities, (nb, chunk)
+        qv = out[:, :, 1 + nq : 1 + nq + models[0].nv]
+        yaw = out[:, :, 1 + jyaw]
+        for b, (cell, m, theta, omega_dot, contact) in enumerate(items):
+            n_valid = min(len(ctrls[b]), c1) - c0
+            if n_valid <= 0:
+                continue
+            st = stats[b]
+            W, Om = qv[b, :n_valid, vspin], qv[b, :n_valid, vyaw]
+            ps = yaw[b, :n_valid]
+            # shell angular velocity: Omega e_z + omega zeta, zeta = Rz(yaw) (0, cos, -sin)
+            wx = -W * math.cos(theta) * np.sin(ps)
+            wy = W * math.cos(theta) * np.cos(ps)
+            wz = Om - W * math.sin(theta)
+            slip, spin = contact_slip(qv[b, :n_valid, vx], qv[b, :n_valid, vy], wx, wy, wz, R)
+            f = sens[b, :n_valid]
+            mu_t = contact.torsion_coefficient  # 0 for a point contact
+            _, _, usage = friction_usage(f[:, 3], np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), contact.friction, mu_t)
+            t = (c0 + np.arange(n_valid)) * h
+            live = t > 0.02  # past the drive's start-up transient
+            slipping = (usage >= USAGE_SLIP) & live
+            st["n"] += n_valid
+            st["slip_sum"] += float(slip.sum())
+            st["slip_max"] = max(st["slip_max"], float(slip.max()))
+            st["spin_sum"] += float(np.abs(spin).sum())
+            st["spin_max"] = max(st["spin_max"], float(np.abs(spin).max()))
+            st["usage_max"] = max(st["usage_max"], float(usage[live].max()) if live.any() else 0.0)
+            st["slipping"] += int(slipping.sum())
+            if math.isnan(st["first"]) and slipping.any():
+                # slip onset: the first step on the cone; its ball speed is the onset speed
+                i = int(np.argmax(slipping))
+                st["first"] = float(t[i])
+                st["onset_speed"] = float(np.hypot(qv[b, i, vx], qv[b, i, vy]))
+    results = []
+    for b, (cell, m, theta, omega_dot, contact) in enumerate(items):
+        st = stats[b]
+        qvb = final[b, 1 + nq :]
+        results.append({
+            "theta": theta, "omega_dot": omega_dot, "contact": contact,
+            "slip_mean": st["slip_sum"] / max(st["n"], 1), "slip_max": st["slip_max"],
+            "spin_slip_mean": st["spin_sum"] / max(st["n"], 1), "spin_slip_max": st["spin_max"],
+            "first_slip_time": st["first"], "slip_fraction": st["slipping"] / max(st["n"], 1),
+            "friction_usage_max": st["usage_max"], "onset_speed": st["onset_speed"],
+            "final_speed": float(np.hypot(qvb[vx], qvb[vy])), "final_yaw_rate": float(qvb[vyaw]),
+            "final_xy": (float(final[b, 1 + jx]), float(final[b, 1 + jy])),
+        })  # fmt: skip
+    return results
+
+
+def _scripted_row(cell: Cell, res: list[dict]) -> dict:
+    robot = RobotParams()
+    R, I0, I, m = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia, robot.total_mass
+    theta, omega_dot = res[0]["theta"], res[0]["omega_dot"]
+    row = {k: math.nan for k in COLUMNS}
+    row.update(cell=cell.key, mu=cell.mu, manoeuvre=cell.manoeuvre, seed=cell.seed, theta=theta, omega_dot=omega_dot,
+               omega_end=cell.omega_end, duration=cell.duration, contact_model=res[0]["contact"].model)  # fmt: skip
+    ell, lin = (float(d) for d in an.onset_diameters(cell.mu, cell.omega_end, omega_dot, theta))
+    row.update(pred_d_elliptic_mm=1e3 * ell, pred_d_linear_mm=1e3 * lin,
+               pred_mu_a=float(an.lateral_friction_share(cell.omega_end, omega_dot, theta, R)))  # fmt: skip
+    if cell.manoeuvre == "onset":
+        not_slipped = [r["contact"].patch_diameter for r in res if r["friction_usage_max"] < USAGE_SLIP]
+        row["onset_d_mm"] = 1e3 * min(not_slipped) if not_slipped else math.inf
+        row["patch_diameter_mm"] = math.nan
+        worst = res[0]
+    else:
+        worst = res[0]
+        c = worst["contact"]
+        row["patch_diameter_mm"] = 1e3 * c.patch_diameter if c.model == "patch" else 0.0
+    for k in ("slip_mean", "slip_max", "spin_slip_mean", "spin_slip_max", "first_slip_time", "slip_fraction",
+              "friction_usage_max", "onset_speed"):  # fmt: skip
+        row[k] = worst[k]
+    r_kin = float(an.kinematic_path_radius(theta, R))
+    r_dyn = float(an.dynamic_path_radius(theta, R, I, I0))
+    row.update(radius_kinematic=r_kin, radius_dynamic=r_dyn)
+    if cell.manoeuvre == "circle" and abs(worst["final_yaw_rate"]) > 1e-9:
+        r = worst["final_speed"] / worst["final_yaw_rate"]
+        row.update(radius_measured=r, radius_err_kinematic=r / r_kin - 1, radius_err_dynamic=r / r_dyn - 1)
+        # left the path: the steady circle is neither model's (off both by > 5 %)
+        row["left_path"] = bool(min(abs(r / r_kin - 1), abs(r / r_dyn - 1)) > 0.05)
+    else:
+        row["left_path"] = False
+    if cell.manoeuvre == "ramp":
+        c = worst["contact"]
+        if c.model == "point":
+            k = float(an.precession_gain("dynamic", theta, I, I0))
+            w = an.lateral_share_limit_speed(cell.mu, omega_dot, theta, R, k=k)
+        else:
+            # elliptic cone: mu_a^2 + (Tz / (mu_t m g))^2 = mu^2 with the patch's torsion
+            tz = an.needed_friction_torque(omega_dot, theta, I, I0)
+            cap = an.patch_torque_capacity(cell.mu, m, c.patch_diameter)
+            if cap <= tz:  # the patch cannot carry (27) at all: it slips from the start
+                w = 0.0
+            else:
+                w = an.lateral_share_limit_speed(cell.mu * math.sqrt(1 - (tz / cap) ** 2), omega_dot, theta, R)
+        row["pred_onset_speed"] = float(an.ball_speed(w, theta, R))
+    return row
+
+
+# ---------------------------------------------------------------- policy runs
+
+
+def _policy_row(cell: Cell) -> dict:
+    import gymnasium as gym
+
+    import gimball_env  # noqa: F401
+    from agents.evaluate import make_policy
+
+    policy = make_policy(cell.policy)
+    c = cell.contact_params()
+    task = getattr(policy, "task", {})  # a trained policy runs on the task it was trained for
+    env = gym.make("GimBall-v0", **task, contact_model=c.model, friction=cell.mu, patch_diameter=c.patch_diameter)
+    obs, _ = env.reset(seed=cell.seed)
+    policy.reset(env.unwrapped)
+    dt = env.unwrapped.dt
+    slips, spins, usage, first, term = [], [], [], math.nan, False
+    for i in range(max(int(round(cell.duration / dt)), 1)):
+        obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
+        slips.append(info["slip_speed"])
+        spins.append(abs(info["spin_slip"]))
+        usage.append(info["friction_usage"])
+        if math.isnan(first) and info["slipping"]:
+            first = (i + 1) * dt
+        if term or trunc:
+            break
+    env.close()
+    slips = np.array(slips)
+    row = {k: math.nan for k in COLUMNS}
+    row.update(cell=cell.key, mu=cell.mu, contact_model=c.model, manoeuvre="policy", seed=cell.seed,
+               duration=cell.duration, patch_diameter_mm=1e3 * c.patch_diameter if c.model == "patch" else 0.0,
+               slip_mean=float(slips.mean()), slip_max=float(slips.max()), spin_slip_mean=float(np.mean(spins)),
+               spin_slip_max=float(np.max(spins)), first_slip_time=first,
+               slip_fraction=float(np.mean(slips > SLIP_SPEED_THRESHOLD)), friction_usage_max=float(np.max(usage)),
+               left_path=bool(term))  # fmt: skip
+    return row
+
+
+# ------------------------------------------------------------------- backends
+
+
+def run_cells(cells: list[Cell], nthread: int = 1) -> list[dict]:
+    """Run cells in this process (scripted ones in one batched rollout)."""
+    rows = {}
+    scripted = [c for c in cells if c.manoeuvre != "policy"]
+    items, owners = [], []
+    for c in scripted:
+        for m, theta, omega_dot, contact in _rig_models(c):
+            items.append((c, m, theta, omega_dot, contact))
+            owners.append(c.key)
+    if items:
+        res = simulate_batch(items, nthread)
+        by_cell = {}
+        for key, r in zip(owners, res):
+            by_cell.setdefault(key, []).append(r)
+        for c in scripted:
+            rows[c.key] = _scripted_row(c, by_cell[c.key])
+    for c in cells:
+        if c.manoeuvre == "policy":
+            rows[c.key] = _policy_row(c)
+    return [rows[c.key] for c in cells]
+
+
+def _chunks(cells, n):
+    n = max(1, min(n, len(cells)))
+    return [cells[i::n] for i in range(n)]
+
+
+def _worker_init():
+    """Pool workers: Ctrl-C is the parent's to handle (it stops the pool); SIGTERM, which the
+    pool sends to stop them, ends them (a forked worker inherits the parent's handler); on
+    Linux a worker dies with its parent, even one killed with SIGKILL (PR_SET_PDEATHSIG)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+        except OSError:
+            pass
+
+
+def _run_cells_in_worker(cells):
+    return run_cells(cells)
+
+
+class Stopped(Exception):
+    """``run_sweep`` stopped early because ``stop()`` said so (the finished batches were handed out)."""
+
+
+def run_sweep(cells: list[Cell], backend: str = "process", workers: int | None = None, address: str | None = None,
+              progress: bool = True, on_rows=None, batch: int = 25, stop=None) -> list[dict]:
+    """Run ``cells`` on a backend; ``on_rows`` is called with each finished batch of rows,
+    in grid order. ``stop``: a callable polled while batches run (every 0.1 s for the process
+    pool, between batches otherwise); when it returns true the sweep raises :class:`Stopped`.
+    However it ends, the process pool's workers are terminated before it returns."""  # fmt: skip
+    stop = stop or (lambda: False)
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    workers = workers or os.cpu_count() or 1
+    batches = [cells[i : i + batch] for i in range(0, len(cells), batch)]
+    bar = None
+    if progress:
+        try:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=len(cells), unit="cell", desc=f"slip sweep ({backend})")
+        except ImportError:
+            pass
+    out = []
+    order = {c.key: i for i, c in enumerate(cells)}
+
+    def rank(row):
+        return order[row["cell"]]
+
+    def done(rows):
+        out.extend(rows)
+        if on_rows:
+            on_rows(rows)
+        if bar is not None:
+            bar.update(len(rows))
+
+    try:
+        if backend == "rollout":
+            for b in batches:
+                if stop():
+                    raise Stopped()
+                done(run_cells(b, nthread=workers))
+        elif backend == "process":
+            import multiprocessing
+
+            # Pool's context manager terminates its workers on the way out, exception or not
+            with multiprocessing.get_context().Pool(workers, initializer=_worker_init) as pool:
+                for b in batches:  # a batch's cells split over the workers, rows back in grid order
+                    pending = pool.map_async(_run_cells_in_worker, _chunks(b, workers))
+                    while True:  # wait in short steps, so that a stop request is seen within 0.1 s
+                        try:
+                            parts = pending.get(timeout=0.1)
+                            break
+                        except multiprocessing.TimeoutError:
+                            if stop():
+                                raise Stopped() from None
+                    done(sorted((r for rows in parts for r in rows), key=rank))
+        else:
+            import ray
+
+            if not ray.is_initialized():
+                ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+            remote = ray.remote(run_cells)
+            for b in batches:
+                if stop():
+                    raise Stopped()
+                futures = [remote.remote(c) for c in _chunks(b, workers)]
+                done(sorted((r for f in futures for r in ray.get(f)), key=rank))
+    finally:
+        if bar is not None:
+            bar.close()
+    return sorted(out, key=rank)

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import yaml
 
-from agents.cli import HelpFormatter, UsageError, check_kwargs, make_env, parse_kv, run as run_cli
+from agents.cli import ArgumentParser, UsageError, check_kwargs, make_env, parse_kv, run as run_cli
 from agents.runs import checkpoint_steps, find_run_config, load_model, load_stats, read_yaml, stats_for
 from gimball_env.files import atomic_write, atomic_write_text
 
@@ -174,10 +174,9 @@ def resume_source(path: Path) -> ResumeSource:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog="train.py", description="Train PPO on GimBall-v0 (stable-baselines3).",
-        formatter_class=HelpFormatter,
-        epilog="On --resume, --env-id, --env-kwargs, --n-envs and --hyperparams default to the run's own; "
+                epilog="On --resume, --env-id, --env-kwargs, --n-envs and --hyperparams default to the run's own; "
                "a different value is refused unless --override is given.",
     )  # fmt: skip
     ap.add_argument("--env-id", default=None, help=f"registered env id (default: {ENV_ID})")

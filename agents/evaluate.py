@@ -15,7 +15,6 @@ load only files you trust; only the paths you name are loaded.
 
 from __future__ import annotations
 
-import argparse
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -24,7 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 import gimball_env  # noqa: F401  (registers GimBall-v0)
-from agents.cli import HelpFormatter, UsageError, check_kwargs, parse_kv, run as run_cli
+from agents.cli import ArgumentParser, UsageError, check_kwargs, parse_kv, run as run_cli
 from agents.runs import load_model, load_stats, resolve_policy_files, run_config, task_kwargs, trained_normalized
 from gimball_env.files import atomic_write_text
 from gimball_env.params import GRAVITY
@@ -213,8 +212,8 @@ def format_table(rows: list[EvalRow]) -> str:
 
 
 def build_parser():
-    ap = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0],
-                                 formatter_class=HelpFormatter)  # fmt: skip
+    ap = ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0],
+                                 )  # fmt: skip
     ap.add_argument("--policy", required=True, help="run/agent dir, .zip, 'model-based', 'zero' or 'random'")
     ap.add_argument("--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)")
     ap.add_argument("--unnormalized", action="store_true",
@@ -232,7 +231,7 @@ def build_parser():
 
 
 def main(argv=None):
-    return run_cli("agents.evaluate", _main, argv)
+    return run_cli("python -m agents.evaluate", _main, argv)
 
 
 def _main(argv=None):

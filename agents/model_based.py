@@ -23,7 +23,6 @@
 
 from __future__ import annotations
 
-import argparse
 import math
 
 import numpy as np
@@ -133,8 +132,17 @@ def calibrate():
     return v0sq
 
 
+def main(argv=None):
+    from gimball_env.cli import ArgumentParser
+
+    ap = ArgumentParser(prog="python -m agents.model_based", description=__doc__.splitlines()[0])
+    ap.add_argument("--calibrate", action="store_true", help="fit the lean constant V0^2 from steady turns and print it")
+    args = ap.parse_args(argv)
+    if not args.calibrate:
+        ap.print_help()
+        return None
+    return calibrate()
+
+
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--calibrate", action="store_true")
-    if ap.parse_args().calibrate:
-        calibrate()
+    main()

@@ -11,7 +11,6 @@ random paths, mu in {0.05, 0.1, 0.2, 0.5, 1.0}, both contact models.
 
 from __future__ import annotations
 
-import argparse
 import json
 from dataclasses import asdict
 from pathlib import Path
@@ -20,6 +19,8 @@ import numpy as np
 import yaml
 
 from agents.evaluate import TIGHT_BEND_ACCEL, format_table, make_policy, run_episodes, task_kwargs
+from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
+from gimball_env.files import atomic_write, atomic_write_text
 from gimball_env.params import GRAVITY
 
 AGENTS = Path(__file__).resolve().parent
@@ -48,7 +49,7 @@ def learning_curves(out: Path):
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    atomic_write(out, lambda fh: fig.savefig(fh, format="png", dpi=110))
     plt.close(fig)
 
 
@@ -78,15 +79,22 @@ def slow_down_figure(out: Path, seed: int = 1000):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    atomic_write(out, lambda fh: fig.savefig(fh, format="png", dpi=110))
     plt.close(fig)
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--episodes", type=int, default=10)
-    ap.add_argument("--out", type=Path, default=AGENTS / "RESULTS.md")
+    return run_cli("python -m agents.report", _main, argv)
+
+
+def _main(argv=None):
+    ap = ArgumentParser(prog="python -m agents.report", description=__doc__.splitlines()[0],
+                                 )  # fmt: skip
+    ap.add_argument("--episodes", type=int, default=10, help="held-out episodes per (contact, mu) cell")
+    ap.add_argument("--out", type=Path, default=AGENTS / "RESULTS.md", help="the markdown table (and .json beside it)")
     args = ap.parse_args(argv)
+    if args.episodes < 1:
+        raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
     sections = [f"# Shipped baselines: evaluation\n\nProduced by `python -m agents.report --episodes {args.episodes}` "
                 f"(held-out seeds 1000..{999 + args.episodes}, random paths never seen in training, "
                 "deterministic actions).\n"]  # fmt: skip
@@ -111,7 +119,8 @@ def main(argv=None):
                      f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores.")  # fmt: skip
         sections.append(f"## {label}{extra}\n\n{format_table(rows)}")
         if Path(name).is_dir():
-            (Path(name) / "README.md").write_text(
+            atomic_write_text(
+                Path(name) / "README.md",
                 f"# {label}\n\nPPO policy for GimBall-v0: `model.zip` with its VecNormalize statistics "
                 f"`vecnormalize.pkl`; hyperparameters and env kwargs in `config.yml` "
                 f"(from `{cfg['hyperparams_file'].split('/')[-1]}`, zoo format), evaluation history in "
@@ -129,8 +138,8 @@ def main(argv=None):
     if {"ppo_robust", "ppo_robust_blind"} <= {p.name for p in shipped()}:
         slow_down_figure(AGENTS / "slow_down.png")
         sections.append("![ppo_robust slows down on low friction](slow_down.png)")
-    args.out.write_text("\n\n".join(sections) + "\n")
-    (args.out.with_suffix(".json")).write_text(json.dumps(data, indent=1))
+    atomic_write_text(args.out, "\n\n".join(sections) + "\n")
+    atomic_write_text(args.out.with_suffix(".json"), json.dumps(data, indent=1))
     print(f"wrote {args.out}")
 
 

@@ -9,27 +9,37 @@ summary and the evaluation history (for the learning curve).
 
 from __future__ import annotations
 
-import argparse
-import shutil
 from pathlib import Path
 
+from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
+from gimball_env.files import atomic_write
 
-def ship(run: Path, dest: Path):
-    pairs = [("best_model.zip", "model.zip"), ("vecnormalize_best.pkl", "vecnormalize.pkl"),
-             ("config.yml", "config.yml"), ("train_summary.yml", "train_summary.yml"),
-             ("eval/evaluations.npz", "evaluations.npz")]  # fmt: skip
-    missing = [src for src, _ in pairs if not (run / src).exists()]
+PAIRS = [("best_model.zip", "model.zip"), ("vecnormalize_best.pkl", "vecnormalize.pkl"), ("config.yml", "config.yml"),
+         ("train_summary.yml", "train_summary.yml"), ("eval/evaluations.npz", "evaluations.npz")]  # fmt: skip
+
+
+def ship(run: Path, dest: Path, overwrite: bool = False):
+    run, dest = Path(run), Path(dest)
+    missing = [src for src, _ in PAIRS if not (run / src).exists()]
     if missing:
-        raise SystemExit(f"{run}: missing {missing}")
+        raise UsageError(f"{run}: missing {missing} (a finished train.py run with evaluations)")
+    if (dest / "model.zip").exists() and not overwrite:
+        raise UsageError(f"{dest} already holds a shipped model: pass --overwrite to replace it")
     dest.mkdir(parents=True, exist_ok=True)
-    for src, dst in pairs:
-        shutil.copy2(run / src, dest / dst)
+    for src, dst in PAIRS:  # each file copied whole or not at all
+        data = (run / src).read_bytes()
+        atomic_write(dest / dst, lambda f: f.write(data))
     print(f"shipped {run} -> {dest}")
 
 
+def main(argv=None):
+    ap = ArgumentParser(prog="python -m agents.ship", description=__doc__.splitlines()[0])
+    ap.add_argument("run", type=Path, help="a train.py run folder")
+    ap.add_argument("dest", type=Path, help="agents/<name>")
+    ap.add_argument("--overwrite", action="store_true", help="replace an agent already shipped there")
+    a = ap.parse_args(argv)
+    return run_cli("python -m agents.ship", lambda _: ship(a.run, a.dest, a.overwrite), None)
+
+
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("run", type=Path)
-    ap.add_argument("dest", type=Path)
-    a = ap.parse_args()
-    ship(a.run, a.dest)
+    main()

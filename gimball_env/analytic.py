@@ -248,7 +248,14 @@ def format_paper_numbers(rows) -> str:
     return "\n".join(lines)
 
 
-def main():
+def main(argv=None):
+    from gimball_env.cli import ArgumentParser
+
+    ArgumentParser(
+        prog="python -m gimball_env.analytic",
+        description="Print the paper's reference numbers (sections 2-5) recomputed from RobotParams() with the "
+        "analytic models of this module: precession gains, friction torques, necessary patch diameters.",
+    ).parse_args(argv)
     robot = RobotParams()
     print("GimBall: the paper's reference numbers recomputed from RobotParams()")
     print(f"(R = {robot.radius} m, m = {robot.total_mass} kg, I0 = {robot.shell_axial_inertia} kg m^2, "

@@ -26,6 +26,17 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         return f"{text} (default: {default})".strip()
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with every default in ``--help`` and a bad flag reported in one line (exit 2)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
 class UsageError(ValueError):
     """A mistake in what the user asked for; printed as one line, exit status 2.
 

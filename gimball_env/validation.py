@@ -23,7 +23,6 @@ the tables, writes ``results.md``, ``results.json`` and the PNGs.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import time
@@ -33,6 +32,8 @@ import mujoco
 import numpy as np
 
 from gimball_env import analytic as an
+from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
+from gimball_env.files import atomic_write, atomic_write_text
 from gimball_env.params import ContactParams, RobotParams, SimParams
 from gimball_env.rig import RIG_SIM, RigConfig, run_rig, slip_onset_diameter
 
@@ -247,7 +248,7 @@ def plot_figure5(runs, path: Path):
     ax.set_title("Figure 5: lean 0.2 rad, 1 rad/s² for 1 s, then 1 rad/s to 100 s\n'o' dynamic closed form, 'x' MuJoCo rig")
     ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.09))
     fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=110, bbox_inches="tight"))
     plt.close(fig)
 
 
@@ -275,16 +276,28 @@ def plot_figure6(speeds, curves, points, path: Path):
     axes[0].legend(fontsize=8)
     fig.suptitle("Figure 6: necessary patch diameter, lean 0.2 rad (dashed: with pendulum Ipz; markers: MuJoCo onset, o shell, x + Ipz)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=110, bbox_inches="tight"))
     plt.close(fig)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description="MuJoCo against the paper's precession models")
-    ap.add_argument("--out", type=Path, default=Path("docs/validation"))
+def build_parser():
+    ap = ArgumentParser(prog="python -m gimball_env.validation",
+                                 description="MuJoCo against the paper's precession models")  # fmt: skip
+    ap.add_argument("--out", type=Path, default=Path("docs/validation"), help="folder for results.md/json and figures")
     ap.add_argument("--quick", action="store_true", help="shorter runs, fewer points (a smoke run)")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+    return ap
+
+
+def main(argv=None):
+    return run_cli("python -m gimball_env.validation", _main, argv)
+
+
+def _main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"--out: cannot create {args.out}: {e.strerror or e}") from None
     q = args.quick
     t0 = time.time()
     sections, results = [], {}
@@ -351,8 +364,8 @@ def main(argv=None):
 
     head = (f"# Does the simulation agree with the paper?\n\nProduced by `python -m gimball_env.validation` "
             f"({'--quick, ' if q else ''}{time.time() - t0:.0f} s on 2 cores); numbers in results.json.\n")  # fmt: skip
-    (args.out / "results.md").write_text(head + "\n\n".join(sections) + "\n")
-    (args.out / "results.json").write_text(json.dumps(results, indent=1, default=float))
+    atomic_write_text(args.out / "results.md", head + "\n\n".join(sections) + "\n")
+    atomic_write_text(args.out / "results.json", json.dumps(results, indent=1, default=float))
     print(f"\nwrote {args.out / 'results.md'}, results.json, figure5.png, figure6.png in {time.time() - t0:.0f} s")
 
 

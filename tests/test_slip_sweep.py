@@ -145,7 +145,6 @@ def test_policy_manoeuvre_runs_the_env(tmp_path):
 
 # -- the results store: crash-safe, resumable, refusing what it must -------------------------
 
-import os  # noqa: E402
 import signal  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -213,7 +212,7 @@ def test_resume_after_a_damaged_table_gives_the_uninterrupted_table(tmp_path, re
 
 @pytest.fixture
 def _refused(refused):
-    return lambda argv: refused(sw.main, argv, "slip_sweep")
+    return lambda argv: refused(sw.main, argv, "python -m gimball_env.slip_sweep")
 
 
 def test_resume_with_other_settings_is_refused(tmp_path, _refused):

@@ -8,13 +8,12 @@ with ``--resume`` to compute the rest).
 
 from __future__ import annotations
 
-import argparse
 import signal
 import sys
 import time
 from pathlib import Path
 
-from gimball_env.cli import HelpFormatter, UsageError, run as run_cli
+from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
 from gimball_env.slip_sweep import store
 from gimball_env.slip_sweep.grid import MANOEUVRES, make_grid
 from gimball_env.slip_sweep.reporting import plots, report
@@ -22,7 +21,7 @@ from gimball_env.slip_sweep.simulate import BACKENDS, Stopped, run_sweep
 
 
 def build_parser():
-    ap = argparse.ArgumentParser(prog="python -m gimball_env.slip_sweep", formatter_class=HelpFormatter,
+    ap = ArgumentParser(prog="python -m gimball_env.slip_sweep",
                                  description="Slip across friction settings (GimBall lean rig and env)")  # fmt: skip
     ap.add_argument("--mu", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.4, 0.8], help="friction coefficients")
     ap.add_argument("--contact", nargs="+", default=["point", "patch:0.5", "patch:1", "patch:2"],
@@ -51,7 +50,7 @@ def build_parser():
 
 
 def main(argv=None):
-    return run_cli("slip_sweep", _main, argv)
+    return run_cli("python -m gimball_env.slip_sweep", _main, argv)
 
 
 def _main(argv=None):

@@ -98,3 +98,61 @@ def test_policy_paths_resolve_only_inside_what_the_user_names(tmp_path):
         ev.resolve_policy_files(tmp_path / "missing.zip")
     with pytest.raises(ValueError, match="no best_model"):
         ev.resolve_policy_files(tmp_path)
+
+
+def _copy_agent(src, dest, files):
+    dest.mkdir()
+    for f in files:
+        (dest / f).write_bytes((src / f).read_bytes())
+    return dest
+
+
+def test_evaluate_refuses_a_normalised_policy_without_its_statistics(tmp_path, refused):
+    """Without its VecNormalize statistics a policy sees raw observations and acts on
+    nonsense (the default task: 6.2 cm cross-track instead of 0.8): refused unless asked."""
+    agent = _copy_agent(AGENTS / "ppo_point_mu0.2", tmp_path / "agent", ["model.zip", "config.yml"])
+    err = refused(ev.main, ["--policy", str(agent), "--episodes", "1"], "python -m agents.evaluate")
+    assert "no VecNormalize statistics" in err and "config.yml says it was trained with VecNormalize" in err
+    policy = ev.SB3Policy(agent, allow_unnormalized=True)  # the explicit way to run it anyway
+    assert policy.obs_rms is None
+    # with no config.yml to say otherwise, the same
+    (agent / "config.yml").unlink()
+    with pytest.raises(ValueError, match="no config.yml to say"):
+        ev.SB3Policy(agent)
+
+
+def test_evaluate_refuses_foreign_or_broken_files_naming_them(tmp_path, refused):
+    robust = AGENTS / "ppo_robust"
+    err = refused(ev.main, ["--policy", str(robust), "--stats", str(AGENTS / "ppo_point_mu0.2" / "vecnormalize.pkl"),
+                            "--episodes", "1"], "python -m agents.evaluate")  # fmt: skip
+    assert "shape (26,)" in err and "takes (27,)" in err  # 26-entry statistics for a 27-entry policy
+    agent = _copy_agent(robust, tmp_path / "agent", ["model.zip", "config.yml", "vecnormalize.pkl"])
+    raw = bytearray((agent / "vecnormalize.pkl").read_bytes())
+    i = raw.find(b"stable_baselines3")
+    raw[i + 8] = ord("8")  # one flipped byte: 'stable_b8selines3'
+    (agent / "vecnormalize.pkl").write_bytes(bytes(raw))
+    with pytest.raises(ValueError, match=f"{agent / 'vecnormalize.pkl'} is not readable VecNormalize statistics"):
+        ev.SB3Policy(agent)
+    (agent / "vecnormalize.pkl").write_bytes((robust / "vecnormalize.pkl").read_bytes())
+    (agent / "config.yml").write_text("env_id: [")
+    with pytest.raises(ValueError, match=f"{agent / 'config.yml'} is not valid YAML"):
+        ev.SB3Policy(agent)
+    (agent / "model.zip").write_bytes(b"PK\x03\x04 truncated")
+    with pytest.raises(ValueError, match=f"{agent / 'model.zip'} is not a loadable SB3 PPO model"):
+        ev.SB3Policy(agent)
+
+
+def test_evaluation_keeps_the_whole_task_reward_weights_included():
+    """ppo_robust was trained with slip_weight 30: its returns are computed with 30, and the
+    reward's slip term is -30 x slip speed."""
+    policy = ev.SB3Policy(AGENTS / "ppo_robust")
+    assert policy.task["slip_weight"] == 30 and policy.task["target_speed"] == 1.0
+    assert "friction" not in policy.task and "contact_model" not in policy.task  # the evaluation's grid
+    import gymnasium as gym
+
+    env = gym.make("GimBall-v0", **policy.task, friction=0.05)
+    obs, _ = env.reset(seed=SEED)
+    policy.reset(env.unwrapped)
+    for _ in range(100):
+        obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
+        assert info["reward_slip"] == pytest.approx(-30 * info["slip_speed"], rel=1e-12, abs=1e-15)

@@ -8,6 +8,7 @@ info["sim_unstable"].
 """
 
 import math
+import os
 
 import gymnasium as gym
 import numpy as np
@@ -54,6 +55,10 @@ VALID = {
 
 NOT_A_NUMBER = ["0.2", None, True, 1j, [0.2], b"1"]
 NON_FINITE = [math.nan, math.inf, -math.inf, 10**400]
+
+
+# benchmarks/fuzz_inputs.py runs these property tests with many more examples
+SCALE = int(os.environ.get("GIMBALL_FUZZ_SCALE", "1"))
 
 
 def _reals(lo_bad, hi_bad=()):
@@ -107,7 +112,7 @@ ACTIONS = st.one_of(
 )
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40 * SCALE, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(kwargs=st.fixed_dictionaries({}, optional=VALID), actions=st.lists(ACTIONS, min_size=50, max_size=50))
 def test_valid_kwargs_step_finite_or_truncate_unstable(kwargs, actions):
     env = gym.make("GimBall-v0", **kwargs)
@@ -124,7 +129,7 @@ def test_valid_kwargs_step_finite_or_truncate_unstable(kwargs, actions):
     env.close()
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150 * SCALE, deadline=None)
 @given(base=st.fixed_dictionaries({}, optional=VALID), data=st.data())
 def test_any_invalid_kwarg_raises_naming_it(base, data):
     name = data.draw(st.sampled_from(sorted(INVALID)))
@@ -139,7 +144,7 @@ def test_any_invalid_kwarg_raises_naming_it(base, data):
     assert name in str(err.value)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60 * SCALE, deadline=None)
 @given(bad=st.one_of(
     st.sampled_from(["ab", b"xy", None, [None, 0], [1j, 0], np.array([1 + 1j, 0]), np.array(["1", "0"]),
                      [10**400, 0], [0.0], [[0.0, 0.0]], [0, 0, 0], np.ma.array([0.1, 0.2]), [True, False],

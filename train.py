@@ -163,9 +163,10 @@ def resume_source(path: Path) -> ResumeSource:
     if path.is_dir():
         final = path / f"{config['env_id']}.zip"
         ckpts = sorted((path / "checkpoints").glob("rl_model_*_steps.zip"), key=checkpoint_steps)
-        model = final if final.exists() else (ckpts[-1] if ckpts else None)
+        shipped = path / "model.zip"  # an agent shipped by agents.ship (its run's best model)
+        model = final if final.exists() else (ckpts[-1] if ckpts else (shipped if shipped.exists() else None))
         if model is None:
-            raise UsageError(f"--resume: {path} has neither {final.name} nor checkpoints/rl_model_*_steps.zip")
+            raise UsageError(f"--resume: {path} has neither {final.name}, checkpoints/rl_model_*_steps.zip nor model.zip")
     elif path.suffix == ".zip":
         model = path
     else:

@@ -307,3 +307,28 @@ def test_report_says_where_slid_patch_circles_end():
 
     text = sw.report([{k: store._text(v) for k, v in r.items()} for r in rows])
     assert "1 ends on the kinematic radius" in text and "between the two models" not in text
+
+
+def test_a_full_disk_keeps_the_recorded_cells_and_resume_completes(tmp_path, reference, monkeypatch, capsys):
+    """The third write of the table fails (ENOSPC): exit status 1, one line, the table on
+    disk is the last complete one (two batches), and --resume finishes it."""
+    from gimball_env.slip_sweep import store
+
+    real, calls = store.write_table, []
+
+    def failing(path, rows):
+        calls.append(len(rows))
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device")
+        real(path, rows)
+
+    monkeypatch.setattr(store, "write_table", failing)
+    with pytest.raises(SystemExit) as e:
+        sw.main([*GRID, "--out", str(tmp_path)])
+    assert e.value.code == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "No space left on device" in err[0] and "kept" in err[0]
+    assert _data_rows(tmp_path / "cells.csv") == 2  # the header write, then one batch of 2
+    monkeypatch.setattr(store, "write_table", real)
+    sw.main([*GRID, "--out", str(tmp_path), "--resume"])
+    assert (tmp_path / "cells.csv").read_bytes() == reference

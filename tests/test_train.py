@@ -292,3 +292,14 @@ def test_parse_env_kwargs():
         "contact_model": "patch", "friction": (0.05, 1.0), "path_radius": 3}  # fmt: skip
     with pytest.raises(UsageError, match="key=value"):
         parse_kv(["friction"])
+
+
+def test_an_error_closing_the_envs_after_the_save_does_not_fail_the_run(tmp_path, hp, monkeypatch, capsys):
+    def broken_close(env, interrupted):
+        raise EOFError("worker pipe closed")
+
+    monkeypatch.setattr(train, "close_vec_env", broken_close)
+    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
+                      "--checkpoint-freq", "0", *QUIET])  # fmt: skip
+    assert (run / "GimBall-v0.zip").exists() and (run / "vecnormalize.pkl").exists()
+    assert "closing the envs failed after the run was saved" in capsys.readouterr().err

@@ -95,9 +95,15 @@ def _main(argv=None):
     if not args.resume or not csv_path.exists():
         store.write_table(csv_path, store.ordered(rows, keys))
 
+    class WriteFailed(Exception):
+        pass
+
     def record(new_rows):
         rows.extend({k: store._text(v) for k, v in r.items()} for r in new_rows)
-        store.write_table(csv_path, store.ordered(rows, keys))
+        try:
+            store.write_table(csv_path, store.ordered(rows, keys))
+        except OSError as e:  # the table on disk is still the last complete one
+            raise WriteFailed(e.strerror or str(e)) from None
 
     # SIGINT / SIGTERM ask the sweep to stop (polled by run_sweep): no exception is raised
     # inside the pool's locks, and the workers are terminated on the way out
@@ -115,9 +121,8 @@ def _main(argv=None):
         print(f"\nslip_sweep: stopped by {signal.Signals(signum).name}: {recorded} of "
               f"{len(cells)} cells are recorded in {csv_path}; rerun with --resume to compute the rest", file=sys.stderr)
         raise SystemExit(128 + signum) from None
-    except OSError as e:
-        print(f"slip_sweep: cannot write {csv_path}: {e.strerror or e}; the cells recorded before are kept",
-              file=sys.stderr)  # fmt: skip
+    except WriteFailed as e:
+        print(f"slip_sweep: cannot write {csv_path}: {e}; the cells recorded before are kept", file=sys.stderr)
         raise SystemExit(1) from None
     finally:
         for sig, handler in old.items():

@@ -1,0 +1,131 @@
+"""Each reward term against its formula, on states where it is far from zero.
+
+The env builds its reward as the sum of ``info["reward_<term>"]``, so a test that
+only compares the reward with that sum cannot fail on a wrong term. Here every
+term is recomputed from the documented formula (the env docstring's Rewards
+table) out of the measured quantities in ``info`` and the action, and each
+weight is checked to scale its own term and nothing else.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from gimball_env.env import REWARD_TERMS, GimBallEnv
+
+WEIGHTS = {"cross_track": "cross_track_weight", "heading": "heading_weight", "progress": "progress_weight",
+           "slip": "slip_weight", "spin": "spin_weight", "ctrl": "ctrl_cost_weight"}  # fmt: skip
+
+
+def _rollout(seed=3, steps=120, **kwargs):
+    """A lively episode: a sinusoidal drive and tilt on a low-friction circle, so that the
+    robot drifts off the path, turns against it and slides (every term well away from 0)."""
+    env = GimBallEnv(path="circle", path_radius=3.0, friction=0.05, reset_noise_scale=0.05, **kwargs)
+    env.reset(seed=seed)
+    out = []
+    for i in range(steps):
+        a = np.array([0.9 * math.sin(0.11 * i) + 0.3, 0.8 * math.sin(0.07 * i + 1.0)])
+        obs, r, term, trunc, info = env.step(a)
+        out.append((a, r, info))
+        if term or trunc:
+            break
+    return env, out
+
+
+def test_each_term_is_its_formula():
+    env, steps = _rollout()
+    w = {t: getattr(env, "_weights")[t] for t in REWARD_TERMS}
+    scale, v_t = env.tracking_scale, env.target_speed
+    seen = {t: 0.0 for t in REWARD_TERMS}
+    for a, r, info in steps:
+        a = np.clip(a, -1, 1)
+        expect = {
+            "cross_track": w["cross_track"] * math.exp(-((info["cross_track_error"] / scale) ** 2)),
+            "heading": w["heading"] * math.cos(info["heading_error"]),
+            "progress": w["progress"] * min(1.0, max(-1.0, 1.0 - abs(info["path_speed"] - v_t) / v_t)),
+            "slip": -w["slip"] * info["slip_speed"],
+            "spin": -w["spin"] * abs(info["spin_slip"]),
+            "ctrl": -w["ctrl"] * float(a @ a),
+        }
+        for t in REWARD_TERMS:
+            # rel 1e-12: the same double arithmetic in another order
+            assert info[f"reward_{t}"] == pytest.approx(expect[t], rel=1e-12, abs=1e-15), t
+            seen[t] = max(seen[t], abs(expect[t]))
+        assert r == pytest.approx(sum(expect.values()), rel=1e-12, abs=1e-12)
+    # the episode exercised every term: each reached a tenth of its weight's scale at least
+    # (slip: 1 mm/s, spin: 0.1 rad/s, ctrl: a command of 0.3)
+    floor = {"cross_track": 0.1, "heading": 0.05, "progress": 0.1, "slip": 0.01, "spin": 0.005, "ctrl": 0.002}
+    for t in REWARD_TERMS:
+        assert seen[t] > floor[t], (t, seen[t])
+    # and the cross-track term was not always at its peak: the robot was off the path
+    assert min(info["reward_cross_track"] for _, _, info in steps) < 0.9 * w["cross_track"]
+
+
+@pytest.mark.parametrize("term", REWARD_TERMS)
+def test_doubling_a_weight_doubles_its_term_and_nothing_else(term):
+    base_env, base = _rollout(steps=60)
+    kw = {WEIGHTS[term]: 2 * base_env._weights[term]}
+    _, doubled = _rollout(steps=60, **kw)
+    assert len(doubled) == len(base)
+    for (_, r0, i0), (_, r1, i1) in zip(base, doubled):
+        for t in REWARD_TERMS:
+            factor = 2.0 if t == term else 1.0  # the weights do not change the physics: same states
+            assert i1[f"reward_{t}"] == pytest.approx(factor * i0[f"reward_{t}"], rel=1e-12, abs=1e-15), t
+        assert r1 - r0 == pytest.approx(i0[f"reward_{term}"], rel=1e-9, abs=1e-12)
+
+
+def test_progress_pays_most_at_the_target_speed_and_costs_going_backwards():
+    """Driving backwards along the path gives a negative progress term; forwards near the
+    target speed gives nearly the full weight."""
+    env = GimBallEnv(path="circle", path_radius=50.0, reset_noise_scale=0.0)
+    env.reset(seed=0)
+    back = [env.step(np.array([-0.4, 0.0]))[4] for _ in range(60)]
+    assert back[-1]["path_speed"] < -0.2 and back[-1]["reward_progress"] < -0.3
+    env.reset(seed=0)
+    u = env.target_speed / (env.robot.radius * env.robot.drive_no_load_speed)  # the command for v_t on the flat
+    fwd = [env.step(np.array([u, 0.0]))[4] for _ in range(120)]
+    assert abs(fwd[-1]["path_speed"] - env.target_speed) < 0.1 * env.target_speed
+    assert fwd[-1]["reward_progress"] > 0.9 * env._weights["progress"]
+
+
+# -- termination: each condition fires exactly where its limit is crossed ---------------------
+
+SWING = 8  # obs index of pendulum_swing (env.OBS_NAMES)
+
+
+def _trace(limit_kwargs, steps=60, side=1.0):
+    env = GimBallEnv(path="circle", path_radius=3.0, friction=0.05, reset_noise_scale=0.05, **limit_kwargs)
+    obs, _ = env.reset(seed=3)
+    out = []
+    for i in range(steps):
+        a = side * np.array([0.9 * math.sin(0.11 * i) + 0.3, 0.8 * math.sin(0.07 * i + 1.0)])
+        obs, r, term, trunc, info = env.step(a)
+        out.append((term, abs(info["lean"]), abs(obs[SWING]), abs(info["cross_track_error"])))
+        if term:
+            break
+    return out
+
+
+LOOSE = {"max_lean": 1.5, "max_swing": 3.1, "max_path_error": 100.0}
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0], ids=["as is", "mirrored"])
+@pytest.mark.parametrize("limit, column", [("max_lean", 1), ("max_swing", 2), ("max_path_error", 3)])
+def test_termination_fires_exactly_past_its_limit(limit, column, side):
+    """With the limit set below the largest value an episode reaches, the episode ends at the
+    first step whose value exceeds it, and not a step earlier; a hair above that value, later.
+    The mirrored commands (drive and tilt negated) swing and lean the other way: the limits
+    bound the magnitude."""
+    free = _trace(LOOSE, side=side)
+    assert not any(t for t, *_ in free)
+    values = [row[column] for row in free]
+    peak = max(values)
+    assert peak > 0.05  # the episode does lean, swing and leave the path
+    cut = 0.8 * peak
+    first = next(i for i, v in enumerate(values) if v > cut)
+    ended = _trace({**LOOSE, limit: cut}, side=side)
+    assert len(ended) == first + 1 and ended[-1][0]
+    # the same limit a hair above that step's value: that step no longer ends it
+    later = _trace({**LOOSE, limit: values[first] * (1 + 1e-9)}, side=side)
+    assert len(later) > first + 1

@@ -427,7 +427,9 @@ def _main(argv=None) -> Path:
 
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
+
+    from agents.callbacks import GimBallEval, RolloutMetrics
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
@@ -491,14 +493,14 @@ def _main(argv=None) -> Path:
                     save_stats(venv, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
             return True
 
-    callbacks = []
+    callbacks = [RolloutMetrics()]  # gimball/rollout/* in TensorBoard (agents/callbacks.py)
     if args.checkpoint_freq > 0:
         callbacks.append(AtomicCheckpoint(max(args.checkpoint_freq // hp.n_envs, 1), str(run / "checkpoints")))
     if args.eval_freq > 0:
         callbacks.append(
-            EvalCallback(eval_env, best_model_save_path=None, log_path=str(run / "eval"),
-                         eval_freq=max(args.eval_freq // hp.n_envs, 1), n_eval_episodes=args.eval_episodes,
-                         deterministic=True, callback_on_new_best=SaveBest(), verbose=1)  # fmt: skip
+            GimBallEval(eval_env, run / "eval", best_model_save_path=None,
+                        eval_freq=max(args.eval_freq // hp.n_envs, 1), n_eval_episodes=args.eval_episodes,
+                        deterministic=True, callback_on_new_best=SaveBest(), verbose=1)  # fmt: skip
         )
 
     print(f"Training PPO on {env_id} {env_kwargs or ''} for {hp.total} steps with {hp.n_envs} envs")

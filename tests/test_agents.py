@@ -156,3 +156,25 @@ def test_evaluation_keeps_the_whole_task_reward_weights_included():
     for _ in range(100):
         obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
         assert info["reward_slip"] == pytest.approx(-30 * info["slip_speed"], rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("name", ["ppo_point_mu0.2", "ppo_robust"])
+def test_load_agent_acts_in_its_own_task_like_the_evaluation(name):
+    """load_agent's model and env (the run's task, VecNormalize in evaluation mode) give the
+    deterministic return agents.evaluate gives on the same seed."""
+    from agents import load_agent
+
+    model, env = load_agent(name, env_kwargs={"friction": 0.2, "contact_model": "point"})
+    assert env.training is False and env.norm_reward is False
+    env.seed(SEED)
+    obs, total, done = env.reset(), 0.0, False
+    while not done:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, r, dones, infos = env.step(action)
+        total += float(r[0])
+        done = bool(dones[0])
+    env.close()
+    policy = ev.SB3Policy(AGENTS / name)
+    row, _ = ev.run_episodes(policy, {**policy.task, "friction": 0.2, "contact_model": "point"}, 1, SEED)
+    # rel 1e-6: SB3's VecEnv hands rewards out as float32 (7 digits), 600 of them summed
+    assert total == pytest.approx(row.return_mean, rel=1e-6)

@@ -1,5 +1,6 @@
 """train.py: runs, resume, stops and saves; CI-sized (a few hundred PPO steps each)."""
 
+import math
 import os
 import pickle
 import signal
@@ -303,3 +304,30 @@ def test_an_error_closing_the_envs_after_the_save_does_not_fail_the_run(tmp_path
                       "--checkpoint-freq", "0", *QUIET])  # fmt: skip
     assert (run / "GimBall-v0.zip").exists() and (run / "vecnormalize.pkl").exists()
     assert "closing the envs failed after the run was saved" in capsys.readouterr().err
+
+
+def test_tensorboard_gets_the_task_metrics(tmp_path, hp):
+    """gimball/rollout/* and gimball/eval/* in the event file, read with TensorBoard's reader:
+    every finished episode counted (2 envs x 512 steps of 60-step episodes = 16: the limits are
+    set where no state can cross them -- |lean| <= pi/2, |swing| <= pi -- so none ends early)."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from agents.callbacks import METRICS
+
+    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "1024", "--eval-freq",
+                      "512", "--eval-episodes", "2", "--checkpoint-freq", "0", "--no-progress",
+                      "--env-kwargs", "path=circle", "max_episode_steps=60", "max_path_error=1000",
+                      f"max_lean={math.pi / 2!r}", f"max_swing={math.pi!r}"])  # fmt: skip
+    (events,) = list((run / "tb").rglob("events.out.tfevents.*"))
+    ea = EventAccumulator(str(events))
+    ea.Reload()
+    tags = set(ea.Tags()["scalars"])
+    for prefix in ("gimball/rollout", "gimball/eval"):
+        assert {f"{prefix}/{k}" for k in METRICS} <= tags, tags
+    assert sum(e.value for e in ea.Scalars("gimball/rollout/episodes")) == 2 * (512 // 60)
+    assert [e.value for e in ea.Scalars("gimball/eval/episodes")] == [2, 2]
+    assert [e.step for e in ea.Scalars("gimball/eval/cross_track_mean")] == [512, 1024]
+    for e in ea.Scalars("gimball/eval/cross_track_mean") + ea.Scalars("gimball/rollout/cross_track_mean"):
+        assert 0 < e.value < 1000  # m: a finite mean of |cross-track|
+    assert all(e.value == 0 for e in ea.Scalars("gimball/rollout/terminated_early"))
+    assert (run / "eval" / "evaluations.npz").exists() and not (run / "eval" / ".pending").exists()

@@ -193,7 +193,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `frame_skip` | `25` | MuJoCo steps per env step (dt = frame_skip * timestep) |
     | `timestep`, `integrator` | `0.002`, `"RK4"` | MuJoCo step and integrator; defaults from `benchmarks/convergence_study.py` |
     | `robot` | `None` | `RobotParams`, or a dict of overrides of its fields (e.g. `{"radius": 0.2}`) |
-    | `render_mode`, `width`, `height`, `camera_name`, `camera_id`, `default_camera_config` | `None`, 480, 480, `"track"`, `None`, `None` | as Gymnasium's MuJoCo envs; frames show the path ahead as green dots |
+    | `render_mode`, `width`, `height`, `camera_name`, `camera_id`, `default_camera_config` | `None`, 480, 480, `"track"`, `None`, `None` | as Gymnasium's MuJoCo envs; frames show the path ahead as green dots, the path behind as grey ones |
     | `observe_friction` | `False` | append mu to the observation, as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
     | `max_episode_seconds` | `None` | episode length the random path is sized for (default: 600 steps); pass it with a longer `max_episode_steps` |
 
@@ -498,13 +498,16 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             self._path_grows = False
 
     def render(self):
-        """Render as Gymnasium's MujocoEnv does, with the path ahead drawn as markers."""
+        """Render as Gymnasium's MujocoEnv does, with the path drawn as markers: green dots 4 m
+        ahead of the closest point, grey ones 2 m behind it."""
         if self.render_mode is not None and self.path is not None:
             viewer = self.mujoco_renderer._get_viewer(self.render_mode)
             last = len(self.path.xs) - 1
-            for j in range(self._hint, min(self._hint + 400, last), 10):  # 4 m ahead, a dot every 10 cm
+            dots = [(j, (0.1, 0.6, 0.2, 0.9)) for j in range(self._hint, min(self._hint + 400, last), 10)]
+            dots += [(j, (0.45, 0.45, 0.45, 0.8)) for j in range(max(self._hint - 200, 0), self._hint, 10)]
+            for j, rgba in dots:  # a dot every 10 cm
                 viewer.add_marker(pos=np.array([self.path.xs[j], self.path.ys[j], 0.002]), size=np.full(3, 0.012),
-                                  rgba=np.array([0.1, 0.6, 0.2, 0.9]), type=mujoco.mjtGeom.mjGEOM_SPHERE, label="")  # fmt: skip
+                                  rgba=np.array(rgba), type=mujoco.mjtGeom.mjGEOM_SPHERE, label="")  # fmt: skip
         return super().render()
 
     def _get_reset_info(self) -> dict[str, Any]:

@@ -22,7 +22,7 @@ def test_citation_cff_is_valid_against_the_format_schema():
     assert cff["license"] == "MIT" and "MIT License" in (ROOT / "LICENSE").read_text()
 
 
-@pytest.mark.parametrize("script", ["gimball-train", "gimball-evaluate", "gimball-sweep", "gimball-validate"])
+@pytest.mark.parametrize("script", ["gimball-train", "gimball-evaluate", "gimball-sweep", "gimball-validate", "gimball-enjoy"])
 def test_console_scripts_are_installed_and_answer_help(script):
     exe = shutil.which(script)
     if exe is None:

@@ -1,4 +1,4 @@
-"""The paper's kinematic and dynamic precession models (PHYSICS.md), pure numpy.
+"""The paper's kinematic and dynamic precession models (docs/physics.md), pure numpy.
 
 Equation numbers are the paper's.  Conventions: theta is the lean of the
 rolling axis, omega the rolling rate relative to the precessing frame, Omega
@@ -261,7 +261,7 @@ def main(argv=None):
     print(f"(R = {robot.radius} m, m = {robot.total_mass} kg, I0 = {robot.shell_axial_inertia} kg m^2, "
           f"I/I0 = {robot.shell_inertia_ratio}; theta = 0.2 rad, mu = 0.2, omega = 1 rad/s, omega_dot = 1 rad/s^2)\n")  # fmt: skip
     print(format_paper_numbers(paper_numbers(robot)))
-    print("\nThe paper's patch diameters are ~1.5 % above what (35) gives: its inputs were rounded (PHYSICS.md).")
+    print("\nThe paper's patch diameters are ~1.5 % above what (35) gives: its inputs were rounded (docs/physics.md).")
 
 
 if __name__ == "__main__":

@@ -41,7 +41,7 @@ SLIP_FIELDS = (
     "airborne",
 )
 
-# MuJoCo's soft contact creeps even when it should stick: PHYSICS.md measured a
+# MuJoCo's soft contact creeps even when it should stick (docs/physics.md): a slip
 # floor of about 1e-3 m/s.  "Slipping" means above this threshold.
 SLIP_SPEED_THRESHOLD = 5e-3  # m/s
 

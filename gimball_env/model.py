@@ -51,7 +51,7 @@ def pair_friction(contact: ContactParams) -> tuple[float, float, float, float, f
     """The 5-vector of the floor-shell ``<pair>``: slide, slide, torsion, roll, roll.
 
     Rolling friction stays tiny and unused (condim <= 4): condim 6 makes a
-    rolling ball slide (PHYSICS.md).
+    rolling ball slide (docs/physics.md).
     """
     mu = contact.friction
     torsion = contact.torsion_coefficient if contact.model == "patch" else 1e-5

@@ -3,8 +3,8 @@
 Every consumer -- the MuJoCo model builder (:mod:`gimball_env.model`), the
 analytic precession models (:mod:`gimball_env.analytic`), the environment and
 the documentation tables -- reads :class:`RobotParams`; none repeats a value.
-The defaults are the Aalto GimBall of the paper (PHYSICS.md, "The paper's
-reference numbers").
+The defaults are the Aalto GimBall of the paper (docs/physics.md, "GimBall's
+numbers").
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from gimball_env.checks import choice, real
 
-GRAVITY = 9.81  # m/s^2, as in the paper and PHYSICS.md
+GRAVITY = 9.81  # m/s^2, as in the paper and docs/physics.md
 
 # Upper bounds of the robot's numbers: far beyond any hand-held spherical robot,
 # there only so that no value overflows the model's arithmetic.
@@ -112,7 +112,7 @@ class RobotParams:
 
     @property
     def pendulum_vertical_inertia(self) -> float:
-        """The paper's worst-case scalar Ipz = I_p + m_p l^2 (PHYSICS.md: 0.015 kg m^2)."""
+        """The paper's worst-case scalar Ipz = I_p + m_p l^2 (docs/physics.md: 0.015 kg m^2)."""
         return self.pendulum_inertia + self.pendulum_mass * self.pendulum_length**2
 
     @property
@@ -127,7 +127,7 @@ class RobotParams:
 CONTACT_MODELS = ("point", "patch")
 MAX_FRICTION = 10.0  # mu above 10 is no floor material; it only stiffens the solver
 
-# MuJoCo refuses torsional friction coefficients below this (m): PHYSICS.md.
+# MuJoCo refuses torsional friction coefficients below this (m): docs/physics.md.
 MIN_TORSION_COEFFICIENT = 1e-5
 
 
@@ -138,13 +138,13 @@ class ContactParams:
     Attributes:
         model: ``"point"`` (condim 3, elliptic cone) or ``"patch"`` (condim 4,
             torsional coefficient ``friction * patch_diameter / 3``: a uniform
-            pressure disc, PHYSICS.md eq. 33).
+            pressure disc, docs/physics.md eq. 33).
         friction: Coulomb coefficient mu between floor and shell, set through
             one explicit MuJoCo ``<pair>`` (geom frictions combine by maximum).
         patch_diameter: patch diameter d (m), used by ``"patch"`` only.
         patch_impratio: MuJoCo ``impratio`` used with the patch: the default 1
             regularises torsion into a weak damper; 1e4 behaves as Coulomb
-            friction (PHYSICS.md).
+            friction (docs/physics.md).
     """
 
     model: str = "point"

@@ -30,8 +30,8 @@ from gimball_env import analytic as an
 from gimball_env.model import FLOOR, SHELL, _f, option_xml, pair_xml
 from gimball_env.params import ContactParams, RobotParams, SimParams
 
-# Rig numerics: Euler with solref = 2h; PHYSICS.md measured point-contact creep
-# ~ v h (0.056 mm over the 22 m run at h = 0.25 ms).
+# Rig numerics: Euler with solref = 2h; the point contact creeps (docs/physics.md)
+# ~ v h: 0.056 mm over the 22 m run at h = 0.25 ms (docs/validation/results.md).
 RIG_SIM = SimParams(timestep=2.5e-4, integrator="Euler")
 CARRIAGE_MASS = 1e-6  # kg: the holding structure should carry (almost) nothing
 YAW_FRAME_INERTIA = 1e-9  # kg m^2 about the vertical when Ipz = 0 (counted in J)

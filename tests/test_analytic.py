@@ -14,7 +14,7 @@ IPZ = 0.015  # the paper's rounded worst-case pendulum inertia about the vertica
 
 
 def test_paper_reference_numbers_within_2_percent():
-    """The paper's figures (PHYSICS.md table) from the GimBall parameters.  2 %:
+    """The paper's figures (docs/physics.md table) from the GimBall parameters.  2 %:
     its inputs were rounded (the patch diameters are ~1.5 % above what (35) gives)."""
     theta, mu = 0.2, 0.2
     assert 100 * (an.radius_ratio(theta, I, I0) - 1) == pytest.approx(17, rel=0.02)
@@ -25,7 +25,7 @@ def test_paper_reference_numbers_within_2_percent():
     mua = an.lateral_friction_share(1.0, 1.0, theta, R)
     assert 1e3 * an.necessary_patch_diameter(tz0, mu, mua, M) == pytest.approx(0.75, rel=0.02)
     assert 1e3 * an.necessary_patch_diameter(tz1, mu, mua, M) == pytest.approx(1.76, rel=0.02)
-    # PHYSICS.md: the exact values of (35) with these inputs (rounding of the table only)
+    # docs/physics.md: the exact values of (35) with these inputs (rounding of the table only)
     assert 1e3 * an.necessary_patch_diameter(tz0, mu, mua, M) == pytest.approx(0.737, abs=5e-4)
     assert 1e3 * an.necessary_patch_diameter(tz1, mu, mua, M) == pytest.approx(1.746, abs=5e-4)
     assert an.kinematic_path_radius(theta, R) == pytest.approx(1.1, rel=0.02)

@@ -22,7 +22,7 @@ def test_model_masses_and_inertia_come_from_params():
     # I0 on the axle (local y), I = 1.18 I0 about the other axes
     np.testing.assert_allclose(m.body_inertia[shell], [1.18 * 0.0633, 0.0633, 1.18 * 0.0633], rtol=1e-12)
     # drive torque cap near the pendulum's m g l = 1.14 N m: a full command swings
-    # the pendulum far forward without flipping it over the top (PHYSICS.md)
+    # the pendulum far forward without flipping it over the top (docs/physics.md)
     assert p.pendulum_gravity_torque == pytest.approx(1.795 * 9.81 * 0.065)
     assert 1.0 < p.drive_torque_limit / p.pendulum_gravity_torque < 1.2
     pend = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "pendulum")

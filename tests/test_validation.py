@@ -13,7 +13,7 @@ from gimball_env.rig import RigConfig, run_rig
 def test_figure5_full_run_within_006_mm():
     """The paper's 100 s run (22 m) for I/I0 = 1.18 and with the pendulum's Ipz.
     0.06 mm is the issue's target; measured 0.0557 mm at h = 0.25 ms, a
-    sideways creep ~ v h of the soft contact (PHYSICS.md)."""
+    sideways creep ~ v h of the soft contact (docs/physics.md)."""
     rows = val.figure5(ratios=(1.18,), with_ipz=True, duration=100.0)
     for r in rows:
         assert r["distance_m"] == pytest.approx(22.0, rel=0.01)

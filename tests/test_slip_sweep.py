@@ -3,6 +3,7 @@
 import csv
 import math
 
+import numpy as np
 import pytest
 
 from gimball_env import slip_sweep as sw
@@ -332,3 +333,45 @@ def test_a_full_disk_keeps_the_recorded_cells_and_resume_completes(tmp_path, ref
     monkeypatch.setattr(store, "write_table", real)
     sw.main([*GRID, "--out", str(tmp_path), "--resume"])
     assert (tmp_path / "cells.csv").read_bytes() == reference
+
+
+def test_the_sweeps_slip_speed_is_slipmeters_on_the_same_rig_states():
+    """Step by step and absolute: the sweep's per-step slip (from the rig's joint velocities)
+    equals SlipMeter's (MuJoCo's mj_objectVelocity of the shell) on the states of a braking
+    rollout at mu = 0.05, which slides; and the cell's slip_mean / slip_max are their mean / max."""
+    import mujoco
+
+    from gimball_env.contact import SlipMeter
+    from gimball_env.rig import RigConfig, drive_commands, settle
+    from gimball_env.slip_sweep import simulate
+
+    cell = sw.Cell(0.05, "point", "brake", duration=3.0)
+    ((m, theta, omega_dot, contact),) = simulate._rig_models(cell)
+    d = mujoco.MjData(m)
+    q0 = settle(m, d)
+    t, w, wd, angle = simulate._omega_profile(cell, theta, omega_dot)
+    ctrl = drive_commands(m, theta, RigConfig().drive_kv, q0 + angle, w, wd)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    s0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, s0, spec)
+    states, _ = mujoco.rollout.rollout(m, mujoco.MjData(m), s0, ctrl[None])
+    states = states[0]
+    nq, nv = m.nq, m.nv
+    dofs = tuple(int(m.joint(n).dofadr[0]) for n in ("x", "y", "yaw", "spin"))
+    qv = states[:, 1 + nq : 1 + nq + nv]
+    yaw = states[:, 1 + int(m.joint("yaw").qposadr[0])]
+    ours, _ = simulate.rig_shell_slip(qv, yaw, theta, dofs, m.geom_size[m.geom("shell").id, 0])
+    meter = SlipMeter(m)
+    theirs = []
+    for s in states:
+        mujoco.mj_setState(m, d, s, spec)
+        mujoco.mj_forward(m, d)
+        theirs.append(meter(d).slip_speed)
+    theirs = np.array(theirs)
+    assert theirs.max() > 0.05  # it slides (braking at 4 rad/s^2 needs 0.09 g > mu g)
+    # 1e-12 m/s: the same slip formula on two computations of the shell's velocity (joint
+    # velocities here, MuJoCo's body velocity there), which agree to rounding
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-12)
+    (row,) = sw.run_cells([cell])
+    assert row["slip_mean"] == pytest.approx(theirs.mean(), rel=1e-9)
+    assert row["slip_max"] == pytest.approx(theirs.max(), rel=1e-9)

@@ -68,6 +68,21 @@ def _rig_models(cell: Cell):
     return [(mujoco.MjModel.from_xml_string(rig_mjcf(cfg, robot, c, RIG_SIM)), theta, omega_dot, c) for c in contacts]
 
 
+def rig_shell_slip(qvel, yaw, theta: float, dofs, radius: float):
+    """(slip speed, spin slip) of the lean rig's shell, per step, from its joints.
+
+    ``qvel`` (..., nv) and ``yaw`` (...) of rollout states, ``dofs`` the x, y, yaw and spin
+    dof addresses. The shell turns at Omega e_z + omega zeta, with the axle
+    zeta = Rz(yaw) (0, cos theta, -sin theta) at the rig's fixed lean; then the one slip
+    formula, :func:`gimball_env.contact.contact_slip` (what SlipMeter computes)."""
+    vx, vy, vyaw, vspin = dofs
+    W, Om = qvel[..., vspin], qvel[..., vyaw]
+    wx = -W * math.cos(theta) * np.sin(yaw)
+    wy = W * math.cos(theta) * np.cos(yaw)
+    wz = Om - W * math.sin(theta)
+    return contact_slip(qvel[..., vx], qvel[..., vy], wx, wy, wz, radius)
+
+
 def simulate_batch(items, nthread: int = 1) -> list[dict]:
     """Run rig items ``[(cell, model, theta, omega_dot, contact)]`` in one batched
     ``mujoco.rollout``, chunk by chunk, and reduce each to per-step statistics."""
@@ -124,13 +139,7 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
             if n_valid <= 0:
                 continue
             st = stats[b]
-            W, Om = qv[b, :n_valid, vspin], qv[b, :n_valid, vyaw]
-            ps = yaw[b, :n_valid]
-            # shell angular velocity: Omega e_z + omega zeta, zeta = Rz(yaw) (0, cos, -sin)
-            wx = -W * math.cos(theta) * np.sin(ps)
-            wy = W * math.cos(theta) * np.cos(ps)
-            wz = Om - W * math.sin(theta)
-            slip, spin = contact_slip(qv[b, :n_valid, vx], qv[b, :n_valid, vy], wx, wy, wz, R)
+            slip, spin = rig_shell_slip(qv[b, :n_valid], yaw[b, :n_valid], theta, (vx, vy, vyaw, vspin), R)
             f = sens[b, :n_valid]
             mu_t = contact.torsion_coefficient  # 0 for a point contact
             _, _, usage = friction_usage(f[:, 3], np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), contact.friction, mu_t)

@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import train
-from agents import evaluate, report
+from agents import enjoy, evaluate, report
 from gimball_env import analytic, validation
 from gimball_env import slip_sweep as sw
 from test_env_input import INVALID, SCALE
@@ -105,6 +105,12 @@ def _other_cases():
         (analytic.main, "python -m gimball_env.analytic", ["extra"]),
         (report.main, "python -m agents.report", ["--episodes", "0"]),
         (report.main, "python -m agents.report", ["--episodes", "x"]),
+        (enjoy.main, "python -m agents.enjoy", [MISSING]),
+        (enjoy.main, "python -m agents.enjoy", ["model-based", "--episodes", "0"]),
+        (enjoy.main, "python -m agents.enjoy", ["model-based", "--video", str(TMP / "x.avi")]),
+        (enjoy.main, "python -m agents.enjoy", ["model-based", "--still", str(TMP / "x.jpg")]),
+        (enjoy.main, "python -m agents.enjoy", ["model-based", "--size", "0"]),
+        (enjoy.main, "python -m agents.enjoy", []),
     ])  # fmt: skip
 
 
@@ -131,7 +137,8 @@ def test_a_mistake_is_one_line_and_exit_status_2(case):
     assert sorted(p.name for p in TMP.rglob("*")) == before, argv  # nothing written
 
 
-@pytest.mark.parametrize("main", [train.main, evaluate.main, sw.main, validation.main, analytic.main, report.main])
+@pytest.mark.parametrize("main", [train.main, evaluate.main, sw.main, validation.main, analytic.main, report.main,
+                                  enjoy.main])
 def test_every_cli_honours_help(main):
     code, _ = _run(main, ["--help"])
     assert code == 0

@@ -5,11 +5,18 @@
     python train.py --env-kwargs contact_model=patch friction=0.1 --timesteps 300000
     python train.py --resume runs/ppo/GimBall-v0_1     # continue a run (its latest model)
 
-Runs are laid out as rl-baselines3-zoo's: ``<log-dir>/ppo/<env-id>_<n>/`` holds
-``<env-id>.zip`` (final model), ``vecnormalize.pkl`` (its observation/reward
-statistics), ``best_model.zip`` + ``vecnormalize_best.pkl`` (best evaluation),
-``config.yml`` (the hyperparameters as used, env kwargs, command line),
-``train_summary.yml``, ``checkpoints/`` and TensorBoard logs in ``tb/``.
+Runs are laid out exactly as rl-baselines3-zoo lays out its own, so that
+``python -m rl_zoo3.enjoy --algo ppo --env GimBall-v0 --gym-packages gimball_env
+-f <log-dir> --exp-id <n>`` plays them with their statistics and env kwargs:
+``<log-dir>/ppo/<env-id>_<n>/`` holds ``<env-id>.zip`` (final model),
+``<env-id>/vecnormalize.pkl`` (its observation/reward statistics),
+``<env-id>/config.yml`` (the zoo entry as used) and ``<env-id>/args.yml``
+(env id, env kwargs, seed, as the zoo's enjoy reads them), checkpoints
+``rl_model_<steps>_steps.zip`` + ``rl_model_vecnormalize_<steps>_steps.pkl``,
+``best_model.zip`` + ``vecnormalize_best.pkl`` (best evaluation) and, for this
+project, ``config.yml`` (everything about the run: hyperparameters as used and
+resolved, env kwargs, command line), ``train_summary.yml`` and TensorBoard
+logs in ``tb/``.
 
 Stopping: Ctrl-C (SIGINT) or SIGTERM saves the model and statistics, then
 exits with status 0; further signals while it saves are ignored. Every file is
@@ -162,11 +169,12 @@ def resume_source(path: Path) -> ResumeSource:
             raise UsageError(f"--resume: {cfg_path} has no {key!r}: not a train.py run config")
     if path.is_dir():
         final = path / f"{config['env_id']}.zip"
-        ckpts = sorted((path / "checkpoints").glob("rl_model_*_steps.zip"), key=checkpoint_steps)
+        ckpts = sorted([*path.glob("rl_model_*_steps.zip"), *(path / "checkpoints").glob("rl_model_*_steps.zip")],
+                       key=checkpoint_steps)  # (older runs kept them in checkpoints/)
         shipped = path / "model.zip"  # an agent shipped by agents.ship (its run's best model)
         model = final if final.exists() else (ckpts[-1] if ckpts else (shipped if shipped.exists() else None))
         if model is None:
-            raise UsageError(f"--resume: {path} has neither {final.name}, checkpoints/rl_model_*_steps.zip nor model.zip")
+            raise UsageError(f"--resume: {path} has neither {final.name}, rl_model_*_steps.zip nor model.zip")
     elif path.suffix == ".zip":
         model = path
     else:
@@ -475,6 +483,14 @@ def _main(argv=None) -> Path:
         "command": shlex.join(["python", "train.py", *(argv if argv is not None else sys.argv[1:])]),
     }
     atomic_write_text(run / "config.yml", yaml.safe_dump(config, sort_keys=False))
+    # the zoo's own files, read by rl_zoo3.enjoy: its hyperparameter entry and its arguments
+    zoo = run / env_id
+    zoo.mkdir()
+    atomic_write_text(zoo / "config.yml", yaml.safe_dump(hp.entry, sort_keys=True))
+    zoo_args = {"algo": "ppo", "env": env_id, "env_kwargs": env_kwargs or None, "seed": plan.seed,
+                "n_timesteps": hp.total, "n_envs": hp.n_envs, "log_folder": str(args.log_dir),
+                "trained_agent": str(plan.resume.model) if plan.resume else ""}  # fmt: skip
+    atomic_write_text(zoo / "args.yml", yaml.safe_dump(zoo_args, sort_keys=True))
 
     class SaveBest(BaseCallback):
         """On a new best evaluation: the model and the statistics it was evaluated with."""
@@ -495,7 +511,7 @@ def _main(argv=None) -> Path:
 
     callbacks = [RolloutMetrics()]  # gimball/rollout/* in TensorBoard (agents/callbacks.py)
     if args.checkpoint_freq > 0:
-        callbacks.append(AtomicCheckpoint(max(args.checkpoint_freq // hp.n_envs, 1), str(run / "checkpoints")))
+        callbacks.append(AtomicCheckpoint(max(args.checkpoint_freq // hp.n_envs, 1), str(run)))
     if args.eval_freq > 0:
         callbacks.append(
             GimBallEval(eval_env, run / "eval", best_model_save_path=None,
@@ -518,7 +534,7 @@ def _main(argv=None) -> Path:
         signals.saving = True
         save_model(model, run / f"{env_id}.zip")
         if normalized:
-            save_stats(venv, run / "vecnormalize.pkl")
+            save_stats(venv, zoo / "vecnormalize.pkl")
         wall = time.time() - t0
         summary = {"timesteps": int(model.num_timesteps), "wall_seconds": round(wall, 1),
                    "interrupted": signals.received is not None, "signal": signals.received}  # fmt: skip

@@ -50,8 +50,8 @@ def stats_for(model_path: Path) -> Path | None:
         candidates.append(model_path.with_name(f"rl_model_vecnormalize_{m.group(1)}_steps.pkl"))
     elif model_path.name == "best_model.zip":
         candidates.append(model_path.with_name("vecnormalize_best.pkl"))
-    else:
-        candidates.append(model_path.with_name("vecnormalize.pkl"))
+    else:  # a shipped model.zip; a run's final <env-id>.zip keeps them in <env-id>/, as the zoo does
+        candidates += [model_path.with_name("vecnormalize.pkl"), model_path.with_suffix("") / "vecnormalize.pkl"]
     return next((c for c in candidates if c.exists()), None)
 
 
@@ -61,7 +61,7 @@ def checkpoint_steps(p: Path) -> int:
 
 
 def find_run_config(model: Path) -> Path | None:
-    """A run's config.yml: beside its final/best model, one level above its checkpoints/."""
+    """A run's config.yml: beside its models (one level above the checkpoints/ of older runs)."""
     here = model if model.is_dir() else model.parent
     return next((d / "config.yml" for d in (here, here.parent) if (d / "config.yml").exists()), None)
 

@@ -22,7 +22,8 @@ args = ap.parse_args()
 kw = parse_kv(args.env_kwargs)
 print("| steps | cross-track mean (cm) | progress / schedule | terminated |")
 print("|---|---|---|---|")
-ckpts = sorted(args.run.glob("checkpoints/rl_model_*_steps.zip"), key=lambda p: int(re.findall(r"\d+", p.name)[0]))
+ckpts = sorted([*args.run.glob("rl_model_*_steps.zip"), *args.run.glob("checkpoints/rl_model_*_steps.zip")],
+               key=lambda p: int(re.findall(r"\d+", p.name)[0]))
 for ck in ckpts:
     steps = int(re.findall(r"\d+", ck.name)[0])
     stats = ck.with_name(f"rl_model_vecnormalize_{steps}_steps.pkl")

@@ -57,7 +57,9 @@ def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
                       "--eval-freq", "512", "--eval-episodes", "1", "--checkpoint-freq", "512", "--no-progress",
                       "--env-kwargs", "path=circle", "friction=0.3"])  # fmt: skip
     assert run == tmp_path / "runs" / "ppo" / "GimBall-v0_1"
-    for f in ("GimBall-v0.zip", "vecnormalize.pkl", "best_model.zip", "vecnormalize_best.pkl", "config.yml"):
+    for f in ("GimBall-v0.zip", "GimBall-v0/vecnormalize.pkl", "GimBall-v0/config.yml", "GimBall-v0/args.yml",
+              "best_model.zip", "vecnormalize_best.pkl", "config.yml", "rl_model_512_steps.zip",
+              "rl_model_vecnormalize_512_steps.pkl"):  # the zoo's layout, and this project's config
         assert (run / f).exists(), f
     assert not list(run.rglob(".*.tmp"))  # every atomic write renamed into place
     config = yaml.safe_load((run / "config.yml").read_text())
@@ -71,7 +73,7 @@ def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
     assert resolved["gae_lambda"] == 0.95 and resolved["normalize"]["norm_obs"] is True
     summary = yaml.safe_load((run / "train_summary.yml").read_text())
     assert summary["timesteps"] == 1024 and summary["interrupted"] is False
-    with open(run / "vecnormalize.pkl", "rb") as f:
+    with open(run / "GimBall-v0" / "vecnormalize.pkl", "rb") as f:
         vn = pickle.load(f)
     assert vn.obs_rms.count > 1000  # statistics were accumulated and saved
     policy = ev.SB3Policy(run)
@@ -99,7 +101,7 @@ def test_resume_continues_the_same_run(patch_run):
     """With no other flag, --resume RUN continues on the run's env kwargs, n_envs and
     hyperparameters (not the YAML's defaults) from its statistics, to a new total."""
     log, run = patch_run
-    ckpt = run / "checkpoints" / "rl_model_384_steps.zip"
+    ckpt = run / "rl_model_384_steps.zip"
     run2 = train.main(["--log-dir", str(log), "--resume", str(ckpt), "--timesteps", "1536", *QUIET])
     cfg = yaml.safe_load((run2 / "config.yml").read_text())
     assert cfg["env_kwargs"] == {"contact_model": "patch", "friction": 0.1, "path": "circle"}
@@ -107,9 +109,9 @@ def test_resume_continues_the_same_run(patch_run):
     assert cfg["resumed_from"] == str(ckpt) and cfg["resumed_at_timesteps"] == 384
     assert cfg["seed"] == 5 + 384  # the envs continue instead of replaying the run's first episodes
     assert yaml.safe_load((run2 / "train_summary.yml").read_text())["timesteps"] == 1536
-    with open(run / "checkpoints" / "rl_model_vecnormalize_384_steps.pkl", "rb") as f:
+    with open(run / "rl_model_vecnormalize_384_steps.pkl", "rb") as f:
         count0 = pickle.load(f).obs_rms.count
-    with open(run2 / "vecnormalize.pkl", "rb") as f:
+    with open(run2 / "GimBall-v0" / "vecnormalize.pkl", "rb") as f:
         count1 = pickle.load(f).obs_rms.count
     # continued from the checkpoint's statistics (a restart would hold only the new
     # 1536 - 384 samples); VecNormalize also counts the 3 envs' reset observations
@@ -138,9 +140,9 @@ def test_resume_refuses_conflicts_and_no_ops_before_writing_anything(patch_run, 
     assert "(26,)" in err and "(27,)" in err
     err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--hyperparams", "x.yml", *QUIET])
     assert "--hyperparams" in err
-    (run / "vecnormalize.pkl").write_bytes(b"\x80\x04not a pickle")
+    (run / "GimBall-v0" / "vecnormalize.pkl").write_bytes(b"\x80\x04not a pickle")
     err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000", *QUIET])
-    assert str(run / "vecnormalize.pkl") in err
+    assert str(run / "GimBall-v0" / "vecnormalize.pkl") in err
     assert _runs(log) == before  # no folder for any refused resume
 
 
@@ -302,7 +304,7 @@ def test_an_error_closing_the_envs_after_the_save_does_not_fail_the_run(tmp_path
     monkeypatch.setattr(train, "close_vec_env", broken_close)
     run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
                       "--checkpoint-freq", "0", *QUIET])  # fmt: skip
-    assert (run / "GimBall-v0.zip").exists() and (run / "vecnormalize.pkl").exists()
+    assert (run / "GimBall-v0.zip").exists() and (run / "GimBall-v0" / "vecnormalize.pkl").exists()
     assert "closing the envs failed after the run was saved" in capsys.readouterr().err
 
 
@@ -331,3 +333,21 @@ def test_tensorboard_gets_the_task_metrics(tmp_path, hp):
         assert 0 < e.value < 1000  # m: a finite mean of |cross-track|
     assert all(e.value == 0 for e in ea.Scalars("gimball/rollout/terminated_early"))
     assert (run / "eval" / "evaluations.npz").exists() and not (run / "eval" / ".pending").exists()
+
+
+def test_rl_zoo_enjoy_plays_a_run_with_its_statistics_and_env_kwargs(tmp_path, hp):
+    """The run folder is the zoo's: its enjoy finds the model, says "Loading running average"
+    and builds the env from args.yml's env kwargs (observe_friction adds an observation entry:
+    without those kwargs the model's 27-entry space would not match, and the 30-step episode
+    length comes from them too)."""
+    pytest.importorskip("rl_zoo3")
+    log = tmp_path / "logs"
+    train.main(["--hyperparams", str(hp), "--log-dir", str(log), "--timesteps", "256", "--checkpoint-freq", "0",
+                *QUIET, "--env-kwargs", "observe_friction=True", "max_episode_steps=30", "path=circle"])  # fmt: skip
+    out = subprocess.run([sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", "GimBall-v0",
+                          "--gym-packages", "gimball_env", "-f", str(log), "--exp-id", "1", "-n", "70",
+                          "--no-render", "--deterministic"], capture_output=True, text=True, timeout=300,
+                         env={**os.environ, "MUJOCO_GL": "egl"}, cwd=tmp_path)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "Loading running average" in out.stdout
+    assert "Episode Length 30" in out.stdout

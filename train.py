@@ -549,8 +549,14 @@ def _main(argv=None) -> Path:
     return run
 
 
-if __name__ == "__main__":
+def cli() -> int:
+    """The console script (pyproject.toml) and ``python train.py``: exit status 0 once saved."""
     main()
     # saved and closed: a late Ctrl-C / SIGTERM during interpreter shutdown changes nothing
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

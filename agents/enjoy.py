@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gimball_env.cli import ArgumentParser, UsageError, check_kwargs, parse_kv, run as run_cli
+from gimball_env.cli import ArgumentParser, console_entry, UsageError, check_kwargs, parse_kv, run as run_cli
 
 
 def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
@@ -152,6 +152,8 @@ def _lines(agent: str, info: dict, u, step: int, ret: float) -> list[str]:
         f"slip {100 * slip:.2f} cm/s{' SLIPPING' if info.get('slipping') else ''}, return {ret:.0f}",
     ]
 
+
+cli = console_entry(main)  # the console script (pyproject.toml)
 
 if __name__ == "__main__":
     main()

@@ -24,6 +24,7 @@ import numpy as np
 
 import gimball_env  # noqa: F401  (registers GimBall-v0)
 from agents.cli import ArgumentParser, UsageError, check_kwargs, parse_kv, run as run_cli
+from gimball_env.cli import console_entry
 from agents.runs import load_model, load_stats, resolve_policy_files, run_config, task_kwargs, trained_normalized
 from gimball_env.files import atomic_write_text
 from gimball_env.params import GRAVITY
@@ -254,6 +255,8 @@ def _main(argv=None):
         atomic_write_text(args.json, json.dumps([asdict(r) for r in rows], indent=1))
     return rows
 
+
+cli = console_entry(main)  # the console script (pyproject.toml)
 
 if __name__ == "__main__":
     main()

@@ -28,6 +28,19 @@ FRICTIONS = (0.05, 0.1, 0.2, 0.5, 1.0)
 CONTACTS = ("point", "patch")
 
 
+def still_command(label: str) -> str:
+    return f"MUJOCO_GL=egl gimball-enjoy {label} --still agents/{label}/still.png --size 480 360"
+
+
+def still_section(label: str) -> str:
+    """The agent README's picture: the middle frame of its own episode on held-out path 1000."""
+    if not (AGENTS / label / "still.png").exists():
+        return ""
+    return (f"![{label} on held-out path 1000](still.png)\n\n*The middle frame of its episode on held-out path "
+            f"1000, in its own task: `{still_command(label)}` (add `--video {label}.mp4` for the whole "
+            "episode).*\n\n")
+
+
 def shipped() -> list[Path]:
     return sorted(p for p in AGENTS.glob("ppo_*") if (p / "model.zip").exists())
 
@@ -128,7 +141,7 @@ def _main(argv=None):
                 f"`python -m agents.ship runs/.../GimBall-v0_1 agents/{label}`.\n\nEvaluate: "
                 f"`python -m agents.evaluate --policy agents/{label} --friction 0.05 0.1 0.2 0.5 1.0 --contact point patch`"
                 f"\n\nEvaluation ({args.episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"
-                "Loading executes pickled code: load only files you trust.\n"
+                f"{still_section(label)}Loading executes pickled code: load only files you trust.\n"
             )
         data[label] = {"task": task, "rows": [asdict(r) for r in rows]}
         print(sections[-1], flush=True)

@@ -78,6 +78,18 @@ def check_kwargs(kwargs: dict, flag: str = "--env-kwargs"):
         raise UsageError(f"{flag}: {e}") from None
 
 
+def console_entry(main: Callable) -> Callable:
+    """A console-script entry point for ``main``: its return value is for library callers (a
+    run folder, table rows); a console script must return an exit status, 0 here."""
+
+    def entry():
+        main()
+        return 0
+
+    entry.__doc__ = main.__doc__
+    return entry
+
+
 def run(prog: str, main: Callable, argv=None):
     """Run ``main(argv)``; a UsageError becomes one line on stderr and exit status 2."""
     try:

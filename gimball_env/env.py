@@ -114,8 +114,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     | Num | Action | Min | Max | Actuator | Unit |
     |-----|--------|-----|-----|----------|------|
-    | 0 | drive command u: torque k (u - q_drive'/omega0), capped at the torque limit; u sets the rolling speed u * R * omega0 | -1 | 1 | `drive` (hinge `drive`) | torque (N m) |
-    | 1 | tilt command: servo set-point u * tilt_range for the pendulum's sideways angle; positive leans left and turns left | -1 | 1 | `tilt` (hinge `tilt`) | torque (N m) |
+    | 0 | drive command u: the motor applies the torque k (u - q_drive'/omega0), capped at the torque limit; u sets the rolling speed u * R * omega0 | -1 | 1 | `drive` (hinge `drive`) | normalised command (-) |
+    | 1 | tilt command u: servo set-point u * tilt_range for the pendulum's sideways angle; positive leans left and turns left | -1 | 1 | `tilt` (hinge `tilt`) | normalised command (-) |
 
     ## Observation Space
     `Box(-inf, inf, (26,), float64)` (27 with `observe_friction=True`),
@@ -242,6 +242,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         max_episode_seconds: float | None = None,
         observe_friction: bool = False,
     ):
+        """GimBall-v0; every argument is described in the class docstring (``help(GimBallEnv)``)
+        and validated by :class:`gimball_env.task.TaskParams` before MuJoCo is touched."""
         utils.EzPickle.__init__(
             self, contact_model, friction, patch_diameter, path, path_radius, max_curvature,
             target_speed, cross_track_weight, heading_weight, progress_weight, slip_weight,

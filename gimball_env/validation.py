@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 
 from gimball_env import analytic as an
-from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
+from gimball_env.cli import ArgumentParser, console_entry, UsageError, run as run_cli
 from gimball_env.files import atomic_write, atomic_write_text
 from gimball_env.params import ContactParams, RobotParams, SimParams
 from gimball_env.rig import RIG_SIM, RigConfig, run_rig, slip_onset_diameter
@@ -368,6 +368,8 @@ def _main(argv=None):
     atomic_write_text(args.out / "results.json", json.dumps(results, indent=1, default=float))
     print(f"\nwrote {args.out / 'results.md'}, results.json, figure5.png, figure6.png in {time.time() - t0:.0f} s")
 
+
+cli = console_entry(main)  # the console script (pyproject.toml)
 
 if __name__ == "__main__":
     main()

@@ -29,3 +29,21 @@ def test_console_scripts_are_installed_and_answer_help(script):
         pytest.skip(f"{script} not on PATH: the package is not installed in this environment")
     out = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and "usage:" in out.stdout
+
+
+def test_console_scripts_exit_0_after_real_work(tmp_path):
+    """A console script's exit status is its main's outcome, not its return value (a run
+    folder or table rows passed to sys.exit would print them and exit 1)."""
+    runs = [
+        ["gimball-evaluate", "--policy", "zero", "--episodes", "1", "--env-kwargs", "max_episode_steps=5"],
+        ["gimball-enjoy", "model-based", "--still", str(tmp_path / "x.png"), "--size", "64", "64",
+         "--env-kwargs", "max_episode_steps=4"],
+        ["gimball-sweep", "--mu", "0.5", "--contact", "point", "--manoeuvre", "circle", "--duration", "0.5",
+         "--out", str(tmp_path / "sweep"), "--no-plots", "--no-progress", "--backend", "rollout"],
+    ]  # fmt: skip
+    for argv in runs:
+        if shutil.which(argv[0]) is None:
+            pytest.skip(f"{argv[0]} not on PATH: the package is not installed in this environment")
+        out = subprocess.run(argv, capture_output=True, text=True, timeout=300, env={**__import__("os").environ,
+                                                                                    "MUJOCO_GL": "egl"})  # fmt: skip
+        assert out.returncode == 0, (argv, out.stderr[-2000:])

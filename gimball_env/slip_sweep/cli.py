@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
+from gimball_env.cli import ArgumentParser, console_entry, UsageError, run as run_cli
 from gimball_env.slip_sweep import store
 from gimball_env.slip_sweep.grid import MANOEUVRES, make_grid
 from gimball_env.slip_sweep.reporting import plots, report
@@ -140,3 +140,5 @@ def _main(argv=None):
         print(f"plots: {args.out}/slip_vs_mu.png, onset_map.png, onset_speed.png; report: {args.out}/report.md")
     return rows
 
+
+cli = console_entry(main)  # the console script (pyproject.toml)

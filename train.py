@@ -50,7 +50,8 @@ from pathlib import Path
 import yaml
 
 from agents.cli import ArgumentParser, UsageError, check_kwargs, make_env, parse_kv, run as run_cli
-from agents.runs import checkpoint_steps, find_run_config, load_model, load_stats, read_yaml, stats_for
+from agents.runs import (SHIPPED_MODEL, checkpoint_steps, find_run_config, load_model, load_stats, read_yaml, stats_for,
+                         write_zoo_files)
 from gimball_env.files import atomic_write, atomic_write_text
 
 DEFAULT_HYPERPARAMS = Path(__file__).resolve().parent / "agents" / "hyperparams" / "ppo.yml"
@@ -171,10 +172,10 @@ def resume_source(path: Path) -> ResumeSource:
         final = path / f"{config['env_id']}.zip"
         ckpts = sorted([*path.glob("rl_model_*_steps.zip"), *(path / "checkpoints").glob("rl_model_*_steps.zip")],
                        key=checkpoint_steps)  # (older runs kept them in checkpoints/)
-        shipped = path / "model.zip"  # an agent shipped by agents.ship (its run's best model)
+        shipped = path / SHIPPED_MODEL  # an agent shipped by agents.ship (its run's best model)
         model = final if final.exists() else (ckpts[-1] if ckpts else (shipped if shipped.exists() else None))
         if model is None:
-            raise UsageError(f"--resume: {path} has neither {final.name}, rl_model_*_steps.zip nor model.zip")
+            raise UsageError(f"--resume: {path} has neither {final.name}, rl_model_*_steps.zip nor {SHIPPED_MODEL}")
     elif path.suffix == ".zip":
         model = path
     else:
@@ -485,12 +486,8 @@ def _main(argv=None) -> Path:
     atomic_write_text(run / "config.yml", yaml.safe_dump(config, sort_keys=False))
     # the zoo's own files, read by rl_zoo3.enjoy: its hyperparameter entry and its arguments
     zoo = run / env_id
-    zoo.mkdir()
-    atomic_write_text(zoo / "config.yml", yaml.safe_dump(hp.entry, sort_keys=True))
-    zoo_args = {"algo": "ppo", "env": env_id, "env_kwargs": env_kwargs or None, "seed": plan.seed,
-                "n_timesteps": hp.total, "n_envs": hp.n_envs, "log_folder": str(args.log_dir),
-                "trained_agent": str(plan.resume.model) if plan.resume else ""}  # fmt: skip
-    atomic_write_text(zoo / "args.yml", yaml.safe_dump(zoo_args, sort_keys=True))
+    write_zoo_files(zoo, env_id, hp.entry, env_kwargs, plan.seed, str(args.log_dir),
+                    str(plan.resume.model) if plan.resume else "")  # fmt: skip
 
     class SaveBest(BaseCallback):
         """On a new best evaluation: the model and the statistics it was evaluated with."""

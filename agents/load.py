@@ -11,9 +11,9 @@ model, in evaluation mode (statistics frozen, rewards unnormalised). The plain S
 way, which this does for you::
 
     env = DummyVecEnv([lambda: gym.make("GimBall-v0", **config["env_kwargs"])])
-    env = VecNormalize.load("agents/ppo_point_mu0.2/vecnormalize.pkl", env)
+    env = VecNormalize.load("agents/ppo_point_mu0.2/ppo/GimBall-v0/vecnormalize.pkl", env)
     env.training, env.norm_reward = False, False
-    model = PPO.load("agents/ppo_point_mu0.2/model.zip", env=env)
+    model = PPO.load("agents/ppo_point_mu0.2/ppo/GimBall-v0.zip", env=env)
 
 Loading unpickles code: load only files you trust.
 """

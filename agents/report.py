@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from agents.runs import SHIPPED_MODEL
 from agents.evaluate import TIGHT_BEND_ACCEL, format_table, make_policy, run_episodes, task_kwargs
 from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
 from gimball_env.files import atomic_write, atomic_write_text
@@ -42,7 +43,7 @@ def still_section(label: str) -> str:
 
 
 def shipped() -> list[Path]:
-    return sorted(p for p in AGENTS.glob("ppo_*") if (p / "model.zip").exists())
+    return sorted(p for p in AGENTS.glob("ppo_*") if (p / SHIPPED_MODEL).exists())
 
 
 def learning_curves(out: Path):
@@ -134,8 +135,10 @@ def _main(argv=None):
         if Path(name).is_dir():
             atomic_write_text(
                 Path(name) / "README.md",
-                f"# {label}\n\nPPO policy for GimBall-v0: `model.zip` with its VecNormalize statistics "
-                f"`vecnormalize.pkl`; hyperparameters and env kwargs in `config.yml` "
+                f"# {label}\n\nPPO policy for GimBall-v0: `ppo/GimBall-v0.zip` with its VecNormalize statistics "
+                f"`ppo/GimBall-v0/vecnormalize.pkl`, laid out as the rl-zoo's (`python -m rl_zoo3.enjoy --algo ppo "
+                f"--env GimBall-v0 --gym-packages gimball_env -f agents/{label}` plays it); hyperparameters and env "
+                f"kwargs in `config.yml` "
                 f"(from `{cfg['hyperparams_file'].split('/')[-1]}`, zoo format), evaluation history in "
                 f"`evaluations.npz`.{extra}\n\nReproduce: `{cfg['command']}`, then "
                 f"`python -m agents.ship runs/.../GimBall-v0_1 agents/{label}`.\n\nEvaluate: "

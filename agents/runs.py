@@ -24,7 +24,11 @@ from agents.cli import UsageError
 # config -- target speed, curvature, reward weights, patch diameter, the
 # friction observation -- is the policy's task and is kept.
 EVAL_GRID_KWARGS = ("contact_model", "friction", "path")
-MODEL_NAMES = ("best_model.zip", "model.zip", "GimBall-v0.zip")  # in a run/agent folder, in this order
+# A shipped agent (agents/<name>/) keeps its model where the rl-zoo looks when given the
+# agent's folder: -f agents/<name> (default --exp-id 0) -> <name>/ppo/GimBall-v0.zip, with the
+# zoo's GimBall-v0/{vecnormalize.pkl, config.yml, args.yml} beside it.
+SHIPPED_MODEL = "ppo/GimBall-v0.zip"
+MODEL_NAMES = ("best_model.zip", SHIPPED_MODEL, "GimBall-v0.zip", "model.zip")  # in a run/agent folder, in this order
 
 
 def read_yaml(path: Path, what: str) -> dict:
@@ -89,6 +93,21 @@ def load_model(path: Path, what: str, device: str = "cpu", **kwargs):
         raise UsageError(f"{what}: {path} is not a loadable SB3 PPO model ({type(e).__name__}: {e})") from None
 
 
+
+
+def write_zoo_files(folder: Path, env_id: str, entry: dict, env_kwargs: dict, seed: int, log_folder: str,
+                    trained_agent: str = ""):  # fmt: skip
+    """The rl-zoo's own run files in ``folder`` (``<run>/<env-id>/``): ``config.yml``, the zoo
+    hyperparameter entry as used, and ``args.yml``, the arguments its enjoy reads (env kwargs)."""
+    from gimball_env.files import atomic_write_text
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(folder / "config.yml", yaml.safe_dump(dict(entry), sort_keys=True))
+    args = {"algo": "ppo", "env": env_id, "env_kwargs": dict(env_kwargs) or None, "seed": seed,
+            "n_timesteps": entry.get("n_timesteps"), "n_envs": entry.get("n_envs"), "log_folder": log_folder,
+            "trained_agent": trained_agent}  # fmt: skip
+    atomic_write_text(folder / "args.yml", yaml.safe_dump(args, sort_keys=True))
 
 
 def run_config(model: Path) -> tuple[dict | None, Path | None]:

@@ -100,9 +100,12 @@ def test_policy_paths_resolve_only_inside_what_the_user_names(tmp_path):
         ev.resolve_policy_files(tmp_path)
 
 
+MODEL, STATS = "ppo/GimBall-v0.zip", "ppo/GimBall-v0/vecnormalize.pkl"  # a shipped agent's (the zoo's layout)
+
+
 def _copy_agent(src, dest, files):
-    dest.mkdir()
     for f in files:
+        (dest / f).parent.mkdir(parents=True, exist_ok=True)
         (dest / f).write_bytes((src / f).read_bytes())
     return dest
 
@@ -110,7 +113,7 @@ def _copy_agent(src, dest, files):
 def test_evaluate_refuses_a_normalised_policy_without_its_statistics(tmp_path, refused):
     """Without its VecNormalize statistics a policy sees raw observations and acts on
     nonsense (the default task: 6.2 cm cross-track instead of 0.8): refused unless asked."""
-    agent = _copy_agent(AGENTS / "ppo_point_mu0.2", tmp_path / "agent", ["model.zip", "config.yml"])
+    agent = _copy_agent(AGENTS / "ppo_point_mu0.2", tmp_path / "agent", [MODEL, "config.yml"])
     err = refused(ev.main, ["--policy", str(agent), "--episodes", "1"], "python -m agents.evaluate")
     assert "no VecNormalize statistics" in err and "config.yml says it was trained with VecNormalize" in err
     policy = ev.SB3Policy(agent, allow_unnormalized=True)  # the explicit way to run it anyway
@@ -123,22 +126,22 @@ def test_evaluate_refuses_a_normalised_policy_without_its_statistics(tmp_path, r
 
 def test_evaluate_refuses_foreign_or_broken_files_naming_them(tmp_path, refused):
     robust = AGENTS / "ppo_robust"
-    err = refused(ev.main, ["--policy", str(robust), "--stats", str(AGENTS / "ppo_point_mu0.2" / "vecnormalize.pkl"),
+    err = refused(ev.main, ["--policy", str(robust), "--stats", str(AGENTS / "ppo_point_mu0.2" / STATS),
                             "--episodes", "1"], "python -m agents.evaluate")  # fmt: skip
     assert "shape (26,)" in err and "takes (27,)" in err  # 26-entry statistics for a 27-entry policy
-    agent = _copy_agent(robust, tmp_path / "agent", ["model.zip", "config.yml", "vecnormalize.pkl"])
-    raw = bytearray((agent / "vecnormalize.pkl").read_bytes())
+    agent = _copy_agent(robust, tmp_path / "agent", [MODEL, "config.yml", STATS])
+    raw = bytearray((agent / STATS).read_bytes())
     i = raw.find(b"stable_baselines3")
     raw[i + 8] = ord("8")  # one flipped byte: 'stable_b8selines3'
-    (agent / "vecnormalize.pkl").write_bytes(bytes(raw))
-    with pytest.raises(ValueError, match=f"{agent / 'vecnormalize.pkl'} is not readable VecNormalize statistics"):
+    (agent / STATS).write_bytes(bytes(raw))
+    with pytest.raises(ValueError, match=f"{agent / STATS} is not readable VecNormalize statistics"):
         ev.SB3Policy(agent)
-    (agent / "vecnormalize.pkl").write_bytes((robust / "vecnormalize.pkl").read_bytes())
+    (agent / STATS).write_bytes((robust / STATS).read_bytes())
     (agent / "config.yml").write_text("env_id: [")
     with pytest.raises(ValueError, match=f"{agent / 'config.yml'} is not valid YAML"):
         ev.SB3Policy(agent)
-    (agent / "model.zip").write_bytes(b"PK\x03\x04 truncated")
-    with pytest.raises(ValueError, match=f"{agent / 'model.zip'} is not a loadable SB3 PPO model"):
+    (agent / MODEL).write_bytes(b"PK\x03\x04 truncated")
+    with pytest.raises(ValueError, match=f"{agent / MODEL} is not a loadable SB3 PPO model"):
         ev.SB3Policy(agent)
 
 
@@ -178,3 +181,20 @@ def test_load_agent_acts_in_its_own_task_like_the_evaluation(name):
     row, _ = ev.run_episodes(policy, {**policy.task, "friction": 0.2, "contact_model": "point"}, 1, SEED)
     # rel 1e-6: SB3's VecEnv hands rewards out as float32 (7 digits), 600 of them summed
     assert total == pytest.approx(row.return_mean, rel=1e-6)
+
+
+@pytest.mark.parametrize("name", ["ppo_point_mu0.2", "ppo_robust"])
+def test_the_rl_zoo_plays_a_shipped_agent(name, tmp_path):
+    """-f agents/<name> with the zoo's default --exp-id 0 finds ppo/GimBall-v0.zip, loads its
+    statistics and its task (ppo_robust's 27-entry observations need observe_friction=True)."""
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("rl_zoo3")
+    out = subprocess.run([sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", "GimBall-v0",
+                          "--gym-packages", "gimball_env", "-f", str(AGENTS / name), "-n", "40", "--no-render",
+                          "--deterministic"], capture_output=True, text=True, timeout=300, cwd=tmp_path,
+                         env={**os.environ, "MUJOCO_GL": "egl"})  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "Loading running average" in out.stdout and f"{name}/ppo/GimBall-v0.zip" in out.stdout

@@ -351,3 +351,24 @@ def test_rl_zoo_enjoy_plays_a_run_with_its_statistics_and_env_kwargs(tmp_path, h
     assert out.returncode == 0, out.stderr[-3000:]
     assert "Loading running average" in out.stdout
     assert "Episode Length 30" in out.stdout
+
+
+def test_ship_copies_the_best_model_in_the_zoo_layout(tmp_path, hp, refused):
+    from agents import ship
+
+    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "512",
+                      "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "0", "--no-progress",
+                      "--env-kwargs", "path=circle", "max_episode_steps=40"])  # fmt: skip
+    dest = tmp_path / "agents" / "tiny"
+    ship.main([str(run), str(dest)])
+    for f in ("ppo/GimBall-v0.zip", "ppo/GimBall-v0/vecnormalize.pkl", "ppo/GimBall-v0/config.yml",
+              "ppo/GimBall-v0/args.yml", "config.yml", "train_summary.yml", "evaluations.npz"):
+        assert (dest / f).exists(), f
+    assert (dest / "ppo/GimBall-v0.zip").read_bytes() == (run / "best_model.zip").read_bytes()
+    assert (dest / "ppo/GimBall-v0/vecnormalize.pkl").read_bytes() == (run / "vecnormalize_best.pkl").read_bytes()
+    zoo_args = yaml.safe_load((dest / "ppo/GimBall-v0/args.yml").read_text())
+    assert zoo_args["env_kwargs"] == {"path": "circle", "max_episode_steps": 40}
+    policy = ev.SB3Policy(dest)
+    assert policy.stats == dest / "ppo/GimBall-v0/vecnormalize.pkl" and policy.task == {"max_episode_steps": 40}
+    assert "already holds a shipped model" in refused(ship.main, [str(run), str(dest)], "python -m agents.ship")
+    ship.main([str(run), str(dest), "--overwrite"])

@@ -129,7 +129,9 @@ def make_policy(spec: str, device: str = "cpu", stats: Path | None = None, allow
         from agents.model_based import ModelBasedController
 
         return ModelBasedController()
-    return SB3Policy(Path(spec), device=device, stats=stats, allow_unnormalized=allow_unnormalized)
+    from agents.load import agent_path  # a shipped agent by name (ppo_robust), else a path
+
+    return SB3Policy(agent_path(spec), device=device, stats=stats, allow_unnormalized=allow_unnormalized)
 
 
 def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED,
@@ -215,7 +217,8 @@ def format_table(rows: list[EvalRow]) -> str:
 def build_parser():
     ap = ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0],
                                  )  # fmt: skip
-    ap.add_argument("--policy", required=True, help="run/agent dir, .zip, 'model-based', 'zero' or 'random'")
+    ap.add_argument("--policy", required=True,
+                    help="shipped agent name (ppo_robust), run/agent dir, .zip, 'model-based', 'zero' or 'random'")
     ap.add_argument("--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)")
     ap.add_argument("--unnormalized", action="store_true",
                     help="run a policy trained with VecNormalize without its statistics (diagnosis only)")

@@ -198,3 +198,9 @@ def test_the_rl_zoo_plays_a_shipped_agent(name, tmp_path):
                          env={**os.environ, "MUJOCO_GL": "egl"})  # fmt: skip
     assert out.returncode == 0, out.stderr[-3000:]
     assert "Loading running average" in out.stdout and f"{name}/ppo/GimBall-v0.zip" in out.stdout
+
+
+def test_a_shipped_agent_is_named_as_in_enjoy():
+    """agents.evaluate --policy ppo_robust finds agents/ppo_robust, as gimball-enjoy does."""
+    policy = ev.make_policy("ppo_robust")
+    assert policy.name.endswith("ppo_robust/ppo/GimBall-v0.zip") and policy.task["observe_friction"] is True

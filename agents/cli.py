@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import signal
 
-from gimball_env.cli import ArgumentParser, HelpFormatter, UsageError, check_kwargs, env_kwargs, parse_kv, run  # noqa: F401  (re-exported)
+from gimball_env.cli import ArgumentParser, HelpFormatter, UsageError, check_kwargs, parse_kv, run  # noqa: F401  (re-exported)
 
 
 def make_env(env_id: str, **kwargs):

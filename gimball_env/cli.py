@@ -61,14 +61,6 @@ def parse_kv(items: list[str] | None, flag: str = "--env-kwargs") -> dict:
     return out
 
 
-def env_kwargs(items: list[str] | None, flag: str = "--env-kwargs") -> dict:
-    """Parse and validate ``--env-kwargs`` as GimBall-v0 would, without building anything."""
-
-    kwargs = parse_kv(items, flag)
-    check_kwargs(kwargs, flag)
-    return kwargs
-
-
 def check_kwargs(kwargs: dict, flag: str = "--env-kwargs"):
     from gimball_env.task import check_env_kwargs
 

@@ -278,7 +278,10 @@ def plan_run(args) -> Plan:
             raise UsageError(f"--resume: the command line conflicts with the run ({resume.config_path}): {diff}. "
                              "Drop those flags to continue the run as it was, or add --override to change them")  # fmt: skip
         env_kwargs.update(cli_kwargs or {})
-        planned = int(cfg.get("total_timesteps") or cfg["hyperparams"].get("n_timesteps"))
+        planned = cfg.get("total_timesteps") or (cfg["hyperparams"] or {}).get("n_timesteps")
+        if not isinstance(planned, (int, float)):
+            raise UsageError(f"--resume: {resume.config_path} records no total_timesteps: give --timesteps")
+        planned = int(planned)
         hp = resolve_hyperparams(cfg["hyperparams"], args.n_envs or run_n_envs,
                                  args.timesteps if args.timesteps is not None else planned,
                                  f"--resume {resume.config_path}")  # fmt: skip

@@ -375,3 +375,20 @@ def test_the_sweeps_slip_speed_is_slipmeters_on_the_same_rig_states():
     (row,) = sw.run_cells([cell])
     assert row["slip_mean"] == pytest.approx(theirs.mean(), rel=1e-9)
     assert row["slip_max"] == pytest.approx(theirs.max(), rel=1e-9)
+
+
+def test_resume_refuses_a_policy_retrained_at_the_same_path(tmp_path, refused):
+    """A policy sweep records a digest of the model it ran: the same path holding another
+    model is refused on --resume instead of mixing the two models' rows."""
+    import shutil
+
+    from agents.load import agent_path
+
+    agent = tmp_path / "agent"
+    shutil.copytree(agent_path("ppo_point_mu0.2"), agent)
+    args = ["--mu", "0.5", "--contact", "point", "--manoeuvre", "policy", "--policy", str(agent), "--duration", "0.5",
+            "--out", str(tmp_path / "out"), "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
+    sw.main(args)
+    shutil.copy(agent_path("ppo_patch_mu0.2") / "ppo" / "GimBall-v0.zip", agent / "ppo" / "GimBall-v0.zip")
+    err = refused(sw.main, [*args, "--resume"], "python -m gimball_env.slip_sweep")
+    assert "policy_sha256" in err

@@ -49,6 +49,19 @@ def build_parser():
 
 
 
+def _digest(paths) -> str | None:
+    """sha256 over the files a policy was loaded from (None for the model-based controller)."""
+    import hashlib
+
+    files = [Path(p) for p in paths if p is not None and Path(p).is_file()]
+    if not files:
+        return None
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
 def main(argv=None):
     return run_cli("python -m gimball_env.slip_sweep", _main, argv)
 
@@ -70,8 +83,11 @@ def _main(argv=None):
     if args.policy is not None and "policy" in args.manoeuvre:
         from agents.evaluate import make_policy
 
-        make_policy(args.policy)  # a missing or unreadable policy is refused before anything runs
+        policy = make_policy(args.policy)  # a missing or unreadable policy is refused before anything runs
     settings = store.result_settings(args)
+    if args.policy is not None and "policy" in args.manoeuvre:
+        # the same path may hold a retrained model: a resume must not reuse rows of the old one
+        settings["policy_sha256"] = _digest([getattr(policy, "name", None), getattr(policy, "stats", None)])
     csv_path = args.out / "cells.csv"
     rows = []
     if args.resume:

@@ -279,9 +279,9 @@ def plan_run(args) -> Plan:
                              "Drop those flags to continue the run as it was, or add --override to change them")  # fmt: skip
         env_kwargs.update(cli_kwargs or {})
         planned = cfg.get("total_timesteps") or (cfg["hyperparams"] or {}).get("n_timesteps")
-        if not isinstance(planned, (int, float)):
+        if not isinstance(planned, (int, float)) and args.timesteps is None:
             raise UsageError(f"--resume: {resume.config_path} records no total_timesteps: give --timesteps")
-        planned = int(planned)
+        planned = int(planned) if isinstance(planned, (int, float)) else None
         hp = resolve_hyperparams(cfg["hyperparams"], args.n_envs or run_n_envs,
                                  args.timesteps if args.timesteps is not None else planned,
                                  f"--resume {resume.config_path}")  # fmt: skip

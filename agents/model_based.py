@@ -99,33 +99,20 @@ class ModelBasedController:
 
 
 def calibrate():
-    """Fit V0^2 in lean = sin(beta) / (1 + v^2/V0^2) from open-loop steady turns."""
-    import mujoco
-
-    from gimball_env.contact import axle_kinematics, shell_frame
-    from gimball_env.model import build_model
-    from gimball_env.params import ContactParams, RobotParams
+    """Fit V0^2 in lean = sin(beta) / (1 + v^2/V0^2) from open-loop steady turns
+    (:func:`gimball_env.validation.open_loop`: 16 s from rest, mu = 1, the last 5 s averaged)."""
+    from gimball_env.params import RobotParams
+    from gimball_env.validation import open_loop
 
     robot = RobotParams()
-    m = build_model(robot, ContactParams(friction=1.0))
     xs, ys = [], []
     for ud in (0.15, 0.25, 0.35, 0.5, 0.7):
         for ut in (0.1, 0.3):
-            d = mujoco.MjData(m)
-            leans, speeds = [], []
-            for i in range(int(16 / m.opt.timestep)):
-                t = i * m.opt.timestep
-                d.ctrl[:] = (ud, ut * min(1.0, max(0.0, (t - 3) / 3)))
-                mujoco.mj_step(m, d)
-                if t > 11:
-                    _, a, _, w = shell_frame(d.qpos, d.qvel)
-                    leans.append(axle_kinematics(a, w)[1])
-                    speeds.append(math.hypot(d.qvel[0], d.qvel[1]))
-            lean, v = np.mean(leans), np.mean(speeds)
+            r = open_loop(ud, ut, 16.0, robot=robot, window=5.0)
             beta = ut * robot.tilt_range
             # sin(beta)/lean - 1 = v^2 / V0^2
-            xs.append(v * v)
-            ys.append(math.sin(beta) / lean - 1.0)
+            xs.append(r["speed"] ** 2)
+            ys.append(math.sin(beta) / r["lean"] - 1.0)
     xs, ys = np.array(xs), np.array(ys)
     v0sq = float(np.sum(xs * xs) / np.sum(xs * ys))
     print(f"V0^2 = {v0sq:.4f} m^2/s^2 (least squares through the origin over {len(xs)} steady turns)")

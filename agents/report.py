@@ -20,7 +20,7 @@ import yaml
 
 from agents.runs import SHIPPED_MODEL
 from agents.evaluate import TIGHT_BEND_ACCEL, format_table, make_policy, run_episodes, task_kwargs
-from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
+from gimball_env.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
 from gimball_env.files import atomic_write, atomic_write_text
 from gimball_env.params import GRAVITY
 
@@ -42,18 +42,18 @@ def still_section(label: str) -> str:
             "episode).*\n\n")
 
 
-def shipped() -> list[Path]:
-    return sorted(p for p in AGENTS.glob("ppo_*") if (p / SHIPPED_MODEL).exists())
+def shipped(root: Path = AGENTS) -> list[Path]:
+    return sorted(p for p in Path(root).glob("ppo_*") if (p / SHIPPED_MODEL).exists())
 
 
-def learning_curves(out: Path):
+def learning_curves(out: Path, root: Path = AGENTS):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    for p in shipped():
+    for p in shipped(root):
         d = np.load(p / "evaluations.npz")
         r = d["results"].mean(axis=1)
         ax.plot(d["timesteps"], r, label=p.name)
@@ -67,7 +67,7 @@ def learning_curves(out: Path):
     plt.close(fig)
 
 
-def slow_down_figure(out: Path, seed: int = 1000):
+def slow_down_figure(out: Path, seed: int = 1000, root: Path = AGENTS):
     """ppo_robust's speed along one held-out path at three frictions, beside
     ppo_robust_blind's at the lowest, with the tight bends shaded."""
     import matplotlib
@@ -78,7 +78,7 @@ def slow_down_figure(out: Path, seed: int = 1000):
     fig, ax = plt.subplots(figsize=(8, 3.8))
     runs = [("ppo_robust", mu, "-") for mu in (1.0, 0.2, 0.05)] + [("ppo_robust_blind", 0.05, ":")]
     for name, mu, style in runs:
-        policy = make_policy(str(AGENTS / name))
+        policy = make_policy(str(Path(root) / name))
         _, (ep,) = run_episodes(policy, {**policy.task, "friction": mu}, 1, seed, traces=True)
         s, v = np.array(ep["progress"]), np.array(ep["speed"])
         ax.plot(s, v, style, lw=1.3, label=f"{name}, μ = {mu:g}")
@@ -106,14 +106,23 @@ def _main(argv=None):
                                  )  # fmt: skip
     ap.add_argument("--episodes", type=int, default=10, help="held-out episodes per (contact, mu) cell")
     ap.add_argument("--out", type=Path, default=AGENTS / "RESULTS.md", help="the markdown table (and .json beside it)")
+    ap.add_argument("--agents", type=Path, default=AGENTS,
+                    help="folder of the shipped agents (ppo_*/); their README.md and the figures are written there")
+    ap.add_argument("--friction", type=float, nargs="+", default=list(FRICTIONS), help="floor friction coefficients mu")
+    ap.add_argument("--contact", nargs="+", default=list(CONTACTS), choices=list(CONTACTS), help="contact models")
     args = ap.parse_args(argv)
     if args.episodes < 1:
         raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
+    if not args.agents.is_dir():
+        raise UsageError(f"--agents: {args.agents} is not a folder")
+    for mu in args.friction:
+        check_kwargs({"friction": mu}, "--friction")
+    root = args.agents
     sections = [f"# Shipped baselines: evaluation\n\nProduced by `python -m agents.report --episodes {args.episodes}` "
                 f"(held-out seeds 1000..{999 + args.episodes}, random paths never seen in training, "
                 "deterministic actions).\n"]  # fmt: skip
     data = {}
-    entries = [(str(p), task_kwargs(p)) for p in shipped()]
+    entries = [(str(p), task_kwargs(p)) for p in shipped(root)]
     # the baselines on the default task, and the model-based one also on each shipped policy's own task
     entries += [("model-based", {}), ("zero", {}), ("random", {})]
     for t in sorted({tuple(sorted((k, v) for k, v in t.items() if k != "observe_friction")) for _, t in entries}):
@@ -122,7 +131,7 @@ def _main(argv=None):
     for name, task in entries:
         policy = make_policy(name)
         rows = [run_episodes(policy, {"contact_model": c, "friction": mu, **task}, args.episodes)[0]
-                for c in CONTACTS for mu in FRICTIONS]  # fmt: skip
+                for c in args.contact for mu in args.friction]  # fmt: skip
         label = Path(name).name + (f" (task: {task})" if task else "")
         extra = ""
         if Path(name).is_dir():
@@ -148,11 +157,11 @@ def _main(argv=None):
             )
         data[label] = {"task": task, "rows": [asdict(r) for r in rows]}
         print(sections[-1], flush=True)
-    if shipped():
-        learning_curves(AGENTS / "learning_curves.png")
+    if shipped(root):
+        learning_curves(root / "learning_curves.png", root)
         sections.append("![learning curves](learning_curves.png)")
-    if {"ppo_robust", "ppo_robust_blind"} <= {p.name for p in shipped()}:
-        slow_down_figure(AGENTS / "slow_down.png")
+    if {"ppo_robust", "ppo_robust_blind"} <= {p.name for p in shipped(root)}:
+        slow_down_figure(root / "slow_down.png", root=root)
         sections.append("![ppo_robust slows down on low friction](slow_down.png)")
     atomic_write_text(args.out, "\n\n".join(sections) + "\n")
     atomic_write_text(args.out.with_suffix(".json"), json.dumps(data, indent=1))

@@ -1,6 +1,6 @@
 """env.step time against frame_skip x raw mj_step time, next to Gymnasium's Hopper-v5.
 
-    python benchmarks/env_step.py [--steps 3000] [--repeats 5]
+    python benchmarks/env_step.py [--steps 3000] [--repeats 5]   # -> benchmarks/results/env_step.md
 
 For each env: the time of env.step (through gym.make's wrappers, and on the
 unwrapped env) over random actions, divided by the time of
@@ -13,13 +13,20 @@ across machines.
 from __future__ import annotations
 
 import argparse
+import os
+import platform
+import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
 import gimball_env  # noqa: F401
+from gimball_env.files import atomic_write_text
+
+OUT = Path(__file__).resolve().parent / "results" / "env_step.md"
 
 
 def measure(env_id: str, steps: int, repeats: int, **kwargs):
@@ -80,11 +87,22 @@ def main():
         measure("Hopper-v5", args.steps, args.repeats),
     ]
     rows[1]["env"] = "GimBall-v0 (patch)"
-    print("| env | frame_skip | frame_skip x mj_step (us) | env.step (us) | ratio (gym.make) | ratio (unwrapped) |")
-    print("|---|---|---|---|---|---|")
+    lines = [
+        "# env.step against raw MuJoCo",
+        "",
+        f"`python benchmarks/env_step.py --steps {args.steps} --repeats {args.repeats}` (best of {args.repeats}; "
+        f"{os.cpu_count()} CPU cores, Python {platform.python_version()}, MuJoCo {mujoco.__version__}).",
+        "",
+        "| env | frame_skip | frame_skip × mj_step (µs) | env.step (µs) | env steps/s | ratio (gym.make) | ratio (unwrapped) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        print(f"| {r['env']} | {r['frame_skip']} | {r['raw_us']:.0f} | {r['step_us']:.0f} | {r['ratio']:.3f} | {r['ratio_unwrapped']:.3f} |")
-
+        lines.append(f"| {r['env']} | {r['frame_skip']} | {r['raw_us']:.0f} | {r['step_us']:.0f} | {1e6 / r['step_us']:.0f} "
+                     f"| {r['ratio']:.3f} | {r['ratio_unwrapped']:.3f} |")  # fmt: skip
+    text = "\n".join(lines) + "\n"
+    print(text)
+    atomic_write_text(OUT, text)
+    print(f"wrote {OUT}", file=sys.stderr)
 
 if __name__ == "__main__":
     main()

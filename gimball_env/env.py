@@ -16,7 +16,7 @@ from gimball_env.checks import _describe
 from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, SlipMeter, axle_kinematics, shell_frame
 from gimball_env.params import ContactParams, RobotParams, SimParams
 from gimball_env.paths import SAMPLE_SPACING, Path, make_path
-from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, TaskParams, path_length_for
+from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, TaskParams, episode_steps_for, path_length_for
 
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
@@ -170,7 +170,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       pendulum swung over the top, |pendulum swing| > `max_swing`), or the
       path has run out.
     - Truncation: the time limit (`max_episode_steps = 600`, 30 s at the
-      default dt = 0.05 s), or a MuJoCo instability (any `data.warning` or a
+      default dt = 0.05 s; with `max_episode_seconds`, the first step at or past
+      that many seconds), or a MuJoCo instability (any `data.warning` or a
       non-finite state), which sets `info["sim_unstable"] = True` and returns the
       last finite observation.
 
@@ -195,7 +196,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `robot` | `None` | `RobotParams`, or a dict of overrides of its fields (e.g. `{"radius": 0.2}`) |
     | `render_mode`, `width`, `height`, `camera_name`, `camera_id`, `default_camera_config` | `None`, 480, 480, `"track"`, `None`, `None` | as Gymnasium's MuJoCo envs; frames show the path ahead as green dots, the path behind as grey ones |
     | `observe_friction` | `False` | append mu to the observation, as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
-    | `max_episode_seconds` | `None` | episode length the random path is sized for (default: 600 steps); pass it with a longer `max_episode_steps` |
+    | `max_episode_seconds` | `None` | episode length (s): the episode is truncated at the first step at or past it, and the path is sized for it (default: 600 steps, with a path that grows); the registered `TimeLimit` of `max_episode_steps` (600) still applies, so above 30 s pass a long enough `max_episode_steps` too (the CLIs refuse one that is too short) |
 
     ## Notes
     Raising the penalty weights until the per-step reward turns negative makes
@@ -313,7 +314,10 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         # Path memory: max_episode_seconds fixes the path's length; otherwise the path starts as
         # long as 600 steps (or 120 s) need at top speed and is extended as the robot nears its
         # end, up to MAX_PATH_LENGTH (see _extend_path).
+        # max_episode_seconds: the episode ends (truncated) at the first step at or past it
+        self._time_limit_steps = None
         if task.max_episode_seconds is not None:
+            self._time_limit_steps = episode_steps_for(task.max_episode_seconds, self.dt)
             self._path_length, self._path_grows = path_length_for(task.max_episode_seconds, robot), False
         else:
             seconds = min(DEFAULT_EPISODE_STEPS * self.dt, 120.0)
@@ -323,6 +327,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self._extend_margin = self._locate_ahead + _PREVIEW_OFFSETS_LIST[-1] + 3
         self.path: Path | None = None
         self._hint = 0
+        self._steps = 0
         self._prev_action = (0.0, 0.0)
         self._last_obs = np.zeros(len(self.obs_names))
 
@@ -401,6 +406,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         a = (a0, a1)
         s_before = self._progress
         self._step_mujoco_simulation(a, self.frame_skip)
+        self._steps += 1
 
         d = self.data
         unstable = bool(d.warning.number.any()) or not math.isfinite(d.qpos.sum() + d.qvel.sum())
@@ -456,10 +462,12 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         })  # fmt: skip
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, False, info
+        truncated = self._time_limit_steps is not None and self._steps >= self._time_limit_steps
+        return obs, reward, terminated, truncated, info
 
     def reset_model(self):
         rng = self.np_random
+        self._steps = 0
         if self._friction_range is not None or len(self._contact_models) > 1:
             mu = self.contact.friction
             if self._friction_range is not None:

@@ -243,4 +243,16 @@ def check_env_kwargs(kwargs: dict) -> TaskParams:
             continue
         if key not in FIELDS:
             raise TypeError(f"unknown env kwarg {key!r}{_did_you_mean(key, FIELDS + MAKE_KWARGS)}")
-    return TaskParams(**{k: v for k, v in kwargs.items() if k in FIELDS})
+    task = TaskParams(**{k: v for k, v in kwargs.items() if k in FIELDS})
+    steps = kwargs.get("max_episode_steps") or DEFAULT_EPISODE_STEPS
+    if task.max_episode_seconds is not None and steps < episode_steps_for(task.max_episode_seconds, task.dt):
+        need = episode_steps_for(task.max_episode_seconds, task.dt)
+        raise ValueError(f"max_episode_seconds={task.max_episode_seconds} needs {need} steps of {task.dt:g} s, but the "
+                         f"TimeLimit ends episodes after max_episode_steps={steps}: pass max_episode_steps={need} "
+                         "(or more) too")  # fmt: skip
+    return task
+
+
+def episode_steps_for(seconds: float, dt: float) -> int:
+    """Steps of ``dt`` until the episode reaches ``seconds``: the first step at or past it."""
+    return max(1, math.ceil(seconds / dt - 1e-9))

@@ -16,6 +16,8 @@ Experiments (each a function returning numbers):
 6. :func:`free_robot` -- the full GimBall model (not the rig) turning at
    constant lean and speed, against (17) with the model's own inertias (point)
    and (6) (patch).
+7. :func:`lean_limit_speed` -- the speed at which the steady lean at full tilt
+   falls through 0.2 rad (the pendulum's limit), from :func:`open_loop` runs.
 
 ``python -m gimball_env.validation [--quick] [--out docs/validation]`` prints
 the tables, writes ``results.md``, ``results.json`` and the PNGs.
@@ -213,6 +215,75 @@ def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, se
     }
 
 
+# --------------------------------------------------------------- experiment 7
+
+
+def open_loop(drive, tilt, seconds, contact=ContactParams(friction=1.0), robot=RobotParams(),
+              sim=SimParams(), tilt_start=3.0, tilt_ramp=3.0, window=5.0):
+    """The full GimBall model from rest under a constant (or ``drive(t)``) drive
+    command, the tilt command eased in from ``tilt_start`` over ``tilt_ramp`` s.
+
+    Averages over the last ``window`` s: lean (rad, + left), its peak-to-peak,
+    speed (m/s), yaw rate (rad/s), radius = speed / yaw rate (m), mean slip speed
+    (m/s); also the final qpos/qvel, the slip speed of every step and MuJoCo's
+    warning count.
+    """  # fmt: skip
+    from gimball_env.contact import SlipMeter, axle_kinematics, shell_frame
+    from gimball_env.model import build_model
+
+    m = build_model(robot, contact, sim)
+    d = mujoco.MjData(m)
+    meter = SlipMeter(m)
+    h = m.opt.timestep
+    leans, speeds, yaws, slips, all_slips = [], [], [], [], []
+    for i in range(int(round(seconds / h))):
+        t = i * h
+        d.ctrl[0] = drive(t) if callable(drive) else drive
+        d.ctrl[1] = tilt * min(1.0, max(0.0, (t - tilt_start) / tilt_ramp))
+        mujoco.mj_step(m, d)
+        s = meter(d)
+        all_slips.append(s.slip_speed)
+        if t >= seconds - window:
+            _, a, _, w = shell_frame(d.qpos, d.qvel)
+            _, lean, yaw_rate, _ = axle_kinematics(a, w)
+            leans.append(lean)
+            speeds.append(math.hypot(d.qvel[0], d.qvel[1]))
+            yaws.append(yaw_rate)
+            slips.append(s.slip_speed)
+    lean, speed, yaw = float(np.mean(leans)), float(np.mean(speeds)), float(np.mean(yaws))
+    return {
+        "lean": lean,
+        "lean_ptp": float(np.ptp(leans)),
+        "speed": speed,
+        "yaw_rate": yaw,
+        "radius": speed / yaw if yaw else math.inf,
+        "slip": float(np.mean(slips)),
+        "qpos": d.qpos.copy(),
+        "qvel": d.qvel.copy(),
+        "slips": np.array(all_slips),
+        "warnings": int(d.warning.number.sum()),
+    }
+
+
+def lean_limit_speed(lean: float = 0.2, drives=(0.5, 0.6, 0.7), seconds: float = 16.0):
+    """The speed at which the steady lean at full tilt falls through ``lean``.
+
+    At full tilt the pendulum's m g l holds less gyroscopic lean the faster the
+    ball rolls, so the steady lean falls with speed; the paper puts the 0.2 rad
+    crossing at about 1.05 m/s.  Steady full-tilt turns (``open_loop``, mu = 1)
+    at each drive command; the crossing is interpolated linearly between the two
+    that bracket it.  Returns ``(speed, rows)``; raises ValueError when the
+    drives do not bracket the crossing."""
+    rows = []
+    for u in drives:
+        r = open_loop(u, 1.0, seconds)
+        rows.append({"drive": u, "speed": r["speed"], "lean": r["lean"]})
+    for a, b in zip(rows, rows[1:]):
+        if a["lean"] > lean >= b["lean"]:
+            return a["speed"] + (lean - a["lean"]) * (b["speed"] - a["speed"]) / (b["lean"] - a["lean"]), rows
+    raise ValueError(f"drives {drives} do not bracket a steady lean of {lean} rad: {rows}")
+
+
 # ------------------------------------------------------------------ reporting
 
 
@@ -360,6 +431,16 @@ def _main(argv=None):
         f"tilt. Patch: the radius is {100 * pa['vs_prediction']:+.3f} % from the kinematic R/tan(lean) (6). "
         "The rolling constraint (10) holds in both (last column)."
     )
+    print(sections[-1], flush=True)
+
+    v_lim, lim_rows = lean_limit_speed()
+    results["lean_limit"] = {"speed": v_lim, "rows": lim_rows}
+    sections.append("## 7. Top speed on a 0.2 rad lean: the pendulum's limit\n\n"
+                    "Steady open-loop turns at full tilt (μ = 1) from rest, averaged over the last 5 s of 16 s: the "
+                    "steady lean falls with speed, the pendulum's m g l holding less gyroscopic lean.\n\n"
+                    + _md_table(lim_rows)
+                    + f"\n\nThe lean falls through 0.2 rad at **{v_lim:.2f} m/s** (linear between the bracketing "
+                    "commands; the paper: about 1.05 m/s, read off its plot).")  # fmt: skip
     print(sections[-1], flush=True)
 
     head = (f"# Does the simulation agree with the paper?\n\nProduced by `python -m gimball_env.validation` "

@@ -18,8 +18,11 @@ def trivial():
 
 
 def _check_beats(row, trivial, max_cross_track=0.02, min_progress=0.9):
-    # The default task asks for 0.5 m/s along a new random path: a PPO tracker stays
-    # within 2 cm on average (the issue's target) and keeps >= 90 % of the schedule.
+    # The default task asks for 0.5 m/s along a new random path.  The shipped PPO
+    # trackers hold 0.3-1.4 cm mean cross-track and 0.96-0.99 of the schedule on
+    # held-out paths (docs/baselines.md, from `python -m agents.report`); 2 cm and
+    # 90 % leave room for a retrained policy and still fail one that does not track
+    # (the zero and random policies below: no progress, or metres off).
     assert row.terminated == 0
     assert row.cross_track_mean <= max_cross_track
     assert row.progress_ratio >= min_progress
@@ -68,7 +71,9 @@ def test_friction_robust_policy_slows_down_on_low_friction_instead_of_sliding():
     slow, fast = rows[0.05], rows[1.0]
     assert slow.terminated == 0 and slow.tight_bend_fraction > 0.05  # the path has such bends
     assert slow.tight_bend_speed < 0.95 * fast.tight_bend_speed
-    assert slow.slip_mean <= 0.01  # m/s: the issue's 1 cm/s, held at mu = 0.05 too
+    # m/s: measured 0.008 cm/s; 1 cm/s is 100x that and 1/100 of the blind policy's
+    # slide on the same floor (docs/baselines.md), so sliding instead of slowing fails
+    assert slow.slip_mean <= 0.01
     assert slow.cross_track_mean <= 0.05
 
 
@@ -204,3 +209,93 @@ def test_a_shipped_agent_is_named_as_in_enjoy():
     """agents.evaluate --policy ppo_robust finds agents/ppo_robust, as gimball-enjoy does."""
     policy = ev.make_policy("ppo_robust")
     assert policy.name.endswith("ppo_robust/ppo/GimBall-v0.zip") and policy.task["observe_friction"] is True
+
+
+def _random_policy_by_hand(mus, seeds):
+    """What `agents.evaluate --policy random` must report, computed here with a plain
+    Gymnasium loop: the random policy draws uniform actions from one generator seeded
+    0, shared by every episode and cell in order."""
+    import gymnasium as gym
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    out = {}
+    for mu in mus:
+        env = gym.make("GimBall-v0", contact_model="point", friction=mu, path="random")
+        returns, xte, speed, slip, slipping, terminated = [], [], [], [], [], 0
+        for seed in seeds:
+            env.reset(seed=seed)
+            total, done = 0.0, False
+            while not done:
+                _, r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+                total += r
+                done = term or trunc
+                xte.append(abs(info["cross_track_error"]))
+                speed.append(info["speed"])
+                slip.append(info["slip_speed"])
+                slipping.append(info["slipping"])
+            terminated += int(term)
+            returns.append(total)
+        out[mu] = {"return_mean": np.mean(returns), "return_std": np.std(returns), "cross_track_mean": np.mean(xte),
+                   "cross_track_max": np.max(xte), "speed_mean": np.mean(speed), "slip_max": np.max(slip),
+                   "slipping_fraction": np.mean(slipping), "terminated": terminated}  # fmt: skip
+    return out
+
+
+def test_evaluate_cli_reports_the_episodes_it_ran(tmp_path, capsys):
+    """`python -m agents.evaluate --policy random ...`: every number in its JSON against
+    the same episodes run by hand (same seeds, same action stream: equal to rounding,
+    1e-12), and the printed table carries them."""
+    import json
+
+    out = tmp_path / "rows.json"
+    rows = ev.main(["--policy", "random", "--friction", "0.2", "0.05", "--episodes", "2", "--seed", "7",
+                    "--json", str(out)])  # fmt: skip
+    printed = capsys.readouterr().out
+    stored = json.loads(out.read_text())
+    assert [r["friction"] for r in stored] == [0.2, 0.05] and all(r["episodes"] == 2 for r in stored)
+    hand = _random_policy_by_hand((0.2, 0.05), (7, 8))
+    for row, st in zip(rows, stored):
+        for k, v in hand[st["friction"]].items():
+            assert st[k] == pytest.approx(float(v), rel=1e-12, abs=1e-15), k
+        # the JSON is the returned rows (compared as JSON text: nan == nan there)
+        assert json.dumps(st, sort_keys=True) == json.dumps(ev.asdict(row), sort_keys=True)
+        assert f"| point | {st['friction']:g} | 2 | {st['return_mean']:.0f} ± {st['return_std']:.0f} " in printed
+    assert "seeds 7..8" in printed
+
+
+def test_report_writes_what_evaluate_measures(tmp_path):
+    """`python -m agents.report` on one shipped agent (copied, so the checkout is not
+    rewritten), one cell, one episode: its RESULTS.json rows are what `agents.evaluate`
+    gives for the same policy, cell and held-out seed; the agent's README carries
+    the same table; the learning-curve figure is drawn from the agent's history."""
+    import json
+    import shutil
+
+    root = tmp_path / "agents"
+    shutil.copytree(AGENTS / "ppo_point_mu0.2", root / "ppo_point_mu0.2")
+    results = tmp_path / "RESULTS.md"
+    from agents import report
+
+    report.main(["--episodes", "1", "--friction", "0.2", "--contact", "point", "--agents", str(root),
+                 "--out", str(results)])  # fmt: skip
+    data = json.loads(results.with_suffix(".json").read_text())
+    assert set(data) == {"ppo_point_mu0.2", "model-based", "zero", "random"}
+    for label, spec in (("ppo_point_mu0.2", str(root / "ppo_point_mu0.2")), ("model-based", "model-based"),
+                        ("random", "random")):  # fmt: skip
+        (row,) = ev.main(["--policy", spec, "--friction", "0.2", "--episodes", "1", "--seed", "1000"])
+        assert json.dumps(data[label]["rows"], sort_keys=True) == json.dumps([ev.asdict(row)], sort_keys=True), label
+    md = results.read_text()
+    assert "--episodes 1" in md and ev.format_table([ev.EvalRow(**data["zero"]["rows"][0])]) in md
+    readme = (root / "ppo_point_mu0.2" / "README.md").read_text()
+    assert ev.format_table([ev.EvalRow(**data["ppo_point_mu0.2"]["rows"][0])]) in readme
+    assert (root / "learning_curves.png").stat().st_size > 10_000
+
+
+def test_report_refuses_bad_arguments(tmp_path, refused):
+    from agents import report
+
+    prog = "python -m agents.report"
+    assert "--episodes" in refused(report.main, ["--episodes", "0"], prog)
+    assert "--agents" in refused(report.main, ["--agents", str(tmp_path / "none")], prog)
+    assert "--friction" in refused(report.main, ["--friction", "-1"], prog)

@@ -97,3 +97,57 @@ def test_closed_form_trajectory_matches_quadrature():
             assert xq == pytest.approx(x[0], abs=1e-9) and yq == pytest.approx(y[0], abs=1e-9)
     # the ball rolls the paper's 22 m
     assert an.ball_speed(1.0, 0.2, R) * 99.5 == pytest.approx(22.0, rel=0.01)
+
+
+def _hand_paper_numbers():
+    """The paper's reference quantities by hand from the robot's numbers (theta = 0.2,
+    mu = 0.2, omega = 1 rad/s, omega_dot = 1 rad/s^2), without the module's functions."""
+    th, mu, g = 0.2, 0.2, 9.81
+    s, c = math.sin(th), math.cos(th)
+    ipz = 0.0074 + 1.795 * 0.065**2
+    j0 = I * c * c + I0 * s * s
+    tz0, tz1 = s * (j0 - I0), s * (j0 + ipz - I0)
+    mua = math.hypot(R * c, s * R * c) / g
+    lin = lambda tz: 1e3 * 3 * tz / (M * g * (mu - mua))  # noqa: E731
+    ell = lambda tz: 1e3 * 3 * tz / (M * g * math.sqrt(mu * mu - mua * mua))  # noqa: E731
+    return {
+        "kinematic path radius R/tan(theta)": R / math.tan(th),
+        "dynamic vs kinematic radius, shell": 100 * (j0 / I0 - 1),
+        "dynamic vs kinematic radius, with Ipz": 100 * ((j0 + ipz) / I0 - 1),
+        "needed friction torque, shell": 1e3 * tz0,
+        "needed friction torque, with Ipz": 1e3 * tz1,
+        "lateral friction share mu_a": mua,
+        "necessary patch diameter (35), shell": lin(tz0),
+        "necessary patch diameter, elliptic cone, shell": ell(tz0),
+        "necessary patch diameter (35), with Ipz": lin(tz1),
+        "necessary patch diameter, elliptic cone, with Ipz": ell(tz1),
+        "pendulum Ipz = I_p + m_p l^2": ipz,
+    }
+
+
+def test_analytic_cli_prints_the_papers_numbers(capsys):
+    """`python -m gimball_env.analytic`: every row against the hand computation (to the
+    4 significant digits it prints) and against the paper's value where the paper
+    gives one (2 %: the paper's inputs were rounded, docs/physics.md); the stored
+    docs/paper_numbers.md is exactly this output."""
+    from pathlib import Path
+
+    an.main([])
+    out = capsys.readouterr().out
+    rows = {}
+    for line in out.splitlines():
+        cells = [x.strip() for x in line.strip("|").split("|")]
+        if len(cells) == 4 and cells[1] not in ("computed", "---"):
+            rows[cells[0]] = (float(cells[1]), cells[2])
+    hand = _hand_paper_numbers()
+    assert set(rows) == set(hand)
+    for name, (value, paper) in rows.items():
+        assert value == pytest.approx(hand[name], rel=5e-4), name  # 4 significant digits
+        if paper != "–":
+            assert value == pytest.approx(float(paper), rel=0.02), name
+    docs = Path(__file__).resolve().parents[1] / "docs" / "paper_numbers.md"
+    assert docs.read_text().strip() == out.strip()
+
+
+def test_analytic_cli_refuses_arguments(refused):
+    refused(an.main, ["--verbose"], "python -m gimball_env.analytic")

@@ -62,7 +62,11 @@ def test_friction_usage_is_bounded_by_the_cone_and_saturates_when_sliding():
     usages, slips = np.array(usages), np.array(slips)
     assert np.mean(normal) == pytest.approx(5.1 * 9.81, rel=0.05)
     assert usages.max() <= 1.0 + 1e-3
-    assert np.all(usages[slips > 0.02] > 0.99)
+    # Guard: the run did slide (14 of 25 grounded samples above 2 cm/s), so the
+    # saturation check below is not vacuously true of an empty selection.
+    sliding = slips > 0.02
+    assert sliding.sum() >= 5
+    assert np.all(usages[sliding] > 0.99)
 
 
 def test_airborne_when_lifted():
@@ -75,19 +79,30 @@ def test_airborne_when_lifted():
 
 
 def test_patch_reports_torsional_share():
-    """With a patch, turning calls on torsional friction; point contact has none."""
-    for model, expect in (("patch", True), ("point", False)):
-        contact = ContactParams(model, friction=0.5, patch_diameter=0.01)
-        tors = [SlipMeter(m)(d).torsion_usage for m, d in _slipping_states(contact)]
-        assert (max(tors) > 0.01) is expect
+    """With a patch, turning calls on torsional friction; point contact has none.
+
+    The 1 cm patch at mu = 0.5 cannot hold this turn without spinning: its
+    torsional moment sits on its capacity (usage 0.99-1.00 in these samples, the
+    solver's 1e-3 tolerance), so the patch's peak must be near 1; a point contact
+    has no torsional row at all, so its usage is exactly 0."""
+    patch = ContactParams("patch", friction=0.5, patch_diameter=0.01)
+    tors = [SlipMeter(m)(d).torsion_usage for m, d in _slipping_states(patch)]
+    assert max(tors) == pytest.approx(1.0, abs=0.01)
+    point = ContactParams("point", friction=0.5, patch_diameter=0.01)
+    assert max(SlipMeter(m)(d).torsion_usage for m, d in _slipping_states(point)) == 0.0
 
 
-def test_slip_meter_and_batched_formulas_agree():
+def test_slip_meter_and_batched_formulas_against_mujocos_forces_and_velocity():
     """SlipMeter's scalar fast path and the array formulas the slip sweep uses
-    (friction_usage, contact_slip) are one measure: equal to rounding."""
+    (friction_usage, contact_slip) each against the definitions computed here
+    from MuJoCo's own queries: mj_contactForce in the contact frame (normal,
+    two tangential, torsional) with the pair's mu and mu_torsion, and the
+    bottom point's velocity from mj_objectVelocity.  Same numbers, different
+    arithmetic: equal to rounding (rel 1e-12)."""
     from gimball_env.contact import contact_slip, friction_usage, shell_frame
 
     contact = ContactParams("patch", friction=0.05, patch_diameter=0.03)
+    compared = 0
     for m, d in _slipping_states(contact):
         s = SlipMeter(m)(d)
         if d.ncon == 0:  # hopping while sliding (see above): nothing to compare
@@ -95,12 +110,88 @@ def test_slip_meter_and_batched_formulas_agree():
             continue
         f = np.zeros(6)
         mujoco.mj_contactForce(m, d, 0, f)
-        c = d.contact[0]
-        cone, tors, total = friction_usage(f[0], np.hypot(f[1], f[2]), abs(f[3]), c.friction[0], c.friction[2])
-        assert s.cone_usage == pytest.approx(float(cone), rel=1e-12)
-        assert s.torsion_usage == pytest.approx(float(tors), rel=1e-12)
-        assert s.friction_usage == pytest.approx(float(total), rel=1e-12)
+        mu, mu_t = m.pair_friction[0, 0], m.pair_friction[0, 2]
+        cone = np.hypot(f[1], f[2]) / (mu * f[0])
+        tors = abs(f[3]) / (mu_t * f[0])
+        total = np.sqrt(cone**2 + tors**2)
+        assert s.cone_usage == pytest.approx(cone, rel=1e-12)
+        assert s.torsion_usage == pytest.approx(tors, rel=1e-12)
+        assert s.friction_usage == pytest.approx(total, rel=1e-12)
+        arr = friction_usage(f[0], np.hypot(f[1], f[2]), abs(f[3]), mu, mu_t)
+        np.testing.assert_allclose(arr, (cone, tors, total), rtol=1e-12)
+
+        mujoco.mj_forward(m, d)
+        vel = np.zeros(6)
+        body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, SHELL)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
+        radius = m.geom_size[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, SHELL), 0]
+        bottom = vel[3:] + np.cross(vel[:3], [0.0, 0.0, -radius])
         _, _, _, w = shell_frame(d.qpos, d.qvel)
-        slip, spin = contact_slip(d.qvel[0], d.qvel[1], w[0], w[1], w[2], SlipMeter(m).radius)
-        assert s.slip_speed == pytest.approx(slip, rel=1e-12, abs=1e-15)
-        assert s.spin_slip == pytest.approx(spin, rel=1e-12, abs=1e-15)
+        np.testing.assert_allclose(w, vel[:3], rtol=1e-12, atol=1e-14)
+        slip, spin = contact_slip(d.qvel[0], d.qvel[1], w[0], w[1], w[2], radius)
+        assert slip == pytest.approx(np.hypot(*bottom[:2]), rel=1e-12, abs=1e-15)
+        assert spin == pytest.approx(vel[2], rel=1e-12, abs=1e-15)
+        compared += 1
+    assert compared >= 10  # most samples are in contact: the comparison ran
+
+
+def test_array_formulas_on_hand_values():
+    """friction_usage and contact_slip on numbers worked by hand, arrays included:
+    no normal force gives zero usage (not a division by zero), no torsional
+    friction gives zero torsion usage."""
+    from gimball_env.contact import contact_slip, friction_usage
+
+    cone, tors, total = friction_usage(np.array([10.0, 0.0, 4.0]), np.array([3.0, 1.0, 1.0]),
+                                       np.array([0.004, 1.0, 0.0]), 0.5, np.array([0.001, 0.001, 0.0]))  # fmt: skip
+    np.testing.assert_allclose(cone, [0.6, 0.0, 0.5], rtol=1e-15)  # 3 / (0.5 * 10), -, 1 / (0.5 * 4)
+    np.testing.assert_allclose(tors, [0.4, 0.0, 0.0], rtol=1e-15)  # 0.004 / (0.001 * 10)
+    np.testing.assert_allclose(total, [np.hypot(0.6, 0.4), 0.0, 0.5], rtol=1e-15)
+    # rolling without slip: v = (R wy, -R wx); any spin wz is reported, not mixed in
+    slip, spin = contact_slip(0.3, -0.2, 2.0, 3.0, 0.7, 0.1)
+    assert slip == pytest.approx(0.0, abs=1e-15) and spin == 0.7
+    slip, _ = contact_slip(1.0, 0.0, 0.0, 0.0, 0.0, 0.1)  # pure sliding at 1 m/s
+    assert slip == 1.0
+    slip, _ = contact_slip(0.0, 0.0, 0.0, 0.0, 5.0, 0.1)  # spinning in place: no slip speed
+    assert slip == 0.0
+    slip, _ = contact_slip(0.0, 0.0, 0.0, 3.0, 0.0, 0.1)  # the ball turns, centre still: slides back at R wy
+    assert slip == pytest.approx(0.3, rel=1e-15)
+
+
+@pytest.mark.parametrize("psi", [0.0, 2.5, -1.2])
+def test_axle_kinematics_on_hand_set_axles(psi):
+    """Heading psi: the axle points left of it, a = (-sin psi, cos psi, 0) rotated so
+    that its left end dips by the lean theta; spinning about the vertical at Omega is a
+    yaw rate Omega, turning about the heading direction at p raises the left end
+    (lean rate -p).  Each by hand, to rounding."""
+    from gimball_env.contact import axle_kinematics
+
+    theta, omega_z, p = 0.3, 0.7, 0.4
+    left = np.array([-np.sin(psi), np.cos(psi), 0.0])
+    forward = np.array([np.cos(psi), np.sin(psi), 0.0])
+    a = np.cos(theta) * left + np.array([0.0, 0.0, -np.sin(theta)])
+    heading, lean, yaw_rate, lean_rate = axle_kinematics(a, (0.0, 0.0, omega_z))
+    assert heading == pytest.approx(psi, abs=1e-12)
+    assert lean == pytest.approx(theta, abs=1e-12)
+    assert yaw_rate == pytest.approx(omega_z, abs=1e-12)
+    assert lean_rate == pytest.approx(0.0, abs=1e-12)
+    _, _, yaw_rate, lean_rate = axle_kinematics(a, p * forward)
+    assert yaw_rate == pytest.approx(0.0, abs=1e-12)
+    assert lean_rate == pytest.approx(-p, abs=1e-12)
+
+
+def test_shell_frame_against_mujocos_rotation_matrix():
+    """The shell's axes and world angular velocity from qpos/qvel against
+    mju_quat2Mat and the body-to-world rotation of the free joint's velocity."""
+    from gimball_env.contact import shell_frame
+
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        qvel = rng.normal(size=6)
+        mat = np.zeros(9)
+        mujoco.mju_quat2Mat(mat, q)
+        mat = mat.reshape(3, 3)
+        ex, a, ez, w = shell_frame(np.r_[0.0, 0.0, 0.1, q], qvel)
+        np.testing.assert_allclose(np.c_[ex, a, ez], mat, atol=1e-12)
+        np.testing.assert_allclose(w, mat @ qvel[3:], atol=1e-12)

@@ -135,8 +135,13 @@ def test_overspeed_does_not_pay():
             if i >= 40:
                 vals.append(info["reward_progress"])
         rewards[u] = np.mean(vals)
+    # At the target speed (the ball reaches ~0.5 m/s by step 40) the progress term
+    # is near its peak, its weight; 0.8 of it leaves room for the last of the
+    # acceleration.  At ~1.08 m/s, 2.2x the target, progress_reward falls to
+    # 1 - (1.08 - 0.5) / 0.5 < 0 (docs/environment.md), so overspeeding must lose
+    # well over half of the weight (1.0) against the target speed.
     assert rewards[0.28] > 0.8 * env._weights["progress"]
-    assert rewards[0.6] < rewards[0.28] - 0.5
+    assert rewards[0.6] < rewards[0.28] - 0.5 * env._weights["progress"]
 
 
 def test_nan_action_raises_and_leaves_state_untouched():
@@ -200,9 +205,10 @@ def test_observe_friction_appends_this_episodes_mu():
     seen = set()
     for seed in range(4):
         obs, info = env.reset(seed=seed)
-        assert obs[-1] == info["friction"] == u.contact.friction  # the drawn mu, exactly
+        # the drawn mu, exactly as MuJoCo's floor pair holds it
+        assert obs[-1] == info["friction"] == u.model.pair_friction[0, 0]
         obs, *_ = env.step(np.zeros(2))
-        assert obs[-1] == info["friction"]
+        assert obs[-1] == u.model.pair_friction[0, 0]
         seen.add(obs[-1])
     assert len(seen) == 4  # drawn anew each episode
     # the other 26 entries are the default observation, unchanged
@@ -239,6 +245,8 @@ def test_friction_range_draws_per_episode_within_bounds():
         assert 0.05 <= info["friction"] <= 1.0
         assert env.model.pair_friction[0, 0] == pytest.approx(info["friction"])
         seen.append(info["friction"])
+    # 8 seeded uniform draws over a range of 0.95 span more than 0.1 (a draw that
+    # ignored the seed or the range would give one value or leave the range)
     assert np.ptp(seen) > 0.1
 
 
@@ -256,13 +264,22 @@ def test_cross_track_sign_and_preview_frame():
     """+ cross-track = robot left of path; the preview of a CCW circle bends left (+y)."""
     env = GimBallEnv(path="circle", reset_noise_scale=0.0)
     obs, _ = env.reset(seed=0)
+    r = env.path_radius
+    # The robot starts on the path, facing along it: no cross-track error (the
+    # path's first sample is the start, so only rounding remains).
     assert obs[OBS_NAMES.index("cross_track_error")] == pytest.approx(0.0, abs=1e-9)
-    assert obs[OBS_NAMES.index("preview_y_2m")] > 0.5
-    assert obs[OBS_NAMES.index("preview_x_0.5m")] == pytest.approx(0.5, abs=0.01)
-    assert obs[OBS_NAMES.index("path_curvature")] == pytest.approx(1 / env.path_radius, rel=1e-3)
-    env.data.qpos[1] = 0.2  # move the ball 0.2 m to the left (+y) of the start
+    # The circle's point s ahead, seen from its start facing +x: (r sin(s/r), r (1 - cos(s/r))).
+    # 1e-4 m: at the start the closest sample is the start itself, so only the path's
+    # 1 cm resampling (chord vs arc, ~1e-6 m) separates the two.
+    assert obs[OBS_NAMES.index("preview_y_2m")] == pytest.approx(r * (1 - np.cos(2 / r)), abs=1e-4)
+    assert obs[OBS_NAMES.index("preview_x_0.5m")] == pytest.approx(r * np.sin(0.5 / r), abs=1e-4)
+    # curvature from the resampled path's finite differences: 1e-3 relative
+    assert obs[OBS_NAMES.index("path_curvature")] == pytest.approx(1 / r, rel=1e-3)
+    env.data.qpos[1] = 0.2  # move the ball 0.2 m to the left (+y) of the start, toward the centre
     obs = env.step(np.zeros(2))[0]
-    assert obs[0] == pytest.approx(0.2, abs=0.02)
+    # At rest with zero action the ball moves < 1 um in one 50 ms step; the circle
+    # is r - 0.2 from it along the radius: cross-track +0.2 m (left), to 1e-4 m.
+    assert obs[0] == pytest.approx(0.2, abs=1e-4)
 
 
 def test_contact_model_drawn_per_episode_matches_a_fixed_model():
@@ -273,7 +290,7 @@ def test_contact_model_drawn_per_episode_matches_a_fixed_model():
     for seed in range(12):
         _, info = mixed.reset(seed=seed)
         seen.add(info["contact_model"])
-        if info["contact_model"] == "patch" and seed >= 0:
+        if info["contact_model"] == "patch":
             patch_seed = seed
     assert seen == {"point", "patch"}
     mixed.reset(seed=patch_seed)

@@ -8,7 +8,7 @@ import pytest
 
 from gimball_env.model import build_model, mjcf
 from gimball_env.params import ContactParams, RobotParams
-from helpers import open_loop
+from gimball_env.validation import lean_limit_speed, open_loop
 
 R = RobotParams().radius
 
@@ -52,6 +52,8 @@ def test_rests_still():
     # 1e-5 m horizontal drift is two orders below anything the env reports.
     assert abs(r["qpos"][0]) < 1e-5 and abs(r["qpos"][1]) < 1e-5
     assert abs(r["qpos"][2] - R) < 1e-4
+    # at rest MuJoCo's residual velocities are ~1e-12 (measured 6e-13); 1e-4 (m/s,
+    # rad/s) is the creep floor of docs/physics.md, so a model that creeps fails
     assert np.max(np.abs(r["qvel"])) < 1e-4
     assert r["warnings"] == 0
 
@@ -60,17 +62,22 @@ def test_constant_drive_rolls_straight_forward_at_back_emf_speed():
     """Positive drive rolls forward (+x); with no rolling resistance the motor's
     back-EMF sets the steady speed u * R * omega0."""
     r = open_loop(0.5, 0.0, 8.0, window=2.0)
+    # 8 s towards 0.9 m/s with a ~1 s motor time constant: about 6.3 m (measured
+    # 6.29); > 3 m is forward and at the right order (a wrong sign gives < 0)
     assert r["qpos"][0] > 3.0
     assert abs(r["qpos"][1]) < 1e-4  # straight: symmetric model, no tilt
     # steady state reached within 1 % (the motor time constant is ~1 s)
     assert r["speed"] == pytest.approx(0.5 * RobotParams().top_speed, rel=0.01)
     back = open_loop(-0.5, 0.0, 4.0, window=1.0)
-    assert back["qpos"][0] < -1.0
+    assert back["qpos"][0] < -1.0  # 4 s backwards: -2.68 m measured; any forward roll fails
 
 
 def test_tilt_leans_the_axle_and_turns_left():
     """Positive tilt leans the ball left (+ lean) and turns it counter-clockwise."""
     r = open_loop(0.5, 0.5, 16.0)
+    # half tilt at 0.9 m/s: lean 0.153 rad and yaw rate 0.46 rad/s measured; the
+    # thresholds, a third and a fifth of those, fix the signs with room for
+    # changes of the drive or servo tuning
     assert r["lean"] > 0.05
     assert r["yaw_rate"] > 0.1
     right = open_loop(0.5, -0.5, 16.0)
@@ -79,18 +86,37 @@ def test_tilt_leans_the_axle_and_turns_left():
     assert right["yaw_rate"] == pytest.approx(-r["yaw_rate"], rel=0.01)
 
 
-def test_top_speed_on_a_02_rad_lean_circle_is_limited_by_the_pendulum():
+@pytest.fixture(scope="module")
+def lean_limit():
+    return lean_limit_speed()
+
+
+def test_top_speed_on_a_02_rad_lean_circle_is_limited_by_the_pendulum(lean_limit):
     """At full tilt the steady lean falls with speed (the pendulum's m g l can
     hold less gyroscopic lean); it drops through 0.2 rad near the paper's
-    1.05 m/s.  Bracketing commands 0.5 and 0.7 (0.9 and 1.25 m/s) must straddle
-    it, and the crossing, linearly interpolated, lies within 15 % of 1.05 m/s
-    (the paper's figure is read off a plot and its pendulum geometry is not
-    fully specified)."""
-    slow = open_loop(0.5, 1.0, 16.0)
-    fast = open_loop(0.7, 1.0, 16.0)
-    assert slow["lean"] > 0.2 > fast["lean"]
-    v = slow["speed"] + (0.2 - slow["lean"]) * (fast["speed"] - slow["speed"]) / (fast["lean"] - slow["lean"])
-    assert v == pytest.approx(1.05, rel=0.15)
+    1.05 m/s.  Tolerance 5 %: the paper's figure is read off its plot (to about
+    0.03 m/s) and its pendulum geometry is only partly specified (docs/physics.md);
+    linear interpolation between commands 0.1 apart adds well under 1 % (the
+    steady lean is smooth in speed).  Measured 1.074 m/s, +2.2 %."""
+    v, rows = lean_limit
+    leans = [r["lean"] for r in rows]
+    assert all(a > b for a, b in zip(leans, leans[1:]))  # the lean falls with speed
+    assert v == pytest.approx(1.05, rel=0.05)
+
+
+def test_documented_lean_limit_is_what_the_validation_command_gives(lean_limit):
+    """docs/environment.md quotes the crossing speed; docs/validation/results.json
+    (written by `python -m gimball_env.validation`) holds it; both must be this
+    model's (rounded to the two decimals the docs print)."""
+    import json
+    import re
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    stored = json.loads((docs / "validation" / "results.json").read_text())["lean_limit"]["speed"]
+    quoted = re.search(r"falls through 0\.2 rad at about ([0-9.]+) m/s", (docs / "environment.md").read_text())
+    assert quoted and float(quoted.group(1)) == round(stored, 2)
+    assert lean_limit[0] == pytest.approx(stored, abs=5e-4)  # the stored run is this code's
 
 
 @pytest.mark.parametrize("drive, tilt", [(0.5, 0.5), (0.6, 1.0)])
@@ -101,6 +127,9 @@ def test_point_contact_turns_wider_than_kinematic_patch_matches_it(drive, tilt):
     nutation in the 5 s averaging window."""
     point = open_loop(drive, tilt, 16.0, contact=ContactParams("point", friction=0.5))
     patch = open_loop(drive, tilt, 16.0, contact=ContactParams("patch", friction=0.5, patch_diameter=0.02))
+    # (18): r_dyn / r_kin = J / I0 >= (I/I0) cos^2 + sin^2 = 1.17 for the shell alone at
+    # these leans, and the pendulum only adds to J (measured 1.31-1.37); 1.15 is
+    # that shell-only bound less 2 % for the averaging window's nutation
     assert point["radius"] > 1.15 * R / math.tan(point["lean"])
     assert patch["radius"] == pytest.approx(R / math.tan(patch["lean"]), rel=0.01)
 

@@ -129,3 +129,52 @@ def test_termination_fires_exactly_past_its_limit(limit, column, side):
     # the same limit a hair above that step's value: that step no longer ends it
     later = _trace({**LOOSE, limit: values[first] * (1 + 1e-9)}, side=side)
     assert len(later) > first + 1
+
+
+@pytest.mark.parametrize("seconds, steps", [(2.0, 40), (2.01, 41), (0.05, 1)])
+def test_max_episode_seconds_truncates_at_the_first_step_at_or_past_it(seconds, steps):
+    """dt = 0.05 s: 2 s is 40 steps exactly, 2.01 s needs a 41st, 0.05 s one step.
+    Truncated (a time limit), not terminated; the robot stands still meanwhile, so
+    nothing else can end the episode."""
+    import gymnasium as gym
+
+    env = gym.make("GimBall-v0", path="circle", max_episode_seconds=seconds)
+    env.reset(seed=0)
+    for i in range(1, 100):
+        _, _, term, trunc, _ = env.step(np.zeros(2))
+        if term or trunc:
+            break
+    assert (i, term, trunc) == (steps, False, True)
+    env.reset(seed=1)  # and again after a reset: the count starts anew
+    n = 1
+    while not any(env.step(np.zeros(2))[2:4]):
+        n += 1
+    assert n == steps
+
+
+def test_a_time_limit_shorter_than_max_episode_seconds_is_refused():
+    """The registered TimeLimit (600 steps = 30 s) would end a 60 s episode at 30 s:
+    the CLIs' check refuses the combination, naming the steps it needs."""
+    from gimball_env.task import check_env_kwargs
+
+    with pytest.raises(ValueError, match="max_episode_steps=1200"):
+        check_env_kwargs({"max_episode_seconds": 60.0})
+    check_env_kwargs({"max_episode_seconds": 60.0, "max_episode_steps": 1200})
+    check_env_kwargs({"max_episode_seconds": 30.0})  # exactly 600 steps
+
+
+@pytest.mark.parametrize("beyond", [0.03, -0.03])
+def test_path_end_terminates_two_metres_before_the_last_sample(beyond):
+    """A fixed-length path (max_episode_seconds) ends the episode once the closest
+    point is within the preview's 2 m of its end, so the preview never runs off it.
+    The robot is placed by hand on the path 2 m +- 3 cm before the end (3 cm is
+    three 1 cm samples: the ball rolls < 1 mm in the step from rest)."""
+    env = GimBallEnv(path="circle", max_episode_seconds=5.0, reset_noise_scale=0.0)
+    env.reset(seed=0)
+    p = env.path
+    j = int(np.searchsorted(p.s, p.length - 2.0 + beyond))
+    env.data.qpos[:2] = p.points[j]
+    env._hint = j  # the closest-point search starts near the robot, as it would have got there
+    _, _, term, trunc, info = env.step(np.zeros(2))
+    assert info["progress"] == pytest.approx(p.s[j], abs=2e-3)
+    assert term is (beyond > 0) and not trunc

@@ -48,6 +48,10 @@ def test_slip_rises_as_friction_falls(small):
     for contact in ("point", "patch"):
         lo = _by(rows, manoeuvre="brake", contact_model=contact, mu=0.05)[0]
         hi = _by(rows, manoeuvre="brake", contact_model=contact, mu=0.5)[0]
+        # at mu = 0.05 the 0.09 g brake exceeds the cone, so the shell slides while it
+        # brakes (a share of the 3 s run, > 5 %); at mu = 0.5 it never reaches the
+        # 5 mm/s slip threshold, and its peak stays at the soft-contact creep floor
+        # (measured 1-3e-5 m/s), over 100x below the slide at mu = 0.05 (0.1 m/s)
         assert lo["slip_fraction"] > 0.05 and hi["slip_fraction"] == 0.0
         assert lo["slip_max"] > 100 * hi["slip_max"]
 
@@ -58,7 +62,11 @@ def test_patch_suppresses_spin_slip(small):
     _, rows = small
     point = _by(rows, manoeuvre="circle", contact_model="point", mu=0.5)[0]
     patch = _by(rows, manoeuvre="circle", contact_model="patch", mu=0.5)[0]
+    # the point spins at omega (sin - k): 0.024 rad/s measured, the 2 mm patch at the
+    # creep floor (8e-7 rad/s)
     assert patch["spin_slip_mean"] * 100 < point["spin_slip_mean"]
+    # each on its model's radius within 0.1 % (measured 6e-7 relative), 100x below
+    # the 17 % between the two models
     assert abs(patch["radius_err_kinematic"]) < 1e-3 and abs(point["radius_err_dynamic"]) < 1e-3
 
 
@@ -73,7 +81,47 @@ def test_onset_diameter_and_speed_agree_with_predictions():
         assert r["onset_d_mm"] == pytest.approx(r["pred_d_elliptic_mm"], rel=0.02)
         assert r["pred_d_linear_mm"] > r["onset_d_mm"]
     ramp = _by(rows, manoeuvre="ramp", mu=0.2)[0]
-    assert ramp["onset_speed"] == pytest.approx(ramp["pred_onset_speed"], rel=0.05)
+    # a 20 mm patch carries the torsion with room to spare: the far-from-critical
+    # offset of every such cell, -0.05 % (below), within 0.5 %
+    assert ramp["onset_speed"] == pytest.approx(ramp["pred_onset_speed"], rel=5e-3)
+
+
+@pytest.fixture(scope="module")
+def ramps():
+    cells = sw.make_grid([0.07, 0.2], ["point", "patch:2"], ["ramp"], duration=12.0)
+    return sw.run_sweep(cells, progress=False)
+
+
+@pytest.mark.parametrize("mu", [0.07, 0.2])
+def test_ramp_onset_speed_point_contact(ramps, mu):
+    """Point contact: slip starts where the lateral share (29-31) on the dynamic path
+    (k = I0 sin / J) reaches mu.  Measured -0.048 % and -0.046 % (the same offset
+    in every far-from-critical cell of docs/slip_sweep/report.md: the slip threshold
+    is crossed a step or two before the speed the force balance gives).  0.2 %:
+    4x that, while the kinematic gain k = sin(theta) would move the prediction by
+    -8 % (1.474 instead of 1.597 m/s at mu = 0.2)."""
+    r = _by(ramps, manoeuvre="ramp", contact_model="point", mu=mu)[0]
+    assert r["onset_speed"] == pytest.approx(r["pred_onset_speed"], rel=2e-3)
+    # the prediction by hand at mu = 0.2: (R omega_dot c)^2 + (k omega^2 R c)^2 = (mu g)^2
+    if mu == 0.2:
+        R, I0, I, th = 0.226, 0.0633, 1.18 * 0.0633, 0.2
+        c, k = math.cos(th), I0 * math.sin(th) / (I * math.cos(th) ** 2 + I0 * math.sin(th) ** 2)
+        w = math.sqrt(math.sqrt((0.2 * 9.81) ** 2 - (R * c) ** 2) / (R * k * c))
+        assert r["pred_onset_speed"] == pytest.approx(R * w * c, rel=1e-12)
+
+
+def test_ramp_onset_speed_near_critical_patch(ramps):
+    """A 2 mm patch at mu = 0.07 must carry a torsion (27) of 0.93 of its capacity,
+    leaving mu sqrt(1 - 0.93^2) = 0.026 for the lateral share: near-critical, where the
+    prediction amplifies any error in the torque 6.5-fold (d mu_eff / mu_eff =
+    -x^2 / (1 - x^2) dx / x at x = 0.93).  Measured -1.77 % (0.3538 vs 0.3602 m/s,
+    docs/slip_sweep/report.md); 2.5 % holds it, while dropping the torsion from the
+    budget would predict 0.851 m/s (+136 %).  The same patch at mu = 0.2 (x = 0.33)
+    is far from critical and held to the 0.2 % of the point contact (measured -0.051 %)."""
+    near = _by(ramps, contact_model="patch", mu=0.07)[0]
+    assert near["onset_speed"] == pytest.approx(near["pred_onset_speed"], rel=0.025)
+    far = _by(ramps, contact_model="patch", mu=0.2)[0]
+    assert far["onset_speed"] == pytest.approx(far["pred_onset_speed"], rel=2e-3)
 
 
 def test_same_seed_identical_and_backends_agree(small):
@@ -135,13 +183,22 @@ def test_invalid_grids_raise(kwargs, match):
         sw.make_grid(grid["mus"], grid["contacts"], grid["manoeuvres"])
 
 
-def test_policy_manoeuvre_runs_the_env(tmp_path):
-    """A policy cell runs GimBall-v0 episodes; the model-based controller does not
-    slip at mu = 0.5 and stays on the path."""
+def test_policy_manoeuvre_runs_the_env():
+    """A policy cell runs GimBall-v0 episodes and records what the policy did.  The
+    model-based controller at mu = 0.5 follows the path: in 3 s from rest towards
+    0.5 m/s it covers 0.77 m along it (measured) with 0.3 cm mean cross-track, and
+    does not slip (its peak below the 5 mm/s threshold, SLIP_SPEED_THRESHOLD).
+    The zero-action policy, which also neither slips nor leaves the path, is told
+    apart by the progress: it stays at the start."""
     cells = sw.make_grid([0.5], ["point"], ["policy"], policy="model-based", duration=3.0)
     (row,) = sw.run_sweep(cells, progress=False)
     assert row["manoeuvre"] == "policy" and row["left_path"] is False
     assert row["slip_fraction"] == 0.0 and row["slip_max"] < 0.005
+    # > 0.5 m: two thirds of the measured distance, 10x what the zero policy's drift
+    # could give; 3 cm mean cross-track is 10x the measured, a tracker's bound
+    assert row["progress_m"] > 0.5 and row["cross_track_mean"] < 0.03
+    (zero,) = sw.run_sweep(sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=3.0), progress=False)
+    assert zero["progress_m"] < 0.05 and zero["slip_max"] < 0.005 and zero["left_path"] is False
 
 
 # -- the results store: crash-safe, resumable, refusing what it must -------------------------

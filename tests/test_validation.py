@@ -12,8 +12,10 @@ from gimball_env.rig import RigConfig, run_rig
 
 def test_figure5_full_run_within_006_mm():
     """The paper's 100 s run (22 m) for I/I0 = 1.18 and with the pendulum's Ipz.
-    0.06 mm is the issue's target; measured 0.0557 mm at h = 0.25 ms, a
-    sideways creep ~ v h of the soft contact (docs/physics.md)."""
+    Measured 0.0557 mm at h = 0.25 ms: a sideways creep ~ v h of the soft contact
+    (docs/physics.md, docs/validation/results.md); 0.06 mm bounds it with 8 %
+    margin, while the kinematic path or a 1 % error in J would be metres and
+    centimetres off over the 22 m."""
     rows = val.figure5(ratios=(1.18,), with_ipz=True, duration=100.0)
     for r in rows:
         assert r["distance_m"] == pytest.approx(22.0, rel=0.01)
@@ -21,14 +23,18 @@ def test_figure5_full_run_within_006_mm():
 
 
 def test_figure5_error_scales_with_timestep():
-    """Halving h halves the error (first order creep): ratio 2 within 5 %, 20 s runs."""
+    """Halving h halves the error (first order creep): ratio 2 within 5 %, 20 s runs.
+    5 %: the creep is first order plus higher-order terms in h, measured ratio 2.008;
+    a creep of any other origin (a model error) would not scale with h at all."""
     rows = val.figure5_timestep_scaling(steps=(1e-3, 5e-4), duration=20.0)
     assert rows[0]["max_error_mm"] / rows[1]["max_error_mm"] == pytest.approx(2.0, rel=0.05)
 
 
 @pytest.mark.parametrize("theta", [0.1, 0.4])
 def test_radius_ratio_matches_eq18(theta):
-    """Steady r_dyn / r_kin = J / I0 to 1e-4 (the issue's target; measured ~1e-8)."""
+    """Steady r_dyn / r_kin = J / I0 to 1e-4 (measured ~1e-8: the rig's momentum balance
+    holds to rounding; the 3 s run's residual nutation is the rest).  1e-4 fails an
+    inertia wrong by 0.01 %, three orders below the 17 % the models differ by."""
     rows = val.radius_ratio_table(ratios=(1.0, 1.5), ipzs=(0.0, val.IPZ), thetas=(theta,), duration=3.0)
     for r in rows:
         assert abs(r["rel_diff"]) <= 1e-4
@@ -42,6 +48,9 @@ def test_large_patch_gives_the_kinematic_path_and_tiny_patch_the_dynamic():
     rows, ks = val.patch_to_kinematic(diameters=(0.02, 1.6e-4), duration=1.5)
     big, tiny = rows
     assert abs(big["Omega/omega @1s"] / ks["k_kinematic"] - 1) <= 1e-4
+    # the smallest patch MuJoCo allows at mu = 0.2 still slips from the start, so its
+    # precession stays nearer the dynamic value (measured f = 0.24); 0.3 still tells it
+    # apart from the kinematic f = 1 that a torsion model ignoring the diameter gives
     assert tiny["f @1s"] < 0.3
     run = run_rig(RigConfig(), 1.5, contact=ContactParams("point", 0.2), record_every=0.01)
     i = int(np.argmin(np.abs(run.t - 1.0)))
@@ -70,13 +79,16 @@ def test_onset_is_a_kinematic_slip():
     above = max_friction_usage(RigConfig(), ContactParams("patch", 0.2, 1.02 * ell))
     below = max_friction_usage(RigConfig(), ContactParams("patch", 0.2, 0.9 * ell))
     assert above[0] < 1.0 - 1e-3 and below[0] >= 1.0 - 1e-3
+    # measured 130x: below the onset the spin slips freely, above it creeps at the
+    # soft-contact floor; 3x separates the two with margin for the bisection width
     assert below[1] > 3 * above[1]
 
 
 def test_free_robot_turns_on_the_predicted_circles():
     """The full GimBall model (not the rig) at constant drive and tilt: point contact
-    within 3 % of (17) with the model's own inertias (the issue's target; measured
-    -0.6 %, the rest is the pendulum not being a scalar Ipz), patch within 1 % of (6)
+    within 3 % of (17) with the model's own inertias (measured -0.6 %, the rest is the
+    pendulum not being a scalar Ipz, docs/validation/results.md section 6; 3 % is far
+    below the 41 % that separates (17) from (6)), patch within 1 % of (6)
     (measured 0.01 %), and the point contact clearly not kinematic."""
     point = val.free_robot(ContactParams("point", 0.5), seconds=14.0, window=4.0)
     patch = val.free_robot(ContactParams("patch", 0.5, 0.02), seconds=14.0, window=4.0)
@@ -84,3 +96,70 @@ def test_free_robot_turns_on_the_predicted_circles():
     assert point["measured_radius"] > 1.2 * point["eq6_radius"]
     assert patch["measured_radius"] == pytest.approx(patch["eq6_radius"], rel=0.01)
     assert 0.005 < point["pendulum_Ipz"] < val.IPZ  # the pendulum adds less than the paper's worst case
+
+
+def _elliptic_diameter_by_hand(mu, v, ipz, theta=0.2, accel=1.0):
+    """(27) and (29-31) on the kinematic path, MuJoCo's elliptic cone: d = 3 Tz / (m g sqrt(mu^2 - mu_a^2))."""
+    from gimball_env.params import RobotParams
+
+    p, g = RobotParams(), 9.81
+    s, c = np.sin(theta), np.cos(theta)
+    omega = v / (p.radius * c)
+    j = p.shell_transverse_inertia * c * c + p.shell_axial_inertia * s * s + ipz
+    tz = accel * s * (j - p.shell_axial_inertia)
+    mua = np.hypot(p.radius * accel * c, s * omega**2 * p.radius * c) / g
+    with np.errstate(invalid="ignore"):
+        return np.where(mua < mu, 3 * tz / (p.total_mass * g * np.sqrt(mu * mu - mua * mua)), np.inf)
+
+
+def test_figure6_curves_are_the_closed_form():
+    """figure6_data's analytic curves against the formula written out here; beyond the
+    speed where the lateral share reaches mu no patch suffices (infinite diameter)."""
+    speeds = np.linspace(0.05, 1.6, 40)
+    got, curves, points = val.figure6_data(mus=(0.1, 0.4), speeds=speeds, simulate_speeds=())
+    assert points == [] and np.array_equal(got, speeds)
+    for (mu, ipz), c in curves.items():
+        np.testing.assert_allclose(c["elliptic"], _elliptic_diameter_by_hand(mu, speeds, ipz), rtol=1e-12)
+        finite = np.isfinite(c["elliptic"])
+        assert finite[0] and (mu == 0.4 or not finite[-1])  # mu = 0.1 runs out of friction by 1.6 m/s
+        assert np.all(c["linear"][finite] >= c["elliptic"][finite])  # (35) is the conservative bound
+
+
+def test_quick_validation_run_writes_what_it_measured(tmp_path):
+    """`python -m gimball_env.validation --quick`: every number it writes against its
+    reference -- the closed forms and the paper, with the tolerances of the tests
+    above (each explained there) -- and results.md carries the same numbers."""
+    import json
+
+    val.main(["--quick", "--out", str(tmp_path)])
+    res = json.loads((tmp_path / "results.json").read_text())
+    md = (tmp_path / "results.md").read_text()
+    R = val.ROBOT.radius
+    for r in res["figure5"]:
+        # the 20 s quick run: 1 s accelerating (0.5 rad), then 1 rad/s: R cos(0.2) (20 - 0.5)
+        assert r["distance_m"] == pytest.approx(R * np.cos(0.2) * 19.5, rel=1e-3)
+        assert r["max_error_mm"] <= 0.06
+    e = [r["max_error_mm"] for r in res["figure5_timestep"]]
+    assert e[0] / e[1] == pytest.approx(2.0, rel=0.05)  # first order in h
+    assert all(abs(r["rel_diff"]) <= 1e-4 for r in res["radius_ratio"])
+    for r in res["slip_onset"]:
+        assert abs(r["vs_elliptic"]) <= 0.01 and r["linear35_mm"] > r["measured_mm"]
+    assert len(res["figure6_points"]) == 6  # 3 mu x 2 Ipz at 0.5 m/s, all under 20 mm
+    for p in res["figure6_points"]:
+        # the bisection's 0.3 % width plus the boundary's 0.1-0.3 % offset (test above)
+        assert p["measured_mm"] == pytest.approx(p["elliptic_mm"], rel=0.01)
+        assert 1e-3 * p["elliptic_mm"] == pytest.approx(float(_elliptic_diameter_by_hand(p["mu"], p["speed"], p["Ipz"])), rel=1e-12)
+    point, patch = res["free_robot"]
+    assert abs(point["vs_prediction"]) <= 0.03 and abs(patch["vs_prediction"]) <= 0.01
+    assert res["lean_limit"]["speed"] == pytest.approx(1.05, rel=0.05)  # tests/test_model_physics.py
+    for header in ("## 1.", "## 2.", "## 3.", "## 4.", "## 5.", "## 6.", "## 7."):
+        assert header in md
+    assert f"**{res['lean_limit']['speed']:.2f} m/s**" in md
+    for png in ("figure5.png", "figure6.png"):
+        assert (tmp_path / png).stat().st_size > 10_000
+
+
+def test_validation_cli_refuses_an_unwritable_folder(tmp_path, refused):
+    (tmp_path / "file").write_text("")
+    err = refused(val.main, ["--quick", "--out", str(tmp_path / "file" / "sub")], "python -m gimball_env.validation")
+    assert "--out" in err

@@ -239,12 +239,14 @@ def _policy_row(cell: Cell) -> dict:
     obs, _ = env.reset(seed=cell.seed)
     policy.reset(env.unwrapped)
     dt = env.unwrapped.dt
-    slips, spins, usage, first, term = [], [], [], math.nan, False
+    slips, spins, usage, cross, first, term, progress = [], [], [], [], math.nan, False, 0.0
     for i in range(max(int(round(cell.duration / dt)), 1)):
         obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
         slips.append(info["slip_speed"])
         spins.append(abs(info["spin_slip"]))
         usage.append(info["friction_usage"])
+        cross.append(abs(info["cross_track_error"]))
+        progress = info["progress"]
         if math.isnan(first) and info["slipping"]:
             first = (i + 1) * dt
         if term or trunc:
@@ -257,7 +259,7 @@ def _policy_row(cell: Cell) -> dict:
                slip_mean=float(slips.mean()), slip_max=float(slips.max()), spin_slip_mean=float(np.mean(spins)),
                spin_slip_max=float(np.max(spins)), first_slip_time=first,
                slip_fraction=float(np.mean(slips > SLIP_SPEED_THRESHOLD)), friction_usage_max=float(np.max(usage)),
-               left_path=bool(term))  # fmt: skip
+               left_path=bool(term), progress_m=float(progress), cross_track_mean=float(np.mean(cross)))  # fmt: skip
     return row
 
 

@@ -35,10 +35,10 @@ DATA_COLUMNS = [
     "duration", "slip_mean", "slip_max", "spin_slip_mean", "spin_slip_max", "first_slip_time", "slip_fraction",
     "friction_usage_max", "radius_measured", "radius_kinematic", "radius_dynamic", "radius_err_kinematic",
     "radius_err_dynamic", "left_path", "onset_speed", "pred_mu_a", "pred_d_linear_mm", "pred_d_elliptic_mm",
-    "pred_onset_speed", "onset_d_mm",
+    "pred_onset_speed", "onset_d_mm", "progress_m", "cross_track_mean",
 ]  # fmt: skip
 COLUMNS = DATA_COLUMNS + ["row_checksum"]
-STORE_VERSION = 2  # 2: row checksums, full cell keys
+STORE_VERSION = 3  # 2: row checksums, full cell keys; 3: policy progress and cross-track columns
 # The settings that change a cell's result (the rig's own numerics are fixed by the
 # code: gimball_env.rig.RIG_SIM, recorded under "rig").
 RESULT_SETTINGS = ("duration", "theta", "omega_dot", "omega_end", "brake_decel", "policy")
@@ -94,6 +94,9 @@ def read_rows(path: Path) -> tuple[list[dict], list[str]]:
         if header.split(",") == DATA_COLUMNS:
             raise StoreError(f"{path} was written by an older version of the sweep (no row checksums): its rows "
                              "cannot be checked. Move it away or use another --out")  # fmt: skip
+        if header.startswith("cell,mu,"):
+            raise StoreError(f"{path} was written by another version of the sweep (its columns differ from this "
+                             "version's): move it away or use another --out")  # fmt: skip
         raise StoreError(f"{path} is not a slip-sweep table (its header is not the sweep's columns)")
     rows, damaged = [], []
     for n, fields in enumerate(csv.reader(io.StringIO("\n".join(lines[1:]))), start=2):

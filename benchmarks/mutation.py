@@ -1,0 +1,243 @@
+"""Mutation testing of the physics and task code with mutmut (not in CI: slow).
+
+    python benchmarks/mutation.py                      # all four scopes, ~30-60 min on 2 cores
+    python benchmarks/mutation.py --scope contact      # one scope
+    python benchmarks/mutation.py --out benchmarks/results/mutation_before.md
+
+mutmut (https://github.com/boxed/mutmut) rewrites each function of the files
+it mutates into many small variants ("mutants": ``<`` -> ``<=``, ``+`` -> ``-``,
+a constant changed, an argument dropped, ...) and runs the tests that reach
+that function against each one.  A mutant is *killed* when some test fails.
+A surviving mutant is a change to the code that no test notices: either a gap
+in the tests, or an *equivalent* mutant, one that cannot change any result
+(``max(h2, 1e-18)`` -> ``max(h2, 1.000001e-18)``).  Equivalent mutants are
+listed by name in ``benchmarks/mutation_equivalent.toml``, each with the
+mutated line (checked, so a stale entry after a code change is reported, not
+trusted) and the reason it cannot change a result.
+
+The run works on a copy of the repository's tracked files in ``--workdir``
+(mutmut writes its ``mutants/`` tree there), so the checkout is untouched.
+Scopes and what is scored:
+
+- ``contact``: every function of ``gimball_env/contact.py``;
+- ``analytic``: every function of ``gimball_env/analytic.py`` (the precession
+  models) -- the CLI printer (``main``, ``format_paper_numbers``) included;
+- ``paths``: every function of ``gimball_env/paths.py``;
+- ``env``: the task code of ``gimball_env/env.py``: the reward shapes, the
+  action check, kinematics, the observation, ``step`` (reward terms and
+  termination) and ``reset_model``.  Construction and rendering are not in
+  the scope (their own tests check them: ``tests/test_env_input.py``,
+  ``tests/test_enjoy.py``).
+
+The score per scope is killed / (mutants - equivalent); mutmut's "timeout"
+(the mutant made the tests run past 3x their normal time + 10 s, e.g. an endless loop)
+counts as killed, "no tests" and "survived" as not killed.  The table goes to
+``--out`` (default ``benchmarks/results/mutation.md``), written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from gimball_env.files import atomic_write_text  # noqa: E402
+
+SCOPES = {
+    "contact": ("gimball_env/contact.py", None),
+    "analytic": ("gimball_env/analytic.py", None),
+    "paths": ("gimball_env/paths.py", None),
+    "env": (
+        "gimball_env/env.py",
+        ("cross_track_reward", "progress_reward", "_check_action", "_kinematics", "_observe", "step", "reset_model"),
+    ),
+}
+
+# The tests mutmut runs: everything that reaches these modules, minus what
+# cannot see a mutant (tests that start a fresh Python import the checkout,
+# not mutmut's copy) or needs Ray, a display or signals.
+TEST_SELECTION = [
+    "tests/test_contact.py",
+    "tests/test_analytic.py",
+    "tests/test_paths.py",
+    "tests/test_reward.py",
+    "tests/test_observation.py",
+    "tests/test_env.py",
+    "tests/test_env_input.py",
+    "tests/test_model_physics.py",
+    "tests/test_rig.py",
+    "tests/test_params.py",
+    "tests/test_validation.py",
+    "tests/test_slip_sweep.py",
+    "tests/test_agents_model_based.py",
+    "-k",
+    "not ray and not sigterm and not sigkill and not human and not subprocess and not orphan and not full_disk",
+    "-p",
+    "no:cacheprovider",
+]
+
+EQUIVALENT_FILE = ROOT / "benchmarks" / "mutation_equivalent.toml"
+
+
+def copy_tree(workdir: Path) -> None:
+    """The tracked files of the checkout (with uncommitted edits) into ``workdir``."""
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, check=True,
+                           capture_output=True, text=True).stdout.split("\n")  # fmt: skip
+    if workdir.exists():
+        shutil.rmtree(workdir)
+    for f in filter(None, files):
+        src = ROOT / f
+        if src.is_file():
+            dst = workdir / f
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst)
+
+
+def configure(workdir: Path, files: list[str]) -> None:
+    tests = [t for t in TEST_SELECTION if not t.startswith("tests/") or (workdir / t).exists()]
+    conf = {
+        "source_paths": ["gimball_env/"],
+        "only_mutate": files,
+        "also_copy": ["agents/", "train.py", "benchmarks/"],
+        "pytest_add_cli_args_test_selection": tests,
+        "use_git_change_detection": False,
+        # a mutant that makes the tests run 3x longer than normal (+10 s) is counted as a
+        # timeout (killed): an endless loop or a path that never ends; mutmut's default
+        # 15x made such mutants cost minutes each here
+        "timeout_multiplier": 3.0,
+        "timeout_constant": 10.0,
+    }
+    lines = ["", "[tool.mutmut]"] + [f"{k} = {json.dumps(v)}" for k, v in conf.items()]
+    with open(workdir / "pyproject.toml", "a") as fh:
+        fh.write("\n".join(lines) + "\n")
+
+
+def mutmut(workdir: Path, *args: str, check: bool = True) -> str:
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONHASHSEED="0")
+    r = subprocess.run([sys.executable, "-m", "mutmut", *args], cwd=workdir, env=env, capture_output=True, text=True)
+    if check and r.returncode:
+        raise SystemExit(f"mutmut {' '.join(args)} failed ({r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
+    return r.stdout
+
+
+def function_of(name: str) -> str:
+    """``gimball_env.env.xǁGimBallEnvǁstep__mutmut_12`` -> ``step``;
+    ``gimball_env.paths.x_circle__mutmut_3`` -> ``circle``."""
+    base = name.rsplit("__mutmut_", 1)[0].rsplit(".", 1)[-1]
+    return base.split("ǁ")[-1] if "ǁ" in base else base[2:]
+
+
+def added_line(diff: str) -> str:
+    plus = [ln[1:].strip() for ln in diff.splitlines() if ln.startswith("+") and not ln.startswith("+++")]
+    return " / ".join(plus)
+
+
+def load_equivalents() -> dict:
+    if not EQUIVALENT_FILE.exists():
+        return {}
+    return tomllib.loads(EQUIVALENT_FILE.read_text()).get("mutant", {})
+
+
+def score(workdir: Path, scope: str, functions, equivalents: dict):
+    rows = []
+    for line in mutmut(workdir, "results", "--all", "true").splitlines():
+        m = re.match(r"\s*(\S+): (.+)$", line)
+        if not m:
+            continue
+        name, status = m.group(1), m.group(2).strip()
+        module = SCOPES[scope][0][:-3].replace("/", ".")
+        if not name.startswith(module + "."):
+            continue
+        fn = function_of(name)
+        if functions is not None and fn not in functions:
+            continue
+        rows.append((name, fn, status))
+    counts = {"mutants": len(rows), "killed": 0, "equivalent": 0, "survived": [], "stale": []}
+    for name, fn, status in rows:
+        if status in ("killed", "timeout", "caught by type check"):
+            counts["killed"] += 1
+            continue
+        diff = mutmut(workdir, "show", name, check=False)
+        plus = added_line(diff)
+        eq = equivalents.get(name)
+        if eq is not None and eq.get("line", "").strip() == plus:
+            counts["equivalent"] += 1
+        elif eq is not None:
+            counts["stale"].append((name, status, plus, eq.get("line", "")))
+            counts["survived"].append((name, status, plus))
+        else:
+            counts["survived"].append((name, status, plus))
+    scored = counts["mutants"] - counts["equivalent"]
+    counts["score"] = counts["killed"] / scored if scored else 1.0
+    return counts
+
+
+def report(results: dict, seconds: float, args) -> str:
+    out = [
+        "# Mutation testing",
+        "",
+        f"`python benchmarks/mutation.py{' --scope ' + ' '.join(args.scope) if args.scope != list(SCOPES) else ''}`"
+        f" (mutmut, {seconds / 60:.0f} min on this machine). Score = killed / (mutants - equivalent);",
+        "equivalent mutants and their reasons: `benchmarks/mutation_equivalent.toml`.",
+        "",
+        "| scope | mutants | killed | equivalent | not killed | score |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for scope, c in results.items():
+        out.append(f"| {scope} (`{SCOPES[scope][0]}`) | {c['mutants']} | {c['killed']} | {c['equivalent']} |"
+                   f" {len(c['survived'])} | {100 * c['score']:.1f} % |")  # fmt: skip
+    for scope, c in results.items():
+        if c["survived"]:
+            out += ["", f"## Not killed: {scope}", ""]
+            out += [f"- `{n}` ({s}): `{p}`" for n, s, p in c["survived"]]
+        if c["stale"]:
+            out += ["", f"## Stale equivalence entries: {scope}", ""]
+            out += [f"- `{n}`: listed line `{old}`, the mutant now changes `{p}`" for n, _, p, old in c["stale"]]
+    return "\n".join(out) + "\n"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scope", nargs="+", choices=list(SCOPES), default=list(SCOPES))
+    ap.add_argument("--workdir", type=Path, default=Path("/tmp/gimball-mutation"))
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "mutation.md")
+    ap.add_argument("--max-children", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--reuse", action="store_true", help="keep the workdir's earlier results (mutmut caches verdicts)")
+    args = ap.parse_args(argv)
+    t0 = time.time()
+    if not args.reuse or not args.workdir.exists():
+        copy_tree(args.workdir)
+        configure(args.workdir, [SCOPES[s][0] for s in args.scope])
+    names = []
+    for s in args.scope:
+        module = SCOPES[s][0][:-3].replace("/", ".")
+        functions = SCOPES[s][1]
+        if functions is None:
+            names.append(f"{module}.*")
+        else:  # module functions are x_<name>, methods x<sep><Class><sep><name>
+            names += [f"{module}.x*{fn}__mutmut_*" for fn in functions]
+    print(f"mutmut run in {args.workdir} ...", flush=True)
+    r = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children), *names],
+                       cwd=args.workdir, env=dict(os.environ, MUJOCO_GL="egl", PYTHONHASHSEED="0"))  # fmt: skip
+    if r.returncode:
+        raise SystemExit(f"mutmut run failed ({r.returncode})")
+    equivalents = load_equivalents()
+    results = {s: score(args.workdir, s, SCOPES[s][1], equivalents) for s in args.scope}
+    text = report(results, time.time() - t0, args)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.out, text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

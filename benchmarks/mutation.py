@@ -31,7 +31,8 @@ Scopes and what is scored:
 
 The score per scope is killed / (mutants - equivalent); mutmut's "timeout"
 (the mutant made the tests run past 3x their normal time + 10 s, e.g. an endless loop)
-counts as killed, "no tests" and "survived" as not killed.  The table goes to
+counts as killed, and so does a crash of the test process ("segfault": the mutant broke
+MuJoCo's input); "no tests" and "survived" count as not killed.  The table goes to
 ``--out`` (default ``benchmarks/results/mutation.md``), written atomically.
 """
 
@@ -63,38 +64,41 @@ SCOPES = {
     ),
 }
 
-# The tests mutmut runs: everything that reaches these modules, minus what
-# cannot see a mutant (tests that start a fresh Python import the checkout,
-# not mutmut's copy) or needs Ray, a display or signals.
-TEST_SELECTION = [
-    "tests/test_contact.py",
-    "tests/test_analytic.py",
-    "tests/test_paths.py",
-    "tests/test_reward.py",
-    "tests/test_observation.py",
-    "tests/test_env.py",
-    "tests/test_env_input.py",
-    "tests/test_model_physics.py",
-    "tests/test_rig.py",
-    "tests/test_params.py",
-    "tests/test_validation.py",
-    "tests/test_slip_sweep.py",
-    "tests/test_agents_model_based.py",
-    "-k",
-    "not ray and not sigterm and not sigkill and not human and not subprocess and not orphan and not full_disk",
-    "-p",
-    "no:cacheprovider",
-]
+# The tests mutmut runs for each scope: the test files that exercise its module
+# directly or through the env, the rig and the sweep.  Left out: what cannot see a
+# mutant (tests that start a fresh Python import the checkout, not mutmut's copy:
+# subprocess, vector envs, Ray, signals, a window) and the slow end-to-end runs whose
+# physics the selected tests check piece by piece (the CLI content runs, hypothesis
+# fuzzing, Gymnasium's and SB3's env checkers, the sweep's resume and crash tests).
+EXCLUDE = " and ".join(f"not {k}" for k in (
+    "ray", "sigterm", "sigkill", "human", "subprocess", "orphan", "full_disk", "damaged", "resume", "quick_validation",
+    "check_env", "valid_kwargs_step", "any_invalid_kwarg", "invalid_action_raises", "cli_end_to_end", "pickles",
+    "policy_sweep_reports", "every_setting",
+))  # fmt: skip
+TESTS = {
+    "contact": ["test_contact", "test_rig", "test_validation", "test_model_physics", "test_slip_sweep", "test_reward",
+                "test_observation", "test_env"],
+    "analytic": ["test_analytic", "test_validation", "test_rig", "test_slip_sweep", "test_model_based",
+                 "test_model_physics"],
+    "paths": ["test_paths", "test_env", "test_observation", "test_reward", "test_env_input"],
+    "env": ["test_env", "test_reward", "test_observation", "test_env_input", "test_model_based", "test_slip_sweep"],
+}  # fmt: skip
 
 EQUIVALENT_FILE = ROOT / "benchmarks" / "mutation_equivalent.toml"
 
 
-def copy_tree(workdir: Path) -> None:
-    """The tracked files of the checkout (with uncommitted edits) into ``workdir``."""
-    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, check=True,
-                           capture_output=True, text=True).stdout.split("\n")  # fmt: skip
+def copy_tree(workdir: Path, rev: str | None) -> None:
+    """The repository's files at ``rev`` (a commit), or the checkout's tracked and
+    untracked files with their uncommitted edits (``rev`` None), into ``workdir``."""
     if workdir.exists():
         shutil.rmtree(workdir)
+    workdir.mkdir(parents=True)
+    if rev is not None:
+        archive = subprocess.run(["git", "archive", rev], cwd=ROOT, check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(workdir)], input=archive, check=True)
+        return
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, check=True,
+                           capture_output=True, text=True).stdout.split("\n")  # fmt: skip
     for f in filter(None, files):
         src = ROOT / f
         if src.is_file():
@@ -103,13 +107,13 @@ def copy_tree(workdir: Path) -> None:
             shutil.copy2(src, dst)
 
 
-def configure(workdir: Path, files: list[str]) -> None:
-    tests = [t for t in TEST_SELECTION if not t.startswith("tests/") or (workdir / t).exists()]
+def configure(workdir: Path, scope: str) -> None:
+    tests = [f"tests/{t}.py" for t in TESTS[scope] if (workdir / "tests" / f"{t}.py").exists()]
     conf = {
         "source_paths": ["gimball_env/"],
-        "only_mutate": files,
+        "only_mutate": [SCOPES[scope][0]],
         "also_copy": ["agents/", "train.py", "benchmarks/"],
-        "pytest_add_cli_args_test_selection": tests,
+        "pytest_add_cli_args_test_selection": tests + ["-k", EXCLUDE, "-p", "no:cacheprovider"],
         "use_git_change_detection": False,
         # a mutant that makes the tests run 3x longer than normal (+10 s) is counted as a
         # timeout (killed): an endless loop or a path that never ends; mutmut's default
@@ -142,6 +146,12 @@ def added_line(diff: str) -> str:
     return " / ".join(plus)
 
 
+def _mutmut_version() -> str:
+    from importlib.metadata import version
+
+    return version("mutmut")
+
+
 def load_equivalents() -> dict:
     if not EQUIVALENT_FILE.exists():
         return {}
@@ -164,7 +174,7 @@ def score(workdir: Path, scope: str, functions, equivalents: dict):
         rows.append((name, fn, status))
     counts = {"mutants": len(rows), "killed": 0, "equivalent": 0, "survived": [], "stale": []}
     for name, fn, status in rows:
-        if status in ("killed", "timeout", "caught by type check"):
+        if status in ("killed", "timeout", "segfault", "caught by type check"):
             counts["killed"] += 1
             continue
         diff = mutmut(workdir, "show", name, check=False)
@@ -182,20 +192,23 @@ def score(workdir: Path, scope: str, functions, equivalents: dict):
     return counts
 
 
-def report(results: dict, seconds: float, args) -> str:
+def report(results: dict, minutes: dict, seconds: float, args) -> str:
+    rev = f" --rev {args.rev}" if args.rev else ""
+    scopes = f" --scope {' '.join(args.scope)}" if args.scope != list(SCOPES) else ""
     out = [
         "# Mutation testing",
         "",
-        f"`python benchmarks/mutation.py{' --scope ' + ' '.join(args.scope) if args.scope != list(SCOPES) else ''}`"
-        f" (mutmut, {seconds / 60:.0f} min on this machine). Score = killed / (mutants - equivalent);",
-        "equivalent mutants and their reasons: `benchmarks/mutation_equivalent.toml`.",
+        f"`python benchmarks/mutation.py{rev}{scopes}` (mutmut {_mutmut_version()}, {seconds / 60:.0f} min on "
+        f"{os.cpu_count()} cores){' on the code and tests of ' + args.rev if args.rev else ''}.",
+        "Score = killed / (mutants - equivalent); equivalent mutants and their reasons:",
+        "`benchmarks/mutation_equivalent.toml`.",
         "",
-        "| scope | mutants | killed | equivalent | not killed | score |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| scope | mutants | killed | equivalent | not killed | score | minutes |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for scope, c in results.items():
         out.append(f"| {scope} (`{SCOPES[scope][0]}`) | {c['mutants']} | {c['killed']} | {c['equivalent']} |"
-                   f" {len(c['survived'])} | {100 * c['score']:.1f} % |")  # fmt: skip
+                   f" {len(c['survived'])} | {100 * c['score']:.1f} % | {minutes[scope]:.0f} |")  # fmt: skip
     for scope, c in results.items():
         if c["survived"]:
             out += ["", f"## Not killed: {scope}", ""]
@@ -209,35 +222,37 @@ def report(results: dict, seconds: float, args) -> str:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scope", nargs="+", choices=list(SCOPES), default=list(SCOPES))
+    ap.add_argument("--rev", default=None, help="test the code and tests of this commit (default: the checkout)")
     ap.add_argument("--workdir", type=Path, default=Path("/tmp/gimball-mutation"))
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "mutation.md")
     ap.add_argument("--max-children", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--reuse", action="store_true", help="keep the workdir's earlier results (mutmut caches verdicts)")
     args = ap.parse_args(argv)
     t0 = time.time()
-    if not args.reuse or not args.workdir.exists():
-        copy_tree(args.workdir)
-        configure(args.workdir, [SCOPES[s][0] for s in args.scope])
-    names = []
-    for s in args.scope:
-        module = SCOPES[s][0][:-3].replace("/", ".")
-        functions = SCOPES[s][1]
-        if functions is None:
-            names.append(f"{module}.*")
-        else:  # module functions are x_<name>, methods x<sep><Class><sep><name>
-            names += [f"{module}.x*{fn}__mutmut_*" for fn in functions]
-    print(f"mutmut run in {args.workdir} ...", flush=True)
-    r = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children), *names],
-                       cwd=args.workdir, env=dict(os.environ, MUJOCO_GL="egl", PYTHONHASHSEED="0"))  # fmt: skip
-    if r.returncode:
-        raise SystemExit(f"mutmut run failed ({r.returncode})")
     equivalents = load_equivalents()
-    results = {s: score(args.workdir, s, SCOPES[s][1], equivalents) for s in args.scope}
-    text = report(results, time.time() - t0, args)
+    results, minutes = {}, {}
+    for scope in args.scope:
+        t1 = time.time()
+        work = args.workdir / scope
+        if not args.reuse or not work.exists():
+            copy_tree(work, args.rev)
+            configure(work, scope)
+        module, functions = SCOPES[scope][0][:-3].replace("/", "."), SCOPES[scope][1]
+        # module functions are x_<name>, methods x<sep><Class><sep><name>
+        names = [f"{module}.*"] if functions is None else [f"{module}.x*{fn}__mutmut_*" for fn in functions]
+        print(f"{scope}: mutmut run in {work} ...", flush=True)
+        r = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children), *names],
+                           cwd=work, env=dict(os.environ, MUJOCO_GL="egl", PYTHONHASHSEED="0"),
+                           stdout=subprocess.DEVNULL)  # fmt: skip
+        if r.returncode:
+            raise SystemExit(f"mutmut run failed in {work} ({r.returncode})")
+        results[scope] = score(work, scope, functions, equivalents)
+        minutes[scope] = (time.time() - t1) / 60
+        print(f"{scope}: {100 * results[scope]['score']:.1f} % in {minutes[scope]:.0f} min", flush=True)
+    text = report(results, minutes, time.time() - t0, args)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out, text)
     print(text)
-
 
 if __name__ == "__main__":
     main()

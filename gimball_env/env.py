@@ -132,7 +132,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | 6 | lean of the axle, + = leaning left | rad |
     | 7 | lean rate | rad/s |
     | 8 | pendulum swing: the pendulum's angle from the vertical in the rolling plane, + = forward | rad |
-    | 9 | pendulum swing rate | rad/s |
+    | 9 | pendulum swing rate: the pendulum's rotation rate about the axle, + = swinging forward (the swing angle's rate when the axle is level) | rad/s |
     | 10 | tilt angle: pendulum's sideways angle, + = left | rad |
     | 11 | tilt rate | rad/s |
     | 12 | rolling rate: shell angular velocity about its axle | rad/s |

@@ -61,10 +61,6 @@ class Path:
     # integrated by the same cumulative sums), more are appended.
     _regenerate = None
 
-    @property
-    def extendable(self) -> bool:
-        return self._regenerate is not None
-
     def extended(self, length: float) -> "Path":
         """The same path, ``length`` long (its samples so far unchanged)."""
         if self._regenerate is None:
@@ -89,14 +85,6 @@ class Path:
         along = rx * tx + ry * ty
         cross = tx * ry - ty * rx
         return PathPoint(i, self._s[i] + along, cross, self._heading[i], self._kappa[i])
-
-
-def _resample(points: np.ndarray) -> np.ndarray:
-    """Resample a fine polyline uniformly at SAMPLE_SPACING in arc length."""
-    seg = np.hypot(*np.diff(points, axis=0).T)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    q = np.arange(0.0, s[-1], SAMPLE_SPACING)
-    return np.stack([np.interp(q, s, points[:, 0]), np.interp(q, s, points[:, 1])], axis=1)
 
 
 def _from_curvature(kappa_fn, length: float) -> np.ndarray:

@@ -151,3 +151,86 @@ def test_analytic_cli_prints_the_papers_numbers(capsys):
 
 def test_analytic_cli_refuses_arguments(refused):
     refused(an.main, ["--verbose"], "python -m gimball_env.analytic")
+
+
+def test_acceleration_profile_by_hand():
+    """(19-21) with a = 0.7 rad/s^2 for Ta = 1.5 s (not the paper's 1 and 1, where a * x and
+    x / a, Ta^2 and Ta^3 coincide): omega = a min(t, Ta); omega_dot = a up to and at Ta,
+    0 after; the rolled angle 0.5 a t^2, then 0.5 a Ta^2 + a Ta (t - Ta)."""
+    p = an.AccelerationProfile(0.7, 1.5)
+    t = np.array([0.0, 0.4, 1.5, 2.0, 7.3])
+    np.testing.assert_allclose(p.omega(t), [0.0, 0.28, 1.05, 1.05, 1.05], rtol=1e-15)
+    np.testing.assert_array_equal(p.omega_dot(t), [0.7, 0.7, 0.7, 0.0, 0.0])
+    np.testing.assert_allclose(p.angle(t), [0.0, 0.056, 0.7875, 0.7875 + 0.525, 0.7875 + 1.05 * 5.8], rtol=1e-14)
+    assert p.angle(3) == pytest.approx(0.7875 + 1.05 * 1.5, rel=1e-15)  # an int time works too
+
+
+def test_dynamic_models_default_to_no_pendulum_and_no_torque():
+    """The Ipz and Tz defaults are 0: each function without them equals the hand formula of
+    the bare shell, J = I cos^2 + I0 sin^2."""
+    th, w, W, wd, thd = 0.35, 1.7, 0.3, 0.6, 0.2
+    s, c = math.sin(th), math.cos(th)
+    J = I * c * c + I0 * s * s
+    assert an.vertical_inertia(th, I, I0) == pytest.approx(J, rel=1e-15)
+    assert an.vertical_angular_momentum(w, W, th, I, I0) == pytest.approx(I0 * w * s - W * J, rel=1e-14)
+    num = I0 * (wd * s + w * thd * c) + 2 * (I - I0) * W * thd * s * c
+    assert an.dynamic_precession_acceleration(w, wd, W, th, thd, I, I0) == pytest.approx(num / J, rel=1e-14)
+    assert an.dynamic_precession_acceleration_constant_lean(wd, th, I, I0) == pytest.approx(I0 * wd * s / J, rel=1e-14)
+    assert an.dynamic_precession_rate(w, th, I, I0) == pytest.approx(I0 * w * s / J, rel=1e-14)
+    assert an.dynamic_path_radius(th, R, I, I0) == pytest.approx(R * c * J / (I0 * s), rel=1e-14)
+    assert an.radius_ratio(th, I, I0) == pytest.approx(J / I0, rel=1e-14)
+    assert an.needed_friction_torque(wd, th, I, I0) == pytest.approx(wd * s * (J - I0), rel=1e-14)
+    # (10) r = R cos(theta) omega / Omega, (1) v = R omega cos(theta), (5) Omega = omega sin(theta)
+    assert an.rolling_constraint_radius(w, W, th, R) == pytest.approx(R * c * w / W, rel=1e-14)
+    assert an.ball_speed(w, th, R) == pytest.approx(R * w * c, rel=1e-15)
+    assert an.kinematic_precession_rate(w, th) == pytest.approx(w * s, rel=1e-15)
+
+
+def test_precession_gain_names_its_models():
+    th = 0.3
+    assert an.precession_gain("kinematic", th) == pytest.approx(math.sin(th), rel=1e-15)
+    J = I * math.cos(th) ** 2 + I0 * math.sin(th) ** 2 + IPZ
+    assert an.precession_gain("dynamic", th, I, I0, IPZ) == pytest.approx(I0 * math.sin(th) / J, rel=1e-14)
+    with pytest.raises(ValueError, match="model must be 'kinematic' or 'dynamic', got 'Kinematic'"):
+        an.precession_gain("Kinematic", th)
+
+
+def test_lateral_share_and_its_limit_speed_by_hand():
+    """(29-31) mu_a = hypot(R omega_dot c, k omega^2 R c) / g, at omega_dot = 0.4 (not 1),
+    with the kinematic k = sin(theta) by default and a given k otherwise; the limit speed
+    solves mu_a = mu for omega, nan where R omega_dot c alone exceeds mu g."""
+    th, w, wd, g = 0.3, 1.3, 0.4, 9.81
+    s, c = math.sin(th), math.cos(th)
+    assert an.lateral_friction_share(w, wd, th, R) == pytest.approx(math.hypot(R * wd * c, s * w * w * R * c) / g, rel=1e-14)
+    k = 0.21
+    assert an.lateral_friction_share(w, wd, th, R, k=k) == pytest.approx(math.hypot(R * wd * c, k * w * w * R * c) / g, rel=1e-14)
+    for kk in (None, k):
+        lim = an.lateral_share_limit_speed(0.1, wd, th, R, k=kk)
+        kv = s if kk is None else kk
+        assert math.hypot(R * wd * c, kv * lim**2 * R * c) / g == pytest.approx(0.1, rel=1e-12)
+    # R omega_dot cos(theta) = 0.226 * 5 * 0.955 = 1.08 m/s^2 > 0.1 g: no speed is slip-free
+    assert math.isnan(an.lateral_share_limit_speed(0.1, 5.0, th, R))
+    np.testing.assert_array_equal(np.isnan(an.lateral_share_limit_speed(np.array([0.1, 0.5]), 5.0, th, R)), [True, False])
+
+
+def test_patch_diameter_returns_floats_for_scalars_and_arrays_for_arrays():
+    tz = an.needed_friction_torque(1.0, 0.2, I, I0)
+    d = an.necessary_patch_diameter(tz, 0.2, 0.05, M)
+    assert type(d) is float and d == pytest.approx(3 * tz / (M * 9.81 * 0.15), rel=1e-14)
+    e = an.necessary_patch_diameter(tz, 0.2, 0.05, M, boundary="elliptic")
+    assert e == pytest.approx(3 * tz / (M * 9.81 * math.sqrt(0.04 - 0.0025)), rel=1e-14)
+    arr = an.necessary_patch_diameter(tz, np.array([0.2, 0.4]), 0.05, M)
+    assert isinstance(arr, np.ndarray) and arr.shape == (2,)
+    assert an.patch_torque_capacity(0.3, M, 0.004) == pytest.approx(0.3 * M * 9.81 * 0.004 / 3, rel=1e-15)
+
+
+def test_onset_diameters_by_hand():
+    """(27) torque and (29-31) share at omega = 1.2, omega_dot = 0.5, lean 0.25, with the
+    pendulum's Ipz: the elliptic and the linear (35) boundaries written out."""
+    mu, w, wd, th, g = 0.3, 1.2, 0.5, 0.25, 9.81
+    s, c = math.sin(th), math.cos(th)
+    tz = wd * s * (I * c * c + I0 * s * s + IPZ - I0)
+    mua = math.hypot(R * wd * c, s * w * w * R * c) / g
+    ell, lin = an.onset_diameters(mu, w, wd, th, P, IPZ)
+    assert ell == pytest.approx(3 * tz / (M * g * math.sqrt(mu * mu - mua * mua)), rel=1e-13)
+    assert lin == pytest.approx(3 * tz / (M * g * (mu - mua)), rel=1e-13)

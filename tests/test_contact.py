@@ -6,7 +6,7 @@ import pytest
 
 from gimball_env.contact import SlipMeter
 from gimball_env.model import SHELL, build_model
-from gimball_env.params import ContactParams
+from gimball_env.params import ContactParams, RobotParams
 
 
 def _slipping_states(contact, seconds=6.0):
@@ -76,6 +76,21 @@ def test_airborne_when_lifted():
     mujoco.mj_forward(m, d)
     s = SlipMeter(m)(d)
     assert s.airborne and s.normal_force == 0.0 and s.cone_usage == 0.0
+
+
+def test_a_light_touch_is_not_airborne():
+    """Airborne means no normal force at all, however small the force: resting under
+    a gravity of 0.05 m/s^2 the floor pushes with m g = 0.26 N, which MuJoCo's
+    contact force reports and the meter must count as contact."""
+    m = build_model()
+    m.opt.gravity[2] = -0.05
+    d = mujoco.MjData(m)
+    d.qpos[2] = RobotParams().radius - 1e-7  # touching
+    mujoco.mj_forward(m, d)
+    f = np.zeros(6)
+    mujoco.mj_contactForce(m, d, 0, f)
+    s = SlipMeter(m)(d)
+    assert 0 < f[0] < 1.0 and s.normal_force == pytest.approx(f[0], rel=1e-12) and not s.airborne
 
 
 def test_patch_reports_torsional_share():

@@ -78,3 +78,42 @@ def test_make_path_refuses_unknown_kinds_and_bad_points():
         make_path("spiral", rng=np.random.default_rng(0), length=10, radius=1, max_curvature=0.5)
     with pytest.raises(ValueError, match="shape"):
         Path(np.zeros((2, 2)))
+
+
+def test_path_from_hand_made_points_and_locate():
+    """A straight line along +x sampled every 1 cm: arc length, heading and curvature by
+    hand; locate gives the projection's arc length and a signed offset (+ left, - right);
+    the search only looks in its window around the hint."""
+    x = np.arange(0.0, 5.0 + 1e-9, 0.01)
+    p = Path(np.stack([x, np.zeros_like(x)], axis=1), "line")
+    assert p.length == pytest.approx(5.0, abs=1e-12) and p.s[100] == pytest.approx(1.0, abs=1e-12)
+    assert np.all(p.heading == 0.0) and np.all(p.curvature == 0.0)
+    pp = p.locate((2.003, 0.25), hint=200)
+    assert (pp.index, pp.progress, pp.cross_track) == (200, pytest.approx(2.003, abs=1e-12), pytest.approx(0.25))
+    assert p.locate((2.0, -0.4), hint=195).cross_track == pytest.approx(-0.4)  # right of the path
+    # window: from hint 0 the default search reaches 40 samples (0.4 m) ahead, not 2 m
+    assert p.locate((2.0, 0.0), hint=0).index == 39
+    assert p.locate((2.0, 0.0), hint=0, ahead=len(p.s)).index == 200
+    assert p.locate((0.0, 0.0), hint=300).index == 285  # 15 samples back
+    assert p.locate((9.0, 0.0), hint=len(p.s) - 5).index == len(p.s) - 1  # the window ends at the last sample
+    # a left turn: heading rises, curvature > 0
+    th = np.linspace(0.0, 1.0, 101)
+    arc = Path(np.stack([np.sin(th), 1 - np.cos(th)], axis=1))  # unit circle, 0.01 rad apart
+    # (chord vs arc: 4e-6 relative; the last two samples share the last segment's heading)
+    assert np.allclose(arc.curvature[1:-2], 1.0, rtol=1e-4) and arc.heading[-1] > arc.heading[0]
+
+
+def test_generated_paths_extend_with_identical_samples_and_others_refuse():
+    p = random_path(np.random.default_rng(3), max_curvature=0.5, length=20.0)
+    q = p.extended(45.0)
+    assert q.length == pytest.approx(45.0, abs=SAMPLE_SPACING) and q.name == "random"
+    np.testing.assert_array_equal(q.points[: len(p.points)], p.points)
+    assert q.extended(60.0).length == pytest.approx(60.0, abs=SAMPLE_SPACING)
+    with pytest.raises(ValueError, match="cannot be extended"):
+        Path(np.zeros((5, 2)) + np.arange(5)[:, None]).extended(10.0)
+    # every kind through make_path, by name
+    for kind, cls in (("circle", circle), ("figure8", figure8)):
+        a = make_path(kind, rng=np.random.default_rng(0), length=12.0, radius=1.5, max_curvature=0.5)
+        np.testing.assert_array_equal(a.points, cls(1.5, 12.0).points)
+    r = make_path("random", rng=np.random.default_rng(7), length=12.0, radius=1.5, max_curvature=0.3)
+    np.testing.assert_array_equal(r.points, random_path(np.random.default_rng(7), 0.3, 12.0).points)

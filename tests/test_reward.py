@@ -178,3 +178,44 @@ def test_path_end_terminates_two_metres_before_the_last_sample(beyond):
     _, _, term, trunc, info = env.step(np.zeros(2))
     assert info["progress"] == pytest.approx(p.s[j], abs=2e-3)
     assert term is (beyond > 0) and not trunc
+
+
+def test_reset_draws_noise_within_its_scale_and_observes_the_state_it_set():
+    """reset_model: position, yaw, both hinges and every velocity get uniform noise of
+    +-reset_noise_scale; the returned observation is that state's (the path starts at
+    the origin heading +x, so cross-track = y and heading error = -yaw to first order)."""
+    from gimball_env.env import OBS_NAMES
+
+    env = GimBallEnv(path="circle", path_radius=50.0, reset_noise_scale=0.05)
+    seen = []
+    for seed in range(30):
+        obs, _ = env.reset(seed=seed)
+        q, v = env.data.qpos, env.data.qvel
+        yaw = 2 * math.atan2(q[6], q[3])
+        assert abs(q[0]) <= 0.05 and abs(q[1]) <= 0.05 and abs(yaw) <= 0.05 + 1e-12
+        assert q[4] == q[5] == 0.0 and math.hypot(q[3], q[6]) == pytest.approx(1.0, abs=1e-12)  # a pure yaw
+        assert np.all(np.abs(v) <= 0.05)
+        o = dict(zip(OBS_NAMES, obs))
+        # 50 m circle: its bend over 5 cm moves the path by < 3e-5 m
+        assert o["cross_track_error"] == pytest.approx(q[1], abs=1e-4)
+        assert math.atan2(o["sin_heading_error"], o["cos_heading_error"]) == pytest.approx(-yaw, abs=2e-3)
+        assert o["previous_drive"] == o["previous_tilt"] == 0.0
+        seen.append((q[0], q[1], yaw, q[env._qd], q[env._qt], v[0]))
+    seen = np.array(seen)
+    # uniform on +-0.05: 30 draws spread over most of it in every coordinate
+    assert np.all(seen.max(axis=0) > 0.03) and np.all(seen.min(axis=0) < -0.03)
+    calm = GimBallEnv(path="circle", reset_noise_scale=0.0)
+    calm.reset(seed=0)
+    np.testing.assert_array_equal(calm.data.qpos, calm.init_qpos)
+    np.testing.assert_array_equal(calm.data.qvel, 0.0)
+
+
+def test_friction_range_is_drawn_log_uniformly():
+    """mu ~ exp(U(log lo, log hi)): over 200 resets on (0.05, 1) the mean of log mu is
+    log(0.05) / 2 = -1.50, with a sampling error of 0.87 / sqrt(200) = 0.061 (the
+    standard deviation of a uniform on a width of 3.0, over sqrt(n)); 0.18 is 3 of
+    those, while a uniform draw of mu itself would give -0.84 (11 away)."""
+    env = GimBallEnv(friction=(0.05, 1.0), path="circle")
+    mus = [env.reset(seed=s)[1]["friction"] for s in range(200)]
+    assert min(mus) >= 0.05 and max(mus) <= 1.0
+    assert np.mean(np.log(mus)) == pytest.approx(0.5 * math.log(0.05), abs=0.18)

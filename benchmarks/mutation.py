@@ -11,9 +11,10 @@ that function against each one.  A mutant is *killed* when some test fails.
 A surviving mutant is a change to the code that no test notices: either a gap
 in the tests, or an *equivalent* mutant, one that cannot change any result
 (``max(h2, 1e-18)`` -> ``max(h2, 1.000001e-18)``).  Equivalent mutants are
-listed by name in ``benchmarks/mutation_equivalent.toml``, each with the
-mutated line (checked, so a stale entry after a code change is reported, not
-trusted) and the reason it cannot change a result.
+listed in ``benchmarks/mutation_equivalent.toml`` by function and mutated line
+(not by mutmut's mutant number, which shifts when a function changes), each with
+the reason it cannot change a result; an entry that matches no surviving mutant
+is reported, not silently kept.
 
 The run works on a copy of the repository's tracked files in ``--workdir``
 (mutmut writes its ``mutants/`` tree there), so the checkout is untouched.
@@ -153,40 +154,46 @@ def _mutmut_version() -> str:
 
 
 def load_equivalents() -> dict:
+    """{(function, mutated line): reason} from benchmarks/mutation_equivalent.toml.  Keyed by
+    the mutated function and line rather than mutmut's mutant number, which shifts when
+    the function changes."""
     if not EQUIVALENT_FILE.exists():
         return {}
-    return tomllib.loads(EQUIVALENT_FILE.read_text()).get("mutant", {})
+    entries = tomllib.loads(EQUIVALENT_FILE.read_text()).get("equivalent", [])
+    return {(e["function"], e["line"].strip()): e["reason"] for e in entries}
 
 
 def score(workdir: Path, scope: str, functions, equivalents: dict):
+    module = SCOPES[scope][0][:-3].replace("/", ".")
     rows = []
     for line in mutmut(workdir, "results", "--all", "true").splitlines():
         m = re.match(r"\s*(\S+): (.+)$", line)
         if not m:
             continue
         name, status = m.group(1), m.group(2).strip()
-        module = SCOPES[scope][0][:-3].replace("/", ".")
         if not name.startswith(module + "."):
             continue
         fn = function_of(name)
         if functions is not None and fn not in functions:
             continue
         rows.append((name, fn, status))
-    counts = {"mutants": len(rows), "killed": 0, "equivalent": 0, "survived": [], "stale": []}
+    counts = {"mutants": len(rows), "killed": 0, "equivalent": 0, "survived": []}
+    used = set()
     for name, fn, status in rows:
         if status in ("killed", "timeout", "segfault", "caught by type check"):
             counts["killed"] += 1
             continue
-        diff = mutmut(workdir, "show", name, check=False)
-        plus = added_line(diff)
-        eq = equivalents.get(name)
-        if eq is not None and eq.get("line", "").strip() == plus:
+        plus = added_line(mutmut(workdir, "show", name, check=False))
+        key = (name.rsplit("__mutmut_", 1)[0], plus)
+        if key in equivalents:
             counts["equivalent"] += 1
-        elif eq is not None:
-            counts["stale"].append((name, status, plus, eq.get("line", "")))
-            counts["survived"].append((name, status, plus))
+            used.add(key)
         else:
             counts["survived"].append((name, status, plus))
+    # entries for this module that matched no surviving mutant: the code changed under
+    # them, or a new test kills the mutant after all (then the entry was wrong)
+    counts["stale"] = [k for k in equivalents if k[0].startswith(module + ".") and k not in used
+                       and (functions is None or function_of(k[0] + "__mutmut_0") in functions)]  # fmt: skip
     scored = counts["mutants"] - counts["equivalent"]
     counts["score"] = counts["killed"] / scored if scored else 1.0
     return counts
@@ -214,8 +221,8 @@ def report(results: dict, minutes: dict, seconds: float, args) -> str:
             out += ["", f"## Not killed: {scope}", ""]
             out += [f"- `{n}` ({s}): `{p}`" for n, s, p in c["survived"]]
         if c["stale"]:
-            out += ["", f"## Stale equivalence entries: {scope}", ""]
-            out += [f"- `{n}`: listed line `{old}`, the mutant now changes `{p}`" for n, _, p, old in c["stale"]]
+            out += ["", f"## Equivalence entries that matched no surviving mutant: {scope}", ""]
+            out += [f"- `{fn}`: `{line}`" for fn, line in c["stale"]]
     return "\n".join(out) + "\n"
 
 

@@ -70,6 +70,8 @@ def _check_action(action) -> tuple[float, float]:
         raise TypeError("action must be a plain array of 2 real numbers, got a masked array")
     if isinstance(action, (str, bytes)):
         raise TypeError(f"action must be 2 real numbers, got {type(action).__name__}")
+    if isinstance(action, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in action):
+        raise TypeError(f"action must be 2 real numbers, not booleans, got {_describe(action)}")  # numpy would take True as 1.0
     try:
         a = np.asarray(action)
     except (OverflowError, ValueError) as e:

@@ -234,3 +234,10 @@ def test_onset_diameters_by_hand():
     ell, lin = an.onset_diameters(mu, w, wd, th, P, IPZ)
     assert ell == pytest.approx(3 * tz / (M * g * math.sqrt(mu * mu - mua * mua)), rel=1e-13)
     assert lin == pytest.approx(3 * tz / (M * g * (mu - mua)), rel=1e-13)
+
+
+def test_limit_speed_is_zero_when_the_forward_share_alone_uses_all_friction():
+    """R omega_dot cos(theta) = mu g exactly (theta = 0, g = 1, mu = 0.5, R = 1, omega_dot = 0.5):
+    no lateral budget is left, so slip starts at once (omega = 0); beyond it, nan."""
+    assert an.lateral_share_limit_speed(0.5, 0.5, 0.0, 1.0, g=1.0, k=1.0) == 0.0
+    assert math.isnan(an.lateral_share_limit_speed(0.5, 0.5000001, 0.0, 1.0, g=1.0, k=1.0))

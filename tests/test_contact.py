@@ -156,11 +156,13 @@ def test_array_formulas_on_hand_values():
     friction gives zero torsion usage."""
     from gimball_env.contact import contact_slip, friction_usage
 
-    cone, tors, total = friction_usage(np.array([10.0, 0.0, 4.0]), np.array([3.0, 1.0, 1.0]),
-                                       np.array([0.004, 1.0, 0.0]), 0.5, np.array([0.001, 0.001, 0.0]))  # fmt: skip
-    np.testing.assert_allclose(cone, [0.6, 0.0, 0.5], rtol=1e-15)  # 3 / (0.5 * 10), -, 1 / (0.5 * 4)
-    np.testing.assert_allclose(tors, [0.4, 0.0, 0.0], rtol=1e-15)  # 0.004 / (0.001 * 10)
-    np.testing.assert_allclose(total, [np.hypot(0.6, 0.4), 0.0, 0.5], rtol=1e-15)
+    # normal forces 10, 0 (airborne), 4 (no torsional friction: a point contact), 0.5 N (a light touch)
+    cone, tors, total = friction_usage(np.array([10.0, 0.0, 4.0, 0.5]), np.array([3.0, 1.0, 1.0, 0.1]),
+                                       np.array([0.004, 1.0, 0.5, 1e-4]), 0.5,
+                                       np.array([0.001, 0.001, 0.0, 0.001]))  # fmt: skip
+    np.testing.assert_allclose(cone, [0.6, 0.0, 0.5, 0.4], rtol=1e-15)  # 3 / (0.5 * 10), -, 1 / (0.5 * 4), 0.1 / 0.25
+    np.testing.assert_allclose(tors, [0.4, 0.0, 0.0, 0.2], rtol=1e-15)  # 0.004 / (0.001 * 10), -, -, 1e-4 / 5e-4
+    np.testing.assert_allclose(total, [np.hypot(0.6, 0.4), 0.0, 0.5, np.hypot(0.4, 0.2)], rtol=1e-15)
     # rolling without slip: v = (R wy, -R wx); any spin wz is reported, not mixed in
     slip, spin = contact_slip(0.3, -0.2, 2.0, 3.0, 0.7, 0.1)
     assert slip == pytest.approx(0.0, abs=1e-15) and spin == 0.7

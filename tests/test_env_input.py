@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 import gimball_env  # noqa: F401
 from gimball_env.env import GimBallEnv
-from gimball_env.task import check_env_kwargs
+from gimball_env.task import MAX_PATH_LENGTH, check_env_kwargs
 
 # -- valid values: each chosen so that any combination of them is valid too
 # (dt <= 50 * 5 ms, torsion mu d / 3 >= 0.01 * 5 mm / 3 > 1e-5 m, target speed
@@ -249,3 +249,49 @@ def test_unknown_env_kwarg_is_named_with_a_suggestion():
         check_env_kwargs({"frictoin": 0.1})
     with pytest.raises(ValueError, match="max_episode_steps"):
         check_env_kwargs({"max_episode_steps": 0})
+
+
+@pytest.mark.parametrize("bad, kind, message", [
+    (np.ma.array([0.1, 0.2]), TypeError, "plain array of 2 real numbers, got a masked array"),
+    ("0.1 0.2", TypeError, "action must be 2 real numbers, got str"),
+    (b"ab", TypeError, "action must be 2 real numbers, got bytes"),
+    ([0.1, "x"], TypeError, r"action must be 2 real numbers, got dtype <U32"),
+    ([0.1, None], TypeError, r"action must be 2 real numbers, got \[0.1, None\]"),
+    ([10**400, 0], ValueError, r"action must be finite, got \[1000"),
+    (np.array([True, False]), TypeError, "got dtype bool"),
+    ([True, 0.5], TypeError, "action must be 2 real numbers, not booleans"),
+    ([0.1, 0.2, 0.3], ValueError, r"action must have shape \(2,\), got \(3,\)"),
+    (np.array([np.nan, 0.0]), ValueError, r"action must be finite, got array\(\[nan"),
+    ([0.0, math.inf], ValueError, r"action must be finite, got \[0.0, inf\]"),
+])  # fmt: skip
+def test_each_bad_action_gets_its_own_message(bad, kind, message):
+    env = GimBallEnv()
+    env.reset(seed=0)
+    with pytest.raises(kind, match=message):
+        env.step(bad)
+
+
+@pytest.mark.parametrize("action", [[0.4, -0.3], (0.4, -0.3), np.array([0.4, -0.3], np.float32), [0.4, -0.3],
+                                    np.array([0.4, -0.3]), [np.float64(0.4), -0.3]])  # fmt: skip
+def test_any_form_of_two_real_numbers_acts_like_the_float_array(action):
+    """Lists, tuples, float32 and float64 arrays: the same step as the documented float
+    array (float32 rounding of 0.4 and -0.3 aside, 1e-7)."""
+    ref, env = GimBallEnv(), GimBallEnv()
+    ref.reset(seed=2)
+    env.reset(seed=2)
+    o_ref = ref.step(np.array([0.4, -0.3]))[0]
+    o = env.step(action)[0]
+    np.testing.assert_allclose(o, o_ref, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(env.data.ctrl, [0.4, -0.3], atol=1e-7)
+    ints = GimBallEnv()
+    ints.reset(seed=2)
+    ints.step([1, 0])  # integers are real numbers too
+    np.testing.assert_array_equal(ints.data.ctrl, [1.0, 0.0])
+
+
+def test_a_path_that_starts_at_the_cap_does_not_grow():
+    """A 5 m ball (top speed 40 m/s) needs more than 1000 m for 30 s: the path starts at the
+    1000 m cap (MAX_PATH_LENGTH) and is not extended; the episode ends where it runs out."""
+    env = GimBallEnv(robot={"radius": 5.0}, path="circle", path_radius=50.0)
+    env.reset(seed=0)
+    assert env.path.length == pytest.approx(MAX_PATH_LENGTH, abs=0.02) and env._path_grows is False

@@ -117,3 +117,55 @@ def test_generated_paths_extend_with_identical_samples_and_others_refuse():
         np.testing.assert_array_equal(a.points, cls(1.5, 12.0).points)
     r = make_path("random", rng=np.random.default_rng(7), length=12.0, radius=1.5, max_curvature=0.3)
     np.testing.assert_array_equal(r.points, random_path(np.random.default_rng(7), 0.3, 12.0).points)
+
+
+def test_held_out_path_1000_is_the_one_the_published_results_were_measured_on():
+    """GimBall-v0's random paths and reset states are part of the benchmark's definition: every published
+    evaluation (docs/baselines.md, agents/RESULTS.md) ran on held-out seeds 1000.., so a
+    change to the generator (its wavelengths, phases, weights, amplitude, ease-in) or to
+    the order in which reset draws from the RNG silently changes the task and must come
+    with a new env version.  Points of held-out path 1000 as GimBall-v0 draws it, recorded
+    from this version (1e-9 m: rounding of the cumulative sums)."""
+    import gymnasium as gym
+
+    import gimball_env  # noqa: F401
+
+    env = gym.make("GimBall-v0")
+    env.reset(seed=1000)
+    p = env.unwrapped.path
+    assert len(p.points) == 7010 and p.name == "random"
+    np.testing.assert_allclose(p.points[[500, 1500, 3000, 5000, 7000]], [
+        [4.68678598982, -1.428741861864], [13.708043432458, -3.186445600553], [26.524867915812, -7.480252856734],
+        [43.317256609185, -13.233268726516], [61.850325440493, -19.030447268508]], rtol=0, atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(p.curvature[[500, 1500, 3000, 5000, 7000]],
+                               [-0.094238513499, -0.357951910252, -0.242907360476, -0.083544306779, 0.11605652476],
+                               rtol=0, atol=1e-9)  # fmt: skip
+    # and the reset state the robot starts that episode from (noise of scale 0.01 on
+    # position, yaw, both hinges and every velocity)
+    d = env.unwrapped.data
+    np.testing.assert_allclose(d.qpos, [-0.00105517106218, -0.009649735817908, 0.226, 0.99999781647129, 0.0, 0.0,
+                                        -0.002089749423048, -0.002375267781382, -0.003579441757226], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(d.qvel, [-0.004392343400424, -0.005921735314516, 0.002501293709049, 0.003052086317241,
+                                        0.007976150574969, 0.009495275614143, -0.006921352609956, 0.003981785507402],
+                               rtol=0, atol=1e-12)  # fmt: skip
+
+
+def test_path_names_and_the_smallest_path():
+    assert circle(1.0, 5.0).name == "circle" and figure8(1.0, 5.0).name == "figure8"
+    assert circle(1.0, 5.0).extended(8.0).name == "circle"
+    three = Path([[0, 0], [1, 0], [2, 0]])  # integers are taken as floats
+    assert three.name == "path" and three.points.dtype == np.float64 and three.length == 2.0
+    with pytest.raises(ValueError, match="shape"):
+        Path(np.zeros(6))  # one-dimensional
+    with pytest.raises(ValueError, match="shape"):
+        Path(np.zeros((4, 3)))
+
+
+def test_figure8_alternates_lobes_lap_after_lap():
+    """Laps 1, 3, 5 turn left, laps 2, 4 right (curvature +-1/r in the middle of each lap)."""
+    r = 1.0
+    lap = 2 * math.pi * r
+    p = figure8(r, length=5.2 * lap)
+    for n in range(5):
+        i = int((n + 0.5) * lap / SAMPLE_SPACING)
+        assert p.curvature[i] == pytest.approx((1.0 if n % 2 == 0 else -1.0) / r, rel=1e-9), n

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from gimball_env.env import REWARD_TERMS, GimBallEnv
+from gimball_env.env import OBS_NAMES, REWARD_TERMS, GimBallEnv
 
 WEIGHTS = {"cross_track": "cross_track_weight", "heading": "heading_weight", "progress": "progress_weight",
            "slip": "slip_weight", "spin": "spin_weight", "ctrl": "ctrl_cost_weight"}  # fmt: skip
@@ -175,9 +175,14 @@ def test_path_end_terminates_two_metres_before_the_last_sample(beyond):
     j = int(np.searchsorted(p.s, p.length - 2.0 + beyond))
     env.data.qpos[:2] = p.points[j]
     env._hint = j  # the closest-point search starts near the robot, as it would have got there
-    _, _, term, trunc, info = env.step(np.zeros(2))
+    obs, _, term, trunc, info = env.step(np.zeros(2))
     assert info["progress"] == pytest.approx(p.s[j], abs=2e-3)
     assert term is (beyond > 0) and not trunc
+    if beyond > 0:  # the 2 m preview has reached the end: it shows the last sample (robot heading +x)
+        o = dict(zip(OBS_NAMES, obs))
+        x, y = env.data.qpos[0], env.data.qpos[1]
+        assert (o["preview_x_2m"], o["preview_y_2m"]) == (pytest.approx(p.xs[-1] - x, abs=1e-6),
+                                                          pytest.approx(p.ys[-1] - y, abs=1e-6))  # fmt: skip
 
 
 def test_reset_draws_noise_within_its_scale_and_observes_the_state_it_set():
@@ -194,7 +199,7 @@ def test_reset_draws_noise_within_its_scale_and_observes_the_state_it_set():
         yaw = 2 * math.atan2(q[6], q[3])
         assert abs(q[0]) <= 0.05 and abs(q[1]) <= 0.05 and abs(yaw) <= 0.05 + 1e-12
         assert q[4] == q[5] == 0.0 and math.hypot(q[3], q[6]) == pytest.approx(1.0, abs=1e-12)  # a pure yaw
-        assert np.all(np.abs(v) <= 0.05)
+        assert np.all(np.abs(v) <= 0.05) and abs(q[env._qd]) <= 0.05 and abs(q[env._qt]) <= 0.05
         o = dict(zip(OBS_NAMES, obs))
         # 50 m circle: its bend over 5 cm moves the path by < 3e-5 m
         assert o["cross_track_error"] == pytest.approx(q[1], abs=1e-4)
@@ -219,3 +224,101 @@ def test_friction_range_is_drawn_log_uniformly():
     mus = [env.reset(seed=s)[1]["friction"] for s in range(200)]
     assert min(mus) >= 0.05 and max(mus) <= 1.0
     assert np.mean(np.log(mus)) == pytest.approx(0.5 * math.log(0.05), abs=0.18)
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0], ids=["as is", "mirrored"])
+@pytest.mark.parametrize("limit, column", [("max_lean", 1), ("max_swing", 2), ("max_path_error", 3)])
+def test_a_value_exactly_at_its_limit_does_not_end_the_episode(limit, column, side):
+    """The limits are strict ("farther than", "|lean| > max_lean"): with the limit set to
+    exactly the value a step reaches, that step does not end the episode."""
+    free = _trace(LOOSE, side=side)
+    values = [row[column] for row in free]
+    first = next(i for i, v in enumerate(values) if v > 0.8 * max(values))
+    at = _trace({**LOOSE, limit: values[first]}, side=side)
+    assert len(at) > first + 1 and not at[first][0]
+
+
+def test_progress_reward_clips_at_minus_one_going_backwards_fast():
+    from gimball_env.env import progress_reward
+
+    assert progress_reward(-0.5, 0.5) == -1.0  # 1 - 1.0 / 0.5 = -1: at the clip
+    assert progress_reward(-1.0, 0.5) == -1.0  # 1 - 1.5 / 0.5 = -2: clipped to -1
+    assert progress_reward(0.25, 0.5) == 0.5 and progress_reward(0.75, 0.5) == 0.5
+
+
+def test_actions_are_clipped_to_the_box_on_both_sides():
+    a, b = GimBallEnv(), GimBallEnv()
+    a.reset(seed=5)
+    b.reset(seed=5)
+    oa = a.step(np.array([-3.0, 7.0]))[0]
+    ob = b.step(np.array([-1.0, 1.0]))[0]
+    np.testing.assert_array_equal(oa, ob)
+    np.testing.assert_array_equal(a.data.ctrl, [-1.0, 1.0])
+
+
+def test_an_unstable_step_truncates_with_zero_reward_and_the_last_finite_observation():
+    env = GimBallEnv()
+    env.reset(seed=0)
+    obs, *_ = env.step(np.array([0.3, 0.1]))
+    env.data.qvel[3:6] = 1e12  # an absurd spin: MuJoCo flags bad acceleration
+    obs2, r, term, trunc, info = env.step(np.zeros(2))
+    assert info == {"sim_unstable": True} and r == 0.0 and trunc and not term
+    np.testing.assert_array_equal(obs2, obs)
+
+
+def test_the_target_marker_follows_the_closest_path_point():
+    env = GimBallEnv(path="circle")
+    env.reset(seed=0)
+    mocap = env.model.body_mocapid[env.model.body("target").id]
+    for _ in range(30):
+        _, _, _, _, info = env.step(np.array([0.5, 0.2]))
+    i = env._hint
+    np.testing.assert_array_equal(env.data.mocap_pos[mocap, :2], env.path.points[i])
+    assert info["path_curvature"] == env.path.curvature[i]
+
+
+def test_human_mode_renders_every_step(monkeypatch):
+    """render_mode='human' draws each step (Gymnasium's convention); the window itself is
+    tested in a subprocess (tests/test_env.py), here the call is counted."""
+    env = GimBallEnv()
+    env.reset(seed=0)
+    calls = []
+    monkeypatch.setattr(env, "render", lambda: calls.append(1))
+    env.render_mode = "human"
+    for _ in range(3):
+        env.step(np.zeros(2))
+    assert len(calls) == 3
+    env.render_mode = None
+    env.step(np.zeros(2))
+    assert len(calls) == 3
+
+
+def test_the_closest_point_is_found_however_far_one_step_goes():
+    """With dt = 0.5 s (frame_skip 250) the ball rolls ~0.62 m per step at drive 0.7, more
+    than the default search window of 40 samples (0.4 m): the window grows with the step
+    (2 x top speed x dt), so on a 10 m circle (the ball runs straight, off it) progress
+    and cross-track stay the closed-form ones, to 1 cm (measured 0.6 mm; a fixed
+    40-sample window lags and is 6 and 5 cm off after 8 steps)."""
+    r = 10.0
+    env = GimBallEnv(path="circle", path_radius=r, frame_skip=250, reset_noise_scale=0.0, max_path_error=50.0)
+    env.reset(seed=0)
+    for _ in range(8):
+        _, _, term, _, info = env.step(np.array([0.7, 0.0]))
+        assert not term
+    x, y = env.data.qpos[0], env.data.qpos[1]
+    assert info["progress"] > 3.0  # it did go far
+    assert info["progress"] == pytest.approx(r * math.atan2(x, r - y), abs=0.01)
+    assert info["cross_track_error"] == pytest.approx(r - math.hypot(x, y - r), abs=0.01)
+
+
+def test_a_sequence_of_contact_models_alone_is_drawn_per_episode():
+    """contact_model=("point", "patch") with one mu: the model is drawn each episode (both
+    appear over 12 seeds), MuJoCo's pair follows it (condim 3 / 4), mu stays as given."""
+    env = GimBallEnv(contact_model=("point", "patch"), friction=0.3, path="circle")
+    seen = set()
+    for seed in range(12):
+        _, info = env.reset(seed=seed)
+        seen.add(info["contact_model"])
+        assert env.model.pair_dim[0] == (3 if info["contact_model"] == "point" else 4)
+        assert info["friction"] == 0.3 == env.model.pair_friction[0, 0]
+    assert seen == {"point", "patch"}

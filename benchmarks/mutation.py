@@ -113,7 +113,7 @@ def configure(workdir: Path, scope: str) -> None:
     conf = {
         "source_paths": ["gimball_env/"],
         "only_mutate": [SCOPES[scope][0]],
-        "also_copy": ["agents/", "train.py", "benchmarks/"],
+        "also_copy": ["agents/", "train.py", "benchmarks/", "docs/"],
         "pytest_add_cli_args_test_selection": tests + ["-k", EXCLUDE, "-p", "no:cacheprovider"],
         "use_git_change_detection": False,
         # a mutant that makes the tests run 3x longer than normal (+10 s) is counted as a

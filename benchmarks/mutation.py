@@ -71,10 +71,10 @@ SCOPES = {
 # subprocess, vector envs, Ray, signals, a window) and the slow end-to-end runs whose
 # physics the selected tests check piece by piece (the CLI content runs, hypothesis
 # fuzzing, Gymnasium's and SB3's env checkers, the sweep's resume and crash tests).
-EXCLUDE = " and ".join(f"not {k}" for k in (
-    "ray", "sigterm", "sigkill", "human", "subprocess", "orphan", "full_disk", "damaged", "resume", "quick_validation",
-    "check_env", "valid_kwargs_step", "any_invalid_kwarg", "invalid_action_raises", "cli_end_to_end", "pickles",
-    "policy_sweep_reports", "every_setting",
+EXCLUDE = " and ".join(f"not {k}" for k in (  # pytest -k matches substrings: names specific enough
+    "ray_backend", "sigterm", "sigkill", "check_env_human_mode", "subprocess_vector_env", "orphan", "full_disk",
+    "damaged_table", "resume", "quick_validation", "check_env", "valid_kwargs_step", "any_invalid_kwarg",
+    "invalid_action_raises", "cli_end_to_end", "policy_sweep_reports", "every_setting",
 ))  # fmt: skip
 TESTS = {
     "contact": ["test_contact", "test_rig", "test_validation", "test_model_physics", "test_slip_sweep", "test_reward",

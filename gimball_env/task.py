@@ -156,9 +156,6 @@ class TaskParams:
             )
         return length
 
-    def as_kwargs(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-
 
 FIELDS = tuple(f.name for f in dataclasses.fields(TaskParams))
 # keyword arguments gym.make takes besides the env's own

@@ -299,3 +299,17 @@ def test_report_refuses_bad_arguments(tmp_path, refused):
     assert "--episodes" in refused(report.main, ["--episodes", "0"], prog)
     assert "--agents" in refused(report.main, ["--agents", str(tmp_path / "none")], prog)
     assert "--friction" in refused(report.main, ["--friction", "-1"], prog)
+
+
+def test_slow_down_figure_draws_the_robust_policies_episodes(tmp_path, monkeypatch):
+    """agents.report's figure of ppo_robust slowing down: it runs the four documented episodes
+    (ppo_robust at mu 1, 0.2, 0.05 and the blind one at 0.05) on held-out path 1000 and draws
+    each one's speed against distance."""
+    from agents import report
+
+    runs = []
+    real = report.run_episodes
+    monkeypatch.setattr(report, "run_episodes", lambda policy, kw, *a, **k: runs.append(kw["friction"]) or real(policy, kw, *a, **k))
+    report.slow_down_figure(tmp_path / "slow.png")
+    assert runs == [1.0, 0.2, 0.05, 0.05]
+    assert (tmp_path / "slow.png").stat().st_size > 10_000

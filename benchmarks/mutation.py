@@ -82,7 +82,8 @@ TESTS = {
     "analytic": ["test_analytic", "test_validation", "test_rig", "test_slip_sweep", "test_model_based",
                  "test_model_physics"],
     "paths": ["test_paths", "test_env", "test_observation", "test_reward", "test_env_input"],
-    "env": ["test_env", "test_reward", "test_observation", "test_env_input", "test_model_based", "test_slip_sweep"],
+    "env": ["test_env", "test_reward", "test_observation", "test_env_input", "test_model_based", "test_slip_sweep",
+            "test_paths"],
 }  # fmt: skip
 
 EQUIVALENT_FILE = ROOT / "benchmarks" / "mutation_equivalent.toml"

@@ -207,7 +207,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     end its episodes by termination within 2 s (mean length 35 steps at 250k steps).
 
     ## Version History
-    - v0: initial release.
+    - v0: initial release.  Since 0.1.0, `max_episode_seconds` truncates the episode
+      at that time (before, it only sized the path and the TimeLimit ended the
+      episode); episodes without it are unchanged.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}

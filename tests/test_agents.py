@@ -32,6 +32,9 @@ def _check_beats(row, trivial, max_cross_track=0.02, min_progress=0.9):
     rnd = trivial["random"]
     assert rnd.terminated > 0 or rnd.cross_track_mean > 5 * row.cross_track_mean
     assert rnd.progress_ratio < 0.5 < row.progress_ratio
+    # returns over the 600-step episode: standing still earns the tracking and heading
+    # terms, 895, a tracker 1477 (ppo_point_mu0.2; both at mu 0.2 over held-out seeds
+    # 1000-1009, agents/RESULTS.md), random actions about 0; 300 is half the margin
     assert row.return_mean > trivial["zero"].return_mean + 300 and row.return_mean > trivial["random"].return_mean + 300
 
 

@@ -241,3 +241,13 @@ def test_limit_speed_is_zero_when_the_forward_share_alone_uses_all_friction():
     no lateral budget is left, so slip starts at once (omega = 0); beyond it, nan."""
     assert an.lateral_share_limit_speed(0.5, 0.5, 0.0, 1.0, g=1.0, k=1.0) == 0.0
     assert math.isnan(an.lateral_share_limit_speed(0.5, 0.5000001, 0.0, 1.0, g=1.0, k=1.0))
+
+
+def test_analytic_cli_help_says_what_it_prints(capsys):
+    with pytest.raises(SystemExit) as e:
+        an.main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m gimball_env.analytic")
+    assert "Print the paper's reference numbers (sections 2-5) recomputed from RobotParams() with the analytic " \
+           "models of this module: precession gains, friction torques, necessary patch diameters." in " ".join(out.split())

@@ -8,6 +8,7 @@ info["sim_unstable"].
 """
 
 import math
+import re
 import os
 
 import gymnasium as gym
@@ -252,23 +253,28 @@ def test_unknown_env_kwarg_is_named_with_a_suggestion():
 
 
 @pytest.mark.parametrize("bad, kind, message", [
-    (np.ma.array([0.1, 0.2]), TypeError, "plain array of 2 real numbers, got a masked array"),
+    (np.ma.array([0.1, 0.2]), TypeError, "action must be a plain array of 2 real numbers, got a masked array"),
     ("0.1 0.2", TypeError, "action must be 2 real numbers, got str"),
     (b"ab", TypeError, "action must be 2 real numbers, got bytes"),
-    ([0.1, "x"], TypeError, r"action must be 2 real numbers, got dtype <U32"),
+    ([0.1, "x"], TypeError, r"action must be 2 real numbers, got dtype <U32 \(\[0.1, 'x'\]\)"),
     ([0.1, None], TypeError, r"action must be 2 real numbers, got \[0.1, None\]"),
-    ([10**400, 0], ValueError, r"action must be finite, got \[1000"),
-    (np.array([True, False]), TypeError, "got dtype bool"),
-    ([True, 0.5], TypeError, "action must be 2 real numbers, not booleans"),
+    ([10**400, 0], ValueError, r"action must be finite, got \[1000+\.\.\."),  # the description is cut short
+    (np.array([True, False]), TypeError, r"action must be 2 real numbers, got dtype bool \(array\(\[ True, False\]\)\)"),
+    ([True, 0.5], TypeError, r"action must be 2 real numbers, not booleans, got \[True, 0.5\]"),
+    ([[0.1, 0.2], 0.3], ValueError, r"action must be 2 finite real numbers, got \[\[0.1, 0.2\], 0.3\] \(setting an "
+                                    r"array element with a sequence.*\)"),
     ([0.1, 0.2, 0.3], ValueError, r"action must have shape \(2,\), got \(3,\)"),
-    (np.array([np.nan, 0.0]), ValueError, r"action must be finite, got array\(\[nan"),
+    (np.array([np.nan, 0.0]), ValueError, r"action must be finite, got array\(\[nan,  0\.\]\)"),
     ([0.0, math.inf], ValueError, r"action must be finite, got \[0.0, inf\]"),
 ])  # fmt: skip
 def test_each_bad_action_gets_its_own_message(bad, kind, message):
+    """The whole message, naming what was given (re.fullmatch, not a substring)."""
     env = GimBallEnv()
     env.reset(seed=0)
-    with pytest.raises(kind, match=message):
+    with pytest.raises(kind) as e:
         env.step(bad)
+    assert re.fullmatch(message, str(e.value), flags=re.S), str(e.value)
+
 
 
 @pytest.mark.parametrize("action", [[0.4, -0.3], (0.4, -0.3), np.array([0.4, -0.3], np.float32), [0.4, -0.3],
@@ -287,6 +293,8 @@ def test_any_form_of_two_real_numbers_acts_like_the_float_array(action):
     ints.reset(seed=2)
     ints.step([1, 0])  # integers are real numbers too
     np.testing.assert_array_equal(ints.data.ctrl, [1.0, 0.0])
+    ints.step([2**64, -3])  # even beyond int64 (an object array): clipped like any number
+    np.testing.assert_array_equal(ints.data.ctrl, [1.0, -1.0])
 
 
 def test_a_path_that_starts_at_the_cap_does_not_grow():

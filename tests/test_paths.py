@@ -92,7 +92,7 @@ def test_path_from_hand_made_points_and_locate():
     assert (pp.index, pp.progress, pp.cross_track) == (200, pytest.approx(2.003, abs=1e-12), pytest.approx(0.25))
     assert p.locate((2.0, -0.4), hint=195).cross_track == pytest.approx(-0.4)  # right of the path
     # window: from hint 0 the default search reaches 40 samples (0.4 m) ahead, not 2 m
-    assert p.locate((2.0, 0.0), hint=0).index == 39
+    assert p.locate((2.0, 0.0), hint=0).index == 39 == p.locate((2.0, 0.0)).index  # the default hint is 0
     assert p.locate((2.0, 0.0), hint=0, ahead=len(p.s)).index == 200
     assert p.locate((0.0, 0.0), hint=300).index == 285  # 15 samples back
     assert p.locate((9.0, 0.0), hint=len(p.s) - 5).index == len(p.s) - 1  # the window ends at the last sample

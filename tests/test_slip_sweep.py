@@ -40,6 +40,21 @@ def test_cli_end_to_end_writes_documented_columns_and_plots(tmp_path):
     assert (tmp_path / "settings.json").exists()
     for png in ("slip_vs_mu.png", "onset_map.png", "onset_speed.png"):
         assert (tmp_path / png).stat().st_size > 1000
+    # the table holds what the sweep computed: the same cells run in-process, number by number
+    cells = sw.make_grid([0.1, 0.4], ["point", "patch:1"], ["circle", "onset"], duration=1.5)
+    direct = {r["cell"]: r for r in sw.run_sweep(cells, progress=False)}
+    stored = sw.read_csv(tmp_path / "cells.csv")
+    assert {r["cell"] for r in stored} == set(direct)
+    for r in stored:
+        for k in ("slip_mean", "slip_max", "spin_slip_mean", "friction_usage_max", "radius_measured", "onset_d_mm",
+                  "pred_d_elliptic_mm"):  # fmt: skip
+            want = direct[r["cell"]][k]
+            got = float(r[k]) if r[k] not in ("", "nan") else math.nan
+            assert (math.isnan(want) and math.isnan(got)) or got == pytest.approx(want, rel=1e-12), (r["cell"], k)
+    report = (tmp_path / "report.md").read_text()
+    for r in stored:
+        if r["manoeuvre"] == "onset":  # the report's onset table quotes the measured diameter
+            assert f"{float(r['onset_d_mm']):.3f}" in report, r["cell"]
 
 
 def test_slip_rises_as_friction_falls(small):

@@ -206,8 +206,10 @@ def report(results: dict, minutes: dict, seconds: float, args) -> str:
     out = [
         "# Mutation testing",
         "",
-        f"`python benchmarks/mutation.py{rev}{scopes}` (mutmut {_mutmut_version()}, {seconds / 60:.0f} min on "
-        f"{os.cpu_count()} cores){' on the code and tests of ' + args.rev if args.rev else ''}.",
+        f"`python benchmarks/mutation.py{rev}{scopes}` (mutmut {_mutmut_version()}, "
+        + (f"scored again from the finished run in {args.workdir} with the current equivalents list"
+           if args.score_only else f"{seconds / 60:.0f} min on {os.cpu_count()} cores")
+        + f"){' on the code and tests of ' + args.rev if args.rev else ''}.",
         "Score = killed / (mutants - equivalent); equivalent mutants and their reasons:",
         "`benchmarks/mutation_equivalent.toml`.",
         "",
@@ -216,7 +218,8 @@ def report(results: dict, minutes: dict, seconds: float, args) -> str:
     ]
     for scope, c in results.items():
         out.append(f"| {scope} (`{SCOPES[scope][0]}`) | {c['mutants']} | {c['killed']} | {c['equivalent']} |"
-                   f" {len(c['survived'])} | {100 * c['score']:.1f} % | {minutes[scope]:.0f} |")  # fmt: skip
+                   f" {len(c['survived'])} | {100 * c['score']:.1f} % | "
+                   f"{'–' if minutes[scope] is None else format(minutes[scope], '.0f')} |")  # fmt: skip
     for scope, c in results.items():
         if c["survived"]:
             out += ["", f"## Not killed: {scope}", ""]
@@ -235,6 +238,8 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "mutation.md")
     ap.add_argument("--max-children", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--reuse", action="store_true", help="keep the workdir's earlier results (mutmut caches verdicts)")
+    ap.add_argument("--score-only", action="store_true",
+                    help="do not run mutmut: score the workdir's finished run again (after editing the equivalents)")
     args = ap.parse_args(argv)
     t0 = time.time()
     equivalents = load_equivalents()
@@ -242,21 +247,24 @@ def main(argv=None):
     for scope in args.scope:
         t1 = time.time()
         work = args.workdir / scope
-        if not args.reuse or not work.exists():
+        if args.score_only:
+            if not (work / "mutants").is_dir():
+                raise SystemExit(f"--score-only: {work} holds no finished mutmut run")
+        elif not args.reuse or not work.exists():
             copy_tree(work, args.rev)
             configure(work, scope)
         module, functions = SCOPES[scope][0][:-3].replace("/", "."), SCOPES[scope][1]
         # module functions are x_<name>, methods x<sep><Class><sep><name>
         names = [f"{module}.*"] if functions is None else [f"{module}.x*{fn}__mutmut_*" for fn in functions]
         print(f"{scope}: mutmut run in {work} ...", flush=True)
-        r = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children), *names],
+        r = subprocess.CompletedProcess([], 0) if args.score_only else subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children), *names],
                            cwd=work, env=dict(os.environ, MUJOCO_GL="egl", PYTHONHASHSEED="0"),
                            stdout=subprocess.DEVNULL)  # fmt: skip
         if r.returncode:
             raise SystemExit(f"mutmut run failed in {work} ({r.returncode})")
         results[scope] = score(work, scope, functions, equivalents)
-        minutes[scope] = (time.time() - t1) / 60
-        print(f"{scope}: {100 * results[scope]['score']:.1f} % in {minutes[scope]:.0f} min", flush=True)
+        minutes[scope] = None if args.score_only else (time.time() - t1) / 60
+        print(f"{scope}: {100 * results[scope]['score']:.1f} %", flush=True)
     text = report(results, minutes, time.time() - t0, args)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out, text)

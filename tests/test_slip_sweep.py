@@ -464,3 +464,26 @@ def test_resume_refuses_a_policy_retrained_at_the_same_path(tmp_path, refused):
     shutil.copy(agent_path("ppo_patch_mu0.2") / "ppo" / "GimBall-v0.zip", agent / "ppo" / "GimBall-v0.zip")
     err = refused(sw.main, [*args, "--resume"], "python -m gimball_env.slip_sweep")
     assert "policy_sha256" in err
+
+
+def test_length_groups_by_hand():
+    """Runs within 20 % of a group's longest share it; the rest start new groups."""
+    from gimball_env.slip_sweep.simulate import length_groups
+
+    assert length_groups([100, 95, 50, 81, 79]) == [[0, 1, 3], [4], [2]]
+    assert length_groups([100, 95, 50, 81, 79], waste=1.0) == [[0, 1, 2, 3, 4]]
+    assert length_groups([7, 7, 7], waste=0.0) == [[0, 1, 2]]
+    assert length_groups([]) == []
+
+
+def test_a_mixed_batch_gives_the_rows_of_its_parts():
+    """Onset scans (1.05 s runs) batched with 3 s circles: grouped by length, each row is
+    what the manoeuvre gives alone, bit for bit, final speed and yaw rate included."""
+    mixed = sw.run_sweep(sw.make_grid([0.2], ["patch:2", "point"], ["circle", "onset"], duration=3.0),
+                         backend="rollout", progress=False)  # fmt: skip
+    alone = {r["cell"]: r for m in ("circle", "onset")
+             for r in sw.run_sweep(sw.make_grid([0.2], ["patch:2", "point"], [m], duration=3.0), backend="rollout",
+                                   progress=False)}  # fmt: skip
+    assert len(mixed) == len(alone) == 3  # two circles, one onset scan (a point contact has none)
+    for r in mixed:
+        _same(r, alone[r["cell"]])

@@ -83,6 +83,27 @@ def rig_shell_slip(qvel, yaw, theta: float, dofs, radius: float):
     return contact_slip(qvel[..., vx], qvel[..., vy], wx, wy, wz, radius)
 
 
+# Items whose lengths differ by less than this share run together: a batch steps for its
+# longest item, so mixing a 1 s onset scan with a 12 s circle would step the scan for
+# 12 s; at most this share of a group's steps is spent past an item's end.
+GROUP_WASTE = 0.2
+
+
+def length_groups(lengths, waste: float | None = None) -> list[list[int]]:
+    """Indices grouped so that in each group every length is >= (1 - waste) x the
+    group's longest (default ``GROUP_WASTE``; 1 puts everything in one group); longest
+    groups first, indices ascending within a group."""
+    waste = GROUP_WASTE if waste is None else waste
+    order = sorted(range(len(lengths)), key=lambda i: -lengths[i])
+    groups, longest = [], None
+    for i in order:
+        if longest is None or lengths[i] < (1.0 - waste) * longest:
+            groups.append([])
+            longest = lengths[i]
+        groups[-1].append(i)
+    return [sorted(g) for g in groups]
+
+
 def simulate_batch(items, nthread: int = 1) -> list[dict]:
     """Run rig items ``[(cell, model, theta, omega_dot, contact)]`` in one batched
     ``mujoco.rollout``, chunk by chunk, and reduce each to per-step statistics."""
@@ -103,61 +124,71 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
         models.append(m)
         stats.append({"n": 0, "slip_sum": 0.0, "slip_max": 0.0, "spin_sum": 0.0, "spin_max": 0.0, "first": math.nan,
                       "slipping": 0, "usage_max": 0.0, "onset_speed": math.nan})  # fmt: skip
-    nstep = max(len(c) for c in ctrls)
     nq = models[0].nq
     jx, jy, jyaw, jspin = (int(models[0].joint(n).qposadr[0]) for n in ("x", "y", "yaw", "spin"))
     vx, vy, vyaw, vspin = (int(models[0].joint(n).dofadr[0]) for n in ("x", "y", "yaw", "spin"))
     datas = [mujoco.MjData(models[0]) for _ in range(max(nthread, 1))]
-    state = np.array(initial)
-    nb = len(models)
-    final = state
     nv = models[0].nv
+    final = np.array(initial)
     # qacc warm start carried across chunks: with the rig's Euler integrator
     # qvel(n+1) = qvel(n) + h qacc(n) exactly, so the last two states give it.
     # (A cold start at every chunk let the stiff torsion solve stop early and
     # moved the onset by 2 % at mu = 0.07.)
     assert RIG_SIM.integrator == "Euler"
-    warm = np.zeros((nb, nv))
-    for c0 in range(0, nstep, CHUNK):
-        c1 = min(c0 + CHUNK, nstep)
-        ctrl = np.zeros((nb, c1 - c0, 2))
-        for b, cc in enumerate(ctrls):
-            seg = cc[c0:c1]
-            ctrl[b, : len(seg)] = seg
-            if len(seg) < c1 - c0:  # shorter cells hold their last command
-                ctrl[b, len(seg):] = cc[-1]
-        out, sens = mujoco.rollout.rollout(models, datas, state, ctrl, initial_warmstart=warm)
-        state = out[:, -1]
-        if out.shape[1] >= 2:
-            warm = (out[:, -1, 1 + nq : 1 + nq + nv] - out[:, -2, 1 + nq : 1 + nq + nv]) / h
-        final = state
-        # per-step quantities, (nb, chunk)
-        qv = out[:, :, 1 + nq : 1 + nq + models[0].nv]
-        yaw = out[:, :, 1 + jyaw]
-        for b, (cell, m, theta, omega_dot, contact) in enumerate(items):
-            n_valid = min(len(ctrls[b]), c1) - c0
-            if n_valid <= 0:
-                continue
-            st = stats[b]
-            slip, spin = rig_shell_slip(qv[b, :n_valid], yaw[b, :n_valid], theta, (vx, vy, vyaw, vspin), R)
-            f = sens[b, :n_valid]
-            mu_t = contact.torsion_coefficient  # 0 for a point contact
-            _, _, usage = friction_usage(f[:, 3], np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), contact.friction, mu_t)
-            t = (c0 + np.arange(n_valid)) * h
-            live = t > 0.02  # past the drive's start-up transient
-            slipping = (usage >= USAGE_SLIP) & live
-            st["n"] += n_valid
-            st["slip_sum"] += float(slip.sum())
-            st["slip_max"] = max(st["slip_max"], float(slip.max()))
-            st["spin_sum"] += float(np.abs(spin).sum())
-            st["spin_max"] = max(st["spin_max"], float(np.abs(spin).max()))
-            st["usage_max"] = max(st["usage_max"], float(usage[live].max()) if live.any() else 0.0)
-            st["slipping"] += int(slipping.sum())
-            if math.isnan(st["first"]) and slipping.any():
-                # slip onset: the first step on the cone; its ball speed is the onset speed
-                i = int(np.argmax(slipping))
-                st["first"] = float(t[i])
-                st["onset_speed"] = float(np.hypot(qv[b, i, vx], qv[b, i, vy]))
+
+    def roll(group):
+        """Step the items ``group`` together for the longest one's steps (the others hold
+        their last command past their end, unrecorded)."""
+        nstep = max(len(ctrls[b]) for b in group)
+        state = np.array([initial[b] for b in group])
+        gm = [models[b] for b in group]
+        warm = np.zeros((len(group), nv))
+        for c0 in range(0, nstep, CHUNK):
+            c1 = min(c0 + CHUNK, nstep)
+            ctrl = np.zeros((len(group), c1 - c0, 2))
+            for g, b in enumerate(group):
+                cc = ctrls[b]
+                seg = cc[c0:c1]
+                ctrl[g, : len(seg)] = seg
+                if len(seg) < c1 - c0:  # shorter cells hold their last command
+                    ctrl[g, len(seg):] = cc[-1]
+            out, sens = mujoco.rollout.rollout(gm, datas, state, ctrl, initial_warmstart=warm)
+            state = out[:, -1]
+            if out.shape[1] >= 2:
+                warm = (out[:, -1, 1 + nq : 1 + nq + nv] - out[:, -2, 1 + nq : 1 + nq + nv]) / h
+            # per-step quantities, (len(group), chunk)
+            qv = out[:, :, 1 + nq : 1 + nq + nv]
+            yaw = out[:, :, 1 + jyaw]
+            for g, b in enumerate(group):
+                cell, m, theta, omega_dot, contact = items[b]
+                n_valid = min(len(ctrls[b]), c1) - c0
+                if n_valid <= 0:
+                    continue
+                st = stats[b]
+                slip, spin = rig_shell_slip(qv[g, :n_valid], yaw[g, :n_valid], theta, (vx, vy, vyaw, vspin), R)
+                f = sens[g, :n_valid]
+                mu_t = contact.torsion_coefficient  # 0 for a point contact
+                _, _, usage = friction_usage(f[:, 3], np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), contact.friction, mu_t)
+                t = (c0 + np.arange(n_valid)) * h
+                live = t > 0.02  # past the drive's start-up transient
+                slipping = (usage >= USAGE_SLIP) & live
+                st["n"] += n_valid
+                st["slip_sum"] += float(slip.sum())
+                st["slip_max"] = max(st["slip_max"], float(slip.max()))
+                st["spin_sum"] += float(np.abs(spin).sum())
+                st["spin_max"] = max(st["spin_max"], float(np.abs(spin).max()))
+                st["usage_max"] = max(st["usage_max"], float(usage[live].max()) if live.any() else 0.0)
+                st["slipping"] += int(slipping.sum())
+                if math.isnan(st["first"]) and slipping.any():
+                    # slip onset: the first step on the cone; its ball speed is the onset speed
+                    i = int(np.argmax(slipping))
+                    st["first"] = float(t[i])
+                    st["onset_speed"] = float(np.hypot(qv[g, i, vx], qv[g, i, vy]))
+                if c0 + n_valid == len(ctrls[b]):  # the item's own last step: its final state
+                    final[b] = out[g, n_valid - 1]
+
+    for group in length_groups([len(c) for c in ctrls]):
+        roll(group)
     results = []
     for b, (cell, m, theta, omega_dot, contact) in enumerate(items):
         st = stats[b]

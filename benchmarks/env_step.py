@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import sys
 import time
 from pathlib import Path
 
@@ -24,7 +23,7 @@ import mujoco
 import numpy as np
 
 import gimball_env  # noqa: F401
-from gimball_env.files import atomic_write_text
+from gimball_env.files import write_report
 
 OUT = Path(__file__).resolve().parent / "results" / "env_step.md"
 
@@ -99,10 +98,7 @@ def main():
     for r in rows:
         lines.append(f"| {r['env']} | {r['frame_skip']} | {r['raw_us']:.0f} | {r['step_us']:.0f} | {1e6 / r['step_us']:.0f} "
                      f"| {r['ratio']:.3f} | {r['ratio_unwrapped']:.3f} |")  # fmt: skip
-    text = "\n".join(lines) + "\n"
-    print(text)
-    atomic_write_text(OUT, text)
-    print(f"wrote {OUT}", file=sys.stderr)
+    write_report(OUT, lines)
 
 if __name__ == "__main__":
     main()

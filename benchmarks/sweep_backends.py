@@ -48,7 +48,7 @@ def main():
         wall = time.perf_counter() - t0
         lines.append(f"| {name} | {wall:.1f} | {len(cells) / wall:.1f} |")
         print(lines[-1], flush=True)
-    atomic_write_text(OUT, "\n".join(lines) + "\n")
+    atomic_write_text(OUT, "\n".join(lines) + "\n")  # printed row by row above
     print(f"wrote {OUT}", file=sys.stderr)
 
 if __name__ == "__main__":

@@ -15,12 +15,11 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from pathlib import Path
 
 from gimball_env import slip_sweep as sw
-from gimball_env.files import atomic_write_text
+from gimball_env.files import write_report
 from gimball_env.slip_sweep import simulate
 
 OUT = Path(__file__).resolve().parent / "results" / "sweep_mixed.md"
@@ -70,10 +69,7 @@ def main():
               f"| mixed grid, one group per batch (before) | {t_old:.1f} | {n / t_old:.2f} |", "",
               f"Mixed against the sum of its parts: **{total / t_mixed:.2f}x** (before: {total / t_old:.2f}x). "
               f"Rows of the mixed grid identical to the parts' and to the ungrouped run's: {identical}."]  # fmt: skip
-    text = "\n".join(lines) + "\n"
-    print(text)
-    atomic_write_text(OUT, text)
-    print(f"wrote {OUT}", file=sys.stderr)
+    write_report(OUT, lines)
 
 
 if __name__ == "__main__":

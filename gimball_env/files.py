@@ -36,3 +36,14 @@ def atomic_write(path, write: Callable[[BinaryIO], None]) -> Path:
 
 def atomic_write_text(path, text: str) -> Path:
     return atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+
+
+def write_report(path, lines) -> str:
+    """A results table (markdown ``lines``): printed, and written atomically to ``path``."""
+    import sys
+
+    text = "\n".join(lines) + "\n"
+    print(text)
+    atomic_write_text(path, text)
+    print(f"wrote {path}", file=sys.stderr)
+    return text

@@ -42,6 +42,15 @@ def still_section(label: str) -> str:
             "episode).*\n\n")
 
 
+def reproduce_command(cfg: dict) -> str:
+    """The run's command with its total steps made explicit: a command that relied on the
+    YAML's n_timesteps trains another length once that default changes."""
+    cmd = cfg["command"]
+    if "--timesteps" in cmd.split() or not cmd.startswith("python train.py"):
+        return cmd
+    return cmd.replace("python train.py", f"python train.py --timesteps {int(cfg['total_timesteps'])}", 1)
+
+
 def shipped(root: Path = AGENTS) -> list[Path]:
     return sorted(p for p in Path(root).glob("ppo_*") if (p / SHIPPED_MODEL).exists())
 
@@ -149,7 +158,7 @@ def _main(argv=None):
                 f"--env GimBall-v0 --gym-packages gimball_env -f agents/{label}` plays it); hyperparameters and env "
                 f"kwargs in `config.yml` "
                 f"(from `{cfg['hyperparams_file'].split('/')[-1]}`, zoo format), evaluation history in "
-                f"`evaluations.npz`.{extra}\n\nReproduce: `{cfg['command']}`, then "
+                f"`evaluations.npz`.{extra}\n\nReproduce: `{reproduce_command(cfg)}`, then "
                 f"`python -m agents.ship runs/.../GimBall-v0_1 agents/{label}`.\n\nEvaluate: "
                 f"`python -m agents.evaluate --policy agents/{label} --friction 0.05 0.1 0.2 0.5 1.0 --contact point patch`"
                 f"\n\nEvaluation ({args.episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"

@@ -3,7 +3,7 @@
 #   python -m rl_zoo3.train --algo ppo --env GimBall-v0 --gym-packages gimball_env -conf agents/hyperparams/ppo.yml
 GimBall-v0:
   n_envs: 8
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.99)"
   n_steps: 512

@@ -241,9 +241,9 @@ def check_env_kwargs(kwargs: dict) -> TaskParams:
         if key not in FIELDS:
             raise TypeError(f"unknown env kwarg {key!r}{_did_you_mean(key, FIELDS + MAKE_KWARGS)}")
     task = TaskParams(**{k: v for k, v in kwargs.items() if k in FIELDS})
-    steps = kwargs.get("max_episode_steps") or DEFAULT_EPISODE_STEPS
-    if task.max_episode_seconds is not None and steps < episode_steps_for(task.max_episode_seconds, task.dt):
-        need = episode_steps_for(task.max_episode_seconds, task.dt)
+    steps = kwargs.get("max_episode_steps") or DEFAULT_EPISODE_STEPS  # gym.make's None: the registered limit
+    need = episode_steps_for(task.max_episode_seconds, task.dt) if task.max_episode_seconds is not None else 0
+    if steps < need:
         raise ValueError(f"max_episode_seconds={task.max_episode_seconds} needs {need} steps of {task.dt:g} s, but the "
                          f"TimeLimit ends episodes after max_episode_steps={steps}: pass max_episode_steps={need} "
                          "(or more) too")  # fmt: skip

@@ -168,43 +168,32 @@ def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, se
     (a constant-speed, constant-lean controller: the motor's back-EMF holds the
     speed, the servo the pendulum's side angle, and the lean settles).  Returns
     the measured steady radius, the lean, and the model's inertias."""
-    from gimball_env.contact import axle_kinematics, shell_frame
-    from gimball_env.model import PENDULUM, SHELL, YOKE, build_model
+    from gimball_env.model import PENDULUM, SHELL, YOKE
 
-    m = build_model(ROBOT, contact, SimParams())
-    d = mujoco.MjData(m)
-    h = m.opt.timestep
-    pend, shell, yoke = m.body(PENDULUM).id, m.body(SHELL).id, m.body(YOKE).id
-    leans, speeds, yaws, ipzs, rolls = [], [], [], [], []
-    for i in range(int(round(seconds / h))):
-        t = i * h
-        d.ctrl[:] = (drive, tilt * min(1.0, max(0.0, (t - 3.0) / 3.0)))
-        mujoco.mj_step(m, d)
-        if t >= seconds - window:
-            mujoco.mj_kinematics(m, d)
-            _, a, _, w = shell_frame(d.qpos, d.qvel)
-            _, lean, yaw, _ = axle_kinematics(a, w)
-            a = np.array(a)
-            leans.append(lean)
-            speeds.append(math.hypot(d.qvel[0], d.qvel[1]))
-            yaws.append(yaw)
-            # rolling rate relative to the precessing frame: w . axle minus the frame's share
-            rolls.append(float(np.dot(w, a)) - yaw * a[2])
-            # pendulum (and yoke) inertia about the vertical through the ball centre
-            ipz = 0.0
-            for b in (pend, yoke):
-                r = d.xipos[b] - d.xpos[shell]
-                rot = d.ximat[b].reshape(3, 3)
-                izz_body = float((rot @ np.diag(m.body_inertia[b]) @ rot.T)[2, 2])
-                ipz += izz_body + m.body_mass[b] * (r[0] ** 2 + r[1] ** 2)
-            ipzs.append(ipz)
-    lean, speed, yaw, ipz = float(np.mean(leans)), float(np.mean(speeds)), float(np.mean(yaws)), float(np.mean(ipzs))
+    rolls, ipzs = [], []
+
+    def sample(m, d, a, w, yaw):
+        mujoco.mj_kinematics(m, d)
+        a = np.array(a)
+        # rolling rate relative to the precessing frame: w . axle minus the frame's share
+        rolls.append(float(np.dot(w, a)) - yaw * a[2])
+        # pendulum (and yoke) inertia about the vertical through the ball centre
+        ipz = 0.0
+        for b in (m.body(PENDULUM).id, m.body(YOKE).id):
+            r = d.xipos[b] - d.xpos[m.body(SHELL).id]
+            rot = d.ximat[b].reshape(3, 3)
+            izz_body = float((rot @ np.diag(m.body_inertia[b]) @ rot.T)[2, 2])
+            ipz += izz_body + m.body_mass[b] * (r[0] ** 2 + r[1] ** 2)
+        ipzs.append(ipz)
+
+    run = open_loop(drive, tilt, seconds, contact=contact, robot=ROBOT, window=window, sample=sample)
+    lean, speed, yaw, ipz = run["lean"], run["speed"], run["yaw_rate"], float(np.mean(ipzs))
     R, I0, I = ROBOT.radius, ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia
     measured = speed / yaw
     return {
         "contact": contact.model,
         "lean": lean,
-        "lean_ptp": float(np.ptp(leans)),
+        "lean_ptp": run["lean_ptp"],
         "speed": speed,
         "measured_radius": measured,
         "eq17_radius": float(an.dynamic_path_radius(lean, R, I, I0, ipz)),
@@ -219,14 +208,15 @@ def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, se
 
 
 def open_loop(drive, tilt, seconds, contact=ContactParams(friction=1.0), robot=RobotParams(),
-              sim=SimParams(), tilt_start=3.0, tilt_ramp=3.0, window=5.0):
+              sim=SimParams(), tilt_start=3.0, tilt_ramp=3.0, window=5.0, sample=None):
     """The full GimBall model from rest under a constant (or ``drive(t)``) drive
     command, the tilt command eased in from ``tilt_start`` over ``tilt_ramp`` s.
 
     Averages over the last ``window`` s: lean (rad, + left), its peak-to-peak,
     speed (m/s), yaw rate (rad/s), radius = speed / yaw rate (m), mean slip speed
     (m/s); also the final qpos/qvel, the slip speed of every step and MuJoCo's
-    warning count.
+    warning count.  ``sample(model, data, axle, w, yaw_rate)``, if given, is called at every
+    step of the window (for quantities of one experiment, e.g. :func:`free_robot`'s).
     """  # fmt: skip
     from gimball_env.contact import SlipMeter, axle_kinematics, shell_frame
     from gimball_env.model import build_model
@@ -250,6 +240,8 @@ def open_loop(drive, tilt, seconds, contact=ContactParams(friction=1.0), robot=R
             speeds.append(math.hypot(d.qvel[0], d.qvel[1]))
             yaws.append(yaw_rate)
             slips.append(s.slip_speed)
+            if sample is not None:
+                sample(m, d, a, w, yaw_rate)
     lean, speed, yaw = float(np.mean(leans)), float(np.mean(speeds)), float(np.mean(yaws))
     return {
         "lean": lean,

@@ -56,6 +56,7 @@ from gimball_env.files import atomic_write, atomic_write_text
 
 DEFAULT_HYPERPARAMS = Path(__file__).resolve().parent / "agents" / "hyperparams" / "ppo.yml"
 ENV_ID = "GimBall-v0"
+VEC_ENVS = ("batch", "dummy", "subproc")
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize")  # zoo entries that are not PPO kwargs
 
 
@@ -195,8 +196,12 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--timesteps", type=float, default=None,
                     help="the run's total steps (default: n_timesteps of the YAML; on --resume the run's planned total)")
     ap.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: n_envs of the YAML)")
-    ap.add_argument("--vec-env", choices=["dummy", "subproc"], default="dummy",
-                    help="DummyVecEnv (one process) or SubprocVecEnv (a process per env)")
+    ap.add_argument("--vec-env", choices=VEC_ENVS, default=None,
+                    help="batch: every env in one mujoco.batch on C threads (gimball_env.sb3.GimBallVecEnv; the "
+                         "default for GimBall envs); dummy: DummyVecEnv (one process, the default otherwise); "
+                         "subproc: SubprocVecEnv (a process per env)")
+    ap.add_argument("--nthread", type=int, default=0,
+                    help="threads stepping the batch with --vec-env batch (default 0: one per CPU)")
     ap.add_argument("--seed", type=int, default=None,
                     help="seed of the model and envs (default: 0; on --resume the run's seed + its steps)")
     ap.add_argument("--hyperparams", type=Path, default=None, help=f"zoo-format YAML (default: {DEFAULT_HYPERPARAMS.name} in agents/hyperparams)")
@@ -222,6 +227,7 @@ class Plan:
     resume: ResumeSource | None = None
     overrides: dict = field(default_factory=dict)
     hyperparams_file: str | None = None
+    vec_env: str = "batch"
 
 
 def _is_gimball(env_id: str) -> bool:
@@ -319,7 +325,25 @@ def plan_run(args) -> Plan:
                              f"pass more than {resume.steps}")  # fmt: skip
         if seed is None:  # continue the env streams instead of replaying the run's first episodes
             seed = int(resume.config.get("seed") or 0) + resume.steps
-    return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source)
+    vec_env = _vec_env_kind(args, env_id)
+    if vec_env == "batch" and "autoreset" in env_kwargs:
+        raise UsageError("--env-kwargs autoreset: a gym.make wrapper; the batched env resets as SB3's VecEnvs do")
+    return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source, vec_env)
+
+
+def _vec_env_kind(args, env_id: str) -> str:
+    """--vec-env, defaulting to batch for an env with GimBall's batched entry point."""
+    import gymnasium as gym
+
+    batched = str(gym.spec(env_id).vector_entry_point or "").startswith("gimball_env.")
+    if args.nthread < 0:
+        raise UsageError(f"--nthread must be >= 0 (0: one thread per CPU), got {args.nthread}")
+    if args.vec_env == "batch" and not batched:
+        raise UsageError(f"--vec-env batch: {env_id} has no batched implementation (GimBall's envs do); "
+                         "use --vec-env dummy or subproc")  # fmt: skip
+    if args.vec_env not in (None, "batch") and args.nthread:
+        raise UsageError(f"--nthread applies to --vec-env batch, not {args.vec_env}")
+    return args.vec_env or ("batch" if batched else "dummy")
 
 
 def _check_env_id(env_id: str):
@@ -365,6 +389,25 @@ class _Signals:
         for sig, old in self._old.items():
             signal.signal(sig, old)
         return False
+
+
+def make_batch_env(env_id: str, env_kwargs: dict, n_envs: int, seed: int, nthread: int):
+    """``n_envs`` envs of ``env_id`` in one GimBallVecEnv (its spec's kwargs and time limit under
+    the user's), seeded as make_vec_env seeds a DummyVecEnv (env i: seed + i) and monitored as
+    make_vec_env's Monitor wrappers do (episode returns and lengths in the infos)."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from gimball_env.sb3 import GimBallVecEnv
+
+    spec = gym.spec(env_id)
+    kwargs = {**spec.kwargs, **env_kwargs}
+    kwargs.setdefault("max_episode_steps", spec.max_episode_steps)
+    for key in ("disable_env_checker", "apply_api_compatibility"):  # gym.make's wrappers, not the env
+        kwargs.pop(key, None)
+    venv = GimBallVecEnv(n_envs, nthread=nthread, **kwargs)
+    venv.seed(seed)
+    return VecMonitor(venv)
 
 
 def close_vec_env(env, interrupted: bool):
@@ -448,10 +491,14 @@ def _main(argv=None) -> Path:
     hp, env_id, env_kwargs = plan.hp, plan.env_id, plan.env_kwargs
     run = next_run_dir(args.log_dir, env_id)
     torch.set_num_threads(1)
-    vec_cls = SubprocVecEnv if args.vec_env == "subproc" else DummyVecEnv
-    env_kwargs_with_id = {"env_id": env_id, **env_kwargs}
-    venv = make_vec_env(make_env, n_envs=hp.n_envs, seed=plan.seed, env_kwargs=env_kwargs_with_id, vec_env_cls=vec_cls)
-    eval_env = make_vec_env(make_env, n_envs=1, seed=plan.seed + 10_000, env_kwargs=env_kwargs_with_id)
+    if plan.vec_env == "batch":
+        venv = make_batch_env(env_id, env_kwargs, hp.n_envs, plan.seed, args.nthread)
+        eval_env = make_batch_env(env_id, env_kwargs, 1, plan.seed + 10_000, 1)
+    else:
+        vec_cls = SubprocVecEnv if plan.vec_env == "subproc" else DummyVecEnv
+        env_kwargs_with_id = {"env_id": env_id, **env_kwargs}
+        venv = make_vec_env(make_env, n_envs=hp.n_envs, seed=plan.seed, env_kwargs=env_kwargs_with_id, vec_env_cls=vec_cls)
+        eval_env = make_vec_env(make_env, n_envs=1, seed=plan.seed + 10_000, env_kwargs=env_kwargs_with_id)
 
     start_steps = 0
     if plan.resume is not None:
@@ -480,7 +527,7 @@ def _main(argv=None) -> Path:
         "n_envs": hp.n_envs,
         "total_timesteps": hp.total,
         "seed": plan.seed,
-        "vec_env": args.vec_env,
+        "vec_env": plan.vec_env,
         "resumed_from": str(plan.resume.model) if plan.resume else None,
         "resumed_at_timesteps": start_steps if plan.resume else None,
         "overrides": plan.overrides or None,

@@ -1,12 +1,15 @@
-"""Env-steps per second of GimBall-v0 under the vector envs users have today.
+"""Env-steps per second of GimBall-v0 under each vector env, the batched ones included.
 
     python benchmarks/vector_env.py [--seconds 3] [--n 8 64]   # -> benchmarks/results/vector_env.md
 
 SB3's DummyVecEnv and SubprocVecEnv (forkserver) and Gymnasium's SyncVectorEnv and
-AsyncVectorEnv of ``gym.make("GimBall-v0")``, at each N, random actions, autoreset
-as each vector env does it; measured in one run after a warm-up, beside the raw
-physics of the same N (``mujoco.batch``, 2 threads: benchmarks/batch_physics.py).
-These are the baselines a batched GimBall env has to beat (issue: batched stepping).
+AsyncVectorEnv of ``gym.make("GimBall-v0")``, and GimBall's batched envs on
+``mujoco.batch`` (``gym.make_vec(..., vectorization_mode="vector_entry_point")`` and
+SB3's ``GimBallVecEnv``, 2 threads), at each N, random actions, autoreset as each
+vector env does it; measured in one run after a warm-up.  Beside them the raw
+physics of the same N (``Batch.step`` on a fresh batch: benchmarks/batch_physics.py)
+and, for the batched SB3 env, the share of its step time spent in ``Batch.step``
+itself (timed inside the same run, on the same states).
 """
 
 from __future__ import annotations
@@ -29,6 +32,40 @@ def make():
     import gimball_env  # noqa: F401  (registers GimBall-v0 in a fresh worker)
 
     return gym.make("GimBall-v0")
+
+
+class _Timed:
+    """Wraps a Batch's step to add up the time spent in it."""
+
+    def __init__(self, batch):
+        self.batch, self.seconds = batch, 0.0
+
+    def step(self, *args, **kwargs):
+        t = time.perf_counter()
+        self.batch.step(*args, **kwargs)
+        self.seconds += time.perf_counter() - t
+
+    def __getattr__(self, name):
+        return getattr(self.batch, name)
+
+
+def physics_share(n: int, seconds: float) -> float:
+    """Share of GimBallVecEnv's step time spent in Batch.step (2 threads)."""
+    from gimball_env.sb3 import GimBallVecEnv
+
+    venv = GimBallVecEnv(n, nthread=2)
+    timed = _Timed(venv.engine.batch)
+    venv.engine.batch = timed
+    rng = np.random.default_rng(0)
+    venv.reset()
+    for _ in range(5):
+        venv.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32))
+    timed.seconds, steps, t0 = 0.0, 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        venv.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32))
+        steps += 1
+    total = time.perf_counter() - t0
+    return timed.seconds / total
 
 
 def rate(venv, n: int, seconds: float, sb3: bool) -> float:
@@ -56,14 +93,19 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--n", type=int, nargs="+", default=[8, 64])
     args = ap.parse_args(argv)
+    from gimball_env.sb3 import GimBallVecEnv
+
     kinds = {
+        "GimBall batched, SB3 GimBallVecEnv (2 threads)": (lambda n: GimBallVecEnv(n, nthread=2), True),
+        "GimBall batched, gym.make_vec vector_entry_point (2 threads)": (
+            lambda n: gym.make_vec("GimBall-v0", num_envs=n, vectorization_mode="vector_entry_point", nthread=2), False),
         "SB3 DummyVecEnv": (lambda n: DummyVecEnv([make] * n), True),
         "SB3 SubprocVecEnv": (lambda n: SubprocVecEnv([make] * n, start_method="forkserver"), True),
         "Gymnasium SyncVectorEnv": (lambda n: gym.vector.SyncVectorEnv([make] * n), False),
         "Gymnasium AsyncVectorEnv": (lambda n: gym.vector.AsyncVectorEnv([make] * n, context="forkserver"), False),
     }
     m = build_model()
-    lines = ["# GimBall-v0 under today's vector envs", "",
+    lines = ["# GimBall-v0 under each vector env", "",
              f"`python benchmarks/vector_env.py --seconds {args.seconds:g} --n {' '.join(map(str, args.n))}`: "
              f"{os.cpu_count()} cores, random actions, measured in one run (env-steps/s).", "",
              "| vector env | " + " | ".join(f"N = {n}" for n in args.n) + " |",
@@ -82,6 +124,13 @@ def main(argv=None):
         lines.append(f"| {name} | " + " | ".join(f"{r:.0f}" for r in row) + " |")
     raw = [batch_rate(m, n, 2, args.seconds) for n in args.n]
     lines.append("| raw physics, mujoco.batch 2 threads (no env) | " + " | ".join(f"{r:.0f}" for r in raw) + " |")
+    share = [physics_share(n, args.seconds) for n in args.n]
+    batched, dummy = results["GimBall batched, SB3 GimBallVecEnv (2 threads)"], results["SB3 DummyVecEnv"]
+    lines += ["", "| ratio | " + " | ".join(f"N = {n}" for n in args.n) + " |", "|---|" + "---:|" * len(args.n),
+              "| batched SB3 env / DummyVecEnv | " + " | ".join(f"{b / d:.2f}" for b, d in zip(batched, dummy)) + " |",
+              "| batched SB3 env / raw physics | " + " | ".join(f"{b / r:.2f}" for b, r in zip(batched, raw)) + " |",
+              "| share of the batched SB3 env's step time in Batch.step | "
+              + " | ".join(f"{x:.2f}" for x in share) + " |"]  # fmt: skip
     write_report(OUT, lines)
 
 

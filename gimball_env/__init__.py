@@ -11,6 +11,7 @@ from gimball_env.task import DEFAULT_EPISODE_STEPS as MAX_EPISODE_STEPS  # 30 s 
 register(
     id="GimBall-v0",
     entry_point="gimball_env.env:GimBallEnv",
+    vector_entry_point="gimball_env.vector:GimBallVectorEnv",  # gym.make_vec(..., vectorization_mode="vector_entry_point")
     max_episode_steps=MAX_EPISODE_STEPS,
 )
 

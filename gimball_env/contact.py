@@ -61,7 +61,8 @@ def shell_frame(qpos_free, qvel_free):
 
     Returns ``(ex, axle, ez, w)``: the shell's local x, y (= axle) and z axes in
     world coordinates and its angular velocity in world coordinates (the free
-    joint's qvel holds it in the body frame).  Scalar math: it runs every step.
+    joint's qvel holds it in the body frame).  Sequences of floats, or of arrays
+    over a batch of robots (``qpos.T``), alike.
     """
     qw, qx, qy, qz = qpos_free[3], qpos_free[4], qpos_free[5], qpos_free[6]
     ex = (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qw * qz), 2 * (qx * qz - qw * qy))
@@ -78,16 +79,16 @@ def shell_frame(qpos_free, qvel_free):
 
 def axle_kinematics(a, w):
     """(heading, lean, yaw rate, lean rate) of the shell from its axle ``a`` and
-    world angular velocity ``w`` (3-sequences): the one definition of the
-    heading frame.  Heading: the direction of forward rolling, a x e_z; lean:
-    the axle's tilt from the horizontal, + = leaning left (its left end down),
-    which turns the ball left.  Scalar math (the env's hot path)."""
+    world angular velocity ``w`` (3-sequences of floats, or of arrays over a batch
+    of robots): the one definition of the heading frame.  Heading: the direction
+    of forward rolling, a x e_z; lean: the axle's tilt from the horizontal, + =
+    leaning left (its left end down), which turns the ball left."""
     adot0, adot1, adot2 = w[1] * a[2] - w[2] * a[1], w[2] * a[0] - w[0] * a[2], w[0] * a[1] - w[1] * a[0]
     h2 = a[0] * a[0] + a[1] * a[1]
-    heading = math.atan2(-a[0], a[1])
-    lean = -math.asin(max(-1.0, min(1.0, a[2])))
-    yaw_rate = (a[0] * adot1 - a[1] * adot0) / max(h2, 1e-18)
-    lean_rate = -adot2 / max(math.sqrt(h2), 1e-9)
+    heading = np.arctan2(-a[0], a[1])
+    lean = -np.arcsin(np.minimum(1.0, np.maximum(-1.0, a[2])))
+    yaw_rate = (a[0] * adot1 - a[1] * adot0) / np.maximum(h2, 1e-18)
+    lean_rate = -adot2 / np.maximum(np.sqrt(h2), 1e-9)
     return heading, lean, yaw_rate, lean_rate
 
 
@@ -106,9 +107,12 @@ def friction_usage(normal, tangential, torsional, mu, mu_torsion):
     ``tangential`` = |f_t|, ``torsional`` = |moment about the normal|; all 0
     where there is no normal force.  Floats or arrays alike."""
     normal = np.asarray(normal, float)
-    safe = np.where(normal > 0, normal, 1.0)
-    cone = np.where(normal > 0, tangential / (mu * safe), 0.0)
-    tors = np.where((normal > 0) & (np.asarray(mu_torsion) > 0), torsional / (np.where(mu_torsion > 0, mu_torsion, 1.0) * safe), 0.0)
+    mu_torsion = np.asarray(mu_torsion, float)
+    touching = normal > 0
+    safe = np.where(touching, normal, 1.0)
+    cone = np.where(touching, tangential / (mu * safe), 0.0)
+    twists = mu_torsion > 0
+    tors = np.where(touching & twists, torsional / (np.where(twists, mu_torsion, 1.0) * safe), 0.0)
     return cone, tors, np.hypot(cone, tors)
 
 

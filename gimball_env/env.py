@@ -13,55 +13,17 @@ from gymnasium.envs.mujoco import MujocoEnv
 
 from gimball_env import model as mdl
 from gimball_env.checks import _describe
-from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, SlipMeter, axle_kinematics, shell_frame
+from gimball_env.core import OBS_NAMES, PREVIEW_DISTANCES, REWARD_TERMS, SENTINEL, Tasks, cross_track_reward, progress_reward, unstable
 from gimball_env.params import ContactParams, RobotParams, SimParams
-from gimball_env.paths import SAMPLE_SPACING, Path, make_path
-from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, TaskParams, episode_steps_for, path_length_for
+from gimball_env.paths import Path
+from gimball_env.task import TaskParams, episode_steps_for
 
 
-PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
-_PREVIEW_OFFSETS_LIST = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]
-
-OBS_NAMES = (
-    "cross_track_error",
-    "sin_heading_error",
-    "cos_heading_error",
-    "forward_speed",
-    "lateral_speed",
-    "target_speed",
-    "lean",
-    "lean_rate",
-    "pendulum_swing",
-    "pendulum_swing_rate",
-    "tilt_angle",
-    "tilt_rate",
-    "rolling_rate",
-    "shell_spin",
-    "yaw_rate",
-    "path_curvature",
-    *(f"preview_{c}_{d:g}m" for d in PREVIEW_DISTANCES for c in "xy"),
-    "previous_drive",
-    "previous_tilt",
-)
-
-REWARD_TERMS = ("cross_track", "heading", "progress", "slip", "spin", "ctrl")
-
-
-def cross_track_reward(error: float, scale: float) -> float:
-    """exp(-(e / scale)^2) in (0, 1]: 1 on the path, 1/e at ``scale`` metres off it."""
-    return math.exp(-((error / scale) ** 2))
-
-
-def progress_reward(path_speed: float, target_speed: float) -> float:
-    """clip(1 - |v_s - v_t| / v_t, -1, 1): peaks at the target speed.
-
-    Symmetric about the target, so going faster earns less, never more (a
-    prototype policy learnt to overspeed and steer by speed), and going
-    backwards along the path costs."""
-    return min(1.0, max(-1.0, 1.0 - abs(path_speed - target_speed) / target_speed))
-
+# The task's definitions live in gimball_env.core, over a batch axis; re-exported here.
+__all__ = ["GimBallEnv", "OBS_NAMES", "PREVIEW_DISTANCES", "REWARD_TERMS", "cross_track_reward", "progress_reward"]
 
 _FLOAT_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
+_ROW = [0]  # the single env is robot 0 of a batch of one
 
 
 def _check_action(action) -> tuple[float, float]:
@@ -89,6 +51,17 @@ def _check_action(action) -> tuple[float, float]:
         raise ValueError(f"action must have shape (2,), got {a.shape}")
     a0, a1 = float(a[0]), float(a[1])
     return a0, a1
+
+
+def draw_path(viewer, path: Path, hint: int) -> None:
+    """Mark ``path`` in a Gymnasium MuJoCo viewer: a dot every 10 cm, green 4 m ahead of
+    sample ``hint`` (the closest point), grey 2 m behind it."""
+    last = len(path.xs) - 1
+    dots = [(j, (0.1, 0.6, 0.2, 0.9)) for j in range(hint, min(hint + 400, last), 10)]
+    dots += [(j, (0.45, 0.45, 0.45, 0.8)) for j in range(max(hint - 200, 0), hint, 10)]
+    for j, rgba in dots:
+        viewer.add_marker(pos=np.array([path.xs[j], path.ys[j], 0.002]), size=np.full(3, 0.012),
+                          rgba=np.array(rgba), type=mujoco.mjtGeom.mjGEOM_SPHERE, label="")  # fmt: skip
 
 
 class GimBallEnv(MujocoEnv, utils.EzPickle):
@@ -270,11 +243,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             max_episode_seconds=max_episode_seconds, observe_friction=observe_friction,
         )  # fmt: skip
         self.task = task
-        self.robot = robot = task.robot
-        self._friction_range = task.friction_range
-        self._contact_models = task.contact_model
+        self.robot = task.robot
         lo, hi = task.friction_range or (task.friction, task.friction)
-        self.contact = ContactParams(self._contact_models[0], math.sqrt(lo * hi), task.patch_diameter)
+        self._first_contact = ContactParams(task.contact_model[0], math.sqrt(lo * hi), task.patch_diameter)
         self.sim = SimParams(timestep=task.timestep, integrator=task.integrator)
         self.path_kind = task.path
         self.path_radius = task.path_radius
@@ -308,32 +279,52 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
 
-        m = self.model
-        self._meter = SlipMeter(m)
-        self._qd = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.DRIVE)])
-        self._qt = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.TILT)])
-        self._vd = int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.DRIVE)])
-        self._vt = int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mdl.TILT)])
-        self._mocap = int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, mdl.TARGET)])
-        # Path memory: max_episode_seconds fixes the path's length; otherwise the path starts as
-        # long as 600 steps (or 120 s) need at top speed and is extended as the robot nears its
-        # end, up to MAX_PATH_LENGTH (see _extend_path).
-        # max_episode_seconds: the episode ends (truncated) at the first step at or past it
-        self._time_limit_steps = None
-        if task.max_episode_seconds is not None:
-            self._time_limit_steps = episode_steps_for(task.max_episode_seconds, self.dt)
-            self._path_length, self._path_grows = path_length_for(task.max_episode_seconds, robot), False
-        else:
-            seconds = min(DEFAULT_EPISODE_STEPS * self.dt, 120.0)
-            self._path_length, self._path_grows = min(path_length_for(seconds, robot), MAX_PATH_LENGTH), True
-        # the closest-point search covers twice a step at top speed (40 samples at the default dt)
-        self._locate_ahead = max(40, int(math.ceil(2 * robot.top_speed * self.dt / SAMPLE_SPACING)))
-        self._extend_margin = self._locate_ahead + _PREVIEW_OFFSETS_LIST[-1] + 3
-        self.path: Path | None = None
-        self._hint = 0
-        self._steps = 0
-        self._prev_action = (0.0, 0.0)
-        self._last_obs = np.zeros(len(self.obs_names))
+        # The task (observation, reward, termination, reset draws) is gimball_env.core's, for a
+        # batch of one robot; max_episode_seconds ends the episode (truncated) at the first step
+        # at or past it, the registered TimeLimit wrapper at its max_episode_steps.
+        limit = None if task.max_episode_seconds is None else episode_steps_for(task.max_episode_seconds, self.dt)
+        self._tasks = Tasks(task, self.model, 1, time_limit_steps=limit)
+        self._mocap = self._tasks.mocap
+        self._qd, self._qt = self._tasks.qd, self._tasks.qt
+
+    # -- the task state of the one robot (gimball_env.core.Tasks, row 0) -----------
+    @property
+    def contact(self) -> ContactParams:
+        """This episode's floor contact (model and friction)."""
+        return self._tasks.contacts[0]
+
+    @property
+    def path(self) -> Path | None:
+        """This episode's reference path."""
+        return self._tasks.paths[0]
+
+    @path.setter
+    def path(self, value: Path) -> None:
+        self._tasks.paths[0] = value
+
+    @property
+    def _hint(self) -> int:
+        return self._tasks.hint[0]
+
+    @_hint.setter
+    def _hint(self, value: int) -> None:
+        self._tasks.hint[0] = int(value)
+
+    @property
+    def _progress(self) -> float:
+        return float(self._tasks.progress[0])
+
+    @_progress.setter
+    def _progress(self, value: float) -> None:
+        self._tasks.progress[0] = value
+
+    @property
+    def _path_grows(self) -> bool:
+        return self._tasks.grows[0]
+
+    @property
+    def _steps(self) -> int:
+        return int(self._tasks.steps[0])
 
     # -- MujocoEnv hooks -------------------------------------------------
     def _step_mujoco_simulation(self, ctrl, n_frames):
@@ -342,61 +333,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         mujoco.mj_step(self.model, self.data, nstep=n_frames)
 
     def _initialize_simulation(self):
-        model = mdl.build_model(self.robot, self.contact, self.sim, offwidth=self.width, offheight=self.height)
+        model = mdl.build_model(self.robot, self._first_contact, self.sim, offwidth=self.width, offheight=self.height)
         return model, mujoco.MjData(model)
-
-    # -- state ---------------------------------------------------------------
-    def _kinematics(self):
-        """Heading-frame quantities of the shell from qpos/qvel (scalar math: this is the hot path)."""
-        # Python floats: scalar math on numpy scalars is several times slower
-        q, v = self.data.qpos.tolist(), self.data.qvel.tolist()
-        frame = shell_frame(q, v)  # the free joint comes first in qpos/qvel
-        ex, a, ez, w = frame
-        heading, lean, yaw_rate, lean_rate = axle_kinematics(a, w)
-        c, s = math.cos(heading), math.sin(heading)
-        qd = q[self._qd]
-        sq, cq = math.sin(qd), math.cos(qd)
-        pend = [sq * ex[i] - cq * ez[i] for i in range(3)]  # pendulum direction (yoke -z), world
-        roll = w[0] * a[0] + w[1] * a[1] + w[2] * a[2]
-        return {
-            "frame": frame,
-            "q": q,
-            "v": v,
-            "x": q[0],
-            "y": q[1],
-            "heading": heading,
-            "cos": c,
-            "sin": s,
-            "forward_speed": c * v[0] + s * v[1],
-            "lateral_speed": -s * v[0] + c * v[1],
-            "lean": lean,
-            "lean_rate": lean_rate,
-            "swing": math.atan2(c * pend[0] + s * pend[1], -pend[2]),
-            "swing_rate": v[self._vd] - roll,
-            "rolling_rate": roll,
-            "spin": w[2],
-            "yaw_rate": yaw_rate,
-        }
-
-    def _observe(self, k, pp):
-        c, s = k["cos"], k["sin"]
-        herr = pp.heading - k["heading"]
-        q, v = k["q"], k["v"]
-        x, y = k["x"], k["y"]
-        px, py = self.path.xs, self.path.ys
-        last = len(px) - 1
-        preview = []
-        for off in _PREVIEW_OFFSETS_LIST:
-            j = min(pp.index + off, last)
-            dx, dy = px[j] - x, py[j] - y
-            preview += (c * dx + s * dy, -s * dx + c * dy)
-        told = (self.contact.friction,) if self.observe_friction else ()
-        return np.array((
-            pp.cross_track, math.sin(herr), math.cos(herr), k["forward_speed"], k["lateral_speed"],
-            self.target_speed, k["lean"], k["lean_rate"], k["swing"], k["swing_rate"], q[self._qt],
-            v[self._vt], k["rolling_rate"], k["spin"], k["yaw_rate"], pp.curvature, *preview, *self._prev_action,
-            *told,
-        ))  # fmt: skip
 
     # -- Gymnasium API ------------------------------------------------------
     def step(self, action):
@@ -407,121 +345,36 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         if not (math.isfinite(a0) and math.isfinite(a1)):
             raise ValueError(f"action must be finite, got {_describe(action)}")
         a0, a1 = min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))  # clipped, as documented
-        a = (a0, a1)
-        s_before = self._progress
-        self._step_mujoco_simulation(a, self.frame_skip)
-        self._steps += 1
-
         d = self.data
-        unstable = bool(d.warning.number.any()) or not math.isfinite(d.qpos.sum() + d.qvel.sum())
-        if unstable:
-            info = {"sim_unstable": True}
-            return self._last_obs.copy(), 0.0, False, True, info
-
-        k = self._kinematics()
-        if self._path_grows and self._hint + self._extend_margin >= len(self.path.xs):
-            self._extend_path()
-        pp = self.path.locate((k["x"], k["y"]), self._hint, ahead=self._locate_ahead)
-        self._hint = pp.index
-        self._progress = pp.progress
-        slip = self._meter(d, k["frame"])
-        self._prev_action = a
-
-        v_s = (pp.progress - s_before) / self.dt
-        herr = pp.heading - k["heading"]
-        w = self._weights
-        info = {
-            "reward_cross_track": w["cross_track"] * cross_track_reward(pp.cross_track, self.tracking_scale),
-            "reward_heading": w["heading"] * math.cos(herr),
-            "reward_progress": w["progress"] * progress_reward(v_s, self.target_speed),
-            "reward_slip": -w["slip"] * slip.slip_speed,
-            "reward_spin": -w["spin"] * abs(slip.spin_slip),
-            "reward_ctrl": -w["ctrl"] * (a0 * a0 + a1 * a1),
-        }
-        reward = sum(info.values())
-
-        off_path = abs(pp.cross_track) > self.max_path_error
-        fallen = abs(k["lean"]) > self.max_lean or abs(k["swing"]) > self.max_swing
-        path_end = not self._path_grows and pp.progress >= self.path.length - PREVIEW_DISTANCES[-1]
-        terminated = bool(off_path or fallen or path_end)
-
-        obs = self._observe(k, pp)
-        self._last_obs = obs
-        self.data.mocap_pos[self._mocap, :2] = self.path.points[pp.index]
-        info.update(zip(SLIP_FIELDS, slip))
-        info.update({
-            "slipping": slip.slip_speed > SLIP_SPEED_THRESHOLD,
-            "cross_track_error": pp.cross_track,
-            "path_curvature": pp.curvature,
-            "heading_error": math.atan2(math.sin(herr), math.cos(herr)),
-            "progress": pp.progress,
-            "path_speed": v_s,
-            "speed": math.hypot(k["v"][0], k["v"][1]),
-            "lean": k["lean"],
-            "x_position": float(k["x"]),
-            "y_position": float(k["y"]),
-            "friction": self.contact.friction,
-            "contact_model": self.contact.model,
-            "sim_unstable": False,
-        })  # fmt: skip
+        self._step_mujoco_simulation((a0, a1), self.frame_skip)
+        qpos, qvel = d.qpos[None], d.qvel[None]
+        bad = unstable(d.userdata[None], qpos, qvel)
+        obs, reward, terminated, truncated, info = self._tasks.step(
+            None, np.array([[a0, a1]]), qpos, qvel, d.sensordata[None], bad
+        )
+        if bad[0]:
+            return obs[0], 0.0, False, True, {"sim_unstable": True}
+        d.mocap_pos[self._mocap, :2] = self._tasks.targets[0]
+        info = {key: value.tolist()[0] for key, value in info.items()}
         if self.render_mode == "human":
             self.render()
-        truncated = self._time_limit_steps is not None and self._steps >= self._time_limit_steps
-        return obs, reward, terminated, truncated, info
+        return obs[0], reward.tolist()[0], bool(terminated[0]), bool(truncated[0]), info
 
     def reset_model(self):
-        rng = self.np_random
-        self._steps = 0
-        if self._friction_range is not None or len(self._contact_models) > 1:
-            mu = self.contact.friction
-            if self._friction_range is not None:
-                lo, hi = self._friction_range
-                mu = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-            cm = self._contact_models[int(rng.integers(len(self._contact_models)))]
-            self.contact = self.contact.replace(model=cm, friction=mu)
-            mdl.apply_contact(self.model, self.contact)
-        self.path = make_path(
-            self.path_kind, rng=rng, length=self._path_length, radius=self.path_radius, max_curvature=self.max_curvature
-        )
-        self._path_grows = self.task.max_episode_seconds is None and self._path_length < MAX_PATH_LENGTH
-        noise = self.reset_noise_scale
-        qpos = self.init_qpos.copy()
-        qvel = self.init_qvel + rng.uniform(-noise, noise, self.model.nv)
-        qpos[0:2] += rng.uniform(-noise, noise, 2)
-        yaw = rng.uniform(-noise, noise)
-        qpos[3:7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
-        qpos[self._qd] += rng.uniform(-noise, noise)
-        qpos[self._qt] += rng.uniform(-noise, noise)
+        contact, qpos, qvel = self._tasks.deal(0, self.np_random, self.init_qpos, self.init_qvel)
+        if contact is not None:
+            mdl.apply_contact(self.model, contact)
         self.set_state(qpos, qvel)
-        self._hint = 0
-        self._prev_action = (0.0, 0.0)
-        k = self._kinematics()
-        pp = self.path.locate((k["x"], k["y"]), 0)
-        self._progress = pp.progress
-        self.data.mocap_pos[self._mocap, :2] = self.path.points[pp.index]
-        obs = self._observe(k, pp)
-        self._last_obs = obs
+        self.data.userdata[0] = SENTINEL
+        obs = self._tasks.begin(_ROW, self.data.qpos[None], self.data.qvel[None])[0]
+        self.data.mocap_pos[self._mocap, :2] = self._tasks.targets[0]
         return obs
-
-    def _extend_path(self):
-        """Double the path (its samples so far unchanged, paths.Path.extended), up to MAX_PATH_LENGTH;
-        at the cap it stops growing and the episode ends where it runs out."""
-        new = min(2.0 * self.path.length, MAX_PATH_LENGTH)
-        self.path = self.path.extended(new)
-        if new >= MAX_PATH_LENGTH:
-            self._path_grows = False
 
     def render(self):
         """Render as Gymnasium's MujocoEnv does, with the path drawn as markers: green dots 4 m
         ahead of the closest point, grey ones 2 m behind it."""
         if self.render_mode is not None and self.path is not None:
-            viewer = self.mujoco_renderer._get_viewer(self.render_mode)
-            last = len(self.path.xs) - 1
-            dots = [(j, (0.1, 0.6, 0.2, 0.9)) for j in range(self._hint, min(self._hint + 400, last), 10)]
-            dots += [(j, (0.45, 0.45, 0.45, 0.8)) for j in range(max(self._hint - 200, 0), self._hint, 10)]
-            for j, rgba in dots:  # a dot every 10 cm
-                viewer.add_marker(pos=np.array([self.path.xs[j], self.path.ys[j], 0.002]), size=np.full(3, 0.012),
-                                  rgba=np.array(rgba), type=mujoco.mjtGeom.mjGEOM_SPHERE, label="")  # fmt: skip
+            draw_path(self.mujoco_renderer._get_viewer(self.render_mode), self.path, self._hint)
         return super().render()
 
     def _get_reset_info(self) -> dict[str, Any]:

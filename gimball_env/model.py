@@ -40,6 +40,7 @@ DRIVE = "drive"
 TILT = "tilt"
 PAIR = "floor_shell"
 TARGET = "target"
+CONTACT_SENSOR = "floor_contact"  # found, force (3), torque (3)
 CAMERA = "track"
 
 
@@ -102,6 +103,8 @@ def mjcf(
 <mujoco model="gimball">
   <compiler angle="radian" autolimits="true"/>
   {option_xml(contact, sim)}
+  <!-- userdata[0]: the envs' sentinel, 1 from their reset; mj_step's reset on a bad state zeroes it -->
+  <size nuserdata="1"/>
   <visual>
     <global offwidth="{int(offwidth)}" offheight="{int(offheight)}"/>
     <quality shadowsize="2048"/>
@@ -149,6 +152,11 @@ def mjcf(
   <contact>
     {pair_xml(contact, sim)}
   </contact>
+  <sensor>
+    <!-- net floor-shell contact force and moment, world frame: the slip measure's forces,
+         read per simulation of a batch as well (gimball_env.core) -->
+    <contact name="{CONTACT_SENSOR}" geom1="{FLOOR}" geom2="{SHELL}" data="found force torque" reduce="netforce"/>
+  </sensor>
   <actuator>
     <general name="{DRIVE}" joint="{DRIVE}" ctrlrange="-1 1"
              forcerange="{_f(-robot.drive_torque_limit)} {_f(robot.drive_torque_limit)}"
@@ -172,11 +180,16 @@ def build_model(
     return mujoco.MjModel.from_xml_string(mjcf(robot, contact, sim, **render_size))
 
 
+def contact_fields(contact: ContactParams) -> tuple[int, tuple[float, ...], float]:
+    """``(pair_dim, pair_friction, opt.impratio)`` of the floor-shell pair for ``contact``:
+    what :func:`mjcf` writes, and what a compiled model (:func:`apply_contact`) or one
+    simulation of a batch (``gimball_env.vector``) is switched to."""
+    return contact.condim, pair_friction(contact), contact.impratio
+
+
 def apply_contact(model: mujoco.MjModel, contact: ContactParams) -> None:
     """Switch a compiled model's floor-shell pair to ``contact`` in place (the
     same condim, friction 5-vector and impratio :func:`mjcf` writes); used to
     draw friction or the contact model per episode without recompiling."""
     pid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, PAIR)
-    model.pair_dim[pid] = contact.condim
-    model.pair_friction[pid] = pair_friction(contact)
-    model.opt.impratio = contact.impratio
+    model.pair_dim[pid], model.pair_friction[pid], model.opt.impratio = contact_fields(contact)

@@ -212,3 +212,28 @@ def test_shell_frame_against_mujocos_rotation_matrix():
         ex, a, ez, w = shell_frame(np.r_[0.0, 0.0, 0.1, q], qvel)
         np.testing.assert_allclose(np.c_[ex, a, ez], mat, atol=1e-12)
         np.testing.assert_allclose(w, mat @ qvel[3:], atol=1e-12)
+
+
+@pytest.mark.parametrize("contact_model", ["point", "patch"])
+def test_the_envs_slip_fields_equal_slipmeters_contact_forces(contact_model):
+    """The env (and the batched env, through the same gimball_env.core code) reads the
+    contact force from the model's net-force contact sensor (world frame), a form a
+    mujoco.batch run can bind; SlipMeter reads mj_contactForce in each contact's own
+    frame. On a sliding, hopping ball they agree to rounding (rel 1e-9: the sensor
+    rotates the contact-frame force into the world frame), airborne steps included."""
+    from gimball_env.env import GimBallEnv
+
+    env = GimBallEnv(contact_model=contact_model, friction=0.05, max_path_error=50.0, max_lean=1.5)
+    env.reset(seed=2)
+    meter = SlipMeter(env.model)
+    seen_sliding = 0
+    for i in range(80):
+        _, _, term, trunc, info = env.step(np.array([1.0 if i < 40 else -1.0, 1.0 if i % 20 < 10 else -1.0]))
+        s = meter(env.data)
+        for key in ("cone_usage", "torsion_usage", "friction_usage", "normal_force"):
+            assert info[key] == pytest.approx(getattr(s, key), rel=1e-9, abs=1e-12), (i, key)
+        assert info["airborne"] == s.airborne
+        assert info["slip_speed"] == pytest.approx(s.slip_speed, rel=1e-12, abs=1e-15)
+        seen_sliding += s.friction_usage > 0.99
+        assert not (term or trunc)
+    assert seen_sliding >= 5  # the comparison covered the cone, where the usage saturates

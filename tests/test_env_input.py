@@ -228,7 +228,7 @@ def test_path_memory_follows_the_episode_and_is_capped():
     # the growth stops at the cap, and the path then ends the episode
     old = task.MAX_PATH_LENGTH
     try:
-        import gimball_env.env as envmod
+        import gimball_env.core as envmod  # the task's path memory lives there
 
         envmod.MAX_PATH_LENGTH = 30.0
         capped = GimBallEnv(path="random", max_curvature=0.01, max_path_error=1e3, reset_noise_scale=0.0)

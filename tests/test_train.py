@@ -177,6 +177,34 @@ def test_subproc_vec_env_trains(tmp_path, hp):
     assert yaml.safe_load((run / "config.yml").read_text())["vec_env"] == "subproc"
 
 
+def test_batch_vec_env_trains_the_same_model_as_dummy_vec_env(tmp_path, hp):
+    """--vec-env batch (the default) against DummyVecEnv of gym.make envs, same seed: the
+    envs give the same bits (tests/test_vector.py), so PPO, sampling from the same seeded
+    torch generator, learns the same weights and VecNormalize the same statistics. A seed
+    order, reward dtype or terminal-observation slip in GimBallVecEnv would change them."""
+    import torch
+    from stable_baselines3 import PPO
+
+    runs = {}
+    for kind in ("batch", "dummy"):
+        runs[kind] = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / kind), "--timesteps", "512",
+                                 "--checkpoint-freq", "0", "--vec-env", kind, "--seed", "3", *QUIET,
+                                 "--env-kwargs", "contact_model=['point','patch']", "friction=[0.1,0.5]"])  # fmt: skip
+    assert yaml.safe_load((runs["batch"] / "config.yml").read_text())["vec_env"] == "batch"
+    a, b = (PPO.load(runs[k] / "GimBall-v0.zip").policy.state_dict() for k in ("batch", "dummy"))
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    sa, sb = (pickle.load(open(runs[k] / "GimBall-v0" / "vecnormalize.pkl", "rb")) for k in ("batch", "dummy"))
+    np.testing.assert_array_equal(sa.obs_rms.mean, sb.obs_rms.mean)
+    np.testing.assert_array_equal(sa.ret_rms.var, sb.ret_rms.var)
+
+
+def test_batch_vec_env_refusals(tmp_path, hp, _usage_error):
+    _usage_error(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--nthread", "-1"])
+    _usage_error(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--vec-env", "dummy", "--nthread", "2"])
+    _usage_error(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--env-kwargs", "autoreset=True"])
+    assert not (tmp_path / "ppo").exists()
+
+
 def _start_long_run(tmp_path, hp, *extra):
     cmd = [sys.executable, str(REPO / "train.py"), "--hyperparams", str(hp), "--log-dir", str(tmp_path),
            "--timesteps", "10000000", "--checkpoint-freq", "0", *QUIET, *extra]  # fmt: skip
@@ -267,7 +295,7 @@ def test_help_shows_defaults(capsys, monkeypatch):
         train.main(["--help"])
     assert e.value.code == 0
     out = capsys.readouterr().out
-    assert "(default: 25000)" in out and "(default: runs)" in out and "(default: dummy)" in out and "--override" in out
+    assert "(default: 25000)" in out and "(default: runs)" in out and "the default for GimBall envs" in out and "--override" in out
 
 
 def test_shipped_hyperparameters_are_zoo_format():

@@ -1,0 +1,389 @@
+"""The GimBall task over a batch of robots: the one definition of the episode.
+
+:class:`Tasks` holds, for N robots on one compiled model, everything of the
+task that is not MuJoCo's state: each robot's path and its place on it, the
+previous action, the step count and the floor it was dealt.  From MuJoCo's
+state arrays (``qpos`` (n, nq), ``qvel`` (n, nv), ``sensordata`` (n, nsensordata),
+rows of one :class:`mujoco.MjData` or of a :class:`mujoco.batch.Batch`) it
+computes the observation, the reward terms, the termination and the ``info``
+fields, over a leading batch axis with numpy.  ``GimBall-v0``
+(:class:`gimball_env.env.GimBallEnv`) is a batch of one; the batched envs
+(:mod:`gimball_env.vector`) step N robots in ``mujoco.batch`` and call the same
+code, so for the same seeds and actions they give the same numbers
+(``tests/test_vector.py``).
+
+The physics owner (the env) steps MuJoCo and resets it; this module never
+touches MuJoCo's data.  A reset of robot i is two calls: :meth:`Tasks.deal`
+draws its floor, its path and its noisy start state from robot i's RNG (in the
+order the single env always drew them), the owner writes that state and runs
+``mj_forward``, then :meth:`Tasks.begin` observes it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from gimball_env import model as mdl
+from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, contact_slip, friction_usage
+from gimball_env.params import ContactParams
+from gimball_env.paths import SAMPLE_SPACING, PathPoint, make_path
+from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, TaskParams, path_length_for
+
+PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
+_PREVIEW_OFFSETS = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]
+
+OBS_NAMES = (
+    "cross_track_error",
+    "sin_heading_error",
+    "cos_heading_error",
+    "forward_speed",
+    "lateral_speed",
+    "target_speed",
+    "lean",
+    "lean_rate",
+    "pendulum_swing",
+    "pendulum_swing_rate",
+    "tilt_angle",
+    "tilt_rate",
+    "rolling_rate",
+    "shell_spin",
+    "yaw_rate",
+    "path_curvature",
+    *(f"preview_{c}_{d:g}m" for d in PREVIEW_DISTANCES for c in "xy"),
+    "previous_drive",
+    "previous_tilt",
+)
+
+REWARD_TERMS = ("cross_track", "heading", "progress", "slip", "spin", "ctrl")
+
+# info fields of a step, in order (an unstable step has only "sim_unstable")
+INFO_FIELDS = (
+    *(f"reward_{t}" for t in REWARD_TERMS),
+    *SLIP_FIELDS,
+    "slipping", "cross_track_error", "path_curvature", "heading_error", "progress", "path_speed", "speed", "lean",
+    "x_position", "y_position", "friction", "contact_model", "sim_unstable",
+)  # fmt: skip
+
+# shell_frame's rotation matrix from the quaternion (w, x, y, z) = q[0..3]: entry R_ij =
+# [i == j] + 2 (s1 q_a q_b + s2 q_c q_d), the pairs as flat indices 4 a + b of q q^T
+_W, _X, _Y, _Z = range(4)
+_PAIRS = {
+    (0, 0): ((_Y, _Y, -1), (_Z, _Z, -1)), (0, 1): ((_X, _Y, 1), (_W, _Z, -1)), (0, 2): ((_X, _Z, 1), (_W, _Y, 1)),
+    (1, 0): ((_X, _Y, 1), (_W, _Z, 1)), (1, 1): ((_X, _X, -1), (_Z, _Z, -1)), (1, 2): ((_Y, _Z, 1), (_W, _X, -1)),
+    (2, 0): ((_X, _Z, 1), (_W, _Y, -1)), (2, 1): ((_Y, _Z, 1), (_W, _X, 1)), (2, 2): ((_X, _X, -1), (_Y, _Y, -1)),
+}  # fmt: skip
+_QUAT_PAIRS = np.array([4 * p + r for ij in sorted(_PAIRS) for p, r, _ in _PAIRS[ij]])
+_QUAT_SIGNS = np.array([float(sg) for ij in sorted(_PAIRS) for _, _, sg in _PAIRS[ij]])
+_EYE9 = np.eye(3).ravel()
+# observation columns copied from the kinematics
+_OBS_COLUMNS = tuple((OBS_NAMES.index(name), key) for name, key in (
+    ("forward_speed", "forward_speed"), ("lateral_speed", "lateral_speed"), ("lean", "lean"),
+    ("lean_rate", "lean_rate"), ("pendulum_swing", "swing"), ("pendulum_swing_rate", "swing_rate"),
+    ("tilt_angle", "tilt"), ("tilt_rate", "tilt_rate"), ("rolling_rate", "rolling_rate"), ("shell_spin", "spin"),
+    ("yaw_rate", "yaw_rate"),
+))  # fmt: skip
+
+_NOWHERE = PathPoint(0, 0.0, 0.0, 0.0, 0.0)  # stands in for an unstable robot's closest point
+
+# MuJoCo's bound on a sane state value (mjMAXVAL): mj_step resets the data above it
+_MAXVAL = 1e10
+
+
+def cross_track_reward(error, scale):
+    """exp(-(e / scale)^2) in (0, 1]: 1 on the path, 1/e at ``scale`` metres off it."""
+    return np.exp(-((error / scale) ** 2))
+
+
+def progress_reward(path_speed, target_speed):
+    """clip(1 - |v_s - v_t| / v_t, -1, 1): peaks at the target speed.
+
+    Symmetric about the target, so going faster earns less, never more (a
+    prototype policy learnt to overspeed and steer by speed), and going
+    backwards along the path costs."""
+    return np.minimum(1.0, np.maximum(-1.0, 1.0 - np.abs(path_speed - target_speed) / target_speed))
+
+
+# userdata[0] of every simulation: set by the envs' reset, zeroed by MuJoCo's own reset
+SENTINEL = 1.0
+
+
+def unstable(userdata, qpos, qvel):
+    """Which simulations went unstable in a step, from their rows after it (n, ...):
+    MuJoCo reset the data (mj_step does on a bad position, velocity or acceleration,
+    with a warning), seen as the sentinel ``userdata[0]`` zeroed, or the state is
+    non-finite or beyond MuJoCo's bound on a sane value.  The one test of instability
+    of the single and the batched env; returns a bool array (n,)."""
+    sane = (np.abs(qpos).max(axis=1) <= _MAXVAL) & (np.abs(qvel).max(axis=1) <= _MAXVAL)  # NaN compares False
+    return ~sane | (userdata[:, 0] != SENTINEL)
+
+
+class Tasks:
+    """The task state of ``n`` robots on one compiled GimBall ``model`` (see the module doc).
+
+    ``time_limit_steps``: the step count at which an episode is truncated, or None
+    (the single env: its TimeLimit wrapper does it, and ``max_episode_seconds``).
+    """
+
+    def __init__(self, task: TaskParams, model: mujoco.MjModel, n: int, time_limit_steps: int | None = None):
+        self.task, self.n, self.dt = task, n, task.dt
+        robot = task.robot
+        self.obs_names = OBS_NAMES + (("friction",) if task.observe_friction else ())
+        joint = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
+        self.qd, self.qt = (int(model.jnt_qposadr[joint(j)]) for j in (mdl.DRIVE, mdl.TILT))
+        self.vd, self.vt = (int(model.jnt_dofadr[joint(j)]) for j in (mdl.DRIVE, mdl.TILT))
+        self.mocap = int(model.body_mocapid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mdl.TARGET)])
+        self.sensor = int(model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, mdl.CONTACT_SENSOR)])
+        self.radius = float(model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, mdl.SHELL), 0])
+        self.time_limit_steps = time_limit_steps
+        # Path memory: max_episode_seconds fixes the path's length; otherwise the path starts as
+        # long as 600 steps (or 120 s) need at top speed and is extended as the robot nears its
+        # end, up to MAX_PATH_LENGTH.
+        if task.max_episode_seconds is not None:
+            self.path_length, self.path_grows_by_default = path_length_for(task.max_episode_seconds, robot), False
+        else:
+            seconds = min(DEFAULT_EPISODE_STEPS * self.dt, 120.0)
+            self.path_length = min(path_length_for(seconds, robot), MAX_PATH_LENGTH)
+            self.path_grows_by_default = self.path_length < MAX_PATH_LENGTH
+        # the closest-point search covers twice a step at top speed (40 samples at the default dt)
+        self.locate_ahead = max(40, int(math.ceil(2 * robot.top_speed * self.dt / SAMPLE_SPACING)))
+        self.extend_margin = self.locate_ahead + _PREVIEW_OFFSETS[-1] + 3
+        self.draws = task.friction_range is not None or len(task.contact_model) > 1
+        lo, hi = task.friction_range or (task.friction, task.friction)
+        first = ContactParams(task.contact_model[0], math.sqrt(lo * hi), task.patch_diameter)
+        w = task.weights
+        self._w = [w[t] for t in REWARD_TERMS]
+        # per robot
+        self._all = list(range(n))
+        self.contacts = [first] * n
+        self.models = np.array([first.model] * n, dtype=object)  # info["contact_model"]
+        self.friction = np.full(n, first.friction)
+        self.torsion = np.full(n, _torsion(first))
+        self.paths = [None] * n
+        self.grows = [False] * n
+        self.hint = [0] * n
+        self.progress = np.zeros(n)
+        self.prev_action = np.zeros((n, 2))
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.last_obs = np.zeros((n, len(self.obs_names)))
+        self.targets = np.zeros((n, 2))  # the closest path point of each robot (the target marker)
+
+    # -- reset ---------------------------------------------------------------
+    def deal(self, i: int, rng: np.random.Generator, init_qpos: np.ndarray, init_qvel: np.ndarray):
+        """Start robot ``i``'s episode: draw its floor (when the kwargs ask for ranges), its
+        path and its start state from ``rng``.  Returns ``(contact, qpos, qvel)``, contact
+        the :class:`ContactParams` the owner must apply, or None when it is unchanged."""
+        task = self.task
+        contact = None
+        if self.draws:
+            mu = self.contacts[i].friction
+            if task.friction_range is not None:
+                lo, hi = task.friction_range
+                mu = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+            cm = task.contact_model[int(rng.integers(len(task.contact_model)))]
+            contact = self.contacts[i].replace(model=cm, friction=mu)
+            self.set_contact(i, contact)
+        self.paths[i] = make_path(task.path, rng=rng, length=self.path_length, radius=task.path_radius,
+                                  max_curvature=task.max_curvature)  # fmt: skip
+        self.grows[i] = self.path_grows_by_default
+        noise = task.reset_noise_scale
+        qpos = init_qpos.copy()
+        qvel = init_qvel + rng.uniform(-noise, noise, len(init_qvel))
+        qpos[0:2] += rng.uniform(-noise, noise, 2)
+        yaw = rng.uniform(-noise, noise)
+        qpos[3:7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+        qpos[self.qd] += rng.uniform(-noise, noise)
+        qpos[self.qt] += rng.uniform(-noise, noise)
+        self.hint[i] = 0
+        self.prev_action[i] = 0.0
+        self.steps[i] = 0
+        return contact, qpos, qvel
+
+    def set_contact(self, i: int, contact: ContactParams) -> None:
+        self.contacts[i] = contact
+        self.models[i] = contact.model
+        self.friction[i] = contact.friction
+        self.torsion[i] = _torsion(contact)
+
+    def begin(self, ids, qpos, qvel) -> np.ndarray:
+        """Observations (len(ids), obs) of robots ``ids`` at the start states the owner set."""
+        k = self._kinematics(qpos, qvel)
+        xs, ys = k["x"].tolist(), k["y"].tolist()
+        pps = [self.paths[i].locate((x, y), 0) for i, x, y in zip(ids, xs, ys)]
+        for i, pp in zip(ids, pps):
+            self.hint[i] = pp.index
+            self.progress[i] = pp.progress
+            self.targets[i] = self.paths[i].points[pp.index]
+        obs = self._observe(ids, ids, k, pps)
+        self.last_obs[ids] = obs
+        return obs
+
+    # -- step ----------------------------------------------------------------
+    def step(self, ids, actions, qpos, qvel, sensordata, bad):
+        """One env step of robots ``ids`` (a list, or None for all), whose physics the owner has just stepped
+        with ``actions`` (len(ids), 2), clipped to [-1, 1]; ``qpos``, ``qvel``, ``sensordata``
+        their rows after the step, ``bad`` which of them went :func:`unstable`.
+
+        Returns ``(obs, reward, terminated, truncated, info)``, arrays over ``ids``, info a
+        dict of arrays keyed by :data:`INFO_FIELDS`.  An unstable robot's row is its last
+        finite observation, reward 0, truncated, ``info["sim_unstable"]`` True and its other
+        info fields meaningless (the envs drop them); its task state is left as it was.
+        """
+        if ids is None:  # all robots: slices, cheaper than fancy indexing
+            ids, sel = self._all, slice(None)
+        else:
+            sel = ids
+        self.steps[sel] += 1
+        k = self._kinematics(qpos, qvel)
+        xs, ys = k["x"].tolist(), k["y"].tolist()
+        badl = bad.tolist()
+        any_bad = True in badl
+        pps, ends = [], []  # closest points; where each path ends the episode (inf while it grows)
+        for j, i in enumerate(ids):
+            if badl[j]:  # unstable: a placeholder, overwritten below
+                pps.append(_NOWHERE)
+                ends.append(math.inf)
+                continue
+            path = self.paths[i]
+            if self.grows[i] and self.hint[i] + self.extend_margin >= len(path.xs):
+                path = self._extend_path(i)
+            pps.append(path.locate((xs[j], ys[j]), self.hint[i], ahead=self.locate_ahead))
+            ends.append(math.inf if self.grows[i] else path.length - PREVIEW_DISTANCES[-1])
+        progress = np.array([pp.progress for pp in pps])
+        kept = self.prev_action[sel].copy() if any_bad else None
+        self.prev_action[sel] = actions
+        obs = self._observe(ids, sel, k, pps)
+        task = self.task
+        w_ct, w_hd, w_pr, w_sl, w_sp, w_ctl = self._w
+        cross, cos_h = obs[:, 0], obs[:, 2]
+        v_s = (progress - self.progress[sel]) / self.dt
+        slip_speed, spin = contact_slip(qvel[:, 0], qvel[:, 1], *k["w"], self.radius)
+        terms = (
+            w_ct * cross_track_reward(cross, task.tracking_scale),
+            w_hd * cos_h,
+            w_pr * progress_reward(v_s, task.target_speed),
+            -w_sl * slip_speed,
+            -w_sp * np.abs(spin),
+            -w_ctl * (actions * actions).sum(axis=1),
+        )
+        reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5]
+        f = sensordata[:, self.sensor : self.sensor + 7]  # found, force, torque (world)
+        fn = f[:, 3]
+        mu = self.friction[sel]
+        cone, tors, usage = friction_usage(fn, np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), mu, self.torsion[sel])
+        terminated = (np.abs(cross) > task.max_path_error) | (np.abs(k["lean"]) > task.max_lean)
+        terminated |= np.abs(k["swing"]) > task.max_swing
+        terminated |= progress >= np.array(ends)
+        if self.time_limit_steps is None:
+            truncated = np.zeros(len(ids), dtype=bool)
+        else:
+            truncated = self.steps[sel] >= self.time_limit_steps
+        info = dict(zip(INFO_FIELDS[:6], terms))
+        info.update({
+            "slip_speed": slip_speed, "spin_slip": spin, "cone_usage": cone, "torsion_usage": tors,
+            "friction_usage": usage, "normal_force": fn, "airborne": fn <= 0.0,
+            "slipping": slip_speed > SLIP_SPEED_THRESHOLD, "cross_track_error": cross, "path_curvature": obs[:, 15],
+            "heading_error": np.arctan2(obs[:, 1], cos_h), "progress": progress, "path_speed": v_s,
+            "speed": np.hypot(qvel[:, 0], qvel[:, 1]), "lean": k["lean"], "x_position": k["x"],
+            "y_position": k["y"], "friction": mu, "contact_model": self.models[sel],
+            "sim_unstable": bad,
+        })  # fmt: skip
+        for j, i in enumerate(ids):
+            if not badl[j]:
+                pp = pps[j]
+                self.hint[i] = pp.index
+                self.targets[i] = self.paths[i].points[pp.index]
+        if not any_bad:
+            self.progress[sel] = progress
+            self.last_obs[sel] = obs
+        else:  # the unstable robots keep their task state; their rows are the last finite ones
+            rows = np.flatnonzero(bad)
+            good = np.flatnonzero(~bad)
+            ids_a = np.asarray(ids)
+            self.progress[ids_a[good]] = progress[good]
+            self.last_obs[ids_a[good]] = obs[good]
+            self.prev_action[ids_a[rows]] = kept[rows]
+            obs[rows] = self.last_obs[ids_a[rows]]
+            reward[rows] = 0.0
+            terminated[rows] = False
+            truncated[rows] = True
+        return obs, reward, terminated, truncated, info
+
+    # -- internals -------------------------------------------------------------
+    def _kinematics(self, qpos, qvel):
+        """Heading-frame quantities of the shells, arrays (n,), from qpos (n, nq) and qvel (n, nv).
+
+        The formulas of :func:`gimball_env.contact.shell_frame` and
+        :func:`~gimball_env.contact.axle_kinematics`, evaluated with as few numpy calls as
+        possible (each costs about 0.3 us whatever n is, which is what a batch of one pays),
+        and to the same bits (``tests/test_vector.py``)."""
+        n = len(qpos)
+        q4 = qpos[:, 3:7]  # the free joint comes first in qpos/qvel
+        qq = (q4[:, :, None] * q4[:, None, :]).reshape(n, 16)
+        g = qq.take(_QUAT_PAIRS, axis=1) * _QUAT_SIGNS
+        rot = 2.0 * (g[:, 0::2] + g[:, 1::2])
+        rot += _EYE9  # (n, 9): rot[:, 3 i + j] = R_ij, column j the shell's axis j in world
+        t = rot.reshape(n, 3, 3) * qvel[:, None, 3:6]  # the free joint's qvel holds w in the body frame
+        w = t[:, :, 0] + t[:, :, 1] + t[:, :, 2]
+        a0, a1, a2 = rot[:, 1], rot[:, 4], rot[:, 7]  # the axle (shell y)
+        w0, w1, w2 = w[:, 0], w[:, 1], w[:, 2]
+        adot0, adot1, adot2 = w1 * a2 - w2 * a1, w2 * a0 - w0 * a2, w0 * a1 - w1 * a0
+        h2 = a0 * a0 + a1 * a1
+        heading = np.arctan2(-a0, a1)
+        c, s = np.cos(heading), np.sin(heading)
+        qd = qpos[:, self.qd]
+        pend = np.sin(qd)[:, None] * rot[:, 0::3] - np.cos(qd)[:, None] * rot[:, 2::3]  # pendulum (yoke -z), world
+        roll = w0 * a0 + w1 * a1 + w2 * a2
+        v0, v1 = qvel[:, 0], qvel[:, 1]
+        return {
+            "w": (w0, w1, w2), "x": qpos[:, 0], "y": qpos[:, 1], "heading": heading, "cos": c, "sin": s,
+            "forward_speed": c * v0 + s * v1, "lateral_speed": -s * v0 + c * v1,
+            "lean": -np.arcsin(np.minimum(1.0, np.maximum(-1.0, a2))),
+            "lean_rate": -adot2 / np.maximum(np.sqrt(h2), 1e-9),
+            "swing": np.arctan2(c * pend[:, 0] + s * pend[:, 1], -pend[:, 2]),
+            "swing_rate": qvel[:, self.vd] - roll, "rolling_rate": roll, "spin": w2,
+            "yaw_rate": (a0 * adot1 - a1 * adot0) / np.maximum(h2, 1e-18),
+            "tilt": qpos[:, self.qt], "tilt_rate": qvel[:, self.vt],
+        }  # fmt: skip
+
+    def _observe(self, ids, sel, k, pps):
+        n = len(ids)
+        obs = np.empty((n, len(self.obs_names)))
+        ahead = np.empty((n, 2, 4))  # the preview points, world
+        for j, (i, pp) in enumerate(zip(ids, pps)):
+            path = self.paths[i]
+            last = len(path.xs) - 1
+            js = [min(pp.index + off, last) for off in _PREVIEW_OFFSETS]
+            ahead[j] = [path.xs[m] for m in js], [path.ys[m] for m in js]
+            obs[j, 0], obs[j, 15] = pp.cross_track, pp.curvature
+            obs[j, 1] = pp.heading  # replaced by the heading error's sine below
+        c, s = k["cos"][:, None], k["sin"][:, None]
+        dx, dy = ahead[:, 0] - k["x"][:, None], ahead[:, 1] - k["y"][:, None]
+        obs[:, 16:24:2] = c * dx + s * dy
+        obs[:, 17:24:2] = -s * dx + c * dy
+        herr = obs[:, 1] - k["heading"]
+        obs[:, 1] = np.sin(herr)
+        obs[:, 2] = np.cos(herr)
+        for col, key in _OBS_COLUMNS:
+            obs[:, col] = k[key]
+        obs[:, 5] = self.task.target_speed
+        obs[:, 24:26] = self.prev_action[sel]
+        if self.task.observe_friction:
+            obs[:, 26] = self.friction[sel]
+        return obs
+
+    def _extend_path(self, i: int):
+        """Double robot i's path (its samples so far unchanged, paths.Path.extended), up to
+        MAX_PATH_LENGTH; at the cap it stops growing and the episode ends where it runs out."""
+        new = min(2.0 * self.paths[i].length, MAX_PATH_LENGTH)
+        self.paths[i] = self.paths[i].extended(new)
+        if new >= MAX_PATH_LENGTH:
+            self.grows[i] = False
+        return self.paths[i]
+
+
+def _torsion(contact: ContactParams) -> float:
+    """The torsion coefficient the slip measure divides by: 0 for the point contact (condim 3, no torsion)."""
+    return contact.torsion_coefficient if contact.model == "patch" else 0.0

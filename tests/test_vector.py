@@ -1,0 +1,293 @@
+"""The batched envs (gimball_env.vector, gimball_env.sb3) against N single GimBall-v0 envs.
+
+The references are independent implementations of the vector conventions:
+Gymnasium's ``SyncVectorEnv`` (next-step autoreset, info arrays with ``_key``
+masks) and SB3's ``DummyVecEnv`` (same-step reset, ``terminal_observation``),
+each over ``gym.make("GimBall-v0")`` envs, which step MuJoCo's ``mj_step`` on
+their own ``MjData``.  The batched envs step ``mujoco.batch``.  No tolerance:
+the same model values, the same ``mj_step`` and the same task code give the
+same bits, so any difference is a bug (a wrong seed order, a contact row not
+switched, an autoreset off by one step, a stale task state).
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import gimball_env  # noqa: F401
+from gimball_env.core import INFO_FIELDS
+from gimball_env.sb3 import GimBallVecEnv
+from gimball_env.vector import GimBallVectorEnv
+
+N = 5
+# kwargs that make episodes end often (off the path within a few seconds of random
+# driving, or the 60-step limit), so that every comparison crosses several autoresets
+SHORT = dict(max_path_error=0.3)
+CASES = {
+    "point": dict(SHORT),
+    "patch": dict(SHORT, contact_model="patch", friction=0.3),
+    "mixed": dict(SHORT, contact_model=("point", "patch")),
+    "friction_range": dict(SHORT, friction=(0.05, 1.0), observe_friction=True),
+    "mixed_range_figure8": dict(SHORT, contact_model=("patch", "point"), friction=(0.1, 0.6), path="figure8"),
+}
+
+
+def _actions(steps: int, n: int = N, seed: int = 0):
+    """Lively random commands: full drive and tilt swings, held for 5 steps each."""
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(-1.0, 1.0, (steps // 5 + 1, n, 2))
+    return np.repeat(a, 5, axis=0)[:steps]
+
+
+# rl_zoo3 (imported by other tests) patches Gymnasium's TimeLimit to add this key to
+# the single envs' infos; it is the wrapper's, not the env's
+_WRAPPER_KEYS = ("TimeLimit.truncated",)
+
+
+@pytest.fixture(autouse=True)
+def _gymnasiums_own_time_limit(monkeypatch):
+    """The references use Gymnasium's TimeLimit. Importing rl_zoo3 (other tests do) replaces
+    it process-wide by one that reports an episode ending by termination on its last step
+    as not truncated; the batched envs follow Gymnasium (truncated whenever the limit is hit)."""
+    own = next(c for c in gym.wrappers.TimeLimit.__mro__ if c.__module__ == "gymnasium.wrappers.common")
+    monkeypatch.setattr(gym.wrappers, "TimeLimit", own)  # what gym.make wraps with
+
+
+def _assert_info_equal(ours: dict, ref: dict, where: str):
+    for key, value in ref.items():
+        if key.startswith("_") or key in _WRAPPER_KEYS:
+            continue
+        mask = ref["_" + key]
+        assert key in ours, f"{where}: info lacks {key!r}"
+        np.testing.assert_array_equal(ours["_" + key], mask, err_msg=f"{where}: mask of {key!r}")
+        np.testing.assert_array_equal(ours[key][mask], value[mask], err_msg=f"{where}: info[{key!r}]")
+    for key in ours:  # nothing present that the reference lacks
+        if not key.startswith("_") and ours["_" + key].any():
+            assert key in ref and np.array_equal(ours["_" + key], ref["_" + key]), f"{where}: extra info {key!r}"
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_gymnasium_vector_env_equals_sync_vector_env_of_single_envs(case):
+    kwargs = CASES[case]
+    ours = gym.make_vec("GimBall-v0", num_envs=N, vectorization_mode="vector_entry_point", max_episode_steps=60,
+                        nthread=2, **kwargs)  # fmt: skip
+    ref = gym.make_vec("GimBall-v0", num_envs=N, vectorization_mode="sync", max_episode_steps=60, **kwargs)
+    assert isinstance(ours.unwrapped, GimBallVectorEnv)
+    o1, i1 = ours.reset(seed=11)
+    o2, i2 = ref.reset(seed=11)
+    np.testing.assert_array_equal(o1, o2)
+    _assert_info_equal(i1, i2, "reset")
+    ends = 0
+    for t, a in enumerate(_actions(240)):
+        o1, r1, te1, tr1, i1 = ours.step(a)
+        o2, r2, te2, tr2, i2 = ref.step(a)
+        where = f"{case}, step {t}"
+        np.testing.assert_array_equal(o1, o2, err_msg=where)
+        np.testing.assert_array_equal(r1, r2, err_msg=where)
+        np.testing.assert_array_equal(te1, te2, err_msg=where)
+        np.testing.assert_array_equal(tr1, tr2, err_msg=where)
+        _assert_info_equal(i1, i2, where)
+        ends += int(te1.sum() + tr1.sum())
+    # the comparison crossed both kinds of episode end in several envs
+    assert ends >= 2 * N, ends
+    if "friction" in kwargs and isinstance(kwargs["friction"], tuple):
+        assert len(set(np.round(o1[:, -1], 12))) > 1  # (observe_friction: the envs drew different floors)
+    ours.close()
+    ref.close()
+
+
+def test_both_kinds_of_end_occur_in_the_comparison():
+    """The comparison above is only as good as the events it crosses: with these kwargs a
+    run of 240 steps has terminations (off the path) and truncations (the 60-step limit)."""
+    env = gym.make_vec("GimBall-v0", num_envs=N, vectorization_mode="vector_entry_point", max_episode_steps=60,
+                       **CASES["point"])  # fmt: skip
+    env.reset(seed=11)
+    te_n = tr_n = 0
+    for a in _actions(240):
+        _, _, te, tr, _ = env.step(a)
+        te_n, tr_n = te_n + int(te.sum()), tr_n + int(tr.sum())
+    assert te_n >= 3 and tr_n >= 3, (te_n, tr_n)
+
+
+@pytest.mark.parametrize("case", ["point", "mixed_range_figure8"])
+def test_sb3_vec_env_equals_dummy_vec_env_of_single_envs(case):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    kwargs = CASES[case]
+    ours = GimBallVecEnv(N, nthread=2, max_episode_steps=60, **kwargs)
+    ref = DummyVecEnv([lambda: gym.make("GimBall-v0", max_episode_steps=60, **kwargs) for _ in range(N)])
+    ours.seed(5)
+    ref.seed(5)
+    np.testing.assert_array_equal(ours.reset(), ref.reset())
+    assert ours.reset_infos == ref.reset_infos
+    dones_seen = 0
+    for t, a in enumerate(_actions(200, seed=1)):
+        o1, r1, d1, i1 = ours.step(a)
+        o2, r2, d2, i2 = ref.step(a)
+        np.testing.assert_array_equal(o1, o2, err_msg=f"step {t}")
+        np.testing.assert_array_equal(r1, r2, err_msg=f"step {t}")
+        assert r1.dtype == r2.dtype == np.float32
+        np.testing.assert_array_equal(d1, d2, err_msg=f"step {t}")
+        for k in range(N):
+            a_info, b_info = dict(i1[k]), dict(i2[k])
+            if "terminal_observation" in b_info:
+                np.testing.assert_array_equal(a_info.pop("terminal_observation"), b_info.pop("terminal_observation"))
+            assert a_info == b_info, f"step {t}, env {k}"
+        assert ours.reset_infos == ref.reset_infos
+        dones_seen += int(d1.sum())
+    assert dones_seen >= N
+
+
+def test_an_unstable_simulation_truncates_that_env_only_and_is_reset():
+    """One simulation forced unstable (an absurd spin, which makes MuJoCo reset its data
+    mid-step): that env is truncated with sim_unstable, reward 0 and its last finite
+    observation; the others step exactly as in an unperturbed twin; the next step resets it."""
+    kw = dict(num_envs=3, vectorization_mode="vector_entry_point", nthread=2)
+    env, twin = gym.make_vec("GimBall-v0", **kw), gym.make_vec("GimBall-v0", **kw)
+    env.reset(seed=0)
+    twin.reset(seed=0)
+    a = np.full((3, 2), 0.3)
+    for _ in range(5):
+        last, *_ = env.step(a)
+        twin.step(a)
+    env.unwrapped.engine._qvel[1, 3:6] = 1e12
+    obs, r, te, tr, info = env.step(a)
+    o2, r2, te2, tr2, _ = twin.step(a)
+    np.testing.assert_array_equal(info["sim_unstable"], [False, True, False])
+    assert tr[1] and not te[1] and r[1] == 0.0
+    np.testing.assert_array_equal(obs[1], last[1])
+    assert not info["_slip_speed"][1] and info["_slip_speed"][[0, 2]].all()
+    for i in (0, 2):
+        np.testing.assert_array_equal(obs[i], o2[i])
+        assert r[i] == r2[i] and tr[i] == tr2[i]
+    obs, r, te, tr, info = env.step(a)  # env 1 starts a new episode; the others go on
+    o2, *_ = twin.step(a)
+    assert np.isfinite(obs).all() and r[1] == 0.0 and not tr[1] and info["_path"][1]
+    np.testing.assert_array_equal(obs[[0, 2]], o2[[0, 2]])
+    obs, r, te, tr, info = env.step(a)
+    assert not info["sim_unstable"].any() and np.isfinite(obs).all()
+
+
+def test_the_sb3_vec_env_resets_an_unstable_env_in_the_same_step():
+    env = GimBallVecEnv(2, nthread=1)
+    env.seed(0)
+    env.reset()
+    env.step(np.zeros((2, 2)))
+    env.engine._qvel[0, 3:6] = 1e12
+    obs, r, done, infos = env.step(np.zeros((2, 2)))
+    assert done.tolist() == [True, False] and infos[0]["sim_unstable"] is True
+    assert infos[0]["TimeLimit.truncated"] is True and np.isfinite(infos[0]["terminal_observation"]).all()
+    assert np.isfinite(obs).all() and set(infos[1]) == {*INFO_FIELDS, "TimeLimit.truncated"}
+
+
+def test_reset_seeds_each_env_as_gymnasium_does():
+    env = GimBallVectorEnv(3)
+    o_int, _ = env.reset(seed=4)
+    o_list, _ = env.reset(seed=[4, 5, 6])
+    np.testing.assert_array_equal(o_int, o_list)
+    single = gym.make("GimBall-v0")
+    np.testing.assert_array_equal(o_int[2], single.reset(seed=6)[0])
+    o_none, _ = env.reset()  # unseeded: each env's generator goes on
+    assert not np.array_equal(o_none, o_int)
+    with pytest.raises(ValueError, match="one per env"):
+        env.reset(seed=[1, 2])
+    with pytest.raises(TypeError, match="seed"):
+        env.reset(seed=1.5)
+    with pytest.raises(ValueError, match="options"):
+        env.reset(seed=0, options={"reset_mask": [True] * 3})
+
+
+@pytest.mark.parametrize("bad, exc, match", [
+    (dict(num_envs=0), ValueError, "num_envs"),
+    (dict(num_envs=-2), ValueError, "num_envs"),
+    (dict(num_envs=2.0), TypeError, "num_envs must be an integer"),
+    (dict(num_envs=True), TypeError, "num_envs must be an integer"),
+    (dict(nthread=-1), ValueError, "nthread"),
+    (dict(nthread=1.5), TypeError, "nthread must be an integer"),
+    (dict(max_episode_steps=0), ValueError, "max_episode_steps"),
+    (dict(render_mode="human"), ValueError, "render_mode of a batched env"),
+    (dict(disable_env_checker=True), TypeError, "gym.make argument"),
+])  # fmt: skip
+def test_bad_batch_arguments_are_refused_naming_them(bad, exc, match):
+    kwargs = {"num_envs": 2, **bad}
+    with pytest.raises(exc, match=match):
+        GimBallVectorEnv(**kwargs)
+    with pytest.raises(exc, match=match):
+        GimBallVecEnv(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs", [
+    dict(friction=-0.1), dict(friction=(0.5, 0.1)), dict(contact_model="ice"), dict(frame_skip=0),
+    dict(target_speed=9.0), dict(tracking_scale="big"), dict(robot={"radius": -1.0}),
+])  # fmt: skip
+def test_env_kwargs_are_refused_with_the_single_envs_error(kwargs):
+    """One validation (gimball_env.task.TaskParams): the batched env refuses what
+    GimBallEnv refuses, with the same exception and message."""
+    from gimball_env.env import GimBallEnv
+
+    with pytest.raises((TypeError, ValueError)) as single:
+        GimBallEnv(**kwargs)
+    with pytest.raises(type(single.value)) as batched:
+        gym.make_vec("GimBall-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+    assert str(batched.value) == str(single.value)
+    with pytest.raises(type(single.value)) as sb3:
+        GimBallVecEnv(2, **kwargs)
+    assert str(sb3.value) == str(single.value)
+
+
+def test_unknown_kwargs_and_a_too_short_time_limit_are_refused():
+    with pytest.raises(TypeError, match="unknown env kwarg 'frictoin' \\(did you mean 'friction'\\?\\)"):
+        GimBallVectorEnv(2, frictoin=0.2)
+    # 40 s episodes need 800 steps: the default 600-step limit would cut them at 30 s
+    with pytest.raises(ValueError, match="max_episode_steps=800"):
+        gym.make_vec("GimBall-v0", num_envs=2, vectorization_mode="vector_entry_point", max_episode_seconds=40.0)
+    env = GimBallVectorEnv(2, max_episode_seconds=40.0, max_episode_steps=800)
+    assert env.engine.tasks.time_limit_steps == 800
+
+
+def test_bad_actions_are_refused_before_the_batch_steps():
+    env = GimBallVectorEnv(2)
+    env.reset(seed=0)
+    qpos = env.engine._qpos.copy()
+    for actions, exc in [(np.zeros((3, 2)), ValueError), (np.zeros(4), ValueError), ([[0, np.nan], [0, 0]], ValueError),
+                         (np.array([["a", "b"], ["c", "d"]]), TypeError)]:  # fmt: skip
+        with pytest.raises(exc, match="actions"):
+            env.step(actions)
+    np.testing.assert_array_equal(env.engine._qpos, qpos)
+    obs, *_ = env.step(np.array([[5.0, -5.0], [0.0, 0.0]]))  # out of range: clipped, as the single env does
+    np.testing.assert_array_equal(obs[0, 24:26], [1.0, -1.0])
+
+
+def test_time_limit_and_episode_seconds_truncate_as_the_single_env():
+    env = GimBallVectorEnv(2, max_episode_steps=None, max_episode_seconds=1.0, max_path_error=5.0)
+    env.reset(seed=0)
+    for step in range(1, 21):
+        _, _, te, tr, _ = env.step(np.zeros((2, 2)))
+        assert tr.all() == (step == 20) and not te.any()
+    env = GimBallVectorEnv(1, max_episode_steps=7)
+    env.reset(seed=0)
+    trunc = [env.step(np.zeros((1, 2)))[3][0] for _ in range(8)]
+    assert trunc == [False] * 6 + [True, False]  # the 8th step is the autoreset
+
+
+def test_render_shows_env_0_as_the_single_env_renders_it():
+    ours = GimBallVectorEnv(2, render_mode="rgb_array", width=96, height=96, path="circle")
+    single = gym.make("GimBall-v0", render_mode="rgb_array", width=96, height=96, path="circle")
+    ours.reset(seed=3)
+    single.reset(seed=3)
+    for _ in range(10):
+        ours.step(np.full((2, 2), 0.5))
+        single.step(np.full(2, 0.5))
+    frame = ours.render()
+    assert frame.shape == (96, 96, 3) and frame.std() > 0
+    # The single env draws MuJoCo's kinematics of its last mj_step, which are one substep
+    # (2 ms) old; the batch recomputes them at the state (mj_forward). At the same kinematics
+    # the frames are the same pixels.
+    import mujoco
+
+    mujoco.mj_forward(single.unwrapped.model, single.unwrapped.data)
+    np.testing.assert_array_equal(frame, single.render())
+    ours.close()
+    single.close()

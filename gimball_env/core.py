@@ -88,6 +88,10 @@ _OBS_COLUMNS = tuple((OBS_NAMES.index(name), key) for name, key in (
 
 _NOWHERE = PathPoint(0, 0.0, 0.0, 0.0, 0.0)  # stands in for an unstable robot's closest point
 
+# m: a growing path's first length (the default task's episodes rarely go farther: 15 m at
+# the 0.5 m/s target for 30 s); each reset builds one, about 0.1 ms per metre here
+START_PATH_LENGTH = 20.0
+
 # MuJoCo's bound on a sane state value (mjMAXVAL): mj_step resets the data above it
 _MAXVAL = 1e10
 
@@ -138,14 +142,15 @@ class Tasks:
         self.sensor = int(model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, mdl.CONTACT_SENSOR)])
         self.radius = float(model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, mdl.SHELL), 0])
         self.time_limit_steps = time_limit_steps
-        # Path memory: max_episode_seconds fixes the path's length; otherwise the path starts as
-        # long as 600 steps (or 120 s) need at top speed and is extended as the robot nears its
-        # end, up to MAX_PATH_LENGTH.
+        # Path memory: max_episode_seconds fixes the path's length; otherwise the path starts
+        # START_PATH_LENGTH long (or as long as 600 steps at top speed need, if less) and doubles
+        # as the robot nears its end, up to MAX_PATH_LENGTH (a path's samples do not depend on
+        # its length, so when it grows is invisible to the robot; a short start makes resets cheap).
         if task.max_episode_seconds is not None:
             self.path_length, self.path_grows_by_default = path_length_for(task.max_episode_seconds, robot), False
         else:
-            seconds = min(DEFAULT_EPISODE_STEPS * self.dt, 120.0)
-            self.path_length = min(path_length_for(seconds, robot), MAX_PATH_LENGTH)
+            need = path_length_for(DEFAULT_EPISODE_STEPS * self.dt, robot)
+            self.path_length = min(need, START_PATH_LENGTH, MAX_PATH_LENGTH)
             self.path_grows_by_default = self.path_length < MAX_PATH_LENGTH
         # the closest-point search covers twice a step at top speed (40 samples at the default dt)
         self.locate_ahead = max(40, int(math.ceil(2 * robot.top_speed * self.dt / SAMPLE_SPACING)))
@@ -216,7 +221,7 @@ class Tasks:
             self.hint[i] = pp.index
             self.progress[i] = pp.progress
             self.targets[i] = self.paths[i].points[pp.index]
-        obs = self._observe(ids, ids, k, pps)
+        obs = self._observe(ids, ids, k, pps, np.array(pps, dtype=np.float64))
         self.last_obs[ids] = obs
         return obs
 
@@ -251,10 +256,11 @@ class Tasks:
                 path = self._extend_path(i)
             pps.append(path.locate((xs[j], ys[j]), self.hint[i], ahead=self.locate_ahead))
             ends.append(math.inf if self.grows[i] else path.length - PREVIEW_DISTANCES[-1])
-        progress = np.array([pp.progress for pp in pps])
+        table = np.array(pps, dtype=np.float64)  # (n, 5): index, progress, cross-track, heading, curvature
+        progress = table[:, 1]
         kept = self.prev_action[sel].copy() if any_bad else None
         self.prev_action[sel] = actions
-        obs = self._observe(ids, sel, k, pps)
+        obs = self._observe(ids, sel, k, pps, table)
         task = self.task
         w_ct, w_hd, w_pr, w_sl, w_sp, w_ctl = self._w
         cross, cos_h = obs[:, 0], obs[:, 2]
@@ -348,24 +354,28 @@ class Tasks:
             "tilt": qpos[:, self.qt], "tilt_rate": qvel[:, self.vt],
         }  # fmt: skip
 
-    def _observe(self, ids, sel, k, pps):
+    def _observe(self, ids, sel, k, pps, table):
+        """Observations of robots ``ids`` from their kinematics and closest points ``pps``
+        (``table``: the same as an (n, 5) array, PathPoint's fields)."""
         n = len(ids)
-        obs = np.empty((n, len(self.obs_names)))
-        ahead = np.empty((n, 2, 4))  # the preview points, world
-        for j, (i, pp) in enumerate(zip(ids, pps)):
+        o0, o1, o2, o3 = _PREVIEW_OFFSETS
+        ahead = []  # the preview points, world: x at 4 distances, then y
+        for i, pp in zip(ids, pps):
             path = self.paths[i]
-            last = len(path.xs) - 1
-            js = [min(pp.index + off, last) for off in _PREVIEW_OFFSETS]
-            ahead[j] = [path.xs[m] for m in js], [path.ys[m] for m in js]
-            obs[j, 0], obs[j, 15] = pp.cross_track, pp.curvature
-            obs[j, 1] = pp.heading  # replaced by the heading error's sine below
+            xs, ys, b, last = path.xs, path.ys, pp.index, len(path.xs) - 1
+            m0, m1, m2, m3 = min(b + o0, last), min(b + o1, last), min(b + o2, last), min(b + o3, last)
+            ahead += (xs[m0], xs[m1], xs[m2], xs[m3], ys[m0], ys[m1], ys[m2], ys[m3])
+        ahead = np.array(ahead).reshape(n, 2, 4)
+        obs = np.empty((n, len(self.obs_names)))
         c, s = k["cos"][:, None], k["sin"][:, None]
         dx, dy = ahead[:, 0] - k["x"][:, None], ahead[:, 1] - k["y"][:, None]
         obs[:, 16:24:2] = c * dx + s * dy
         obs[:, 17:24:2] = -s * dx + c * dy
-        herr = obs[:, 1] - k["heading"]
+        herr = table[:, 3] - k["heading"]
+        obs[:, 0] = table[:, 2]
         obs[:, 1] = np.sin(herr)
         obs[:, 2] = np.cos(herr)
+        obs[:, 15] = table[:, 4]
         for col, key in _OBS_COLUMNS:
             obs[:, col] = k[key]
         obs[:, 5] = self.task.target_speed

@@ -146,8 +146,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       path has run out.
     - Truncation: the time limit (`max_episode_steps = 600`, 30 s at the
       default dt = 0.05 s; with `max_episode_seconds`, the first step at or past
-      that many seconds), or a MuJoCo instability (any `data.warning` or a
-      non-finite state), which sets `info["sim_unstable"] = True` and returns the
+      that many seconds), or a MuJoCo instability (MuJoCo reset the data for a
+      bad state, seen as the sentinel `data.userdata[0]` zeroed, or a non-finite state), which sets `info["sim_unstable"] = True` and returns the
       last finite observation.
 
     ## Arguments
@@ -182,7 +182,11 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     ## Version History
     - v0: initial release.  Since 0.1.0, `max_episode_seconds` truncates the episode
       at that time (before, it only sized the path and the TimeLimit ended the
-      episode); episodes without it are unchanged.
+      episode); episodes without it are unchanged.  Since 0.1.0 the task is computed by
+      `gimball_env.core.Tasks` (shared with the batched envs, `gym.make_vec(...,
+      vectorization_mode="vector_entry_point")`): observations and rewards are the
+      same formulas (rounding aside); the `info` contact forces are the model's
+      contact sensor at the start of the step's last substep.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}

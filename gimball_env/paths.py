@@ -47,10 +47,10 @@ class Path:
         # Curvature = d(heading)/ds, central differences on the samples.
         self.curvature = np.gradient(self.heading, self.s)
         self.tangent = np.stack([np.cos(self.heading), np.sin(self.heading)], axis=1)
-        # Python-list copies for the per-step scalar lookups (faster than numpy scalars)
+        # Python-list copies of the coordinates for the per-step scalar lookups (faster than
+        # numpy scalars); what locate reads at its closest sample, one row per sample
         self.xs, self.ys = pts[:, 0].tolist(), pts[:, 1].tolist()
-        self._tx, self._ty = self.tangent[:, 0].tolist(), self.tangent[:, 1].tolist()
-        self._s, self._heading, self._kappa = self.s.tolist(), self.heading.tolist(), self.curvature.tolist()
+        self._table = np.column_stack([pts, self.tangent, self.s, self.heading, self.curvature])
 
     @property
     def length(self) -> float:
@@ -80,11 +80,11 @@ class Path:
         dx = p[:, 0] - x
         dy = p[:, 1] - y
         i = lo + int((dx * dx + dy * dy).argmin())
-        tx, ty = self._tx[i], self._ty[i]
-        rx, ry = x - self.xs[i], y - self.ys[i]
+        px, py, tx, ty, s, heading, kappa = self._table[i].tolist()
+        rx, ry = x - px, y - py
         along = rx * tx + ry * ty
         cross = tx * ry - ty * rx
-        return PathPoint(i, self._s[i] + along, cross, self._heading[i], self._kappa[i])
+        return PathPoint(i, s + along, cross, heading, kappa)
 
 
 def _from_curvature(kappa_fn, length: float) -> np.ndarray:

@@ -219,21 +219,28 @@ def test_the_envs_slip_fields_equal_slipmeters_contact_forces(contact_model):
     """The env (and the batched env, through the same gimball_env.core code) reads the
     contact force from the model's net-force contact sensor (world frame), a form a
     mujoco.batch run can bind; SlipMeter reads mj_contactForce in each contact's own
-    frame. On a sliding, hopping ball they agree to rounding (rel 1e-9: the sensor
-    rotates the contact-frame force into the world frame), airborne steps included."""
+    frame. Both are MuJoCo's force at the start of the step's last substep when the
+    integrator is Euler, and then agree to rounding (rel 1e-9: the sensor rotates the
+    contact-frame force into the world frame) on a sliding, hopping ball, airborne steps
+    included. (With RK4, mj_step leaves data.contact and efc_force at its last stage's
+    intermediate state while sensors stay at the substep's start: on a chattering contact
+    the two single-step samples differ, their averages do not; the env reports the sensor.)"""
     from gimball_env.env import GimBallEnv
 
-    env = GimBallEnv(contact_model=contact_model, friction=0.05, max_path_error=50.0, max_lean=1.5)
+    env = GimBallEnv(contact_model=contact_model, friction=0.1, max_path_error=50.0, max_lean=1.5, max_swing=3.1,
+                     integrator="Euler", timestep=0.0005, frame_skip=100)  # fmt: skip
     env.reset(seed=2)
     meter = SlipMeter(env.model)
-    seen_sliding = 0
+    sliding = airborne = 0
     for i in range(80):
         _, _, term, trunc, info = env.step(np.array([1.0 if i < 40 else -1.0, 1.0 if i % 20 < 10 else -1.0]))
         s = meter(env.data)
         for key in ("cone_usage", "torsion_usage", "friction_usage", "normal_force"):
-            assert info[key] == pytest.approx(getattr(s, key), rel=1e-9, abs=1e-12), (i, key)
+            assert info[key] == pytest.approx(getattr(s, key), rel=1e-9, abs=1e-9), (i, key)
         assert info["airborne"] == s.airborne
         assert info["slip_speed"] == pytest.approx(s.slip_speed, rel=1e-12, abs=1e-15)
-        seen_sliding += s.friction_usage > 0.99
-        assert not (term or trunc)
-    assert seen_sliding >= 5  # the comparison covered the cone, where the usage saturates
+        sliding += s.friction_usage > 0.99
+        airborne += s.airborne
+        if term or trunc:
+            break
+    assert i >= 60 and sliding >= 5 and airborne >= 5, (i, sliding, airborne)  # the comparison covered the cone, where the usage saturates

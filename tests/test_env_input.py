@@ -207,15 +207,19 @@ def test_path_memory_follows_the_episode_and_is_capped():
 
     env = gym.make("GimBall-v0", path="circle").unwrapped
     env.reset(seed=0)
-    top = env.robot.top_speed
-    assert env.path.length == pytest.approx(top * 30.0 * 1.2 + 5.0, abs=0.02)  # path_length_for(600 x 0.05 s)
+    from gimball_env.core import START_PATH_LENGTH
+
+    assert env.path.length == pytest.approx(START_PATH_LENGTH, abs=0.02)  # not the 70 m 600 steps at top speed need
     # (nearly straight and a far termination distance: the straight drive stays on it)
     # (and max_swing near pi: at dt = 0.5 s the pendulum swings far between commands)
     slow = GimBallEnv(path="random", max_curvature=0.01, max_path_error=1e3, max_swing=3.1, frame_skip=100,
                       timestep=0.005, reset_noise_scale=0.0)  # fmt: skip
     slow.reset(seed=3)
     first = slow.path
-    assert first.length == pytest.approx(top * 120.0 * 1.2 + 5.0, abs=0.02)  # started at the 120 s cap
+    assert first.length == pytest.approx(START_PATH_LENGTH, abs=0.02)
+    short = GimBallEnv(frame_skip=1)  # 600 steps of 2 ms at top speed need less than the start length
+    short.reset(seed=0)
+    assert short.path.length == pytest.approx(short.robot.top_speed * 1.2 * 1.2 + 5.0, abs=0.02)
     n = len(first.s) - 2  # the last two samples' heading/curvature use one-sided differences
     steps = 0
     while slow.path is first:
@@ -297,9 +301,12 @@ def test_any_form_of_two_real_numbers_acts_like_the_float_array(action):
     np.testing.assert_array_equal(ints.data.ctrl, [1.0, -1.0])
 
 
-def test_a_path_that_starts_at_the_cap_does_not_grow():
-    """A 5 m ball (top speed 40 m/s) needs more than 1000 m for 30 s: the path starts at the
-    1000 m cap (MAX_PATH_LENGTH) and is not extended; the episode ends where it runs out."""
-    env = GimBallEnv(robot={"radius": 5.0}, path="circle", path_radius=50.0)
+def test_a_path_that_starts_at_the_cap_does_not_grow(monkeypatch):
+    """A cap below the start length: the path starts at the cap (MAX_PATH_LENGTH) and is
+    not extended; the episode ends where it runs out."""
+    import gimball_env.core as core
+
+    monkeypatch.setattr(core, "MAX_PATH_LENGTH", 10.0)
+    env = GimBallEnv(path="circle", path_radius=50.0)
     env.reset(seed=0)
-    assert env.path.length == pytest.approx(MAX_PATH_LENGTH, abs=0.02) and env._path_grows is False
+    assert env.path.length == pytest.approx(10.0, abs=0.02) and env._path_grows is False

@@ -132,8 +132,12 @@ def test_held_out_path_1000_is_the_one_the_published_results_were_measured_on():
 
     env = gym.make("GimBall-v0")
     env.reset(seed=1000)
-    p = env.unwrapped.path
+    drawn = env.unwrapped.path  # 20 m at the start; it grows as the robot nears its end
+    p = drawn.extended(70.085)  # the 7010 samples the published version drew at reset
     assert len(p.points) == 7010 and p.name == "random"
+    n = len(drawn.points) - 2  # growing leaves every sample as it was (the last two use one-sided differences)
+    np.testing.assert_array_equal(p.points[: n + 2], drawn.points)
+    np.testing.assert_array_equal(p.curvature[:n], drawn.curvature[:n])
     np.testing.assert_allclose(p.points[[500, 1500, 3000, 5000, 7000]], [
         [4.68678598982, -1.428741861864], [13.708043432458, -3.186445600553], [26.524867915812, -7.480252856734],
         [43.317256609185, -13.233268726516], [61.850325440493, -19.030447268508]], rtol=0, atol=1e-9)  # fmt: skip

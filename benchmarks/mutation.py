@@ -1,6 +1,6 @@
 """Mutation testing of the physics and task code with mutmut (not in CI: slow).
 
-    python benchmarks/mutation.py                      # all four scopes, ~30-60 min on 2 cores
+    python benchmarks/mutation.py                      # every scope, ~30-60 min on 2 cores
     python benchmarks/mutation.py --scope contact      # one scope
     python benchmarks/mutation.py --out benchmarks/results/mutation_before.md
 
@@ -24,11 +24,14 @@ Scopes and what is scored:
 - ``analytic``: every function of ``gimball_env/analytic.py`` (the precession
   models) -- the CLI printer (``main``, ``format_paper_numbers``) included;
 - ``paths``: every function of ``gimball_env/paths.py``;
-- ``env``: the task code of ``gimball_env/env.py``: the reward shapes, the
-  action check, kinematics, the observation, ``step`` (reward terms and
-  termination) and ``reset_model``.  Construction and rendering are not in
-  the scope (their own tests check them: ``tests/test_env_input.py``,
-  ``tests/test_enjoy.py``).
+- ``env``: the single env's own code in ``gimball_env/env.py``: the action
+  check, ``step`` and ``reset_model`` (until bda0dd4 this scope also held the
+  reward shapes, kinematics and observation, which moved to ``core``).
+  Construction and rendering are not in the scope (their own tests check them:
+  ``tests/test_env_input.py``, ``tests/test_enjoy.py``);
+- ``core``: every function of ``gimball_env/core.py``, the task over a batch
+  axis (reward shapes, instability test, reset draws, kinematics, observation,
+  step) that the single and the batched envs share.
 
 The score per scope is killed / (mutants - equivalent); mutmut's "timeout"
 (the mutant made the tests run past 3x their normal time + 10 s, e.g. an endless loop)
@@ -59,10 +62,8 @@ SCOPES = {
     "contact": ("gimball_env/contact.py", None),
     "analytic": ("gimball_env/analytic.py", None),
     "paths": ("gimball_env/paths.py", None),
-    "env": (
-        "gimball_env/env.py",
-        ("cross_track_reward", "progress_reward", "_check_action", "_kinematics", "_observe", "step", "reset_model"),
-    ),
+    "env": ("gimball_env/env.py", ("_check_action", "step", "reset_model")),
+    "core": ("gimball_env/core.py", None),
 }
 
 # The tests mutmut runs for each scope: the test files that exercise its module
@@ -84,6 +85,10 @@ TESTS = {
     "paths": ["test_paths", "test_env", "test_observation", "test_reward", "test_env_input"],
     "env": ["test_env", "test_reward", "test_observation", "test_env_input", "test_model_based", "test_slip_sweep",
             "test_paths"],
+    # (not test_vector: mutmut forks its workers from a process whose mujoco.batch thread
+    # pool then hangs them; the single-env tests reach every line of core.py)
+    "core": ["test_env", "test_reward", "test_observation", "test_env_input", "test_model_based", "test_paths",
+             "test_contact"],
 }  # fmt: skip
 
 EQUIVALENT_FILE = ROOT / "benchmarks" / "mutation_equivalent.toml"

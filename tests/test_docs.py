@@ -29,3 +29,22 @@ def test_docs_tables_are_the_scripts_output(doc, result):
     assert body
     for r in body:
         assert r in text, (doc, r)
+
+
+def _cell(result: str, row_start: str, column: int) -> str:
+    row = next(r for r in (ROOT / result).read_text().splitlines() if r.startswith(row_start))
+    return row.split("|")[column].strip()
+
+
+def test_the_speed_figures_quoted_are_the_stored_outputs():
+    """README's and docs/environment.md's speed figures are the benchmark scripts' stored outputs."""
+    readme, env_doc = (ROOT / "README.md").read_text(), (ROOT / "docs/environment.md").read_text()
+    vs_dummy = _cell("benchmarks/results/vector_env.md", "| batched SB3 env / DummyVecEnv", 3)  # N = 64
+    vs_raw = _cell("benchmarks/results/vector_env.md", "| batched SB3 env / raw physics", 3)
+    ppo = (ROOT / "benchmarks/results/ppo_throughput.md").read_text().split("**")[1]  # "1.68x"
+    threads = _cell("benchmarks/results/batch_physics.md", "| 64 |", 6)
+    single = f"{float(_cell('benchmarks/results/env_step.md', '| GimBall-v0 |', 6)):.2f}"
+    for doc in (readme, env_doc):
+        assert f"**{vs_dummy}×**" in doc and f"**{ppo.rstrip('x')}×**" in doc
+        assert f"{single}×" in doc and f"{threads}×" in doc
+    assert f"| {vs_raw} |" in readme and f"**{vs_raw}**" in env_doc

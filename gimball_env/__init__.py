@@ -8,11 +8,19 @@ __version__ = "0.1.0"
 
 from gimball_env.task import DEFAULT_EPISODE_STEPS as MAX_EPISODE_STEPS  # 30 s at the default dt = 0.05 s
 
-register(
-    id="GimBall-v0",
-    entry_point="gimball_env.env:GimBallEnv",
-    vector_entry_point="gimball_env.vector:GimBallVectorEnv",  # gym.make_vec(..., vectorization_mode="vector_entry_point")
-    max_episode_steps=MAX_EPISODE_STEPS,
-)
+# The fast, tight task where friction binds (the friction-robust baselines' task): 1 m/s on
+# paths of curvature up to 1/m, either contact model and mu in [0.05, 1] drawn per episode.
+FAST_KWARGS = {"contact_model": ("point", "patch"), "friction": (0.05, 1.0), "target_speed": 1.0, "max_curvature": 1.0}
+# ... with one to three low-friction zones per episode near the path, mu not observed.
+ICE_KWARGS = {**FAST_KWARGS, "friction_zones": "random"}
+
+for _id, _kwargs in (("GimBall-v0", {}), ("GimBallFast-v0", FAST_KWARGS), ("GimBallIce-v0", ICE_KWARGS)):
+    register(
+        id=_id,
+        entry_point="gimball_env.env:GimBallEnv",
+        vector_entry_point="gimball_env.vector:GimBallVectorEnv",  # gym.make_vec(..., vectorization_mode="vector_entry_point")
+        max_episode_steps=MAX_EPISODE_STEPS,
+        kwargs=_kwargs,
+    )
 
 __all__ = ["ContactParams", "RobotParams", "SimParams", "MAX_EPISODE_STEPS"]

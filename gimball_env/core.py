@@ -30,7 +30,7 @@ from gimball_env import model as mdl
 from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, contact_slip, friction_usage
 from gimball_env.params import ContactParams
 from gimball_env.paths import SAMPLE_SPACING, PathPoint, make_path
-from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, TaskParams, path_length_for
+from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, RANDOM_ZONES, TaskParams, path_length_for
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
 _PREVIEW_OFFSETS = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]
@@ -64,7 +64,7 @@ INFO_FIELDS = (
     *(f"reward_{t}" for t in REWARD_TERMS),
     *SLIP_FIELDS,
     "slipping", "cross_track_error", "path_curvature", "heading_error", "progress", "path_speed", "speed", "lean",
-    "x_position", "y_position", "friction", "contact_model", "sim_unstable",
+    "x_position", "y_position", "friction", "floor_friction", "friction_zone", "contact_model", "sim_unstable",
 )  # fmt: skip
 
 # shell_frame's rotation matrix from the quaternion (w, x, y, z) = q[0..3]: entry R_ij =
@@ -164,8 +164,21 @@ class Tasks:
         self._all = list(range(n))
         self.contacts = [first] * n
         self.models = np.array([first.model] * n, dtype=object)  # info["contact_model"]
-        self.friction = np.full(n, first.friction)
+        self.friction = np.full(n, first.friction)  # the episode's floor
         self.torsion = np.full(n, _torsion(first))
+        # friction zones: discs (x, y, radius, mu) per robot (radius 0: no zone), and each robot's
+        # pair-friction rows, [the episode's floor, zone 0, zone 1, ...] (model.pair_friction)
+        fixed = task.friction_zones if isinstance(task.friction_zones, tuple) else ()
+        self.zoned = task.friction_zones is not None
+        nz = len(fixed) if fixed else (RANDOM_ZONES["count"][1] if self.zoned else 0)
+        self.zones = np.zeros((n, nz, 4))
+        if fixed:
+            self.zones[:] = fixed
+        self.pair_rows = np.tile(np.array(mdl.pair_friction(first)), (n, nz + 1, 1))
+        self.zone_now = np.full(n, -1, dtype=np.int64)  # the zone under each contact point, -1: none
+        self.mu_now = self.friction.copy()  # the friction under each contact point
+        self.torsion_now = self.torsion.copy()
+        self.substeps = task.zone_update_substeps if self.zoned else task.frame_skip
         self.paths = [None] * n
         self.grows = [False] * n
         self.hint = [0] * n
@@ -201,6 +214,8 @@ class Tasks:
         qpos[3:7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
         qpos[self.qd] += rng.uniform(-noise, noise)
         qpos[self.qt] += rng.uniform(-noise, noise)
+        if self.zoned:
+            self._deal_zones(i, rng)
         self.hint[i] = 0
         self.prev_action[i] = 0.0
         self.steps[i] = 0
@@ -211,10 +226,62 @@ class Tasks:
         self.models[i] = contact.model
         self.friction[i] = contact.friction
         self.torsion[i] = _torsion(contact)
+        self.mu_now[i], self.torsion_now[i], self.zone_now[i] = contact.friction, _torsion(contact), -1
+        self.pair_rows[i, 0] = mdl.pair_friction(contact)
+
+    def _deal_zones(self, i: int, rng: np.random.Generator) -> None:
+        """Robot i's friction zones: the fixed list, or "random" ones drawn near its path
+        (RANDOM_ZONES), drawn after everything else so that the other draws stay as they were."""
+        c = self.contacts[i]
+        if self.task.friction_zones == "random":
+            spec = RANDOM_ZONES
+            count = int(rng.integers(spec["count"][0], spec["count"][1] + 1))
+            self.zones[i] = 0.0
+            far = spec["arc_length"][1]
+            if self.paths[i].length < far + 1.0 and self.grows[i]:  # (its samples stay as they were)
+                self.paths[i] = self.paths[i].extended(far + 1.0)
+            path = self.paths[i]
+            for z in range(count):
+                s_c = rng.uniform(*spec["arc_length"])
+                radius = rng.uniform(*spec["radius"])
+                side = rng.uniform(-spec["offset"], spec["offset"]) * radius
+                mu = float(np.exp(rng.uniform(*np.log(spec["friction"]))))
+                j = min(int(np.searchsorted(path.s, s_c)), len(path.s) - 1)
+                (x, y), (tx, ty) = path.points[j], path.tangent[j]
+                self.zones[i, z] = (x - ty * side, y + tx * side, radius, mu)
+        for z, mu in enumerate(self.zones[i, :, 3].tolist()):
+            self.pair_rows[i, z + 1] = mdl.pair_friction(c.replace(friction=mu)) if mu > 0 else self.pair_rows[i, 0]
+
+    def locate_floor(self, sel, x, y) -> None:
+        """The zone and friction under the contact points (x, y) of robots ``sel`` (the ball
+        touches the flat floor below its centre): the lowest-mu zone that contains it, else
+        the episode's floor.  Sets zone_now, mu_now and torsion_now."""
+        z = self.zones[sel]
+        inside = (x[:, None] - z[:, :, 0]) ** 2 + (y[:, None] - z[:, :, 1]) ** 2 < z[:, :, 2] ** 2
+        mu_z = np.where(inside, z[:, :, 3], np.inf)
+        k = mu_z.argmin(axis=1)
+        hit = inside.any(axis=1)
+        zone = np.where(hit, k, -1)
+        self.zone_now[sel] = zone
+        rows = self.pair_rows[sel][np.arange(len(zone)), zone + 1]
+        self.mu_now[sel] = rows[:, 0]
+        self.torsion_now[sel] = np.where(self.models[sel] == "patch", rows[:, 2], 0.0)
+
+    def floor_rows(self, sel) -> np.ndarray:
+        """The pair-friction rows (m, 5) robots ``sel`` step on now (their zone_now)."""
+        zone = self.zone_now[sel]
+        return self.pair_rows[sel][np.arange(len(zone)), zone + 1]
+
+    def chunks(self) -> list[int]:
+        """Substeps of one env step between friction updates: the whole step without zones."""
+        fs, k = self.task.frame_skip, self.substeps
+        return [k] * (fs // k) + ([fs % k] if fs % k else [])
 
     def begin(self, ids, qpos, qvel) -> np.ndarray:
         """Observations (len(ids), obs) of robots ``ids`` at the start states the owner set."""
         k = self._kinematics(qpos, qvel)
+        if self.zoned:
+            self.locate_floor(ids, k["x"], k["y"])
         xs, ys = k["x"].tolist(), k["y"].tolist()
         pps = [self.paths[i].locate((x, y), 0) for i, x, y in zip(ids, xs, ys)]
         for i, pp in zip(ids, pps):
@@ -242,6 +309,11 @@ class Tasks:
             sel = ids
         self.steps[sel] += 1
         k = self._kinematics(qpos, qvel)
+        # the floor the contact had in the step's last substeps (the slip measures'), then the one under it now
+        mu_c, torsion_c, zone_c = self.mu_now[sel], self.torsion_now[sel], self.zone_now[sel]
+        if self.zoned:
+            mu_c, torsion_c, zone_c = mu_c.copy(), torsion_c.copy(), zone_c.copy()
+            self.locate_floor(sel, k["x"], k["y"])
         xs, ys = k["x"].tolist(), k["y"].tolist()
         badl = bad.tolist()
         any_bad = True in badl
@@ -277,8 +349,8 @@ class Tasks:
         reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5]
         f = sensordata[:, self.sensor : self.sensor + 7]  # found, force, torque (world)
         fn = f[:, 3]
-        mu = self.friction[sel]
-        cone, tors, usage = friction_usage(fn, np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), mu, self.torsion[sel])
+        mu = self.friction[sel]  # the episode's; the contact's own (a zone's) is mu_c
+        cone, tors, usage = friction_usage(fn, np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), mu_c, torsion_c)
         terminated = (np.abs(cross) > task.max_path_error) | (np.abs(k["lean"]) > task.max_lean)
         terminated |= np.abs(k["swing"]) > task.max_swing
         terminated |= progress >= np.array(ends)
@@ -293,7 +365,8 @@ class Tasks:
             "slipping": slip_speed > SLIP_SPEED_THRESHOLD, "cross_track_error": cross, "path_curvature": obs[:, 15],
             "heading_error": np.arctan2(obs[:, 1], cos_h), "progress": progress, "path_speed": v_s,
             "speed": np.hypot(qvel[:, 0], qvel[:, 1]), "lean": k["lean"], "x_position": k["x"],
-            "y_position": k["y"], "friction": mu, "contact_model": self.models[sel],
+            "y_position": k["y"], "friction": mu, "floor_friction": mu_c, "friction_zone": zone_c,
+            "contact_model": self.models[sel],
             "sim_unstable": bad,
         })  # fmt: skip
         for j, i in enumerate(ids):
@@ -381,7 +454,7 @@ class Tasks:
         obs[:, 5] = self.task.target_speed
         obs[:, 24:26] = self.prev_action[sel]
         if self.task.observe_friction:
-            obs[:, 26] = self.friction[sel]
+            obs[:, 26] = self.mu_now[sel]
         return obs
 
     def _extend_path(self, i: int):

@@ -53,9 +53,15 @@ def _check_action(action) -> tuple[float, float]:
     return a0, a1
 
 
-def draw_path(viewer, path: Path, hint: int) -> None:
+def draw_path(viewer, path: Path, hint: int, zones=None) -> None:
     """Mark ``path`` in a Gymnasium MuJoCo viewer: a dot every 10 cm, green 4 m ahead of
-    sample ``hint`` (the closest point), grey 2 m behind it."""
+    sample ``hint`` (the closest point), grey 2 m behind it; and the friction ``zones``
+    ((k, 4): x, y, radius, mu; radius 0 for none) as blue discs on the floor."""
+    for x, y, r, _ in (() if zones is None else zones.tolist()):
+        if r > 0:
+            viewer.add_marker(pos=np.array([x, y, 0.0005]), size=np.array([r, r, 0.0005]),
+                              rgba=np.array([0.25, 0.55, 0.95, 0.45]), type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                              label="")  # fmt: skip
     last = len(path.xs) - 1
     dots = [(j, (0.1, 0.6, 0.2, 0.9)) for j in range(hint, min(hint + 400, last), 10)]
     dots += [(j, (0.45, 0.45, 0.45, 0.8)) for j in range(max(hint - 200, 0), hint, 10)]
@@ -170,8 +176,20 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `timestep`, `integrator` | `0.002`, `"RK4"` | MuJoCo step and integrator; defaults from `benchmarks/convergence_study.py` |
     | `robot` | `None` | `RobotParams`, or a dict of overrides of its fields (e.g. `{"radius": 0.2}`) |
     | `render_mode`, `width`, `height`, `camera_name`, `camera_id`, `default_camera_config` | `None`, 480, 480, `"track"`, `None`, `None` | as Gymnasium's MuJoCo envs; frames show the path ahead as green dots, the path behind as grey ones |
-    | `observe_friction` | `False` | append mu to the observation, as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
+    | `friction_zones` | `None` | floor patches of another friction: `"random"` (1-3 discs per episode near the path, 3-25 m along it, radius 0.3-1 m, mu 0.02-0.08 log-uniform: `gimball_env.task.RANDOM_ZONES`) or a list of discs `(x, y, radius, mu)`; the floor-shell pair's friction (and the patch's torsion mu d / 3) follows the zone under the contact point (the lowest mu where zones overlap), and `info["floor_friction"]`, `info["friction_zone"]` (-1: none) report it |
+    | `zone_update_substeps` | `1` | with zones, the pair's friction is updated every this many MuJoCo substeps (1: every substep) |
+    | `observe_friction` | `False` | append mu to the observation (the friction under the ball: the episode's floor, or the zone it is on), as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
     | `max_episode_seconds` | `None` | episode length (s): the episode is truncated at the first step at or past it, and the path is sized for it (default: 600 steps, with a path that grows); the registered `TimeLimit` of `max_episode_steps` (600) still applies, so above 30 s pass a long enough `max_episode_steps` too (the CLIs refuse one that is too short) |
+
+    ## Variants
+    Registered with other defaults (any kwarg still overrides them):
+
+    - `GimBallFast-v0`: the fast, tight task where friction binds (what the
+      friction-robust baselines train on): `target_speed=1.0`, `max_curvature=1.0`,
+      `contact_model=("point", "patch")` and `friction=(0.05, 1.0)` drawn per episode.
+    - `GimBallIce-v0`: `GimBallFast-v0` with `friction_zones="random"`: one to three
+      low-friction discs (mu 0.02-0.08) near the path each episode, mu not observed,
+      so a policy must tell the floor from how the ball responds.
 
     ## Notes
     Raising the penalty weights until the per-step reward turns negative makes
@@ -186,7 +204,10 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       `gimball_env.core.Tasks` (shared with the batched envs, `gym.make_vec(...,
       vectorization_mode="vector_entry_point")`): observations and rewards are the
       same formulas (rounding aside); the `info` contact forces are the model's
-      contact sensor at the start of the step's last substep.
+      contact sensor at the start of the step's last substep.  Added in 0.1.0: the
+      `friction_zones` and `zone_update_substeps` arguments (default: none, the env
+      as before), `info["floor_friction"]` and `info["friction_zone"]`, and the
+      variants `GimBallFast-v0` and `GimBallIce-v0`.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
@@ -223,6 +244,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         default_camera_config: dict | None = None,
         max_episode_seconds: float | None = None,
         observe_friction: bool = False,
+        friction_zones=None,
+        zone_update_substeps: int = 1,
     ):
         """GimBall-v0; every argument is described in the class docstring (``help(GimBallEnv)``)
         and validated by :class:`gimball_env.task.TaskParams` before MuJoCo is touched."""
@@ -232,7 +255,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             spin_weight, ctrl_cost_weight, tracking_scale, max_path_error, max_lean,
             max_swing, reset_noise_scale, frame_skip, timestep, integrator, robot,
             render_mode, width, height, camera_name, camera_id, default_camera_config,
-            max_episode_seconds, observe_friction,
+            max_episode_seconds, observe_friction, friction_zones, zone_update_substeps,
         )  # fmt: skip
         # Every argument is checked here, once, before MuJoCo is touched.
         task = TaskParams(
@@ -245,6 +268,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             robot=robot, render_mode=render_mode, width=width, height=height, camera_name=camera_name,
             camera_id=camera_id, default_camera_config=default_camera_config,
             max_episode_seconds=max_episode_seconds, observe_friction=observe_friction,
+            friction_zones=friction_zones, zone_update_substeps=zone_update_substeps,
         )  # fmt: skip
         self.task = task
         self.robot = task.robot
@@ -289,6 +313,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         limit = None if task.max_episode_seconds is None else episode_steps_for(task.max_episode_seconds, self.dt)
         self._tasks = Tasks(task, self.model, 1, time_limit_steps=limit)
         self._mocap = self._tasks.mocap
+        self._pair = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PAIR, mdl.PAIR)
         self._qd, self._qt = self._tasks.qd, self._tasks.qt
 
     # -- the task state of the one robot (gimball_env.core.Tasks, row 0) -----------
@@ -334,7 +359,18 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     def _step_mujoco_simulation(self, ctrl, n_frames):
         # No mj_rnePostConstraint: nothing here reads cacc/cfrc, and it costs per step.
         self.data.ctrl[:] = ctrl
-        mujoco.mj_step(self.model, self.data, nstep=n_frames)
+        tasks = self._tasks
+        if not tasks.zoned:
+            mujoco.mj_step(self.model, self.data, nstep=n_frames)
+            return
+        # friction zones: the pair's friction follows the floor under the contact point
+        # every zone_update_substeps substeps (gimball_env.core.Tasks.chunks)
+        q = self.data.qpos
+        for c, n in enumerate(tasks.chunks()):
+            if c:
+                tasks.locate_floor(_ROW, q[0:1], q[1:2])
+            self.model.pair_friction[self._pair] = tasks.floor_rows(_ROW)[0]
+            mujoco.mj_step(self.model, self.data, nstep=n)
 
     def _initialize_simulation(self):
         model = mdl.build_model(self.robot, self._first_contact, self.sim, offwidth=self.width, offheight=self.height)
@@ -378,7 +414,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         """Render as Gymnasium's MujocoEnv does, with the path drawn as markers: green dots 4 m
         ahead of the closest point, grey ones 2 m behind it."""
         if self.render_mode is not None and self.path is not None:
-            draw_path(self.mujoco_renderer._get_viewer(self.render_mode), self.path, self._hint)
+            draw_path(self.mujoco_renderer._get_viewer(self.render_mode), self.path, self._hint,
+                      self._tasks.zones[0] if self._tasks.zoned else None)
         return super().render()
 
     def _get_reset_info(self) -> dict[str, Any]:

@@ -81,6 +81,8 @@ class TaskParams:
     default_camera_config: dict | None = field(default=None, hash=False)
     max_episode_seconds: float | None = None
     observe_friction: bool = False
+    friction_zones: Any = None
+    zone_update_substeps: int = 1
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
@@ -128,6 +130,12 @@ class TaskParams:
         if self.max_episode_seconds is not None:
             self.check_path_length(self.max_episode_seconds, "max_episode_seconds")
         set_("observe_friction", flag("observe_friction", self.observe_friction))
+        set_("friction_zones", _friction_zones(self.friction_zones))
+        set_("zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1,
+                                             hi=self.frame_skip))
+        if isinstance(self.friction_zones, tuple):
+            for cm in self.contact_model:  # the torsion floor binds at the lowest zone friction too
+                ContactParams(cm, min(z[3] for z in self.friction_zones), self.patch_diameter)
 
     # -- derived -------------------------------------------------------------
     @property
@@ -189,6 +197,37 @@ def _friction(friction):
             raise ValueError(f"friction range must have low <= high, got {friction!r}")
         return (lo, hi)
     return real("friction", friction, lo=0.0, hi=MAX_FRICTION)
+
+
+# "random" friction zones: per episode, this many discs of low friction centred near the path
+RANDOM_ZONES = {
+    "count": (1, 3),  # zones per episode, uniform
+    "arc_length": (3.0, 25.0),  # m along the path of each centre, uniform
+    "radius": (0.3, 1.0),  # m, uniform
+    "offset": 0.5,  # centre off the path by up to this share of the radius, either side
+    "friction": (0.02, 0.08),  # log-uniform: below the 0.06-0.08 g a fast turn needs
+}
+MAX_ZONES = 64
+
+
+def _friction_zones(zones):
+    """None, "random", or a sequence of discs (x, y, radius, mu): a tuple of float 4-tuples."""
+    if zones is None or (isinstance(zones, str) and choice("friction_zones", zones, ("random",))):
+        return zones
+    if not isinstance(zones, (tuple, list)) or not zones:
+        raise TypeError(f"friction_zones must be None, 'random' or a non-empty list of (x, y, radius, mu) discs, "
+                        f"got {zones!r}")  # fmt: skip
+    if len(zones) > MAX_ZONES:
+        raise ValueError(f"friction_zones: at most {MAX_ZONES} zones, got {len(zones)}")
+    out = []
+    for k, z in enumerate(zones):
+        name = f"friction_zones[{k}]"
+        if not isinstance(z, (tuple, list)) or len(z) != 4:
+            raise TypeError(f"{name} must be (x, y, radius, mu), got {z!r}")
+        out.append((real(f"{name} x", z[0], lo=-1e4, hi=1e4, lo_open=False), real(f"{name} y", z[1], lo=-1e4, hi=1e4,
+                    lo_open=False), real(f"{name} radius", z[2], lo=0.0, hi=1e3),
+                    real(f"{name} mu", z[3], lo=0.0, hi=MAX_FRICTION)))  # fmt: skip
+    return tuple(out)
 
 
 def _contact_models(contact_model) -> tuple[str, ...]:

@@ -43,6 +43,7 @@ MAX_NTHREAD = 4096
 RENDER_MODES = ("rgb_array", "depth_array")  # a window per batch makes no sense: "human" is refused
 RESET_INFO = ("friction", "contact_model", "path")
 _BOOL_INFO = ("airborne", "slipping", "sim_unstable")
+_INT_INFO = ("friction_zone",)
 
 
 class GimBallBatch:
@@ -138,18 +139,25 @@ class GimBallBatch:
     def step(self, actions: np.ndarray, ids: list[int] | None = None):
         """Step envs ``ids`` (None: all) with their rows of ``actions`` (checked, clipped);
         returns what :meth:`gimball_env.core.Tasks.step` returns, over ``ids``."""
+        tasks = self.tasks
+        sel = slice(None) if ids is None else ids
+        if ids is not None:
+            actions = actions[ids]
+        self._ctrl[sel] = actions
+        if not tasks.zoned:
+            self.batch.step(ids, nstep=self.task.frame_skip)
+        else:  # the pair's friction follows the floor under each contact point (Tasks.chunks)
+            for c, n in enumerate(tasks.chunks()):
+                if c:
+                    tasks.locate_floor(sel, self._qpos[sel, 0], self._qpos[sel, 1])
+                self._pair_friction[sel, self._pair] = tasks.floor_rows(sel)
+                self.batch.step(ids, nstep=n)
         if ids is None:
-            self._ctrl[:] = actions
-            self.batch.step(nstep=self.task.frame_skip)
             qpos, qvel, userdata, sensordata = self._qpos, self._qvel, self._userdata, self._sensordata
         else:
-            actions = actions[ids]
-            self._ctrl[ids] = actions
-            self.batch.step(ids, nstep=self.task.frame_skip)
             qpos, qvel, userdata, sensordata = self._qpos[ids], self._qvel[ids], self._userdata[ids], self._sensordata[ids]
         bad = unstable(userdata, qpos, qvel)
-        out = self.tasks.step(ids, actions, qpos, qvel, sensordata, bad)
-        sel = slice(None) if ids is None else ids
+        out = tasks.step(ids, actions, qpos, qvel, sensordata, bad)
         self._mocap[sel, self.tasks.mocap, :2] = self.tasks.targets[sel]
         return out
 
@@ -175,7 +183,8 @@ class GimBallBatch:
         d.qpos[:], d.qvel[:], d.mocap_pos[:] = self._qpos[i], self._qvel[i], self._mocap[i]
         mujoco.mj_forward(m, d)
         if self.tasks.paths[i] is not None:
-            draw_path(self._renderer._get_viewer(task.render_mode), self.tasks.paths[i], self.tasks.hint[i])
+            draw_path(self._renderer._get_viewer(task.render_mode), self.tasks.paths[i], self.tasks.hint[i],
+                      self.tasks.zones[i] if self.tasks.zoned else None)
         return self._renderer.render(task.render_mode)
 
     def close(self) -> None:
@@ -195,7 +204,8 @@ def _info_arrays(n: int, ids, info: dict, bad: np.ndarray) -> dict:
     stepped[rows] = True
     for key in INFO_FIELDS:
         value = info[key]
-        full = np.zeros(n, dtype=bool if key in _BOOL_INFO else object if key == "contact_model" else np.float64)
+        full = np.zeros(n, dtype=bool if key in _BOOL_INFO else np.int64 if key in _INT_INFO else
+                        object if key == "contact_model" else np.float64)  # fmt: skip
         full[rows] = value
         out[key] = full
         out["_" + key] = (stepped if key == "sim_unstable" else have).copy()

@@ -31,6 +31,10 @@ CASES = {
     "mixed": dict(SHORT, contact_model=("point", "patch")),
     "friction_range": dict(SHORT, friction=(0.05, 1.0), observe_friction=True),
     "mixed_range_figure8": dict(SHORT, contact_model=("patch", "point"), friction=(0.1, 0.6), path="figure8"),
+    # friction zones where the robots start and drive (switching mid-step), and random ones
+    "zones": dict(SHORT, contact_model=("point", "patch"), friction_zones=[(0.0, 0.0, 0.15, 0.03), (0.3, 0.1, 0.3, 0.06)],
+                  observe_friction=True),
+    "ice": dict(SHORT, contact_model=("point", "patch"), friction=(0.05, 1.0), friction_zones="random"),
 }
 
 
@@ -80,6 +84,7 @@ def test_gymnasium_vector_env_equals_sync_vector_env_of_single_envs(case):
     np.testing.assert_array_equal(o1, o2)
     _assert_info_equal(i1, i2, "reset")
     ends = 0
+    zones_seen = set()
     for t, a in enumerate(_actions(240)):
         o1, r1, te1, tr1, i1 = ours.step(a)
         o2, r2, te2, tr2, i2 = ref.step(a)
@@ -90,8 +95,11 @@ def test_gymnasium_vector_env_equals_sync_vector_env_of_single_envs(case):
         np.testing.assert_array_equal(tr1, tr2, err_msg=where)
         _assert_info_equal(i1, i2, where)
         ends += int(te1.sum() + tr1.sum())
+        zones_seen |= set(i1["friction_zone"][i1["_friction_zone"]].tolist())
     # the comparison crossed both kinds of episode end in several envs
     assert ends >= 2 * N, ends
+    if case == "zones":  # and the robots rolled on and off both zones
+        assert zones_seen == {-1, 0, 1}, zones_seen
     if "friction" in kwargs and isinstance(kwargs["friction"], tuple):
         assert len(set(np.round(o1[:, -1], 12))) > 1  # (observe_friction: the envs drew different floors)
     ours.close()
@@ -291,3 +299,43 @@ def test_render_shows_env_0_as_the_single_env_renders_it():
     np.testing.assert_array_equal(frame, single.render())
     ours.close()
     single.close()
+
+
+def test_unstable_marks_exactly_the_rows_mujoco_reset_or_that_left_sane_values():
+    """gimball_env.core.unstable on hand-made rows: the sentinel zeroed (MuJoCo reset the
+    data), a NaN or a value beyond 1e10 (mjMAXVAL) in qpos or in qvel alone; 1e10 itself is sane."""
+    from gimball_env.core import SENTINEL, unstable
+
+    qpos, qvel, user = np.zeros((7, 9)), np.zeros((7, 8)), np.full((7, 1), SENTINEL)
+    user[1] = 0.0
+    qpos[2, 4] = np.nan
+    qvel[3, 7] = np.inf
+    qpos[4, 0] = -1.0001e10
+    qvel[5, 2] = 1.0001e10
+    qpos[6, 1] = qvel[6, 1] = -1e10  # at the bound: sane
+    np.testing.assert_array_equal(unstable(user, qpos, qvel), [False, True, True, True, True, True, False])
+
+
+def test_the_batched_kinematics_are_shell_frame_and_axle_kinematics():
+    """Tasks._kinematics (the task's few-numpy-calls form) against the per-robot formulas of
+    gimball_env.contact evaluated robot by robot, on random states with leans up to 80 deg
+    (rel 1e-13: numpy's vector and scalar transcendental loops may differ in the last bit)."""
+    from gimball_env.contact import axle_kinematics, shell_frame
+
+    env = GimBallVectorEnv(1)
+    tasks = env.engine.tasks
+    rng = np.random.default_rng(3)
+    n = 9
+    qpos, qvel = rng.normal(size=(n, 9)), rng.normal(size=(n, 8))
+    qpos[:, 3:7] /= np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    k = tasks._kinematics(qpos, qvel)
+    for i in range(n):
+        ex, a, ez, w = shell_frame(qpos[i].tolist(), qvel[i].tolist())
+        heading, lean, yaw_rate, lean_rate = axle_kinematics(a, w)
+        roll = sum(w[j] * a[j] for j in range(3))
+        got = {key: k[key][i] for key in ("heading", "lean", "yaw_rate", "lean_rate", "rolling_rate", "spin")}
+        want = {"heading": heading, "lean": lean, "yaw_rate": yaw_rate, "lean_rate": lean_rate, "rolling_rate": roll,
+                "spin": w[2]}  # fmt: skip
+        for key in got:
+            assert got[key] == pytest.approx(want[key], rel=1e-13, abs=1e-15), (i, key)
+    assert np.abs(k["lean"]).max() > 0.8  # the draw covered large leans, where 1 / cos(lean)^2 matters

@@ -245,6 +245,11 @@ def plan_run(args) -> Plan:
     for name in ("eval_freq", "eval_episodes", "checkpoint_freq"):
         if getattr(args, name) < 0 or (name == "eval_episodes" and args.eval_episodes < 1):
             raise UsageError(f"--{name.replace('_', '-')} must be >= {1 if name == 'eval_episodes' else 0}")
+    from agents.protocol import TRAIN_SEED_LIMIT
+
+    if args.seed is not None and not 0 <= args.seed < TRAIN_SEED_LIMIT:
+        raise UsageError(f"--seed must be in [0, {TRAIN_SEED_LIMIT}): seeds from 10^9 are the held-out test set's "
+                         f"(agents/protocol.py), got {args.seed}")  # fmt: skip
     if args.timesteps is not None and (args.timesteps != int(args.timesteps) or args.timesteps < 1):
         raise UsageError(f"--timesteps must be a whole number >= 1, got {args.timesteps:g}")
     cli_kwargs = parse_kv(args.env_kwargs) if args.env_kwargs is not None else None

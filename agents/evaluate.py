@@ -91,6 +91,7 @@ class SB3Policy:
         self.stats = stats
         self.name = str(zip_path)
         self.task = task_kwargs(zip_path)
+        self.env_id = (config or {}).get("env_id")  # the env id it was trained on (its config.yml)
 
     def reset(self, env):
         want, got = self.model.observation_space.shape, env.observation_space.shape
@@ -217,8 +218,13 @@ def format_table(rows: list[EvalRow]) -> str:
 def build_parser():
     ap = ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0],
                                  )  # fmt: skip
-    ap.add_argument("--policy", required=True,
-                    help="shipped agent name (ppo_robust), run/agent dir, .zip, 'model-based', 'zero' or 'random'")
+    ap.add_argument("--policy", required=True, nargs="+",
+                    help="shipped agent name (ppo_robust), run/agent dir, .zip, 'model-based', 'zero' or 'random'; "
+                         "with --protocol, several: one per training seed")
+    ap.add_argument("--protocol", choices=["test"], default=None,
+                    help="test: the fixed held-out test set of agents/protocol.py (curvature x friction x contact "
+                         "buckets, success rate, IQM and 95%% bootstrap intervals over the policies); --episodes per bucket")
+    ap.add_argument("--env-id", default=None, help="with --protocol: the task (default: the policy's own env id)")
     ap.add_argument("--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)")
     ap.add_argument("--unnormalized", action="store_true",
                     help="run a policy trained with VecNormalize without its statistics (diagnosis only)")
@@ -245,18 +251,56 @@ def _main(argv=None):
     if args.seed < 0:
         raise UsageError(f"--seed must be >= 0, got {args.seed}")
     extra = parse_kv(args.env_kwargs)
-    policy = make_policy(args.policy, args.device, stats=args.stats, allow_unnormalized=args.unnormalized)
+    if args.protocol is not None:
+        return _protocol(args, extra)
+    if len(args.policy) > 1:
+        raise UsageError("--policy: several policies only with --protocol (one per training seed)")
+    policy = make_policy(args.policy[0], args.device, stats=args.stats, allow_unnormalized=args.unnormalized)
     task = getattr(policy, "task", {})  # a trained policy's own task; --env-kwargs change it
     grid = [{**task, "contact_model": c, "friction": mu, "path": args.path, **extra}
             for c in args.contact for mu in args.friction]  # fmt: skip
     for kw in grid:  # every cell checked before the first episode runs
         check_kwargs(kw)
     rows = [run_episodes(policy, kw, args.episodes, args.seed)[0] for kw in grid]
-    print(f"policy: {getattr(policy, 'name', args.policy)}, task: {task or 'defaults'}, path: {args.path}, seeds {args.seed}..{args.seed + args.episodes - 1}")
+    print(f"policy: {getattr(policy, 'name', args.policy[0])}, task: {task or 'defaults'}, path: {args.path}, seeds {args.seed}..{args.seed + args.episodes - 1}")
     print(format_table(rows))
     if args.json:
         atomic_write_text(args.json, json.dumps([asdict(r) for r in rows], indent=1))
     return rows
+
+
+def _protocol(args, extra: dict):
+    """--protocol test: every policy on the fixed held-out test set of its task."""
+    from agents import protocol as pr
+
+    for name in ("friction", "contact", "path"):
+        if getattr(args, name) != build_parser().get_default(name):
+            raise UsageError(f"--{name}: the protocol fixes its own buckets; drop --{name}")
+    if args.seed != HELD_OUT_SEED:
+        raise UsageError(f"--seed: the protocol's seeds are fixed (from {pr.TEST_SEED}); drop --seed")
+    policies = [make_policy(p, args.device, stats=args.stats, allow_unnormalized=args.unnormalized) for p in args.policy]
+    tasks = {repr(getattr(p, "task", {})) for p in policies}
+    if len(tasks) > 1:
+        raise UsageError(f"--policy: the policies were trained on different tasks {sorted(tasks)}; the protocol "
+                         "aggregates runs of one task")  # fmt: skip
+    task = {k: v for k, v in getattr(policies[0], "task", {}).items()}
+    env_id = args.env_id or getattr(policies[0], "env_id", None) or "GimBall-v0"
+    kwargs = {**task, **extra}
+    for key in ("friction", "contact_model"):
+        if key in kwargs:
+            raise UsageError(f"--env-kwargs {key}: the protocol sets it per bucket")
+    check_kwargs({**kwargs, "friction": 0.2})
+    results = pr.run_protocol(policies, env_id, kwargs, args.episodes)
+    seeds = pr.held_out_set(env_id, kwargs, args.episodes)
+    print(f"protocol test: {env_id} {kwargs or ''}, {len(policies)} run(s), {args.episodes} episodes per bucket, "
+          f"test set sha256 {pr.held_out_hash(env_id, kwargs, seeds)[:16]}")
+    print(pr.format_protocol(results))
+    if args.json:
+        atomic_write_text(args.json, json.dumps([{"curvature": r.curvature, "friction": r.friction,
+                                                  "contact_model": r.contact_model,
+                                                  **{m: v.tolist() for m, v in r.per_run.items()}} for r in results],
+                                                indent=1))  # fmt: skip
+    return results
 
 
 cli = console_entry(main)  # the console script (pyproject.toml)

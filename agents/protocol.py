@@ -1,0 +1,227 @@
+"""The held-out test protocol: a fixed test set in buckets, success per bucket, honest intervals.
+
+    python -m agents.evaluate --protocol test --policy ppo_robust                 # one policy
+    python -m agents.evaluate --protocol test --policy runs/a runs/b runs/c        # training seeds
+
+**The test set** of a task (an env id and its kwargs) is fixed: episodes reset
+with seeds from ``TEST_SEED`` (10^9) upward, which training never uses
+(``train.py`` refuses ``--seed`` at or above ``TRAIN_SEED_LIMIT``, and its env,
+evaluation and resume seeds stay below 10^9). Each seed's path is put in a
+curvature bucket by its largest |curvature| over the first
+``target_speed x 30 s`` metres; the first ``episodes`` seeds of each bucket are
+its episodes (``held_out_set``). Every (curvature bucket, friction bucket, contact
+model) cell runs those episodes with that mu and contact model: the same paths
+(and, for ``GimBallIce-v0``, the same zone layouts) in every friction and
+contact cell. ``held_out_hash`` hashes the seeds and the paths' points rounded
+to 1e-6 m; ``tests/test_protocol.py`` pins it.
+
+**Success** of an episode (``success``): it ran to its time limit (no early
+termination), its mean |cross-track error| is at most ``SUCCESS_CROSS_TRACK``
+(5 cm) and it covered at least ``SUCCESS_PROGRESS`` (90 %) of the schedule
+(target speed x time).
+
+**Aggregates** per cell: the success rate, mean cross-track, mean slip speed,
+share of time slipping and speed on tight bends (evaluate.TIGHT_BEND_ACCEL),
+each a mean over the cell's episodes per training run; over runs the
+interquartile mean (IQM, rliable's recommended point estimate; scipy.stats.trim_mean)
+with a 95 % two-level percentile bootstrap interval (runs resampled, and the
+episodes within each resampled run), so that both the training seeds and the
+evaluation episodes count in its width. (rliable itself resamples runs only and
+pulls in arch, pandas and seaborn; with 3 runs per cell the episodes carry most
+of the information.)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import warnings
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+import gimball_env  # noqa: F401
+
+TEST_SEED = 10**9
+TRAIN_SEED_LIMIT = 10**8  # train.py --seed must stay below this
+CURVATURE_BUCKETS = {"gentle": (0.0, 0.4), "medium": (0.4, 0.7), "tight": (0.7, math.inf)}  # 1/m, largest |curvature|
+FRICTION_BUCKETS = {"low": 0.05, "mid": 0.2, "high": 1.0}
+CONTACTS = ("point", "patch")
+SUCCESS_CROSS_TRACK = 0.05  # m, mean |cross-track error| of a successful episode
+SUCCESS_PROGRESS = 0.9  # share of the schedule a successful episode covers
+EPISODE_SECONDS = 30.0  # the registered TimeLimit: 600 steps of 0.05 s
+MAX_SCAN = 10_000  # seeds scanned for a bucket before giving up
+METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed")
+
+
+def success(terminated: bool, cross_track_mean: float, progress_ratio: float) -> bool:
+    """The protocol's success rule for one episode."""
+    return (not terminated) and cross_track_mean <= SUCCESS_CROSS_TRACK and progress_ratio >= SUCCESS_PROGRESS
+
+
+def _bucket(kappa_max: float) -> str | None:
+    for name, (lo, hi) in CURVATURE_BUCKETS.items():
+        if lo <= kappa_max < hi:
+            return name
+    return None
+
+
+def held_out_set(env_id: str, env_kwargs: dict, episodes: int) -> dict[str, list[int]]:
+    """The seeds of each curvature bucket: the first ``episodes`` from TEST_SEED up whose
+    path's largest |curvature| over the episode's reach falls in it."""
+    kwargs = {**env_kwargs, "friction": FRICTION_BUCKETS["mid"], "contact_model": CONTACTS[0]}
+    env = gym.make(env_id, **kwargs)
+    u = env.unwrapped
+    reach = u.target_speed * EPISODE_SECONDS
+    out = {name: [] for name in CURVATURE_BUCKETS}
+    for seed in range(TEST_SEED, TEST_SEED + MAX_SCAN):
+        env.reset(seed=seed)
+        path = u.path if u.path.length >= reach else u.path.extended(reach + 1.0)
+        k = float(np.abs(path.curvature[: int(reach / 0.01)]).max())
+        name = _bucket(k)
+        if name is not None and len(out[name]) < episodes:
+            out[name].append(seed)
+        if all(len(v) == episodes for v in out.values()):
+            env.close()
+            return out
+    env.close()
+    short = {k: len(v) for k, v in out.items() if len(v) < episodes}
+    raise ValueError(f"{env_id} {env_kwargs}: {MAX_SCAN} seeds give too few paths for the buckets {short} "
+                     f"(max_curvature too low for them?)")  # fmt: skip
+
+
+def held_out_hash(env_id: str, env_kwargs: dict, seeds: dict[str, list[int]]) -> str:
+    """sha256 of the test set: every bucket's seeds and its paths' points (rounded to 1e-6 m)
+    over the episode's reach, and the friction zones where the task has them."""
+    h = hashlib.sha256()
+    env = gym.make(env_id, **{**env_kwargs, "friction": FRICTION_BUCKETS["mid"], "contact_model": CONTACTS[0]})
+    u = env.unwrapped
+    reach = u.target_speed * EPISODE_SECONDS
+    for name in CURVATURE_BUCKETS:
+        for seed in seeds[name]:
+            env.reset(seed=seed)
+            path = u.path if u.path.length >= reach else u.path.extended(reach + 1.0)
+            pts = np.round(path.points[: int(reach / 0.01)], 6) + 0.0  # (+ 0.0: no negative zeros)
+            h.update(f"{name}:{seed}:".encode())
+            h.update(pts.tobytes())
+            if u._tasks.zoned:
+                h.update((np.round(u._tasks.zones[0], 6) + 0.0).tobytes())
+    env.close()
+    return h.hexdigest()
+
+
+@dataclass
+class CellResult:
+    curvature: str
+    friction: str
+    contact_model: str
+    per_run: dict  # metric -> (runs, episodes) array
+
+
+def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progress=None) -> list[CellResult]:
+    """Every cell's episodes for each policy (one per training run)."""
+    from agents.evaluate import TIGHT_BEND_ACCEL
+
+    seeds = held_out_set(env_id, env_kwargs, episodes)
+    results = []
+    for cname in CURVATURE_BUCKETS:
+        for fname, mu in FRICTION_BUCKETS.items():
+            for contact in CONTACTS:
+                per_run = {m: [] for m in METRICS}
+                for policy in policies:
+                    rows = {m: [] for m in METRICS}
+                    env = gym.make(env_id, **{**env_kwargs, "friction": mu, "contact_model": contact})
+                    for seed in seeds[cname]:
+                        ep = _episode(policy, env, seed, TIGHT_BEND_ACCEL)
+                        for m in METRICS:
+                            rows[m].append(ep[m])
+                    env.close()
+                    for m in METRICS:
+                        per_run[m].append(rows[m])
+                    if progress:
+                        progress(cname, fname, contact)
+                results.append(CellResult(cname, fname, contact, {m: np.array(v, float) for m, v in per_run.items()}))
+    return results
+
+
+def _episode(policy, env, seed: int, tight_accel: float) -> dict:
+    obs, _ = env.reset(seed=seed)
+    u = env.unwrapped
+    policy.reset(u)
+    s0, t, done = u._progress, 0.0, False
+    xte, slip, slipping, bend = [], [], [], []
+    term = False
+    while not done:
+        obs, _, term, trunc, info = env.step(policy(obs, u))
+        done = term or trunc
+        t += u.dt
+        if "cross_track_error" in info:
+            xte.append(abs(info["cross_track_error"]))
+            slip.append(info["slip_speed"])
+            slipping.append(info["slipping"])
+            if u.target_speed**2 * abs(info["path_curvature"]) > tight_accel:
+                bend.append(info["speed"])
+    ratio = (info.get("progress", s0) - s0) / (u.target_speed * t)
+    xm = float(np.mean(xte)) if xte else math.inf
+    return {"success": float(success(bool(term), xm, ratio)), "cross_track": xm, "slip_speed": float(np.mean(slip)),
+            "slipping": float(np.mean(slipping)), "bend_speed": float(np.mean(bend)) if bend else math.nan}  # fmt: skip
+
+
+def iqm(x, axis=None):
+    """Interquartile mean: the mean of the middle 50 % (scipy.stats.trim_mean, 25 % cut each
+    side); non-finite values are left out (axis None only)."""
+    from scipy.stats import trim_mean
+
+    x = np.asarray(x, float)
+    if axis is not None:
+        return trim_mean(x, 0.25, axis=axis)
+    x = x[np.isfinite(x)]
+    return float(trim_mean(x, 0.25)) if len(x) else math.nan
+
+
+def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 2000, seed: int = 0):
+    """(point, low, high): the IQM over runs of the runs' episode means, and its two-level
+    percentile bootstrap interval (runs resampled, then the episodes within each resampled
+    run). One run gives the interval over its episodes only. Episodes without a value (NaN:
+    e.g. no tight bend to measure a speed on) are left out of their run's mean."""
+    per_run = np.asarray(per_run, float)
+    runs, eps = per_run.shape
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # (all-NaN runs: their mean is NaN, dropped below)
+        point = iqm(np.nanmean(per_run, axis=1))
+        if not math.isfinite(point):
+            return math.nan, math.nan, math.nan
+        rng = np.random.default_rng(seed)
+        pick = rng.integers(0, runs, (resamples, runs)) if runs > 1 else np.zeros((resamples, 1), int)
+        episodes = rng.integers(0, eps, (resamples, runs, eps))
+        means = np.nanmean(per_run[pick[:, :, None], episodes], axis=2)  # (resamples, runs)
+        if np.isfinite(means).all():
+            stats = iqm(means, axis=1)
+        else:
+            stats = np.array([iqm(m) for m in means])
+    stats = stats[np.isfinite(stats)]
+    lo, hi = np.quantile(stats, [(1 - confidence) / 2, (1 + confidence) / 2])
+    return point, float(lo), float(hi)
+
+
+def format_protocol(results: list[CellResult]) -> str:
+    """One row per cell: IQM over runs [95 % CI] of each metric."""
+    head = ("| curvature | μ | contact | runs × episodes | success | cross-track (cm) | slip (cm/s) | time slipping "
+            "| speed on tight bends (m/s) |")  # fmt: skip
+    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
+
+    def cell(values, scale=1.0, digits=2, pct=False):
+        p, lo, hi = interval(values)
+        if not math.isfinite(p):
+            return "–"
+        f = (lambda v: f"{100 * v:.0f} %") if pct else (lambda v: f"{scale * v:.{digits}f}")
+        return f"{f(p)} [{f(lo)}, {f(hi)}]"
+
+    for r in results:
+        pr = r.per_run
+        runs, eps = pr["success"].shape
+        lines.append(f"| {r.curvature} | {FRICTION_BUCKETS[r.friction]:g} | {r.contact_model} | {runs} × {eps} "
+                     f"| {cell(pr['success'], pct=True)} | {cell(pr['cross_track'], 100)} | {cell(pr['slip_speed'], 100, 3)} "
+                     f"| {cell(pr['slipping'], pct=True)} | {cell(pr['bend_speed'], 1, 3)} |")  # fmt: skip
+    return "\n".join(lines)

@@ -1,0 +1,93 @@
+"""The held-out test protocol (agents/protocol.py): a fixed test set, its success rule, its intervals."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from agents import evaluate as ev
+from agents import protocol as pr
+
+
+def test_the_success_rule_on_hand_made_episodes():
+    """Ran to its limit, mean |cross-track| <= 5 cm, >= 90 % of the schedule: all three, the
+    bounds included."""
+    assert pr.success(False, 0.05, 0.9)
+    assert pr.success(False, 0.0, 1.3)
+    assert not pr.success(True, 0.0, 1.0)  # ended early: off the path or fallen
+    assert not pr.success(False, 0.0501, 1.0)  # tracked too loosely
+    assert not pr.success(False, 0.01, 0.899)  # too slow
+    assert not pr.success(False, math.inf, 1.0)  # an unstable first step leaves no cross-track at all
+
+
+def test_the_test_set_is_fixed_bucketed_and_disjoint_from_training():
+    """The same seeds and paths on every machine (the hash pins the points to 1e-6 m);
+    every seed's path really has its bucket's largest curvature (recomputed here); the
+    seeds start at 10^9, and train.py refuses seeds that could reach them."""
+    seeds = pr.held_out_set("GimBallFast-v0", {}, 3)
+    assert seeds == {"gentle": [1000000011, 1000000013, 1000000020], "medium": [1000000000, 1000000001, 1000000002],
+                     "tight": [1000000003, 1000000006, 1000000007]}  # fmt: skip
+    assert pr.held_out_hash("GimBallFast-v0", {}, seeds) == (
+        "262e403f260df83514f951725ba6f308895e97b64acb68e647994ef6acc26f6d")
+    env = gym.make("GimBallFast-v0", friction=0.2, contact_model="point").unwrapped
+    for name, (lo, hi) in pr.CURVATURE_BUCKETS.items():
+        for seed in seeds[name]:
+            assert seed >= pr.TEST_SEED
+            env.reset(seed=seed)
+            k = np.abs(env.path.extended(31.0).curvature[:3000]).max()
+            assert lo <= k < hi, (name, seed, k)
+    # the same seed gives the same path at another mu and contact model (the cells share paths)
+    other = gym.make("GimBallFast-v0", friction=1.0, contact_model="patch").unwrapped
+    env.reset(seed=seeds["tight"][0])
+    other.reset(seed=seeds["tight"][0])
+    np.testing.assert_array_equal(env.path.points, other.path.points)
+
+
+def test_train_refuses_seeds_of_the_test_set(tmp_path, refused):
+    import train
+
+    refused(train.main, ["--log-dir", str(tmp_path), "--seed", str(pr.TRAIN_SEED_LIMIT)], "train.py")
+    assert not (tmp_path / "ppo").exists()
+
+
+def test_iqm_and_the_bootstrap_interval_on_hand_made_runs():
+    # IQM: the mean of the middle half (of 8 values: the 3rd..6th)
+    assert pr.iqm([0, 1, 2, 3, 4, 5, 6, 100]) == pytest.approx(3.5)
+    # identical runs of identical episodes: a point interval
+    assert pr.interval(np.full((3, 4), 0.25)) == (0.25, 0.25, 0.25)
+    # one run: the interval is over its episodes, and holds the mean
+    p, lo, hi = pr.interval(np.array([[0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0]]))
+    assert p == pytest.approx(0.625) and 0.2 < lo < p < hi < 1.0
+    # runs that disagree widen it beyond what their episodes alone would
+    one = pr.interval(np.array([[0.4, 0.6] * 5]))
+    three = pr.interval(np.array([[0.0, 0.2] * 5, [0.4, 0.6] * 5, [0.8, 1.0] * 5]))
+    assert (three[2] - three[1]) > 3 * (one[2] - one[1])
+
+
+def test_the_protocol_cli_runs_every_cell_for_every_run(capsys):
+    """Two 'runs' (the zero and the random policy) on a 1-second task: 18 cells (3 curvature x
+    3 friction x 2 contact buckets), each with both runs; a policy that does not move never
+    succeeds."""
+    results = ev.main(["--protocol", "test", "--policy", "zero", "random", "--episodes", "1", "--env-id",
+                       "GimBallFast-v0", "--env-kwargs", "max_episode_seconds=1.0"])  # fmt: skip
+    assert len(results) == 18
+    assert {(r.curvature, r.friction, r.contact_model) for r in results} == {
+        (c, f, m) for c in pr.CURVATURE_BUCKETS for f in pr.FRICTION_BUCKETS for m in pr.CONTACTS}
+    for r in results:
+        assert r.per_run["success"].shape == (2, 1)
+        assert r.per_run["success"][0, 0] == 0.0  # the zero policy covers none of the schedule
+    out = capsys.readouterr().out
+    assert "test set sha256" in out and out.count("| tight |") == 6
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--friction", "0.1"], "--friction"),
+    (["--seed", "5"], "--seed"),
+    (["--env-kwargs", "contact_model=patch"], "contact_model"),
+])  # fmt: skip
+def test_the_protocol_refuses_what_it_fixes_itself(argv, match, refused):
+    err = refused(ev.main, ["--protocol", "test", "--policy", "zero", *argv], "python -m agents.evaluate")
+    assert match in err

@@ -21,7 +21,8 @@ termination), its mean |cross-track error| is at most ``SUCCESS_CROSS_TRACK``
 (target speed x time).
 
 **Aggregates** per cell: the success rate, mean cross-track, mean slip speed,
-share of time slipping and speed on tight bends (evaluate.TIGHT_BEND_ACCEL),
+share of time slipping and speed on tight bends (evaluate.TIGHT_BEND_ACCEL), and
+on tasks with friction zones the slip speed and share of time slipping on the zones,
 each a mean over the cell's episodes per training run; over runs the
 interquartile mean (IQM, rliable's recommended point estimate; scipy.stats.trim_mean)
 with a 95 % two-level percentile bootstrap interval (runs resampled, and the
@@ -52,7 +53,7 @@ SUCCESS_CROSS_TRACK = 0.05  # m, mean |cross-track error| of a successful episod
 SUCCESS_PROGRESS = 0.9  # share of the schedule a successful episode covers
 EPISODE_SECONDS = 30.0  # the registered TimeLimit: 600 steps of 0.05 s
 MAX_SCAN = 10_000  # seeds scanned for a bucket before giving up
-METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed")
+METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed", "zone_slip_speed", "zone_slipping")
 
 
 def success(terminated: bool, cross_track_mean: float, progress_ratio: float) -> bool:
@@ -150,7 +151,7 @@ def _episode(policy, env, seed: int, tight_accel: float) -> dict:
     u = env.unwrapped
     policy.reset(u)
     s0, t, done = u._progress, 0.0, False
-    xte, slip, slipping, bend = [], [], [], []
+    xte, slip, slipping, bend, on_zone = [], [], [], [], []
     term = False
     while not done:
         obs, _, term, trunc, info = env.step(policy(obs, u))
@@ -160,12 +161,17 @@ def _episode(policy, env, seed: int, tight_accel: float) -> dict:
             xte.append(abs(info["cross_track_error"]))
             slip.append(info["slip_speed"])
             slipping.append(info["slipping"])
+            on_zone.append(info["friction_zone"] >= 0)
             if u.target_speed**2 * abs(info["path_curvature"]) > tight_accel:
                 bend.append(info["speed"])
     ratio = (info.get("progress", s0) - s0) / (u.target_speed * t)
     xm = float(np.mean(xte)) if xte else math.inf
+    zone = np.array(on_zone, bool)
+    zslip = np.array(slip)[zone] if zone.any() else None
     return {"success": float(success(bool(term), xm, ratio)), "cross_track": xm, "slip_speed": float(np.mean(slip)),
-            "slipping": float(np.mean(slipping)), "bend_speed": float(np.mean(bend)) if bend else math.nan}  # fmt: skip
+            "slipping": float(np.mean(slipping)), "bend_speed": float(np.mean(bend)) if bend else math.nan,
+            "zone_slip_speed": float(zslip.mean()) if zslip is not None else math.nan,
+            "zone_slipping": float(np.mean(np.array(slipping)[zone])) if zslip is not None else math.nan}  # fmt: skip
 
 
 def iqm(x, axis=None):
@@ -207,9 +213,10 @@ def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 200
 
 def format_protocol(results: list[CellResult]) -> str:
     """One row per cell: IQM over runs [95 % CI] of each metric."""
+    zoned = any(np.isfinite(r.per_run["zone_slip_speed"]).any() for r in results)
     head = ("| curvature | μ | contact | runs × episodes | success | cross-track (cm) | slip (cm/s) | time slipping "
-            "| speed on tight bends (m/s) |")  # fmt: skip
-    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
+            "| speed on tight bends (m/s) |" + (" slip on zones (cm/s) | time slipping on zones |" if zoned else ""))
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
     def cell(values, scale=1.0, digits=2, pct=False):
         p, lo, hi = interval(values)
@@ -223,5 +230,7 @@ def format_protocol(results: list[CellResult]) -> str:
         runs, eps = pr["success"].shape
         lines.append(f"| {r.curvature} | {FRICTION_BUCKETS[r.friction]:g} | {r.contact_model} | {runs} × {eps} "
                      f"| {cell(pr['success'], pct=True)} | {cell(pr['cross_track'], 100)} | {cell(pr['slip_speed'], 100, 3)} "
-                     f"| {cell(pr['slipping'], pct=True)} | {cell(pr['bend_speed'], 1, 3)} |")  # fmt: skip
+                     f"| {cell(pr['slipping'], pct=True)} | {cell(pr['bend_speed'], 1, 3)} |"
+                     + (f" {cell(pr['zone_slip_speed'], 100, 3)} | {cell(pr['zone_slipping'], pct=True)} |" if zoned
+                        else ""))  # fmt: skip
     return "\n".join(lines)

@@ -91,3 +91,19 @@ def test_the_protocol_cli_runs_every_cell_for_every_run(capsys):
 def test_the_protocol_refuses_what_it_fixes_itself(argv, match, refused):
     err = refused(ev.main, ["--protocol", "test", "--policy", "zero", *argv], "python -m agents.evaluate")
     assert match in err
+
+
+def test_the_zone_slip_measures_cover_exactly_the_steps_on_zones():
+    """A zone covering the whole floor: the on-zone slip measures are the overall ones; no
+    zones: they are undefined (NaN, shown as '–')."""
+    from agents.evaluate import TIGHT_BEND_ACCEL, ConstantPolicy
+
+    for zones, everywhere in (([(0.0, 0.0, 1e3, 0.05)], True), (None, False)):
+        env = gym.make("GimBallFast-v0", friction=1.0, contact_model="point", friction_zones=zones,
+                       max_episode_seconds=2.0)  # fmt: skip
+        ep = pr._episode(ConstantPolicy("random", seed=1), env, pr.TEST_SEED, TIGHT_BEND_ACCEL)
+        if everywhere:
+            assert ep["zone_slip_speed"] == ep["slip_speed"] and ep["zone_slipping"] == ep["slipping"]
+            assert ep["slipping"] > 0  # (mu 0.05 under random commands: it slides)
+        else:
+            assert math.isnan(ep["zone_slip_speed"]) and math.isnan(ep["zone_slipping"])

@@ -1,7 +1,7 @@
 # PPO hyperparameters for GimBall, in rl-baselines3-zoo's format (keyed by env id):
 #   python train.py                                   (this project's entry point)
 #   python -m rl_zoo3.train --algo ppo --env GimBall-v0 --gym-packages gimball_env -conf agents/hyperparams/ppo.yml
-GimBall-v0:
+GimBall-v0: &gimball
   n_envs: 8
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
@@ -17,3 +17,12 @@ GimBall-v0:
   max_grad_norm: 0.5
   vf_coef: 0.5
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128, 128], vf=[128, 128]))"
+
+# The fast, tight tasks (where friction binds): the same PPO, 1M steps as the shipped
+# friction-robust baselines (ppo_robust, ppo_robust_blind) were trained for.
+GimBallFast-v0:
+  <<: *gimball
+  n_timesteps: !!float 1e6
+GimBallIce-v0:
+  <<: *gimball
+  n_timesteps: !!float 1e6

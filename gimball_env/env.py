@@ -153,8 +153,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     - Truncation: the time limit (`max_episode_steps = 600`, 30 s at the
       default dt = 0.05 s; with `max_episode_seconds`, the first step at or past
       that many seconds), or a MuJoCo instability (MuJoCo reset the data for a
-      bad state, seen as the sentinel `data.userdata[0]` zeroed, or a non-finite state), which sets `info["sim_unstable"] = True` and returns the
-      last finite observation.
+      bad state, seen as the sentinel `data.userdata[0]` zeroed, or a
+      non-finite state), which sets `info["sim_unstable"] = True` and returns
+      the last finite observation.
 
     ## Arguments
     | Parameter | Default | Description |

@@ -290,8 +290,8 @@ def _protocol(args, extra: dict):
         if key in kwargs:
             raise UsageError(f"--env-kwargs {key}: the protocol sets it per bucket")
     check_kwargs({**kwargs, "friction": 0.2})
-    results = pr.run_protocol(policies, env_id, kwargs, args.episodes)
     seeds = pr.held_out_set(env_id, kwargs, args.episodes)
+    results = pr.run_protocol(policies, env_id, kwargs, args.episodes, seeds=seeds)
     print(f"protocol test: {env_id} {kwargs or ''}, {len(policies)} run(s), {args.episodes} episodes per bucket, "
           f"test set sha256 {pr.held_out_hash(env_id, kwargs, seeds)[:16]}")
     print(pr.format_protocol(results))

@@ -120,11 +120,13 @@ class CellResult:
     per_run: dict  # metric -> (runs, episodes) array
 
 
-def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progress=None) -> list[CellResult]:
-    """Every cell's episodes for each policy (one per training run)."""
+def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progress=None,
+                 seeds: dict | None = None) -> list[CellResult]:  # fmt: skip
+    """Every cell's episodes for each policy (one per training run), on ``seeds`` (default:
+    ``held_out_set``)."""
     from agents.evaluate import TIGHT_BEND_ACCEL
 
-    seeds = held_out_set(env_id, env_kwargs, episodes)
+    seeds = seeds or held_out_set(env_id, env_kwargs, episodes)
     results = []
     for cname in CURVATURE_BUCKETS:
         for fname, mu in FRICTION_BUCKETS.items():

@@ -165,7 +165,6 @@ class Tasks:
         self.contacts = [first] * n
         self.models = np.array([first.model] * n, dtype=object)  # info["contact_model"]
         self.friction = np.full(n, first.friction)  # the episode's floor
-        self.torsion = np.full(n, _torsion(first))
         # friction zones: discs (x, y, radius, mu) per robot (radius 0: no zone), and each robot's
         # pair-friction rows, [the episode's floor, zone 0, zone 1, ...] (model.pair_friction)
         fixed = task.friction_zones if isinstance(task.friction_zones, tuple) else ()
@@ -177,7 +176,7 @@ class Tasks:
         self.pair_rows = np.tile(np.array(mdl.pair_friction(first)), (n, nz + 1, 1))
         self.zone_now = np.full(n, -1, dtype=np.int64)  # the zone under each contact point, -1: none
         self.mu_now = self.friction.copy()  # the friction under each contact point
-        self.torsion_now = self.torsion.copy()
+        self.torsion_now = np.full(n, _torsion(first))
         self.substeps = task.zone_update_substeps if self.zoned else task.frame_skip
         self.paths = [None] * n
         self.grows = [False] * n
@@ -225,7 +224,6 @@ class Tasks:
         self.contacts[i] = contact
         self.models[i] = contact.model
         self.friction[i] = contact.friction
-        self.torsion[i] = _torsion(contact)
         self.mu_now[i], self.torsion_now[i], self.zone_now[i] = contact.friction, _torsion(contact), -1
         self.pair_rows[i, 0] = mdl.pair_friction(contact)
 
@@ -241,8 +239,11 @@ class Tasks:
             if self.paths[i].length < far + 1.0 and self.grows[i]:  # (its samples stay as they were)
                 self.paths[i] = self.paths[i].extended(far + 1.0)
             path = self.paths[i]
+            # a fixed path shorter than the range (max_episode_seconds): zones along the path there is
+            s_hi = min(far, path.length)
+            s_lo = min(spec["arc_length"][0], s_hi)
             for z in range(count):
-                s_c = rng.uniform(*spec["arc_length"])
+                s_c = rng.uniform(s_lo, s_hi)
                 radius = rng.uniform(*spec["radius"])
                 side = rng.uniform(-spec["offset"], spec["offset"]) * radius
                 mu = float(np.exp(rng.uniform(*np.log(spec["friction"]))))

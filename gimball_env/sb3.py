@@ -43,6 +43,8 @@ class GimBallVecEnv(VecEnv):
     # -- VecEnv ----------------------------------------------------------------
     def reset(self) -> np.ndarray:
         e = self.engine
+        if any(self._options):  # (set_options: the batch takes none; ignoring them would be silent)
+            raise ValueError(f"reset options: GimBall's batched env takes none, got {self._options[0]!r}")
         for i, s in enumerate(self._seeds):
             if s is not None or e.rngs[i] is None:
                 e.seed(i, s)

@@ -339,3 +339,10 @@ def test_the_batched_kinematics_are_shell_frame_and_axle_kinematics():
         for key in got:
             assert got[key] == pytest.approx(want[key], rel=1e-13, abs=1e-15), (i, key)
     assert np.abs(k["lean"]).max() > 0.8  # the draw covered large leans, where 1 / cos(lean)^2 matters
+
+
+def test_sb3_reset_options_are_refused_not_ignored():
+    env = GimBallVecEnv(2)
+    env.set_options({"reset_mask": [True, False]})
+    with pytest.raises(ValueError, match="reset options"):
+        env.reset()

@@ -192,3 +192,17 @@ def test_a_bad_update_rate_is_refused():
     for bad in (0, 26):
         with pytest.raises(ValueError, match="zone_update_substeps"):
             GimBallEnv(friction_zones="random", zone_update_substeps=bad)
+
+
+def test_random_zones_on_a_short_fixed_path_lie_along_it():
+    """max_episode_seconds fixes a path shorter than the 3-25 m placement range: the zones are
+    drawn along the path there is, not piled at its end."""
+    env = GimBallEnv(friction_zones="random", max_episode_seconds=2.0)  # a 9.4 m path
+    for seed in range(10):
+        env.reset(seed=seed)
+        live = env._tasks.zones[0][env._tasks.zones[0][:, 2] > 0]
+        for x, y, r, _ in live:
+            pp = env.path.locate((x, y), 0, back=0, ahead=len(env.path.s))
+            assert 3.0 - 0.02 <= pp.progress <= env.path.length - 0.01
+        ends = [env.path.locate((x, y), 0, back=0, ahead=len(env.path.s)).index for x, y, _, _ in live]
+        assert len(set(ends)) == len(ends)  # (not all at the last sample)

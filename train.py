@@ -50,14 +50,16 @@ from pathlib import Path
 import yaml
 
 from agents.cli import ArgumentParser, UsageError, check_kwargs, make_env, parse_kv, run as run_cli
-from agents.runs import (SHIPPED_MODEL, checkpoint_steps, find_run_config, load_model, load_stats, read_yaml, stats_for,
+from agents.runs import (ALGOS, algo_class, checkpoint_steps, find_run_config, load_model, load_stats,
+                         model_algo, read_yaml, shipped_model, stats_for,
                          write_zoo_files)
 from gimball_env.files import atomic_write, atomic_write_text
 
-DEFAULT_HYPERPARAMS = Path(__file__).resolve().parent / "agents" / "hyperparams" / "ppo.yml"
+HYPERPARAMS_DIR = Path(__file__).resolve().parent / "agents" / "hyperparams"
+DEFAULT_HYPERPARAMS = HYPERPARAMS_DIR / "ppo.yml"  # --algo ppo; --algo A reads HYPERPARAMS_DIR / f"{A}.yml"
 ENV_ID = "GimBall-v0"
 VEC_ENVS = ("batch", "dummy", "subproc")
-ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize")  # zoo entries that are not PPO kwargs
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "frame_stack")  # zoo entries that are not the algorithm's kwargs
 
 
 def _eval_zoo_string(value):
@@ -97,10 +99,11 @@ class Hyperparams:
     norm_kwargs: dict | None
     n_envs: int
     total: int
+    frame_stack: int = 1  # observations stacked by VecFrameStack over the normalised ones (1: none)
 
 
-def resolve_hyperparams(entry: dict, n_envs: int | None, total: int | None, source: str) -> Hyperparams:
-    from stable_baselines3 import PPO
+def resolve_hyperparams(entry: dict, n_envs: int | None, total: int | None, source: str,
+                        algo: str = "ppo") -> Hyperparams:  # fmt: skip
     import inspect
 
     entry = dict(entry)
@@ -116,10 +119,15 @@ def resolve_hyperparams(entry: dict, n_envs: int | None, total: int | None, sour
     if total < 1:
         raise UsageError(f"--timesteps must be >= 1, got {total}")
     entry["n_envs"], entry["n_timesteps"] = n_envs, total
-    ppo_args = set(inspect.signature(PPO).parameters)
+    cls = algo_class(algo)
+    ppo_args = set(inspect.signature(cls).parameters)
     unknown = [k for k in entry if k not in ZOO_KEYS and k not in ppo_args]
     if unknown:
-        raise UsageError(f"{source}: unknown hyperparameters {unknown} (neither zoo keys {ZOO_KEYS} nor PPO arguments)")
+        raise UsageError(f"{source}: unknown hyperparameters {unknown} (neither zoo keys {ZOO_KEYS} nor "
+                         f"{cls.__name__} arguments)")  # fmt: skip
+    stack = entry.get("frame_stack", 1)
+    if isinstance(stack, bool) or not isinstance(stack, int) or stack < 1:
+        raise UsageError(f"{source}: frame_stack must be a whole number >= 1, got {stack!r}")
     ppo_kwargs = {k: v for k, v in entry.items() if k not in ZOO_KEYS}
     normalize = entry.get("normalize", False)
     try:
@@ -131,11 +139,21 @@ def resolve_hyperparams(entry: dict, n_envs: int | None, total: int | None, sour
     for key in ("learning_rate", "clip_range"):
         if key in ppo_kwargs:
             ppo_kwargs[key] = _schedule(ppo_kwargs[key])
-    return Hyperparams(entry, entry.get("policy", "MlpPolicy"), ppo_kwargs, norm_kwargs, n_envs, total)
+    policy = entry.get("policy", "MlpPolicy")
+    if policy not in cls.policy_aliases:
+        hint = {"ppo": "; an LSTM policy needs --algo ppo_lstm", "ppo_lstm": "; a feed-forward one needs --algo ppo"}[algo]
+        raise UsageError(f"{source}: policy {policy!r} is not a {cls.__name__} policy (it takes "
+                         f"{sorted(cls.policy_aliases)}){hint}")  # fmt: skip
+    policy_args = set(inspect.signature(cls.policy_aliases[policy]).parameters)
+    bad = sorted(set(ppo_kwargs.get("policy_kwargs") or {}) - policy_args)
+    if bad:
+        raise UsageError(f"{source}: policy_kwargs {bad} are not arguments of {cls.__name__}'s {policy}"
+                         + ("; LSTM arguments need --algo ppo_lstm" if any("lstm" in b for b in bad) else ""))  # fmt: skip
+    return Hyperparams(entry, policy, ppo_kwargs, norm_kwargs, n_envs, total, stack)
 
 
-def next_run_dir(log_dir: Path, env_id: str) -> Path:
-    base = log_dir / "ppo"
+def next_run_dir(log_dir: Path, env_id: str, algo: str = "ppo") -> Path:
+    base = log_dir / algo
     base.mkdir(parents=True, exist_ok=True)
     while True:
         ids = [int(m.group(1)) for p in base.iterdir() if (m := re.fullmatch(rf"{re.escape(env_id)}_(\d+)", p.name))]
@@ -173,10 +191,10 @@ def resume_source(path: Path) -> ResumeSource:
         final = path / f"{config['env_id']}.zip"
         ckpts = sorted([*path.glob("rl_model_*_steps.zip"), *(path / "checkpoints").glob("rl_model_*_steps.zip")],
                        key=checkpoint_steps)  # (older runs kept them in checkpoints/)
-        shipped = path / SHIPPED_MODEL  # an agent shipped by agents.ship (its run's best model)
-        model = final if final.exists() else (ckpts[-1] if ckpts else (shipped if shipped.exists() else None))
+        shipped = shipped_model(path)  # an agent shipped by agents.ship (its run's best model)
+        model = final if final.exists() else (ckpts[-1] if ckpts else shipped)
         if model is None:
-            raise UsageError(f"--resume: {path} has neither {final.name}, rl_model_*_steps.zip nor {SHIPPED_MODEL}")
+            raise UsageError(f"--resume: {path} has neither {final.name}, rl_model_*_steps.zip nor a shipped <algo>/<env-id>.zip")
     elif path.suffix == ".zip":
         model = path
     else:
@@ -186,11 +204,14 @@ def resume_source(path: Path) -> ResumeSource:
 
 def build_parser() -> argparse.ArgumentParser:
     ap = ArgumentParser(
-        prog="train.py", description="Train PPO on GimBall-v0 (stable-baselines3).",
+        prog="train.py", description="Train PPO (or recurrent PPO) on GimBall-v0 (stable-baselines3, sb3-contrib).",
                 epilog="On --resume, --env-id, --env-kwargs, --n-envs and --hyperparams default to the run's own; "
                "a different value is refused unless --override is given.",
     )  # fmt: skip
     ap.add_argument("--env-id", default=None, help=f"registered env id (default: {ENV_ID})")
+    ap.add_argument("--algo", choices=list(ALGOS), default=None,
+                    help="ppo: stable-baselines3 PPO; ppo_lstm: sb3-contrib RecurrentPPO (an LSTM policy), as the "
+                         "rl-zoo names them (default: ppo; on --resume the run's own)")
     ap.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE",
                     help="any GimBall-v0 kwarg, e.g. contact_model=patch friction=0.1 (default: none: the env's defaults)")
     ap.add_argument("--timesteps", type=float, default=None,
@@ -204,7 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="threads stepping the batch with --vec-env batch (default 0: one per CPU)")
     ap.add_argument("--seed", type=int, default=None,
                     help="seed of the model and envs (default: 0; on --resume the run's seed + its steps)")
-    ap.add_argument("--hyperparams", type=Path, default=None, help=f"zoo-format YAML (default: {DEFAULT_HYPERPARAMS.name} in agents/hyperparams)")
+    ap.add_argument("--hyperparams", type=Path, default=None, help="zoo-format YAML (default: <algo>.yml in agents/hyperparams)")
     ap.add_argument("--log-dir", type=Path, default=Path("runs"), help="runs go to <log-dir>/ppo/<env-id>_<n>/")
     ap.add_argument("--resume", type=Path, default=None, help="run folder or model/checkpoint .zip to continue")
     ap.add_argument("--override", action="store_true", help="on --resume, apply command-line env kwargs / n-envs that differ from the run's")
@@ -228,6 +249,7 @@ class Plan:
     overrides: dict = field(default_factory=dict)
     hyperparams_file: str | None = None
     vec_env: str = "batch"
+    algo: str = "ppo"
 
 
 def _is_gimball(env_id: str) -> bool:
@@ -259,9 +281,11 @@ def plan_run(args) -> Plan:
             raise UsageError("--override only applies with --resume")
         env_id = args.env_id or ENV_ID
         env_kwargs = cli_kwargs or {}
-        hp_file = args.hyperparams or DEFAULT_HYPERPARAMS
+        algo = args.algo or "ppo"
+        hp_file = args.hyperparams or HYPERPARAMS_DIR / f"{algo}.yml"
         _check_env_id(env_id)
-        hp = resolve_hyperparams(load_hyperparams(hp_file, env_id), args.n_envs, args.timesteps, f"--hyperparams {hp_file}")
+        hp = resolve_hyperparams(load_hyperparams(hp_file, env_id), args.n_envs, args.timesteps, f"--hyperparams {hp_file}",
+                                 algo)  # fmt: skip
         seed = 0 if args.seed is None else args.seed
         resume, hp_source = None, _repo_relative(hp_file)
     else:
@@ -271,6 +295,12 @@ def plan_run(args) -> Plan:
         if args.env_id is not None and args.env_id != env_id:
             raise UsageError(f"--env-id {args.env_id} conflicts with the run's env id {env_id} ({resume.config_path}): "
                              "a run continues on its own environment")  # fmt: skip
+        algo = cfg.get("algo", "ppo")  # (runs from before --algo were all PPO)
+        if args.algo is not None and args.algo != algo:
+            raise UsageError(f"--algo {args.algo} conflicts with the run's algorithm {algo} ({resume.config_path})")
+        if algo not in ALGOS or model_algo(resume.model) != algo:
+            raise UsageError(f"--resume: {resume.model} was saved by {model_algo(resume.model)}, but its run config "
+                             f"{resume.config_path} says {algo!r}")  # fmt: skip
         if args.hyperparams is not None:
             raise UsageError(f"--hyperparams conflicts with --resume: the hyperparameters come from the run "
                              f"({resume.config_path}) and its model file")  # fmt: skip
@@ -295,7 +325,7 @@ def plan_run(args) -> Plan:
         planned = int(planned) if isinstance(planned, (int, float)) else None
         hp = resolve_hyperparams(cfg["hyperparams"], args.n_envs or run_n_envs,
                                  args.timesteps if args.timesteps is not None else planned,
-                                 f"--resume {resume.config_path}")  # fmt: skip
+                                 f"--resume {resume.config_path}", algo)  # fmt: skip
         seed = args.seed
         hp_source = cfg.get("hyperparams_file")
     if _is_gimball(env_id):
@@ -310,9 +340,11 @@ def plan_run(args) -> Plan:
     if resume is not None:
         model = load_model(resume.model, "--resume")
         resume.steps = int(model.num_timesteps)
-        if model.observation_space.shape != obs_space.shape:
+        stacked = (obs_space.shape[0] * hp.frame_stack, *obs_space.shape[1:])
+        if model.observation_space.shape != stacked:
             raise UsageError(f"--resume: {resume.model} takes observations of shape {model.observation_space.shape}, "
-                             f"the env with {env_kwargs} gives {obs_space.shape}")  # fmt: skip
+                             f"the env with {env_kwargs} gives {stacked}"
+                             + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else ""))  # fmt: skip
         if model.action_space.shape != act_space.shape:
             raise UsageError(f"--resume: {resume.model} acts with shape {model.action_space.shape}, the env takes {act_space.shape}")
         if hp.norm_kwargs is not None:
@@ -333,7 +365,7 @@ def plan_run(args) -> Plan:
     vec_env = _vec_env_kind(args, env_id)
     if vec_env == "batch" and "autoreset" in env_kwargs:
         raise UsageError("--env-kwargs autoreset: a gym.make wrapper; the batched env resets as SB3's VecEnvs do")
-    return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source, vec_env)
+    return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source, vec_env, algo)
 
 
 def _vec_env_kind(args, env_id: str) -> str:
@@ -486,15 +518,15 @@ def _main(argv=None) -> Path:
     plan = plan_run(args)  # every input checked: nothing is written before this
 
     import torch
-    from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
 
     from agents.callbacks import GimBallEval, RolloutMetrics
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecFrameStack, VecNormalize
 
     hp, env_id, env_kwargs = plan.hp, plan.env_id, plan.env_kwargs
-    run = next_run_dir(args.log_dir, env_id)
+    algo_cls = algo_class(plan.algo)
+    run = next_run_dir(args.log_dir, env_id, plan.algo)
     torch.set_num_threads(1)
     if plan.vec_env == "batch":
         venv = make_batch_env(env_id, env_kwargs, hp.n_envs, plan.seed, args.nthread)
@@ -506,26 +538,33 @@ def _main(argv=None) -> Path:
         eval_env = make_vec_env(make_env, n_envs=1, seed=plan.seed + 10_000, env_kwargs=env_kwargs_with_id)
 
     start_steps = 0
+    # VecNormalize over the envs, then VecFrameStack over the normalised observations (the
+    # rl-zoo's order); ``vecnorm`` is the layer whose statistics are saved.
+    vecnorm = None
+    if plan.resume is not None and hp.norm_kwargs is not None:
+        vecnorm = VecNormalize.load(str(plan.resume.stats), venv)
+        vecnorm.training = True
+    elif hp.norm_kwargs is not None:
+        vecnorm = VecNormalize(venv, **hp.norm_kwargs)
+    venv = vecnorm if vecnorm is not None else venv
+    normalized = vecnorm is not None
+    if normalized:
+        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, gamma=vecnorm.gamma)
+    if hp.frame_stack > 1:
+        venv, eval_env = VecFrameStack(venv, hp.frame_stack), VecFrameStack(eval_env, hp.frame_stack)
     if plan.resume is not None:
         src = plan.resume
-        if hp.norm_kwargs is not None:
-            venv = VecNormalize.load(str(src.stats), venv)
-            venv.training = True
-        model = PPO.load(str(src.model), env=venv, device=args.device, tensorboard_log=str(run / "tb"))
+        model = algo_cls.load(str(src.model), env=venv, device=args.device, tensorboard_log=str(run / "tb"))
         start_steps = model.num_timesteps
         print(f"Resuming {src.model} ({start_steps} steps, statistics {src.stats}) towards {hp.total} steps")
     else:
-        if hp.norm_kwargs is not None:
-            venv = VecNormalize(venv, **hp.norm_kwargs)
-        model = PPO(hp.policy, venv, seed=plan.seed, device=args.device, verbose=0,
-                    tensorboard_log=str(run / "tb"), **hp.ppo_kwargs)  # fmt: skip
-    normalized = isinstance(venv, VecNormalize)
-    if normalized:
-        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, gamma=venv.gamma)
+        model = algo_cls(hp.policy, venv, seed=plan.seed, device=args.device, verbose=0,
+                         tensorboard_log=str(run / "tb"), **hp.ppo_kwargs)  # fmt: skip
 
     config = {
         "env_id": env_id,
-        "ppo_resolved": resolved_ppo(model, hp, venv if normalized else None),
+        "algo": plan.algo,
+        "ppo_resolved": resolved_ppo(model, hp, vecnorm),
         "env_kwargs": env_kwargs,
         "hyperparams": hp.entry,  # zoo format, as used: n_envs and n_timesteps are this run's
         "hyperparams_file": plan.hyperparams_file,
@@ -542,7 +581,7 @@ def _main(argv=None) -> Path:
     # the zoo's own files, read by rl_zoo3.enjoy: its hyperparameter entry and its arguments
     zoo = run / env_id
     write_zoo_files(zoo, env_id, hp.entry, env_kwargs, plan.seed, str(args.log_dir),
-                    str(plan.resume.model) if plan.resume else "")  # fmt: skip
+                    str(plan.resume.model) if plan.resume else "", plan.algo)  # fmt: skip
 
     class SaveBest(BaseCallback):
         """On a new best evaluation: the model and the statistics it was evaluated with."""
@@ -550,7 +589,7 @@ def _main(argv=None) -> Path:
         def _on_step(self) -> bool:
             save_model(self.model, run / "best_model.zip")
             if normalized:
-                save_stats(venv, run / "vecnormalize_best.pkl")
+                save_stats(vecnorm, run / "vecnormalize_best.pkl")
             return True
 
     class AtomicCheckpoint(CheckpointCallback):
@@ -558,7 +597,7 @@ def _main(argv=None) -> Path:
             if self.n_calls % self.save_freq == 0:
                 save_model(self.model, Path(self._checkpoint_path(extension="zip")))
                 if normalized:
-                    save_stats(venv, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
+                    save_stats(vecnorm, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
             return True
 
     callbacks = [RolloutMetrics()]  # gimball/rollout/* in TensorBoard (agents/callbacks.py)
@@ -571,7 +610,7 @@ def _main(argv=None) -> Path:
                         deterministic=True, callback_on_new_best=SaveBest(), verbose=1)  # fmt: skip
         )
 
-    print(f"Training PPO on {env_id} {env_kwargs or ''} for {hp.total} steps with {hp.n_envs} envs")
+    print(f"Training {algo_cls.__name__} on {env_id} {env_kwargs or ''} for {hp.total} steps with {hp.n_envs} envs")
     print(f"Writing to {run}")
     print(f"Watch it with: tensorboard --logdir {run / 'tb'}", flush=True)
     t0 = time.time()
@@ -579,14 +618,14 @@ def _main(argv=None) -> Path:
         try:
             model.learn(total_timesteps=hp.total - start_steps, callback=CallbackList(callbacks),
                         progress_bar=not args.no_progress, reset_num_timesteps=plan.resume is None,
-                        tb_log_name="PPO")  # fmt: skip
+                        tb_log_name=algo_cls.__name__)  # fmt: skip
         except KeyboardInterrupt:
             signals.received = signals.received or "SIGINT"
             print(f"\nInterrupted ({signals.received}): saving the model and statistics", file=sys.stderr)
         signals.saving = True
         save_model(model, run / f"{env_id}.zip")
         if normalized:
-            save_stats(venv, zoo / "vecnormalize.pkl")
+            save_stats(vecnorm, zoo / "vecnormalize.pkl")
         wall = time.time() - t0
         summary = {"timesteps": int(model.num_timesteps), "wall_seconds": round(wall, 1),
                    "interrupted": signals.received is not None, "signal": signals.received}  # fmt: skip

@@ -70,7 +70,7 @@ def main(argv=None):
 def _main(argv=None):
     import gymnasium as gym
 
-    from agents.evaluate import make_policy
+    from agents.evaluate import make_policy, policy_env_id
     from agents.load import agent_path
 
     args = build_parser().parse_args(argv)
@@ -87,7 +87,7 @@ def _main(argv=None):
     kw = {**task, "render_mode": mode, "width": args.size[0], "height": args.size[1]}
     check_kwargs(kw)
     writer = _writer(args.video, 1) if args.video is not None else None  # (the real fps below: checked early)
-    env = gym.make("GimBall-v0", **kw)
+    env = gym.make(policy_env_id(policy), **kw)
     u = env.unwrapped
     middle = (env.spec.max_episode_steps or 600) // 2
     if writer is not None:

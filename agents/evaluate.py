@@ -25,7 +25,8 @@ import numpy as np
 import gimball_env  # noqa: F401  (registers GimBall-v0)
 from agents.cli import ArgumentParser, UsageError, check_kwargs, parse_kv, run as run_cli
 from gimball_env.cli import console_entry
-from agents.runs import load_model, load_stats, resolve_policy_files, run_config, task_kwargs, trained_normalized
+from agents.runs import (frame_stack, load_model, load_stats, model_algo, resolve_policy_files, run_config, task_kwargs,
+                         trained_normalized)
 from gimball_env.files import atomic_write_text
 from gimball_env.params import GRAVITY
 from gimball_env.paths import PATHS
@@ -59,7 +60,12 @@ class EvalRow:
 
 
 class SB3Policy:
-    """A PPO .zip with its VecNormalize observation statistics, applied by hand per env.
+    """A PPO or RecurrentPPO .zip with its VecNormalize observation statistics, applied by hand per env.
+
+    A policy with memory keeps it per episode, as SB3's VecEnvs give it during training:
+    a frame-stacked one (its run's ``frame_stack``) sees the last k normalised observations,
+    zeros before the episode's first (VecFrameStack's reset); a recurrent one carries its
+    LSTM state from step to step, reset at the episode's start (``episode_start``).
 
     ``path``: an agent/run directory or a .zip; ``stats``: its VecNormalize file when it
     is not the one saved beside the model (e.g. a checkpoint's). A policy trained with
@@ -73,7 +79,9 @@ class SB3Policy:
         self.model = load_model(zip_path, "--policy", device=device)
         config, cfg_path = run_config(zip_path)
         self.obs_rms, self.clip_obs, self.epsilon = None, 10.0, 1e-8
-        want = self.model.observation_space.shape
+        self.frame_stack = frame_stack(config)
+        want = self.model.observation_space.shape  # one observation's statistics: stacking comes after them
+        want = (want[0] // self.frame_stack, *want[1:])
         if stats is not None:
             if not stats.is_file():
                 raise UsageError(f"--stats: {stats} does not exist")
@@ -89,21 +97,37 @@ class SB3Policy:
             raise UsageError(f"--policy: no VecNormalize statistics saved with {zip_path}, and {why}. Name them "
                              "with --stats FILE, or pass --unnormalized to run it on raw observations anyway")  # fmt: skip
         self.stats = stats
+        self.recurrent = model_algo(zip_path) == "ppo_lstm"
+        self._stack = self._state = None
         self.name = str(zip_path)
         self.task = task_kwargs(zip_path)
         self.env_id = (config or {}).get("env_id")  # the env id it was trained on (its config.yml)
 
     def reset(self, env):
         want, got = self.model.observation_space.shape, env.observation_space.shape
+        got = (got[0] * self.frame_stack, *got[1:])
         if want != got:
             raise UsageError(
-                f"{self.name} takes observations of shape {want}, the env gives {got}: evaluate it on the task "
+                f"{self.name} takes observations of shape {want}, the env gives {got}"
+                + (f" ({self.frame_stack} stacked)" if self.frame_stack > 1 else "") + ": evaluate it on the task "
                 f"it was trained for (its config.yml env_kwargs {self.task}; observe_friction adds one entry)"
             )
+        self._stack = np.zeros(want, np.float32) if self.frame_stack > 1 else None
+        self._state, self._start = None, True
 
     def __call__(self, obs, env):
         if self.obs_rms is not None:
             obs = np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs, self.clip_obs)
+        if self._stack is not None:  # VecFrameStack: shift left by one observation, newest last
+            n = obs.shape[-1]
+            self._stack[:-n] = self._stack[n:]
+            self._stack[-n:] = obs
+            obs = self._stack
+        if self.recurrent:
+            action, self._state = self.model.predict(obs, state=self._state, episode_start=np.array([self._start]),
+                                                     deterministic=True)  # fmt: skip
+            self._start = False
+            return action
         action, _ = self.model.predict(obs, deterministic=True)
         return action
 
@@ -135,11 +159,19 @@ def make_policy(spec: str, device: str = "cpu", stats: Path | None = None, allow
     return SB3Policy(agent_path(spec), device=device, stats=stats, allow_unnormalized=allow_unnormalized)
 
 
+def policy_env_id(policy, env_id: str | None = None) -> str:
+    """The env id a policy runs on: ``env_id`` when given, else the one its run trained on
+    (its config.yml), else GimBall-v0. A policy trained on GimBallIce-v0 keeps its zones and
+    its friction range: they are that id's registered kwargs, not in its run's env_kwargs."""
+    return env_id or getattr(policy, "env_id", None) or "GimBall-v0"
+
+
 def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED,
-                 traces: bool = False) -> tuple[EvalRow, list[dict]]:  # fmt: skip
-    """Deterministic episodes on seeds ``seed ..``: the table row, and one dict per
-    episode (with ``traces``: its per-step progress, speed, slip speed and path curvature)."""
-    env = gym.make("GimBall-v0", **env_kwargs)
+                 traces: bool = False, env_id: str | None = None) -> tuple[EvalRow, list[dict]]:  # fmt: skip
+    """Deterministic episodes on seeds ``seed ..`` of ``policy_env_id(policy, env_id)``: the
+    table row, and one dict per episode (with ``traces``: its per-step progress, speed, slip
+    speed and path curvature)."""
+    env = gym.make(policy_env_id(policy, env_id), **env_kwargs)
     returns, terminated = [], 0
     xte, speed, slip, slipping, lag, ratio, tight = [], [], [], [], [], [], []
     per_episode = []
@@ -224,7 +256,7 @@ def build_parser():
     ap.add_argument("--protocol", choices=["test"], default=None,
                     help="test: the fixed held-out test set of agents/protocol.py (curvature x friction x contact "
                          "buckets, success rate, IQM and 95%% bootstrap intervals over the policies); --episodes per bucket")
-    ap.add_argument("--env-id", default=None, help="with --protocol: the task (default: the policy's own env id)")
+    ap.add_argument("--env-id", default=None, help="the task's env id (default: the policy's own, from its config.yml)")
     ap.add_argument("--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)")
     ap.add_argument("--unnormalized", action="store_true",
                     help="run a policy trained with VecNormalize without its statistics (diagnosis only)")
@@ -261,8 +293,12 @@ def _main(argv=None):
             for c in args.contact for mu in args.friction]  # fmt: skip
     for kw in grid:  # every cell checked before the first episode runs
         check_kwargs(kw)
-    rows = [run_episodes(policy, kw, args.episodes, args.seed)[0] for kw in grid]
-    print(f"policy: {getattr(policy, 'name', args.policy[0])}, task: {task or 'defaults'}, path: {args.path}, seeds {args.seed}..{args.seed + args.episodes - 1}")
+    env_id = policy_env_id(policy, args.env_id)
+    if args.env_id is not None:
+        _check_env_id(env_id)
+    rows = [run_episodes(policy, kw, args.episodes, args.seed, env_id=env_id)[0] for kw in grid]
+    print(f"policy: {getattr(policy, 'name', args.policy[0])}, {env_id}, task: {task or 'defaults'}, path: {args.path}, "
+          f"seeds {args.seed}..{args.seed + args.episodes - 1}")  # fmt: skip
     print(format_table(rows))
     if args.json:
         atomic_write_text(args.json, json.dumps([asdict(r) for r in rows], indent=1))
@@ -284,7 +320,12 @@ def _protocol(args, extra: dict):
         raise UsageError(f"--policy: the policies were trained on different tasks {sorted(tasks)}; the protocol "
                          "aggregates runs of one task")  # fmt: skip
     task = {k: v for k, v in getattr(policies[0], "task", {}).items()}
-    env_id = args.env_id or getattr(policies[0], "env_id", None) or "GimBall-v0"
+    ids = {policy_env_id(p) for p in policies if getattr(p, "env_id", None)}
+    if len(ids) > 1 and args.env_id is None:
+        raise UsageError(f"--policy: the policies were trained on different env ids {sorted(ids)}; the protocol "
+                         "aggregates runs of one task")  # fmt: skip
+    env_id = policy_env_id(policies[0], args.env_id)
+    _check_env_id(env_id)
     kwargs = {**task, **extra}
     for key in ("friction", "contact_model"):
         if key in kwargs:
@@ -301,6 +342,13 @@ def _protocol(args, extra: dict):
                                                   **{m: v.tolist() for m, v in r.per_run.items()}} for r in results],
                                                 indent=1))  # fmt: skip
     return results
+
+
+def _check_env_id(env_id: str):
+    try:
+        gym.spec(env_id)
+    except gym.error.Error as e:
+        raise UsageError(f"--env-id: {e}") from None
 
 
 cli = console_entry(main)  # the console script (pyproject.toml)

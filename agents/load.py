@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agents.runs import load_model, load_stats, resolve_policy_files, run_config, trained_normalized
+from agents.runs import frame_stack, load_model, load_stats, resolve_policy_files, run_config, trained_normalized
 from gimball_env.cli import UsageError, check_kwargs
 
 AGENTS = Path(__file__).resolve().parent
@@ -38,8 +38,10 @@ def agent_path(name_or_path) -> Path:
 
 def load_agent(name_or_path, env_kwargs: dict | None = None, n_envs: int = 1, device: str = "cpu",
                render_mode: str | None = None, stats: Path | None = None):  # fmt: skip
-    """(model, env): the PPO model and a VecEnv of its task with its VecNormalize statistics."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    """(model, env): the PPO (or RecurrentPPO) model and a VecEnv of its task with its VecNormalize
+    statistics, and VecFrameStack when the run stacked observations. A recurrent model's
+    ``predict`` takes and returns its LSTM state (``state=``, ``episode_start=``), as in SB3."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecNormalize
 
     from agents.cli import make_env
 
@@ -63,5 +65,8 @@ def load_agent(name_or_path, env_kwargs: dict | None = None, n_envs: int = 1, de
     elif trained_normalized(config) is not False:
         raise UsageError(f"no VecNormalize statistics saved with {zip_path} ({cfg_path or 'no config.yml'}): "
                          "pass stats=PATH")  # fmt: skip
+    n_stack = frame_stack(config)
+    if n_stack > 1:  # the run stacked its normalised observations (the zoo's frame_stack)
+        venv = VecFrameStack(venv, n_stack)
     model = load_model(zip_path, "agent", device=device, env=venv)
     return model, venv

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from agents.runs import SHIPPED_MODEL
+from agents.runs import shipped_model
 from agents.evaluate import TIGHT_BEND_ACCEL, format_table, make_policy, run_episodes, task_kwargs
 from gimball_env.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
 from gimball_env.files import atomic_write, atomic_write_text
@@ -52,7 +52,7 @@ def reproduce_command(cfg: dict) -> str:
 
 
 def shipped(root: Path = AGENTS) -> list[Path]:
-    return sorted(p for p in Path(root).glob("ppo_*") if (p / SHIPPED_MODEL).exists())
+    return sorted(p for p in Path(root).glob("ppo_*") if shipped_model(p) is not None)
 
 
 def learning_curves(out: Path, root: Path = AGENTS):

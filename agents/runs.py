@@ -29,6 +29,40 @@ EVAL_GRID_KWARGS = ("contact_model", "friction", "path")
 # zoo's GimBall-v0/{vecnormalize.pkl, config.yml, args.yml} beside it.
 SHIPPED_MODEL = "ppo/GimBall-v0.zip"
 MODEL_NAMES = ("best_model.zip", SHIPPED_MODEL, "GimBall-v0.zip", "model.zip")  # in a run/agent folder, in this order
+# The algorithms train.py trains, by the rl-zoo's names (its run folders: <log-dir>/<algo>/<env-id>_<n>/):
+# the name, and the module and class that load it.
+ALGOS = {"ppo": ("stable_baselines3", "PPO"), "ppo_lstm": ("sb3_contrib", "RecurrentPPO")}
+
+
+def algo_class(algo: str):
+    """The SB3 class of an algorithm named as in ALGOS."""
+    import importlib
+
+    module, name = ALGOS[algo]
+    return getattr(importlib.import_module(module), name)
+
+
+def shipped_model(folder: Path) -> Path | None:
+    """A shipped agent's model, laid out as the rl-zoo lays out a run: ``<algo>/<env-id>.zip``."""
+    folder = Path(folder)
+    if (folder / SHIPPED_MODEL).exists():
+        return folder / SHIPPED_MODEL
+    return next((z for algo in ALGOS for z in sorted((folder / algo).glob("*.zip"))), None)
+
+
+def model_algo(path: Path) -> str:
+    """Which of ALGOS saved a model .zip: read from the policy class recorded in the file
+    (SB3 writes its module into the zip's ``data``), so that every reader loads a file with
+    the class that wrote it, whatever folder it lies in."""
+    import json
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            module = json.loads(z.read("data"))["policy_class"]["__module__"]
+    except Exception:  # noqa: BLE001  (not an SB3 zip: PPO.load names the problem)
+        return "ppo"
+    return "ppo_lstm" if module.startswith("sb3_contrib.common.recurrent") else "ppo"
 
 
 def read_yaml(path: Path, what: str) -> dict:
@@ -85,18 +119,25 @@ def load_stats(path: Path, what: str):
 
 
 def load_model(path: Path, what: str, device: str = "cpu", **kwargs):
-    from stable_baselines3 import PPO
-
+    """A PPO or RecurrentPPO model (``model_algo`` tells which), or a UsageError naming the file."""
+    algo = model_algo(path)
     try:
-        return PPO.load(str(path), device=device, **kwargs)
+        return algo_class(algo).load(str(path), device=device, **kwargs)
     except Exception as e:  # noqa: BLE001
-        raise UsageError(f"{what}: {path} is not a loadable SB3 PPO model ({type(e).__name__}: {e})") from None
+        raise UsageError(f"{what}: {path} is not a loadable SB3 {ALGOS[algo][1]} model ({type(e).__name__}: {e})") from None
+
+
+def frame_stack(config: dict | None) -> int:
+    """How many observations the run's policy sees at once (the zoo's ``frame_stack``
+    hyperparameter: VecFrameStack over the normalised observations); 1 without stacking."""
+    n = ((config or {}).get("hyperparams") or {}).get("frame_stack") or 1
+    return int(n)
 
 
 
 
 def write_zoo_files(folder: Path, env_id: str, entry: dict, env_kwargs: dict, seed: int, log_folder: str,
-                    trained_agent: str = ""):  # fmt: skip
+                    trained_agent: str = "", algo: str = "ppo"):  # fmt: skip
     """The rl-zoo's own run files in ``folder`` (``<run>/<env-id>/``): ``config.yml``, the zoo
     hyperparameter entry as used, and ``args.yml``, the arguments its enjoy reads (env kwargs)."""
     from gimball_env.files import atomic_write_text
@@ -104,7 +145,7 @@ def write_zoo_files(folder: Path, env_id: str, entry: dict, env_kwargs: dict, se
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(folder / "config.yml", yaml.safe_dump(dict(entry), sort_keys=True))
-    args = {"algo": "ppo", "env": env_id, "env_kwargs": dict(env_kwargs) or None, "seed": seed,
+    args = {"algo": algo, "env": env_id, "env_kwargs": dict(env_kwargs) or None, "seed": seed,
             "n_timesteps": entry.get("n_timesteps"), "n_envs": entry.get("n_envs"), "log_folder": log_folder,
             "trained_agent": trained_agent}  # fmt: skip
     atomic_write_text(folder / "args.yml", yaml.safe_dump(args, sort_keys=True))
@@ -131,7 +172,8 @@ def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
     and the statistics saved with that model (None when there are none)."""
     path = Path(path)
     if path.is_dir():
-        zip_path = next((path / n for n in MODEL_NAMES if (path / n).exists()), None)
+        zip_path = (next((path / n for n in MODEL_NAMES if (path / n).exists()), None) or shipped_model(path)
+                    or next(iter(sorted(path.glob("GimBall*-v*.zip"))), None))  # a run's final <env-id>.zip
         if zip_path is None:
             raise UsageError(f"--policy: no {' / '.join(MODEL_NAMES)} in {path}")
     elif path.suffix == ".zip" and path.is_file():

@@ -52,7 +52,12 @@ VALID = {
     "max_episode_seconds": st.one_of(st.none(), st.floats(0.5, 60.0)),
     "observe_friction": st.booleans(),
     "camera_id": st.sampled_from([None, -1, 0]),
+    "friction_zones": st.sampled_from([None, "random", [(1.0, 0.0, 0.5, 0.05)],
+                                       [(0.0, 0.0, 0.3, 0.1), (2.0, 1.0, 1.0, 0.03)]]),  # (mu d / 3 >= 5e-5 m)
 }
+# GimBall-v0 and the variants built on it: every table here runs against each, with their
+# registered kwargs under the drawn ones (GimBallIce-v0: mu ranges, both contacts, random zones)
+ENV_IDS = ["GimBall-v0", "GimBallIce-v0"]
 
 NOT_A_NUMBER = ["0.2", None, True, 1j, [0.2], b"1"]
 NON_FINITE = [math.nan, math.inf, -math.inf, 10**400]
@@ -96,6 +101,9 @@ INVALID = {
                                               {"azimuth": "90"}]),
     "max_episode_seconds": st.sampled_from([math.nan, math.inf, -10.0, 0.0, "30", 1e6, True]),
     "observe_friction": st.sampled_from(["yes", 1, 0, None, "False"]),
+    "friction_zones": st.sampled_from(["ice", [], [(0.0, 0.0, 1.0)], [(0.0, 0.0, -1.0, 0.1)], [(0.0, 0.0, 1.0, 0.0)],
+                                       3, [(0.0, math.nan, 1.0, 0.1)], [(0.0, 0.0, 1.0, "0.1")]]),
+    "zone_update_substeps": st.sampled_from([0, -1, 2.5, True, "1", None, math.nan, 10**400]),
 }
 
 
@@ -113,10 +121,11 @@ ACTIONS = st.one_of(
 )
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
 @settings(max_examples=40 * SCALE, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(kwargs=st.fixed_dictionaries({}, optional=VALID), actions=st.lists(ACTIONS, min_size=50, max_size=50))
-def test_valid_kwargs_step_finite_or_truncate_unstable(kwargs, actions):
-    env = gym.make("GimBall-v0", **kwargs)
+def test_valid_kwargs_step_finite_or_truncate_unstable(env_id, kwargs, actions):
+    env = gym.make(env_id, **kwargs)
     obs, info = env.reset(seed=0)
     assert np.isfinite(obs).all() and env.observation_space.contains(obs)
     for a in actions:
@@ -130,18 +139,21 @@ def test_valid_kwargs_step_finite_or_truncate_unstable(kwargs, actions):
     env.close()
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
 @settings(max_examples=150 * SCALE, deadline=None)
 @given(base=st.fixed_dictionaries({}, optional=VALID), data=st.data())
-def test_any_invalid_kwarg_raises_naming_it(base, data):
+def test_any_invalid_kwarg_raises_naming_it(env_id, base, data):
     name = data.draw(st.sampled_from(sorted(INVALID)))
     bad = data.draw(INVALID[name])
     kwargs = {**base, name: bad}
     if name == "camera_name":
         kwargs.pop("camera_id", None)  # both given is its own error
-    _expect_named(kwargs, name)
+    # (the env itself, under the id's registered kwargs: gym.make trips on a non-string
+    # render_mode in its own code before the env is built)
+    _expect_named(kwargs, name, make=lambda **kw: GimBallEnv(**{**gym.spec(env_id).kwargs, **kw}))
     # the CLIs' edge check says the same without building anything
     with pytest.raises((TypeError, ValueError)) as err:
-        check_env_kwargs(kwargs)
+        check_env_kwargs({**gym.spec(env_id).kwargs, **kwargs})
     assert name in str(err.value)
 
 
@@ -194,9 +206,10 @@ ONCE_FAILED = [
 ]
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
 @pytest.mark.parametrize("kwargs,name", ONCE_FAILED, ids=[f"{k}" for k, _ in ONCE_FAILED])
-def test_inputs_that_once_went_wrong(kwargs, name):
-    _expect_named(kwargs, name, make=lambda **kw: gym.make("GimBall-v0", **kw))
+def test_inputs_that_once_went_wrong(kwargs, name, env_id):
+    _expect_named(kwargs, name, make=lambda **kw: gym.make(env_id, **kw))
 
 
 def test_path_memory_follows_the_episode_and_is_capped():

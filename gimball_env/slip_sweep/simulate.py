@@ -261,12 +261,12 @@ def _policy_row(cell: Cell) -> dict:
     import gymnasium as gym
 
     import gimball_env  # noqa: F401
-    from agents.evaluate import make_policy
+    from agents.evaluate import make_policy, policy_env_id
 
     policy = make_policy(cell.policy)
     c = cell.contact_params()
     task = getattr(policy, "task", {})  # a trained policy runs on the task it was trained for
-    env = gym.make("GimBall-v0", **task, contact_model=c.model, friction=cell.mu, patch_diameter=c.patch_diameter)
+    env = gym.make(policy_env_id(policy), **task, contact_model=c.model, friction=cell.mu, patch_diameter=c.patch_diameter)
     obs, _ = env.reset(seed=cell.seed)
     policy.reset(env.unwrapped)
     dt = env.unwrapped.dt

@@ -48,3 +48,15 @@ def test_the_speed_figures_quoted_are_the_stored_outputs():
         assert f"**{vs_dummy}×**" in doc and f"**{ppo.rstrip('x')}×**" in doc
         assert f"{single}×" in doc and f"{threads}×" in doc
     assert f"| {vs_raw} |" in readme and f"**{vs_raw}**" in env_doc
+
+
+def test_the_ice_sweep_agreement_quoted_is_the_stored_report():
+    """docs/slip_sweep.md quotes how many ice cells agree: docs/slip_sweep_ice/report.md's own count,
+    and that report's table has a "yes" in every row it counts."""
+    report = (ROOT / "docs/slip_sweep_ice/report.md").read_text()
+    line = next(r for r in report.splitlines() if "ice cells agree with the prediction" in r)
+    count = line.split(" ice cells")[0]  # "30 of 30"
+    assert f"**{count} ice cells" in (ROOT / "docs/slip_sweep.md").read_text()
+    rows = [r for r in report.splitlines() if r.startswith("| ice_")]
+    n_yes = sum(r.rstrip(" |").endswith("yes") for r in rows)
+    assert count == f"{n_yes} of {len(rows)}"

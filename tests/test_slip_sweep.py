@@ -487,3 +487,104 @@ def test_a_mixed_batch_gives_the_rows_of_its_parts():
     assert len(mixed) == len(alone) == 3  # two circles, one onset scan (a point contact has none)
     for r in mixed:
         _same(r, alone[r["cell"]])
+
+
+# -- onto ice: a floor whose friction changes under the rig ---------------------------------
+
+ICE = {"duration": 6.0, "omega_end": 3.0, "omega_dot": 2.0}  # 0.6 m/s at lean 0.2: the ice turn needs a share of 0.034-0.040
+
+
+def test_ice_stepping_is_rollouts_when_the_ice_is_the_floor():
+    """The ice cells step in Python (rollout keeps a model's friction fixed). With ice as
+    grippy as the floor, an ice_brake cell is the brake cell: every statistic equal to 1e-8
+    relative (rollout re-estimates the warm start at its chunk boundaries from the last two
+    velocities, exact under Euler up to rounding; the torsion solve of the patch amplifies
+    that rounding most, to 1.2e-9 measured)."""
+    for contact in ("point", "patch:2"):
+        plain, ice = sw.run_cells(sw.make_grid([0.2], [contact], ["brake", "ice_brake"], ice_mu=0.2, duration=6.0))
+        assert ice["ice_time"] > 3.0  # (it did run onto the ice)
+        for k in ("slip_mean", "slip_max", "spin_slip_mean", "spin_slip_max", "friction_usage_max", "slip_fraction"):
+            assert ice[k] == pytest.approx(plain[k], rel=1e-8, abs=1e-15), (contact, k)
+
+
+@pytest.mark.parametrize("manoeuvre", ["ice_brake", "ice_turn"])
+@pytest.mark.parametrize("contact", ["point", "patch:2"])
+def test_onto_ice_slides_where_the_analytic_share_exceeds_the_ice_and_not_before(manoeuvre, contact):
+    """Rolling from a mu = 0.3 floor onto ice with 0.9x, then 1.1x, the friction share the
+    analytic path needs there (29-31): it slides on the first, not on the second (on the
+    patch the ice must also carry the brake's torque (27): there 1.1x the lateral share still
+    slides, as the elliptic cone predicts); it never slides on the floor before the ice;
+    it reaches the ice where the closed-form path (22-25) puts its edge, within 2 rig steps
+    (0.5 ms: the rig follows the closed form to 0.05 mm); and the first slip on the ice comes
+    within 2 rig steps of the predicted time (the brake's start for ice_brake, the entry
+    for ice_turn)."""
+    need = sw.run_cells(sw.make_grid([0.3], [contact], [manoeuvre], ice_mu=0.05, **ICE))[0]["pred_ice_mu_a"]
+    step = 2.5e-4
+    for factor in (0.9, 1.1):
+        (row,) = sw.run_cells(sw.make_grid([0.3], [contact], [manoeuvre], ice_mu=need * factor, **ICE))
+        assert abs(row["ice_entry_time"] - row["pred_ice_entry_time"]) <= 2 * step
+        slid = row["ice_slip_fraction"] > 0
+        assert slid == row["pred_ice_slip"], (factor, row["pred_ice_slip"], row["ice_slip_fraction"])
+        if factor == 0.9:
+            assert slid  # below the share the path needs: it must slide
+        if slid:
+            assert abs(row["ice_first_slip_time"] - row["pred_ice_slip_time"]) <= 2 * step
+            assert row["first_slip_time"] >= row["ice_entry_time"]  # not on the floor before it
+        else:
+            assert math.isnan(row["first_slip_time"])  # no slip anywhere
+        # and the contact point really slides (its velocity, not the force on the cone): 3-67 mm/s
+        # mean on the ice where it slides (measured), <= 0.1 mm/s (the soft contact's creep) where
+        # it holds, laterally -- the patch's brake saturates its torsion, which does not show here
+        if manoeuvre == "ice_turn" or contact == "point":
+            assert (row["ice_slip_mean"] > 1e-3) == row["pred_ice_slip"], row["ice_slip_mean"]
+
+
+def test_ice_manoeuvres_are_validated():
+    with pytest.raises(ValueError, match="needs ice_mu"):
+        sw.Cell(0.2, "point", "ice_brake")
+    for bad in (0.0, -0.1, float("nan"), 20.0):
+        with pytest.raises(ValueError, match="ice_mu"):
+            sw.Cell(0.2, "point", "ice_turn", ice_mu=bad)
+    with pytest.raises(ValueError, match="duration must cover the ice turn"):
+        sw.Cell(0.2, "point", "ice_turn", ice_mu=0.02, duration=2.0)
+    with pytest.raises(ValueError, match="duration must cover the brake"):
+        sw.Cell(0.2, "point", "ice_brake", ice_mu=0.02, duration=2.0)
+    # ice_mu does not change another manoeuvre's cell: its key is the same with or without it
+    assert sw.Cell(0.2, "point", "circle", ice_mu=0.02).key == sw.Cell(0.2, "point", "circle").key
+    with pytest.warns(UserWarning, match="torsion floor"):  # a patch whose ice torsion MuJoCo refuses is dropped
+        cells = sw.make_grid([0.2], ["point", "patch:0.5"], ["ice_brake"], ice_mu=0.02)
+    assert [c.contact for c in cells] == ["point"]
+
+
+def test_ice_sweep_cli_reports_prediction_beside_measurement(tmp_path, refused):
+    sw.main(["--mu", "0.3", "--contact", "point", "--manoeuvre", "ice_brake", "ice_turn", "--ice-mu", "0.02",
+             "--omega-end", "3", "--omega-dot", "2", "--duration", "6", "--out", str(tmp_path), "--no-progress",
+             "--no-plots", "--backend", "rollout"])  # fmt: skip
+    text = (tmp_path / "report.md").read_text()
+    assert "## Onto ice" in text and "2 of 2 ice cells agree with the prediction" in text
+    rows = {r["manoeuvre"]: r for r in csv.DictReader(open(tmp_path / "cells.csv"))}
+    assert rows["ice_brake"]["pred_ice_slip"] == "True" and float(rows["ice_brake"]["ice_slip_fraction"]) > 0
+    err = refused(sw.main, ["--manoeuvre", "ice_brake", "--ice-mu", "0", "--out", str(tmp_path / "o"), "--no-progress"],
+                  "python -m gimball_env.slip_sweep")  # fmt: skip
+    assert "ice_mu" in err and not (tmp_path / "o").exists()
+
+
+def test_a_policy_episode_reports_its_slip_on_friction_zones(monkeypatch):
+    """A policy whose task has friction zones gets the ice columns from the env's own
+    info["friction_zone"], counted here independently over the same episode."""
+    import gymnasium as gym
+
+    from agents import evaluate as ev
+
+    zones = [(0.0, 0.0, 0.6, 0.03), (3.0, 0.0, 0.4, 0.05)]
+    policy = ev.ConstantPolicy("zero")
+    policy.task, policy.env_id = {"friction_zones": zones}, "GimBall-v0"
+    monkeypatch.setattr(ev, "make_policy", lambda spec, *a, **k: policy)
+    (row,) = sw.run_cells(sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=2.0))
+    env = gym.make("GimBall-v0", friction_zones=zones, friction=0.5, contact_model="point")
+    env.reset(seed=0)
+    on = [env.step([0.0, 0.0])[4]["friction_zone"] >= 0 for _ in range(40)]
+    dt = env.unwrapped.dt
+    assert row["ice_time"] == pytest.approx(sum(on) * dt) and row["ice_time"] > 0
+    assert row["ice_entry_time"] == pytest.approx((on.index(True) + 1) * dt)
+    assert row["ice_slip_fraction"] == 0.0  # the zero policy stands still on the ice

@@ -2,8 +2,9 @@
 #   python train.py --algo ppo_lstm --env-id GimBallIce-v0 --env-kwargs slip_weight=30
 #   python -m rl_zoo3.train --algo ppo_lstm --env GimBallIce-v0 --gym-packages gimball_env -conf agents/hyperparams/ppo_lstm.yml
 # The PPO entry's values (agents/hyperparams/ppo.yml) with a 64-unit LSTM on the actor and an
-# MLP critic (enable_critic_lstm=False): the critic's own LSTM doubled the cost per step for
-# this benchmark's 2-core machine (276 against 482 steps/s, benchmarks/results/memory_policy_speed.md).
+# MLP critic (enable_critic_lstm=False): a critic with its own LSTM (sb3-contrib's default)
+# trains at 0.25 of the blind MLP's steps/s on this project's 2-core machine, this one at 0.41
+# (python benchmarks/memory_policy_speed.py -> benchmarks/results/memory_policy_speed.md).
 GimBallIce-v0: &lstm
   n_envs: 8
   n_timesteps: !!float 1e6

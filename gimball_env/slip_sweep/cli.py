@@ -34,6 +34,9 @@ def build_parser():
     ap.add_argument("--omega-dot", type=float, default=1.0, help="rolling acceleration (rad/s^2)")
     ap.add_argument("--omega-end", type=float, default=1.0, help="final rolling rate (rad/s)")
     ap.add_argument("--brake-decel", type=float, default=4.0, help="brake deceleration (rad/s^2)")
+    ap.add_argument("--ice-mu", type=float, nargs="+", default=[0.02],
+                    help="friction on the ice of the ice_brake / ice_turn manoeuvres, one cell each (--mu: the floor "
+                         "before it)")  # fmt: skip
     ap.add_argument("--policy", default=None, help="for manoeuvre 'policy': SB3 zip / run dir, or 'model-based'")
     ap.add_argument("--backend", choices=BACKENDS, default="process",
                     help="process (fastest here), rollout (threads), ray")
@@ -77,7 +80,8 @@ def _main(argv=None):
     try:
         cells = make_grid(args.mu, args.contact, args.manoeuvre, args.seeds, duration=args.duration,
                           theta=args.theta, omega_dot=args.omega_dot, omega_end=args.omega_end,
-                          brake_decel=args.brake_decel, policy=args.policy)  # fmt: skip
+                          brake_decel=args.brake_decel, policy=args.policy,
+                          ice_mu=args.ice_mu)  # fmt: skip
     except (TypeError, ValueError) as e:
         raise UsageError(str(e)) from None
     if args.policy is not None and "policy" in args.manoeuvre:

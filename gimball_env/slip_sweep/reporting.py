@@ -185,22 +185,59 @@ def report(rows: list[dict]) -> str:
                          f"{', '.join(f'{m:g}' for m in h_mu) or 'none'}")  # fmt: skip
         out += ["## Brake", "", f"{len(slid)} of {len(brake)} brake cells (the circle, then braking to rest) reached "
                 "the friction cone. " + "; ".join(parts) + ".", ""]  # fmt: skip
+    out += _ice_section(rows)
     pol = sorted(_seed0(rows, "policy"), key=lambda r: (r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu")))
     if pol:
         out += ["## Policy episodes", "", "| contact | μ | seed | slip mean / max (cm/s) | spin slip mean (rad/s) "
                 "| time slipping | first slip (s) | left the path |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        zoned = any(f(r, "ice_time") > 0 for r in pol)
+        if zoned:
+            out[-2] = out[-2] + " on zones: time / slip mean (cm/s) / time slipping |"
+            out[-1] = out[-1] + "---|"
         for r in sorted((r for r in rows if r["manoeuvre"] == "policy"),
                         key=lambda r: (r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu"), int(r["seed"]))):  # fmt: skip
             first = f(r, "first_slip_time")
+            zone = ""
+            if zoned:
+                zone = (f" {f(r, 'ice_time'):.1f} s / {100 * f(r, 'ice_slip_mean'):.3f} / {100 * f(r, 'ice_slip_fraction'):.1f} % |"
+                        if f(r, "ice_time") > 0 else " never on one |")  # fmt: skip
             out.append(f"| {_label(r)} | {f(r, 'mu'):g} | {r['seed']} | {100 * f(r, 'slip_mean'):.3f} / "
                        f"{100 * f(r, 'slip_max'):.2f} | {f(r, 'spin_slip_mean'):.4f} | {100 * f(r, 'slip_fraction'):.1f} % "
-                       f"| {'never' if math.isnan(first) else f'{first:.2f}'} | {r['left_path']} |")  # fmt: skip
+                       f"| {'never' if math.isnan(first) else f'{first:.2f}'} | {r['left_path']} |" + zone)  # fmt: skip
         ended = sum(r["left_path"] == "True" for r in pol)
         worst = max(pol, key=lambda r: f(r, "slip_fraction"))
         out += ["", f"Episodes of {f(pol[0], 'duration'):g} s. {ended} of {len(pol)} ended early; the most slip: "
                 f"{_label(worst)} at μ = {f(worst, 'mu'):g}, on the cone {100 * f(worst, 'slip_fraction'):.1f} % of "
                 "the time.", ""]  # fmt: skip
     return "\n".join(out) + "\n"
+
+
+def _ice_section(rows: list[dict]) -> list[str]:
+    """The ice manoeuvres: slip on the ice against the analytic prediction, cell by cell."""
+    ice = sorted((r for r in rows if r["manoeuvre"] in ("ice_brake", "ice_turn") and int(r["seed"]) == 0),
+                 key=lambda r: (r["manoeuvre"], r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu"), f(r, "ice_mu")))
+    if not ice:
+        return []
+    out = ["## Onto ice: slip on the ice vs the analytic prediction", "",
+           "| manoeuvre | contact | floor μ | ice μ | needed share on the ice (29-31) | predicted | first slip on the ice (s) "
+           "| time slipping on the ice | slip on the ice (cm/s) | agrees |", "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    agree = 0
+    for r in ice:
+        pred = r["pred_ice_slip"] == "True"
+        slid = f(r, "ice_slip_fraction") > 0
+        first, pt = f(r, "ice_first_slip_time"), f(r, "pred_ice_slip_time")
+        # the onset agrees when it comes within 10 rig steps (2.5 ms) of the predicted time
+        ok = pred == slid and (not pred or abs(first - pt) <= 10 * 2.5e-4)
+        agree += ok
+        out.append(f"| {r['manoeuvre']} | {_label(r)} | {f(r, 'mu'):g} | {f(r, 'ice_mu'):g} | {f(r, 'pred_ice_mu_a'):.4f} "
+                   f"| {f'slides from {pt:.3f} s' if pred else 'holds'} | {'never' if math.isnan(first) else f'{first:.4f}'} "
+                   f"| {100 * f(r, 'ice_slip_fraction'):.1f} % | {100 * f(r, 'ice_slip_mean'):.3f} | {'yes' if ok else 'NO'} |")  # fmt: skip
+    out += ["", f"{agree} of {len(ice)} ice cells agree with the prediction (slide or hold, and the first slip on the ice "
+            "within 2.5 ms of the predicted time). The rig rolls from the floor onto an ice disc whose edge it reaches "
+            "at the predicted entry time; ice_brake holds its speed on the ice, then brakes (its demand is largest at "
+            "the brake's start), ice_turn turns onto it at steady speed. Predicted: the lateral share (29-31) on the "
+            "model's path exceeds the ice's μ, reduced on a patch by the torsion (27) it must carry (elliptic cone).", ""]
+    return out
 
 
 def _circle_findings(circ: list[dict]) -> list[str]:

@@ -20,7 +20,8 @@ from gimball_env import analytic as an
 from gimball_env.contact import SLIP_SPEED_THRESHOLD, contact_slip, friction_usage
 from gimball_env.params import RobotParams
 from gimball_env.rig import RIG_SIM, RigConfig, drive_commands, rig_mjcf, settle
-from gimball_env.slip_sweep.grid import BRAKE_HOLD, Cell
+from gimball_env.model import pair_friction
+from gimball_env.slip_sweep.grid import BRAKE_HOLD, ICE_MANOEUVRES, Cell
 from gimball_env.slip_sweep.store import COLUMNS
 
 USAGE_SLIP = 1.0 - 1e-3  # on the cone, to the solver's tolerance
@@ -44,7 +45,7 @@ def _omega_profile(cell: Cell, theta: float, omega_dot: float):
     else:
         w = omega_dot * np.minimum(t, ta)
         wd = np.where(t < ta, omega_dot, 0.0)
-        if cell.manoeuvre == "brake":
+        if cell.manoeuvre in ("brake", "ice_brake"):
             tb = ta + BRAKE_HOLD
             tstop = tb + cell.omega_end / cell.brake_decel
             w = np.where(t < tb, w, np.maximum(cell.omega_end - cell.brake_decel * (t - tb), 0.0))
@@ -83,6 +84,86 @@ def rig_shell_slip(qvel, yaw, theta: float, dofs, radius: float):
     return contact_slip(qvel[..., vx], qvel[..., vy], wx, wy, wz, radius)
 
 
+def path_gain(contact, theta: float, robot: RobotParams = RobotParams()):
+    """k (Omega = k omega) of the path the rig follows at lean theta: the dynamic one (15) on a
+    point contact, which has no torsional friction (Tz = 0), the kinematic one (None: sin theta)
+    on a patch that can carry the torque (27)."""
+    if contact.model == "point":
+        return float(an.precession_gain("dynamic", theta, robot.shell_transverse_inertia, robot.shell_axial_inertia))
+    return None
+
+
+def usable_lateral_mu(contact, omega_dot: float, theta: float, robot: RobotParams = RobotParams()) -> float:
+    """The lateral friction share the contact can give while it also carries the path's
+    vertical torque: mu on a point contact; on a patch, MuJoCo's elliptic cone
+    (mu_a/mu)^2 + (Tz/Tz_max)^2 <= 1 with Tz (27) and Tz_max (33), 0 if Tz_max <= |Tz|."""
+    if contact.model == "point":
+        return contact.friction
+    tz = abs(float(an.needed_friction_torque(omega_dot, theta, robot.shell_transverse_inertia,
+                                             robot.shell_axial_inertia)))  # fmt: skip
+    cap = float(an.patch_torque_capacity(contact.friction, robot.total_mass, contact.patch_diameter))
+    return 0.0 if cap <= tz else contact.friction * math.sqrt(1.0 - (tz / cap) ** 2)
+
+
+def ice_prediction(cell: Cell, theta: float, omega_dot: float, contact, robot: RobotParams = RobotParams()) -> dict:
+    """The analytic prediction for an ice manoeuvre: the largest friction share (29-31) the
+    rig's path needs on the ice, whether that exceeds what the ice gives (usable_lateral_mu
+    with ice_mu) and when slip must then start. ice_turn is on the ice at steady omega_end;
+    ice_brake holds omega_end on it, then brakes at brake_decel, whose demand is largest at
+    the brake's start (omega falls from there)."""
+    R, k, ice = robot.radius, path_gain(contact, theta, robot), cell.ice_contact_params(contact)
+    t_e = cell.ice_entry_time(omega_dot)
+    steady = float(an.lateral_friction_share(cell.omega_end, 0.0, theta, R, k=k))
+    phases = [(t_e, steady, usable_lateral_mu(ice, 0.0, theta, robot))]
+    if cell.manoeuvre == "ice_brake":
+        t_b = cell.omega_end / omega_dot + BRAKE_HOLD
+        brake = float(an.lateral_friction_share(cell.omega_end, cell.brake_decel, theta, R, k=k))
+        phases.append((t_b, brake, usable_lateral_mu(ice, -cell.brake_decel, theta, robot)))
+    slide = [t for t, need, can in phases if need > can]
+    return {"pred_ice_mu_a": max(p[1] for p in phases), "pred_ice_slip": bool(slide),
+            "pred_ice_slip_time": min(slide) if slide else math.nan, "pred_ice_entry_time": t_e}
+
+
+def _ice_zone(cell: Cell, m, theta: float, omega_dot: float, contact, robot: RobotParams):
+    """(cx, cy, r^2, [floor row, ice row], ice contact) of an ice cell's disc, else None."""
+    if cell.manoeuvre not in ICE_MANOEUVRES:
+        return None
+    k = path_gain(contact, theta, robot)
+    k = math.sin(theta) if k is None else k
+    cx, cy, r = cell.ice_zone(theta, omega_dot, k, robot.radius)
+    ice = cell.ice_contact_params(contact)
+    rows = np.array([m.pair_friction[0].copy(), pair_friction(ice)])
+    return cx, cy, r * r, rows, ice
+
+
+def _zoned_chunks(m, state0, ctrl, zone, jx: int, jy: int):
+    """Step one rig item with its floor's friction switched under the contact point every
+    step (the ball touches the floor below its centre): the pair's friction is the ice's
+    for a step whose start lies inside the ice disc (as GimBall's envs switch it per substep).
+    Yields (c0, c1, states, sensordata, on_ice) per CHUNK, states and sensordata as
+    ``mujoco.rollout`` returns them (after each step)."""
+    cx, cy, r2, rows, _ = zone
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, state0, spec)
+    d.qacc_warmstart[:] = 0.0  # (as rollout's zero initial warm start)
+    size, nstep, inside_now = mujoco.mj_stateSize(m, spec), len(ctrl), None
+    for c0 in range(0, nstep, CHUNK):
+        c1 = min(c0 + CHUNK, nstep)
+        out, sens, on_ice = np.empty((c1 - c0, size)), np.empty((c1 - c0, m.nsensordata)), np.zeros(c1 - c0, bool)
+        for i in range(c1 - c0):
+            inside = (d.qpos[jx] - cx) ** 2 + (d.qpos[jy] - cy) ** 2 < r2
+            if inside is not inside_now:
+                m.pair_friction[0] = rows[int(inside)]
+                inside_now = inside
+            d.ctrl[:] = ctrl[c0 + i]
+            mujoco.mj_step(m, d)
+            mujoco.mj_getState(m, d, out[i], spec)
+            sens[i] = d.sensordata
+            on_ice[i] = inside
+        yield c0, c1, out, sens, on_ice
+
+
 # Items whose lengths differ by less than this share run together: a batch steps for its
 # longest item, so mixing a 1 s onset scan with a 12 s circle would step the scan for
 # 12 s; at most this share of a group's steps is spent past an item's end.
@@ -110,9 +191,10 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
     robot = RobotParams()
     R = robot.radius
     h = RIG_SIM.timestep
-    models, ctrls, initial, stats = [], [], [], []
+    models, ctrls, initial, stats, zones = [], [], [], [], []
     kv = RigConfig().drive_kv
     for cell, m, theta, omega_dot, contact in items:
+        zones.append(_ice_zone(cell, m, theta, omega_dot, contact, robot))
         t, w, wd, angle = _omega_profile(cell, theta, omega_dot)
         d = mujoco.MjData(m)
         q0 = settle(m, d)
@@ -123,7 +205,8 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
         initial.append(s)
         models.append(m)
         stats.append({"n": 0, "slip_sum": 0.0, "slip_max": 0.0, "spin_sum": 0.0, "spin_max": 0.0, "first": math.nan,
-                      "slipping": 0, "usage_max": 0.0, "onset_speed": math.nan})  # fmt: skip
+                      "slipping": 0, "usage_max": 0.0, "onset_speed": math.nan, "ice_n": 0, "ice_slip_sum": 0.0,
+                      "ice_slipping": 0, "ice_entry": math.nan, "ice_first": math.nan})  # fmt: skip
     nq = models[0].nq
     jx, jy, jyaw, jspin = (int(models[0].joint(n).qposadr[0]) for n in ("x", "y", "yaw", "spin"))
     vx, vy, vyaw, vspin = (int(models[0].joint(n).dofadr[0]) for n in ("x", "y", "yaw", "spin"))
@@ -135,6 +218,47 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
     # (A cold start at every chunk let the stiff torsion solve stop early and
     # moved the onset by 2 % at mu = 0.07.)
     assert RIG_SIM.integrator == "Euler"
+
+    def account(b, out, sens, c0, on_ice=None):
+        """Item b's statistics from its states and sensor rows of steps c0 .. (after each step)."""
+        cell, m, theta, omega_dot, contact = items[b]
+        n_valid = min(len(ctrls[b]), c0 + len(out)) - c0
+        if n_valid <= 0:
+            return
+        out, sens = out[:n_valid], sens[:n_valid]
+        on_ice = np.zeros(n_valid, bool) if on_ice is None else on_ice[:n_valid]
+        st = stats[b]
+        slip, spin = rig_shell_slip(out[:, 1 + nq : 1 + nq + nv], out[:, 1 + jyaw], theta, (vx, vy, vyaw, vspin), R)
+        # the friction in effect at each step: the floor's, or the ice's where the step began on it
+        ice = zones[b][4] if zones[b] is not None else contact
+        mu = np.where(on_ice, ice.friction, contact.friction)
+        mu_t = np.where(on_ice, ice.torsion_coefficient, contact.torsion_coefficient)  # 0 for a point contact
+        _, _, usage = friction_usage(sens[:, 3], np.hypot(sens[:, 1], sens[:, 2]), np.abs(sens[:, 6]), mu, mu_t)
+        t = (c0 + np.arange(n_valid)) * h
+        live = t > 0.02  # past the drive's start-up transient
+        slipping = (usage >= USAGE_SLIP) & live
+        st["n"] += n_valid
+        st["slip_sum"] += float(slip.sum())
+        st["slip_max"] = max(st["slip_max"], float(slip.max()))
+        st["spin_sum"] += float(np.abs(spin).sum())
+        st["spin_max"] = max(st["spin_max"], float(np.abs(spin).max()))
+        st["usage_max"] = max(st["usage_max"], float(usage[live].max()) if live.any() else 0.0)
+        st["slipping"] += int(slipping.sum())
+        if math.isnan(st["first"]) and slipping.any():
+            # slip onset: the first step on the cone; its ball speed is the onset speed
+            i = int(np.argmax(slipping))
+            st["first"] = float(t[i])
+            st["onset_speed"] = float(np.hypot(out[i, 1 + nq + vx], out[i, 1 + nq + vy]))
+        if on_ice.any():
+            st["ice_n"] += int(on_ice.sum())
+            st["ice_slip_sum"] += float(slip[on_ice].sum())
+            st["ice_slipping"] += int((slipping & on_ice).sum())
+            if math.isnan(st["ice_entry"]):
+                st["ice_entry"] = float(t[int(np.argmax(on_ice))])
+            if math.isnan(st["ice_first"]) and (slipping & on_ice).any():
+                st["ice_first"] = float(t[int(np.argmax(slipping & on_ice))])
+        if c0 + n_valid == len(ctrls[b]):  # the item's own last step: its final state
+            final[b] = out[n_valid - 1]
 
     def roll(group):
         """Step the items ``group`` together for the longest one's steps (the others hold
@@ -156,39 +280,18 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
             state = out[:, -1]
             if out.shape[1] >= 2:
                 warm = (out[:, -1, 1 + nq : 1 + nq + nv] - out[:, -2, 1 + nq : 1 + nq + nv]) / h
-            # per-step quantities, (len(group), chunk)
-            qv = out[:, :, 1 + nq : 1 + nq + nv]
-            yaw = out[:, :, 1 + jyaw]
             for g, b in enumerate(group):
-                cell, m, theta, omega_dot, contact = items[b]
-                n_valid = min(len(ctrls[b]), c1) - c0
-                if n_valid <= 0:
-                    continue
-                st = stats[b]
-                slip, spin = rig_shell_slip(qv[g, :n_valid], yaw[g, :n_valid], theta, (vx, vy, vyaw, vspin), R)
-                f = sens[g, :n_valid]
-                mu_t = contact.torsion_coefficient  # 0 for a point contact
-                _, _, usage = friction_usage(f[:, 3], np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), contact.friction, mu_t)
-                t = (c0 + np.arange(n_valid)) * h
-                live = t > 0.02  # past the drive's start-up transient
-                slipping = (usage >= USAGE_SLIP) & live
-                st["n"] += n_valid
-                st["slip_sum"] += float(slip.sum())
-                st["slip_max"] = max(st["slip_max"], float(slip.max()))
-                st["spin_sum"] += float(np.abs(spin).sum())
-                st["spin_max"] = max(st["spin_max"], float(np.abs(spin).max()))
-                st["usage_max"] = max(st["usage_max"], float(usage[live].max()) if live.any() else 0.0)
-                st["slipping"] += int(slipping.sum())
-                if math.isnan(st["first"]) and slipping.any():
-                    # slip onset: the first step on the cone; its ball speed is the onset speed
-                    i = int(np.argmax(slipping))
-                    st["first"] = float(t[i])
-                    st["onset_speed"] = float(np.hypot(qv[g, i, vx], qv[g, i, vy]))
-                if c0 + n_valid == len(ctrls[b]):  # the item's own last step: its final state
-                    final[b] = out[g, n_valid - 1]
+                account(b, out[g], sens[g], c0)
 
-    for group in length_groups([len(c) for c in ctrls]):
-        roll(group)
+    # items on a floor whose friction changes under them step one by one in Python (rollout
+    # keeps a model's friction fixed); the others in batched rollouts
+    for b, zone in enumerate(zones):
+        if zone is not None:
+            for c0, c1, out, sens, on_ice in _zoned_chunks(models[b], initial[b], ctrls[b], zone, jx, jy):
+                account(b, out, sens, c0, on_ice)
+    plain = [b for b, zone in enumerate(zones) if zone is None]
+    for group in length_groups([len(ctrls[b]) for b in plain]):
+        roll([plain[i] for i in group])
     results = []
     for b, (cell, m, theta, omega_dot, contact) in enumerate(items):
         st = stats[b]
@@ -201,6 +304,9 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
             "friction_usage_max": st["usage_max"], "onset_speed": st["onset_speed"],
             "final_speed": float(np.hypot(qvb[vx], qvb[vy])), "final_yaw_rate": float(qvb[vyaw]),
             "final_xy": (float(final[b, 1 + jx]), float(final[b, 1 + jy])),
+            "ice_time": st["ice_n"] * h, "ice_entry_time": st["ice_entry"], "ice_first_slip_time": st["ice_first"],
+            "ice_slip_mean": st["ice_slip_sum"] / st["ice_n"] if st["ice_n"] else math.nan,
+            "ice_slip_fraction": st["ice_slipping"] / st["ice_n"] if st["ice_n"] else math.nan,
         })  # fmt: skip
     return results
 
@@ -239,18 +345,13 @@ def _scripted_row(cell: Cell, res: list[dict]) -> dict:
         row["left_path"] = False
     if cell.manoeuvre == "ramp":
         c = worst["contact"]
-        if c.model == "point":
-            k = float(an.precession_gain("dynamic", theta, I, I0))
-            w = an.lateral_share_limit_speed(cell.mu, omega_dot, theta, R, k=k)
-        else:
-            # elliptic cone: mu_a^2 + (Tz / (mu_t m g))^2 = mu^2 with the patch's torsion
-            tz = an.needed_friction_torque(omega_dot, theta, I, I0)
-            cap = an.patch_torque_capacity(cell.mu, m, c.patch_diameter)
-            if cap <= tz:  # the patch cannot carry (27) at all: it slips from the start
-                w = 0.0
-            else:
-                w = an.lateral_share_limit_speed(cell.mu * math.sqrt(1 - (tz / cap) ** 2), omega_dot, theta, R)
+        usable = usable_lateral_mu(c, omega_dot, theta, robot)  # 0: the patch cannot carry (27): slips at once
+        w = an.lateral_share_limit_speed(usable, omega_dot, theta, R, k=path_gain(c, theta, robot)) if usable > 0 else 0.0
         row["pred_onset_speed"] = float(an.ball_speed(w, theta, R))
+    if cell.manoeuvre in ICE_MANOEUVRES:
+        row.update(ice_mu=cell.ice_mu, **{k: worst[k] for k in ("ice_time", "ice_entry_time", "ice_first_slip_time",
+                                                                 "ice_slip_mean", "ice_slip_fraction")})  # fmt: skip
+        row.update(ice_prediction(cell, theta, omega_dot, worst["contact"], robot))
     return row
 
 
@@ -271,8 +372,10 @@ def _policy_row(cell: Cell) -> dict:
     policy.reset(env.unwrapped)
     dt = env.unwrapped.dt
     slips, spins, usage, cross, first, term, progress = [], [], [], [], math.nan, False, 0.0
+    zone = []  # per step: on one of the task's friction zones
     for i in range(max(int(round(cell.duration / dt)), 1)):
         obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
+        zone.append(info["friction_zone"] >= 0)
         slips.append(info["slip_speed"])
         spins.append(abs(info["spin_slip"]))
         usage.append(info["friction_usage"])
@@ -291,6 +394,13 @@ def _policy_row(cell: Cell) -> dict:
                spin_slip_max=float(np.max(spins)), first_slip_time=first,
                slip_fraction=float(np.mean(slips > SLIP_SPEED_THRESHOLD)), friction_usage_max=float(np.max(usage)),
                left_path=bool(term), progress_m=float(progress), cross_track_mean=float(np.mean(cross)))  # fmt: skip
+    zone = np.array(zone, bool)
+    if zone.any():  # slip on the friction zones (the same slip-speed measure as slip_fraction)
+        on = slips[zone] > SLIP_SPEED_THRESHOLD
+        t = (np.arange(len(zone)) + 1) * dt
+        row.update(ice_time=float(zone.sum() * dt), ice_entry_time=float(t[zone][0]),
+                   ice_slip_mean=float(slips[zone].mean()), ice_slip_fraction=float(on.mean()),
+                   ice_first_slip_time=float(t[zone][on][0]) if on.any() else math.nan)  # fmt: skip
     return row
 
 

@@ -36,12 +36,16 @@ DATA_COLUMNS = [
     "friction_usage_max", "radius_measured", "radius_kinematic", "radius_dynamic", "radius_err_kinematic",
     "radius_err_dynamic", "left_path", "onset_speed", "pred_mu_a", "pred_d_linear_mm", "pred_d_elliptic_mm",
     "pred_onset_speed", "onset_d_mm", "progress_m", "cross_track_mean",
+    # on the ice (the ice manoeuvres' disc; a policy episode's friction zones): time on it, the
+    # first step on it, slip there, and the analytic prediction of the ice manoeuvres
+    "ice_mu", "ice_time", "ice_entry_time", "ice_slip_mean", "ice_slip_fraction", "ice_first_slip_time",
+    "pred_ice_entry_time", "pred_ice_mu_a", "pred_ice_slip", "pred_ice_slip_time",
 ]  # fmt: skip
 COLUMNS = DATA_COLUMNS + ["row_checksum"]
-STORE_VERSION = 3  # 2: row checksums, full cell keys; 3: policy progress and cross-track columns
+STORE_VERSION = 4  # 2: row checksums, full cell keys; 3: policy progress and cross-track columns; 4: ice columns
 # The settings that change a cell's result (the rig's own numerics are fixed by the
 # code: gimball_env.rig.RIG_SIM, recorded under "rig").
-RESULT_SETTINGS = ("duration", "theta", "omega_dot", "omega_end", "brake_decel", "policy")
+RESULT_SETTINGS = ("duration", "theta", "omega_dot", "omega_end", "brake_decel", "policy")  # (ice_mu, like mu, is a grid axis: in each cell key)
 
 
 class StoreError(Exception):

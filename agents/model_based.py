@@ -13,6 +13,9 @@
   forward acceleration stays below ``budget`` times the smaller of mu g and
   the pendulum's limit m_p g l / (R (m + I0 / R^2)) (the acceleration that
   needs the pendulum held horizontal; beyond it the pendulum swings over).
+  It knows mu: the episode's floor, and on a floor with friction zones the
+  map (``env.friction_at``): the lowest mu over the 3 m of path ahead for the
+  speed, over the next 0.5 m for the acceleration.
 - Speed from the lean limit: at most the speed at which the needed lean is
   ``LEAN_MARGIN`` of the steady lean at full tilt, sin(beta_max) / (1 + v^2 / V0^2).
 - Drive: the motor's back-EMF makes u = v / (R omega0) the steady command,
@@ -68,8 +71,17 @@ class ModelBasedController:
         self.u_drive = 0.0
 
     def __call__(self, obs, env):
-        robot, mu = env.robot, env.contact.friction
+        robot = env.robot
         R, w0 = robot.radius, robot.drive_no_load_speed
+        # the friction it plans with: the floor's, or on a floor with friction zones the lowest
+        # over the path ahead (it is given the map: env.friction_at), for the acceleration the
+        # lowest over the next 0.5 m
+        ahead_pts = env.path.points[env._hint : env._hint + 300 : 10]
+        if env.task.friction_zones is not None and len(ahead_pts):
+            mu_path = env.friction_at(ahead_pts)
+            mu, mu_here = float(mu_path.min()), float(mu_path[:6].min())
+        else:
+            mu = mu_here = env.contact.friction
         v = obs[_I["forward_speed"]]
         lean, lean_rate = obs[_I["lean"]], obs[_I["lean_rate"]]
         x = obs[_I["preview_x_0.5m"] + 2 * self.look]
@@ -85,7 +97,7 @@ class ModelBasedController:
         # drive: steady command + feedback, rate-limited to the acceleration budget
         u = v_des / (R * w0) + self.k_speed * (v_des - v)
         a_pend = robot.pendulum_gravity_torque / (R * (robot.total_mass + robot.shell_axial_inertia / R**2))
-        du_max = self.budget * min(mu * GRAVITY, a_pend) / (R * w0) * env.dt
+        du_max = self.budget * min(mu_here * GRAVITY, a_pend) / (R * w0) * env.dt
         self.u_drive += float(np.clip(u - self.u_drive, -du_max, du_max))
         # tilt: steady map lean -> pendulum side angle, plus PD on lean
         lean_des = lean_for_curvature(kappa, env.contact.model, robot)

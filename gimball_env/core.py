@@ -268,6 +268,18 @@ class Tasks:
         self.mu_now[sel] = rows[:, 0]
         self.torsion_now[sel] = np.where(self.models[sel] == "patch", rows[:, 2], 0.0)
 
+    def friction_at(self, i: int, points) -> np.ndarray:
+        """The floor's friction at ``points`` (m, 2) for robot ``i``, by locate_floor's rule: the
+        lowest-mu zone that contains a point, else the episode's floor (a map of the floor, for
+        controllers that are given one)."""
+        pts = np.asarray(points, float).reshape(-1, 2)
+        z = self.zones[i]
+        if not len(z):
+            return np.full(len(pts), self.friction[i])
+        inside = (pts[:, None, 0] - z[None, :, 0]) ** 2 + (pts[:, None, 1] - z[None, :, 1]) ** 2 < z[None, :, 2] ** 2
+        mu_z = np.where(inside, z[None, :, 3], np.inf).min(axis=1)
+        return np.where(inside.any(axis=1), mu_z, self.friction[i])
+
     def floor_rows(self, sel) -> np.ndarray:
         """The pair-friction rows (m, 5) robots ``sel`` step on now (their zone_now)."""
         zone = self.zone_now[sel]

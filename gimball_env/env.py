@@ -323,6 +323,13 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         """This episode's floor contact (model and friction)."""
         return self._tasks.contacts[0]
 
+    def friction_at(self, points) -> np.ndarray:
+        """The floor's friction at floor points (m, 2): the episode's floor, or the friction
+        zone's where one covers the point (the lowest mu where zones overlap), as the contact
+        would meet it there. A map of the floor: the model-based controller reads it; the
+        observation carries only the friction under the ball, and only with observe_friction."""
+        return self._tasks.friction_at(0, points)
+
     @property
     def path(self) -> Path | None:
         """This episode's reference path."""

@@ -206,3 +206,25 @@ def test_random_zones_on_a_short_fixed_path_lie_along_it():
             assert 3.0 - 0.02 <= pp.progress <= env.path.length - 0.01
         ends = [env.path.locate((x, y), 0, back=0, ahead=len(env.path.s)).index for x, y, _, _ in live]
         assert len(set(ends)) == len(ends)  # (not all at the last sample)
+
+
+def test_friction_at_is_the_friction_the_contact_meets_there():
+    """env.friction_at (the floor's map, which the model-based controller reads) gives, at the
+    ball's own contact point, the friction info["floor_friction"] reports after each step
+    (locate_floor: the env's own switching), on a run across two overlapping zones."""
+    zones = [(0.4, 0.0, 0.3, 0.03), (0.7, 0.0, 0.3, 0.06), (-5.0, -5.0, 1.0, 0.5)]
+    env = GimBallEnv(friction_zones=zones, friction=0.4, path="circle", path_radius=3.0)
+    env.reset(seed=0)
+    seen = set()
+    for _ in range(60):
+        _, _, term, trunc, info = env.step(np.array([0.6, 0.0]))
+        here = env.friction_at([(info["x_position"], info["y_position"])])
+        assert here[0] == info["floor_friction"], (info["x_position"], here, info["floor_friction"])
+        seen.add(info["floor_friction"])
+        if term or trunc:
+            break
+    assert {0.4, 0.03} <= seen  # it crossed from the floor onto the zones
+    # the lowest mu where zones overlap; the floor elsewhere
+    np.testing.assert_array_equal(env.friction_at([(0.55, 0.0), (0.9, 0.0), (-5.0, -5.0), (2.0, 2.0)]),
+                                  [0.03, 0.06, 0.5, 0.4])
+    assert GimBallEnv().friction_at([(0.0, 0.0)])[0] == 0.2  # no zones: the floor

@@ -337,9 +337,7 @@ def _protocol(args, extra: dict):
           f"test set sha256 {pr.held_out_hash(env_id, kwargs, seeds)[:16]}")
     print(pr.format_protocol(results))
     if args.json:
-        atomic_write_text(args.json, json.dumps([{"curvature": r.curvature, "friction": r.friction,
-                                                  "contact_model": r.contact_model,
-                                                  **{m: v.tolist() for m, v in r.per_run.items()}} for r in results],
+        atomic_write_text(args.json, json.dumps(pr.results_record(policies, env_id, kwargs, args.episodes, seeds, results),
                                                 indent=1))  # fmt: skip
     return results
 

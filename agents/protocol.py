@@ -38,6 +38,7 @@ import hashlib
 import math
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -236,3 +237,38 @@ def format_protocol(results: list[CellResult]) -> str:
                      + (f" {cell(pr['zone_slip_speed'], 100, 3)} | {cell(pr['zone_slipping'], pct=True)} |" if zoned
                         else ""))  # fmt: skip
     return "\n".join(lines)
+
+
+# ------------------------------------------------------------------ records of a protocol run
+
+
+def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds: dict, results) -> dict:
+    """What ``--protocol test --json`` writes: the task, the test set's hash, each run (its
+    model file and, from its run folder, its training steps, wall time and command), and every
+    cell's per-run, per-episode metrics -- enough to recompute every number of the table."""
+    from agents.runs import find_run_config, read_yaml
+
+    runs = []
+    for p in policies:
+        entry = {"policy": getattr(p, "name", str(p))}
+        model = getattr(p, "name", None)
+        cfg = find_run_config(Path(model)) if model and model.endswith(".zip") else None
+        if cfg is not None:
+            summary = cfg.parent / "train_summary.yml"
+            if summary.exists():
+                entry.update({k: v for k, v in read_yaml(summary, "train_summary").items()
+                              if k in ("timesteps", "wall_seconds", "interrupted")})  # fmt: skip
+            config = read_yaml(cfg, "config")
+            entry.update(command=config.get("command"), seed=config.get("seed"), algo=config.get("algo", "ppo"),
+                         vec_env=config.get("vec_env"))  # fmt: skip
+        runs.append(entry)
+    return {"env_id": env_id, "env_kwargs": env_kwargs, "episodes": episodes,
+            "test_set_sha256": held_out_hash(env_id, env_kwargs, seeds), "runs": runs,
+            "cells": [{"curvature": r.curvature, "friction": r.friction, "contact_model": r.contact_model,
+                       **{m: v.tolist() for m, v in r.per_run.items()}} for r in results]}  # fmt: skip
+
+
+def cells_of(record: dict) -> list[CellResult]:
+    """The CellResults of a ``results_record``."""
+    return [CellResult(c["curvature"], c["friction"], c["contact_model"],
+                       {m: np.array(c[m], float) for m in METRICS}) for c in record["cells"]]  # fmt: skip

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import gymnasium as gym
@@ -107,3 +108,22 @@ def test_the_zone_slip_measures_cover_exactly_the_steps_on_zones():
             assert ep["slipping"] > 0  # (mu 0.05 under random commands: it slides)
         else:
             assert math.isnan(ep["zone_slip_speed"]) and math.isnan(ep["zone_slipping"])
+
+
+def test_the_protocol_record_rebuilds_the_table_and_compares_on_one_test_set(tmp_path, refused):
+    """--json keeps every episode: agents.protocol_results renders from it the very table the
+    protocol printed, and puts baselines on the same test set (same hash) side by side."""
+    from agents import protocol_results as prs
+
+    base = ["--protocol", "test", "--episodes", "1", "--env-id", "GimBallFast-v0", "--env-kwargs",
+            "max_episode_seconds=1.0"]  # fmt: skip
+    results = ev.main([*base, "--policy", "zero", "random", "--json", str(tmp_path / "a.json")])
+    ev.main([*base, "--policy", "model-based", "--json", str(tmp_path / "b.json")])
+    text = prs.main([f"zero and random={tmp_path / 'a.json'}", f"model-based={tmp_path / 'b.json'}",
+                     "--out", str(tmp_path / "r.md")])  # fmt: skip
+    assert pr.format_protocol(results) in text  # the table, rebuilt from the record
+    assert "Bucket by bucket on one test set" in text and "| zero and random | model-based |" in text
+    record = json.loads((tmp_path / "a.json").read_text())
+    assert [r["policy"] for r in record["runs"]] == ["zero", "random"] and len(record["cells"]) == 18
+    assert "expected LABEL=FILE.json" in refused(prs.main, [str(tmp_path / "a.json"), "--out", str(tmp_path / "x.md")],
+                                                 "python -m agents.protocol_results")  # fmt: skip

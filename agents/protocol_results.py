@@ -1,0 +1,116 @@
+"""The baselines' table on the held-out test protocol, from the records ``--protocol test --json`` wrote.
+
+    python -m agents.evaluate --protocol test --policy RUN_A RUN_B RUN_C --episodes 5 --json a.json
+    python -m agents.protocol_results "PPO, mu told=a.json" "model-based=b.json" --out agents/RESULTS_protocol.md
+
+Each ``LABEL=FILE`` is one baseline: its task, test-set hash, every training run with its
+steps, wall time and command, and one row per (curvature, mu, contact) bucket with the IQM
+over runs and its 95 % two-level bootstrap interval (agents/protocol.py). Baselines on the
+same test set (the same hash) are then compared bucket by bucket: success, time slipping
+(on the friction zones where the task has them) and speed on tight bends. Nothing is run
+here: every number comes from the records, which hold every episode.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from agents import protocol as pr
+from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
+from gimball_env.files import atomic_write_text
+
+
+def load_record(spec: str) -> tuple[str, dict]:
+    label, sep, path = spec.rpartition("=")
+    if not sep or not label:
+        raise UsageError(f"baseline {spec!r}: expected LABEL=FILE.json")
+    try:
+        record = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise UsageError(f"baseline {label!r}: cannot read {path}: {e}") from None
+    if not isinstance(record, dict) or "cells" not in record or "test_set_sha256" not in record:
+        raise UsageError(f"baseline {label!r}: {path} is not a protocol record (agents.evaluate --protocol test --json)")
+    return label, record
+
+
+def _runs_text(record: dict) -> list[str]:
+    lines = []
+    for r in record["runs"]:
+        if "wall_seconds" in r:
+            lines.append(f"- `{r['policy']}`: seed {r.get('seed')}, {r['timesteps']:,} steps in {r['wall_seconds']:.1f} s "
+                         f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}); `{r.get('command')}`")  # fmt: skip
+        else:
+            lines.append(f"- `{r['policy']}` (not trained)")
+    return lines
+
+
+def _fmt(values, metric: str) -> str:
+    p, lo, hi = pr.interval(values)
+    if not math.isfinite(p):
+        return "–"
+    if metric in ("success", "slipping", "zone_slipping"):
+        return f"{100 * p:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}]"
+    if metric == "bend_speed":
+        return f"{p:.3f} [{lo:.3f}, {hi:.3f}]"
+    return f"{100 * p:.2f} [{100 * lo:.2f}, {100 * hi:.2f}]"
+
+
+def compare(baselines: list[tuple[str, dict]], metric: str) -> list[str]:
+    """One row per bucket, one column per baseline: ``metric``'s IQM [95 % CI]."""
+    labels = [b[0] for b in baselines]
+    cells = [{(c.curvature, c.friction, c.contact_model): c for c in pr.cells_of(r)} for _, r in baselines]
+    lines = ["| curvature | μ | contact | " + " | ".join(labels) + " |", "|---|---|---|" + "---|" * len(labels)]
+    for key in cells[0]:
+        cname, fname, contact = key
+        row = [_fmt(cs[key].per_run[metric], metric) if key in cs else "–" for cs in cells]
+        lines.append(f"| {cname} | {pr.FRICTION_BUCKETS[fname]:g} | {contact} | " + " | ".join(row) + " |")
+    return lines
+
+
+def document(baselines: list[tuple[str, dict]], title: str, intro: list[str]) -> str:
+    out = [f"# {title}", "", *intro, ""]
+    groups: dict[str, list] = {}
+    for label, rec in baselines:
+        groups.setdefault(rec["test_set_sha256"], []).append((label, rec))
+    for label, rec in baselines:
+        n = len(rec["runs"])
+        out += [f"## {label}", "", f"`{rec['env_id']}` {rec['env_kwargs'] or ''}: {n} run(s) × {rec['episodes']} "
+                f"episodes per bucket, test set sha256 `{rec['test_set_sha256'][:16]}`.", "", *_runs_text(rec), "",
+                pr.format_protocol(pr.cells_of(rec)), ""]  # fmt: skip
+    for sha, group in groups.items():
+        if len(group) < 2:
+            continue
+        zoned = any(np.isfinite(np.array(c["zone_slipping"], float)).any() for _, r in group for c in r["cells"])
+        names = ", ".join(g[0] for g in group)
+        out += [f"## Bucket by bucket on one test set (`{sha[:16]}`): {names}", ""]
+        for metric, what in (("success", "success rate"), ("zone_slipping" if zoned else "slipping",
+                             "time slipping on the friction zones" if zoned else "time slipping"),
+                             ("bend_speed", "speed on tight bends (m/s)"), ("cross_track", "mean cross-track (cm)")):
+            out += [f"### {what}: IQM over runs [95 % CI]", "", *compare(group, metric), ""]
+    return "\n".join(out) + "\n"
+
+
+def main(argv=None):
+    return run_cli("python -m agents.protocol_results", _main, argv)
+
+
+def _main(argv=None):
+    ap = ArgumentParser(prog="python -m agents.protocol_results", description=__doc__.splitlines()[0])
+    ap.add_argument("baselines", nargs="+", metavar="LABEL=FILE.json", help="a protocol record per baseline")
+    ap.add_argument("--out", type=Path, required=True, help="the markdown file to write")
+    ap.add_argument("--title", default="Baselines on the held-out test protocol")
+    ap.add_argument("--intro", default="", help="a paragraph under the title (how the records were made)")
+    args = ap.parse_args(argv)
+    baselines = [load_record(s) for s in args.baselines]
+    text = document(baselines, args.title, [args.intro] if args.intro else [])
+    atomic_write_text(args.out, text)
+    print(f"wrote {args.out}")
+    return text
+
+
+if __name__ == "__main__":
+    main()

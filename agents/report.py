@@ -151,15 +151,19 @@ def _main(argv=None):
                      f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores.")  # fmt: skip
         sections.append(f"## {label}{extra}\n\n{format_table(rows)}")
         if Path(name).is_dir():
+            algo, env_id = cfg.get("algo", "ppo"), cfg["env_id"]
+            kind = {"ppo": "PPO", "ppo_lstm": "Recurrent PPO (LSTM)"}[algo]
+            stack = (cfg.get("hyperparams") or {}).get("frame_stack")
+            kind += f" with {stack} stacked observations" if stack else ""
             atomic_write_text(
                 Path(name) / "README.md",
-                f"# {label}\n\nPPO policy for GimBall-v0: `ppo/GimBall-v0.zip` with its VecNormalize statistics "
-                f"`ppo/GimBall-v0/vecnormalize.pkl`, laid out as the rl-zoo's (`python -m rl_zoo3.enjoy --algo ppo "
-                f"--env GimBall-v0 --gym-packages gimball_env -f agents/{label}` plays it); hyperparameters and env "
+                f"# {label}\n\n{kind} policy for {env_id}: `{algo}/{env_id}.zip` with its VecNormalize statistics "
+                f"`{algo}/{env_id}/vecnormalize.pkl`, laid out as the rl-zoo's (`python -m rl_zoo3.enjoy --algo {algo} "
+                f"--env {env_id} --gym-packages gimball_env -f agents/{label}` plays it); hyperparameters and env "
                 f"kwargs in `config.yml` "
                 f"(from `{cfg['hyperparams_file'].split('/')[-1]}`, zoo format), evaluation history in "
                 f"`evaluations.npz`.{extra}\n\nReproduce: `{reproduce_command(cfg)}`, then "
-                f"`python -m agents.ship runs/.../GimBall-v0_1 agents/{label}`.\n\nEvaluate: "
+                f"`python -m agents.ship runs/.../{env_id}_1 agents/{label}`.\n\nEvaluate: "
                 f"`python -m agents.evaluate --policy agents/{label} --friction 0.05 0.1 0.2 0.5 1.0 --contact point patch`"
                 f"\n\nEvaluation ({args.episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"
                 f"{still_section(label)}Loading executes pickled code: load only files you trust.\n"

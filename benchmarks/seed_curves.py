@@ -1,13 +1,15 @@
-"""Learning curves of the runs of one task (training seeds), against steps and against wall time.
+"""Learning curves of a task's baselines over their training seeds, against steps and against wall time.
 
-    python benchmarks/seed_curves.py RUN [RUN ...] --out FIG.png [--title TEXT]
+    python benchmarks/seed_curves.py --group "blind MLP" RUN [RUN ...] [--group LABEL RUN ...] --out FIG.png [--title TEXT]
 
-Each RUN is a train.py run folder (``<log-dir>/ppo/<env-id>_<n>``). From its
-EvalCallback record (``eval/evaluations.npz``: the mean return of its
-deterministic evaluation episodes at each evaluation) and the wall time at which
-TensorBoard logged each evaluation (``tb/``, ``eval/mean_reward``), one figure:
-the mean evaluation return against training steps and against wall minutes,
-a thin line per run and their interquartile mean (over runs) in bold.
+Each RUN is a train.py run folder (``<log-dir>/<algo>/<env-id>_<n>``) or a shipped agent
+(``agents/<name>``). From its EvalCallback record (``eval/evaluations.npz``, or a shipped
+agent's ``evaluations.npz``: the mean return of its deterministic evaluation episodes at
+each evaluation) and the wall time at which TensorBoard logged each evaluation (``tb/``,
+``eval/mean_reward``), one figure: the mean evaluation return against training steps and
+against wall minutes, a thin line per run and each group's interquartile mean (over its
+runs) in bold. A run without TensorBoard logs (a shipped agent keeps none) has no wall-time
+curve; its group's wall-time IQM is over the runs that have one.
 """
 
 from __future__ import annotations
@@ -23,12 +25,13 @@ sys.path.insert(0, str(ROOT))
 
 
 def run_curve(run: Path):
-    """(steps, mean return, wall minutes since the first event) of a run's evaluations."""
+    """(steps, mean return, wall minutes since the first event; NaN without tb/) of a run's evaluations."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    d = np.load(run / "eval" / "evaluations.npz")
+    npz = run / "eval" / "evaluations.npz"
+    d = np.load(npz if npz.exists() else run / "evaluations.npz")
     steps, ret = d["timesteps"], d["results"].mean(axis=1)
-    events = []
+    events, start = [], None
     for tb in sorted((run / "tb").rglob("events.out.tfevents.*")):
         acc = EventAccumulator(str(tb.parent))
         acc.Reload()
@@ -41,11 +44,14 @@ def run_curve(run: Path):
 
 
 def main(argv=None):
+    import warnings
+
     from agents.protocol import iqm
     from gimball_env.files import atomic_write
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("runs", type=Path, nargs="+")
+    ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "RUN"),
+                    help="a baseline's label and its run folders")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--title", default="")
     args = ap.parse_args(argv)
@@ -54,17 +60,24 @@ def main(argv=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    curves = [run_curve(r) for r in args.runs]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    for run, (steps, ret, minutes) in zip(args.runs, curves):
-        a.plot(steps, ret, lw=0.8, alpha=0.6, label=run.parent.parent.name)
-        b.plot(minutes, ret, lw=0.8, alpha=0.6)
-    n = min(len(c[0]) for c in curves)
-    mid = np.array([iqm([c[1][i] for c in curves]) for i in range(n)])
-    a.plot(curves[0][0][:n], mid, "k", lw=2, label=f"IQM of {len(curves)} runs")
-    b.plot(np.nanmean([c[2][:n] for c in curves], axis=0), mid, "k", lw=2)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    for g, (label, *runs) in enumerate(args.group):
+        if not runs:
+            ap.error(f"--group {label}: no run folders")
+        color = f"C{g}"
+        curves = [run_curve(Path(r)) for r in runs]
+        for steps, ret, minutes in curves:
+            a.plot(steps, ret, lw=0.7, alpha=0.45, color=color)
+            b.plot(minutes, ret, lw=0.7, alpha=0.45, color=color)
+        n = min(len(c[0]) for c in curves)
+        mid = np.array([iqm([c[1][i] for c in curves]) for i in range(n)])
+        a.plot(curves[0][0][:n], mid, color=color, lw=2.2, label=f"{label}: IQM of {len(curves)} run(s)")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # (runs without a wall-time record)
+            wall = np.nanmean([c[2][:n] for c in curves], axis=0)
+        b.plot(wall, mid, color=color, lw=2.2)
     a.set_xlabel("training steps")
-    b.set_xlabel("wall time (min; 2 cores, one run at a time)")
+    b.set_xlabel("wall time (min; 2 cores)")
     a.set_ylabel("mean evaluation return")
     for ax in (a, b):
         ax.grid(alpha=0.3)

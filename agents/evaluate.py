@@ -278,6 +278,7 @@ def main(argv=None):
 
 def _main(argv=None):
     args = build_parser().parse_args(argv)
+    _one_torch_thread()
     if args.episodes < 1:
         raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
     if args.seed < 0:
@@ -340,6 +341,16 @@ def _protocol(args, extra: dict):
         atomic_write_text(args.json, json.dumps(pr.results_record(policies, env_id, kwargs, args.episodes, seeds, results),
                                                 indent=1))  # fmt: skip
     return results
+
+
+def _one_torch_thread():
+    """One env, one small network, a call per step: torch's own threads only contend (with
+    the physics and with a training run beside it), as train.py also decides."""
+    try:
+        import torch
+    except ImportError:  # (the analytic controllers need no torch)
+        return
+    torch.set_num_threads(1)
 
 
 def _check_env_id(env_id: str):

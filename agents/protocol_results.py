@@ -2,6 +2,10 @@
 
     python -m agents.evaluate --protocol test --policy RUN_A RUN_B RUN_C --episodes 5 --json a.json
     python -m agents.protocol_results "PPO, mu told=a.json" "model-based=b.json" --out agents/RESULTS_protocol.md
+    python -m agents.protocol_results --manifest benchmarks/results/protocol/manifest.yml --out agents/RESULTS_protocol.md
+
+A manifest (YAML) holds ``title``, ``intro`` and ``baselines``, a list of ``{label, record}``
+with record paths relative to the manifest: the stored form of one document.
 
 Each ``LABEL=FILE`` is one baseline: its task, test-set hash, every training run with its
 steps, wall time and command, and one row per (curvature, mu, contact) bucket with the IQM
@@ -94,19 +98,39 @@ def document(baselines: list[tuple[str, dict]], title: str, intro: list[str]) ->
     return "\n".join(out) + "\n"
 
 
+def render_manifest(path: Path) -> str:
+    """The document a manifest describes."""
+    from agents.runs import read_yaml
+
+    m = read_yaml(path, "--manifest")
+    try:
+        specs = [f"{b['label']}={Path(path).parent / b['record']}" for b in m["baselines"]]
+    except (KeyError, TypeError):
+        raise UsageError(f"--manifest: {path} needs baselines: a list of {{label, record}}") from None
+    intro = m.get("intro") or ""
+    return document([load_record(s) for s in specs], m.get("title") or "Baselines on the held-out test protocol",
+                    [intro] if intro else [])  # fmt: skip
+
+
 def main(argv=None):
     return run_cli("python -m agents.protocol_results", _main, argv)
 
 
 def _main(argv=None):
     ap = ArgumentParser(prog="python -m agents.protocol_results", description=__doc__.splitlines()[0])
-    ap.add_argument("baselines", nargs="+", metavar="LABEL=FILE.json", help="a protocol record per baseline")
+    ap.add_argument("baselines", nargs="*", metavar="LABEL=FILE.json", help="a protocol record per baseline")
+    ap.add_argument("--manifest", type=Path, default=None, help="a YAML manifest instead (title, intro, baselines)")
     ap.add_argument("--out", type=Path, required=True, help="the markdown file to write")
     ap.add_argument("--title", default="Baselines on the held-out test protocol")
     ap.add_argument("--intro", default="", help="a paragraph under the title (how the records were made)")
     args = ap.parse_args(argv)
-    baselines = [load_record(s) for s in args.baselines]
-    text = document(baselines, args.title, [args.intro] if args.intro else [])
+    if (args.manifest is None) == (not args.baselines):
+        raise UsageError("give either LABEL=FILE.json baselines or --manifest, not both or neither")
+    if args.manifest is not None:
+        text = render_manifest(args.manifest)
+    else:
+        baselines = [load_record(s) for s in args.baselines]
+        text = document(baselines, args.title, [args.intro] if args.intro else [])
     atomic_write_text(args.out, text)
     print(f"wrote {args.out}")
     return text

@@ -1,0 +1,18 @@
+title: "Baselines on the held-out test protocol"
+intro: >-
+  Each record is the output of `MUJOCO_GL=egl python -m agents.evaluate --protocol test --policy RUN [RUN ...]
+  --episodes 5 --json FILE` (its command, runs and wall times are in the record; docs/protocol.md defines the test
+  set, the buckets, the success rule and the interval). This page is rendered from the records alone:
+  `python -m agents.protocol_results --manifest benchmarks/results/protocol/manifest.yml --out agents/RESULTS_protocol.md`.
+  Every cell: IQM over the training runs [95 % two-level bootstrap interval over runs and their 5 episodes].
+  The training runs ran one at a time on this project's 2-core machine, each alongside one protocol evaluation or
+  the test suite for part of its time: their wall times are an upper bound on an idle machine's.
+baselines:
+  - {label: "ppo_robust: PPO, μ observed (fast task)", record: fast_told.json}
+  - {label: "ppo_robust_blind: PPO, blind (fast task)", record: fast_blind.json}
+  - {label: "model-based (fast task)", record: fast_model_based.json}
+  - {label: "blind MLP (GimBallIce-v0)", record: ice_blind.json}
+  - {label: "4 stacked observations (GimBallIce-v0)", record: ice_stack4.json}
+  - {label: "RecurrentPPO, LSTM (GimBallIce-v0)", record: ice_lstm.json}
+  - {label: "ppo_robust, μ observed, on the ice test set", record: ice_told_shipped.json}
+  - {label: "model-based on the ice test set (knows the zones)", record: ice_model_based.json}

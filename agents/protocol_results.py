@@ -5,7 +5,8 @@
     python -m agents.protocol_results --manifest benchmarks/results/protocol/manifest.yml --out agents/RESULTS_protocol.md
 
 A manifest (YAML) holds ``title``, ``intro`` and ``baselines``, a list of ``{label, record}``
-with record paths relative to the manifest: the stored form of one document.
+with record paths relative to the manifest (``record`` may be a list: the runs of one baseline
+evaluated apart, merged after checking they share the test set): the stored form of one document.
 
 Each ``LABEL=FILE`` is one baseline: its task, test-set hash, every training run with its
 steps, wall time and command, and one row per (curvature, mu, contact) bucket with the IQM
@@ -39,6 +40,22 @@ def load_record(spec: str) -> tuple[str, dict]:
     if not isinstance(record, dict) or "cells" not in record or "test_set_sha256" not in record:
         raise UsageError(f"baseline {label!r}: {path} is not a protocol record (agents.evaluate --protocol test --json)")
     return label, record
+
+
+def merge(records: list[dict], label: str) -> dict:
+    """One record of the runs of several (each evaluated apart, e.g. a seed trained later): they
+    must share the task, the episodes per bucket and the test set (its hash)."""
+    first = records[0]
+    for r in records[1:]:
+        for key in ("env_id", "env_kwargs", "episodes", "test_set_sha256"):
+            if r[key] != first[key]:
+                raise UsageError(f"baseline {label!r}: its records differ in {key} ({first[key]!r} and {r[key]!r}): "
+                                 "runs of one baseline must be evaluated on the same test set")  # fmt: skip
+    out = {**first, "runs": [run for r in records for run in r["runs"]], "cells": []}
+    for cells in zip(*(r["cells"] for r in records)):
+        c0 = cells[0]
+        out["cells"].append({**c0, **{m: [row for c in cells for row in c[m]] for m in pr.METRICS}})
+    return out
 
 
 def _runs_text(record: dict) -> list[str]:
@@ -103,13 +120,17 @@ def render_manifest(path: Path) -> str:
     from agents.runs import read_yaml
 
     m = read_yaml(path, "--manifest")
+    baselines = []
     try:
-        specs = [f"{b['label']}={Path(path).parent / b['record']}" for b in m["baselines"]]
+        for b in m["baselines"]:
+            files = b["record"] if isinstance(b["record"], list) else [b["record"]]
+            recs = [load_record(f"{b['label']}={Path(path).parent / f}")[1] for f in files]
+            baselines.append((b["label"], merge(recs, b["label"]) if len(recs) > 1 else recs[0]))
     except (KeyError, TypeError):
-        raise UsageError(f"--manifest: {path} needs baselines: a list of {{label, record}}") from None
+        raise UsageError(f"--manifest: {path} needs baselines: a list of {{label, record}} (record: a file or a "
+                         "list of files)") from None  # fmt: skip
     intro = m.get("intro") or ""
-    return document([load_record(s) for s in specs], m.get("title") or "Baselines on the held-out test protocol",
-                    [intro] if intro else [])  # fmt: skip
+    return document(baselines, m.get("title") or "Baselines on the held-out test protocol", [intro] if intro else [])
 
 
 def main(argv=None):

@@ -127,3 +127,22 @@ def test_the_protocol_record_rebuilds_the_table_and_compares_on_one_test_set(tmp
     assert [r["policy"] for r in record["runs"]] == ["zero", "random"] and len(record["cells"]) == 18
     assert "expected LABEL=FILE.json" in refused(prs.main, [str(tmp_path / "a.json"), "--out", str(tmp_path / "x.md")],
                                                  "python -m agents.protocol_results")  # fmt: skip
+
+
+def test_records_of_one_baseline_evaluated_apart_merge_into_one(tmp_path, refused):
+    """Two runs evaluated apart give, merged, the table of the two evaluated together; records
+    on another test set are refused."""
+    from agents import protocol_results as prs
+
+    base = ["--protocol", "test", "--episodes", "1", "--env-id", "GimBallFast-v0", "--env-kwargs",
+            "max_episode_seconds=1.0"]  # fmt: skip
+    together = ev.main([*base, "--policy", "zero", "random"])
+    for name in ("zero", "random"):
+        ev.main([*base, "--policy", name, "--json", str(tmp_path / f"{name}.json")])
+    manifest = tmp_path / "m.yml"
+    manifest.write_text("baselines:\n  - {label: both, record: [zero.json, random.json]}\n")
+    assert pr.format_protocol(together) in prs.render_manifest(manifest)
+    ev.main([*base[:-1], "max_episode_seconds=2.0", "--policy", "zero", "--json", str(tmp_path / "other.json")])
+    manifest.write_text("baselines:\n  - {label: mixed, record: [zero.json, other.json]}\n")
+    msg = refused(prs.main, ["--manifest", str(manifest), "--out", str(tmp_path / "x.md")], "python -m agents.protocol_results")
+    assert "its records differ in env_kwargs" in msg

@@ -248,10 +248,16 @@ def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds
     cell's per-run, per-episode metrics -- enough to recompute every number of the table."""
     from agents.runs import find_run_config, read_yaml
 
+    root = Path(__file__).resolve().parents[1]
     runs = []
     for p in policies:
-        entry = {"policy": getattr(p, "name", str(p))}
         model = getattr(p, "name", None)
+        shown = str(model or p)
+        try:  # a model inside this repository by its repository path (no machine paths in records)
+            shown = str(Path(shown).resolve().relative_to(root)) if shown.endswith(".zip") else shown
+        except ValueError:
+            pass
+        entry = {"policy": shown}
         cfg = find_run_config(Path(model)) if model and model.endswith(".zip") else None
         if cfg is not None:
             summary = cfg.parent / "train_summary.yml"

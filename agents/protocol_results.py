@@ -59,13 +59,22 @@ def merge(records: list[dict], label: str) -> dict:
 
 
 def _runs_text(record: dict) -> list[str]:
+    """One line per run: where it came from, and its own success rate and tight-bend speed over
+    every episode of the test set (the spread between training seeds, before any aggregate)."""
+    import warnings
+
+    success = np.array([c["success"] for c in record["cells"]], float)  # (cells, runs, episodes)
+    bend = np.array([c["bend_speed"] for c in record["cells"]], float)
     lines = []
-    for r in record["runs"]:
+    for i, r in enumerate(record["runs"]):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # (no tight bend reached: NaN)
+            own = f"success {100 * success[:, i].mean():.0f} % of all episodes, {np.nanmean(bend[:, i]):.3f} m/s on tight bends"
         if "wall_seconds" in r:
             lines.append(f"- `{r['policy']}`: seed {r.get('seed')}, {r['timesteps']:,} steps in {r['wall_seconds']:.1f} s "
-                         f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}); `{r.get('command')}`")  # fmt: skip
+                         f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}); {own}; `{r.get('command')}`")  # fmt: skip
         else:
-            lines.append(f"- `{r['policy']}` (not trained)")
+            lines.append(f"- `{r['policy']}` (not trained); {own}")
     return lines
 
 

@@ -69,7 +69,9 @@ def _runs_text(record: dict) -> list[str]:
     for i, r in enumerate(record["runs"]):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # (no tight bend reached: NaN)
-            own = f"success {100 * success[:, i].mean():.0f} % of all episodes, {np.nanmean(bend[:, i]):.3f} m/s on tight bends"
+            b = np.nanmean(bend[:, i])
+            own = (f"success {100 * success[:, i].mean():.0f} % of all episodes, "
+                   + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached"))  # fmt: skip
         if "wall_seconds" in r:
             lines.append(f"- `{r['policy']}`: seed {r.get('seed')}, {r['timesteps']:,} steps in {r['wall_seconds']:.1f} s "
                          f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}); {own}; `{r.get('command')}`")  # fmt: skip

@@ -76,12 +76,12 @@ class ModelBasedController:
         # the friction it plans with: the floor's, or on a floor with friction zones the lowest
         # over the path ahead (it is given the map: env.friction_at), for the acceleration the
         # lowest over the next 0.5 m
-        ahead_pts = env.path.points[env._hint : env._hint + 300 : 10]
-        if env.task.friction_zones is not None and len(ahead_pts):
-            mu_path = env.friction_at(ahead_pts)
-            mu, mu_here = float(mu_path.min()), float(mu_path[:6].min())
-        else:
-            mu = mu_here = env.contact.friction
+        mu = mu_here = env.contact.friction
+        if env.task.friction_zones is not None:
+            ahead_pts = env.path.points[env._hint : env._hint + 300 : 10]
+            if len(ahead_pts):
+                mu_path = env.friction_at(ahead_pts)
+                mu, mu_here = float(mu_path.min()), float(mu_path[:6].min())
         v = obs[_I["forward_speed"]]
         lean, lean_rate = obs[_I["lean"]], obs[_I["lean_rate"]]
         x = obs[_I["preview_x_0.5m"] + 2 * self.look]

@@ -214,6 +214,22 @@ def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 200
     return point, float(lo), float(hi)
 
 
+# How each metric is shown: (scale, decimals, as a percentage)
+METRIC_FORMAT = {"success": (1, 0, True), "cross_track": (100, 2, False), "slip_speed": (100, 3, False),
+                 "slipping": (1, 0, True), "bend_speed": (1, 3, False), "zone_slip_speed": (100, 3, False),
+                 "zone_slipping": (1, 0, True)}  # fmt: skip
+
+
+def format_cell(values, metric: str) -> str:
+    """A cell of a protocol table: the metric's IQM over runs [95 % CI], or '–' without data."""
+    p, lo, hi = interval(values)
+    if not math.isfinite(p):
+        return "–"
+    scale, digits, pct = METRIC_FORMAT[metric]
+    f = (lambda v: f"{100 * v:.0f} %") if pct else (lambda v: f"{scale * v:.{digits}f}")
+    return f"{f(p)} [{f(lo)}, {f(hi)}]"
+
+
 def format_protocol(results: list[CellResult]) -> str:
     """One row per cell: IQM over runs [95 % CI] of each metric."""
     zoned = any(np.isfinite(r.per_run["zone_slip_speed"]).any() for r in results)
@@ -221,21 +237,12 @@ def format_protocol(results: list[CellResult]) -> str:
             "| speed on tight bends (m/s) |" + (" slip on zones (cm/s) | time slipping on zones |" if zoned else ""))
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
-    def cell(values, scale=1.0, digits=2, pct=False):
-        p, lo, hi = interval(values)
-        if not math.isfinite(p):
-            return "–"
-        f = (lambda v: f"{100 * v:.0f} %") if pct else (lambda v: f"{scale * v:.{digits}f}")
-        return f"{f(p)} [{f(lo)}, {f(hi)}]"
-
+    shown = ["success", "cross_track", "slip_speed", "slipping", "bend_speed"]
+    shown += ["zone_slip_speed", "zone_slipping"] if zoned else []
     for r in results:
-        pr = r.per_run
-        runs, eps = pr["success"].shape
-        lines.append(f"| {r.curvature} | {FRICTION_BUCKETS[r.friction]:g} | {r.contact_model} | {runs} × {eps} "
-                     f"| {cell(pr['success'], pct=True)} | {cell(pr['cross_track'], 100)} | {cell(pr['slip_speed'], 100, 3)} "
-                     f"| {cell(pr['slipping'], pct=True)} | {cell(pr['bend_speed'], 1, 3)} |"
-                     + (f" {cell(pr['zone_slip_speed'], 100, 3)} | {cell(pr['zone_slipping'], pct=True)} |" if zoned
-                        else ""))  # fmt: skip
+        runs, eps = r.per_run["success"].shape
+        lines.append(f"| {r.curvature} | {FRICTION_BUCKETS[r.friction]:g} | {r.contact_model} | {runs} × {eps} | "
+                     + " | ".join(format_cell(r.per_run[m], m) for m in shown) + " |")  # fmt: skip
     return "\n".join(lines)
 
 

@@ -80,17 +80,6 @@ def _runs_text(record: dict) -> list[str]:
     return lines
 
 
-def _fmt(values, metric: str) -> str:
-    p, lo, hi = pr.interval(values)
-    if not math.isfinite(p):
-        return "–"
-    if metric in ("success", "slipping", "zone_slipping"):
-        return f"{100 * p:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}]"
-    if metric == "bend_speed":
-        return f"{p:.3f} [{lo:.3f}, {hi:.3f}]"
-    return f"{100 * p:.2f} [{100 * lo:.2f}, {100 * hi:.2f}]"
-
-
 def compare(baselines: list[tuple[str, dict]], metric: str) -> list[str]:
     """One row per bucket, one column per baseline: ``metric``'s IQM [95 % CI]."""
     labels = [b[0] for b in baselines]
@@ -98,7 +87,7 @@ def compare(baselines: list[tuple[str, dict]], metric: str) -> list[str]:
     lines = ["| curvature | μ | contact | " + " | ".join(labels) + " |", "|---|---|---|" + "---|" * len(labels)]
     for key in cells[0]:
         cname, fname, contact = key
-        row = [_fmt(cs[key].per_run[metric], metric) if key in cs else "–" for cs in cells]
+        row = [pr.format_cell(cs[key].per_run[metric], metric) if key in cs else "–" for cs in cells]
         lines.append(f"| {cname} | {pr.FRICTION_BUCKETS[fname]:g} | {contact} | " + " | ".join(row) + " |")
     return lines
 

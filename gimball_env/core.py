@@ -124,6 +124,15 @@ def unstable(userdata, qpos, qvel):
     return ~sane | (userdata[:, 0] != SENTINEL)
 
 
+def zone_under(zones: np.ndarray, x, y) -> np.ndarray:
+    """The friction zone under each floor point (x[j], y[j]) among its discs ``zones[j]``
+    ((m, k, 4): x, y, radius, mu; radius 0 for none): the lowest-mu disc that contains the
+    point, -1 where none does. The one rule of which zone a contact meets."""
+    inside = (x[:, None] - zones[:, :, 0]) ** 2 + (y[:, None] - zones[:, :, 1]) ** 2 < zones[:, :, 2] ** 2
+    k = np.where(inside, zones[:, :, 3], np.inf).argmin(axis=1)
+    return np.where(inside.any(axis=1), k, -1)
+
+
 class Tasks:
     """The task state of ``n`` robots on one compiled GimBall ``model`` (see the module doc).
 
@@ -257,12 +266,7 @@ class Tasks:
         """The zone and friction under the contact points (x, y) of robots ``sel`` (the ball
         touches the flat floor below its centre): the lowest-mu zone that contains it, else
         the episode's floor.  Sets zone_now, mu_now and torsion_now."""
-        z = self.zones[sel]
-        inside = (x[:, None] - z[:, :, 0]) ** 2 + (y[:, None] - z[:, :, 1]) ** 2 < z[:, :, 2] ** 2
-        mu_z = np.where(inside, z[:, :, 3], np.inf)
-        k = mu_z.argmin(axis=1)
-        hit = inside.any(axis=1)
-        zone = np.where(hit, k, -1)
+        zone = zone_under(self.zones[sel], x, y)
         self.zone_now[sel] = zone
         rows = self.pair_rows[sel][np.arange(len(zone)), zone + 1]
         self.mu_now[sel] = rows[:, 0]
@@ -276,9 +280,8 @@ class Tasks:
         z = self.zones[i]
         if not len(z):
             return np.full(len(pts), self.friction[i])
-        inside = (pts[:, None, 0] - z[None, :, 0]) ** 2 + (pts[:, None, 1] - z[None, :, 1]) ** 2 < z[None, :, 2] ** 2
-        mu_z = np.where(inside, z[None, :, 3], np.inf).min(axis=1)
-        return np.where(inside.any(axis=1), mu_z, self.friction[i])
+        zone = zone_under(np.broadcast_to(z, (len(pts), *z.shape)), pts[:, 0], pts[:, 1])
+        return np.where(zone >= 0, z[zone, 3], self.friction[i])
 
     def floor_rows(self, sel) -> np.ndarray:
         """The pair-friction rows (m, 5) robots ``sel`` step on now (their zone_now)."""

@@ -567,6 +567,9 @@ def test_ice_sweep_cli_reports_prediction_beside_measurement(tmp_path, refused):
     err = refused(sw.main, ["--manoeuvre", "ice_brake", "--ice-mu", "0", "--out", str(tmp_path / "o"), "--no-progress"],
                   "python -m gimball_env.slip_sweep")  # fmt: skip
     assert "ice_mu" in err and not (tmp_path / "o").exists()
+    err = refused(sw.main, ["--manoeuvre", "circle", "--ice-mu", "-1", "--out", str(tmp_path / "o"), "--no-progress"],
+                  "python -m gimball_env.slip_sweep")  # fmt: skip
+    assert "ice_mu" in err and not (tmp_path / "o").exists()  # (refused though no ice manoeuvre runs)
 
 
 def test_a_policy_episode_reports_its_slip_on_friction_zones(monkeypatch):

@@ -157,6 +157,9 @@ def make_grid(mus, contacts, manoeuvres, seeds=(0,), **kw) -> list[Cell]:
     ice_mus = list(ice_mus) if isinstance(ice_mus, (list, tuple)) else [ice_mus]
     if not ice_mus:
         raise ValueError("ice_mu must be a non-empty list")
+    for ice in ice_mus:  # checked even when no ice manoeuvre runs: a bad value is a mistake either way
+        if ice is not None and not real("ice_mu", ice, lo=0.0, hi=MAX_FRICTION) > 0.0:
+            raise ValueError(f"ice_mu must be > 0, got {ice!r}")
     cells = []
     for man in manoeuvres:
         for c in contacts:

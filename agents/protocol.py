@@ -9,7 +9,10 @@ with seeds from ``TEST_SEED`` (10^9) upward, which training never uses
 evaluation and resume seeds stay below 10^9). Each seed's path is put in a
 curvature bucket by its largest |curvature| over the first
 ``target_speed x 30 s`` metres; the first ``episodes`` seeds of each bucket are
-its episodes (``held_out_set``). Every (curvature bucket, friction bucket, contact
+its episodes (``held_out_set``). A bucket whose lower edge is at or above the
+task's ``max_curvature`` cannot be reached by its paths and is not part of its test
+set (``task_buckets``): the default task (``max_curvature=0.5``) has the gentle
+and medium buckets, the fast and ice tasks all three. Every (curvature bucket, friction bucket, contact
 model) cell runs those episodes with that mu and contact model: the same paths
 (and, for ``GimBallIce-v0``, the same zone layouts) in every friction and
 contact cell. ``held_out_hash`` hashes the seeds and the paths' points rounded
@@ -69,20 +72,27 @@ def _bucket(kappa_max: float) -> str | None:
     return None
 
 
+def task_buckets(max_curvature: float) -> list[str]:
+    """The curvature buckets a task's paths can reach: those whose lower edge is below its
+    ``max_curvature`` (random paths never exceed it)."""
+    return [name for name, (lo, _) in CURVATURE_BUCKETS.items() if lo < max_curvature]
+
+
 def held_out_set(env_id: str, env_kwargs: dict, episodes: int) -> dict[str, list[int]]:
-    """The seeds of each curvature bucket: the first ``episodes`` from TEST_SEED up whose
-    path's largest |curvature| over the episode's reach falls in it."""
+    """The seeds of each curvature bucket the task can reach (``task_buckets``): the first
+    ``episodes`` from TEST_SEED up whose path's largest |curvature| over the episode's reach
+    falls in it."""
     kwargs = {**env_kwargs, "friction": FRICTION_BUCKETS["mid"], "contact_model": CONTACTS[0]}
     env = gym.make(env_id, **kwargs)
     u = env.unwrapped
     reach = u.target_speed * EPISODE_SECONDS
-    out = {name: [] for name in CURVATURE_BUCKETS}
+    out = {name: [] for name in task_buckets(u.max_curvature)}
     for seed in range(TEST_SEED, TEST_SEED + MAX_SCAN):
         env.reset(seed=seed)
         path = u.path if u.path.length >= reach else u.path.extended(reach + 1.0)
         k = float(np.abs(path.curvature[: int(reach / 0.01)]).max())
         name = _bucket(k)
-        if name is not None and len(out[name]) < episodes:
+        if name in out and len(out[name]) < episodes:
             out[name].append(seed)
         if all(len(v) == episodes for v in out.values()):
             env.close()
@@ -100,7 +110,7 @@ def held_out_hash(env_id: str, env_kwargs: dict, seeds: dict[str, list[int]]) ->
     env = gym.make(env_id, **{**env_kwargs, "friction": FRICTION_BUCKETS["mid"], "contact_model": CONTACTS[0]})
     u = env.unwrapped
     reach = u.target_speed * EPISODE_SECONDS
-    for name in CURVATURE_BUCKETS:
+    for name in seeds:  # (in CURVATURE_BUCKETS order, as held_out_set made them)
         for seed in seeds[name]:
             env.reset(seed=seed)
             path = u.path if u.path.length >= reach else u.path.extended(reach + 1.0)
@@ -129,7 +139,7 @@ def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progres
 
     seeds = seeds or held_out_set(env_id, env_kwargs, episodes)
     results = []
-    for cname in CURVATURE_BUCKETS:
+    for cname in seeds:
         for fname, mu in FRICTION_BUCKETS.items():
             for contact in CONTACTS:
                 per_run = {m: [] for m in METRICS}

@@ -47,6 +47,24 @@ def test_the_test_set_is_fixed_bucketed_and_disjoint_from_training():
     np.testing.assert_array_equal(env.path.points, other.path.points)
 
 
+def test_the_default_task_has_only_the_buckets_its_paths_reach():
+    """GimBall-v0 draws paths with |curvature| <= 0.5/m: no tight bucket (its lower edge is
+    0.7/m), and gentle and medium with their curvature recomputed here. A scan that still
+    asked for a tight bucket would raise after 10^4 seeds instead."""
+    assert pr.task_buckets(0.5) == ["gentle", "medium"]
+    assert pr.task_buckets(0.7) == ["gentle", "medium"]  # (0.7 is the tight bucket's lower edge: unreachable)
+    assert pr.task_buckets(1.0) == ["gentle", "medium", "tight"]
+    seeds = pr.held_out_set("GimBall-v0", {}, 3)
+    assert seeds == {"gentle": [1000000000, 1000000001, 1000000002], "medium": [1000000003, 1000000022, 1000000026]}
+    env = gym.make("GimBall-v0", friction=0.2, contact_model="point").unwrapped
+    for name, s in seeds.items():
+        lo, hi = pr.CURVATURE_BUCKETS[name]
+        for seed in s:
+            env.reset(seed=seed)
+            k = np.abs(env.path.extended(16.0).curvature[:1500]).max()  # reach: 0.5 m/s x 30 s
+            assert lo <= k < hi, (name, seed, k)
+
+
 def test_train_refuses_seeds_of_the_test_set(tmp_path, refused):
     import train
 

@@ -1,6 +1,12 @@
 """Learning curves of a task's baselines over their training seeds, against steps and against wall time.
 
     python benchmarks/seed_curves.py --group "blind MLP" RUN [RUN ...] [--group LABEL RUN ...] --out FIG.png [--title TEXT]
+    python benchmarks/seed_curves.py --replot FIG.json [--group LABEL RUN ...] --out FIG.png
+
+The curves drawn are also written to ``FIG.json`` (beside the figure: every run's steps,
+returns and wall minutes, by group), because run folders are not part of the repository:
+``--replot`` redraws a figure from that file alone, and ``--group`` adds runs to it (a
+seed trained later), writing the new figure's data beside it.
 
 Each RUN is a train.py run folder (``<log-dir>/<algo>/<env-id>_<n>``) or a shipped agent
 (``agents/<name>``). From its EvalCallback record (``eval/evaluations.npz``, or a shipped
@@ -44,28 +50,53 @@ def run_curve(run: Path):
 
 
 def main(argv=None):
+    import json
     import warnings
 
     from agents.protocol import iqm
-    from gimball_env.files import atomic_write
+    from gimball_env.files import atomic_write, atomic_write_text
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "RUN"),
-                    help="a baseline's label and its run folders")
+    ap.add_argument("--group", nargs="+", action="append", default=[], metavar=("LABEL", "RUN"),
+                    help="a baseline's label and its run folders (runs of a label already in --replot's data join it)")
+    ap.add_argument("--replot", type=Path, default=None, help="a figure's data file (FIG.json) to start from")
     ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--title", default="")
+    ap.add_argument("--title", default=None, help="(default: --replot's title, else none)")
     args = ap.parse_args(argv)
+    data = {"title": "", "groups": []}
+    if args.replot is not None:
+        try:
+            data = json.loads(args.replot.read_text())
+            assert isinstance(data["groups"], list)
+        except (OSError, ValueError, KeyError, TypeError, AssertionError) as e:
+            ap.error(f"--replot: {args.replot} is not a figure's data file ({e})")
+    if not args.group and not data["groups"]:
+        ap.error("give --group LABEL RUN ... or --replot FIG.json")
+    for label, *runs in args.group:
+        if not runs:
+            ap.error(f"--group {label}: no run folders")
+        group = next((g for g in data["groups"] if g["label"] == label), None)
+        if group is None:
+            group = {"label": label, "runs": []}
+            data["groups"].append(group)
+        for r in runs:
+            if any(x["run"] == r for x in group["runs"]):
+                ap.error(f"--group {label}: {r} is already in its curves")
+            steps, ret, minutes = run_curve(Path(r))
+            group["runs"].append({"run": r, "steps": steps.tolist(), "returns": ret.tolist(),
+                                  "minutes": [None if not np.isfinite(m) else float(m) for m in minutes]})  # fmt: skip
+    if args.title is not None:
+        data["title"] = args.title
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
-    for g, (label, *runs) in enumerate(args.group):
-        if not runs:
-            ap.error(f"--group {label}: no run folders")
-        color = f"C{g}"
-        curves = [run_curve(Path(r)) for r in runs]
+    for g, group in enumerate(data["groups"]):
+        label, color = group["label"], f"C{g}"
+        curves = [(np.array(r["steps"]), np.array(r["returns"], float),
+                   np.array([np.nan if m is None else m for m in r["minutes"]], float)) for r in group["runs"]]  # fmt: skip
         for steps, ret, minutes in curves:
             a.plot(steps, ret, lw=0.7, alpha=0.45, color=color)
             b.plot(minutes, ret, lw=0.7, alpha=0.45, color=color)
@@ -82,10 +113,11 @@ def main(argv=None):
     for ax in (a, b):
         ax.grid(alpha=0.3)
     a.legend(fontsize=8)
-    fig.suptitle(args.title, fontsize=10)
+    fig.suptitle(data["title"], fontsize=10)
     fig.tight_layout()
     atomic_write(args.out, lambda fh: fig.savefig(fh, format="png", dpi=110))
-    print(f"wrote {args.out}")
+    atomic_write_text(args.out.with_suffix(".json"), json.dumps(data, indent=0))
+    print(f"wrote {args.out} and {args.out.with_suffix('.json')}")
 
 
 if __name__ == "__main__":

@@ -111,6 +111,8 @@ def document(baselines: list[tuple[str, dict]], title: str, intro: list[str]) ->
         for metric, what in (("success", "success rate"), ("zone_slipping" if zoned else "slipping",
                              "time slipping on the friction zones" if zoned else "time slipping"),
                              ("bend_speed", "speed on tight bends (m/s)"), ("cross_track", "mean cross-track (cm)")):
+            if not any(np.isfinite(np.array(c[metric], float)).any() for _, r in group for c in r["cells"]):
+                continue  # (e.g. no tight bend on the default task's paths: a column of dashes says nothing)
             out += [f"### {what}: IQM over runs [95 % CI]", "", *compare(group, metric), ""]
     return "\n".join(out) + "\n"
 

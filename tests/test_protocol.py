@@ -164,3 +164,19 @@ def test_records_of_one_baseline_evaluated_apart_merge_into_one(tmp_path, refuse
     manifest.write_text("baselines:\n  - {label: mixed, record: [zero.json, other.json]}\n")
     msg = refused(prs.main, ["--manifest", str(manifest), "--out", str(tmp_path / "x.md")], "python -m agents.protocol_results")
     assert "its records differ in env_kwargs" in msg
+
+
+def test_the_default_task_runs_its_twelve_cells_and_compares_what_it_measures(tmp_path):
+    """GimBall-v0: 2 curvature buckets x 3 mu x 2 contacts; its paths have no tight bend (0.5 m/s
+    on |curvature| <= 0.5/m is at most 0.013 g, below the 0.05 g that marks one), so the
+    comparison leaves out the column of dashes a tight-bend speed would be."""
+    from agents import protocol_results as prs
+
+    base = ["--protocol", "test", "--episodes", "1", "--env-id", "GimBall-v0", "--env-kwargs", "max_episode_seconds=1.0"]
+    results = ev.main([*base, "--policy", "zero", "--json", str(tmp_path / "a.json")])
+    assert {(r.curvature, r.friction, r.contact_model) for r in results} == {
+        (c, f, m) for c in ("gentle", "medium") for f in pr.FRICTION_BUCKETS for m in pr.CONTACTS}
+    ev.main([*base, "--policy", "model-based", "--json", str(tmp_path / "b.json")])
+    text = prs.main([f"zero={tmp_path / 'a.json'}", f"model-based={tmp_path / 'b.json'}", "--out", str(tmp_path / "r.md")])
+    assert "### success rate" in text and "### mean cross-track (cm)" in text
+    assert "### speed on tight bends" not in text

@@ -8,6 +8,9 @@ intro: >-
   The training runs ran one at a time on this project's 2-core machine, each alongside one protocol evaluation or
   the test suite for part of its time: their wall times are an upper bound on an idle machine's.
 baselines:
+  - {label: "ppo_point_mu0.2: PPO, point contact (default task)", record: [default_point_shipped.json, default_point_seeds.json]}
+  - {label: "ppo_patch_mu0.2: PPO, patch contact (default task)", record: [default_patch_shipped.json, default_patch_seeds.json]}
+  - {label: "model-based (default task)", record: default_model_based.json}
   - {label: "ppo_robust: PPO, μ observed (fast task)", record: fast_told.json}
   - {label: "ppo_robust_blind: PPO, blind (fast task)", record: fast_blind.json}
   - {label: "model-based (fast task)", record: fast_model_based.json}

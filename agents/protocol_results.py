@@ -65,13 +65,16 @@ def _runs_text(record: dict) -> list[str]:
 
     success = np.array([c["success"] for c in record["cells"]], float)  # (cells, runs, episodes)
     bend = np.array([c["bend_speed"] for c in record["cells"]], float)
+    zone = np.array([c["zone_slipping"] for c in record["cells"]], float)
     lines = []
     for i, r in enumerate(record["runs"]):
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # (no tight bend reached: NaN)
-            b = np.nanmean(bend[:, i])
+            warnings.simplefilter("ignore", RuntimeWarning)  # (no tight bend reached, no zone met: NaN)
+            b, z = np.nanmean(bend[:, i]), np.nanmean(zone[:, i])
             own = (f"success {100 * success[:, i].mean():.0f} % of all episodes, "
-                   + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached"))  # fmt: skip
+                   + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached")
+                   + (f", slipping {100 * z:.0f} % of its time on friction zones (mean over the episodes that meet one)"
+                      if math.isfinite(z) else ""))  # fmt: skip
         if "wall_seconds" in r:
             lines.append(f"- `{r['policy']}`: seed {r.get('seed')}, {r['timesteps']:,} steps in {r['wall_seconds']:.1f} s "
                          f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}); {own}; `{r.get('command')}`")  # fmt: skip

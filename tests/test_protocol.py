@@ -180,3 +180,22 @@ def test_the_default_task_runs_its_twelve_cells_and_compares_what_it_measures(tm
     text = prs.main([f"zero={tmp_path / 'a.json'}", f"model-based={tmp_path / 'b.json'}", "--out", str(tmp_path / "r.md")])
     assert "### success rate" in text and "### mean cross-track (cm)" in text
     assert "### speed on tight bends" not in text
+
+
+def test_each_runs_line_gives_its_own_success_bend_speed_and_zone_slip():
+    """A hand-made record of two runs: each run's line averages its own episodes over every cell
+    (episodes without a tight bend or a zone left out), not the other run's."""
+    from agents import protocol_results as prs
+
+    nan = math.nan
+    cell = {m: [[nan, nan], [nan, nan]] for m in pr.METRICS}
+    a = {**cell, "success": [[1, 0], [0, 0]], "bend_speed": [[0.5, nan], [0.2, 0.2]],
+         "zone_slipping": [[0.2, nan], [0.9, 0.9]]}  # fmt: skip
+    b = {**cell, "success": [[1, 1], [0, 0]], "bend_speed": [[0.7, 0.6], [0.2, 0.2]],
+         "zone_slipping": [[0.4, 0.6], [0.9, 0.9]]}  # fmt: skip
+    record = {"runs": [{"policy": "one"}, {"policy": "two"}], "cells": [a, b]}
+    one, two = prs._runs_text(record)
+    assert "success 75 % of all episodes, 0.600 m/s on tight bends, slipping 40 % of its time on friction zones" in one
+    assert "success 0 % of all episodes, 0.200 m/s on tight bends, slipping 90 %" in two
+    record["cells"] = [{**c, "zone_slipping": [[nan, nan], [nan, nan]]} for c in (a, b)]
+    assert "friction zones" not in prs._runs_text(record)[0]  # a task without zones says nothing of them

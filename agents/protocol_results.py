@@ -95,6 +95,31 @@ def compare(baselines: list[tuple[str, dict]], metric: str) -> list[str]:
     return lines
 
 
+def pooled(record: dict, metric: str, curvature: str) -> np.ndarray:
+    """(runs, episodes) of ``metric`` over every cell of a curvature bucket: its episodes at
+    every mu and with both contacts taken together, per run."""
+    return np.concatenate([c.per_run[metric] for c in pr.cells_of(record) if c.curvature == curvature], axis=1)
+
+
+def by_curvature(baselines: list[tuple[str, dict]], zoned: bool) -> list[str]:
+    """One row per baseline: per curvature bucket (pooled over mu and contact) its success
+    rate, its share of time slipping (on the zones, where the task has them), and its speed
+    on tight bends in the tight bucket: IQM over runs [95 % CI]."""
+    curvatures = [c for c in pr.CURVATURE_BUCKETS if any(x["curvature"] == c for x in baselines[0][1]["cells"])]
+    slip = "zone_slipping" if zoned else "slipping"
+    head = (["baseline", "runs"] + [f"success, {c}" for c in curvatures]
+            + [("time slipping on zones, " if zoned else "time slipping, ") + c for c in curvatures]
+            + (["speed on tight bends (m/s), tight"] if "tight" in curvatures else []))  # fmt: skip
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for label, rec in baselines:
+        row = [label, str(len(rec["runs"]))]
+        row += [pr.format_cell(pooled(rec, "success", c), "success") for c in curvatures]
+        row += [pr.format_cell(pooled(rec, slip, c), slip) for c in curvatures]
+        row += [pr.format_cell(pooled(rec, "bend_speed", "tight"), "bend_speed")] if "tight" in curvatures else []
+        lines.append("| " + " | ".join(row) + " |")
+    return lines
+
+
 def document(baselines: list[tuple[str, dict]], title: str, intro: list[str]) -> str:
     out = [f"# {title}", "", *intro, ""]
     groups: dict[str, list] = {}
@@ -110,7 +135,9 @@ def document(baselines: list[tuple[str, dict]], title: str, intro: list[str]) ->
             continue
         zoned = any(np.isfinite(np.array(c["zone_slipping"], float)).any() for _, r in group for c in r["cells"])
         names = ", ".join(g[0] for g in group)
-        out += [f"## Bucket by bucket on one test set (`{sha[:16]}`): {names}", ""]
+        out += [f"## Bucket by bucket on one test set (`{sha[:16]}`): {names}", "",
+                "### By curvature bucket, its μ and contact cells pooled: IQM over runs [95 % CI]", "",
+                *by_curvature(group, zoned), ""]  # fmt: skip
         for metric, what in (("success", "success rate"), ("zone_slipping" if zoned else "slipping",
                              "time slipping on the friction zones" if zoned else "time slipping"),
                              ("bend_speed", "speed on tight bends (m/s)"), ("cross_track", "mean cross-track (cm)")):

@@ -199,3 +199,28 @@ def test_each_runs_line_gives_its_own_success_bend_speed_and_zone_slip():
     assert "success 0 % of all episodes, 0.200 m/s on tight bends, slipping 90 %" in two
     record["cells"] = [{**c, "zone_slipping": [[nan, nan], [nan, nan]]} for c in (a, b)]
     assert "friction zones" not in prs._runs_text(record)[0]  # a task without zones says nothing of them
+
+
+def test_the_curvature_summary_pools_a_buckets_cells_per_run():
+    """by_curvature pools a bucket's (mu, contact) cells episode by episode per run: with one run,
+    success 1 of 2 episodes in one gentle cell and 2 of 2 in the other is 75 %; the tight bucket's
+    bend speed is over its own cells only."""
+    from agents import protocol_results as prs
+
+    nan = math.nan
+
+    def cell(curv, fric, success, bend, zone):
+        return {"curvature": curv, "friction": fric, "contact_model": "point",
+                **{m: [[nan, nan]] for m in pr.METRICS}, "success": [success], "bend_speed": [bend],
+                "zone_slipping": [zone]}  # fmt: skip
+
+    record = {"runs": [{"policy": "one"}], "cells": [
+        cell("gentle", "low", [1, 0], [nan, nan], [0.1, 0.3]), cell("gentle", "high", [1, 1], [nan, nan], [0.2, 0.2]),
+        cell("tight", "low", [0, 0], [0.5, 0.7], [0.9, 0.9]), cell("tight", "high", [0, 1], [0.9, 0.9], [0.5, 0.5])]}
+    np.testing.assert_array_equal(prs.pooled(record, "success", "gentle"), [[1, 0, 1, 1]])
+    head, _, row = prs.by_curvature([("one", record)], zoned=True)
+    assert "success, gentle | success, tight | time slipping on zones, gentle" in head and "medium" not in head
+    assert row.startswith("| one | 1 | ")  # then each cell's point estimate, its interval after it
+    assert row.split(" | ")[2].startswith("75 % [") and row.split(" | ")[3].startswith("25 % [")
+    assert row.split(" | ")[4].startswith("20 % [") and row.split(" | ")[5].startswith("70 % [")
+    assert row.split(" | ")[6].startswith("0.750 [")  # (0.5 + 0.7 + 0.9 + 0.9) / 4

@@ -53,13 +53,17 @@ def _check_action(action) -> tuple[float, float]:
     return a0, a1
 
 
+ZONE_HALF_HEIGHT = 0.0005  # m: a friction zone is drawn as a disc 1 mm thick on the floor
+
+
 def draw_path(viewer, path: Path, hint: int, zones=None) -> None:
     """Mark ``path`` in a Gymnasium MuJoCo viewer: a dot every 10 cm, green 4 m ahead of
     sample ``hint`` (the closest point), grey 2 m behind it; and the friction ``zones``
     ((k, 4): x, y, radius, mu; radius 0 for none) as blue discs on the floor."""
     for x, y, r, _ in (() if zones is None else zones.tolist()):
         if r > 0:
-            viewer.add_marker(pos=np.array([x, y, 0.0005]), size=np.array([r, r, 0.0005]),
+            # mjv_initGeom reads a cylinder's size as (radius, half-height, unused)
+            viewer.add_marker(pos=np.array([x, y, ZONE_HALF_HEIGHT]), size=np.array([r, ZONE_HALF_HEIGHT, 0.0]),
                               rgba=np.array([0.25, 0.55, 0.95, 0.45]), type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                               label="")  # fmt: skip
     last = len(path.xs) - 1

@@ -321,3 +321,26 @@ def test_progress_reward_peaks_at_target_and_penalises_overspeed():
     faster = speeds > v_t
     assert np.all(np.diff(r[faster]) <= 0)  # every extra m/s above the target costs
     assert progress_reward(2 * v_t, v_t) == 0.0 < progress_reward(0.75 * v_t, v_t)
+
+
+def test_friction_zones_are_drawn_as_flat_discs_of_their_radius():
+    """The rendered scene holds each zone as a cylinder geom of the zone's radius and at most
+    1 mm high, centred on the zone: MuJoCo's own scene geometry (the render scale of each
+    mjvGeom) after a render, not the code's arguments. (Passing the size as (r, r, h), which
+    mjv_initGeom reads as radius r and half-height r, drew a 1 m tall pillar per zone.)"""
+    import mujoco
+
+    zones = [(1.0, 0.0, 0.5, 0.05), (3.0, -1.0, 0.8, 0.03)]
+    env = gym.make("GimBall-v0", render_mode="rgb_array", width=64, height=64, friction_zones=zones)
+    env.reset(seed=0)
+    env.render()
+    scn = env.unwrapped.mujoco_renderer._get_viewer("rgb_array").scn
+    cyl = [g for g in (scn.geoms[i] for i in range(scn.ngeom))  # markers, not the model's own geoms
+           if g.type == mujoco.mjtGeom.mjGEOM_CYLINDER and g.objtype != mujoco.mjtObj.mjOBJ_GEOM]  # fmt: skip
+    assert len(cyl) == len(zones)
+    for g, (x, y, r, _) in zip(cyl, zones):
+        # size is the rendered half-extent along the geom's axes: (r, r, half-height)
+        assert g.size[0] == pytest.approx(r) and g.size[1] == pytest.approx(r)
+        assert 0 < g.size[2] <= 0.0005 + 1e-12
+        assert g.pos[:2] == pytest.approx([x, y]) and abs(g.pos[2]) <= 0.001
+    env.close()

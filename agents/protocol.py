@@ -57,7 +57,10 @@ SUCCESS_CROSS_TRACK = 0.05  # m, mean |cross-track error| of a successful episod
 SUCCESS_PROGRESS = 0.9  # share of the schedule a successful episode covers
 EPISODE_SECONDS = 30.0  # the registered TimeLimit: 600 steps of 0.05 s
 MAX_SCAN = 10_000  # seeds scanned for a bucket before giving up
-METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed", "zone_slip_speed", "zone_slipping")
+METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed", "zone_slip_speed", "zone_slipping",
+           "progress", "terminated")  # fmt: skip
+# metrics that records written before they were measured lack (read as NaN: not measured)
+LATER_METRICS = ("progress", "terminated")
 
 
 def success(terminated: bool, cross_track_mean: float, progress_ratio: float) -> bool:
@@ -184,7 +187,8 @@ def _episode(policy, env, seed: int, tight_accel: float) -> dict:
     return {"success": float(success(bool(term), xm, ratio)), "cross_track": xm, "slip_speed": float(np.mean(slip)),
             "slipping": float(np.mean(slipping)), "bend_speed": float(np.mean(bend)) if bend else math.nan,
             "zone_slip_speed": float(zslip.mean()) if zslip is not None else math.nan,
-            "zone_slipping": float(np.mean(np.array(slipping)[zone])) if zslip is not None else math.nan}  # fmt: skip
+            "zone_slipping": float(np.mean(np.array(slipping)[zone])) if zslip is not None else math.nan,
+            "progress": float(ratio), "terminated": float(bool(term))}  # fmt: skip
 
 
 def iqm(x, axis=None):
@@ -227,7 +231,17 @@ def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 200
 # How each metric is shown: (scale, decimals, as a percentage)
 METRIC_FORMAT = {"success": (1, 0, True), "cross_track": (100, 2, False), "slip_speed": (100, 3, False),
                  "slipping": (1, 0, True), "bend_speed": (1, 3, False), "zone_slip_speed": (100, 3, False),
-                 "zone_slipping": (1, 0, True)}  # fmt: skip
+                 "zone_slipping": (1, 0, True), "progress": (1, 2, False), "terminated": (1, 0, True)}  # fmt: skip
+
+
+def cell_metric(cell: dict, metric: str) -> list:
+    """A record cell's (runs, episodes) values of ``metric``; NaN for one that the record, written
+    before the metric was measured, lacks."""
+    if metric in cell:
+        return cell[metric]
+    if metric not in LATER_METRICS:
+        raise KeyError(f"a protocol record cell lacks {metric!r}")
+    return [[math.nan] * len(row) for row in cell["success"]]
 
 
 def format_cell(values, metric: str) -> str:
@@ -243,12 +257,17 @@ def format_cell(values, metric: str) -> str:
 def format_protocol(results: list[CellResult]) -> str:
     """One row per cell: IQM over runs [95 % CI] of each metric."""
     zoned = any(np.isfinite(r.per_run["zone_slip_speed"]).any() for r in results)
+    # (records from before lack progress: shown only where every run of every cell has it, never an
+    # IQM over the runs that happen to have it under a "runs x episodes" that counts them all)
+    measured = all(np.isfinite(r.per_run["progress"]).all() for r in results)
     head = ("| curvature | μ | contact | runs × episodes | success | cross-track (cm) | slip (cm/s) | time slipping "
-            "| speed on tight bends (m/s) |" + (" slip on zones (cm/s) | time slipping on zones |" if zoned else ""))
+            "| speed on tight bends (m/s) |" + (" slip on zones (cm/s) | time slipping on zones |" if zoned else "")
+            + (" progress / schedule | ended early |" if measured else ""))  # fmt: skip
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
     shown = ["success", "cross_track", "slip_speed", "slipping", "bend_speed"]
     shown += ["zone_slip_speed", "zone_slipping"] if zoned else []
+    shown += ["progress", "terminated"] if measured else []
     for r in results:
         runs, eps = r.per_run["success"].shape
         lines.append(f"| {r.curvature} | {FRICTION_BUCKETS[r.friction]:g} | {r.contact_model} | {runs} × {eps} | "
@@ -294,4 +313,4 @@ def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds
 def cells_of(record: dict) -> list[CellResult]:
     """The CellResults of a ``results_record``."""
     return [CellResult(c["curvature"], c["friction"], c["contact_model"],
-                       {m: np.array(c[m], float) for m in METRICS}) for c in record["cells"]]  # fmt: skip
+                       {m: np.array(cell_metric(c, m), float) for m in METRICS}) for c in record["cells"]]  # fmt: skip

@@ -54,27 +54,33 @@ def merge(records: list[dict], label: str) -> dict:
     out = {**first, "runs": [run for r in records for run in r["runs"]], "cells": []}
     for cells in zip(*(r["cells"] for r in records)):
         c0 = cells[0]
-        out["cells"].append({**c0, **{m: [row for c in cells for row in c[m]] for m in pr.METRICS}})
+        out["cells"].append({**c0, **{m: [row for c in cells for row in pr.cell_metric(c, m)] for m in pr.METRICS}})
     return out
 
 
-def _runs_text(record: dict) -> list[str]:
-    """One line per run: where it came from, and its own success rate and tight-bend speed over
-    every episode of the test set (the spread between training seeds, before any aggregate)."""
+def run_summary(record: dict, i: int) -> str:
+    """Run ``i``'s own success rate over every episode of the test set, its speed on tight bends
+    and (on tasks with friction zones) its share of time slipping on them."""
     import warnings
 
     success = np.array([c["success"] for c in record["cells"]], float)  # (cells, runs, episodes)
     bend = np.array([c["bend_speed"] for c in record["cells"]], float)
     zone = np.array([c["zone_slipping"] for c in record["cells"]], float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # (no tight bend reached, no zone met: NaN)
+        b, z = np.nanmean(bend[:, i]), np.nanmean(zone[:, i])
+    return (f"success {100 * success[:, i].mean():.0f} % of all episodes, "
+            + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached")
+            + (f", slipping {100 * z:.0f} % of its time on friction zones (mean over the episodes that meet one)"
+               if math.isfinite(z) else ""))  # fmt: skip
+
+
+def _runs_text(record: dict) -> list[str]:
+    """One line per run: where it came from, and its own success rate and tight-bend speed over
+    every episode of the test set (the spread between training seeds, before any aggregate)."""
     lines = []
     for i, r in enumerate(record["runs"]):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # (no tight bend reached, no zone met: NaN)
-            b, z = np.nanmean(bend[:, i]), np.nanmean(zone[:, i])
-            own = (f"success {100 * success[:, i].mean():.0f} % of all episodes, "
-                   + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached")
-                   + (f", slipping {100 * z:.0f} % of its time on friction zones (mean over the episodes that meet one)"
-                      if math.isfinite(z) else ""))  # fmt: skip
+        own = run_summary(record, i)
         if "wall_seconds" in r:
             lines.append(f"- `{r['policy']}`: seed {r.get('seed')}, {r['timesteps']:,} steps in {r['wall_seconds']:.1f} s "
                          f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}); {own}; `{r.get('command')}`")  # fmt: skip
@@ -147,8 +153,8 @@ def document(baselines: list[tuple[str, dict]], title: str, intro: list[str]) ->
     return "\n".join(out) + "\n"
 
 
-def render_manifest(path: Path) -> str:
-    """The document a manifest describes."""
+def manifest_baselines(path: Path) -> tuple[dict, list[tuple[str, dict]]]:
+    """A manifest and its baselines, (label, record) each, a baseline's records merged."""
     from agents.runs import read_yaml
 
     m = read_yaml(path, "--manifest")
@@ -161,6 +167,12 @@ def render_manifest(path: Path) -> str:
     except (KeyError, TypeError):
         raise UsageError(f"--manifest: {path} needs baselines: a list of {{label, record}} (record: a file or a "
                          "list of files)") from None  # fmt: skip
+    return m, baselines
+
+
+def render_manifest(path: Path) -> str:
+    """The document a manifest describes."""
+    m, baselines = manifest_baselines(path)
     intro = m.get("intro") or ""
     return document(baselines, m.get("title") or "Baselines on the held-out test protocol", [intro] if intro else [])
 

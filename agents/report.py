@@ -25,6 +25,7 @@ from gimball_env.files import atomic_write, atomic_write_text
 from gimball_env.params import GRAVITY
 
 AGENTS = Path(__file__).resolve().parent
+PROTOCOL_MANIFEST = AGENTS.parent / "benchmarks" / "results" / "protocol" / "manifest.yml"
 FRICTIONS = (0.05, 0.1, 0.2, 0.5, 1.0)
 CONTACTS = ("point", "patch")
 
@@ -49,6 +50,43 @@ def reproduce_command(cfg: dict) -> str:
     if "--timesteps" in cmd.split() or not cmd.startswith("python train.py"):
         return cmd
     return cmd.replace("python train.py", f"python train.py --timesteps {int(cfg['total_timesteps'])}", 1)
+
+
+def protocol_runs(label: str, manifest: Path = PROTOCOL_MANIFEST) -> list[tuple[str, dict, int]]:
+    """(baseline label, merged record, run index) of every run of agents/<label> in the held-out
+    protocol's records (those behind agents/RESULTS_protocol.md)."""
+    from agents.protocol_results import manifest_baselines
+
+    if not Path(manifest).exists():
+        return []
+    return [(baseline, rec, i) for baseline, rec in manifest_baselines(manifest)[1]
+            for i, run in enumerate(rec["runs"]) if Path(run["policy"]).parts[:2] == ("agents", label)]  # fmt: skip
+
+
+def never_succeeds(label: str, manifest: Path = PROTOCOL_MANIFEST) -> bool:
+    """Whether agents/<label> was evaluated on the protocol and completed no episode of any test set."""
+    runs = protocol_runs(label, manifest)
+    return bool(runs) and not any(np.nansum(c["success"][i]) for _, rec, i in runs for c in rec["cells"])
+
+
+def protocol_section(label: str, manifest: Path = PROTOCOL_MANIFEST) -> str:
+    """What the held-out protocol measured of agents/<label>: one line per test set it was
+    evaluated on; and, where it succeeds in no episode, that it does not do the task."""
+    from agents.protocol_results import run_summary
+
+    lines = []
+    for baseline, rec, i in protocol_runs(label, manifest):
+        task = f"{rec['env_id']} {rec['env_kwargs']}" if rec["env_kwargs"] else rec["env_id"]
+        lines.append(f"- {task} (test set `{rec['test_set_sha256'][:16]}`, baseline \"{baseline}\", "
+                     f"{len(rec['runs'])} run(s)): this policy's {run_summary(rec, i)}.")  # fmt: skip
+    if not lines:
+        return ""
+    text = ("On the held-out test protocol (every bucket in `agents/RESULTS_protocol.md`, defined in "
+            "`docs/protocol.md`):\n\n" + "\n".join(lines) + "\n\n")
+    if never_succeeds(label, manifest):
+        text += ("**It completes no episode of the test set**: it is shipped as a measured negative result "
+                 "(`docs/baselines.md` says what it shows), not as a policy that does the task.\n\n")
+    return text
 
 
 def shipped(root: Path = AGENTS) -> list[Path]:
@@ -131,17 +169,19 @@ def _main(argv=None):
                 f"(held-out seeds 1000..{999 + args.episodes}, random paths never seen in training, "
                 "deterministic actions).\n"]  # fmt: skip
     data = {}
-    entries = [(str(p), task_kwargs(p)) for p in shipped(root)]
+    entries = [(str(p), yaml.safe_load((p / "config.yml").read_text()).get("env_id", "GimBall-v0"), task_kwargs(p))
+               for p in shipped(root)]  # fmt: skip
     # the baselines on the default task, and the model-based one also on each shipped policy's own task
-    entries += [("model-based", {}), ("zero", {}), ("random", {})]
-    for t in sorted({tuple(sorted((k, v) for k, v in t.items() if k != "observe_friction")) for _, t in entries}):
-        if t:  # the model-based controller reads mu itself: observe_friction does not matter to it
-            entries.append(("model-based", dict(t)))
-    for name, task in entries:
+    entries += [("model-based", "GimBall-v0", {}), ("zero", "GimBall-v0", {}), ("random", "GimBall-v0", {})]
+    tasks = {(e, tuple(sorted((k, v) for k, v in t.items() if k != "observe_friction"))) for _, e, t in entries}
+    for env_id, t in sorted(tasks):
+        if t or env_id != "GimBall-v0":  # the model-based controller reads mu itself: observe_friction is moot
+            entries.append(("model-based", env_id, dict(t)))
+    for name, env_id, task in entries:
         policy = make_policy(name)
-        rows = [run_episodes(policy, {"contact_model": c, "friction": mu, **task}, args.episodes)[0]
+        rows = [run_episodes(policy, {"contact_model": c, "friction": mu, **task}, args.episodes, env_id=env_id)[0]
                 for c in args.contact for mu in args.friction]  # fmt: skip
-        label = Path(name).name + (f" (task: {task})" if task else "")
+        label = Path(name).name + (f" ({env_id})" if env_id != "GimBall-v0" else "") + (f" (task: {task})" if task else "")
         extra = ""
         if Path(name).is_dir():
             label = Path(name).name
@@ -165,7 +205,8 @@ def _main(argv=None):
                 f"`evaluations.npz`.{extra}\n\nReproduce: `{reproduce_command(cfg)}`, then "
                 f"`python -m agents.ship runs/.../{env_id}_1 agents/{label}`.\n\nEvaluate: "
                 f"`python -m agents.evaluate --policy agents/{label} --friction 0.05 0.1 0.2 0.5 1.0 --contact point patch`"
-                f"\n\nEvaluation ({args.episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"
+                f"\n\n{protocol_section(label)}"
+                f"Evaluation ({args.episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"
                 f"{still_section(label)}Loading executes pickled code: load only files you trust.\n"
             )
         data[label] = {"task": task, "rows": [asdict(r) for r in rows]}

@@ -224,3 +224,80 @@ def test_the_curvature_summary_pools_a_buckets_cells_per_run():
     assert row.split(" | ")[2].startswith("75 % [") and row.split(" | ")[3].startswith("25 % [")
     assert row.split(" | ")[4].startswith("20 % [") and row.split(" | ")[5].startswith("70 % [")
     assert row.split(" | ")[6].startswith("0.750 [")  # (0.5 + 0.7 + 0.9 + 0.9) / 4
+
+
+def test_an_agents_readme_says_what_the_protocol_measured_of_it_and_when_it_never_succeeds(tmp_path):
+    """agents.report's protocol section for agents/<label>, from a hand-made manifest: only the
+    runs under agents/<label>/ are quoted (not another seed's, not a name that merely starts
+    alike); an agent that succeeds in some episode is not called a negative result, one that
+    succeeds in none is, in those words."""
+    import json
+
+    from agents.report import protocol_section
+
+    nan = math.nan
+
+    def record(policies, success):
+        cell = {"curvature": "tight", "friction": "low", "contact_model": "point",
+                **{m: [[nan, nan] for _ in policies] for m in pr.METRICS}, "success": success}  # fmt: skip
+        return {"env_id": "GimBallIce-v0", "env_kwargs": {"slip_weight": 30}, "episodes": 2,
+                "test_set_sha256": "ab" * 32, "runs": [{"policy": p} for p in policies], "cells": [cell]}  # fmt: skip
+
+    (tmp_path / "a.json").write_text(json.dumps(record(
+        ["agents/mem/ppo_lstm/GimBallIce-v0.zip", "runs/mem_s2/best_model.zip", "agents/mem2/ppo/x.zip"],
+        [[0, 0], [1, 1], [1, 0]])))  # fmt: skip
+    manifest = tmp_path / "m.yml"
+    manifest.write_text("baselines:\n  - {label: memory, record: a.json}\n")
+    text = protocol_section("mem", manifest)
+    assert text.count("\n- ") == 1 and "success 0 % of all episodes" in text and '"memory", 3 run(s)' in text
+    assert "GimBallIce-v0 {'slip_weight': 30} (test set `abababababababab`" in text
+    assert "It completes no episode of the test set" in text
+    other = protocol_section("mem2", manifest)
+    assert "success 50 % of all episodes" in other and "completes no episode" not in other
+    assert protocol_section("absent", manifest) == ""
+
+
+def test_an_episodes_progress_and_early_end_are_recorded_as_a_plain_loop_measures_them():
+    """The success rule's inputs are kept per episode: progress along the path over target speed
+    x elapsed time, and whether it ended early, equal to a plain Gymnasium loop's on the same
+    seed with a fresh copy of the same policy (the model-based controller, which rolls to the
+    time limit, and random commands, which knock the ball off the path); so another success
+    rule can be scored from the records alone."""
+    from agents.evaluate import TIGHT_BEND_ACCEL, make_policy
+
+    kw = {"friction": 0.2, "contact_model": "point", "max_episode_seconds": 4.0}
+    for name, ends_early in (("model-based", False), ("random", True)):
+        ep = pr._episode(make_policy(name), gym.make("GimBallFast-v0", **kw), pr.TEST_SEED, TIGHT_BEND_ACCEL)
+        hand, policy = gym.make("GimBallFast-v0", **kw), make_policy(name)
+        obs, _ = hand.reset(seed=pr.TEST_SEED)
+        u = hand.unwrapped
+        policy.reset(u)
+        s0, steps, term, trunc = u._progress, 0, False, False
+        while not (term or trunc):
+            obs, _, term, trunc, info = hand.step(policy(obs, u))
+            steps += 1
+        assert ep["progress"] == pytest.approx((info["progress"] - s0) / (u.target_speed * steps * u.dt), rel=1e-12)
+        assert ep["terminated"] == float(term) == float(ends_early)
+        if not ends_early:
+            assert ep["progress"] > 0.3  # it rolled along the path to the limit (0.46: 4 s from rest)
+
+
+def test_records_written_before_progress_was_measured_still_render_and_say_nothing_of_it(tmp_path):
+    """A record without the later metrics renders as before (no progress column) instead of
+    failing; merged with a record that has them, the column is left out rather than shown
+    over only the runs that have it."""
+    from agents import protocol_results as prs
+
+    base = ["--protocol", "test", "--episodes", "1", "--env-id", "GimBallFast-v0", "--env-kwargs",
+            "max_episode_seconds=1.0"]  # fmt: skip
+    ev.main([*base, "--policy", "zero", "--json", str(tmp_path / "new.json")])
+    record = json.loads((tmp_path / "new.json").read_text())
+    assert "progress / schedule" in pr.format_protocol(pr.cells_of(record))
+    assert all(c["progress"] == [[pytest.approx(0.0, abs=0.01)]] for c in record["cells"])  # the zero policy stays
+    for c in record["cells"]:
+        del c["progress"], c["terminated"]
+    (tmp_path / "old.json").write_text(json.dumps(record))
+    old = pr.format_protocol(pr.cells_of(record))
+    assert "progress / schedule" not in old and old.count("\n") == 19
+    merged = prs.merge([json.loads((tmp_path / f).read_text()) for f in ("new.json", "old.json")], "both")
+    assert "progress / schedule" not in pr.format_protocol(pr.cells_of(merged))

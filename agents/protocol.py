@@ -203,6 +203,23 @@ def iqm(x, axis=None):
     return float(trim_mean(x, 0.25)) if len(x) else math.nan
 
 
+def _iqm_rows(x: np.ndarray) -> np.ndarray:
+    """``iqm`` of each row of ``x`` over its finite values (NaN for a row with none), vectorised
+    over the rows that have the same number of finite values: each row's finite values, kept in
+    their order, go through the same trim_mean as ``iqm(row)``, so the result is the same."""
+    finite = np.isfinite(x)
+    if finite.all():
+        return iqm(x, axis=1)
+    out = np.full(len(x), math.nan)
+    order = np.argsort(~finite, axis=1, kind="stable")  # each row's finite values first, in order
+    packed = np.take_along_axis(x, order, axis=1)
+    counts = finite.sum(axis=1)
+    for n in np.unique(counts[counts > 0]):
+        rows = counts == n
+        out[rows] = iqm(packed[rows, :n], axis=1)
+    return out
+
+
 def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 2000, seed: int = 0):
     """(point, low, high): the IQM over runs of the runs' episode means, and its two-level
     percentile bootstrap interval (runs resampled, then the episodes within each resampled
@@ -219,10 +236,7 @@ def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 200
         pick = rng.integers(0, runs, (resamples, runs)) if runs > 1 else np.zeros((resamples, 1), int)
         episodes = rng.integers(0, eps, (resamples, runs, eps))
         means = np.nanmean(per_run[pick[:, :, None], episodes], axis=2)  # (resamples, runs)
-        if np.isfinite(means).all():
-            stats = iqm(means, axis=1)
-        else:
-            stats = np.array([iqm(m) for m in means])
+        stats = _iqm_rows(means)
     stats = stats[np.isfinite(stats)]
     lo, hi = np.quantile(stats, [(1 - confidence) / 2, (1 + confidence) / 2])
     return point, float(lo), float(hi)

@@ -86,6 +86,20 @@ def test_iqm_and_the_bootstrap_interval_on_hand_made_runs():
     assert (three[2] - three[1]) > 3 * (one[2] - one[1])
 
 
+def test_the_bootstraps_row_wise_iqm_is_the_iqm_of_each_row():
+    """The interval's vectorised IQM over resamples equals, to the bit, ``iqm`` of each row alone
+    (its finite values only), on rows with no, some and only NaNs and 1 to 8 values."""
+    rng = np.random.default_rng(5)
+    for width in range(1, 9):
+        x = rng.normal(size=(300, width))
+        x[rng.random(x.shape) < 0.3] = np.nan  # (NaN: an episode without a tight bend or a zone)
+        x[0] = np.nan
+        got = pr._iqm_rows(x)
+        want = np.array([pr.iqm(row) for row in x])
+        assert np.array_equal(got, want, equal_nan=True), width
+        assert math.isnan(got[0])
+
+
 def test_the_protocol_cli_runs_every_cell_for_every_run(capsys):
     """Two 'runs' (the zero and the random policy) on a 1-second task: 18 cells (3 curvature x
     3 friction x 2 contact buckets), each with both runs; a policy that does not move never

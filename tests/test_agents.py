@@ -1,13 +1,18 @@
 """Shipped baselines load with their statistics and track far better than trivial policies."""
 
+import math
 from pathlib import Path
 
 import pytest
 
 from agents import evaluate as ev
-from agents.report import shipped
+from agents.report import never_succeeds, protocol_runs, shipped
 
 AGENTS = Path(ev.__file__).resolve().parent
+# Shipped agents that do their task, and those shipped as a measured negative result: the
+# held-out protocol's records (benchmarks/results/protocol) show no successful episode of them.
+SOLVERS = [p for p in shipped() if not never_succeeds(p.name)]
+NEGATIVE = [p for p in shipped() if never_succeeds(p.name)]
 SEED = 4242  # a fixed held-out seed: training used seeds 1-3 (+ offsets < 1000 per env)
 
 
@@ -40,10 +45,13 @@ def _check_beats(row, trivial, max_cross_track=0.02, min_progress=0.9):
 
 def test_policies_are_shipped():
     names = {p.name for p in shipped()}
-    assert {"ppo_point_mu0.2", "ppo_patch_mu0.2", "ppo_robust", "ppo_robust_blind"} <= names
+    assert {"ppo_point_mu0.2", "ppo_patch_mu0.2", "ppo_robust", "ppo_robust_blind", "ppo_lstm_ice"} <= names
+    # only the ice memory policy is a negative result: a solver whose record lost every episode
+    # would drop out of the beats-zero-and-random check below, and fail here instead
+    assert {p.name for p in NEGATIVE} == {"ppo_lstm_ice"}
 
 
-@pytest.mark.parametrize("path", shipped(), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", SOLVERS, ids=lambda p: p.name)
 def test_shipped_policy_beats_zero_and_random(path, trivial):
     from agents.report import task_kwargs
 
@@ -61,6 +69,35 @@ def test_shipped_policy_beats_zero_and_random(path, trivial):
         # so every policy must run below the schedule there: held to the random-path
         # target of 5 cm and 80 % of the schedule (ppo_robust: 0.92 over 10 seeds at mu 0.2).
         _check_beats(row, trivial, max_cross_track=0.05, min_progress=0.8)
+
+
+@pytest.mark.parametrize("path", NEGATIVE, ids=lambda p: p.name)
+def test_a_negative_result_is_the_policy_its_record_measured(path):
+    """A shipped negative result is held to the record its page quotes: one protocol episode of
+    it (the tight bucket's first seed whose episode met a friction zone, at mu = 0.05, point
+    contact: where an ice policy has to slow down), rerun here from the shipped files, gives that
+    record's episode. And it is not the zero policy in disguise: it rolls through the bends and
+    onto the zones."""
+    import gymnasium as gym
+
+    from agents import protocol as pr
+    from agents.evaluate import TIGHT_BEND_ACCEL
+
+    [(_, rec, i)] = [r for r in protocol_runs(path.name) if r[1]["env_id"] == ev.SB3Policy(path).env_id]
+    seeds = pr.held_out_set(rec["env_id"], rec["env_kwargs"], rec["episodes"])
+    assert pr.held_out_hash(rec["env_id"], rec["env_kwargs"], seeds) == rec["test_set_sha256"]
+    [cell] = [c for c in rec["cells"] if (c["curvature"], c["friction"], c["contact_model"]) == ("tight", "low", "point")]
+    policy = ev.make_policy(str(path))
+    env = gym.make(rec["env_id"], **{**rec["env_kwargs"], "friction": pr.FRICTION_BUCKETS["low"], "contact_model": "point"})
+    j = next(j for j, z in enumerate(cell["zone_slipping"][i]) if math.isfinite(z))  # (NaN: no zone met)
+    ep = pr._episode(policy, env, seeds["tight"][j], TIGHT_BEND_ACCEL)
+    env.close()
+    # The same files and arithmetic give the same episode on this machine to the last bit; 1e-6
+    # leaves room for another CPU's float rounding in torch's matrix products, while a different
+    # model (another seed of the same LSTM) differs in this episode by 10 % or more.
+    for m in ("cross_track", "slip_speed", "bend_speed", "zone_slipping", "success"):
+        assert ep[m] == pytest.approx(cell[m][i][j], rel=1e-6, abs=1e-9), m
+    assert ep["bend_speed"] > 0.2 and ep["zone_slipping"] > 0  # it moves through the bends and onto the zones
 
 
 def test_friction_robust_policy_slows_down_on_low_friction_instead_of_sliding():
@@ -169,18 +206,23 @@ def test_evaluation_keeps_the_whole_task_reward_weights_included():
         assert info["reward_slip"] == pytest.approx(-30 * info["slip_speed"], rel=1e-12, abs=1e-15)
 
 
-@pytest.mark.parametrize("name", ["ppo_point_mu0.2", "ppo_robust"])
+@pytest.mark.parametrize("name", ["ppo_point_mu0.2", "ppo_robust", "ppo_lstm_ice"])
 def test_load_agent_acts_in_its_own_task_like_the_evaluation(name):
     """load_agent's model and env (the run's task, VecNormalize in evaluation mode) give the
-    deterministic return agents.evaluate gives on the same seed."""
+    deterministic return agents.evaluate gives on the same seed; a recurrent model with its
+    LSTM state carried through the episode, as SB3's documentation loops it."""
+    import numpy as np
+
     from agents import load_agent
 
     model, env = load_agent(name, env_kwargs={"friction": 0.2, "contact_model": "point"})
     assert env.training is False and env.norm_reward is False
     env.seed(SEED)
     obs, total, done = env.reset(), 0.0, False
+    state, start = None, np.ones(1, bool)
     while not done:
-        action, _ = model.predict(obs, deterministic=True)
+        action, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.zeros(1, bool)
         obs, r, dones, infos = env.step(action)
         total += float(r[0])
         done = bool(dones[0])
@@ -191,21 +233,26 @@ def test_load_agent_acts_in_its_own_task_like_the_evaluation(name):
     assert total == pytest.approx(row.return_mean, rel=1e-6)
 
 
-@pytest.mark.parametrize("name", ["ppo_point_mu0.2", "ppo_robust"])
+@pytest.mark.parametrize("name", ["ppo_point_mu0.2", "ppo_robust", "ppo_lstm_ice"])
 def test_the_rl_zoo_plays_a_shipped_agent(name, tmp_path):
-    """-f agents/<name> with the zoo's default --exp-id 0 finds ppo/GimBall-v0.zip, loads its
-    statistics and its task (ppo_robust's 27-entry observations need observe_friction=True)."""
+    """-f agents/<name> with the zoo's default --exp-id 0 finds <algo>/<env-id>.zip, loads its
+    statistics and its task (ppo_robust's 27-entry observations need observe_friction=True;
+    ppo_lstm_ice is sb3-contrib's RecurrentPPO on GimBallIce-v0)."""
     import os
     import subprocess
     import sys
 
+    import yaml
+
     pytest.importorskip("rl_zoo3")
-    out = subprocess.run([sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", "GimBall-v0",
+    cfg = yaml.safe_load((AGENTS / name / "config.yml").read_text())
+    algo, env_id = cfg.get("algo", "ppo"), cfg["env_id"]
+    out = subprocess.run([sys.executable, "-m", "rl_zoo3.enjoy", "--algo", algo, "--env", env_id,
                           "--gym-packages", "gimball_env", "-f", str(AGENTS / name), "-n", "40", "--no-render",
                           "--deterministic"], capture_output=True, text=True, timeout=300, cwd=tmp_path,
                          env={**os.environ, "MUJOCO_GL": "egl"})  # fmt: skip
     assert out.returncode == 0, out.stderr[-3000:]
-    assert "Loading running average" in out.stdout and f"{name}/ppo/GimBall-v0.zip" in out.stdout
+    assert "Loading running average" in out.stdout and f"{name}/{algo}/{env_id}.zip" in out.stdout
 
 
 def test_a_shipped_agent_is_named_as_in_enjoy():

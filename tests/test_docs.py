@@ -69,3 +69,31 @@ def test_the_protocol_results_page_is_its_records_rendered():
 
     page = (ROOT / "agents/RESULTS_protocol.md").read_text()
     assert render_manifest(ROOT / "benchmarks/results/protocol/manifest.yml") == page
+
+
+def _results_rows() -> dict:
+    """agents/RESULTS.md's rows by (section, contact, mu): its cells, stripped."""
+    rows, section = {}, None
+    for line in (ROOT / "agents/RESULTS.md").read_text().splitlines():
+        if line.startswith("## "):
+            section = line[3:].strip()
+        elif section and line.startswith("| ") and not line.startswith("| contact"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            rows[(section, cells[0], cells[1])] = cells
+    return rows
+
+
+def test_the_fast_task_table_in_baselines_md_quotes_results_md():
+    """docs/baselines.md's fast-task table (each friction-robust policy and the model-based
+    controller at 1 m/s) quotes agents/RESULTS.md, which agents.report writes: cross-track,
+    speed, speed on tight bends, slip, time slipping and early ends, row by row."""
+    rows, doc = _results_rows(), (ROOT / "docs/baselines.md").read_text()
+    fast = "model-based (task: {'max_curvature': 1.0, 'slip_weight': 30, 'target_speed': 1.0})"
+    table = doc.split("| policy | contact, μ | cross-track mean / max (cm) | speed (m/s) | speed on tight bends")[1]
+    quoted = [r for r in table.split("\n\n")[0].splitlines() if r.startswith("| `")]
+    assert len(quoted) >= 10
+    for r in quoted:
+        name, where = (c.strip() for c in r.strip("|").split("|")[:2])
+        contact, mu = where.split(", ")
+        c = rows[(fast if name == "`model-based`" else name.strip("`"), contact, mu)]
+        assert r == f"| {name} | {where} | {c[4]} | {c[6]} | {c[7].split(' ')[0]} | {c[8]} | {c[9]} | {c[10]} / 10 |"

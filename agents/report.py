@@ -63,10 +63,13 @@ def protocol_runs(label: str, manifest: Path = PROTOCOL_MANIFEST) -> list[tuple[
             for i, run in enumerate(rec["runs"]) if Path(run["policy"]).parts[:2] == ("agents", label)]  # fmt: skip
 
 
+def _completes_none(runs: list[tuple[str, dict, int]]) -> bool:
+    return bool(runs) and not any(np.nansum(c["success"][i]) for _, rec, i in runs for c in rec["cells"])
+
+
 def never_succeeds(label: str, manifest: Path = PROTOCOL_MANIFEST) -> bool:
     """Whether agents/<label> was evaluated on the protocol and completed no episode of any test set."""
-    runs = protocol_runs(label, manifest)
-    return bool(runs) and not any(np.nansum(c["success"][i]) for _, rec, i in runs for c in rec["cells"])
+    return _completes_none(protocol_runs(label, manifest))
 
 
 def protocol_section(label: str, manifest: Path = PROTOCOL_MANIFEST) -> str:
@@ -74,8 +77,8 @@ def protocol_section(label: str, manifest: Path = PROTOCOL_MANIFEST) -> str:
     evaluated on; and, where it succeeds in no episode, that it does not do the task."""
     from agents.protocol_results import run_summary
 
-    lines = []
-    for baseline, rec, i in protocol_runs(label, manifest):
+    runs, lines = protocol_runs(label, manifest), []
+    for baseline, rec, i in runs:
         task = f"{rec['env_id']} {rec['env_kwargs']}" if rec["env_kwargs"] else rec["env_id"]
         lines.append(f"- {task} (test set `{rec['test_set_sha256'][:16]}`, baseline \"{baseline}\", "
                      f"{len(rec['runs'])} run(s)): this policy's {run_summary(rec, i)}.")  # fmt: skip
@@ -83,7 +86,7 @@ def protocol_section(label: str, manifest: Path = PROTOCOL_MANIFEST) -> str:
         return ""
     text = ("On the held-out test protocol (every bucket in `agents/RESULTS_protocol.md`, defined in "
             "`docs/protocol.md`):\n\n" + "\n".join(lines) + "\n\n")
-    if never_succeeds(label, manifest):
+    if _completes_none(runs):
         text += ("**It completes no episode of the test set**: it is shipped as a measured negative result "
                  "(`docs/baselines.md` says what it shows), not as a policy that does the task.\n\n")
     return text

@@ -32,6 +32,16 @@ given (then the new config records it). ``--timesteps`` is the run's *total*
 so an interrupted run resumes to where it was meant to end; a total the model
 has already reached is refused.
 
+Warm start: ``--trained-agent MODEL_OR_RUN`` (the rl-zoo's flag) starts a new run
+from a trained model's weights and its VecNormalize statistics instead of from
+scratch, on the task, hyperparameters and seed the command line gives (a fresh
+run's defaults): a curriculum, e.g. the fast task's policy continued on the ice
+task. The step count starts at 0 and ``--timesteps`` counts this run's steps;
+the model must have been saved by ``--algo``, take the env's observation (with
+its frame stacking) and actions, have the hyperparameters' network
+(``policy_kwargs``) and, when the run normalises, bring its statistics.
+``config.yml`` records the model it started from (path, sha256, steps).
+
 Loading a model or statistics file unpickles code: load only files you trust.
 """
 
@@ -202,6 +212,61 @@ def resume_source(path: Path) -> ResumeSource:
     return ResumeSource(model, stats_for(model), config, cfg_path, steps=-1)
 
 
+@dataclass
+class WarmStart:
+    model: Path
+    stats: Path | None
+    steps: int
+    sha256: str
+
+
+def warm_start_source(path: Path) -> tuple[Path, Path | None]:
+    """The model ``--trained-agent PATH`` starts from (a .zip, or a run or agent folder's best
+    or shipped model) and the statistics saved with it."""
+    from agents.runs import resolve_policy_files
+
+    try:
+        return resolve_policy_files(Path(path))
+    except UsageError as e:
+        raise UsageError(str(e).replace("--policy", "--trained-agent", 1)) from None
+
+
+def _check_warm_start(path: Path, algo: str, hp: Hyperparams, obs_space, act_space) -> WarmStart:
+    import hashlib
+
+    zip_path, stats = warm_start_source(path)
+    saved_by = model_algo(zip_path)
+    if saved_by != algo:
+        raise UsageError(f"--trained-agent: {zip_path} was saved by {saved_by}, this run trains {algo}: "
+                         f"pass --algo {saved_by}")  # fmt: skip
+    model = load_model(zip_path, "--trained-agent")
+    stacked = (obs_space.shape[0] * hp.frame_stack, *obs_space.shape[1:])
+    if model.observation_space.shape != stacked:
+        raise UsageError(f"--trained-agent: {zip_path} takes observations of shape {model.observation_space.shape}, "
+                         f"the env gives {stacked}" + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else "")
+                         + " (observe_friction adds one entry)")  # fmt: skip
+    if model.action_space.shape != act_space.shape:
+        raise UsageError(f"--trained-agent: {zip_path} acts with shape {model.action_space.shape}, the env takes "
+                         f"{act_space.shape}")  # fmt: skip
+    want = hp.ppo_kwargs.get("policy_kwargs") or {}
+    if (model.policy_kwargs or {}) != want:
+        raise UsageError(f"--trained-agent: {zip_path}'s network has policy_kwargs {model.policy_kwargs}, the "
+                         f"hyperparameters ask for {want}: a warm start keeps the network")  # fmt: skip
+    if hp.norm_kwargs is not None:
+        if stats is None:
+            raise UsageError(f"--trained-agent: no VecNormalize statistics saved with {zip_path}, and this run "
+                             "normalises its observations: the model's weights only fit the scaling it learnt with")  # fmt: skip
+        vn = load_stats(stats, "--trained-agent")
+        if vn.obs_rms.mean.shape != obs_space.shape:
+            raise UsageError(f"--trained-agent: {stats} holds statistics of observations of shape "
+                             f"{vn.obs_rms.mean.shape}, the env gives {obs_space.shape}")  # fmt: skip
+    elif stats is not None:
+        raise UsageError(f"--trained-agent: {zip_path} was trained on normalised observations ({stats}), and these "
+                         "hyperparameters do not normalise")  # fmt: skip
+    digest = hashlib.sha256(zip_path.read_bytes()).hexdigest()
+    return WarmStart(zip_path, stats, int(model.num_timesteps), digest)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = ArgumentParser(
         prog="train.py", description="Train PPO (or recurrent PPO) on GimBall-v0 (stable-baselines3, sb3-contrib).",
@@ -228,6 +293,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--hyperparams", type=Path, default=None, help="zoo-format YAML (default: <algo>.yml in agents/hyperparams)")
     ap.add_argument("--log-dir", type=Path, default=Path("runs"), help="runs go to <log-dir>/ppo/<env-id>_<n>/")
     ap.add_argument("--resume", type=Path, default=None, help="run folder or model/checkpoint .zip to continue")
+    ap.add_argument("--trained-agent", type=Path, default=None,
+                    help="start a new run from this model's weights and statistics (a .zip, or a run or agent folder)")
     ap.add_argument("--override", action="store_true", help="on --resume, apply command-line env kwargs / n-envs that differ from the run's")
     ap.add_argument("--eval-freq", type=int, default=25_000, help="evaluate every N total steps (0: never)")
     ap.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
@@ -250,6 +317,7 @@ class Plan:
     hyperparams_file: str | None = None
     vec_env: str = "batch"
     algo: str = "ppo"
+    init: WarmStart | None = None  # --trained-agent
 
 
 def _is_gimball(env_id: str) -> bool:
@@ -276,6 +344,8 @@ def plan_run(args) -> Plan:
         raise UsageError(f"--timesteps must be a whole number >= 1, got {args.timesteps:g}")
     cli_kwargs = parse_kv(args.env_kwargs) if args.env_kwargs is not None else None
     overrides = {}
+    if args.resume is not None and args.trained_agent is not None:
+        raise UsageError("--trained-agent starts a new run from a model, --resume continues a run: give one of them")
     if args.resume is None:
         if args.override:
             raise UsageError("--override only applies with --resume")
@@ -362,10 +432,18 @@ def plan_run(args) -> Plan:
                              f"pass more than {resume.steps}")  # fmt: skip
         if seed is None:  # continue the env streams instead of replaying the run's first episodes
             seed = int(resume.config.get("seed") or 0) + resume.steps
+    from agents.protocol import VALIDATION_SEED
+
+    if seed + 10_000 + hp.n_envs > VALIDATION_SEED:  # (a resumed run's seed grows with its steps)
+        raise UsageError(f"--seed: this run would seed its envs up to {seed + 10_000 + hp.n_envs}, into the "
+                         f"validation seeds from {VALIDATION_SEED} (agents/protocol.py): pass a smaller --seed")  # fmt: skip
+    init = None
+    if args.trained_agent is not None:
+        init = _check_warm_start(args.trained_agent, algo, hp, obs_space, act_space)
     vec_env = _vec_env_kind(args, env_id)
     if vec_env == "batch" and "autoreset" in env_kwargs:
         raise UsageError("--env-kwargs autoreset: a gym.make wrapper; the batched env resets as SB3's VecEnvs do")
-    return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source, vec_env, algo)
+    return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source, vec_env, algo, init)
 
 
 def _vec_env_kind(args, env_id: str) -> str:
@@ -541,8 +619,9 @@ def _main(argv=None) -> Path:
     # VecNormalize over the envs, then VecFrameStack over the normalised observations (the
     # rl-zoo's order); ``vecnorm`` is the layer whose statistics are saved.
     vecnorm = None
-    if plan.resume is not None and hp.norm_kwargs is not None:
-        vecnorm = VecNormalize.load(str(plan.resume.stats), venv)
+    parent = plan.resume or plan.init  # the statistics a resumed or warm-started run goes on from
+    if parent is not None and hp.norm_kwargs is not None:
+        vecnorm = VecNormalize.load(str(parent.stats), venv)
         vecnorm.training = True
     elif hp.norm_kwargs is not None:
         vecnorm = VecNormalize(venv, **hp.norm_kwargs)
@@ -557,6 +636,12 @@ def _main(argv=None) -> Path:
         model = algo_cls.load(str(src.model), env=venv, device=args.device, tensorboard_log=str(run / "tb"))
         start_steps = model.num_timesteps
         print(f"Resuming {src.model} ({start_steps} steps, statistics {src.stats}) towards {hp.total} steps")
+    elif plan.init is not None:  # the zoo's --trained-agent: its weights, this run's hyperparameters and seed
+        given = {k: v for k, v in hp.ppo_kwargs.items() if k != "policy_kwargs"}  # (checked equal to the model's)
+        model = algo_cls.load(str(plan.init.model), env=venv, device=args.device, tensorboard_log=str(run / "tb"),
+                              seed=plan.seed, verbose=0, **given)  # fmt: skip
+        model.num_timesteps = 0
+        print(f"Starting from {plan.init.model} ({plan.init.steps} steps, statistics {plan.init.stats})")
     else:
         model = algo_cls(hp.policy, venv, seed=plan.seed, device=args.device, verbose=0,
                          tensorboard_log=str(run / "tb"), **hp.ppo_kwargs)  # fmt: skip
@@ -575,13 +660,15 @@ def _main(argv=None) -> Path:
         "resumed_from": str(plan.resume.model) if plan.resume else None,
         "resumed_at_timesteps": start_steps if plan.resume else None,
         "overrides": plan.overrides or None,
+        "trained_from": ({"model": str(plan.init.model), "sha256": plan.init.sha256, "timesteps": plan.init.steps,
+                          "stats": str(plan.init.stats) if plan.init.stats else None} if plan.init else None),
         "command": shlex.join(["python", "train.py", *(argv if argv is not None else sys.argv[1:])]),
     }
     atomic_write_text(run / "config.yml", yaml.safe_dump(config, sort_keys=False))
     # the zoo's own files, read by rl_zoo3.enjoy: its hyperparameter entry and its arguments
     zoo = run / env_id
     write_zoo_files(zoo, env_id, hp.entry, env_kwargs, plan.seed, str(args.log_dir),
-                    str(plan.resume.model) if plan.resume else "", plan.algo)  # fmt: skip
+                    str((plan.resume or plan.init).model) if (plan.resume or plan.init) else "", plan.algo)  # fmt: skip
 
     class SaveBest(BaseCallback):
         """On a new best evaluation: the model and the statistics it was evaluated with."""

@@ -6,7 +6,7 @@
 **The test set** of a task (an env id and its kwargs) is fixed: episodes reset
 with seeds from ``TEST_SEED`` (10^9) upward, which training never uses
 (``train.py`` refuses ``--seed`` at or above ``TRAIN_SEED_LIMIT``, and its env,
-evaluation and resume seeds stay below 10^9). Each seed's path is put in a
+evaluation and resume seeds stay below the validation seeds, 5 x 10^8). Each seed's path is put in a
 curvature bucket by its largest |curvature| over the first
 ``target_speed x 30 s`` metres; the first ``episodes`` seeds of each bucket are
 its episodes (``held_out_set``). A bucket whose lower edge is at or above the
@@ -50,6 +50,11 @@ import gimball_env  # noqa: F401
 
 TEST_SEED = 10**9
 TRAIN_SEED_LIMIT = 10**8  # train.py --seed must stay below this
+# Validation episodes (choosing which training seed to ship: agents.ship) reset with seeds from
+# here: above every seed training derives (its --seed < 10^8, plus 10,000 for its evaluation env,
+# plus the steps done on --resume) and below the test set's, so a choice made on them has seen
+# neither the training episodes nor the test set.
+VALIDATION_SEED = 5 * 10**8
 CURVATURE_BUCKETS = {"gentle": (0.0, 0.4), "medium": (0.4, 0.7), "tight": (0.7, math.inf)}  # 1/m, largest |curvature|
 FRICTION_BUCKETS = {"low": 0.05, "mid": 0.2, "high": 1.0}
 CONTACTS = ("point", "patch")
@@ -166,11 +171,12 @@ def _episode(policy, env, seed: int, tight_accel: float) -> dict:
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
     policy.reset(u)
-    s0, t, done = u._progress, 0.0, False
+    s0, t, done, total = u._progress, 0.0, False, 0.0
     xte, slip, slipping, bend, on_zone = [], [], [], [], []
     term = False
     while not done:
-        obs, _, term, trunc, info = env.step(policy(obs, u))
+        obs, r, term, trunc, info = env.step(policy(obs, u))
+        total += float(r)
         done = term or trunc
         t += u.dt
         if "cross_track_error" in info:
@@ -188,7 +194,22 @@ def _episode(policy, env, seed: int, tight_accel: float) -> dict:
             "slipping": float(np.mean(slipping)), "bend_speed": float(np.mean(bend)) if bend else math.nan,
             "zone_slip_speed": float(zslip.mean()) if zslip is not None else math.nan,
             "zone_slipping": float(np.mean(np.array(slipping)[zone])) if zslip is not None else math.nan,
-            "progress": float(ratio), "terminated": float(bool(term))}  # fmt: skip
+            "progress": float(ratio), "terminated": float(bool(term)), "return": total}  # fmt: skip
+
+
+def validation_episodes(policy, env_id: str, env_kwargs: dict, episodes: int) -> list[dict]:
+    """``episodes`` deterministic episodes of ``policy`` on its task as it was trained
+    (``env_kwargs`` as in its run: a friction range and several contact models are drawn per
+    episode), reset with seeds ``VALIDATION_SEED ..``: episodes neither training nor the test
+    set plays. Each is the protocol's per-episode dict and its ``return``; agents.ship ranks
+    training seeds by the mean return."""
+    from agents.evaluate import TIGHT_BEND_ACCEL
+
+    env = gym.make(env_id, **env_kwargs)
+    try:
+        return [_episode(policy, env, VALIDATION_SEED + k, TIGHT_BEND_ACCEL) for k in range(episodes)]
+    finally:
+        env.close()
 
 
 def iqm(x, axis=None):

@@ -1,6 +1,14 @@
 """Copy a training run's best model into agents/<name>/ as a shipped baseline.
 
     python -m agents.ship runs/point/ppo/GimBall-v0_1 agents/ppo_point_mu0.2
+    python -m agents.ship runs/s13/ppo/GimBall-v0_1 runs/s15/ppo/GimBall-v0_1 agents/ppo_robust --overwrite
+
+Given runs of several training seeds, it ships the one with the highest mean return over
+``--validation-episodes`` episodes of their task as trained, on the validation seeds
+(agents.protocol.VALIDATION_SEED: neither training's episodes nor the test set), and writes
+what it measured to ``<name>/selection.yml``: which seed ships is chosen without the test set.
+The agent already shipped at the destination may be one of the candidates (its run folder
+need not be kept): if it wins, it stays.
 
 Copies best_model.zip -> <algo>/<env-id>.zip (ppo/GimBall-v0.zip) with vecnormalize_best.pkl ->
 <algo>/<env-id>/vecnormalize.pkl (the statistics saved with that model) and the
@@ -15,7 +23,7 @@ from pathlib import Path
 
 from agents.runs import read_yaml, shipped_model, write_zoo_files
 from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
-from gimball_env.files import atomic_write
+from gimball_env.files import atomic_write, atomic_write_text
 
 RUN_FILES = ("best_model.zip", "vecnormalize_best.pkl", "config.yml", "train_summary.yml", "eval/evaluations.npz")
 
@@ -27,13 +35,68 @@ def shipped_pairs(algo: str, env_id: str) -> list[tuple[str, str]]:
                                 "train_summary.yml", "evaluations.npz")))  # fmt: skip
 
 
-def ship(run: Path, dest: Path, overwrite: bool = False):
-    run, dest = Path(run), Path(dest)
+def _checked(run: Path) -> dict:
     missing = [src for src in RUN_FILES if not (run / src).exists()]
     if missing:
         raise UsageError(f"{run}: missing {missing} (a finished train.py run with evaluations)")
+    return read_yaml(run / "config.yml", "config")
+
+
+def _candidate(run: Path, dest: Path) -> tuple[Path, dict]:
+    """A run to rank: its best model and config. ``dest`` itself may be one (the agent shipped
+    there, whose run folder need not be kept): its shipped model competes with the runs."""
+    if run.resolve() == dest.resolve() and shipped_model(dest) is not None:
+        return shipped_model(dest), read_yaml(dest / "config.yml", "config")
+    return run / "best_model.zip", _checked(run)
+
+
+def select(runs: list[Path], episodes: int, dest: Path | None = None) -> tuple[int, dict]:
+    """The index of the run to ship among runs of one task, and the record of the choice:
+    each run's best model's mean return over ``episodes`` validation episodes."""
+    import numpy as np
+
+    from agents.evaluate import SB3Policy, _one_torch_thread
+    from agents.protocol import VALIDATION_SEED, validation_episodes
+
+    models, configs = zip(*(_candidate(r, dest if dest is not None else Path("/nonexistent")) for r in runs))
+    tasks = {repr((c["env_id"], c.get("env_kwargs") or {}, c.get("algo", "ppo"))) for c in configs}
+    if len(tasks) > 1:
+        raise UsageError(f"runs: they were trained on different tasks or algorithms {sorted(tasks)}: ship picks "
+                         "among training seeds of one task")  # fmt: skip
+    _one_torch_thread()
+    rows = []
+    for run, model, config in zip(runs, models, configs):
+        ret = np.array([ep["return"] for ep in validation_episodes(SB3Policy(model), config["env_id"],
+                                                                   config.get("env_kwargs") or {}, episodes)])  # fmt: skip
+        rows.append({"run": str(run), "seed": config.get("seed"), "return_mean": round(float(ret.mean()), 2),
+                     "return_std": round(float(ret.std()), 2)})  # fmt: skip
+        print(f"{run}: seed {config.get('seed')}, validation return {ret.mean():.1f} ± {ret.std():.1f}")
+    best = int(np.argmax([r["return_mean"] for r in rows]))
+    record = {"rule": "highest mean return of each run's best model over the validation episodes of the task as trained",
+              "validation_seeds": f"{VALIDATION_SEED}..{VALIDATION_SEED + episodes - 1}", "episodes": episodes,
+              "runs": rows, "shipped": rows[best]["run"]}  # fmt: skip
+    return best, record
+
+
+def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 20):
+    runs = [Path(r) for r in run] if isinstance(run, (list, tuple)) else [Path(run)]
+    dest = Path(dest)
+    if validation_episodes < 1:
+        raise UsageError(f"--validation-episodes must be >= 1, got {validation_episodes}")
+    for r in runs:
+        _candidate(r, dest) if len(runs) > 1 else _checked(r)
     if shipped_model(dest) is not None and not overwrite:
         raise UsageError(f"{dest} already holds a shipped model: pass --overwrite to replace it")
+    selection = None
+    if len(runs) > 1:
+        best, selection = select(runs, validation_episodes, dest)
+        run = runs[best]
+        if run.resolve() == dest.resolve():  # the agent already shipped there wins: it stays
+            atomic_write_text(dest / "selection.yml", _yaml(selection))
+            print(f"{dest} already holds the best of the runs: kept")
+            return
+    else:
+        run = runs[0]
     config = read_yaml(run / "config.yml", "config")
     algo, env_id = config.get("algo", "ppo"), config["env_id"]
     (dest / algo / env_id).mkdir(parents=True, exist_ok=True)
@@ -43,16 +106,29 @@ def ship(run: Path, dest: Path, overwrite: bool = False):
     entry = {**config["hyperparams"], "n_timesteps": config["total_timesteps"], "n_envs": config["n_envs"]}
     write_zoo_files(dest / algo / env_id, env_id, entry, config.get("env_kwargs") or {},
                     config.get("seed", 0), "agents", algo=algo)  # fmt: skip
+    if selection is not None:
+        atomic_write_text(dest / "selection.yml", _yaml(selection))
+    elif (dest / "selection.yml").exists():  # a choice among other runs no longer describes this agent
+        (dest / "selection.yml").unlink()
     print(f"shipped {run} -> {dest}")
+
+
+def _yaml(data) -> str:
+    import yaml
+
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 
 def main(argv=None):
     ap = ArgumentParser(prog="python -m agents.ship", description=__doc__.splitlines()[0])
-    ap.add_argument("run", type=Path, help="a train.py run folder")
+    ap.add_argument("run", type=Path, nargs="+", help="a train.py run folder, or several (training seeds of one task: "
+                    "the one with the best validation return ships; the destination itself may be one of them)")
     ap.add_argument("dest", type=Path, help="agents/<name>")
     ap.add_argument("--overwrite", action="store_true", help="replace an agent already shipped there")
+    ap.add_argument("--validation-episodes", type=int, default=20,
+                    help="episodes per run that rank several runs (default: 20)")
     a = ap.parse_args(argv)
-    return run_cli("python -m agents.ship", lambda _: ship(a.run, a.dest, a.overwrite), None)
+    return run_cli("python -m agents.ship", lambda _: ship(a.run, a.dest, a.overwrite, a.validation_episodes), None)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """train.py: runs, resume, stops and saves; CI-sized (a few hundred PPO steps each)."""
 
+import importlib.util
 import math
 import os
 import pickle
@@ -404,3 +405,132 @@ def test_ship_copies_the_best_model_in_the_zoo_layout(tmp_path, hp, refused):
     assert policy.stats == dest / "ppo/GimBall-v0/vecnormalize.pkl" and policy.task == {"max_episode_steps": 40}
     assert "already holds a shipped model" in refused(ship.main, [str(run), str(dest)], "python -m agents.ship")
     ship.main([str(run), str(dest), "--overwrite"])
+
+
+def _validation_return_by_hand(agent: Path, episodes: int) -> float:
+    """The mean return over the validation seeds through SB3's own VecNormalize (load_agent),
+    not the evaluator's hand normalisation that agents.ship uses."""
+    from agents import load_agent
+    from agents.protocol import VALIDATION_SEED
+
+    model, env = load_agent(agent)
+    totals = []
+    for k in range(episodes):
+        env.seed(VALIDATION_SEED + k)
+        obs, done, total = env.reset(), False, 0.0
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, r, dones, _ = env.step(action)
+            total, done = total + float(r[0]), bool(dones[0])
+        totals.append(total)
+    env.close()
+    return float(np.mean(totals))
+
+
+def test_ship_of_several_seeds_ships_the_best_on_validation_episodes(tmp_path, hp, refused):
+    """Given runs of three training seeds, ship ranks them by mean return on the validation
+    seeds (neither training's nor the test set's) and ships the best. The returns it records
+    match SB3's own VecNormalize path to 0.006: the record rounds to 0.01, and the two
+    normalise in different float precisions; a policy fed a differently normalised
+    observation, or other seeds, moves a return by far more."""
+    from agents import ship
+
+    kw = ["--env-kwargs", "path=circle", "max_episode_steps=40"]
+    runs = [train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / f"s{s}"), "--timesteps", "512",
+                        "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "0", "--no-progress",
+                        "--seed", str(s), *kw]) for s in (0, 1, 2)]  # fmt: skip
+    dest = tmp_path / "agents" / "tiny"
+    ship.main([*map(str, runs), str(dest), "--validation-episodes", "3"])
+    record = yaml.safe_load((dest / "selection.yml").read_text())
+    by_hand = []
+    for run, row in zip(runs, record["runs"]):
+        single = tmp_path / "one" / run.parent.parent.name
+        ship.main([str(run), str(single)])
+        by_hand.append(_validation_return_by_hand(single, 3))
+        assert row["run"] == str(run) and row["return_mean"] == pytest.approx(by_hand[-1], abs=0.006)
+    assert len(set(by_hand)) == 3, by_hand  # the seeds' policies differ: the choice is a real one
+    best = runs[int(np.argmax(by_hand))]
+    assert record["shipped"] == str(best)
+    assert (dest / "ppo/GimBall-v0.zip").read_bytes() == (best / "best_model.zip").read_bytes()
+    # the shipped agent competes with the runs (its own run folder need not be kept): when it
+    # is the best it stays, and only the record of the choice is written
+    worst = runs[int(np.argmin(by_hand))]
+    ship.main([str(dest), str(worst), str(dest), "--overwrite", "--validation-episodes", "3"])
+    assert (dest / "ppo/GimBall-v0.zip").read_bytes() == (best / "best_model.zip").read_bytes()
+    record = yaml.safe_load((dest / "selection.yml").read_text())
+    assert record["shipped"] == str(dest) and record["runs"][0]["return_mean"] == pytest.approx(max(by_hand), abs=0.006)
+    # one run shipped over it: the choice among the others no longer describes the agent
+    ship.main([str(runs[0]), str(dest), "--overwrite"])
+    assert not (dest / "selection.yml").exists()
+    other = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "other"), "--timesteps", "256",
+                        "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "0", "--no-progress",
+                        "--env-kwargs", "path=circle", "max_episode_steps=30"])  # fmt: skip
+    err = refused(ship.main, [str(runs[0]), str(other), str(tmp_path / "mixed")], "python -m agents.ship")
+    assert "different tasks" in err
+    assert not (tmp_path / "mixed").exists()  # refused before anything is written
+
+
+def _params(zip_path: Path) -> dict:
+    from stable_baselines3 import PPO
+
+    return {k: v.clone() for k, v in PPO.load(str(zip_path), device="cpu").policy.state_dict().items()}
+
+
+def test_trained_agent_starts_a_new_run_from_the_models_weights_and_statistics(tmp_path):
+    """--trained-agent (the zoo's warm start): the new run, on another task, starts from the
+    parent's weights and VecNormalize statistics. With a learning rate of 0 its weights stay
+    the parent's exactly (a fresh network would differ everywhere), its statistics go on
+    counting from the parent's, and its step count starts at 0."""
+    import hashlib
+    import pickle
+
+    hp0 = tmp_path / "hp0.yml"
+    hp0.write_text(yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "learning_rate": 0.0}}))
+    kw = ["--env-kwargs", "path=circle", "max_episode_steps=40"]
+    parent = train.main(["--hyperparams", str(hp0), "--log-dir", str(tmp_path / "a"), "--timesteps", "256",
+                         *QUIET, "--checkpoint-freq", "0", *kw])  # fmt: skip
+    child = train.main(["--hyperparams", str(hp0), "--log-dir", str(tmp_path / "b"), "--timesteps", "256", *QUIET,
+                        "--checkpoint-freq", "0", "--seed", "7", "--trained-agent", str(parent / "GimBall-v0.zip"),
+                        "--env-kwargs", "path=circle", "friction=0.05", "max_episode_steps=40"])  # fmt: skip
+    a, b = _params(parent / "GimBall-v0.zip"), _params(child / "GimBall-v0.zip")
+    assert a.keys() == b.keys() and all(torch_equal(a[k], b[k]) for k in a)
+    fresh = train.main(["--hyperparams", str(hp0), "--log-dir", str(tmp_path / "c"), "--timesteps", "256", *QUIET,
+                        "--checkpoint-freq", "0", "--seed", "7", *kw])  # fmt: skip
+    c = _params(fresh / "GimBall-v0.zip")
+    assert not any(torch_equal(a[k], c[k]) for k in a if k.endswith("weight"))  # the check can fail
+    stats = [pickle.loads((r / "GimBall-v0/vecnormalize.pkl").read_bytes()).obs_rms.count for r in (parent, child)]
+    assert stats[1] == pytest.approx(stats[0] + 256 + 2, abs=0.5)  # 256 steps and the 2 envs' first observations
+    from stable_baselines3 import PPO
+
+    assert PPO.load(str(child / "GimBall-v0.zip")).num_timesteps == 256
+    config = yaml.safe_load((child / "config.yml").read_text())
+    digest = hashlib.sha256((parent / "GimBall-v0.zip").read_bytes()).hexdigest()
+    assert config["trained_from"] == {"model": str(parent / "GimBall-v0.zip"), "sha256": digest, "timesteps": 256,
+                                      "stats": str(parent / "GimBall-v0/vecnormalize.pkl")}  # fmt: skip
+    assert config["env_kwargs"]["friction"] == 0.05 and config["seed"] == 7
+
+
+def torch_equal(x, y) -> bool:
+    import torch
+
+    return bool(torch.equal(x, y))
+
+
+def test_trained_agent_refuses_a_model_that_does_not_fit_before_writing(tmp_path, hp, _usage_error):
+    parent = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "a"), "--timesteps", "256", *QUIET,
+                         "--checkpoint-freq", "0", "--env-kwargs", "path=circle", "max_episode_steps=40"])  # fmt: skip
+    log = tmp_path / "b"
+    base = ["--hyperparams", str(hp), "--log-dir", str(log), "--timesteps", "256", *QUIET]
+    err = _usage_error([*base, "--trained-agent", str(parent), "--env-kwargs", "observe_friction=True"])
+    assert "takes observations of shape (26,), the env gives (27,)" in err
+    bigger = tmp_path / "big.yml"
+    bigger.write_text(yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "policy_kwargs": "dict(net_arch=[32, 32])"}}))
+    err = _usage_error(["--hyperparams", str(bigger), "--log-dir", str(log), "--timesteps", "256", *QUIET,
+                        "--trained-agent", str(parent)])  # fmt: skip
+    assert "policy_kwargs" in err and "a warm start keeps the network" in err
+    assert "give one of them" in _usage_error([*base, "--trained-agent", str(parent), "--resume", str(parent)])
+    assert "does not exist" in _usage_error([*base, "--trained-agent", str(tmp_path / "nowhere")])
+    if importlib.util.find_spec("sb3_contrib") is not None:
+        assert "pass --algo ppo" in _usage_error(["--log-dir", str(log), "--timesteps", "256", *QUIET, "--algo", "ppo_lstm",
+                                                        "--trained-agent", str(parent)])  # fmt: skip
+    assert not log.exists() or not any(log.rglob("config.yml"))  # refused before a run folder was written

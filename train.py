@@ -35,12 +35,16 @@ has already reached is refused.
 Warm start: ``--trained-agent MODEL_OR_RUN`` (the rl-zoo's flag) starts a new run
 from a trained model's weights and its VecNormalize statistics instead of from
 scratch, on the task, hyperparameters and seed the command line gives (a fresh
-run's defaults): a curriculum, e.g. the fast task's policy continued on the ice
-task. The step count starts at 0 and ``--timesteps`` counts this run's steps;
-the model must have been saved by ``--algo``, take the env's observation (with
-its frame stacking) and actions, have the hyperparameters' network
-(``policy_kwargs``) and, when the run normalises, bring its statistics.
-``config.yml`` records the model it started from (path, sha256, steps).
+run's defaults; the optimiser starts afresh): a curriculum, e.g. the fast task's
+policy continued on the ice task. The step count starts at 0 and ``--timesteps``
+counts this run's steps; the model must have been saved by ``--algo``, take the
+env's observation (with its frame stacking) and actions, have the
+hyperparameters' network (``policy_kwargs``) and, when the run normalises, bring
+its statistics. A PPO model of one observation may start a frame-stacked run:
+its input layers are widened with zero weights on the older observations, so
+the new policy starts out acting exactly as the old one and can learn to use
+the history. ``config.yml`` records the model it started from (path, sha256,
+steps).
 
 Loading a model or statistics file unpickles code: load only files you trust.
 """
@@ -218,6 +222,7 @@ class WarmStart:
     stats: Path | None
     steps: int
     sha256: str
+    widen: bool = False  # a one-observation model starting a frame-stacked run
 
 
 def warm_start_source(path: Path) -> tuple[Path, Path | None]:
@@ -241,7 +246,8 @@ def _check_warm_start(path: Path, algo: str, hp: Hyperparams, obs_space, act_spa
                          f"pass --algo {saved_by}")  # fmt: skip
     model = load_model(zip_path, "--trained-agent")
     stacked = (obs_space.shape[0] * hp.frame_stack, *obs_space.shape[1:])
-    if model.observation_space.shape != stacked:
+    widen = hp.frame_stack > 1 and algo == "ppo" and model.observation_space.shape == obs_space.shape
+    if model.observation_space.shape != stacked and not widen:
         raise UsageError(f"--trained-agent: {zip_path} takes observations of shape {model.observation_space.shape}, "
                          f"the env gives {stacked}" + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else "")
                          + " (observe_friction adds one entry)")  # fmt: skip
@@ -264,7 +270,27 @@ def _check_warm_start(path: Path, algo: str, hp: Hyperparams, obs_space, act_spa
         raise UsageError(f"--trained-agent: {zip_path} was trained on normalised observations ({stats}), and these "
                          "hyperparameters do not normalise")  # fmt: skip
     digest = hashlib.sha256(zip_path.read_bytes()).hexdigest()
-    return WarmStart(zip_path, stats, int(model.num_timesteps), digest)
+    return WarmStart(zip_path, stats, int(model.num_timesteps), digest, widen)
+
+
+def warm_start_weights(parent: dict, target: dict, frame_stack: int) -> dict:
+    """The parent policy's parameters for the new run's network. Same shapes are copied; a model
+    of one observation starting a run that stacks ``frame_stack`` gets its input layers widened,
+    the parent's weights on the newest observation (VecFrameStack puts it last) and zeros on the
+    older ones, so that it starts out acting exactly as the parent."""
+    import torch
+
+    out = {}
+    for key, want in target.items():
+        got = parent[key]
+        if got.shape == want.shape:
+            out[key] = got.clone()
+        elif frame_stack > 1 and got.ndim == 2 and want.shape == (got.shape[0], got.shape[1] * frame_stack):
+            out[key] = torch.zeros_like(want)
+            out[key][:, -got.shape[1]:] = got
+        else:  # (the architecture was checked equal before the run was planned)
+            raise ValueError(f"{key}: the parent's {tuple(got.shape)} does not fit {tuple(want.shape)}")
+    return out
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -636,12 +662,14 @@ def _main(argv=None) -> Path:
         model = algo_cls.load(str(src.model), env=venv, device=args.device, tensorboard_log=str(run / "tb"))
         start_steps = model.num_timesteps
         print(f"Resuming {src.model} ({start_steps} steps, statistics {src.stats}) towards {hp.total} steps")
-    elif plan.init is not None:  # the zoo's --trained-agent: its weights, this run's hyperparameters and seed
-        given = {k: v for k, v in hp.ppo_kwargs.items() if k != "policy_kwargs"}  # (checked equal to the model's)
-        model = algo_cls.load(str(plan.init.model), env=venv, device=args.device, tensorboard_log=str(run / "tb"),
-                              seed=plan.seed, verbose=0, **given)  # fmt: skip
-        model.num_timesteps = 0
-        print(f"Starting from {plan.init.model} ({plan.init.steps} steps, statistics {plan.init.stats})")
+    elif plan.init is not None:  # the zoo's --trained-agent: its weights; this run's hyperparameters, seed, optimiser
+        model = algo_cls(hp.policy, venv, seed=plan.seed, device=args.device, verbose=0,
+                         tensorboard_log=str(run / "tb"), **hp.ppo_kwargs)  # fmt: skip
+        parent = load_model(plan.init.model, "--trained-agent", device=args.device)
+        model.policy.load_state_dict(warm_start_weights(parent.policy.state_dict(), model.policy.state_dict(),
+                                                        hp.frame_stack))  # fmt: skip
+        print(f"Starting from {plan.init.model} ({plan.init.steps} steps, statistics {plan.init.stats})"
+              + (f", its input layers widened to {hp.frame_stack} stacked observations" if plan.init.widen else ""))
     else:
         model = algo_cls(hp.policy, venv, seed=plan.seed, device=args.device, verbose=0,
                          tensorboard_log=str(run / "tb"), **hp.ppo_kwargs)  # fmt: skip
@@ -661,7 +689,9 @@ def _main(argv=None) -> Path:
         "resumed_at_timesteps": start_steps if plan.resume else None,
         "overrides": plan.overrides or None,
         "trained_from": ({"model": str(plan.init.model), "sha256": plan.init.sha256, "timesteps": plan.init.steps,
-                          "stats": str(plan.init.stats) if plan.init.stats else None} if plan.init else None),
+                          "stats": str(plan.init.stats) if plan.init.stats else None,
+                          "widened_to_frame_stack": hp.frame_stack if plan.init.widen else None}
+                         if plan.init else None),
         "command": shlex.join(["python", "train.py", *(argv if argv is not None else sys.argv[1:])]),
     }
     atomic_write_text(run / "config.yml", yaml.safe_dump(config, sort_keys=False))

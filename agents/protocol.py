@@ -21,7 +21,10 @@ to 1e-6 m; ``tests/test_protocol.py`` pins it.
 **Success** of an episode (``success``): it ran to its time limit (no early
 termination), its mean |cross-track error| is at most ``SUCCESS_CROSS_TRACK``
 (5 cm) and it covered at least ``SUCCESS_PROGRESS`` (90 %) of the schedule
-(target speed x time).
+(target speed x time). On floors with friction zones the rule can be met by
+sliding through them, so the tables also give **success without sliding**
+(``clean_success``): a success that slipped on at most ``CLEAN_ZONE_SLIPPING``
+(5 %) of its time on the zones.
 
 **Aggregates** per cell: the success rate, mean cross-track, mean slip speed,
 share of time slipping and speed on tight bends (evaluate.TIGHT_BEND_ACCEL), and
@@ -66,11 +69,28 @@ METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed", "zo
            "progress", "terminated")  # fmt: skip
 # metrics that records written before they were measured lack (read as NaN: not measured)
 LATER_METRICS = ("progress", "terminated")
+# On a floor with friction zones an episode can meet the success rule by sliding through them.
+# "Success without sliding" also asks that it slip on at most this share of its time on the
+# zones (an episode that meets none counts as it counts for success). Scored from the records'
+# per-episode success and zone_slipping: never stored, so old records score it too.
+CLEAN_ZONE_SLIPPING = 0.05
+DERIVED_METRICS = ("clean_success",)
 
 
 def success(terminated: bool, cross_track_mean: float, progress_ratio: float) -> bool:
     """The protocol's success rule for one episode."""
     return (not terminated) and cross_track_mean <= SUCCESS_CROSS_TRACK and progress_ratio >= SUCCESS_PROGRESS
+
+
+def clean_success(success, zone_slipping) -> np.ndarray:
+    """Success without sliding, elementwise: a success whose share of time slipping on the
+    friction zones is at most CLEAN_ZONE_SLIPPING, or that met no zone (zone_slipping NaN)."""
+    z = np.asarray(zone_slipping, float)
+    return np.asarray(success, float) * (~np.isfinite(z) | (z <= CLEAN_ZONE_SLIPPING))
+
+
+def _with_derived(per_run: dict) -> dict:
+    return {**per_run, "clean_success": clean_success(per_run["success"], per_run["zone_slipping"])}
 
 
 def _bucket(kappa_max: float) -> str | None:
@@ -163,7 +183,8 @@ def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progres
                         per_run[m].append(rows[m])
                     if progress:
                         progress(cname, fname, contact)
-                results.append(CellResult(cname, fname, contact, {m: np.array(v, float) for m, v in per_run.items()}))
+                results.append(CellResult(cname, fname, contact,
+                                          _with_derived({m: np.array(v, float) for m, v in per_run.items()})))
     return results
 
 
@@ -266,7 +287,8 @@ def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 200
 # How each metric is shown: (scale, decimals, as a percentage)
 METRIC_FORMAT = {"success": (1, 0, True), "cross_track": (100, 2, False), "slip_speed": (100, 3, False),
                  "slipping": (1, 0, True), "bend_speed": (1, 3, False), "zone_slip_speed": (100, 3, False),
-                 "zone_slipping": (1, 0, True), "progress": (1, 2, False), "terminated": (1, 0, True)}  # fmt: skip
+                 "zone_slipping": (1, 0, True), "progress": (1, 2, False), "terminated": (1, 0, True),
+                 "clean_success": (1, 0, True)}  # fmt: skip
 
 
 def cell_metric(cell: dict, metric: str) -> list:
@@ -296,12 +318,13 @@ def format_protocol(results: list[CellResult]) -> str:
     # IQM over the runs that happen to have it under a "runs x episodes" that counts them all)
     measured = all(np.isfinite(r.per_run["progress"]).all() for r in results)
     head = ("| curvature | μ | contact | runs × episodes | success | cross-track (cm) | slip (cm/s) | time slipping "
-            "| speed on tight bends (m/s) |" + (" slip on zones (cm/s) | time slipping on zones |" if zoned else "")
+            "| speed on tight bends (m/s) |" + (" slip on zones (cm/s) | time slipping on zones | success without "
+                                                "sliding |" if zoned else "")
             + (" progress / schedule | ended early |" if measured else ""))  # fmt: skip
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
     shown = ["success", "cross_track", "slip_speed", "slipping", "bend_speed"]
-    shown += ["zone_slip_speed", "zone_slipping"] if zoned else []
+    shown += ["zone_slip_speed", "zone_slipping", "clean_success"] if zoned else []
     shown += ["progress", "terminated"] if measured else []
     for r in results:
         runs, eps = r.per_run["success"].shape
@@ -342,10 +365,11 @@ def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds
     return {"env_id": env_id, "env_kwargs": env_kwargs, "episodes": episodes,
             "test_set_sha256": held_out_hash(env_id, env_kwargs, seeds), "runs": runs,
             "cells": [{"curvature": r.curvature, "friction": r.friction, "contact_model": r.contact_model,
-                       **{m: v.tolist() for m, v in r.per_run.items()}} for r in results]}  # fmt: skip
+                       **{m: r.per_run[m].tolist() for m in METRICS}} for r in results]}  # fmt: skip
 
 
 def cells_of(record: dict) -> list[CellResult]:
     """The CellResults of a ``results_record``."""
     return [CellResult(c["curvature"], c["friction"], c["contact_model"],
-                       {m: np.array(cell_metric(c, m), float) for m in METRICS}) for c in record["cells"]]  # fmt: skip
+                       _with_derived({m: np.array(cell_metric(c, m), float) for m in METRICS}))
+            for c in record["cells"]]  # fmt: skip

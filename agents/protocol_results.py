@@ -11,8 +11,9 @@ evaluated apart, merged after checking they share the test set): the stored form
 Each ``LABEL=FILE`` is one baseline: its task, test-set hash, every training run with its
 steps, wall time and command, and one row per (curvature, mu, contact) bucket with the IQM
 over runs and its 95 % two-level bootstrap interval (agents/protocol.py). Baselines on the
-same test set (the same hash) are then compared bucket by bucket: success, time slipping
-(on the friction zones where the task has them) and speed on tight bends. Nothing is run
+same test set (the same hash) are then compared bucket by bucket: success (and, where the task
+has friction zones, success without sliding on them), time slipping (on the zones where the
+task has them) and speed on tight bends. Nothing is run
 here: every number comes from the records, which hold every episode.
 """
 
@@ -66,11 +67,13 @@ def run_summary(record: dict, i: int) -> str:
     success = np.array([c["success"] for c in record["cells"]], float)  # (cells, runs, episodes)
     bend = np.array([c["bend_speed"] for c in record["cells"]], float)
     zone = np.array([c["zone_slipping"] for c in record["cells"]], float)
+    clean = pr.clean_success(success, zone)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # (no tight bend reached, no zone met: NaN)
         b, z = np.nanmean(bend[:, i]), np.nanmean(zone[:, i])
-    return (f"success {100 * success[:, i].mean():.0f} % of all episodes, "
-            + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached")
+    return (f"success {100 * success[:, i].mean():.0f} % of all episodes"
+            + (f" ({100 * clean[:, i].mean():.0f} % without sliding on the zones)" if math.isfinite(z) else "")
+            + ", " + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached")
             + (f", slipping {100 * z:.0f} % of its time on friction zones (mean over the episodes that meet one)"
                if math.isfinite(z) else ""))  # fmt: skip
 
@@ -114,12 +117,14 @@ def by_curvature(baselines: list[tuple[str, dict]], zoned: bool) -> list[str]:
     curvatures = [c for c in pr.CURVATURE_BUCKETS if any(x["curvature"] == c for x in baselines[0][1]["cells"])]
     slip = "zone_slipping" if zoned else "slipping"
     head = (["baseline", "runs"] + [f"success, {c}" for c in curvatures]
+            + ([f"success without sliding, {c}" for c in curvatures] if zoned else [])
             + [("time slipping on zones, " if zoned else "time slipping, ") + c for c in curvatures]
             + (["speed on tight bends (m/s), tight"] if "tight" in curvatures else []))  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for label, rec in baselines:
         row = [label, str(len(rec["runs"]))]
         row += [pr.format_cell(pooled(rec, "success", c), "success") for c in curvatures]
+        row += [pr.format_cell(pooled(rec, "clean_success", c), "clean_success") for c in curvatures] if zoned else []
         row += [pr.format_cell(pooled(rec, slip, c), slip) for c in curvatures]
         row += [pr.format_cell(pooled(rec, "bend_speed", "tight"), "bend_speed")] if "tight" in curvatures else []
         lines.append("| " + " | ".join(row) + " |")
@@ -144,10 +149,14 @@ def document(baselines: list[tuple[str, dict]], title: str, intro: list[str]) ->
         out += [f"## Bucket by bucket on one test set (`{sha[:16]}`): {names}", "",
                 "### By curvature bucket, its μ and contact cells pooled: IQM over runs [95 % CI]", "",
                 *by_curvature(group, zoned), ""]  # fmt: skip
-        for metric, what in (("success", "success rate"), ("zone_slipping" if zoned else "slipping",
+        shown = (("success", "success rate"),) + ((("clean_success", "success without sliding on the zones "
+                                                   f"(at most {100 * pr.CLEAN_ZONE_SLIPPING:.0f} % of the time on them)"),)
+                                                 if zoned else ())  # fmt: skip
+        for metric, what in (*shown, ("zone_slipping" if zoned else "slipping",
                              "time slipping on the friction zones" if zoned else "time slipping"),
                              ("bend_speed", "speed on tight bends (m/s)"), ("cross_track", "mean cross-track (cm)")):
-            if not any(np.isfinite(np.array(c[metric], float)).any() for _, r in group for c in r["cells"]):
+            if metric in pr.METRICS and not any(np.isfinite(np.array(c[metric], float)).any()
+                                                for _, r in group for c in r["cells"]):  # fmt: skip
                 continue  # (e.g. no tight bend on the default task's paths: a column of dashes says nothing)
             out += [f"### {what}: IQM over runs [95 % CI]", "", *compare(group, metric), ""]
     return "\n".join(out) + "\n"

@@ -24,6 +24,14 @@ def test_the_success_rule_on_hand_made_episodes():
     assert not pr.success(False, math.inf, 1.0)  # an unstable first step leaves no cross-track at all
 
 
+def test_success_without_sliding_on_hand_made_episodes():
+    """A success counts without sliding when it slipped on at most 5 % of its time on the zones,
+    the bound included, or met no zone (NaN); a failure never counts."""
+    success = [1.0, 1.0, 1.0, 1.0, 0.0, 0.0]
+    zone = [0.0, 0.05, 0.0501, math.nan, 0.0, math.nan]
+    np.testing.assert_array_equal(pr.clean_success(success, zone), [1, 1, 0, 1, 0, 0])
+
+
 def test_the_test_set_is_fixed_bucketed_and_disjoint_from_training():
     """The same seeds and paths on every machine (the hash pins the points to 1e-6 m);
     every seed's path really has its bucket's largest curvature (recomputed here); the
@@ -204,13 +212,15 @@ def test_each_runs_line_gives_its_own_success_bend_speed_and_zone_slip():
     nan = math.nan
     cell = {m: [[nan, nan], [nan, nan]] for m in pr.METRICS}
     a = {**cell, "success": [[1, 0], [0, 0]], "bend_speed": [[0.5, nan], [0.2, 0.2]],
-         "zone_slipping": [[0.2, nan], [0.9, 0.9]]}  # fmt: skip
+         "zone_slipping": [[0.04, nan], [0.9, 0.9]]}  # fmt: skip
     b = {**cell, "success": [[1, 1], [0, 0]], "bend_speed": [[0.7, 0.6], [0.2, 0.2]],
-         "zone_slipping": [[0.4, 0.6], [0.9, 0.9]]}  # fmt: skip
+         "zone_slipping": [[0.4, nan], [0.9, 0.9]]}  # fmt: skip
     record = {"runs": [{"policy": "one"}, {"policy": "two"}], "cells": [a, b]}
     one, two = prs._runs_text(record)
-    assert "success 75 % of all episodes, 0.600 m/s on tight bends, slipping 40 % of its time on friction zones" in one
-    assert "success 0 % of all episodes, 0.200 m/s on tight bends, slipping 90 %" in two
+    # run one: successes at 4 % (clean), 40 % (not) and with no zone met (clean): 2 of 4 episodes
+    assert ("success 75 % of all episodes (50 % without sliding on the zones), 0.600 m/s on tight bends, "
+            "slipping 22 % of its time on friction zones") in one  # fmt: skip
+    assert "success 0 % of all episodes (0 % without sliding on the zones), 0.200 m/s on tight bends, slipping 90 %" in two
     record["cells"] = [{**c, "zone_slipping": [[nan, nan], [nan, nan]]} for c in (a, b)]
     assert "friction zones" not in prs._runs_text(record)[0]  # a task without zones says nothing of them
 
@@ -229,15 +239,18 @@ def test_the_curvature_summary_pools_a_buckets_cells_per_run():
                 "zone_slipping": [zone]}  # fmt: skip
 
     record = {"runs": [{"policy": "one"}], "cells": [
-        cell("gentle", "low", [1, 0], [nan, nan], [0.1, 0.3]), cell("gentle", "high", [1, 1], [nan, nan], [0.2, 0.2]),
+        cell("gentle", "low", [1, 0], [nan, nan], [0.1, 0.3]), cell("gentle", "high", [1, 1], [nan, nan], [0.04, 0.2]),
         cell("tight", "low", [0, 0], [0.5, 0.7], [0.9, 0.9]), cell("tight", "high", [0, 1], [0.9, 0.9], [0.5, 0.5])]}
     np.testing.assert_array_equal(prs.pooled(record, "success", "gentle"), [[1, 0, 1, 1]])
     head, _, row = prs.by_curvature([("one", record)], zoned=True)
-    assert "success, gentle | success, tight | time slipping on zones, gentle" in head and "medium" not in head
+    assert ("success, gentle | success, tight | success without sliding, gentle | success without sliding, tight | "
+            "time slipping on zones, gentle") in head and "medium" not in head  # fmt: skip
     assert row.startswith("| one | 1 | ")  # then each cell's point estimate, its interval after it
-    assert row.split(" | ")[2].startswith("75 % [") and row.split(" | ")[3].startswith("25 % [")
-    assert row.split(" | ")[4].startswith("20 % [") and row.split(" | ")[5].startswith("70 % [")
-    assert row.split(" | ")[6].startswith("0.750 [")  # (0.5 + 0.7 + 0.9 + 0.9) / 4
+    cols = row.split(" | ")
+    assert cols[2].startswith("75 % [") and cols[3].startswith("25 % [")
+    assert cols[4].startswith("25 % [") and cols[5].startswith("0 % [")  # only the gentle success at 4 % is clean
+    assert cols[6].startswith("16 % [") and cols[7].startswith("70 % [")
+    assert cols[8].startswith("0.750 [")  # (0.5 + 0.7 + 0.9 + 0.9) / 4
 
 
 def test_an_agents_readme_says_what_the_protocol_measured_of_it_and_when_it_never_succeeds(tmp_path):

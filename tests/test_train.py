@@ -506,8 +506,41 @@ def test_trained_agent_starts_a_new_run_from_the_models_weights_and_statistics(t
     config = yaml.safe_load((child / "config.yml").read_text())
     digest = hashlib.sha256((parent / "GimBall-v0.zip").read_bytes()).hexdigest()
     assert config["trained_from"] == {"model": str(parent / "GimBall-v0.zip"), "sha256": digest, "timesteps": 256,
-                                      "stats": str(parent / "GimBall-v0/vecnormalize.pkl")}  # fmt: skip
+                                      "stats": str(parent / "GimBall-v0/vecnormalize.pkl"),
+                                      "widened_to_frame_stack": None}  # fmt: skip
     assert config["env_kwargs"]["friction"] == 0.05 and config["seed"] == 7
+
+
+def test_a_one_observation_model_starts_a_frame_stacked_run_acting_exactly_as_itself(tmp_path):
+    """Warm-starting a 4-stack run from a blind MLP widens its input layers with zeros on the
+    older observations: with a learning rate of 0, the stacked policy's action and value on any
+    stack are the parent's on the newest observation (to float32 rounding: the zero columns change
+    the order of a sum, not its terms), and differ when the history is put in the newest slot."""
+    import torch
+    from stable_baselines3 import PPO
+
+    hp0 = tmp_path / "hp0.yml"
+    hp0.write_text(yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "learning_rate": 0.0}}))
+    hp4 = tmp_path / "hp4.yml"
+    hp4.write_text(yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "learning_rate": 0.0, "frame_stack": 4}}))
+    kw = ["--env-kwargs", "path=circle", "max_episode_steps=40"]
+    parent = train.main(["--hyperparams", str(hp0), "--log-dir", str(tmp_path / "a"), "--timesteps", "256", *QUIET,
+                         "--checkpoint-freq", "0", *kw])  # fmt: skip
+    child = train.main(["--hyperparams", str(hp4), "--log-dir", str(tmp_path / "b"), "--timesteps", "256", *QUIET,
+                        "--checkpoint-freq", "0", "--trained-agent", str(parent / "GimBall-v0.zip"), *kw])  # fmt: skip
+    a, b = PPO.load(str(parent / "GimBall-v0.zip")), PPO.load(str(child / "GimBall-v0.zip"))
+    assert b.observation_space.shape == (4 * 26,)
+    obs = np.random.default_rng(0).normal(size=(16, 4, 26)).astype(np.float32)
+    with torch.no_grad():
+        act_a, val_a = a.policy.predict(obs[:, -1], deterministic=True)[0], a.policy.predict_values(torch.as_tensor(obs[:, -1]))
+        stacked = obs.reshape(16, -1)
+        act_b, val_b = b.policy.predict(stacked, deterministic=True)[0], b.policy.predict_values(torch.as_tensor(stacked))
+        act_c = b.policy.predict(obs[:, [3, 2, 1, 0]].reshape(16, -1), deterministic=True)[0]
+    np.testing.assert_allclose(act_b, act_a, atol=1e-6)
+    np.testing.assert_allclose(val_b.numpy(), val_a.numpy(), atol=1e-5)
+    assert np.abs(act_c - act_a).max() > 1e-3  # the newest observation is the last one, as VecFrameStack has it
+    config = yaml.safe_load((child / "config.yml").read_text())
+    assert config["trained_from"]["widened_to_frame_stack"] == 4
 
 
 def torch_equal(x, y) -> bool:

@@ -19,4 +19,5 @@ baselines:
   - {label: "ppo_lstm_ice: RecurrentPPO, LSTM (GimBallIce-v0)", record: [ice_lstm.json, ice_lstm_shipped.json, ice_lstm_s2.json]}
   - {label: "PPO, μ observed, trained on GimBallIce-v0", record: [ice_told_s0.json, ice_told_s1.json, ice_told_s2.json]}
   - {label: "ppo_robust, μ observed, on the ice test set", record: ice_told_shipped.json}
+  - {label: "ppo_robust_blind, blind, on the ice test set", record: ice_robust_blind_shipped.json}
   - {label: "model-based on the ice test set (knows the zones)", record: ice_model_based.json}

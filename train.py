@@ -230,6 +230,8 @@ def warm_start_source(path: Path) -> tuple[Path, Path | None]:
     or shipped model) and the statistics saved with it."""
     from agents.runs import resolve_policy_files
 
+    if not Path(path).exists():
+        raise UsageError(f"--trained-agent: {path} does not exist (a model .zip, or a run or agent folder)")
     try:
         return resolve_policy_files(Path(path))
     except UsageError as e:

@@ -361,6 +361,8 @@ def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds
             config = read_yaml(cfg, "config")
             entry.update(command=config.get("command"), seed=config.get("seed"), algo=config.get("algo", "ppo"),
                          vec_env=config.get("vec_env"))  # fmt: skip
+            if config.get("trained_from"):  # a warm start: its steps and wall time are this stage's only
+                entry["trained_from"] = {k: config["trained_from"].get(k) for k in ("model", "timesteps")}
         runs.append(entry)
     return {"env_id": env_id, "env_kwargs": env_kwargs, "episodes": episodes,
             "test_set_sha256": held_out_hash(env_id, env_kwargs, seeds), "runs": runs,

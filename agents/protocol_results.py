@@ -85,8 +85,11 @@ def _runs_text(record: dict) -> list[str]:
     for i, r in enumerate(record["runs"]):
         own = run_summary(record, i)
         if "wall_seconds" in r:
+            parent = r.get("trained_from")
+            start = (f", warm-started from `{parent['model']}` (its {parent['timesteps']:,} steps not counted here)"
+                     if parent else "")  # fmt: skip
             lines.append(f"- `{r['policy']}`: seed {r.get('seed')}, {r['timesteps']:,} steps in {r['wall_seconds']:.1f} s "
-                         f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}); {own}; `{r.get('command')}`")  # fmt: skip
+                         f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}{start}); {own}; `{r.get('command')}`")  # fmt: skip
         else:
             lines.append(f"- `{r['policy']}` (not trained); {own}")
     return lines

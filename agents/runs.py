@@ -167,10 +167,16 @@ def trained_normalized(config: dict | None) -> bool | None:
     return bool(normalize)
 
 
+SHIPPING_MARKER = ".shipping"  # in an agent folder while agents.ship copies into it
+
+
 def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
     """A run/agent directory (its best_model.zip, model.zip or final model) or a .zip;
     and the statistics saved with that model (None when there are none)."""
     path = Path(path)
+    if path.is_dir() and (path / SHIPPING_MARKER).exists():
+        raise UsageError(f"{path}: an agents.ship into it was interrupted ({(path / SHIPPING_MARKER).read_text().strip()}), "
+                         "so its model and statistics may come from different runs: run that agents.ship again")  # fmt: skip
     if path.is_dir():
         zip_path = (next((path / n for n in MODEL_NAMES if (path / n).exists()), None) or shipped_model(path)
                     or next(iter(sorted(path.glob("GimBall*-v*.zip"))), None))  # a run's final <env-id>.zip

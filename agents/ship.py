@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agents.runs import read_yaml, shipped_model, write_zoo_files
+from agents.runs import SHIPPING_MARKER, read_yaml, shipped_model, write_zoo_files
 from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
 from gimball_env.files import atomic_write, atomic_write_text
 
@@ -100,7 +100,11 @@ def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 20
     config = read_yaml(run / "config.yml", "config")
     algo, env_id = config.get("algo", "ppo"), config["env_id"]
     (dest / algo / env_id).mkdir(parents=True, exist_ok=True)
-    for src, dst in shipped_pairs(algo, env_id):  # each file copied whole or not at all
+    # Each file is copied whole or not at all, but a kill between two of them would leave one
+    # run's model beside another's statistics: the marker, removed last, makes every loader
+    # refuse the folder until a ship completes (agents.runs.resolve_policy_files).
+    atomic_write_text(dest / SHIPPING_MARKER, f"shipping {run}\n")
+    for src, dst in shipped_pairs(algo, env_id):
         data = (run / src).read_bytes()
         atomic_write(dest / dst, lambda f: f.write(data))
     entry = {**config["hyperparams"], "n_timesteps": config["total_timesteps"], "n_envs": config["n_envs"]}
@@ -110,6 +114,7 @@ def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 20
         atomic_write_text(dest / "selection.yml", _yaml(selection))
     elif (dest / "selection.yml").exists():  # a choice among other runs no longer describes this agent
         (dest / "selection.yml").unlink()
+    (dest / SHIPPING_MARKER).unlink()
     print(f"shipped {run} -> {dest}")
 
 

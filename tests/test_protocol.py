@@ -328,3 +328,20 @@ def test_records_written_before_progress_was_measured_still_render_and_say_nothi
     assert "progress / schedule" not in old and old.count("\n") == 19
     merged = prs.merge([json.loads((tmp_path / f).read_text()) for f in ("new.json", "old.json")], "both")
     assert "progress / schedule" not in pr.format_protocol(pr.cells_of(merged))
+
+
+def test_a_warm_started_runs_line_says_what_it_started_from():
+    """A run continued from another model (train.py --trained-agent) counts only its own steps
+    and wall time: its line names the parent and that the parent's steps are not in them."""
+    from agents import protocol_results as prs
+
+    nan = math.nan
+    cell = {m: [[nan]] for m in pr.METRICS} | {"success": [[1.0]]}
+    run = {"policy": "runs/x/best_model.zip", "seed": 0, "timesteps": 503808, "wall_seconds": 700.0, "algo": "ppo",
+           "vec_env": "batch", "command": "python train.py ...",
+           "trained_from": {"model": "agents/ppo_robust_blind/ppo/GimBall-v0.zip", "timesteps": 875000}}  # fmt: skip
+    (line,) = prs._runs_text({"runs": [run], "cells": [cell]})
+    assert ("503,808 steps in 700.0 s (ppo, --vec-env batch, warm-started from "
+            "`agents/ppo_robust_blind/ppo/GimBall-v0.zip` (its 875,000 steps not counted here))") in line
+    (plain,) = prs._runs_text({"runs": [{k: v for k, v in run.items() if k != "trained_from"}], "cells": [cell]})
+    assert "warm-started" not in plain

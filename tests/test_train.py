@@ -567,3 +567,31 @@ def test_trained_agent_refuses_a_model_that_does_not_fit_before_writing(tmp_path
         assert "pass --algo ppo" in _usage_error(["--log-dir", str(log), "--timesteps", "256", *QUIET, "--algo", "ppo_lstm",
                                                         "--trained-agent", str(parent)])  # fmt: skip
     assert not log.exists() or not any(log.rglob("config.yml"))  # refused before a run folder was written
+
+
+def test_an_interrupted_ship_leaves_a_folder_every_loader_refuses(tmp_path, hp, monkeypatch, refused):
+    """A kill between two of ship's files would leave one run's model beside another's statistics:
+    until a ship completes, loading the agent is refused with the reason, not run silently."""
+    from agents import ship
+    from agents.cli import UsageError
+
+    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "256",
+                      "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "0", "--no-progress",
+                      "--env-kwargs", "path=circle", "max_episode_steps=40"])  # fmt: skip
+    dest = tmp_path / "agents" / "tiny"
+    real, calls = ship.atomic_write, []
+
+    def dies_on_the_second(path, write):
+        calls.append(path)
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # the kill, after the model and before its statistics
+        real(path, write)
+
+    monkeypatch.setattr(ship, "atomic_write", dies_on_the_second)
+    with pytest.raises(KeyboardInterrupt):
+        ship.ship(run, dest)
+    with pytest.raises(UsageError, match="interrupted"):
+        ev.SB3Policy(dest)
+    monkeypatch.setattr(ship, "atomic_write", real)
+    ship.main([str(run), str(dest), "--overwrite"])
+    assert ev.SB3Policy(dest).stats == dest / "ppo/GimBall-v0/vecnormalize.pkl"

@@ -66,9 +66,9 @@ SUCCESS_PROGRESS = 0.9  # share of the schedule a successful episode covers
 EPISODE_SECONDS = 30.0  # the registered TimeLimit: 600 steps of 0.05 s
 MAX_SCAN = 10_000  # seeds scanned for a bucket before giving up
 METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed", "zone_slip_speed", "zone_slipping",
-           "progress", "terminated")  # fmt: skip
+           "progress", "terminated", "return")  # fmt: skip
 # metrics that records written before they were measured lack (read as NaN: not measured)
-LATER_METRICS = ("progress", "terminated")
+LATER_METRICS = ("progress", "terminated", "return")
 # On a floor with friction zones an episode can meet the success rule by sliding through them.
 # "Success without sliding" also asks that it slip on at most this share of its time on the
 # zones (an episode that meets none counts as it counts for success). Scored from the records'
@@ -106,16 +106,17 @@ def task_buckets(max_curvature: float) -> list[str]:
     return [name for name, (lo, _) in CURVATURE_BUCKETS.items() if lo < max_curvature]
 
 
-def held_out_set(env_id: str, env_kwargs: dict, episodes: int) -> dict[str, list[int]]:
+def held_out_set(env_id: str, env_kwargs: dict, episodes: int, start: int = TEST_SEED) -> dict[str, list[int]]:
     """The seeds of each curvature bucket the task can reach (``task_buckets``): the first
-    ``episodes`` from TEST_SEED up whose path's largest |curvature| over the episode's reach
-    falls in it."""
+    ``episodes`` from ``start`` (the test set's TEST_SEED; VALIDATION_SEED for the validation
+    set of the same shape) up whose path's largest |curvature| over the episode's reach falls
+    in it."""
     kwargs = {**env_kwargs, "friction": FRICTION_BUCKETS["mid"], "contact_model": CONTACTS[0]}
     env = gym.make(env_id, **kwargs)
     u = env.unwrapped
     reach = u.target_speed * EPISODE_SECONDS
     out = {name: [] for name in task_buckets(u.max_curvature)}
-    for seed in range(TEST_SEED, TEST_SEED + MAX_SCAN):
+    for seed in range(start, start + MAX_SCAN):
         env.reset(seed=seed)
         path = u.path if u.path.length >= reach else u.path.extended(reach + 1.0)
         k = float(np.abs(path.curvature[: int(reach / 0.01)]).max())
@@ -231,6 +232,17 @@ def validation_episodes(policy, env_id: str, env_kwargs: dict, episodes: int) ->
         return [_episode(policy, env, VALIDATION_SEED + k, TIGHT_BEND_ACCEL) for k in range(episodes)]
     finally:
         env.close()
+
+
+def validation_scores(policy, env_id: str, env_kwargs: dict, episodes: int) -> dict:
+    """A policy on the validation set: the test protocol's cells (curvature buckets x mu x
+    contact, ``episodes`` each) on seeds from VALIDATION_SEED instead of TEST_SEED. Its success
+    rate and mean return over every episode: what agents.ship ranks training seeds by."""
+    kwargs = {k: v for k, v in env_kwargs.items() if k not in ("friction", "contact_model")}  # set per cell
+    seeds = held_out_set(env_id, kwargs, episodes, start=VALIDATION_SEED)
+    cells = run_protocol([policy], env_id, kwargs, episodes, seeds=seeds)
+    return {"success": float(np.mean([c.per_run["success"] for c in cells])),
+            "return": float(np.mean([c.per_run["return"] for c in cells])), "episodes": episodes * len(cells)}
 
 
 def iqm(x, axis=None):

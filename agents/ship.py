@@ -3,10 +3,12 @@
     python -m agents.ship runs/point/ppo/GimBall-v0_1 agents/ppo_point_mu0.2
     python -m agents.ship runs/s13/ppo/GimBall-v0_1 runs/s15/ppo/GimBall-v0_1 agents/ppo_robust --overwrite
 
-Given runs of several training seeds, it ships the one with the highest mean return over
-``--validation-episodes`` episodes of their task as trained, on the validation seeds
-(agents.protocol.VALIDATION_SEED: neither training's episodes nor the test set), and writes
-what it measured to ``<name>/selection.yml``: which seed ships is chosen without the test set.
+Given runs of several training seeds, it ships the one with the highest success rate on the
+validation set -- the test protocol's cells (curvature buckets x mu x contact), with
+``--validation-episodes`` episodes each, on the validation seeds (agents.protocol.VALIDATION_SEED:
+neither training's episodes nor the test set) -- ties broken by mean return, and writes what it
+measured to ``<name>/selection.yml``: which seed ships is chosen by the benchmark's own measure,
+without the test set.
 The agent already shipped at the destination may be one of the candidates (its run folder
 need not be kept): if it wins, it stays.
 
@@ -50,13 +52,17 @@ def _candidate(run: Path, dest: Path) -> tuple[Path, dict]:
     return run / "best_model.zip", _checked(run)
 
 
+def rank(rows: list[dict]) -> int:
+    """The run to ship: the highest validation success rate, ties broken by mean return."""
+    return max(range(len(rows)), key=lambda i: (rows[i]["success"], rows[i]["return_mean"]))
+
+
 def select(runs: list[Path], episodes: int, dest: Path | None = None) -> tuple[int, dict]:
     """The index of the run to ship among runs of one task, and the record of the choice:
-    each run's best model's mean return over ``episodes`` validation episodes."""
-    import numpy as np
-
+    each run's best model on the validation set (the test protocol's cells, ``episodes`` per
+    cell, on the validation seeds)."""
     from agents.evaluate import SB3Policy, _one_torch_thread
-    from agents.protocol import VALIDATION_SEED, validation_episodes
+    from agents.protocol import VALIDATION_SEED, validation_scores
 
     models, configs = zip(*(_candidate(r, dest if dest is not None else Path("/nonexistent")) for r in runs))
     tasks = {repr((c["env_id"], c.get("env_kwargs") or {}, c.get("algo", "ppo"))) for c in configs}
@@ -66,19 +72,22 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None) -> tuple[i
     _one_torch_thread()
     rows = []
     for run, model, config in zip(runs, models, configs):
-        ret = np.array([ep["return"] for ep in validation_episodes(SB3Policy(model), config["env_id"],
-                                                                   config.get("env_kwargs") or {}, episodes)])  # fmt: skip
-        rows.append({"run": str(run), "seed": config.get("seed"), "return_mean": round(float(ret.mean()), 2),
-                     "return_std": round(float(ret.std()), 2)})  # fmt: skip
-        print(f"{run}: seed {config.get('seed')}, validation return {ret.mean():.1f} ± {ret.std():.1f}")
-    best = int(np.argmax([r["return_mean"] for r in rows]))
-    record = {"rule": "highest mean return of each run's best model over the validation episodes of the task as trained",
-              "validation_seeds": f"{VALIDATION_SEED}..{VALIDATION_SEED + episodes - 1}", "episodes": episodes,
-              "runs": rows, "shipped": rows[best]["run"]}  # fmt: skip
+        policy = SB3Policy(model)
+        score = validation_scores(policy, config["env_id"], policy.task, episodes)
+        shown = f"{run} (as shipped before this choice)" if dest is not None and run.resolve() == dest.resolve() else str(run)
+        rows.append({"run": shown, "seed": config.get("seed"), "success": round(score["success"], 4),
+                     "return_mean": round(score["return"], 2), "episodes": score["episodes"]})  # fmt: skip
+        print(f"{run}: seed {config.get('seed')}, validation success {100 * score['success']:.1f} %, "
+              f"mean return {score['return']:.1f} over {score['episodes']} episodes")  # fmt: skip
+    best = rank(rows)
+    record = {"rule": "highest success rate of each run's best model on the validation set (the test protocol's "
+                      "cells on the validation seeds), ties broken by mean return",
+              "validation_seeds_from": VALIDATION_SEED, "episodes_per_cell": episodes, "runs": rows,
+              "shipped": rows[best]["run"]}  # fmt: skip
     return best, record
 
 
-def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 20):
+def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3):
     runs = [Path(r) for r in run] if isinstance(run, (list, tuple)) else [Path(run)]
     dest = Path(dest)
     if validation_episodes < 1:
@@ -130,8 +139,8 @@ def main(argv=None):
                     "the one with the best validation return ships; the destination itself may be one of them)")
     ap.add_argument("dest", type=Path, help="agents/<name>")
     ap.add_argument("--overwrite", action="store_true", help="replace an agent already shipped there")
-    ap.add_argument("--validation-episodes", type=int, default=20,
-                    help="episodes per run that rank several runs (default: 20)")
+    ap.add_argument("--validation-episodes", type=int, default=3,
+                    help="validation episodes per protocol cell that rank several runs (default: 3)")
     a = ap.parse_args(argv)
     return run_cli("python -m agents.ship", lambda _: ship(a.run, a.dest, a.overwrite, a.validation_episodes), None)
 

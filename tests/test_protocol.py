@@ -53,6 +53,15 @@ def test_the_test_set_is_fixed_bucketed_and_disjoint_from_training():
     env.reset(seed=seeds["tight"][0])
     other.reset(seed=seeds["tight"][0])
     np.testing.assert_array_equal(env.path.points, other.path.points)
+    # the validation set: the same buckets from the validation seeds, below the test set's and
+    # above every seed training derives (train.py's checks)
+    val = pr.held_out_set("GimBallFast-v0", {}, 3, start=pr.VALIDATION_SEED)
+    flat = [x for v in val.values() for x in v]
+    assert all(pr.VALIDATION_SEED <= x < pr.VALIDATION_SEED + pr.MAX_SCAN < pr.TEST_SEED for x in flat)
+    for name, (lo, hi) in pr.CURVATURE_BUCKETS.items():
+        for seed in val[name]:
+            env.reset(seed=seed)
+            assert lo <= np.abs(env.path.extended(31.0).curvature[:3000]).max() < hi
 
 
 def test_the_default_task_has_only_the_buckets_its_paths_reach():

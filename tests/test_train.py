@@ -407,47 +407,64 @@ def test_ship_copies_the_best_model_in_the_zoo_layout(tmp_path, hp, refused):
     ship.main([str(run), str(dest), "--overwrite"])
 
 
-def _validation_return_by_hand(agent: Path, episodes: int) -> float:
-    """The mean return over the validation seeds through SB3's own VecNormalize (load_agent),
-    not the evaluator's hand normalisation that agents.ship uses."""
+def _validation_returns_by_hand(agent: Path, episodes: int) -> list[float]:
+    """The returns on the validation set's cells (each curvature bucket's validation seeds at
+    every protocol mu and contact) through SB3's own VecNormalize (load_agent), not the
+    evaluator's hand normalisation that agents.ship uses."""
     from agents import load_agent
-    from agents.protocol import VALIDATION_SEED
+    from agents import protocol as pr
 
-    model, env = load_agent(agent)
+    seeds = pr.held_out_set("GimBall-v0", {"max_episode_steps": 40}, episodes, start=pr.VALIDATION_SEED)
     totals = []
-    for k in range(episodes):
-        env.seed(VALIDATION_SEED + k)
-        obs, done, total = env.reset(), False, 0.0
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, r, dones, _ = env.step(action)
-            total, done = total + float(r[0]), bool(dones[0])
-        totals.append(total)
-    env.close()
-    return float(np.mean(totals))
+    for bucket in seeds:
+        for mu in pr.FRICTION_BUCKETS.values():
+            for contact in pr.CONTACTS:
+                model, env = load_agent(agent, env_kwargs={"friction": mu, "contact_model": contact})
+                for seed in seeds[bucket]:
+                    env.seed(seed)
+                    obs, done, total = env.reset(), False, 0.0
+                    while not done:
+                        action, _ = model.predict(obs, deterministic=True)
+                        obs, r, dones, _ = env.step(action)
+                        total, done = total + float(r[0]), bool(dones[0])
+                    totals.append(total)
+                env.close()
+    return totals
 
 
-def test_ship_of_several_seeds_ships_the_best_on_validation_episodes(tmp_path, hp, refused):
-    """Given runs of three training seeds, ship ranks them by mean return on the validation
-    seeds (neither training's nor the test set's) and ships the best. The returns it records
-    match SB3's own VecNormalize path to 0.006: the record rounds to 0.01, and the two
-    normalise in different float precisions; a policy fed a differently normalised
-    observation, or other seeds, moves a return by far more."""
+def test_ship_ranks_by_validation_success_then_return():
+    from agents.ship import rank
+
+    rows = [{"success": 0.5, "return_mean": 900.0}, {"success": 0.6, "return_mean": 500.0},
+            {"success": 0.6, "return_mean": 400.0}]  # fmt: skip
+    assert rank(rows) == 1  # success first: the return of a run that succeeds less does not count
+    assert rank([{"success": 0.0, "return_mean": 1.0}, {"success": 0.0, "return_mean": 2.0}]) == 1
+
+
+def test_ship_of_several_seeds_ships_the_best_on_the_validation_set(tmp_path, hp, refused):
+    """Given runs of three training seeds, ship plays each on the validation set (the test
+    protocol's cells on the validation seeds, neither training's nor the test set's) and ships
+    the best. The returns it records match SB3's own VecNormalize path to 0.006: the record
+    rounds to 0.01, and the two normalise in different float precisions; a policy fed a
+    differently normalised observation, or other seeds, moves a return by far more. (These
+    tiny policies succeed nowhere, so the mean return decides.)"""
     from agents import ship
 
-    kw = ["--env-kwargs", "path=circle", "max_episode_steps=40"]
+    kw = ["--env-kwargs", "max_episode_steps=40"]
     runs = [train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / f"s{s}"), "--timesteps", "512",
                         "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "0", "--no-progress",
                         "--seed", str(s), *kw]) for s in (0, 1, 2)]  # fmt: skip
     dest = tmp_path / "agents" / "tiny"
-    ship.main([*map(str, runs), str(dest), "--validation-episodes", "3"])
+    ship.main([*map(str, runs), str(dest), "--validation-episodes", "1"])
     record = yaml.safe_load((dest / "selection.yml").read_text())
     by_hand = []
     for run, row in zip(runs, record["runs"]):
         single = tmp_path / "one" / run.parent.parent.name
         ship.main([str(run), str(single)])
-        by_hand.append(_validation_return_by_hand(single, 3))
-        assert row["run"] == str(run) and row["return_mean"] == pytest.approx(by_hand[-1], abs=0.006)
+        returns = _validation_returns_by_hand(single, 1)
+        by_hand.append(float(np.mean(returns)))
+        assert row["run"] == str(run) and row["episodes"] == len(returns) == 12  # 2 buckets x 3 mu x 2 contacts
+        assert row["return_mean"] == pytest.approx(by_hand[-1], abs=0.006) and row["success"] == 0.0
     assert len(set(by_hand)) == 3, by_hand  # the seeds' policies differ: the choice is a real one
     best = runs[int(np.argmax(by_hand))]
     assert record["shipped"] == str(best)
@@ -455,10 +472,11 @@ def test_ship_of_several_seeds_ships_the_best_on_validation_episodes(tmp_path, h
     # the shipped agent competes with the runs (its own run folder need not be kept): when it
     # is the best it stays, and only the record of the choice is written
     worst = runs[int(np.argmin(by_hand))]
-    ship.main([str(dest), str(worst), str(dest), "--overwrite", "--validation-episodes", "3"])
+    ship.main([str(dest), str(worst), str(dest), "--overwrite", "--validation-episodes", "1"])
     assert (dest / "ppo/GimBall-v0.zip").read_bytes() == (best / "best_model.zip").read_bytes()
     record = yaml.safe_load((dest / "selection.yml").read_text())
-    assert record["shipped"] == str(dest) and record["runs"][0]["return_mean"] == pytest.approx(max(by_hand), abs=0.006)
+    assert record["shipped"] == f"{dest} (as shipped before this choice)" == record["runs"][0]["run"]
+    assert record["runs"][0]["return_mean"] == pytest.approx(max(by_hand), abs=0.006)
     # one run shipped over it: the choice among the others no longer describes the agent
     ship.main([str(runs[0]), str(dest), "--overwrite"])
     assert not (dest / "selection.yml").exists()

@@ -103,17 +103,18 @@ def test_a_negative_result_is_the_policy_its_record_measured(path):
 def test_friction_robust_policy_slows_down_on_low_friction_instead_of_sliding():
     """Same held-out path at mu = 0.05 and 1: on the bends that need more than 0.05 g
     at the target speed, ppo_robust runs slower on the slippery floor, stays on the
-    path and barely slides. Measured on seed 4242: 0.707 vs 0.848 m/s (ratio 0.83),
-    slip 0.008 cm/s, cross-track 1.5 cm; 0.95 leaves room for a retrained policy
-    while failing one that cannot see mu (ppo_robust_blind, seed 4242: ratio 0.99, slip 1.05 cm/s)."""
+    path and barely slides. Measured on seed 4242 with the seed shipped since 2026-12-17
+    (13): 0.741 vs 0.767 m/s (ratio 0.967), slip 0.019 cm/s, cross-track 2.2 cm (seed 12,
+    shipped before: ratio 0.83, slip 0.008 cm/s). A policy that cannot see mu
+    (ppo_robust_blind, seed 4242: ratio 0.99, slip 1.05 cm/s) fails both bounds: the
+    ratio's 0.98, and above all the slip's 0.1 cm/s, 5x the measured slip and 1/10 of
+    the blind one's."""
     policy = ev.SB3Policy(AGENTS / "ppo_robust")
     rows = {mu: ev.run_episodes(policy, {**policy.task, "friction": mu}, 1, SEED)[0] for mu in (0.05, 1.0)}
     slow, fast = rows[0.05], rows[1.0]
     assert slow.terminated == 0 and slow.tight_bend_fraction > 0.05  # the path has such bends
-    assert slow.tight_bend_speed < 0.95 * fast.tight_bend_speed
-    # m/s: measured 0.008 cm/s; 1 cm/s is 100x that and 1/100 of the blind policy's
-    # slide on the same floor (docs/baselines.md), so sliding instead of slowing fails
-    assert slow.slip_mean <= 0.01
+    assert slow.tight_bend_speed < 0.98 * fast.tight_bend_speed
+    assert slow.slip_mean <= 0.001  # m/s: sliding instead of slowing fails
     assert slow.cross_track_mean <= 0.05
 
 

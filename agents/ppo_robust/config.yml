@@ -1,4 +1,39 @@
 env_id: GimBall-v0
+algo: ppo
+ppo_resolved:
+  policy: ActorCriticPolicy
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  target_kl: null
+  normalize_advantage: true
+  use_sde: false
+  sde_sample_freq: -1
+  learning_rate: 0.0003
+  clip_range: 0.2
+  policy_kwargs:
+    log_std_init: -1.0
+    ortho_init: true
+    activation_fn: torch.nn.modules.activation.Tanh
+    net_arch:
+      pi:
+      - 128
+      - 128
+      vf:
+      - 128
+      - 128
+  normalize:
+    norm_obs: true
+    norm_reward: true
+    clip_obs: 10.0
+    clip_reward: 10.0
+    gamma: 0.99
+    epsilon: 1.0e-08
 env_kwargs:
   contact_model:
   - point
@@ -12,7 +47,7 @@ env_kwargs:
   observe_friction: true
 hyperparams:
   n_envs: 8
-  n_timesteps: 1000000.0
+  n_timesteps: 1500000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
   n_steps: 512
@@ -30,9 +65,11 @@ hyperparams:
 hyperparams_file: agents/hyperparams/ppo.yml
 n_envs: 8
 total_timesteps: 1500000
-seed: 12
-vec_env: dummy
+seed: 13
+vec_env: batch
 resumed_from: null
-command: python train.py --log-dir runs/fast_aware --no-progress --seed 12 --timesteps
+resumed_at_timesteps: null
+overrides: null
+command: python train.py --log-dir runs/robust_s13 --no-progress --seed 13 --timesteps
   1500000 --env-kwargs 'contact_model=('"'"'point'"'"','"'"'patch'"'"')' 'friction=(0.05,1.0)'
   slip_weight=30 target_speed=1.0 max_curvature=1.0 observe_friction=True

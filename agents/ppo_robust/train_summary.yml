@@ -1,3 +1,4 @@
-interrupted: false
 timesteps: 1503232
-wall_seconds: 1364.6
+wall_seconds: 4217.9
+interrupted: false
+signal: null

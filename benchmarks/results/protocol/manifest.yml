@@ -6,7 +6,11 @@ intro: >-
   `python -m agents.protocol_results --manifest benchmarks/results/protocol/manifest.yml --out agents/RESULTS_protocol.md`.
   Every cell: IQM over the training runs [95 % two-level bootstrap interval over runs and their 5 episodes].
   The training runs ran one at a time on this project's 2-core machine, each alongside one protocol evaluation or
-  the test suite for part of its time: their wall times are an upper bound on an idle machine's.
+  the test suite for part of its time: their wall times are an upper bound on an idle machine's. Those trained on
+  2026-12-17 (ppo_robust seeds 13 and 15 retrained, the warm-started ice runs) ran up to four at a time: their
+  wall times are about three times an idle machine's. The warm-started runs are evaluated at their final model
+  (after 0.5 M steps on the ice task): their best models by the training-time evaluation (5 episodes) lie at
+  25 k and 50 k steps, next to the parent.
 baselines:
   - {label: "ppo_point_mu0.2: PPO, point contact (default task)", record: [default_point_shipped.json, default_point_seeds.json]}
   - {label: "ppo_patch_mu0.2: PPO, patch contact (default task)", record: [default_patch_shipped.json, default_patch_seeds.json]}
@@ -20,4 +24,6 @@ baselines:
   - {label: "PPO, μ observed, trained on GimBallIce-v0", record: [ice_told_s0.json, ice_told_s1.json, ice_told_s2.json]}
   - {label: "ppo_robust, μ observed, on the ice test set", record: ice_told_shipped.json}
   - {label: "ppo_robust_blind, blind, on the ice test set", record: ice_robust_blind_shipped.json}
+  - {label: "blind MLP, 0.5 M steps on GimBallIce-v0 warm-started from ppo_robust_blind", record: ice_cur_blind.json}
+  - {label: "4 stacked observations, 0.5 M steps on GimBallIce-v0 warm-started from ppo_robust_blind", record: ice_cur_stack4.json}
   - {label: "model-based on the ice test set (knows the zones)", record: ice_model_based.json}

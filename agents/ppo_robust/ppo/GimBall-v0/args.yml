@@ -14,5 +14,5 @@ env_kwargs:
 log_folder: agents
 n_envs: 8
 n_timesteps: 1500000
-seed: 12
+seed: 13
 trained_agent: ''

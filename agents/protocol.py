@@ -74,7 +74,6 @@ LATER_METRICS = ("progress", "terminated", "return")
 # zones (an episode that meets none counts as it counts for success). Scored from the records'
 # per-episode success and zone_slipping: never stored, so old records score it too.
 CLEAN_ZONE_SLIPPING = 0.05
-DERIVED_METRICS = ("clean_success",)
 
 
 def success(terminated: bool, cross_track_mean: float, progress_ratio: float) -> bool:
@@ -223,8 +222,8 @@ def validation_episodes(policy, env_id: str, env_kwargs: dict, episodes: int) ->
     """``episodes`` deterministic episodes of ``policy`` on its task as it was trained
     (``env_kwargs`` as in its run: a friction range and several contact models are drawn per
     episode), reset with seeds ``VALIDATION_SEED ..``: episodes neither training nor the test
-    set plays. Each is the protocol's per-episode dict and its ``return``; agents.ship ranks
-    training seeds by the mean return."""
+    set plays. Each is the protocol's per-episode dict, its ``return`` included
+    (benchmarks/ice_returns.py)."""
     from agents.evaluate import TIGHT_BEND_ACCEL
 
     env = gym.make(env_id, **env_kwargs)

@@ -18,13 +18,22 @@ model) cell runs those episodes with that mu and contact model: the same paths
 contact cell. ``held_out_hash`` hashes the seeds and the paths' points rounded
 to 1e-6 m; ``tests/test_protocol.py`` pins it.
 
-**Success** of an episode (``success``): it ran to its time limit (no early
-termination), its mean |cross-track error| is at most ``SUCCESS_CROSS_TRACK``
-(5 cm) and it covered at least ``SUCCESS_PROGRESS`` (90 %) of the schedule
-(target speed x time). On floors with friction zones the rule can be met by
-sliding through them, so the tables also give **success without sliding**
-(``clean_success``): a success that slipped on at most ``CLEAN_ZONE_SLIPPING``
-(5 %) of its time on the zones.
+**Success** of an episode (``success``, protocol v2, one rule for every task): it
+ran to its time limit (no early end), its mean |cross-track error| is at most
+``SUCCESS_CROSS_TRACK`` (5 cm), it covered at least ``SUCCESS_REFERENCE`` (90 %)
+of ``reference_distance`` (the distance the floor's feasible speed profile,
+gimball_env.reference, covers from rest in the episode's time) and it slipped on
+at most ``SUCCESS_SLIPPING`` (5 %) of its time, anywhere on the floor. The
+records keep every input of the rule (``reference_progress`` is the distance
+covered over ``reference_distance``). Protocol v1's rule (``success_v1``: 90 %
+of the schedule, target speed x time, and no slip clause) is still scored from
+the records for comparison, with its **success without sliding**
+(``clean_success``): a v1 success that slipped on at most ``CLEAN_ZONE_SLIPPING``
+(5 %) of its time on the friction zones. Records written under v1 lack
+``reference_progress``: ``rescore_record`` adds it from their stored progress
+over the schedule and the reference distance of each of their episodes, which
+depends on the episode's path, floor and contact only; a record that lacks the
+progress too cannot be scored under v2, and its tables say so.
 
 **Aggregates** per cell: the success rate, mean cross-track, mean slip speed,
 share of time slipping and speed on tight bends (evaluate.TIGHT_BEND_ACCEL), and
@@ -62,13 +71,16 @@ CURVATURE_BUCKETS = {"gentle": (0.0, 0.4), "medium": (0.4, 0.7), "tight": (0.7, 
 FRICTION_BUCKETS = {"low": 0.05, "mid": 0.2, "high": 1.0}
 CONTACTS = ("point", "patch")
 SUCCESS_CROSS_TRACK = 0.05  # m, mean |cross-track error| of a successful episode
-SUCCESS_PROGRESS = 0.9  # share of the schedule a successful episode covers
+SUCCESS_PROGRESS = 0.9  # protocol v1: share of the schedule (target speed x time) a successful episode covers
+SUCCESS_REFERENCE = 0.9  # protocol v2: share of reference_distance a successful episode covers
+SUCCESS_SLIPPING = 0.05  # protocol v2: most share of its time a successful episode slips
+PROTOCOL_VERSION = 2
 EPISODE_SECONDS = 30.0  # the registered TimeLimit: 600 steps of 0.05 s
 MAX_SCAN = 10_000  # seeds scanned for a bucket before giving up
 METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed", "zone_slip_speed", "zone_slipping",
-           "progress", "terminated", "return")  # fmt: skip
+           "progress", "terminated", "return", "reference_progress")  # fmt: skip
 # metrics that records written before they were measured lack (read as NaN: not measured)
-LATER_METRICS = ("progress", "terminated", "return")
+LATER_METRICS = ("progress", "terminated", "return", "reference_progress")
 # On a floor with friction zones an episode can meet the success rule by sliding through them.
 # "Success without sliding" also asks that it slip on at most this share of its time on the
 # zones (an episode that meets none counts as it counts for success). Scored from the records'
@@ -76,20 +88,43 @@ LATER_METRICS = ("progress", "terminated", "return")
 CLEAN_ZONE_SLIPPING = 0.05
 
 
-def success(terminated: bool, cross_track_mean: float, progress_ratio: float) -> bool:
-    """The protocol's success rule for one episode."""
-    return (not terminated) and cross_track_mean <= SUCCESS_CROSS_TRACK and progress_ratio >= SUCCESS_PROGRESS
+def success(terminated, cross_track_mean, reference_progress, slipping):
+    """The protocol's success rule (v2), elementwise over episodes: no early end, mean
+    |cross-track| <= SUCCESS_CROSS_TRACK, distance >= SUCCESS_REFERENCE x reference_distance and
+    time slipping <= SUCCESS_SLIPPING. 1.0 or 0.0; NaN where an input is missing (NaN) and the
+    episode did not end early (an early end fails whatever the rest)."""
+    term, x, r, sl = (np.asarray(v, float) for v in (terminated, cross_track_mean, reference_progress, slipping))
+    ok = (term == 0) & (x <= SUCCESS_CROSS_TRACK) & (r >= SUCCESS_REFERENCE) & (sl <= SUCCESS_SLIPPING)
+    missing = np.isnan(term) | ((term == 0) & (np.isnan(x) | np.isnan(r) | np.isnan(sl)))
+    out = np.where(missing, np.nan, ok.astype(float))
+    out = np.where(term == 1, 0.0, out)
+    return float(out) if out.ndim == 0 else out
+
+
+def success_v1(terminated, cross_track_mean, progress_ratio):
+    """Protocol v1's rule, elementwise: no early termination, mean |cross-track| <=
+    SUCCESS_CROSS_TRACK and >= SUCCESS_PROGRESS of the schedule (target speed x time)."""
+    term, x, p = (np.asarray(v, float) for v in (terminated, cross_track_mean, progress_ratio))
+    out = ((term == 0) & (x <= SUCCESS_CROSS_TRACK) & (p >= SUCCESS_PROGRESS)).astype(float)
+    out = np.where(np.isnan(term) | np.isnan(x) | np.isnan(p), np.nan, out)
+    return float(out) if out.ndim == 0 else out
 
 
 def clean_success(success, zone_slipping) -> np.ndarray:
-    """Success without sliding, elementwise: a success whose share of time slipping on the
+    """Success without sliding (protocol v1), elementwise: a success whose share of time slipping on the
     friction zones is at most CLEAN_ZONE_SLIPPING, or that met no zone (zone_slipping NaN)."""
     z = np.asarray(zone_slipping, float)
     return np.asarray(success, float) * (~np.isfinite(z) | (z <= CLEAN_ZONE_SLIPPING))
 
 
-def _with_derived(per_run: dict) -> dict:
-    return {**per_run, "clean_success": clean_success(per_run["success"], per_run["zone_slipping"])}
+def _with_derived(per_run: dict, version: int) -> dict:
+    """A cell's metrics with the success rules scored from their inputs: ``success`` under v2
+    (NaN where a v1 record lacks an input), ``success_v1`` (a v1 record's stored success, else
+    scored) and ``clean_success`` (v1)."""
+    v1 = per_run["success"] if version == 1 else success_v1(per_run["terminated"], per_run["cross_track"],
+                                                             per_run["progress"])  # fmt: skip
+    v2 = success(per_run["terminated"], per_run["cross_track"], per_run["reference_progress"], per_run["slipping"])
+    return {**per_run, "success": v2, "success_v1": v1, "clean_success": clean_success(v1, per_run["zone_slipping"])}
 
 
 def _bucket(kappa_max: float) -> str | None:
@@ -183,8 +218,8 @@ def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progres
                         per_run[m].append(rows[m])
                     if progress:
                         progress(cname, fname, contact)
-                results.append(CellResult(cname, fname, contact,
-                                          _with_derived({m: np.array(v, float) for m, v in per_run.items()})))
+                results.append(CellResult(cname, fname, contact, _with_derived(
+                    {m: np.array(v, float) for m, v in per_run.items()}, PROTOCOL_VERSION)))
     return results
 
 
@@ -207,15 +242,23 @@ def _episode(policy, env, seed: int, tight_accel: float) -> dict:
             on_zone.append(info["friction_zone"] >= 0)
             if u.target_speed**2 * abs(info["path_curvature"]) > tight_accel:
                 bend.append(info["speed"])
-    ratio = (info.get("progress", s0) - s0) / (u.target_speed * t)
+    covered = info.get("progress", s0) - s0
+    ratio = covered / (u.target_speed * t)
+    # the distance the feasible profile covers in the episode's time (its last step's info; an
+    # unstable step has none: the env's own account of it)
+    ref = info["reference_distance"] if "reference_distance" in info else u.reference_distance_at(t)
+    ref_ratio = covered / ref if ref > 0 else math.nan
     xm = float(np.mean(xte)) if xte else math.inf
+    sl = float(np.mean(slipping)) if slipping else math.nan
     zone = np.array(on_zone, bool)
     zslip = np.array(slip)[zone] if zone.any() else None
-    return {"success": float(success(bool(term), xm, ratio)), "cross_track": xm, "slip_speed": float(np.mean(slip)),
-            "slipping": float(np.mean(slipping)), "bend_speed": float(np.mean(bend)) if bend else math.nan,
+    early = bool(term) or bool(info.get("sim_unstable", False))
+    return {"success": float(success(early, xm, ref_ratio, sl)), "cross_track": xm, "slip_speed": float(np.mean(slip)),
+            "slipping": sl, "bend_speed": float(np.mean(bend)) if bend else math.nan,
             "zone_slip_speed": float(zslip.mean()) if zslip is not None else math.nan,
             "zone_slipping": float(np.mean(np.array(slipping)[zone])) if zslip is not None else math.nan,
-            "progress": float(ratio), "terminated": float(bool(term)), "return": total}  # fmt: skip
+            "progress": float(ratio), "terminated": float(early), "return": total,
+            "reference_progress": float(ref_ratio)}  # fmt: skip
 
 
 def validation_episodes(policy, env_id: str, env_kwargs: dict, episodes: int) -> list[dict]:
@@ -299,7 +342,7 @@ def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 200
 METRIC_FORMAT = {"success": (1, 0, True), "cross_track": (100, 2, False), "slip_speed": (100, 3, False),
                  "slipping": (1, 0, True), "bend_speed": (1, 3, False), "zone_slip_speed": (100, 3, False),
                  "zone_slipping": (1, 0, True), "progress": (1, 2, False), "terminated": (1, 0, True),
-                 "clean_success": (1, 0, True)}  # fmt: skip
+                 "clean_success": (1, 0, True), "success_v1": (1, 0, True), "reference_progress": (1, 2, False)}  # fmt: skip
 
 
 def cell_metric(cell: dict, metric: str) -> list:
@@ -328,15 +371,21 @@ def format_protocol(results: list[CellResult]) -> str:
     # (records from before lack progress: shown only where every run of every cell has it, never an
     # IQM over the runs that happen to have it under a "runs x episodes" that counts them all)
     measured = all(np.isfinite(r.per_run["progress"]).all() for r in results)
-    head = ("| curvature | μ | contact | runs × episodes | success | cross-track (cm) | slip (cm/s) | time slipping "
+    head = ("| curvature | μ | contact | runs × episodes | success (v2) | success (v1) | cross-track (cm) | slip (cm/s) "
+            "| time slipping "
             "| speed on tight bends (m/s) |" + (" slip on zones (cm/s) | time slipping on zones | success without "
-                                                "sliding |" if zoned else "")
+                                                "sliding (v1) |" if zoned else "")
             + (" progress / schedule | ended early |" if measured else ""))  # fmt: skip
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
-    shown = ["success", "cross_track", "slip_speed", "slipping", "bend_speed"]
+    shown = ["success", "success_v1", "cross_track", "slip_speed", "slipping", "bend_speed"]
     shown += ["zone_slip_speed", "zone_slipping", "clean_success"] if zoned else []
     shown += ["progress", "terminated"] if measured else []
+    ref = all((np.isfinite(r.per_run["reference_progress"]) | (r.per_run["terminated"] == 1)).all() for r in results)
+    if ref:
+        head += " distance / reference |"
+        lines = [head, "|" + "---|" * (head.count("|") - 1)]
+        shown += ["reference_progress"]
     for r in results:
         runs, eps = r.per_run["success"].shape
         lines.append(f"| {r.curvature} | {FRICTION_BUCKETS[r.friction]:g} | {r.contact_model} | {runs} × {eps} | "
@@ -375,7 +424,7 @@ def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds
             if config.get("trained_from"):  # a warm start: its steps and wall time are this stage's only
                 entry["trained_from"] = {k: config["trained_from"].get(k) for k in ("model", "timesteps")}
         runs.append(entry)
-    return {"env_id": env_id, "env_kwargs": env_kwargs, "episodes": episodes,
+    return {"protocol": PROTOCOL_VERSION, "env_id": env_id, "env_kwargs": env_kwargs, "episodes": episodes,
             "test_set_sha256": held_out_hash(env_id, env_kwargs, seeds), "runs": runs,
             "cells": [{"curvature": r.curvature, "friction": r.friction, "contact_model": r.contact_model,
                        **{m: r.per_run[m].tolist() for m in METRICS}} for r in results]}  # fmt: skip
@@ -383,6 +432,37 @@ def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds
 
 def cells_of(record: dict) -> list[CellResult]:
     """The CellResults of a ``results_record``."""
+    version = record.get("protocol", 1)
     return [CellResult(c["curvature"], c["friction"], c["contact_model"],
-                       _with_derived({m: np.array(cell_metric(c, m), float) for m in METRICS}))
+                       _with_derived({m: np.array(cell_metric(c, m), float) for m in METRICS}, version))
             for c in record["cells"]]  # fmt: skip
+
+
+def rescore_record(record: dict) -> dict:
+    """A protocol v1 record with ``reference_progress`` added to each episode, from its stored
+    progress over the schedule: the distance covered, progress x target speed x EPISODE_SECONDS
+    (an episode that did not end early ran the whole time), over the reference distance of the
+    same episode (the same seed, mu and contact: its path, zones and profile do not depend on the
+    policy). Episodes that ended early get NaN (they fail v2 whatever it is); a record without
+    progress is returned unchanged (v2 cannot be scored from it). Returns a new record."""
+    if record.get("protocol", 1) >= 2 or not all("progress" in c and "terminated" in c for c in record["cells"]):
+        return record
+    kwargs = {k: v for k, v in record["env_kwargs"].items() if k not in ("friction", "contact_model")}
+    seeds = held_out_set(record["env_id"], kwargs, record["episodes"])
+    cells = []
+    for c in record["cells"]:
+        env = gym.make(record["env_id"], **{**kwargs, "friction": FRICTION_BUCKETS[c["friction"]],
+                                            "contact_model": c["contact_model"]})  # fmt: skip
+        u = env.unwrapped
+        refs = []
+        for seed in seeds[c["curvature"]]:
+            env.reset(seed=seed)
+            refs.append(u.reference_distance_at(EPISODE_SECONDS))
+        env.close()
+        rows = []
+        for prog, term in zip(c["progress"], c["terminated"]):
+            rows.append([p * u.target_speed * EPISODE_SECONDS / r if (t == 0 and r > 0) else math.nan
+                         for p, t, r in zip(prog, term, refs)])  # fmt: skip
+        cells.append({**c, "reference_progress": rows})
+    return {**record, "cells": cells, "rescored": "reference_progress added from the stored progress by "
+            "agents.protocol.rescore_record (protocol v2)"}  # fmt: skip

@@ -64,14 +64,19 @@ def run_summary(record: dict, i: int) -> str:
     and (on tasks with friction zones) its share of time slipping on them."""
     import warnings
 
-    success = np.array([c["success"] for c in record["cells"]], float)  # (cells, runs, episodes)
-    bend = np.array([c["bend_speed"] for c in record["cells"]], float)
-    zone = np.array([c["zone_slipping"] for c in record["cells"]], float)
-    clean = pr.clean_success(success, zone)
+    cells = pr.cells_of(record)
+    success = np.array([c.per_run["success"] for c in cells], float)  # (cells, runs, episodes): protocol v2
+    v1 = np.array([c.per_run["success_v1"] for c in cells], float)
+    bend = np.array([c.per_run["bend_speed"] for c in cells], float)
+    zone = np.array([c.per_run["zone_slipping"] for c in cells], float)
+    clean = pr.clean_success(v1, zone)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # (no tight bend reached, no zone met: NaN)
         b, z = np.nanmean(bend[:, i]), np.nanmean(zone[:, i])
-    return (f"success {100 * success[:, i].mean():.0f} % of all episodes"
+    scored = np.isfinite(success[:, i]).all()
+    return ((f"success {100 * success[:, i].mean():.0f} % of all episodes (protocol v2)" if scored else
+             "not scored under protocol v2 (its record lacks the progress over the schedule)")
+            + f", {100 * v1[:, i].mean():.0f} % under v1"
             + (f" ({100 * clean[:, i].mean():.0f} % without sliding on the zones)" if math.isfinite(z) else "")
             + ", " + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached")
             + (f", slipping {100 * z:.0f} % of its time on friction zones (mean over the episodes that meet one)"
@@ -115,18 +120,19 @@ def pooled(record: dict, metric: str, curvature: str) -> np.ndarray:
 
 def by_curvature(baselines: list[tuple[str, dict]], zoned: bool) -> list[str]:
     """One row per baseline: per curvature bucket (pooled over mu and contact) its success
-    rate, its share of time slipping (on the zones, where the task has them), and its speed
+    rate (protocol v2, '–' where its records cannot be scored under it; then v1's), its share of time slipping (on the zones, where the task has them), and its speed
     on tight bends in the tight bucket: IQM over runs [95 % CI]."""
     curvatures = [c for c in pr.CURVATURE_BUCKETS if any(x["curvature"] == c for x in baselines[0][1]["cells"])]
     slip = "zone_slipping" if zoned else "slipping"
-    head = (["baseline", "runs"] + [f"success, {c}" for c in curvatures]
-            + ([f"success without sliding, {c}" for c in curvatures] if zoned else [])
+    head = (["baseline", "runs"] + [f"success, {c}" for c in curvatures] + [f"v1 success, {c}" for c in curvatures]
+            + ([f"v1 success without sliding, {c}" for c in curvatures] if zoned else [])
             + [("time slipping on zones, " if zoned else "time slipping, ") + c for c in curvatures]
             + (["speed on tight bends (m/s), tight"] if "tight" in curvatures else []))  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for label, rec in baselines:
         row = [label, str(len(rec["runs"]))]
         row += [pr.format_cell(pooled(rec, "success", c), "success") for c in curvatures]
+        row += [pr.format_cell(pooled(rec, "success_v1", c), "success_v1") for c in curvatures]
         row += [pr.format_cell(pooled(rec, "clean_success", c), "clean_success") for c in curvatures] if zoned else []
         row += [pr.format_cell(pooled(rec, slip, c), slip) for c in curvatures]
         row += [pr.format_cell(pooled(rec, "bend_speed", "tight"), "bend_speed")] if "tight" in curvatures else []

@@ -14,7 +14,13 @@ FAST_KWARGS = {"contact_model": ("point", "patch"), "friction": (0.05, 1.0), "ta
 # ... with one to three low-friction zones per episode near the path, mu not observed.
 ICE_KWARGS = {**FAST_KWARGS, "friction_zones": "random"}
 
-for _id, _kwargs in (("GimBall-v0", {}), ("GimBallFast-v0", FAST_KWARGS), ("GimBallIce-v0", ICE_KWARGS)):
+# v1: the same tasks with the progress reward paid against the feasible speed profile under the
+# robot (gimball_env.reference) instead of the fixed target speed
+FAST_V1_KWARGS = {**FAST_KWARGS, "reward_speed": "reference"}
+ICE_V1_KWARGS = {**ICE_KWARGS, "reward_speed": "reference"}
+
+for _id, _kwargs in (("GimBall-v0", {}), ("GimBallFast-v0", FAST_KWARGS), ("GimBallIce-v0", ICE_KWARGS),
+                     ("GimBallFast-v1", FAST_V1_KWARGS), ("GimBallIce-v1", ICE_V1_KWARGS)):
     register(
         id=_id,
         entry_point="gimball_env.env:GimBallEnv",

@@ -21,6 +21,7 @@ order the single env always drew them), the owner writes that state and runs
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import mujoco
@@ -30,6 +31,7 @@ from gimball_env import model as mdl
 from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, contact_slip, friction_usage
 from gimball_env.params import ContactParams
 from gimball_env.paths import SAMPLE_SPACING, PathPoint, make_path
+from gimball_env.reference import path_profile
 from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, RANDOM_ZONES, TaskParams, path_length_for
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
@@ -56,6 +58,8 @@ OBS_NAMES = (
     "previous_drive",
     "previous_tilt",
 )
+# observe_floor_ahead=True: the floor's friction at the four preview points (after "friction")
+FLOOR_AHEAD_NAMES = tuple(f"floor_friction_{d:g}m" for d in PREVIEW_DISTANCES)
 
 REWARD_TERMS = ("cross_track", "heading", "progress", "slip", "spin", "ctrl")
 
@@ -64,7 +68,8 @@ INFO_FIELDS = (
     *(f"reward_{t}" for t in REWARD_TERMS),
     *SLIP_FIELDS,
     "slipping", "cross_track_error", "path_curvature", "heading_error", "progress", "path_speed", "speed", "lean",
-    "x_position", "y_position", "friction", "floor_friction", "friction_zone", "contact_model", "sim_unstable",
+    "x_position", "y_position", "friction", "floor_friction", "friction_zone", "contact_model", "reference_speed",
+    "reference_distance", "sim_unstable",
 )  # fmt: skip
 
 # shell_frame's rotation matrix from the quaternion (w, x, y, z) = q[0..3]: entry R_ij =
@@ -92,6 +97,13 @@ _NOWHERE = PathPoint(0, 0.0, 0.0, 0.0, 0.0)  # stands in for an unstable robot's
 # the 0.5 m/s target for 30 s); each reset builds one, about 0.1 ms per metre here
 START_PATH_LENGTH = 20.0
 
+# samples: a growing path is extended while the robot or the reference point (the profile's
+# distance since the reset) is within this many samples of its end, besides the search's own
+# margin, so that the profile's backward pass never sees the path's end where the robot or its
+# reference is (5 m: braking from the top speed of 1.8 m/s at the profile's lowest planned
+# deceleration on a straight, 0.8 x 0.05 g, takes 4.2 m)
+PROFILE_HORIZON = 500
+
 # MuJoCo's bound on a sane state value (mjMAXVAL): mj_step resets the data above it
 _MAXVAL = 1e10
 
@@ -101,13 +113,16 @@ def cross_track_reward(error, scale):
     return np.exp(-((error / scale) ** 2))
 
 
-def progress_reward(path_speed, target_speed):
-    """clip(1 - |v_s - v_t| / v_t, -1, 1): peaks at the target speed.
+def progress_reward(path_speed, target_speed, reference_speed=None):
+    """clip(1 - |v_s - v_r| / v_t, -1, 1): peaks at the speed asked for, v_r, which is the
+    target speed v_t (v0 tasks) or the feasible speed profile under the robot
+    (``reward_speed="reference"``, the v1 tasks), always scaled by the target.
 
-    Symmetric about the target, so going faster earns less, never more (a
-    prototype policy learnt to overspeed and steer by speed), and going
-    backwards along the path costs."""
-    return np.minimum(1.0, np.maximum(-1.0, 1.0 - np.abs(path_speed - target_speed) / target_speed))
+    Symmetric about v_r, so going faster earns less, never more (a prototype
+    policy learnt to overspeed and steer by speed), and going backwards along
+    the path costs."""
+    want = target_speed if reference_speed is None else reference_speed
+    return np.minimum(1.0, np.maximum(-1.0, 1.0 - np.abs(path_speed - want) / target_speed))
 
 
 # userdata[0] of every simulation: set by the envs' reset, zeroed by MuJoCo's own reset
@@ -133,6 +148,12 @@ def zone_under(zones: np.ndarray, x, y) -> np.ndarray:
     return np.where(inside.any(axis=1), k, -1)
 
 
+def obs_size(task: TaskParams) -> int:
+    """The observation's length for a task: OBS_NAMES, then "friction" with observe_friction,
+    then FLOOR_AHEAD_NAMES with observe_floor_ahead."""
+    return len(OBS_NAMES) + int(task.observe_friction) + (len(FLOOR_AHEAD_NAMES) if task.observe_floor_ahead else 0)
+
+
 class Tasks:
     """The task state of ``n`` robots on one compiled GimBall ``model`` (see the module doc).
 
@@ -143,7 +164,11 @@ class Tasks:
     def __init__(self, task: TaskParams, model: mujoco.MjModel, n: int, time_limit_steps: int | None = None):
         self.task, self.n, self.dt = task, n, task.dt
         robot = task.robot
-        self.obs_names = OBS_NAMES + (("friction",) if task.observe_friction else ())
+        self.obs_names = (OBS_NAMES + (("friction",) if task.observe_friction else ())
+                          + (FLOOR_AHEAD_NAMES if task.observe_floor_ahead else ()))  # fmt: skip
+        self._c_friction = len(OBS_NAMES)
+        self._c_ahead = len(OBS_NAMES) + int(task.observe_friction)
+        self.reward_reference = task.reward_speed == "reference"
         joint = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
         self.qd, self.qt = (int(model.jnt_qposadr[joint(j)]) for j in (mdl.DRIVE, mdl.TILT))
         self.vd, self.vt = (int(model.jnt_dofadr[joint(j)]) for j in (mdl.DRIVE, mdl.TILT))
@@ -189,6 +214,15 @@ class Tasks:
         self.substeps = task.zone_update_substeps if self.zoned else task.frame_skip
         self.paths = [None] * n
         self.grows = [False] * n
+        # the feasible speed profile of each robot's path and floor (gimball_env.reference), as
+        # Python lists for the per-step lookups: speed and the floor's mu per sample, the time and
+        # arc length at which the profile reaches each sample, and a cursor into them
+        self.profiles = [None] * n
+        self.floor_mu = [None] * n
+        self._ref = [None] * n
+        self.ref_cursor = [0] * n
+        self.ref_speed = np.zeros(n)
+        self.ref_distance = np.zeros(n)
         self.hint = [0] * n
         self.progress = np.zeros(n)
         self.prev_action = np.zeros((n, 2))
@@ -224,6 +258,7 @@ class Tasks:
         qpos[self.qt] += rng.uniform(-noise, noise)
         if self.zoned:
             self._deal_zones(i, rng)
+        self._profile(i)
         self.hint[i] = 0
         self.prev_action[i] = 0.0
         self.steps[i] = 0
@@ -261,6 +296,33 @@ class Tasks:
                 self.zones[i, z] = (x - ty * side, y + tx * side, radius, mu)
         for z, mu in enumerate(self.zones[i, :, 3].tolist()):
             self.pair_rows[i, z + 1] = mdl.pair_friction(c.replace(friction=mu)) if mu > 0 else self.pair_rows[i, 0]
+
+    def _profile(self, i: int) -> None:
+        """Robot i's feasible speed profile over its whole path, on its floor (zones included)
+        and contact: the one definition, gimball_env.reference.path_profile."""
+        c, path = self.contacts[i], self.paths[i]
+        mu = self.friction_at(i, path.points) if self.zoned else np.full(len(path.s), c.friction)
+        prof = path_profile(path, mu, c.model, self.task.robot, self.task.target_speed, c.patch_diameter)
+        self.profiles[i] = prof
+        self.floor_mu[i] = mu.tolist()
+        self._ref[i] = (prof.speed.tolist(), prof.time.tolist(), prof.s.tolist())
+        self.ref_cursor[i] = 0
+
+    def reference_at(self, i: int, index: int, t: float) -> tuple[float, float]:
+        """(the profile's speed at sample ``index``, the distance it covers in ``t`` s from the
+        reset) for robot i; the cursor only moves forward (t grows within an episode)."""
+        speed, time, s = self._ref[i]
+        c, last = self.ref_cursor[i], len(time) - 1
+        while c < last and time[c + 1] <= t:
+            c += 1
+        self.ref_cursor[i] = c
+        if c >= last:
+            dist = s[last] - s[0]
+        else:
+            t0, t1 = time[c], time[c + 1]
+            f = (t - t0) / (t1 - t0) if t1 > t0 and t1 != math.inf else 0.0
+            dist = s[c] + min(1.0, max(0.0, f)) * (s[c + 1] - s[c]) - s[0]
+        return speed[index], dist
 
     def locate_floor(self, sel, x, y) -> None:
         """The zone and friction under the contact points (x, y) of robots ``sel`` (the ball
@@ -304,6 +366,7 @@ class Tasks:
             self.hint[i] = pp.index
             self.progress[i] = pp.progress
             self.targets[i] = self.paths[i].points[pp.index]
+            self.ref_speed[i], self.ref_distance[i] = self.reference_at(i, pp.index, 0.0)
         obs = self._observe(ids, ids, k, pps, np.array(pps, dtype=np.float64))
         self.last_obs[ids] = obs
         return obs
@@ -334,17 +397,29 @@ class Tasks:
         badl = bad.tolist()
         any_bad = True in badl
         pps, ends = [], []  # closest points; where each path ends the episode (inf while it grows)
+        ref_v, ref_d = [], []  # the profile's speed at the closest point, its distance since the reset
+        steps, dt, margin = self.steps[sel].tolist(), self.dt, self.extend_margin + PROFILE_HORIZON
         for j, i in enumerate(ids):
             if badl[j]:  # unstable: a placeholder, overwritten below
                 pps.append(_NOWHERE)
                 ends.append(math.inf)
+                ref_v.append(0.0)
+                ref_d.append(0.0)
                 continue
             path = self.paths[i]
-            if self.grows[i] and self.hint[i] + self.extend_margin >= len(path.xs):
-                path = self._extend_path(i)
-            pps.append(path.locate((xs[j], ys[j]), self.hint[i], ahead=self.locate_ahead))
+            t = steps[j] * dt
+            if self.grows[i]:
+                ahead = max(self.hint[i], self.ref_cursor[i])
+                while self.grows[i] and ahead + margin >= len(path.xs):
+                    path = self._extend_path(i, t)
+            pp = path.locate((xs[j], ys[j]), self.hint[i], ahead=self.locate_ahead)
+            pps.append(pp)
             ends.append(math.inf if self.grows[i] else path.length - PREVIEW_DISTANCES[-1])
+            v_r, d_r = self.reference_at(i, pp.index, t)
+            ref_v.append(v_r)
+            ref_d.append(d_r)
         table = np.array(pps, dtype=np.float64)  # (n, 5): index, progress, cross-track, heading, curvature
+        ref_v, ref_d = np.array(ref_v), np.array(ref_d)
         progress = table[:, 1]
         kept = self.prev_action[sel].copy() if any_bad else None
         self.prev_action[sel] = actions
@@ -357,7 +432,7 @@ class Tasks:
         terms = (
             w_ct * cross_track_reward(cross, task.tracking_scale),
             w_hd * cos_h,
-            w_pr * progress_reward(v_s, task.target_speed),
+            w_pr * progress_reward(v_s, task.target_speed, ref_v if self.reward_reference else None),
             -w_sl * slip_speed,
             -w_sp * np.abs(spin),
             -w_ctl * (actions * actions).sum(axis=1),
@@ -382,7 +457,7 @@ class Tasks:
             "heading_error": np.arctan2(obs[:, 1], cos_h), "progress": progress, "path_speed": v_s,
             "speed": np.hypot(qvel[:, 0], qvel[:, 1]), "lean": k["lean"], "x_position": k["x"],
             "y_position": k["y"], "friction": mu, "floor_friction": mu_c, "friction_zone": zone_c,
-            "contact_model": self.models[sel],
+            "contact_model": self.models[sel], "reference_speed": ref_v, "reference_distance": ref_d,
             "sim_unstable": bad,
         })  # fmt: skip
         for j, i in enumerate(ids):
@@ -393,12 +468,14 @@ class Tasks:
         if not any_bad:
             self.progress[sel] = progress
             self.last_obs[sel] = obs
+            self.ref_speed[sel], self.ref_distance[sel] = ref_v, ref_d
         else:  # the unstable robots keep their task state; their rows are the last finite ones
             rows = np.flatnonzero(bad)
             good = np.flatnonzero(~bad)
             ids_a = np.asarray(ids)
             self.progress[ids_a[good]] = progress[good]
             self.last_obs[ids_a[good]] = obs[good]
+            self.ref_speed[ids_a[good]], self.ref_distance[ids_a[good]] = ref_v[good], ref_d[good]
             self.prev_action[ids_a[rows]] = kept[rows]
             obs[rows] = self.last_obs[ids_a[rows]]
             reward[rows] = 0.0
@@ -449,11 +526,15 @@ class Tasks:
         n = len(ids)
         o0, o1, o2, o3 = _PREVIEW_OFFSETS
         ahead = []  # the preview points, world: x at 4 distances, then y
+        floor = [] if self.task.observe_floor_ahead else None  # the floor's mu there
         for i, pp in zip(ids, pps):
             path = self.paths[i]
             xs, ys, b, last = path.xs, path.ys, pp.index, len(path.xs) - 1
             m0, m1, m2, m3 = min(b + o0, last), min(b + o1, last), min(b + o2, last), min(b + o3, last)
             ahead += (xs[m0], xs[m1], xs[m2], xs[m3], ys[m0], ys[m1], ys[m2], ys[m3])
+            if floor is not None:
+                mu = self.floor_mu[i]
+                floor += (mu[m0], mu[m1], mu[m2], mu[m3])
         ahead = np.array(ahead).reshape(n, 2, 4)
         obs = np.empty((n, len(self.obs_names)))
         c, s = k["cos"][:, None], k["sin"][:, None]
@@ -470,16 +551,22 @@ class Tasks:
         obs[:, 5] = self.task.target_speed
         obs[:, 24:26] = self.prev_action[sel]
         if self.task.observe_friction:
-            obs[:, 26] = self.mu_now[sel]
+            obs[:, self._c_friction] = self.mu_now[sel]
+        if floor is not None:
+            obs[:, self._c_ahead : self._c_ahead + 4] = np.array(floor).reshape(n, 4)
         return obs
 
-    def _extend_path(self, i: int):
+    def _extend_path(self, i: int, t: float = 0.0):
         """Double robot i's path (its samples so far unchanged, paths.Path.extended), up to
-        MAX_PATH_LENGTH; at the cap it stops growing and the episode ends where it runs out."""
+        MAX_PATH_LENGTH; at the cap it stops growing and the episode ends where it runs out.
+        Its speed profile is recomputed over the longer path (the same numbers where the robot
+        and its reference are: PROFILE_HORIZON), the cursor moved to time ``t``."""
         new = min(2.0 * self.paths[i].length, MAX_PATH_LENGTH)
         self.paths[i] = self.paths[i].extended(new)
         if new >= MAX_PATH_LENGTH:
             self.grows[i] = False
+        self._profile(i)
+        self.ref_cursor[i] = max(0, bisect.bisect_right(self._ref[i][1], t) - 1)
         return self.paths[i]
 
 

@@ -13,9 +13,11 @@ from gymnasium.envs.mujoco import MujocoEnv
 
 from gimball_env import model as mdl
 from gimball_env.checks import _describe
-from gimball_env.core import OBS_NAMES, PREVIEW_DISTANCES, REWARD_TERMS, SENTINEL, Tasks, cross_track_reward, progress_reward, unstable
+from gimball_env.core import (OBS_NAMES, PREVIEW_DISTANCES, PROFILE_HORIZON, REWARD_TERMS, SENTINEL, Tasks, cross_track_reward, obs_size,
+                               progress_reward, unstable)  # fmt: skip
 from gimball_env.params import ContactParams, RobotParams, SimParams
-from gimball_env.paths import Path
+from gimball_env.paths import SAMPLE_SPACING, Path
+from gimball_env.reference import SpeedProfile
 from gimball_env.task import TaskParams, episode_steps_for
 
 
@@ -251,6 +253,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         observe_friction: bool = False,
         friction_zones=None,
         zone_update_substeps: int = 1,
+        reward_speed: str = "target",
+        observe_floor_ahead: bool = False,
     ):
         """GimBall-v0; every argument is described in the class docstring (``help(GimBallEnv)``)
         and validated by :class:`gimball_env.task.TaskParams` before MuJoCo is touched."""
@@ -260,7 +264,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             spin_weight, ctrl_cost_weight, tracking_scale, max_path_error, max_lean,
             max_swing, reset_noise_scale, frame_skip, timestep, integrator, robot,
             render_mode, width, height, camera_name, camera_id, default_camera_config,
-            max_episode_seconds, observe_friction, friction_zones, zone_update_substeps,
+            max_episode_seconds, observe_friction, friction_zones, zone_update_substeps, reward_speed,
+            observe_floor_ahead,
         )  # fmt: skip
         # Every argument is checked here, once, before MuJoCo is touched.
         task = TaskParams(
@@ -273,7 +278,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             robot=robot, render_mode=render_mode, width=width, height=height, camera_name=camera_name,
             camera_id=camera_id, default_camera_config=default_camera_config,
             max_episode_seconds=max_episode_seconds, observe_friction=observe_friction,
-            friction_zones=friction_zones, zone_update_substeps=zone_update_substeps,
+            friction_zones=friction_zones, zone_update_substeps=zone_update_substeps, reward_speed=reward_speed,
+            observe_floor_ahead=observe_floor_ahead,
         )  # fmt: skip
         self.task = task
         self.robot = task.robot
@@ -291,7 +297,6 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self.max_swing = task.max_swing
         self.reset_noise_scale = task.reset_noise_scale
         self.observe_friction = task.observe_friction
-        self.obs_names = OBS_NAMES + (("friction",) if self.observe_friction else ())
         frame_skip, timestep, width, height = task.frame_skip, task.timestep, task.width, task.height
         camera_id, default_camera_config = task.camera_id, task.default_camera_config
         if camera_name is None and camera_id is None:
@@ -302,7 +307,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             self,
             __file__,  # unused: _initialize_simulation builds the model from params
             frame_skip,
-            observation_space=spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float64),
+            observation_space=spaces.Box(-np.inf, np.inf, (obs_size(task),), np.float64),
             render_mode=render_mode,
             width=width,
             height=height,
@@ -317,6 +322,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         # at or past it, the registered TimeLimit wrapper at its max_episode_steps.
         limit = None if task.max_episode_seconds is None else episode_steps_for(task.max_episode_seconds, self.dt)
         self._tasks = Tasks(task, self.model, 1, time_limit_steps=limit)
+        self.obs_names = self._tasks.obs_names
         self._mocap = self._tasks.mocap
         self._pair = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PAIR, mdl.PAIR)
         self._qd, self._qt = self._tasks.qd, self._tasks.qt
@@ -333,6 +339,33 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         would meet it there. A map of the floor: the model-based controller reads it; the
         observation carries only the friction under the ball, and only with observe_friction."""
         return self._tasks.friction_at(0, points)
+
+    @property
+    def reference(self) -> SpeedProfile | None:
+        """This episode's feasible speed profile over its path (gimball_env.reference): what
+        info["reference_speed"] and info["reference_distance"] read, and the oracle plans with."""
+        return self._tasks.profiles[0]
+
+    def reference_distance_at(self, seconds: float) -> float:
+        """The distance the profile covers in ``seconds`` from this episode's reset (what
+        info["reference_distance"] reports at that time), the path grown as far as it needs
+        (its samples, and the profile where the robot has been, unchanged): for scoring an
+        episode after the fact, e.g. a stored record."""
+        tasks = self._tasks
+        spare = (tasks.extend_margin + PROFILE_HORIZON) * SAMPLE_SPACING  # as Tasks.step grows it
+        while tasks.grows[0] and tasks.profiles[0].distance_at(seconds) + spare >= self.path.length:
+            tasks._extend_path(0, 0.0)
+        return float(tasks.profiles[0].distance_at(seconds))
+
+    @property
+    def path_progress(self) -> float:
+        """Arc length (m) of the closest path point at the last reset or step (info["progress"])."""
+        return float(self._tasks.progress[0])
+
+    @property
+    def path_index(self) -> int:
+        """The path sample closest to the robot at the last reset or step."""
+        return self._tasks.hint[0]
 
     @property
     def path(self) -> Path | None:

@@ -33,6 +33,9 @@ MAX_PATH_LENGTH = 1000.0  # m
 DEFAULT_EPISODE_STEPS = 600  # the registered TimeLimit (gimball_env.MAX_EPISODE_STEPS)
 CAMERA_CONFIG_KEYS = ("type", "fixedcamid", "trackbodyid", "lookat", "distance", "azimuth", "elevation",
                       "orthographic")  # fmt: skip
+# what the progress reward pays speed against: the fixed target speed (v0), or the feasible
+# speed profile under the robot (gimball_env.reference; the v1 tasks)
+REWARD_SPEEDS = ("target", "reference")
 WEIGHT_LIMIT = 1e6  # reward weights: above this a per-step reward can overflow a float32 buffer's range of use
 
 
@@ -83,6 +86,8 @@ class TaskParams:
     observe_friction: bool = False
     friction_zones: Any = None
     zone_update_substeps: int = 1
+    reward_speed: str = "target"
+    observe_floor_ahead: bool = False
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
@@ -130,6 +135,8 @@ class TaskParams:
         if self.max_episode_seconds is not None:
             self.check_path_length(self.max_episode_seconds, "max_episode_seconds")
         set_("observe_friction", flag("observe_friction", self.observe_friction))
+        set_("observe_floor_ahead", flag("observe_floor_ahead", self.observe_floor_ahead))
+        set_("reward_speed", choice("reward_speed", self.reward_speed, REWARD_SPEEDS))
         set_("friction_zones", _friction_zones(self.friction_zones))
         set_("zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1,
                                              hi=self.frame_skip))

@@ -92,11 +92,16 @@ def test_a_negative_result_is_the_policy_its_record_measured(path):
     j = next(j for j, z in enumerate(cell["zone_slipping"][i]) if math.isfinite(z))  # (NaN: no zone met)
     ep = pr._episode(policy, env, seeds["tight"][j], TIGHT_BEND_ACCEL)
     env.close()
-    # The same files and arithmetic give the same episode on this machine to the last bit; 1e-6
-    # leaves room for another CPU's float rounding in torch's matrix products, while a different
-    # model (another seed of the same LSTM) differs in this episode by 10 % or more.
-    for m in ("cross_track", "slip_speed", "bend_speed", "zone_slipping", "success"):
-        assert ep[m] == pytest.approx(cell[m][i][j], rel=1e-6, abs=1e-9), m
+    # A closed-loop episode amplifies float rounding: on a second machine this episode's
+    # cross-track came out 0.204904 against the record's 0.205429 (rel 2.6e-3). Measured spread
+    # (the episode rerun with one initial velocity moved by +-1e-12, 5 variants, on
+    # 2026-12-18): cross-track 0.204904-0.206418 (rel 7e-3), slip speed 0.071485-0.071636 (rel
+    # 2e-3), bend speed and zone slipping unchanged. rel 2e-2 is about 3x that spread, while a
+    # different model (another seed of the same LSTM) differs in this episode by 10 % or more.
+    for m in ("cross_track", "slip_speed", "bend_speed", "zone_slipping"):
+        assert ep[m] == pytest.approx(cell[m][i][j], rel=2e-2, abs=1e-9), m
+    # the record's success is protocol v1's (the record predates v2): scored here by v1's rule
+    assert pr.success_v1(ep["terminated"], ep["cross_track"], ep["progress"]) == cell["success"][i][j]
     assert ep["bend_speed"] > 0.2 and ep["zone_slipping"] > 0  # it moves through the bends and onto the zones
 
 
@@ -127,15 +132,16 @@ def test_model_based_controller_beats_zero_and_random(trivial):
 
 
 def test_model_based_controller_slows_down_on_the_faster_task_at_low_friction():
-    """At 1 m/s on tight random bends it reads mu and plans its speed from the friction
-    budget: measured on seed 4242, mean speed 0.67 m/s at mu = 0.05 against 0.87 at
-    mu = 1, slip 0.005 cm/s mean, cross-track 3.2 cm, no early end. 0.9 and 1 cm/s are margins for
-    retuning, still failing a controller that ignores mu."""
+    """At 1 m/s on tight random bends it plans its speed with the feasible profile, which knows mu:
+    measured on seed 4242 (2026-12-18), 0.797 m/s on the tight bends at mu = 0.05 against 0.972
+    at mu = 1 (ratio 0.82), slip 0.014 cm/s mean, cross-track 2.5 cm, no early end. The ratio's
+    0.9 and the slip's 1 cm/s are margins for retuning, still failing a controller that ignores
+    mu (it would take the bends at mu = 1's speed and slide)."""
     task = {"target_speed": 1.0, "max_curvature": 1.0}
     rows = {mu: ev.run_episodes(ev.make_policy("model-based"), {**task, "friction": mu}, 1, SEED)[0]
             for mu in (0.05, 1.0)}  # fmt: skip
     assert rows[0.05].terminated == 0 and rows[1.0].terminated == 0
-    assert rows[0.05].speed_mean < 0.9 * rows[1.0].speed_mean
+    assert rows[0.05].tight_bend_speed < 0.9 * rows[1.0].tight_bend_speed
     assert rows[0.05].slip_mean <= 0.01 and rows[0.05].cross_track_mean <= 0.05
 
 

@@ -14,14 +14,21 @@ from agents import protocol as pr
 
 
 def test_the_success_rule_on_hand_made_episodes():
-    """Ran to its limit, mean |cross-track| <= 5 cm, >= 90 % of the schedule: all three, the
-    bounds included."""
-    assert pr.success(False, 0.05, 0.9)
-    assert pr.success(False, 0.0, 1.3)
-    assert not pr.success(True, 0.0, 1.0)  # ended early: off the path or fallen
-    assert not pr.success(False, 0.0501, 1.0)  # tracked too loosely
-    assert not pr.success(False, 0.01, 0.899)  # too slow
-    assert not pr.success(False, math.inf, 1.0)  # an unstable first step leaves no cross-track at all
+    """Protocol v2: ran to its limit, mean |cross-track| <= 5 cm, >= 90 % of the reference
+    distance, slipping on <= 5 % of its time: all four, the bounds included. A missing input
+    gives NaN (not scored) unless the episode ended early, which fails whatever the rest."""
+    assert pr.success(False, 0.05, 0.9, 0.05) == 1.0
+    assert pr.success(False, 0.0, 1.3, 0.0) == 1.0
+    assert pr.success(True, 0.0, 1.0, 0.0) == 0.0  # ended early: off the path or fallen
+    assert pr.success(False, 0.0501, 1.0, 0.0) == 0.0  # tracked too loosely
+    assert pr.success(False, 0.01, 0.899, 0.0) == 0.0  # too slow for the floor's feasible speed
+    assert pr.success(False, 0.01, 1.0, 0.0501) == 0.0  # slid: anywhere on the floor
+    assert pr.success(False, math.inf, 1.0, 0.0) == 0.0  # an unstable first step leaves no cross-track at all
+    assert math.isnan(pr.success(False, 0.01, math.nan, 0.0))  # a v1 record without its reference distance
+    assert pr.success(True, 0.01, math.nan, 0.0) == 0.0
+    np.testing.assert_array_equal(pr.success([0, 0, 1], [0.01, 0.06, 0.0], [1.0, 1.0, 1.0], [0.0, 0.0, 0.0]), [1, 0, 0])
+    # protocol v1's rule, still scored for comparison: the schedule, and no slip clause
+    assert pr.success_v1(False, 0.05, 0.9) == 1.0 and pr.success_v1(False, 0.01, 0.899) == 0.0
 
 
 def test_success_without_sliding_on_hand_made_episodes():
@@ -219,7 +226,8 @@ def test_each_runs_line_gives_its_own_success_bend_speed_and_zone_slip():
     from agents import protocol_results as prs
 
     nan = math.nan
-    cell = {m: [[nan, nan], [nan, nan]] for m in pr.METRICS}
+    cell = {"curvature": "tight", "friction": "low", "contact_model": "point",
+            **{m: [[nan, nan], [nan, nan]] for m in pr.METRICS}}  # fmt: skip
     a = {**cell, "success": [[1, 0], [0, 0]], "bend_speed": [[0.5, nan], [0.2, 0.2]],
          "zone_slipping": [[0.04, nan], [0.9, 0.9]]}  # fmt: skip
     b = {**cell, "success": [[1, 1], [0, 0]], "bend_speed": [[0.7, 0.6], [0.2, 0.2]],
@@ -227,9 +235,11 @@ def test_each_runs_line_gives_its_own_success_bend_speed_and_zone_slip():
     record = {"runs": [{"policy": "one"}, {"policy": "two"}], "cells": [a, b]}
     one, two = prs._runs_text(record)
     # run one: successes at 4 % (clean), 40 % (not) and with no zone met (clean): 2 of 4 episodes
-    assert ("success 75 % of all episodes (50 % without sliding on the zones), 0.600 m/s on tight bends, "
+    # (a v1 record without the progress over the schedule: not scored under protocol v2)
+    assert ("not scored under protocol v2 (its record lacks the progress over the schedule), 75 % under v1 "
+            "(50 % without sliding on the zones), 0.600 m/s on tight bends, "
             "slipping 22 % of its time on friction zones") in one  # fmt: skip
-    assert "success 0 % of all episodes (0 % without sliding on the zones), 0.200 m/s on tight bends, slipping 90 %" in two
+    assert "75 % under v1" in one and "0 % under v1 (0 % without sliding on the zones), 0.200 m/s on tight" in two
     record["cells"] = [{**c, "zone_slipping": [[nan, nan], [nan, nan]]} for c in (a, b)]
     assert "friction zones" not in prs._runs_text(record)[0]  # a task without zones says nothing of them
 
@@ -250,16 +260,20 @@ def test_the_curvature_summary_pools_a_buckets_cells_per_run():
     record = {"runs": [{"policy": "one"}], "cells": [
         cell("gentle", "low", [1, 0], [nan, nan], [0.1, 0.3]), cell("gentle", "high", [1, 1], [nan, nan], [0.04, 0.2]),
         cell("tight", "low", [0, 0], [0.5, 0.7], [0.9, 0.9]), cell("tight", "high", [0, 1], [0.9, 0.9], [0.5, 0.5])]}
-    np.testing.assert_array_equal(prs.pooled(record, "success", "gentle"), [[1, 0, 1, 1]])
+    # (a v1 record: its stored success is v1's; without the progress it cannot be scored under v2)
+    np.testing.assert_array_equal(prs.pooled(record, "success_v1", "gentle"), [[1, 0, 1, 1]])
+    assert np.isnan(prs.pooled(record, "success", "gentle")).all()
     head, _, row = prs.by_curvature([("one", record)], zoned=True)
-    assert ("success, gentle | success, tight | success without sliding, gentle | success without sliding, tight | "
-            "time slipping on zones, gentle") in head and "medium" not in head  # fmt: skip
+    assert ("success, gentle | success, tight | v1 success, gentle | v1 success, tight | v1 success without sliding, "
+            "gentle | v1 success without sliding, tight | time slipping on zones, gentle") in head  # fmt: skip
+    assert "medium" not in head
     assert row.startswith("| one | 1 | ")  # then each cell's point estimate, its interval after it
     cols = row.split(" | ")
-    assert cols[2].startswith("75 % [") and cols[3].startswith("25 % [")
-    assert cols[4].startswith("25 % [") and cols[5].startswith("0 % [")  # only the gentle success at 4 % is clean
-    assert cols[6].startswith("16 % [") and cols[7].startswith("70 % [")
-    assert cols[8].startswith("0.750 [")  # (0.5 + 0.7 + 0.9 + 0.9) / 4
+    assert cols[2] == "–" and cols[3] == "–"  # not scored under v2
+    assert cols[4].startswith("75 % [") and cols[5].startswith("25 % [")
+    assert cols[6].startswith("25 % [") and cols[7].startswith("0 % [")  # only the gentle success at 4 % is clean
+    assert cols[8].startswith("16 % [") and cols[9].startswith("70 % [")
+    assert cols[10].startswith("0.750 [")  # (0.5 + 0.7 + 0.9 + 0.9) / 4
 
 
 def test_an_agents_readme_says_what_the_protocol_measured_of_it_and_when_it_never_succeeds(tmp_path):
@@ -285,11 +299,11 @@ def test_an_agents_readme_says_what_the_protocol_measured_of_it_and_when_it_neve
     manifest = tmp_path / "m.yml"
     manifest.write_text("baselines:\n  - {label: memory, record: a.json}\n")
     text = protocol_section("mem", manifest)
-    assert text.count("\n- ") == 1 and "success 0 % of all episodes" in text and '"memory", 3 run(s)' in text
+    assert text.count("\n- ") == 1 and "0 % under v1" in text and '"memory", 3 run(s)' in text
     assert "GimBallIce-v0 {'slip_weight': 30} (test set `abababababababab`" in text
     assert "It completes no episode of the test set" in text
     other = protocol_section("mem2", manifest)
-    assert "success 50 % of all episodes" in other and "completes no episode" not in other
+    assert "50 % under v1" in other and "completes no episode" not in other
     assert protocol_section("absent", manifest) == ""
 
 
@@ -345,7 +359,8 @@ def test_a_warm_started_runs_line_says_what_it_started_from():
     from agents import protocol_results as prs
 
     nan = math.nan
-    cell = {m: [[nan]] for m in pr.METRICS} | {"success": [[1.0]]}
+    cell = ({"curvature": "tight", "friction": "low", "contact_model": "point"} | {m: [[nan]] for m in pr.METRICS}
+            | {"success": [[1.0]]})  # fmt: skip
     run = {"policy": "runs/x/best_model.zip", "seed": 0, "timesteps": 503808, "wall_seconds": 700.0, "algo": "ppo",
            "vec_env": "batch", "command": "python train.py ...",
            "trained_from": {"model": "agents/ppo_robust_blind/ppo/GimBall-v0.zip", "timesteps": 875000}}  # fmt: skip

@@ -1,0 +1,172 @@
+"""The feasible speed profile: the fastest the robot can follow a path on a floor, one definition.
+
+Along a path (its samples' arc length and curvature), a floor (the friction
+coefficient under each sample, friction zones included) and a contact model,
+:func:`speed_profile` gives the largest speed at each sample that
+
+- asks the contact for no more friction than the floor gives: the lateral share
+  of eqs (29-31), v^2 |kappa| / g (the centripetal term v Omega = v^2 kappa
+  whatever the path gain), within ``FRICTION_MARGIN`` of mu; while the speed
+  changes, the forward term joins it on MuJoCo's elliptic cone, and on a patch
+  the vertical torque (27) that the turn's precession then needs,
+  Tz = (J - I0) omega_dot sin(theta), takes its share of the same ellipse,
+  (mu_a / mu)^2 + (Tz / Tz_max)^2 <= 1 with Tz_max = mu m g d / 3 (33), as the
+  slip sweep's ``usable_lateral_mu`` computes it;
+- needs no more lean than the pendulum can hold at that speed: the lean that
+  turns on kappa (the kinematic relation (6) on a patch, the dynamic one (17) on
+  a point contact) at most ``LEAN_MARGIN`` of the steady lean at full tilt,
+  sin(beta_max) / (1 + v^2 / V0^2), where ``V0_SQ`` is the one constant fitted
+  on MuJoCo (``python -m agents.model_based --calibrate``);
+- stays under the task's target speed;
+
+and then bounds acceleration and braking between samples, by the friction
+left over from the turn and by the pendulum's limit m_p g l / (R (m + I0/R^2))
+(the forward acceleration that needs the pendulum held horizontal), in a
+forward pass from rest at the path's start and a backward pass from its end
+(the method of Kapania, Subosits and Gerdes 2016 for racing lines). The
+profile's ``time`` is when a robot driving it from rest reaches each sample, so
+``distance_at(t)`` is the distance it would have covered ``t`` seconds after
+the reset: the benchmark's ``reference_distance``.
+
+The env (``info["reference_speed"]``, ``info["reference_distance"]``, the v1
+reward), the model-based controller (the oracle) and the protocol's success
+rule all use this one profile; docs/physics.md states it and
+``python -m gimball_env.reference_check`` shows on MuJoCo that it is the limit,
+from both sides (docs/validation.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from gimball_env import analytic as an
+from gimball_env.params import GRAVITY, RobotParams
+
+V0_SQ = 0.2346  # m^2/s^2: steady lean = sin(beta) / (1 + v^2 / V0^2), fitted on MuJoCo by
+#                 python -m agents.model_based --calibrate (RobotParams(), mu = 1, 10 steady turns)
+SIN_BETA_MAX = 0.985  # the largest side tilt planned with, sin(beta) (the servo's range is 1.4 rad)
+LEAN_MARGIN = 1.0  # share of the steady lean at full tilt planned with (python -m gimball_env.reference_check: at 1.15 x the profile the oracle leaves the path)
+FRICTION_MARGIN = 0.8  # share of the friction ellipse planned with (the oracle slides from 1.05 x the profile: tracking and lean transients use the rest)
+ACCEL_MARGIN = 0.5  # plan accelerations for at most this share of the pendulum's limit
+
+
+def lean_for_curvature(kappa, contact_model: str, robot: RobotParams):
+    """The lean (rad, signed as kappa) that turns on curvature ``kappa`` (1/m, array or scalar):
+    the kinematic relation (6) tan(lean) = R kappa on a patch; on a point contact the dynamic
+    one (17), 1/r = I0 sin / (R cos J(lean)), solved by a fixed point on
+    tan(lean) = R kappa J / I0 with the pendulum's own inertia as Ipz."""
+    k = np.abs(np.asarray(kappa, float))
+    R, I0, I = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia
+    lean = np.arctan(R * k)
+    if contact_model != "patch":
+        for _ in range(8):
+            lean = np.arctan(R * k * an.vertical_inertia(lean, I, I0, robot.pendulum_inertia) / I0)
+    out = np.copysign(lean, kappa)
+    return float(out) if out.ndim == 0 else out
+
+
+def pendulum_acceleration_limit(robot: RobotParams) -> float:
+    """m_p g l / (R (m + I0 / R^2)): the forward acceleration that needs the pendulum held
+    horizontal (beyond it the pendulum swings over)."""
+    R = robot.radius
+    return robot.pendulum_gravity_torque / (R * (robot.total_mass + robot.shell_axial_inertia / R**2))
+
+
+def lean_capacity(speed, robot: RobotParams | None = None):
+    """The lean the profile plans with at ``speed``: LEAN_MARGIN of the steady lean at full tilt."""
+    v = np.asarray(speed, float)
+    return LEAN_MARGIN * SIN_BETA_MAX / (1.0 + v * v / V0_SQ)
+
+
+@dataclass(frozen=True)
+class SpeedProfile:
+    """A feasible speed profile over a path's samples (see the module doc)."""
+
+    s: np.ndarray  # arc length of each sample (m)
+    speed: np.ndarray  # the profile (m/s): from rest at s[0]
+    cap: np.ndarray  # the pointwise bound (m/s) before the acceleration passes
+    time: np.ndarray  # when a robot driving the profile from rest reaches each sample (s; inf past a stop)
+
+    def distance_at(self, t):
+        """Distance (m) along the path the profile covers in ``t`` seconds from rest at s[0]
+        (linear in time between samples; the path's end once its samples run out)."""
+        t = np.asarray(t, float)
+        j = np.clip(np.searchsorted(self.time, t, side="right") - 1, 0, len(self.s) - 2)
+        t0, t1 = self.time[j], self.time[j + 1]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            f = np.where(np.isfinite(t1) & (t1 > t0), (t - t0) / (t1 - t0), 0.0)
+        d = self.s[j] + np.clip(f, 0.0, 1.0) * (self.s[j + 1] - self.s[j]) - self.s[0]
+        out = np.where(t >= self.time[-1], self.s[-1] - self.s[0], d)
+        return float(out) if out.ndim == 0 else out
+
+
+def speed_profile(s, curvature, mu, contact_model: str, robot: RobotParams, target_speed: float,
+                  patch_diameter: float, start_speed: float = 0.0) -> SpeedProfile:  # fmt: skip
+    """The feasible speed profile along samples at arc lengths ``s`` (n,) with ``curvature`` (n,)
+    and the floor's friction ``mu`` (n,) under each (see the module doc). ``start_speed``: the
+    speed at s[0] (0: from rest)."""
+    s = np.asarray(s, float)
+    kappa = np.abs(np.asarray(curvature, float))
+    mu = np.broadcast_to(np.asarray(mu, float), s.shape)
+    g = GRAVITY
+    # pointwise: the lateral share, the lean, the target
+    lean = np.abs(lean_for_curvature(kappa, contact_model, robot))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v_fric = np.sqrt(FRICTION_MARGIN * mu * g / kappa)
+        share = LEAN_MARGIN * SIN_BETA_MAX / lean
+        v_lean = np.sqrt(V0_SQ * np.clip(share - 1.0, 0.0, None))
+    cap = np.minimum(np.minimum(v_fric, v_lean), target_speed)
+    cap = np.where(np.isfinite(cap), cap, target_speed)
+    # along: the friction ellipse's forward share, and on a patch the torque (27)
+    fmax = FRICTION_MARGIN * mu * g  # the friction force per unit mass the profile plans with
+    if contact_model == "patch":
+        J = an.vertical_inertia(lean, robot.shell_transverse_inertia, robot.shell_axial_inertia, robot.pendulum_inertia)
+        tz_per_a = (J - robot.shell_axial_inertia) * np.tan(lean) / robot.radius  # Tz = this * a (27)
+        tz_max = FRICTION_MARGIN * an.patch_torque_capacity(mu, robot.total_mass, patch_diameter)
+        # (a / fmax)^2 + (tz_per_a a / tz_max)^2 <= 1 - (v^2 kappa / fmax)^2
+        inv = np.sqrt(1.0 / fmax**2 + (tz_per_a / tz_max) ** 2)
+    else:
+        inv = 1.0 / fmax
+    a_pend = ACCEL_MARGIN * pendulum_acceleration_limit(robot)
+    ds = np.diff(s)
+    speed = _passes(cap, kappa.tolist(), fmax.tolist(), inv.tolist(), ds.tolist(), a_pend, start_speed)
+    v = np.asarray(speed)
+    with np.errstate(divide="ignore"):
+        dt = np.where(v[:-1] + v[1:] > 0, 2.0 * ds / (v[:-1] + v[1:]), np.inf)
+    time = np.concatenate([[0.0], np.cumsum(dt)])
+    return SpeedProfile(s=s, speed=v, cap=cap, time=time)
+
+
+def _passes(cap, kappa, fmax, inv, ds, a_pend, v_start):
+    """The forward pass from ``v_start`` and the backward pass from the end's cap, on v^2:
+    v_{i+1}^2 <= v_i^2 + 2 a_i ds_i with a_i the acceleration the friction left over from the
+    turn at (v_i, sample i) and the pendulum allow (a sequential recurrence, on Python floats)."""
+    n = len(cap)
+    u = [c * c for c in cap.tolist()]
+    u[0] = min(u[0], v_start * v_start)
+    sqrt = math.sqrt
+
+    def accel(ui, i):
+        lat = ui * kappa[i] / fmax[i]
+        rest = 1.0 - lat * lat
+        return min(a_pend, sqrt(rest) / inv[i]) if rest > 0.0 else 0.0
+
+    for i in range(n - 1):  # forward: accelerate from rest
+        nxt = u[i] + 2.0 * accel(u[i], i) * ds[i]
+        if nxt < u[i + 1]:
+            u[i + 1] = nxt
+    for i in range(n - 1, 0, -1):  # backward: brake into what comes
+        prv = u[i] + 2.0 * accel(u[i], i) * ds[i - 1]
+        if prv < u[i - 1]:
+            u[i - 1] = prv
+    return [sqrt(x) for x in u]
+
+
+def path_profile(path, floor_mu, contact_model: str, robot: RobotParams, target_speed: float,
+                 patch_diameter: float) -> SpeedProfile:  # fmt: skip
+    """:func:`speed_profile` over a :class:`gimball_env.paths.Path`, from rest at its start,
+    ``floor_mu`` the friction under each of its samples (an array, or one number)."""
+    return speed_profile(path.s, path.curvature, floor_mu, contact_model, robot, target_speed, patch_diameter)

@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from gimball_env.env import OBS_NAMES
-from gimball_env.reference import SIN_BETA_MAX, V0_SQ, lean_for_curvature
+from gimball_env.reference import ACCEL_MARGIN, SIN_BETA_MAX, V0_SQ, lean_for_curvature, pendulum_acceleration_limit
 
 REFERENCE_SPEED = 0.7  # m/s at which the lean gains k_lean, k_lean_rate apply as given
 LOOKAHEAD_S = 0.6  # s: the speed set-point is the profile this far ahead at the current speed (the drive lags)
@@ -44,12 +44,18 @@ class ModelBasedController:
     name = "model-based"
 
     def __init__(self, speed_scale: float = 1.0, k_lean: float = 0.5, k_lean_rate: float = 0.6,
-                 k_speed: float = 0.5, lookahead_index: int = 1):  # fmt: skip
+                 k_speed: float = 0.5, lookahead_index: int = 1, follow: str = "profile"):  # fmt: skip
+        """``speed_scale``: drive this multiple of the profile. ``follow="target"``: drive the
+        task's target speed everywhere instead, as a controller told nothing of the floor would
+        (for comparisons: benchmarks/reward_order.py)."""
+        if follow not in ("profile", "target"):
+            raise ValueError(f"follow must be 'profile' or 'target', got {follow!r}")
         self.speed_scale, self.k_lean, self.k_lean_rate, self.k_speed = speed_scale, k_lean, k_lean_rate, k_speed
+        self.follow = follow
         self.look = lookahead_index  # preview point: 0.5, 1.0, 1.5, 2.0 m
 
     def reset(self, env):
-        pass
+        self._v_target = 0.0  # follow="target": the ramp from rest to the target speed
 
     def __call__(self, obs, env):
         robot = env.robot
@@ -62,7 +68,11 @@ class ModelBasedController:
         # speed: the feasible profile a little ahead (the drive lags), scaled
         profile = env.reference.speed
         ahead = int(max(v, MIN_LOOKAHEAD_SPEED) * LOOKAHEAD_S / 0.01)
-        v_des = self.speed_scale * float(profile[min(env.path_index + ahead, len(profile) - 1)])
+        if self.follow == "profile":
+            v_des = self.speed_scale * float(profile[min(env.path_index + ahead, len(profile) - 1)])
+        else:  # the target, reached from rest at the profile's acceleration bound (else the pendulum flips)
+            step = ACCEL_MARGIN * pendulum_acceleration_limit(robot) * env.dt
+            self._v_target = v_des = min(env.target_speed, getattr(self, "_v_target", 0.0) + step)
         u_drive = v_des / (R * w0) + self.k_speed * (v_des - v)
         # tilt: steady map lean -> pendulum side angle, plus PD on lean
         lean_des = lean_for_curvature(kappa, env.contact.model, robot)

@@ -78,9 +78,9 @@ PROTOCOL_VERSION = 2
 EPISODE_SECONDS = 30.0  # the registered TimeLimit: 600 steps of 0.05 s
 MAX_SCAN = 10_000  # seeds scanned for a bucket before giving up
 METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed", "zone_slip_speed", "zone_slipping",
-           "progress", "terminated", "return", "reference_progress")  # fmt: skip
+           "progress", "terminated", "return", "reference_progress", "success_v1")  # fmt: skip
 # metrics that records written before they were measured lack (read as NaN: not measured)
-LATER_METRICS = ("progress", "terminated", "return", "reference_progress")
+LATER_METRICS = ("progress", "terminated", "return", "reference_progress", "success_v1")
 # On a floor with friction zones an episode can meet the success rule by sliding through them.
 # "Success without sliding" also asks that it slip on at most this share of its time on the
 # zones (an episode that meets none counts as it counts for success). Scored from the records'
@@ -121,8 +121,11 @@ def _with_derived(per_run: dict, version: int) -> dict:
     """A cell's metrics with the success rules scored from their inputs: ``success`` under v2
     (NaN where a v1 record lacks an input), ``success_v1`` (a v1 record's stored success, else
     scored) and ``clean_success`` (v1)."""
-    v1 = per_run["success"] if version == 1 else success_v1(per_run["terminated"], per_run["cross_track"],
-                                                             per_run["progress"])  # fmt: skip
+    if version == 1:
+        v1 = per_run["success"]
+    else:  # stored (a v1 record merged into a v2 one keeps its own), else scored from its inputs
+        v1 = np.where(np.isfinite(per_run["success_v1"]), per_run["success_v1"],
+                      success_v1(per_run["terminated"], per_run["cross_track"], per_run["progress"]))  # fmt: skip
     v2 = success(per_run["terminated"], per_run["cross_track"], per_run["reference_progress"], per_run["slipping"])
     return {**per_run, "success": v2, "success_v1": v1, "clean_success": clean_success(v1, per_run["zone_slipping"])}
 
@@ -258,7 +261,7 @@ def _episode(policy, env, seed: int, tight_accel: float) -> dict:
             "zone_slip_speed": float(zslip.mean()) if zslip is not None else math.nan,
             "zone_slipping": float(np.mean(np.array(slipping)[zone])) if zslip is not None else math.nan,
             "progress": float(ratio), "terminated": float(early), "return": total,
-            "reference_progress": float(ref_ratio)}  # fmt: skip
+            "reference_progress": float(ref_ratio), "success_v1": float(success_v1(early, xm, ratio))}  # fmt: skip
 
 
 def validation_episodes(policy, env_id: str, env_kwargs: dict, episodes: int) -> list[dict]:
@@ -438,6 +441,18 @@ def cells_of(record: dict) -> list[CellResult]:
             for c in record["cells"]]  # fmt: skip
 
 
+def as_v2(record: dict) -> dict:
+    """A record in protocol v2's form: a v1 record's cells get ``success_v1`` (its stored success)
+    and ``success`` scored under v2 from its inputs (NaN where it lacks them). For merging records
+    written under both."""
+    if record.get("protocol", 1) >= 2:
+        return record
+    cells = []
+    for c, r in zip(record["cells"], cells_of(record)):
+        cells.append({**c, "success_v1": c["success"], "success": r.per_run["success"].tolist()})
+    return {**record, "protocol": PROTOCOL_VERSION, "cells": cells}
+
+
 def rescore_record(record: dict) -> dict:
     """A protocol v1 record with ``reference_progress`` added to each episode, from its stored
     progress over the schedule: the distance covered, progress x target speed x EPISODE_SECONDS
@@ -445,7 +460,8 @@ def rescore_record(record: dict) -> dict:
     same episode (the same seed, mu and contact: its path, zones and profile do not depend on the
     policy). Episodes that ended early get NaN (they fail v2 whatever it is); a record without
     progress is returned unchanged (v2 cannot be scored from it). Returns a new record."""
-    if record.get("protocol", 1) >= 2 or not all("progress" in c and "terminated" in c for c in record["cells"]):
+    if (record.get("protocol", 1) >= 2 or "rescored" in record
+            or not all("progress" in c and "terminated" in c for c in record["cells"])):  # fmt: skip
         return record
     kwargs = {k: v for k, v in record["env_kwargs"].items() if k not in ("friction", "contact_model")}
     seeds = held_out_set(record["env_id"], kwargs, record["episodes"])

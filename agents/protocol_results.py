@@ -46,6 +46,8 @@ def load_record(spec: str) -> tuple[str, dict]:
 def merge(records: list[dict], label: str) -> dict:
     """One record of the runs of several (each evaluated apart, e.g. a seed trained later): they
     must share the task, the episodes per bucket and the test set (its hash)."""
+    if len({r.get("protocol", 1) for r in records}) > 1:  # written under both rules: each in v2's form
+        records = [pr.as_v2(r) for r in records]
     first = records[0]
     for r in records[1:]:
         for key in ("env_id", "env_kwargs", "episodes", "test_set_sha256"):
@@ -195,6 +197,29 @@ def render_manifest(path: Path) -> str:
     return document(baselines, m.get("title") or "Baselines on the held-out test protocol", [intro] if intro else [])
 
 
+def rescore(paths: list[Path]) -> list[str]:
+    """Rescore protocol v1 records in place (write, then rename): every file is read and checked
+    before any is written."""
+    records = []
+    for p in paths:
+        try:
+            records.append(load_record(f"{p}={p}")[1])
+        except UsageError as e:
+            raise UsageError(f"--rescore: {str(e).split(': ', 1)[1]}") from None
+    done = []
+    for path, record in zip(paths, records):
+        new = pr.rescore_record(record)
+        if new is record:
+            why = ("already has protocol v2's inputs" if record.get("protocol", 1) >= 2 or "rescored" in record else
+                   "lacks the progress over the schedule: it cannot be scored under protocol v2")  # fmt: skip
+            print(f"{path}: unchanged ({why})")
+            continue
+        atomic_write_text(path, json.dumps(new, indent=1) + "\n")
+        print(f"{path}: reference_progress added (protocol v2 can score it)")
+        done.append(str(path))
+    return done
+
+
 def main(argv=None):
     return run_cli("python -m agents.protocol_results", _main, argv)
 
@@ -203,10 +228,19 @@ def _main(argv=None):
     ap = ArgumentParser(prog="python -m agents.protocol_results", description=__doc__.splitlines()[0])
     ap.add_argument("baselines", nargs="*", metavar="LABEL=FILE.json", help="a protocol record per baseline")
     ap.add_argument("--manifest", type=Path, default=None, help="a YAML manifest instead (title, intro, baselines)")
-    ap.add_argument("--out", type=Path, required=True, help="the markdown file to write")
+    ap.add_argument("--out", type=Path, default=None, help="the markdown file to write")
+    ap.add_argument("--rescore", type=Path, nargs="+", default=None, metavar="FILE.json",
+                    help="add protocol v2's input (reference_progress) to protocol v1 records, in place, from their "
+                         "stored progress and each episode's reference distance (agents.protocol.rescore_record)")
     ap.add_argument("--title", default="Baselines on the held-out test protocol")
     ap.add_argument("--intro", default="", help="a paragraph under the title (how the records were made)")
     args = ap.parse_args(argv)
+    if args.rescore is not None:
+        if args.baselines or args.manifest is not None or args.out is not None:
+            raise UsageError("--rescore takes record files only (no baselines, --manifest or --out)")
+        return rescore(args.rescore)
+    if args.out is None:
+        raise UsageError("--out is required (the markdown file to write)")
     if (args.manifest is None) == (not args.baselines):
         raise UsageError("give either LABEL=FILE.json baselines or --manifest, not both or neither")
     if args.manifest is not None:

@@ -42,6 +42,7 @@ def oracle_episode(env, seed: int, scale: float) -> dict:
     policy = ModelBasedController(speed_scale=scale)
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
+    policy.reset(u)
     s0, xte, slipping = u.path_progress, [], []
     while True:
         obs, _, term, trunc, info = env.step(policy(obs, u))
@@ -55,17 +56,19 @@ def oracle_episode(env, seed: int, scale: float) -> dict:
             "reference_progress": (info["progress"] - s0) / info["reference_distance"], "terminated": bool(term)}
 
 
-def episode_returns(env, seed: int, scale: float) -> dict:
-    """The oracle at ``scale`` x the profile for one episode: its return on the env's own reward
+def episode_returns(env, seed: int, scale: float, follow: str = "profile") -> dict:
+    """The oracle at ``scale`` x the profile (``follow="target"``: at the target speed everywhere,
+    blind to the floor) for one episode: its return on the env's own reward
     and, from the same steps, on the v0 reward (progress paid against the target speed:
     core.progress_reward without the reference) and on the v1 reward (against the profile under
     the robot), with its share of time slipping."""
     from agents.model_based import ModelBasedController
     from gimball_env.core import progress_reward
 
-    policy = ModelBasedController(speed_scale=scale)
+    policy = ModelBasedController(speed_scale=scale, follow=follow)
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
+    policy.reset(u)
     w, v_t = u.task.progress_weight, u.target_speed
     total = {"v0": 0.0, "v1": 0.0, "env": 0.0}
     slipping = []
@@ -112,7 +115,8 @@ def margin(rows: list[dict], contact: str, mu: float) -> float:
 def report(rows: list[dict], command: str) -> str:
     n = len(rows[0]["episodes"])
     lines = ["# The feasible speed profile against MuJoCo, from both sides", "",
-             f"Made by `{command}` ({__doc__.splitlines()[0].split(': ', 1)[1]}). The oracle drives `{ENV_ID}`'s tight "
+             f"Made by `{command}`. The oracle (`agents.model_based`, planning with the profile of "
+             f"`gimball_env.reference`) drives `{ENV_ID}`'s tight "
              f"test paths (seeds {rows[0]['seeds']}) at scale x the profile. An episode *slides* when it slips on "
              f"more than {100 * SLIDES:.0f} % of its time and *leaves the path* when its |cross-track| exceeds "
              f"{100 * LEAVES:.0f} cm at some step.", "",
@@ -125,7 +129,8 @@ def report(rows: list[dict], command: str) -> str:
         lines.append(f"| {r['contact']} | {r['mu']:g} | {r['scale']:.2f} | {sum(map(fails, eps))} of {n} | "
                      f"{f('slipping', 100)} | {f('max_cross_track', 100)} | {f('cross_track', 100, 1)} | "
                      f"{f('reference_progress', 1, 3)} |")  # fmt: skip
-    lines += ["", "**Measured margin** (the smallest scale at which most episodes slide or leave the path):", ""]
+    lines += ["", "**Measured margin** (the smallest measured scale at which most episodes of the cell slide or "
+              "leave the path; at 1.0 x none does):", ""]
     for contact, mu in dict.fromkeys((r["contact"], r["mu"]) for r in rows):
         m = margin(rows, contact, mu)
         lines.append(f"- {contact}, μ = {mu:g}: " + (f"{m:.2f} x the profile" if math.isfinite(m) else

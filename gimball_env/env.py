@@ -105,7 +105,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | 1 | tilt command u: servo set-point u * tilt_range for the pendulum's sideways angle; positive leans left and turns left | -1 | 1 | `tilt` (hinge `tilt`) | normalised command (-) |
 
     ## Observation Space
-    `Box(-inf, inf, (26,), float64)` (27 with `observe_friction=True`),
+    `Box(-inf, inf, (26,), float64)` (+1 with `observe_friction=True`, +4 with
+    `observe_floor_ahead=True`),
     egocentric: positions and headings are in the robot's heading frame (x
     forward, y left, the frame precessing with the ball, not rolling with it).
 
@@ -129,8 +130,10 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | 16-23 | path preview: (x, y) of the path 0.5, 1, 1.5, 2 m ahead of the closest point, robot frame | m |
     | 24-25 | previous action (drive, tilt) | - |
     | 26 | only with `observe_friction=True`: the floor's friction coefficient mu this episode | - |
+    | next 4 | only with `observe_floor_ahead=True`: the floor's mu at the four preview points (0.5, 1, 1.5, 2 m ahead on the path), zones included, as a floor camera would see it | - |
 
-    The names are `env.obs_names` (`gimball_env.env.OBS_NAMES` without the optional one).
+    The names are `env.obs_names` (`gimball_env.env.OBS_NAMES` without the optional ones,
+    `gimball_env.core.FLOOR_AHEAD_NAMES` for the floor ahead).
 
     ## Rewards
     reward = cross_track + heading + progress + slip + spin + ctrl, each term
@@ -140,10 +143,22 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     |------|-------|--------------|
     | `cross_track` | w exp(-(e / tracking_scale)^2), e the cross-track error | `cross_track_weight` |
     | `heading` | w cos(heading error) | `heading_weight` |
-    | `progress` | w clip(1 - abs(v_s - v_t) / v_t, -1, 1), v_s the speed along the path, v_t the target: going faster than the target pays less, never more | `progress_weight` |
+    | `progress` | w clip(1 - abs(v_s - v_r) / v_t, -1, 1), v_s the speed along the path, v_t the target, v_r the speed asked for: v_t itself (`reward_speed="target"`, v0), or the feasible speed profile under the robot (`reward_speed="reference"`, the v1 tasks): going faster than v_r pays less, never more | `progress_weight` |
     | `slip` | -w * slip speed of the shell's contact point (m/s) | `slip_weight` |
     | `spin` | -w * abs(shell spin about the vertical) (rad/s) | `spin_weight` |
     | `ctrl` | -w * sum(action^2) | `ctrl_cost_weight` |
+
+    ## The feasible speed profile
+    Each episode's path gets a feasible speed profile (`gimball_env.reference`,
+    `env.reference`): at each path sample the largest speed whose lateral
+    friction (29-31) stays within 0.8 of the floor's mu under it (zones
+    included; on a patch with the turn's torque (27) on the same elliptic cone),
+    whose lean the pendulum can hold at that speed, and under the target speed,
+    with acceleration and braking bounded in forward and backward passes from
+    rest. Every step's `info["reference_speed"]` is the profile at the closest
+    path sample and `info["reference_distance"]` the distance it covers from
+    rest in the time since the reset: the benchmark's success rule (protocol
+    v2) asks for 90 % of it.
 
     ## Starting State
     The ball rests on the floor at the origin, pendulum hanging, heading along
@@ -185,6 +200,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `render_mode`, `width`, `height`, `camera_name`, `camera_id`, `default_camera_config` | `None`, 480, 480, `"track"`, `None`, `None` | as Gymnasium's MuJoCo envs; frames show the path ahead as green dots, the path behind as grey ones |
     | `friction_zones` | `None` | floor patches of another friction: `"random"` (1-3 discs per episode near the path, 3-25 m along it, radius 0.3-1 m, mu 0.02-0.08 log-uniform: `gimball_env.task.RANDOM_ZONES`) or a list of discs `(x, y, radius, mu)`; the floor-shell pair's friction (and the patch's torsion mu d / 3) follows the zone under the contact point (the lowest mu where zones overlap), and `info["floor_friction"]`, `info["friction_zone"]` (-1: none) report it |
     | `zone_update_substeps` | `1` | with zones, the pair's friction is updated every this many MuJoCo substeps (1: every substep) |
+    | `observe_floor_ahead` | `False` | append the floor's mu at the four preview points (the friction a floor camera would see ahead; zones included) |
+    | `reward_speed` | `"target"` | what the progress term pays speed against: `"target"` (the fixed target speed) or `"reference"` (the feasible speed profile under the robot; the v1 tasks' default) |
     | `observe_friction` | `False` | append mu to the observation (the friction under the ball: the episode's floor, or the zone it is on), as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
     | `max_episode_seconds` | `None` | episode length (s): the episode is truncated at the first step at or past it, and the path is sized for it (default: 600 steps, with a path that grows); the registered `TimeLimit` of `max_episode_steps` (600) still applies, so above 30 s pass a long enough `max_episode_steps` too (the CLIs refuse one that is too short) |
 
@@ -197,6 +214,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     - `GimBallIce-v0`: `GimBallFast-v0` with `friction_zones="random"`: one to three
       low-friction discs (mu 0.02-0.08) near the path each episode, mu not observed,
       so a policy must tell the floor from how the ball responds.
+    - `GimBallFast-v1`, `GimBallIce-v1`: the same tasks with `reward_speed="reference"`.
 
     ## Notes
     Raising the penalty weights until the per-step reward turns negative makes
@@ -214,7 +232,14 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       contact sensor at the start of the step's last substep.  Added in 0.1.0: the
       `friction_zones` and `zone_update_substeps` arguments (default: none, the env
       as before), `info["floor_friction"]` and `info["friction_zone"]`, and the
-      variants `GimBallFast-v0` and `GimBallIce-v0`.
+      variants `GimBallFast-v0` and `GimBallIce-v0`.  Added after 0.1.0 (unreleased): `info["reference_speed"]`
+      and `info["reference_distance"]` (the feasible speed profile), the arguments
+      `reward_speed` (default `"target"`: the reward as before) and `observe_floor_ahead`
+      (default off), and the accessors `env.reference`, `env.path_index`, `env.path_progress`.
+    - v1 (`GimBallFast-v1`, `GimBallIce-v1`, after 0.1.0): the progress term pays speed against the
+      feasible speed profile under the robot instead of the fixed target speed, so slowing
+      where the floor or the bend asks costs nothing, and creeping and sliding each cost. The
+      dynamics, observation, termination and the other terms are v0's.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}

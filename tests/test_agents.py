@@ -100,8 +100,11 @@ def test_a_negative_result_is_the_policy_its_record_measured(path):
     # different model (another seed of the same LSTM) differs in this episode by 10 % or more.
     for m in ("cross_track", "slip_speed", "bend_speed", "zone_slipping"):
         assert ep[m] == pytest.approx(cell[m][i][j], rel=2e-2, abs=1e-9), m
-    # the record's success is protocol v1's (the record predates v2): scored here by v1's rule
-    assert pr.success_v1(ep["terminated"], ep["cross_track"], ep["progress"]) == cell["success"][i][j]
+    # both rules' success (a v1 record's stored success is v1's; a v2 record keeps both)
+    v2 = rec.get("protocol", 1) >= 2
+    assert ep["success_v1"] == (cell["success_v1"] if v2 else cell["success"])[i][j]
+    if v2:
+        assert ep["success"] == cell["success"][i][j]
     assert ep["bend_speed"] > 0.2 and ep["zone_slipping"] > 0  # it moves through the bends and onto the zones
 
 

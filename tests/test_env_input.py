@@ -51,13 +51,15 @@ VALID = {
         "drive_no_load_speed": st.floats(8.0, 20.0)})),  # fmt: skip
     "max_episode_seconds": st.one_of(st.none(), st.floats(0.5, 60.0)),
     "observe_friction": st.booleans(),
+    "observe_floor_ahead": st.booleans(),
+    "reward_speed": st.sampled_from(["target", "reference"]),
     "camera_id": st.sampled_from([None, -1, 0]),
     "friction_zones": st.sampled_from([None, "random", [(1.0, 0.0, 0.5, 0.05)],
                                        [(0.0, 0.0, 0.3, 0.1), (2.0, 1.0, 1.0, 0.03)]]),  # (mu d / 3 >= 5e-5 m)
 }
 # GimBall-v0 and the variants built on it: every table here runs against each, with their
 # registered kwargs under the drawn ones (GimBallIce-v0: mu ranges, both contacts, random zones)
-ENV_IDS = ["GimBall-v0", "GimBallIce-v0"]
+ENV_IDS = ["GimBall-v0", "GimBallIce-v0", "GimBallIce-v1"]
 
 NOT_A_NUMBER = ["0.2", None, True, 1j, [0.2], b"1"]
 NON_FINITE = [math.nan, math.inf, -math.inf, 10**400]
@@ -101,6 +103,8 @@ INVALID = {
                                               {"azimuth": "90"}]),
     "max_episode_seconds": st.sampled_from([math.nan, math.inf, -10.0, 0.0, "30", 1e6, True]),
     "observe_friction": st.sampled_from(["yes", 1, 0, None, "False"]),
+    "observe_floor_ahead": st.sampled_from(["yes", 1, 0, None, "True"]),
+    "reward_speed": st.sampled_from(["profile", "Reference", "reference ", 1, None, True, ""]),
     "friction_zones": st.sampled_from(["ice", [], [(0.0, 0.0, 1.0)], [(0.0, 0.0, -1.0, 0.1)], [(0.0, 0.0, 1.0, 0.0)],
                                        3, [(0.0, math.nan, 1.0, 0.1)], [(0.0, 0.0, 1.0, "0.1")]]),
     "zone_update_substeps": st.sampled_from([0, -1, 2.5, True, "1", None, math.nan, 10**400]),

@@ -369,3 +369,54 @@ def test_a_warm_started_runs_line_says_what_it_started_from():
             "`agents/ppo_robust_blind/ppo/GimBall-v0.zip` (its 875,000 steps not counted here))") in line
     (plain,) = prs._runs_text({"runs": [{k: v for k, v in run.items() if k != "trained_from"}], "cells": [cell]})
     assert "warm-started" not in plain
+
+
+def test_rescoring_a_v1_record_gives_what_v2_measured_live():
+    """The oracle's v2 record (benchmarks/results/protocol/oracle_gimballfastv1.json), stripped to
+    v1's form (no reference_progress, no protocol key): rescore_record recomputes each episode's
+    reference distance from its seed, mu and contact alone, and the distance covered from the
+    stored progress over the schedule; it gives back the live reference_progress to rounding
+    (1e-9: progress x target x 30 s against the env's own distance), and v2's success with it."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    live = json.loads((root / "benchmarks/results/protocol/oracle_gimballfastv1.json").read_text())
+    keep = [c for c in live["cells"] if (c["curvature"], c["friction"]) in (("tight", "low"), ("gentle", "high"))]
+    old = {k: v for k, v in live.items() if k != "protocol"} | {
+        "cells": [{k: v for k, v in c.items() if k not in ("reference_progress", "success_v1")} | {
+            "success": c["success_v1"]} for c in keep]}  # fmt: skip
+    assert np.isnan(pr.cells_of(old)[0].per_run["success"]).all()  # v1's form: not scored under v2
+    new = pr.rescore_record(old)
+    assert new is not old and pr.rescore_record(new) is new  # (done once)
+    for c_new, c_live in zip(new["cells"], keep):
+        np.testing.assert_allclose(c_new["reference_progress"], c_live["reference_progress"], rtol=1e-9)
+    for r_new, r_live in zip(pr.cells_of(new), pr.cells_of({**live, "cells": keep})):
+        np.testing.assert_array_equal(r_new.per_run["success"], r_live.per_run["success"])
+    # a record without the progress cannot be rescored: returned as it is
+    bare = {**old, "cells": [{k: v for k, v in c.items() if k != "progress"} for c in old["cells"]]}
+    assert pr.rescore_record(bare) is bare
+
+
+def test_records_written_under_both_rules_merge_each_keeping_its_own():
+    """A baseline whose runs were evaluated under v1 (a record without the progress) and under v2:
+    merged, the v1 run keeps its stored v1 success and is not scored under v2 (NaN), the v2 run
+    keeps both of its own."""
+    from agents import protocol_results as prs
+
+    nan = math.nan
+    base = {"env_id": "GimBall-v0", "env_kwargs": {}, "episodes": 2, "test_set_sha256": "ab" * 32}
+    c1 = {"curvature": "gentle", "friction": "low", "contact_model": "point",
+          **{m: [[nan, nan]] for m in pr.METRICS if m not in pr.LATER_METRICS}, "success": [[1.0, 0.0]]}  # fmt: skip
+    v1 = {**base, "runs": [{"policy": "a"}], "cells": [c1]}
+    c2 = {**c1, "success": [[1.0, 0.0]], "success_v1": [[1.0, 1.0]], "cross_track": [[0.01, 0.01]],
+          "terminated": [[0.0, 0.0]], "reference_progress": [[0.95, 0.8]], "slipping": [[0.0, 0.0]],
+          "progress": [[0.95, 0.95]], "return": [[1.0, 1.0]]}  # fmt: skip
+    v2 = {**base, "protocol": 2, "runs": [{"policy": "b"}], "cells": [c2]}
+    for merged in (prs.merge([v1, v2], "x"), prs.merge([v2, v1], "x")):
+        (cell,) = pr.cells_of(merged)
+        rows = {r["policy"]: i for i, r in enumerate(merged["runs"])}
+        a, b = rows["a"], rows["b"]
+        np.testing.assert_array_equal(cell.per_run["success_v1"][a], [1, 0])
+        assert np.isnan(cell.per_run["success"][a]).all()
+        np.testing.assert_array_equal(cell.per_run["success_v1"][b], [1, 1])
+        np.testing.assert_array_equal(cell.per_run["success"][b], [1, 0])  # (0.8 of the reference: too slow)

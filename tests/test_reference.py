@@ -207,10 +207,10 @@ REWARD_CASES = [("GimBallFast-v1", "point", 0.05), ("GimBallFast-v1", "patch", 0
 def test_the_v1_rewards_optimum_is_driving_the_reference(env_id, contact, mu):
     """On one tight test path (with its ice layout on GimBallIce-v1), the oracle at 1.0 x the
     profile earns a higher v1 return than the same controller creeping (0.6 x) or overspeeding
-    (1.2 x, which slides or strays). Margins measured (benchmarks/results/reward_order.md): the
-    1.0 x return is ahead by at least 30 over 600 steps (creeping costs 0.4 v_ref / v_t a step), far
-    beyond rounding. Paying progress against the fixed target instead (v0) can rank creeping or
-    overspeeding first; that table is the benchmark's, not asserted here."""
+    (1.2 x, which slides or strays). Margins measured (benchmarks/results/reward_order.md, 24 rows):
+    the 1.0 x return leads both by at least 170 over 600 steps (creeping costs 0.4 v_ref / v_t a
+    step), far beyond rounding. The v0 reward orders these three the same way on these paths; it
+    charges the profile's own slow-downs, which v1 does not (the table)."""
     from agents import reference_check as rc
     from agents.protocol import held_out_set
 
@@ -237,3 +237,28 @@ def test_the_oracle_succeeds_in_every_cell(env_id):
             ("cross_track", "reference_progress", "slipping", "terminated")}) for c in cells
            if c.per_run["success"][0, 0] != 1.0]  # fmt: skip
     assert not bad
+
+
+def test_observe_floor_ahead_shows_the_floors_mu_at_the_preview_points():
+    """observe_floor_ahead=True appends the floor's mu at the four preview points (0.5-2 m ahead of
+    the closest sample), as env.friction_at (the map, zones included) gives it there: over an ice
+    episode that meets a zone, so the values change; off, the observation is as before."""
+    from agents.model_based import ModelBasedController
+    from gimball_env.core import FLOOR_AHEAD_NAMES, OBS_NAMES, PREVIEW_DISTANCES
+
+    env = gym.make("GimBallIce-v1", friction=0.2, contact_model="point", observe_floor_ahead=True)
+    u = env.unwrapped
+    assert u.obs_names[-4:] == FLOOR_AHEAD_NAMES and env.observation_space.shape == (len(OBS_NAMES) + 4,)
+    assert gym.make("GimBallIce-v1").observation_space.shape == (len(OBS_NAMES),)
+    obs, _ = env.reset(seed=10**9 + 3)
+    oracle, seen = ModelBasedController(), set()
+    offsets = [int(round(d / 0.01)) for d in PREVIEW_DISTANCES]
+    for _ in range(400):
+        obs, _, term, trunc, _ = env.step(oracle(obs[: len(OBS_NAMES)], u))
+        last = len(u.path.s) - 1
+        pts = u.path.points[[min(u.path_index + o, last) for o in offsets]]
+        np.testing.assert_array_equal(obs[-4:], u.friction_at(pts))
+        seen.update(obs[-4:].tolist())
+        if term or trunc:
+            break
+    assert 0.2 in seen and min(seen) < 0.1  # the floor and a zone both came into view

@@ -56,16 +56,16 @@ def oracle_episode(env, seed: int, scale: float) -> dict:
             "reference_progress": (info["progress"] - s0) / info["reference_distance"], "terminated": bool(term)}
 
 
-def episode_returns(env, seed: int, scale: float, follow: str = "profile") -> dict:
+def episode_returns(env, seed: int, scale: float, follow: str = "profile", policy=None) -> dict:
     """The oracle at ``scale`` x the profile (``follow="target"``: at the target speed everywhere,
-    blind to the floor) for one episode: its return on the env's own reward
+    blind to the floor; or ``policy``, any agents.evaluate policy) for one episode: its return on the env's own reward
     and, from the same steps, on the v0 reward (progress paid against the target speed:
     core.progress_reward without the reference) and on the v1 reward (against the profile under
     the robot), with its share of time slipping."""
     from agents.model_based import ModelBasedController
     from gimball_env.core import progress_reward
 
-    policy = ModelBasedController(speed_scale=scale, follow=follow)
+    policy = policy or ModelBasedController(speed_scale=scale, follow=follow)
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
     policy.reset(u)

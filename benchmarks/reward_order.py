@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -70,7 +71,33 @@ def _main(argv=None):
                          + " |")  # fmt: skip
             print(lines[-1], flush=True)
         env.close()
-    lines += ["", f"1.0 x the profile earns more than creeping (0.6 x) and overspeed (1.2 x) on the v1 reward in "
+    # a blind policy on the ice layouts: its return on both rewards against the oracle's
+    from agents.evaluate import make_policy
+
+    blind = make_policy("ppo_robust_blind")
+    lines += ["", "## A blind policy on the ice layouts", "",
+              "`ppo_robust_blind` (no μ, no zones in training) on the same GimBallIce-v1 rows, against the oracle "
+              "(1.0 x): each return, and the oracle's lead on each reward.", "",
+              "| contact | μ | seed | blind: v1 / v0 return | oracle: v1 / v0 return | oracle's lead, v1 / v0 | "
+              "blind: time slipping |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    leads = {"v1": [], "v0": []}
+    for env_id, contact, mu in CASES:
+        if env_id != "GimBallIce-v1":
+            continue
+        env = gym.make(env_id, friction=mu, contact_model=contact)
+        for seed in held_out_set(env_id, {}, args.seeds)["tight"]:
+            b = rc.episode_returns(env, seed, 1.0, policy=blind)
+            o = rc.episode_returns(env, seed, 1.0)
+            for k in leads:
+                leads[k].append(o[k] - b[k])
+            lines.append(f"| {contact} | {mu:g} | {seed} | {b['v1']:.0f} / {b['v0']:.0f} | {o['v1']:.0f} / {o['v0']:.0f} "
+                         f"| {o['v1'] - b['v1']:.0f} / {o['v0'] - b['v0']:.0f} | {100 * b['slipping']:.0f} % |")  # fmt: skip
+            print(lines[-1], flush=True)
+        env.close()
+    lines += ["", f"The oracle's lead over the blind policy: v1 {np.mean(leads['v1']):.0f} on average "
+              f"({min(leads['v1']):.0f} to {max(leads['v1']):.0f}), v0 {np.mean(leads['v0']):.0f} "
+              f"({min(leads['v0']):.0f} to {max(leads['v0']):.0f})."]  # fmt: skip
+    lines += ["", "## Summary", "", f"1.0 x the profile earns more than creeping (0.6 x) and overspeed (1.2 x) on the v1 reward in "
               f"{wins['v1']} of {rows} rows and on the v0 reward in {wins['v0']} of {rows}; more than the target "
               f"speed everywhere in {beats_target['v1']} (v1) and {beats_target['v0']} (v0) of {rows}. Its lead over "
               f"the best other speed: v1 {min(gap['v1']):.0f} to {max(gap['v1']):.0f}, v0 {min(gap['v0']):.0f} to "

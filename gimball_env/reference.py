@@ -143,23 +143,33 @@ def speed_profile(s, curvature, mu, contact_model: str, robot: RobotParams, targ
 def _passes(cap, kappa, fmax, inv, ds, a_pend, v_start):
     """The forward pass from ``v_start`` and the backward pass from the end's cap, on v^2:
     v_{i+1}^2 <= v_i^2 + 2 a_i ds_i with a_i the acceleration the friction left over from the
-    turn at (v_i, sample i) and the pendulum allow (a sequential recurrence, on Python floats)."""
+    turn at (v_i, sample i) and the pendulum allow (a sequential recurrence, on Python floats:
+    a_i = min(a_pend, sqrt(1 - (v_i^2 kappa_i / fmax_i)^2) / inv_i))."""
     n = len(cap)
     u = [c * c for c in cap.tolist()]
     u[0] = min(u[0], v_start * v_start)
     sqrt = math.sqrt
-
-    def accel(ui, i):
-        lat = ui * kappa[i] / fmax[i]
-        rest = 1.0 - lat * lat
-        return min(a_pend, sqrt(rest) / inv[i]) if rest > 0.0 else 0.0
-
+    share = [k / f for k, f in zip(kappa, fmax)]  # v^2 times this: the lateral share of the ellipse
+    most = [1.0 / x for x in inv]  # the acceleration the ellipse allows on a straight
+    two_ds = [2.0 * d for d in ds]
     for i in range(n - 1):  # forward: accelerate from rest
-        nxt = u[i] + 2.0 * accel(u[i], i) * ds[i]
+        ui = u[i]
+        lat = ui * share[i]
+        if lat < 1.0:
+            a = most[i] * sqrt(1.0 - lat * lat)
+            nxt = ui + two_ds[i] * (a if a < a_pend else a_pend)
+        else:
+            nxt = ui
         if nxt < u[i + 1]:
             u[i + 1] = nxt
     for i in range(n - 1, 0, -1):  # backward: brake into what comes
-        prv = u[i] + 2.0 * accel(u[i], i) * ds[i - 1]
+        ui = u[i]
+        lat = ui * share[i]
+        if lat < 1.0:
+            a = most[i] * sqrt(1.0 - lat * lat)
+            prv = ui + two_ds[i - 1] * (a if a < a_pend else a_pend)
+        else:
+            prv = ui
         if prv < u[i - 1]:
             u[i - 1] = prv
     return [sqrt(x) for x in u]

@@ -26,3 +26,10 @@ GimBallFast-v0:
 GimBallIce-v0:
   <<: *gimball
   n_timesteps: !!float 1e6
+# v1: the same tasks with the progress reward paid against the feasible speed profile
+GimBallFast-v1:
+  <<: *gimball
+  n_timesteps: !!float 1e6
+GimBallIce-v1:
+  <<: *gimball
+  n_timesteps: !!float 1e6

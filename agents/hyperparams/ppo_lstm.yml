@@ -26,3 +26,7 @@ GimBallFast-v0:
 GimBall-v0:
   <<: *lstm
   n_timesteps: !!float 3e5
+GimBallFast-v1:
+  <<: *lstm
+GimBallIce-v1:
+  <<: *lstm

@@ -24,3 +24,7 @@ GimBallFast-v0:
 GimBall-v0:
   <<: *stack
   n_timesteps: !!float 3e5
+GimBallFast-v1:
+  <<: *stack
+GimBallIce-v1:
+  <<: *stack

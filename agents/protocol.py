@@ -359,13 +359,18 @@ def cell_metric(cell: dict, metric: str) -> list:
 
 
 def format_cell(values, metric: str) -> str:
-    """A cell of a protocol table: the metric's IQM over runs [95 % CI], or '–' without data."""
+    """A cell of a protocol table: the metric's IQM over runs [95 % CI], or '–' without data;
+    where only some runs have it (e.g. the runs of a baseline whose v1 records cannot be scored
+    under v2), the cell says over how many."""
     p, lo, hi = interval(values)
     if not math.isfinite(p):
         return "–"
     scale, digits, pct = METRIC_FORMAT[metric]
     f = (lambda v: f"{100 * v:.0f} %") if pct else (lambda v: f"{scale * v:.{digits}f}")
-    return f"{f(p)} [{f(lo)}, {f(hi)}]"
+    rows = np.asarray(values, float)
+    have = int(np.isfinite(rows).any(axis=1).sum()) if rows.ndim == 2 else 1
+    some = f" ({have} of {len(rows)} runs)" if rows.ndim == 2 and have < len(rows) else ""
+    return f"{f(p)} [{f(lo)}, {f(hi)}]{some}"
 
 
 def format_protocol(results: list[CellResult]) -> str:

@@ -420,3 +420,13 @@ def test_records_written_under_both_rules_merge_each_keeping_its_own():
         assert np.isnan(cell.per_run["success"][a]).all()
         np.testing.assert_array_equal(cell.per_run["success_v1"][b], [1, 1])
         np.testing.assert_array_equal(cell.per_run["success"][b], [1, 0])  # (0.8 of the reference: too slow)
+
+
+def test_a_cell_that_only_some_runs_measured_says_over_how_many():
+    """A baseline whose v1 runs cannot be scored under v2 (all NaN) beside one that can: the IQM is
+    over the scored runs only, and the cell says so instead of passing for all of them."""
+    nan = math.nan
+    text = pr.format_cell([[1.0, 1.0], [nan, nan], [0.0, 1.0]], "success")
+    assert text.endswith("(2 of 3 runs)") and text.startswith("75 % [")
+    assert "runs)" not in pr.format_cell([[1.0, 1.0], [0.0, 1.0]], "success")
+    assert pr.format_cell([[nan, nan]], "success") == "–"

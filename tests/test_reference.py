@@ -225,17 +225,17 @@ def test_the_v1_rewards_optimum_is_driving_the_reference(env_id, contact, mu):
 def test_the_oracle_succeeds_in_every_cell(env_id):
     """The benchmark's calibration: the model-based controller, given mu and the map through the
     profile, meets protocol v2's rule in every cell (curvature x mu x contact) of the task's test
-    set, on the first test path of each bucket here (the full table, 5 paths a cell, is on
+    set, on the first two test paths of each bucket here (the full table, 5 paths a cell, is on
     agents/RESULTS_protocol.md: every cell 100 %). A profile that asked for more than the floor
     gives, or a rule stricter than physics allows, fails here."""
     from agents.model_based import ModelBasedController
     from agents.protocol import run_protocol
 
-    cells = run_protocol([ModelBasedController()], env_id, {}, 1)
+    cells = run_protocol([ModelBasedController()], env_id, {}, 2)
     assert len(cells) == (12 if env_id == "GimBall-v0" else 18)
-    bad = [(c.curvature, c.friction, c.contact_model, {m: c.per_run[m][0, 0] for m in
+    bad = [(c.curvature, c.friction, c.contact_model, {m: c.per_run[m][0].tolist() for m in
             ("cross_track", "reference_progress", "slipping", "terminated")}) for c in cells
-           if c.per_run["success"][0, 0] != 1.0]  # fmt: skip
+           if (c.per_run["success"][0] != 1.0).any()]  # fmt: skip
     assert not bad
 
 

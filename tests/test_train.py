@@ -306,9 +306,13 @@ def test_shipped_hyperparameters_are_zoo_format():
 
     from stable_baselines3 import PPO
 
+    import gymnasium as gym
+
     table = yaml.safe_load(open(train.DEFAULT_HYPERPARAMS))
-    assert set(table) == {"GimBall-v0", "GimBallFast-v0", "GimBallIce-v0"}  # every registered task has an entry
-    for env_id in ("GimBallFast-v0", "GimBallIce-v0"):  # (YAML merge keys: the GimBall-v0 entry, 1M steps)
+    registered = {k for k, spec in gym.registry.items() if spec.entry_point == "gimball_env.env:GimBallEnv"}
+    assert registered == {"GimBall-v0", "GimBallFast-v0", "GimBallIce-v0", "GimBallFast-v1", "GimBallIce-v1"}
+    assert set(table) == registered  # every registered task has an entry
+    for env_id in registered - {"GimBall-v0"}:  # (YAML merge keys: the GimBall-v0 entry, 1M steps)
         assert {k: v for k, v in table[env_id].items() if k != "n_timesteps"} == {
             k: v for k, v in table["GimBall-v0"].items() if k != "n_timesteps"} and table[env_id]["n_timesteps"] == 1e6
     entry = table["GimBall-v0"]

@@ -52,6 +52,7 @@ def test_policies_are_shipped():
 
 
 @pytest.mark.parametrize("path", SOLVERS, ids=lambda p: p.name)
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_shipped_policy_beats_zero_and_random(path, trivial):
     from agents.report import task_kwargs
 
@@ -72,6 +73,7 @@ def test_shipped_policy_beats_zero_and_random(path, trivial):
 
 
 @pytest.mark.parametrize("path", NEGATIVE, ids=lambda p: p.name)
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_a_negative_result_is_the_policy_its_record_measured(path):
     """A shipped negative result is held to the record its page quotes: one protocol episode of
     it (the tight bucket's first seed whose episode met a friction zone, at mu = 0.05, point
@@ -217,6 +219,7 @@ def test_evaluation_keeps_the_whole_task_reward_weights_included():
 
 
 @pytest.mark.parametrize("name", ["ppo_point_mu0.2", "ppo_robust", "ppo_lstm_ice"])
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_load_agent_acts_in_its_own_task_like_the_evaluation(name):
     """load_agent's model and env (the run's task, VecNormalize in evaluation mode) give the
     deterministic return agents.evaluate gives on the same seed; a recurrent model with its
@@ -244,6 +247,7 @@ def test_load_agent_acts_in_its_own_task_like_the_evaluation(name):
 
 
 @pytest.mark.parametrize("name", ["ppo_point_mu0.2", "ppo_robust", "ppo_lstm_ice"])
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_the_rl_zoo_plays_a_shipped_agent(name, tmp_path):
     """-f agents/<name> with the zoo's default --exp-id 0 finds <algo>/<env-id>.zip, loads its
     statistics and its task (ppo_robust's 27-entry observations need observe_friction=True;
@@ -324,6 +328,7 @@ def test_evaluate_cli_reports_the_episodes_it_ran(tmp_path, capsys):
     assert "seeds 7..8" in printed
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_report_writes_what_evaluate_measures(tmp_path):
     """`python -m agents.report` on one shipped agent (copied, so the checkout is not
     rewritten), one cell, one episode: its RESULTS.json rows are what `agents.evaluate`
@@ -361,6 +366,7 @@ def test_report_refuses_bad_arguments(tmp_path, refused):
     assert "--friction" in refused(report.main, ["--friction", "-1"], prog)
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_slow_down_figure_draws_the_robust_policies_episodes(tmp_path, monkeypatch):
     """agents.report's figure of ppo_robust slowing down: it runs the four documented episodes
     (ppo_robust at mu 1, 0.2, 0.05 and the blind one at 0.05) on held-out path 1000 and draws

@@ -62,6 +62,7 @@ def test_the_ice_sweep_agreement_quoted_is_the_stored_report():
     assert count == f"{n_yes} of {len(rows)}"
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_the_protocol_results_page_is_its_records_rendered():
     """agents/RESULTS_protocol.md is what agents.protocol_results renders from the stored records
     (benchmarks/results/protocol/): every number on it comes from an episode a record holds."""
@@ -97,3 +98,14 @@ def test_the_fast_task_table_in_baselines_md_quotes_results_md():
         contact, mu = where.split(", ")
         c = rows[(fast if name == "`model-based`" else name.strip("`"), contact, mu)]
         assert r == f"| {name} | {where} | {c[4]} | {c[6]} | {c[7].split(' ')[0]} | {c[8]} | {c[9]} | {c[10]} / 10 |"
+
+
+def test_the_test_times_quoted_are_the_stored_measurement():
+    """README's and docs/testing.md's times of the two test tiers are benchmarks/test_times.py's
+    stored output (benchmarks/results/test_times.md)."""
+    readme, testing = (ROOT / "README.md").read_text(), (ROOT / "docs/testing.md").read_text()
+    for tier in ("fast tier", "whole suite"):
+        passed, wall = _cell("benchmarks/results/test_times.md", f"| {tier} |", 3), \
+            _cell("benchmarks/results/test_times.md", f"| {tier} |", 4)
+        for doc in (readme, testing):
+            assert f"{passed} tests in {wall} s" in doc, (tier, passed, wall)

@@ -8,6 +8,7 @@ import pytest
 from agents import enjoy
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_video_has_one_frame_per_step_at_the_env_fps(tmp_path):
     imageio = pytest.importorskip("imageio.v2")
     pytest.importorskip("imageio_ffmpeg")

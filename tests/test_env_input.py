@@ -125,7 +125,8 @@ ACTIONS = st.one_of(
 )
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+# GimBall-v0 in the fast tier, the variants (2.6 s each) in the slow one (docs/testing.md)
+@pytest.mark.parametrize("env_id", [e if e == "GimBall-v0" else pytest.param(e, marks=pytest.mark.slow) for e in ENV_IDS])
 @settings(max_examples=40 * SCALE, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(kwargs=st.fixed_dictionaries({}, optional=VALID), actions=st.lists(ACTIONS, min_size=50, max_size=50))
 def test_valid_kwargs_step_finite_or_truncate_unstable(env_id, kwargs, actions):

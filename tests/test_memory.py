@@ -161,6 +161,7 @@ def test_shipped_hyperparameters_of_the_memory_policies_are_the_ppo_entry_plus_m
     assert {k: v for k, v in kw.items() if "lstm" not in k} == train._eval_zoo_string(base["policy_kwargs"])
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_ship_and_zoo_enjoy_play_a_recurrent_run(tmp_path, hp_files):
     pytest.importorskip("rl_zoo3")
     from agents import ship

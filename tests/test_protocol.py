@@ -166,6 +166,7 @@ def test_the_zone_slip_measures_cover_exactly_the_steps_on_zones():
             assert math.isnan(ep["zone_slip_speed"]) and math.isnan(ep["zone_slipping"])
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_the_protocol_record_rebuilds_the_table_and_compares_on_one_test_set(tmp_path, refused):
     """--json keeps every episode: agents.protocol_results renders from it the very table the
     protocol printed, and puts baselines on the same test set (same hash) side by side."""
@@ -185,6 +186,7 @@ def test_the_protocol_record_rebuilds_the_table_and_compares_on_one_test_set(tmp
                                                  "python -m agents.protocol_results")  # fmt: skip
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_records_of_one_baseline_evaluated_apart_merge_into_one(tmp_path, refused):
     """Two runs evaluated apart give, merged, the table of the two evaluated together; records
     on another test set are refused."""

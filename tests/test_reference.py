@@ -175,6 +175,7 @@ def test_the_env_reports_the_profile_under_the_robot_and_its_distance_since_the_
             break
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_on_mujoco_the_profile_is_the_limit_from_both_sides():
     """The oracle on the fast task's tight test paths (three of them), at mu = 0.05 (friction binds)
     and mu = 1 (the lean binds), on both contacts: at 1.0 x the profile no episode slides (> 5 % of
@@ -204,6 +205,7 @@ REWARD_CASES = [("GimBallFast-v1", "point", 0.05), ("GimBallFast-v1", "patch", 0
 
 
 @pytest.mark.parametrize("env_id,contact,mu", REWARD_CASES)
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_the_v1_rewards_optimum_is_driving_the_reference(env_id, contact, mu):
     """On one tight test path (with its ice layout on GimBallIce-v1), the oracle at 1.0 x the
     profile earns a higher v1 return than the same controller creeping (0.6 x) or overspeeding
@@ -222,6 +224,7 @@ def test_the_v1_rewards_optimum_is_driving_the_reference(env_id, contact, mu):
 
 
 @pytest.mark.parametrize("env_id", ["GimBall-v0", "GimBallFast-v1", "GimBallIce-v1"])
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_the_oracle_succeeds_in_every_cell(env_id):
     """The benchmark's calibration: the model-based controller, given mu and the map through the
     profile, meets protocol v2's rule in every cell (curvature x mu x contact) of the task's test

@@ -30,6 +30,7 @@ def small():
     return cells, sw.run_sweep(cells, progress=False)
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_cli_end_to_end_writes_documented_columns_and_plots(tmp_path):
     rows = sw.main(["--mu", "0.1", "0.4", "--contact", "point", "patch:1", "--manoeuvre", "circle", "onset",
                     "--duration", "1.5", "--out", str(tmp_path), "--no-progress"])  # fmt: skip
@@ -85,6 +86,7 @@ def test_patch_suppresses_spin_slip(small):
     assert abs(patch["radius_err_kinematic"]) < 1e-3 and abs(point["radius_err_dynamic"]) < 1e-3
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_onset_diameter_and_speed_agree_with_predictions():
     """Onset scan within 2 % of the elliptic boundary (scan spacing ~1 %); speed ramp
     onset within 5 % of the speed at which (29-31) reaches mu (measured 0.1 %).
@@ -148,6 +150,7 @@ def test_same_seed_identical_and_backends_agree(small):
         _same(a, c)
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_ray_backend_matches_local(small):
     ray = pytest.importorskip("ray")
     cells, rows = small
@@ -476,6 +479,7 @@ def test_length_groups_by_hand():
     assert length_groups([]) == []
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_a_mixed_batch_gives_the_rows_of_its_parts():
     """Onset scans (1.05 s runs) batched with 3 s circles: grouped by length, each row is
     what the manoeuvre gives alone, bit for bit, final speed and yaw rate included."""

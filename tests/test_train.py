@@ -53,6 +53,7 @@ def _usage_error(refused):
     return lambda argv: refused(train.main, argv, "train.py")
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
     run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "1024",
                       "--eval-freq", "512", "--eval-episodes", "1", "--checkpoint-freq", "512", "--no-progress",
@@ -170,6 +171,7 @@ def test_bad_arguments_fail_clearly_and_write_nothing(tmp_path, hp, _usage_error
     assert not log.exists() or _runs(log) == []  # nothing half-written
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_subproc_vec_env_trains(tmp_path, hp):
     """--vec-env subproc: forkserver workers import gimball_env themselves (agents.cli.make_env)."""
     run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
@@ -218,6 +220,7 @@ def _start_long_run(tmp_path, hp, *extra):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_signal_saves_the_run_like_ctrl_c(tmp_path, hp, sig):
     """SIGTERM (a scheduler's stop) saves exactly as Ctrl-C does; more signals while it saves
     are ignored; the exit status is 0 and the saved model and statistics load."""
@@ -372,6 +375,7 @@ def test_tensorboard_gets_the_task_metrics(tmp_path, hp):
     assert (run / "eval" / "evaluations.npz").exists() and not (run / "eval" / ".pending").exists()
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_rl_zoo_enjoy_plays_a_run_with_its_statistics_and_env_kwargs(tmp_path, hp):
     """The run folder is the zoo's: its enjoy finds the model, says "Loading running average"
     and builds the env from args.yml's env kwargs (observe_friction adds an observation entry:
@@ -445,6 +449,7 @@ def test_ship_ranks_by_validation_success_then_return():
     assert rank([{"success": 0.0, "return_mean": 1.0}, {"success": 0.0, "return_mean": 2.0}]) == 1
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_ship_of_several_seeds_ships_the_best_on_the_validation_set(tmp_path, hp, refused):
     """Given runs of three training seeds, ship plays each on the validation set (the test
     protocol's cells on the validation seeds, neither training's nor the test set's) and ships

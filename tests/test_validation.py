@@ -10,6 +10,7 @@ from gimball_env.params import ContactParams
 from gimball_env.rig import RigConfig, run_rig
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_figure5_full_run_within_006_mm():
     """The paper's 100 s run (22 m) for I/I0 = 1.18 and with the pendulum's Ipz.
     Measured 0.0557 mm at h = 0.25 ms: a sideways creep ~ v h of the soft contact
@@ -125,6 +126,7 @@ def test_figure6_curves_are_the_closed_form():
         assert np.all(c["linear"][finite] >= c["elliptic"][finite])  # (35) is the conservative bound
 
 
+@pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_quick_validation_run_writes_what_it_measured(tmp_path):
     """`python -m gimball_env.validation --quick`: every number it writes against its
     reference -- the closed forms and the paper, with the tolerances of the tests

@@ -72,7 +72,8 @@ def _assert_info_equal(ours: dict, ref: dict, where: str):
             assert key in ref and np.array_equal(ours["_" + key], ref["_" + key]), f"{where}: extra info {key!r}"
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
+# the point case in the fast tier, the others (1.5-3 s each) in the slow one (docs/testing.md)
+@pytest.mark.parametrize("case", [c if c == "point" else pytest.param(c, marks=pytest.mark.slow) for c in sorted(CASES)])
 def test_gymnasium_vector_env_equals_sync_vector_env_of_single_envs(case):
     kwargs = CASES[case]
     ours = gym.make_vec("GimBall-v0", num_envs=N, vectorization_mode="vector_entry_point", max_episode_steps=60,

@@ -1,0 +1,63 @@
+"""How long the two test tiers take: the edit loop (`pytest -m "not slow"`) and the whole suite (`pytest`).
+
+    MUJOCO_GL=egl python benchmarks/test_times.py          # -> benchmarks/results/test_times.md
+
+Each tier runs once, in a subprocess of this interpreter, one after the other (nothing else
+should run beside it); the table gives its command, how many tests passed and its wall time.
+README.md and docs/testing.md quote it (tests/test_docs.py checks that they do).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from gimball_env.files import write_report  # noqa: E402
+
+OUT = ROOT / "benchmarks" / "results" / "test_times.md"
+# the test that checks the docs against this script's table is left out of the measurement (it
+# cannot pass before the table exists): one test fewer than the tier holds
+SELF = "tests/test_docs.py::test_the_test_times_quoted_are_the_stored_measurement"
+TIERS = (("fast tier", ["-m", "not slow"]), ("whole suite", []))
+
+
+def run(args: list[str]) -> tuple[int, float, str]:
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--deselect", SELF, *args],
+                       cwd=ROOT, env=env, capture_output=True, text=True)  # fmt: skip
+    wall = time.perf_counter() - t0
+    tail = p.stdout.strip().splitlines()[-1] if p.stdout.strip() else ""
+    if p.returncode != 0:
+        failed = [ln for ln in p.stdout.splitlines() if ln.startswith("FAILED")]
+        raise SystemExit(f"benchmarks/test_times.py: pytest {' '.join(args)} failed ({tail}; {failed}); nothing written")
+    passed = int(re.search(r"(\d+) passed", tail).group(1))
+    return passed, wall, tail
+
+
+def main():
+    rows = []
+    for name, args in TIERS:
+        passed, wall, tail = run(args)
+        shown = "python -m pytest" + (" -m \"not slow\"" if args else "")
+        rows.append(f"| {name} | `{shown}` | {passed} | {wall:.0f} |")
+        print(rows[-1], "--", tail, flush=True)
+    lines = ["# Test tiers: wall time", "",
+             f"`MUJOCO_GL=egl python benchmarks/test_times.py` ({os.cpu_count()} CPU cores, Python "
+             f"{platform.python_version()}; each tier run once, one after the other, without the one test that "
+             "checks this table).", "",
+             "| tier | command | tests passed | wall (s) |", "|---|---|---|---|", *rows]  # fmt: skip
+    write_report(OUT, lines)
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()

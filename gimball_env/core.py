@@ -221,8 +221,6 @@ class Tasks:
         self.floor_mu = [None] * n
         self._ref = [None] * n
         self.ref_cursor = [0] * n
-        self.ref_speed = np.zeros(n)
-        self.ref_distance = np.zeros(n)
         self.hint = [0] * n
         self.progress = np.zeros(n)
         self.prev_action = np.zeros((n, 2))
@@ -366,7 +364,6 @@ class Tasks:
             self.hint[i] = pp.index
             self.progress[i] = pp.progress
             self.targets[i] = self.paths[i].points[pp.index]
-            self.ref_speed[i], self.ref_distance[i] = self.reference_at(i, pp.index, 0.0)
         obs = self._observe(ids, ids, k, pps, np.array(pps, dtype=np.float64))
         self.last_obs[ids] = obs
         return obs
@@ -468,14 +465,12 @@ class Tasks:
         if not any_bad:
             self.progress[sel] = progress
             self.last_obs[sel] = obs
-            self.ref_speed[sel], self.ref_distance[sel] = ref_v, ref_d
         else:  # the unstable robots keep their task state; their rows are the last finite ones
             rows = np.flatnonzero(bad)
             good = np.flatnonzero(~bad)
             ids_a = np.asarray(ids)
             self.progress[ids_a[good]] = progress[good]
             self.last_obs[ids_a[good]] = obs[good]
-            self.ref_speed[ids_a[good]], self.ref_distance[ids_a[good]] = ref_v[good], ref_d[good]
             self.prev_action[ids_a[rows]] = kept[rows]
             obs[rows] = self.last_obs[ids_a[rows]]
             reward[rows] = 0.0

@@ -75,12 +75,6 @@ def pendulum_acceleration_limit(robot: RobotParams) -> float:
     return robot.pendulum_gravity_torque / (R * (robot.total_mass + robot.shell_axial_inertia / R**2))
 
 
-def lean_capacity(speed, robot: RobotParams | None = None):
-    """The lean the profile plans with at ``speed``: LEAN_MARGIN of the steady lean at full tilt."""
-    v = np.asarray(speed, float)
-    return LEAN_MARGIN * SIN_BETA_MAX / (1.0 + v * v / V0_SQ)
-
-
 @dataclass(frozen=True)
 class SpeedProfile:
     """A feasible speed profile over a path's samples (see the module doc)."""

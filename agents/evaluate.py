@@ -28,14 +28,9 @@ from gimball_env.cli import console_entry
 from agents.runs import (frame_stack, load_model, load_stats, model_algo, resolve_policy_files, run_config, task_kwargs,
                          trained_normalized)
 from gimball_env.files import atomic_write_text
-from gimball_env.params import GRAVITY
 from gimball_env.paths import PATHS
 
-# "Tight bends": where the path needs more lateral acceleration at the task's
-# target speed than the lowest evaluated friction (mu = 0.05) can give. The same
-# held-out seeds give the same paths at every mu, so the speed there shows
-# whether a policy slows down where friction demands it.
-TIGHT_BEND_ACCEL = 0.05 * GRAVITY
+from agents.protocol import TIGHT_BEND_ACCEL  # noqa: E402,F401  (defined with the protocol's metrics)
 HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
 
 
@@ -182,7 +177,7 @@ def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_S
         total, done = 0.0, False
         ep_xte, trace = [], []
         bend = u.target_speed**2
-        s0, t = u._progress, 0.0
+        s0, t = u.path_progress, 0.0
         while not done:
             obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
             total += r

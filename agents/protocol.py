@@ -59,7 +59,13 @@ import gymnasium as gym
 import numpy as np
 
 import gimball_env  # noqa: F401
+from gimball_env.params import GRAVITY
 
+# "Tight bends": where the path needs more lateral acceleration at the task's target speed
+# than the lowest evaluated friction (mu = 0.05) can give. The same held-out seeds give the same
+# paths at every mu, so the speed there shows whether a policy slows down where friction demands
+# it (agents.evaluate imports it from here; the protocol imports nothing of agents.evaluate).
+TIGHT_BEND_ACCEL = 0.05 * GRAVITY
 TEST_SEED = 10**9
 TRAIN_SEED_LIMIT = 10**8  # train.py --seed must stay below this
 # Validation episodes (choosing which training seed to ship: agents.ship) reset with seeds from
@@ -183,8 +189,8 @@ def held_out_hash(env_id: str, env_kwargs: dict, seeds: dict[str, list[int]]) ->
             pts = np.round(path.points[: int(reach / 0.01)], 6) + 0.0  # (+ 0.0: no negative zeros)
             h.update(f"{name}:{seed}:".encode())
             h.update(pts.tobytes())
-            if u._tasks.zoned:
-                h.update((np.round(u._tasks.zones[0], 6) + 0.0).tobytes())
+            if u.friction_zone_discs is not None:
+                h.update((np.round(u.friction_zone_discs, 6) + 0.0).tobytes())
     env.close()
     return h.hexdigest()
 
@@ -201,8 +207,6 @@ def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progres
                  seeds: dict | None = None) -> list[CellResult]:  # fmt: skip
     """Every cell's episodes for each policy (one per training run), on ``seeds`` (default:
     ``held_out_set``)."""
-    from agents.evaluate import TIGHT_BEND_ACCEL
-
     seeds = seeds or held_out_set(env_id, env_kwargs, episodes)
     results = []
     for cname in seeds:
@@ -230,7 +234,7 @@ def _episode(policy, env, seed: int, tight_accel: float) -> dict:
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
     policy.reset(u)
-    s0, t, done, total = u._progress, 0.0, False, 0.0
+    s0, t, done, total = u.path_progress, 0.0, False, 0.0
     xte, slip, slipping, bend, on_zone = [], [], [], [], []
     term = False
     while not done:
@@ -270,8 +274,6 @@ def validation_episodes(policy, env_id: str, env_kwargs: dict, episodes: int) ->
     episode), reset with seeds ``VALIDATION_SEED ..``: episodes neither training nor the test
     set plays. Each is the protocol's per-episode dict, its ``return`` included
     (benchmarks/ice_returns.py)."""
-    from agents.evaluate import TIGHT_BEND_ACCEL
-
     env = gym.make(env_id, **env_kwargs)
     try:
         return [_episode(policy, env, VALIDATION_SEED + k, TIGHT_BEND_ACCEL) for k in range(episodes)]

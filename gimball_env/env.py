@@ -383,6 +383,12 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         return float(tasks.profiles[0].distance_at(seconds))
 
     @property
+    def friction_zone_discs(self) -> np.ndarray | None:
+        """This episode's friction zones, (k, 4): x, y, radius, mu (radius 0 for none drawn), or
+        None on a floor without zones."""
+        return self._tasks.zones[0] if self._tasks.zoned else None
+
+    @property
     def path_progress(self) -> float:
         """Arc length (m) of the closest path point at the last reset or step (info["progress"])."""
         return float(self._tasks.progress[0])

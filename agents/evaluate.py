@@ -30,7 +30,7 @@ from agents.runs import (frame_stack, load_model, load_stats, model_algo, resolv
 from gimball_env.files import atomic_write_text
 from gimball_env.paths import PATHS
 
-from agents.protocol import TIGHT_BEND_ACCEL  # noqa: E402,F401  (defined with the protocol's metrics)
+from agents.protocol import TIGHT_BEND_ACCEL  # noqa: F401  (defined with the protocol's metrics)
 HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
 
 

@@ -52,10 +52,11 @@ class ModelBasedController:
             raise ValueError(f"follow must be 'profile' or 'target', got {follow!r}")
         self.speed_scale, self.k_lean, self.k_lean_rate, self.k_speed = speed_scale, k_lean, k_lean_rate, k_speed
         self.follow = follow
+        self._v_target = 0.0  # follow="target": the ramp from rest to the target speed
         self.look = lookahead_index  # preview point: 0.5, 1.0, 1.5, 2.0 m
 
     def reset(self, env):
-        self._v_target = 0.0  # follow="target": the ramp from rest to the target speed
+        self._v_target = 0.0
 
     def __call__(self, obs, env):
         robot = env.robot
@@ -72,7 +73,7 @@ class ModelBasedController:
             v_des = self.speed_scale * float(profile[min(env.path_index + ahead, len(profile) - 1)])
         else:  # the target, reached from rest at the profile's acceleration bound (else the pendulum flips)
             step = ACCEL_MARGIN * pendulum_acceleration_limit(robot) * env.dt
-            self._v_target = v_des = min(env.target_speed, getattr(self, "_v_target", 0.0) + step)
+            self._v_target = v_des = min(env.target_speed, self._v_target + step)
         u_drive = v_des / (R * w0) + self.k_speed * (v_des - v)
         # tilt: steady map lean -> pendulum side angle, plus PD on lean
         lean_des = lean_for_curvature(kappa, env.contact.model, robot)

@@ -36,7 +36,7 @@ depends on the episode's path, floor and contact only; a record that lacks the
 progress too cannot be scored under v2, and its tables say so.
 
 **Aggregates** per cell: the success rate, mean cross-track, mean slip speed,
-share of time slipping and speed on tight bends (evaluate.TIGHT_BEND_ACCEL), and
+share of time slipping and speed on tight bends (TIGHT_BEND_ACCEL), and
 on tasks with friction zones the slip speed and share of time slipping on the zones,
 each a mean over the cell's episodes per training run; over runs the
 interquartile mean (IQM, rliable's recommended point estimate; scipy.stats.trim_mean)
@@ -381,21 +381,19 @@ def format_protocol(results: list[CellResult]) -> str:
     # (records from before lack progress: shown only where every run of every cell has it, never an
     # IQM over the runs that happen to have it under a "runs x episodes" that counts them all)
     measured = all(np.isfinite(r.per_run["progress"]).all() for r in results)
+    ref = all((np.isfinite(r.per_run["reference_progress"]) | (r.per_run["terminated"] == 1)).all() for r in results)
     head = ("| curvature | μ | contact | runs × episodes | success (v2) | success (v1) | cross-track (cm) | slip (cm/s) "
             "| time slipping "
             "| speed on tight bends (m/s) |" + (" slip on zones (cm/s) | time slipping on zones | success without "
                                                 "sliding (v1) |" if zoned else "")
-            + (" progress / schedule | ended early |" if measured else ""))  # fmt: skip
+            + (" progress / schedule | ended early |" if measured else "")
+            + (" distance / reference |" if ref else ""))  # fmt: skip
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
     shown = ["success", "success_v1", "cross_track", "slip_speed", "slipping", "bend_speed"]
     shown += ["zone_slip_speed", "zone_slipping", "clean_success"] if zoned else []
     shown += ["progress", "terminated"] if measured else []
-    ref = all((np.isfinite(r.per_run["reference_progress"]) | (r.per_run["terminated"] == 1)).all() for r in results)
-    if ref:
-        head += " distance / reference |"
-        lines = [head, "|" + "---|" * (head.count("|") - 1)]
-        shown += ["reference_progress"]
+    shown += ["reference_progress"] if ref else []
     for r in results:
         runs, eps = r.per_run["success"].shape
         lines.append(f"| {r.curvature} | {FRICTION_BUCKETS[r.friction]:g} | {r.contact_model} | {runs} × {eps} | "
@@ -472,6 +470,12 @@ def rescore_record(record: dict) -> dict:
         return record
     kwargs = {k: v for k, v in record["env_kwargs"].items() if k not in ("friction", "contact_model")}
     seeds = held_out_set(record["env_id"], kwargs, record["episodes"])
+    # the reference distances are those of today's paths and zones: only right if they are the record's
+    now = held_out_hash(record["env_id"], kwargs, seeds)
+    if now != record["test_set_sha256"]:
+        raise ValueError(f"{record['env_id']} {record['env_kwargs']}: the record's test set (sha256 "
+                         f"{record['test_set_sha256'][:16]}) is not this code's ({now[:16]}): its episodes' paths or "
+                         "zones have changed, so their reference distances cannot be recomputed")  # fmt: skip
     cells = []
     for c in record["cells"]:
         env = gym.make(record["env_id"], **{**kwargs, "friction": FRICTION_BUCKETS[c["friction"]],

@@ -208,7 +208,10 @@ def rescore(paths: list[Path]) -> list[str]:
             raise UsageError(f"--rescore: {str(e).split(': ', 1)[1]}") from None
     done = []
     for path, record in zip(paths, records):
-        new = pr.rescore_record(record)
+        try:
+            new = pr.rescore_record(record)
+        except ValueError as e:
+            raise UsageError(f"--rescore: {path}: {e}") from None
         if new is record:
             why = ("already has protocol v2's inputs" if record.get("protocol", 1) >= 2 or "rescored" in record else
                    "lacks the progress over the schedule: it cannot be scored under protocol v2")  # fmt: skip

@@ -34,34 +34,13 @@ SCALES = (1.0, 1.05, 1.1, 1.15)
 OUT = Path(__file__).resolve().parents[1] / "docs" / "validation" / "reference.md"
 
 
-def oracle_episode(env, seed: int, scale: float) -> dict:
-    """One episode of the oracle at ``scale`` x the profile: its share of time slipping, mean and
-    largest |cross-track|, distance over the reference distance, and whether it ended early."""
-    from agents.model_based import ModelBasedController
-
-    policy = ModelBasedController(speed_scale=scale)
-    obs, _ = env.reset(seed=seed)
-    u = env.unwrapped
-    policy.reset(u)
-    s0, xte, slipping = u.path_progress, [], []
-    while True:
-        obs, _, term, trunc, info = env.step(policy(obs, u))
-        if "cross_track_error" in info:
-            xte.append(abs(info["cross_track_error"]))
-            slipping.append(info["slipping"])
-        if term or trunc:
-            break
-    x = np.array(xte)
-    return {"slipping": float(np.mean(slipping)), "cross_track": float(x.mean()), "max_cross_track": float(x.max()),
-            "reference_progress": (info["progress"] - s0) / info["reference_distance"], "terminated": bool(term)}
-
-
-def episode_returns(env, seed: int, scale: float, follow: str = "profile", policy=None) -> dict:
-    """The oracle at ``scale`` x the profile (``follow="target"``: at the target speed everywhere,
-    blind to the floor; or ``policy``, any agents.evaluate policy) for one episode: its return on the env's own reward
-    and, from the same steps, on the v0 reward (progress paid against the target speed:
-    core.progress_reward without the reference) and on the v1 reward (against the profile under
-    the robot), with its share of time slipping."""
+def oracle_episode(env, seed: int, scale: float = 1.0, follow: str = "profile", policy=None) -> dict:
+    """One episode of the oracle at ``scale`` x the profile (``follow="target"``: at the target
+    speed everywhere, blind to the floor; or ``policy``, any agents.evaluate policy). Returns its
+    share of time slipping, mean and largest |cross-track|, distance over the reference distance,
+    whether it ended early, and its return on the env's own reward and, from the same steps, on
+    the v0 reward (progress paid against the target speed) and the v1 reward (against the
+    profile under the robot): core.progress_reward either way."""
     from agents.model_based import ModelBasedController
     from gimball_env.core import progress_reward
 
@@ -69,20 +48,27 @@ def episode_returns(env, seed: int, scale: float, follow: str = "profile", polic
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
     policy.reset(u)
-    w, v_t = u.task.progress_weight, u.target_speed
+    s0, w, v_t = u.path_progress, u.task.progress_weight, u.target_speed
     total = {"v0": 0.0, "v1": 0.0, "env": 0.0}
-    slipping = []
+    xte, slipping, steps = [], [], 0
     while True:
         obs, r, term, trunc, info = env.step(policy(obs, u))
+        steps += 1
         total["env"] += r
-        if "path_speed" in info:
+        if "path_speed" in info:  # (an unstable step has no info but sim_unstable)
             rest = r - info["reward_progress"]
             total["v0"] += rest + w * float(progress_reward(info["path_speed"], v_t))
             total["v1"] += rest + w * float(progress_reward(info["path_speed"], v_t, info["reference_speed"]))
+            xte.append(abs(info["cross_track_error"]))
             slipping.append(info["slipping"])
         if term or trunc:
             break
-    return {**total, "slipping": float(np.mean(slipping)), "terminated": bool(term)}
+    x = np.array(xte)
+    unstable = bool(info.get("sim_unstable", False))
+    ref = u.reference_distance_at(steps * u.dt) if unstable else info["reference_distance"]
+    covered = (u.path_progress if unstable else info["progress"]) - s0
+    return {**total, "slipping": float(np.mean(slipping)), "cross_track": float(x.mean()),
+            "max_cross_track": float(x.max()), "reference_progress": covered / ref, "terminated": bool(term) or unstable}
 
 
 def fails(ep: dict) -> bool:

@@ -6,7 +6,7 @@
 One episode per (task, contact, mu, tight test path, scale): its return on the v1 reward
 (progress paid against the feasible profile under the robot) and, from the same steps, on the
 v0 reward (against the fixed target speed), with its share of time slipping
-(agents.reference_check.episode_returns). The v1 reward should rank 1.0 x first everywhere
+(agents.reference_check.oracle_episode). The v1 reward should rank 1.0 x first everywhere
 (tests/test_reference.py holds it on one path per row); the table shows where v0 does not.
 """
 
@@ -55,8 +55,8 @@ def _main(argv=None):
     for env_id, contact, mu in CASES:
         env = gym.make(env_id, friction=mu, contact_model=contact)
         for seed in held_out_set(env_id, {}, args.seeds)["tight"]:
-            got = {s: rc.episode_returns(env, seed, s) for s in SCALES}
-            got["target"] = rc.episode_returns(env, seed, 1.0, follow="target")
+            got = {s: rc.oracle_episode(env, seed, s) for s in SCALES}
+            got["target"] = rc.oracle_episode(env, seed, 1.0, follow="target")
             keys = (*SCALES, "target")
             best = {k: max(keys, key=lambda s: got[s][k]) for k in ("v1", "v0")}
             for k in wins:
@@ -86,8 +86,8 @@ def _main(argv=None):
             continue
         env = gym.make(env_id, friction=mu, contact_model=contact)
         for seed in held_out_set(env_id, {}, args.seeds)["tight"]:
-            b = rc.episode_returns(env, seed, 1.0, policy=blind)
-            o = rc.episode_returns(env, seed, 1.0)
+            b = rc.oracle_episode(env, seed, 1.0, policy=blind)
+            o = rc.oracle_episode(env, seed, 1.0)
             for k in leads:
                 leads[k].append(o[k] - b[k])
             lines.append(f"| {contact} | {mu:g} | {seed} | {b['v1']:.0f} / {b['v0']:.0f} | {o['v1']:.0f} / {o['v0']:.0f} "

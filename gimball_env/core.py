@@ -21,7 +21,6 @@ order the single env always drew them), the owner writes that state and runs
 
 from __future__ import annotations
 
-import bisect
 import math
 
 import mujoco
@@ -31,7 +30,7 @@ from gimball_env import model as mdl
 from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, contact_slip, friction_usage
 from gimball_env.params import ContactParams
 from gimball_env.paths import SAMPLE_SPACING, PathPoint, make_path
-from gimball_env.reference import path_profile
+from gimball_env.reference import braking_distance, path_profile
 from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, RANDOM_ZONES, TaskParams, path_length_for
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
@@ -100,9 +99,9 @@ START_PATH_LENGTH = 20.0
 # samples: a growing path is extended while the robot or the reference point (the profile's
 # distance since the reset) is within this many samples of its end, besides the search's own
 # margin, so that the profile's backward pass never sees the path's end where the robot or its
-# reference is (5 m: braking from the top speed of 1.8 m/s at the profile's lowest planned
-# deceleration on a straight, 0.8 x 0.05 g, takes 4.2 m)
-PROFILE_HORIZON = 500
+# reference is: twice the profile's braking distance from the target speed at the task's lowest
+# mu (a bend brakes less hard than a straight), and at least this (5 m)
+MIN_PROFILE_HORIZON = 500
 
 # MuJoCo's bound on a sane state value (mjMAXVAL): mj_step resets the data above it
 _MAXVAL = 1e10
@@ -148,10 +147,11 @@ def zone_under(zones: np.ndarray, x, y) -> np.ndarray:
     return np.where(inside.any(axis=1), k, -1)
 
 
-def obs_size(task: TaskParams) -> int:
-    """The observation's length for a task: OBS_NAMES, then "friction" with observe_friction,
+def observation_names(task: TaskParams) -> tuple[str, ...]:
+    """The observation's entries for a task: OBS_NAMES, then "friction" with observe_friction,
     then FLOOR_AHEAD_NAMES with observe_floor_ahead."""
-    return len(OBS_NAMES) + int(task.observe_friction) + (len(FLOOR_AHEAD_NAMES) if task.observe_floor_ahead else 0)
+    return (OBS_NAMES + (("friction",) if task.observe_friction else ())
+            + (FLOOR_AHEAD_NAMES if task.observe_floor_ahead else ()))  # fmt: skip
 
 
 class Tasks:
@@ -164,8 +164,7 @@ class Tasks:
     def __init__(self, task: TaskParams, model: mujoco.MjModel, n: int, time_limit_steps: int | None = None):
         self.task, self.n, self.dt = task, n, task.dt
         robot = task.robot
-        self.obs_names = (OBS_NAMES + (("friction",) if task.observe_friction else ())
-                          + (FLOOR_AHEAD_NAMES if task.observe_floor_ahead else ()))  # fmt: skip
+        self.obs_names = observation_names(task)
         self._c_friction = len(OBS_NAMES)
         self._c_ahead = len(OBS_NAMES) + int(task.observe_friction)
         self.reward_reference = task.reward_speed == "reference"
@@ -189,6 +188,12 @@ class Tasks:
         # the closest-point search covers twice a step at top speed (40 samples at the default dt)
         self.locate_ahead = max(40, int(math.ceil(2 * robot.top_speed * self.dt / SAMPLE_SPACING)))
         self.extend_margin = self.locate_ahead + _PREVIEW_OFFSETS[-1] + 3
+        zones = task.friction_zones
+        mu_low = min((task.friction_range or (task.friction,))[0],
+                     min(z[3] for z in zones) if isinstance(zones, tuple) else
+                     RANDOM_ZONES["friction"][0] if zones == "random" else math.inf)  # fmt: skip
+        horizon = math.ceil(2.0 * braking_distance(task.target_speed, mu_low, robot) / SAMPLE_SPACING)
+        self.grow_margin = self.extend_margin + max(MIN_PROFILE_HORIZON, horizon)  # samples before a path's end
         self.draws = task.friction_range is not None or len(task.contact_model) > 1
         lo, hi = task.friction_range or (task.friction, task.friction)
         first = ContactParams(task.contact_model[0], math.sqrt(lo * hi), task.patch_diameter)
@@ -214,12 +219,11 @@ class Tasks:
         self.substeps = task.zone_update_substeps if self.zoned else task.frame_skip
         self.paths = [None] * n
         self.grows = [False] * n
-        # the feasible speed profile of each robot's path and floor (gimball_env.reference), as
-        # Python lists for the per-step lookups: speed and the floor's mu per sample, the time and
-        # arc length at which the profile reaches each sample, and a cursor into them
+        # the feasible speed profile of each robot's path and floor (gimball_env.reference), the
+        # floor's mu under each sample (a list, for the observation's floor ahead) and the last
+        # profile sample reached in the episode's time (SpeedProfile.advance)
         self.profiles = [None] * n
         self.floor_mu = [None] * n
-        self._ref = [None] * n
         self.ref_cursor = [0] * n
         self.hint = [0] * n
         self.progress = np.zeros(n)
@@ -300,27 +304,9 @@ class Tasks:
         and contact: the one definition, gimball_env.reference.path_profile."""
         c, path = self.contacts[i], self.paths[i]
         mu = self.friction_at(i, path.points) if self.zoned else np.full(len(path.s), c.friction)
-        prof = path_profile(path, mu, c.model, self.task.robot, self.task.target_speed, c.patch_diameter)
-        self.profiles[i] = prof
+        self.profiles[i] = path_profile(path, mu, c.model, self.task.robot, self.task.target_speed, c.patch_diameter)
         self.floor_mu[i] = mu.tolist()
-        self._ref[i] = (prof.speed.tolist(), prof.time.tolist(), prof.s.tolist())
         self.ref_cursor[i] = 0
-
-    def reference_at(self, i: int, index: int, t: float) -> tuple[float, float]:
-        """(the profile's speed at sample ``index``, the distance it covers in ``t`` s from the
-        reset) for robot i; the cursor only moves forward (t grows within an episode)."""
-        speed, time, s = self._ref[i]
-        c, last = self.ref_cursor[i], len(time) - 1
-        while c < last and time[c + 1] <= t:
-            c += 1
-        self.ref_cursor[i] = c
-        if c >= last:
-            dist = s[last] - s[0]
-        else:
-            t0, t1 = time[c], time[c + 1]
-            f = (t - t0) / (t1 - t0) if t1 > t0 and t1 != math.inf else 0.0
-            dist = s[c] + min(1.0, max(0.0, f)) * (s[c + 1] - s[c]) - s[0]
-        return speed[index], dist
 
     def locate_floor(self, sel, x, y) -> None:
         """The zone and friction under the contact points (x, y) of robots ``sel`` (the ball
@@ -395,7 +381,7 @@ class Tasks:
         any_bad = True in badl
         pps, ends = [], []  # closest points; where each path ends the episode (inf while it grows)
         ref_v, ref_d = [], []  # the profile's speed at the closest point, its distance since the reset
-        steps, dt, margin = self.steps[sel].tolist(), self.dt, self.extend_margin + PROFILE_HORIZON
+        steps, dt, margin = self.steps[sel].tolist(), self.dt, self.grow_margin
         for j, i in enumerate(ids):
             if badl[j]:  # unstable: a placeholder, overwritten below
                 pps.append(_NOWHERE)
@@ -412,8 +398,9 @@ class Tasks:
             pp = path.locate((xs[j], ys[j]), self.hint[i], ahead=self.locate_ahead)
             pps.append(pp)
             ends.append(math.inf if self.grows[i] else path.length - PREVIEW_DISTANCES[-1])
-            v_r, d_r = self.reference_at(i, pp.index, t)
-            ref_v.append(v_r)
+            prof = self.profiles[i]
+            self.ref_cursor[i], d_r = prof.advance(self.ref_cursor[i], t)
+            ref_v.append(prof.speeds[pp.index])
             ref_d.append(d_r)
         table = np.array(pps, dtype=np.float64)  # (n, 5): index, progress, cross-track, heading, curvature
         ref_v, ref_d = np.array(ref_v), np.array(ref_d)
@@ -555,13 +542,13 @@ class Tasks:
         """Double robot i's path (its samples so far unchanged, paths.Path.extended), up to
         MAX_PATH_LENGTH; at the cap it stops growing and the episode ends where it runs out.
         Its speed profile is recomputed over the longer path (the same numbers where the robot
-        and its reference are: PROFILE_HORIZON), the cursor moved to time ``t``."""
+        and its reference are: grow_margin), the cursor moved to time ``t``."""
         new = min(2.0 * self.paths[i].length, MAX_PATH_LENGTH)
         self.paths[i] = self.paths[i].extended(new)
         if new >= MAX_PATH_LENGTH:
             self.grows[i] = False
         self._profile(i)
-        self.ref_cursor[i] = max(0, bisect.bisect_right(self._ref[i][1], t) - 1)
+        self.ref_cursor[i] = self.profiles[i].cursor_at(t)
         return self.paths[i]
 
 

@@ -13,8 +13,8 @@ from gymnasium.envs.mujoco import MujocoEnv
 
 from gimball_env import model as mdl
 from gimball_env.checks import _describe
-from gimball_env.core import (OBS_NAMES, PREVIEW_DISTANCES, PROFILE_HORIZON, REWARD_TERMS, SENTINEL, Tasks, cross_track_reward, obs_size,
-                               progress_reward, unstable)  # fmt: skip
+from gimball_env.core import (OBS_NAMES, PREVIEW_DISTANCES, REWARD_TERMS, SENTINEL, Tasks,
+                               cross_track_reward, observation_names, progress_reward, unstable)  # fmt: skip
 from gimball_env.params import ContactParams, RobotParams, SimParams
 from gimball_env.paths import SAMPLE_SPACING, Path
 from gimball_env.reference import SpeedProfile
@@ -332,7 +332,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             self,
             __file__,  # unused: _initialize_simulation builds the model from params
             frame_skip,
-            observation_space=spaces.Box(-np.inf, np.inf, (obs_size(task),), np.float64),
+            observation_space=spaces.Box(-np.inf, np.inf, (len(observation_names(task)),), np.float64),
             render_mode=render_mode,
             width=width,
             height=height,
@@ -377,7 +377,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         (its samples, and the profile where the robot has been, unchanged): for scoring an
         episode after the fact, e.g. a stored record."""
         tasks = self._tasks
-        spare = (tasks.extend_margin + PROFILE_HORIZON) * SAMPLE_SPACING  # as Tasks.step grows it
+        spare = tasks.grow_margin * SAMPLE_SPACING  # as Tasks.step grows it
         while tasks.grows[0] and tasks.profiles[0].distance_at(seconds) + spare >= self.path.length:
             tasks._extend_path(0, 0.0)
         return float(tasks.profiles[0].distance_at(seconds))

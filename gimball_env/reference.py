@@ -31,12 +31,13 @@ the reset: the benchmark's ``reference_distance``.
 The env (``info["reference_speed"]``, ``info["reference_distance"]``, the v1
 reward), the model-based controller (the oracle) and the protocol's success
 rule all use this one profile; docs/physics.md states it and
-``python -m gimball_env.reference_check`` shows on MuJoCo that it is the limit,
-from both sides (docs/validation.md).
+``python -m agents.reference_check`` shows on MuJoCo that it is the limit,
+from both sides (docs/validation/reference.md).
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -48,8 +49,12 @@ from gimball_env.params import GRAVITY, RobotParams
 V0_SQ = 0.2346  # m^2/s^2: steady lean = sin(beta) / (1 + v^2 / V0^2), fitted on MuJoCo by
 #                 python -m agents.model_based --calibrate (RobotParams(), mu = 1, 10 steady turns)
 SIN_BETA_MAX = 0.985  # the largest side tilt planned with, sin(beta) (the servo's range is 1.4 rad)
-LEAN_MARGIN = 1.0  # share of the steady lean at full tilt planned with (python -m gimball_env.reference_check: at 1.15 x the profile the oracle leaves the path)
-FRICTION_MARGIN = 0.8  # share of the friction ellipse planned with (the oracle slides from 1.05 x the profile: tracking and lean transients use the rest)
+# share of the steady lean at full tilt planned with: none held back (python -m agents.reference_check:
+# at 1.10-1.15 x the profile the oracle already leaves the path where the lean binds)
+LEAN_MARGIN = 1.0
+# share of the friction ellipse planned with (the oracle slides from 1.10-1.15 x the profile: its
+# tracking and lean transients use the rest)
+FRICTION_MARGIN = 0.8
 ACCEL_MARGIN = 0.5  # plan accelerations for at most this share of the pendulum's limit
 
 
@@ -75,26 +80,57 @@ def pendulum_acceleration_limit(robot: RobotParams) -> float:
     return robot.pendulum_gravity_torque / (R * (robot.total_mass + robot.shell_axial_inertia / R**2))
 
 
+def braking_distance(speed: float, mu: float, robot: RobotParams) -> float:
+    """The distance (m) the profile takes to brake to rest from ``speed`` on a straight at friction
+    ``mu``: at its planned deceleration, the smaller of the friction's and the pendulum's share."""
+    a = min(ACCEL_MARGIN * pendulum_acceleration_limit(robot), FRICTION_MARGIN * mu * GRAVITY)
+    return speed * speed / (2.0 * a)
+
+
 @dataclass(frozen=True)
 class SpeedProfile:
-    """A feasible speed profile over a path's samples (see the module doc)."""
+    """A feasible speed profile over a path's samples (see the module doc). ``speeds`` and the
+    cursor methods work on Python-list copies, for the env's per-step scalar lookups (as
+    paths.Path keeps ``xs`` and ``ys``)."""
 
     s: np.ndarray  # arc length of each sample (m)
     speed: np.ndarray  # the profile (m/s): from rest at s[0]
     cap: np.ndarray  # the pointwise bound (m/s) before the acceleration passes
     time: np.ndarray  # when a robot driving the profile from rest reaches each sample (s; inf past a stop)
 
+    def __post_init__(self):
+        object.__setattr__(self, "speeds", self.speed.tolist())
+        object.__setattr__(self, "_t", self.time.tolist())
+        object.__setattr__(self, "_s", self.s.tolist())
+
+    def cursor_at(self, t: float) -> int:
+        """The last sample the profile has reached by time ``t``."""
+        return max(0, bisect.bisect_right(self._t, t) - 1)
+
+    def advance(self, cursor: int, t: float) -> tuple[int, float]:
+        """(cursor, distance at ``t``), the cursor searched forward from ``cursor`` (a time that
+        only grows within an episode walks each sample once)."""
+        time, last = self._t, len(self._t) - 1
+        while cursor < last and time[cursor + 1] <= t:
+            cursor += 1
+        return cursor, self._distance(cursor, t)
+
+    def _distance(self, c: int, t: float) -> float:
+        """Distance covered at time ``t`` with sample ``c`` the last reached: linear in time between
+        samples, the path's end once its samples run out, standing at ``c`` past a stop."""
+        s, time, last = self._s, self._t, len(self._t) - 1
+        if c >= last:
+            return s[last] - s[0]
+        t0, t1 = time[c], time[c + 1]
+        f = (t - t0) / (t1 - t0) if t0 < t1 < math.inf else 0.0
+        return s[c] + min(1.0, max(0.0, f)) * (s[c + 1] - s[c]) - s[0]
+
     def distance_at(self, t):
-        """Distance (m) along the path the profile covers in ``t`` seconds from rest at s[0]
-        (linear in time between samples; the path's end once its samples run out)."""
-        t = np.asarray(t, float)
-        j = np.clip(np.searchsorted(self.time, t, side="right") - 1, 0, len(self.s) - 2)
-        t0, t1 = self.time[j], self.time[j + 1]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            f = np.where(np.isfinite(t1) & (t1 > t0), (t - t0) / (t1 - t0), 0.0)
-        d = self.s[j] + np.clip(f, 0.0, 1.0) * (self.s[j + 1] - self.s[j]) - self.s[0]
-        out = np.where(t >= self.time[-1], self.s[-1] - self.s[0], d)
-        return float(out) if out.ndim == 0 else out
+        """Distance (m) along the path the profile covers in ``t`` seconds (a number or an array)
+        from rest at s[0]."""
+        if np.ndim(t) == 0:
+            return self._distance(self.cursor_at(float(t)), float(t))
+        return np.array([self._distance(self.cursor_at(x), x) for x in np.asarray(t, float).tolist()])
 
 
 def speed_profile(s, curvature, mu, contact_model: str, robot: RobotParams, target_speed: float,

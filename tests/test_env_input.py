@@ -81,7 +81,7 @@ INVALID = {
     "path": st.sampled_from(["spiral", 1, None, "Random"]),
     "path_radius": _reals([0.0, -2.0, 0.01], [1e5, 1e308]),
     "max_curvature": _reals([0.0, -1.0], [11.0, 1e308]),
-    "target_speed": _reals([0.0, -0.5], [5.0, 1e308]),
+    "target_speed": _reals([0.0, -0.5], [9.0, 1e308]),  # (above every VALID robot's top speed: 0.4 m x 20 rad/s)
     "cross_track_weight": _reals([-1.0], [1e7, 1e308]),
     "slip_weight": _reals([-0.1], [1e308]),
     "tracking_scale": _reals([0.0, 5e-324, -1.0], [1e308]),

@@ -397,6 +397,10 @@ def test_rescoring_a_v1_record_gives_what_v2_measured_live():
     # a record without the progress cannot be rescored: returned as it is
     bare = {**old, "cells": [{k: v for k, v in c.items() if k != "progress"} for c in old["cells"]]}
     assert pr.rescore_record(bare) is bare
+    # a record of another test set (paths or zones that changed since) is refused, not rescored
+    # against today's paths
+    with pytest.raises(ValueError, match="is not this code's"):
+        pr.rescore_record({**old, "test_set_sha256": "0" * 64})
 
 
 def test_records_written_under_both_rules_merge_each_keeping_its_own():

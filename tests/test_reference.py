@@ -119,8 +119,8 @@ def test_the_backward_pass_brakes_before_a_low_friction_stretch():
 
 
 def test_a_grown_path_keeps_its_profile_where_the_robot_and_its_reference_are():
-    """Tasks grows a path while the robot or its reference is within PROFILE_HORIZON (+ the
-    search margin) of its end: the profile of the longer path equals the shorter one's up to
+    """Tasks grows a path while the robot or its reference is within its grow_margin (the search
+    margin and twice the braking distance at the task's lowest mu, at least 5 m) of its end: the profile of the longer path equals the shorter one's up to
     there, so growing is invisible in info."""
     env = gym.make("GimBallFast-v1", friction=0.05, contact_model="patch").unwrapped
     env.reset(seed=10**9 + 3)
@@ -128,7 +128,7 @@ def test_a_grown_path_keeps_its_profile_where_the_robot_and_its_reference_are():
     long = short.extended(2 * short.length)
     a = ref.path_profile(short, 0.05, "patch", env.robot, 1.0, 0.01)
     b = ref.path_profile(long, 0.05, "patch", env.robot, 1.0, 0.01)
-    keep = len(short.s) - (env._tasks.extend_margin + gimball_env.core.PROFILE_HORIZON)
+    keep = len(short.s) - env._tasks.grow_margin
     np.testing.assert_array_equal(a.speed[:keep], b.speed[:keep])
     np.testing.assert_array_equal(a.time[:keep], b.time[:keep])
 
@@ -218,7 +218,7 @@ def test_the_v1_rewards_optimum_is_driving_the_reference(env_id, contact, mu):
 
     seed = held_out_set(env_id, {}, 1)["tight"][0]
     env = gym.make(env_id, friction=mu, contact_model=contact)
-    got = {scale: rc.episode_returns(env, seed, scale) for scale in (0.6, 1.0, 1.2)}
+    got = {scale: rc.oracle_episode(env, seed, scale) for scale in (0.6, 1.0, 1.2)}
     assert got[1.0]["env"] == pytest.approx(got[1.0]["v1"], rel=1e-9)  # (the v1 env pays the v1 reward)
     assert got[1.0]["v1"] > got[0.6]["v1"] and got[1.0]["v1"] > got[1.2]["v1"], {k: v["v1"] for k, v in got.items()}
 

@@ -46,6 +46,28 @@ SLIP_FIELDS = (
 SLIP_SPEED_THRESHOLD = 5e-3  # m/s
 
 
+# Elementwise helpers for formulas written once for a single robot's floats and a batch's
+# arrays (n,): numpy's function on arrays, Python's on numbers (about 0.5 us less per call).
+# The same values wherever neither input is NaN (a NaN state is an unstable robot's, whose
+# numbers the envs drop).
+def where(cond, a, b):
+    """np.where(cond, a, b), or ``a if cond else b`` for one robot."""
+    return np.where(cond, a, b) if isinstance(cond, np.ndarray) else (a if cond else b)
+
+
+def maximum(a, b):
+    return np.maximum(a, b) if isinstance(a, np.ndarray) or isinstance(b, np.ndarray) else max(a, b)
+
+
+def minimum(a, b):
+    return np.minimum(a, b) if isinstance(a, np.ndarray) or isinstance(b, np.ndarray) else min(a, b)
+
+
+def clip(x, lo, hi):
+    """min(hi, max(lo, x)), as np.minimum(hi, np.maximum(lo, x)) computes it on arrays."""
+    return np.minimum(hi, np.maximum(lo, x)) if isinstance(x, np.ndarray) else min(hi, max(lo, x))
+
+
 class Slip(NamedTuple):
     slip_speed: float
     spin_slip: float
@@ -86,9 +108,9 @@ def axle_kinematics(a, w):
     adot0, adot1, adot2 = w[1] * a[2] - w[2] * a[1], w[2] * a[0] - w[0] * a[2], w[0] * a[1] - w[1] * a[0]
     h2 = a[0] * a[0] + a[1] * a[1]
     heading = np.arctan2(-a[0], a[1])
-    lean = -np.arcsin(np.minimum(1.0, np.maximum(-1.0, a[2])))
-    yaw_rate = (a[0] * adot1 - a[1] * adot0) / np.maximum(h2, 1e-18)
-    lean_rate = -adot2 / np.maximum(np.sqrt(h2), 1e-9)
+    lean = -np.arcsin(clip(a[2], -1.0, 1.0))
+    yaw_rate = (a[0] * adot1 - a[1] * adot0) / maximum(h2, 1e-18)
+    lean_rate = -adot2 / maximum(np.sqrt(h2), 1e-9)
     return heading, lean, yaw_rate, lean_rate
 
 
@@ -98,21 +120,21 @@ def contact_slip(vx, vy, wx, wy, wz, radius):
     v + w x (0, 0, -R) = (vx - R wy, vy + R wx).  Floats or arrays alike."""
     sx = vx - radius * wy
     sy = vy + radius * wx
-    return (sx * sx + sy * sy) ** 0.5, wz
+    return np.sqrt(sx * sx + sy * sy), wz  # (not ** 0.5: a float's pow may differ from sqrt in the last bit)
 
 
 def friction_usage(normal, tangential, torsional, mu, mu_torsion):
     """(cone usage, torsion usage, elliptic norm) from contact force magnitudes.
 
     ``tangential`` = |f_t|, ``torsional`` = |moment about the normal|; all 0
-    where there is no normal force.  Floats or arrays alike."""
-    normal = np.asarray(normal, float)
-    mu_torsion = np.asarray(mu_torsion, float)
+    where there is no normal force.  Floats or arrays alike (arrays where any input is one)."""
+    if isinstance(normal, np.ndarray) or isinstance(mu_torsion, np.ndarray):
+        normal, mu_torsion = np.asarray(normal, float), np.asarray(mu_torsion, float)
     touching = normal > 0
-    safe = np.where(touching, normal, 1.0)
-    cone = np.where(touching, tangential / (mu * safe), 0.0)
+    safe = where(touching, normal, 1.0)
+    cone = where(touching, tangential / (mu * safe), 0.0)
     twists = mu_torsion > 0
-    tors = np.where(touching & twists, torsional / (np.where(twists, mu_torsion, 1.0) * safe), 0.0)
+    tors = where(touching & twists, torsional / (where(twists, mu_torsion, 1.0) * safe), 0.0)
     return cone, tors, np.hypot(cone, tors)
 
 

@@ -27,14 +27,16 @@ import mujoco
 import numpy as np
 
 from gimball_env import model as mdl
-from gimball_env.contact import SLIP_FIELDS, SLIP_SPEED_THRESHOLD, contact_slip, friction_usage
+from gimball_env.contact import (SLIP_FIELDS, SLIP_SPEED_THRESHOLD, axle_kinematics, clip, contact_slip, friction_usage,
+                                 shell_frame)
 from gimball_env.params import ContactParams
-from gimball_env.paths import SAMPLE_SPACING, PathPoint, make_path
+from gimball_env.paths import SAMPLE_SPACING, Path, make_path, project
 from gimball_env.reference import braking_distance, path_profile
 from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, RANDOM_ZONES, TaskParams, path_length_for
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
-_PREVIEW_OFFSETS = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]
+_PREVIEW_OFFSETS = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]  # samples ahead
+_PREVIEW_OFFSETS_ARRAY = np.array(_PREVIEW_OFFSETS)
 
 OBS_NAMES = (
     "cross_track_error",
@@ -71,30 +73,15 @@ INFO_FIELDS = (
     "reference_distance", "sim_unstable",
 )  # fmt: skip
 
-# shell_frame's rotation matrix from the quaternion (w, x, y, z) = q[0..3]: entry R_ij =
-# [i == j] + 2 (s1 q_a q_b + s2 q_c q_d), the pairs as flat indices 4 a + b of q q^T
-_W, _X, _Y, _Z = range(4)
-_PAIRS = {
-    (0, 0): ((_Y, _Y, -1), (_Z, _Z, -1)), (0, 1): ((_X, _Y, 1), (_W, _Z, -1)), (0, 2): ((_X, _Z, 1), (_W, _Y, 1)),
-    (1, 0): ((_X, _Y, 1), (_W, _Z, 1)), (1, 1): ((_X, _X, -1), (_Z, _Z, -1)), (1, 2): ((_Y, _Z, 1), (_W, _X, -1)),
-    (2, 0): ((_X, _Z, 1), (_W, _Y, -1)), (2, 1): ((_Y, _Z, 1), (_W, _X, 1)), (2, 2): ((_X, _X, -1), (_Y, _Y, -1)),
-}  # fmt: skip
-_QUAT_PAIRS = np.array([4 * p + r for ij in sorted(_PAIRS) for p, r, _ in _PAIRS[ij]])
-_QUAT_SIGNS = np.array([float(sg) for ij in sorted(_PAIRS) for _, _, sg in _PAIRS[ij]])
-_EYE9 = np.eye(3).ravel()
-# observation columns copied from the kinematics
-_OBS_COLUMNS = tuple((OBS_NAMES.index(name), key) for name, key in (
-    ("forward_speed", "forward_speed"), ("lateral_speed", "lateral_speed"), ("lean", "lean"),
-    ("lean_rate", "lean_rate"), ("pendulum_swing", "swing"), ("pendulum_swing_rate", "swing_rate"),
-    ("tilt_angle", "tilt"), ("tilt_rate", "tilt_rate"), ("rolling_rate", "rolling_rate"), ("shell_spin", "spin"),
-    ("yaw_rate", "yaw_rate"),
-))  # fmt: skip
+_ONE = slice(0, 1)  # the single robot's row
+# the Python type of each info field of a single robot's step
+_INFO_TYPES = {key: bool if key in ("airborne", "slipping", "sim_unstable") else int if key == "friction_zone" else
+               str if key == "contact_model" else float for key in INFO_FIELDS}  # fmt: skip
 
-_NOWHERE = PathPoint(0, 0.0, 0.0, 0.0, 0.0)  # stands in for an unstable robot's closest point
-
-# m: a growing path's first length (the default task's episodes rarely go farther: 15 m at
-# the 0.5 m/s target for 30 s); each reset builds one, about 0.1 ms per metre here
-START_PATH_LENGTH = 20.0
+# m: a growing path's first length beyond its growth margin (10.4 m in all for the default task);
+# each reset builds one and its profile, about 0.1 ms per metre here
+START_PATH_LENGTH = 3.0
+PATH_GROWTH = 1.5  # a growing path grows by this factor
 
 # samples: a growing path is extended while the robot or the reference point (the profile's
 # distance since the reset) is within this many samples of its end, besides the search's own
@@ -109,7 +96,8 @@ _MAXVAL = 1e10
 
 def cross_track_reward(error, scale):
     """exp(-(e / scale)^2) in (0, 1]: 1 on the path, 1/e at ``scale`` metres off it."""
-    return np.exp(-((error / scale) ** 2))
+    e = error / scale
+    return np.exp(-(e * e))
 
 
 def progress_reward(path_speed, target_speed, reference_speed=None):
@@ -121,7 +109,7 @@ def progress_reward(path_speed, target_speed, reference_speed=None):
     policy learnt to overspeed and steer by speed), and going backwards along
     the path costs."""
     want = target_speed if reference_speed is None else reference_speed
-    return np.minimum(1.0, np.maximum(-1.0, 1.0 - np.abs(path_speed - want) / target_speed))
+    return clip(1.0 - abs(path_speed - want) / target_speed, -1.0, 1.0)
 
 
 # userdata[0] of every simulation: set by the envs' reset, zeroed by MuJoCo's own reset
@@ -129,13 +117,25 @@ SENTINEL = 1.0
 
 
 def unstable(userdata, qpos, qvel):
-    """Which simulations went unstable in a step, from their rows after it (n, ...):
+    """Which simulations went unstable in a step, from their rows after it (n, ...), or one
+    simulation's arrays (a 0-d result):
     MuJoCo reset the data (mj_step does on a bad position, velocity or acceleration,
     with a warning), seen as the sentinel ``userdata[0]`` zeroed, or the state is
     non-finite or beyond MuJoCo's bound on a sane value.  The one test of instability
     of the single and the batched env; returns a bool array (n,)."""
-    sane = (np.abs(qpos).max(axis=1) <= _MAXVAL) & (np.abs(qvel).max(axis=1) <= _MAXVAL)  # NaN compares False
-    return ~sane | (userdata[:, 0] != SENTINEL)
+    sane = (np.abs(qpos).max(axis=-1) <= _MAXVAL) & (np.abs(qvel).max(axis=-1) <= _MAXVAL)  # NaN compares False
+    return ~sane | (userdata[..., 0] != SENTINEL)
+
+
+def unstable_one(model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+    """:func:`unstable` for one simulation, applied by MuJoCo itself: ``mj_checkPos`` and
+    ``mj_checkVel`` test the state after the step by the same rule (mju_isBad: non-finite or
+    beyond mjMAXVAL), resetting the data with a warning where it fails, so that the sentinel
+    tells both kinds of instability (``mujoco.batch`` has no such call: a batch is tested in
+    numpy; ``tests/test_vector.py`` holds the two together)."""
+    mujoco.mj_checkPos(model, data)
+    mujoco.mj_checkVel(model, data)
+    return data.userdata[0] != SENTINEL
 
 
 def zone_under(zones: np.ndarray, x, y) -> np.ndarray:
@@ -154,20 +154,200 @@ def observation_names(task: TaskParams) -> tuple[str, ...]:
             + (FLOOR_AHEAD_NAMES if task.observe_floor_ahead else ()))  # fmt: skip
 
 
+def kinematics(q, v, qd: int, vd: int, qt: int, vt: int) -> dict:
+    """Heading-frame quantities of shells from their ``qpos`` q and ``qvel`` v, indexed as
+    qpos and qvel: Python floats for one robot (``qpos.tolist()``), or rows of arrays over a
+    batch (``qpos.T``), alike and to the same bits (``qd``, ``vd``, ``qt``, ``vt``: the drive
+    and tilt joints' addresses).  The frame is :func:`gimball_env.contact.shell_frame`'s and
+    :func:`~gimball_env.contact.axle_kinematics`', the one definition of heading and lean."""
+    ex, a, ez, w = shell_frame(q, v)
+    heading, lean, yaw_rate, lean_rate = axle_kinematics(a, w)
+    c, s = np.cos(heading), np.sin(heading)
+    sd, cd = np.sin(q[qd]), np.cos(q[qd])
+    pend = (sd * ex[0] - cd * ez[0], sd * ex[1] - cd * ez[1], sd * ex[2] - cd * ez[2])  # the yoke's -z, world
+    roll = w[0] * a[0] + w[1] * a[1] + w[2] * a[2]
+    v0, v1 = v[0], v[1]
+    return {
+        "w": w, "x": q[0], "y": q[1], "v0": v0, "v1": v1, "heading": heading, "cos": c, "sin": s,
+        "forward_speed": c * v0 + s * v1, "lateral_speed": -s * v0 + c * v1, "lean": lean, "lean_rate": lean_rate,
+        "swing": np.arctan2(c * pend[0] + s * pend[1], -pend[2]), "swing_rate": v[vd] - roll,
+        "rolling_rate": roll, "spin": w[2], "yaw_rate": yaw_rate, "tilt": q[qt], "tilt_rate": v[vt],
+    }  # fmt: skip
+
+
+# observation entries read straight from the kinematics
+_OBS_KINEMATICS = (
+    ("forward_speed", "forward_speed"), ("lateral_speed", "lateral_speed"), ("lean", "lean"),
+    ("lean_rate", "lean_rate"), ("pendulum_swing", "swing"), ("pendulum_swing_rate", "swing_rate"),
+    ("tilt_angle", "tilt"), ("tilt_rate", "tilt_rate"), ("rolling_rate", "rolling_rate"), ("shell_spin", "spin"),
+    ("yaw_rate", "yaw_rate"),
+)  # fmt: skip
+_PREVIEW_NAMES = tuple((f"preview_x_{d:g}m", f"preview_y_{d:g}m") for d in PREVIEW_DISTANCES)
+
+
+def observation_terms(k: dict, cross, path_heading, curvature, ahead_x, ahead_y, target_speed: float, previous,
+                      friction=None, floor_ahead=None) -> dict:  # fmt: skip
+    """The observation's entries by name (:func:`observation_names`) from the kinematics ``k``,
+    the closest path point (``cross``-track error, the path's heading and curvature there), the
+    preview points ``ahead_x``, ``ahead_y`` (world, one per PREVIEW_DISTANCES), the previous
+    action ``previous`` (drive, tilt), the friction under the ball and the floor's friction at
+    the preview points (the optional entries): numbers or arrays (n,), alike."""
+    herr = path_heading - k["heading"]
+    out = {"cross_track_error": cross, "sin_heading_error": np.sin(herr), "cos_heading_error": np.cos(herr),
+           "target_speed": target_speed, "path_curvature": curvature,
+           "previous_drive": previous[0], "previous_tilt": previous[1]}  # fmt: skip
+    for name, key in _OBS_KINEMATICS:
+        out[name] = k[key]
+    c, s, x, y = k["cos"], k["sin"], k["x"], k["y"]
+    for (nx, ny), px, py in zip(_PREVIEW_NAMES, ahead_x, ahead_y):
+        dx, dy = px - x, py - y
+        out[nx] = c * dx + s * dy  # ahead, in the heading frame
+        out[ny] = -s * dx + c * dy  # to the left
+    if friction is not None:
+        out["friction"] = friction
+    if floor_ahead is not None:
+        out.update(zip(FLOOR_AHEAD_NAMES, floor_ahead))
+    return out
+
+
+def reward_terms(task: TaskParams, cross, cos_heading, path_speed, reference_speed, slip_speed, spin, drive,
+                 tilt) -> tuple:  # fmt: skip
+    """The weighted reward terms of REWARD_TERMS (their sum is the reward), numbers or arrays
+    alike; ``reference_speed`` is used by ``reward_speed="reference"`` only."""
+    w = task.weights
+    ref = reference_speed if task.reward_speed == "reference" else None
+    return (
+        w["cross_track"] * cross_track_reward(cross, task.tracking_scale),
+        w["heading"] * cos_heading,
+        w["progress"] * progress_reward(path_speed, task.target_speed, ref),
+        -w["slip"] * slip_speed,
+        -w["spin"] * abs(spin),
+        -w["ctrl"] * (drive * drive + tilt * tilt),
+    )
+
+
+def terminated(task: TaskParams, cross, lean, swing, progress, end):
+    """Whether episodes end: off the path, fallen over (lean or swing beyond the task's
+    limits), or at the path's ``end`` (progress, m; inf while the path grows)."""
+    return (abs(cross) > task.max_path_error) | (abs(lean) > task.max_lean) | (abs(swing) > task.max_swing) | (
+        progress >= end
+    )
+
+
+class PathTable:
+    """Every robot's path samples and speed profile as rows of one flat array, a ragged layout
+    (robot i's samples at ``offset[i] .. offset[i] + length[i]``), so that the per-step lookups
+    of a batch (:meth:`locate`, :meth:`ahead`, :meth:`advance`) are a few numpy calls whatever
+    N is.  The numbers are the paths' and profiles' own, copied; the lookups give the bits of
+    :meth:`gimball_env.paths.Path.locate` and
+    :meth:`gimball_env.reference.SpeedProfile.advance` (``tests/test_vector.py``)."""
+
+    ROWS = ("x", "y", "tx", "ty", "s", "heading", "curvature", "mu", "speed", "time")
+    _X, _Y, _S, _MU, _SPEED, _TIME = 0, 1, 4, 7, 8, 9
+    ADVANCE_WINDOW = 16  # profile samples looked at per pass of advance (a step passes a few)
+
+    def __init__(self, n: int):
+        self.data = np.zeros((len(self.ROWS), 0))
+        self.offset = np.zeros(n, dtype=np.int64)
+        self.length = np.zeros(n, dtype=np.int64)
+        self.capacity = np.zeros(n, dtype=np.int64)
+        self.used = 0
+        self._advance = np.arange(1, self.ADVANCE_WINDOW + 1)
+
+    def put(self, i: int, path: Path, mu: np.ndarray, profile) -> None:
+        """Robot i's rows: its path's samples, the floor's mu under each, its profile."""
+        n = len(path.s)
+        if n > self.capacity[i]:
+            self._allocate(i, n)
+        o = int(self.offset[i])
+        block = self.data[:, o : o + n]
+        block[:7] = path._table.T
+        block[self._MU], block[self._SPEED], block[self._TIME] = mu, profile.speed, profile.time
+        self.length[i] = n
+
+    def _allocate(self, i: int, n: int) -> None:
+        """A slot of n samples for robot i at the end of the data (its old one freed), the
+        live slots compacted into a data array twice their size when the end is reached."""
+        self.capacity[i] = 0
+        if self.used + n > self.data.shape[1]:
+            size = 2 * (int(self.capacity.sum()) + n)
+            data, at = np.empty((len(self.ROWS), size)), 0
+            for j in np.flatnonzero(self.capacity).tolist():
+                o, m = int(self.offset[j]), int(self.length[j])
+                data[:, at : at + m] = self.data[:, o : o + m]
+                self.offset[j] = at
+                at += int(self.capacity[j])
+            self.data, self.used = data, at
+        self.offset[i], self.capacity[i] = self.used, n
+        self.used += n
+
+    def locate(self, rows, x, y, hint, back: int, ahead: int):
+        """:meth:`gimball_env.paths.Path.locate` for robots ``rows`` (arrays): the closest sample
+        to (x, y) among ``hint - back .. hint + ahead - 1`` of each one's path.  Returns
+        ``(index, progress, cross_track, heading, curvature, flat)``, flat the sample's column
+        in :attr:`data` (for :meth:`row`)."""
+        off, n = self.offset[rows], self.length[rows]
+        lo = np.maximum(hint - back, 0)
+        last = np.minimum(hint + ahead, n) - 1
+        # the window, its end repeated where the path ends sooner (argmin keeps the first)
+        win = np.minimum(lo[:, None] + np.arange(back + ahead), last[:, None]) + off[:, None]
+        dx = self.data[self._X][win] - x[:, None]
+        dy = self.data[self._Y][win] - y[:, None]
+        flat = win[np.arange(len(win)), (dx * dx + dy * dy).argmin(axis=1)]
+        px, py, tx, ty, s, heading, kappa = self.data[:7, flat]
+        progress, cross = project(x, y, px, py, tx, ty, s)
+        return flat - off, progress, cross, heading, kappa, flat
+
+    def row(self, name: str, flat):
+        return self.data[self.ROWS.index(name), flat]
+
+    def ahead(self, rows, index, offsets, name: str):
+        """Row ``name`` at ``offsets`` samples past ``index`` on each path of ``rows`` (its last
+        sample where the path ends sooner): (len(rows), len(offsets))."""
+        last = self.length[rows] - 1
+        at = np.minimum(index[:, None] + offsets, last[:, None]) + self.offset[rows][:, None]
+        return self.data[self.ROWS.index(name)][at]
+
+    def advance(self, rows, cursor, t):
+        """:meth:`gimball_env.reference.SpeedProfile.advance` for robots ``rows``: ``(cursor,
+        distance)`` at times ``t``, the cursors (the last profile sample reached) searched forward
+        from ``cursor`` (the profile's times do not decrease)."""
+        off, last = self.offset[rows], self.length[rows] - 1
+        time, s = self.data[self._TIME], self.data[self._S]
+        while True:
+            nxt = cursor[:, None] + self._advance
+            ok = (nxt <= last[:, None]) & (time[np.minimum(nxt, last[:, None]) + off[:, None]] <= t[:, None])
+            passed = ok.sum(axis=1)
+            cursor = cursor + passed
+            if not (passed == self.ADVANCE_WINDOW).any():
+                break
+        c, c1 = cursor + off, np.minimum(cursor + 1, last) + off
+        t0, t1 = time[c], time[c1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = np.where((t0 < t1) & (t1 < math.inf), (t - t0) / (t1 - t0), 0.0)
+        d = s[c] + np.minimum(1.0, np.maximum(0.0, f)) * (s[c1] - s[c]) - s[off]
+        return cursor, np.where(cursor >= last, s[last + off] - s[off], d)
+
+
 class Tasks:
     """The task state of ``n`` robots on one compiled GimBall ``model`` (see the module doc).
 
     ``time_limit_steps``: the step count at which an episode is truncated, or None
     (the single env: its TimeLimit wrapper does it, and ``max_episode_seconds``).
+
+    A batch steps with :meth:`step`, over arrays, its path lookups in a :class:`PathTable`;
+    the single env (``single=True``, n = 1) with :meth:`step_one`, the same functions on one
+    robot's Python floats and its path's own lookups, which cost a batch of one less than
+    numpy's per-call overhead; both give the same bits (``tests/test_vector.py``).
     """
 
-    def __init__(self, task: TaskParams, model: mujoco.MjModel, n: int, time_limit_steps: int | None = None):
-        self.task, self.n, self.dt = task, n, task.dt
+    def __init__(self, task: TaskParams, model: mujoco.MjModel, n: int, time_limit_steps: int | None = None,
+                 single: bool = False):  # fmt: skip
+        if single and n != 1:
+            raise ValueError(f"single=True is a batch of one robot, got n = {n}")
+        self.task, self.n, self.dt, self.single = task, n, task.dt, single
         robot = task.robot
         self.obs_names = observation_names(task)
-        self._c_friction = len(OBS_NAMES)
-        self._c_ahead = len(OBS_NAMES) + int(task.observe_friction)
-        self.reward_reference = task.reward_speed == "reference"
         joint = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
         self.qd, self.qt = (int(model.jnt_qposadr[joint(j)]) for j in (mdl.DRIVE, mdl.TILT))
         self.vd, self.vt = (int(model.jnt_dofadr[joint(j)]) for j in (mdl.DRIVE, mdl.TILT))
@@ -179,12 +359,6 @@ class Tasks:
         # START_PATH_LENGTH long (or as long as 600 steps at top speed need, if less) and doubles
         # as the robot nears its end, up to MAX_PATH_LENGTH (a path's samples do not depend on
         # its length, so when it grows is invisible to the robot; a short start makes resets cheap).
-        if task.max_episode_seconds is not None:
-            self.path_length, self.path_grows_by_default = path_length_for(task.max_episode_seconds, robot), False
-        else:
-            need = path_length_for(DEFAULT_EPISODE_STEPS * self.dt, robot)
-            self.path_length = min(need, START_PATH_LENGTH, MAX_PATH_LENGTH)
-            self.path_grows_by_default = self.path_length < MAX_PATH_LENGTH
         # the closest-point search covers twice a step at top speed (40 samples at the default dt)
         self.locate_ahead = max(40, int(math.ceil(2 * robot.top_speed * self.dt / SAMPLE_SPACING)))
         self.extend_margin = self.locate_ahead + _PREVIEW_OFFSETS[-1] + 3
@@ -194,11 +368,18 @@ class Tasks:
                      RANDOM_ZONES["friction"][0] if zones == "random" else math.inf)  # fmt: skip
         horizon = math.ceil(2.0 * braking_distance(task.target_speed, mu_low, robot) / SAMPLE_SPACING)
         self.grow_margin = self.extend_margin + max(MIN_PROFILE_HORIZON, horizon)  # samples before a path's end
+        if task.max_episode_seconds is not None:
+            self.path_length, self.path_grows_by_default = path_length_for(task.max_episode_seconds, robot), False
+        else:
+            need = path_length_for(DEFAULT_EPISODE_STEPS * self.dt, robot)
+            # START_PATH_LENGTH beyond the growth margin: short, so that a reset is cheap (a growth
+            # computes only what it adds)
+            start = START_PATH_LENGTH + (self.grow_margin + 1) * SAMPLE_SPACING
+            self.path_length = min(need, start, MAX_PATH_LENGTH)
+            self.path_grows_by_default = self.path_length < MAX_PATH_LENGTH
         self.draws = task.friction_range is not None or len(task.contact_model) > 1
         lo, hi = task.friction_range or (task.friction, task.friction)
         first = ContactParams(task.contact_model[0], math.sqrt(lo * hi), task.patch_diameter)
-        w = task.weights
-        self._w = [w[t] for t in REWARD_TERMS]
         # per robot
         self._all = list(range(n))
         self.contacts = [first] * n
@@ -218,14 +399,16 @@ class Tasks:
         self.torsion_now = np.full(n, _torsion(first))
         self.substeps = task.zone_update_substeps if self.zoned else task.frame_skip
         self.paths = [None] * n
-        self.grows = [False] * n
+        self.grows = np.zeros(n, dtype=bool)
+        self.end = np.full(n, math.inf)  # the progress at which each path ends the episode (inf while it grows)
         # the feasible speed profile of each robot's path and floor (gimball_env.reference), the
         # floor's mu under each sample (a list, for the observation's floor ahead) and the last
         # profile sample reached in the episode's time (SpeedProfile.advance)
         self.profiles = [None] * n
         self.floor_mu = [None] * n
-        self.ref_cursor = [0] * n
-        self.hint = [0] * n
+        self.ref_cursor = np.zeros(n, dtype=np.int64)
+        self.hint = np.zeros(n, dtype=np.int64)  # each robot's closest path sample
+        self.table = None if single else PathTable(n)  # the batch's path lookups
         self.progress = np.zeros(n)
         self.prev_action = np.zeros((n, 2))
         self.steps = np.zeros(n, dtype=np.int64)
@@ -299,14 +482,24 @@ class Tasks:
         for z, mu in enumerate(self.zones[i, :, 3].tolist()):
             self.pair_rows[i, z + 1] = mdl.pair_friction(c.replace(friction=mu)) if mu > 0 else self.pair_rows[i, 0]
 
-    def _profile(self, i: int) -> None:
+    def _profile(self, i: int, previous=None) -> None:
         """Robot i's feasible speed profile over its whole path, on its floor (zones included)
         and contact: the one definition, gimball_env.reference.path_profile."""
         c, path = self.contacts[i], self.paths[i]
         mu = self.friction_at(i, path.points) if self.zoned else np.full(len(path.s), c.friction)
-        self.profiles[i] = path_profile(path, mu, c.model, self.task.robot, self.task.target_speed, c.patch_diameter)
+        self.profiles[i] = prof = path_profile(path, mu, c.model, self.task.robot, self.task.target_speed,
+                                               c.patch_diameter, previous)  # fmt: skip
         self.floor_mu[i] = mu.tolist()
         self.ref_cursor[i] = 0
+        self.end[i] = math.inf if self.grows[i] else path.length - PREVIEW_DISTANCES[-1]
+        if self.table is not None:
+            self.table.put(i, path, mu, prof)
+
+    def set_path(self, i: int, path: Path) -> None:
+        """Give robot i another path (it does not grow), its profile recomputed on it."""
+        self.paths[i] = path
+        self.grows[i] = False
+        self._profile(i)
 
     def locate_floor(self, sel, x, y) -> None:
         """The zone and friction under the contact points (x, y) of robots ``sel`` (the ball
@@ -341,18 +534,53 @@ class Tasks:
 
     def begin(self, ids, qpos, qvel) -> np.ndarray:
         """Observations (len(ids), obs) of robots ``ids`` at the start states the owner set."""
-        k = self._kinematics(qpos, qvel)
+        k = kinematics(qpos.T, qvel.T, self.qd, self.vd, self.qt, self.vt)
         if self.zoned:
             self.locate_floor(ids, k["x"], k["y"])
         xs, ys = k["x"].tolist(), k["y"].tolist()
         pps = [self.paths[i].locate((x, y), 0) for i, x, y in zip(ids, xs, ys)]
+        looks = [self._look_ahead(i, pp.index) for i, pp in zip(ids, pps)]
         for i, pp in zip(ids, pps):
             self.hint[i] = pp.index
             self.progress[i] = pp.progress
             self.targets[i] = self.paths[i].points[pp.index]
-        obs = self._observe(ids, ids, k, pps, np.array(pps, dtype=np.float64))
+        _, progress, cross, heading, kappa = np.array(pps, dtype=np.float64).T
+        ax = np.array([look[0] for look in looks]).T  # (4, len(ids)): a row per preview distance
+        ay = np.array([look[1] for look in looks]).T
+        fa = np.array([look[2] for look in looks]).T if self.task.observe_floor_ahead else None
+        obs, _ = self._observation(k, cross, heading, kappa, ax, ay, fa, self.prev_action[ids].T, self.mu_now[ids])
         self.last_obs[ids] = obs
         return obs
+
+    def _look_ahead(self, i: int, index: int):
+        """Robot i's preview points (x at PREVIEW_DISTANCES, then y) and the floor's mu there
+        (None without observe_floor_ahead), read from its path's lists."""
+        path = self.paths[i]
+        xs, ys, last = path.xs, path.ys, len(path.xs) - 1
+        m0, m1, m2, m3 = (min(index + o, last) for o in _PREVIEW_OFFSETS)
+        fa = None
+        if self.task.observe_floor_ahead:
+            mu = self.floor_mu[i]
+            fa = (mu[m0], mu[m1], mu[m2], mu[m3])
+        return (xs[m0], xs[m1], xs[m2], xs[m3]), (ys[m0], ys[m1], ys[m2], ys[m3]), fa
+
+    def _observation(self, k, cross, heading, kappa, ax, ay, fa, previous, mu_now):
+        """The observation, assembled by name (self.obs_names) from :func:`observation_terms`:
+        an array (obs,) of one robot's floats, (n, obs) of a batch's arrays; and the terms."""
+        terms = observation_terms(k, cross, heading, kappa, ax, ay, self.task.target_speed, previous,
+                                  mu_now if self.task.observe_friction else None, fa)  # fmt: skip
+        if not isinstance(cross, np.ndarray):
+            return np.array(list(map(terms.__getitem__, self.obs_names))), terms
+        obs = np.empty((len(cross), len(self.obs_names)))
+        for j, name in enumerate(self.obs_names):
+            obs[:, j] = terms[name]
+        return obs, terms
+
+    def _grow(self, i: int, t: float) -> None:
+        """Extend robot i's path while it or its reference is within grow_margin of its end."""
+        path, ahead = self.paths[i], max(int(self.hint[i]), int(self.ref_cursor[i]))
+        while self.grows[i] and ahead + self.grow_margin >= len(path.xs):
+            path = self._extend_path(i, t)
 
     # -- step ----------------------------------------------------------------
     def step(self, ids, actions, qpos, qvel, sensordata, bad):
@@ -366,188 +594,138 @@ class Tasks:
         info fields meaningless (the envs drop them); its task state is left as it was.
         """
         if ids is None:  # all robots: slices, cheaper than fancy indexing
-            ids, sel = self._all, slice(None)
+            ids, sel, rows = self._all, slice(None), np.arange(self.n)
         else:
-            sel = ids
+            sel = rows = np.asarray(ids, dtype=np.int64)
         self.steps[sel] += 1
-        k = self._kinematics(qpos, qvel)
+        k = kinematics(qpos.T, qvel.T, self.qd, self.vd, self.qt, self.vt)
         # the floor the contact had in the step's last substeps (the slip measures'), then the one under it now
         mu_c, torsion_c, zone_c = self.mu_now[sel], self.torsion_now[sel], self.zone_now[sel]
         if self.zoned:
             mu_c, torsion_c, zone_c = mu_c.copy(), torsion_c.copy(), zone_c.copy()
             self.locate_floor(sel, k["x"], k["y"])
-        xs, ys = k["x"].tolist(), k["y"].tolist()
-        badl = bad.tolist()
-        any_bad = True in badl
-        pps, ends = [], []  # closest points; where each path ends the episode (inf while it grows)
-        ref_v, ref_d = [], []  # the profile's speed at the closest point, its distance since the reset
-        steps, dt, margin = self.steps[sel].tolist(), self.dt, self.grow_margin
-        for j, i in enumerate(ids):
-            if badl[j]:  # unstable: a placeholder, overwritten below
-                pps.append(_NOWHERE)
-                ends.append(math.inf)
-                ref_v.append(0.0)
-                ref_d.append(0.0)
-                continue
-            path = self.paths[i]
-            t = steps[j] * dt
-            if self.grows[i]:
-                ahead = max(self.hint[i], self.ref_cursor[i])
-                while self.grows[i] and ahead + margin >= len(path.xs):
-                    path = self._extend_path(i, t)
-            pp = path.locate((xs[j], ys[j]), self.hint[i], ahead=self.locate_ahead)
-            pps.append(pp)
-            ends.append(math.inf if self.grows[i] else path.length - PREVIEW_DISTANCES[-1])
-            prof = self.profiles[i]
-            self.ref_cursor[i], d_r = prof.advance(self.ref_cursor[i], t)
-            ref_v.append(prof.speeds[pp.index])
-            ref_d.append(d_r)
-        table = np.array(pps, dtype=np.float64)  # (n, 5): index, progress, cross-track, heading, curvature
-        ref_v, ref_d = np.array(ref_v), np.array(ref_d)
-        progress = table[:, 1]
+        good = ~bad
+        t = self.steps[sel] * self.dt
+        if self.grows[sel].any():  # a growing path is extended before the robot nears its end
+            near = self.grows[sel] & good
+            near &= np.maximum(self.hint[sel], self.ref_cursor[sel]) + self.grow_margin >= self.table.length[sel]
+            for j in np.flatnonzero(near).tolist():
+                self._grow(int(rows[j]), float(t[j]))
+        table = self.table
+        index, progress, cross, heading, kappa, flat = table.locate(rows, k["x"], k["y"], self.hint[sel], 15,
+                                                                    self.locate_ahead)  # fmt: skip
+        cursor, ref_d = table.advance(rows, self.ref_cursor[sel], t)
+        ref_v = table.row("speed", flat)
+        ahead = [table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY, name) for name in ("x", "y")]
+        fa = table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY, "mu").T if self.task.observe_floor_ahead else None
+        any_bad = not good.all()
         kept = self.prev_action[sel].copy() if any_bad else None
         self.prev_action[sel] = actions
-        obs = self._observe(ids, sel, k, pps, table)
-        task = self.task
-        w_ct, w_hd, w_pr, w_sl, w_sp, w_ctl = self._w
-        cross, cos_h = obs[:, 0], obs[:, 2]
-        v_s = (progress - self.progress[sel]) / self.dt
-        slip_speed, spin = contact_slip(qvel[:, 0], qvel[:, 1], *k["w"], self.radius)
-        terms = (
-            w_ct * cross_track_reward(cross, task.tracking_scale),
-            w_hd * cos_h,
-            w_pr * progress_reward(v_s, task.target_speed, ref_v if self.reward_reference else None),
-            -w_sl * slip_speed,
-            -w_sp * np.abs(spin),
-            -w_ctl * (actions * actions).sum(axis=1),
-        )
-        reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5]
-        f = sensordata[:, self.sensor : self.sensor + 7]  # found, force, torque (world)
-        fn = f[:, 3]
-        mu = self.friction[sel]  # the episode's; the contact's own (a zone's) is mu_c
-        cone, tors, usage = friction_usage(fn, np.hypot(f[:, 1], f[:, 2]), np.abs(f[:, 6]), mu_c, torsion_c)
-        terminated = (np.abs(cross) > task.max_path_error) | (np.abs(k["lean"]) > task.max_lean)
-        terminated |= np.abs(k["swing"]) > task.max_swing
-        terminated |= progress >= np.array(ends)
+        obs, terms = self._observation(k, cross, heading, kappa, ahead[0].T, ahead[1].T, fa, actions.T,
+                                       self.mu_now[sel])  # fmt: skip
+        reward, term, info = self._outcome(k, terms, progress, ref_v, ref_d, actions[:, 0], actions[:, 1],
+                                           self.progress[sel], self.end[sel], sensordata.T, mu_c, torsion_c, zone_c,
+                                           self.friction[sel], self.models[sel], bad)  # fmt: skip
         if self.time_limit_steps is None:
             truncated = np.zeros(len(ids), dtype=bool)
         else:
             truncated = self.steps[sel] >= self.time_limit_steps
-        info = dict(zip(INFO_FIELDS[:6], terms))
-        info.update({
-            "slip_speed": slip_speed, "spin_slip": spin, "cone_usage": cone, "torsion_usage": tors,
-            "friction_usage": usage, "normal_force": fn, "airborne": fn <= 0.0,
-            "slipping": slip_speed > SLIP_SPEED_THRESHOLD, "cross_track_error": cross, "path_curvature": obs[:, 15],
-            "heading_error": np.arctan2(obs[:, 1], cos_h), "progress": progress, "path_speed": v_s,
-            "speed": np.hypot(qvel[:, 0], qvel[:, 1]), "lean": k["lean"], "x_position": k["x"],
-            "y_position": k["y"], "friction": mu, "floor_friction": mu_c, "friction_zone": zone_c,
-            "contact_model": self.models[sel], "reference_speed": ref_v, "reference_distance": ref_d,
-            "sim_unstable": bad,
-        })  # fmt: skip
-        for j, i in enumerate(ids):
-            if not badl[j]:
-                pp = pps[j]
-                self.hint[i] = pp.index
-                self.targets[i] = self.paths[i].points[pp.index]
         if not any_bad:
+            self.hint[sel], self.ref_cursor[sel] = index, cursor
+            self.targets[sel, 0], self.targets[sel, 1] = table.row("x", flat), table.row("y", flat)
             self.progress[sel] = progress
             self.last_obs[sel] = obs
         else:  # the unstable robots keep their task state; their rows are the last finite ones
-            rows = np.flatnonzero(bad)
-            good = np.flatnonzero(~bad)
-            ids_a = np.asarray(ids)
-            self.progress[ids_a[good]] = progress[good]
-            self.last_obs[ids_a[good]] = obs[good]
-            self.prev_action[ids_a[rows]] = kept[rows]
-            obs[rows] = self.last_obs[ids_a[rows]]
-            reward[rows] = 0.0
-            terminated[rows] = False
-            truncated[rows] = True
-        return obs, reward, terminated, truncated, info
+            rows_bad, rows_good = np.flatnonzero(bad), np.flatnonzero(good)
+            g = rows[rows_good]
+            self.hint[g], self.ref_cursor[g] = index[rows_good], cursor[rows_good]
+            self.targets[g, 0], self.targets[g, 1] = table.row("x", flat[rows_good]), table.row("y", flat[rows_good])
+            self.progress[g] = progress[rows_good]
+            self.last_obs[g] = obs[rows_good]
+            b = rows[rows_bad]
+            self.prev_action[b] = kept[rows_bad]
+            obs[rows_bad] = self.last_obs[b]
+            reward[rows_bad] = 0.0
+            term[rows_bad] = False
+            truncated[rows_bad] = True
+        return obs, reward, term, truncated, info
 
-    # -- internals -------------------------------------------------------------
-    def _kinematics(self, qpos, qvel):
-        """Heading-frame quantities of the shells, arrays (n,), from qpos (n, nq) and qvel (n, nv).
+    def step_one(self, action, qpos, qvel, sensordata, bad: bool):
+        """:meth:`step` of a single robot (``single=True``) on Python floats: ``action`` (drive,
+        tilt) clipped, ``qpos``, ``qvel``, ``sensordata`` its MjData's arrays after the step.
+        Returns ``(obs, reward, terminated, truncated, info)``: obs (obs,), Python numbers and
+        an info dict of them (INFO_FIELDS), or, for an unstable step, the last finite
+        observation, 0, False, True and ``{"sim_unstable": True}``."""
+        self.steps[0] += 1
+        if bad:  # its task state is left as it was
+            return self.last_obs[0].copy(), 0.0, False, True, {"sim_unstable": True}
+        q, v = qpos.tolist(), qvel.tolist()
+        k = kinematics(q, v, self.qd, self.vd, self.qt, self.vt)
+        mu_c, torsion_c, zone_c = float(self.mu_now[0]), float(self.torsion_now[0]), int(self.zone_now[0])
+        if self.zoned:
+            self.locate_floor(_ONE, np.array([k["x"]]), np.array([k["y"]]))
+        steps = int(self.steps[0])
+        t = steps * self.dt
+        if self.grows[0]:
+            self._grow(0, t)
+        path, prof = self.paths[0], self.profiles[0]
+        pp = path.locate((k["x"], k["y"]), int(self.hint[0]), ahead=self.locate_ahead)
+        cursor, ref_d = prof.advance(int(self.ref_cursor[0]), t)
+        ref_v = prof.speeds[pp.index]
+        ax, ay, fa = self._look_ahead(0, pp.index)
+        obs, terms = self._observation(k, pp.cross_track, pp.heading, pp.curvature, ax, ay, fa, action,
+                                       float(self.mu_now[0]))  # fmt: skip
+        reward, term, info = self._outcome(k, terms, pp.progress, ref_v, ref_d, action[0], action[1],
+                                           float(self.progress[0]), float(self.end[0]), sensordata.tolist(), mu_c,
+                                           torsion_c, zone_c, float(self.friction[0]), self.models[0], False)  # fmt: skip
+        self.prev_action[0] = action
+        self.hint[0], self.ref_cursor[0], self.progress[0] = pp.index, cursor, pp.progress
+        self.targets[0] = path.points[pp.index]
+        self.last_obs[0] = obs
+        truncated = self.time_limit_steps is not None and steps >= self.time_limit_steps
+        return obs, float(reward), bool(term), truncated, {key: kind(info[key]) for key, kind in _INFO_TYPES.items()}
 
-        The formulas of :func:`gimball_env.contact.shell_frame` and
-        :func:`~gimball_env.contact.axle_kinematics`, evaluated with as few numpy calls as
-        possible (each costs about 0.3 us whatever n is, which is what a batch of one pays),
-        and to the same bits (``tests/test_vector.py``)."""
-        n = len(qpos)
-        q4 = qpos[:, 3:7]  # the free joint comes first in qpos/qvel
-        qq = (q4[:, :, None] * q4[:, None, :]).reshape(n, 16)
-        g = qq.take(_QUAT_PAIRS, axis=1) * _QUAT_SIGNS
-        rot = 2.0 * (g[:, 0::2] + g[:, 1::2])
-        rot += _EYE9  # (n, 9): rot[:, 3 i + j] = R_ij, column j the shell's axis j in world
-        t = rot.reshape(n, 3, 3) * qvel[:, None, 3:6]  # the free joint's qvel holds w in the body frame
-        w = t[:, :, 0] + t[:, :, 1] + t[:, :, 2]
-        a0, a1, a2 = rot[:, 1], rot[:, 4], rot[:, 7]  # the axle (shell y)
-        w0, w1, w2 = w[:, 0], w[:, 1], w[:, 2]
-        adot0, adot1, adot2 = w1 * a2 - w2 * a1, w2 * a0 - w0 * a2, w0 * a1 - w1 * a0
-        h2 = a0 * a0 + a1 * a1
-        heading = np.arctan2(-a0, a1)
-        c, s = np.cos(heading), np.sin(heading)
-        qd = qpos[:, self.qd]
-        pend = np.sin(qd)[:, None] * rot[:, 0::3] - np.cos(qd)[:, None] * rot[:, 2::3]  # pendulum (yoke -z), world
-        roll = w0 * a0 + w1 * a1 + w2 * a2
-        v0, v1 = qvel[:, 0], qvel[:, 1]
-        return {
-            "w": (w0, w1, w2), "x": qpos[:, 0], "y": qpos[:, 1], "heading": heading, "cos": c, "sin": s,
-            "forward_speed": c * v0 + s * v1, "lateral_speed": -s * v0 + c * v1,
-            "lean": -np.arcsin(np.minimum(1.0, np.maximum(-1.0, a2))),
-            "lean_rate": -adot2 / np.maximum(np.sqrt(h2), 1e-9),
-            "swing": np.arctan2(c * pend[:, 0] + s * pend[:, 1], -pend[:, 2]),
-            "swing_rate": qvel[:, self.vd] - roll, "rolling_rate": roll, "spin": w2,
-            "yaw_rate": (a0 * adot1 - a1 * adot0) / np.maximum(h2, 1e-18),
-            "tilt": qpos[:, self.qt], "tilt_rate": qvel[:, self.vt],
+    def _outcome(self, k, obs, progress, ref_v, ref_d, drive, tilt, progress_before, end, sensors, mu_c, torsion_c,
+                 zone_c, mu, models, bad):  # fmt: skip
+        """(reward, terminated, info) of a step from its kinematics ``k``, observation terms
+        ``obs`` and path progress: the task's reward, termination and info, one robot's numbers
+        or a batch's arrays alike (``sensors``: sensordata indexed by sensor, its rows for a
+        batch; ``mu_c``, ``torsion_c``, ``zone_c``: the floor of the step's last substeps)."""
+        task = self.task
+        path_speed = (progress - progress_before) / self.dt
+        w = k["w"]
+        slip_speed, spin = contact_slip(k["v0"], k["v1"], w[0], w[1], w[2], self.radius)
+        cross, cos_h, kappa = obs["cross_track_error"], obs["cos_heading_error"], obs["path_curvature"]
+        terms = reward_terms(task, cross, cos_h, path_speed, ref_v, slip_speed, spin, drive, tilt)
+        reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5]
+        a = self.sensor  # the contact sensor: found, force, torque (world)
+        fn = sensors[a + 3]
+        cone, tors, usage = friction_usage(fn, np.hypot(sensors[a + 1], sensors[a + 2]), abs(sensors[a + 6]), mu_c,
+                                           torsion_c)  # fmt: skip
+        info = {
+            "reward_cross_track": terms[0], "reward_heading": terms[1], "reward_progress": terms[2],
+            "reward_slip": terms[3], "reward_spin": terms[4], "reward_ctrl": terms[5], "slip_speed": slip_speed, "spin_slip": spin, "cone_usage": cone, "torsion_usage": tors,
+            "friction_usage": usage, "normal_force": fn, "airborne": fn <= 0.0,
+            "slipping": slip_speed > SLIP_SPEED_THRESHOLD, "cross_track_error": cross, "path_curvature": kappa,
+            "heading_error": np.arctan2(obs["sin_heading_error"], cos_h), "progress": progress, "path_speed": path_speed,
+            "speed": np.hypot(k["v0"], k["v1"]), "lean": k["lean"], "x_position": k["x"],
+            "y_position": k["y"], "friction": mu, "floor_friction": mu_c, "friction_zone": zone_c,
+            "contact_model": models, "reference_speed": ref_v, "reference_distance": ref_d,
+            "sim_unstable": bad,
         }  # fmt: skip
-
-    def _observe(self, ids, sel, k, pps, table):
-        """Observations of robots ``ids`` from their kinematics and closest points ``pps``
-        (``table``: the same as an (n, 5) array, PathPoint's fields)."""
-        n = len(ids)
-        o0, o1, o2, o3 = _PREVIEW_OFFSETS
-        ahead = []  # the preview points, world: x at 4 distances, then y
-        floor = [] if self.task.observe_floor_ahead else None  # the floor's mu there
-        for i, pp in zip(ids, pps):
-            path = self.paths[i]
-            xs, ys, b, last = path.xs, path.ys, pp.index, len(path.xs) - 1
-            m0, m1, m2, m3 = min(b + o0, last), min(b + o1, last), min(b + o2, last), min(b + o3, last)
-            ahead += (xs[m0], xs[m1], xs[m2], xs[m3], ys[m0], ys[m1], ys[m2], ys[m3])
-            if floor is not None:
-                mu = self.floor_mu[i]
-                floor += (mu[m0], mu[m1], mu[m2], mu[m3])
-        ahead = np.array(ahead).reshape(n, 2, 4)
-        obs = np.empty((n, len(self.obs_names)))
-        c, s = k["cos"][:, None], k["sin"][:, None]
-        dx, dy = ahead[:, 0] - k["x"][:, None], ahead[:, 1] - k["y"][:, None]
-        obs[:, 16:24:2] = c * dx + s * dy
-        obs[:, 17:24:2] = -s * dx + c * dy
-        herr = table[:, 3] - k["heading"]
-        obs[:, 0] = table[:, 2]
-        obs[:, 1] = np.sin(herr)
-        obs[:, 2] = np.cos(herr)
-        obs[:, 15] = table[:, 4]
-        for col, key in _OBS_COLUMNS:
-            obs[:, col] = k[key]
-        obs[:, 5] = self.task.target_speed
-        obs[:, 24:26] = self.prev_action[sel]
-        if self.task.observe_friction:
-            obs[:, self._c_friction] = self.mu_now[sel]
-        if floor is not None:
-            obs[:, self._c_ahead : self._c_ahead + 4] = np.array(floor).reshape(n, 4)
-        return obs
+        return reward, terminated(task, cross, k["lean"], k["swing"], progress, end), info
 
     def _extend_path(self, i: int, t: float = 0.0):
-        """Double robot i's path (its samples so far unchanged, paths.Path.extended), up to
+        """Grow robot i's path by half (its samples so far unchanged, paths.Path.extended), up to
         MAX_PATH_LENGTH; at the cap it stops growing and the episode ends where it runs out.
-        Its speed profile is recomputed over the longer path (the same numbers where the robot
-        and its reference are: grow_margin), the cursor moved to time ``t``."""
-        new = min(2.0 * self.paths[i].length, MAX_PATH_LENGTH)
+        Its speed profile is extended over the longer path (reference.speed_profile's
+        ``previous``: the numbers of a whole recomputation, and unchanged where the robot and
+        its reference are, by grow_margin), the cursor moved to time ``t``."""
+        new = min(PATH_GROWTH * self.paths[i].length, MAX_PATH_LENGTH)
         self.paths[i] = self.paths[i].extended(new)
         if new >= MAX_PATH_LENGTH:
             self.grows[i] = False
-        self._profile(i)
+        self._profile(i, previous=self.profiles[i])
         self.ref_cursor[i] = self.profiles[i].cursor_at(t)
         return self.paths[i]
 

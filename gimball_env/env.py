@@ -14,7 +14,7 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gimball_env import model as mdl
 from gimball_env.checks import _describe
 from gimball_env.core import (OBS_NAMES, PREVIEW_DISTANCES, REWARD_TERMS, SENTINEL, Tasks,
-                               cross_track_reward, observation_names, progress_reward, unstable)  # fmt: skip
+                               cross_track_reward, observation_names, progress_reward, unstable_one)  # fmt: skip
 from gimball_env.params import ContactParams, RobotParams, SimParams
 from gimball_env.paths import SAMPLE_SPACING, Path
 from gimball_env.reference import SpeedProfile
@@ -346,7 +346,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         # batch of one robot; max_episode_seconds ends the episode (truncated) at the first step
         # at or past it, the registered TimeLimit wrapper at its max_episode_steps.
         limit = None if task.max_episode_seconds is None else episode_steps_for(task.max_episode_seconds, self.dt)
-        self._tasks = Tasks(task, self.model, 1, time_limit_steps=limit)
+        self._tasks = Tasks(task, self.model, 1, time_limit_steps=limit, single=True)
         self.obs_names = self._tasks.obs_names
         self._mocap = self._tasks.mocap
         self._pair = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PAIR, mdl.PAIR)
@@ -396,7 +396,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     @property
     def path_index(self) -> int:
         """The path sample closest to the robot at the last reset or step."""
-        return self._tasks.hint[0]
+        return int(self._tasks.hint[0])
 
     @property
     def path(self) -> Path | None:
@@ -405,11 +405,12 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     @path.setter
     def path(self, value: Path) -> None:
-        self._tasks.paths[0] = value
+        """Drive another path from now on (it does not grow; its speed profile is recomputed)."""
+        self._tasks.set_path(0, value)
 
     @property
     def _hint(self) -> int:
-        return self._tasks.hint[0]
+        return int(self._tasks.hint[0])
 
     @_hint.setter
     def _hint(self, value: int) -> None:
@@ -425,7 +426,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     @property
     def _path_grows(self) -> bool:
-        return self._tasks.grows[0]
+        return bool(self._tasks.grows[0])
 
     @property
     def _steps(self) -> int:
@@ -463,18 +464,13 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         a0, a1 = min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))  # clipped, as documented
         d = self.data
         self._step_mujoco_simulation((a0, a1), self.frame_skip)
-        qpos, qvel = d.qpos[None], d.qvel[None]
-        bad = unstable(d.userdata[None], qpos, qvel)
-        obs, reward, terminated, truncated, info = self._tasks.step(
-            None, np.array([[a0, a1]]), qpos, qvel, d.sensordata[None], bad
-        )
-        if bad[0]:
-            return obs[0], 0.0, False, True, {"sim_unstable": True}
-        d.mocap_pos[self._mocap, :2] = self._tasks.targets[0]
-        info = {key: value.tolist()[0] for key, value in info.items()}
-        if self.render_mode == "human":
-            self.render()
-        return obs[0], reward.tolist()[0], bool(terminated[0]), bool(truncated[0]), info
+        bad = unstable_one(self.model, d)
+        out = self._tasks.step_one((a0, a1), d.qpos, d.qvel, d.sensordata, bad)
+        if not bad:
+            d.mocap_pos[self._mocap, :2] = self._tasks.targets[0]
+            if self.render_mode == "human":
+                self.render()
+        return out
 
     def reset_model(self):
         contact, qpos, qvel = self._tasks.deal(0, self.np_random, self.init_qpos, self.init_qvel)

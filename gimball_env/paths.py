@@ -81,10 +81,17 @@ class Path:
         dy = p[:, 1] - y
         i = lo + int((dx * dx + dy * dy).argmin())
         px, py, tx, ty, s, heading, kappa = self._table[i].tolist()
-        rx, ry = x - px, y - py
-        along = rx * tx + ry * ty
-        cross = tx * ry - ty * rx
-        return PathPoint(i, s + along, cross, heading, kappa)
+        progress, cross = project(x, y, px, py, tx, ty, s)
+        return PathPoint(i, progress, cross, heading, kappa)
+
+
+def project(x, y, px, py, tx, ty, s):
+    """(progress, signed cross-track) of the floor point (x, y) on the path's tangent at a
+    sample (px, py), unit tangent (tx, ty), arc length s: numbers, or arrays over a batch of
+    robots (gimball_env.core.PathTable.locate), alike."""
+    rx, ry = x - px, y - py
+    along = rx * tx + ry * ty
+    return s + along, tx * ry - ty * rx
 
 
 def _from_curvature(kappa_fn, length: float) -> np.ndarray:

@@ -134,13 +134,22 @@ class SpeedProfile:
 
 
 def speed_profile(s, curvature, mu, contact_model: str, robot: RobotParams, target_speed: float,
-                  patch_diameter: float, start_speed: float = 0.0) -> SpeedProfile:  # fmt: skip
+                  patch_diameter: float, start_speed: float = 0.0, previous: SpeedProfile | None = None
+                  ) -> SpeedProfile:  # fmt: skip
     """The feasible speed profile along samples at arc lengths ``s`` (n,) with ``curvature`` (n,)
     and the floor's friction ``mu`` (n,) under each (see the module doc). ``start_speed``: the
-    speed at s[0] (0: from rest)."""
+    speed at s[0] (0: from rest).
+
+    ``previous``: the profile of the same samples but for the last one or more (a path before
+    it grew, on the same floor and robot), whose work is reused: its caps and forward pass up to
+    its last two samples (what the later samples cannot change), and its result wherever the new
+    backward pass meets it (the recurrence then gives the same numbers further back). The
+    result is the same to the bit as without it (``tests/test_reference.py``)."""
     s = np.asarray(s, float)
-    kappa = np.abs(np.asarray(curvature, float))
-    mu = np.broadcast_to(np.asarray(mu, float), s.shape)
+    kappa_all = np.abs(np.asarray(curvature, float))
+    mu_all = np.broadcast_to(np.asarray(mu, float), s.shape)
+    keep = 0 if previous is None else max(0, len(previous.s) - 2)  # samples whose cap and forward value stand
+    kappa, mu = kappa_all[keep:], mu_all[keep:]
     g = GRAVITY
     # pointwise: the lateral share, the lean, the target
     lean = np.abs(lean_for_curvature(kappa, contact_model, robot))
@@ -162,27 +171,37 @@ def speed_profile(s, curvature, mu, contact_model: str, robot: RobotParams, targ
         inv = 1.0 / fmax
     a_pend = ACCEL_MARGIN * pendulum_acceleration_limit(robot)
     ds = np.diff(s)
-    speed = _passes(cap, kappa.tolist(), fmax.tolist(), inv.tolist(), ds.tolist(), a_pend, start_speed)
-    v = np.asarray(speed)
+    share, most = kappa / fmax, 1.0 / inv  # v^2 times share: the turn's share of the ellipse; most: a on a straight
+    if previous is not None:
+        cap = np.concatenate([previous.cap[:keep], cap])
+        share, most = np.concatenate([previous._share[:keep], share]), np.concatenate([previous._most[:keep], most])
+    two_ds = (2.0 * ds).tolist()
+    u = (cap * cap).tolist()
+    u[0] = min(u[0], start_speed * start_speed)
+    if keep:  # the forward pass up to sample keep - 1 stands; it goes on from there
+        u[:keep] = previous._forward[:keep].tolist()
+    share_l, most_l = share.tolist(), most.tolist()
+    forward = _forward(u, share_l, most_l, two_ds, a_pend, max(keep - 1, 0))
+    final = _backward(forward.copy(), share_l, most_l, two_ds, a_pend,
+                      None if previous is None else previous._final, keep)  # fmt: skip
+    v = np.sqrt(final)  # (correctly rounded, as math.sqrt)
     with np.errstate(divide="ignore"):
         dt = np.where(v[:-1] + v[1:] > 0, 2.0 * ds / (v[:-1] + v[1:]), np.inf)
     time = np.concatenate([[0.0], np.cumsum(dt)])
-    return SpeedProfile(s=s, speed=v, cap=cap, time=time)
+    out = SpeedProfile(s=s, speed=v, cap=cap, time=time)
+    # what a longer path's profile reuses (previous=)
+    for name, value in (("_forward", forward), ("_final", final), ("_share", share), ("_most", most)):
+        object.__setattr__(out, name, np.asarray(value))
+    return out
 
 
-def _passes(cap, kappa, fmax, inv, ds, a_pend, v_start):
-    """The forward pass from ``v_start`` and the backward pass from the end's cap, on v^2:
+def _forward(u, share, most, two_ds, a_pend, start: int = 0):
+    """The forward pass on v^2 (``u``, in place, from sample ``start`` on): accelerate from rest,
     v_{i+1}^2 <= v_i^2 + 2 a_i ds_i with a_i the acceleration the friction left over from the
     turn at (v_i, sample i) and the pendulum allow (a sequential recurrence, on Python floats:
-    a_i = min(a_pend, sqrt(1 - (v_i^2 kappa_i / fmax_i)^2) / inv_i))."""
-    n = len(cap)
-    u = [c * c for c in cap.tolist()]
-    u[0] = min(u[0], v_start * v_start)
+    a_i = min(a_pend, most_i sqrt(1 - (v_i^2 share_i)^2)))."""
     sqrt = math.sqrt
-    share = [k / f for k, f in zip(kappa, fmax)]  # v^2 times this: the lateral share of the ellipse
-    most = [1.0 / x for x in inv]  # the acceleration the ellipse allows on a straight
-    two_ds = [2.0 * d for d in ds]
-    for i in range(n - 1):  # forward: accelerate from rest
+    for i in range(start, len(u) - 1):
         ui = u[i]
         lat = ui * share[i]
         if lat < 1.0:
@@ -192,8 +211,20 @@ def _passes(cap, kappa, fmax, inv, ds, a_pend, v_start):
             nxt = ui
         if nxt < u[i + 1]:
             u[i + 1] = nxt
-    for i in range(n - 1, 0, -1):  # backward: brake into what comes
+    return u
+
+
+def _backward(u, share, most, two_ds, a_pend, old: np.ndarray | None = None, below: int = 0):
+    """The backward pass on v^2 (``u``, the forward pass's, in place): brake into what comes, from
+    the end's cap.  With ``old``, a previous profile's result whose forward values below
+    ``below`` are these: once a sample under ``below`` comes out as it did there, every earlier
+    one would too, and they are copied."""
+    sqrt = math.sqrt
+    for i in range(len(u) - 1, 0, -1):
         ui = u[i]
+        if i < below and ui == old[i]:
+            u[:i] = old[:i].tolist()
+            break
         lat = ui * share[i]
         if lat < 1.0:
             a = most[i] * sqrt(1.0 - lat * lat)
@@ -202,11 +233,13 @@ def _passes(cap, kappa, fmax, inv, ds, a_pend, v_start):
             prv = ui
         if prv < u[i - 1]:
             u[i - 1] = prv
-    return [sqrt(x) for x in u]
+    return u
 
 
 def path_profile(path, floor_mu, contact_model: str, robot: RobotParams, target_speed: float,
-                 patch_diameter: float) -> SpeedProfile:  # fmt: skip
+                 patch_diameter: float, previous: SpeedProfile | None = None) -> SpeedProfile:  # fmt: skip
     """:func:`speed_profile` over a :class:`gimball_env.paths.Path`, from rest at its start,
-    ``floor_mu`` the friction under each of its samples (an array, or one number)."""
-    return speed_profile(path.s, path.curvature, floor_mu, contact_model, robot, target_speed, patch_diameter)
+    ``floor_mu`` the friction under each of its samples (an array, or one number); ``previous``:
+    the profile of the path before it grew (its work reused, the numbers the same)."""
+    return speed_profile(path.s, path.curvature, floor_mu, contact_model, robot, target_speed, patch_diameter,
+                         previous=previous)

@@ -218,23 +218,26 @@ def test_inputs_that_once_went_wrong(kwargs, name, env_id):
 
 
 def test_path_memory_follows_the_episode_and_is_capped():
-    """The path starts as long as 600 steps need at top speed and grows as the robot nears
-    its end, with the samples it had unchanged; at MAX_PATH_LENGTH it stops and the episode
-    ends there. An env with dt = 0.5 s no longer allocates its 300 s path up front."""
+    """The path starts START_PATH_LENGTH beyond its growth margin (not as long as 600 steps
+    need at top speed) and grows by PATH_GROWTH as the robot nears its end, with the samples it
+    had unchanged; at MAX_PATH_LENGTH it stops and the episode ends there. An env with
+    dt = 0.5 s no longer allocates its 300 s path up front."""
     from gimball_env import task
+    from gimball_env.core import PATH_GROWTH, SAMPLE_SPACING
 
     env = gym.make("GimBall-v0", path="circle").unwrapped
     env.reset(seed=0)
     from gimball_env.core import START_PATH_LENGTH
 
-    assert env.path.length == pytest.approx(START_PATH_LENGTH, abs=0.02)  # not the 70 m 600 steps at top speed need
+    start = START_PATH_LENGTH + (env._tasks.grow_margin + 1) * SAMPLE_SPACING
+    assert env.path.length == pytest.approx(start, abs=0.02)  # not the 70 m 600 steps at top speed need
     # (nearly straight and a far termination distance: the straight drive stays on it)
     # (and max_swing near pi: at dt = 0.5 s the pendulum swings far between commands)
     slow = GimBallEnv(path="random", max_curvature=0.01, max_path_error=1e3, max_swing=3.1, frame_skip=100,
                       timestep=0.005, reset_noise_scale=0.0)  # fmt: skip
     slow.reset(seed=3)
     first = slow.path
-    assert first.length == pytest.approx(START_PATH_LENGTH, abs=0.02)
+    assert first.length == pytest.approx(START_PATH_LENGTH + (slow._tasks.grow_margin + 1) * SAMPLE_SPACING, abs=0.02)
     short = GimBallEnv(frame_skip=1)  # 600 steps of 2 ms at top speed need less than the start length
     short.reset(seed=0)
     assert short.path.length == pytest.approx(short.robot.top_speed * 1.2 * 1.2 + 5.0, abs=0.02)
@@ -246,7 +249,7 @@ def test_path_memory_follows_the_episode_and_is_capped():
         assert not term, info
     np.testing.assert_array_equal(slow.path.points[:n], first.points[:n])
     np.testing.assert_array_equal(slow.path.curvature[:n], first.curvature[:n])
-    assert slow.path.length == pytest.approx(2 * first.length, abs=0.02)
+    assert slow.path.length == pytest.approx(PATH_GROWTH * first.length, abs=0.02)
     # the growth stops at the cap, and the path then ends the episode
     old = task.MAX_PATH_LENGTH
     try:

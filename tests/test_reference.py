@@ -133,6 +133,32 @@ def test_a_grown_path_keeps_its_profile_where_the_robot_and_its_reference_are():
     np.testing.assert_array_equal(a.time[:keep], b.time[:keep])
 
 
+def test_a_grown_profile_is_the_whole_recomputation_to_the_bit():
+    """speed_profile(previous=) reuses the shorter path's caps, forward pass and, where the new
+    backward pass meets it, its result: on 20 random paths, both contacts, a floor with low-mu
+    stretches (so that braking reaches back), grown 10 -> 15 -> 22.5 -> 34 m as the env grows
+    them, every sample's speed, cap and time equal a recomputation from scratch (a reuse one
+    sample too far, or a stop before the passes agree, changes the last samples' numbers)."""
+    from gimball_env.core import PATH_GROWTH
+    from gimball_env.paths import make_path
+
+    rng = np.random.default_rng(5)
+    for trial in range(20):
+        contact = ("point", "patch")[trial % 2]
+        path = make_path("random", rng=rng, length=10.0, radius=2.0, max_curvature=float(rng.uniform(0.3, 1.5)))
+
+        def floor(p, trial=trial):
+            return np.where(np.sin(0.7 * p.s + trial) > 0.6, 0.05, 1.0)
+
+        prof = ref.path_profile(path, floor(path), contact, ROBOT, 1.2, 0.02)
+        for _ in range(3):
+            path = path.extended(PATH_GROWTH * path.length)
+            whole = ref.path_profile(path, floor(path), contact, ROBOT, 1.2, 0.02)
+            prof = ref.path_profile(path, floor(path), contact, ROBOT, 1.2, 0.02, previous=prof)
+            for field in ("speed", "cap", "time"):
+                np.testing.assert_array_equal(getattr(prof, field), getattr(whole, field), err_msg=f"{trial} {field}")
+
+
 @pytest.mark.parametrize("env_id", ["GimBall-v0", "GimBallFast-v1", "GimBallIce-v1"])
 def test_the_env_reports_the_profile_under_the_robot_and_its_distance_since_the_reset(env_id):
     """info["reference_speed"] is the profile, recomputed here from the path, the floor's map

@@ -12,6 +12,8 @@ switched, an autoreset off by one step, a stale task state).
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -317,28 +319,61 @@ def test_unstable_marks_exactly_the_rows_mujoco_reset_or_that_left_sane_values()
     np.testing.assert_array_equal(unstable(user, qpos, qvel), [False, True, True, True, True, True, False])
 
 
-def test_the_batched_kinematics_are_shell_frame_and_axle_kinematics():
-    """Tasks._kinematics (the task's few-numpy-calls form) against the per-robot formulas of
-    gimball_env.contact evaluated robot by robot, on random states with leans up to 80 deg
-    (rel 1e-13: numpy's vector and scalar transcendental loops may differ in the last bit)."""
-    from gimball_env.contact import axle_kinematics, shell_frame
+def test_the_single_envs_check_is_the_batchs_rule():
+    """unstable_one (MuJoCo's mj_checkPos/mj_checkVel, what the single env asks) flags exactly
+    the states unstable flags in numpy (what a batch asks): NaN, inf, beyond 1e10 in qpos or
+    qvel, a zeroed sentinel; 1e10 itself is sane."""
+    import mujoco
 
-    env = GimBallVectorEnv(1)
-    tasks = env.engine.tasks
+    from gimball_env.core import SENTINEL, unstable, unstable_one
+    from gimball_env.model import build_model
+
+    m = build_model()
+    d = mujoco.MjData(m)
+    cases = [("qpos", 4, np.nan), ("qvel", 7, np.inf), ("qpos", 0, -1.0001e10), ("qvel", 2, 1.0001e10),
+             ("qpos", 1, -1e10), ("qvel", 1, 1e10), ("userdata", 0, 0.0), (None, 0, 0.0)]  # fmt: skip
+    for field, j, value in cases:
+        mujoco.mj_resetData(m, d)
+        d.userdata[0] = SENTINEL
+        if field is not None:
+            getattr(d, field)[j] = value
+        want = bool(unstable(d.userdata[None], d.qpos[None], d.qvel[None])[0])
+        assert unstable_one(m, d) == want, (field, j, value)
+        assert want is (field is not None and abs(value) != 1e10), (field, j, value)
+
+
+def test_the_kinematics_of_a_batch_are_each_robots_and_mujocos_frame():
+    """gimball_env.core.kinematics on a batch's arrays equals it on each robot's floats bit for
+    bit (the single env's and the batch's one definition), and its heading, lean and rates
+    match a computation from MuJoCo's own rotation (mju_quat2Mat) and angular velocity, on
+    random states with leans up to 80 deg (rel 1e-12: a different but exact formula, rounding
+    only; a wrong axis, sign or frame is off by order 1)."""
+    import mujoco
+
+    from gimball_env.core import kinematics
+
+    tasks = GimBallVectorEnv(1).engine.tasks
+    idx = (tasks.qd, tasks.vd, tasks.qt, tasks.vt)
     rng = np.random.default_rng(3)
     n = 9
     qpos, qvel = rng.normal(size=(n, 9)), rng.normal(size=(n, 8))
     qpos[:, 3:7] /= np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
-    k = tasks._kinematics(qpos, qvel)
+    k = kinematics(qpos.T, qvel.T, *idx)
+    keys = [key for key in k if key != "w"]
     for i in range(n):
-        ex, a, ez, w = shell_frame(qpos[i].tolist(), qvel[i].tolist())
-        heading, lean, yaw_rate, lean_rate = axle_kinematics(a, w)
-        roll = sum(w[j] * a[j] for j in range(3))
-        got = {key: k[key][i] for key in ("heading", "lean", "yaw_rate", "lean_rate", "rolling_rate", "spin")}
-        want = {"heading": heading, "lean": lean, "yaw_rate": yaw_rate, "lean_rate": lean_rate, "rolling_rate": roll,
-                "spin": w[2]}  # fmt: skip
-        for key in got:
-            assert got[key] == pytest.approx(want[key], rel=1e-13, abs=1e-15), (i, key)
+        one = kinematics(qpos[i].tolist(), qvel[i].tolist(), *idx)
+        assert [float(one[key]) for key in keys] == [float(k[key][i]) for key in keys], i
+        assert [float(x) for x in one["w"]] == [float(x[i]) for x in k["w"]], i
+        mat = np.empty(9)
+        mujoco.mju_quat2Mat(mat, qpos[i, 3:7])
+        rot = mat.reshape(3, 3)
+        a, w = rot[:, 1], rot @ qvel[i, 3:6]  # the axle (shell y); w in world
+        adot = np.cross(w, a)
+        h = math.hypot(a[0], a[1])
+        want = {"heading": math.atan2(-a[0], a[1]), "lean": -math.asin(a[2]), "lean_rate": -adot[2] / h,
+                "yaw_rate": (a[0] * adot[1] - a[1] * adot[0]) / h**2, "rolling_rate": w @ a, "spin": w[2]}  # fmt: skip
+        for key, value in want.items():
+            assert k[key][i] == pytest.approx(value, rel=1e-12, abs=1e-14), (i, key)
     assert np.abs(k["lean"]).max() > 0.8  # the draw covered large leans, where 1 / cos(lean)^2 matters
 
 
@@ -347,3 +382,45 @@ def test_sb3_reset_options_are_refused_not_ignored():
     env.set_options({"reset_mask": [True, False]})
     with pytest.raises(ValueError, match="reset options"):
         env.reset()
+
+
+def test_the_batchs_path_lookups_are_each_paths_own_across_growth_and_resets():
+    """PathTable.locate/ahead/advance over 64 robots (the batch's numpy lookups) against each
+    robot's Path.locate, its path's lists and SpeedProfile.advance (the single env's), to the bit,
+    at random points near and far from each path (windows cut by the path's start and end
+    included), as the paths grow and as robots are dealt new episodes (their slots reused or
+    moved in the table)."""
+    from gimball_env.core import _PREVIEW_OFFSETS, _PREVIEW_OFFSETS_ARRAY
+
+    env = GimBallVectorEnv(64, friction_zones="random", contact_model=("point", "patch"))
+    env.reset(seed=1)
+    e = env.engine
+    tasks, table = e.tasks, e.tasks.table
+    rng = np.random.default_rng(2)
+    rows = np.arange(64)
+    for round_ in range(6):
+        if round_ in (2, 4):  # some robots' paths grow, others are dealt a new episode
+            for i in rng.choice(64, 20, replace=False).tolist():
+                tasks._extend_path(i, 0.0)
+            e.reset_envs(sorted(rng.choice(64, 10, replace=False).tolist()))
+        n = table.length.copy()
+        hint = rng.integers(0, n)  # any sample, the first and last ones included
+        hint[:4] = [0, 3, n[2] - 1, n[3] - 20]
+        base = np.array([tasks.paths[i].points[h] for i, h in enumerate(hint.tolist())])
+        x, y = (base + rng.normal(0.0, [[0.02], [0.3], [3.0], [0.1]][round_ % 4], base.shape)).T
+        index, progress, cross, heading, kappa, flat = table.locate(rows, x, y, hint, 15, tasks.locate_ahead)
+        t = rng.uniform(0.0, 40.0, 64)
+        cursor = np.array([tasks.profiles[i].cursor_at(max(0.0, ti - 1.0)) for i, ti in enumerate(t.tolist())])
+        c_new, dist = table.advance(rows, cursor, t)
+        ahead_x = table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY, "x")
+        mu_ahead = table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY, "mu")
+        for i in range(64):
+            path = tasks.paths[i]
+            pp = path.locate((float(x[i]), float(y[i])), int(hint[i]), ahead=tasks.locate_ahead)
+            assert (int(index[i]), float(progress[i]), float(cross[i]), float(heading[i]), float(kappa[i])) == tuple(pp), i
+            c, d = tasks.profiles[i].advance(int(cursor[i]), float(t[i]))
+            assert (int(c_new[i]), float(dist[i])) == (c, d), i
+            assert float(table.row("speed", flat[i])) == tasks.profiles[i].speeds[pp.index]
+            last = len(path.xs) - 1
+            assert ahead_x[i].tolist() == [path.xs[min(pp.index + o, last)] for o in _PREVIEW_OFFSETS], i
+            assert mu_ahead[i].tolist() == [tasks.floor_mu[i][min(pp.index + o, last)] for o in _PREVIEW_OFFSETS], i

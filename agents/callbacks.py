@@ -15,12 +15,14 @@ under ``gimball/rollout/`` (training episodes) and ``gimball/eval/``
 
 from __future__ import annotations
 
+import math
 import shutil
 from pathlib import Path
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
+from gimball_env.episodes import EpisodeRecorder
 from gimball_env.files import atomic_write
 
 METRICS = ("cross_track_mean", "slip_speed_mean", "slipping_fraction", "progress_ratio", "speed_mean",
@@ -28,31 +30,31 @@ METRICS = ("cross_track_mean", "slip_speed_mean", "slipping_fraction", "progress
 
 
 class EpisodeStats:
-    """Per-env sums over the running episode; a dict of METRICS for each finished one."""
+    """A dict of METRICS for each finished episode of ``n`` envs, from SB3's per-step infos,
+    recorded by gimball_env.episodes.EpisodeRecorder (the evaluators' recorder)."""
 
-    def __init__(self, target_speed: float):
-        self.target_speed = float(target_speed)
-        self.running: dict[int, list] = {}
+    def __init__(self, n: int, dt: float, target_speed: float):
+        self.recorder = EpisodeRecorder(n, dt, target_speed)
         self.finished: list[dict] = []
 
+    def clear(self) -> None:
+        self.recorder.clear()
+
     def add(self, env_index: int, info: dict, done: bool):
-        acc = self.running.setdefault(env_index, [0, 0.0, 0.0, 0, 0.0, 0.0])
-        if "cross_track_error" in info:  # (a truncation by instability carries no task fields)
-            acc[0] += 1
-            acc[1] += abs(info["cross_track_error"])
-            acc[2] += info["slip_speed"]
-            acc[3] += bool(info["slipping"])
-            acc[4] += info["path_speed"]
-            acc[5] += info["speed"]
-        if done:
-            n = max(acc[0], 1)
-            truncated = bool(info.get("TimeLimit.truncated", False)) or bool(info.get("sim_unstable", False))
+        rec = self.recorder
+        if not rec.active(env_index):
+            rec.begin(env_index, math.nan)
+        # SB3 marks a time limit and an unstable simulation alike as a truncation
+        truncated = bool(info.get("TimeLimit.truncated", False)) or bool(info.get("sim_unstable", False))
+        ep = rec.step(env_index, done and not truncated, done and truncated, info)
+        if ep is not None:
+            c, n = ep.columns, len(ep.columns["cross_track_error"])
+            mean = (lambda x: float(np.mean(x))) if n else (lambda x: 0.0)  # noqa: E731  (no stable step: 0)
             self.finished.append({
-                "cross_track_mean": acc[1] / n, "slip_speed_mean": acc[2] / n, "slipping_fraction": acc[3] / n,
-                "progress_ratio": acc[4] / n / self.target_speed, "speed_mean": acc[5] / n,
-                "terminated_early": float(not truncated),
+                "cross_track_mean": mean(np.abs(c["cross_track_error"])), "slip_speed_mean": mean(c["slip_speed"]),
+                "slipping_fraction": mean(c["slipping"]), "progress_ratio": mean(c["path_speed"]) / ep.target_speed,
+                "speed_mean": mean(c["speed"]), "terminated_early": float(ep.terminated),
             })  # fmt: skip
-            del self.running[env_index]
 
     def flush(self, logger, prefix: str) -> int:
         """Record every finished episode's metrics (means over episodes at the next dump)."""
@@ -66,15 +68,16 @@ class EpisodeStats:
         return n
 
 
-def _target_speed(venv) -> float:
-    return float(venv.get_attr("target_speed")[0])
+def _stats(venv) -> EpisodeStats:
+    """An EpisodeStats for ``venv``'s envs (its task's dt and target speed)."""
+    return EpisodeStats(venv.num_envs, float(venv.get_attr("dt")[0]), float(venv.get_attr("target_speed")[0]))
 
 
 class RolloutMetrics(BaseCallback):
     """``gimball/rollout/*`` from the training envs' infos."""
 
     def _on_training_start(self):
-        self.stats = EpisodeStats(_target_speed(self.training_env))
+        self.stats = _stats(self.training_env)
 
     def _on_step(self) -> bool:
         for i, (info, done) in enumerate(zip(self.locals["infos"], self.locals["dones"])):
@@ -94,7 +97,7 @@ class GimBallEval(EvalCallback):
         self._final = Path(log_dir) / "evaluations.npz"
         self._pending = Path(log_dir) / ".pending"
         super().__init__(eval_env, log_path=str(self._pending), **kwargs)
-        self.stats = EpisodeStats(_target_speed(eval_env))
+        self.stats = _stats(eval_env)
 
     def _log_success_callback(self, locals_, globals_):
         super()._log_success_callback(locals_, globals_)
@@ -103,7 +106,7 @@ class GimBallEval(EvalCallback):
     def _on_step(self) -> bool:
         evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
         if evaluating:
-            self.stats.running.clear()
+            self.stats.clear()
         keep_going = super()._on_step()
         if evaluating:
             eps = self.stats.finished

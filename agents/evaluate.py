@@ -55,12 +55,13 @@ class EvalRow:
 
 
 class SB3Policy:
-    """A PPO or RecurrentPPO .zip with its VecNormalize observation statistics, applied by hand per env.
-
-    A policy with memory keeps it per episode, as SB3's VecEnvs give it during training:
-    a frame-stacked one (its run's ``frame_stack``) sees the last k normalised observations,
-    zeros before the episode's first (VecFrameStack's reset); a recurrent one carries its
-    LSTM state from step to step, reset at the episode's start (``episode_start``).
+    """A PPO or RecurrentPPO .zip with its VecNormalize observation statistics, run as SB3
+    trained it: :meth:`wrap` puts a VecEnv in SB3's own ``VecNormalize`` (the saved statistics,
+    frozen; rewards raw) and ``VecFrameStack`` (the run's ``frame_stack``), and :meth:`act`
+    gives the deterministic actions of a batch of observations, an LSTM's state carried per
+    env with ``episode_start`` (agents.rollout plays episodes with both).  Called as
+    ``policy(obs, env)`` on one env's observations (the controllers' interface, for the
+    viewer), it normalises and stacks with the same SB3 code, one env at a time.
 
     ``path``: an agent/run directory or a .zip; ``stats``: its VecNormalize file when it
     is not the one saved beside the model (e.g. a checkpoint's). A policy trained with
@@ -73,7 +74,7 @@ class SB3Policy:
         stats = Path(stats) if stats is not None else found
         self.model = load_model(zip_path, "--policy", device=device)
         config, cfg_path = run_config(zip_path)
-        self.obs_rms, self.clip_obs, self.epsilon = None, 10.0, 1e-8
+        self.normalizer = None  # the saved VecNormalize (its statistics), when it normalises observations
         self.frame_stack = frame_stack(config)
         want = self.model.observation_space.shape  # one observation's statistics: stacking comes after them
         want = (want[0] // self.frame_stack, *want[1:])
@@ -85,7 +86,7 @@ class SB3Policy:
                 raise UsageError(f"--stats: {stats} holds statistics of observations of shape {vn.obs_rms.mean.shape}, "
                                  f"but {zip_path} takes {want}: they are not this model's")  # fmt: skip
             if vn.norm_obs:
-                self.obs_rms, self.clip_obs, self.epsilon = vn.obs_rms, vn.clip_obs, vn.epsilon
+                self.normalizer = vn
         elif not allow_unnormalized and trained_normalized(config) is not False:
             why = (f"its {cfg_path} says it was trained with VecNormalize" if config is not None
                    else "there is no config.yml to say it was trained without VecNormalize")  # fmt: skip
@@ -93,13 +94,19 @@ class SB3Policy:
                              "with --stats FILE, or pass --unnormalized to run it on raw observations anyway")  # fmt: skip
         self.stats = stats
         self.recurrent = model_algo(zip_path) == "ppo_lstm"
-        self._stack = self._state = None
+        self._stack, self._state, self._start = None, None, True
         self.name = str(zip_path)
         self.task = task_kwargs(zip_path)
         self.env_id = (config or {}).get("env_id")  # the env id it was trained on (its config.yml)
 
-    def reset(self, env):
-        want, got = self.model.observation_space.shape, env.observation_space.shape
+    @property
+    def obs_rms(self):
+        """The saved observation statistics (SB3's RunningMeanStd), or None without them."""
+        return None if self.normalizer is None else self.normalizer.obs_rms
+
+    def check(self, observation_space) -> None:
+        """Refuse an env whose observations this model does not take (one observation's shape)."""
+        want, got = self.model.observation_space.shape, observation_space.shape
         got = (got[0] * self.frame_stack, *got[1:])
         if want != got:
             raise UsageError(
@@ -107,24 +114,77 @@ class SB3Policy:
                 + (f" ({self.frame_stack} stacked)" if self.frame_stack > 1 else "") + ": evaluate it on the task "
                 f"it was trained for (its config.yml env_kwargs {self.task}; observe_friction adds one entry)"
             )
-        self._stack = np.zeros(want, np.float32) if self.frame_stack > 1 else None
-        self._state, self._start = None, True
+
+    def wrap(self, venv):
+        """``venv`` in the wrappers this policy was trained in: SB3's VecNormalize with its
+        statistics (a copy: frozen, rewards raw) and VecFrameStack."""
+        from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
+
+        self.check(venv.observation_space)
+        if self.normalizer is not None:
+            venv = VecNormalize.load(str(self.stats), venv)  # (read again: a wrapper owns its statistics)
+            venv.training, venv.norm_reward = False, False
+        return VecFrameStack(venv, self.frame_stack) if self.frame_stack > 1 else venv
+
+    def act(self, obs, state, episode_start, rowwise: bool = False):
+        """(actions, state) for a batch of (normalised, stacked) observations: the model's
+        deterministic ``predict``, on the whole batch or, with ``rowwise``, one row at a time
+        (to the bit what one env alone gets)."""
+        if not rowwise or len(obs) == 1:
+            if self.recurrent:
+                return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=True)
+            return self.model.predict(obs, deterministic=True)[0], None
+        if not self.recurrent:
+            return self._rows(obs), None
+        rows, states = [], []
+        for i in range(len(obs)):
+            s = None if state is None else tuple(x[:, i : i + 1] for x in state)
+            a, s = self.act(obs[i : i + 1], s, episode_start[i : i + 1])
+            rows.append(a)
+            states.append(s)
+        new = None if states[0] is None else tuple(np.concatenate([s[k] for s in states], axis=1)
+                                                   for k in range(len(states[0])))  # fmt: skip
+        return np.concatenate(rows), new
+
+    def _rows(self, obs):
+        """``model.predict`` of each row alone, stacked: the steps of SB3's BasePolicy.predict
+        done once for the batch (eval mode, the tensor, the action's clip to its box) and only
+        the network's forward row by row, each row a (1, obs) tensor as predict makes it (so the
+        same bits as predict on one row: tests/test_rollout.py), at a fraction of the cost."""
+        import torch as th
+        from gymnasium import spaces
+
+        policy = self.model.policy
+        policy.set_training_mode(False)
+        tensor, _ = policy.obs_to_tensor(obs)
+        with th.no_grad():
+            out = th.cat([policy._predict(tensor[i : i + 1], deterministic=True) for i in range(len(obs))])
+        actions = out.cpu().numpy().reshape((-1, *policy.action_space.shape))
+        if isinstance(policy.action_space, spaces.Box):
+            if policy.squash_output:
+                return policy.unscale_action(actions)
+            return np.clip(actions, policy.action_space.low, policy.action_space.high)
+        return actions
+
+    def reset(self, env):
+        self.check(env.observation_space)
+        self._stack, self._state, self._start = None, None, True
 
     def __call__(self, obs, env):
-        if self.obs_rms is not None:
-            obs = np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs, self.clip_obs)
-        if self._stack is not None:  # VecFrameStack: shift left by one observation, newest last
-            n = obs.shape[-1]
-            self._stack[:-n] = self._stack[n:]
-            self._stack[-n:] = obs
-            obs = self._stack
-        if self.recurrent:
-            action, self._state = self.model.predict(obs, state=self._state, episode_start=np.array([self._start]),
-                                                     deterministic=True)  # fmt: skip
-            self._start = False
-            return action
-        action, _ = self.model.predict(obs, deterministic=True)
-        return action
+        from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
+
+        obs = np.asarray(obs)[None]
+        if self.normalizer is not None:
+            obs = self.normalizer.normalize_obs(obs)
+        if self.frame_stack > 1:  # VecFrameStack's own stacking
+            if self._stack is None:
+                self._stack = StackedObservations(1, self.frame_stack, env.observation_space)
+                obs = self._stack.reset(obs)
+            else:
+                obs, _ = self._stack.update(obs, np.zeros(1, bool), [{}])
+        action, self._state = self.act(obs, self._state, np.array([self._start]))
+        self._start = False
+        return action[0]
 
 
 class ConstantPolicy:
@@ -163,59 +223,44 @@ def policy_env_id(policy, env_id: str | None = None) -> str:
 
 def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED,
                  traces: bool = False, env_id: str | None = None) -> tuple[EvalRow, list[dict]]:  # fmt: skip
-    """Deterministic episodes on seeds ``seed ..`` of ``policy_env_id(policy, env_id)``: the
-    table row, and one dict per episode (with ``traces``: its per-step progress, speed, slip
-    speed and path curvature)."""
-    env = gym.make(policy_env_id(policy, env_id), **env_kwargs)
-    returns, terminated = [], 0
-    xte, speed, slip, slipping, lag, ratio, tight = [], [], [], [], [], [], []
-    per_episode = []
-    for ep in range(episodes):
-        obs, info = env.reset(seed=seed + ep)
-        u = env.unwrapped
-        policy.reset(u)
-        total, done = 0.0, False
-        ep_xte, trace = [], []
-        bend = u.target_speed**2
-        s0, t = u.path_progress, 0.0
-        while not done:
-            obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
-            total += r
-            done = term or trunc
-            t += u.dt
-            lag.append(abs(u.target_speed * t - (info["progress"] - s0)))
-            ep_xte.append(abs(info.get("cross_track_error", np.nan)))
-            xte.append(ep_xte[-1])
-            speed.append(info.get("speed", np.nan))
-            slip.append(info.get("slip_speed", np.nan))
-            slipping.append(info.get("slipping", False))
-            tight.append(bend * abs(info["path_curvature"]) > TIGHT_BEND_ACCEL)
-            if traces:
-                trace.append((info["progress"] - s0, info["speed"], info["slip_speed"], info["path_curvature"]))
-        terminated += int(term)
-        returns.append(total)
-        ratio.append((info["progress"] - s0) / (u.target_speed * t))
-        per_episode.append({"seed": seed + ep, "return": total, "cross_track_mean": float(np.mean(ep_xte)),
-                            "steps": len(ep_xte), "terminated": bool(term)})  # fmt: skip
+    """Deterministic episodes on seeds ``seed ..`` of ``policy_env_id(policy, env_id)``
+    (agents.rollout.play: side by side in one batch for a trained policy): the table row,
+    pooled over every stable step of every episode, and one dict per episode (with
+    ``traces``: its per-step progress, speed, slip speed and path curvature)."""
+    from agents.rollout import play
+
+    eps = play(policy, policy_env_id(policy, env_id), env_kwargs, range(seed, seed + episodes))
+    per_episode, lag, ratio = [], [], []
+    for ep in eps:
+        c = ep.columns
+        covered = c["progress"] - ep.start_progress
+        lag.append(np.abs(ep.target_speed * np.cumsum(np.full(len(covered), ep.dt)) - covered))
+        ratio.append(ep.covered / (ep.target_speed * ep.time))
+        per_episode.append({"seed": ep.seed, "return": ep.return_, "steps": ep.steps, "terminated": ep.terminated,
+                            "cross_track_mean": float(np.mean(np.abs(c["cross_track_error"])))})  # fmt: skip
         if traces:
-            per_episode[-1].update(zip(("progress", "speed", "slip_speed", "path_curvature"), map(list, zip(*trace))))
-    env.close()
+            per_episode[-1].update(progress=covered.tolist(), speed=c["speed"].tolist(),
+                                   slip_speed=c["slip_speed"].tolist(), path_curvature=c["path_curvature"].tolist())
+    pooled = {k: np.concatenate([ep.columns[k] for ep in eps]) for k in eps[0].columns}
+    returns = [ep.return_ for ep in eps]
+    xte, speed, slip = np.abs(pooled["cross_track_error"]), pooled["speed"], pooled["slip_speed"]
+    tight = eps[0].target_speed**2 * np.abs(pooled["path_curvature"]) > TIGHT_BEND_ACCEL
     row = EvalRow(
         contact_model=env_kwargs.get("contact_model", "point"),
         friction=float(env_kwargs.get("friction", 0.2)),
         episodes=episodes,
         return_mean=float(np.mean(returns)),
         return_std=float(np.std(returns)),
-        cross_track_mean=float(np.nanmean(xte)),
-        cross_track_max=float(np.nanmax(xte)),
-        speed_mean=float(np.nanmean(speed)),
-        slip_mean=float(np.nanmean(slip)),
-        slip_max=float(np.nanmax(slip)),
-        slipping_fraction=float(np.mean(slipping)),
-        terminated=terminated,
+        cross_track_mean=float(np.mean(xte)),
+        cross_track_max=float(np.max(xte)),
+        speed_mean=float(np.mean(speed)),
+        slip_mean=float(np.mean(slip)),
+        slip_max=float(np.max(slip)),
+        slipping_fraction=float(np.mean(pooled["slipping"])),
+        terminated=sum(ep.terminated for ep in eps),
         progress_ratio=float(np.mean(ratio)),
-        lag_mean=float(np.mean(lag)),
-        tight_bend_speed=float(np.mean(np.asarray(speed)[tight])) if any(tight) else float("nan"),
+        lag_mean=float(np.mean(np.concatenate(lag))),
+        tight_bend_speed=float(np.mean(speed[tight])) if tight.any() else float("nan"),
         tight_bend_fraction=float(np.mean(tight)),
     )
     return row, per_episode

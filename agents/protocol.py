@@ -59,6 +59,7 @@ import gymnasium as gym
 import numpy as np
 
 import gimball_env  # noqa: F401
+from agents.rollout import DEFAULT_ENVS, play
 from gimball_env.params import GRAVITY
 
 # "Tight bends": where the path needs more lateral acceleration at the task's target speed
@@ -204,25 +205,23 @@ class CellResult:
 
 
 def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progress=None,
-                 seeds: dict | None = None) -> list[CellResult]:  # fmt: skip
+                 seeds: dict | None = None, n_envs: int = DEFAULT_ENVS, rowwise: bool = True) -> list[CellResult]:  # fmt: skip
     """Every cell's episodes for each policy (one per training run), on ``seeds`` (default:
-    ``held_out_set``)."""
+    ``held_out_set``): a cell's episodes run side by side in one batch (``agents.rollout.play``,
+    ``n_envs`` at a time; ``rowwise``: the network one row at a time, so each episode is the
+    one-env loop's to the bit; False: the rows together, faster, within closed-loop spread)."""
     seeds = seeds or held_out_set(env_id, env_kwargs, episodes)
     results = []
     for cname in seeds:
         for fname, mu in FRICTION_BUCKETS.items():
             for contact in CONTACTS:
                 per_run = {m: [] for m in METRICS}
+                kwargs = {**env_kwargs, "friction": mu, "contact_model": contact}
                 for policy in policies:
-                    rows = {m: [] for m in METRICS}
-                    env = gym.make(env_id, **{**env_kwargs, "friction": mu, "contact_model": contact})
-                    for seed in seeds[cname]:
-                        ep = _episode(policy, env, seed, TIGHT_BEND_ACCEL)
-                        for m in METRICS:
-                            rows[m].append(ep[m])
-                    env.close()
+                    eps = [episode_metrics(ep) for ep in play(policy, env_id, kwargs, seeds[cname], n_envs=n_envs,
+                                                              rowwise=rowwise)]  # fmt: skip
                     for m in METRICS:
-                        per_run[m].append(rows[m])
+                        per_run[m].append([ep[m] for ep in eps])
                     if progress:
                         progress(cname, fname, contact)
                 results.append(CellResult(cname, fname, contact, _with_derived(
@@ -230,55 +229,42 @@ def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progres
     return results
 
 
-def _episode(policy, env, seed: int, tight_accel: float) -> dict:
-    obs, _ = env.reset(seed=seed)
-    u = env.unwrapped
-    policy.reset(u)
-    s0, t, done, total = u.path_progress, 0.0, False, 0.0
-    xte, slip, slipping, bend, on_zone = [], [], [], [], []
-    term = False
-    while not done:
-        obs, r, term, trunc, info = env.step(policy(obs, u))
-        total += float(r)
-        done = term or trunc
-        t += u.dt
-        if "cross_track_error" in info:
-            xte.append(abs(info["cross_track_error"]))
-            slip.append(info["slip_speed"])
-            slipping.append(info["slipping"])
-            on_zone.append(info["friction_zone"] >= 0)
-            if u.target_speed**2 * abs(info["path_curvature"]) > tight_accel:
-                bend.append(info["speed"])
-    covered = info.get("progress", s0) - s0
-    ratio = covered / (u.target_speed * t)
-    # the distance the feasible profile covers in the episode's time (its last step's info; an
-    # unstable step has none: the env's own account of it)
-    ref = info["reference_distance"] if "reference_distance" in info else u.reference_distance_at(t)
+def episode_metrics(ep, tight_accel: float = TIGHT_BEND_ACCEL) -> dict:
+    """The protocol's numbers of one :class:`gimball_env.episodes.Episode` (its stable steps'
+    columns): success under the rule of this version and v1's,
+    mean |cross-track|, slip, time slipping, speed on the tight bends (target^2 |kappa| above
+    ``tight_accel``), slip on the friction zones, progress over the schedule and over the
+    reference, early end, return."""
+    target_speed = ep.target_speed
+    c = ep.columns
+    t = ep.time
+    covered = ep.covered
+    ratio = covered / (target_speed * t)
+    ref = ep.reference_end
     ref_ratio = covered / ref if ref > 0 else math.nan
-    xm = float(np.mean(xte)) if xte else math.inf
-    sl = float(np.mean(slipping)) if slipping else math.nan
-    zone = np.array(on_zone, bool)
-    zslip = np.array(slip)[zone] if zone.any() else None
-    early = bool(term) or bool(info.get("sim_unstable", False))
-    return {"success": float(success(early, xm, ref_ratio, sl)), "cross_track": xm, "slip_speed": float(np.mean(slip)),
-            "slipping": sl, "bend_speed": float(np.mean(bend)) if bend else math.nan,
-            "zone_slip_speed": float(zslip.mean()) if zslip is not None else math.nan,
-            "zone_slipping": float(np.mean(np.array(slipping)[zone])) if zslip is not None else math.nan,
-            "progress": float(ratio), "terminated": float(early), "return": total,
+    n = len(c["cross_track_error"])
+    xm = float(np.mean(np.abs(c["cross_track_error"]))) if n else math.inf
+    sl = float(np.mean(c["slipping"])) if n else math.nan
+    zone = c["friction_zone"] >= 0
+    bend = c["speed"][target_speed**2 * np.abs(c["path_curvature"]) > tight_accel]
+    early = ep.ended_early
+    return {"success": float(success(early, xm, ref_ratio, sl)), "cross_track": xm,
+            "slip_speed": float(np.mean(c["slip_speed"])) if n else math.nan, "slipping": sl,
+            "bend_speed": float(np.mean(bend)) if len(bend) else math.nan,
+            "zone_slip_speed": float(c["slip_speed"][zone].mean()) if zone.any() else math.nan,
+            "zone_slipping": float(np.mean(c["slipping"][zone])) if zone.any() else math.nan,
+            "progress": float(ratio), "terminated": float(early), "return": ep.return_,
             "reference_progress": float(ref_ratio), "success_v1": float(success_v1(early, xm, ratio))}  # fmt: skip
 
 
-def validation_episodes(policy, env_id: str, env_kwargs: dict, episodes: int) -> list[dict]:
+def validation_episodes(policy, env_id: str, env_kwargs: dict, episodes: int, n_envs: int = DEFAULT_ENVS) -> list[dict]:
     """``episodes`` deterministic episodes of ``policy`` on its task as it was trained
     (``env_kwargs`` as in its run: a friction range and several contact models are drawn per
     episode), reset with seeds ``VALIDATION_SEED ..``: episodes neither training nor the test
     set plays. Each is the protocol's per-episode dict, its ``return`` included
     (benchmarks/ice_returns.py)."""
-    env = gym.make(env_id, **env_kwargs)
-    try:
-        return [_episode(policy, env, VALIDATION_SEED + k, TIGHT_BEND_ACCEL) for k in range(episodes)]
-    finally:
-        env.close()
+    seeds = range(VALIDATION_SEED, VALIDATION_SEED + episodes)
+    return [episode_metrics(ep) for ep in play(policy, env_id, env_kwargs, seeds, n_envs)]
 
 
 def validation_scores(policy, env_id: str, env_kwargs: dict, episodes: int) -> dict:

@@ -1,6 +1,6 @@
 """A slip-sweep grid that mixes manoeuvres of different lengths, against its parts run alone.
 
-    python benchmarks/sweep_mixed.py   # -> benchmarks/results/sweep_mixed.md
+    python benchmarks/sweep_mixed.py [--repeats 5]   # -> benchmarks/results/sweep_mixed.md
 
 A batch of rig runs is stepped for its longest run, so a grid mixing 12 s circles and
 ramps with onset scans (each 48 runs of 1.05 s) used to step the scans for 12 s.
@@ -9,12 +9,19 @@ ramps with onset scans (each 48 runs of 1.05 s) used to step the scans for 12 s.
 the mixed grid, each manoeuvre's cells alone (their sum is the reference), and the
 mixed grid again with grouping switched off (GROUP_WASTE = 1: one group per batch,
 the old behaviour).  It also checks that the mixed grid's rows equal the parts' rows.
+
+The three are timed ``--repeats`` times in interleaved rounds, and the table gives each
+round's ratio with their median and range: a sweep of a few seconds on this machine varies
+by tens of percent between runs (0.89x and 1.37x an hour apart), so a single ratio is not
+evidence of a regression.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
+import statistics
 import time
 from pathlib import Path
 
@@ -42,33 +49,47 @@ def same(a, b):
     return True
 
 
-def main():
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5, help="interleaved rounds of the three timings")
+    args = ap.parse_args(argv)
     mixed = sw.make_grid(MUS, CONTACTS, MANOEUVRES, duration=12.0)
     parts = {m: sw.make_grid(MUS, CONTACTS, [m], duration=12.0) for m in MANOEUVRES}
-    t_mixed, rows_mixed = timed(mixed)
-    t_parts, rows_parts = {}, {}
-    for m, cells in parts.items():
-        t_parts[m], rows = timed(cells)
-        rows_parts.update({r["cell"]: r for r in rows})
-    simulate.GROUP_WASTE = 1.0  # the old behaviour: every batch stepped for its longest run
-    t_old, rows_old = timed(mixed)
-    simulate.GROUP_WASTE = 0.2
-    identical = all(same(r, rows_parts[r["cell"]]) for r in rows_mixed) and all(
-        same(a, b) for a, b in zip(rows_mixed, rows_old))
-    total = sum(t_parts.values())
+    rounds, identical = [], True
+    for _ in range(args.repeats):
+        t_mixed, rows_mixed = timed(mixed)
+        t_parts, rows_parts = {}, {}
+        for m, cells in parts.items():
+            t_parts[m], rows = timed(cells)
+            rows_parts.update({r["cell"]: r for r in rows})
+        simulate.GROUP_WASTE = 1.0  # the old behaviour: every batch stepped for its longest run
+        t_old, rows_old = timed(mixed)
+        simulate.GROUP_WASTE = 0.2
+        identical &= all(same(r, rows_parts[r["cell"]]) for r in rows_mixed) and all(
+            same(a, b) for a, b in zip(rows_mixed, rows_old))
+        rounds.append((t_parts, t_mixed, t_old))
+        print(f"round {len(rounds)}: parts {sum(t_parts.values()):.1f} s, mixed {t_mixed:.1f} s, "
+              f"ungrouped {t_old:.1f} s", flush=True)
     n = len(mixed)
     lines = ["# Slip sweep: a mixed grid against its parts", "",
-             f"`python benchmarks/sweep_mixed.py`: {n} cells ({len(MUS)} mu x {len(CONTACTS)} contacts x "
-             f"{', '.join(MANOEUVRES)}; 12 s runs, onset scans of 48 runs of 1.05 s), default `process` backend, "
-             f"{os.cpu_count()} cores, measured in one run.", "",
-             "| run | wall (s) | cells/s |", "|---|---:|---:|"]  # fmt: skip
-    for m in MANOEUVRES:
-        lines.append(f"| {m} cells alone | {t_parts[m]:.1f} | {len(parts[m]) / t_parts[m]:.2f} |")
-    lines += [f"| sum of the parts | {total:.1f} | {n / total:.2f} |",
-              f"| mixed grid, grouped by length | {t_mixed:.1f} | {n / t_mixed:.2f} |",
-              f"| mixed grid, one group per batch (before) | {t_old:.1f} | {n / t_old:.2f} |", "",
-              f"Mixed against the sum of its parts: **{total / t_mixed:.2f}x** (before: {total / t_old:.2f}x). "
-              f"Rows of the mixed grid identical to the parts' and to the ungrouped run's: {identical}."]  # fmt: skip
+             f"`python benchmarks/sweep_mixed.py --repeats {args.repeats}`: {n} cells ({len(MUS)} mu x "
+             f"{len(CONTACTS)} contacts x {', '.join(MANOEUVRES)}; 12 s runs, onset scans of 48 runs of 1.05 s), "
+             f"default `process` backend, {os.cpu_count()} cores, {args.repeats} interleaved rounds in one run.", "",
+             "| round | " + " | ".join(f"{m} alone (s)" for m in MANOEUVRES)
+             + " | sum of the parts (s) | mixed, grouped (s) | mixed, one group per batch (s) | parts / mixed "
+             "| parts / ungrouped |",
+             "|---:|" + "---:|" * (len(MANOEUVRES) + 5)]  # fmt: skip
+    ratios, before = [], []
+    for k, (t_parts, t_mixed, t_old) in enumerate(rounds, 1):
+        total = sum(t_parts.values())
+        ratios.append(total / t_mixed)
+        before.append(total / t_old)
+        lines.append(f"| {k} | " + " | ".join(f"{t_parts[m]:.1f}" for m in MANOEUVRES)
+                     + f" | {total:.1f} | {t_mixed:.1f} | {t_old:.1f} | {ratios[-1]:.2f} | {before[-1]:.2f} |")
+    lines += ["", f"Mixed against the sum of its parts: **{statistics.median(ratios):.2f}x** (median of "
+              f"{len(ratios)} rounds, range {min(ratios):.2f}-{max(ratios):.2f}; one group per batch: "
+              f"{statistics.median(before):.2f}x, {min(before):.2f}-{max(before):.2f}). Rows of the mixed grid "
+              f"identical to the parts' and to the ungrouped run's in every round: {identical}."]  # fmt: skip
     write_report(OUT, lines)
 
 

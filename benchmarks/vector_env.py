@@ -1,6 +1,6 @@
 """Env-steps per second of GimBall-v0 under each vector env, the batched ones included.
 
-    python benchmarks/vector_env.py [--seconds 3] [--n 8 64]   # -> benchmarks/results/vector_env.md
+    python benchmarks/vector_env.py [--seconds 3] [--n 8 64 256] [--repeats 3]   # -> benchmarks/results/vector_env.md
 
 SB3's DummyVecEnv and SubprocVecEnv (forkserver) and Gymnasium's SyncVectorEnv and
 AsyncVectorEnv of ``gym.make("GimBall-v0")``, and GimBall's batched envs on
@@ -9,12 +9,16 @@ SB3's ``GimBallVecEnv``, 2 threads), at each N, random actions, autoreset as eac
 vector env does it; measured in one run after a warm-up.  Beside them the raw
 physics of the same N (``Batch.step`` on a fresh batch: benchmarks/batch_physics.py)
 and, for the batched SB3 env, the share of its step time spent in ``Batch.step``
-itself (timed inside the same run, on the same states).
+itself (timed inside the same run, on the same states), and the env's own time per batch
+step two ways: the batched step less the raw physics' step, and less its own ``Batch.step``.
+The vector envs of single envs run up to N = 64 (above, one process or env object per robot
+is not what anyone would run on 2 cores).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import time
 from pathlib import Path
@@ -49,8 +53,12 @@ class _Timed:
         return getattr(self.batch, name)
 
 
-def physics_share(n: int, seconds: float) -> float:
-    """Share of GimBallVecEnv's step time spent in Batch.step (2 threads)."""
+SINGLE_ENV_MAX_N = 64  # the vector envs of single envs are measured up to this N
+
+
+def physics_share(n: int, seconds: float) -> tuple[float, float]:
+    """Share of GimBallVecEnv's step time spent in Batch.step (2 threads), and the time per
+    batch step spent elsewhere (s)."""
     from gimball_env.sb3 import GimBallVecEnv
 
     venv = GimBallVecEnv(n, nthread=2)
@@ -65,7 +73,7 @@ def physics_share(n: int, seconds: float) -> float:
         venv.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32))
         steps += 1
     total = time.perf_counter() - t0
-    return timed.seconds / total
+    return timed.seconds / total, (total - timed.seconds) / steps
 
 
 def rate(venv, n: int, seconds: float, sb3: bool) -> float:
@@ -91,7 +99,8 @@ def main(argv=None):
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=3.0)
-    ap.add_argument("--n", type=int, nargs="+", default=[8, 64])
+    ap.add_argument("--n", type=int, nargs="+", default=[8, 64, 256])
+    ap.add_argument("--repeats", type=int, default=3, help="interleaved rounds; each figure is the best of them")
     args = ap.parse_args(argv)
     from gimball_env.sb3 import GimBallVecEnv
 
@@ -106,31 +115,48 @@ def main(argv=None):
     }
     m = build_model()
     lines = ["# GimBall-v0 under each vector env", "",
-             f"`python benchmarks/vector_env.py --seconds {args.seconds:g} --n {' '.join(map(str, args.n))}`: "
-             f"{os.cpu_count()} cores, random actions, measured in one run (env-steps/s).", "",
+             f"`python benchmarks/vector_env.py --seconds {args.seconds:g} --n {' '.join(map(str, args.n))} "
+             f"--repeats {args.repeats}`: {os.cpu_count()} cores, random actions, measured in one run, each figure the "
+             f"best of {args.repeats} interleaved rounds (env-steps/s).", "",
              "| vector env | " + " | ".join(f"N = {n}" for n in args.n) + " |",
              "|---|" + "---:|" * len(args.n)]  # fmt: skip
-    results = {}
-    for name, (build, sb3) in kinds.items():
-        row = []
-        for n in args.n:
-            venv = build(n)
-            try:
-                row.append(rate(venv, n, args.seconds, sb3))
-            finally:
-                venv.close()
-            print(f"{name}, N = {n}: {row[-1]:.0f} env-steps/s", flush=True)
-        results[name] = row
-        lines.append(f"| {name} | " + " | ".join(f"{r:.0f}" for r in row) + " |")
-    raw = [batch_rate(m, n, 2, args.seconds) for n in args.n]
+    # every measurement --repeats times, in interleaved rounds, keeping the best (the fastest
+    # rate, the smallest overhead): this machine's speed drifts by tens of percent over minutes,
+    # and a ratio of two numbers taken minutes apart would measure the drift
+    best = {name: [math.nan if not name.startswith("GimBall batched") and n > SINGLE_ENV_MAX_N else 0.0
+                   for n in args.n] for name in kinds}  # fmt: skip
+    raw, share, own = [0.0] * len(args.n), [0.0] * len(args.n), [math.inf] * len(args.n)
+    for rep in range(args.repeats):
+        for j, n in enumerate(args.n):
+            for name, (build, sb3) in kinds.items():
+                if math.isnan(best[name][j]):
+                    continue
+                venv = build(n)
+                try:
+                    best[name][j] = max(best[name][j], rate(venv, n, args.seconds, sb3))
+                finally:
+                    venv.close()
+                print(f"round {rep + 1}: {name}, N = {n}: best {best[name][j]:.0f} env-steps/s", flush=True)
+            raw[j] = max(raw[j], batch_rate(m, n, 2, args.seconds))
+            sh, ow = physics_share(n, args.seconds)
+            if ow < own[j]:
+                share[j], own[j] = sh, ow
+    results = best
+    for name, row in results.items():
+        lines.append(f"| {name} | " + " | ".join("—" if math.isnan(r) else f"{r:.0f}" for r in row) + " |")
     lines.append("| raw physics, mujoco.batch 2 threads (no env) | " + " | ".join(f"{r:.0f}" for r in raw) + " |")
-    share = [physics_share(n, args.seconds) for n in args.n]
     batched, dummy = results["GimBall batched, SB3 GimBallVecEnv (2 threads)"], results["SB3 DummyVecEnv"]
+    cell = lambda x, f: "—" if math.isnan(x) else f.format(x)  # noqa: E731
     lines += ["", "| ratio | " + " | ".join(f"N = {n}" for n in args.n) + " |", "|---|" + "---:|" * len(args.n),
-              "| batched SB3 env / DummyVecEnv | " + " | ".join(f"{b / d:.2f}" for b, d in zip(batched, dummy)) + " |",
+              "| batched SB3 env / DummyVecEnv | " + " | ".join(cell(b / d, "{:.2f}") for b, d in zip(batched, dummy))
+              + " |",
               "| batched SB3 env / raw physics | " + " | ".join(f"{b / r:.2f}" for b, r in zip(batched, raw)) + " |",
               "| share of the batched SB3 env's step time in Batch.step | "
-              + " | ".join(f"{x:.2f}" for x in share) + " |"]  # fmt: skip
+              + " | ".join(f"{x:.2f}" for x in share) + " |",
+              "| the env's own time per batch step: batched − raw physics (ms) | "
+              + " | ".join(f"{1e3 * n * (1 / b - 1 / r):.2f}" for n, b, r in zip(args.n, batched, raw)) + " |",
+              "| the env's own time per batch step: batched − its own Batch.step (ms) | "
+              + " | ".join(f"{1e3 * x:.2f}" for x in own) + " |"]  # fmt: skip
     write_report(OUT, lines)
 
 

@@ -25,7 +25,7 @@ from gimball_env.task import TaskParams, episode_steps_for
 __all__ = ["GimBallEnv", "OBS_NAMES", "PREVIEW_DISTANCES", "REWARD_TERMS", "cross_track_reward", "progress_reward"]
 
 _FLOAT_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
-_ROW = [0]  # the single env is robot 0 of a batch of one
+_ROW = [0]  # the single env is robot 0 of its Tasks
 
 
 def _check_action(action) -> tuple[float, float]:
@@ -342,8 +342,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
 
-        # The task (observation, reward, termination, reset draws) is gimball_env.core's, for a
-        # batch of one robot; max_episode_seconds ends the episode (truncated) at the first step
+        # The task (observation, reward, termination, reset draws) is gimball_env.core's, for one
+        # robot on Python floats (Tasks.step_one: the batch's functions); max_episode_seconds ends the episode (truncated) at the first step
         # at or past it, the registered TimeLimit wrapper at its max_episode_steps.
         limit = None if task.max_episode_seconds is None else episode_steps_for(task.max_episode_seconds, self.dt)
         self._tasks = Tasks(task, self.model, 1, time_limit_steps=limit, single=True)

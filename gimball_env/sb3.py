@@ -39,6 +39,21 @@ class GimBallVecEnv(VecEnv):
         super().__init__(e.num_envs, obs_space, spaces.Box(-1.0, 1.0, (2,), np.float32))
         self.metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": int(round(1.0 / e.dt))}
         self._actions = None
+        self._next_seeds = [None] * e.num_envs  # seed_next's
+
+    def seed_next(self, i: int, seed: int) -> None:
+        """Seed env ``i`` with ``seed`` at its next reset, a ``reset()`` or the autoreset after
+        its episode ends (SB3's ``seed`` seeds every env at the next ``reset()`` only): for an
+        evaluation that plays given seeds (agents.rollout), each env taking the next one."""
+        if not 0 <= i < self.num_envs:
+            raise IndexError(f"seed_next: env index {i} is not in 0..{self.num_envs - 1}")
+        self._next_seeds[i] = int(seed)
+
+    def _apply_next_seeds(self, ids) -> None:
+        for i in ids:
+            if self._next_seeds[i] is not None:
+                self.engine.seed(i, self._next_seeds[i])
+                self._next_seeds[i] = None
 
     # -- VecEnv ----------------------------------------------------------------
     def reset(self) -> np.ndarray:
@@ -49,6 +64,7 @@ class GimBallVecEnv(VecEnv):
             if s is not None or e.rngs[i] is None:
                 e.seed(i, s)
         ids = list(range(self.num_envs))
+        self._apply_next_seeds(ids)
         obs = e.reset_envs(ids)
         self.reset_infos = [e.reset_info(i) for i in ids]
         self._reset_seeds()
@@ -75,6 +91,7 @@ class GimBallVecEnv(VecEnv):
         if done_ids:
             for i in done_ids:
                 infos[i]["terminal_observation"] = obs[i].copy()
+            self._apply_next_seeds(done_ids)
             obs[done_ids] = e.reset_envs(done_ids)
             for i in done_ids:
                 self.reset_infos[i] = e.reset_info(i)

@@ -80,8 +80,6 @@ def test_a_negative_result_is_the_policy_its_record_measured(path):
     contact: where an ice policy has to slow down), rerun here from the shipped files, gives that
     record's episode. And it is not the zero policy in disguise: it rolls through the bends and
     onto the zones."""
-    import gymnasium as gym
-
     from agents import protocol as pr
     from agents.evaluate import TIGHT_BEND_ACCEL
 
@@ -89,11 +87,12 @@ def test_a_negative_result_is_the_policy_its_record_measured(path):
     seeds = pr.held_out_set(rec["env_id"], rec["env_kwargs"], rec["episodes"])
     assert pr.held_out_hash(rec["env_id"], rec["env_kwargs"], seeds) == rec["test_set_sha256"]
     [cell] = [c for c in rec["cells"] if (c["curvature"], c["friction"], c["contact_model"]) == ("tight", "low", "point")]
+    from agents.rollout import play
+
     policy = ev.make_policy(str(path))
-    env = gym.make(rec["env_id"], **{**rec["env_kwargs"], "friction": pr.FRICTION_BUCKETS["low"], "contact_model": "point"})
+    kw = {**rec["env_kwargs"], "friction": pr.FRICTION_BUCKETS["low"], "contact_model": "point"}
     j = next(j for j, z in enumerate(cell["zone_slipping"][i]) if math.isfinite(z))  # (NaN: no zone met)
-    ep = pr._episode(policy, env, seeds["tight"][j], TIGHT_BEND_ACCEL)
-    env.close()
+    ep = pr.episode_metrics(play(policy, rec["env_id"], kw, [seeds["tight"][j]])[0], TIGHT_BEND_ACCEL)
     # A closed-loop episode amplifies float rounding: on a second machine this episode's
     # cross-track came out 0.204904 against the record's 0.205429 (rel 2.6e-3). Measured spread
     # (the episode rerun with one initial velocity moved by +-1e-12, 5 variants, on

@@ -9,6 +9,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.parametrize("doc, result", [
     ("docs/environment.md", "benchmarks/results/env_step.md"),
+    ("docs/environment.md", "benchmarks/results/profile_step.md"),
     ("docs/slip_sweep.md", "benchmarks/results/sweep_backends.md"),
     ("docs/testing.md", None),
 ])  # fmt: skip
@@ -25,7 +26,7 @@ def test_docs_tables_are_the_scripts_output(doc, result):
             assert f"| {score_b} | {score_a} |" in quoted, (module, quoted)
         return
     rows = [r for r in (ROOT / result).read_text().splitlines() if r.startswith("| ") and "---" not in r]
-    body = [r for r in rows if not r.startswith("| env |") and not r.startswith("| backend |")]
+    body = [r for r in rows if not r.startswith(("| env |", "| backend |", "| N |"))]
     assert body
     for r in body:
         assert r in text, (doc, r)

@@ -79,7 +79,7 @@ def test_frame_stacked_policy_sees_what_vec_frame_stack_gave_it_in_training(tmp_
     # the stack matters: the same model fed the newest observation three times acts otherwise
     class NewestOnly(ev.SB3Policy):
         def __call__(self, obs, env):
-            o = np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -10, 10)
+            o = self.normalizer.normalize_obs(obs)
             return self.model.predict(np.tile(o, 3), deterministic=True)[0]
 
     assert np.abs(_eval_actions(NewestOnly(run), 120, seed=7) - sb3).max() > 1e-5  # (so the comparison can fail)

@@ -155,10 +155,12 @@ def test_the_zone_slip_measures_cover_exactly_the_steps_on_zones():
     zones: they are undefined (NaN, shown as '–')."""
     from agents.evaluate import TIGHT_BEND_ACCEL, ConstantPolicy
 
+    from agents.rollout import play
+
     for zones, everywhere in (([(0.0, 0.0, 1e3, 0.05)], True), (None, False)):
-        env = gym.make("GimBallFast-v0", friction=1.0, contact_model="point", friction_zones=zones,
-                       max_episode_seconds=2.0)  # fmt: skip
-        ep = pr._episode(ConstantPolicy("random", seed=1), env, pr.TEST_SEED, TIGHT_BEND_ACCEL)
+        kw = dict(friction=1.0, contact_model="point", friction_zones=zones, max_episode_seconds=2.0)
+        (run,) = play(ConstantPolicy("random", seed=1), "GimBallFast-v0", kw, [pr.TEST_SEED])
+        ep = pr.episode_metrics(run, TIGHT_BEND_ACCEL)
         if everywhere:
             assert ep["zone_slip_speed"] == ep["slip_speed"] and ep["zone_slipping"] == ep["slipping"]
             assert ep["slipping"] > 0  # (mu 0.05 under random commands: it slides)
@@ -315,11 +317,12 @@ def test_an_episodes_progress_and_early_end_are_recorded_as_a_plain_loop_measure
     seed with a fresh copy of the same policy (the model-based controller, which rolls to the
     time limit, and random commands, which knock the ball off the path); so another success
     rule can be scored from the records alone."""
-    from agents.evaluate import TIGHT_BEND_ACCEL, make_policy
+    from agents.evaluate import make_policy
+    from agents.rollout import play
 
     kw = {"friction": 0.2, "contact_model": "point", "max_episode_seconds": 4.0}
     for name, ends_early in (("model-based", False), ("random", True)):
-        ep = pr._episode(make_policy(name), gym.make("GimBallFast-v0", **kw), pr.TEST_SEED, TIGHT_BEND_ACCEL)
+        ep = pr.episode_metrics(play(make_policy(name), "GimBallFast-v0", kw, [pr.TEST_SEED])[0])
         hand, policy = gym.make("GimBallFast-v0", **kw), make_policy(name)
         obs, _ = hand.reset(seed=pr.TEST_SEED)
         u = hand.unwrapped

@@ -180,6 +180,25 @@ def test_resume_skips_finished_cells(tmp_path, monkeypatch):
     assert len(sw.read_csv(tmp_path / "cells.csv")) == 2
 
 
+def test_resuming_a_finished_sweep_on_the_process_pool_starts_no_pool(tmp_path, monkeypatch):
+    """Every cell recorded: ``--resume --workers 2`` (the process pool) finishes without
+    starting a pool. It used to start one and terminate it at once, which can hang for good
+    while the workers are still starting (CPython issue 78178: seen as a resume of 75 recorded
+    cells waiting 5 minutes on 0.8 s of CPU); here a pool would fail the test."""
+    import multiprocessing
+
+    args = ["--mu", "0.2", "--contact", "point", "--manoeuvre", "circle", "--duration", "1", "--out", str(tmp_path),
+            "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
+    sw.main(args)
+
+    def no_pool(*a, **k):
+        raise AssertionError("a process pool was started for a sweep with nothing left to run")
+
+    monkeypatch.setattr(multiprocessing.context.BaseContext, "Pool", no_pool)
+    rows = sw.main(args[:-2] + ["--backend", "process", "--workers", "2", "--resume"])
+    assert len(rows) == 1
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [

@@ -466,6 +466,8 @@ def run_sweep(cells: list[Cell], backend: str = "process", workers: int | None =
     stop = stop or (lambda: False)
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if not cells:  # (a resume of a finished sweep) no pool: terminating one whose workers are still
+        return []  # starting can hang for good (CPython issue 78178), and there is nothing to run
     workers = workers or os.cpu_count() or 1
     batches = [cells[i : i + batch] for i in range(0, len(cells), batch)]
     bar = None

@@ -538,17 +538,11 @@ def make_batch_env(env_id: str, env_kwargs: dict, n_envs: int, seed: int, nthrea
     """``n_envs`` envs of ``env_id`` in one GimBallVecEnv (its spec's kwargs and time limit under
     the user's), seeded as make_vec_env seeds a DummyVecEnv (env i: seed + i) and monitored as
     make_vec_env's Monitor wrappers do (episode returns and lengths in the infos)."""
-    import gymnasium as gym
     from stable_baselines3.common.vec_env import VecMonitor
 
     from gimball_env.sb3 import GimBallVecEnv
 
-    spec = gym.spec(env_id)
-    kwargs = {**spec.kwargs, **env_kwargs}
-    kwargs.setdefault("max_episode_steps", spec.max_episode_steps)
-    for key in ("disable_env_checker", "apply_api_compatibility"):  # gym.make's wrappers, not the env
-        kwargs.pop(key, None)
-    venv = GimBallVecEnv(n_envs, nthread=nthread, **kwargs)
+    venv = GimBallVecEnv.make(env_id, n_envs, nthread=nthread, **env_kwargs)
     venv.seed(seed)
     return VecMonitor(venv)
 
@@ -636,12 +630,15 @@ def _main(argv=None) -> Path:
     torch.set_num_threads(1)
     if plan.vec_env == "batch":
         venv = make_batch_env(env_id, env_kwargs, hp.n_envs, plan.seed, args.nthread)
-        eval_env = make_batch_env(env_id, env_kwargs, 1, plan.seed + 10_000, 1)
+        # the evaluation's episodes side by side, one env each (SB3's evaluate_policy gives
+        # env i of n the i-th of n episodes); stepped while training waits, on every thread
+        eval_env = make_batch_env(env_id, env_kwargs, args.eval_episodes, plan.seed + 10_000, args.nthread)
     else:
         vec_cls = SubprocVecEnv if plan.vec_env == "subproc" else DummyVecEnv
         env_kwargs_with_id = {"env_id": env_id, **env_kwargs}
         venv = make_vec_env(make_env, n_envs=hp.n_envs, seed=plan.seed, env_kwargs=env_kwargs_with_id, vec_env_cls=vec_cls)
-        eval_env = make_vec_env(make_env, n_envs=1, seed=plan.seed + 10_000, env_kwargs=env_kwargs_with_id)
+        eval_env = make_vec_env(make_env, n_envs=args.eval_episodes, seed=plan.seed + 10_000,
+                                env_kwargs=env_kwargs_with_id)  # (the batch's episodes: the same seeds)
 
     start_steps = 0
     # VecNormalize over the envs, then VecFrameStack over the normalised observations (the

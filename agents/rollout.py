@@ -47,14 +47,8 @@ def play(policy, env_id: str, env_kwargs: dict, seeds, n_envs: int = DEFAULT_ENV
     if n_envs <= 1:
         return _vec_episodes(policy, _dummy(env_id, env_kwargs), seeds, True, rowwise)
     from gimball_env.sb3 import GimBallVecEnv
-    from gimball_env.task import MAKE_KWARGS
 
-    spec = gym.spec(env_id)
-    n = min(int(n_envs), len(seeds))
-    kwargs = {**spec.kwargs, **env_kwargs}
-    steps = kwargs.pop("max_episode_steps", None) or spec.max_episode_steps  # gym.make's TimeLimit, as it reads it
-    kwargs = {k: v for k, v in kwargs.items() if k not in MAKE_KWARGS}  # (the env checker's: a batch has none)
-    venv = GimBallVecEnv(n, nthread=nthread, max_episode_steps=steps, **kwargs)
+    venv = GimBallVecEnv.make(env_id, min(int(n_envs), len(seeds)), nthread=nthread, **env_kwargs)
     return _vec_episodes(policy, venv, seeds, False, rowwise)
 
 

@@ -41,6 +41,22 @@ class GimBallVecEnv(VecEnv):
         self._actions = None
         self._next_seeds = [None] * e.num_envs  # seed_next's
 
+    @classmethod
+    def make(cls, env_id: str, num_envs: int, nthread: int = 0, **env_kwargs) -> "GimBallVecEnv":
+        """The batch ``gym.make(env_id, **env_kwargs)`` would give one env of: the id's registered
+        kwargs under the user's, its TimeLimit (``max_episode_steps``, None meaning the
+        registered one, as for gym.make), and gym.make's own wrapper kwargs dropped (a batch has
+        no env checker)."""
+        import gymnasium as gym
+
+        from gimball_env.task import MAKE_KWARGS
+
+        spec = gym.spec(env_id)
+        kwargs = {**spec.kwargs, **env_kwargs}
+        steps = kwargs.pop("max_episode_steps", None) or spec.max_episode_steps
+        kwargs = {k: v for k, v in kwargs.items() if k not in MAKE_KWARGS}
+        return cls(num_envs, nthread=nthread, max_episode_steps=steps, **kwargs)
+
     def seed_next(self, i: int, seed: int) -> None:
         """Seed env ``i`` with ``seed`` at its next reset, a ``reset()`` or the autoreset after
         its episode ends (SB3's ``seed`` seeds every env at the next ``reset()`` only): for an

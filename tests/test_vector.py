@@ -424,3 +424,19 @@ def test_the_batchs_path_lookups_are_each_paths_own_across_growth_and_resets():
             last = len(path.xs) - 1
             assert ahead_x[i].tolist() == [path.xs[min(pp.index + o, last)] for o in _PREVIEW_OFFSETS], i
             assert mu_ahead[i].tolist() == [tasks.floor_mu[i][min(pp.index + o, last)] for o in _PREVIEW_OFFSETS], i
+
+
+def test_the_batch_of_an_env_id_is_what_gym_make_gives_one_env_of():
+    """GimBallVecEnv.make(env_id, n, **kw): the id's registered kwargs under the user's, the
+    TimeLimit gym.make would wrap with (max_episode_steps=None meaning the registered one) and
+    gym.make's own wrapper kwargs dropped; its envs equal gym.make's envs of the same seeds."""
+    kw = dict(max_episode_steps=None, disable_env_checker=True, friction=0.3)
+    venv = GimBallVecEnv.make("GimBallIce-v1", 2, **kw)
+    single = gym.make("GimBallIce-v1", **kw)
+    assert venv.engine.task == single.unwrapped.task and venv.engine.tasks.time_limit_steps == single.spec.max_episode_steps
+    short = GimBallVecEnv.make("GimBall-v0", 1, max_episode_steps=7)
+    assert short.engine.tasks.time_limit_steps == 7
+    venv.seed(3)
+    obs = venv.reset()
+    o0, _ = single.reset(seed=3)
+    np.testing.assert_array_equal(obs[0], o0)

@@ -298,7 +298,9 @@ class GimBallVectorEnv(VectorEnv):
         return None if self.render_mode is None else self.engine.render(0)
 
     def close_extras(self, **kwargs):
-        self.engine.close()
+        engine = getattr(self, "engine", None)  # (none when the constructor refused its arguments)
+        if engine is not None:
+            engine.close()
 
 
 def _seeds(seed, n: int) -> list:

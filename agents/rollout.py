@@ -64,7 +64,7 @@ def _vec_episodes(policy, venv, seeds, one_by_one: bool, rowwise: bool) -> list:
     base, n = venv, venv.num_envs
     wrapped = policy.wrap(venv)
     profiles = [None] * n  # each env's speed profile before the step (for an unstable last step)
-    out = {}
+    out = []
     try:
         if one_by_one:
             u = base.envs[0].unwrapped
@@ -80,43 +80,49 @@ def _vec_episodes(policy, venv, seeds, one_by_one: bool, rowwise: bool) -> list:
                     obs, _, start, infos = wrapped.step(actions)
                     ep = _step(rec, 0, bool(start[0]), infos[0])
                     if ep is not None:
-                        out[s] = ep
-            return [out[s] for s in seeds]
+                        out.append(ep)
+            return out
         tasks = base.engine.tasks
         rec = EpisodeRecorder(n, tasks.dt, tasks.task.target_speed, reference_at=lambda i, t: profiles[i].distance_at(t))
-        queue = deque(seeds)
-        first = [queue.popleft() for _ in range(n)]
-        for i, s in enumerate(first):
+        queue = deque(enumerate(seeds))  # (place in the answer, seed): a seed may come more than once
+        out = [None] * len(seeds)
+        playing = [None] * n  # the place of the episode each env plays (None: idle)
+        pending = [None] * n  # (place, seed) of the episode each env's next reset starts
+        for i in range(n):
+            k, s = queue.popleft()
             base.seed_next(i, s)
+            playing[i] = (k, s)
         obs = wrapped.reset()
-        pending = [None] * n  # the seed each env's next episode will be reset with
-        for i, s in enumerate(first):
-            rec.begin(i, float(tasks.progress[i]), s)
+        for i in range(n):
+            rec.begin(i, float(tasks.progress[i]), playing[i][1])
             pending[i] = _arm(base, i, queue)
-        state, start = None, np.ones(n, bool)
-        while len(out) < len(seeds):
+        state, start, left = None, np.ones(n, bool), len(seeds)
+        while left:
             profiles[:] = tasks.profiles
             actions, state = policy.act(obs, state, start, rowwise)
             obs, _, start, infos = wrapped.step(actions)
             for i, done in enumerate(start.tolist()):
                 ep = _step(rec, i, done, infos[i])
                 if ep is not None:
-                    out[ep.seed] = ep
+                    out[playing[i][0]] = ep
+                    left -= 1
+                    playing[i] = None
                 if done and pending[i] is not None:  # reset with its next seed: that episode starts
-                    rec.begin(i, float(tasks.progress[i]), pending[i])
+                    playing[i] = pending[i]
+                    rec.begin(i, float(tasks.progress[i]), playing[i][1])
                     pending[i] = _arm(base, i, queue)
-        return [out[s] for s in seeds]
+        return out
     finally:
         wrapped.close()
 
 
 def _arm(venv, i: int, queue: deque):
-    """Give env i the next seed for its next reset (None when none is left)."""
+    """Give env i the next (place, seed) for its next reset (None when none is left)."""
     if not queue:
         return None
-    seed = queue.popleft()
+    k, seed = queue.popleft()
     venv.seed_next(i, seed)
-    return seed
+    return k, seed
 
 
 def _step(rec: EpisodeRecorder, i: int, done: bool, info: dict):

@@ -128,3 +128,14 @@ def test_the_protocols_records_from_the_batch_equal_the_one_env_loops_to_the_byt
                            for c in cells], sort_keys=True)  # fmt: skip
 
     assert len(batch) == 12 and record(batch) == record(one)
+
+
+def test_a_seed_given_twice_is_played_twice_and_the_batch_ends():
+    """Seeds are episodes, not keys: [5, 6, 5] gives three episodes, the first and last the same,
+    in a batch of 2 (a seed list with repeats once left the batch waiting for an episode that
+    had already been filed under its seed)."""
+    policy = SB3Policy(AGENTS / "ppo_point_mu0.2")
+    kw = {**policy.task, "max_episode_seconds": 2.0}
+    eps = play(policy, "GimBall-v0", kw, [5, 6, 5], n_envs=2)
+    assert [ep.seed for ep in eps] == [5, 6, 5]
+    assert _columns(eps[:1]) == _columns(eps[2:]) != _columns(eps[1:2])

@@ -16,7 +16,8 @@
 The same seed gives the same episode either way, to the bit (``tests/test_rollout.py``):
 the network is evaluated one row at a time (``rowwise=True``, the default), as one env alone
 has it evaluated.  ``rowwise=False`` puts a batch's rows through the network together, which
-is faster (about 1.5x for a protocol cell here); MKL's matrix product then rounds some outputs
+is faster (1.8x over row by row for a shipped policy's whole protocol here:
+benchmarks/results/protocol_speed.md); MKL's matrix product then rounds some outputs
 in their last bit differently from a single row (a batch of 64 against 64 batches of one: up
 to 1e-7 in the actions), and a closed-loop episode carries that on, so each episode is then
 reproducible for the same ``n_envs`` but equals the one-env loop's only within its

@@ -59,10 +59,6 @@ def maximum(a, b):
     return np.maximum(a, b) if isinstance(a, np.ndarray) or isinstance(b, np.ndarray) else max(a, b)
 
 
-def minimum(a, b):
-    return np.minimum(a, b) if isinstance(a, np.ndarray) or isinstance(b, np.ndarray) else min(a, b)
-
-
 def clip(x, lo, hi):
     """min(hi, max(lo, x)), as np.minimum(hi, np.maximum(lo, x)) computes it on arrays."""
     return np.minimum(hi, np.maximum(lo, x)) if isinstance(x, np.ndarray) else min(hi, max(lo, x))

@@ -298,15 +298,19 @@ class PathTable:
         progress, cross = project(x, y, px, py, tx, ty, s)
         return flat - off, progress, cross, heading, kappa, flat
 
-    def row(self, name: str, flat):
-        return self.data[self.ROWS.index(name), flat]
+    def row(self, names, flat):
+        """Rows ``names`` (a name, or a tuple of them) at the flat columns ``flat`` (any shape):
+        one gather, shape ``flat.shape`` for a name, ``(len(names), *flat.shape)`` for a tuple."""
+        if isinstance(names, str):
+            return self.data[self.ROWS.index(names), flat]
+        which = np.array([self.ROWS.index(n) for n in names]).reshape(-1, *(1,) * np.ndim(flat))
+        return self.data[which, flat]
 
-    def ahead(self, rows, index, offsets, name: str):
-        """Row ``name`` at ``offsets`` samples past ``index`` on each path of ``rows`` (its last
-        sample where the path ends sooner): (len(rows), len(offsets))."""
+    def ahead(self, rows, index, offsets):
+        """The flat columns (len(rows), len(offsets)) ``offsets`` samples past ``index`` on each
+        path of ``rows`` (its last sample where the path ends sooner), for :meth:`row`."""
         last = self.length[rows] - 1
-        at = np.minimum(index[:, None] + offsets, last[:, None]) + self.offset[rows][:, None]
-        return self.data[self.ROWS.index(name)][at]
+        return np.minimum(index[:, None] + offsets, last[:, None]) + self.offset[rows][:, None]
 
     def advance(self, rows, cursor, t):
         """:meth:`gimball_env.reference.SpeedProfile.advance` for robots ``rows``: ``(cursor,
@@ -616,8 +620,11 @@ class Tasks:
                                                                     self.locate_ahead)  # fmt: skip
         cursor, ref_d = table.advance(rows, self.ref_cursor[sel], t)
         ref_v = table.row("speed", flat)
-        ahead = [table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY, name) for name in ("x", "y")]
-        fa = table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY, "mu").T if self.task.observe_floor_ahead else None
+        floor_ahead = self.task.observe_floor_ahead
+        at = table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY)  # the preview points' columns, once
+        look = table.row(("x", "y", "mu") if floor_ahead else ("x", "y"), at)
+        ahead = look[:2]
+        fa = look[2].T if floor_ahead else None
         any_bad = not good.all()
         kept = self.prev_action[sel].copy() if any_bad else None
         self.prev_action[sel] = actions
@@ -632,14 +639,14 @@ class Tasks:
             truncated = self.steps[sel] >= self.time_limit_steps
         if not any_bad:
             self.hint[sel], self.ref_cursor[sel] = index, cursor
-            self.targets[sel, 0], self.targets[sel, 1] = table.row("x", flat), table.row("y", flat)
+            self.targets[sel] = table.row(("x", "y"), flat).T
             self.progress[sel] = progress
             self.last_obs[sel] = obs
         else:  # the unstable robots keep their task state; their rows are the last finite ones
             rows_bad, rows_good = np.flatnonzero(bad), np.flatnonzero(good)
             g = rows[rows_good]
             self.hint[g], self.ref_cursor[g] = index[rows_good], cursor[rows_good]
-            self.targets[g, 0], self.targets[g, 1] = table.row("x", flat[rows_good]), table.row("y", flat[rows_good])
+            self.targets[g] = table.row(("x", "y"), flat[rows_good]).T
             self.progress[g] = progress[rows_good]
             self.last_obs[g] = obs[rows_good]
             b = rows[rows_bad]
@@ -704,10 +711,12 @@ class Tasks:
                                            torsion_c)  # fmt: skip
         info = {
             "reward_cross_track": terms[0], "reward_heading": terms[1], "reward_progress": terms[2],
-            "reward_slip": terms[3], "reward_spin": terms[4], "reward_ctrl": terms[5], "slip_speed": slip_speed, "spin_slip": spin, "cone_usage": cone, "torsion_usage": tors,
+            "reward_slip": terms[3], "reward_spin": terms[4], "reward_ctrl": terms[5], "slip_speed": slip_speed,
+            "spin_slip": spin, "cone_usage": cone, "torsion_usage": tors,
             "friction_usage": usage, "normal_force": fn, "airborne": fn <= 0.0,
             "slipping": slip_speed > SLIP_SPEED_THRESHOLD, "cross_track_error": cross, "path_curvature": kappa,
-            "heading_error": np.arctan2(obs["sin_heading_error"], cos_h), "progress": progress, "path_speed": path_speed,
+            "heading_error": np.arctan2(obs["sin_heading_error"], cos_h), "progress": progress,
+            "path_speed": path_speed,
             "speed": np.hypot(k["v0"], k["v1"]), "lean": k["lean"], "x_position": k["x"],
             "y_position": k["y"], "friction": mu, "floor_friction": mu_c, "friction_zone": zone_c,
             "contact_model": models, "reference_speed": ref_v, "reference_distance": ref_d,

@@ -412,8 +412,7 @@ def test_the_batchs_path_lookups_are_each_paths_own_across_growth_and_resets():
         t = rng.uniform(0.0, 40.0, 64)
         cursor = np.array([tasks.profiles[i].cursor_at(max(0.0, ti - 1.0)) for i, ti in enumerate(t.tolist())])
         c_new, dist = table.advance(rows, cursor, t)
-        ahead_x = table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY, "x")
-        mu_ahead = table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY, "mu")
+        ahead_x, mu_ahead = table.row(("x", "mu"), table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY))
         for i in range(64):
             path = tasks.paths[i]
             pp = path.locate((float(x[i]), float(y[i])), int(hint[i]), ahead=tasks.locate_ahead)

@@ -55,6 +55,24 @@ def where(cond, a, b):
     return np.where(cond, a, b) if isinstance(cond, np.ndarray) else (a if cond else b)
 
 
+def _numbers_to_float(f):
+    """numpy's elementwise ``f``, returning a Python float where its inputs were numbers: the
+    same bits (numpy's kernel, so one robot's step equals its row of a batch), without the
+    numpy scalar that makes every later operation on it about 10x slower."""
+
+    def g(*args):
+        r = f(*args)
+        return r if type(r) is not np.float64 else float(r)
+
+    g.__name__ = g.__qualname__ = f.__name__
+    g.__doc__ = f"np.{f.__name__}, a Python float on numbers."
+    return g
+
+
+sin, cos, arcsin, arctan2 = (_numbers_to_float(f) for f in (np.sin, np.cos, np.arcsin, np.arctan2))
+sqrt, hypot, exp = (_numbers_to_float(f) for f in (np.sqrt, np.hypot, np.exp))
+
+
 def maximum(a, b):
     return np.maximum(a, b) if isinstance(a, np.ndarray) or isinstance(b, np.ndarray) else max(a, b)
 
@@ -103,10 +121,10 @@ def axle_kinematics(a, w):
     leaning left (its left end down), which turns the ball left."""
     adot0, adot1, adot2 = w[1] * a[2] - w[2] * a[1], w[2] * a[0] - w[0] * a[2], w[0] * a[1] - w[1] * a[0]
     h2 = a[0] * a[0] + a[1] * a[1]
-    heading = np.arctan2(-a[0], a[1])
-    lean = -np.arcsin(clip(a[2], -1.0, 1.0))
+    heading = arctan2(-a[0], a[1])
+    lean = -arcsin(clip(a[2], -1.0, 1.0))
     yaw_rate = (a[0] * adot1 - a[1] * adot0) / maximum(h2, 1e-18)
-    lean_rate = -adot2 / maximum(np.sqrt(h2), 1e-9)
+    lean_rate = -adot2 / maximum(sqrt(h2), 1e-9)
     return heading, lean, yaw_rate, lean_rate
 
 
@@ -116,7 +134,7 @@ def contact_slip(vx, vy, wx, wy, wz, radius):
     v + w x (0, 0, -R) = (vx - R wy, vy + R wx).  Floats or arrays alike."""
     sx = vx - radius * wy
     sy = vy + radius * wx
-    return np.sqrt(sx * sx + sy * sy), wz  # (not ** 0.5: a float's pow may differ from sqrt in the last bit)
+    return sqrt(sx * sx + sy * sy), wz  # (not ** 0.5: a float's pow may differ from sqrt in the last bit)
 
 
 def friction_usage(normal, tangential, torsional, mu, mu_torsion):
@@ -131,7 +149,7 @@ def friction_usage(normal, tangential, torsional, mu, mu_torsion):
     cone = where(touching, tangential / (mu * safe), 0.0)
     twists = mu_torsion > 0
     tors = where(touching & twists, torsional / (where(twists, mu_torsion, 1.0) * safe), 0.0)
-    return cone, tors, np.hypot(cone, tors)
+    return cone, tors, hypot(cone, tors)
 
 
 class SlipMeter:

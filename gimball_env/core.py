@@ -27,8 +27,8 @@ import mujoco
 import numpy as np
 
 from gimball_env import model as mdl
-from gimball_env.contact import (SLIP_FIELDS, SLIP_SPEED_THRESHOLD, axle_kinematics, clip, contact_slip, friction_usage,
-                                 shell_frame)
+from gimball_env.contact import (SLIP_FIELDS, SLIP_SPEED_THRESHOLD, arctan2, axle_kinematics, clip, contact_slip, cos,
+                                 exp, friction_usage, hypot, shell_frame, sin)  # fmt: skip
 from gimball_env.params import ContactParams
 from gimball_env.paths import SAMPLE_SPACING, Path, make_path, project
 from gimball_env.reference import braking_distance, path_profile
@@ -74,10 +74,6 @@ INFO_FIELDS = (
 )  # fmt: skip
 
 _ONE = slice(0, 1)  # the single robot's row
-# the Python type of each info field of a single robot's step
-_INFO_TYPES = {key: bool if key in ("airborne", "slipping", "sim_unstable") else int if key == "friction_zone" else
-               str if key == "contact_model" else float for key in INFO_FIELDS}  # fmt: skip
-
 # m: a growing path's first length beyond its growth margin (10.4 m in all for the default task);
 # each reset builds one and its profile, about 0.1 ms per metre here
 START_PATH_LENGTH = 3.0
@@ -97,7 +93,7 @@ _MAXVAL = 1e10
 def cross_track_reward(error, scale):
     """exp(-(e / scale)^2) in (0, 1]: 1 on the path, 1/e at ``scale`` metres off it."""
     e = error / scale
-    return np.exp(-(e * e))
+    return exp(-(e * e))
 
 
 def progress_reward(path_speed, target_speed, reference_speed=None):
@@ -162,15 +158,15 @@ def kinematics(q, v, qd: int, vd: int, qt: int, vt: int) -> dict:
     :func:`~gimball_env.contact.axle_kinematics`', the one definition of heading and lean."""
     ex, a, ez, w = shell_frame(q, v)
     heading, lean, yaw_rate, lean_rate = axle_kinematics(a, w)
-    c, s = np.cos(heading), np.sin(heading)
-    sd, cd = np.sin(q[qd]), np.cos(q[qd])
+    c, s = cos(heading), sin(heading)
+    sd, cd = sin(q[qd]), cos(q[qd])
     pend = (sd * ex[0] - cd * ez[0], sd * ex[1] - cd * ez[1], sd * ex[2] - cd * ez[2])  # the yoke's -z, world
     roll = w[0] * a[0] + w[1] * a[1] + w[2] * a[2]
     v0, v1 = v[0], v[1]
     return {
         "w": w, "x": q[0], "y": q[1], "v0": v0, "v1": v1, "heading": heading, "cos": c, "sin": s,
         "forward_speed": c * v0 + s * v1, "lateral_speed": -s * v0 + c * v1, "lean": lean, "lean_rate": lean_rate,
-        "swing": np.arctan2(c * pend[0] + s * pend[1], -pend[2]), "swing_rate": v[vd] - roll,
+        "swing": arctan2(c * pend[0] + s * pend[1], -pend[2]), "swing_rate": v[vd] - roll,
         "rolling_rate": roll, "spin": w[2], "yaw_rate": yaw_rate, "tilt": q[qt], "tilt_rate": v[vt],
     }  # fmt: skip
 
@@ -193,7 +189,7 @@ def observation_terms(k: dict, cross, path_heading, curvature, ahead_x, ahead_y,
     action ``previous`` (drive, tilt), the friction under the ball and the floor's friction at
     the preview points (the optional entries): numbers or arrays (n,), alike."""
     herr = path_heading - k["heading"]
-    out = {"cross_track_error": cross, "sin_heading_error": np.sin(herr), "cos_heading_error": np.cos(herr),
+    out = {"cross_track_error": cross, "sin_heading_error": sin(herr), "cos_heading_error": cos(herr),
            "target_speed": target_speed, "path_curvature": curvature,
            "previous_drive": previous[0], "previous_tilt": previous[1]}  # fmt: skip
     for name, key in _OBS_KINEMATICS:
@@ -690,7 +686,7 @@ class Tasks:
         self.targets[0] = path.points[pp.index]
         self.last_obs[0] = obs
         truncated = self.time_limit_steps is not None and steps >= self.time_limit_steps
-        return obs, float(reward), bool(term), truncated, {key: kind(info[key]) for key, kind in _INFO_TYPES.items()}
+        return obs, reward, term, truncated, info  # Python numbers throughout (tests/test_env.py)
 
     def _outcome(self, k, obs, progress, ref_v, ref_d, drive, tilt, progress_before, end, sensors, mu_c, torsion_c,
                  zone_c, mu, models, bad):  # fmt: skip
@@ -707,20 +703,17 @@ class Tasks:
         reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5]
         a = self.sensor  # the contact sensor: found, force, torque (world)
         fn = sensors[a + 3]
-        cone, tors, usage = friction_usage(fn, np.hypot(sensors[a + 1], sensors[a + 2]), abs(sensors[a + 6]), mu_c,
+        cone, tors, usage = friction_usage(fn, hypot(sensors[a + 1], sensors[a + 2]), abs(sensors[a + 6]), mu_c,
                                            torsion_c)  # fmt: skip
-        info = {
+        info = {  # in INFO_FIELDS' order
             "reward_cross_track": terms[0], "reward_heading": terms[1], "reward_progress": terms[2],
             "reward_slip": terms[3], "reward_spin": terms[4], "reward_ctrl": terms[5], "slip_speed": slip_speed,
-            "spin_slip": spin, "cone_usage": cone, "torsion_usage": tors,
-            "friction_usage": usage, "normal_force": fn, "airborne": fn <= 0.0,
-            "slipping": slip_speed > SLIP_SPEED_THRESHOLD, "cross_track_error": cross, "path_curvature": kappa,
-            "heading_error": np.arctan2(obs["sin_heading_error"], cos_h), "progress": progress,
-            "path_speed": path_speed,
-            "speed": np.hypot(k["v0"], k["v1"]), "lean": k["lean"], "x_position": k["x"],
+            "spin_slip": spin, "cone_usage": cone, "torsion_usage": tors, "friction_usage": usage, "normal_force": fn,
+            "airborne": fn <= 0.0, "slipping": slip_speed > SLIP_SPEED_THRESHOLD, "cross_track_error": cross,
+            "path_curvature": kappa, "heading_error": arctan2(obs["sin_heading_error"], cos_h), "progress": progress,
+            "path_speed": path_speed, "speed": hypot(k["v0"], k["v1"]), "lean": k["lean"], "x_position": k["x"],
             "y_position": k["y"], "friction": mu, "floor_friction": mu_c, "friction_zone": zone_c,
-            "contact_model": models, "reference_speed": ref_v, "reference_distance": ref_d,
-            "sim_unstable": bad,
+            "contact_model": models, "reference_speed": ref_v, "reference_distance": ref_d, "sim_unstable": bad,
         }  # fmt: skip
         return reward, terminated(task, cross, k["lean"], k["swing"], progress, end), info
 

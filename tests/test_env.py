@@ -122,6 +122,28 @@ def test_reward_terms_sum_to_reward_and_observation_is_finite():
             break
 
 
+@pytest.mark.parametrize("kwargs", [{}, {"contact_model": "patch", "friction": (0.05, 1.0)},
+                                    {"friction_zones": "random", "observe_friction": True}])  # fmt: skip
+def test_step_returns_python_numbers_with_info_in_its_documented_order(kwargs):
+    """The single env builds its step from Python floats (gimball_env.contact's elementwise
+    helpers turn numpy's scalars into floats): the reward, flags and every info value are
+    exactly the Python type the docs promise (a numpy scalar leaking in would be a float
+    subclass but a bool_ is no bool, and both are slow), in INFO_FIELDS' order."""
+    from gimball_env.core import INFO_FIELDS
+
+    kinds = {"airborne": bool, "slipping": bool, "sim_unstable": bool, "friction_zone": int, "contact_model": str}
+    env = gym.make("GimBall-v0", **kwargs)
+    env.reset(seed=3)
+    env.action_space.seed(3)
+    for _ in range(40):
+        obs, r, term, trunc, info = env.step(env.action_space.sample())
+        assert (type(r), type(term), type(trunc)) == (float, bool, bool)
+        assert tuple(info) == INFO_FIELDS
+        assert {k: type(v) for k, v in info.items()} == {k: kinds.get(k, float) for k in INFO_FIELDS}
+        if term or trunc:
+            break
+
+
 def test_overspeed_does_not_pay():
     """The progress term peaks at the target speed: going faster earns less
     (a prototype policy learnt to overspeed and steer by speed)."""

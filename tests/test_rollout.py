@@ -111,6 +111,30 @@ def test_a_controller_plays_one_env_per_episode_with_the_same_recorder():
     assert ep.columns["cross_track_error"].tolist() == xte and ep.return_ == total and ep.steps == len(xte)
 
 
+@pytest.mark.parametrize("agent", ["ppo_robust", "ppo_lstm_ice"])
+def test_a_policy_called_as_the_viewer_calls_it_plays_the_one_env_loops_episode(agent):
+    """agents.enjoy drives a gym env with ``policy(obs, env)`` (normalised and, for the LSTM,
+    its state carried by the same SB3 code, one env at a time): the episode it watches is
+    play's one-env loop's, to the bit, so the viewer shows what the evaluators scored."""
+    import gymnasium as gym
+
+    policy = SB3Policy(AGENTS / agent)
+    env_id = policy.env_id or "GimBall-v0"
+    kw = {**policy.task, "friction": 0.1, "max_episode_seconds": 6.0}
+    (ep,) = play(policy, env_id, kw, [4242], n_envs=1)
+    env = gym.make(env_id, **kw)
+    obs, _ = env.reset(seed=4242)
+    u = env.unwrapped
+    policy.reset(u)
+    xte, slip, done = [], [], False
+    while not done:
+        obs, r, term, trunc, info = env.step(policy(obs, u))
+        xte.append(info["cross_track_error"])
+        slip.append(info["slip_speed"])
+        done = term or trunc
+    assert ep.columns["cross_track_error"].tolist() == xte and ep.columns["slip_speed"].tolist() == slip
+
+
 @pytest.mark.slow  # (12 cells, each played two ways: see docs/testing.md's tiers)
 def test_the_protocols_records_from_the_batch_equal_the_one_env_loops_to_the_byte():
     """run_protocol on a batch (the default) against n_envs=1, a shipped agent over every

@@ -614,3 +614,24 @@ def test_a_policy_episode_reports_its_slip_on_friction_zones(monkeypatch):
     assert row["ice_time"] == pytest.approx(sum(on) * dt) and row["ice_time"] > 0
     assert row["ice_entry_time"] == pytest.approx((on.index(True) + 1) * dt)
     assert row["ice_slip_fraction"] == 0.0  # the zero policy stands still on the ice
+
+
+def test_policy_cells_played_side_by_side_equal_each_cell_alone():
+    """A policy's cells on one floor play their seeds in one batch (agents.rollout.play): each
+    row equals that cell run alone, to the bit (an episode filed under another seed, or a
+    batch that leaks between its envs, would differ: the two seeds' rows differ), and it is
+    the one-env loop's episode (n_envs=1, SB3's DummyVecEnv) scored by the same rule."""
+    from agents.evaluate import make_policy, policy_env_id
+    from agents.rollout import play
+    from gimball_env.slip_sweep.simulate import policy_row
+
+    cells = sw.make_grid([0.2], ["patch:10"], ["policy"], seeds=(0, 3), policy="agents/ppo_robust", duration=2.0)
+    together = sw.run_cells(cells)
+    alone = [sw.run_cells([c])[0] for c in cells]
+    assert together == alone
+    assert together[0]["slip_mean"] != together[1]["slip_mean"]
+    policy = make_policy("agents/ppo_robust")
+    task = dict(policy.task, contact_model="patch", friction=0.2, patch_diameter=0.01, max_episode_seconds=2.0)
+    (ep,) = play(policy, policy_env_id(policy), task, [3], n_envs=1)
+    assert ep.steps == 40  # 2 s of 0.05 s steps: the cell's duration
+    assert policy_row(cells[1], ep) == together[1]

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from gimball_env import analytic as an
-from gimball_env.contact import SLIP_SPEED_THRESHOLD, contact_slip, friction_usage
+from gimball_env.contact import contact_slip, friction_usage
 from gimball_env.params import RobotParams
 from gimball_env.rig import RIG_SIM, RigConfig, drive_commands, rig_mjcf, settle
 from gimball_env.model import pair_friction
@@ -358,47 +358,50 @@ def _scripted_row(cell: Cell, res: list[dict]) -> dict:
 # ---------------------------------------------------------------- policy runs
 
 
-def _policy_row(cell: Cell) -> dict:
-    import gymnasium as gym
-
+def _policy_rows(cells: list[Cell]) -> dict:
+    """The rows of policy cells, by key: each cell one episode of its policy (agents.rollout.play,
+    the evaluators' one loop: a trained policy through its SB3 wrappers), on its contact and
+    friction, cut at its duration (the env's ``max_episode_seconds``); the cells of one policy
+    and floor play side by side, their seeds in one batch (the same episodes, to the bit)."""
     import gimball_env  # noqa: F401
     from agents.evaluate import make_policy, policy_env_id
+    from agents.rollout import play
 
-    policy = make_policy(cell.policy)
-    c = cell.contact_params()
-    task = getattr(policy, "task", {})  # a trained policy runs on the task it was trained for
-    env = gym.make(policy_env_id(policy), **task, contact_model=c.model, friction=cell.mu, patch_diameter=c.patch_diameter)
-    obs, _ = env.reset(seed=cell.seed)
-    policy.reset(env.unwrapped)
-    dt = env.unwrapped.dt
-    slips, spins, usage, cross, first, term, progress = [], [], [], [], math.nan, False, 0.0
-    zone = []  # per step: on one of the task's friction zones
-    for i in range(max(int(round(cell.duration / dt)), 1)):
-        obs, r, term, trunc, info = env.step(policy(obs, env.unwrapped))
-        zone.append(info["friction_zone"] >= 0)
-        slips.append(info["slip_speed"])
-        spins.append(abs(info["spin_slip"]))
-        usage.append(info["friction_usage"])
-        cross.append(abs(info["cross_track_error"]))
-        progress = info["progress"]
-        if math.isnan(first) and info["slipping"]:
-            first = (i + 1) * dt
-        if term or trunc:
-            break
-    env.close()
-    slips = np.array(slips)
+    groups, policies = {}, {}
+    for cell in cells:
+        c = cell.contact_params()
+        groups.setdefault((cell.policy, c, cell.mu, cell.duration), []).append(cell)
+    rows = {}
+    for (spec, c, mu, duration), group in groups.items():
+        policy = policies.get(spec) or policies.setdefault(spec, make_policy(spec))
+        task = dict(getattr(policy, "task", {}))  # a trained policy runs on the task it was trained for
+        task.update(contact_model=c.model, friction=mu, patch_diameter=c.patch_diameter, max_episode_seconds=duration)
+        episodes = play(policy, policy_env_id(policy), task, [cell.seed for cell in group], n_envs=len(group))
+        for cell, ep in zip(group, episodes):
+            rows[cell.key] = policy_row(cell, ep)
+    return rows
+
+
+def policy_row(cell: Cell, ep) -> dict:
+    """A policy cell's row from its episode (a :class:`gimball_env.episodes.Episode`): slip over
+    its stable steps, "slipping" as the env flags it, the first slip's time and, where the
+    task has friction zones, the slip on them."""
+    c = ep.columns
+    slips, slipping, zone = c["slip_speed"], c["slipping"], c["friction_zone"] >= 0
+    t = (np.arange(len(slips)) + 1) * ep.dt  # each stable step's end (an unstable one can only be the last)
+    con = cell.contact_params()
     row = {k: math.nan for k in COLUMNS}
-    row.update(cell=cell.key, mu=cell.mu, contact_model=c.model, manoeuvre="policy", seed=cell.seed,
-               duration=cell.duration, patch_diameter_mm=1e3 * c.patch_diameter if c.model == "patch" else 0.0,
-               slip_mean=float(slips.mean()), slip_max=float(slips.max()), spin_slip_mean=float(np.mean(spins)),
-               spin_slip_max=float(np.max(spins)), first_slip_time=first,
-               slip_fraction=float(np.mean(slips > SLIP_SPEED_THRESHOLD)), friction_usage_max=float(np.max(usage)),
-               left_path=bool(term), progress_m=float(progress), cross_track_mean=float(np.mean(cross)))  # fmt: skip
-    zone = np.array(zone, bool)
-    if zone.any():  # slip on the friction zones (the same slip-speed measure as slip_fraction)
-        on = slips[zone] > SLIP_SPEED_THRESHOLD
-        t = (np.arange(len(zone)) + 1) * dt
-        row.update(ice_time=float(zone.sum() * dt), ice_entry_time=float(t[zone][0]),
+    row.update(cell=cell.key, mu=cell.mu, contact_model=con.model, manoeuvre="policy", seed=cell.seed,
+               duration=cell.duration, patch_diameter_mm=1e3 * con.patch_diameter if con.model == "patch" else 0.0,
+               slip_mean=float(slips.mean()), slip_max=float(slips.max()),
+               spin_slip_mean=float(np.abs(c["spin_slip"]).mean()), spin_slip_max=float(np.abs(c["spin_slip"]).max()),
+               first_slip_time=float(t[slipping][0]) if slipping.any() else math.nan,
+               slip_fraction=float(slipping.mean()), friction_usage_max=float(c["friction_usage"].max()),
+               left_path=bool(ep.terminated), progress_m=float(c["progress"][-1]),
+               cross_track_mean=float(np.abs(c["cross_track_error"]).mean()))  # fmt: skip
+    if zone.any():  # slip on the friction zones (the same flag as slip_fraction)
+        on = slipping[zone]
+        row.update(ice_time=float(zone.sum() * ep.dt), ice_entry_time=float(t[zone][0]),
                    ice_slip_mean=float(slips[zone].mean()), ice_slip_fraction=float(on.mean()),
                    ice_first_slip_time=float(t[zone][on][0]) if on.any() else math.nan)  # fmt: skip
     return row
@@ -423,9 +426,9 @@ def run_cells(cells: list[Cell], nthread: int = 1) -> list[dict]:
             by_cell.setdefault(key, []).append(r)
         for c in scripted:
             rows[c.key] = _scripted_row(c, by_cell[c.key])
-    for c in cells:
-        if c.manoeuvre == "policy":
-            rows[c.key] = _policy_row(c)
+    policy_cells = [c for c in cells if c.manoeuvre == "policy"]
+    if policy_cells:
+        rows.update(_policy_rows(policy_cells))
     return [rows[c.key] for c in cells]
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import math
 import numbers
 from typing import Any
@@ -15,10 +17,17 @@ from gimball_env import model as mdl
 from gimball_env.checks import _describe
 from gimball_env.core import (OBS_NAMES, PREVIEW_DISTANCES, REWARD_TERMS, SENTINEL, Tasks,
                                cross_track_reward, observation_names, progress_reward, unstable_one)  # fmt: skip
-from gimball_env.params import ContactParams, RobotParams, SimParams
+from gimball_env.params import ContactParams, SimParams
 from gimball_env.paths import SAMPLE_SPACING, Path
 from gimball_env.reference import SpeedProfile
-from gimball_env.task import TaskParams, episode_steps_for
+from gimball_env.task import FIELDS, TaskParams, _did_you_mean, episode_steps_for
+
+# GimBallEnv's signature: TaskParams' fields (keyword or positional) with their defaults
+_SIGNATURE = inspect.Signature(
+    [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    + [inspect.Parameter(f.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=f.default, annotation=f.type)
+       for f in dataclasses.fields(TaskParams)]
+)
 
 
 # The task's definitions live in gimball_env.core, over a batch axis; re-exported here.
@@ -244,68 +253,20 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
 
-    def __init__(
-        self,
-        contact_model: str | tuple[str, ...] = "point",
-        friction: float | tuple[float, float] = 0.2,
-        patch_diameter: float = 0.01,
-        path: str = "random",
-        path_radius: float = 2.0,
-        max_curvature: float = 0.5,
-        target_speed: float = 0.5,
-        cross_track_weight: float = 1.0,
-        heading_weight: float = 0.5,
-        progress_weight: float = 1.0,
-        slip_weight: float = 10.0,
-        spin_weight: float = 0.05,
-        ctrl_cost_weight: float = 0.02,
-        tracking_scale: float = 0.1,
-        max_path_error: float = 1.0,
-        max_lean: float = 0.9,
-        max_swing: float = 2.2,
-        reset_noise_scale: float = 0.01,
-        frame_skip: int = 25,
-        timestep: float = SimParams.timestep,
-        integrator: str = SimParams.integrator,
-        robot: RobotParams | dict | None = None,
-        render_mode: str | None = None,
-        width: int = 480,
-        height: int = 480,
-        camera_name: str | None = None,
-        camera_id: int | None = None,
-        default_camera_config: dict | None = None,
-        max_episode_seconds: float | None = None,
-        observe_friction: bool = False,
-        friction_zones=None,
-        zone_update_substeps: int = 1,
-        reward_speed: str = "target",
-        observe_floor_ahead: bool = False,
-    ):
-        """GimBall-v0; every argument is described in the class docstring (``help(GimBallEnv)``)
-        and validated by :class:`gimball_env.task.TaskParams` before MuJoCo is touched."""
-        utils.EzPickle.__init__(
-            self, contact_model, friction, patch_diameter, path, path_radius, max_curvature,
-            target_speed, cross_track_weight, heading_weight, progress_weight, slip_weight,
-            spin_weight, ctrl_cost_weight, tracking_scale, max_path_error, max_lean,
-            max_swing, reset_noise_scale, frame_skip, timestep, integrator, robot,
-            render_mode, width, height, camera_name, camera_id, default_camera_config,
-            max_episode_seconds, observe_friction, friction_zones, zone_update_substeps, reward_speed,
-            observe_floor_ahead,
-        )  # fmt: skip
-        # Every argument is checked here, once, before MuJoCo is touched.
-        task = TaskParams(
-            contact_model=contact_model, friction=friction, patch_diameter=patch_diameter, path=path,
-            path_radius=path_radius, max_curvature=max_curvature, target_speed=target_speed,
-            cross_track_weight=cross_track_weight, heading_weight=heading_weight, progress_weight=progress_weight,
-            slip_weight=slip_weight, spin_weight=spin_weight, ctrl_cost_weight=ctrl_cost_weight,
-            tracking_scale=tracking_scale, max_path_error=max_path_error, max_lean=max_lean, max_swing=max_swing,
-            reset_noise_scale=reset_noise_scale, frame_skip=frame_skip, timestep=timestep, integrator=integrator,
-            robot=robot, render_mode=render_mode, width=width, height=height, camera_name=camera_name,
-            camera_id=camera_id, default_camera_config=default_camera_config,
-            max_episode_seconds=max_episode_seconds, observe_friction=observe_friction,
-            friction_zones=friction_zones, zone_update_substeps=zone_update_substeps, reward_speed=reward_speed,
-            observe_floor_ahead=observe_floor_ahead,
-        )  # fmt: skip
+    def __init__(self, *args, **kwargs):
+        """GimBall-v0; every argument is described in the class docstring (``help(GimBallEnv)``).
+        The arguments are :class:`gimball_env.task.TaskParams`' fields, in its order and with
+        its defaults (the one place they are written: this signature is made from it), and
+        are validated by it before MuJoCo is touched."""
+        try:
+            bound = _SIGNATURE.bind(None, *args, **kwargs)
+        except TypeError as e:  # a wrong name or count, as Python would say it, with the closest name
+            unknown = [k for k in kwargs if k not in FIELDS]
+            raise TypeError(f"GimBallEnv() {e}{_did_you_mean(unknown[0], FIELDS) if unknown else ''}") from None
+        arguments = dict(list(bound.arguments.items())[1:])
+        utils.EzPickle.__init__(self, **arguments)
+        task = TaskParams(**arguments)  # every argument is checked here, once, before MuJoCo is touched
+        camera_name = task.camera_name
         self.task = task
         self.robot = task.robot
         lo, hi = task.friction_range or (task.friction, task.friction)
@@ -333,7 +294,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             __file__,  # unused: _initialize_simulation builds the model from params
             frame_skip,
             observation_space=spaces.Box(-np.inf, np.inf, (len(observation_names(task)),), np.float64),
-            render_mode=render_mode,
+            render_mode=task.render_mode,
             width=width,
             height=height,
             camera_name=camera_name,
@@ -492,3 +453,6 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     def _get_reset_info(self) -> dict[str, Any]:
         return {"friction": self.contact.friction, "contact_model": self.contact.model, "path": self.path_kind}
+
+
+GimBallEnv.__init__.__signature__ = _SIGNATURE

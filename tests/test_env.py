@@ -366,3 +366,38 @@ def test_friction_zones_are_drawn_as_flat_discs_of_their_radius():
         assert 0 < g.size[2] <= 0.0005 + 1e-12
         assert g.pos[:2] == pytest.approx([x, y]) and abs(g.pos[2]) <= 0.001
     env.close()
+
+
+def test_the_arguments_defaults_are_taskparams_and_the_docs_table_says_them():
+    """GimBallEnv's signature is made from TaskParams (the one place the defaults are
+    written): the same names in the same order, the same defaults; positional arguments
+    bind in that order and pickling keeps them. The class docstring's Arguments table (the
+    prose a reader sees in help()) gives the same defaults: parsed here, each compared with
+    the field's."""
+    import ast
+    import dataclasses
+    import inspect
+    import re
+
+    from gimball_env import model as mdl
+    from gimball_env.task import TaskParams
+
+    fields = {f.name: f.default for f in dataclasses.fields(TaskParams)}
+    params = list(inspect.signature(GimBallEnv).parameters.values())
+    assert [p.name for p in params] == list(fields)
+    assert {p.name: p.default for p in params} == fields
+    env = GimBallEnv("patch", 0.3)
+    assert env.task.contact_model == ("patch",) and env.task.friction == 0.3
+    assert pickle.loads(pickle.dumps(env)).task == env.task
+    table = {}
+    arguments = GimBallEnv.__doc__.split("## Arguments")[1].split("##")[0]
+    for line in arguments.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and cells[0].startswith("`"):
+            names = re.findall(r"`(\w+)`", cells[0])
+            values = [v.strip().strip("`") for v in cells[1].split(",")]
+            table.update(zip(names, values))
+    assert set(table) == set(fields)
+    documented = {k: ast.literal_eval(v) for k, v in table.items()}
+    assert documented.pop("camera_name") == mdl.CAMERA and fields.pop("camera_name") is None  # None: the model's camera
+    assert documented == {k: v for k, v in fields.items() if k != "camera_name"}

@@ -172,7 +172,8 @@ def test_resume_skips_finished_cells(tmp_path, monkeypatch):
 
     calls = []
     real = simulate.run_cells
-    monkeypatch.setattr(simulate, "run_cells", lambda cells, nthread=1: calls.append(len(cells)) or real(cells, nthread))
+    monkeypatch.setattr(simulate, "run_cells",
+                        lambda cells, nthread=1, policy_rows=None: calls.append(len(cells)) or real(cells, nthread))
     rows = sw.main(args + ["--resume"])
     assert calls == [] and len(rows) == 1
     sw.main(["--mu", "0.2", "0.4"] + args[2:] + ["--resume"])  # one new cell
@@ -227,14 +228,17 @@ def test_policy_manoeuvre_runs_the_env():
     does not slip (its peak below the 5 mm/s threshold, SLIP_SPEED_THRESHOLD).
     The zero-action policy, which also neither slips nor leaves the path, is told
     apart by the progress: it stays at the start."""
+    from agents.sweep import policy_rows
+
     cells = sw.make_grid([0.5], ["point"], ["policy"], policy="model-based", duration=3.0)
-    (row,) = sw.run_sweep(cells, progress=False)
+    (row,) = sw.run_sweep(cells, progress=False, policy_rows=policy_rows)
     assert row["manoeuvre"] == "policy" and row["left_path"] is False
     assert row["slip_fraction"] == 0.0 and row["slip_max"] < 0.005
     # > 0.5 m: two thirds of the measured distance, 10x what the zero policy's drift
     # could give; 3 cm mean cross-track is 10x the measured, a tracker's bound
     assert row["progress_m"] > 0.5 and row["cross_track_mean"] < 0.03
-    (zero,) = sw.run_sweep(sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=3.0), progress=False)
+    (zero,) = sw.run_sweep(sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=3.0), progress=False,
+                           policy_rows=policy_rows)  # fmt: skip
     assert zero["progress_m"] < 0.05 and zero["slip_max"] < 0.005 and zero["left_path"] is False
 
 
@@ -329,7 +333,7 @@ def test_resume_with_other_settings_is_refused(tmp_path, _refused):
     (["--theta", "2"], "theta"), (["--brake-decel", "0"], "brake_decel"), (["--mu", "inf"], "mu"),
     (["--seeds", "-1"], "seed"), (["--contact", "patch:abc"], "contact"), (["--workers", "0"], "workers"),
     (["--manoeuvre", "brake", "--duration", "1.5"], "duration must cover the brake"),
-    (["--manoeuvre", "policy"], "policy"), (["--manoeuvre", "policy", "--policy", "nope/"], "nope"),
+    (["--manoeuvre", "policy"], "policy"), (["--manoeuvre", "policy", "--policy", "model-based"], "agents package"),
 ])  # fmt: skip
 def test_every_setting_is_validated_before_anything_runs(tmp_path, _refused, bad, name):
     base = {"--mu": ["0.2"], "--contact": ["point"], "--manoeuvre": ["circle"]}
@@ -384,7 +388,9 @@ def test_policy_sweep_reports_and_plots_its_episodes(tmp_path, monkeypatch):
     empty = []
     real = rp._nothing
     monkeypatch.setattr(rp, "_nothing", lambda ax, what: empty.append(what) or real(ax, what))
-    sw.main(["--mu", "0.05", "0.5", "--contact", "point", "--manoeuvre", "policy", "--policy", "model-based",
+    from agents import sweep
+
+    sweep.main(["--mu", "0.05", "0.5", "--contact", "point", "--manoeuvre", "policy", "--policy", "model-based",
              "--duration", "2", "--out", str(tmp_path), "--no-progress", "--backend", "rollout"])  # fmt: skip
     text = (tmp_path / "report.md").read_text()
     assert "## Policy episodes" in text
@@ -482,9 +488,11 @@ def test_resume_refuses_a_policy_retrained_at_the_same_path(tmp_path, refused):
     shutil.copytree(agent_path("ppo_point_mu0.2"), agent)
     args = ["--mu", "0.5", "--contact", "point", "--manoeuvre", "policy", "--policy", str(agent), "--duration", "0.5",
             "--out", str(tmp_path / "out"), "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
-    sw.main(args)
+    from agents import sweep
+
+    sweep.main(args)
     shutil.copy(agent_path("ppo_patch_mu0.2") / "ppo" / "GimBall-v0.zip", agent / "ppo" / "GimBall-v0.zip")
-    err = refused(sw.main, [*args, "--resume"], "python -m gimball_env.slip_sweep")
+    err = refused(sweep.main, [*args, "--resume"], "python -m agents.sweep")
     assert "policy_sha256" in err
 
 
@@ -606,7 +614,10 @@ def test_a_policy_episode_reports_its_slip_on_friction_zones(monkeypatch):
     policy = ev.ConstantPolicy("zero")
     policy.task, policy.env_id = {"friction_zones": zones}, "GimBall-v0"
     monkeypatch.setattr(ev, "make_policy", lambda spec, *a, **k: policy)
-    (row,) = sw.run_cells(sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=2.0))
+    from agents.sweep import policy_rows
+
+    (row,) = sw.run_cells(sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=2.0),
+                          policy_rows=policy_rows)  # fmt: skip
     env = gym.make("GimBall-v0", friction_zones=zones, friction=0.5, contact_model="point")
     env.reset(seed=0)
     on = [env.step([0.0, 0.0])[4]["friction_zone"] >= 0 for _ in range(40)]
@@ -623,11 +634,12 @@ def test_policy_cells_played_side_by_side_equal_each_cell_alone():
     the one-env loop's episode (n_envs=1, SB3's DummyVecEnv) scored by the same rule."""
     from agents.evaluate import make_policy, policy_env_id
     from agents.rollout import play
+    from agents.sweep import policy_rows
     from gimball_env.slip_sweep.simulate import policy_row
 
     cells = sw.make_grid([0.2], ["patch:10"], ["policy"], seeds=(0, 3), policy="agents/ppo_robust", duration=2.0)
-    together = sw.run_cells(cells)
-    alone = [sw.run_cells([c])[0] for c in cells]
+    together = sw.run_cells(cells, policy_rows=policy_rows)
+    alone = [sw.run_cells([c], policy_rows=policy_rows)[0] for c in cells]
     assert together == alone
     assert together[0]["slip_mean"] != together[1]["slip_mean"]
     policy = make_policy("agents/ppo_robust")
@@ -635,3 +647,21 @@ def test_policy_cells_played_side_by_side_equal_each_cell_alone():
     (ep,) = play(policy, policy_env_id(policy), task, [3], n_envs=1)
     assert ep.steps == 40  # 2 s of 0.05 s steps: the cell's duration
     assert policy_row(cells[1], ep) == together[1]
+
+
+def test_policy_cells_are_the_agents_packages_and_refused_without_it(tmp_path, refused):
+    """gimball_env sits below the agents (the import-linter contracts): its sweep runs policy
+    cells only when given the agents' runner. Without one they are refused before any worker
+    starts or anything is written; python -m agents.sweep checks the policy itself first."""
+    from agents import sweep
+
+    cells = sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=1.0)
+    with pytest.raises(ValueError, match="policy runner"):
+        sw.run_sweep(cells, progress=False)
+    with pytest.raises(ValueError, match="policy runner"):
+        sw.run_cells(cells)
+    out = tmp_path / "o"
+    args = ["--mu", "0.5", "--contact", "point", "--manoeuvre", "policy", "--out", str(out), "--no-progress"]
+    assert "nope" in refused(sweep.main, [*args, "--policy", "nope/"], "python -m agents.sweep")
+    assert "agents.sweep" in refused(sw.main, [*args, "--policy", "zero"], "python -m gimball_env.slip_sweep")
+    assert not out.exists()

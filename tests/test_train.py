@@ -243,14 +243,16 @@ def test_signal_saves_the_run_like_ctrl_c(tmp_path, hp, sig):
 
 def test_a_signal_during_the_final_save_cannot_break_it(tmp_path, hp, monkeypatch):
     """A second Ctrl-C arriving while the model is written is ignored (the save completes)."""
-    original = train.save_model
+    from agents import training
+
+    original = training.save_model
 
     def save_with_interrupt(model, path):
         os.kill(os.getpid(), signal.SIGINT)  # delivered during the write below
         time.sleep(0.05)
         original(model, path)
 
-    monkeypatch.setattr(train, "save_model", save_with_interrupt)
+    monkeypatch.setattr(training, "save_model", save_with_interrupt)
     run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
                       "--checkpoint-freq", "0", *QUIET])  # fmt: skip
     from stable_baselines3 import PPO
@@ -341,7 +343,9 @@ def test_an_error_closing_the_envs_after_the_save_does_not_fail_the_run(tmp_path
     def broken_close(env, interrupted):
         raise EOFError("worker pipe closed")
 
-    monkeypatch.setattr(train, "close_vec_env", broken_close)
+    from agents import training
+
+    monkeypatch.setattr(training, "close_vec_env", broken_close)
     run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
                       "--checkpoint-freq", "0", *QUIET])  # fmt: skip
     assert (run / "GimBall-v0.zip").exists() and (run / "GimBall-v0" / "vecnormalize.pkl").exists()

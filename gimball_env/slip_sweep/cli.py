@@ -52,25 +52,19 @@ def build_parser():
 
 
 
-def _digest(paths) -> str | None:
-    """sha256 over the files a policy was loaded from (None for the model-based controller)."""
-    import hashlib
-
-    files = [Path(p) for p in paths if p is not None and Path(p).is_file()]
-    if not files:
-        return None
-    h = hashlib.sha256()
-    for f in files:
-        h.update(f.read_bytes())
-    return h.hexdigest()
-
-
 def main(argv=None):
     return run_cli("python -m gimball_env.slip_sweep", _main, argv)
 
 
-def _main(argv=None):
-    args = build_parser().parse_args(argv)
+def _main(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sweep"):
+    """The command. ``policies``: what runs policy cells, the agents package's
+    (``agents.sweep``, whose ``python -m agents.sweep`` is this command with it): an object
+    with ``check_policy(spec) -> digest`` (refusing a policy that cannot be loaded) and
+    ``policy_rows`` (:func:`gimball_env.slip_sweep.simulate.run_cells`). Without it, policy
+    cells are refused: this package sits below the agents."""
+    ap = build_parser()
+    ap.prog = prog
+    args = ap.parse_args(argv)
     if args.resume and args.overwrite:
         raise UsageError("--resume and --overwrite exclude each other")
     for name in ("workers", "batch"):
@@ -84,14 +78,14 @@ def _main(argv=None):
                           ice_mu=args.ice_mu)  # fmt: skip
     except (TypeError, ValueError) as e:
         raise UsageError(str(e)) from None
-    if args.policy is not None and "policy" in args.manoeuvre:
-        from agents.evaluate import make_policy
-
-        policy = make_policy(args.policy)  # a missing or unreadable policy is refused before anything runs
     settings = store.result_settings(args)
     if args.policy is not None and "policy" in args.manoeuvre:
-        # the same path may hold a retrained model: a resume must not reuse rows of the old one
-        settings["policy_sha256"] = _digest([getattr(policy, "name", None), getattr(policy, "stats", None)])
+        if policies is None:
+            raise UsageError("--manoeuvre policy runs trained policies, which live in the agents package: "
+                             "python -m agents.sweep takes the same flags (so does gimball-sweep)")  # fmt: skip
+        # a missing or unreadable policy is refused before anything runs; the same path may hold a
+        # retrained model: a resume must not reuse rows of the old one
+        settings["policy_sha256"] = policies.check_policy(args.policy)
     csv_path = args.out / "cells.csv"
     rows = []
     if args.resume:
@@ -132,7 +126,8 @@ def _main(argv=None):
     t0 = time.time()
     try:
         run_sweep(todo, args.backend, args.workers, args.address, progress=not args.no_progress, on_rows=record,
-                  batch=args.batch, stop=lambda: bool(received))  # fmt: skip
+                  batch=args.batch, stop=lambda: bool(received),
+                  policy_rows=None if policies is None else policies.policy_rows)  # fmt: skip
         if received:
             raise Stopped()
     except Stopped:

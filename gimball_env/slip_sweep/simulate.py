@@ -358,30 +358,6 @@ def _scripted_row(cell: Cell, res: list[dict]) -> dict:
 # ---------------------------------------------------------------- policy runs
 
 
-def _policy_rows(cells: list[Cell]) -> dict:
-    """The rows of policy cells, by key: each cell one episode of its policy (agents.rollout.play,
-    the evaluators' one loop: a trained policy through its SB3 wrappers), on its contact and
-    friction, cut at its duration (the env's ``max_episode_seconds``); the cells of one policy
-    and floor play side by side, their seeds in one batch (the same episodes, to the bit)."""
-    import gimball_env  # noqa: F401
-    from agents.evaluate import make_policy, policy_env_id
-    from agents.rollout import play
-
-    groups, policies = {}, {}
-    for cell in cells:
-        c = cell.contact_params()
-        groups.setdefault((cell.policy, c, cell.mu, cell.duration), []).append(cell)
-    rows = {}
-    for (spec, c, mu, duration), group in groups.items():
-        policy = policies.get(spec) or policies.setdefault(spec, make_policy(spec))
-        task = dict(getattr(policy, "task", {}))  # a trained policy runs on the task it was trained for
-        task.update(contact_model=c.model, friction=mu, patch_diameter=c.patch_diameter, max_episode_seconds=duration)
-        episodes = play(policy, policy_env_id(policy), task, [cell.seed for cell in group], n_envs=len(group))
-        for cell, ep in zip(group, episodes):
-            rows[cell.key] = policy_row(cell, ep)
-    return rows
-
-
 def policy_row(cell: Cell, ep) -> dict:
     """A policy cell's row from its episode (a :class:`gimball_env.episodes.Episode`): slip over
     its stable steps, "slipping" as the env flags it, the first slip's time and, where the
@@ -410,8 +386,14 @@ def policy_row(cell: Cell, ep) -> dict:
 # ------------------------------------------------------------------- backends
 
 
-def run_cells(cells: list[Cell], nthread: int = 1) -> list[dict]:
-    """Run cells in this process (scripted ones in one batched rollout)."""
+class NoPolicyRunner(ValueError):
+    """Policy cells asked of a sweep that was given no way to run policies."""
+
+
+def run_cells(cells: list[Cell], nthread: int = 1, policy_rows=None) -> list[dict]:
+    """Run cells in this process (scripted ones in one batched rollout). ``policy_rows``: a
+    picklable callable giving policy cells' rows by key (``agents.sweep.policy_rows``: policies
+    are the agents package's, a layer above this one); policy cells without it are refused."""
     rows = {}
     scripted = [c for c in cells if c.manoeuvre != "policy"]
     items, owners = [], []
@@ -428,7 +410,10 @@ def run_cells(cells: list[Cell], nthread: int = 1) -> list[dict]:
             rows[c.key] = _scripted_row(c, by_cell[c.key])
     policy_cells = [c for c in cells if c.manoeuvre == "policy"]
     if policy_cells:
-        rows.update(_policy_rows(policy_cells))
+        if policy_rows is None:
+            raise NoPolicyRunner("policy cells need a policy runner (policy_rows=agents.sweep.policy_rows; "
+                                 "the command: python -m agents.sweep)")  # fmt: skip
+        rows.update(policy_rows(policy_cells))
     return [rows[c.key] for c in cells]
 
 
@@ -452,8 +437,9 @@ def _worker_init():
             pass
 
 
-def _run_cells_in_worker(cells):
-    return run_cells(cells)
+def _run_cells_in_worker(job):
+    cells, policy_rows = job
+    return run_cells(cells, policy_rows=policy_rows)
 
 
 class Stopped(Exception):
@@ -461,14 +447,19 @@ class Stopped(Exception):
 
 
 def run_sweep(cells: list[Cell], backend: str = "process", workers: int | None = None, address: str | None = None,
-              progress: bool = True, on_rows=None, batch: int = 25, stop=None) -> list[dict]:
+              progress: bool = True, on_rows=None, batch: int = 25, stop=None, policy_rows=None) -> list[dict]:
     """Run ``cells`` on a backend; ``on_rows`` is called with each finished batch of rows,
     in grid order. ``stop``: a callable polled while batches run (every 0.1 s for the process
     pool, between batches otherwise); when it returns true the sweep raises :class:`Stopped`.
-    However it ends, the process pool's workers are terminated before it returns."""  # fmt: skip
+    However it ends, the process pool's workers are terminated before it returns.
+    ``policy_rows``: what runs policy cells (:func:`run_cells`), refused here, before any
+    worker starts, when policy cells come without it."""  # fmt: skip
     stop = stop or (lambda: False)
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if policy_rows is None and any(c.manoeuvre == "policy" for c in cells):
+        raise NoPolicyRunner("policy cells need a policy runner (policy_rows=agents.sweep.policy_rows; "
+                             "the command: python -m agents.sweep)")  # fmt: skip
     if not cells:  # (a resume of a finished sweep) no pool: terminating one whose workers are still
         return []  # starting can hang for good (CPython issue 78178), and there is nothing to run
     workers = workers or os.cpu_count() or 1
@@ -499,14 +490,14 @@ def run_sweep(cells: list[Cell], backend: str = "process", workers: int | None =
             for b in batches:
                 if stop():
                     raise Stopped()
-                done(run_cells(b, nthread=workers))
+                done(run_cells(b, nthread=workers, policy_rows=policy_rows))
         elif backend == "process":
             import multiprocessing
 
             # Pool's context manager terminates its workers on the way out, exception or not
             with multiprocessing.get_context().Pool(workers, initializer=_worker_init) as pool:
                 for b in batches:  # a batch's cells split over the workers, rows back in grid order
-                    pending = pool.map_async(_run_cells_in_worker, _chunks(b, workers))
+                    pending = pool.map_async(_run_cells_in_worker, [(c, policy_rows) for c in _chunks(b, workers)])
                     while True:  # wait in short steps, so that a stop request is seen within 0.1 s
                         try:
                             parts = pending.get(timeout=0.1)
@@ -524,7 +515,7 @@ def run_sweep(cells: list[Cell], backend: str = "process", workers: int | None =
             for b in batches:
                 if stop():
                     raise Stopped()
-                futures = [remote.remote(c) for c in _chunks(b, workers)]
+                futures = [remote.remote(c, policy_rows=policy_rows) for c in _chunks(b, workers)]
                 done(sorted((r for f in futures for r in ray.get(f)), key=rank))
     finally:
         if bar is not None:

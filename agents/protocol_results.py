@@ -95,10 +95,12 @@ def _runs_text(record: dict) -> list[str]:
             parent = r.get("trained_from")
             start = (f", warm-started from `{parent['model']}` (its {parent['timesteps']:,} steps not counted here)"
                      if parent else "")  # fmt: skip
-            lines.append(f"- `{r['policy']}`: seed {r.get('seed')}, {r['timesteps']:,} steps in {r['wall_seconds']:.1f} s "
+            made = f", commit {r['commit'][:7]}" + ("+dirty" if r["commit"].endswith("+dirty") else "") if r.get("commit") else ""
+            lines.append(f"- `{r['policy']}`: seed {r.get('seed')}{made}, {r['timesteps']:,} steps in {r['wall_seconds']:.1f} s "
                          f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}{start}); {own}; `{r.get('command')}`")  # fmt: skip
         else:
-            lines.append(f"- `{r['policy']}` (not trained); {own}")
+            made = f", commit {r['commit'][:7]}" + ("+dirty" if r["commit"].endswith("+dirty") else "") if r.get("commit") else ""
+            lines.append(f"- `{r['policy']}` (not trained{made}); {own}")
     return lines
 
 

@@ -302,6 +302,8 @@ class TrainRequest:
                 out.append(flag)
             elif f.name == "env_kwargs":
                 out += [flag, *(f"{k}={v!r}" for k, v in value.items())]  # (Python literals: parse_kv)
+            elif isinstance(value, Path):
+                out += [flag, _repo_relative(value)]
             else:
                 out += [flag, f"{value:g}" if isinstance(value, float) else str(value)]
         return shlex.join(out)

@@ -1,0 +1,841 @@
+"""Every published baseline rebuilt from one manifest: ``python -m agents.baselines``.
+
+    python -m agents.baselines run                         # agents/baselines.yml: train, evaluate, record, render
+    python -m agents.baselines run --only fast_floor_ahead --workers 2
+    python -m agents.baselines run --ray auto              # the same runs as Ray tasks on a cluster
+    python -m agents.baselines report [--check]            # the pages and figures from the committed records
+    python -m agents.baselines list                        # each (baseline, seed), its hash and whether it is done
+
+**The manifest** (``agents/baselines.yml``; YAML) names every baseline: ``name`` (an
+identifier), ``label`` (its line on the pages), ``env_id`` and ``env_kwargs``, and then either
+a training (``algo``, ``hyperparams``: a zoo-format file relative to the manifest, its entry
+for the env id; ``timesteps``; ``seeds``; optionally ``n_envs``, ``parent``: the baseline whose
+run of the same seed it warm-starts from, ``eval_freq``, ``checkpoint_freq``), or a
+``controller`` (``model-based``: the oracle; evaluated, never trained), or ``records``: protocol
+records kept from runs this manifest cannot rebuild (their folders are gone), shown as such.
+``protocol_episodes`` (default 5) sets the test set. Top-level keys: ``results`` (where the
+records and small artefacts go, committed), ``runs`` (where run folders go, ignored by git),
+``page`` (the protocol page the report renders), ``title`` and ``intro``, and ``ladder``
+(a docs page and the baselines of its ladder table).
+
+**A run** is a (baseline, seed), identified by the sha256 of its whole configuration: the
+env id and kwargs, the algorithm, the hyperparameter *entry* (its content, not its file name),
+the steps, seed, evaluation and checkpoint settings, the parent run's hash and the protocol's
+version and episodes. A changed entry gets another hash and trains anew (a changed protocol
+only evaluates anew: the run folder is keyed by the training's part of the hash); an
+unchanged one whose record is in ``results`` is skipped. Its artefacts go to ``<results>/<name>/s<seed>-<hash>/``
+(``run.yml``: the configuration, hash, commit and package versions, wall times; the run's
+``config.yml``, ``train_summary.yml``, ``evaluations.npz``, the training scalars as
+``scalars.csv``, and ``protocol.json``, the protocol record): written into a temporary folder
+and renamed into place once every file is there, so a kill at any instant leaves a run either
+recorded whole or not at all. Models and checkpoints stay in the run folder under ``runs``.
+
+Each run is evaluated at its final model, and a warm start begins from its parent's final
+model (a run's best evaluation during training is kept in its folder, but it was picked on 5
+training-time episodes).
+
+**Kill it and rerun: it continues.** A recorded run is skipped. A run whose training finished
+is evaluated from its saved model. A run whose training was stopped resumes from its last
+checkpoint (``train.py --resume``: the final model a SIGINT/SIGTERM saved, else the last
+periodic checkpoint); SB3's checkpoints hold the weights, optimiser and statistics but not the
+envs' state or the sampler's random stream, so a run resumed mid-training is a valid run of
+its configuration but not the bits an uninterrupted one gives. A run killed before its first
+checkpoint starts again from scratch, which gives the uninterrupted run's bits.
+
+**Workers.** ``--workers N`` (default: the CPU count, never more runs than cores): a local
+pool of N processes, each run's physics on ``cores // N`` threads and torch on one; a run
+whose parent is not yet trained waits for it. ``--ray ADDRESS`` sends the same runs to a Ray
+cluster as tasks (``ray.init(address=ADDRESS)``; ``local`` starts a local cluster), each
+asking for its threads as CPUs; each run's artefacts come back to the driver, which writes
+them into ``results``. One progress line per run (started, done, failed, with its log); a
+failed run does not stop the others, and the summary names it (exit status 1).
+
+**Reproducible on one machine**: the same entry and seed at the same commit on the same
+machine give the same weights, statistics and record, to the bit (``tests/test_baselines.py``);
+across machines float rounding differs and a closed loop carries it on, so records agree
+only within the spread of seeds.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from agents.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
+from gimball_env.cli import console_entry
+from gimball_env.files import atomic_write_text
+
+REPO = Path(__file__).resolve().parent.parent
+MANIFEST = Path(__file__).resolve().parent / "baselines.yml"
+CONTROLLERS = ("model-based",)
+TRAINING_KEYS = ("algo", "hyperparams", "timesteps", "seeds", "n_envs", "parent", "eval_freq", "eval_episodes",
+                 "checkpoint_freq")  # fmt: skip
+KEYS = ("name", "label", "env_id", "env_kwargs", "controller", "records", "protocol_episodes", *TRAINING_KEYS)
+TOP_KEYS = ("results", "runs", "page", "title", "intro", "ladder", "baselines")
+ARTEFACTS = ("run.yml", "config.yml", "train_summary.yml", "evaluations.npz", "scalars.csv", "protocol.json")
+
+
+# ---------------------------------------------------------------------------- the manifest
+
+
+@dataclass(frozen=True)
+class Baseline:
+    """One manifest entry, validated."""
+
+    name: str
+    label: str
+    env_id: str
+    env_kwargs: dict = field(default_factory=dict, hash=False)
+    controller: str | None = None
+    records: tuple = ()
+    protocol_episodes: int = 5
+    algo: str = "ppo"
+    hyperparams: Path | None = None
+    hyperparams_entry: dict = field(default_factory=dict, hash=False)  # the file's entry for env_id, as read
+    timesteps: int = 0
+    seeds: tuple = ()
+    n_envs: int | None = None
+    parent: str | None = None
+    eval_freq: int = 25_000
+    eval_episodes: int = 5
+    checkpoint_freq: int = 100_000
+
+    @property
+    def trained(self) -> bool:
+        return self.controller is None and not self.records
+
+
+@dataclass(frozen=True)
+class Manifest:
+    path: Path
+    results: Path
+    runs: Path
+    page: Path | None
+    title: str
+    intro: str
+    ladder: dict
+    baselines: tuple
+
+    def baseline(self, name: str) -> Baseline:
+        return next(b for b in self.baselines if b.name == name)
+
+
+def load_manifest(path: Path = MANIFEST) -> Manifest:
+    """Read and check a manifest: every entry, before anything runs or is written. A mistake
+    is a UsageError naming the entry and the key."""
+    from agents.training import ALGOS, load_hyperparams
+    from agents.protocol import TRAIN_SEED_LIMIT
+
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise UsageError(f"manifest {path}: cannot read it: {e}") from None
+    where = f"manifest {path}"
+    if not isinstance(data, dict) or not isinstance(data.get("baselines"), list) or not data["baselines"]:
+        raise UsageError(f"{where}: needs 'baselines', a list of entries")
+    unknown = sorted(set(data) - set(TOP_KEYS))
+    if unknown:
+        raise UsageError(f"{where}: unknown keys {unknown} (it takes {list(TOP_KEYS)})")
+    base = path.resolve().parent
+    out, names = [], set()
+    for i, entry in enumerate(data["baselines"]):
+        at = f"{where}: baselines[{i}]"
+        if not isinstance(entry, dict):
+            raise UsageError(f"{at}: an entry is a mapping")
+        name = entry.get("name")
+        if not isinstance(name, str) or not name.isidentifier():
+            raise UsageError(f"{at}: 'name' must be an identifier, got {name!r}")
+        at = f"{where}: baseline {name}"
+        if name in names:
+            raise UsageError(f"{at}: the name is used twice")
+        names.add(name)
+        unknown = sorted(set(entry) - set(KEYS))
+        if unknown:
+            raise UsageError(f"{at}: unknown keys {unknown} (an entry takes {list(KEYS)})")
+        kinds = [k for k in ("controller", "records", "algo") if k in entry]
+        if len(kinds) > 1:
+            raise UsageError(f"{at}: give one of 'controller', 'records' or a training ('algo' ...), not {kinds}")
+        kw = dict(label=str(entry.get("label") or name), env_id=str(entry.get("env_id", "")),
+                  env_kwargs=dict(entry.get("env_kwargs") or {}))  # fmt: skip
+        _check_task(at, kw["env_id"], kw["env_kwargs"])
+        episodes = entry.get("protocol_episodes", 5)
+        if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+            raise UsageError(f"{at}: protocol_episodes must be a whole number >= 1, got {episodes!r}")
+        kw["protocol_episodes"] = episodes
+        if "records" in entry:
+            files = entry["records"] if isinstance(entry["records"], list) else [entry["records"]]
+            paths = tuple((base / f).resolve() for f in files)
+            missing = [str(p) for p in paths if not p.is_file()]
+            if missing:
+                raise UsageError(f"{at}: records not found: {missing}")
+            out.append(Baseline(name, records=paths, **kw))
+            continue
+        if "controller" in entry:
+            extra = sorted(set(entry) & set(TRAINING_KEYS))
+            if entry["controller"] not in CONTROLLERS or extra:
+                raise UsageError(f"{at}: controller must be one of {CONTROLLERS} with no training keys, got "
+                                 f"{entry['controller']!r}" + (f" and {extra}" if extra else ""))  # fmt: skip
+            out.append(Baseline(name, controller=entry["controller"], **kw))
+            continue
+        algo = entry.get("algo")
+        if algo not in ALGOS:
+            raise UsageError(f"{at}: algo must be one of {list(ALGOS)}, got {algo!r}")
+        hp = base / str(entry.get("hyperparams", f"hyperparams/{algo}.yml"))
+        try:
+            hp_entry = load_hyperparams(hp, kw["env_id"])
+        except UsageError as e:
+            raise UsageError(f"{at}: {e}") from None
+        seeds = entry.get("seeds")
+        if (not isinstance(seeds, list) or not seeds or len(set(seeds)) != len(seeds)
+                or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < TRAIN_SEED_LIMIT for s in seeds)):
+            raise UsageError(f"{at}: seeds must be a list of distinct whole numbers in [0, {TRAIN_SEED_LIMIT}), "
+                             f"got {seeds!r}")  # fmt: skip
+        numbers = {}
+        for key, lo in (("timesteps", 1), ("n_envs", 1), ("eval_freq", 0), ("eval_episodes", 1), ("checkpoint_freq", 0)):
+            value = entry.get(key, hp_entry.get("n_timesteps") if key == "timesteps" else None)
+            if value is None:
+                continue
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+                raise UsageError(f"{at}: {key} must be a whole number >= {lo}, got {value!r}")
+            numbers[key] = value
+        if "timesteps" not in numbers:
+            raise UsageError(f"{at}: no timesteps (nor n_timesteps in {hp})")
+        out.append(Baseline(name, algo=algo, hyperparams=hp, hyperparams_entry=hp_entry, seeds=tuple(seeds),
+                            parent=entry.get("parent"), **numbers, **kw))  # fmt: skip
+    by_name = {b.name: b for b in out}
+    for b in out:
+        if b.parent is not None:
+            p = by_name.get(b.parent)
+            if p is None or not p.trained:
+                raise UsageError(f"{where}: baseline {b.name}: parent must name a trained baseline of this manifest, "
+                                 f"got {b.parent!r}")  # fmt: skip
+            if not set(b.seeds) <= set(p.seeds):
+                raise UsageError(f"{where}: baseline {b.name}: its seeds {list(b.seeds)} must be among its parent "
+                                 f"{p.name}'s {list(p.seeds)} (seed k starts from the parent's seed k)")  # fmt: skip
+    for b in out:  # no cycle of parents
+        seen, at = set(), b
+        while at.parent is not None:
+            if at.name in seen:
+                raise UsageError(f"{where}: baseline {b.name}: its parents form a cycle")
+            seen.add(at.name)
+            at = by_name[at.parent]
+    ladder = data.get("ladder") or {}
+    if ladder and (not isinstance(ladder, dict) or set(ladder) != {"page", "rungs"}
+                   or not set(ladder["rungs"]) <= set(by_name)):  # fmt: skip
+        raise UsageError(f"{where}: ladder must be {{page, rungs}} with rungs naming baselines of this manifest")
+    return Manifest(path.resolve(), (base / str(data.get("results", "results"))).resolve(),
+                    (base / str(data.get("runs", "runs"))).resolve(),
+                    (base / data["page"]).resolve() if data.get("page") else None, str(data.get("title") or "Baselines"),
+                    str(data.get("intro") or ""), ladder, tuple(out))  # fmt: skip
+
+
+def _check_task(at: str, env_id: str, env_kwargs: dict) -> None:
+    import gymnasium as gym
+
+    import gimball_env  # noqa: F401
+
+    try:
+        gym.spec(env_id)
+    except gym.error.Error as e:
+        raise UsageError(f"{at}: env_id: {e}") from None
+    try:
+        check_kwargs(env_kwargs, f"{at}: env_kwargs")
+    except UsageError as e:
+        raise UsageError(str(e)) from None
+
+
+# ---------------------------------------------------------------------------------- the runs
+
+
+@dataclass(frozen=True)
+class Job:
+    """One (baseline, seed): what it runs, its hash, and its parent's job."""
+
+    baseline: Baseline
+    seed: int | None
+    parent: "Job | None" = None
+
+    @property
+    def train_config(self) -> dict:
+        """What the training depends on: the run folder's hash (a changed evaluation does not
+        retrain). A controller trains nothing: its task only."""
+        b = self.baseline
+        out = {"env_id": b.env_id, "env_kwargs": b.env_kwargs}
+        if b.controller:
+            return {**out, "controller": b.controller}
+        return {**out, "algo": b.algo, "hyperparams": b.hyperparams_entry, "timesteps": b.timesteps, "seed": self.seed,
+                "n_envs": b.n_envs, "eval_freq": b.eval_freq, "eval_episodes": b.eval_episodes,
+                "checkpoint_freq": b.checkpoint_freq, "parent": self.parent.train_hash if self.parent else None}  # fmt: skip
+
+    @property
+    def config(self) -> dict:
+        """The whole configuration, the record's hash: the training's and the protocol's."""
+        from agents.protocol import PROTOCOL_VERSION
+
+        return {**self.train_config, "protocol": {"version": PROTOCOL_VERSION, "episodes": self.baseline.protocol_episodes}}
+
+    @property
+    def hash(self) -> str:
+        return _digest(self.config)
+
+    @property
+    def train_hash(self) -> str:
+        return _digest(self.train_config)
+
+    @property
+    def key(self) -> str:
+        """Where its record goes under results: ``<name>/s<seed>-<hash[:12]>``."""
+        return self._key(self.hash)
+
+    def _key(self, digest: str) -> str:
+        return f"{self.baseline.name}/" + (f"s{self.seed}-" if self.seed is not None else "") + digest[:12]
+
+    def results_dir(self, m: Manifest) -> Path:
+        return m.results / self.key
+
+    def run_base(self, m: Manifest) -> Path:
+        """Its run folders (training attempts) under runs: ``<name>/s<seed>-<train_hash[:12]>``."""
+        return m.runs / self._key(self.train_hash)
+
+
+def _digest(config: dict) -> str:
+    return hashlib.sha256(json.dumps(_plain(config), sort_keys=True).encode()).hexdigest()
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def jobs_of(m: Manifest, only=None) -> list[Job]:
+    """Every (baseline, seed) of the manifest (controllers: one job), parents before children;
+    ``only``: those baselines (and what they start from)."""
+    if only:
+        unknown = sorted(set(only) - {b.name for b in m.baselines})
+        if unknown:
+            raise UsageError(f"--only: no baselines {unknown} in {m.path} (it has {[b.name for b in m.baselines]})")
+    made: dict[tuple, Job] = {}
+
+    def job(b: Baseline, seed) -> Job:
+        if (b.name, seed) not in made:
+            parent = job(m.baseline(b.parent), seed) if b.parent else None
+            made[(b.name, seed)] = Job(b, seed, parent)
+        return made[(b.name, seed)]
+
+    wanted = set(only or [b.name for b in m.baselines])
+    for b in m.baselines:
+        if b.name in wanted and not b.records:
+            for seed in (b.seeds if b.trained else (None,)):
+                job(b, seed)
+    return list(made.values())
+
+
+def is_done(job: Job, m: Manifest) -> bool:
+    return (job.results_dir(m) / "run.yml").is_file()
+
+
+def versions() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": sys.version.split()[0]}
+    for pkg in ("gymnasium", "mujoco", "stable-baselines3", "sb3-contrib", "torch", "numpy"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+_COMMIT = []  # this process's commit, asked once: the code it imported is the code it runs
+
+
+def commit() -> str | None:
+    """The repository's commit when this process first asked (with ``+dirty`` when its tracked
+    files differed from it), or None outside a git checkout."""
+    if not _COMMIT:
+        _COMMIT.append(_git_commit())
+    return _COMMIT[0]
+
+
+def _git_commit() -> str | None:
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
+                               capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head.stdout.strip() + ("+dirty" if dirty else "")
+
+
+def _attempts(base: Path, job: Job) -> list[Path]:
+    """The job's training attempts (train.py run folders), oldest first."""
+    folder = base / job.baseline.algo
+    if not folder.is_dir():
+        return []
+    prefix = f"{job.baseline.env_id}_"
+    found = [p for p in folder.iterdir() if p.name.startswith(prefix) and p.name[len(prefix):].isdigit()]
+    return sorted(found, key=lambda p: int(p.name[len(prefix):]))
+
+
+def _finished(run: Path, total: int) -> bool:
+    summary = run / "train_summary.yml"
+    if not summary.is_file():
+        return False
+    s = yaml.safe_load(summary.read_text()) or {}
+    return not s.get("interrupted") and int(s.get("timesteps", 0)) >= total
+
+
+def trained_run(job: Job, m: Manifest) -> Path | None:
+    """The job's finished training run folder, or None."""
+    done = [r for r in _attempts(job.run_base(m), job) if _finished(r, job.baseline.timesteps)]
+    return done[-1] if done else None
+
+
+def _train(job: Job, m: Manifest, nthread: int) -> Path:
+    """Train the job (or resume its stopped training) unless it is trained: its run folder."""
+    from agents import training
+    from agents.runs import checkpoint_steps  # noqa: F401  (the checkpoints resume_source finds)
+
+    done = trained_run(job, m)
+    if done is not None:
+        return done
+    b, base = job.baseline, job.run_base(m)
+    resumable = [r for r in _attempts(base, job) if (r / f"{b.env_id}.zip").exists() or any(r.glob("rl_model_*_steps.zip"))]
+    common = dict(log_dir=base, nthread=nthread, no_progress=True, eval_freq=b.eval_freq, eval_episodes=b.eval_episodes,
+                  checkpoint_freq=b.checkpoint_freq)  # fmt: skip
+    if resumable:
+        request = training.TrainRequest(resume=resumable[-1], **common)
+        print(f"resuming {resumable[-1]}", flush=True)
+    else:
+        parent = trained_run(job.parent, m) if job.parent else None
+        if job.parent and parent is None:
+            raise RuntimeError(f"its parent {job.parent.key} is not trained")
+        request = training.TrainRequest(env_id=b.env_id, algo=b.algo, env_kwargs=dict(b.env_kwargs),
+                                        timesteps=b.timesteps, n_envs=b.n_envs, seed=job.seed, hyperparams=b.hyperparams,
+                                        trained_agent=None if parent is None else parent / f"{b.env_id}.zip",
+                                        **common)  # fmt: skip
+    run = training.run(request)  # (its config.yml records the equivalent train.py command)
+    if not _finished(run, b.timesteps):
+        raise RuntimeError(f"training stopped before its {b.timesteps} steps ({run})")
+    return run
+
+
+def _rel(path: Path) -> str:
+    try:
+        return str(Path(path).resolve().relative_to(REPO))
+    except ValueError:
+        return str(path)
+
+
+def scalars_csv(run: Path) -> str:
+    """The run's TensorBoard scalars as CSV (tag, step, value), in tag then step order."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    rows = []
+    for events in sorted((run / "tb").rglob("events.out.tfevents.*")):
+        acc = EventAccumulator(str(events), size_guidance={"scalars": 0})
+        acc.Reload()
+        for tag in acc.Tags()["scalars"]:
+            rows += [(tag, e.step, e.value) for e in acc.Scalars(tag)]
+    rows.sort(key=lambda r: (r[0], r[1]))
+    return "tag,step,value\n" + "".join(f"{t},{s},{v!r}\n" for t, s, v in rows)
+
+
+def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
+    """Train (unless trained) and evaluate one job on the protocol: ``{name: bytes}`` of its
+    artefacts (ARTEFACTS), which the caller writes into its results folder."""
+    from agents import protocol as pr
+    from agents.evaluate import SB3Policy, _one_torch_thread, make_policy, policy_env_id
+
+    _one_torch_thread()
+    t0 = time.time()
+    b = job.baseline
+    files, meta = {}, {"baseline": b.name, "label": b.label, "seed": job.seed, "hash": job.hash,
+                       "train_hash": job.train_hash, "config": job.config,
+                       "commit": commit(), "versions": versions()}  # fmt: skip
+    if b.trained:
+        run = _train(job, m, nthread)
+        meta["train_wall_seconds"] = round(time.time() - t0, 1)
+        meta["run_folder"] = _rel(run)
+        policy = SB3Policy(run / f"{b.env_id}.zip")  # the run's final model (not its best evaluation's)
+        for name, src in (("config.yml", run / "config.yml"), ("train_summary.yml", run / "train_summary.yml"),
+                          ("evaluations.npz", run / "eval" / "evaluations.npz")):  # fmt: skip
+            if src.is_file():
+                files[name] = src.read_bytes()
+        files["scalars.csv"] = scalars_csv(run).encode()
+        env_id = policy_env_id(policy)
+        kwargs = dict(policy.task)
+    else:
+        policy, env_id, kwargs = make_policy(b.controller), b.env_id, dict(b.env_kwargs)
+    t1 = time.time()
+    seeds = pr.held_out_set(env_id, kwargs, b.protocol_episodes)
+    results = pr.run_protocol([policy], env_id, kwargs, b.protocol_episodes, seeds=seeds)
+    record = pr.results_record([policy], env_id, kwargs, b.protocol_episodes, seeds, results)
+    for r in record["runs"]:
+        r.update(commit=meta["commit"], run_hash=job.hash[:12], baseline=b.name)
+    meta["protocol_wall_seconds"] = round(time.time() - t1, 1)
+    files["protocol.json"] = (json.dumps(record, indent=1) + "\n").encode()
+    files["run.yml"] = yaml.safe_dump(_plain(meta), sort_keys=False).encode()
+    return files
+
+
+def write_results(job: Job, m: Manifest, files: dict) -> Path:
+    """The job's artefacts into its results folder, whole or not at all: a temporary folder
+    beside it, every file written and synced, then renamed into place."""
+    dest = job.results_dir(m)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
+    try:
+        for name, data in files.items():
+            with open(tmp / name, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+        if dest.exists():  # (a rerun of a recorded job: the old one goes only once the new one is whole)
+            old = dest.with_name(f".{dest.name}.old")
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(dest, old)
+            os.replace(tmp, dest)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, dest)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return dest
+
+
+def _worker_job(payload) -> dict:
+    """A pool worker's (or Ray task's) job: its log to the run's pipeline.log, its artefacts
+    (or its error) back to the driver."""
+    manifest_path, name, seed, nthread = payload
+    m = load_manifest(manifest_path)
+    job = next(j for j in jobs_of(m, [name]) if j.baseline.name == name and j.seed == seed)
+    log = job.run_base(m) / "pipeline.log"
+    log.parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    with open(log, "a") as f, contextlib.redirect_stdout(f), contextlib.redirect_stderr(f):
+        print(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')} {job.key}", flush=True)
+        try:
+            files = run_job(job, m, nthread)
+        except BaseException as e:  # noqa: BLE001  (a failed run is reported, the others go on)
+            import traceback
+
+            traceback.print_exc()
+            return {"key": job.key, "error": f"{type(e).__name__}: {e}", "log": str(log)}
+    return {"key": job.key, "files": files, "log": str(log), "wall": time.time() - t0}
+
+
+def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | None = None, say=print) -> dict:
+    """Run every job of ``m`` (``only``: those baselines) that is not recorded; returns
+    ``{"done": [...], "skipped": [...], "failed": {key: error}}``."""
+    jobs = jobs_of(m, only)
+    # seed by seed across the baselines (every rung's first seed before any rung's second), so that a
+    # build cut short has the whole ladder at fewer seeds; a warm start still waits for its parent
+    rank = {b.name: i for i, b in enumerate(m.baselines)}
+    order = sorted(jobs, key=lambda j: ((j.baseline.seeds.index(j.seed) if j.seed is not None else -1), rank[j.baseline.name]))
+    todo = [j for j in order if not is_done(j, m)]
+    skipped = [j.key for j in jobs if j not in todo]
+    cores = os.cpu_count() or 1
+    workers = max(1, min(workers or cores, cores, len(todo) or 1))
+    nthread = max(1, cores // workers)
+    say(f"baselines: {len(jobs)} runs in {_rel(m.path)}, {len(skipped)} recorded, {len(todo)} to run "
+        f"({'Ray at ' + ray_address if ray_address else f'{workers} workers'}, {nthread} threads each)")  # fmt: skip
+    out = {"done": [], "skipped": skipped, "failed": {}}
+    if not todo:
+        return out
+    waiting = list(todo)
+    blocked = set()  # jobs whose parent failed
+
+    def ready(j: Job) -> bool:
+        return j.parent is None or is_done(j.parent, m) or trained_run(j.parent, m) is not None
+
+    def finish(j: Job, res: dict):
+        if "error" in res:
+            out["failed"][j.key] = res["error"]
+            say(f"  failed  {j.key}: {res['error']} (log {res['log']})")
+            return
+        dest = write_results(j, m, res["files"])
+        out["done"].append(j.key)
+        say(f"  done    {j.key} in {res['wall']:.0f} s -> {_rel(dest)}")
+
+    submit, collect = _backend(ray_address, workers, nthread)
+    running = {}
+    stopped = True
+    try:
+        while waiting or running:
+            for j in list(waiting):
+                if j.parent is not None and (j.parent.key in out["failed"] or j.parent.key in blocked):
+                    waiting.remove(j)
+                    blocked.add(j.key)
+                    out["failed"][j.key] = f"its parent {j.parent.key} failed"
+                    say(f"  skipped {j.key}: its parent {j.parent.key} failed")
+                elif len(running) < workers and ready(j):
+                    waiting.remove(j)
+                    running[j.key] = (j, submit((str(m.path), j.baseline.name, j.seed, nthread)))
+                    say(f"  started {j.key} (log {_rel(j.run_base(m) / 'pipeline.log')})")
+            if not running:
+                if waiting:  # (parents neither done nor running: cannot happen with parents first)
+                    raise RuntimeError(f"runs waiting on parents that never ran: {[j.key for j in waiting]}")
+                break
+            key, res = collect(running)
+            j, _ = running.pop(key)
+            finish(j, res)
+        stopped = False
+    finally:
+        submit.close(stopped)  # stopped (Ctrl-C, an error): the workers' trainings save and stop
+    return out
+
+
+def _backend(ray_address, workers, nthread):
+    """(submit, collect): submit(payload) -> handle; collect(running) -> (key, result) of the
+    first run to end."""
+    if ray_address:
+        import ray
+
+        if not ray.is_initialized():
+            ray.init(address=None if ray_address == "local" else ray_address, ignore_reinit_error=True,
+                     log_to_driver=False)  # fmt: skip
+        remote = ray.remote(num_cpus=nthread)(_worker_job)
+
+        def submit(payload):
+            return remote.remote(payload)
+
+        def collect(running):
+            refs = {h: k for k, (_, h) in running.items()}
+            (ready,), _ = ray.wait(list(refs), num_returns=1)
+            return refs[ready], ray.get(ready)
+
+        submit.close = lambda stopped: None
+        return submit, collect
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from gimball_env.slip_sweep.simulate import _worker_init
+
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init)
+
+    def submit(payload):
+        return pool.submit(_worker_job, payload)
+
+    def collect(running):
+        futures = {h: k for k, (_, h) in running.items()}
+        done, _ = wait(list(futures), return_when=FIRST_COMPLETED)
+        f = next(iter(done))
+        return futures[f], f.result()
+
+    def close(stopped: bool):
+        if stopped:  # SIGTERM: a training saves its model and stops (train.py's handler); a rerun resumes it
+            for p in list(getattr(pool, "_processes", {}).values()):
+                p.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+
+    submit.close = close
+    return submit, collect
+
+
+# --------------------------------------------------------------------------------- the report
+
+
+def baseline_records(m: Manifest, b: Baseline) -> list[dict]:
+    """The records of a baseline: its recorded runs of the manifest's configuration (seed
+    order), or its kept records."""
+    from agents.protocol_results import load_record
+
+    if b.records:
+        return [load_record(f"{b.name}={p}")[1] for p in b.records]
+    out = []
+    for job in (j for j in jobs_of(m, [b.name]) if j.baseline.name == b.name):
+        rec = job.results_dir(m) / "protocol.json"
+        if rec.is_file():
+            out.append(json.loads(rec.read_text()))
+    return out
+
+
+def render(m: Manifest) -> dict:
+    """{path: text} of every page the manifest's records give: the protocol page and the ladder
+    table in its docs page (between its markers). Baselines without a record yet are listed
+    as such."""
+    from agents.protocol_results import document, merge
+
+    have, missing = [], []
+    for b in m.baselines:
+        recs = baseline_records(m, b)
+        if recs:
+            have.append((b.label, merge(recs, b.label) if len(recs) > 1 else recs[0]))
+        else:
+            missing.append(b.label)
+    intro = [m.intro] if m.intro else []
+    if missing:
+        intro.append("Not yet recorded: " + "; ".join(missing) + ".")
+    pages = {}
+    if m.page is not None:
+        pages[m.page] = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
+    if m.ladder:
+        page = (m.path.parent / m.ladder["page"]).resolve()
+        text = page.read_text() if page.exists() else ""
+        pages[page] = _with_block(text, "\n".join(ladder_table(m)))
+    return pages
+
+
+BEGIN, END = "<!-- ladder: rendered by python -m agents.baselines report -->", "<!-- ladder end -->"
+
+
+def _with_block(text: str, block: str) -> str:
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        return head + BEGIN + "\n" + block + "\n" + END + rest.split(END, 1)[1]
+    return text.rstrip("\n") + ("\n\n" if text else "") + BEGIN + "\n" + block + "\n" + END + "\n"
+
+
+def ladder_table(m: Manifest) -> list[str]:
+    """The ladder: per rung its runs and, per curvature bucket pooled over mu and contact, its
+    success (protocol v2) and time slipping, IQM over runs [95 % CI]."""
+    from agents import protocol as pr
+    from agents.protocol_results import merge, pooled
+
+    lines = ["| rung | task | runs | " + " | ".join(f"success, {c}" for c in pr.CURVATURE_BUCKETS)
+             + " | " + " | ".join(f"time slipping, {c}" for c in pr.CURVATURE_BUCKETS) + " |",
+             "|---|---|---|" + "---|" * (2 * len(pr.CURVATURE_BUCKETS))]  # fmt: skip
+    for name in m.ladder.get("rungs", []):
+        b = m.baseline(name)
+        recs = baseline_records(m, b)
+        if not recs:
+            lines.append(f"| {b.label} | `{b.env_id}` | 0 | " + " | ".join(["not yet run"] * 2 * len(pr.CURVATURE_BUCKETS))
+                         + " |")  # fmt: skip
+            continue
+        rec = merge(recs, b.label) if len(recs) > 1 else recs[0]
+        have = {c["curvature"] for c in rec["cells"]}
+        cells = [pr.format_cell(pooled(rec, metric, c), metric) if c in have else "–"
+                 for metric in ("success", "slipping") for c in pr.CURVATURE_BUCKETS]  # fmt: skip
+        lines.append(f"| {b.label} | `{rec['env_id']}` | {len(rec['runs'])} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def curves(m: Manifest) -> dict:
+    """{path: png bytes}: each trained baseline's learning curves (mean evaluation return
+    against steps, one line per seed) from its recorded evaluations.npz."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    out = {}
+    for b in m.baselines:
+        if not b.trained:
+            continue
+        series = []
+        for job in (j for j in jobs_of(m, [b.name]) if j.baseline.name == b.name):
+            npz = job.results_dir(m) / "evaluations.npz"
+            if npz.is_file():
+                d = np.load(npz)
+                series.append((job.seed, d["timesteps"], d["results"].mean(axis=1)))
+        if not series:
+            continue
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        for seed, t, r in series:
+            ax.plot(t, r, label=f"seed {seed}")
+        ax.set(xlabel="steps", ylabel="mean evaluation return", title=b.label)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+        plt.close(fig)
+        out[m.results / f"curves_{b.name}.png"] = buf.getvalue()
+    return out
+
+
+def report(m: Manifest, check: bool = False, say=print) -> list[Path]:
+    """Write the rendered pages and figures (each atomically), or with ``check`` only compare
+    the pages: the paths that differ from what is committed."""
+    from gimball_env.files import atomic_write
+
+    differ = []
+    for path, text in render(m).items():
+        if not path.exists() or path.read_text() != text:
+            differ.append(path)
+            if not check:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                atomic_write_text(path, text)
+    if not check:
+        for path, png in curves(m).items():
+            atomic_write(path, lambda f, png=png: f.write(png))
+    for p in differ:
+        say(f"{'differs' if check else 'wrote'}: {_rel(p)}")
+    return differ
+
+
+# ------------------------------------------------------------------------------ command line
+
+
+def build_parser():
+    ap = ArgumentParser(prog="python -m agents.baselines", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="train, evaluate and record every run not yet recorded; then render the pages")
+    r.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
+    r.add_argument("--only", nargs="+", metavar="NAME", help="only these baselines (and the parents they start from)")
+    r.add_argument("--workers", type=int, default=None, help="runs at once (default: the CPU count)")
+    r.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster (local: a local one)")
+    p = sub.add_parser("report", help="render the pages and figures from the recorded runs")
+    p.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
+    p.add_argument("--check", action="store_true", help="write nothing: exit 1 if a page differs from its render")
+    s = sub.add_parser("list", help="each run, its hash and whether it is recorded")
+    s.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
+    return ap
+
+
+def main(argv=None):
+    return run_cli("python -m agents.baselines", _main, argv)
+
+
+def _main(argv=None):
+    args = build_parser().parse_args(argv)
+    m = load_manifest(args.manifest)
+    if args.command == "list":
+        for j in jobs_of(m):
+            print(f"{j.key}: {'recorded' if is_done(j, m) else 'trained, not evaluated' if j.baseline.trained and trained_run(j, m) else 'to run'}")
+        return None
+    if args.command == "report":
+        differ = report(m, check=args.check)
+        if args.check and differ:
+            raise SystemExit(1)
+        return differ
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.ray is not None and args.workers is not None:
+        raise UsageError("--workers sizes the local pool; with --ray the cluster decides")
+    jobs_of(m, args.only)  # (--only checked before anything runs)
+    out = run(m, args.only, args.workers, args.ray)
+    report(m)
+    print(f"baselines: {len(out['done'])} run, {len(out['skipped'])} already recorded, {len(out['failed'])} failed"
+          + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items())))  # fmt: skip
+    if out["failed"]:
+        raise SystemExit(1)
+    return out
+
+
+cli = console_entry(main)  # the console script gimball-baselines (pyproject.toml)
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,39 @@
+# Every baseline the v1 ladder publishes, and how to rebuild it: python -m agents.baselines run
+# (agents/baselines.py describes the keys). A run's record goes to results/<name>/s<seed>-<hash>/,
+# its model and checkpoints to runs/<name>/... (ignored by git). The report renders `page` and the
+# ladder table in docs/baselines.md from the records alone: python -m agents.baselines report.
+results: ../benchmarks/results/baselines
+runs: ../runs/baselines
+page: ../benchmarks/results/baselines/RESULTS.md
+title: "The v1 ladder on the held-out test protocol"
+intro: >-
+  Rendered by `python -m agents.baselines report` from the records under benchmarks/results/baselines/,
+  which `python -m agents.baselines run` writes (agents/baselines.yml names every run; each record's
+  run.yml gives its configuration, hash, commit and package versions). Every cell: IQM over the
+  training runs [95 % two-level bootstrap interval over runs and their 5 episodes per bucket];
+  success under protocol v2 (docs/protocol.md). Each trained run is evaluated at its final model.
+ladder:
+  page: ../docs/baselines.md
+  rungs: [oracle_fast_v1, fast_v1_floor_ahead, fast_v1_told, fast_v1_lstm, fast_v1_stack4, fast_v1_blind,
+          oracle_ice_v1, ice_v1_floor_ahead, ice_v1_told, ice_v1_lstm, ice_v1_stack4, ice_v1_blind,
+          default_point, default_patch]
+baselines:
+  # the oracle: the model-based controller planning with the feasible profile (it knows the floor)
+  - {name: oracle_fast_v1, label: "oracle (model-based, plans with the profile), GimBallFast-v1", env_id: GimBallFast-v1, controller: model-based}
+  - {name: oracle_ice_v1, label: "oracle (model-based, plans with the profile), GimBallIce-v1", env_id: GimBallIce-v1, controller: model-based}
+  # the fast task, v1 reward: 3 seeds of each rung
+  - {name: fast_v1_blind, label: "PPO, blind MLP, GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: fast_v1_told, label: "PPO told μ, GimBallFast-v1", env_id: GimBallFast-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: fast_v1_floor_ahead, label: "PPO, floor ahead, GimBallFast-v1", env_id: GimBallFast-v1, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: fast_v1_stack4, label: "PPO, 4 stacked observations, GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
+  - {name: fast_v1_lstm, label: "RecurrentPPO, LSTM, GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
+  # the ice task (random low-friction zones), v1 reward
+  - {name: ice_v1_blind, label: "PPO, blind MLP, GimBallIce-v1", env_id: GimBallIce-v1, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: ice_v1_told, label: "PPO told μ, GimBallIce-v1", env_id: GimBallIce-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: ice_v1_floor_ahead, label: "PPO, floor ahead, GimBallIce-v1", env_id: GimBallIce-v1, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: ice_v1_stack4, label: "PPO, 4 stacked observations, GimBallIce-v1", env_id: GimBallIce-v1, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
+  - {name: ice_v1_lstm, label: "RecurrentPPO, LSTM, GimBallIce-v1", env_id: GimBallIce-v1, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
+  # the default task's two shipped baselines, rescored under protocol v2: their records are kept
+  # (benchmarks/results/protocol/), the runs behind the seeds' records are not all kept
+  - {name: default_point, label: "ppo_point_mu0.2: PPO, point contact (GimBall-v0)", env_id: GimBall-v0, records: [../benchmarks/results/protocol/default_point_shipped.json, ../benchmarks/results/protocol/default_point_seeds.json]}
+  - {name: default_patch, label: "ppo_patch_mu0.2: PPO, patch contact (GimBall-v0)", env_id: GimBall-v0, records: [../benchmarks/results/protocol/default_patch_shipped.json, ../benchmarks/results/protocol/default_patch_seeds.json]}

@@ -1,0 +1,218 @@
+"""agents.baselines: a manifest rebuilt by one command, skipped where recorded, kill-safe.
+
+One uninterrupted build of a tiny manifest (two trained baselines x two seeds of 512 and 256
+steps, the second warm-started from the first, and the oracle; 1 s episodes, one per bucket)
+is made once per module; the other builds (killed and rerun, on Ray, with a changed entry)
+are compared with it. Two builds in this process's machine of the same entries give the same
+bits: records, weights and statistics are compared exactly, the wall times apart.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from agents import baselines as bl
+
+REPO = Path(__file__).resolve().parent.parent
+HP = {"GimBall-v0": {"n_envs": 2, "n_timesteps": 512, "policy": "MlpPolicy",
+                     "normalize": "dict(norm_obs=True, norm_reward=True)", "n_steps": 128, "batch_size": 64,
+                     "n_epochs": 1, "policy_kwargs": "dict(net_arch=dict(pi=[16], vf=[16]))"}}  # fmt: skip
+SHORT = {"max_episode_seconds": 1.0}
+TINY = {
+    "results": "results", "runs": "runs", "page": "RESULTS.md", "title": "Tiny",
+    "ladder": {"page": "ladder.md", "rungs": ["small", "warm"]},
+    "baselines": [
+        {"name": "small", "label": "tiny PPO", "env_id": "GimBall-v0", "env_kwargs": SHORT, "algo": "ppo",
+         "hyperparams": "hp.yml", "timesteps": 512, "seeds": [0, 1], "protocol_episodes": 1, "eval_freq": 256,
+         "eval_episodes": 1},
+        {"name": "warm", "label": "tiny PPO, warm-started", "env_id": "GimBall-v0", "env_kwargs": SHORT, "algo": "ppo",
+         "hyperparams": "hp.yml", "timesteps": 256, "seeds": [0, 1], "parent": "small", "protocol_episodes": 1,
+         "eval_freq": 0},
+        {"name": "oracle", "label": "oracle", "env_id": "GimBall-v0", "env_kwargs": SHORT, "controller": "model-based",
+         "protocol_episodes": 1},
+    ],
+}  # fmt: skip
+
+
+def _manifest(folder: Path, entries=TINY) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "hp.yml").write_text(yaml.safe_dump(HP))
+    (folder / "manifest.yml").write_text(yaml.safe_dump(entries, sort_keys=False))
+    return folder / "manifest.yml"
+
+
+def _records(folder: Path) -> dict:
+    """Every recorded run's protocol record, by run key, without what a rerun may change
+    (wall times, the attempt folder a resumed or restarted run trained in)."""
+    out = {}
+    for rec in sorted((folder / "results").rglob("protocol.json")):
+        r = json.loads(rec.read_text())
+        for run in r["runs"]:
+            for k in ("wall_seconds", "policy", "command", "trained_from", "commit"):
+                run.pop(k, None)
+        out[str(rec.parent.relative_to(folder / "results"))] = r
+    return out
+
+
+def _weights(folder: Path) -> dict:
+    from stable_baselines3 import PPO
+
+    out = {}
+    for z in sorted((folder / "runs").rglob("GimBall-v0.zip")):
+        if z.parent.parent.name == "ppo":
+            out[str(z.parent.parent.parent.relative_to(folder / "runs"))] = {
+                k: v.numpy() for k, v in PPO.load(z, device="cpu").policy.state_dict().items()}
+    return out
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """The tiny manifest built once, uninterrupted, on the local pool of 2."""
+    folder = tmp_path_factory.mktemp("build")
+    out = bl.run(bl.load_manifest(_manifest(folder)), workers=2, say=lambda s: None)
+    bl.report(bl.load_manifest(folder / "manifest.yml"), say=lambda s: None)
+    return folder, out
+
+
+@pytest.mark.slow  # (trains 4 tiny runs; the fixture is shared by this module's slow tests)
+def test_a_tiny_manifest_rebuilds_from_scratch_and_a_rerun_skips_it(built):
+    folder, out = built
+    m = bl.load_manifest(folder / "manifest.yml")
+    keys = [j.key for j in bl.jobs_of(m)]
+    assert sorted(out["done"]) == sorted(keys) and len(keys) == 5 and not out["failed"]
+    for j in bl.jobs_of(m):
+        have = {p.name for p in j.results_dir(m).iterdir()}
+        need = {"run.yml", "protocol.json"} | ({"config.yml", "train_summary.yml", "scalars.csv"} if j.baseline.trained
+                                               else set())  # fmt: skip
+        assert need <= have, (j.key, have)
+        meta = yaml.safe_load((j.results_dir(m) / "run.yml").read_text())
+        assert meta["hash"] == j.hash and meta["versions"]["mujoco"] and "commit" in meta
+    # the warm start began from its parent's final model of the same seed
+    warm = next(j for j in bl.jobs_of(m) if j.baseline.name == "warm" and j.seed == 1)
+    cfg = yaml.safe_load((warm.results_dir(m) / "config.yml").read_text())
+    parent = warm.parent.run_base(m).relative_to(m.runs)
+    assert cfg["trained_from"]["model"].endswith(f"{parent}/ppo/GimBall-v0_1/GimBall-v0.zip")
+    # every page is its render; a rerun runs nothing and changes no page
+    assert bl.report(m, check=True, say=lambda s: None) == []
+    again = bl.run(m, workers=2, say=lambda s: None)
+    assert again["done"] == [] and sorted(again["skipped"]) == sorted(keys)
+    page = (folder / "RESULTS.md").read_text()
+    assert page.count(f", commit {bl.commit()[:7]}") == 5  # each run's line names its commit (the oracle's too)
+    text = (folder / "ladder.md").read_text()
+    assert "| tiny PPO | `GimBall-v0` | 2 |" in text and "| tiny PPO, warm-started | `GimBall-v0` | 2 |" in text
+
+
+@pytest.mark.slow
+def test_the_same_entries_give_the_same_bits_and_a_changed_entry_retrains(built, tmp_path):
+    """A second build of the same entries (another folder, the same machine) has the same
+    weights and records; then a changed entry of it retrains that baseline and the ones
+    warm-started from it (their hash covers the parent's), and skips the rest."""
+    folder, _ = built
+    other = tmp_path / "other"
+    bl.run(bl.load_manifest(_manifest(other)), workers=1, say=lambda s: None)
+    assert _records(other) == _records(folder)
+    a, b = _weights(folder), _weights(other)
+    assert a.keys() == b.keys() and len(a) == 4
+    assert all(np.array_equal(a[k][p], b[k][p]) for k in a for p in a[k])
+    changed = json.loads(json.dumps(TINY))
+    changed["baselines"][0]["timesteps"] = 384
+    m = bl.load_manifest(_manifest(other, changed))
+    out = bl.run(m, workers=2, say=lambda s: None)
+    assert sorted(k.split("/")[0] for k in out["done"]) == ["small", "small", "warm", "warm"]
+    assert [k.split("/")[0] for k in out["skipped"]] == ["oracle"]
+
+
+@pytest.mark.slow
+def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built, tmp_path):
+    """The command is killed (SIGKILL, the whole process group) once its first run is
+    recorded; the rerun skips what was recorded, redoes what was cut off, and every record
+    equals the uninterrupted build's (no half-written run folder is left in results)."""
+    folder, _ = built
+    killed = tmp_path / "killed"
+    manifest = _manifest(killed)
+    cmd = [sys.executable, "-m", "agents.baselines", "run", str(manifest), "--workers", "1"]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not list((killed / "results").rglob("run.yml")):
+            time.sleep(0.05)
+        assert proc.poll() is None, "the build ended before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    recorded = list((killed / "results").rglob("run.yml"))
+    assert 1 <= len(recorded) < 5
+    out = bl.run(bl.load_manifest(manifest), workers=2, say=lambda s: None)
+    assert len(out["skipped"]) == len(recorded) and len(out["done"]) == 5 - len(recorded)
+    assert _records(killed) == _records(folder)
+    assert not [p for p in (killed / "results").rglob(".*") if p.is_dir()]  # no temporary folder left
+
+
+@pytest.mark.slow
+def test_a_local_ray_cluster_gives_the_pools_records(built, tmp_path):
+    pytest.importorskip("ray")
+    import ray
+
+    folder, _ = built
+    other = tmp_path / "ray"
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        out = bl.run(bl.load_manifest(_manifest(other)), ray_address="local", say=lambda s: None)
+    finally:
+        ray.shutdown()
+    assert len(out["done"]) == 5 and not out["failed"]
+    assert _records(other) == _records(folder)
+
+
+def test_the_committed_pages_are_the_reports_render():
+    """agents/baselines.yml: its protocol page and ladder table equal what the report renders
+    from the committed records (python -m agents.baselines report rewrites them)."""
+    m = bl.load_manifest()
+    assert bl.report(m, check=True, say=lambda s: None) == []
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"algo": "sac"}, "algo must be one of"), ({"seeds": [0, 0]}, "seeds must be a list of distinct"),
+    ({"seeds": [10**9]}, "seeds must be"), ({"env_id": "GimBall-v9"}, "env_id"),
+    ({"env_kwargs": {"frictoin": 0.2}}, "frictoin"), ({"timesteps": 0}, "timesteps must be a whole number >= 1"),
+    ({"parent": "oracle"}, "parent must name a trained baseline"), ({"colour": 1}, "unknown keys ['colour']"),
+    ({"hyperparams": "nope.yml"}, "nope.yml"), ({"controller": "model-based"}, "give one of"),
+])  # fmt: skip
+def test_every_manifest_mistake_is_refused_naming_its_entry_before_anything_runs(tmp_path, change, words):
+    entries = json.loads(json.dumps(TINY))
+    entries["baselines"][0].update(change)
+    with pytest.raises(bl.UsageError) as e:
+        bl.load_manifest(_manifest(tmp_path, entries))
+    assert words in str(e.value) and "baseline small" in str(e.value)
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "results").exists()
+
+
+def test_the_hash_covers_the_whole_configuration(tmp_path):
+    """The run hash changes with every input of a run (the hyperparameter entry's content, not
+    its file's name; the parent's training) and only with them; a changed protocol changes
+    the record's hash, not the training's (nothing retrains)."""
+    m = bl.load_manifest(_manifest(tmp_path))
+    base = {j.key.split("-")[0]: j.hash for j in bl.jobs_of(m)}
+    assert len(set(base.values())) == 5
+    hp = dict(HP["GimBall-v0"], n_epochs=2)
+    (tmp_path / "hp2.yml").write_text(yaml.safe_dump({"GimBall-v0": hp}))
+    for change, moved in (({"hyperparams": "hp2.yml"}, {"small/s0", "small/s1", "warm/s0", "warm/s1"}),
+                          ({"label": "another label"}, set()), ({"protocol_episodes": 2}, {"small/s0", "small/s1"})):
+        entries = json.loads(json.dumps(TINY))
+        entries["baselines"][0].update(change)
+        m2 = bl.load_manifest(_manifest(tmp_path, entries))
+        now = {j.key.split("-")[0]: j.hash for j in bl.jobs_of(m2)}
+        assert {k for k in base if now[k] != base[k]} == moved, change
+        trained = {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m2)}
+        assert (trained == {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m)}) == ("protocol_episodes" in change
+                                                                                           or not moved), change

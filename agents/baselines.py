@@ -16,7 +16,8 @@ records kept from runs this manifest cannot rebuild (their folders are gone), sh
 ``protocol_episodes`` (default 5) sets the test set. Top-level keys: ``results`` (where the
 records and small artefacts go, committed), ``runs`` (where run folders go, ignored by git),
 ``page`` (the protocol page the report renders), ``title`` and ``intro``, and ``ladder``
-(a docs page and the baselines of its ladder table).
+(``page``: the pages, one or a list, whose ladder table it renders between its markers;
+``rungs``: the baselines of the table).
 
 **A run** is a (baseline, seed), identified by the sha256 of its whole configuration: the
 env id and kwargs, the algorithm, the hyperparameter *entry* (its content, not its file name),
@@ -690,9 +691,11 @@ def render(m: Manifest) -> dict:
     if m.page is not None:
         pages[m.page] = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
     if m.ladder:
-        page = (m.path.parent / m.ladder["page"]).resolve()
-        text = page.read_text() if page.exists() else ""
-        pages[page] = _with_block(text, "\n".join(ladder_table(m)))
+        block = "\n".join(ladder_table(m))
+        for name in ([m.ladder["page"]] if isinstance(m.ladder["page"], str) else m.ladder["page"]):
+            page = (m.path.parent / name).resolve()
+            text = page.read_text() if page.exists() else ""
+            pages[page] = _with_block(text, block)
     return pages
 
 

@@ -13,7 +13,7 @@ intro: >-
   training runs [95 % two-level bootstrap interval over runs and their 5 episodes per bucket];
   success under protocol v2 (docs/protocol.md). Each trained run is evaluated at its final model.
 ladder:
-  page: ../docs/baselines.md
+  page: [../docs/baselines.md, ../README.md]
   rungs: [oracle_fast_v1, fast_v1_floor_ahead, fast_v1_told, fast_v1_lstm, fast_v1_stack4, fast_v1_blind,
           oracle_ice_v1, ice_v1_floor_ahead, ice_v1_told, ice_v1_lstm, ice_v1_stack4, ice_v1_blind,
           default_point, default_patch]

@@ -2,6 +2,7 @@
 
     python -m agents.ship runs/point/ppo/GimBall-v0_1 agents/ppo_point_mu0.2
     python -m agents.ship runs/s13/ppo/GimBall-v0_1 runs/s15/ppo/GimBall-v0_1 agents/ppo_robust --overwrite
+    python -m agents.ship --baseline fast_v1_told agents/ppo_fast_told    # a baseline of agents/baselines.yml
 
 Given runs of several training seeds, it ships the one with the highest success rate on the
 validation set -- the test protocol's cells (curvature buckets x mu x contact), with
@@ -17,6 +18,10 @@ Copies best_model.zip -> <algo>/<env-id>.zip (ppo/GimBall-v0.zip) with vecnormal
 zoo's config.yml / args.yml beside them -- the rl-zoo's layout, so that
 ``python -m rl_zoo3.enjoy --algo <algo> --env <env-id> --gym-packages gimball_env -f agents/<name>``
 plays it -- plus the run's config.yml, training summary and evaluation history.
+
+``--baseline NAME`` ships from the manifest (agents/baselines.yml): its seeds' runs compete at
+their final models (the ones its protocol records measured), and ``source.yml`` names the
+manifest entry, the seed, the run hash and the commit the shipped run was trained at.
 """
 
 from __future__ import annotations
@@ -28,28 +33,42 @@ from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
 from gimball_env.files import atomic_write, atomic_write_text
 
 RUN_FILES = ("best_model.zip", "vecnormalize_best.pkl", "config.yml", "train_summary.yml", "eval/evaluations.npz")
+MODELS = ("best", "final")  # a run's best evaluation's model, or its last
 
 
-def shipped_pairs(algo: str, env_id: str) -> list[tuple[str, str]]:
+def run_files(run: Path, model: str = "best") -> tuple[str, ...]:
+    """The files a shipped agent copies from a run: its ``model`` ("best": best_model.zip with
+    vecnormalize_best.pkl; "final": <env-id>.zip with <env-id>/vecnormalize.pkl), its config,
+    summary and evaluation history."""
+    if model == "best":
+        return RUN_FILES
+    env_id = read_yaml(run / "config.yml", "config")["env_id"]
+    return (f"{env_id}.zip", f"{env_id}/vecnormalize.pkl", *RUN_FILES[2:])
+
+
+def shipped_pairs(algo: str, env_id: str, files=RUN_FILES) -> list[tuple[str, str]]:
     """(file in the run, file in the agent folder): the zoo's ``<algo>/<env-id>.zip`` and
     ``<algo>/<env-id>/vecnormalize.pkl``, and the run's own records."""
-    return list(zip(RUN_FILES, (f"{algo}/{env_id}.zip", f"{algo}/{env_id}/vecnormalize.pkl", "config.yml",
-                                "train_summary.yml", "evaluations.npz")))  # fmt: skip
+    return list(zip(files, (f"{algo}/{env_id}.zip", f"{algo}/{env_id}/vecnormalize.pkl", "config.yml",
+                            "train_summary.yml", "evaluations.npz")))  # fmt: skip
 
 
-def _checked(run: Path) -> dict:
-    missing = [src for src in RUN_FILES if not (run / src).exists()]
+def _checked(run: Path, model: str = "best") -> dict:
+    if not (run / "config.yml").is_file():
+        raise UsageError(f"{run}: missing ['config.yml'] (a finished train.py run with evaluations)")
+    missing = [src for src in run_files(run, model) if not (run / src).exists()]
     if missing:
         raise UsageError(f"{run}: missing {missing} (a finished train.py run with evaluations)")
     return read_yaml(run / "config.yml", "config")
 
 
-def _candidate(run: Path, dest: Path) -> tuple[Path, dict]:
-    """A run to rank: its best model and config. ``dest`` itself may be one (the agent shipped
+def _candidate(run: Path, dest: Path, model: str = "best") -> tuple[Path, dict]:
+    """A run to rank: its model and config. ``dest`` itself may be one (the agent shipped
     there, whose run folder need not be kept): its shipped model competes with the runs."""
     if run.resolve() == dest.resolve() and shipped_model(dest) is not None:
         return shipped_model(dest), read_yaml(dest / "config.yml", "config")
-    return run / "best_model.zip", _checked(run)
+    config = _checked(run, model)
+    return run / run_files(run, model)[0], config
 
 
 def rank(rows: list[dict]) -> int:
@@ -57,22 +76,22 @@ def rank(rows: list[dict]) -> int:
     return max(range(len(rows)), key=lambda i: (rows[i]["success"], rows[i]["return_mean"]))
 
 
-def select(runs: list[Path], episodes: int, dest: Path | None = None) -> tuple[int, dict]:
+def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str = "best") -> tuple[int, dict]:
     """The index of the run to ship among runs of one task, and the record of the choice:
     each run's best model on the validation set (the test protocol's cells, ``episodes`` per
     cell, on the validation seeds)."""
     from agents.evaluate import SB3Policy, _one_torch_thread
     from agents.protocol import VALIDATION_SEED, validation_scores
 
-    models, configs = zip(*(_candidate(r, dest if dest is not None else Path("/nonexistent")) for r in runs))
+    models, configs = zip(*(_candidate(r, dest if dest is not None else Path("/nonexistent"), model) for r in runs))
     tasks = {repr((c["env_id"], c.get("env_kwargs") or {}, c.get("algo", "ppo"))) for c in configs}
     if len(tasks) > 1:
         raise UsageError(f"runs: they were trained on different tasks or algorithms {sorted(tasks)}: ship picks "
                          "among training seeds of one task")  # fmt: skip
     _one_torch_thread()
     rows = []
-    for run, model, config in zip(runs, models, configs):
-        policy = SB3Policy(model)
+    for run, zip_path, config in zip(runs, models, configs):
+        policy = SB3Policy(zip_path)
         score = validation_scores(policy, config["env_id"], policy.task, episodes)
         shown = f"{run} (as shipped before this choice)" if dest is not None and run.resolve() == dest.resolve() else str(run)
         rows.append({"run": shown, "seed": config.get("seed"), "success": round(score["success"], 4),
@@ -80,25 +99,29 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None) -> tuple[i
         print(f"{run}: seed {config.get('seed')}, validation success {100 * score['success']:.1f} %, "
               f"mean return {score['return']:.1f} over {score['episodes']} episodes")  # fmt: skip
     best = rank(rows)
-    record = {"rule": "highest success rate of each run's best model on the validation set (the test protocol's "
+    record = {"rule": f"highest success rate of each run's {model} model on the validation set (the test protocol's "
                       "cells on the validation seeds), ties broken by mean return",
               "validation_seeds_from": VALIDATION_SEED, "episodes_per_cell": episodes, "runs": rows,
               "shipped": rows[best]["run"]}  # fmt: skip
     return best, record
 
 
-def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3):
+def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3, model: str = "best",
+         source=None):  # fmt: skip
+    """Ship ``run`` (or the best of several runs) to ``dest``. ``model``: which of a run's
+    models ("best", "final"); ``source``: a callable giving, for the shipped run, what
+    ``dest/source.yml`` records of where it came from (a manifest entry and its run hash)."""
     runs = [Path(r) for r in run] if isinstance(run, (list, tuple)) else [Path(run)]
     dest = Path(dest)
     if validation_episodes < 1:
         raise UsageError(f"--validation-episodes must be >= 1, got {validation_episodes}")
     for r in runs:
-        _candidate(r, dest) if len(runs) > 1 else _checked(r)
+        _candidate(r, dest, model) if len(runs) > 1 else _checked(r, model)
     if shipped_model(dest) is not None and not overwrite:
         raise UsageError(f"{dest} already holds a shipped model: pass --overwrite to replace it")
     selection = None
     if len(runs) > 1:
-        best, selection = select(runs, validation_episodes, dest)
+        best, selection = select(runs, validation_episodes, dest, model)
         run = runs[best]
         if run.resolve() == dest.resolve():  # the agent already shipped there wins: it stays
             atomic_write_text(dest / "selection.yml", _yaml(selection))
@@ -113,7 +136,7 @@ def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3)
     # run's model beside another's statistics: the marker, removed last, makes every loader
     # refuse the folder until a ship completes (agents.runs.resolve_policy_files).
     atomic_write_text(dest / SHIPPING_MARKER, f"shipping {run}\n")
-    for src, dst in shipped_pairs(algo, env_id):
+    for src, dst in shipped_pairs(algo, env_id, run_files(run, model)):
         data = (run / src).read_bytes()
         atomic_write(dest / dst, lambda f: f.write(data))
     entry = {**config["hyperparams"], "n_timesteps": config["total_timesteps"], "n_envs": config["n_envs"]}
@@ -123,8 +146,41 @@ def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3)
         atomic_write_text(dest / "selection.yml", _yaml(selection))
     elif (dest / "selection.yml").exists():  # a choice among other runs no longer describes this agent
         (dest / "selection.yml").unlink()
+    if source is not None:
+        atomic_write_text(dest / "source.yml", _yaml(source(run)))
+    elif (dest / "source.yml").exists():
+        (dest / "source.yml").unlink()
     (dest / SHIPPING_MARKER).unlink()
     print(f"shipped {run} -> {dest}")
+
+
+def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite: bool = False,
+                  validation_episodes: int = 3) -> None:  # fmt: skip
+    """Ship a baseline of the manifest (agents/baselines.yml): the best of its trained seeds on
+    the validation set, at the final model its protocol record measured; ``dest/source.yml``
+    names the manifest, the entry, the seed, the run's hashes and the commit it trained at."""
+    from agents import baselines as bl
+
+    m = bl.load_manifest(manifest or bl.MANIFEST)
+    b = next((x for x in m.baselines if x.name == name), None)
+    if b is None or not b.trained:
+        trained = [x.name for x in m.baselines if x.trained]
+        raise UsageError(f"--baseline: {name!r} is not a trained baseline of {m.path} (those are {trained})")
+    jobs = [j for j in bl.jobs_of(m, [name]) if j.baseline.name == name]
+    runs = {j: bl.trained_run(j, m) for j in jobs}
+    missing = [j.key for j, r in runs.items() if r is None]
+    if missing:
+        raise UsageError(f"--baseline {name}: not trained yet: {missing} (python -m agents.baselines run --only {name})")
+    by_run = {r.resolve(): j for j, r in runs.items()}
+
+    def source(run: Path) -> dict:
+        j = by_run[run.resolve()]
+        meta = j.results_dir(m) / "run.yml"
+        made = read_yaml(meta, "run.yml") if meta.is_file() else {}
+        return {"manifest": bl._rel(m.path), "baseline": name, "label": b.label, "seed": j.seed, "run_hash": j.hash,
+                "train_hash": j.train_hash, "commit": made.get("commit"), "record": bl._rel(j.results_dir(m))}
+
+    ship(list(runs.values()), dest, overwrite, validation_episodes, model="final", source=source)
 
 
 def _yaml(data) -> str:
@@ -135,14 +191,27 @@ def _yaml(data) -> str:
 
 def main(argv=None):
     ap = ArgumentParser(prog="python -m agents.ship", description=__doc__.splitlines()[0])
-    ap.add_argument("run", type=Path, nargs="+", help="a train.py run folder, or several (training seeds of one task: "
+    ap.add_argument("run", type=Path, nargs="*", help="a train.py run folder, or several (training seeds of one task: "
                     "the one with the best validation return ships; the destination itself may be one of them)")
+    ap.add_argument("--baseline", default=None, metavar="NAME",
+                    help="instead of runs: a trained baseline of the manifest (its seeds' final models compete)")
+    ap.add_argument("--manifest", type=Path, default=None, help="with --baseline (default: agents/baselines.yml)")
     ap.add_argument("dest", type=Path, help="agents/<name>")
     ap.add_argument("--overwrite", action="store_true", help="replace an agent already shipped there")
     ap.add_argument("--validation-episodes", type=int, default=3,
                     help="validation episodes per protocol cell that rank several runs (default: 3)")
     a = ap.parse_args(argv)
-    return run_cli("python -m agents.ship", lambda _: ship(a.run, a.dest, a.overwrite, a.validation_episodes), None)
+
+    def go(_):
+        if (a.baseline is None) == (not a.run):
+            raise UsageError("give the runs to ship, or --baseline NAME (not both)")
+        if a.baseline is not None:
+            return ship_baseline(a.baseline, a.dest, a.manifest, a.overwrite, a.validation_episodes)
+        if a.manifest is not None:
+            raise UsageError("--manifest applies to --baseline")
+        return ship(a.run, a.dest, a.overwrite, a.validation_episodes)
+
+    return run_cli("python -m agents.ship", go, None)
 
 
 if __name__ == "__main__":

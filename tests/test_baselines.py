@@ -216,3 +216,26 @@ def test_the_hash_covers_the_whole_configuration(tmp_path):
         trained = {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m2)}
         assert (trained == {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m)}) == ("protocol_episodes" in change
                                                                                            or not moved), change
+
+
+@pytest.mark.slow
+def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(built, tmp_path, refused):
+    """agents.ship --baseline: the seeds of a manifest baseline compete on the validation set
+    at their final models (the ones the protocol records measured); the agent folder holds
+    that run's final model, byte for byte, and source.yml names the entry and the run hash."""
+    from agents import ship
+
+    folder, _ = built
+    m = bl.load_manifest(folder / "manifest.yml")
+    dest = tmp_path / "agent"
+    ship.main(["--baseline", "small", "--manifest", str(m.path), "--validation-episodes", "1", str(dest)])
+    source = yaml.safe_load((dest / "source.yml").read_text())
+    job = next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == source["seed"])
+    assert source["baseline"] == "small" and source["run_hash"] == job.hash and source["train_hash"] == job.train_hash
+    run = bl.trained_run(job, m)
+    assert (dest / "ppo" / "GimBall-v0.zip").read_bytes() == (run / "GimBall-v0.zip").read_bytes()
+    assert (dest / "ppo" / "GimBall-v0" / "vecnormalize.pkl").read_bytes() == (run / "GimBall-v0" / "vecnormalize.pkl").read_bytes()
+    chosen = yaml.safe_load((dest / "selection.yml").read_text())
+    assert len(chosen["runs"]) == 2 and "final model" in chosen["rule"]
+    err = refused(ship.main, ["--baseline", "oracle", "--manifest", str(m.path), str(tmp_path / "x")], "python -m agents.ship")
+    assert "not a trained baseline" in err

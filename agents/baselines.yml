@@ -14,9 +14,9 @@ intro: >-
   success under protocol v2 (docs/protocol.md). Each trained run is evaluated at its final model.
 ladder:
   page: [../docs/baselines.md, ../README.md]
-  rungs: [oracle_fast_v1, fast_v1_floor_ahead, fast_v1_told, fast_v1_lstm, fast_v1_stack4, fast_v1_blind,
-          oracle_ice_v1, ice_v1_floor_ahead, ice_v1_told, ice_v1_lstm, ice_v1_stack4, ice_v1_blind,
-          default_point, default_patch]
+  rungs: [oracle_fast_v1, fast_v1_residual_told, fast_v1_floor_ahead, fast_v1_told, fast_v1_lstm, fast_v1_stack4,
+          fast_v1_blind, oracle_ice_v1, ice_v1_residual_told, ice_v1_floor_ahead, ice_v1_told, ice_v1_lstm,
+          ice_v1_stack4, ice_v1_blind, default_point, default_patch]
 baselines:
   # the oracle: the model-based controller planning with the feasible profile (it knows the floor)
   - {name: oracle_fast_v1, label: "oracle (model-based, plans with the profile), GimBallFast-v1", env_id: GimBallFast-v1, controller: model-based}
@@ -27,12 +27,14 @@ baselines:
   - {name: fast_v1_floor_ahead, label: "PPO, floor ahead, GimBallFast-v1", env_id: GimBallFast-v1, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: fast_v1_stack4, label: "PPO, 4 stacked observations, GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
   - {name: fast_v1_lstm, label: "RecurrentPPO, LSTM, GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
+  - {name: fast_v1_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallFast-v1", env_id: GimBallFast-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
   # the ice task (random low-friction zones), v1 reward
   - {name: ice_v1_blind, label: "PPO, blind MLP, GimBallIce-v1", env_id: GimBallIce-v1, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: ice_v1_told, label: "PPO told μ, GimBallIce-v1", env_id: GimBallIce-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: ice_v1_floor_ahead, label: "PPO, floor ahead, GimBallIce-v1", env_id: GimBallIce-v1, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: ice_v1_stack4, label: "PPO, 4 stacked observations, GimBallIce-v1", env_id: GimBallIce-v1, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
   - {name: ice_v1_lstm, label: "RecurrentPPO, LSTM, GimBallIce-v1", env_id: GimBallIce-v1, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
+  - {name: ice_v1_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallIce-v1", env_id: GimBallIce-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
   # the default task's two shipped baselines, rescored under protocol v2: their records are kept
   # (benchmarks/results/protocol/), the runs behind the seeds' records are not all kept
   - {name: default_point, label: "ppo_point_mu0.2: PPO, point contact (GimBall-v0)", env_id: GimBall-v0, records: [../benchmarks/results/protocol/default_point_shipped.json, ../benchmarks/results/protocol/default_point_seeds.json]}

@@ -26,7 +26,7 @@ import gimball_env  # noqa: F401  (registers GimBall-v0)
 from agents.cli import ArgumentParser, UsageError, check_kwargs, parse_kv, run as run_cli
 from gimball_env.cli import console_entry
 from agents.runs import (frame_stack, load_model, load_stats, model_algo, resolve_policy_files, run_config, task_kwargs,
-                         trained_normalized)
+                         trained_normalized, vec_env_wrapper)
 from gimball_env.files import atomic_write_text
 from gimball_env.paths import PATHS
 
@@ -98,6 +98,8 @@ class SB3Policy:
         self.name = str(zip_path)
         self.task = task_kwargs(zip_path)
         self.env_id = (config or {}).get("env_id")  # the env id it was trained on (its config.yml)
+        self.wrapper = vec_env_wrapper(config)  # e.g. the residual over the model-based controller
+        self._base = None  # its controller, when called one env at a time
 
     @property
     def obs_rms(self):
@@ -121,6 +123,8 @@ class SB3Policy:
         from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
         self.check(venv.observation_space)
+        if self.wrapper is not None:  # below VecNormalize, as train.py wrapped it
+            venv = self.wrapper(venv)
         if self.normalizer is not None:
             venv = VecNormalize.load(str(self.stats), venv)  # (read again: a wrapper owns its statistics)
             venv.training, venv.norm_reward = False, False
@@ -169,10 +173,16 @@ class SB3Policy:
     def reset(self, env):
         self.check(env.observation_space)
         self._stack, self._state, self._start = None, None, True
+        if self.wrapper is not None:
+            from agents.residual import make_controller
+
+            self._base = make_controller()
+            self._base.reset(env)
 
     def __call__(self, obs, env):
         from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
 
+        base = None if self._base is None else self._base(obs, env)  # the residual's controller, on the raw observation
         obs = np.asarray(obs)[None]
         if self.normalizer is not None:
             obs = self.normalizer.normalize_obs(obs)
@@ -184,6 +194,10 @@ class SB3Policy:
                 obs, _ = self._stack.update(obs, np.zeros(1, bool), [{}])
         action, self._state = self.act(obs, self._state, np.array([self._start]))
         self._start = False
+        if base is not None:
+            from agents.residual import residual_action
+
+            return residual_action(base, action[0])
         return action[0]
 
 

@@ -22,7 +22,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agents.runs import frame_stack, load_model, load_stats, resolve_policy_files, run_config, trained_normalized
+from agents.runs import (frame_stack, load_model, load_stats, resolve_policy_files, run_config, trained_normalized,
+                         vec_env_wrapper)
 from gimball_env.cli import UsageError, check_kwargs
 
 AGENTS = Path(__file__).resolve().parent
@@ -55,6 +56,9 @@ def load_agent(name_or_path, env_kwargs: dict | None = None, n_envs: int = 1, de
     check_kwargs(task, "env_kwargs")
     env_id = (config or {}).get("env_id", "GimBall-v0")
     venv = DummyVecEnv([lambda: make_env(env_id, **task)] * n_envs)
+    wrapper = vec_env_wrapper(config)
+    if wrapper is not None:  # below VecNormalize, as train.py wrapped it (e.g. the residual controller)
+        venv = wrapper(venv)
     if stats is not None:
         vn = load_stats(stats, "stats")
         if vn.obs_rms.mean.shape != venv.observation_space.shape:

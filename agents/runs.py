@@ -136,6 +136,28 @@ def frame_stack(config: dict | None) -> int:
 
 
 
+def vec_env_wrapper(config: dict | None):
+    """The VecEnv wrapper the run's envs were wrapped in below VecNormalize (the zoo's
+    ``vec_env_wrapper`` hyperparameter, a ``module.Class`` name; this project's is
+    ``agents.residual.ModelBasedResidual``), or None."""
+    name = ((config or {}).get("hyperparams") or {}).get("vec_env_wrapper")
+    return None if name is None else wrapper_class(name)
+
+
+def wrapper_class(name):
+    """The class a ``vec_env_wrapper`` hyperparameter names (``module.Class``); a UsageError
+    when it names none."""
+    import importlib
+
+    if not isinstance(name, str) or "." not in name:
+        raise UsageError(f"vec_env_wrapper must name a class as module.Class, got {name!r}")
+    module, _, cls = name.rpartition(".")
+    try:
+        return getattr(importlib.import_module(module), cls)
+    except (ImportError, AttributeError) as e:
+        raise UsageError(f"vec_env_wrapper {name!r}: {e}") from None
+
+
 def write_zoo_files(folder: Path, env_id: str, entry: dict, env_kwargs: dict, seed: int, log_folder: str,
                     trained_agent: str = "", algo: str = "ppo"):  # fmt: skip
     """The rl-zoo's own run files in ``folder`` (``<run>/<env-id>/``): ``config.yml``, the zoo

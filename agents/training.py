@@ -40,7 +40,7 @@ REPO = Path(__file__).resolve().parent.parent  # the repository: run configs nam
 DEFAULT_HYPERPARAMS = HYPERPARAMS_DIR / "ppo.yml"  # --algo ppo; --algo A reads HYPERPARAMS_DIR / f"{A}.yml"
 ENV_ID = "GimBall-v0"
 VEC_ENVS = ("batch", "dummy", "subproc")
-ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "frame_stack")  # zoo entries that are not the algorithm's kwargs
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "frame_stack", "vec_env_wrapper")  # zoo entries that are not the algorithm's kwargs
 
 
 def _eval_zoo_string(value):
@@ -110,6 +110,13 @@ def resolve_hyperparams(entry: dict, n_envs: int | None, total: int | None, sour
     if isinstance(stack, bool) or not isinstance(stack, int) or stack < 1:
         raise UsageError(f"{source}: frame_stack must be a whole number >= 1, got {stack!r}")
     ppo_kwargs = {k: v for k, v in entry.items() if k not in ZOO_KEYS}
+    if entry.get("vec_env_wrapper") is not None:
+        from agents.runs import wrapper_class
+
+        try:
+            wrapper_class(entry["vec_env_wrapper"])
+        except UsageError as e:
+            raise UsageError(f"{source}: {e}") from None
     normalize = entry.get("normalize", False)
     try:
         norm_kwargs = _eval_zoo_string(normalize) if isinstance(normalize, str) else ({} if normalize else None)
@@ -621,6 +628,11 @@ def train(plan: Plan) -> Path:
         eval_env = make_vec_env(make_env, n_envs=args.eval_episodes, seed=plan.seed + 10_000,
                                 env_kwargs=env_kwargs_with_id)  # (the batch's episodes: the same seeds)
 
+    if hp.entry.get("vec_env_wrapper") is not None:  # (the zoo's key) e.g. the residual over the model-based controller
+        from agents.runs import wrapper_class
+
+        wrapper = wrapper_class(hp.entry["vec_env_wrapper"])
+        venv, eval_env = wrapper(venv), wrapper(eval_env)
     start_steps = 0
     # VecNormalize over the envs, then VecFrameStack over the normalised observations (the
     # rl-zoo's order); ``vecnorm`` is the layer whose statistics are saved.

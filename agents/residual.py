@@ -1,0 +1,102 @@
+"""A residual policy over the model-based controller: the robot gets the controller's action
+plus the policy's, clipped to the action box (an analytic prior with a learnt correction, as
+Rotunbot's PPO residual over its model).
+
+It is a VecEnv wrapper in the rl-zoo's sense, named by the zoo's ``vec_env_wrapper``
+hyperparameter (``agents/hyperparams/ppo_residual.yml``), so that SB3 trains the policy on
+``clip(controller(obs) + action)`` and every reader of the run (``agents.evaluate``'s
+``SB3Policy``, the protocol, ``load_agent``, the viewer) wraps its envs the same way, below
+VecNormalize: the controller reads the raw observation and the robot's task (its path, the
+feasible profile, the contact), the policy the normalised observation. A policy that outputs
+zero drives exactly as the controller does (``tests/test_residual.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnvWrapper
+
+
+class RobotView:
+    """What the model-based controller reads of robot ``i`` of a batched env (its
+    ``gimball_env.core.Tasks``), under the single env's names."""
+
+    def __init__(self, tasks, i: int):
+        self._tasks, self._i = tasks, i
+
+    @property
+    def robot(self):
+        return self._tasks.task.robot
+
+    @property
+    def dt(self) -> float:
+        return self._tasks.dt
+
+    @property
+    def target_speed(self) -> float:
+        return self._tasks.task.target_speed
+
+    @property
+    def reference(self):
+        return self._tasks.profiles[self._i]
+
+    @property
+    def path_index(self) -> int:
+        return int(self._tasks.hint[self._i])
+
+    @property
+    def contact(self):
+        return self._tasks.contacts[self._i]
+
+
+def robot_views(venv) -> list:
+    """One view per env of ``venv`` (a GimBallVecEnv: its batch's rows; SB3's DummyVecEnv:
+    each env's unwrapped GimBallEnv)."""
+    base = venv
+    while hasattr(base, "venv"):
+        base = base.venv
+    if hasattr(base, "engine"):
+        return [RobotView(base.engine.tasks, i) for i in range(base.num_envs)]
+    if hasattr(base, "envs"):
+        return [e.unwrapped for e in base.envs]
+    raise TypeError(f"the residual wrapper needs GimBall's envs (a GimBallVecEnv or a DummyVecEnv of them), got {base!r}")
+
+
+def make_controller():
+    from agents.model_based import ModelBasedController
+
+    return ModelBasedController()
+
+
+def residual_action(base, action) -> np.ndarray:
+    """The robot's action: the controller's plus the policy's, clipped to [-1, 1] (in float64:
+    the controller's float32 command plus a zero action is the command itself)."""
+    return np.clip(np.asarray(base, np.float64) + np.asarray(action, np.float64), -1.0, 1.0)
+
+
+class ModelBasedResidual(VecEnvWrapper):
+    """``venv`` driven by the model-based controller plus the actions given (one controller
+    per env, reset with its env's episodes)."""
+
+    def __init__(self, venv):
+        super().__init__(venv)
+        self.views = robot_views(venv)
+        self.controllers = [make_controller() for _ in self.views]
+        self._obs = None
+
+    def reset(self):
+        self._obs = self.venv.reset()
+        for c, v in zip(self.controllers, self.views):
+            c.reset(v)
+        return self._obs
+
+    def step_async(self, actions):
+        base = [c(o, v) for c, o, v in zip(self.controllers, self._obs, self.views)]
+        self.venv.step_async(residual_action(base, actions))
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        for i in np.flatnonzero(dones).tolist():  # its env has reset: the new episode's controller
+            self.controllers[i].reset(self.views[i])
+        self._obs = obs
+        return obs, rewards, dones, infos

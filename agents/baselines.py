@@ -48,8 +48,9 @@ pool of N processes, each run's physics on ``cores // N`` threads and torch on o
 whose parent is not yet trained waits for it. ``--ray ADDRESS`` sends the same runs to a Ray
 cluster as tasks (``ray.init(address=ADDRESS)``; ``local`` starts a local cluster), each
 asking for its threads as CPUs; each run's artefacts come back to the driver, which writes
-them into ``results``. One progress line per run (started, done, failed, with its log); a
-failed run does not stop the others, and the summary names it (exit status 1).
+them into ``results``. Progress lines per run: started (with its log), its steps every two
+minutes while it trains, done or failed; a failed run does not stop the others, and the
+summary names it (exit status 1).
 
 **Reproducible on one machine**: the same entry and seed at the same commit on the same
 machine give the same weights, statistics and record, to the bit (``tests/test_baselines.py``);
@@ -411,10 +412,36 @@ def trained_run(job: Job, m: Manifest) -> Path | None:
     return done[-1] if done else None
 
 
+PROGRESS_EVERY = 120.0  # s between the progress lines of the runs under way
+
+
+def training_steps(job: Job, m: Manifest) -> int | None:
+    """How far the job's newest training attempt has got: its last evaluation's or checkpoint's
+    steps (None before either, or for a controller)."""
+    if not job.baseline.trained:
+        return None
+    attempts = _attempts(job.run_base(m), job)
+    if not attempts:
+        return None
+    run, found = attempts[-1], []
+    npz = run / "eval" / "evaluations.npz"
+    if npz.is_file():
+        import numpy as np
+
+        try:
+            t = np.load(npz)["timesteps"]
+            found += [int(t[-1])] if len(t) else []
+        except (OSError, ValueError, KeyError):  # (being replaced: the next line will tell)
+            pass
+    from agents.runs import checkpoint_steps
+
+    found += [checkpoint_steps(p) for p in run.glob("rl_model_*_steps.zip")]
+    return max(found) if found else None
+
+
 def _train(job: Job, m: Manifest, nthread: int) -> Path:
     """Train the job (or resume its stopped training) unless it is trained: its run folder."""
     from agents import training
-    from agents.runs import checkpoint_steps  # noqa: F401  (the checkpoints resume_source finds)
 
     done = trained_run(job, m)
     if done is not None:
@@ -597,7 +624,14 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
                 if waiting:  # (parents neither done nor running: cannot happen with parents first)
                     raise RuntimeError(f"runs waiting on parents that never ran: {[j.key for j in waiting]}")
                 break
-            key, res = collect(running)
+            got = collect(running, PROGRESS_EVERY)
+            if got is None:  # none ended within the interval: where each running one is
+                for j, _ in running.values():
+                    steps = training_steps(j, m)
+                    if steps is not None:
+                        say(f"  running {j.key}: {steps:,} of {j.baseline.timesteps:,} steps")
+                continue
+            key, res = got
             j, _ = running.pop(key)
             finish(j, res)
         stopped = False
@@ -620,10 +654,10 @@ def _backend(ray_address, workers, nthread):
         def submit(payload):
             return remote.remote(payload)
 
-        def collect(running):
+        def collect(running, timeout):
             refs = {h: k for k, (_, h) in running.items()}
-            (ready,), _ = ray.wait(list(refs), num_returns=1)
-            return refs[ready], ray.get(ready)
+            ready, _ = ray.wait(list(refs), num_returns=1, timeout=timeout)
+            return (refs[ready[0]], ray.get(ready[0])) if ready else None
 
         submit.close = lambda stopped: None
         return submit, collect
@@ -637,9 +671,11 @@ def _backend(ray_address, workers, nthread):
     def submit(payload):
         return pool.submit(_worker_job, payload)
 
-    def collect(running):
+    def collect(running, timeout):
         futures = {h: k for k, (_, h) in running.items()}
-        done, _ = wait(list(futures), return_when=FIRST_COMPLETED)
+        done, _ = wait(list(futures), timeout=timeout, return_when=FIRST_COMPLETED)
+        if not done:
+            return None
         f = next(iter(done))
         return futures[f], f.result()
 

@@ -102,6 +102,9 @@ def test_a_tiny_manifest_rebuilds_from_scratch_and_a_rerun_skips_it(built):
     cfg = yaml.safe_load((warm.results_dir(m) / "config.yml").read_text())
     parent = warm.parent.run_base(m).relative_to(m.runs)
     assert cfg["trained_from"]["model"].endswith(f"{parent}/ppo/GimBall-v0_1/GimBall-v0.zip")
+    # the progress line's steps: the last evaluation's (none without evaluations or checkpoints)
+    small = next(j for j in bl.jobs_of(m) if j.baseline.name == "small")
+    assert bl.training_steps(small, m) == 512 and bl.training_steps(warm, m) is None
     # every page is its render; a rerun runs nothing and changes no page
     assert bl.report(m, check=True, say=lambda s: None) == []
     again = bl.run(m, workers=2, say=lambda s: None)

@@ -576,6 +576,9 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
     """Run every job of ``m`` (``only``: those baselines) that is not recorded; returns
     ``{"done": [...], "skipped": [...], "failed": {key: error}}``."""
     jobs = jobs_of(m, only)
+    for stale in m.results.glob("*/.*"):  # a write cut short by a kill (write_results' temporary folders)
+        if stale.is_dir():
+            shutil.rmtree(stale, ignore_errors=True)
     # seed by seed across the baselines (every rung's first seed before any rung's second), so that a
     # build cut short has the whole ladder at fewer seeds; a warm start still waits for its parent
     rank = {b.name: i for i, b in enumerate(m.baselines)}
@@ -723,6 +726,11 @@ def render(m: Manifest) -> dict:
     intro = [m.intro] if m.intro else []
     if missing:
         intro.append("Not yet recorded: " + "; ".join(missing) + ".")
+    figures = [b for b in m.baselines if b.trained and any((j.results_dir(m) / "evaluations.npz").is_file()
+                                                               for j in jobs_of(m, [b.name]) if j.baseline is b)]  # fmt: skip
+    if figures:
+        intro.append("Learning curves (the training-time evaluations, one line per seed): "
+                     + ", ".join(f"[{b.name}]({_link(m, m.results / f'curves_{b.name}.png')})" for b in figures) + ".")
     pages = {}
     if m.page is not None:
         pages[m.page] = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
@@ -733,6 +741,11 @@ def render(m: Manifest) -> dict:
             text = page.read_text() if page.exists() else ""
             pages[page] = _with_block(text, block)
     return pages
+
+
+def _link(m: Manifest, target: Path) -> str:
+    """``target`` relative to the protocol page's folder (a Markdown link from the page)."""
+    return os.path.relpath(target, (m.page or m.path).parent)
 
 
 BEGIN, END = "<!-- ladder: rendered by python -m agents.baselines report -->", "<!-- ladder end -->"

@@ -48,7 +48,9 @@ pool of N processes, each run's physics on ``cores // N`` threads and torch on o
 whose parent is not yet trained waits for it. ``--ray ADDRESS`` sends the same runs to a Ray
 cluster as tasks (``ray.init(address=ADDRESS)``; ``local`` starts a local cluster), each
 asking for its threads as CPUs; each run's artefacts come back to the driver, which writes
-them into ``results``. Progress lines per run: started (with its log), its steps every two
+them into ``results``. On a cluster a run's folder (models, checkpoints) is on the node that
+trained it: a rerun resumes a stopped run only where that folder is reachable (a shared
+``runs``), and trains it again elsewhere. Progress lines per run: started (with its log), its steps every two
 minutes while it trains, done or failed; a failed run does not stop the others, and the
 summary names it (exit status 1).
 

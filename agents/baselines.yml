@@ -5,36 +5,43 @@
 results: ../benchmarks/results/baselines
 runs: ../runs/baselines
 page: ../benchmarks/results/baselines/RESULTS.md
-title: "The v1 ladder on the held-out test protocol"
+title: "The ladder on the held-out test protocol"
 intro: >-
   Rendered by `python -m agents.baselines report` from the records under benchmarks/results/baselines/,
   which `python -m agents.baselines run` writes (agents/baselines.yml names every run; each record's
   run.yml gives its configuration, hash, commit and package versions). Every cell: IQM over the
   training runs [95 % two-level bootstrap interval over runs and their 5 episodes per bucket];
   success under protocol v2 (docs/protocol.md). Each trained run is evaluated at its final model.
+  The ladder trains on the v2 tasks: the v1 tasks' reward pays a robot that never moves in full
+  (the profile under it is 0 at the start), and the two v1 runs kept here learnt exactly that.
 ladder:
   page: [../docs/baselines.md, ../README.md]
-  rungs: [oracle_fast_v1, fast_v1_residual_told, fast_v1_floor_ahead, fast_v1_told, fast_v1_lstm, fast_v1_stack4,
-          fast_v1_blind, oracle_ice_v1, ice_v1_residual_told, ice_v1_floor_ahead, ice_v1_told, ice_v1_lstm,
-          ice_v1_stack4, ice_v1_blind, default_point, default_patch]
+  rungs: [oracle_fast_v2, fast_v2_residual_told, fast_v2_floor_ahead, fast_v2_told, fast_v2_lstm, fast_v2_stack4,
+          fast_v2_blind, oracle_ice_v2, ice_v2_residual_told, ice_v2_floor_ahead, ice_v2_told, ice_v2_lstm,
+          ice_v2_stack4, ice_v2_blind, fast_v1_told, fast_v1_blind, default_point, default_patch]
 baselines:
   # the oracle: the model-based controller planning with the feasible profile (it knows the floor)
+  - {name: oracle_fast_v2, label: "oracle (model-based, plans with the profile), GimBallFast-v2", env_id: GimBallFast-v2, controller: model-based}
+  - {name: oracle_ice_v2, label: "oracle (model-based, plans with the profile), GimBallIce-v2", env_id: GimBallIce-v2, controller: model-based}
   - {name: oracle_fast_v1, label: "oracle (model-based, plans with the profile), GimBallFast-v1", env_id: GimBallFast-v1, controller: model-based}
   - {name: oracle_ice_v1, label: "oracle (model-based, plans with the profile), GimBallIce-v1", env_id: GimBallIce-v1, controller: model-based}
-  # the fast task, v1 reward: 3 seeds of each rung
-  - {name: fast_v1_blind, label: "PPO, blind MLP, GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
-  - {name: fast_v1_told, label: "PPO told μ, GimBallFast-v1", env_id: GimBallFast-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
-  - {name: fast_v1_floor_ahead, label: "PPO, floor ahead, GimBallFast-v1", env_id: GimBallFast-v1, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
-  - {name: fast_v1_stack4, label: "PPO, 4 stacked observations, GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
-  - {name: fast_v1_lstm, label: "RecurrentPPO, LSTM, GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
-  - {name: fast_v1_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallFast-v1", env_id: GimBallFast-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
-  # the ice task (random low-friction zones), v1 reward
-  - {name: ice_v1_blind, label: "PPO, blind MLP, GimBallIce-v1", env_id: GimBallIce-v1, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
-  - {name: ice_v1_told, label: "PPO told μ, GimBallIce-v1", env_id: GimBallIce-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
-  - {name: ice_v1_floor_ahead, label: "PPO, floor ahead, GimBallIce-v1", env_id: GimBallIce-v1, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
-  - {name: ice_v1_stack4, label: "PPO, 4 stacked observations, GimBallIce-v1", env_id: GimBallIce-v1, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
-  - {name: ice_v1_lstm, label: "RecurrentPPO, LSTM, GimBallIce-v1", env_id: GimBallIce-v1, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
-  - {name: ice_v1_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallIce-v1", env_id: GimBallIce-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
+  # the fast task, v2 reward: 3 seeds of each rung
+  - {name: fast_v2_blind, label: "PPO, blind MLP, GimBallFast-v2", env_id: GimBallFast-v2, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: fast_v2_told, label: "PPO told μ, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: fast_v2_floor_ahead, label: "PPO, floor ahead, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: fast_v2_stack4, label: "PPO, 4 stacked observations, GimBallFast-v2", env_id: GimBallFast-v2, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
+  - {name: fast_v2_lstm, label: "RecurrentPPO, LSTM, GimBallFast-v2", env_id: GimBallFast-v2, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
+  - {name: fast_v2_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
+  # the ice task (random low-friction zones), v2 reward: 3 seeds of each rung
+  - {name: ice_v2_blind, label: "PPO, blind MLP, GimBallIce-v2", env_id: GimBallIce-v2, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: ice_v2_told, label: "PPO told μ, GimBallIce-v2", env_id: GimBallIce-v2, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: ice_v2_floor_ahead, label: "PPO, floor ahead, GimBallIce-v2", env_id: GimBallIce-v2, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: ice_v2_stack4, label: "PPO, 4 stacked observations, GimBallIce-v2", env_id: GimBallIce-v2, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
+  - {name: ice_v2_lstm, label: "RecurrentPPO, LSTM, GimBallIce-v2", env_id: GimBallIce-v2, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
+  - {name: ice_v2_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallIce-v2", env_id: GimBallIce-v2, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
+  # the v1 reward's defect: PPO on GimBallFast-v1 learnt to stand still (seed 0 of two rungs, kept)
+  - {name: fast_v1_blind, label: "PPO, blind MLP (v1 reward: stands still), GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0]}
+  - {name: fast_v1_told, label: "PPO told μ (v1 reward: stands still), GimBallFast-v1", env_id: GimBallFast-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0]}
   # the default task's two shipped baselines, rescored under protocol v2: their records are kept
   # (benchmarks/results/protocol/), the runs behind the seeds' records are not all kept
   - {name: default_point, label: "ppo_point_mu0.2: PPO, point contact (GimBall-v0)", env_id: GimBall-v0, records: [../benchmarks/results/protocol/default_point_shipped.json, ../benchmarks/results/protocol/default_point_seeds.json]}

@@ -18,9 +18,16 @@ ICE_KWARGS = {**FAST_KWARGS, "friction_zones": "random"}
 # robot (gimball_env.reference) instead of the fixed target speed
 FAST_V1_KWARGS = {**FAST_KWARGS, "reward_speed": "reference"}
 ICE_V1_KWARGS = {**ICE_KWARGS, "reward_speed": "reference"}
+# v2: paid against the speed of the profile's reference point at the episode's time (the schedule
+# the profile sets), because under the robot the from-rest profile is 0 at the path's start: a v1
+# robot that never moves earns the whole progress term (1499 of the 1500 an episode can pay; the
+# v1 PPO runs of the ladder learnt exactly that, tests/test_reward.py)
+FAST_V2_KWARGS = {**FAST_KWARGS, "reward_speed": "schedule"}
+ICE_V2_KWARGS = {**ICE_KWARGS, "reward_speed": "schedule"}
 
 for _id, _kwargs in (("GimBall-v0", {}), ("GimBallFast-v0", FAST_KWARGS), ("GimBallIce-v0", ICE_KWARGS),
-                     ("GimBallFast-v1", FAST_V1_KWARGS), ("GimBallIce-v1", ICE_V1_KWARGS)):
+                     ("GimBallFast-v1", FAST_V1_KWARGS), ("GimBallIce-v1", ICE_V1_KWARGS),
+                     ("GimBallFast-v2", FAST_V2_KWARGS), ("GimBallIce-v2", ICE_V2_KWARGS)):
     register(
         id=_id,
         entry_point="gimball_env.env:GimBallEnv",

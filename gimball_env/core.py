@@ -209,9 +209,10 @@ def observation_terms(k: dict, cross, path_heading, curvature, ahead_x, ahead_y,
 def reward_terms(task: TaskParams, cross, cos_heading, path_speed, reference_speed, slip_speed, spin, drive,
                  tilt) -> tuple:  # fmt: skip
     """The weighted reward terms of REWARD_TERMS (their sum is the reward), numbers or arrays
-    alike; ``reference_speed`` is used by ``reward_speed="reference"`` only."""
+    alike; ``reference_speed`` (the profile's speed under the robot for ``reward_speed="reference"``,
+    the reference's own speed now for ``"schedule"``) is not used by ``"target"``."""
     w = task.weights
-    ref = reference_speed if task.reward_speed == "reference" else None
+    ref = None if task.reward_speed == "target" else reference_speed
     return (
         w["cross_track"] * cross_track_reward(cross, task.tracking_scale),
         w["heading"] * cos_heading,
@@ -414,6 +415,11 @@ class Tasks:
         self.steps = np.zeros(n, dtype=np.int64)
         self.last_obs = np.zeros((n, len(self.obs_names)))
         self.targets = np.zeros((n, 2))  # the closest path point of each robot (the target marker)
+        # action latency: each robot's delay (env steps) and its last actions, a ring of most + 1
+        # slots written at slot steps % (most + 1) (None without latency: actions go straight through)
+        lo, most = task.latency_range
+        self.latency = np.full(n, lo, dtype=np.int64)
+        self.sent = np.zeros((n, most + 1, 2)) if most > 0 else None
 
     # -- reset ---------------------------------------------------------------
     def deal(self, i: int, rng: np.random.Generator, init_qpos: np.ndarray, init_qvel: np.ndarray):
@@ -443,6 +449,10 @@ class Tasks:
         qpos[self.qt] += rng.uniform(-noise, noise)
         if self.zoned:
             self._deal_zones(i, rng)
+        if self.sent is not None:  # (drawn last: the other draws of a seed are as without latency)
+            lo, hi = self.task.latency_range
+            self.latency[i] = lo if lo == hi else int(rng.integers(lo, hi + 1))
+            self.sent[i] = 0.0  # an episode starts with the motors idle
         self._profile(i)
         self.hint[i] = 0
         self.prev_action[i] = 0.0
@@ -583,6 +593,19 @@ class Tasks:
             path = self._extend_path(i, t)
 
     # -- step ----------------------------------------------------------------
+    def delayed(self, ids, actions: np.ndarray) -> np.ndarray:
+        """The actions that reach robots ``ids``' motors this step (rows of (len, 2), or one
+        robot's (2,) for ``ids`` an int): each its own, ``latency`` env steps late (zeros
+        before its episode has that many); ``actions`` the policy's, now. Call it once per
+        step, before the physics."""
+        if self.sent is None:
+            return actions
+        rows = self._all if ids is None else ids
+        ring = self.sent.shape[1]
+        now = self.steps[rows] % ring
+        self.sent[rows, now] = actions
+        return self.sent[rows, (self.steps[rows] - self.latency[rows]) % ring]
+
     def step(self, ids, actions, qpos, qvel, sensordata, bad):
         """One env step of robots ``ids`` (a list, or None for all), whose physics the owner has just stepped
         with ``actions`` (len(ids), 2), clipped to [-1, 1]; ``qpos``, ``qvel``, ``sensordata``
@@ -616,6 +639,8 @@ class Tasks:
                                                                     self.locate_ahead)  # fmt: skip
         cursor, ref_d = table.advance(rows, self.ref_cursor[sel], t)
         ref_v = table.row("speed", flat)
+        # reward_speed="schedule": the speed of the reference itself at this time (its last sample reached)
+        asked = table.row("speed", table.offset[rows] + cursor) if self.task.reward_speed == "schedule" else ref_v
         floor_ahead = self.task.observe_floor_ahead
         at = table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY)  # the preview points' columns, once
         look = table.row(("x", "y", "mu") if floor_ahead else ("x", "y"), at)
@@ -626,7 +651,7 @@ class Tasks:
         self.prev_action[sel] = actions
         obs, terms = self._observation(k, cross, heading, kappa, ahead[0].T, ahead[1].T, fa, actions.T,
                                        self.mu_now[sel])  # fmt: skip
-        reward, term, info = self._outcome(k, terms, progress, ref_v, ref_d, actions[:, 0], actions[:, 1],
+        reward, term, info = self._outcome(k, terms, progress, ref_v, asked, ref_d, actions[:, 0], actions[:, 1],
                                            self.progress[sel], self.end[sel], sensordata.T, mu_c, torsion_c, zone_c,
                                            self.friction[sel], self.models[sel], bad)  # fmt: skip
         if self.time_limit_steps is None:
@@ -675,10 +700,11 @@ class Tasks:
         pp = path.locate((k["x"], k["y"]), int(self.hint[0]), ahead=self.locate_ahead)
         cursor, ref_d = prof.advance(int(self.ref_cursor[0]), t)
         ref_v = prof.speeds[pp.index]
+        asked = prof.speeds[cursor] if self.task.reward_speed == "schedule" else ref_v
         ax, ay, fa = self._look_ahead(0, pp.index)
         obs, terms = self._observation(k, pp.cross_track, pp.heading, pp.curvature, ax, ay, fa, action,
                                        float(self.mu_now[0]))  # fmt: skip
-        reward, term, info = self._outcome(k, terms, pp.progress, ref_v, ref_d, action[0], action[1],
+        reward, term, info = self._outcome(k, terms, pp.progress, ref_v, asked, ref_d, action[0], action[1],
                                            float(self.progress[0]), float(self.end[0]), sensordata.tolist(), mu_c,
                                            torsion_c, zone_c, float(self.friction[0]), self.models[0], False)  # fmt: skip
         self.prev_action[0] = action
@@ -688,7 +714,7 @@ class Tasks:
         truncated = self.time_limit_steps is not None and steps >= self.time_limit_steps
         return obs, reward, term, truncated, info  # Python numbers throughout (tests/test_env.py)
 
-    def _outcome(self, k, obs, progress, ref_v, ref_d, drive, tilt, progress_before, end, sensors, mu_c, torsion_c,
+    def _outcome(self, k, obs, progress, ref_v, asked, ref_d, drive, tilt, progress_before, end, sensors, mu_c, torsion_c,
                  zone_c, mu, models, bad):  # fmt: skip
         """(reward, terminated, info) of a step from its kinematics ``k``, observation terms
         ``obs`` and path progress: the task's reward, termination and info, one robot's numbers
@@ -699,7 +725,7 @@ class Tasks:
         w = k["w"]
         slip_speed, spin = contact_slip(k["v0"], k["v1"], w[0], w[1], w[2], self.radius)
         cross, cos_h, kappa = obs["cross_track_error"], obs["cos_heading_error"], obs["path_curvature"]
-        terms = reward_terms(task, cross, cos_h, path_speed, ref_v, slip_speed, spin, drive, tilt)
+        terms = reward_terms(task, cross, cos_h, path_speed, asked, slip_speed, spin, drive, tilt)
         reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5]
         a = self.sensor  # the contact sensor: found, force, torque (world)
         fn = sensors[a + 3]

@@ -152,7 +152,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     |------|-------|--------------|
     | `cross_track` | w exp(-(e / tracking_scale)^2), e the cross-track error | `cross_track_weight` |
     | `heading` | w cos(heading error) | `heading_weight` |
-    | `progress` | w clip(1 - abs(v_s - v_r) / v_t, -1, 1), v_s the speed along the path, v_t the target, v_r the speed asked for: v_t itself (`reward_speed="target"`, v0), or the feasible speed profile under the robot (`reward_speed="reference"`, the v1 tasks): going faster than v_r pays less, never more | `progress_weight` |
+    | `progress` | w clip(1 - abs(v_s - v_r) / v_t, -1, 1), v_s the speed along the path, v_t the target, v_r the speed asked for: v_t itself (`reward_speed="target"`, v0), the feasible speed profile under the robot (`reward_speed="reference"`, the v1 tasks), or the speed of the profile's reference point at the episode's time (`reward_speed="schedule"`, the v2 tasks): going faster than v_r pays less, never more | `progress_weight` |
     | `slip` | -w * slip speed of the shell's contact point (m/s) | `slip_weight` |
     | `spin` | -w * abs(shell spin about the vertical) (rad/s) | `spin_weight` |
     | `ctrl` | -w * sum(action^2) | `ctrl_cost_weight` |
@@ -210,8 +210,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `friction_zones` | `None` | floor patches of another friction: `"random"` (1-3 discs per episode near the path, 3-25 m along it, radius 0.3-1 m, mu 0.02-0.08 log-uniform: `gimball_env.task.RANDOM_ZONES`) or a list of discs `(x, y, radius, mu)`; the floor-shell pair's friction (and the patch's torsion mu d / 3) follows the zone under the contact point (the lowest mu where zones overlap), and `info["floor_friction"]`, `info["friction_zone"]` (-1: none) report it |
     | `zone_update_substeps` | `1` | with zones, the pair's friction is updated every this many MuJoCo substeps (1: every substep) |
     | `observe_floor_ahead` | `False` | append the floor's mu at the four preview points (the friction a floor camera would see ahead; zones included) |
-    | `reward_speed` | `"target"` | what the progress term pays speed against: `"target"` (the fixed target speed) or `"reference"` (the feasible speed profile under the robot; the v1 tasks' default) |
+    | `reward_speed` | `"target"` | what the progress term pays speed against: `"target"` (the fixed target speed), `"reference"` (the feasible speed profile under the robot; the v1 tasks' default: it is 0 at the start, where the profile starts from rest, so a robot that never moves is paid in full) or `"schedule"` (the speed of the profile's reference point at the episode's time; the v2 tasks' default) |
     | `observe_friction` | `False` | append mu to the observation (the friction under the ball: the episode's floor, or the zone it is on), as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
+    | `action_latency` | `0` | env steps an action waits before it reaches the motors: `k`, or `(lo, hi)` drawn per episode from the env's RNG (at most 20); the motors idle until the first action arrives; `previous_drive`/`previous_tilt` and the control cost are the commanded action |
     | `max_episode_seconds` | `None` | episode length (s): the episode is truncated at the first step at or past it, and the path is sized for it (default: 600 steps, with a path that grows); the registered `TimeLimit` of `max_episode_steps` (600) still applies, so above 30 s pass a long enough `max_episode_steps` too (the CLIs refuse one that is too short) |
 
     ## Variants
@@ -224,6 +225,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       low-friction discs (mu 0.02-0.08) near the path each episode, mu not observed,
       so a policy must tell the floor from how the ball responds.
     - `GimBallFast-v1`, `GimBallIce-v1`: the same tasks with `reward_speed="reference"`.
+    - `GimBallFast-v2`, `GimBallIce-v2`: the same tasks with `reward_speed="schedule"`.
 
     ## Notes
     Raising the penalty weights until the per-step reward turns negative makes
@@ -249,6 +251,10 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       feasible speed profile under the robot instead of the fixed target speed, so slowing
       where the floor or the bend asks costs nothing, and creeping and sliding each cost. The
       dynamics, observation, termination and the other terms are v0's.
+    - v2 (`GimBallFast-v2`, `GimBallIce-v2`): the progress term pays speed against the speed of the
+      profile's reference point at the episode's time. Under the robot (v1) the from-rest profile is
+      0 at the path's start, so a v1 robot that never moves earns 1499 of the 1500 an episode can
+      pay, more than the oracle, and PPO trained on v1 learnt to stand still. Everything else is v1's.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
@@ -424,7 +430,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             raise ValueError(f"action must be finite, got {_describe(action)}")
         a0, a1 = min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))  # clipped, as documented
         d = self.data
-        self._step_mujoco_simulation((a0, a1), self.frame_skip)
+        tasks = self._tasks
+        self._step_mujoco_simulation((a0, a1) if tasks.sent is None else tasks.delayed(0, (a0, a1)), self.frame_skip)
         bad = unstable_one(self.model, d)
         out = self._tasks.step_one((a0, a1), d.qpos, d.qvel, d.sensordata, bad)
         if not bad:

@@ -35,8 +35,26 @@ CAMERA_CONFIG_KEYS = ("type", "fixedcamid", "trackbodyid", "lookat", "distance",
                       "orthographic")  # fmt: skip
 # what the progress reward pays speed against: the fixed target speed (v0), or the feasible
 # speed profile under the robot (gimball_env.reference; the v1 tasks)
-REWARD_SPEEDS = ("target", "reference")
+# speed profile under the robot (gimball_env.reference; the v1 tasks), or the speed of the profile's
+# reference point at the episode's time (the schedule it sets; the v2 tasks: under the robot, a
+# robot that never leaves the start matches the from-rest profile there, speed 0, and is paid in full)
+REWARD_SPEEDS = ("target", "reference", "schedule")
 WEIGHT_LIMIT = 1e6  # reward weights: above this a per-step reward can overflow a float32 buffer's range of use
+
+
+MAX_LATENCY = 20  # env steps (1 s at the default dt): an action older than that drives nothing real
+
+
+def _latency(value):
+    """``action_latency``: k env steps (a whole number), or a pair (lo, hi) drawn per episode."""
+    if isinstance(value, (list, tuple)):
+        if len(value) != 2:
+            raise ValueError(f"action_latency must be k or a pair (lo, hi) of env steps, got {value!r}")
+        lo, hi = (integer("action_latency", v, lo=0, hi=MAX_LATENCY) for v in value)
+        if lo > hi:
+            raise ValueError(f"action_latency (lo, hi) needs lo <= hi, got {value!r}")
+        return (lo, hi) if lo < hi else lo
+    return integer("action_latency", value, lo=0, hi=MAX_LATENCY)
 
 
 def path_length_for(seconds: float, robot: RobotParams) -> float:
@@ -88,6 +106,7 @@ class TaskParams:
     zone_update_substeps: int = 1
     reward_speed: str = "target"
     observe_floor_ahead: bool = False
+    action_latency: Any = 0
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
@@ -136,6 +155,7 @@ class TaskParams:
             self.check_path_length(self.max_episode_seconds, "max_episode_seconds")
         set_("observe_friction", flag("observe_friction", self.observe_friction))
         set_("observe_floor_ahead", flag("observe_floor_ahead", self.observe_floor_ahead))
+        set_("action_latency", _latency(self.action_latency))
         set_("reward_speed", choice("reward_speed", self.reward_speed, REWARD_SPEEDS))
         set_("friction_zones", _friction_zones(self.friction_zones))
         set_("zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1,
@@ -145,6 +165,12 @@ class TaskParams:
                 ContactParams(cm, min(z[3] for z in self.friction_zones), self.patch_diameter)
 
     # -- derived -------------------------------------------------------------
+    @property
+    def latency_range(self) -> tuple[int, int]:
+        """(fewest, most) env steps an action waits before it reaches the motors."""
+        k = self.action_latency
+        return k if isinstance(k, tuple) else (k, k)
+
     @property
     def dt(self) -> float:
         return self.frame_skip * self.timestep

@@ -143,7 +143,7 @@ class GimBallBatch:
         sel = slice(None) if ids is None else ids
         if ids is not None:
             actions = actions[ids]
-        self._ctrl[sel] = actions
+        self._ctrl[sel] = actions if tasks.sent is None else tasks.delayed(ids, actions)  # (the latency's)
         if not tasks.zoned:
             self.batch.step(ids, nstep=self.task.frame_skip)
         else:  # the pair's friction follows the floor under each contact point (Tasks.chunks)

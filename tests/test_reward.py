@@ -322,3 +322,38 @@ def test_a_sequence_of_contact_models_alone_is_drawn_per_episode():
         assert env.model.pair_dim[0] == (3 if info["contact_model"] == "point" else 4)
         assert info["friction"] == 0.3 == env.model.pair_friction[0, 0]
     assert seen == {"point", "patch"}
+
+
+def _episode_return(env_id: str, seed: int, scale: float | None) -> float:
+    """One whole episode's return on μ = 0.3, point contact: the model-based controller at
+    ``scale`` times the profile, or standing still (None)."""
+    import gymnasium as gym
+
+    from agents.model_based import ModelBasedController
+
+    env = gym.make(env_id, friction=0.3, contact_model="point")
+    obs, _ = env.reset(seed=seed)
+    u = env.unwrapped
+    policy = None if scale is None else ModelBasedController(speed_scale=scale)
+    if policy is not None:
+        policy.reset(u)
+    total, done = 0.0, False
+    while not done:
+        obs, r, term, trunc, _ = env.step(np.zeros(2, np.float32) if policy is None else policy(obs, u))
+        total, done = total + r, term or trunc
+    return total
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_v2_pays_the_oracle_above_standing_still_and_creeping_where_v1_pays_standing_still(seed):
+    """Under the robot the from-rest profile is 0 at the path's start, so on v1 a robot that
+    never moves is paid the whole progress term (1491-1499 of 1500 measured on seeds 3-5,
+    above the oracle's 1427-1479): the v1 PPO runs learnt to stand still. v2 pays the speed of
+    the profile's reference point at the episode's time instead: standing still earns the
+    tracking and heading terms only (923-924 measured), creeping at 0.6x the profile less than
+    the oracle (1187-1245 against 1427-1478). Margins of 100 are far above the spread of
+    these returns across seeds (about 50)."""
+    still_v1, oracle_v1 = _episode_return("GimBallFast-v1", seed, None), _episode_return("GimBallFast-v1", seed, 1.0)
+    assert still_v1 > oracle_v1  # the defect v2 removes
+    still, creep, oracle = (_episode_return("GimBallFast-v2", seed, s) for s in (None, 0.6, 1.0))
+    assert oracle > creep + 100 and oracle > still + 400

@@ -33,3 +33,10 @@ GimBallFast-v1:
 GimBallIce-v1:
   <<: *gimball
   n_timesteps: !!float 1e6
+# v2: the v1 tasks with the progress reward following the profile in time
+GimBallFast-v2:
+  <<: *gimball
+  n_timesteps: !!float 1e6
+GimBallIce-v2:
+  <<: *gimball
+  n_timesteps: !!float 1e6

@@ -30,3 +30,8 @@ GimBallFast-v1:
   <<: *lstm
 GimBallIce-v1:
   <<: *lstm
+# v2: the v1 tasks with the progress reward following the profile in time
+GimBallFast-v2:
+  <<: *lstm
+GimBallIce-v2:
+  <<: *lstm

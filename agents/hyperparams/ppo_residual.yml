@@ -26,3 +26,8 @@ GimBallIce-v1:
 GimBall-v0:
   <<: *residual
   n_timesteps: !!float 3e5
+# v2: the v1 tasks with the progress reward following the profile in time
+GimBallFast-v2:
+  <<: *residual
+GimBallIce-v2:
+  <<: *residual

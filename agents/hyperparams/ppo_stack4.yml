@@ -28,3 +28,8 @@ GimBallFast-v1:
   <<: *stack
 GimBallIce-v1:
   <<: *stack
+# v2: the v1 tasks with the progress reward following the profile in time
+GimBallFast-v2:
+  <<: *stack
+GimBallIce-v2:
+  <<: *stack

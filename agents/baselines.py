@@ -735,7 +735,8 @@ def render(m: Manifest) -> dict:
                      + ", ".join(f"[{b.name}]({_link(m, m.results / f'curves_{b.name}.png')})" for b in figures) + ".")
     pages = {}
     if m.page is not None:
-        pages[m.page] = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
+        page = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
+        pages[m.page] = page + "\n".join(wall_times(m)) + "\n"
     if m.ladder:
         block = "\n".join(ladder_table(m))
         for name in ([m.ladder["page"]] if isinstance(m.ladder["page"], str) else m.ladder["page"]):
@@ -743,6 +744,55 @@ def render(m: Manifest) -> dict:
             text = page.read_text() if page.exists() else ""
             pages[page] = _with_block(text, block)
     return pages
+
+
+LSTM_RATE = 0.41  # RecurrentPPO's steps/s over the MLP's here (benchmarks/results/memory_policy_speed.md)
+
+
+def wall_times(m: Manifest) -> list[str]:
+    """The recorded runs' wall times (their run.yml) per baseline, and what the whole manifest
+    would take at the per-run times measured: a projection, each run not yet recorded taken at
+    the mean of its kind (a controller's evaluation, or a PPO run's training and evaluation, an
+    LSTM's at LSTM_RATE of that speed)."""
+    rows, walls, pending = [], {"controller": [], "ppo": []}, []
+    for b in m.baselines:
+        if b.records:
+            continue
+        metas = []
+        for j in (j for j in jobs_of(m, [b.name]) if j.baseline.name == b.name):
+            meta = j.results_dir(m) / "run.yml"
+            if meta.is_file():
+                metas.append(yaml.safe_load(meta.read_text()))
+            else:
+                pending.append(j)
+        if not metas:
+            continue
+        train = [x.get("train_wall_seconds", 0.0) for x in metas]
+        proto = [x.get("protocol_wall_seconds", 0.0) for x in metas]
+        kind = "controller" if b.controller else "ppo" if b.algo == "ppo" else b.algo
+        walls.setdefault(kind, []).extend(t + p for t, p in zip(train, proto))
+        rows.append(f"| {b.label} | {len(metas)} | {sum(train) / len(metas):.0f} | {sum(proto) / len(metas):.0f} |")
+    if not rows:
+        return []
+    done = sum(sum(v) for v in walls.values())
+    n_done = sum(len(v) for v in walls.values())
+    out = ["## Wall times", "",
+           f"From each recorded run's run.yml: {n_done} runs took {done / 3600:.1f} h of wall time in all, two at a "
+           "time on this project's 2 cores, one thread each.", ""]  # fmt: skip
+    mean = {k: sum(v) / len(v) for k, v in walls.items() if v}
+    if pending and "ppo" in mean:
+        def guess(j):
+            if j.baseline.controller:
+                return mean.get("controller", 0.0)
+            return mean.get(j.baseline.algo, mean["ppo"] / (LSTM_RATE if j.baseline.algo == "ppo_lstm" else 1.0))
+
+        rest = sum(guess(j) for j in pending)
+        out += [f"A projection, not a measurement: the {len(pending)} runs not recorded yet would take about "
+                f"{rest / 3600:.1f} h of run time at the measured means (a PPO run {mean['ppo'] / 60:.0f} min with its "
+                f"evaluation; an LSTM run at {LSTM_RATE} of its speed, benchmarks/results/memory_policy_speed.md): "
+                f"{rest / 2 / 3600:.1f} h here with two at a time, {rest / 16 / 3600:.1f} h on 16 cores with 16 at a "
+                f"time, and the longest run's time on a cluster with a core per run.", ""]  # fmt: skip
+    return out + ["| baseline | runs | training (s, mean) | protocol (s, mean) |", "|---|---|---|---|", *rows, ""]
 
 
 def _link(m: Manifest, target: Path) -> str:

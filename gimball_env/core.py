@@ -64,6 +64,8 @@ FLOOR_AHEAD_NAMES = tuple(f"floor_friction_{d:g}m" for d in PREVIEW_DISTANCES)
 
 REWARD_TERMS = ("cross_track", "heading", "progress", "slip", "spin", "ctrl")
 
+_PREVIEW_NAMES_FOR_NOISE = tuple((f"preview_x_{d:g}m", f"preview_y_{d:g}m") for d in PREVIEW_DISTANCES)
+
 # info fields of a step, in order (an unstable step has only "sim_unstable")
 INFO_FIELDS = (
     *(f"reward_{t}" for t in REWARD_TERMS),
@@ -72,6 +74,27 @@ INFO_FIELDS = (
     "x_position", "y_position", "friction", "floor_friction", "friction_zone", "contact_model", "reference_speed",
     "reference_distance", "sim_unstable",
 )  # fmt: skip
+
+# observation_noise=1: each entry of a group gets white Gaussian noise of std sigma every step and
+# a bias drawn per episode, uniform in +-sigma/2 (docs/environment.md#sensing-and-acting-like-hardware).
+# The scales are legged_gym's (Rudin et al. 2022: angular rates 0.2, joint angles 0.01, linear
+# velocity 0.1, as uniform noise amplitudes, i.e. std amplitude / sqrt(3)) for the shell's IMU and
+# the joints' encoders; the path terms a localisation error of 2 cm. Not noised: what the task
+# states (target speed), the map (curvature, the floor ahead), the robot's own command and mu.
+OBS_NOISE = {
+    "rate": (0.2 / math.sqrt(3), ("lean_rate", "pendulum_swing_rate", "tilt_rate", "rolling_rate", "shell_spin",
+                                  "yaw_rate")),
+    "angle": (0.01 / math.sqrt(3), ("lean", "pendulum_swing", "tilt_angle", "sin_heading_error", "cos_heading_error")),
+    "speed": (0.1 / math.sqrt(3), ("forward_speed", "lateral_speed")),
+    "path": (0.02, ("cross_track_error", *(n for pair in _PREVIEW_NAMES_FOR_NOISE for n in pair))),
+}  # fmt: skip
+
+
+def noise_scales(obs_names) -> np.ndarray:
+    """The white noise's std of each observation entry at observation_noise=1 (0: not noised)."""
+    sigma = {name: std for std, names in OBS_NOISE.values() for name in names}
+    return np.array([sigma.get(n, 0.0) for n in obs_names])
+
 
 _ONE = slice(0, 1)  # the single robot's row
 # m: a growing path's first length beyond its growth margin (10.4 m in all for the default task);
@@ -420,6 +443,11 @@ class Tasks:
         lo, most = task.latency_range
         self.latency = np.full(n, lo, dtype=np.int64)
         self.sent = np.zeros((n, most + 1, 2)) if most > 0 else None
+        # observation noise: each entry's std (0: none), each robot's bias for the episode and the
+        # generator its noise comes from (the owner's: the single env's np_random, the batch's per env)
+        self.noise = noise_scales(self.obs_names) * task.observation_noise if task.observation_noise > 0 else None
+        self.bias = np.zeros((n, len(self.obs_names)))
+        self.rngs = [None] * n
 
     # -- reset ---------------------------------------------------------------
     def deal(self, i: int, rng: np.random.Generator, init_qpos: np.ndarray, init_qvel: np.ndarray):
@@ -453,6 +481,9 @@ class Tasks:
             lo, hi = self.task.latency_range
             self.latency[i] = lo if lo == hi else int(rng.integers(lo, hi + 1))
             self.sent[i] = 0.0  # an episode starts with the motors idle
+        if self.noise is not None:  # (drawn last too)
+            self.rngs[i] = rng
+            self.bias[i] = self.noise * rng.uniform(-0.5, 0.5, len(self.noise))
         self._profile(i)
         self.hint[i] = 0
         self.prev_action[i] = 0.0
@@ -559,8 +590,16 @@ class Tasks:
         ay = np.array([look[1] for look in looks]).T
         fa = np.array([look[2] for look in looks]).T if self.task.observe_floor_ahead else None
         obs, _ = self._observation(k, cross, heading, kappa, ax, ay, fa, self.prev_action[ids].T, self.mu_now[ids])
+        if self.noise is not None:
+            obs = self._noisy(ids, obs)
         self.last_obs[ids] = obs
         return obs
+
+    def _noisy(self, rows, obs: np.ndarray) -> np.ndarray:
+        """``obs`` (len(rows), obs) as the robots' sensors give it: plus each robot's bias and a
+        draw of white noise from its generator (one draw per robot and step, in row order)."""
+        white = np.array([self.rngs[i].standard_normal(len(self.noise)) for i in rows])
+        return obs + self.bias[rows] + self.noise * white
 
     def _look_ahead(self, i: int, index: int):
         """Robot i's preview points (x at PREVIEW_DISTANCES, then y) and the floor's mu there
@@ -654,6 +693,9 @@ class Tasks:
         reward, term, info = self._outcome(k, terms, progress, ref_v, asked, ref_d, actions[:, 0], actions[:, 1],
                                            self.progress[sel], self.end[sel], sensordata.T, mu_c, torsion_c, zone_c,
                                            self.friction[sel], self.models[sel], bad)  # fmt: skip
+        if self.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
+            good_rows = np.flatnonzero(good)
+            obs[good_rows] = self._noisy(rows[good_rows], obs[good_rows])
         if self.time_limit_steps is None:
             truncated = np.zeros(len(ids), dtype=bool)
         else:
@@ -707,6 +749,8 @@ class Tasks:
         reward, term, info = self._outcome(k, terms, pp.progress, ref_v, asked, ref_d, action[0], action[1],
                                            float(self.progress[0]), float(self.end[0]), sensordata.tolist(), mu_c,
                                            torsion_c, zone_c, float(self.friction[0]), self.models[0], False)  # fmt: skip
+        if self.noise is not None:
+            obs = self._noisy([0], obs[None])[0]
         self.prev_action[0] = action
         self.hint[0], self.ref_cursor[0], self.progress[0] = pp.index, cursor, pp.progress
         self.targets[0] = path.points[pp.index]

@@ -42,6 +42,7 @@ REWARD_SPEEDS = ("target", "reference", "schedule")
 WEIGHT_LIMIT = 1e6  # reward weights: above this a per-step reward can overflow a float32 buffer's range of use
 
 
+MAX_NOISE_SCALE = 10.0  # observation_noise: at most 10x the sensor model (gimball_env.core.OBS_NOISE)
 MAX_LATENCY = 20  # env steps (1 s at the default dt): an action older than that drives nothing real
 
 
@@ -107,6 +108,7 @@ class TaskParams:
     reward_speed: str = "target"
     observe_floor_ahead: bool = False
     action_latency: Any = 0
+    observation_noise: float = 0.0
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
@@ -156,6 +158,8 @@ class TaskParams:
         set_("observe_friction", flag("observe_friction", self.observe_friction))
         set_("observe_floor_ahead", flag("observe_floor_ahead", self.observe_floor_ahead))
         set_("action_latency", _latency(self.action_latency))
+        set_("observation_noise", real("observation_noise", self.observation_noise, lo=0.0, hi=MAX_NOISE_SCALE,
+                                       lo_open=False))
         set_("reward_speed", choice("reward_speed", self.reward_speed, REWARD_SPEEDS))
         set_("friction_zones", _friction_zones(self.friction_zones))
         set_("zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1,

@@ -1,11 +1,14 @@
-"""Acting like hardware: action latency (issue: toward the real robot).
+"""Sensing and acting like hardware: action latency and observation noise.
 
 ``action_latency=k`` makes each action reach the motors k env steps late, the motors idle
 before the first one arrives. The reference is a second env without latency fed the same
 actions shifted by hand: both must step the same physics, to the bit. A drawn latency
 ``(lo, hi)`` comes from the env's seeded RNG, after every other draw of the reset (so the
 episode's path and floor are those of the same seed without latency), and the batch draws and
-applies it as single envs do.
+applies it as single envs do. ``observation_noise`` adds a per-episode bias and white noise to
+the sensor entries only: the reference is a noiseless twin on the same seed and actions (the
+noise is drawn after the physics and leaves it untouched), and the difference must have the
+model's statistics.
 """
 
 from __future__ import annotations
@@ -18,6 +21,29 @@ import gimball_env  # noqa: F401
 from gimball_env.sb3 import GimBallVecEnv
 
 ACTIONS = (np.random.default_rng(0).uniform(-1, 1, (60, 2)) * 0.6).astype(np.float32)
+
+
+def _batch_and_singles(kw: dict, seeds: list):
+    """A GimBallVecEnv of ``seeds`` and one gym.make env per seed, all reset: their first
+    observations are compared, and the pair is returned for stepping side by side."""
+    venv = GimBallVecEnv.make("GimBall-v0", len(seeds), **kw)
+    for i, s in enumerate(seeds):
+        venv.seed_next(i, s)
+    obs = venv.reset()
+    singles = [gym.make("GimBall-v0", **kw) for _ in seeds]
+    for i, (e, s) in enumerate(zip(singles, seeds)):
+        assert np.array_equal(e.reset(seed=s)[0], obs[i])
+    return venv, singles
+
+
+def _step_side_by_side(venv, singles, seed: int, steps: int = 40):
+    """The batch and the single envs under the same random commands: equal observations."""
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        act = (rng.uniform(-1, 1, (len(singles), 2)) * 0.5).astype(np.float32)
+        obs, _, _, _ = venv.step(act)
+        for i, e in enumerate(singles):
+            assert np.array_equal(e.step(act[i])[0], obs[i])
 
 
 @pytest.mark.parametrize("k", [1, 3])
@@ -39,24 +65,13 @@ def test_latency_k_delays_each_action_by_exactly_k_steps(k):
 def test_a_drawn_latency_is_the_seeds_and_the_batch_applies_it_as_single_envs_do():
     kw = {"action_latency": (0, 4)}
     seeds = [1, 2, 3, 4]
-    venv = GimBallVecEnv.make("GimBall-v0", len(seeds), **kw)
-    for i, s in enumerate(seeds):
-        venv.seed_next(i, s)
-    venv.reset()
-    singles = [gym.make("GimBall-v0", **kw) for _ in seeds]
-    for e, s in zip(singles, seeds):
-        e.reset(seed=s)
+    venv, singles = _batch_and_singles(kw, seeds)
     drawn = venv.engine.tasks.latency.tolist()
     assert drawn == [int(e.unwrapped._tasks.latency[0]) for e in singles] and len(set(drawn)) > 1
     plain = gym.make("GimBall-v0")  # the same seed's path without latency: the latency is drawn last
     plain.reset(seed=seeds[0])
     assert np.array_equal(plain.unwrapped.path.points, singles[0].unwrapped.path.points)
-    rng = np.random.default_rng(1)
-    for _ in range(40):
-        a = (rng.uniform(-1, 1, (len(seeds), 2)) * 0.5).astype(np.float32)
-        obs, _, _, _ = venv.step(a)
-        for i, e in enumerate(singles):
-            assert np.array_equal(e.step(a[i])[0], obs[i])
+    _step_side_by_side(venv, singles, seed=1)
 
 
 @pytest.mark.parametrize("bad, words", [(-1, "action_latency"), (21, "action_latency"), ((3, 1), "lo <= hi"),
@@ -64,3 +79,57 @@ def test_a_drawn_latency_is_the_seeds_and_the_batch_applies_it_as_single_envs_do
 def test_a_bad_latency_is_refused_naming_it(bad, words):
     with pytest.raises((TypeError, ValueError), match=words):
         gym.make("GimBall-v0", action_latency=bad)
+
+
+def _noise(seed: int, steps: int = 2000, scale: float = 1.0):
+    """(noisy - true observations) over ``steps`` steps of the robot standing (so that no episode
+    ends early; the noise does not depend on the state), the true ones
+    from a noiseless twin of the same seed fed the same actions; and the model's stds."""
+    from gimball_env.core import noise_scales
+
+    noisy, true = gym.make("GimBall-v0", observation_noise=scale, max_episode_steps=steps), gym.make("GimBall-v0", max_episode_steps=steps)
+    o1, _ = noisy.reset(seed=seed)
+    o0, _ = true.reset(seed=seed)
+    diff, a = [o1 - o0], np.zeros(2, np.float32)
+    for _ in range(steps - 1):
+        o1, _, t1, _, i1 = noisy.step(a)
+        o0, _, t0, _, i0 = true.step(a)
+        assert i1["x_position"] == i0["x_position"] and t1 == t0  # the physics, reward and info are the true ones
+        if t1:
+            break
+        diff.append(o1 - o0)
+    return np.array(diff), scale * noise_scales(noisy.unwrapped.obs_names)
+
+
+def test_the_noise_has_the_models_statistics():
+    """Over 2000 steps of one episode: each noised entry's difference from the truth has the
+    model's std (a sample std of 2000 normals is within 5 % of the true one: 3 standard errors,
+    1/sqrt(2N) = 1.6 % each) and a constant bias within +-std/2 (the episode's draw), its mean
+    within 0.1 std of that bias (4.5 standard errors of a mean, std/sqrt(N)); the entries the
+    model leaves alone are exact."""
+    diff, sigma = _noise(seed=7)
+    assert len(diff) == 2000
+    noised = sigma > 0
+    assert noised.sum() == 22 and (diff[:, ~noised] == 0).all()  # 6 rates, 5 angles, 2 speeds, 9 path entries
+    std = diff[:, noised].std(axis=0)
+    assert np.all(np.abs(std / sigma[noised] - 1) < 0.05), std / sigma[noised]
+    bias = diff[:, noised].mean(axis=0)
+    assert np.all(np.abs(bias) <= 0.5 * sigma[noised] + 0.1 * sigma[noised])
+    other, _ = _noise(seed=8, steps=200)  # another episode: another bias
+    assert not np.allclose(other[:, noised].mean(axis=0), bias, atol=0.05 * sigma[noised].min())
+
+
+def test_the_same_seed_gives_the_same_noise_and_the_batch_draws_it_as_single_envs():
+    kw = {"observation_noise": 2.0, "friction": (0.05, 1.0)}
+    a, b = gym.make("GimBall-v0", **kw), gym.make("GimBall-v0", **kw)
+    assert np.array_equal(a.reset(seed=4)[0], b.reset(seed=4)[0])
+    for act in ACTIONS[:20]:
+        assert np.array_equal(a.step(act)[0], b.step(act)[0])
+    venv, singles = _batch_and_singles(kw, [1, 2, 3])
+    _step_side_by_side(venv, singles, seed=2)
+
+
+@pytest.mark.parametrize("bad", [-0.1, 11.0, float("nan"), "1", True])
+def test_a_bad_noise_scale_is_refused_naming_it(bad):
+    with pytest.raises((TypeError, ValueError), match="observation_noise"):
+        gym.make("GimBall-v0", observation_noise=bad)

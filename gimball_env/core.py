@@ -448,6 +448,7 @@ class Tasks:
         self.noise = noise_scales(self.obs_names) * task.observation_noise if task.observation_noise > 0 else None
         self.bias = np.zeros((n, len(self.obs_names)))
         self.rngs = [None] * n
+        self.shell = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mdl.SHELL))  # the body pushes act on
 
     # -- reset ---------------------------------------------------------------
     def deal(self, i: int, rng: np.random.Generator, init_qpos: np.ndarray, init_qvel: np.ndarray):
@@ -482,8 +483,9 @@ class Tasks:
             self.latency[i] = lo if lo == hi else int(rng.integers(lo, hi + 1))
             self.sent[i] = 0.0  # an episode starts with the motors idle
         if self.noise is not None:  # (drawn last too)
-            self.rngs[i] = rng
             self.bias[i] = self.noise * rng.uniform(-0.5, 0.5, len(self.noise))
+        if self.noise is not None or self.task.pushes is not None:
+            self.rngs[i] = rng  # the episode's noise and pushes come from the owner's generator
         self._profile(i)
         self.hint[i] = 0
         self.prev_action[i] = 0.0
@@ -644,6 +646,23 @@ class Tasks:
         now = self.steps[rows] % ring
         self.sent[rows, now] = actions
         return self.sent[rows, (self.steps[rows] - self.latency[rows]) % ring]
+
+    def push_forces(self, rows) -> np.ndarray | None:
+        """The forces (len(rows), 3) to apply to each robot's shell through this step (world,
+        horizontal), or None when no robot of ``rows`` is pushed: each robot is pushed with
+        probability rate * dt per step (a Poisson process of the ``pushes`` rate), its impulse
+        uniform in the range and its direction uniform, spread over the step (force = impulse /
+        dt). One draw per robot and step from its generator, in row order, before the physics."""
+        rate, lo, hi = self.task.pushes
+        out = None
+        for j, i in enumerate(rows):
+            rng = self.rngs[i]
+            if rng.random() < rate * self.dt:
+                impulse, angle = rng.uniform(lo, hi), rng.uniform(-math.pi, math.pi)
+                if out is None:
+                    out = np.zeros((len(rows), 3))
+                out[j, 0], out[j, 1] = impulse / self.dt * math.cos(angle), impulse / self.dt * math.sin(angle)
+        return out
 
     def step(self, ids, actions, qpos, qvel, sensordata, bad):
         """One env step of robots ``ids`` (a list, or None for all), whose physics the owner has just stepped

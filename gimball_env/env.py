@@ -214,6 +214,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `observe_friction` | `False` | append mu to the observation (the friction under the ball: the episode's floor, or the zone it is on), as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
     | `action_latency` | `0` | env steps an action waits before it reaches the motors: `k`, or `(lo, hi)` drawn per episode from the env's RNG (at most 20); the motors idle until the first action arrives; `previous_drive`/`previous_tilt` and the control cost are the commanded action |
     | `observation_noise` | `0.0` | scale of the sensor model `gimball_env.core.OBS_NOISE` (1: it; at most 10): each IMU rate, angle, speed and path entry gets white Gaussian noise every step and a bias drawn per episode (uniform in plus or minus half its std), from the env's seeded RNG; reward and `info` stay the true values |
+    | `pushes` | `None` | random horizontal pushes on the shell: a rate (per second; impulses uniform in 0.5-2 N s) or `{"rate": r, "impulse": (lo, hi)}`; each env step a push comes with probability rate * dt, its direction uniform, spread over that step through `xfrc_applied`, from the env's seeded RNG |
     | `max_episode_seconds` | `None` | episode length (s): the episode is truncated at the first step at or past it, and the path is sized for it (default: 600 steps, with a path that grows); the registered `TimeLimit` of `max_episode_steps` (600) still applies, so above 30 s pass a long enough `max_episode_steps` too (the CLIs refuse one that is too short) |
 
     ## Variants
@@ -432,7 +433,12 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         a0, a1 = min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))  # clipped, as documented
         d = self.data
         tasks = self._tasks
+        push = None if tasks.task.pushes is None else tasks.push_forces(_ROW)
+        if push is not None:  # through the whole step (Tasks.push_forces), then off
+            d.xfrc_applied[tasks.shell, :3] = push[0]
         self._step_mujoco_simulation((a0, a1) if tasks.sent is None else tasks.delayed(0, (a0, a1)), self.frame_skip)
+        if push is not None:
+            d.xfrc_applied[tasks.shell, :3] = 0.0
         bad = unstable_one(self.model, d)
         out = self._tasks.step_one((a0, a1), d.qpos, d.qvel, d.sensordata, bad)
         if not bad:

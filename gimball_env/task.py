@@ -58,6 +58,32 @@ def _latency(value):
     return integer("action_latency", value, lo=0, hi=MAX_LATENCY)
 
 
+PUSH_IMPULSE = (0.5, 2.0)  # N s: a push's horizontal impulse, uniform in this range by default
+MAX_PUSH_RATE = 10.0  # pushes per second
+MAX_PUSH_IMPULSE = 20.0  # N s (4 m/s of the 5.1 kg robot's centre of mass)
+
+
+def _pushes(value):
+    """``pushes``: None, a rate (pushes per second, impulses uniform in PUSH_IMPULSE), or a dict
+    ``{"rate": r, "impulse": (lo, hi)}``; normalised to (rate, lo, hi)."""
+    if value is None:
+        return None
+    if isinstance(value, dict):
+        unknown = sorted(set(value) - {"rate", "impulse"})
+        if unknown or "rate" not in value:
+            raise ValueError(f"pushes as a dict takes 'rate' and optionally 'impulse', got {sorted(value)}")
+        rate, impulse = value["rate"], value.get("impulse", PUSH_IMPULSE)
+    else:
+        rate, impulse = value, PUSH_IMPULSE
+    rate = real("pushes rate", rate, lo=0.0, hi=MAX_PUSH_RATE, lo_open=False)
+    if not isinstance(impulse, (list, tuple)) or len(impulse) != 2:
+        raise ValueError(f"pushes impulse must be a pair (lo, hi) in N s, got {impulse!r}")
+    lo, hi = (real("pushes impulse", v, lo=0.0, hi=MAX_PUSH_IMPULSE, lo_open=False) for v in impulse)
+    if lo > hi:
+        raise ValueError(f"pushes impulse (lo, hi) needs lo <= hi, got {impulse!r}")
+    return (rate, lo, hi)
+
+
 def path_length_for(seconds: float, robot: RobotParams) -> float:
     """Length (m) of the path an episode of ``seconds`` needs: the robot at top
     speed for the whole episode, with 20 % and 5 m to spare."""
@@ -109,6 +135,7 @@ class TaskParams:
     observe_floor_ahead: bool = False
     action_latency: Any = 0
     observation_noise: float = 0.0
+    pushes: Any = None
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
@@ -160,6 +187,7 @@ class TaskParams:
         set_("action_latency", _latency(self.action_latency))
         set_("observation_noise", real("observation_noise", self.observation_noise, lo=0.0, hi=MAX_NOISE_SCALE,
                                        lo_open=False))
+        set_("pushes", _pushes(self.pushes))
         set_("reward_speed", choice("reward_speed", self.reward_speed, REWARD_SPEEDS))
         set_("friction_zones", _friction_zones(self.friction_zones))
         set_("zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1,

@@ -83,6 +83,7 @@ class GimBallBatch:
         self._ctrl, self._qpos, self._qvel = b.bind("ctrl"), b.bind("qpos"), b.bind("qvel")
         self._userdata, self._mocap = b.bind("userdata"), b.bind("mocap_pos")
         self._sensordata = b.bind("sensordata")
+        self._xfrc = b.bind("xfrc_applied")
         self._pair = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PAIR, mdl.PAIR)
         self._pair_dim, self._pair_friction = b.expand("pair_dim"), b.expand("pair_friction")
         self._impratio = b.expand("opt.impratio")
@@ -143,6 +144,9 @@ class GimBallBatch:
         sel = slice(None) if ids is None else ids
         if ids is not None:
             actions = actions[ids]
+        push = None if self.task.pushes is None else tasks.push_forces(tasks._all if ids is None else ids)
+        if push is not None:  # through the whole step (Tasks.push_forces), then off
+            self._xfrc[sel, tasks.shell, :3] = push
         self._ctrl[sel] = actions if tasks.sent is None else tasks.delayed(ids, actions)  # (the latency's)
         if not tasks.zoned:
             self.batch.step(ids, nstep=self.task.frame_skip)
@@ -152,6 +156,8 @@ class GimBallBatch:
                     tasks.locate_floor(sel, self._qpos[sel, 0], self._qpos[sel, 1])
                 self._pair_friction[sel, self._pair] = tasks.floor_rows(sel)
                 self.batch.step(ids, nstep=n)
+        if push is not None:
+            self._xfrc[sel, tasks.shell, :3] = 0.0
         if ids is None:
             qpos, qvel, userdata, sensordata = self._qpos, self._qvel, self._userdata, self._sensordata
         else:

@@ -55,6 +55,8 @@ VALID = {
     "reward_speed": st.sampled_from(["target", "reference", "schedule"]),
     "action_latency": st.one_of(st.integers(0, 4), st.tuples(st.integers(0, 2), st.integers(2, 5))),
     "observation_noise": st.floats(0.0, 3.0),
+    "pushes": st.one_of(st.none(), st.floats(0.0, 3.0), st.fixed_dictionaries({"rate": st.floats(0.0, 2.0)},
+                                                                                optional={"impulse": st.just((0.1, 1.0))})),
     "camera_id": st.sampled_from([None, -1, 0]),
     "friction_zones": st.sampled_from([None, "random", [(1.0, 0.0, 0.5, 0.05)],
                                        [(0.0, 0.0, 0.3, 0.1), (2.0, 1.0, 1.0, 0.03)]]),  # (mu d / 3 >= 5e-5 m)
@@ -109,6 +111,8 @@ INVALID = {
     "reward_speed": st.sampled_from(["profile", "Reference", "reference ", 1, None, True, ""]),
     "action_latency": st.sampled_from([-1, 21, 1.5, "2", (3, 1), (0, 1, 2), True, None, math.nan]),
     "observation_noise": st.sampled_from([-0.1, 11.0, math.nan, math.inf, "1", True, None]),
+    "pushes": st.sampled_from([-1.0, 11.0, math.nan, "often", {"force": 1}, {"rate": 1, "impulse": (2, 1)},
+                               {"rate": 1, "impulse": 1.0}, True]),
     "friction_zones": st.sampled_from(["ice", [], [(0.0, 0.0, 1.0)], [(0.0, 0.0, -1.0, 0.1)], [(0.0, 0.0, 1.0, 0.0)],
                                        3, [(0.0, math.nan, 1.0, 0.1)], [(0.0, 0.0, 1.0, "0.1")]]),
     "zone_update_substeps": st.sampled_from([0, -1, 2.5, True, "1", None, math.nan, 10**400]),

@@ -133,3 +133,41 @@ def test_the_same_seed_gives_the_same_noise_and_the_batch_draws_it_as_single_env
 def test_a_bad_noise_scale_is_refused_naming_it(bad):
     with pytest.raises((TypeError, ValueError), match="observation_noise"):
         gym.make("GimBall-v0", observation_noise=bad)
+
+
+def test_pushes_change_the_trajectory_reproducibly_and_the_batch_pushes_as_single_envs():
+    """pushes=2 per second (impulses 0.5-2 N s): the robot standing on zero commands is moved,
+    the same seed pushes it the same way, no force is left on the shell after a step, and the
+    batch draws and applies the pushes as single envs do (compared until an episode ends: the
+    batch then resets it)."""
+    kw = {"pushes": 2.0}
+    pushed, again, still = (gym.make("GimBall-v0", **k) for k in (kw, kw, {}))
+    for e in (pushed, again, still):
+        e.reset(seed=2)
+    a, b, c = [], [], []
+    for _ in range(25):
+        z = np.zeros(2, np.float32)
+        a.append(pushed.step(z)[4]["x_position"])
+        b.append(again.step(z)[4]["x_position"])
+        c.append(still.step(z)[4]["x_position"])
+        assert not pushed.unwrapped.data.xfrc_applied.any()
+    assert a == b and max(abs(p - q) for p, q in zip(a, c)) > 0.02  # 2 cm: a push (rounding would be 1e-15 m)
+    venv, singles = _batch_and_singles(kw, [1, 2, 3])
+    rng = np.random.default_rng(3)
+    live = [True] * 3
+    for _ in range(40):
+        act = (rng.uniform(-1, 1, (3, 2)) * 0.3).astype(np.float32)
+        obs, _, dones, _ = venv.step(act)
+        for i, e in enumerate(singles):
+            if live[i]:
+                o, _, term, trunc, _ = e.step(act[i])
+                live[i] = not (term or trunc)
+                if live[i]:
+                    assert np.array_equal(o, obs[i])
+
+
+@pytest.mark.parametrize("bad, words", [(-1.0, "pushes"), (11.0, "pushes"), ({"rate": 1, "force": 2}, "pushes"),
+                                        ({"rate": 1, "impulse": (2.0, 1.0)}, "lo <= hi"), ("often", "pushes")])  # fmt: skip
+def test_bad_pushes_are_refused_naming_them(bad, words):
+    with pytest.raises((TypeError, ValueError), match=words):
+        gym.make("GimBall-v0", pushes=bad)

@@ -37,9 +37,9 @@ CASES = {
     "zones": dict(SHORT, contact_model=("point", "patch"), friction_zones=[(0.0, 0.0, 0.15, 0.03), (0.3, 0.1, 0.3, 0.06)],
                   observe_friction=True),
     "ice": dict(SHORT, contact_model=("point", "patch"), friction=(0.05, 1.0), friction_zones="random"),
-    # the v2 reward (the schedule's speed), a latency drawn per episode and the sensor noise
+    # the v2 reward (the schedule's speed), a latency drawn per episode, the sensor noise and pushes
     "schedule_latency": dict(SHORT, friction=(0.05, 1.0), reward_speed="schedule", action_latency=(0, 3),
-                             observation_noise=1.0),
+                             observation_noise=1.0, pushes=1.0),
 }
 
 

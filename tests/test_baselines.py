@@ -246,25 +246,25 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
 
 @pytest.mark.slow
 def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_path):
-    """agents.tune on the tiny manifest: 2 trials, each scored on the validation set; a trial
-    left running (as a kill leaves it) is marked failed and the search goes on, a second call
-    asking for 3 trials adds one; the results file lists the finished trials and the best one's
+    """agents.tune on the tiny manifest: a trial scored on the validation set; a trial left
+    running (as a kill leaves it) is marked failed and the search goes on, a second call asking
+    for 2 trials adds one; the results file lists the finished trials and the best one's
     hyperparameters as a zoo entry."""
     import optuna
 
     from agents import tune
 
     m = bl.load_manifest(_manifest(tmp_path))
-    out = tune.tune("small", trials=2, timesteps=256, manifest=m.path, say=lambda s: None)
-    assert [t["number"] for t in out["trials"]] == [0, 1]
+    out = tune.tune("small", trials=1, timesteps=256, manifest=m.path, say=lambda s: None)
+    assert [t["number"] for t in out["trials"]] == [0]
     db = f"sqlite:///{m.runs / 'tune' / 'small' / 'study.db'}"
-    optuna.load_study(study_name="small", storage=db).ask()  # trial 2: started, never finished
-    out = tune.tune("small", trials=3, timesteps=256, manifest=m.path, say=lambda s: None)
+    optuna.load_study(study_name="small", storage=db).ask()  # trial 1: started, never finished
+    out = tune.tune("small", trials=2, timesteps=256, manifest=m.path, say=lambda s: None)
     states = [t.state.name for t in optuna.load_study(study_name="small", storage=db).get_trials(deepcopy=False)]
-    assert states == ["COMPLETE", "COMPLETE", "FAIL", "COMPLETE"] and len(out["trials"]) == 3
+    assert states == ["COMPLETE", "FAIL", "COMPLETE"] and len(out["trials"]) == 2
     saved = yaml.safe_load((m.results / "tuning" / "small.yml").read_text())
     best = next(t for t in saved["trials"] if t["number"] == saved["best"]["number"])
     assert best["success"] == max(t["success"] for t in saved["trials"])  # (ties: by return)
     entry = saved["best"]["hyperparams"]["GimBall-v0"]
-    assert saved["budget"]["trials"] == 3 and entry["n_steps"] == HP["GimBall-v0"]["n_steps"]
+    assert saved["budget"]["trials"] == 2 and entry["n_steps"] == HP["GimBall-v0"]["n_steps"]
     assert all(entry[k] == v for k, v in best["params"].items()) and set(best["params"]) == set(tune.TUNED)

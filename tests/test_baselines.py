@@ -137,9 +137,10 @@ def test_the_same_entries_give_the_same_bits_and_a_changed_entry_retrains(built,
 
 @pytest.mark.slow
 def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built, tmp_path):
-    """The command is killed (SIGKILL, the whole process group) once its first run is
-    recorded; the rerun skips what was recorded, redoes what was cut off, and every record
-    equals the uninterrupted build's (no half-written run folder is left in results)."""
+    """The command is killed (SIGKILL, the whole process group) as its first run's record is
+    being written or just after; the rerun skips what was recorded, redoes what was cut off,
+    and every record equals the uninterrupted build's (no half-written run folder is left in
+    results: a CI run once killed it inside the temporary folder's writing)."""
     folder, _ = built
     killed = tmp_path / "killed"
     manifest = _manifest(killed)
@@ -153,8 +154,11 @@ def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built,
         os.killpg(proc.pid, signal.SIGKILL)
     finally:
         proc.wait()
-    recorded = list((killed / "results").rglob("run.yml"))
-    assert 1 <= len(recorded) < 5
+    # (the kill may land while the first run's files are being written: its temporary folder is
+    # no record, and the rerun must redo that run)
+    recorded = [p for p in (killed / "results").rglob("run.yml")
+                if not any(part.startswith(".") for part in p.relative_to(killed / "results").parts)]  # fmt: skip
+    assert len(recorded) < 5
     out = bl.run(bl.load_manifest(manifest), workers=2, say=lambda s: None)
     assert len(out["skipped"]) == len(recorded) and len(out["done"]) == 5 - len(recorded)
     assert _records(killed) == _records(folder)

@@ -64,7 +64,8 @@ FLOOR_AHEAD_NAMES = tuple(f"floor_friction_{d:g}m" for d in PREVIEW_DISTANCES)
 
 REWARD_TERMS = ("cross_track", "heading", "progress", "slip", "spin", "ctrl")
 
-_PREVIEW_NAMES_FOR_NOISE = tuple((f"preview_x_{d:g}m", f"preview_y_{d:g}m") for d in PREVIEW_DISTANCES)
+# the preview entries' names, (x, y) per distance (the observation's and the noise model's)
+_PREVIEW_NAMES = tuple((f"preview_x_{d:g}m", f"preview_y_{d:g}m") for d in PREVIEW_DISTANCES)
 
 # info fields of a step, in order (an unstable step has only "sim_unstable")
 INFO_FIELDS = (
@@ -86,7 +87,7 @@ OBS_NOISE = {
                                   "yaw_rate")),
     "angle": (0.01 / math.sqrt(3), ("lean", "pendulum_swing", "tilt_angle", "sin_heading_error", "cos_heading_error")),
     "speed": (0.1 / math.sqrt(3), ("forward_speed", "lateral_speed")),
-    "path": (0.02, ("cross_track_error", *(n for pair in _PREVIEW_NAMES_FOR_NOISE for n in pair))),
+    "path": (0.02, ("cross_track_error", *(n for pair in _PREVIEW_NAMES for n in pair))),
 }  # fmt: skip
 
 
@@ -201,7 +202,6 @@ _OBS_KINEMATICS = (
     ("tilt_angle", "tilt"), ("tilt_rate", "tilt_rate"), ("rolling_rate", "rolling_rate"), ("shell_spin", "spin"),
     ("yaw_rate", "yaw_rate"),
 )  # fmt: skip
-_PREVIEW_NAMES = tuple((f"preview_x_{d:g}m", f"preview_y_{d:g}m") for d in PREVIEW_DISTANCES)
 
 
 def observation_terms(k: dict, cross, path_heading, curvature, ahead_x, ahead_y, target_speed: float, previous,

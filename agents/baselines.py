@@ -77,12 +77,12 @@ from pathlib import Path
 import yaml
 
 from agents.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
+from agents.controllers import CONTROLLERS
 from gimball_env.cli import console_entry
 from gimball_env.files import atomic_write_text
 
 REPO = Path(__file__).resolve().parent.parent
 MANIFEST = Path(__file__).resolve().parent / "baselines.yml"
-CONTROLLERS = ("model-based",)
 TRAINING_KEYS = ("algo", "hyperparams", "timesteps", "seeds", "n_envs", "parent", "eval_freq", "eval_episodes",
                  "checkpoint_freq")  # fmt: skip
 KEYS = ("name", "label", "env_id", "env_kwargs", "controller", "records", "protocol_episodes", *TRAINING_KEYS)

@@ -31,6 +31,7 @@ from gimball_env.files import atomic_write_text
 from gimball_env.paths import PATHS
 
 from agents.protocol import TIGHT_BEND_ACCEL  # noqa: F401  (defined with the protocol's metrics)
+from agents.controllers import CONTROLLERS
 HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
 
 
@@ -215,14 +216,15 @@ class ConstantPolicy:
 
 
 def make_policy(spec: str, device: str = "cpu", stats: Path | None = None, allow_unnormalized: bool = False):
-    if spec in ("zero", "random", "model-based") and stats is not None:
+    if spec in ("zero", "random") + CONTROLLERS and stats is not None:
         raise UsageError(f"--stats applies to a trained policy, not to {spec!r}")
     if spec in ("zero", "random"):
         return ConstantPolicy(spec)
-    if spec == "model-based":
+    if spec in CONTROLLERS:
         from agents.model_based import ModelBasedController
 
-        return ModelBasedController()
+        # model-based-nominal: planning with the nominal robot, not the episode's (robot_randomization)
+        return ModelBasedController(told_robot=spec == "model-based")
     from agents.load import agent_path  # a shipped agent by name (ppo_robust), else a path
 
     return SB3Policy(agent_path(spec), device=device, stats=stats, allow_unnormalized=allow_unnormalized)

@@ -44,12 +44,19 @@ class ModelBasedController:
     name = "model-based"
 
     def __init__(self, speed_scale: float = 1.0, k_lean: float = 0.5, k_lean_rate: float = 0.6,
-                 k_speed: float = 0.5, lookahead_index: int = 1, follow: str = "profile"):  # fmt: skip
+                 k_speed: float = 0.5, lookahead_index: int = 1, follow: str = "profile",
+                 told_robot: bool = True):  # fmt: skip
         """``speed_scale``: drive this multiple of the profile. ``follow="target"``: drive the
         task's target speed everywhere instead, as a controller told nothing of the floor would
-        (for comparisons: benchmarks/reward_order.py)."""
+        (for comparisons: benchmarks/reward_order.py).  ``told_robot``: plan with the episode's
+        robot (``env.robot``: the drawn one under ``robot_randomization``), else with the
+        nominal one (``env.task.robot``), as a controller built from the datasheet would."""
         if follow not in ("profile", "target"):
             raise ValueError(f"follow must be 'profile' or 'target', got {follow!r}")
+        if not isinstance(told_robot, bool):
+            raise TypeError(f"told_robot must be True or False, got {told_robot!r}")
+        self.told_robot = told_robot
+        self.name = "model-based" if told_robot else "model-based-nominal"
         self.speed_scale, self.k_lean, self.k_lean_rate, self.k_speed = speed_scale, k_lean, k_lean_rate, k_speed
         self.follow = follow
         self._v_target = 0.0  # follow="target": the ramp from rest to the target speed
@@ -59,7 +66,7 @@ class ModelBasedController:
         self._v_target = 0.0
 
     def __call__(self, obs, env):
-        robot = env.robot
+        robot = env.robot if self.told_robot else env.task.robot
         R, w0 = robot.radius, robot.drive_no_load_speed
         v = obs[_I["forward_speed"]]
         lean, lean_rate = obs[_I["lean"]], obs[_I["lean_rate"]]

@@ -26,7 +26,12 @@ class RobotView:
 
     @property
     def robot(self):
-        return self._tasks.task.robot
+        """Robot i's robot this episode (drawn, under robot_randomization)."""
+        return self._tasks.robots[self._i]
+
+    @property
+    def task(self):
+        return self._tasks.task
 
     @property
     def dt(self) -> float:

@@ -16,6 +16,7 @@ text is parsed (the CLIs parse ``key=value`` with :func:`ast.literal_eval`).
 
 from __future__ import annotations
 
+import difflib
 import math
 import numbers
 from typing import Iterable
@@ -44,6 +45,12 @@ def real(name: str, value, *, lo: float | None = None, hi: float | None = None, 
     if below or above:
         raise ValueError(f"{name} must be in {interval(lo, hi, lo_open, hi_open)}, got {_describe(value)}")
     return v
+
+
+def did_you_mean(name, options) -> str:
+    """" (did you mean 'x'?)" for the option closest to ``name``, or "" when none is close."""
+    close = difflib.get_close_matches(str(name), list(options), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def interval(lo, hi, lo_open=True, hi_open=False) -> str:

@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from gimball_env import model as mdl
+from gimball_env import randomization
 from gimball_env.contact import (SLIP_FIELDS, SLIP_SPEED_THRESHOLD, arctan2, axle_kinematics, clip, contact_slip, cos,
                                  exp, friction_usage, hypot, shell_frame, sin)  # fmt: skip
 from gimball_env.params import ContactParams
@@ -370,7 +371,9 @@ class Tasks:
         if single and n != 1:
             raise ValueError(f"single=True is a batch of one robot, got n = {n}")
         self.task, self.n, self.dt, self.single = task, n, task.dt, single
-        robot = task.robot
+        # the path and its horizons are sized for the fastest robot and the weakest brakes that
+        # robot_randomization draws (the nominal robot without it)
+        robot, weak, _ = randomization.extremes(task.robot, task.robot_randomization)
         self.obs_names = observation_names(task)
         joint = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
         self.qd, self.qt = (int(model.jnt_qposadr[joint(j)]) for j in (mdl.DRIVE, mdl.TILT))
@@ -390,7 +393,7 @@ class Tasks:
         mu_low = min((task.friction_range or (task.friction,))[0],
                      min(z[3] for z in zones) if isinstance(zones, tuple) else
                      RANDOM_ZONES["friction"][0] if zones == "random" else math.inf)  # fmt: skip
-        horizon = math.ceil(2.0 * braking_distance(task.target_speed, mu_low, robot) / SAMPLE_SPACING)
+        horizon = math.ceil(2.0 * braking_distance(task.target_speed, mu_low, weak) / SAMPLE_SPACING)
         self.grow_margin = self.extend_margin + max(MIN_PROFILE_HORIZON, horizon)  # samples before a path's end
         if task.max_episode_seconds is not None:
             self.path_length, self.path_grows_by_default = path_length_for(task.max_episode_seconds, robot), False
@@ -449,6 +452,12 @@ class Tasks:
         self.bias = np.zeros((n, len(self.obs_names)))
         self.rngs = [None] * n
         self.shell = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mdl.SHELL))  # the body pushes act on
+        # robot randomisation: each robot's drawn RobotParams (gimball_env.randomization), which its
+        # owner writes into its model (model.RobotFields), and their radii for the slip measure
+        # (None without it: the nominal robot, self.radius)
+        self.randomized = task.robot_randomization is not None
+        self.robots = [task.robot] * n
+        self.radii = np.full(n, self.radius) if self.randomized else None
 
     # -- reset ---------------------------------------------------------------
     def deal(self, i: int, rng: np.random.Generator, init_qpos: np.ndarray, init_qvel: np.ndarray):
@@ -486,6 +495,10 @@ class Tasks:
             self.bias[i] = self.noise * rng.uniform(-0.5, 0.5, len(self.noise))
         if self.noise is not None or self.task.pushes is not None:
             self.rngs[i] = rng  # the episode's noise and pushes come from the owner's generator
+        if self.randomized:  # (drawn last as well); the owner writes it into its model
+            self.robots[i] = robot = randomization.draw(task.robot, task.robot_randomization, rng)
+            self.radii[i] = robot.radius
+            qpos[2] = robot.radius  # resting on the floor
         self._profile(i)
         self.hint[i] = 0
         self.prev_action[i] = 0.0
@@ -530,7 +543,7 @@ class Tasks:
         and contact: the one definition, gimball_env.reference.path_profile."""
         c, path = self.contacts[i], self.paths[i]
         mu = self.friction_at(i, path.points) if self.zoned else np.full(len(path.s), c.friction)
-        self.profiles[i] = prof = path_profile(path, mu, c.model, self.task.robot, self.task.target_speed,
+        self.profiles[i] = prof = path_profile(path, mu, c.model, self.robots[i], self.task.target_speed,
                                                c.patch_diameter, previous)  # fmt: skip
         self.floor_mu[i] = mu.tolist()
         self.ref_cursor[i] = 0
@@ -711,7 +724,8 @@ class Tasks:
                                        self.mu_now[sel])  # fmt: skip
         reward, term, info = self._outcome(k, terms, progress, ref_v, asked, ref_d, actions[:, 0], actions[:, 1],
                                            self.progress[sel], self.end[sel], sensordata.T, mu_c, torsion_c, zone_c,
-                                           self.friction[sel], self.models[sel], bad)  # fmt: skip
+                                           self.friction[sel], self.models[sel], bad,
+                                           self.radius if self.radii is None else self.radii[sel])  # fmt: skip
         if self.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
             good_rows = np.flatnonzero(good)
             obs[good_rows] = self._noisy(rows[good_rows], obs[good_rows])
@@ -767,7 +781,8 @@ class Tasks:
                                        float(self.mu_now[0]))  # fmt: skip
         reward, term, info = self._outcome(k, terms, pp.progress, ref_v, asked, ref_d, action[0], action[1],
                                            float(self.progress[0]), float(self.end[0]), sensordata.tolist(), mu_c,
-                                           torsion_c, zone_c, float(self.friction[0]), self.models[0], False)  # fmt: skip
+                                           torsion_c, zone_c, float(self.friction[0]), self.models[0], False,
+                                           self.radius if self.radii is None else float(self.radii[0]))  # fmt: skip
         if self.noise is not None:
             obs = self._noisy([0], obs[None])[0]
         self.prev_action[0] = action
@@ -778,7 +793,7 @@ class Tasks:
         return obs, reward, term, truncated, info  # Python numbers throughout (tests/test_env.py)
 
     def _outcome(self, k, obs, progress, ref_v, asked, ref_d, drive, tilt, progress_before, end, sensors, mu_c, torsion_c,
-                 zone_c, mu, models, bad):  # fmt: skip
+                 zone_c, mu, models, bad, radius):  # fmt: skip
         """(reward, terminated, info) of a step from its kinematics ``k``, observation terms
         ``obs`` and path progress: the task's reward, termination and info, one robot's numbers
         or a batch's arrays alike (``sensors``: sensordata indexed by sensor, its rows for a
@@ -786,7 +801,7 @@ class Tasks:
         task = self.task
         path_speed = (progress - progress_before) / self.dt
         w = k["w"]
-        slip_speed, spin = contact_slip(k["v0"], k["v1"], w[0], w[1], w[2], self.radius)
+        slip_speed, spin = contact_slip(k["v0"], k["v1"], w[0], w[1], w[2], radius)
         cross, cos_h, kappa = obs["cross_track_error"], obs["cos_heading_error"], obs["path_curvature"]
         terms = reward_terms(task, cross, cos_h, path_speed, asked, slip_speed, spin, drive, tilt)
         reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5]

@@ -17,7 +17,7 @@ from gimball_env import model as mdl
 from gimball_env.checks import _describe
 from gimball_env.core import (OBS_NAMES, PREVIEW_DISTANCES, REWARD_TERMS, SENTINEL, Tasks,
                                cross_track_reward, observation_names, progress_reward, unstable_one)  # fmt: skip
-from gimball_env.params import ContactParams, SimParams
+from gimball_env.params import ContactParams, RobotParams, SimParams
 from gimball_env.paths import SAMPLE_SPACING, Path
 from gimball_env.reference import SpeedProfile
 from gimball_env.task import FIELDS, TaskParams, _did_you_mean, episode_steps_for
@@ -215,6 +215,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `action_latency` | `0` | env steps an action waits before it reaches the motors: `k`, or `(lo, hi)` drawn per episode from the env's RNG (at most 20); the motors idle until the first action arrives; `previous_drive`/`previous_tilt` and the control cost are the commanded action |
     | `observation_noise` | `0.0` | scale of the sensor model `gimball_env.core.OBS_NOISE` (1: it; at most 10): each IMU rate, angle, speed and path entry gets white Gaussian noise every step and a bias drawn per episode (uniform in plus or minus half its std), from the env's seeded RNG; reward and `info` stay the true values |
     | `pushes` | `None` | random horizontal pushes on the shell: a rate (per second; impulses uniform in 0.5-2 N s) or `{"rate": r, "impulse": (lo, hi)}`; each env step a push comes with probability rate * dt, its direction uniform, spread over that step through `xfrc_applied`, from the env's seeded RNG |
+    | `robot_randomization` | `None` | a robot drawn per episode about `robot` from the env's seeded RNG: `"none"` (the nominal robot, bit for bit), `"mild"` (of the order of +-10 %), `"hard"` (of the order of +-30 %, nothing beyond +-50 %) or a dict of ranges keyed by `gimball_env.randomization.PARAMETERS` (a number r: factors 1 +- r; a pair: the factors); masses, inertias, pendulum length and offset, radius, actuator gains, no-load speed, servo damping and joint friction (docs/environment.md, "Randomised robots"); `env.robot` and the reset `info["robot"]` give the drawn robot, and the reference speed profile is the drawn robot's |
     | `max_episode_seconds` | `None` | episode length (s): the episode is truncated at the first step at or past it, and the path is sized for it (default: 600 steps, with a path that grows); the registered `TimeLimit` of `max_episode_steps` (600) still applies, so above 30 s pass a long enough `max_episode_steps` too (the CLIs refuse one that is too short) |
 
     ## Variants
@@ -276,7 +277,6 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         task = TaskParams(**arguments)  # every argument is checked here, once, before MuJoCo is touched
         camera_name = task.camera_name
         self.task = task
-        self.robot = task.robot
         lo, hi = task.friction_range or (task.friction, task.friction)
         self._first_contact = ContactParams(task.contact_model[0], math.sqrt(lo * hi), task.patch_diameter)
         self.sim = SimParams(timestep=task.timestep, integrator=task.integrator)
@@ -320,6 +320,16 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self._mocap = self._tasks.mocap
         self._pair = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PAIR, mdl.PAIR)
         self._qd, self._qt = self._tasks.qd, self._tasks.qt
+        # robot randomisation: where the drawn robot goes in the model, and a scratch MjData for
+        # mj_setConst (which must not touch the episode's data: its warm start is the batch's too)
+        self._robot_fields = mdl.RobotFields(self.model) if self._tasks.randomized else None
+        self._const_data = mujoco.MjData(self.model) if self._tasks.randomized else None
+
+    @property
+    def robot(self) -> RobotParams:
+        """This episode's robot: the nominal one (``task.robot``), or the one ``robot_randomization``
+        drew at the last reset."""
+        return self._tasks.robots[0]
 
     # -- the task state of the one robot (gimball_env.core.Tasks, row 0) -----------
     @property
@@ -419,7 +429,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             mujoco.mj_step(self.model, self.data, nstep=n)
 
     def _initialize_simulation(self):
-        model = mdl.build_model(self.robot, self._first_contact, self.sim, offwidth=self.width, offheight=self.height)
+        model = mdl.build_model(self.task.robot, self._first_contact, self.sim, offwidth=self.width, offheight=self.height)
         return model, mujoco.MjData(model)
 
     # -- Gymnasium API ------------------------------------------------------
@@ -451,6 +461,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         contact, qpos, qvel = self._tasks.deal(0, self.np_random, self.init_qpos, self.init_qvel)
         if contact is not None:
             mdl.apply_contact(self.model, contact)
+        if self._robot_fields is not None:  # the drawn robot, and MuJoCo's constants derived from it
+            self._robot_fields.write(self._robot_fields.of_model(self.model), self.robot)
+            mujoco.mj_setConst(self.model, self._const_data)
         self.set_state(qpos, qvel)
         self.data.userdata[0] = SENTINEL
         obs = self._tasks.begin(_ROW, self.data.qpos[None], self.data.qvel[None])[0]
@@ -466,7 +479,10 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         return super().render()
 
     def _get_reset_info(self) -> dict[str, Any]:
-        return {"friction": self.contact.friction, "contact_model": self.contact.model, "path": self.path_kind}
+        info = {"friction": self.contact.friction, "contact_model": self.contact.model, "path": self.path_kind}
+        if self._tasks.randomized:  # the drawn robot's numbers: RobotParams(**info["robot"]) rebuilds it
+            info["robot"] = dataclasses.asdict(self.robot)
+        return info
 
 
 GimBallEnv.__init__.__signature__ = _SIGNATURE

@@ -134,13 +134,14 @@ def mjcf(
 {markers}
       <camera name="{CAMERA}" mode="trackcom" pos="-1.6 -1.6 1.3" xyaxes="0.7071 -0.7071 0 0.35 0.35 0.87"/>
       <body name="{YOKE}">
-        <joint name="{DRIVE}" type="hinge" axis="0 -1 0"/>
+        <joint name="{DRIVE}" type="hinge" axis="0 -1 0" frictionloss="{_f(robot.drive_friction)}"/>
         <inertial pos="0 0 0" mass="{_f(robot.yoke_mass)}" diaginertia="1e-5 1e-5 1e-5"/>
         <geom name="axle" class="visual" type="capsule" size="0.008"
               fromto="0 {_f(-0.95 * R)} 0 0 {_f(0.95 * R)} 0" rgba="0.3 0.3 0.3 1"/>
         <body name="{PENDULUM}">
-          <joint name="{TILT}" type="hinge" axis="1 0 0" range="{_f(-robot.tilt_range - 0.1)} {_f(robot.tilt_range + 0.1)}"/>
-          <inertial pos="0 0 {_f(-l)}" mass="{_f(robot.pendulum_mass)}" diaginertia="{_f(Ip)} {_f(Ip)} {_f(Ip)}"/>
+          <joint name="{TILT}" type="hinge" axis="1 0 0" range="{_f(-robot.tilt_range - 0.1)} {_f(robot.tilt_range + 0.1)}"
+                 frictionloss="{_f(robot.tilt_friction)}"/>
+          <inertial pos="{_f(robot.pendulum_offset_x)} {_f(robot.pendulum_offset_y)} {_f(-l)}" mass="{_f(robot.pendulum_mass)}" diaginertia="{_f(Ip)} {_f(Ip)} {_f(Ip)}"/>
           <geom name="pendulum_rod" class="visual" type="capsule" size="0.01" fromto="0 0 0 0 0 {_f(-l)}"
                 material="pendulum"/>
           <geom name="pendulum_bob" class="visual" type="box" pos="0 0 {_f(-l)}"
@@ -193,3 +194,54 @@ def apply_contact(model: mujoco.MjModel, contact: ContactParams) -> None:
     draw friction or the contact model per episode without recompiling."""
     pid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, PAIR)
     model.pair_dim[pid], model.pair_friction[pid], model.opt.impratio = contact_fields(contact)
+
+
+class RobotFields:
+    """Where a robot's numbers live in a compiled GimBall model, and :meth:`write`, which sets
+    them to another robot's: the same values :func:`mjcf` writes for it (the compiler's, to the
+    last bit: ``tests/test_randomization.py``), for drawing the robot per episode without
+    recompiling.  After a write, MuJoCo's derived constants (subtree masses, inverse weights,
+    actuator accelerations) must follow: ``mujoco.mj_setConst`` on the model, or a batch's
+    ``set_const``.  The visual geoms (axle, marker dots) stay the nominal robot's."""
+
+    # the fields write sets: a batch expands each of them per simulation
+    FIELDS = ("body_mass", "body_inertia", "body_ipos", "body_pos", "qpos0", "qpos_spring", "geom_size", "geom_rbound",
+              "geom_aabb", "actuator_gainprm", "actuator_biasprm", "dof_frictionloss")  # fmt: skip
+
+    def __init__(self, model: mujoco.MjModel):
+        body = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731
+        joint = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
+        actuator = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)  # noqa: E731
+        self.shell, self.yoke, self.pendulum = body(SHELL), body(YOKE), body(PENDULUM)
+        self.geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, SHELL)
+        self.root = int(model.jnt_qposadr[joint(ROOT_JOINT)])
+        self.drive_dof, self.tilt_dof = (int(model.jnt_dofadr[joint(j)]) for j in (DRIVE, TILT))
+        self.drive, self.tilt = actuator(DRIVE), actuator(TILT)
+
+    def write(self, fields, robot: RobotParams) -> None:
+        """Set ``robot``'s numbers in ``fields``: a mapping of :data:`FIELDS` to arrays laid out
+        as the model's (the model's own arrays, or one simulation's rows of a batch's)."""
+        R, l, k, kp = robot.radius, robot.pendulum_length, robot.drive_stall_torque, robot.tilt_kp
+        I0, I, Ip = robot.shell_axial_inertia, robot.shell_transverse_inertia, robot.pendulum_inertia
+        mass = fields["body_mass"]
+        mass[self.shell], mass[self.yoke], mass[self.pendulum] = robot.shell_mass, robot.yoke_mass, robot.pendulum_mass
+        inertia = fields["body_inertia"]
+        inertia[self.shell] = (I, I0, I)
+        inertia[self.pendulum] = (Ip, Ip, Ip)
+        fields["body_ipos"][self.pendulum] = (robot.pendulum_offset_x, robot.pendulum_offset_y, -l)
+        fields["body_pos"][self.shell, 2] = R
+        fields["qpos0"][self.root + 2] = fields["qpos_spring"][self.root + 2] = R
+        fields["geom_size"][self.geom, 0] = R
+        fields["geom_rbound"][self.geom] = R
+        fields["geom_aabb"][self.geom] = (0.0, 0.0, 0.0, R, R, R)
+        gain, bias = fields["actuator_gainprm"], fields["actuator_biasprm"]
+        gain[self.drive, 0] = k
+        bias[self.drive, 2] = -k / robot.drive_no_load_speed
+        gain[self.tilt, 0] = kp * robot.tilt_range
+        bias[self.tilt, 1], bias[self.tilt, 2] = -kp, -robot.tilt_kv
+        friction = fields["dof_frictionloss"]
+        friction[self.drive_dof], friction[self.tilt_dof] = robot.drive_friction, robot.tilt_friction
+
+    def of_model(self, model: mujoco.MjModel) -> dict:
+        """The model's own arrays, keyed by :data:`FIELDS`, for :meth:`write`."""
+        return {name: getattr(model, name) for name in self.FIELDS}

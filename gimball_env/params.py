@@ -21,6 +21,8 @@ GRAVITY = 9.81  # m/s^2, as in the paper and docs/physics.md
 # there only so that no value overflows the model's arithmetic.
 ROBOT_LIMITS = {"radius": 10.0, "shell_inertia_ratio": 100.0}
 ROBOT_LIMIT = 1e6
+OFFSETS = ("pendulum_offset_x", "pendulum_offset_y")  # signed, 0 nominal
+ZERO_ALLOWED = ("drive_friction", "tilt_friction")  # >= 0, 0 nominal (no dry friction)
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,11 @@ class RobotParams:
             yoke's vertical).
         tilt_kp, tilt_kv: tilt servo stiffness (N m/rad) and damping (N m s/rad).
         tilt_torque_limit: tilt servo torque cap (N m).
+        pendulum_offset_x, pendulum_offset_y: the pendulum's centre of mass off
+            its rod (m), forward (x) and along the axle (y) in the pendulum's
+            frame; 0 on the nominal robot (a built robot's is not exactly 0).
+        drive_friction, tilt_friction: dry (Coulomb) friction of the drive and
+            tilt hinges (N m, MuJoCo's ``frictionloss``); 0 on the nominal robot.
     """
 
     radius: float = 0.226
@@ -72,11 +79,20 @@ class RobotParams:
     tilt_kp: float = 12.0
     tilt_kv: float = 0.5
     tilt_torque_limit: float = 2.5
+    pendulum_offset_x: float = 0.0
+    pendulum_offset_y: float = 0.0
+    drive_friction: float = 0.0
+    tilt_friction: float = 0.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
-            hi = ROBOT_LIMITS.get(f.name, ROBOT_LIMIT)
-            object.__setattr__(self, f.name, real(f.name, getattr(self, f.name), lo=0.0, hi=hi))
+            name = f.name
+            if name in OFFSETS:  # a centre-of-mass offset: either sign, inside the shell
+                value = real(name, getattr(self, name), lo=-self.radius, hi=self.radius, lo_open=True, hi_open=True)
+            else:
+                value = real(name, getattr(self, name), lo=0.0, hi=ROBOT_LIMITS.get(name, ROBOT_LIMIT),
+                             lo_open=name not in ZERO_ALLOWED)  # fmt: skip
+            object.__setattr__(self, name, value)
         if self.shell_inertia_ratio < 0.5:
             # principal moments (I, I0, I) of a real body obey I0 <= I + I
             raise ValueError(
@@ -91,6 +107,12 @@ class RobotParams:
         if self.pendulum_length >= self.radius:
             raise ValueError(
                 f"pendulum_length must be < radius ({self.radius} m), got {self.pendulum_length}"
+            )
+        if math.hypot(self.pendulum_length, self.pendulum_offset_x, self.pendulum_offset_y) >= self.radius:
+            raise ValueError(
+                "the pendulum's centre of mass must lie inside the shell: hypot(pendulum_length, "
+                f"pendulum_offset_x, pendulum_offset_y) < radius ({self.radius} m), got "
+                f"{math.hypot(self.pendulum_length, self.pendulum_offset_x, self.pendulum_offset_y):.4g}"
             )
         if self.tilt_range >= math.pi / 2:
             raise ValueError(f"tilt_range must be in (0, pi/2) rad, got {self.tilt_range}")

@@ -11,13 +11,14 @@ a value out of range ``ValueError``; both name the parameter and what it takes
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from gimball_env import model as mdl
+from gimball_env import randomization
 from gimball_env.checks import choice, flag, integer, optional, real
+from gimball_env.checks import did_you_mean as _did_you_mean
 from gimball_env.params import CONTACT_MODELS, MAX_FRICTION, ContactParams, RobotParams, SimParams
 from gimball_env.paths import PATHS
 
@@ -136,10 +137,12 @@ class TaskParams:
     action_latency: Any = 0
     observation_noise: float = 0.0
     pushes: Any = None
+    robot_randomization: Any = None
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
         set_("robot", _robot(self.robot))
+        set_("robot_randomization", randomization.check(self.robot_randomization, self.robot))
         set_("friction", _friction(self.friction))
         set_("contact_model", _contact_models(self.contact_model))
         set_("patch_diameter", real("patch_diameter", self.patch_diameter, lo=0.0, hi=self.robot.radius))
@@ -188,6 +191,11 @@ class TaskParams:
         set_("observation_noise", real("observation_noise", self.observation_noise, lo=0.0, hi=MAX_NOISE_SCALE,
                                        lo_open=False))
         set_("pushes", _pushes(self.pushes))
+        slowest = randomization.extremes(self.robot, self.robot_randomization)[2]
+        if self.target_speed > slowest.top_speed:
+            raise ValueError(f"target_speed {self.target_speed:g} m/s is above the top speed of the slowest robot "
+                             f"robot_randomization draws ({slowest.top_speed:.3g} m/s, R * drive_no_load_speed): "
+                             f"narrow its radius or drive_no_load_speed range, or lower target_speed")  # fmt: skip
         set_("reward_speed", choice("reward_speed", self.reward_speed, REWARD_SPEEDS))
         set_("friction_zones", _friction_zones(self.friction_zones))
         set_("zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1,
@@ -218,10 +226,16 @@ class TaskParams:
                 "progress": self.progress_weight, "slip": self.slip_weight, "spin": self.spin_weight,
                 "ctrl": self.ctrl_cost_weight}  # fmt: skip
 
+    @property
+    def fastest_robot(self) -> RobotParams:
+        """The robot the episode's path is sized for: the nominal one, or the fastest that
+        ``robot_randomization`` draws."""
+        return randomization.extremes(self.robot, self.robot_randomization)[0]
+
     def check_path_length(self, seconds: float, name: str) -> float:
-        length = path_length_for(seconds, self.robot)
+        length = path_length_for(seconds, self.fastest_robot)
         if length > MAX_PATH_LENGTH:
-            most = (MAX_PATH_LENGTH - 5.0) / (1.2 * self.robot.top_speed)
+            most = (MAX_PATH_LENGTH - 5.0) / (1.2 * self.fastest_robot.top_speed)
             raise ValueError(
                 f"{name}: an episode of {seconds:g} s needs a {length:.0f} m path at the robot's top speed, above "
                 f"the {MAX_PATH_LENGTH:g} m cap (about {MAX_PATH_LENGTH * 0.028:.0f} MB); episodes may last at "
@@ -326,11 +340,6 @@ def _camera_config(cfg):
         else:
             out[key] = real(name, value, lo=0.0 if key == "distance" else None)
     return out
-
-
-def _did_you_mean(name, options) -> str:
-    close = difflib.get_close_matches(str(name), list(options), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def check_env_kwargs(kwargs: dict) -> TaskParams:

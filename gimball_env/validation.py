@@ -80,13 +80,17 @@ def steady_ratio(run) -> float:
     return float(run.spin_rate[-1] * math.sin(run.theta) / run.yaw_rate[-1])
 
 
-def radius_ratio_table(ratios=(1.0, 1.18, 1.5), ipzs=(0.0, IPZ), thetas=(0.1, 0.2, 0.4), duration: float = 5.0):
+def radius_ratio_table(ratios=(1.0, 1.18, 1.5), ipzs=(0.0, IPZ), thetas=(0.1, 0.2, 0.4), duration: float = 5.0,
+                       robot: RobotParams = ROBOT):  # fmt: skip
+    """``ratios``: I / I0 of the rig's shell (None: the robot's own)."""
     rows = []
+    I0 = robot.shell_axial_inertia
     for theta in thetas:
         for ratio in ratios:
+            ratio = robot.shell_inertia_ratio if ratio is None else ratio
             for ipz in ipzs:
-                run = run_rig(RigConfig(theta=theta, inertia_ratio=ratio, Ipz=ipz), duration, contact=POINT)
-                predicted = float(an.radius_ratio(theta, ratio * ROBOT.shell_axial_inertia, ROBOT.shell_axial_inertia, ipz))
+                run = run_rig(RigConfig(theta=theta, inertia_ratio=ratio, Ipz=ipz), duration, contact=POINT, robot=robot)
+                predicted = float(an.radius_ratio(theta, ratio * I0, I0, ipz))
                 measured = steady_ratio(run)
                 rows.append({"theta": theta, "I/I0": ratio, "Ipz": ipz, "measured": measured, "eq18": predicted,
                              "rel_diff": measured / predicted - 1})  # fmt: skip
@@ -97,15 +101,16 @@ def radius_ratio_table(ratios=(1.0, 1.18, 1.5), ipzs=(0.0, IPZ), thetas=(0.1, 0.
 
 
 def patch_to_kinematic(diameters=(0.02, 0.005, 0.002, 0.001, 5e-4, 3e-4, 1.6e-4), mu: float = 0.2,
-                       theta: float = 0.2, duration: float = 5.0):
+                       theta: float = 0.2, duration: float = 5.0, robot: RobotParams = ROBOT):
     """Omega/omega at the end of the acceleration (t = 1 s) and at ``duration``,
     as a fraction f of the way from the dynamic (f = 0) to the kinematic (f = 1) value."""  # fmt: skip
-    I0, I = ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia
+    I0, I = robot.shell_axial_inertia, robot.shell_transverse_inertia
     k_dyn = float(an.precession_gain("dynamic", theta, I, I0))
     k_kin = math.sin(theta)
     rows = []
     for d in diameters:
-        run = run_rig(RigConfig(theta=theta), duration, contact=ContactParams("patch", mu, d), record_every=0.01)
+        run = run_rig(RigConfig(theta=theta), duration, contact=ContactParams("patch", mu, d), record_every=0.01,
+                      robot=robot)  # fmt: skip
         i_acc = int(np.argmin(np.abs(run.t - 1.0)))
         k_acc = run.yaw_rate[i_acc] / run.spin_rate[i_acc]
         k_end = run.yaw_rate[-1] / run.spin_rate[-1]
@@ -119,14 +124,14 @@ def patch_to_kinematic(diameters=(0.02, 0.005, 0.002, 0.001, 5e-4, 3e-4, 1.6e-4)
 
 
 def slip_onset_table(mus=(0.1, 0.2, 0.4, 0.8), ipzs=(0.0,), theta: float = 0.2, omega_end: float = 1.0,
-                     accel: float = 1.0, rtol: float = 1e-3):
+                     accel: float = 1.0, rtol: float = 1e-3, robot: RobotParams = ROBOT):  # fmt: skip
     rows = []
     for ipz in ipzs:
         for mu in mus:
             cfg = RigConfig(theta=theta, Ipz=ipz, profile=an.AccelerationProfile(accel, omega_end / accel))
-            measured = slip_onset_diameter(mu, cfg, rtol=rtol)
-            ell, lin = an.onset_diameters(mu, omega_end, accel, theta, ROBOT, ipz)
-            rows.append({"mu": mu, "Ipz": ipz, "speed_m_s": float(an.ball_speed(omega_end, theta, ROBOT.radius)),
+            measured = slip_onset_diameter(mu, cfg, rtol=rtol, robot=robot)
+            ell, lin = an.onset_diameters(mu, omega_end, accel, theta, robot, ipz)
+            rows.append({"mu": mu, "Ipz": ipz, "speed_m_s": float(an.ball_speed(omega_end, theta, robot.radius)),
                          "measured_mm": 1e3 * measured, "elliptic_mm": 1e3 * ell, "linear35_mm": 1e3 * lin,
                          "vs_elliptic": measured / ell - 1, "linear_vs_measured": lin / measured - 1})  # fmt: skip
     return rows

@@ -21,6 +21,7 @@ model values, and the task code is the same.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 
@@ -87,6 +88,10 @@ class GimBallBatch:
         self._pair = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PAIR, mdl.PAIR)
         self._pair_dim, self._pair_friction = b.expand("pair_dim"), b.expand("pair_friction")
         self._impratio = b.expand("opt.impratio")
+        # robot randomisation: the model fields a drawn robot sets, per simulation (model.RobotFields)
+        self._robot_fields = mdl.RobotFields(self.model) if self.tasks.randomized else None
+        self._robot_arrays = ({name: b.expand(name) for name in mdl.RobotFields.FIELDS} if self.tasks.randomized
+                              else None)  # fmt: skip
         self.init_qpos = self.model.qpos0.copy()
         self.init_qvel = np.zeros(self.model.nv)
         self.rngs: list[np.random.Generator | None] = [None] * self.num_envs
@@ -103,7 +108,7 @@ class GimBallBatch:
 
     def reset_envs(self, ids: list[int]) -> np.ndarray:
         """Start a new episode in envs ``ids``; their first observations (len(ids), obs)."""
-        self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        starts = []
         for i in ids:
             if self.rngs[i] is None:
                 self.seed(i, None)
@@ -112,6 +117,13 @@ class GimBallBatch:
                 self._pair_dim[i, self._pair], self._pair_friction[i, self._pair], self._impratio[i] = (
                     mdl.contact_fields(contact)
                 )
+            if self._robot_fields is not None:
+                self._robot_fields.write({name: a[i] for name, a in self._robot_arrays.items()}, self.tasks.robots[i])
+            starts.append((qpos, qvel))
+        if self._robot_fields is not None:  # MuJoCo's constants derived from the drawn robots (before
+            self.batch.set_const(ids)  # the reset: the episode's data starts as the single env's)
+        self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        for i, (qpos, qvel) in zip(ids, starts):
             self._qpos[i] = qpos
             self._qvel[i] = qvel
         self._userdata[ids, 0] = SENTINEL
@@ -122,7 +134,10 @@ class GimBallBatch:
 
     def reset_info(self, i: int) -> dict:
         c = self.tasks.contacts[i]
-        return {"friction": c.friction, "contact_model": c.model, "path": self.task.path}
+        info = {"friction": c.friction, "contact_model": c.model, "path": self.task.path}
+        if self.tasks.randomized:  # as the single env's: RobotParams(**info["robot"]) rebuilds the drawn robot
+            info["robot"] = dataclasses.asdict(self.tasks.robots[i])
+        return info
 
     def check_actions(self, actions) -> np.ndarray:
         """(num_envs, 2) finite real numbers, clipped to [-1, 1]; else TypeError/ValueError."""
@@ -186,6 +201,8 @@ class GimBallBatch:
                                             camera_name=camera_name)  # fmt: skip
         m, d = self._render_model, self._render_data
         mdl.apply_contact(m, self.tasks.contacts[i])
+        if self._robot_fields is not None:  # env i's drawn robot (its shell's size)
+            self._robot_fields.write(self._robot_fields.of_model(m), self.tasks.robots[i])
         d.qpos[:], d.qvel[:], d.mocap_pos[:] = self._qpos[i], self._qvel[i], self._mocap[i]
         mujoco.mj_forward(m, d)
         if self.tasks.paths[i] is not None:
@@ -293,7 +310,7 @@ class GimBallVectorEnv(VectorEnv):
         n = self.num_envs
         out = {}
         rows = [self.engine.reset_info(i) for i in ids]
-        for key in RESET_INFO:
+        for key in RESET_INFO + (("robot",) if self.engine.tasks.randomized else ()):
             full = np.zeros(n, dtype=np.float64 if key == "friction" else object)
             full[ids] = [r[key] for r in rows]
             out[key] = full

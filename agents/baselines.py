@@ -77,7 +77,7 @@ from pathlib import Path
 import yaml
 
 from agents.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
-from agents.controllers import CONTROLLERS
+from agents.controllers import CONTROLLERS, ROBOT_SETS
 from gimball_env.cli import console_entry
 from gimball_env.files import atomic_write_text
 
@@ -85,7 +85,8 @@ REPO = Path(__file__).resolve().parent.parent
 MANIFEST = Path(__file__).resolve().parent / "baselines.yml"
 TRAINING_KEYS = ("algo", "hyperparams", "timesteps", "seeds", "n_envs", "parent", "eval_freq", "eval_episodes",
                  "checkpoint_freq")  # fmt: skip
-KEYS = ("name", "label", "env_id", "env_kwargs", "controller", "records", "protocol_episodes", *TRAINING_KEYS)
+KEYS = ("name", "label", "env_id", "env_kwargs", "controller", "records", "protocol_episodes", "protocol_robots",
+        *TRAINING_KEYS)  # fmt: skip
 TOP_KEYS = ("results", "runs", "page", "title", "intro", "ladder", "baselines")
 ARTEFACTS = ("run.yml", "config.yml", "train_summary.yml", "evaluations.npz", "scalars.csv", "protocol.json")
 
@@ -104,6 +105,7 @@ class Baseline:
     controller: str | None = None
     records: tuple = ()
     protocol_episodes: int = 5
+    protocol_robots: tuple = ("nominal",)  # the test robot sets it is evaluated on (agents.protocol.ROBOT_SETS)
     algo: str = "ppo"
     hyperparams: Path | None = None
     hyperparams_entry: dict = field(default_factory=dict, hash=False)  # the file's entry for env_id, as read
@@ -178,6 +180,12 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
         if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
             raise UsageError(f"{at}: protocol_episodes must be a whole number >= 1, got {episodes!r}")
         kw["protocol_episodes"] = episodes
+        robots = entry.get("protocol_robots", ["nominal"])
+        if (not isinstance(robots, list) or "nominal" not in robots or len(set(robots)) != len(robots)
+                or not set(robots) <= set(ROBOT_SETS)):  # fmt: skip
+            raise UsageError(f"{at}: protocol_robots must be a list of distinct test robot sets from "
+                             f"{list(ROBOT_SETS)} that includes 'nominal', got {robots!r}")  # fmt: skip
+        kw["protocol_robots"] = tuple(r for r in ROBOT_SETS if r in robots)
         if "records" in entry:
             files = entry["records"] if isinstance(entry["records"], list) else [entry["records"]]
             paths = tuple((base / f).resolve() for f in files)
@@ -290,7 +298,10 @@ class Job:
         """The whole configuration, the record's hash: the training's and the protocol's."""
         from agents.protocol import PROTOCOL_VERSION
 
-        return {**self.train_config, "protocol": {"version": PROTOCOL_VERSION, "episodes": self.baseline.protocol_episodes}}
+        protocol = {"version": PROTOCOL_VERSION, "episodes": self.baseline.protocol_episodes}
+        if self.baseline.protocol_robots != ("nominal",):  # (the records from before the robot sets keep their hash)
+            protocol["robots"] = list(self.baseline.protocol_robots)
+        return {**self.train_config, "protocol": protocol}
 
     @property
     def hash(self) -> str:
@@ -517,15 +528,22 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
     else:
         policy, env_id, kwargs = make_policy(b.controller), b.env_id, dict(b.env_kwargs)
     t1 = time.time()
-    seeds = pr.held_out_set(env_id, kwargs, b.protocol_episodes)
-    results = pr.run_protocol([policy], env_id, kwargs, b.protocol_episodes, seeds=seeds)
-    record = pr.results_record([policy], env_id, kwargs, b.protocol_episodes, seeds, results)
-    for r in record["runs"]:
-        r.update(commit=meta["commit"], run_hash=job.hash[:12], baseline=b.name)
+    for robots in b.protocol_robots:  # protocol.json: the nominal robots; protocol_<set>.json: the others
+        task = pr.robot_set_kwargs(kwargs, robots)
+        seeds = pr.held_out_set(env_id, task, b.protocol_episodes)
+        results = pr.run_protocol([policy], env_id, task, b.protocol_episodes, seeds=seeds)
+        record = pr.results_record([policy], env_id, task, b.protocol_episodes, seeds, results, robots=robots)
+        for r in record["runs"]:
+            r.update(commit=meta["commit"], run_hash=job.hash[:12], baseline=b.name)
+        files[protocol_file(robots)] = (json.dumps(record, indent=1) + "\n").encode()
     meta["protocol_wall_seconds"] = round(time.time() - t1, 1)
-    files["protocol.json"] = (json.dumps(record, indent=1) + "\n").encode()
     files["run.yml"] = yaml.safe_dump(_plain(meta), sort_keys=False).encode()
     return files
+
+
+def protocol_file(robots: str = "nominal") -> str:
+    """The name of a run's protocol record on the test robot set ``robots``."""
+    return "protocol.json" if robots == "nominal" else f"protocol_{robots}.json"
 
 
 def write_results(job: Job, m: Manifest, files: dict) -> Path:
@@ -555,10 +573,19 @@ def write_results(job: Job, m: Manifest, files: dict) -> Path:
 
 def _worker_job(payload) -> dict:
     """A pool worker's (or Ray task's) job: its log to the run's pipeline.log, its artefacts
-    (or its error) back to the driver."""
-    manifest_path, name, seed, nthread = payload
-    m = load_manifest(manifest_path)
-    job = next(j for j in jobs_of(m, [name]) if j.baseline.name == name and j.seed == seed)
+    (or its error) back to the driver. It reads the manifest again (a worker may be another
+    machine): a manifest changed since the driver planned the run, which would train another
+    configuration than the one the driver records, fails the run and says so."""
+    manifest_path, name, seed, nthread, planned = payload
+    try:
+        m = load_manifest(manifest_path)
+        job = next((j for j in jobs_of(m, [name]) if j.baseline.name == name and j.seed == seed), None)
+    except (UsageError, OSError) as e:
+        return {"hash": planned, "error": f"the manifest cannot be read now: {e}", "log": str(manifest_path)}
+    if job is None or job.hash != planned:
+        return {"hash": planned, "error": f"{manifest_path} changed since this build planned the run (its entry "
+                f"{name} seed {seed} is now {'gone' if job is None else job.hash[:12]}); nothing was run: rerun "
+                "the build", "log": str(manifest_path)}  # fmt: skip
     log = job.run_base(m) / "pipeline.log"
     log.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
@@ -570,8 +597,8 @@ def _worker_job(payload) -> dict:
             import traceback
 
             traceback.print_exc()
-            return {"key": job.key, "error": f"{type(e).__name__}: {e}", "log": str(log)}
-    return {"key": job.key, "files": files, "log": str(log), "wall": time.time() - t0}
+            return {"hash": planned, "error": f"{type(e).__name__}: {e}", "log": str(log)}
+    return {"hash": planned, "files": files, "log": str(log), "wall": time.time() - t0}
 
 
 def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | None = None, say=print) -> dict:
@@ -623,7 +650,7 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
                     say(f"  skipped {j.key}: its parent {j.parent.key} failed")
                 elif len(running) < workers and ready(j):
                     waiting.remove(j)
-                    running[j.key] = (j, submit((str(m.path), j.baseline.name, j.seed, nthread)))
+                    running[j.key] = (j, submit((str(m.path), j.baseline.name, j.seed, nthread, j.hash)))
                     say(f"  started {j.key} (log {_rel(j.run_base(m) / 'pipeline.log')})")
             if not running:
                 if waiting:  # (parents neither done nor running: cannot happen with parents first)
@@ -697,16 +724,16 @@ def _backend(ray_address, workers, nthread):
 # --------------------------------------------------------------------------------- the report
 
 
-def baseline_records(m: Manifest, b: Baseline) -> list[dict]:
-    """The records of a baseline: its recorded runs of the manifest's configuration (seed
-    order), or its kept records."""
+def baseline_records(m: Manifest, b: Baseline, robots: str = "nominal") -> list[dict]:
+    """The records of a baseline on the test robot set ``robots``: its recorded runs of the
+    manifest's configuration (seed order), or its kept records (nominal robots)."""
     from agents.protocol_results import load_record
 
     if b.records:
-        return [load_record(f"{b.name}={p}")[1] for p in b.records]
+        return [load_record(f"{b.name}={p}")[1] for p in b.records] if robots == "nominal" else []
     out = []
     for job in (j for j in jobs_of(m, [b.name]) if j.baseline.name == b.name):
-        rec = job.results_dir(m) / "protocol.json"
+        rec = job.results_dir(m) / protocol_file(robots)
         if rec.is_file():
             out.append(json.loads(rec.read_text()))
     return out
@@ -736,7 +763,7 @@ def render(m: Manifest) -> dict:
     pages = {}
     if m.page is not None:
         page = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
-        pages[m.page] = page + "\n".join(wall_times(m)) + "\n"
+        pages[m.page] = page + "\n".join(robots_table(m) + wall_times(m)) + "\n"
     if m.ladder:
         block = "\n".join(ladder_table(m))
         for name in ([m.ladder["page"]] if isinstance(m.ladder["page"], str) else m.ladder["page"]):
@@ -810,28 +837,53 @@ def _with_block(text: str, block: str) -> str:
     return text.rstrip("\n") + ("\n\n" if text else "") + BEGIN + "\n" + block + "\n" + END + "\n"
 
 
-def ladder_table(m: Manifest) -> list[str]:
-    """The ladder: per rung its runs and, per curvature bucket pooled over mu and contact, its
-    success (protocol v2) and time slipping, IQM over runs [95 % CI]."""
+def _bucket_header(first: str) -> list[str]:
+    from agents import protocol as pr
+
+    return [f"| {first} | runs | " + " | ".join(f"success, {c}" for c in pr.CURVATURE_BUCKETS)
+            + " | " + " | ".join(f"time slipping, {c}" for c in pr.CURVATURE_BUCKETS) + " |",
+            "|---|---|---|" + "---|" * (2 * len(pr.CURVATURE_BUCKETS))]  # fmt: skip
+
+
+def _bucket_row(m: Manifest, b: Baseline, second: str, robots: str = "nominal") -> str:
+    """A table row of baseline ``b`` on the test robots ``robots``: its label, ``second``
+    (None: the records' env id), its runs and, per curvature bucket pooled over mu and contact,
+    its success (protocol v2) and time slipping, IQM over runs [95 % CI]."""
     from agents import protocol as pr
     from agents.protocol_results import merge, pooled
 
-    lines = ["| rung | task | runs | " + " | ".join(f"success, {c}" for c in pr.CURVATURE_BUCKETS)
-             + " | " + " | ".join(f"time slipping, {c}" for c in pr.CURVATURE_BUCKETS) + " |",
-             "|---|---|---|" + "---|" * (2 * len(pr.CURVATURE_BUCKETS))]  # fmt: skip
-    for name in m.ladder.get("rungs", []):
-        b = m.baseline(name)
-        recs = baseline_records(m, b)
-        if not recs:
-            lines.append(f"| {b.label} | `{b.env_id}` | 0 | " + " | ".join(["not yet run"] * 2 * len(pr.CURVATURE_BUCKETS))
-                         + " |")  # fmt: skip
-            continue
-        rec = merge(recs, b.label) if len(recs) > 1 else recs[0]
-        have = {c["curvature"] for c in rec["cells"]}
-        cells = [pr.format_cell(pooled(rec, metric, c), metric) if c in have else "–"
-                 for metric in ("success", "slipping") for c in pr.CURVATURE_BUCKETS]  # fmt: skip
-        lines.append(f"| {b.label} | `{rec['env_id']}` | {len(rec['runs'])} | " + " | ".join(cells) + " |")
-    return lines
+    recs = baseline_records(m, b, robots)
+    if not recs:
+        return f"| {b.label} | {second or '`' + b.env_id + '`'} | 0 | " + " | ".join(
+            ["not yet run"] * 2 * len(pr.CURVATURE_BUCKETS)) + " |"
+    rec = merge(recs, b.label) if len(recs) > 1 else recs[0]
+    have = {c["curvature"] for c in rec["cells"]}
+    cells = [pr.format_cell(pooled(rec, metric, c), metric) if c in have else "–"
+             for metric in ("success", "slipping") for c in pr.CURVATURE_BUCKETS]  # fmt: skip
+    shown = second or f"`{rec['env_id']}`"
+    return f"| {b.label} | {shown} | {len(rec['runs'])} | " + " | ".join(cells) + " |"
+
+
+def robots_table(m: Manifest) -> list[str]:
+    """The baselines evaluated on more than the nominal robots: per baseline and test robot
+    set, its success and time slipping per curvature bucket, IQM over runs [95 % CI]."""
+    rows = [b for b in m.baselines if len(b.protocol_robots) > 1]
+    if not rows:
+        return []
+    lines = ["## On robots it never saw", "",
+             "Each baseline on the task's nominal robot and on the perturbed test robots (one robot per test "
+             "seed, drawn from the `\"hard\"` ranges of docs/environment.md; `python -m agents.evaluate "
+             "--protocol test --robots perturbed`), with observation noise, latency and pushes off in both. "
+             "Success (protocol v2) and time slipping per curvature bucket, pooled over μ and contact, "
+             "IQM over runs [95 % CI].", "", *_bucket_header("baseline | test robots")]
+    lines += [_bucket_row(m, b, robots, robots) for b in rows for robots in b.protocol_robots]
+    return lines + [""]
+
+
+def ladder_table(m: Manifest) -> list[str]:
+    """The ladder: per rung its runs and, per curvature bucket pooled over mu and contact, its
+    success (protocol v2) and time slipping, IQM over runs [95 % CI]."""
+    return _bucket_header("rung | task") + [_bucket_row(m, m.baseline(name), None) for name in m.ladder.get("rungs", [])]
 
 
 def curves(m: Manifest) -> dict:

@@ -21,14 +21,14 @@ ladder:
           ice_v2_stack4, ice_v2_blind, fast_v1_told, fast_v1_blind, default_point, default_patch]
 baselines:
   # the oracle: the model-based controller planning with the feasible profile (it knows the floor)
-  - {name: oracle_fast_v2, label: "oracle (model-based, plans with the profile), GimBallFast-v2", env_id: GimBallFast-v2, controller: model-based}
+  - {name: oracle_fast_v2, label: "oracle (model-based, plans with the profile), GimBallFast-v2", env_id: GimBallFast-v2, controller: model-based, protocol_robots: [nominal, perturbed]}
   - {name: oracle_ice_v2, label: "oracle (model-based, plans with the profile), GimBallIce-v2", env_id: GimBallIce-v2, controller: model-based}
   - {name: oracle_fast_v1, label: "oracle (model-based, plans with the profile), GimBallFast-v1", env_id: GimBallFast-v1, controller: model-based}
   - {name: oracle_ice_v1, label: "oracle (model-based, plans with the profile), GimBallIce-v1", env_id: GimBallIce-v1, controller: model-based}
   # the fast task, v2 reward: 3 seeds of each rung
   - {name: fast_v2_blind, label: "PPO, blind MLP, GimBallFast-v2", env_id: GimBallFast-v2, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: fast_v2_told, label: "PPO told μ, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
-  - {name: fast_v2_floor_ahead, label: "PPO, floor ahead, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: fast_v2_floor_ahead, label: "PPO, floor ahead, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2], protocol_robots: [nominal, perturbed]}
   - {name: fast_v2_stack4, label: "PPO, 4 stacked observations, GimBallFast-v2", env_id: GimBallFast-v2, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
   - {name: fast_v2_lstm, label: "RecurrentPPO, LSTM, GimBallFast-v2", env_id: GimBallFast-v2, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
   - {name: fast_v2_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
@@ -39,6 +39,14 @@ baselines:
   - {name: ice_v2_stack4, label: "PPO, 4 stacked observations, GimBallIce-v2", env_id: GimBallIce-v2, algo: ppo, hyperparams: hyperparams/ppo_stack4.yml, seeds: [0, 1, 2]}
   - {name: ice_v2_lstm, label: "RecurrentPPO, LSTM, GimBallIce-v2", env_id: GimBallIce-v2, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
   - {name: ice_v2_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallIce-v2", env_id: GimBallIce-v2, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
+  # toward the real robot (docs/environment.md, "Randomised robots"): the floor-ahead PPO above
+  # (trained on the nominal robot), trained on "mild" robots, and on "hard" robots with sensor
+  # noise, latency and pushes; each, and the oracle told the drawn robot or only the nominal one
+  # (the datasheet), on the nominal and the perturbed test robots. On the v2 task: the v1 reward
+  # pays a robot that never moves (see above).
+  - {name: oracle_fast_v2_datasheet, label: "oracle planning with the nominal robot (the datasheet), GimBallFast-v2", env_id: GimBallFast-v2, controller: model-based-nominal, protocol_robots: [nominal, perturbed]}
+  - {name: fast_v2_floor_ahead_mild, label: "PPO, floor ahead, trained on mild robots, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_floor_ahead: true, robot_randomization: mild}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2], protocol_robots: [nominal, perturbed]}
+  - {name: fast_v2_floor_ahead_hard, label: "PPO, floor ahead, trained on hard robots with noise, latency and pushes, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_floor_ahead: true, robot_randomization: hard, observation_noise: 1.0, action_latency: [0, 2], pushes: 0.2}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2], protocol_robots: [nominal, perturbed]}
   # the v1 reward's defect: PPO on GimBallFast-v1 learnt to stand still (seed 0 of two rungs, kept)
   - {name: fast_v1_blind, label: "PPO, blind MLP (v1 reward: stands still), GimBallFast-v1", env_id: GimBallFast-v1, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0]}
   - {name: fast_v1_told, label: "PPO told μ (v1 reward: stands still), GimBallFast-v1", env_id: GimBallFast-v1, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0]}

@@ -312,6 +312,9 @@ def build_parser():
     ap.add_argument("--protocol", choices=["test"], default=None,
                     help="test: the fixed held-out test set of agents/protocol.py (curvature x friction x contact "
                          "buckets, success rate, IQM and 95%% bootstrap intervals over the policies); --episodes per bucket")
+    ap.add_argument("--robots", choices=["nominal", "perturbed"], default=None,
+                    help="with --protocol: the test robots, the task's own (nominal, the default) or one drawn per "
+                         "test seed from the 'hard' ranges (perturbed; agents/protocol.py)")
     ap.add_argument("--env-id", default=None, help="the task's env id (default: the policy's own, from its config.yml)")
     ap.add_argument("--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)")
     ap.add_argument("--unnormalized", action="store_true",
@@ -340,7 +343,10 @@ def _main(argv=None):
     if args.seed < 0:
         raise UsageError(f"--seed must be >= 0, got {args.seed}")
     extra = parse_kv(args.env_kwargs)
+    if args.robots is not None and args.protocol is None:
+        raise UsageError("--robots: the test robot sets are the protocol's; use it with --protocol test")
     if args.protocol is not None:
+        args.robots = args.robots or "nominal"
         return _protocol(args, extra)
     if len(args.policy) > 1:
         raise UsageError("--policy: several policies only with --protocol (one per training seed)")
@@ -383,18 +389,23 @@ def _protocol(args, extra: dict):
                          "aggregates runs of one task")  # fmt: skip
     env_id = policy_env_id(policies[0], args.env_id)
     _check_env_id(env_id)
-    kwargs = {**task, **extra}
     for key in ("friction", "contact_model"):
-        if key in kwargs:
+        if key in {**task, **extra}:
             raise UsageError(f"--env-kwargs {key}: the protocol sets it per bucket")
+    for key in pr.HARDWARE_KWARGS:
+        if key in extra:
+            raise UsageError(f"--env-kwargs {key}: the protocol sets it by its robot set (--robots)")
+    kwargs = pr.robot_set_kwargs({**task, **extra}, args.robots)
     check_kwargs({**kwargs, "friction": 0.2})
     seeds = pr.held_out_set(env_id, kwargs, args.episodes)
     results = pr.run_protocol(policies, env_id, kwargs, args.episodes, seeds=seeds)
-    print(f"protocol test: {env_id} {kwargs or ''}, {len(policies)} run(s), {args.episodes} episodes per bucket, "
+    print(f"protocol test: {env_id} {kwargs or ''}, {args.robots} robots, {len(policies)} run(s), "
+          f"{args.episodes} episodes per bucket, "
           f"test set sha256 {pr.held_out_hash(env_id, kwargs, seeds)[:16]}")
     print(pr.format_protocol(results))
     if args.json:
-        atomic_write_text(args.json, json.dumps(pr.results_record(policies, env_id, kwargs, args.episodes, seeds, results),
+        atomic_write_text(args.json, json.dumps(pr.results_record(policies, env_id, kwargs, args.episodes, seeds, results,
+                                                                    robots=args.robots),
                                                 indent=1))  # fmt: skip
     return results
 

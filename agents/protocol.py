@@ -18,6 +18,14 @@ model) cell runs those episodes with that mu and contact model: the same paths
 contact cell. ``held_out_hash`` hashes the seeds and the paths' points rounded
 to 1e-6 m; ``tests/test_protocol.py`` pins it.
 
+**The test robots** (``--robots``, ``ROBOT_SETS``): ``nominal``, the robot of the task (the
+default), or ``perturbed``, one robot per test seed drawn from the ``"hard"`` ranges of
+``gimball_env.randomization`` (drawn after the seed's path and floor, so the paths, zones and
+buckets are the nominal set's; the robot is in the episode's reset info and in the hash). Both
+sets turn off what a policy may have trained with but the test does not score (robot
+randomisation, observation noise, action latency, pushes: ``robot_set_kwargs``), so that runs
+trained with and without them meet the same episodes; the record names its set (``robots``).
+
 **Success** of an episode (``success``, protocol v2, one rule for every task): it
 ran to its time limit (no early end), its mean |cross-track error| is at most
 ``SUCCESS_CROSS_TRACK`` (5 cm), it covered at least ``SUCCESS_REFERENCE`` (90 %)
@@ -49,6 +57,7 @@ of the information.)
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import warnings
@@ -59,6 +68,7 @@ import gymnasium as gym
 import numpy as np
 
 import gimball_env  # noqa: F401
+from agents.controllers import ROBOT_SETS
 from agents.rollout import DEFAULT_ENVS, play
 from gimball_env.params import GRAVITY
 
@@ -93,6 +103,21 @@ LATER_METRICS = ("progress", "terminated", "return", "reference_progress", "succ
 # zones (an episode that meets none counts as it counts for success). Scored from the records'
 # per-episode success and zone_slipping: never stored, so old records score it too.
 CLEAN_ZONE_SLIPPING = 0.05
+# The test robot sets (agents.controllers.ROBOT_SETS): each one's robot_randomization. What a
+# policy trained with to be robust, and the test does not score, is off in every set.
+HARDWARE_KWARGS = ("robot_randomization", "observation_noise", "action_latency", "pushes")
+
+
+def robot_set_kwargs(env_kwargs: dict, robots: str = "nominal") -> dict:
+    """A task's kwargs on the test robot set ``robots``: its robot randomisation that set's,
+    and no observation noise, action latency or pushes (the nominal set: the kwargs without
+    them, so a task's records from before the robot sets are the nominal set's)."""
+    if robots not in ROBOT_SETS:
+        raise ValueError(f"robots must be one of {tuple(ROBOT_SETS)}, got {robots!r}")
+    out = {k: v for k, v in env_kwargs.items() if k not in HARDWARE_KWARGS}
+    if ROBOT_SETS[robots] is not None:
+        out["robot_randomization"] = ROBOT_SETS[robots]
+    return out
 
 
 def success(terminated, cross_track_mean, reference_progress, slipping):
@@ -178,7 +203,8 @@ def held_out_set(env_id: str, env_kwargs: dict, episodes: int, start: int = TEST
 
 def held_out_hash(env_id: str, env_kwargs: dict, seeds: dict[str, list[int]]) -> str:
     """sha256 of the test set: every bucket's seeds and its paths' points (rounded to 1e-6 m)
-    over the episode's reach, and the friction zones where the task has them."""
+    over the episode's reach, the friction zones where the task has them, and each episode's
+    drawn robot (its numbers rounded to 1e-9) where the task draws robots."""
     h = hashlib.sha256()
     env = gym.make(env_id, **{**env_kwargs, "friction": FRICTION_BUCKETS["mid"], "contact_model": CONTACTS[0]})
     u = env.unwrapped
@@ -192,6 +218,8 @@ def held_out_hash(env_id: str, env_kwargs: dict, seeds: dict[str, list[int]]) ->
             h.update(pts.tobytes())
             if u.friction_zone_discs is not None:
                 h.update((np.round(u.friction_zone_discs, 6) + 0.0).tobytes())
+            if u.task.robot_randomization is not None:
+                h.update((np.round(np.array(dataclasses.astuple(u.robot), float), 9) + 0.0).tobytes())
     env.close()
     return h.hexdigest()
 
@@ -390,7 +418,8 @@ def format_protocol(results: list[CellResult]) -> str:
 # ------------------------------------------------------------------ records of a protocol run
 
 
-def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds: dict, results) -> dict:
+def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds: dict, results,
+                   robots: str = "nominal") -> dict:  # fmt: skip
     """What ``--protocol test --json`` writes: the task, the test set's hash, each run (its
     model file and, from its run folder, its training steps, wall time and command), and every
     cell's per-run, per-episode metrics -- enough to recompute every number of the table."""
@@ -419,7 +448,7 @@ def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds
                 entry["trained_from"] = {k: config["trained_from"].get(k) for k in ("model", "timesteps")}
         runs.append(entry)
     return {"protocol": PROTOCOL_VERSION, "env_id": env_id, "env_kwargs": env_kwargs, "episodes": episodes,
-            "test_set_sha256": held_out_hash(env_id, env_kwargs, seeds), "runs": runs,
+            "robots": robots, "test_set_sha256": held_out_hash(env_id, env_kwargs, seeds), "runs": runs,
             "cells": [{"curvature": r.curvature, "friction": r.friction, "contact_model": r.contact_model,
                        **{m: r.per_run[m].tolist() for m in METRICS}} for r in results]}  # fmt: skip
 

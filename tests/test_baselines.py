@@ -194,6 +194,8 @@ def test_the_committed_pages_are_the_reports_render():
     ({"env_kwargs": {"frictoin": 0.2}}, "frictoin"), ({"timesteps": 0}, "timesteps must be a whole number >= 1"),
     ({"parent": "oracle"}, "parent must name a trained baseline"), ({"colour": 1}, "unknown keys ['colour']"),
     ({"hyperparams": "nope.yml"}, "nope.yml"), ({"controller": "model-based"}, "give one of"),
+    ({"protocol_robots": ["perturbed"]}, "protocol_robots must be"),
+    ({"protocol_robots": ["nominal", "hardest"]}, "protocol_robots must be"),
 ])  # fmt: skip
 def test_every_manifest_mistake_is_refused_naming_its_entry_before_anything_runs(tmp_path, change, words):
     entries = json.loads(json.dumps(TINY))
@@ -214,15 +216,63 @@ def test_the_hash_covers_the_whole_configuration(tmp_path):
     hp = dict(HP["GimBall-v0"], n_epochs=2)
     (tmp_path / "hp2.yml").write_text(yaml.safe_dump({"GimBall-v0": hp}))
     for change, moved in (({"hyperparams": "hp2.yml"}, {"small/s0", "small/s1", "warm/s0", "warm/s1"}),
-                          ({"label": "another label"}, set()), ({"protocol_episodes": 2}, {"small/s0", "small/s1"})):
+                          ({"label": "another label"}, set()), ({"protocol_episodes": 2}, {"small/s0", "small/s1"}),
+                          ({"protocol_robots": ["nominal", "perturbed"]}, {"small/s0", "small/s1"})):  # fmt: skip
         entries = json.loads(json.dumps(TINY))
         entries["baselines"][0].update(change)
         m2 = bl.load_manifest(_manifest(tmp_path, entries))
         now = {j.key.split("-")[0]: j.hash for j in bl.jobs_of(m2)}
         assert {k for k in base if now[k] != base[k]} == moved, change
         trained = {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m2)}
-        assert (trained == {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m)}) == ("protocol_episodes" in change
-                                                                                           or not moved), change
+        protocol = "protocol_episodes" in change or "protocol_robots" in change
+        assert (trained == {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m)}) == (protocol or not moved), change
+
+
+def test_a_worker_refuses_a_run_whose_manifest_entry_changed_since_the_build_planned_it(tmp_path):
+    """The driver plans a run by its hash; a worker reads the manifest again. An entry changed
+    (or removed) in between would train another configuration under the planned record: the
+    worker runs nothing and says why; an unreadable manifest is a failed run too, not a crash."""
+    m = bl.load_manifest(_manifest(tmp_path))
+    job = next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == 0)
+    changed = json.loads(json.dumps(TINY))
+    changed["baselines"][0]["timesteps"] = 384
+    _manifest(tmp_path, changed)
+    res = bl._worker_job((str(m.path), "small", 0, 1, job.hash))
+    assert "changed since this build planned the run" in res["error"] and "files" not in res
+    (tmp_path / "manifest.yml").write_text("baselines: [oops")
+    assert "cannot be read" in bl._worker_job((str(m.path), "small", 0, 1, job.hash))["error"]
+    assert not (tmp_path / "runs").exists()
+
+
+def test_a_baseline_on_the_perturbed_robots_gets_a_record_of_each_set_and_a_row_of_each(tmp_path):
+    """protocol_robots [nominal, perturbed]: the run is evaluated on both test robot sets.
+    protocol.json is the nominal set's, the record a manifest without protocol_robots writes
+    (the robot sets came later: the nominal one changes nothing); protocol_perturbed.json
+    names its set, draws its robots from "hard" (the episodes' paths those of the same seeds)
+    and hashes them; the page gets the table of both."""
+    oracle = {"name": "oracle", "label": "oracle", "env_id": "GimBall-v0", "env_kwargs": SHORT,
+              "controller": "model-based", "protocol_episodes": 1}  # fmt: skip
+    plain = {"results": "results", "runs": "runs", "page": "RESULTS.md", "title": "Tiny", "baselines": [oracle]}
+    both = json.loads(json.dumps(plain))
+    both["baselines"][0]["protocol_robots"] = ["nominal", "perturbed"]
+    for name, entries in (("plain", plain), ("both", both)):
+        m = bl.load_manifest(_manifest(tmp_path / name, entries))
+        assert not bl.run(m, workers=1, say=lambda s: None)["failed"]
+        bl.report(m, say=lambda s: None)
+    (a,) = (tmp_path / "plain" / "results").rglob("protocol.json")
+    (b,) = (tmp_path / "both" / "results").rglob("protocol.json")
+    (c,) = (tmp_path / "both" / "results").rglob("protocol_perturbed.json")
+    strip = lambda r: {**r, "runs": [{k: v for k, v in x.items() if k != "run_hash"} for x in r["runs"]]}  # noqa: E731
+    nominal, perturbed = json.loads(b.read_text()), json.loads(c.read_text())
+    assert strip(nominal) == strip(json.loads(a.read_text()))
+    assert nominal["robots"] == "nominal" and perturbed["robots"] == "perturbed"
+    assert perturbed["env_kwargs"] == {**SHORT, "robot_randomization": "hard"}
+    assert perturbed["test_set_sha256"] != nominal["test_set_sha256"]
+    assert [c["curvature"] for c in perturbed["cells"]] == [c["curvature"] for c in nominal["cells"]]
+    page = (tmp_path / "both" / "RESULTS.md").read_text()
+    assert "## On robots it never saw" in page
+    assert "| oracle | nominal | 1 |" in page and "| oracle | perturbed | 1 |" in page
+    assert "On robots it never saw" not in (tmp_path / "plain" / "RESULTS.md").read_text()
 
 
 @pytest.mark.slow

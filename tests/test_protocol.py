@@ -11,6 +11,7 @@ import pytest
 
 from agents import evaluate as ev
 from agents import protocol as pr
+from gimball_env.params import RobotParams
 
 
 def test_the_success_rule_on_hand_made_episodes():
@@ -144,10 +145,39 @@ def test_the_protocol_cli_runs_every_cell_for_every_run(capsys):
     (["--friction", "0.1"], "--friction"),
     (["--seed", "5"], "--seed"),
     (["--env-kwargs", "contact_model=patch"], "contact_model"),
+    (["--env-kwargs", "robot_randomization='mild'"], "--robots"),
+    (["--env-kwargs", "observation_noise=1.0"], "--robots"),
+    (["--robots", "hard"], "--robots"),
 ])  # fmt: skip
 def test_the_protocol_refuses_what_it_fixes_itself(argv, match, refused):
     err = refused(ev.main, ["--protocol", "test", "--policy", "zero", *argv], "python -m agents.evaluate")
     assert match in err
+
+
+def test_the_robot_sets_outside_the_protocol_are_refused(refused):
+    assert "--robots" in refused(ev.main, ["--policy", "zero", "--robots", "perturbed"], "python -m agents.evaluate")
+
+
+def test_the_perturbed_test_robots_are_the_seeds_hard_draws_on_the_nominal_paths():
+    """The perturbed set: each test seed's robot is the one "hard" draws for it (drawn after
+    the path: the buckets and paths are the nominal set's); the sensing a policy trained with
+    is off in both sets; the hash covers the robots (another range, another hash)."""
+    task = {"observe_floor_ahead": True, "robot_randomization": "mild", "observation_noise": 1.0,
+            "action_latency": (0, 2), "pushes": 0.2}  # fmt: skip
+    assert pr.robot_set_kwargs(task) == {"observe_floor_ahead": True}
+    perturbed = pr.robot_set_kwargs(task, "perturbed")
+    assert perturbed == {"observe_floor_ahead": True, "robot_randomization": "hard"}
+    with pytest.raises(ValueError, match="robots must be one of"):
+        pr.robot_set_kwargs(task, "hard")
+    nominal_seeds = pr.held_out_set("GimBallFast-v2", {}, 2)
+    assert pr.held_out_set("GimBallFast-v2", perturbed, 2) == nominal_seeds
+    seed = nominal_seeds["tight"][0]
+    env = gym.make("GimBallFast-v2", robot_randomization="hard")
+    _, info = env.reset(seed=seed)
+    assert RobotParams(**info["robot"]) != RobotParams()
+    hashes = {pr.held_out_hash("GimBallFast-v2", kw, nominal_seeds)
+              for kw in ({}, perturbed, {**perturbed, "robot_randomization": "mild"})}
+    assert len(hashes) == 3
 
 
 def test_the_zone_slip_measures_cover_exactly_the_steps_on_zones():

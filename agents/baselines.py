@@ -514,8 +514,13 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
                        "train_hash": job.train_hash, "config": job.config,
                        "commit": commit(), "versions": versions()}  # fmt: skip
     if b.trained:
+        earlier = trained_run(job, m)  # trained by an earlier build (then evaluated anew: a changed protocol)
         run = _train(job, m, nthread)
         meta["train_wall_seconds"] = round(time.time() - t0, 1)
+        if earlier is not None:  # its training's wall time is that build's, from the run's own summary
+            summary = yaml.safe_load((run / "train_summary.yml").read_text()) or {}
+            meta["train_wall_seconds"] = summary.get("wall_seconds")
+            meta["trained_by_an_earlier_build"] = True
         meta["run_folder"] = _rel(run)
         policy = SB3Policy(run / f"{b.env_id}.zip")  # the run's final model (not its best evaluation's)
         for name, src in (("config.yml", run / "config.yml"), ("train_summary.yml", run / "train_summary.yml"),

@@ -16,7 +16,10 @@
 - Tilt from lean: the steady lean under a side tilt beta of the pendulum,
   lean = sin(beta) / (1 + v^2 / V0^2), measured on the model
   (``python -m agents.model_based --calibrate``), plus PD feedback on lean,
-  its gains scaled with the same factor 1 + v^2 / V0^2 (gain scheduling).
+  its gains scaled with the same factor 1 + v^2 / V0^2 (gain scheduling);
+  on a robot whose pendulum's centre of mass lies off its rod along the axle
+  (``robot_randomization``), beta less atan(offset / l), the tilt that offset
+  amounts to.
 
 It computes no speed limit of its own: the profile is the one definition.
 
@@ -90,6 +93,9 @@ class ModelBasedController:
         gain = stiff / (1.0 + REFERENCE_SPEED**2 / V0_SQ)
         s = lean_des * stiff + gain * (self.k_lean * (lean_des - lean) - self.k_lean_rate * lean_rate)
         beta = math.asin(float(np.clip(s, -SIN_BETA_MAX, SIN_BETA_MAX)))
+        # a pendulum whose centre of mass lies off its rod along the axle hangs as if tilted by
+        # atan(offset / l): tilt back by that much (0 on the nominal robot; robot_randomization)
+        beta -= math.atan2(robot.pendulum_offset_y, robot.pendulum_length)
         return np.array([np.clip(u_drive, -1, 1), np.clip(beta / robot.tilt_range, -1, 1)], np.float32)
 
 

@@ -136,6 +136,29 @@ def test_the_same_entries_give_the_same_bits_and_a_changed_entry_retrains(built,
 
 
 @pytest.mark.slow
+def test_a_changed_protocol_evaluates_anew_and_keeps_the_trainings_wall_time(built, tmp_path):
+    """A changed protocol moves the record's hash, not the training's: the rerun evaluates the
+    trained runs again without training (no new attempt folder), and the new run.yml gives the
+    training's wall time from the run's own summary, not the seconds this build spent on it."""
+    import shutil
+
+    folder, _ = built
+    other = tmp_path / "copy"
+    shutil.copytree(folder, other)
+    changed = json.loads(json.dumps(TINY))
+    changed["baselines"][0]["protocol_episodes"] = 2
+    m = bl.load_manifest(_manifest(other, changed))
+    attempts = sorted(p.name for p in (other / "runs").rglob("GimBall-v0_*"))
+    out = bl.run(m, workers=1, only=["small"], say=lambda s: None)
+    assert sorted(k.split("/")[0] for k in out["done"]) == ["small", "small"]
+    assert sorted(p.name for p in (other / "runs").rglob("GimBall-v0_*")) == attempts
+    for j in (j for j in bl.jobs_of(m, ["small"]) if j.baseline.name == "small"):
+        meta = yaml.safe_load((j.results_dir(m) / "run.yml").read_text())
+        summary = yaml.safe_load((j.results_dir(m) / "train_summary.yml").read_text())
+        assert meta["trained_by_an_earlier_build"] and meta["train_wall_seconds"] == summary["wall_seconds"] > 0
+
+
+@pytest.mark.slow
 def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built, tmp_path):
     """The command is killed (SIGKILL, the whole process group) as its first run's record is
     being written or just after; the rerun skips what was recorded, redoes what was cut off,

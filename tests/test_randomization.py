@@ -232,6 +232,16 @@ def test_the_gymnasium_vector_env_reports_each_drawn_robot():
     assert info["_robot"].all()
 
 
+def test_gymnasiums_env_checker_passes_on_randomised_robots():
+    """Gymnasium's checker (seeded resets deterministic, spaces, API) on a "hard" env with the
+    hardware kwargs on too: the robot, noise and pushes all come from the seeded generator."""
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("GimBall-v0", robot_randomization="hard", observation_noise=1.0, pushes=0.5,
+                   action_latency=(0, 2)).unwrapped  # fmt: skip
+    check_env(env, skip_render_check=True)
+
+
 # -- refusals ------------------------------------------------------------------------------------
 
 

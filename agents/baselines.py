@@ -768,7 +768,7 @@ def render(m: Manifest) -> dict:
     pages = {}
     if m.page is not None:
         page = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
-        pages[m.page] = page + "\n".join(robots_table(m) + wall_times(m)) + "\n"
+        pages[m.page] = page + "\n".join(gaps_table(m) + robots_table(m) + wall_times(m)) + "\n"
     if m.ladder:
         block = "\n".join(ladder_table(m))
         for name in ([m.ladder["page"]] if isinstance(m.ladder["page"], str) else m.ladder["page"]):
@@ -867,6 +867,44 @@ def _bucket_row(m: Manifest, b: Baseline, second: str, robots: str = "nominal") 
              for metric in ("success", "slipping") for c in pr.CURVATURE_BUCKETS]  # fmt: skip
     shown = second or f"`{rec['env_id']}`"
     return f"| {b.label} | {shown} | {len(rec['runs'])} | " + " | ".join(cells) + " |"
+
+
+def gaps_table(m: Manifest) -> list[str]:
+    """The gaps between neighbouring rungs of the ladder on one task: per curvature bucket the
+    upper rung's success less the lower one's (pooled over mu and contact, IQM over runs) with
+    the 95 % interval of the difference of their bootstraps (agents.protocol.gap_interval);
+    a gap is resolved where that interval excludes 0."""
+    from agents import protocol as pr
+    from agents.protocol_results import merge, pooled
+
+    rungs = []
+    for name in m.ladder.get("rungs", []):
+        b = m.baseline(name)
+        recs = baseline_records(m, b)
+        if recs:
+            rungs.append((b, merge(recs, b.label) if len(recs) > 1 else recs[0]))
+    pairs = [(u, d) for (u, d) in zip(rungs, rungs[1:]) if u[1]["env_id"] == d[1]["env_id"]]
+    if not pairs:
+        return []
+    lines = ["## Gaps between rungs", "",
+             "Each rung of the ladder against the next one down on the same task: the difference of their "
+             "success (protocol v2) per curvature bucket, pooled over μ and contact, IQM over runs, with the "
+             "95 % interval of the difference of their two-level bootstraps. **resolved**: the interval "
+             "excludes 0; otherwise these runs and episodes cannot tell the two rungs apart there.", "",
+             "| upper rung | lower rung | runs | " + " | ".join(f"gap, {c}" for c in pr.CURVATURE_BUCKETS) + " |",
+             "|---|---|---|" + "---|" * len(pr.CURVATURE_BUCKETS)]  # fmt: skip
+    for (bu, ru), (bd, rd) in pairs:
+        have = {c["curvature"] for c in ru["cells"]} & {c["curvature"] for c in rd["cells"]}
+        cells = []
+        for c in pr.CURVATURE_BUCKETS:
+            if c not in have:
+                cells.append("–")
+                continue
+            gap, lo, hi = pr.gap_interval(pooled(ru, "success", c), pooled(rd, "success", c))
+            shown = f"{100 * gap:+.0f} % [{100 * lo:+.0f} %, {100 * hi:+.0f} %]"
+            cells.append(shown + (" **resolved**" if lo > 0 or hi < 0 else ""))
+        lines.append(f"| {bu.label} | {bd.label} | {len(ru['runs'])} / {len(rd['runs'])} | " + " | ".join(cells) + " |")
+    return lines + [""]
 
 
 def robots_table(m: Manifest) -> list[str]:

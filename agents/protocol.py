@@ -335,26 +335,49 @@ def _iqm_rows(x: np.ndarray) -> np.ndarray:
     return out
 
 
-def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 2000, seed: int = 0):
-    """(point, low, high): the IQM over runs of the runs' episode means, and its two-level
-    percentile bootstrap interval (runs resampled, then the episodes within each resampled
-    run). One run gives the interval over its episodes only. Episodes without a value (NaN:
-    e.g. no tight bend to measure a speed on) are left out of their run's mean."""
+def _bootstrap(per_run: np.ndarray, rng: np.random.Generator, resamples: int):
+    """(point, stats): the IQM over runs of the runs' episode means, and its two-level bootstrap
+    distribution (runs resampled, then the episodes within each resampled run; NaN episodes left
+    out of their run's mean); point NaN when no run has a value."""
     per_run = np.asarray(per_run, float)
     runs, eps = per_run.shape
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # (all-NaN runs: their mean is NaN, dropped below)
         point = iqm(np.nanmean(per_run, axis=1))
         if not math.isfinite(point):
-            return math.nan, math.nan, math.nan
-        rng = np.random.default_rng(seed)
+            return math.nan, None
         pick = rng.integers(0, runs, (resamples, runs)) if runs > 1 else np.zeros((resamples, 1), int)
         episodes = rng.integers(0, eps, (resamples, runs, eps))
         means = np.nanmean(per_run[pick[:, :, None], episodes], axis=2)  # (resamples, runs)
-        stats = _iqm_rows(means)
+        return point, _iqm_rows(means)
+
+
+def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 2000, seed: int = 0):
+    """(point, low, high): the IQM over runs of the runs' episode means, and its two-level
+    percentile bootstrap interval (runs resampled, then the episodes within each resampled
+    run). One run gives the interval over its episodes only. Episodes without a value (NaN:
+    e.g. no tight bend to measure a speed on) are left out of their run's mean."""
+    point, stats = _bootstrap(per_run, np.random.default_rng(seed), resamples)
+    if stats is None:
+        return math.nan, math.nan, math.nan
     stats = stats[np.isfinite(stats)]
     lo, hi = np.quantile(stats, [(1 - confidence) / 2, (1 + confidence) / 2])
     return point, float(lo), float(hi)
+
+
+def gap_interval(a: np.ndarray, b: np.ndarray, confidence: float = 0.95, resamples: int = 2000, seed: int = 0):
+    """(gap, low, high): IQM(a) - IQM(b) of two baselines' (runs, episodes) arrays on the same
+    episodes, with the percentile interval of the difference of their two-level bootstraps,
+    each resampled on its own (the runs of two baselines are independent trainings). The
+    interval resolves the gap when it excludes 0."""
+    pa, sa = _bootstrap(a, np.random.default_rng(seed), resamples)
+    pb, sb = _bootstrap(b, np.random.default_rng(seed + 1), resamples)
+    if sa is None or sb is None:
+        return math.nan, math.nan, math.nan
+    d = sa - sb
+    d = d[np.isfinite(d)]
+    lo, hi = np.quantile(d, [(1 - confidence) / 2, (1 + confidence) / 2])
+    return pa - pb, float(lo), float(hi)
 
 
 # How each metric is shown: (scale, decimals, as a percentage)

@@ -111,6 +111,7 @@ def test_a_tiny_manifest_rebuilds_from_scratch_and_a_rerun_skips_it(built):
     assert again["done"] == [] and sorted(again["skipped"]) == sorted(keys)
     page = (folder / "RESULTS.md").read_text()
     assert page.count(f", commit {bl.commit()[:7]}") == 5  # each run's line names its commit (the oracle's too)
+    assert "## Gaps between rungs" in page and "| tiny PPO | tiny PPO, warm-started | 2 / 2 |" in page
     text = (folder / "ladder.md").read_text()
     assert "| tiny PPO | `GimBall-v0` | 2 |" in text and "| tiny PPO, warm-started | `GimBall-v0` | 2 |" in text
 

@@ -469,3 +469,21 @@ def test_a_cell_that_only_some_runs_measured_says_over_how_many():
     assert text.endswith("(2 of 3 runs)") and text.startswith("75 % [")
     assert "runs)" not in pr.format_cell([[1.0, 1.0], [0.0, 1.0]], "success")
     assert pr.format_cell([[nan, nan]], "success") == "–"
+
+
+def test_the_gap_between_two_rungs_and_whether_its_interval_resolves_it():
+    """gap_interval: IQM(a) - IQM(b) with the interval of the difference of independent
+    bootstraps. A rung that succeeds everywhere over one that never does: +1, [1, 1]. Two
+    copies of the same runs: 0, and an interval that straddles 0 (unresolved). A hand case:
+    3 runs of 30 episodes at 0.9 against 0.5: +0.4, resolved, the interval within +-0.2 of it
+    (each side's episode resampling alone spreads it by about 2 x 0.09 at 95 %)."""
+    ones, zeros = np.ones((3, 30)), np.zeros((3, 30))
+    assert pr.gap_interval(ones, zeros) == (1.0, 1.0, 1.0)
+    rng = np.random.default_rng(0)
+    a = (rng.random((3, 30)) < 0.6).astype(float)
+    gap, lo, hi = pr.gap_interval(a, a.copy())
+    assert gap == 0.0 and lo < 0.0 < hi
+    top = np.tile((np.arange(30) < 27).astype(float), (3, 1))  # 27 of 30: 0.9 in every run
+    low = np.tile((np.arange(30) < 15).astype(float), (3, 1))  # 0.5
+    gap, lo, hi = pr.gap_interval(top, low)
+    assert gap == pytest.approx(0.4, abs=1e-12) and lo > 0.2 and hi < 0.6

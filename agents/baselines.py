@@ -40,7 +40,8 @@ is evaluated from its saved model. A run whose training was stopped resumes from
 checkpoint (``train.py --resume``: the final model a SIGINT/SIGTERM saved, else the last
 periodic checkpoint); SB3's checkpoints hold the weights, optimiser and statistics but not the
 envs' state or the sampler's random stream, so a run resumed mid-training is a valid run of
-its configuration but not the bits an uninterrupted one gives. A run killed before its first
+its configuration but not the bits an uninterrupted one gives, and its run.yml and protocol
+record say so (``resumed_from``: the attempt it continued). A run killed before its first
 checkpoint starts again from scratch, which gives the uninterrupted run's bits.
 
 **Workers.** ``--workers N`` (default: the CPU count, never more runs than cores): a local
@@ -452,8 +453,9 @@ def training_steps(job: Job, m: Manifest) -> int | None:
     return max(found) if found else None
 
 
-def _train(job: Job, m: Manifest, nthread: int) -> Path:
-    """Train the job (or resume its stopped training) unless it is trained: its run folder."""
+def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> Path:
+    """Train the job (or resume its stopped training) unless it is trained: its run folder.
+    ``resumed``: filled with the attempt it resumed, where it resumed one."""
     from agents import training
 
     done = trained_run(job, m)
@@ -466,6 +468,8 @@ def _train(job: Job, m: Manifest, nthread: int) -> Path:
     if resumable:
         request = training.TrainRequest(resume=resumable[-1], **common)
         print(f"resuming {resumable[-1]}", flush=True)
+        if resumed is not None:
+            resumed["resumed_from"] = _rel(resumable[-1])
     else:
         parent = trained_run(job.parent, m) if job.parent else None
         if job.parent and parent is None:
@@ -515,7 +519,10 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
                        "commit": commit(), "versions": versions()}  # fmt: skip
     if b.trained:
         earlier = trained_run(job, m)  # trained by an earlier build (then evaluated anew: a changed protocol)
-        run = _train(job, m, nthread)
+        resumed = {}
+        run = _train(job, m, nthread, resumed)
+        if resumed:  # not the uninterrupted run's bits (SB3's checkpoints hold no env state): the record says so
+            meta["resumed_from"] = resumed["resumed_from"]
         meta["train_wall_seconds"] = round(time.time() - t0, 1)
         if earlier is not None:  # its training's wall time is that build's, from the run's own summary
             summary = yaml.safe_load((run / "train_summary.yml").read_text()) or {}
@@ -540,6 +547,8 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
         record = pr.results_record([policy], env_id, task, b.protocol_episodes, seeds, results, robots=robots)
         for r in record["runs"]:
             r.update(commit=meta["commit"], run_hash=job.hash[:12], baseline=b.name)
+            if "resumed_from" in meta:
+                r["resumed_from"] = meta["resumed_from"]
         files[protocol_file(robots)] = (json.dumps(record, indent=1) + "\n").encode()
     meta["protocol_wall_seconds"] = round(time.time() - t1, 1)
     files["run.yml"] = yaml.safe_dump(_plain(meta), sort_keys=False).encode()

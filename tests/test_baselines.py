@@ -97,6 +97,7 @@ def test_a_tiny_manifest_rebuilds_from_scratch_and_a_rerun_skips_it(built):
         assert need <= have, (j.key, have)
         meta = yaml.safe_load((j.results_dir(m) / "run.yml").read_text())
         assert meta["hash"] == j.hash and meta["versions"]["mujoco"] and "commit" in meta
+        assert "resumed_from" not in meta  # uninterrupted
     # the warm start began from its parent's final model of the same seed
     warm = next(j for j in bl.jobs_of(m) if j.baseline.name == "warm" and j.seed == 1)
     cfg = yaml.safe_load((warm.results_dir(m) / "config.yml").read_text())
@@ -157,6 +158,37 @@ def test_a_changed_protocol_evaluates_anew_and_keeps_the_trainings_wall_time(bui
         meta = yaml.safe_load((j.results_dir(m) / "run.yml").read_text())
         summary = yaml.safe_load((j.results_dir(m) / "train_summary.yml").read_text())
         assert meta["trained_by_an_earlier_build"] and meta["train_wall_seconds"] == summary["wall_seconds"] > 0
+
+
+@pytest.mark.slow
+def test_a_run_resumed_from_a_stopped_training_says_so_in_its_records(tmp_path):
+    """A stopped training (its model saved short of its steps, as SIGTERM leaves it) is resumed,
+    not the uninterrupted run's bits: its run.yml and its protocol record name the attempt it
+    resumed (resumed_from); an uninterrupted run's records have no such key."""
+    from agents import training
+
+    entries = json.loads(json.dumps(TINY))
+    entries["baselines"] = [entries["baselines"][0]]
+    entries["baselines"][0]["seeds"] = [0]
+    entries.pop("ladder")
+    m = bl.load_manifest(_manifest(tmp_path, entries))
+    (job,) = bl.jobs_of(m)
+    b = job.baseline
+    stopped = training.run(training.TrainRequest(env_id=b.env_id, algo=b.algo, env_kwargs=dict(b.env_kwargs),
+                                                 timesteps=256, seed=0, hyperparams=b.hyperparams,
+                                                 log_dir=job.run_base(m), nthread=1, no_progress=True, eval_freq=0,
+                                                 checkpoint_freq=0))  # fmt: skip
+    # what SIGTERM leaves: the run planned for the entry's steps, saved short of them, interrupted
+    for name, key, value in (("config.yml", "total_timesteps", b.timesteps), ("train_summary.yml", "interrupted", True)):
+        data = yaml.safe_load((stopped / name).read_text())
+        data[key] = value
+        (stopped / name).write_text(yaml.safe_dump(data, sort_keys=False))
+    assert not bl._finished(stopped, b.timesteps) and bl.trained_run(job, m) is None
+    out = bl.run(m, workers=1, say=lambda s: None)
+    assert out["done"] == [job.key], out
+    meta = yaml.safe_load((job.results_dir(m) / "run.yml").read_text())
+    record = json.loads((job.results_dir(m) / "protocol.json").read_text())
+    assert meta["resumed_from"] == bl._rel(stopped) and record["runs"][0]["resumed_from"] == meta["resumed_from"]
 
 
 @pytest.mark.slow

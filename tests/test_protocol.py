@@ -178,6 +178,12 @@ def test_the_perturbed_test_robots_are_the_seeds_hard_draws_on_the_nominal_paths
     hashes = {pr.held_out_hash("GimBallFast-v2", kw, nominal_seeds)
               for kw in ({}, perturbed, {**perturbed, "robot_randomization": "mild"})}
     assert len(hashes) == 3
+    # the perturbed set the committed records were scored on (benchmarks/results/baselines/*/
+    # protocol_perturbed.json): the seeds' paths to 1e-6 m and their robots' numbers to 1e-9, so a
+    # change of the ranges, of the draws or of their order cannot change the test set unnoticed
+    five = pr.held_out_set("GimBallFast-v2", {}, 5)
+    assert pr.held_out_hash("GimBallFast-v2", {"robot_randomization": "hard"}, five) == (
+        "0282a1f4dacded6c97fd828445b25e44991fe4309fa3668031c37d91a8023836")
 
 
 def test_the_zone_slip_measures_cover_exactly_the_steps_on_zones():

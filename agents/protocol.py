@@ -315,7 +315,9 @@ def iqm(x, axis=None):
     if axis is not None:
         return trim_mean(x, 0.25, axis=axis)
     x = x[np.isfinite(x)]
-    return float(trim_mean(x, 0.25)) if len(x) else math.nan
+    if len(x) <= 2:  # trim_mean cuts nothing from 1 or 2 values: their mean, the same bits, faster
+        return float(np.mean(x)) if len(x) else math.nan
+    return float(trim_mean(x, 0.25))
 
 
 def _iqm_rows(x: np.ndarray) -> np.ndarray:
@@ -324,6 +326,8 @@ def _iqm_rows(x: np.ndarray) -> np.ndarray:
     their order, go through the same trim_mean as ``iqm(row)``, so the result is the same."""
     finite = np.isfinite(x)
     if finite.all():
+        if x.shape[1] <= 2:  # trim_mean cuts nothing from 1 or 2 values: their mean, the same bits, faster
+            return x[:, 0].copy() if x.shape[1] == 1 else (x[:, 0] + x[:, 1]) / 2.0
         return iqm(x, axis=1)
     out = np.full(len(x), math.nan)
     order = np.argsort(~finite, axis=1, kind="stable")  # each row's finite values first, in order

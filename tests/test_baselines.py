@@ -300,6 +300,7 @@ def test_a_worker_refuses_a_run_whose_manifest_entry_changed_since_the_build_pla
     assert not (tmp_path / "runs").exists()
 
 
+@pytest.mark.slow  # (two builds, each an oracle's protocol: 4-5 s)
 def test_a_baseline_on_the_perturbed_robots_gets_a_record_of_each_set_and_a_row_of_each(tmp_path):
     """protocol_robots [nominal, perturbed]: the run is evaluated on both test robot sets.
     protocol.json is the nominal set's, the record a manifest without protocol_robots writes

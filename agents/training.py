@@ -677,7 +677,7 @@ def train(plan: Plan) -> Path:
         "total_timesteps": hp.total,
         "seed": plan.seed,
         "vec_env": plan.vec_env,
-        "resumed_from": str(plan.resume.model) if plan.resume else None,
+        "resumed_from": _repo_relative(plan.resume.model) if plan.resume else None,
         "resumed_at_timesteps": start_steps if plan.resume else None,
         "overrides": plan.overrides or None,
         "trained_from": ({"model": str(plan.init.model), "sha256": plan.init.sha256, "timesteps": plan.init.steps,

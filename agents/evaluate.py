@@ -31,7 +31,7 @@ from gimball_env.files import atomic_write_text
 from gimball_env.paths import PATHS
 
 from agents.protocol import TIGHT_BEND_ACCEL  # noqa: F401  (defined with the protocol's metrics)
-from agents.controllers import CONTROLLERS
+from agents.controllers import CONTROLLERS, ROBOT_SETS
 HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
 
 
@@ -312,7 +312,7 @@ def build_parser():
     ap.add_argument("--protocol", choices=["test"], default=None,
                     help="test: the fixed held-out test set of agents/protocol.py (curvature x friction x contact "
                          "buckets, success rate, IQM and 95%% bootstrap intervals over the policies); --episodes per bucket")
-    ap.add_argument("--robots", choices=["nominal", "perturbed"], default=None,
+    ap.add_argument("--robots", choices=list(ROBOT_SETS), default=None,
                     help="with --protocol: the test robots, the task's own (nominal, the default) or one drawn per "
                          "test seed from the 'hard' ranges (perturbed; agents/protocol.py)")
     ap.add_argument("--env-id", default=None, help="the task's env id (default: the policy's own, from its config.yml)")

@@ -38,7 +38,9 @@ training-time episodes).
 **Kill it and rerun: it continues.** A recorded run is skipped. A run whose training finished
 is evaluated from its saved model. A run whose training was stopped resumes from its last
 checkpoint (``train.py --resume``: the final model a SIGINT/SIGTERM saved, else the last
-periodic checkpoint); SB3's checkpoints hold the weights, optimiser and statistics but not the
+periodic checkpoint). Ctrl-C or SIGTERM to the command stops its pool in order: each training
+under way saves its model short of its steps, nothing is recorded, and it exits with 128 + the
+signal's number; SIGKILL leaves the periodic checkpoints only; SB3's checkpoints hold the weights, optimiser and statistics but not the
 envs' state or the sampler's random stream, so a run resumed mid-training is a valid run of
 its configuration but not the bits an uninterrupted one gives, and its run.yml and protocol
 record say so (``resumed_from``: the attempt it continued). A run killed before its first
@@ -652,38 +654,65 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
         say(f"  done    {j.key} in {res['wall']:.0f} s -> {_rel(dest)}")
 
     submit, collect = _backend(ray_address, workers, nthread)
-    running = {}
-    stopped = True
-    try:
-        while waiting or running:
-            for j in list(waiting):
-                if j.parent is not None and (j.parent.key in out["failed"] or j.parent.key in blocked):
-                    waiting.remove(j)
-                    blocked.add(j.key)
-                    out["failed"][j.key] = f"its parent {j.parent.key} failed"
-                    say(f"  skipped {j.key}: its parent {j.parent.key} failed")
-                elif len(running) < workers and ready(j):
-                    waiting.remove(j)
-                    running[j.key] = (j, submit((str(m.path), j.baseline.name, j.seed, nthread, j.hash)))
-                    say(f"  started {j.key} (log {_rel(j.run_base(m) / 'pipeline.log')})")
-            if not running:
-                if waiting:  # (parents neither done nor running: cannot happen with parents first)
-                    raise RuntimeError(f"runs waiting on parents that never ran: {[j.key for j in waiting]}")
-                break
-            got = collect(running, PROGRESS_EVERY)
-            if got is None:  # none ended within the interval: where each running one is
-                for j, _ in running.values():
-                    steps = training_steps(j, m)
-                    if steps is not None:
-                        say(f"  running {j.key}: {steps:,} of {j.baseline.timesteps:,} steps")
-                continue
-            key, res = got
-            j, _ = running.pop(key)
-            finish(j, res)
-        stopped = False
-    finally:
-        submit.close(stopped)  # stopped (Ctrl-C, an error): the workers' trainings save and stop
+    with _stop_on_sigterm():  # SIGTERM stops the build as Ctrl-C does (the finally below runs)
+        running = {}
+        stopped = True
+        try:
+            while waiting or running:
+                for j in list(waiting):
+                    if j.parent is not None and (j.parent.key in out["failed"] or j.parent.key in blocked):
+                        waiting.remove(j)
+                        blocked.add(j.key)
+                        out["failed"][j.key] = f"its parent {j.parent.key} failed"
+                        say(f"  skipped {j.key}: its parent {j.parent.key} failed")
+                    elif len(running) < workers and ready(j):
+                        waiting.remove(j)
+                        running[j.key] = (j, submit((str(m.path), j.baseline.name, j.seed, nthread, j.hash)))
+                        say(f"  started {j.key} (log {_rel(j.run_base(m) / 'pipeline.log')})")
+                if not running:
+                    if waiting:  # (parents neither done nor running: cannot happen with parents first)
+                        raise RuntimeError(f"runs waiting on parents that never ran: {[j.key for j in waiting]}")
+                    break
+                got = collect(running, PROGRESS_EVERY)
+                if got is None:  # none ended within the interval: where each running one is
+                    for j, _ in running.values():
+                        steps = training_steps(j, m)
+                        if steps is not None:
+                            say(f"  running {j.key}: {steps:,} of {j.baseline.timesteps:,} steps")
+                    continue
+                key, res = got
+                j, _ = running.pop(key)
+                finish(j, res)
+            stopped = False
+        finally:
+            submit.close(stopped)  # stopped (Ctrl-C, SIGTERM, an error): the workers' trainings save and stop
     return out
+
+
+@contextlib.contextmanager
+def _stop_on_sigterm():
+    """SIGTERM (a scheduler's or ``kill``'s stop) raises KeyboardInterrupt in the driver, as
+    Ctrl-C does, so that its pool is closed in order: each worker's training gets SIGTERM,
+    saves its model short of its steps, and a rerun resumes it. Without it the driver died
+    at once and its workers with it (PR_SET_PDEATHSIG), leaving only periodic checkpoints.
+    Further SIGTERMs while the pool closes are ignored. (Only the main thread can set
+    handlers: elsewhere, nothing changes.)"""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise KeyboardInterrupt("SIGTERM")
+
+    old = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def _backend(ray_address, workers, nthread):
@@ -1034,7 +1063,15 @@ def _main(argv=None):
     if args.ray is not None and args.workers is not None:
         raise UsageError("--workers sizes the local pool; with --ray the cluster decides")
     jobs_of(m, args.only)  # (--only checked before anything runs)
-    out = run(m, args.only, args.workers, args.ray)
+    try:
+        out = run(m, args.only, args.workers, args.ray)
+    except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the trainings under way saved their models
+        import signal
+
+        name = e.args[0] if e.args and e.args[0] == "SIGTERM" else "SIGINT"
+        print(f"baselines: stopped ({name}); the trainings under way saved their models short of their "
+              "steps and a rerun resumes them; nothing half-finished was recorded", file=sys.stderr)  # fmt: skip
+        raise SystemExit(128 + signal.Signals[name].value) from None  # (as the slip sweep exits)
     report(m)
     print(f"baselines: {len(out['done'])} run, {len(out['skipped'])} already recorded, {len(out['failed'])} failed"
           + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items())))  # fmt: skip

@@ -192,6 +192,47 @@ def test_a_run_resumed_from_a_stopped_training_says_so_in_its_records(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_sigterm_to_the_build_saves_the_training_under_way_and_records_nothing(tmp_path):
+    """SIGTERM to the driver alone (as a scheduler or ``kill`` sends it) stops the build in
+    order: the training under way saves its model short of its steps (interrupted, SIGTERM),
+    nothing is recorded, and the command says so in one line with status 143 (128 + 15). (Before the
+    driver handled SIGTERM it died at once, its workers with it, and no model was saved: a
+    rerun could only go back to a periodic checkpoint.) What the rerun does with such a
+    stopped run is the test above."""
+    entries = json.loads(json.dumps(TINY))
+    entries["baselines"] = [dict(entries["baselines"][0], seeds=[0], timesteps=10_000_000, eval_freq=0)]
+    entries.pop("ladder")
+    manifest = _manifest(tmp_path, entries)
+    m = bl.load_manifest(manifest)
+    (job,) = bl.jobs_of(m)
+    cmd = [sys.executable, "-m", "agents.baselines", "run", str(manifest), "--workers", "1"]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not any(bl._attempts(job.run_base(m), job)):
+            time.sleep(0.1)
+        (attempt,) = bl._attempts(job.run_base(m), job)
+        while time.time() < deadline and not list(attempt.glob("tb/**/events.out.tfevents.*")):
+            time.sleep(0.1)
+        time.sleep(2.0)  # (a few rollouts into its ten million steps)
+        assert proc.poll() is None, "the build ended before it could be stopped"
+        proc.send_signal(signal.SIGTERM)  # the driver only, not its process group
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert err.strip().splitlines()[-1].startswith("baselines: stopped (SIGTERM)"), err
+    summary = yaml.safe_load((attempt / "train_summary.yml").read_text())
+    assert summary["interrupted"] and summary["signal"] == "SIGTERM", summary
+    assert 0 < summary["timesteps"] < job.baseline.timesteps
+    assert (attempt / "GimBall-v0.zip").is_file() and (attempt / "GimBall-v0" / "vecnormalize.pkl").is_file()
+    assert bl.trained_run(job, m) is None and not list((tmp_path / "results").rglob("protocol.json"))
+
+
+@pytest.mark.slow
 def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built, tmp_path):
     """The command is killed (SIGKILL, the whole process group) as its first run's record is
     being written or just after; the rerun skips what was recorded, redoes what was cut off,

@@ -73,6 +73,15 @@ PRESETS = {
 }
 
 
+# ``domain_randomization``: the four hardware kwargs at once, as a preset (docs/environment.md,
+# "Randomised robots"). "hard" is the robust baseline's training set (agents/baselines.yml,
+# fast_v2_floor_ahead_hard); "mild" halves its noise, latency and pushes.
+DOMAIN_PRESETS = {
+    "none": {},
+    "mild": {"robot_randomization": "mild", "observation_noise": 0.5, "action_latency": (0, 1), "pushes": 0.1},
+    "hard": {"robot_randomization": "hard", "observation_noise": 1.0, "action_latency": (0, 2), "pushes": 0.2},
+}
+
 def _range(name: str, kind: str, value) -> tuple[float, float]:
     at = f"robot_randomization[{name!r}]"
     if isinstance(value, (list, tuple)):

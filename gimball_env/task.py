@@ -138,10 +138,12 @@ class TaskParams:
     observation_noise: float = 0.0
     pushes: Any = None
     robot_randomization: Any = None
+    domain_randomization: Any = None
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
         set_("robot", _robot(self.robot))
+        set_("domain_randomization", self._domain_preset(set_))
         set_("robot_randomization", randomization.check(self.robot_randomization, self.robot))
         set_("friction", _friction(self.friction))
         set_("contact_model", _contact_models(self.contact_model))
@@ -203,6 +205,29 @@ class TaskParams:
         if isinstance(self.friction_zones, tuple):
             for cm in self.contact_model:  # the torsion floor binds at the lowest zone friction too
                 ContactParams(cm, min(z[3] for z in self.friction_zones), self.patch_diameter)
+
+    def _domain_preset(self, set_) -> str:
+        """``domain_randomization`` (None: "none"): a preset of randomization.DOMAIN_PRESETS sets
+        robot_randomization, observation_noise, action_latency and pushes at once. One of them
+        given as well is refused unless it is its default or the preset's own value: the preset
+        never overrides a choice silently (one given at its default value is the preset's)."""
+        name = "none" if self.domain_randomization is None else self.domain_randomization
+        if isinstance(name, str) and name not in randomization.DOMAIN_PRESETS:
+            raise ValueError(f"domain_randomization must be one of {tuple(randomization.DOMAIN_PRESETS)}, got "
+                             f"{name!r}{_did_you_mean(name, randomization.DOMAIN_PRESETS)}")  # fmt: skip
+        name = choice("domain_randomization", name, randomization.DOMAIN_PRESETS)
+        preset = randomization.DOMAIN_PRESETS[name]
+        norm = {"robot_randomization": lambda v: randomization.check(v, self.robot),
+                "observation_noise": lambda v: real("observation_noise", v, lo=0.0, hi=MAX_NOISE_SCALE, lo_open=False),
+                "action_latency": _latency, "pushes": _pushes}  # fmt: skip
+        defaults = {f.name: f.default for f in dataclasses.fields(self)}
+        for key, value in preset.items():
+            given = norm[key](getattr(self, key))
+            if given not in (norm[key](defaults[key]), norm[key](value)):
+                raise ValueError(f"domain_randomization={name!r} sets {', '.join(preset)}; give either it or them, "
+                                 f"not both (got {key}={getattr(self, key)!r})")  # fmt: skip
+            set_(key, value)
+        return name
 
     # -- derived -------------------------------------------------------------
     @property

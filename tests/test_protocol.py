@@ -167,6 +167,9 @@ def test_the_perturbed_test_robots_are_the_seeds_hard_draws_on_the_nominal_paths
     assert pr.robot_set_kwargs(task) == {"observe_floor_ahead": True}
     perturbed = pr.robot_set_kwargs(task, "perturbed")
     assert perturbed == {"observe_floor_ahead": True, "robot_randomization": "hard"}
+    preset = {"observe_floor_ahead": True, "domain_randomization": "mild"}  # (the four as one preset)
+    assert pr.robot_set_kwargs(preset) == {"observe_floor_ahead": True}
+    assert pr.robot_set_kwargs(preset, "perturbed") == perturbed
     with pytest.raises(ValueError, match="robots must be one of"):
         pr.robot_set_kwargs(task, "hard")
     nominal_seeds = pr.held_out_set("GimBallFast-v2", {}, 2)

@@ -242,6 +242,73 @@ def test_gymnasiums_env_checker_passes_on_randomised_robots():
     check_env(env, skip_render_check=True)
 
 
+# -- domain_randomization: the four hardware kwargs as one preset ---------------------------------
+
+# what each preset stands for, written out by hand (docs/environment.md): "hard" is the manifest's
+# fast_v2_floor_ahead_hard training set
+BY_HAND = {
+    "mild": dict(robot_randomization="mild", observation_noise=0.5, action_latency=(0, 1), pushes=0.1),
+    "hard": dict(robot_randomization="hard", observation_noise=1.0, action_latency=(0, 2), pushes=0.2),
+}
+
+
+@pytest.mark.parametrize("preset", ["mild", "hard"])
+def test_domain_randomization_is_its_four_kwargs_given_by_hand(preset):
+    """The same episodes, to the bit (observations, rewards, the drawn robot), single env and
+    batch: the preset sets exactly the four values it documents, nothing else, in every env.
+    Against "none" the episode differs (the preset does something)."""
+    rng = np.random.default_rng(1)
+    acts = (rng.uniform(-1, 1, (80, 2)) * 0.6).astype(np.float32)
+
+    def episode(**kw):
+        env = gym.make("GimBallFast-v2", max_episode_seconds=4.0, **kw)
+        obs, info = env.reset(seed=21)
+        out, robot = [obs], info.get("robot")
+        for a in acts:
+            obs, r, te, tr, _ = env.step(a)
+            out += [obs, np.float64(r)]
+            if te or tr:
+                break
+        return np.concatenate([np.ravel(x) for x in out]), robot
+
+    (a, ra), (b, rb) = episode(domain_randomization=preset), episode(**BY_HAND[preset])
+    assert np.array_equal(a, b) and ra == rb
+    c, _ = episode()
+    assert a.shape != c.shape or not np.array_equal(a, c)
+    kw = dict(max_episode_seconds=1.0, **KW)
+    venv = GimBallVecEnv.make("GimBall-v0", 2, nthread=1, domain_randomization=preset, **kw)
+    by_hand = GimBallVecEnv.make("GimBall-v0", 2, nthread=1, **BY_HAND[preset], **kw)
+    for v in (venv, by_hand):
+        v.seed(5)
+    assert np.array_equal(venv.reset(), by_hand.reset())
+    for a in acts[:30]:
+        assert np.array_equal(venv.step(np.stack([a, -a]))[0], by_hand.step(np.stack([a, -a]))[0])
+
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(domain_randomization="hrad"), "did you mean 'hard'"),
+    (dict(domain_randomization=2), "domain_randomization must be one of ('none', 'mild', 'hard')"),
+    (dict(domain_randomization="hard", observation_noise=0.3), "give either it or them, not both (got observation_noise=0.3)"),
+    (dict(domain_randomization="mild", robot_randomization="hard"), "not both (got robot_randomization='hard')"),
+    (dict(domain_randomization="mild", action_latency=3), "not both (got action_latency=3)"),
+])  # fmt: skip
+def test_domain_randomization_never_overrides_a_kwarg_given_beside_it(kw, words):
+    with pytest.raises((TypeError, ValueError)) as e:
+        TaskParams(**kw)
+    msg = str(e.value)
+    assert words in msg and "\n" not in msg, msg
+
+
+def test_domain_randomization_beside_its_own_values_or_defaults_is_the_preset():
+    """Given with one of its own values, or a kwarg at its default, the preset stands; "none"
+    changes nothing."""
+    hard = TaskParams(domain_randomization="hard")
+    assert TaskParams(domain_randomization="hard", observation_noise=1.0, pushes=0.2) == hard
+    assert TaskParams(domain_randomization="hard", action_latency=0) == hard
+    assert TaskParams(domain_randomization="none") == TaskParams(domain_randomization=None)
+    assert dataclasses.replace(TaskParams(domain_randomization="none"), domain_randomization=None) == TaskParams()
+
+
 # -- refusals ------------------------------------------------------------------------------------
 
 

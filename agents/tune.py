@@ -38,15 +38,40 @@ TUNED = ("learning_rate", "n_epochs", "batch_size", "gamma", "gae_lambda", "clip
 def sample_ppo_params(trial) -> dict:
     """PPO's hyperparameters for one trial (the rl-zoo's sample_ppo_params, its ranges around
     this project's PPO entry)."""
-    return {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 1e-3, log=True),
-        "n_epochs": trial.suggest_categorical("n_epochs", [5, 10, 20]),
-        "batch_size": trial.suggest_categorical("batch_size", [128, 256, 512]),
-        "gamma": trial.suggest_categorical("gamma", [0.98, 0.99, 0.995]),
-        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
-        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
-        "ent_coef": trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True),
-    }
+    out = {}
+    for key in TUNED:
+        if key in CHOICES:
+            out[key] = trial.suggest_categorical(key, list(CHOICES[key]))
+        else:
+            out[key] = trial.suggest_float(key, *BOUNDS[key], log=True)
+    return out
+
+
+# The search space's choices and bounds (sample_ppo_params'), to place the entry's own values in it
+CHOICES = {"n_epochs": (5, 10, 20), "batch_size": (128, 256, 512), "gamma": (0.98, 0.99, 0.995),
+           "gae_lambda": (0.9, 0.95, 0.98), "clip_range": (0.1, 0.2, 0.3)}  # fmt: skip
+BOUNDS = {"learning_rate": (1e-4, 1e-3), "ent_coef": (1e-8, 1e-2)}
+
+
+def start_params(entry: dict) -> dict:
+    """The baseline's own hyperparameters as a point of the search space, Optuna's first trial
+    (``enqueue_trial``): the search starts from what the manifest trains, so its best trial is
+    at least as good on validation as the entry at the same steps. A value outside the space is
+    left to the sampler; an entropy coefficient of 0 is the space's floor, 1e-8 (the same PPO to
+    float rounding: its entropy bonus is 1e-8 times an entropy of order 1)."""
+    out = {}
+    for key in TUNED:
+        if key not in entry:
+            continue
+        value = float(entry[key]) if key in BOUNDS else entry[key]
+        if key in CHOICES and value in CHOICES[key]:
+            out[key] = value
+        elif key in BOUNDS:
+            lo, hi = BOUNDS[key]
+            value = lo if key == "ent_coef" and value == 0.0 else value
+            if lo <= value <= hi:
+                out[key] = value
+    return out
 
 
 def tune(name: str, trials: int, timesteps: int, manifest: Path | None = None, validation_episodes: int = 1,
@@ -75,6 +100,9 @@ def tune(name: str, trials: int, timesteps: int, manifest: Path | None = None, v
                                 direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))  # fmt: skip
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):  # cut off by a kill
         study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+    start = start_params(b.hyperparams_entry)
+    if start and not study.get_trials(deepcopy=False):  # a new study: its first trial is the entry itself
+        study.enqueue_trial(start)
     _one_torch_thread()
 
     def objective(trial) -> float:
@@ -99,9 +127,12 @@ def tune(name: str, trials: int, timesteps: int, manifest: Path | None = None, v
         study.optimize(objective, n_trials=trials - done)
     complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     best = max(complete, key=lambda t: t.value)
+    trial0 = next((t for t in complete if t.number == 0), None)
     out = {"baseline": name, "env_id": b.env_id, "env_kwargs": b.env_kwargs, "budget": {"trials": trials,
            "timesteps_per_trial": timesteps, "validation_episodes_per_cell": validation_episodes, "seed": seed},
            "sampler": "optuna TPESampler", "objective": "validation success rate, ties broken by mean return",
+           "start": ({"number": 0, "params": start} if start and trial0 is not None
+                     and all(trial0.params.get(k) == v for k, v in start.items()) else None),
            "trials": [{"number": t.number, "params": t.params, "success": round(t.value, 6),
                        "return": round(t.user_attrs.get("return", math.nan), 2)} for t in complete],
            "best": {"number": best.number, "hyperparams": {b.env_id: {**b.hyperparams_entry, **best.params}}}}  # fmt: skip

@@ -407,8 +407,14 @@ def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_pat
     from agents import tune
 
     m = bl.load_manifest(_manifest(tmp_path))
+    # the entry's own values where the space has them (64 is not among its batch sizes: sampled)
+    (tmp_path / "hp.yml").write_text(yaml.safe_dump({"GimBall-v0": {**HP["GimBall-v0"], "learning_rate": 5e-4,
+                                                                     "n_epochs": 5}}))  # fmt: skip
+    m = bl.load_manifest(m.path)
     out = tune.tune("small", trials=1, timesteps=256, manifest=m.path, say=lambda s: None)
     assert [t["number"] for t in out["trials"]] == [0]
+    assert out["start"]["params"] == {"learning_rate": 5e-4, "n_epochs": 5}  # trial 0: the entry itself
+    assert out["trials"][0]["params"]["learning_rate"] == 5e-4 and out["trials"][0]["params"]["n_epochs"] == 5
     db = f"sqlite:///{m.runs / 'tune' / 'small' / 'study.db'}"
     optuna.load_study(study_name="small", storage=db).ask()  # trial 1: started, never finished
     out = tune.tune("small", trials=2, timesteps=256, manifest=m.path, say=lambda s: None)
@@ -420,3 +426,14 @@ def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_pat
     entry = saved["best"]["hyperparams"]["GimBall-v0"]
     assert saved["budget"]["trials"] == 2 and entry["n_steps"] == HP["GimBall-v0"]["n_steps"]
     assert all(entry[k] == v for k, v in best["params"].items()) and set(best["params"]) == set(tune.TUNED)
+
+
+def test_the_search_starts_from_the_manifests_own_ppo():
+    """start_params: the shipped PPO entry (agents/hyperparams/ppo.yml) placed in the search
+    space, every tuned key of it; a value the space does not hold is left to the sampler."""
+    from agents import tune
+
+    entry = yaml.safe_load((REPO / "agents/hyperparams/ppo.yml").read_text())["GimBallFast-v2"]
+    assert tune.start_params(entry) == {"learning_rate": 3e-4, "n_epochs": 10, "batch_size": 256, "gamma": 0.99,
+                                        "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 1e-8}  # fmt: skip
+    assert tune.start_params({"batch_size": 64, "learning_rate": 0.5, "gamma": 0.99}) == {"gamma": 0.99}

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -392,6 +393,20 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     assert (dest / "ppo" / "GimBall-v0" / "vecnormalize.pkl").read_bytes() == (run / "GimBall-v0" / "vecnormalize.pkl").read_bytes()
     chosen = yaml.safe_load((dest / "selection.yml").read_text())
     assert len(chosen["runs"]) == 2 and "final model" in chosen["rule"]
+    # its README, from the committed files alone: the entry, seed and run, and the run's own record
+    readme = (dest / "README.md").read_text()
+    assert readme == ship.manifest_readme(dest)
+    assert f"entry `small` (\"tiny PPO\"), seed {source['seed']}: run `{job.hash[:12]}`" in readme
+    rec = json.loads((job.results_dir(m) / "protocol.json").read_text())
+    rows = [r.split("|")[1:-1] for r in readme.splitlines() if r.startswith(("| gentle", "| medium", "| tight"))]
+    assert sum(int(r[1]) for r in rows) == sum(np.size(c["success"]) for c in rec["cells"])  # every episode, once
+    own = np.mean([x for c in rec["cells"] for x in np.ravel(c["success"])])
+    pooled = sum(int(r[1]) * float(r[2].strip(" %")) for r in rows) / sum(int(r[1]) for r in rows)
+    assert abs(pooled - 100 * own) <= 0.5 * len(rows)  # (each bucket's percentage is rounded to 1 %)
+    named = tmp_path / "agents" / "ppo_tiny"
+    shutil.copytree(dest, named)
+    assert ship.manifest_agents(m.path, root=named.parent) == [named]
+    assert ship.manifest_agents(tmp_path / "other.yml", root=named.parent) == []
     err = refused(ship.main, ["--baseline", "oracle", "--manifest", str(m.path), str(tmp_path / "x")], "python -m agents.ship")
     assert "not a trained baseline" in err
 

@@ -962,7 +962,58 @@ def robots_table(m: Manifest) -> list[str]:
              "Success (protocol v2) and time slipping per curvature bucket, pooled over μ and contact, "
              "IQM over runs [95 % CI].", "", *_bucket_header("baseline | test robots")]
     lines += [_bucket_row(m, b, robots, robots) for b in rows for robots in b.protocol_robots]
-    return lines + [""]
+    return lines + [""] + randomisation_gaps(m, rows)
+
+
+def randomisation_gaps(m: Manifest, rows: list) -> list[str]:
+    """What training with randomisation costs on the nominal robots and buys on the perturbed
+    ones: each baseline trained with hardware kwargs (agents.protocol.HARDWARE_KWARGS) against
+    the baseline of the same task, algorithm, hyperparameters and steps trained without them,
+    per test robot set and curvature bucket, with the 95 % interval of the difference
+    (agents.protocol.gap_interval, as the gaps between rungs)."""
+    from agents import protocol as pr
+    from agents.protocol_results import merge, pooled
+
+    def base_of(b):
+        plain = {k: v for k, v in b.env_kwargs.items() if k not in pr.HARDWARE_KWARGS}
+        if not b.trained or plain == b.env_kwargs:
+            return None
+        return next((x for x in rows if x.trained and x.env_id == b.env_id and x.env_kwargs == plain
+                     and (x.algo, x.hyperparams_entry, x.timesteps) == (b.algo, b.hyperparams_entry, b.timesteps)),
+                    None)  # fmt: skip
+
+    pairs = [(b, base_of(b)) for b in rows if base_of(b) is not None]
+    lines = []
+    for b, base in pairs:
+        for robots in b.protocol_robots:
+            if robots not in base.protocol_robots:
+                continue
+            ra, rb = baseline_records(m, b, robots), baseline_records(m, base, robots)
+            if not ra or not rb:
+                continue
+            ra, rb = (merge(r, "x") if len(r) > 1 else r[0] for r in (ra, rb))
+            cells = []
+            for c in pr.CURVATURE_BUCKETS:
+                if ra["test_set_sha256"] != rb["test_set_sha256"]:
+                    cells.append("– (other test sets)")
+                    continue
+                gap, lo, hi = pr.gap_interval(pooled(ra, "success", c), pooled(rb, "success", c))
+                cells.append(f"{100 * gap:+.0f} % [{100 * lo:+.0f} %, {100 * hi:+.0f} %]"
+                             + (" **resolved**" if lo > 0 or hi < 0 else ""))  # fmt: skip
+            lines.append(f"| {b.label} | {base.label} | {robots} | {len(ra['runs'])} / {len(rb['runs'])} | "
+                         + " | ".join(cells) + " |")  # fmt: skip
+    if not lines:
+        return []
+    head = ["### What randomisation costs and buys", "",
+            "Each baseline trained with randomisation against the same PPO trained on the nominal robot alone, on "
+            "each test robot set: the difference of their success (protocol v2) per curvature bucket, pooled over μ "
+            "and contact, IQM over runs, with the 95 % interval of the difference of their two-level bootstraps "
+            "(**resolved**: it excludes 0). On the nominal robots a negative gap is what randomisation costs; on "
+            "the perturbed ones a positive gap is what it buys.", "",
+            "| trained with randomisation | trained on the nominal robot | test robots | runs | "
+            + " | ".join(f"gap, {c}" for c in pr.CURVATURE_BUCKETS) + " |",
+            "|---|---|---|---|" + "---|" * len(pr.CURVATURE_BUCKETS)]  # fmt: skip
+    return head + lines + [""]
 
 
 def ladder_table(m: Manifest) -> list[str]:

@@ -193,7 +193,8 @@ def _main(argv=None):
             extra = (f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "
                      f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores.")  # fmt: skip
         sections.append(f"## {label}{extra}\n\n{format_table(rows)}")
-        if Path(name).is_dir():
+        if Path(name).is_dir() and not (Path(name) / "source.yml").is_file():
+            # (an agent shipped from the manifest has its README from its records: agents.baselines report)
             algo, env_id = cfg.get("algo", "ppo"), cfg["env_id"]
             kind = {"ppo": "PPO", "ppo_lstm": "Recurrent PPO (LSTM)"}[algo]
             stack = (cfg.get("hyperparams") or {}).get("frame_stack")

@@ -221,8 +221,8 @@ def manifest_readme(dest: Path, repo: Path | None = None) -> str | None:
              f"`{src['record']}`. It is that run's final model, the one its protocol record measured."]  # fmt: skip
     if summary:
         lines += ["", f"Trained with `{cfg.get('command', 'train.py')}`: {summary.get('timesteps')} steps in "
-                      f"{summary.get('wall_seconds', 0) / 60:.1f} min on this project's 2 CPU cores (two runs at a "
-                      f"time)."]  # fmt: skip
+                      f"{summary.get('wall_seconds', 0) / 60:.1f} min of wall time on this project's 2 CPU cores, "
+                      f"shared with the other runs of its build."]  # fmt: skip
     lines += ["", f"Rebuild: `python -m agents.baselines run --only {src['baseline']}`, then "
                   f"`python -m agents.ship --baseline {src['baseline']} agents/{name} --overwrite`."]  # fmt: skip
     if (dest / "selection.yml").is_file():

@@ -62,7 +62,11 @@ def test_shipped_policy_beats_zero_and_random(path, trivial):
     task = task_kwargs(path)  # the task the policy was trained for
     assert policy.task == task
     row, _ = ev.run_episodes(policy, {"friction": 0.2, "contact_model": contact, **task}, 1, SEED)
-    if task.get("target_speed", 0.5) == 0.5:
+    import gymnasium as gym
+
+    # the task's target speed: its kwargs', else its env id's registered one (GimBallFast-v2: 1 m/s)
+    target = gym.make(ev.policy_env_id(policy), **task).unwrapped.task.target_speed
+    if target == 0.5:
         _check_beats(row, trivial)
     else:
         # The faster task (1 m/s, curvature up to 1/m) asks for more lateral acceleration

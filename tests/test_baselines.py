@@ -374,6 +374,40 @@ def test_a_baseline_on_the_perturbed_robots_gets_a_record_of_each_set_and_a_row_
     assert "On robots it never saw" not in (tmp_path / "plain" / "RESULTS.md").read_text()
 
 
+def test_what_randomisation_costs_and_buys_pairs_each_randomised_baseline_with_its_nominal_twin(tmp_path):
+    """The gaps of a baseline trained with randomisation against the one trained without it
+    (same task, algorithm, hyperparameters and steps), per test robot set: records written by
+    hand (a committed oracle record, every episode kept or ended early), so each gap
+    is known: +0 where both succeed, +100 % (resolved) where only the randomised one does; a
+    baseline with other steps is no twin."""
+    (template,) = (REPO / "benchmarks/results/baselines/oracle_fast_v2").glob("*/protocol.json")
+    base = dict(env_id="GimBall-v0", algo="ppo", hyperparams="hp.yml", timesteps=512, seeds=[0],
+                protocol_robots=["nominal", "perturbed"])  # fmt: skip
+    entries = {"results": "results", "runs": "runs", "page": "RESULTS.md", "title": "Tiny", "baselines": [
+        {"name": "plain", "label": "plain", "env_kwargs": SHORT, **base},
+        {"name": "mild", "label": "mild", "env_kwargs": {**SHORT, "robot_randomization": "mild"}, **base},
+        {"name": "other", "label": "other", "env_kwargs": {**SHORT, "observation_noise": 1.0}, **base, "timesteps": 256},
+    ]}  # fmt: skip
+    m = bl.load_manifest(_manifest(tmp_path, entries))
+    succeeds = {("plain", "nominal"): 1, ("plain", "perturbed"): 0, ("mild", "nominal"): 1, ("mild", "perturbed"): 1,
+                ("other", "nominal"): 0, ("other", "perturbed"): 0}  # fmt: skip
+    for j in bl.jobs_of(m):
+        for robots in ("nominal", "perturbed"):
+            rec = json.loads(template.read_text())
+            for c in rec["cells"]:  # (the oracle succeeds in every episode; one ended early fails)
+                ok = succeeds[j.baseline.name, robots]
+                c["success"] = [[ok] * len(c["success"][0])]
+                c["terminated"] = [[1 - ok] * len(c["terminated"][0])]
+            folder = j.results_dir(m)
+            folder.mkdir(parents=True, exist_ok=True)
+            (folder / bl.protocol_file(robots)).write_text(json.dumps(rec))
+    lines = bl.randomisation_gaps(m, m.baselines)
+    rows = [r for r in lines if r.startswith("| mild |") or r.startswith("| other |")]
+    assert rows == ["| mild | plain | nominal | 1 / 1 | +0 % [+0 %, +0 %] | +0 % [+0 %, +0 %] | +0 % [+0 %, +0 %] |",
+                    "| mild | plain | perturbed | 1 / 1 | " + " | ".join(["+100 % [+100 %, +100 %] **resolved**"] * 3)
+                    + " |"], lines  # fmt: skip
+
+
 @pytest.mark.slow
 def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(built, tmp_path, refused):
     """agents.ship --baseline: the seeds of a manifest baseline compete on the validation set

@@ -1,0 +1,8 @@
+manifest: agents/baselines.yml
+baseline: fast_v2_floor_ahead
+label: PPO, floor ahead, GimBallFast-v2
+seed: 1
+run_hash: 43e0e8dc0b3c50c056f134c7aecf6d55e7d0de3b47fe01b27167b5123de4a131
+train_hash: 3cba08ed26f0e2d9f5c41aa74abdb0b25ae85b8c116c68c54753b3182c9e379e
+commit: 134e21dbbe6f9b0548d5136a889bb572866e4e21
+record: benchmarks/results/baselines/fast_v2_floor_ahead/s1-43e0e8dc0b3c

@@ -1,0 +1,10 @@
+algo: ppo
+env: GimBallFast-v2
+env_kwargs:
+  observe_floor_ahead: true
+  robot_randomization: mild
+log_folder: agents
+n_envs: 8
+n_timesteps: 1000000
+seed: 2
+trained_agent: ''

@@ -313,6 +313,12 @@ def iqm(x, axis=None):
 
     x = np.asarray(x, float)
     if axis is not None:
+        if x.ndim == 2 and axis == 1 and x.shape[1] > 0:
+            # trim_mean's own steps (a partition at the cuts, the mean of the middle), without the
+            # array-API wrapper's overhead: the bootstraps call it thousands of times per report
+            lowercut = int(0.25 * x.shape[1])
+            part = np.partition(x, (lowercut, x.shape[1] - lowercut - 1), axis=1)
+            return part[:, lowercut : x.shape[1] - lowercut].mean(axis=1)
         return trim_mean(x, 0.25, axis=axis)
     x = x[np.isfinite(x)]
     if len(x) <= 2:  # trim_mean cuts nothing from 1 or 2 values: their mean, the same bits, faster
@@ -350,9 +356,16 @@ def _bootstrap(per_run: np.ndarray, rng: np.random.Generator, resamples: int):
         point = iqm(np.nanmean(per_run, axis=1))
         if not math.isfinite(point):
             return math.nan, None
+        finite = bool(np.isfinite(per_run).all())
+        if finite and point in (0.0, 1.0) and (per_run == point).all():
+            # every episode 0 (or 1), as a rung's success often is: every resample's mean is that
+            # value exactly (n zeros or ones summed and divided by n), so the draws are skipped
+            return point, np.full(resamples, point)
         pick = rng.integers(0, runs, (resamples, runs)) if runs > 1 else np.zeros((resamples, 1), int)
         episodes = rng.integers(0, eps, (resamples, runs, eps))
-        means = np.nanmean(per_run[pick[:, :, None], episodes], axis=2)  # (resamples, runs)
+        resampled = per_run[pick[:, :, None], episodes]
+        # (np.mean where no episode is NaN: the same sum over the same axis, divided by the same count)
+        means = resampled.mean(axis=2) if finite else np.nanmean(resampled, axis=2)  # (resamples, runs)
         return point, _iqm_rows(means)
 
 

@@ -496,3 +496,30 @@ def test_the_gap_between_two_rungs_and_whether_its_interval_resolves_it():
     low = np.tile((np.arange(30) < 15).astype(float), (3, 1))  # 0.5
     gap, lo, hi = pr.gap_interval(top, low)
     assert gap == pytest.approx(0.4, abs=1e-12) and lo > 0.2 and hi < 0.6
+
+
+def test_the_row_iqm_is_scipys_trim_mean_to_the_bit():
+    """iqm(x, axis=1) runs trim_mean's own steps without its wrapper (the bootstraps call it
+    thousands of times a report): on rows of every width from 1 to 12, with ties (success is
+    0 or 1), it gives scipy's bits."""
+    from scipy.stats import trim_mean
+
+    rng = np.random.default_rng(0)
+    for n in range(1, 13):
+        for rows in (1, 3, 2000):
+            x = rng.random((rows, n))
+            x[rng.random(x.shape) < 0.4] = 1.0
+            assert np.array_equal(pr.iqm(x, axis=1), trim_mean(x, 0.25, axis=1)), (rows, n)
+
+
+@pytest.mark.parametrize("value", [0.0, 1.0])
+def test_a_bootstrap_of_all_zeros_or_ones_is_what_drawing_it_gives(value):
+    """_bootstrap skips the draws when every episode is 0 (or 1): the interval is then what the
+    draws give, that value at both ends, for one run and for three."""
+    for runs in (1, 3):
+        x = np.full((runs, 30), value)
+        assert pr.interval(x) == (value, value, value)
+        almost = x.copy()
+        almost[0, 0] = 1.0 - value  # (one episode otherwise: the draws are made, the interval opens)
+        point, lo, hi = pr.interval(almost)
+        assert lo <= point <= hi and (lo, hi) != (value, value)

@@ -105,7 +105,8 @@ LATER_METRICS = ("progress", "terminated", "return", "reference_progress", "succ
 CLEAN_ZONE_SLIPPING = 0.05
 # The test robot sets (agents.controllers.ROBOT_SETS): each one's robot_randomization. What a
 # policy trained with to be robust, and the test does not score, is off in every set.
-HARDWARE_KWARGS = ("robot_randomization", "observation_noise", "action_latency", "pushes", "domain_randomization")
+HARDWARE_KWARGS = ("robot_randomization", "observation_noise", "action_latency", "pushes", "domain_randomization",
+                   "actuator_lag")
 
 
 def robot_set_kwargs(env_kwargs: dict, robots: str = "nominal") -> dict:

@@ -446,6 +446,12 @@ class Tasks:
         lo, most = task.latency_range
         self.latency = np.full(n, lo, dtype=np.int64)
         self.sent = np.zeros((n, most + 1, 2)) if most > 0 else None
+        # actuator lag: each robot's command follows its (delayed) action through a first-order
+        # lag, u += alpha (a - u) once per env step, alpha = 1 - exp(-dt / tau) (1: no lag), held
+        # over the step's substeps (None without it)
+        self.lag_alpha = np.ones(n)
+        self.lagged = np.zeros((n, 2)) if task.lag_range[1] > 0 else None
+        self.acts_later = self.sent is not None or self.lagged is not None  # (else actions go straight through)
         # observation noise: each entry's std (0: none), each robot's bias for the episode and the
         # generator its noise comes from (the owner's: the single env's np_random, the batch's per env)
         self.noise = noise_scales(self.obs_names) * task.observation_noise if task.observation_noise > 0 else None
@@ -499,6 +505,11 @@ class Tasks:
             self.robots[i] = robot = randomization.draw(task.robot, task.robot_randomization, rng)
             self.radii[i] = robot.radius
             qpos[2] = robot.radius  # resting on the floor
+        if self.lagged is not None:  # (drawn after everything else)
+            lo, hi = task.lag_range
+            tau = lo if lo == hi else float(rng.uniform(lo, hi))
+            self.lag_alpha[i] = 1.0 if tau == 0.0 else -math.expm1(-task.dt / tau)
+            self.lagged[i] = 0.0  # the motors start idle
         self._profile(i)
         self.hint[i] = 0
         self.prev_action[i] = 0.0
@@ -650,15 +661,21 @@ class Tasks:
     def delayed(self, ids, actions: np.ndarray) -> np.ndarray:
         """The actions that reach robots ``ids``' motors this step (rows of (len, 2), or one
         robot's (2,) for ``ids`` an int): each its own, ``latency`` env steps late (zeros
-        before its episode has that many); ``actions`` the policy's, now. Call it once per
-        step, before the physics."""
-        if self.sent is None:
-            return actions
+        before its episode has that many), then through its actuator lag; ``actions`` the
+        policy's, now. Call it once per step, before the physics."""
         rows = self._all if ids is None else ids
-        ring = self.sent.shape[1]
-        now = self.steps[rows] % ring
-        self.sent[rows, now] = actions
-        return self.sent[rows, (self.steps[rows] - self.latency[rows]) % ring]
+        if self.sent is not None:
+            ring = self.sent.shape[1]
+            now = self.steps[rows] % ring
+            self.sent[rows, now] = actions
+            actions = self.sent[rows, (self.steps[rows] - self.latency[rows]) % ring]
+        if self.lagged is not None:
+            alpha = self.lag_alpha[rows]
+            u = self.lagged[rows]
+            u = u + (alpha if np.ndim(alpha) == 0 else alpha[:, None]) * (np.asarray(actions, float) - u)
+            self.lagged[rows] = u
+            return u
+        return actions
 
     def push_forces(self, rows) -> np.ndarray | None:
         """The forces (len(rows), 3) to apply to each robot's shell through this step (world,

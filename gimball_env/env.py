@@ -217,6 +217,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `pushes` | `None` | random horizontal pushes on the shell: a rate (per second; impulses uniform in 0.5-2 N s) or `{"rate": r, "impulse": (lo, hi)}`; each env step a push comes with probability rate * dt, its direction uniform, spread over that step through `xfrc_applied`, from the env's seeded RNG |
     | `robot_randomization` | `None` | a robot drawn per episode about `robot` from the env's seeded RNG: `"none"` (the nominal robot, bit for bit), `"mild"` (of the order of +-10 %), `"hard"` (of the order of +-30 %, nothing beyond +-50 %) or a dict of ranges keyed by `gimball_env.randomization.PARAMETERS` (a number r: factors 1 +- r; a pair: the factors); masses, inertias, pendulum length and offset, radius, actuator gains, no-load speed, servo damping and joint friction (docs/environment.md, "Randomised robots"); `env.robot` and the reset `info["robot"]` give the drawn robot, and the reference speed profile is the drawn robot's |
     | `domain_randomization` | `None` | the four kwargs above at once, as a preset: `"none"` (sets nothing), `"mild"` (robot `"mild"`, observation_noise 0.5, action_latency (0, 1), pushes 0.1) or `"hard"` (robot `"hard"`, 1.0, (0, 2), 0.2); a kwarg given beside it with another value than its default or the preset's is refused (`gimball_env.randomization.DOMAIN_PRESETS`) |
+    | `actuator_lag` | `0.0` | a first-order lag of the motors' command behind the (delayed) action: a time constant tau in s (0: none; at most 1 s) or a pair (lo, hi) drawn per episode; once per env step u += (1 - exp(-dt / tau)) (a - u), held over the step's substeps, from 0 at the episode's start; the observation and the control cost see the commanded action |
     | `max_episode_seconds` | `None` | episode length (s): the episode is truncated at the first step at or past it, and the path is sized for it (default: 600 steps, with a path that grows); the registered `TimeLimit` of `max_episode_steps` (600) still applies, so above 30 s pass a long enough `max_episode_steps` too (the CLIs refuse one that is too short) |
 
     ## Variants
@@ -447,7 +448,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         push = None if tasks.task.pushes is None else tasks.push_forces(_ROW)
         if push is not None:  # through the whole step (Tasks.push_forces), then off
             d.xfrc_applied[tasks.shell, :3] = push[0]
-        self._step_mujoco_simulation((a0, a1) if tasks.sent is None else tasks.delayed(0, (a0, a1)), self.frame_skip)
+        self._step_mujoco_simulation((a0, a1) if not tasks.acts_later else tasks.delayed(0, (a0, a1)), self.frame_skip)
         if push is not None:
             d.xfrc_applied[tasks.shell, :3] = 0.0
         bad = unstable_one(self.model, d)

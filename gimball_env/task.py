@@ -60,6 +60,21 @@ def _latency(value):
 
 
 PUSH_IMPULSE = (0.5, 2.0)  # N s: a push's horizontal impulse, uniform in this range by default
+MAX_LAG = 1.0  # s: actuator_lag's time constant at most (a motor slower than that is another robot)
+
+
+def _lag(value):
+    """``actuator_lag``: a time constant tau in s (0: none), or a pair (lo, hi) drawn per episode."""
+    if isinstance(value, (tuple, list)):
+        if len(value) != 2:
+            raise ValueError(f"actuator_lag must be tau or a pair (lo, hi) of seconds, got {value!r}")
+        lo, hi = (real("actuator_lag", v, lo=0.0, hi=MAX_LAG, lo_open=False) for v in value)
+        if lo > hi:
+            raise ValueError(f"actuator_lag (lo, hi) needs lo <= hi, got {value!r}")
+        return (lo, hi)
+    return real("actuator_lag", value, lo=0.0, hi=MAX_LAG, lo_open=False)
+
+
 MAX_PUSH_RATE = 10.0  # pushes per second
 MAX_PUSH_IMPULSE = 20.0  # N s (4 m/s of the 5.1 kg robot's centre of mass)
 
@@ -139,6 +154,7 @@ class TaskParams:
     pushes: Any = None
     robot_randomization: Any = None
     domain_randomization: Any = None
+    actuator_lag: Any = 0.0
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
@@ -193,6 +209,7 @@ class TaskParams:
         set_("observation_noise", real("observation_noise", self.observation_noise, lo=0.0, hi=MAX_NOISE_SCALE,
                                        lo_open=False))
         set_("pushes", _pushes(self.pushes))
+        set_("actuator_lag", _lag(self.actuator_lag))
         slowest = randomization.extremes(self.robot, self.robot_randomization)[2]
         if self.target_speed > slowest.top_speed:
             raise ValueError(f"target_speed {self.target_speed:g} m/s is above the top speed of the slowest robot "
@@ -235,6 +252,12 @@ class TaskParams:
         """(fewest, most) env steps an action waits before it reaches the motors."""
         k = self.action_latency
         return k if isinstance(k, tuple) else (k, k)
+
+    @property
+    def lag_range(self) -> tuple[float, float]:
+        """(shortest, longest) time constant (s) of the actuators' first-order lag; (0, 0): none."""
+        tau = self.actuator_lag
+        return tau if isinstance(tau, tuple) else (tau, tau)
 
     @property
     def dt(self) -> float:

@@ -162,7 +162,7 @@ class GimBallBatch:
         push = None if self.task.pushes is None else tasks.push_forces(tasks._all if ids is None else ids)
         if push is not None:  # through the whole step (Tasks.push_forces), then off
             self._xfrc[sel, tasks.shell, :3] = push
-        self._ctrl[sel] = actions if tasks.sent is None else tasks.delayed(ids, actions)  # (the latency's)
+        self._ctrl[sel] = actions if not tasks.acts_later else tasks.delayed(ids, actions)  # (latency, lag)
         if not tasks.zoned:
             self.batch.step(ids, nstep=self.task.frame_skip)
         else:  # the pair's friction follows the floor under each contact point (Tasks.chunks)

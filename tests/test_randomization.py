@@ -238,7 +238,7 @@ def test_gymnasiums_env_checker_passes_on_randomised_robots():
     from gymnasium.utils.env_checker import check_env
 
     env = gym.make("GimBall-v0", robot_randomization="hard", observation_noise=1.0, pushes=0.5,
-                   action_latency=(0, 2)).unwrapped  # fmt: skip
+                   action_latency=(0, 2), actuator_lag=(0.02, 0.2)).unwrapped  # fmt: skip
     check_env(env, skip_render_check=True)
 
 

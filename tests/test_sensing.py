@@ -1,4 +1,4 @@
-"""Sensing and acting like hardware: action latency and observation noise.
+"""Sensing and acting like hardware: action latency, actuator lag, observation noise and pushes.
 
 ``action_latency=k`` makes each action reach the motors k env steps late, the motors idle
 before the first one arrives. The reference is a second env without latency fed the same
@@ -99,6 +99,69 @@ def _noise(seed: int, steps: int = 2000, scale: float = 1.0):
             break
         diff.append(o1 - o0)
     return np.array(diff), scale * noise_scales(noisy.unwrapped.obs_names)
+
+
+# -- actuator lag ---------------------------------------------------------------------------------
+
+
+def test_an_actuator_lag_is_the_first_order_step_response():
+    """actuator_lag=tau: from rest, a held action a reaches the motors as a (1 - exp(-k dt / tau))
+    after k env steps (the closed form of a first-order lag sampled each step; the recursion's
+    rounding is ~1e-16 per step, 1e-12 leaves room for 40 of them and fails a wrong alpha, e.g.
+    dt / tau, by 5 %); the physics is the no-lag twin's driven by those commands by hand, to the
+    bit; the observation and the control cost see the commanded action."""
+    import math
+
+    tau, a = 0.12, np.array([0.8, -0.4], np.float32)
+    lag, plain = gym.make("GimBall-v0", actuator_lag=tau), gym.make("GimBall-v0")
+    assert np.array_equal(lag.reset(seed=3)[0], plain.reset(seed=3)[0])
+    dt = lag.unwrapped.task.dt
+    for k in range(1, 41):
+        obs, _, _, _, info = lag.step(a)
+        want = a.astype(float) * (1.0 - math.exp(-k * dt / tau))
+        assert np.allclose(lag.unwrapped.data.ctrl, want, rtol=1e-12, atol=0.0), k
+        _, _, _, _, ref = plain.step(lag.unwrapped.data.ctrl.copy())  # (float64: the command itself)
+        assert (info["x_position"], info["lean"], info["speed"]) == (ref["x_position"], ref["lean"], ref["speed"])
+    assert obs[list(lag.unwrapped.obs_names).index("previous_drive")] == pytest.approx(0.8)
+    assert info["reward_ctrl"] == pytest.approx(-0.02 * (0.64 + 0.16))
+
+
+def test_latency_then_lag_delays_the_step_response_by_k_steps():
+    """action_latency=k with actuator_lag: the lagged response starts k steps late (motors idle
+    before the first action arrives), the same numbers shifted."""
+    a = np.array([1.0, 0.5], np.float32)
+    both, lag = gym.make("GimBall-v0", actuator_lag=0.1, action_latency=2), gym.make("GimBall-v0", actuator_lag=0.1)
+    both.reset(seed=1)
+    lag.reset(seed=1)
+    seen_both, seen_lag = [], []
+    for _ in range(12):
+        both.step(a)
+        lag.step(a)
+        seen_both.append(both.unwrapped.data.ctrl.copy())
+        seen_lag.append(lag.unwrapped.data.ctrl.copy())
+    assert np.array_equal(seen_both[:2], np.zeros((2, 2))) and np.array_equal(seen_both[2:], seen_lag[:-2])
+
+
+def test_a_drawn_lag_is_the_seeds_and_the_batch_applies_it_as_single_envs_do():
+    kw = {"actuator_lag": (0.02, 0.3), "action_latency": (0, 2)}
+    seeds = [1, 2, 3, 4]
+    venv, singles = _batch_and_singles(kw, seeds)
+    drawn = venv.engine.tasks.lag_alpha.tolist()
+    assert drawn == [float(e.unwrapped._tasks.lag_alpha[0]) for e in singles] and len(set(drawn)) == len(seeds)
+    dt = singles[0].unwrapped.task.dt
+    assert all(-np.expm1(-dt / 0.02) >= x >= -np.expm1(-dt / 0.3) for x in drawn)  # tau within (0.02, 0.3)
+    plain = gym.make("GimBall-v0", action_latency=(0, 2))  # the lag is drawn after everything else
+    plain.reset(seed=seeds[0])
+    assert np.array_equal(plain.unwrapped.path.points, singles[0].unwrapped.path.points)
+    assert plain.unwrapped._tasks.latency[0] == singles[0].unwrapped._tasks.latency[0]
+    _step_side_by_side(venv, singles, seed=2)
+
+
+@pytest.mark.parametrize("bad, words", [(-0.1, "actuator_lag"), (1.5, "actuator_lag"), ((0.3, 0.1), "lo <= hi"),
+                                        ((0.1, 0.2, 0.3), "pair"), ("fast", "actuator_lag")])  # fmt: skip
+def test_a_bad_lag_is_refused_naming_it(bad, words):
+    with pytest.raises((TypeError, ValueError), match=words):
+        gym.make("GimBall-v0", actuator_lag=bad)
 
 
 def test_the_noise_has_the_models_statistics():

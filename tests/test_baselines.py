@@ -413,7 +413,7 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     """agents.ship --baseline: the seeds of a manifest baseline compete on the validation set
     at their final models (the ones the protocol records measured); the agent folder holds
     that run's final model, byte for byte, and source.yml names the entry and the run hash."""
-    from agents import ship
+    from agents import agent_readme, ship
 
     folder, _ = built
     m = bl.load_manifest(folder / "manifest.yml")
@@ -429,7 +429,7 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     assert len(chosen["runs"]) == 2 and "final model" in chosen["rule"]
     # its README, from the committed files alone: the entry, seed and run, and the run's own record
     readme = (dest / "README.md").read_text()
-    assert readme == ship.manifest_readme(dest)
+    assert readme == agent_readme.manifest_readme(dest)
     assert f"entry `small` (\"tiny PPO\"), seed {source['seed']}: run `{job.hash[:12]}`" in readme
     rec = json.loads((job.results_dir(m) / "protocol.json").read_text())
     rows = [r.split("|")[1:-1] for r in readme.splitlines() if r.startswith(("| gentle", "| medium", "| tight"))]
@@ -439,8 +439,8 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     assert abs(pooled - 100 * own) <= 0.5 * len(rows)  # (each bucket's percentage is rounded to 1 %)
     named = tmp_path / "agents" / "ppo_tiny"
     shutil.copytree(dest, named)
-    assert ship.manifest_agents(m.path, root=named.parent) == [named]
-    assert ship.manifest_agents(tmp_path / "other.yml", root=named.parent) == []
+    assert agent_readme.manifest_agents(m.path, root=named.parent) == [named]
+    assert agent_readme.manifest_agents(tmp_path / "other.yml", root=named.parent) == []
     err = refused(ship.main, ["--baseline", "oracle", "--manifest", str(m.path), str(tmp_path / "x")], "python -m agents.ship")
     assert "not a trained baseline" in err
 

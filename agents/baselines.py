@@ -90,7 +90,7 @@ TRAINING_KEYS = ("algo", "hyperparams", "timesteps", "seeds", "n_envs", "parent"
                  "checkpoint_freq")  # fmt: skip
 KEYS = ("name", "label", "env_id", "env_kwargs", "controller", "records", "protocol_episodes", "protocol_robots",
         *TRAINING_KEYS)  # fmt: skip
-TOP_KEYS = ("results", "runs", "page", "title", "intro", "ladder", "baselines")
+TOP_KEYS = ("results", "runs", "page", "title", "intro", "ladder", "baselines", "tuning")
 ARTEFACTS = ("run.yml", "config.yml", "train_summary.yml", "evaluations.npz", "scalars.csv", "protocol.json")
 
 
@@ -135,6 +135,7 @@ class Manifest:
     intro: str
     ladder: dict
     baselines: tuple
+    tuning: tuple = ()  # the PPO baselines whose hyperparameter searches (agents.tune) the page shows
 
     def baseline(self, name: str) -> Baseline:
         return next(b for b in self.baselines if b.name == name)
@@ -252,10 +253,15 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
     if ladder and (not isinstance(ladder, dict) or set(ladder) != {"page", "rungs"}
                    or not set(ladder["rungs"]) <= set(by_name)):  # fmt: skip
         raise UsageError(f"{where}: ladder must be {{page, rungs}} with rungs naming baselines of this manifest")
+    tuning = data.get("tuning") or []
+    ppo = [b.name for b in out if b.trained and b.algo == "ppo"]
+    if not isinstance(tuning, list) or not set(tuning) <= set(ppo) or len(set(tuning)) != len(tuning):
+        raise UsageError(f"{where}: tuning must be a list of distinct PPO baselines of this manifest (those are "
+                         f"{ppo}), got {tuning!r}")  # fmt: skip
     return Manifest(path.resolve(), (base / str(data.get("results", "results"))).resolve(),
                     (base / str(data.get("runs", "runs"))).resolve(),
                     (base / data["page"]).resolve() if data.get("page") else None, str(data.get("title") or "Baselines"),
-                    str(data.get("intro") or ""), ladder, tuple(out))  # fmt: skip
+                    str(data.get("intro") or ""), ladder, tuple(out), tuple(tuning))  # fmt: skip
 
 
 def _check_task(at: str, env_id: str, env_kwargs: dict) -> None:
@@ -806,7 +812,7 @@ def render(m: Manifest) -> dict:
     pages = {}
     if m.page is not None:
         page = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
-        pages[m.page] = page + "\n".join(gaps_table(m) + robots_table(m) + wall_times(m)) + "\n"
+        pages[m.page] = page + "\n".join(gaps_table(m) + robots_table(m) + tuning_section(m) + wall_times(m)) + "\n"
     if m.ladder:
         block = "\n".join(ladder_table(m))
         for name in ([m.ladder["page"]] if isinstance(m.ladder["page"], str) else m.ladder["page"]):
@@ -947,6 +953,52 @@ def gaps_table(m: Manifest) -> list[str]:
             cells.append(shown + (" **resolved**" if lo > 0 or hi < 0 else ""))
         lines.append(f"| {bu.label} | {bd.label} | {len(ru['runs'])} / {len(rd['runs'])} | " + " | ".join(cells) + " |")
     return lines + [""]
+
+
+def tuning_results(m: Manifest, name: str) -> Path:
+    """Where agents.tune writes a baseline's search: ``<results>/tuning/<name>.yml``."""
+    return m.results / "tuning" / f"{name}.yml"
+
+
+def tuning_section(m: Manifest) -> list[str]:
+    """The manifest's hyperparameter searches (its ``tuning`` list): per baseline the stated
+    budget, each finished trial's hyperparameters and validation score, the trial that is the
+    entry's own PPO and the best one; a search not yet run says so."""
+    if not m.tuning:
+        return []
+    lines = ["## Hyperparameter searches", "",
+             "`python -m agents.tune NAME --trials N --timesteps T`: Optuna's TPE sampler over PPO's hyperparameters "
+             "(the rl-zoo's `sample_ppo_params` ranges), its first trial the entry's own PPO; each trial trains T steps "
+             "and is scored on the validation set (never the test set) by success rate, ties by mean return.", ""]  # fmt: skip
+    for name in m.tuning:
+        path = tuning_results(m, name)
+        if not path.is_file():
+            lines += [f"### {name}", "", "Not run yet.", ""]
+            continue
+        t = yaml.safe_load(path.read_text())
+        budget = t["budget"]
+        start = (t.get("start") or {}).get("number")
+        best = t["best"]["number"]
+        keys = list(dict.fromkeys(k for trial in t["trials"] for k in trial["params"]))
+        lines += [f"### {name}", "",
+                  f"Budget: {budget['trials']} finished trials of {budget['timesteps_per_trial']:,} steps, "
+                  f"{budget['validation_episodes_per_cell']} validation episode(s) per protocol cell, seed "
+                  f"{budget['seed']} ({_link(m, path)}).", "",
+                  "| trial | " + " | ".join(keys) + " | validation success | mean return |",
+                  "|---|" + "---|" * len(keys) + "---|---|"]  # fmt: skip
+        for trial in sorted(t["trials"], key=lambda x: x["number"]):
+            tag = " (the entry)" if trial["number"] == start else ""
+            tag += " **best**" if trial["number"] == best else ""
+            vals = [f"{trial['params'][k]:.3g}" if isinstance(trial["params"].get(k), float) else str(trial["params"].get(k, "–"))
+                    for k in keys]  # fmt: skip
+            lines.append(f"| {trial['number']}{tag} | " + " | ".join(vals)
+                         + f" | {100 * trial['success']:.1f} % | {trial['return']:.1f} |")
+        verdict = ("The entry's own PPO is the best trial: within this budget the search found nothing better."
+                   if best == start else
+                   f"Trial {best} beats the entry's own PPO on validation at {budget['timesteps_per_trial']:,} steps; "
+                   "its hyperparameters are in the file above, ready to be a manifest entry's.")  # fmt: skip
+        lines += ["", verdict, ""]
+    return lines
 
 
 def robots_table(m: Manifest) -> list[str]:

@@ -13,8 +13,9 @@ by mean return, as ``agents.ship`` ranks seeds.
 The study lives in a SQLite file under the manifest's runs (``<runs>/tune/<baseline>.db``), so
 a killed search continues where it was: finished trials are kept, a trial that was cut off is
 marked failed and the search goes on to ``--trials`` finished ones. The trials and the best
-hyperparameters are written (write, then rename) to
-``benchmarks/results/tuning/<baseline>.yml``: the trial budget, each trial's parameters, steps
+hyperparameters are written (write, then rename) to the manifest's
+``<results>/tuning/<baseline>.yml`` (``benchmarks/results/baselines/tuning/``), which the protocol page
+shows for the baselines the manifest's ``tuning`` list names: the trial budget, each trial's parameters, steps
 and score, and the best entry in the zoo's format, ready to be a manifest entry's hyperparameter
 file.
 """
@@ -31,7 +32,6 @@ from agents.cli import ArgumentParser, UsageError, run as run_cli
 from gimball_env.cli import console_entry
 from gimball_env.files import atomic_write_text
 
-RESULTS = Path(__file__).resolve().parent.parent / "benchmarks" / "results" / "tuning"
 TUNED = ("learning_rate", "n_epochs", "batch_size", "gamma", "gae_lambda", "clip_range", "ent_coef")
 
 
@@ -76,7 +76,7 @@ def start_params(entry: dict) -> dict:
 
 def tune(name: str, trials: int, timesteps: int, manifest: Path | None = None, validation_episodes: int = 1,
          seed: int = 0, say=print) -> dict:  # fmt: skip
-    """Run the search to ``trials`` finished trials; returns what it writes to RESULTS."""
+    """Run the search to ``trials`` finished trials; returns what it writes to ``<results>/tuning/<name>.yml``."""
     import optuna
 
     from agents import baselines as bl
@@ -136,10 +136,10 @@ def tune(name: str, trials: int, timesteps: int, manifest: Path | None = None, v
            "trials": [{"number": t.number, "params": t.params, "success": round(t.value, 6),
                        "return": round(t.user_attrs.get("return", math.nan), 2)} for t in complete],
            "best": {"number": best.number, "hyperparams": {b.env_id: {**b.hyperparams_entry, **best.params}}}}  # fmt: skip
-    path = RESULTS if manifest is None else m.results / "tuning"
-    path.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(path / f"{name}.yml", yaml.safe_dump(bl._plain(out), sort_keys=False, allow_unicode=True))
-    say(f"best: trial {best.number}, validation success {100 * best.value:.1f} %; wrote {path / (name + '.yml')}")
+    path = bl.tuning_results(m, name)  # (<results>/tuning/: the page shows it where the manifest's tuning names it)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, yaml.safe_dump(bl._plain(out), sort_keys=False, allow_unicode=True))
+    say(f"best: trial {best.number}, validation success {100 * best.value:.1f} %; wrote {path}")
     return out
 
 

@@ -475,6 +475,18 @@ def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_pat
     entry = saved["best"]["hyperparams"]["GimBall-v0"]
     assert saved["budget"]["trials"] == 2 and entry["n_steps"] == HP["GimBall-v0"]["n_steps"]
     assert all(entry[k] == v for k, v in best["params"].items()) and set(best["params"]) == set(tune.TUNED)
+    # the manifest's tuning list puts the search on the page: the budget and a row per finished trial
+    entries = {**TINY, "tuning": ["small"]}
+    (tmp_path / "manifest.yml").write_text(yaml.safe_dump(entries, sort_keys=False))
+    section = bl.tuning_section(bl.load_manifest(m.path))
+    assert "Budget: 2 finished trials of 256 steps, 1 validation episode(s) per protocol cell, seed 0" in "\n".join(section)
+    rows = [r for r in section if r.startswith(("| 0", "| 2"))]
+    assert len(rows) == 2 and rows[0].startswith("| 0 (the entry)") and "5" in rows[0].split("|")[3]
+    assert sum("**best**" in r for r in rows) == 1
+    for bad in (["oracle"], ["nope"], "small"):
+        (tmp_path / "manifest.yml").write_text(yaml.safe_dump({**TINY, "tuning": bad}, sort_keys=False))
+        with pytest.raises(bl.UsageError, match="tuning must be a list of distinct PPO baselines"):
+            bl.load_manifest(m.path)
 
 
 def test_the_search_starts_from_the_manifests_own_ppo():

@@ -19,6 +19,8 @@ ladder:
   rungs: [oracle_fast_v2, fast_v2_residual_told, fast_v2_floor_ahead, fast_v2_told, fast_v2_lstm, fast_v2_stack4,
           fast_v2_blind, oracle_ice_v2, ice_v2_residual_told, ice_v2_floor_ahead, ice_v2_told, ice_v2_lstm,
           ice_v2_stack4, ice_v2_blind, fast_v1_told, fast_v1_blind, default_point, default_patch]
+# the hyperparameter searches the protocol page shows (python -m agents.tune NAME; docs/baselines.md)
+tuning: [fast_v2_floor_ahead]
 baselines:
   # the oracle: the model-based controller planning with the feasible profile (it knows the floor)
   - {name: oracle_fast_v2, label: "oracle (model-based, plans with the profile), GimBallFast-v2", env_id: GimBallFast-v2, controller: model-based, protocol_robots: [nominal, perturbed]}

@@ -113,6 +113,7 @@ def test_a_negative_result_is_the_policy_its_record_measured(path):
     assert ep["bend_speed"] > 0.2 and ep["zone_slipping"] > 0  # it moves through the bends and onto the zones
 
 
+@pytest.mark.slow  # (two 600-step episodes of two policies: 8 s; see docs/testing.md: the tiers)
 def test_friction_robust_policy_slows_down_on_low_friction_instead_of_sliding():
     """Same held-out path at mu = 0.05 and 1: on the bends that need more than 0.05 g
     at the target speed, ppo_robust runs slower on the slippery floor, stays on the

@@ -216,7 +216,7 @@ def test_a_sigterm_to_the_build_saves_the_training_under_way_and_records_nothing
         (attempt,) = bl._attempts(job.run_base(m), job)
         while time.time() < deadline and not list(attempt.glob("tb/**/events.out.tfevents.*")):
             time.sleep(0.1)
-        time.sleep(2.0)  # (a few rollouts into its ten million steps)
+        time.sleep(0.5)  # (a rollout or so into its ten million steps)
         assert proc.poll() is None, "the build ended before it could be stopped"
         proc.send_signal(signal.SIGTERM)  # the driver only, not its process group
         _, err = proc.communicate(timeout=120)

@@ -31,6 +31,7 @@ def test_console_scripts_are_installed_and_answer_help(script):
     assert out.returncode == 0 and "usage:" in out.stdout
 
 
+@pytest.mark.slow  # (subprocess CLIs: see docs/testing.md: the tiers)
 def test_console_scripts_exit_0_after_real_work(tmp_path):
     """A console script's exit status is its main's outcome, not its return value (a run
     folder or table rows passed to sys.exit would print them and exit 1)."""

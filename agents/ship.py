@@ -93,7 +93,11 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str
     for run, zip_path, config in zip(runs, models, configs):
         policy = SB3Policy(zip_path)
         score = validation_scores(policy, config["env_id"], policy.task, episodes)
-        shown = f"{run} (as shipped before this choice)" if dest is not None and run.resolve() == dest.resolve() else str(run)
+        try:  # (the repository-relative path: no machine's folder in a committed agent)
+            name = str(run.resolve().relative_to(Path(__file__).resolve().parent.parent))
+        except ValueError:
+            name = str(run)
+        shown = f"{name} (as shipped before this choice)" if dest is not None and run.resolve() == dest.resolve() else name
         rows.append({"run": shown, "seed": config.get("seed"), "success": round(score["success"], 4),
                      "return_mean": round(score["return"], 2), "episodes": score["episodes"]})  # fmt: skip
         print(f"{run}: seed {config.get('seed')}, validation success {100 * score['success']:.1f} %, "

@@ -26,6 +26,9 @@ manifest entry, the seed, the run hash and the commit the shipped run was traine
 
 from __future__ import annotations
 
+import io
+import json
+import zipfile
 from pathlib import Path
 
 from agents.runs import SHIPPING_MARKER, read_yaml, shipped_model, write_zoo_files
@@ -51,6 +54,25 @@ def shipped_pairs(algo: str, env_id: str, files=RUN_FILES) -> list[tuple[str, st
     ``<algo>/<env-id>/vecnormalize.pkl``, and the run's own records."""
     return list(zip(files, (f"{algo}/{env_id}.zip", f"{algo}/{env_id}/vecnormalize.pkl", "config.yml",
                             "train_summary.yml", "evaluations.npz")))  # fmt: skip
+
+
+def portable_model(data: bytes) -> bytes:
+    """An SB3 model file (a zip) with the one field that names the training machine's folders,
+    ``tensorboard_log`` (the run's TensorBoard folder, an absolute path when the run was given
+    one), set to null; every other member is copied byte for byte, so the weights, the
+    optimiser and the statistics are those trained. A shipped agent then carries no path of
+    the machine that trained it; SB3 reads a null ``tensorboard_log`` as "no TensorBoard"."""
+    out = io.BytesIO()
+    with zipfile.ZipFile(io.BytesIO(data)) as src, zipfile.ZipFile(out, "w") as dst:
+        for info in src.infolist():
+            member = src.read(info)
+            if info.filename == "data":
+                fields = json.loads(member)
+                if "tensorboard_log" in fields:
+                    fields["tensorboard_log"] = None
+                member = json.dumps(fields, indent=4).encode()  # (SB3's own layout of the field list)
+            dst.writestr(info, member)
+    return out.getvalue()
 
 
 def _checked(run: Path, model: str = "best") -> dict:
@@ -142,6 +164,8 @@ def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3,
     atomic_write_text(dest / SHIPPING_MARKER, f"shipping {run}\n")
     for src, dst in shipped_pairs(algo, env_id, run_files(run, model)):
         data = (run / src).read_bytes()
+        if dst.endswith(".zip"):
+            data = portable_model(data)
         atomic_write(dest / dst, lambda f: f.write(data))
     entry = {**config["hyperparams"], "n_timesteps": config["total_timesteps"], "n_envs": config["n_envs"]}
     write_zoo_files(dest / algo / env_id, env_id, entry, config.get("env_kwargs") or {},

@@ -409,10 +409,10 @@ def test_what_randomisation_costs_and_buys_pairs_each_randomised_baseline_with_i
 
 
 @pytest.mark.slow
-def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(built, tmp_path, refused):
+def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(built, tmp_path, refused, same_model):
     """agents.ship --baseline: the seeds of a manifest baseline compete on the validation set
     at their final models (the ones the protocol records measured); the agent folder holds
-    that run's final model, byte for byte, and source.yml names the entry and the run hash."""
+    that run's final model (byte for byte but the TensorBoard folder's path), and source.yml names the entry and the run hash."""
     from agents import agent_readme, ship
 
     folder, _ = built
@@ -423,7 +423,7 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     job = next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == source["seed"])
     assert source["baseline"] == "small" and source["run_hash"] == job.hash and source["train_hash"] == job.train_hash
     run = bl.trained_run(job, m)
-    assert (dest / "ppo" / "GimBall-v0.zip").read_bytes() == (run / "GimBall-v0.zip").read_bytes()
+    same_model(dest / "ppo" / "GimBall-v0.zip", run / "GimBall-v0.zip")
     assert (dest / "ppo" / "GimBall-v0" / "vecnormalize.pkl").read_bytes() == (run / "GimBall-v0" / "vecnormalize.pkl").read_bytes()
     chosen = yaml.safe_load((dest / "selection.yml").read_text())
     assert len(chosen["runs"]) == 2 and "final model" in chosen["rule"]

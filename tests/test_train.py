@@ -399,7 +399,7 @@ def test_rl_zoo_enjoy_plays_a_run_with_its_statistics_and_env_kwargs(tmp_path, h
     assert "Episode Length 30" in out.stdout
 
 
-def test_ship_copies_the_best_model_in_the_zoo_layout(tmp_path, hp, refused):
+def test_ship_copies_the_best_model_in_the_zoo_layout(tmp_path, hp, refused, same_model):
     from agents import ship
 
     run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "512",
@@ -410,7 +410,7 @@ def test_ship_copies_the_best_model_in_the_zoo_layout(tmp_path, hp, refused):
     for f in ("ppo/GimBall-v0.zip", "ppo/GimBall-v0/vecnormalize.pkl", "ppo/GimBall-v0/config.yml",
               "ppo/GimBall-v0/args.yml", "config.yml", "train_summary.yml", "evaluations.npz"):
         assert (dest / f).exists(), f
-    assert (dest / "ppo/GimBall-v0.zip").read_bytes() == (run / "best_model.zip").read_bytes()
+    same_model(dest / "ppo/GimBall-v0.zip", run / "best_model.zip")
     assert (dest / "ppo/GimBall-v0/vecnormalize.pkl").read_bytes() == (run / "vecnormalize_best.pkl").read_bytes()
     zoo_args = yaml.safe_load((dest / "ppo/GimBall-v0/args.yml").read_text())
     assert zoo_args["env_kwargs"] == {"path": "circle", "max_episode_steps": 40}
@@ -455,7 +455,7 @@ def test_ship_ranks_by_validation_success_then_return():
 
 
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
-def test_ship_of_several_seeds_ships_the_best_on_the_validation_set(tmp_path, hp, refused):
+def test_ship_of_several_seeds_ships_the_best_on_the_validation_set(tmp_path, hp, refused, same_model):
     """Given runs of three training seeds, ship plays each on the validation set (the test
     protocol's cells on the validation seeds, neither training's nor the test set's) and ships
     the best. The returns it records match SB3's own VecNormalize path to 0.006: the record
@@ -482,12 +482,12 @@ def test_ship_of_several_seeds_ships_the_best_on_the_validation_set(tmp_path, hp
     assert len(set(by_hand)) == 3, by_hand  # the seeds' policies differ: the choice is a real one
     best = runs[int(np.argmax(by_hand))]
     assert record["shipped"] == str(best)
-    assert (dest / "ppo/GimBall-v0.zip").read_bytes() == (best / "best_model.zip").read_bytes()
+    same_model(dest / "ppo/GimBall-v0.zip", best / "best_model.zip")
     # the shipped agent competes with the runs (its own run folder need not be kept): when it
     # is the best it stays, and only the record of the choice is written
     worst = runs[int(np.argmin(by_hand))]
     ship.main([str(dest), str(worst), str(dest), "--overwrite", "--validation-episodes", "1"])
-    assert (dest / "ppo/GimBall-v0.zip").read_bytes() == (best / "best_model.zip").read_bytes()
+    same_model(dest / "ppo/GimBall-v0.zip", best / "best_model.zip")
     record = yaml.safe_load((dest / "selection.yml").read_text())
     assert record["shipped"] == f"{dest} (as shipped before this choice)" == record["runs"][0]["run"]
     assert record["runs"][0]["return_mean"] == pytest.approx(max(by_hand), abs=0.006)

@@ -833,8 +833,10 @@ def wall_times(m: Manifest) -> list[str]:
     """The recorded runs' wall times (their run.yml) per baseline, and what the whole manifest
     would take at the per-run times measured: a projection, each run not yet recorded taken at
     the mean of its kind (a controller's evaluation, or a PPO run's training and evaluation, an
-    LSTM's at LSTM_RATE of that speed)."""
-    rows, walls, pending = [], {"controller": [], "ppo": []}, []
+    LSTM's at LSTM_RATE of that speed). A resumed run's ``train_wall_seconds`` is the time of
+    its last attempt only: it counts in the total (a lower bound) but not in the means."""
+    rows, walls, pending, partial = [], {"controller": [], "ppo": []}, [], 0.0
+    n_resumed = 0
     for b in m.baselines:
         if b.records:
             continue
@@ -847,18 +849,27 @@ def wall_times(m: Manifest) -> list[str]:
                 pending.append(j)
         if not metas:
             continue
-        train = [x.get("train_wall_seconds", 0.0) for x in metas]
+        whole = [x for x in metas if "resumed_from" not in x]
+        resumed = [x for x in metas if "resumed_from" in x]
+        n_resumed += len(resumed)
+        partial += sum(x.get("train_wall_seconds", 0.0) + x.get("protocol_wall_seconds", 0.0) for x in resumed)
+        train = [x.get("train_wall_seconds", 0.0) for x in whole]
         proto = [x.get("protocol_wall_seconds", 0.0) for x in metas]
         kind = "controller" if b.controller else "ppo" if b.algo == "ppo" else b.algo
-        walls.setdefault(kind, []).extend(t + p for t, p in zip(train, proto))
-        rows.append(f"| {b.label} | {len(metas)} | {sum(train) / len(metas):.0f} | {sum(proto) / len(metas):.0f} |")
+        walls.setdefault(kind, []).extend(t + x.get("protocol_wall_seconds", 0.0) for t, x in zip(train, whole))
+        runs = f"{len(metas)}" + (f" ({len(resumed)} resumed)" if resumed else "")
+        mean_train = f"{sum(train) / len(train):.0f}" if train else "– (resumed only)"
+        rows.append(f"| {b.label} | {runs} | {mean_train} | {sum(proto) / len(metas):.0f} |")
     if not rows:
         return []
-    done = sum(sum(v) for v in walls.values())
-    n_done = sum(len(v) for v in walls.values())
+    done = sum(sum(v) for v in walls.values()) + partial
+    n_done = sum(len(v) for v in walls.values()) + n_resumed
     out = ["## Wall times", "",
-           f"From each recorded run's run.yml: {n_done} runs took {done / 3600:.1f} h of wall time in all, two at a "
-           "time on this project's 2 cores, one thread each.", ""]  # fmt: skip
+           f"From each recorded run's run.yml: the {n_done} recorded runs' times add up to {done / 3600:.1f} h "
+           f"(about {done / 2 / 3600:.1f} h of the clock, two at a time on this project's 2 cores, one thread each)"
+           + (f"; {n_resumed} of them resumed an attempt that a stop interrupted, and their time is that of the "
+              "last attempt only, so the sum is a lower bound and the means below leave them out" if n_resumed else "")
+           + ".", ""]  # fmt: skip
     mean = {k: sum(v) / len(v) for k, v in walls.items() if v}
     if pending and "ppo" in mean:
         def guess(j):
@@ -867,12 +878,15 @@ def wall_times(m: Manifest) -> list[str]:
             return mean.get(j.baseline.algo, mean["ppo"] / (LSTM_RATE if j.baseline.algo == "ppo_lstm" else 1.0))
 
         rest = sum(guess(j) for j in pending)
+        lstm = (f"an LSTM run {mean['ppo_lstm'] / 60:.0f} min, measured" if "ppo_lstm" in mean else
+                f"an LSTM run at {LSTM_RATE} of its speed, benchmarks/results/memory_policy_speed.md")  # fmt: skip
         out += [f"A projection, not a measurement: the {len(pending)} runs not recorded yet would take about "
                 f"{rest / 3600:.1f} h of run time at the measured means (a PPO run {mean['ppo'] / 60:.0f} min with its "
-                f"evaluation; an LSTM run at {LSTM_RATE} of its speed, benchmarks/results/memory_policy_speed.md): "
+                f"evaluation; {lstm}): "
                 f"{rest / 2 / 3600:.1f} h here with two at a time, {rest / 16 / 3600:.1f} h on 16 cores with 16 at a "
                 f"time, and the longest run's time on a cluster with a core per run.", ""]  # fmt: skip
-    return out + ["| baseline | runs | training (s, mean) | protocol (s, mean) |", "|---|---|---|---|", *rows, ""]
+    return out + ["| baseline | runs | training (s, mean of the runs not resumed) | protocol (s, mean) |",
+                  "|---|---|---|---|", *rows, ""]  # fmt: skip
 
 
 def _link(m: Manifest, target: Path) -> str:

@@ -58,6 +58,7 @@ of the information.)
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import math
 import warnings
@@ -374,7 +375,16 @@ def interval(per_run: np.ndarray, confidence: float = 0.95, resamples: int = 200
     """(point, low, high): the IQM over runs of the runs' episode means, and its two-level
     percentile bootstrap interval (runs resampled, then the episodes within each resampled
     run). One run gives the interval over its episodes only. Episodes without a value (NaN:
-    e.g. no tight bend to measure a speed on) are left out of their run's mean."""
+    e.g. no tight bend to measure a speed on) are left out of their run's mean. The same
+    values give the same interval (the draws are seeded): a report asks for the same cell in
+    several tables, so the answers are remembered (``_interval``)."""
+    a = np.ascontiguousarray(per_run, float)
+    return _interval(a.shape, a.tobytes(), confidence, resamples, seed)
+
+
+@functools.lru_cache(maxsize=16384)
+def _interval(shape: tuple, data: bytes, confidence: float, resamples: int, seed: int):
+    per_run = np.frombuffer(data, float).reshape(shape)
     point, stats = _bootstrap(per_run, np.random.default_rng(seed), resamples)
     if stats is None:
         return math.nan, math.nan, math.nan

@@ -498,3 +498,27 @@ def test_the_search_starts_from_the_manifests_own_ppo():
     assert tune.start_params(entry) == {"learning_rate": 3e-4, "n_epochs": 10, "batch_size": 256, "gamma": 0.99,
                                         "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 1e-8}  # fmt: skip
     assert tune.start_params({"batch_size": 64, "learning_rate": 0.5, "gamma": 0.99}) == {"gamma": 0.99}
+
+
+def test_the_wall_time_section_sums_every_run_and_leaves_resumed_runs_out_of_the_means(tmp_path):
+    """run.yml files written by hand: two whole runs of 100 + 10 s and 300 + 30 s, and one
+    resumed run whose 40 s is only its last attempt's time. The total counts all three (a lower
+    bound: 480 s), the means only the whole runs (200 s training), and the one seed not recorded
+    is projected at that mean (220 s)."""
+    entries = {k: v for k, v in TINY.items() if k != "ladder"}
+    entries["baselines"] = [{**TINY["baselines"][0], "seeds": [0, 1, 2, 3]}]
+    m = bl.load_manifest(_manifest(tmp_path, entries))
+    times = {0: (100.0, 10.0, False), 1: (300.0, 30.0, False), 2: (40.0, 10.0, True)}
+    for j in bl.jobs_of(m):
+        if j.seed in times:
+            train, proto, resumed = times[j.seed]
+            j.results_dir(m).mkdir(parents=True)
+            meta = {"train_wall_seconds": train, "protocol_wall_seconds": proto,
+                    **({"resumed_from": "runs/an-earlier-attempt"} if resumed else {})}  # fmt: skip
+            (j.results_dir(m) / "run.yml").write_text(yaml.safe_dump(meta))
+    text = "\n".join(bl.wall_times(m))
+    total = 110 + 330 + 50
+    assert f"the 3 recorded runs' times add up to {total / 3600:.1f} h" in text, text
+    assert "1 of them resumed" in text and "lower bound" in text
+    assert "| tiny PPO | 3 (1 resumed) | 200 | 17 |" in text, text  # (10 + 30 + 10) / 3 s of protocol
+    assert "the 1 runs not recorded yet would take about 0.1 h" in text and "a PPO run 4 min" in text, text

@@ -10,6 +10,7 @@ from gimball_env.params import RobotParams
 P = RobotParams()
 
 
+@pytest.mark.slow  # (the calibration's closed-loop circles: 4 s; docs/testing.md)
 def test_hard_coded_lean_constant_is_what_calibration_gives(capsys):
     """V0_SQ is printed by `python -m agents.model_based --calibrate` to 4 decimals;
     the constant in the code must be that number (a recalibrated model needs a new one)."""

@@ -344,7 +344,7 @@ def _episode_return(env_id: str, seed: int, scale: float | None) -> float:
     return total
 
 
-@pytest.mark.parametrize("seed", [3, 4])
+@pytest.mark.parametrize("seed", [3, pytest.param(4, marks=pytest.mark.slow)])  # (the second path in the slow tier)
 def test_v2_pays_the_oracle_above_standing_still_and_creeping_where_v1_pays_standing_still(seed):
     """Under the robot the from-rest profile is 0 at the path's start, so on v1 a robot that
     never moves is paid the whole progress term (1491-1499 of 1500 measured on seeds 3-5,

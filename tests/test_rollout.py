@@ -35,7 +35,8 @@ def _columns(eps):
 
 
 @pytest.mark.parametrize(("agent", "env_id", "contact"), [("ppo_robust", "GimBallFast-v0", "patch"),
-                                                          ("ppo_lstm_ice", "GimBallIce-v0", "point")])  # fmt: skip
+                                                          pytest.param("ppo_lstm_ice", "GimBallIce-v0", "point",
+                                                                       marks=pytest.mark.slow)])  # fmt: skip  (the LSTM's: 3 s)
 def test_a_batch_of_episodes_is_the_one_env_loop_to_the_bit(agent, env_id, contact):
     """A shipped MLP and the shipped LSTM (its state per env) on a low-mu cell: 5 seeds in a
     batch of 3 (so that two envs take a second seed mid-run) against one env at a time:

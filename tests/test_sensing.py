@@ -164,6 +164,7 @@ def test_a_bad_lag_is_refused_naming_it(bad, words):
         gym.make("GimBall-v0", actuator_lag=bad)
 
 
+@pytest.mark.slow  # (2000 steps: 2 s; docs/testing.md)
 def test_the_noise_has_the_models_statistics():
     """Over 2000 steps of one episode: each noised entry's difference from the truth has the
     model's std (a sample std of 2000 normals is within 5 % of the true one: 3 standard errors,

@@ -162,7 +162,7 @@ def test_shipped_hyperparameters_of_the_memory_policies_are_the_ppo_entry_plus_m
 
 
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
-def test_ship_and_zoo_enjoy_play_a_recurrent_run(tmp_path, hp_files):
+def test_ship_and_zoo_enjoy_play_a_recurrent_run(tmp_path, hp_files, same_model):
     pytest.importorskip("rl_zoo3")
     from agents import ship
 
@@ -172,7 +172,7 @@ def test_ship_and_zoo_enjoy_play_a_recurrent_run(tmp_path, hp_files):
                       "--no-progress", "--env-kwargs", "path=circle", "max_episode_steps=30"])  # fmt: skip
     dest = tmp_path / "agents" / "tiny_lstm"
     ship.main([str(run), str(dest)])
-    assert (dest / "ppo_lstm/GimBall-v0.zip").read_bytes() == (run / "best_model.zip").read_bytes()
+    same_model(dest / "ppo_lstm/GimBall-v0.zip", run / "best_model.zip")
     assert ev.SB3Policy(dest).recurrent
     out = subprocess.run([sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo_lstm", "--env", "GimBall-v0",
                           "--gym-packages", "gimball_env", "-f", str(log), "--exp-id", "1", "-n", "70",

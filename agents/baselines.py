@@ -3,6 +3,7 @@
     python -m agents.baselines run                         # agents/baselines.yml: train, evaluate, record, render
     python -m agents.baselines run --only fast_floor_ahead --workers 2
     python -m agents.baselines run --ray auto              # the same runs as Ray tasks on a cluster
+    python -m agents.baselines retrain --only fast_v2_told # a clone's recorded runs trained again, checked against their records
     python -m agents.baselines report [--check]            # the pages and figures from the committed records
     python -m agents.baselines list                        # each (baseline, seed), its hash and whether it is done
 
@@ -61,6 +62,14 @@ summary names it (exit status 1).
 machine give the same weights, statistics and record, to the bit (``tests/test_baselines.py``);
 across machines float rounding differs and a closed loop carries it on, so records agree
 only within the spread of seeds.
+
+**A clone has the records, not the models.** ``retrain`` trains again the recorded runs whose
+run folders are not here and compares each with its record (``run(..., retrain=True)``):
+its protocol records episode by episode, its evaluations during training, and its final
+weights' sha256 (``model_sha256`` in run.yml, from records made since it was added). A run
+that reproduces its record is the run the record measured, and agents.ship may ship it; one
+that does not is reported with what differs, and its record is left as it was. agents.ship
+checks every candidate run folder against its record the same way before it competes.
 """
 
 from __future__ import annotations
@@ -481,7 +490,9 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
     else:
         parent = trained_run(job.parent, m) if job.parent else None
         if job.parent and parent is None:
-            raise RuntimeError(f"its parent {job.parent.key} is not trained")
+            why = ("is recorded but its run folder is not here (python -m agents.baselines retrain --only "
+                   f"{job.parent.baseline.name} trains it again)") if is_done(job.parent, m) else "is not trained"
+            raise RuntimeError(f"its parent {job.parent.key} {why}")
         request = training.TrainRequest(env_id=b.env_id, algo=b.algo, env_kwargs=dict(b.env_kwargs),
                                         timesteps=b.timesteps, n_envs=b.n_envs, seed=job.seed, hyperparams=b.hyperparams,
                                         trained_agent=None if parent is None else parent / f"{b.env_id}.zip",
@@ -537,6 +548,7 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
             meta["train_wall_seconds"] = summary.get("wall_seconds")
             meta["trained_by_an_earlier_build"] = True
         meta["run_folder"] = _rel(run)
+        meta["model_sha256"] = model_digest(run / f"{b.env_id}.zip")  # (what agents.ship checks a run folder by)
         policy = SB3Policy(run / f"{b.env_id}.zip")  # the run's final model (not its best evaluation's)
         for name, src in (("config.yml", run / "config.yml"), ("train_summary.yml", run / "train_summary.yml"),
                           ("evaluations.npz", run / "eval" / "evaluations.npz")):  # fmt: skip
@@ -566,6 +578,81 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
 def protocol_file(robots: str = "nominal") -> str:
     """The name of a run's protocol record on the test robot set ``robots``."""
     return "protocol.json" if robots == "nominal" else f"protocol_{robots}.json"
+
+
+def model_digest(path: Path) -> str:
+    """The sha256 of a saved SB3 model's policy weights (``policy.pth``'s tensors by name, with
+    their dtypes and shapes): two files of the same weights agree whatever else their zips hold
+    (agents.ship rewrites one field of the zip)."""
+    import io
+    import zipfile
+
+    import torch
+
+    with zipfile.ZipFile(path) as z:
+        state = torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
+    h = hashlib.sha256()
+    for name in sorted(state):
+        t = state[name].detach().cpu().contiguous()
+        h.update(f"{name}|{t.dtype}|{tuple(t.shape)}|".encode())
+        h.update(t.numpy().tobytes())
+    return h.hexdigest()
+
+
+VOLATILE_RUN_FIELDS = ("policy", "wall_seconds", "command", "commit", "resumed_from", "trained_from")  # (a rerun's own)
+
+
+def _same_arrays(a: bytes | Path, b: bytes | Path) -> bool:
+    import io
+
+    import numpy as np
+
+    load = lambda x: np.load(io.BytesIO(x) if isinstance(x, bytes) else x)  # noqa: E731
+    with load(a) as x, load(b) as y:
+        return sorted(x.files) == sorted(y.files) and all(np.array_equal(x[k], y[k]) for k in x.files)
+
+
+def record_differences(job: Job, m: Manifest, files: dict) -> list[str]:
+    """What a run trained again (``files``: run_job's artefacts) does not reproduce of the
+    job's committed record: its protocol records (every cell's every episode, the runs' fields
+    but where and when it ran), its evaluations during training, its model's digest."""
+    rec = job.results_dir(m)
+    out = []
+    for path in sorted(rec.glob("protocol*.json")):
+        def plain(data):
+            r = json.loads(data)
+            for run in r["runs"]:
+                for k in VOLATILE_RUN_FIELDS:
+                    run.pop(k, None)
+            return r
+
+        if path.name not in files or plain(files[path.name]) != plain(path.read_bytes()):
+            out.append(path.name)
+    if (rec / "evaluations.npz").is_file():
+        if "evaluations.npz" not in files or not _same_arrays(files["evaluations.npz"], rec / "evaluations.npz"):
+            out.append("evaluations.npz")
+    want = (yaml.safe_load((rec / "run.yml").read_text()) or {}).get("model_sha256")
+    got = (yaml.safe_load(files.get("run.yml", b"")) or {}).get("model_sha256")
+    if want and got != want:
+        out.append("the model's weights (run.yml model_sha256)")
+    return out
+
+
+def run_differs_from_record(job: Job, m: Manifest, run: Path) -> str | None:
+    """None when the run folder holds the model the job's committed record measured; else why
+    not, or why it cannot be told (agents.ship ships only the runs their records describe)."""
+    rec = job.results_dir(m)
+    want = (yaml.safe_load((rec / "run.yml").read_text()) or {}).get("model_sha256")
+    if want:
+        got = model_digest(run / f"{job.baseline.env_id}.zip")
+        if got == want:
+            return None
+        return f"its final model's weights are not those its record measured (sha256 {got[:12]}, the record's {want[:12]})"
+    if (rec / "evaluations.npz").is_file() and (run / "eval" / "evaluations.npz").is_file():
+        if _same_arrays(run / "eval" / "evaluations.npz", rec / "evaluations.npz"):
+            return None
+        return "its evaluations during training are not those of its record"
+    return "its record holds neither its model's digest nor its evaluations during training: nothing shows it is the run the record measured"
 
 
 def write_results(job: Job, m: Manifest, files: dict) -> Path:
@@ -623,9 +710,16 @@ def _worker_job(payload) -> dict:
     return {"hash": planned, "files": files, "log": str(log), "wall": time.time() - t0}
 
 
-def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | None = None, say=print) -> dict:
+def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | None = None, say=print,
+        retrain: bool = False) -> dict:  # fmt: skip
     """Run every job of ``m`` (``only``: those baselines) that is not recorded; returns
-    ``{"done": [...], "skipped": [...], "failed": {key: error}}``."""
+    ``{"done": [...], "skipped": [...], "failed": {key: error}}``.
+
+    ``retrain``: instead, train again every *recorded* run whose run folder is not here (a
+    fresh clone holds the records, not the models), evaluate it on the protocol as its build
+    did, and compare: "done" are the runs that reproduce their committed record bit for bit
+    (protocol records, evaluations, weights), "failed" the others, with what differs. Its
+    record is never rewritten; the run folder stays, for agents.ship, which checks it again."""
     jobs = jobs_of(m, only)
     for stale in m.results.glob("*/.*"):  # a write cut short by a kill (write_results' temporary folders)
         if stale.is_dir():
@@ -634,13 +728,18 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
     # build cut short has the whole ladder at fewer seeds; a warm start still waits for its parent
     rank = {b.name: i for i, b in enumerate(m.baselines)}
     order = sorted(jobs, key=lambda j: ((j.baseline.seeds.index(j.seed) if j.seed is not None else -1), rank[j.baseline.name]))
-    todo = [j for j in order if not is_done(j, m)]
+    if retrain:
+        todo = [j for j in order if j.baseline.trained and is_done(j, m) and trained_run(j, m) is None]
+    else:
+        todo = [j for j in order if not is_done(j, m)]
     skipped = [j.key for j in jobs if j not in todo]
     cores = os.cpu_count() or 1
     workers = max(1, min(workers or cores, cores, len(todo) or 1))
     nthread = max(1, cores // workers)
-    say(f"baselines: {len(jobs)} runs in {_rel(m.path)}, {len(skipped)} recorded, {len(todo)} to run "
-        f"({'Ray at ' + ray_address if ray_address else f'{workers} workers'}, {nthread} threads each)")  # fmt: skip
+    say(f"baselines: {len(jobs)} runs in {_rel(m.path)}, "
+        + (f"{len(todo)} recorded runs to train again, {len(skipped)} not (no record, a controller, or "
+           "their run folder is here) " if retrain else f"{len(skipped)} recorded, {len(todo)} to run ")
+        + f"({'Ray at ' + ray_address if ray_address else f'{workers} workers'}, {nthread} threads each)")  # fmt: skip
     out = {"done": [], "skipped": skipped, "failed": {}}
     if not todo:
         return out
@@ -648,12 +747,26 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
     blocked = set()  # jobs whose parent failed
 
     def ready(j: Job) -> bool:
-        return j.parent is None or is_done(j.parent, m) or trained_run(j.parent, m) is not None
+        if j.parent is None:
+            return True
+        return trained_run(j.parent, m) is not None or (not retrain and is_done(j.parent, m))
 
     def finish(j: Job, res: dict):
         if "error" in res:
             out["failed"][j.key] = res["error"]
             say(f"  failed  {j.key}: {res['error']} (log {res['log']})")
+            return
+        if retrain:
+            folder = (yaml.safe_load(res["files"]["run.yml"]) or {}).get("run_folder")
+            differ = record_differences(j, m, res["files"])
+            if differ:
+                out["failed"][j.key] = (f"trained again in {folder}, it does not reproduce its record: "
+                                        f"{', '.join(differ)} differ (another machine or other versions: "
+                                        "docs/baselines.md); the record stays as it was")  # fmt: skip
+                say(f"  differs {j.key}: {out['failed'][j.key]}")
+                return
+            out["done"].append(j.key)
+            say(f"  reproduced {j.key} in {res['wall']:.0f} s: its record, bit for bit; its model in {folder}")
             return
         dest = write_results(j, m, res["files"])
         out["done"].append(j.key)
@@ -1150,11 +1263,14 @@ def report(m: Manifest, check: bool = False, say=print) -> list[Path]:
 def build_parser():
     ap = ArgumentParser(prog="python -m agents.baselines", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="train, evaluate and record every run not yet recorded; then render the pages")
-    r.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
-    r.add_argument("--only", nargs="+", metavar="NAME", help="only these baselines (and the parents they start from)")
-    r.add_argument("--workers", type=int, default=None, help="runs at once (default: the CPU count)")
-    r.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster (local: a local one)")
+    for command, what in (("run", "train, evaluate and record every run not yet recorded; then render the pages"),
+                          ("retrain", "train again the recorded runs whose run folders are not here (a fresh clone's) "
+                           "and check that each reproduces its record; no record is rewritten")):  # fmt: skip
+        r = sub.add_parser(command, help=what)
+        r.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
+        r.add_argument("--only", nargs="+", metavar="NAME", help="only these baselines (and the parents they start from)")
+        r.add_argument("--workers", type=int, default=None, help="runs at once (default: the CPU count)")
+        r.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster (local: a local one)")
     p = sub.add_parser("report", help="render the pages and figures from the recorded runs")
     p.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
     p.add_argument("--check", action="store_true", help="write nothing: exit 1 if a page differs from its render")
@@ -1172,7 +1288,10 @@ def _main(argv=None):
     m = load_manifest(args.manifest)
     if args.command == "list":
         for j in jobs_of(m):
-            print(f"{j.key}: {'recorded' if is_done(j, m) else 'trained, not evaluated' if j.baseline.trained and trained_run(j, m) else 'to run'}")
+            here = j.baseline.trained and trained_run(j, m) is not None
+            state = (("recorded" if here or not j.baseline.trained else "recorded, its run folder not here")
+                     if is_done(j, m) else "trained, not evaluated" if here else "to run")  # fmt: skip
+            print(f"{j.key}: {state}")
         return None
     if args.command == "report":
         differ = report(m, check=args.check)
@@ -1185,7 +1304,7 @@ def _main(argv=None):
         raise UsageError("--workers sizes the local pool; with --ray the cluster decides")
     jobs_of(m, args.only)  # (--only checked before anything runs)
     try:
-        out = run(m, args.only, args.workers, args.ray)
+        out = run(m, args.only, args.workers, args.ray, retrain=args.command == "retrain")
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the trainings under way saved their models
         import signal
 
@@ -1193,6 +1312,12 @@ def _main(argv=None):
         print(f"baselines: stopped ({name}); the trainings under way saved their models short of their "
               "steps and a rerun resumes them; nothing half-finished was recorded", file=sys.stderr)  # fmt: skip
         raise SystemExit(128 + signal.Signals[name].value) from None  # (as the slip sweep exits)
+    if args.command == "retrain":
+        print(f"baselines: {len(out['done'])} trained again and reproduced, {len(out['failed'])} failed or differ"
+              + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items())))  # fmt: skip
+        if out["failed"]:
+            raise SystemExit(1)
+        return out
     report(m)
     print(f"baselines: {len(out['done'])} run, {len(out['skipped'])} already recorded, {len(out['failed'])} failed"
           + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items())))  # fmt: skip

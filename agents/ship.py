@@ -21,7 +21,11 @@ plays it -- plus the run's config.yml, training summary and evaluation history.
 
 ``--baseline NAME`` ships from the manifest (agents/baselines.yml): its seeds' runs compete at
 their final models (the ones its protocol records measured), and ``source.yml`` names the
-manifest entry, the seed, the run hash and the commit the shipped run was trained at.
+manifest entry, the seed, the run hash and the commit the shipped run was trained at. Each
+recorded seed's run folder must hold the model its record measured (its weights' sha256, or
+for older records its evaluations during training; agents.baselines.run_differs_from_record):
+a folder trained elsewhere is refused, not shipped under another run's numbers. A fresh clone
+has the records only: ``python -m agents.baselines retrain --only NAME`` brings the folders back.
 """
 
 from __future__ import annotations
@@ -196,9 +200,20 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
         raise UsageError(f"--baseline: {name!r} is not a trained baseline of {m.path} (those are {trained})")
     jobs = [j for j in bl.jobs_of(m, [name]) if j.baseline.name == name]
     runs = {j: bl.trained_run(j, m) for j in jobs}
+    gone = [j.key for j, r in runs.items() if r is None and bl.is_done(j, m)]
+    if gone:
+        raise UsageError(f"--baseline {name}: recorded, but their run folders (the models) are not here: {gone} "
+                         f"(python -m agents.baselines retrain --only {name} trains them again and checks each "
+                         "against its record)")  # fmt: skip
     missing = [j.key for j, r in runs.items() if r is None]
     if missing:
         raise UsageError(f"--baseline {name}: not trained yet: {missing} (python -m agents.baselines run --only {name})")
+    unlike = {j.key: why for j, r in runs.items() if bl.is_done(j, m) and (why := bl.run_differs_from_record(j, m, r))}
+    if unlike:  # (a model its record does not describe would ship under that record's numbers)
+        raise UsageError(f"--baseline {name}: " + "; ".join(f"{k}'s run folder is not the run its record measured: {w}"
+                                                         for k, w in unlike.items())  # fmt: skip
+                         + " (trained on another machine or with other versions? ship its run folder by path, or "
+                         "remove its record and rerun python -m agents.baselines run)")
     by_run = {r.resolve(): j for j, r in runs.items()}
 
     def source(run: Path) -> dict:

@@ -446,6 +446,57 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
 
 
 @pytest.mark.slow
+def test_a_clone_without_run_folders_trains_them_again_checked_against_their_records(built, tmp_path, refused):
+    """A fresh clone holds the records, not the run folders. ship --baseline says so and names
+    retrain; retrain trains the four runs again (the warm starts after their parents) and finds
+    each equal to its record, with the build's own weights, rewriting no record; a record planted
+    with one episode changed by 1e-9 m is reported as not reproduced and left as it is. Then
+    ship refuses a run folder whose model is not its record's: a seed's model file swapped for
+    the other seed's (by the weights' digest), and, for a record without the digest (made before
+    it was added), a folder whose evaluations are another run's."""
+    from agents import ship
+
+    folder, _ = built
+    clone = tmp_path / "clone"
+    clone.mkdir()
+    for name in ("manifest.yml", "hp.yml"):
+        shutil.copy(folder / name, clone / name)
+    shutil.copytree(folder / "results", clone / "results")
+    m = bl.load_manifest(clone / "manifest.yml")
+    ship_small = ["--baseline", "small", "--manifest", str(m.path), "--validation-episodes", "1", "--overwrite"]
+    err = refused(ship.main, [*ship_small, str(tmp_path / "a")], "python -m agents.ship")
+    assert "run folders (the models) are not here" in err and "retrain --only small" in err
+    planted = next(j for j in bl.jobs_of(m) if j.baseline.name == "warm" and j.seed == 1)
+    rec = planted.results_dir(m) / "protocol.json"
+    r = json.loads(rec.read_text())
+    r["cells"][-1]["cross_track"] = (np.asarray(r["cells"][-1]["cross_track"]) + 1e-9).tolist()
+    rec.write_text(json.dumps(r, indent=1) + "\n")
+    before = {p: p.read_bytes() for p in (clone / "results").rglob("*") if p.is_file()}
+    out = bl.run(m, workers=2, say=lambda s: None, retrain=True)
+    trained = sorted(j.key for j in bl.jobs_of(m) if j.baseline.trained)
+    assert sorted(out["done"]) == [k for k in trained if k != planted.key], out
+    assert list(out["failed"]) == [planted.key] and "protocol.json differ" in out["failed"][planted.key]
+    assert {p: p.read_bytes() for p in (clone / "results").rglob("*") if p.is_file()} == before  # no record rewritten
+    mine, theirs = _weights(clone), _weights(folder)
+    assert sorted(mine) == sorted(theirs) and len(mine) == 4
+    assert all(np.array_equal(mine[k][t], theirs[k][t]) for k in mine for t in mine[k])
+    assert bl.run(m, workers=2, say=lambda s: None, retrain=True)["done"] == []  # every folder is here now
+    ship.main([*ship_small, str(tmp_path / "a")])  # (ships: each folder is its record's run)
+    s0, s1 = (next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == s) for s in (0, 1))
+    r0, r1 = bl.trained_run(s0, m), bl.trained_run(s1, m)
+    own = (r0 / "GimBall-v0.zip").read_bytes()
+    shutil.copy(r1 / "GimBall-v0.zip", r0 / "GimBall-v0.zip")
+    err = refused(ship.main, [*ship_small, str(tmp_path / "b")], "python -m agents.ship")
+    assert f"{s0.key}'s run folder is not the run its record measured: its final model's weights" in err, err
+    (r0 / "GimBall-v0.zip").write_bytes(own)
+    meta = s1.results_dir(m) / "run.yml"
+    meta.write_text(yaml.safe_dump({k: v for k, v in yaml.safe_load(meta.read_text()).items() if k != "model_sha256"}))
+    shutil.copy(r0 / "eval" / "evaluations.npz", r1 / "eval" / "evaluations.npz")
+    err = refused(ship.main, [*ship_small, str(tmp_path / "b")], "python -m agents.ship")
+    assert f"{s1.key}'s run folder is not the run its record measured: its evaluations during training" in err, err
+
+
+@pytest.mark.slow
 def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_path):
     """agents.tune on the tiny manifest: a trial scored on the validation set; a trial left
     running (as a kill leaves it) is marked failed and the search goes on, a second call asking

@@ -991,13 +991,16 @@ def wall_times(m: Manifest) -> list[str]:
             return mean.get(j.baseline.algo, mean["ppo"] / (LSTM_RATE if j.baseline.algo == "ppo_lstm" else 1.0))
 
         rest = sum(guess(j) for j in pending)
+        longest = max(guess(j) for j in pending)
+        clock = lambda k: max(rest / k, longest) / 3600  # noqa: E731  (k at a time: never less than the longest run)
+        n = len(pending)
         lstm = (f"an LSTM run {mean['ppo_lstm'] / 60:.0f} min, measured" if "ppo_lstm" in mean else
                 f"an LSTM run at {LSTM_RATE} of its speed, benchmarks/results/memory_policy_speed.md")  # fmt: skip
-        out += [f"A projection, not a measurement: the {len(pending)} runs not recorded yet would take about "
+        out += [f"A projection, not a measurement: the {n} run{'s' if n > 1 else ''} not recorded yet would take about "
                 f"{rest / 3600:.1f} h of run time at the measured means (a PPO run {mean['ppo'] / 60:.0f} min with its "
                 f"evaluation; {lstm}): "
-                f"{rest / 2 / 3600:.1f} h here with two at a time, {rest / 16 / 3600:.1f} h on 16 cores with 16 at a "
-                f"time, and the longest run's time on a cluster with a core per run.", ""]  # fmt: skip
+                f"{clock(2):.1f} h here with two at a time, {clock(16):.1f} h on 16 cores with 16 at a time, and the "
+                f"longest run's, {longest / 3600:.1f} h, on a cluster with a core per run.", ""]  # fmt: skip
     return out + ["| baseline | runs | training (s, mean of the runs not resumed) | protocol (s, mean) |",
                   "|---|---|---|---|", *rows, ""]  # fmt: skip
 

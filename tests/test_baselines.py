@@ -572,4 +572,21 @@ def test_the_wall_time_section_sums_every_run_and_leaves_resumed_runs_out_of_the
     assert f"the 3 recorded runs' times add up to {total / 3600:.1f} h" in text, text
     assert "1 of them resumed" in text and "lower bound" in text
     assert "| tiny PPO | 3 (1 resumed) | 200 | 17 |" in text, text  # (10 + 30 + 10) / 3 s of protocol
-    assert "the 1 runs not recorded yet would take about 0.1 h" in text and "a PPO run 4 min" in text, text
+    assert "the 1 run not recorded yet would take about 0.1 h" in text and "a PPO run 4 min" in text, text
+
+
+def test_the_projection_never_runs_the_remaining_runs_faster_than_the_longest_of_them(tmp_path):
+    """Two recorded runs of 2 h each (7200 s) and one to come: it takes 2.0 h of run time, and
+    neither two nor sixteen cores make its clock shorter than its own 2.0 h (dividing by the
+    cores gave 1.0 and 0.1 h)."""
+    entries = {k: v for k, v in TINY.items() if k != "ladder"}
+    entries["baselines"] = [{**TINY["baselines"][0], "seeds": [0, 1, 2]}]
+    m = bl.load_manifest(_manifest(tmp_path, entries))
+    for j in bl.jobs_of(m):
+        if j.seed in (0, 1):
+            j.results_dir(m).mkdir(parents=True)
+            (j.results_dir(m) / "run.yml").write_text(yaml.safe_dump({"train_wall_seconds": 7000.0,
+                                                                       "protocol_wall_seconds": 200.0}))
+    text = "\n".join(bl.wall_times(m))
+    assert "would take about 2.0 h of run time" in text, text
+    assert "2.0 h here with two at a time, 2.0 h on 16 cores" in text and "longest run's, 2.0 h" in text, text

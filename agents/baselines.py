@@ -4,6 +4,7 @@
     python -m agents.baselines run --only fast_floor_ahead --workers 2
     python -m agents.baselines run --ray auto              # the same runs as Ray tasks on a cluster
     python -m agents.baselines retrain --only fast_v2_told # a clone's recorded runs trained again, checked against their records
+    python -m agents.baselines retrain --only fast_v2_lstm --seeds 1   # one seed of it
     python -m agents.baselines report [--check]            # the pages and figures from the committed records
     python -m agents.baselines list                        # each (baseline, seed), its hash and whether it is done
 
@@ -359,13 +360,21 @@ def _plain(value):
     return value
 
 
-def jobs_of(m: Manifest, only=None) -> list[Job]:
+def jobs_of(m: Manifest, only=None, seeds=None) -> list[Job]:
     """Every (baseline, seed) of the manifest (controllers: one job), parents before children;
-    ``only``: those baselines (and what they start from)."""
+    ``only``: those baselines (and what they start from); ``seeds``: those training seeds of the
+    trained baselines (a controller has none, so it is left out)."""
     if only:
         unknown = sorted(set(only) - {b.name for b in m.baselines})
         if unknown:
             raise UsageError(f"--only: no baselines {unknown} in {m.path} (it has {[b.name for b in m.baselines]})")
+    if seeds is not None:
+        chosen = [b for b in m.baselines if (not only or b.name in only) and b.trained and not b.records]
+        have = sorted({s for b in chosen for s in b.seeds})
+        unknown = sorted(set(seeds) - set(have))
+        if unknown:
+            raise UsageError(f"--seeds: {unknown} is not a training seed of "
+                             + (f"{sorted(only)}" if only else "any baseline") + f" (those are {have})")
     made: dict[tuple, Job] = {}
 
     def job(b: Baseline, seed) -> Job:
@@ -378,7 +387,8 @@ def jobs_of(m: Manifest, only=None) -> list[Job]:
     for b in m.baselines:
         if b.name in wanted and not b.records:
             for seed in (b.seeds if b.trained else (None,)):
-                job(b, seed)
+                if seeds is None or (seed is not None and seed in seeds):
+                    job(b, seed)
     return list(made.values())
 
 
@@ -711,8 +721,8 @@ def _worker_job(payload) -> dict:
 
 
 def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | None = None, say=print,
-        retrain: bool = False) -> dict:  # fmt: skip
-    """Run every job of ``m`` (``only``: those baselines) that is not recorded; returns
+        retrain: bool = False, seeds=None) -> dict:  # fmt: skip
+    """Run every job of ``m`` (``only``: those baselines; ``seeds``: those seeds) that is not recorded; returns
     ``{"done": [...], "skipped": [...], "failed": {key: error}}``.
 
     ``retrain``: instead, train again every *recorded* run whose run folder is not here (a
@@ -720,7 +730,7 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
     did, and compare: "done" are the runs that reproduce their committed record bit for bit
     (protocol records, evaluations, weights), "failed" the others, with what differs. Its
     record is never rewritten; the run folder stays, for agents.ship, which checks it again."""
-    jobs = jobs_of(m, only)
+    jobs = jobs_of(m, only, seeds)
     for stale in m.results.glob("*/.*"):  # a write cut short by a kill (write_results' temporary folders)
         if stale.is_dir():
             shutil.rmtree(stale, ignore_errors=True)
@@ -1272,6 +1282,8 @@ def build_parser():
         r = sub.add_parser(command, help=what)
         r.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
         r.add_argument("--only", nargs="+", metavar="NAME", help="only these baselines (and the parents they start from)")
+        r.add_argument("--seeds", nargs="+", type=int, metavar="SEED",
+                       help="only these training seeds of the trained baselines (the controllers have none)")
         r.add_argument("--workers", type=int, default=None, help="runs at once (default: the CPU count)")
         r.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster (local: a local one)")
     p = sub.add_parser("report", help="render the pages and figures from the recorded runs")
@@ -1305,9 +1317,9 @@ def _main(argv=None):
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
     if args.ray is not None and args.workers is not None:
         raise UsageError("--workers sizes the local pool; with --ray the cluster decides")
-    jobs_of(m, args.only)  # (--only checked before anything runs)
+    jobs_of(m, args.only, args.seeds)  # (--only and --seeds checked before anything runs)
     try:
-        out = run(m, args.only, args.workers, args.ray, retrain=args.command == "retrain")
+        out = run(m, args.only, args.workers, args.ray, retrain=args.command == "retrain", seeds=args.seeds)
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the trainings under way saved their models
         import signal
 

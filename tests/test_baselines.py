@@ -304,6 +304,22 @@ def test_every_manifest_mistake_is_refused_naming_its_entry_before_anything_runs
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results").exists()
 
 
+def test_seeds_picks_those_seeds_of_the_trained_baselines_and_refuses_a_seed_none_has(tmp_path, refused):
+    """--seeds 1: seed 1 of each trained baseline (the warm start's parent of seed 1 with it), no
+    controller (it has no seed); a seed no chosen baseline trains is one line, exit 2, before
+    anything is made."""
+    m = bl.load_manifest(_manifest(tmp_path))
+    every = {(j.baseline.name, j.seed) for j in bl.jobs_of(m)}
+    assert every == {("small", 0), ("small", 1), ("warm", 0), ("warm", 1), ("oracle", None)}
+    assert {(j.baseline.name, j.seed) for j in bl.jobs_of(m, seeds=[1])} == {("small", 1), ("warm", 1)}
+    assert {(j.baseline.name, j.seed) for j in bl.jobs_of(m, ["warm"], [0])} == {("small", 0), ("warm", 0)}
+    assert {(j.baseline.name, j.seed) for j in bl.jobs_of(m, ["small"], [0, 1])} == {("small", 0), ("small", 1)}
+    for command in ("run", "retrain"):
+        err = refused(bl.main, [command, str(m.path), "--only", "small", "--seeds", "1", "7"], "python -m agents.baselines")
+        assert "--seeds: [7] is not a training seed of ['small'] (those are [0, 1])" in err, err
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "results").exists()
+
+
 def test_the_hash_covers_the_whole_configuration(tmp_path):
     """The run hash changes with every input of a run (the hyperparameter entry's content, not
     its file's name; the parent's training) and only with them; a changed protocol changes

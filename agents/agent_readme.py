@@ -51,8 +51,18 @@ def manifest_readme(dest: Path, repo: Path | None = None) -> str | None:
         lines += ["", f"Trained with `{cfg.get('command', 'train.py')}`: {summary.get('timesteps')} steps in "
                       f"{summary.get('wall_seconds', 0) / 60:.1f} min of wall time on this project's 2 CPU cores, "
                       f"shared with the other runs of its build."]  # fmt: skip
-    lines += ["", f"Rebuild: `python -m agents.baselines run --only {src['baseline']}`, then "
-                  f"`python -m agents.ship --baseline {src['baseline']} agents/{name} --overwrite`."]  # fmt: skip
+    chosen = src.get("candidate_seeds")
+    among = f" --seeds {' '.join(map(str, chosen))}" if chosen else ""
+    lines += ["", f"Rebuild: `python -m agents.baselines run --only {src['baseline']}` (a clone, whose records are "
+                  f"there: `python -m agents.baselines retrain --only {src['baseline']}{among}`), then "
+                  f"`python -m agents.ship --baseline {src['baseline']} agents/{name}{among} --overwrite`."]  # fmt: skip
+    if src.get("seeds_left_out"):
+        left = src["seeds_left_out"]
+        lines += ["", f"**Only seed{'s' if len(chosen) > 1 else ''} {', '.join(map(str, chosen))} of the entry "
+                      f"competed** (`--seeds`): seed{'s' if len(left) > 1 else ''} {', '.join(map(str, left))} "
+                      f"{'were' if len(left) > 1 else 'was'} left out of the choice; {'their records' if len(left) > 1 else 'its record'} "
+                      "still stand on the ladder and the protocol page."
+                  + (" With one candidate there was no choice to make." if len(chosen) == 1 else "")]  # fmt: skip
     if (dest / "selection.yml").is_file():
         sel = read_yaml(dest / "selection.yml", "selection.yml")
         lines += ["", f"**Which seed ships.** {sel['rule'][0].upper()}{sel['rule'][1:]} "

@@ -187,10 +187,12 @@ def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3,
 
 
 def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite: bool = False,
-                  validation_episodes: int = 3) -> None:  # fmt: skip
+                  validation_episodes: int = 3, seeds=None) -> None:  # fmt: skip
     """Ship a baseline of the manifest (agents/baselines.yml): the best of its trained seeds on
     the validation set, at the final model its protocol record measured; ``dest/source.yml``
-    names the manifest, the entry, the seed, the run's hashes and the commit it trained at."""
+    names the manifest, the entry, the seed, the run's hashes and the commit it trained at.
+    ``seeds``: only those seeds compete (the others' records still stand on the pages); source.yml
+    and the README name the seeds left out of the choice."""
     from agents import baselines as bl
 
     m = bl.load_manifest(manifest or bl.MANIFEST)
@@ -198,7 +200,8 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
     if b is None or not b.trained:
         trained = [x.name for x in m.baselines if x.trained]
         raise UsageError(f"--baseline: {name!r} is not a trained baseline of {m.path} (those are {trained})")
-    jobs = [j for j in bl.jobs_of(m, [name]) if j.baseline.name == name]
+    bl.jobs_of(m, [name], seeds)  # (--seeds: each a seed of the entry)
+    jobs = [j for j in bl.jobs_of(m, [name], seeds) if j.baseline.name == name]
     runs = {j: bl.trained_run(j, m) for j in jobs}
     gone = [j.key for j, r in runs.items() if r is None and bl.is_done(j, m)]
     if gone:
@@ -220,8 +223,12 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
         j = by_run[run.resolve()]
         meta = j.results_dir(m) / "run.yml"
         made = read_yaml(meta, "run.yml") if meta.is_file() else {}
-        return {"manifest": bl._rel(m.path), "baseline": name, "label": b.label, "seed": j.seed, "run_hash": j.hash,
-                "train_hash": j.train_hash, "commit": made.get("commit"), "record": bl._rel(j.results_dir(m))}
+        out = {"manifest": bl._rel(m.path), "baseline": name, "label": b.label, "seed": j.seed, "run_hash": j.hash,
+               "train_hash": j.train_hash, "commit": made.get("commit"), "record": bl._rel(j.results_dir(m))}
+        if seeds is not None:  # (a choice among some of the entry's seeds says which)
+            out |= {"candidate_seeds": sorted(x.seed for x in jobs),
+                    "seeds_left_out": sorted(set(b.seeds) - {x.seed for x in jobs})}
+        return out
 
     ship(list(runs.values()), dest, overwrite, validation_episodes, model="final", source=source)
     from agents.agent_readme import manifest_readme
@@ -244,6 +251,8 @@ def main(argv=None):
     ap.add_argument("--baseline", default=None, metavar="NAME",
                     help="instead of runs: a trained baseline of the manifest (its seeds' final models compete)")
     ap.add_argument("--manifest", type=Path, default=None, help="with --baseline (default: agents/baselines.yml)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=None, metavar="SEED",
+                    help="with --baseline: only these of its seeds compete (default: all of them)")
     ap.add_argument("dest", type=Path, help="agents/<name>")
     ap.add_argument("--overwrite", action="store_true", help="replace an agent already shipped there")
     ap.add_argument("--validation-episodes", type=int, default=3,
@@ -254,9 +263,9 @@ def main(argv=None):
         if (a.baseline is None) == (not a.run):
             raise UsageError("give the runs to ship, or --baseline NAME (not both)")
         if a.baseline is not None:
-            return ship_baseline(a.baseline, a.dest, a.manifest, a.overwrite, a.validation_episodes)
-        if a.manifest is not None:
-            raise UsageError("--manifest applies to --baseline")
+            return ship_baseline(a.baseline, a.dest, a.manifest, a.overwrite, a.validation_episodes, a.seeds)
+        if a.manifest is not None or a.seeds is not None:
+            raise UsageError(f"{'--manifest' if a.manifest is not None else '--seeds'} applies to --baseline")
         return ship(a.run, a.dest, a.overwrite, a.validation_episodes)
 
     return run_cli("python -m agents.ship", go, None)

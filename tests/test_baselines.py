@@ -459,6 +459,23 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     assert agent_readme.manifest_agents(tmp_path / "other.yml", root=named.parent) == []
     err = refused(ship.main, ["--baseline", "oracle", "--manifest", str(m.path), str(tmp_path / "x")], "python -m agents.ship")
     assert "not a trained baseline" in err
+    # --seeds: only those compete; the agent names the seeds left out (one candidate: no choice made)
+    other = 1 - source["seed"]
+    ship.main(["--baseline", "small", "--manifest", str(m.path), str(tmp_path / "one"), "--seeds", str(other)])
+    one = yaml.safe_load((tmp_path / "one" / "source.yml").read_text())
+    assert one["seed"] == other and one["candidate_seeds"] == [other] and one["seeds_left_out"] == [source["seed"]]
+    assert not (tmp_path / "one" / "selection.yml").exists()
+    same_model(tmp_path / "one" / "ppo" / "GimBall-v0.zip", bl.trained_run(
+        next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == other), m) / "GimBall-v0.zip")
+    text = (tmp_path / "one" / "README.md").read_text()
+    assert (f"**Only seed {other} of the entry competed** (`--seeds`): seed {source['seed']} was left out" in text
+            and f"--baseline small agents/one --seeds {other} --overwrite" in text), text
+    assert "Only seed" not in readme  # (all seeds competed there)
+    for argv, words in ((["--baseline", "small", "--seeds", "0", "5"], "--seeds: [5] is not a training seed of ['small']"),
+                        (["--seeds", "0"], "--seeds applies to --baseline")):
+        err = refused(ship.main, [str(tmp_path / "y"), *argv, "--manifest", str(m.path)] if "--baseline" in argv
+                      else [str(folder), str(tmp_path / "y"), *argv], "python -m agents.ship")
+        assert words in err, err
 
 
 @pytest.mark.slow

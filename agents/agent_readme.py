@@ -59,10 +59,10 @@ def manifest_readme(dest: Path, repo: Path | None = None) -> str | None:
     if src.get("seeds_left_out"):
         left = src["seeds_left_out"]
         lines += ["", f"**Only seed{'s' if len(chosen) > 1 else ''} {', '.join(map(str, chosen))} of the entry "
-                      f"competed** (`--seeds`): seed{'s' if len(left) > 1 else ''} {', '.join(map(str, left))} "
-                      f"{'were' if len(left) > 1 else 'was'} left out of the choice; {'their records' if len(left) > 1 else 'its record'} "
-                      "still stand on the ladder and the protocol page."
-                  + (" With one candidate there was no choice to make." if len(chosen) == 1 else "")]  # fmt: skip
+                      f"competed** (`--seeds`)" + (": with one candidate there was no choice to make" if len(chosen) == 1
+                                                    else "") + ". Left out of the choice, when it shipped "
+                      f"({'their records' if len(left) > 1 else 'its record'} still on the ladder and the protocol page):"]
+        lines += [""] + [f"- seed {k}: {why}" for k, why in left.items()]  # fmt: skip
     if (dest / "selection.yml").is_file():
         sel = read_yaml(dest / "selection.yml", "selection.yml")
         lines += ["", f"**Which seed ships.** {sel['rule'][0].upper()}{sel['rule'][1:]} "

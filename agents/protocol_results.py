@@ -96,7 +96,12 @@ def _runs_text(record: dict) -> list[str]:
             start = (f", warm-started from `{parent['model']}` (its {parent['timesteps']:,} steps not counted here)"
                      if parent else "")  # fmt: skip
             made = f", commit {r['commit'][:7]}" + ("+dirty" if r["commit"].endswith("+dirty") else "") if r.get("commit") else ""
-            lines.append(f"- `{r['policy']}`: seed {r.get('seed')}{made}, {r['timesteps']:,} steps in {r['wall_seconds']:.1f} s "
+            if r.get("resumed_from"):  # (train.py --resume seeds the resumed part's envs with the seed plus the steps)
+                seed, took = (f"resumed from `{r['resumed_from']}` (the resumed part's envs seeded {r.get('seed')}: the "
+                              "run's seed plus its steps then)", "steps, the resumed part in")  # fmt: skip
+            else:
+                seed, took = f"seed {r.get('seed')}", "steps in"
+            lines.append(f"- `{r['policy']}`: {seed}{made}, {r['timesteps']:,} {took} {r['wall_seconds']:.1f} s "
                          f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}{start}); {own}; `{r.get('command')}`")  # fmt: skip
         else:
             made = f", commit {r['commit'][:7]}" + ("+dirty" if r["commit"].endswith("+dirty") else "") if r.get("commit") else ""

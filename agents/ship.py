@@ -225,10 +225,22 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
         made = read_yaml(meta, "run.yml") if meta.is_file() else {}
         out = {"manifest": bl._rel(m.path), "baseline": name, "label": b.label, "seed": j.seed, "run_hash": j.hash,
                "train_hash": j.train_hash, "commit": made.get("commit"), "record": bl._rel(j.results_dir(m))}
-        if seeds is not None:  # (a choice among some of the entry's seeds says which)
+        if seeds is not None:  # (a choice among some of the entry's seeds says which, and what is known of the rest)
             out |= {"candidate_seeds": sorted(x.seed for x in jobs),
-                    "seeds_left_out": sorted(set(b.seeds) - {x.seed for x in jobs})}
+                    "seeds_left_out": {x.seed: _left_out(x) for x in bl.jobs_of(m, [name])
+                                       if x.baseline.name == name and x.seed not in seeds}}  # fmt: skip
         return out
+
+    def _left_out(j) -> str:
+        """What this machine knows of a seed left out of the choice: is its model here, and was its
+        record made with the package versions here (else a retrain cannot reproduce it)."""
+        if not bl.is_done(j, m):
+            return "not trained yet"
+        made = read_yaml(j.results_dir(m) / "run.yml", "run.yml").get("versions") or {}
+        here = bl.versions()
+        other = [f"{k} {v} (here {here.get(k)})" for k, v in made.items() if here.get(k) != v]
+        folder = "its model is here" if bl.trained_run(j, m) is not None else "its run folder (the model) is not here"
+        return folder + (f"; its record was made with {', '.join(other)}" if other else "")
 
     ship(list(runs.values()), dest, overwrite, validation_episodes, model="final", source=source)
     from agents.agent_readme import manifest_readme

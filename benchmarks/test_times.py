@@ -3,8 +3,10 @@
     MUJOCO_GL=egl python benchmarks/test_times.py          # -> benchmarks/results/test_times.md
 
 Each tier runs once, in a subprocess of this interpreter, one after the other (nothing else
-should run beside it); the table gives its command, how many tests passed and its wall time.
-README.md and docs/testing.md quote it (tests/test_docs.py checks that they do).
+should run beside it); the table gives its command, how many tests passed and its wall time,
+and then each tier's slowest tests (pytest's ``--durations``: setup, call and teardown apart),
+which is where to look when a tier outgrows its budget (docs/testing.md). README.md and
+docs/testing.md quote the first table (tests/test_docs.py checks that they do).
 """
 
 from __future__ import annotations
@@ -27,12 +29,15 @@ OUT = ROOT / "benchmarks" / "results" / "test_times.md"
 # cannot pass before the table exists): one test fewer than the tier holds
 SELF = "tests/test_docs.py::test_the_test_times_quoted_are_the_stored_measurement"
 TIERS = (("fast tier", ["-m", "not slow"]), ("whole suite", []))
+SLOWEST = 12  # tests listed per tier
+DURATION = re.compile(r"^(\d+\.\d+)s (setup|call|teardown)\s+(.+)$")
 
 
-def run(args: list[str]) -> tuple[int, float, str]:
+def run(args: list[str]) -> tuple[int, float, str, list[tuple[float, str, str]]]:
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--deselect", SELF, *args],
+    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--deselect", SELF,
+                        f"--durations={SLOWEST}", *args],
                        cwd=ROOT, env=env, capture_output=True, text=True)  # fmt: skip
     wall = time.perf_counter() - t0
     tail = p.stdout.strip().splitlines()[-1] if p.stdout.strip() else ""
@@ -40,21 +45,25 @@ def run(args: list[str]) -> tuple[int, float, str]:
         failed = [ln for ln in p.stdout.splitlines() if ln.startswith("FAILED")]
         raise SystemExit(f"benchmarks/test_times.py: pytest {' '.join(args)} failed ({tail}; {failed}); nothing written")
     passed = int(re.search(r"(\d+) passed", tail).group(1))
-    return passed, wall, tail
+    slowest = [(float(d.group(1)), d.group(2), d.group(3)) for ln in p.stdout.splitlines()
+               if (d := DURATION.match(ln.strip()))]  # fmt: skip
+    return passed, wall, tail, slowest
 
 
 def main():
-    rows = []
+    rows, slow = [], []
     for name, args in TIERS:
-        passed, wall, tail = run(args)
+        passed, wall, tail, slowest = run(args)
         shown = "python -m pytest" + (" -m \"not slow\"" if args else "")
         rows.append(f"| {name} | `{shown}` | {passed} | {wall:.0f} |")
         print(rows[-1], "--", tail, flush=True)
+        slow += ["", f"The {name}'s {len(slowest)} slowest test phases:", "", "| s | phase | test |", "|---|---|---|",
+                 *(f"| {t:.1f} | {phase} | `{test}` |" for t, phase, test in slowest)]  # fmt: skip
     lines = ["# Test tiers: wall time", "",
              f"`MUJOCO_GL=egl python benchmarks/test_times.py` ({os.cpu_count()} CPU cores, Python "
              f"{platform.python_version()}; each tier run once, one after the other, without the one test that "
              "checks this table).", "",
-             "| tier | command | tests passed | wall (s) |", "|---|---|---|---|", *rows]  # fmt: skip
+             "| tier | command | tests passed | wall (s) |", "|---|---|---|---|", *rows, *slow]  # fmt: skip
     write_report(OUT, lines)
     print(f"wrote {OUT}")
 

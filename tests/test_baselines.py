@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 import yaml
@@ -463,14 +464,28 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     other = 1 - source["seed"]
     ship.main(["--baseline", "small", "--manifest", str(m.path), str(tmp_path / "one"), "--seeds", str(other)])
     one = yaml.safe_load((tmp_path / "one" / "source.yml").read_text())
-    assert one["seed"] == other and one["candidate_seeds"] == [other] and one["seeds_left_out"] == [source["seed"]]
+    assert one["seed"] == other and one["candidate_seeds"] == [other]
+    assert one["seeds_left_out"] == {source["seed"]: "its model is here"}  # (same machine, same versions)
     assert not (tmp_path / "one" / "selection.yml").exists()
     same_model(tmp_path / "one" / "ppo" / "GimBall-v0.zip", bl.trained_run(
         next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == other), m) / "GimBall-v0.zip")
     text = (tmp_path / "one" / "README.md").read_text()
-    assert (f"**Only seed {other} of the entry competed** (`--seeds`): seed {source['seed']} was left out" in text
+    assert (f"**Only seed {other} of the entry competed** (`--seeds`): with one candidate" in text
+            and f"- seed {source['seed']}: its model is here" in text
             and f"--baseline small agents/one --seeds {other} --overwrite" in text), text
     assert "Only seed" not in readme  # (all seeds competed there)
+    # a seed left out whose model is gone and whose record another mujoco made: both said
+    copy = tmp_path / "copy"
+    shutil.copytree(folder, copy)
+    mc = bl.load_manifest(copy / "manifest.yml")
+    gone = next(j for j in bl.jobs_of(mc) if j.baseline.name == "small" and j.seed == source["seed"])
+    meta = yaml.safe_load((gone.results_dir(mc) / "run.yml").read_text())
+    meta["versions"]["mujoco"] = "0.0.1"
+    (gone.results_dir(mc) / "run.yml").write_text(yaml.safe_dump(meta))
+    shutil.rmtree(gone.run_base(mc))
+    ship.main(["--baseline", "small", "--manifest", str(mc.path), str(tmp_path / "two"), "--seeds", str(other)])
+    why = yaml.safe_load((tmp_path / "two" / "source.yml").read_text())["seeds_left_out"][source["seed"]]
+    assert why == f"its run folder (the model) is not here; its record was made with mujoco 0.0.1 (here {mujoco.__version__})"
     for argv, words in ((["--baseline", "small", "--seeds", "0", "5"], "--seeds: [5] is not a training seed of ['small']"),
                         (["--seeds", "0"], "--seeds applies to --baseline")):
         err = refused(ship.main, [str(tmp_path / "y"), *argv, "--manifest", str(m.path)] if "--baseline" in argv

@@ -523,3 +523,23 @@ def test_a_bootstrap_of_all_zeros_or_ones_is_what_drawing_it_gives(value):
         almost[0, 0] = 1.0 - value  # (one episode otherwise: the draws are made, the interval opens)
         point, lo, hi = pr.interval(almost)
         assert lo <= point <= hi and (lo, hi) != (value, value)
+
+
+def test_a_resumed_runs_line_gives_the_resumed_parts_seed_and_time_as_such():
+    """train.py --resume seeds the resumed part's envs with the run's seed plus the steps it had
+    (196,490 for seed 2 resumed at 196,488), and times only that part: the line must not give
+    that number as the run's seed, nor that time as the run's."""
+    from agents import protocol_results as prs
+
+    nan = math.nan
+    cell = ({"curvature": "tight", "friction": "low", "contact_model": "point"} | {m: [[nan]] for m in pr.METRICS}
+            | {"success": [[0.0]]})  # fmt: skip
+    run = {"policy": "runs/b/s2-x/ppo/GimBallFast-v2_2/GimBallFast-v2.zip", "seed": 196490, "timesteps": 1003400,
+           "wall_seconds": 906.6, "algo": "ppo", "vec_env": "batch", "command": "python train.py --resume ...",
+           "resumed_from": "runs/b/s2-x/ppo/GimBallFast-v2_1"}  # fmt: skip
+    (line,) = prs._runs_text({"runs": [run], "cells": [cell]})
+    assert ("resumed from `runs/b/s2-x/ppo/GimBallFast-v2_1` (the resumed part's envs seeded 196490: the run's seed "
+            "plus its steps then), 1,003,400 steps, the resumed part in 906.6 s") in line, line
+    assert "seed 196490" not in line
+    (plain,) = prs._runs_text({"runs": [{k: v for k, v in run.items() if k != "resumed_from"}], "cells": [cell]})
+    assert "seed 196490, 1,003,400 steps in 906.6 s" in plain

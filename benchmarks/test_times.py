@@ -28,7 +28,9 @@ OUT = ROOT / "benchmarks" / "results" / "test_times.md"
 # the test that checks the docs against this script's table is left out of the measurement (it
 # cannot pass before the table exists): one test fewer than the tier holds
 SELF = "tests/test_docs.py::test_the_test_times_quoted_are_the_stored_measurement"
-TIERS = (("fast tier", ["-m", "not slow"]), ("whole suite", []))
+# the edit loop on both cores (pytest-xdist, a file per worker: pyproject's --dist loadfile); the whole
+# suite as the README and .ci/run run it, in one process
+TIERS = (("fast tier", ["-n", "2", "-m", "not slow"]), ("whole suite", []))
 SLOWEST = 12  # tests listed per tier
 DURATION = re.compile(r"^(\d+\.\d+)s (setup|call|teardown)\s+(.+)$")
 
@@ -54,7 +56,7 @@ def main():
     rows, slow = [], []
     for name, args in TIERS:
         passed, wall, tail, slowest = run(args)
-        shown = "python -m pytest" + (" -m \"not slow\"" if args else "")
+        shown = "python -m pytest" + "".join(f" {a}" if " " not in a else f' "{a}"' for a in args)
         rows.append(f"| {name} | `{shown}` | {passed} | {wall:.0f} |")
         print(rows[-1], "--", tail, flush=True)
         slow += ["", f"The {name}'s {len(slowest)} slowest test phases:", "", "| s | phase | test |", "|---|---|---|",

@@ -200,8 +200,7 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
     if b is None or not b.trained:
         trained = [x.name for x in m.baselines if x.trained]
         raise UsageError(f"--baseline: {name!r} is not a trained baseline of {m.path} (those are {trained})")
-    bl.jobs_of(m, [name], seeds)  # (--seeds: each a seed of the entry)
-    jobs = [j for j in bl.jobs_of(m, [name], seeds) if j.baseline.name == name]
+    jobs = [j for j in bl.jobs_of(m, [name], seeds) if j.baseline.name == name]  # (refuses a seed not the entry's)
     runs = {j: bl.trained_run(j, m) for j in jobs}
     gone = [j.key for j, r in runs.items() if r is None and bl.is_done(j, m)]
     if gone:

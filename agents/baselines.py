@@ -5,6 +5,7 @@
     python -m agents.baselines run --ray auto              # the same runs as Ray tasks on a cluster
     python -m agents.baselines retrain --only fast_v2_told # a clone's recorded runs trained again, checked against their records
     python -m agents.baselines retrain --only fast_v2_lstm --seeds 1   # one seed of it
+    python -m agents.baselines retrain --replace --only ice_v2_told     # and record anew those that differ
     python -m agents.baselines report [--check]            # the pages and figures from the committed records
     python -m agents.baselines list                        # each (baseline, seed), its hash and whether it is done
 
@@ -71,6 +72,11 @@ weights' sha256 (``model_sha256`` in run.yml, from records made since it was add
 that reproduces its record is the run the record measured, and agents.ship may ship it; one
 that does not is reported with what differs, and its record is left as it was. agents.ship
 checks every candidate run folder against its record the same way before it competes.
+``retrain --replace`` records anew the runs that do not reproduce their records (records made
+on another machine, or with other versions: their run.yml says which): the new record,
+measured from the model now here, replaces the old one whole (written beside it, then renamed),
+its run.yml keeps the old one's commit, versions and what differed (``replaces``), and the
+pages are rendered again. A kill leaves each record either the old or the new one.
 """
 
 from __future__ import annotations
@@ -721,7 +727,7 @@ def _worker_job(payload) -> dict:
 
 
 def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | None = None, say=print,
-        retrain: bool = False, seeds=None) -> dict:  # fmt: skip
+        retrain: bool = False, seeds=None, replace: bool = False) -> dict:  # fmt: skip
     """Run every job of ``m`` (``only``: those baselines; ``seeds``: those seeds) that is not recorded; returns
     ``{"done": [...], "skipped": [...], "failed": {key: error}}``.
 
@@ -729,7 +735,11 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
     fresh clone holds the records, not the models), evaluate it on the protocol as its build
     did, and compare: "done" are the runs that reproduce their committed record bit for bit
     (protocol records, evaluations, weights), "failed" the others, with what differs. Its
-    record is never rewritten; the run folder stays, for agents.ship, which checks it again."""
+    record is never rewritten; the run folder stays, for agents.ship, which checks it again.
+    ``replace`` (with ``retrain``): a run that differs from its record is recorded anew instead
+    (its new record replaces the old one whole, and its run.yml names what it replaced): "replaced"."""
+    if replace and not retrain:
+        raise ValueError("replace applies to retrain only")
     jobs = jobs_of(m, only, seeds)
     for stale in m.results.glob("*/.*"):  # a write cut short by a kill (write_results' temporary folders)
         if stale.is_dir():
@@ -750,7 +760,7 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
         + (f"{len(todo)} recorded runs to train again, {len(skipped)} not (no record, a controller, or "
            "their run folder is here) " if retrain else f"{len(skipped)} recorded, {len(todo)} to run ")
         + f"({'Ray at ' + ray_address if ray_address else f'{workers} workers'}, {nthread} threads each)")  # fmt: skip
-    out = {"done": [], "skipped": skipped, "failed": {}}
+    out = {"done": [], "skipped": skipped, "failed": {}, "replaced": []}
     if not todo:
         return out
     waiting = list(todo)
@@ -769,6 +779,17 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
         if retrain:
             folder = (yaml.safe_load(res["files"]["run.yml"]) or {}).get("run_folder")
             differ = record_differences(j, m, res["files"])
+            if differ and replace:
+                old = yaml.safe_load((j.results_dir(m) / "run.yml").read_text()) or {}
+                meta = yaml.safe_load(res["files"]["run.yml"]) or {}
+                meta["replaces"] = {"commit": old.get("commit"), "versions": old.get("versions"), "differed": differ}
+                files = {**res["files"], "run.yml": yaml.safe_dump(_plain(meta), sort_keys=False).encode()}
+                dest = write_results(j, m, files)
+                out["replaced"].append(j.key)
+                was = ", ".join(f"{k} {v}" for k, v in (old.get("versions") or {}).items() if k in ("mujoco", "torch"))
+                say(f"  replaced {j.key} in {res['wall']:.0f} s: its record (commit {str(old.get('commit'))[:7]}, "
+                    f"{was}) did not reproduce ({', '.join(differ)}); recorded anew -> {_rel(dest)}")  # fmt: skip
+                return
             if differ:
                 out["failed"][j.key] = (f"trained again in {folder}, it does not reproduce its record: "
                                         f"{', '.join(differ)} differ (another machine or other versions: "
@@ -1278,8 +1299,12 @@ def build_parser():
     sub = ap.add_subparsers(dest="command", required=True)
     for command, what in (("run", "train, evaluate and record every run not yet recorded; then render the pages"),
                           ("retrain", "train again the recorded runs whose run folders are not here (a fresh clone's) "
-                           "and check that each reproduces its record; no record is rewritten")):  # fmt: skip
+                           "and check that each reproduces its record; no record is rewritten but with --replace")):  # fmt: skip
         r = sub.add_parser(command, help=what)
+        if command == "retrain":
+            r.add_argument("--replace", action="store_true",
+                           help="record anew each run that does not reproduce its record (another machine's or other "
+                                "versions'), replacing that record whole, and render the pages again")  # fmt: skip
         r.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
         r.add_argument("--only", nargs="+", metavar="NAME", help="only these baselines (and the parents they start from)")
         r.add_argument("--seeds", nargs="+", type=int, metavar="SEED",
@@ -1319,7 +1344,8 @@ def _main(argv=None):
         raise UsageError("--workers sizes the local pool; with --ray the cluster decides")
     jobs_of(m, args.only, args.seeds)  # (--only and --seeds checked before anything runs)
     try:
-        out = run(m, args.only, args.workers, args.ray, retrain=args.command == "retrain", seeds=args.seeds)
+        out = run(m, args.only, args.workers, args.ray, retrain=args.command == "retrain", seeds=args.seeds,
+                  replace=getattr(args, "replace", False))  # fmt: skip
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the trainings under way saved their models
         import signal
 
@@ -1328,7 +1354,11 @@ def _main(argv=None):
               "steps and a rerun resumes them; nothing half-finished was recorded", file=sys.stderr)  # fmt: skip
         raise SystemExit(128 + signal.Signals[name].value) from None  # (as the slip sweep exits)
     if args.command == "retrain":
-        print(f"baselines: {len(out['done'])} trained again and reproduced, {len(out['failed'])} failed or differ"
+        if out["replaced"]:
+            report(m)
+        print(f"baselines: {len(out['done'])} trained again and reproduced, "
+              + (f"{len(out['replaced'])} recorded anew, " if args.replace else "")
+              + f"{len(out['failed'])} failed or differ"
               + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items())))  # fmt: skip
         if out["failed"]:
             raise SystemExit(1)

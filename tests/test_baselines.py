@@ -529,6 +529,22 @@ def test_a_clone_without_run_folders_trains_them_again_checked_against_their_rec
     assert sorted(mine) == sorted(theirs) and len(mine) == 4
     assert all(np.array_equal(mine[k][t], theirs[k][t]) for k in mine for t in mine[k])
     assert bl.run(m, workers=2, say=lambda s: None, retrain=True)["done"] == []  # every folder is here now
+    # --replace: the planted record, its folder gone, is recorded anew from the run trained again
+    # here: this machine's record (the build's, bit for bit), naming what it replaced; nothing else moves
+    shutil.rmtree(bl.trained_run(planted, m))
+    before = {p: p.read_bytes() for p in (clone / "results").rglob("*") if p.is_file()}
+    out = bl.run(m, workers=2, say=lambda s: None, retrain=True, replace=True)
+    assert out["replaced"] == [planted.key] and out["done"] == [] and out["failed"] == {}, out
+    after = {p: p.read_bytes() for p in (clone / "results").rglob("*") if p.is_file()}
+    moved = sorted(p.relative_to(planted.results_dir(m)).as_posix() for p in after if after[p] != before.get(p))
+    # (config.yml's command names the clone's folders, scalars.csv has the run's time/fps; evaluations.npz,
+    # the same bits, does not move)
+    assert moved == ["config.yml", "protocol.json", "run.yml", "scalars.csv"] and set(after) == set(before), moved
+    at = str(planted.results_dir(m).relative_to(clone / "results"))
+    assert _records(clone)[at] == _records(folder)[at]
+    meta = yaml.safe_load((planted.results_dir(m) / "run.yml").read_text())
+    assert meta["replaces"]["differed"] == ["protocol.json"] and meta["replaces"]["commit"] == bl.commit()
+    assert meta["model_sha256"] == bl.model_digest(bl.trained_run(planted, m) / "GimBall-v0.zip")
     ship.main([*ship_small, str(tmp_path / "a")])  # (ships: each folder is its record's run)
     s0, s1 = (next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == s) for s in (0, 1))
     r0, r1 = bl.trained_run(s0, m), bl.trained_run(s1, m)

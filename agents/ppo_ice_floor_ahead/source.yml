@@ -1,0 +1,8 @@
+manifest: agents/baselines.yml
+baseline: ice_v2_floor_ahead
+label: PPO, floor ahead, GimBallIce-v2
+seed: 1
+run_hash: 6f3e71b543ada31ca0729d191369b01e7ab25cb822d7d792aa7c3ee6752b1ff3
+train_hash: 23fab703dbeec65c6155834d220881e03d5919b760a6aad5197cca152ce7f5eb
+commit: 612133e62022a69ff136aaae6ab17e6edb98a242
+record: benchmarks/results/baselines/ice_v2_floor_ahead/s1-6f3e71b543ad

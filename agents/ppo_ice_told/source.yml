@@ -1,0 +1,8 @@
+manifest: agents/baselines.yml
+baseline: ice_v2_told
+label: PPO told μ, GimBallIce-v2
+seed: 0
+run_hash: 6646e5e25622b7dcfabb18d4e0d2ea84e1a631e494de4412a8147188afe644e9
+train_hash: fed13d39042e63ba9e284db11c7f5d8bf7a54ad0e59dc8e4c74b93f806f45ba2
+commit: 612133e62022a69ff136aaae6ab17e6edb98a242
+record: benchmarks/results/baselines/ice_v2_told/s0-6646e5e25622

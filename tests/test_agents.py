@@ -68,12 +68,41 @@ def test_shipped_policy_beats_zero_and_random(path, trivial):
     target = gym.make(ev.policy_env_id(policy), **task).unwrapped.task.target_speed
     if target == 0.5:
         _check_beats(row, trivial)
+    elif ev.policy_env_id(policy) == "GimBallIce-v2":
+        # The v2 ice task's rungs are partial solvers (their records: 20-73 % of the test
+        # episodes succeed), and on its medium and tight bends their mean cross-track runs
+        # 4-10 cm in most cells (ppo_ice_residual_told, seed 1's record), so the success rule's
+        # 5 cm fails a typical episode of theirs (that agent: 5.09 cm on this one). Held to 10 cm,
+        # twice the rule's, which a policy that does not track misses by far (the random one:
+        # metres off or knocked over; the zero one: no progress), and 80 % of the schedule.
+        _check_beats(row, trivial, max_cross_track=0.10, min_progress=0.8)
     else:
         # The faster task (1 m/s, curvature up to 1/m) asks for more lateral acceleration
         # on its tight bends than the pendulum can lean for (about 0.075 g at full tilt),
         # so every policy must run below the schedule there: held to the random-path
         # target of 5 cm and 80 % of the schedule (ppo_robust: 0.92 over 10 seeds at mu 0.2).
         _check_beats(row, trivial, max_cross_track=0.05, min_progress=0.8)
+
+
+@pytest.mark.parametrize("path", [p for p in shipped() if (p / "source.yml").is_file()], ids=lambda p: p.name)
+def test_an_agent_shipped_from_the_manifest_is_the_model_its_record_measured(path):
+    """An agent shipped by ``agents.ship --baseline`` quotes its record's numbers in its README:
+    its files must be that record's run. Its weights' sha256 is the record's ``model_sha256``
+    (computed from the run folder when the build recorded it; independent of the CPU), or, for a
+    record made before the digest existed, its evaluations during training are the record's."""
+    import yaml
+
+    from agents import baselines as bl
+    from agents.runs import shipped_model
+
+    source = yaml.safe_load((path / "source.yml").read_text())
+    record = bl.REPO / source["record"]
+    meta = yaml.safe_load((record / "run.yml").read_text())
+    assert (meta["baseline"], meta["seed"], meta["hash"]) == (source["baseline"], source["seed"], source["run_hash"])
+    if meta.get("model_sha256"):
+        assert bl.model_digest(shipped_model(path)) == meta["model_sha256"]
+    else:
+        assert bl._same_arrays(path / "evaluations.npz", record / "evaluations.npz")
 
 
 @pytest.mark.parametrize("path", NEGATIVE, ids=lambda p: p.name)

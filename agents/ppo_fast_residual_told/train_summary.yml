@@ -1,4 +1,4 @@
 timesteps: 1003520
-wall_seconds: 1038.5
+wall_seconds: 1328.0
 interrupted: false
 signal: null

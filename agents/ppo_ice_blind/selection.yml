@@ -3,11 +3,6 @@ rule: highest success rate of each run's final model on the validation set (the 
 validation_seeds_from: 500000000
 episodes_per_cell: 3
 runs:
-- run: runs/baselines/ice_v2_blind/s0-c0ef01f63310/ppo/GimBallIce-v2_2
-  seed: 95096
-  success: 0.0
-  return_mean: 1340.3
-  episodes: 54
 - run: runs/baselines/ice_v2_blind/s1-8cde1a8c287b/ppo/GimBallIce-v2_1
   seed: 1
   success: 0.2222

@@ -537,9 +537,11 @@ def test_a_clone_without_run_folders_trains_them_again_checked_against_their_rec
     assert out["replaced"] == [planted.key] and out["done"] == [] and out["failed"] == {}, out
     after = {p: p.read_bytes() for p in (clone / "results").rglob("*") if p.is_file()}
     moved = sorted(p.relative_to(planted.results_dir(m)).as_posix() for p in after if after[p] != before.get(p))
-    # (config.yml's command names the clone's folders, scalars.csv has the run's time/fps; evaluations.npz,
-    # the same bits, does not move)
-    assert moved == ["config.yml", "protocol.json", "run.yml", "scalars.csv"] and set(after) == set(before), moved
+    # the record and its run.yml move; besides them only what holds this run's own folders and times may
+    # (config.yml's command names the clone's folders, scalars.csv its time/fps, train_summary.yml its wall
+    # seconds); evaluations.npz, the same bits, does not
+    assert {"protocol.json", "run.yml"} <= set(moved) <= {"config.yml", "protocol.json", "run.yml", "scalars.csv",
+                                                           "train_summary.yml"} and set(after) == set(before), moved  # fmt: skip
     at = str(planted.results_dir(m).relative_to(clone / "results"))
     assert _records(clone)[at] == _records(folder)[at]
     meta = yaml.safe_load((planted.results_dir(m) / "run.yml").read_text())

@@ -30,7 +30,8 @@ conflicts with the run's is refused, naming both, unless ``--override`` is
 given (then the new config records it). ``--timesteps`` is the run's *total*
 (as ``n_timesteps`` is for a fresh run): by default the run's planned total,
 so an interrupted run resumes to where it was meant to end; a total the model
-has already reached is refused.
+has already reached is refused, and so is a run trained with other package
+versions (its ``config.yml`` records them).
 
 Warm start: ``--trained-agent MODEL_OR_RUN`` (the rl-zoo's flag) starts a new run
 from a trained model's weights and its VecNormalize statistics instead of from

@@ -97,6 +97,7 @@ import yaml
 
 from agents.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
 from agents.controllers import CONTROLLERS, ROBOT_SETS
+from agents.runs import version_differences, versions
 from gimball_env.cli import console_entry
 from gimball_env.files import atomic_write_text
 
@@ -402,18 +403,6 @@ def is_done(job: Job, m: Manifest) -> bool:
     return (job.results_dir(m) / "run.yml").is_file()
 
 
-def versions() -> dict:
-    from importlib.metadata import PackageNotFoundError, version
-
-    out = {"python": sys.version.split()[0]}
-    for pkg in ("gymnasium", "mujoco", "stable-baselines3", "sb3-contrib", "torch", "numpy"):
-        try:
-            out[pkg] = version(pkg)
-        except PackageNotFoundError:
-            out[pkg] = None
-    return out
-
-
 _COMMIT = []  # this process's commit, asked once: the code it imported is the code it runs
 
 
@@ -495,7 +484,17 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
     if done is not None:
         return done
     b, base = job.baseline, job.run_base(m)
-    resumable = [r for r in _attempts(base, job) if (r / f"{b.env_id}.zip").exists() or any(r.glob("rl_model_*_steps.zip"))]
+    resumable = []
+    for r in _attempts(base, job):
+        if not ((r / f"{b.env_id}.zip").exists() or any(r.glob("rl_model_*_steps.zip"))):
+            continue
+        made = (yaml.safe_load((r / "config.yml").read_text()) or {}).get("versions") if (r / "config.yml").is_file() else None
+        other = None if made is None else version_differences(made)
+        if other is None or other:  # (one run trained with two versions of its packages is neither's record)
+            why = f"trained with {', '.join(other)}" if other else "its config.yml records no package versions"
+            print(f"not resuming {r}: {why}; training anew beside it", flush=True)
+            continue
+        resumable.append(r)
     common = dict(log_dir=base, nthread=nthread, no_progress=True, eval_freq=b.eval_freq, eval_episodes=b.eval_episodes,
                   checkpoint_freq=b.checkpoint_freq)  # fmt: skip
     if resumable:

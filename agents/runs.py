@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import pickle
 import re
+import sys
 from pathlib import Path
 
 import yaml
@@ -32,6 +33,30 @@ MODEL_NAMES = ("best_model.zip", SHIPPED_MODEL, "GimBall-v0.zip", "model.zip")  
 # The algorithms train.py trains, by the rl-zoo's names (its run folders: <log-dir>/<algo>/<env-id>_<n>/):
 # the name, and the module and class that load it.
 ALGOS = {"ppo": ("stable_baselines3", "PPO"), "ppo_lstm": ("sb3_contrib", "RecurrentPPO")}
+
+
+VERSIONED_PACKAGES = ("gymnasium", "mujoco", "stable-baselines3", "sb3-contrib", "torch", "numpy")
+
+
+def versions() -> dict:
+    """The versions of Python and of the packages a run's numbers depend on, in this process
+    (what a run folder's config.yml and a baseline's run.yml record)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": sys.version.split()[0]}
+    for pkg in VERSIONED_PACKAGES:
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def version_differences(made: dict, here: dict | None = None) -> list[str]:
+    """What of the versions ``made`` (a record's) this process does not have, each as
+    ``"mujoco 4.1.0 (here 4.2.0)"``; empty where they agree."""
+    here = versions() if here is None else here
+    return [f"{k} {v} (here {here.get(k)})" for k, v in made.items() if here.get(k) != v]
 
 
 def algo_class(algo: str):

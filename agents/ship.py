@@ -235,9 +235,7 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
         record made with the package versions here (else a retrain cannot reproduce it)."""
         if not bl.is_done(j, m):
             return "not trained yet"
-        made = read_yaml(j.results_dir(m) / "run.yml", "run.yml").get("versions") or {}
-        here = bl.versions()
-        other = [f"{k} {v} (here {here.get(k)})" for k, v in made.items() if here.get(k) != v]
+        other = version_differences(read_yaml(j.results_dir(m) / "run.yml", "run.yml").get("versions") or {})
         folder = "its model is here" if bl.trained_run(j, m) is not None else "its run folder (the model) is not here"
         return folder + (f"; its record was made with {', '.join(other)}" if other else "")
 

@@ -31,8 +31,8 @@ import yaml
 
 from agents.cli import UsageError, check_kwargs, make_env
 from agents.runs import (ALGOS, algo_class, checkpoint_steps, find_run_config, load_model, load_stats,
-                         model_algo, read_yaml, shipped_model, stats_for,
-                         write_zoo_files)
+                         model_algo, read_yaml, shipped_model, stats_for, version_differences,
+                         versions, write_zoo_files)
 from gimball_env.files import atomic_write, atomic_write_text
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
@@ -389,6 +389,13 @@ def plan_run(args: TrainRequest) -> Plan:
         if args.hyperparams is not None:
             raise UsageError(f"--hyperparams conflicts with --resume: the hyperparameters come from the run "
                              f"({resume.config_path}) and its model file")  # fmt: skip
+        if cfg.get("versions") is None:  # (a run from before config.yml recorded them)
+            print(f"--resume: {resume.config_path} records no package versions: the versions it was trained with "
+                  "are not checked against these", file=sys.stderr)  # fmt: skip
+        elif other := version_differences(cfg["versions"]):
+            raise UsageError(f"--resume: {resume.config_path} was trained with {', '.join(other)}: a run trained on "
+                             "two versions of its packages is a record of neither. Start a new run from its model "
+                             "instead (--trained-agent)")  # fmt: skip
         env_kwargs = dict(cfg.get("env_kwargs") or {})
         if cli_kwargs and _is_gimball(env_id):
             check_kwargs(cli_kwargs)  # an unknown or invalid kwarg is its own error, not a conflict
@@ -679,6 +686,8 @@ def train(plan: Plan) -> Path:
         "vec_env": plan.vec_env,
         "resumed_from": _repo_relative(plan.resume.model) if plan.resume else None,
         "resumed_at_timesteps": start_steps if plan.resume else None,
+        # (unknown, None, where it continues a run that did not record them)
+        "versions": versions() if plan.resume is None or plan.resume.config.get("versions") else None,
         "overrides": plan.overrides or None,
         "trained_from": ({"model": str(plan.init.model), "sha256": plan.init.sha256, "timesteps": plan.init.steps,
                           "stats": str(plan.init.stats) if plan.init.stats else None,

@@ -162,6 +162,51 @@ def test_a_changed_protocol_evaluates_anew_and_keeps_the_trainings_wall_time(bui
         assert meta["trained_by_an_earlier_build"] and meta["train_wall_seconds"] == summary["wall_seconds"] > 0
 
 
+def test_a_build_resumes_only_an_attempt_made_with_the_package_versions_here(tmp_path, monkeypatch, capsys):
+    """A stopped attempt made with other versions (a machine since upgraded), or one that
+    records none, is not continued: the build trains anew beside it and says why; an attempt
+    with this process's versions (read from the packages' metadata, not from the code under
+    test) is resumed. (How a 4.1.0 attempt once became half of a 4.2.0 record.)"""
+    from importlib.metadata import version
+
+    from agents import training
+
+    m = bl.load_manifest(_manifest(tmp_path))
+    job = next(j for j in bl.jobs_of(m) if j.baseline.name == "small")
+    here = {"python": ".".join(map(str, sys.version_info[:3])),
+            **{p: version(p) for p in ("gymnasium", "mujoco", "stable-baselines3", "sb3-contrib", "torch", "numpy")}}
+    folder = job.run_base(m) / "ppo"
+
+    def attempt(n, versions):
+        run = folder / f"GimBall-v0_{n}"
+        run.mkdir(parents=True)
+        (run / "rl_model_128_steps.zip").write_bytes(b"")  # (never loaded: training.run is stubbed)
+        (run / "config.yml").write_text(yaml.safe_dump({"env_id": "GimBall-v0", "versions": versions}))
+        return run
+
+    asked = []
+
+    def fake_run(request):  # what _train asks of training, and a finished run folder back
+        asked.append(request)
+        done = tmp_path / f"done{len(asked)}"
+        done.mkdir()
+        (done / "train_summary.yml").write_text(yaml.safe_dump({"timesteps": job.baseline.timesteps}))
+        return done
+
+    monkeypatch.setattr(training, "run", fake_run)
+    old = attempt(1, {**here, "mujoco": "4.1.0"})
+    unknown = attempt(2, None)
+    bl._train(job, m, nthread=1)
+    assert asked[-1].resume is None and asked[-1].seed == job.seed  # trained anew
+    out = capsys.readouterr().out
+    assert f"not resuming {old}: trained with mujoco 4.1.0 (here {here['mujoco']})" in out
+    assert f"not resuming {unknown}: its config.yml records no package versions" in out
+    same = attempt(3, here)
+    resumed = {}
+    bl._train(job, m, nthread=1, resumed=resumed)
+    assert asked[-1].resume == same and resumed == {"resumed_from": bl._rel(same)}
+
+
 @pytest.mark.slow
 def test_a_run_resumed_from_a_stopped_training_says_so_in_its_records(tmp_path):
     """A stopped training (its model saved short of its steps, as SIGTERM leaves it) is resumed,

@@ -148,6 +148,33 @@ def test_resume_refuses_conflicts_and_no_ops_before_writing_anything(patch_run, 
     assert _runs(log) == before  # no folder for any refused resume
 
 
+def test_a_run_records_its_package_versions_and_a_resume_with_other_versions_is_refused(patch_run, _usage_error,
+                                                                                         capsys):  # fmt: skip
+    """A run trained on two versions of mujoco (or torch...) is a record of neither: config.yml
+    records the versions the run had, read here from the installed packages' metadata, and a
+    resume with others is refused, naming them; a run from before the versions were recorded
+    resumes with a warning, its versions unknown (None) in the resumed run's config."""
+    from importlib.metadata import version
+
+    log, run = patch_run
+    cfg = yaml.safe_load((run / "config.yml").read_text())
+    assert cfg["versions"]["mujoco"] == version("mujoco") and cfg["versions"]["torch"] == version("torch")
+    assert cfg["versions"]["python"] == ".".join(map(str, sys.version_info[:3]))
+    before = _runs(log)
+    cfg["versions"]["mujoco"] = "4.1.0"
+    (run / "config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "1152", *QUIET])
+    assert f"mujoco 4.1.0 (here {version('mujoco')})" in err and "--trained-agent" in err
+    assert "torch" not in err  # (only what differs is named)
+    assert _runs(log) == before
+    del cfg["versions"]
+    (run / "config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    capsys.readouterr()
+    run2 = train.main(["--log-dir", str(log), "--resume", str(run), "--timesteps", "1152", *QUIET])
+    assert "records no package versions" in capsys.readouterr().err
+    assert yaml.safe_load((run2 / "config.yml").read_text())["versions"] is None
+
+
 def test_resume_override_applies_and_is_recorded(patch_run):
     log, run = patch_run
     run2 = train.main(["--log-dir", str(log), "--resume", str(run), "--timesteps", "1152", "--override",

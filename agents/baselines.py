@@ -656,15 +656,22 @@ def record_differences(job: Job, m: Manifest, files: dict) -> list[str]:
 def run_differs_from_record(job: Job, m: Manifest, run: Path) -> str | None:
     """None when the run folder holds the model the job's committed record measured; else why
     not, or why it cannot be told (agents.ship ships only the runs their records describe)."""
+    return model_differs_from_record(job, m, run / f"{job.baseline.env_id}.zip", run / "eval" / "evaluations.npz")
+
+
+def model_differs_from_record(job: Job, m: Manifest, model: Path, evaluations: Path | None = None) -> str | None:
+    """None when ``model`` (a run's final model, or an agent shipped from it) has the weights the
+    job's record measured, by their digest, or for a record from before the digest, when
+    ``evaluations`` (the run's evaluations during training) are the record's; else why not."""
     rec = job.results_dir(m)
     want = (yaml.safe_load((rec / "run.yml").read_text()) or {}).get("model_sha256")
     if want:
-        got = model_digest(run / f"{job.baseline.env_id}.zip")
+        got = model_digest(model)
         if got == want:
             return None
         return f"its final model's weights are not those its record measured (sha256 {got[:12]}, the record's {want[:12]})"
-    if (rec / "evaluations.npz").is_file() and (run / "eval" / "evaluations.npz").is_file():
-        if _same_arrays(run / "eval" / "evaluations.npz", rec / "evaluations.npz"):
+    if (rec / "evaluations.npz").is_file() and evaluations is not None and evaluations.is_file():
+        if _same_arrays(evaluations, rec / "evaluations.npz"):
             return None
         return "its evaluations during training are not those of its record"
     return "its record holds neither its model's digest nor its evaluations during training: nothing shows it is the run the record measured"

@@ -35,7 +35,7 @@ import json
 import zipfile
 from pathlib import Path
 
-from agents.runs import SHIPPING_MARKER, read_yaml, shipped_model, write_zoo_files
+from agents.runs import SHIPPING_MARKER, read_yaml, shipped_model, version_differences, write_zoo_files
 from gimball_env.cli import ArgumentParser, UsageError, run as run_cli
 from gimball_env.files import atomic_write, atomic_write_text
 
@@ -155,6 +155,8 @@ def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3,
         run = runs[best]
         if run.resolve() == dest.resolve():  # the agent already shipped there wins: it stays
             atomic_write_text(dest / "selection.yml", _yaml(selection))
+            if source is not None:  # (the seeds it was chosen among have changed)
+                atomic_write_text(dest / "source.yml", _yaml(source(run)))
             print(f"{dest} already holds the best of the runs: kept")
             return
     else:
@@ -202,6 +204,12 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
         raise UsageError(f"--baseline: {name!r} is not a trained baseline of {m.path} (those are {trained})")
     jobs = [j for j in bl.jobs_of(m, [name], seeds) if j.baseline.name == name]  # (refuses a seed not the entry's)
     runs = {j: bl.trained_run(j, m) for j in jobs}
+    shipped = _shipped_from(Path(dest), name, jobs, m)
+    if shipped is not None and runs[shipped] is None:  # the agent already there competes for its seed
+        runs[shipped] = Path(dest)
+        if len(runs) == 1:
+            print(f"{dest} already holds seed {shipped.seed}, the only candidate: kept")
+            return
     gone = [j.key for j, r in runs.items() if r is None and bl.is_done(j, m)]
     if gone:
         raise UsageError(f"--baseline {name}: recorded, but their run folders (the models) are not here: {gone} "
@@ -210,7 +218,8 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
     missing = [j.key for j, r in runs.items() if r is None]
     if missing:
         raise UsageError(f"--baseline {name}: not trained yet: {missing} (python -m agents.baselines run --only {name})")
-    unlike = {j.key: why for j, r in runs.items() if bl.is_done(j, m) and (why := bl.run_differs_from_record(j, m, r))}
+    unlike = {j.key: why for j, r in runs.items() if bl.is_done(j, m) and r != Path(dest)
+              and (why := bl.run_differs_from_record(j, m, r))}  # fmt: skip
     if unlike:  # (a model its record does not describe would ship under that record's numbers)
         raise UsageError(f"--baseline {name}: " + "; ".join(f"{k}'s run folder is not the run its record measured: {w}"
                                                          for k, w in unlike.items())  # fmt: skip
@@ -245,6 +254,22 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
     readme = manifest_readme(dest)
     if readme is not None:  # (agents.baselines report renders it again from the same files)
         atomic_write_text(Path(dest) / "README.md", readme)
+
+
+def _shipped_from(dest: Path, name: str, jobs, m):
+    """The job (of ``jobs``, the baseline ``name``'s) that the agent already shipped at ``dest``
+    came from, when its ``source.yml`` names that run and its weights are the ones the run's
+    record measured; else None. Such an agent stands in for its run folder, which a clone lacks."""
+    from agents import baselines as bl
+
+    model = shipped_model(dest)
+    if model is None or not (dest / "source.yml").is_file():
+        return None
+    src = read_yaml(dest / "source.yml", "source.yml")
+    job = next((j for j in jobs if src.get("baseline") == name and src.get("run_hash") == j.hash), None)
+    if job is None or not bl.is_done(job, m) or bl.model_differs_from_record(job, m, model, dest / "evaluations.npz"):
+        return None
+    return job
 
 
 def _yaml(data) -> str:

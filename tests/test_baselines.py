@@ -531,6 +531,22 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     ship.main(["--baseline", "small", "--manifest", str(mc.path), str(tmp_path / "two"), "--seeds", str(other)])
     why = yaml.safe_load((tmp_path / "two" / "source.yml").read_text())["seeds_left_out"][source["seed"]]
     assert why == f"its run folder (the model) is not here; its record was made with mujoco 0.0.1 (here {mujoco.__version__})"
+    # the agent already shipped stands in for its seed's run folder, gone in a clone: both seeds
+    # compete again, and the same validation gives the same choice, which stays
+    stand = tmp_path / "stand"
+    shutil.copytree(dest, stand)
+    again = ["--baseline", "small", "--manifest", str(mc.path), "--validation-episodes", "1", str(stand), "--overwrite"]
+    ship.main(again)
+    kept = yaml.safe_load((stand / "selection.yml").read_text())
+    assert sorted(r["seed"] for r in kept["runs"]) == [0, 1] and kept["shipped"].endswith("(as shipped before this choice)")
+    assert [r["success"] for r in kept["runs"]] == [r["success"] for r in chosen["runs"]]
+    assert yaml.safe_load((stand / "source.yml").read_text())["seed"] == source["seed"]
+    same_model(stand / "ppo" / "GimBall-v0.zip", dest / "ppo" / "GimBall-v0.zip")
+    # an agent whose weights are not its source's record's (here the other seed's) stands in for nothing
+    shutil.copy(bl.trained_run(next(j for j in bl.jobs_of(mc) if j.baseline.name == "small" and j.seed == other), mc)
+                / "GimBall-v0.zip", stand / "ppo" / "GimBall-v0.zip")  # fmt: skip
+    err = refused(ship.main, again, "python -m agents.ship")
+    assert "their run folders (the models) are not here" in err and "retrain" in err
     for argv, words in ((["--baseline", "small", "--seeds", "0", "5"], "--seeds: [5] is not a training seed of ['small']"),
                         (["--seeds", "0"], "--seeds applies to --baseline")):
         err = refused(ship.main, [str(tmp_path / "y"), *argv, "--manifest", str(m.path)] if "--baseline" in argv

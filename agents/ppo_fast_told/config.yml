@@ -56,12 +56,12 @@ hyperparams:
 hyperparams_file: agents/hyperparams/ppo.yml
 n_envs: 8
 total_timesteps: 1000000
-seed: 2
+seed: 0
 vec_env: batch
 resumed_from: null
 resumed_at_timesteps: null
 overrides: null
 trained_from: null
 command: python train.py --env-id GimBallFast-v2 --algo ppo --env-kwargs observe_friction=True
-  --timesteps 1000000 --nthread 1 --seed 2 --hyperparams agents/hyperparams/ppo.yml
-  --log-dir runs/baselines/fast_v2_told/s2-3622518d5b85 --no-progress
+  --timesteps 1000000 --nthread 1 --seed 0 --hyperparams agents/hyperparams/ppo.yml
+  --log-dir runs/baselines/fast_v2_told/s0-4a084394fd56 --no-progress

@@ -1,4 +1,4 @@
 timesteps: 1003520
-wall_seconds: 1023.8
+wall_seconds: 2543.8
 interrupted: false
 signal: null

@@ -5,5 +5,5 @@ env_kwargs:
 log_folder: agents
 n_envs: 8
 n_timesteps: 1000000
-seed: 2
+seed: 0
 trained_agent: ''

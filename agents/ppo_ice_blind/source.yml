@@ -6,9 +6,3 @@ run_hash: 4e85010fbc7fc5135d2dc19a15af080cad1f9a1ab15a76fea8b273320265a8fe
 train_hash: 8bde1bc1f5beb3d049aac40aa28c59bef56f00d7ab024fd085338f2d08851a4e
 commit: 860840a41116abfbcd61d0f20a4c4887a379e1c8
 record: benchmarks/results/baselines/ice_v2_blind/s2-4e85010fbc7f
-candidate_seeds:
-- 1
-- 2
-seeds_left_out:
-  0: its run folder (the model) is not here; its record was made with mujoco 4.1.0
-    (here 4.2.0)

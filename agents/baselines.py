@@ -1016,7 +1016,8 @@ def wall_times(m: Manifest) -> list[str]:
     n_done = sum(len(v) for v in walls.values()) + n_resumed
     out = ["## Wall times", "",
            f"From each recorded run's run.yml: the {n_done} recorded runs' times add up to {done / 3600:.1f} h "
-           f"(about {done / 2 / 3600:.1f} h of the clock, two at a time on this project's 2 cores, one thread each)"
+           f"(about {done / 2 / 3600:.1f} h of the clock had they run two at a time on this project's 2 cores, one "
+           "thread each; each run's time is its own wall time, longer where more runs shared the cores)"
            + (f"; {n_resumed} of them resumed an attempt that a stop interrupted, and their time is that of the "
               "last attempt only, so the sum is a lower bound and the means below leave them out" if n_resumed else "")
            + ".", ""]  # fmt: skip

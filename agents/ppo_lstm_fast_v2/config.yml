@@ -1,0 +1,71 @@
+env_id: GimBallFast-v2
+algo: ppo_lstm
+ppo_resolved:
+  policy: RecurrentActorCriticPolicy
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  target_kl: null
+  normalize_advantage: true
+  use_sde: false
+  sde_sample_freq: -1
+  learning_rate: 0.0003
+  clip_range: 0.2
+  policy_kwargs:
+    log_std_init: -1.0
+    ortho_init: true
+    activation_fn: torch.nn.modules.activation.Tanh
+    net_arch:
+      pi:
+      - 128
+      - 128
+      vf:
+      - 128
+      - 128
+    lstm_hidden_size: 64
+    n_lstm_layers: 1
+    enable_critic_lstm: false
+    shared_lstm: false
+  normalize:
+    norm_obs: true
+    norm_reward: true
+    clip_obs: 10.0
+    clip_reward: 10.0
+    gamma: 0.99
+    epsilon: 1.0e-08
+env_kwargs: {}
+hyperparams:
+  n_envs: 8
+  n_timesteps: 1000000
+  policy: MlpLstmPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
+  n_steps: 512
+  batch_size: 256
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_epochs: 10
+  ent_coef: 0.0
+  learning_rate: 0.0003
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  vf_coef: 0.5
+  policy_kwargs: dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128,
+    128], vf=[128, 128]), lstm_hidden_size=64, n_lstm_layers=1, enable_critic_lstm=False,
+    shared_lstm=False)
+hyperparams_file: agents/hyperparams/ppo_lstm.yml
+n_envs: 8
+total_timesteps: 1000000
+seed: 0
+vec_env: batch
+resumed_from: null
+resumed_at_timesteps: null
+overrides: null
+trained_from: null
+command: python train.py --env-id GimBallFast-v2 --algo ppo_lstm --env-kwargs --timesteps
+  1000000 --nthread 1 --seed 0 --hyperparams agents/hyperparams/ppo_lstm.yml --log-dir
+  runs/baselines/fast_v2_lstm/s0-e2e46554dac6 --no-progress

@@ -448,6 +448,23 @@ def trained_run(job: Job, m: Manifest) -> Path | None:
     return done[-1] if done else None
 
 
+def _versions_problem(run: Path) -> str | None:
+    """Why a training attempt was not made with this process's package versions (as its
+    config.yml records them), or None when it was."""
+    made = (yaml.safe_load((run / "config.yml").read_text()) or {}).get("versions") if (run / "config.yml").is_file() else None
+    if made is None:
+        return "its config.yml records no package versions"
+    other = version_differences(made)
+    return f"trained with {', '.join(other)}" if other else None
+
+
+def trained_here(job: Job, m: Manifest) -> Path | None:
+    """The job's finished run folder when it was trained with this process's package versions
+    (a record made from it names them), or None."""
+    done = trained_run(job, m)
+    return done if done is not None and _versions_problem(done) is None else None
+
+
 PROGRESS_EVERY = 120.0  # s between the progress lines of the runs under way
 
 
@@ -480,18 +497,17 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
     ``resumed``: filled with the attempt it resumed, where it resumed one."""
     from agents import training
 
-    done = trained_run(job, m)
+    done = trained_here(job, m)
     if done is not None:
         return done
     b, base = job.baseline, job.run_base(m)
+    if (other := trained_run(job, m)) is not None:
+        print(f"not using the finished {other}: {_versions_problem(other)}; training anew beside it", flush=True)
     resumable = []
     for r in _attempts(base, job):
-        if not ((r / f"{b.env_id}.zip").exists() or any(r.glob("rl_model_*_steps.zip"))):
+        if not ((r / f"{b.env_id}.zip").exists() or any(r.glob("rl_model_*_steps.zip"))) or _finished(r, b.timesteps):
             continue
-        made = (yaml.safe_load((r / "config.yml").read_text()) or {}).get("versions") if (r / "config.yml").is_file() else None
-        other = None if made is None else version_differences(made)
-        if other is None or other:  # (one run trained with two versions of its packages is neither's record)
-            why = f"trained with {', '.join(other)}" if other else "its config.yml records no package versions"
+        if why := _versions_problem(r):  # (one run trained with two versions of its packages is neither's record)
             print(f"not resuming {r}: {why}; training anew beside it", flush=True)
             continue
         resumable.append(r)
@@ -552,7 +568,7 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
                        "train_hash": job.train_hash, "config": job.config,
                        "commit": commit(), "versions": versions()}  # fmt: skip
     if b.trained:
-        earlier = trained_run(job, m)  # trained by an earlier build (then evaluated anew: a changed protocol)
+        earlier = trained_here(job, m)  # trained by an earlier build (then evaluated anew: a changed protocol)
         resumed = {}
         run = _train(job, m, nthread, resumed)
         if resumed:  # not the uninterrupted run's bits (SB3's checkpoints hold no env state): the record says so

@@ -166,7 +166,8 @@ def test_a_build_resumes_only_an_attempt_made_with_the_package_versions_here(tmp
     """A stopped attempt made with other versions (a machine since upgraded), or one that
     records none, is not continued: the build trains anew beside it and says why; an attempt
     with this process's versions (read from the packages' metadata, not from the code under
-    test) is resumed. (How a 4.1.0 attempt once became half of a 4.2.0 record.)"""
+    test) is resumed. A finished attempt stands for the job's run only where its versions are
+    these. (How a 4.1.0 attempt once became half of a 4.2.0 record.)"""
     from importlib.metadata import version
 
     from agents import training
@@ -205,6 +206,17 @@ def test_a_build_resumes_only_an_attempt_made_with_the_package_versions_here(tmp
     resumed = {}
     bl._train(job, m, nthread=1, resumed=resumed)
     assert asked[-1].resume == same and resumed == {"resumed_from": bl._rel(same)}
+    # a finished attempt is the job's run only where it was trained with the versions here: else a
+    # record made from it would name versions its training did not have
+    (same / "GimBall-v0.zip").write_bytes(b"")
+    (same / "train_summary.yml").write_text(yaml.safe_dump({"timesteps": job.baseline.timesteps}))
+    n = len(asked)
+    assert bl._train(job, m, nthread=1) == same and len(asked) == n  # (not trained again)
+    (same / "config.yml").write_text(yaml.safe_dump({"env_id": "GimBall-v0", "versions": {**here, "torch": "0.0.1"}}))
+    assert bl.trained_here(job, m) is None
+    bl._train(job, m, nthread=1)
+    assert len(asked) == n + 1 and asked[-1].resume is None
+    assert f"not using the finished {same}: trained with torch 0.0.1 (here {here['torch']})" in capsys.readouterr().out
 
 
 @pytest.mark.slow

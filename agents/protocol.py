@@ -72,6 +72,7 @@ import gimball_env  # noqa: F401
 from agents.controllers import ROBOT_SETS
 from agents.rollout import DEFAULT_ENVS, play
 from gimball_env.params import GRAVITY
+from gimball_env.task import REFERENCE_SHARE
 
 # "Tight bends": where the path needs more lateral acceleration at the task's target speed
 # than the lowest evaluated friction (mu = 0.05) can give. The same held-out seeds give the same
@@ -90,7 +91,7 @@ FRICTION_BUCKETS = {"low": 0.05, "mid": 0.2, "high": 1.0}
 CONTACTS = ("point", "patch")
 SUCCESS_CROSS_TRACK = 0.05  # m, mean |cross-track error| of a successful episode
 SUCCESS_PROGRESS = 0.9  # protocol v1: share of the schedule (target speed x time) a successful episode covers
-SUCCESS_REFERENCE = 0.9  # protocol v2: share of reference_distance a successful episode covers
+SUCCESS_REFERENCE = REFERENCE_SHARE  # protocol v2: share of reference_distance a successful episode covers (0.9)
 SUCCESS_SLIPPING = 0.05  # protocol v2: most share of its time a successful episode slips
 PROTOCOL_VERSION = 2
 EPISODE_SECONDS = 30.0  # the registered TimeLimit: 600 steps of 0.05 s

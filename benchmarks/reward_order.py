@@ -1,109 +1,201 @@
-"""Which speed does each reward pay best? The oracle at 0.6 x (creeping), 1.0 x and 1.2 x (overspeed) the profile, and at the target speed everywhere.
+"""Does the return order behaviours as the score does? Every behaviour of agents.behaviours on the v2 and v3 rewards.
 
-    python benchmarks/reward_order.py                      # writes benchmarks/results/reward_order.md
+    python benchmarks/reward_order.py                     # writes benchmarks/results/reward_order.md (+ .json)
     python benchmarks/reward_order.py --seeds 1 --out /tmp/r.md
 
-One episode per (task, contact, mu, tight test path, scale): its return on the v1 reward
-(progress paid against the feasible profile under the robot) and, from the same steps, on the
-v0 reward (against the fixed target speed), with its share of time slipping
-(agents.reference_check.oracle_episode). The v1 reward should rank 1.0 x first everywhere
-(tests/test_reference.py holds it on one path per row); the table shows where v0 does not.
+Each behaviour of :mod:`agents.behaviours` (the oracle, creeping, overspeed, the target speed
+everywhere, standing still, late starts, a 4 cm offset, leaving the path and, on the ice task,
+the oracle blind to the zones) plays the validation paths (seeds from 5 x 10^8, never a test
+path) of the tight and medium buckets, ``--seeds`` of each, at mu = 0.05, 0.2 and 1 on both
+contact models, on ``GimBallFast-v2`` / ``-v3`` and ``GimBallIce-v2`` / ``-v3``. v2 and v3 are
+the same physics, so each episode is the same on both (checked: its success must agree) and
+only the return differs. Per task and version it gives each behaviour's mean return as a
+fraction of the oracle's over the same episodes, its success (protocol v2's rule), the share
+of episodes on which the oracle's return is at least the behaviour's (a behaviour that drives
+exactly as the oracle ties it), and Goodman and Kruskal's gamma between the behaviours' mean
+return and their success rate over the pairs whose success rates differ.
+
+v3's acceptance (issue 36): the oracle highest on >= 95 % of episodes against every other
+behaviour, standing still <= 5 % of the oracle's return, every behaviour that fails in most of
+its episodes <= 0.9 x the oracle's, gamma >= 0.8 on each task.
 """
 
 from __future__ import annotations
 
+import itertools
+import json
+import math
 import sys
+from multiprocessing import Pool
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from agents import reference_check as rc  # noqa: E402
-from agents.protocol import held_out_set  # noqa: E402
 from gimball_env.cli import ArgumentParser, UsageError, run as run_cli  # noqa: E402
 from gimball_env.files import atomic_write_text  # noqa: E402
 
-CASES = [("GimBallFast-v1", "point", 0.05), ("GimBallFast-v1", "patch", 0.05), ("GimBallFast-v1", "point", 1.0),
-         ("GimBallFast-v1", "patch", 1.0), ("GimBallIce-v1", "point", 0.2), ("GimBallIce-v1", "patch", 0.2),
-         ("GimBallIce-v1", "point", 1.0), ("GimBallIce-v1", "patch", 1.0)]  # fmt: skip
-SCALES = (0.6, 1.0, 1.2)
 OUT = Path(__file__).resolve().parent / "results" / "reward_order.md"
+TASKS = ("GimBallFast", "GimBallIce")
+VERSIONS = ("v2", "v3")
+CONTACTS = ("point", "patch")
+FRICTIONS = (0.05, 0.2, 1.0)
+BUCKETS = ("tight", "medium")
+# a behaviour within this share of the oracle's return on an episode ties it: it drove as the oracle
+# did up to rounding (the zone-blind oracle where no zone binds: 0.02-0.05 % apart, the same
+# distance to 1 cm and the same success)
+TIE = 1e-3
+# acceptance on v3 (issue 36)
+BEST_SHARE, STAND_MOST, FAIL_MOST, GAMMA_LEAST = 0.95, 0.05, 0.9, 0.8
+
+_ENVS: dict = {}
+
+
+def play(env_id: str, contact: str, mu: float, seed: int, name: str) -> dict:
+    """One episode of behaviour ``name`` (agents.behaviours) on ``env_id`` at (contact, mu):
+    its return and the protocol's numbers of it (agents.reference_check.oracle_episode)."""
+    import gymnasium as gym
+
+    from agents.behaviours import behaviours
+    from agents.protocol import success
+    from agents.reference_check import oracle_episode
+
+    key = (env_id, contact, mu)
+    if key not in _ENVS:
+        _ENVS[key] = gym.make(env_id, contact_model=contact, friction=mu)
+    env = _ENVS[key]
+    policy = behaviours(zoned=env.unwrapped.task.friction_zones is not None)[name]
+    ep = oracle_episode(env, seed, policy=policy)
+    ok = success(ep["terminated"], ep["cross_track"], ep["reference_progress"], ep["slipping"])
+    return {"return": ep["env"], "success": float(ok), "reference_progress": ep["reference_progress"],
+            "slipping": ep["slipping"], "cross_track": ep["cross_track"], "terminated": ep["terminated"]}  # fmt: skip
+
+
+def _job(job):
+    task, version, contact, mu, bucket, seed, name = job
+    return job, play(f"{task}-{version}", contact, mu, seed, name)
+
+
+def gamma(returns, successes) -> float:
+    """Goodman and Kruskal's gamma between two sequences over the pairs whose ``successes``
+    differ: (concordant - discordant) / (concordant + discordant); NaN without such pairs."""
+    c = d = 0
+    for i, j in itertools.combinations(range(len(returns)), 2):
+        if successes[i] == successes[j] or returns[i] == returns[j]:
+            continue
+        s = (returns[i] - returns[j]) * (successes[i] - successes[j])
+        c, d = c + (s > 0), d + (s < 0)
+    return (c - d) / (c + d) if c + d else math.nan
+
+
+def summarise(episodes: dict, task: str, version: str) -> dict:
+    """Per behaviour of ``task`` on ``version``: mean return over the oracle's, success rate,
+    the share of episodes where the oracle's return is at least its own, mean distance over the
+    reference; and the task's gamma. ``episodes``: {(task, version, contact, mu, bucket, seed,
+    name): play's dict}."""
+    keys = [k for k in episodes if k[0] == task and k[1] == version]
+    names = list(dict.fromkeys(k[6] for k in keys))
+    cells = sorted({k[2:6] for k in keys})
+    ret = {n: np.array([episodes[(task, version, *c, n)]["return"] for c in cells]) for n in names}
+    ok = {n: np.array([episodes[(task, version, *c, n)]["success"] for c in cells]) for n in names}
+    ref = {n: np.array([episodes[(task, version, *c, n)]["reference_progress"] for c in cells]) for n in names}
+    oracle = ret["oracle"].mean()
+    rows = {n: {"fraction": float(ret[n].mean() / oracle), "success": float(ok[n].mean()),
+                "oracle_at_least": float(np.mean(ret["oracle"] >= ret[n] - TIE * np.abs(ret["oracle"]))),
+                "oracle_above": float(np.mean(ret["oracle"] > ret[n])), "reference_progress": float(ref[n].mean()),
+                "mean_return": float(ret[n].mean())}
+            for n in names}  # fmt: skip
+    g = gamma([rows[n]["mean_return"] for n in names], [rows[n]["success"] for n in names])
+    return {"behaviours": rows, "gamma": g, "episodes": len(cells)}
+
+
+def acceptance(summary: dict) -> dict:
+    """The v3 acceptance items of one task's summary: each (holds, the measured number)."""
+    rows = {n: r for n, r in summary["behaviours"].items() if n != "oracle"}
+    best = min(r["oracle_at_least"] for r in rows.values())
+    failing = [r["fraction"] for r in rows.values() if r["success"] < 0.5]
+    return {"oracle highest": (best >= BEST_SHARE, best),
+            "standing still": (rows["stand_still"]["fraction"] <= STAND_MOST, rows["stand_still"]["fraction"]),
+            "failing behaviours": (max(failing) <= FAIL_MOST, max(failing)),
+            "gamma": (summary["gamma"] >= GAMMA_LEAST, summary["gamma"])}  # fmt: skip
+
+
+def report(episodes: dict, command: str, seeds: int) -> tuple[str, dict]:
+    out = {}
+    lines = ["# Reward ordering: every gaming behaviour against the oracle, v2 and v3", "",
+             f"Made by `{command}` (see its docstring): the behaviours of `agents/behaviours.py` on the validation "
+             f"paths (seeds from 5 x 10^8), {seeds} of each of the tight and medium buckets, at μ "
+             f"{', '.join(f'{m:g}' for m in FRICTIONS)} on both contact models: {len(FRICTIONS) * 2 * 2 * seeds} "
+             "episodes per behaviour and task. v2 and v3 are the same physics, so each episode is the same on both "
+             "and only its return differs.", "",
+             "*return / oracle*: the behaviour's mean return over the oracle's on the same episodes; *oracle ≥*: the "
+             f"share of episodes on which the oracle's return is at least the behaviour's less {100 * TIE:g} % of the "
+             "oracle's (a tie: a behaviour that drives as the oracle does where nothing tells them apart), with, in "
+             "brackets, the share on which it is strictly above; *success*: protocol v2's rule; "
+             "*distance*: the distance covered over the reference distance.", ""]  # fmt: skip
+    for task in TASKS:
+        s = {v: summarise(episodes, task, v) for v in VERSIONS}
+        out[task] = {v: {**s[v], "acceptance": {k: [bool(h), float(x)] for k, (h, x) in acceptance(s[v]).items()}}
+                     for v in VERSIONS}  # fmt: skip
+        lines += [f"## {task}", "", "| behaviour | success | distance | v2 return / oracle | v2 oracle ≥ | "
+                  "v3 return / oracle | v3 oracle ≥ |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+        for n, r3 in s["v3"]["behaviours"].items():
+            r2 = s["v2"]["behaviours"][n]
+            lines.append(f"| {n} | {100 * r3['success']:.0f} % | {r3['reference_progress']:.2f} | "
+                         f"{r2['fraction']:.2f} | {100 * r2['oracle_at_least']:.0f} % ({100 * r2['oracle_above']:.0f} %) | "
+                         f"{r3['fraction']:.2f} | {100 * r3['oracle_at_least']:.0f} % ({100 * r3['oracle_above']:.0f} %) |")  # fmt: skip
+        lines += ["", f"Goodman and Kruskal's γ between mean return and success: v2 {s['v2']['gamma']:.2f}, "
+                  f"v3 {s['v3']['gamma']:.2f}.", "", "v3's acceptance:", ""]  # fmt: skip
+        a = acceptance(s["v3"])
+        words = {"oracle highest": f"the oracle's return at least every other behaviour's on ≥ {100 * BEST_SHARE:.0f} "
+                                   "% of episodes: worst {:.1%}",
+                 "standing still": f"standing still ≤ {STAND_MOST:g} × the oracle's return: {{:.2f}}",
+                 "failing behaviours": f"every behaviour failing in most episodes ≤ {FAIL_MOST:g} × the oracle's: "
+                                       "highest {:.2f}",
+                 "gamma": f"γ ≥ {GAMMA_LEAST:g}: {{:.2f}}"}  # fmt: skip
+        for k, (holds, x) in a.items():
+            lines.append(f"- {'holds' if holds else '**fails**'}: {words[k].format(x)}")
+        lines.append("")
+    return "\n".join(lines), out
 
 
 def _main(argv=None):
     ap = ArgumentParser(prog="python benchmarks/reward_order.py", description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=3, help="tight test paths per row (default 3)")
-    ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--seeds", type=int, default=5, help="validation paths per bucket (default 5)")
+    ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    ap.add_argument("--out", type=Path, default=OUT, help="the markdown to write (and its .json beside it)")
     args = ap.parse_args(argv)
-    if not 1 <= args.seeds <= 20:
-        raise UsageError(f"--seeds must be in [1, 20], got {args.seeds}")
-    given = sys.argv[1:] if argv is None else list(argv)
-    lines = [f"# Reward ordering: the oracle at {', '.join(f'{s:g}' for s in SCALES)} x the profile", "",
-             f"Made by `{' '.join(['python benchmarks/reward_order.py', *given])}` (see its docstring). Per row: the task's tight test paths (seeds from 10^9), one episode per scale; "
-             "returns summed over 600 steps. **Best** is the scale with the highest return on that reward.", "",
-             "The last of the four columns, *target*, is the same controller driving the target speed everywhere, "
-             "blind to the floor and the bend (what a policy that ignores friction does).", "",
-             "| task | contact | μ | seed | v1 return at 0.6 / 1.0 / 1.2 / target | v1 best | v0 return at 0.6 / 1.0 / "
-             "1.2 / target | v0 best | time slipping at 0.6 / 1.0 / 1.2 / target |",
-             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    wins = {"v1": 0, "v0": 0}  # rows where 1.0 x beats creeping and overspeed
-    beats_target = {"v1": 0, "v0": 0}
-    gap = {"v1": [], "v0": []}  # return of 1.0 x minus the best of the others
-    rows = 0
-    for env_id, contact, mu in CASES:
-        env = gym.make(env_id, friction=mu, contact_model=contact)
-        for seed in held_out_set(env_id, {}, args.seeds)["tight"]:
-            got = {s: rc.oracle_episode(env, seed, s) for s in SCALES}
-            got["target"] = rc.oracle_episode(env, seed, 1.0, follow="target")
-            keys = (*SCALES, "target")
-            best = {k: max(keys, key=lambda s: got[s][k]) for k in ("v1", "v0")}
-            for k in wins:
-                wins[k] += got[1.0][k] > max(got[0.6][k], got[1.2][k])
-                beats_target[k] += got[1.0][k] > got["target"][k]
-                gap[k].append(got[1.0][k] - max(got[s][k] for s in keys if s != 1.0))
-            rows += 1
-            name = lambda s: "target" if s == "target" else f"{s:g} x"  # noqa: E731
-            fmt = lambda k: " / ".join(f"{got[s][k]:.0f}" for s in keys)  # noqa: E731
-            lines.append(f"| {env_id} | {contact} | {mu:g} | {seed} | {fmt('v1')} | {name(best['v1'])} | {fmt('v0')} | "
-                         f"{name(best['v0'])} | " + " / ".join(f"{100 * got[s]['slipping']:.0f} %" for s in keys)
-                         + " |")  # fmt: skip
-            print(lines[-1], flush=True)
-        env.close()
-    # a blind policy on the ice layouts: its return on both rewards against the oracle's
-    from agents.evaluate import make_policy
+    if not 1 <= args.seeds <= 50:
+        raise UsageError(f"--seeds must be in [1, 50], got {args.seeds}")
+    if not 1 <= args.workers <= 64:
+        raise UsageError(f"--workers must be in [1, 64], got {args.workers}")
+    from agents.behaviours import behaviours
+    from agents.protocol import VALIDATION_SEED, held_out_set
 
-    blind = make_policy("ppo_robust_blind")
-    lines += ["", "## A blind policy on the ice layouts", "",
-              "`ppo_robust_blind` (no μ, no zones in training) on the same GimBallIce-v1 rows, against the oracle "
-              "(1.0 x): each return, and the oracle's lead on each reward.", "",
-              "| contact | μ | seed | blind: v1 / v0 return | oracle: v1 / v0 return | oracle's lead, v1 / v0 | "
-              "blind: time slipping |", "|---|---|---|---|---|---|---|"]  # fmt: skip
-    leads = {"v1": [], "v0": []}
-    for env_id, contact, mu in CASES:
-        if env_id != "GimBallIce-v1":
-            continue
-        env = gym.make(env_id, friction=mu, contact_model=contact)
-        for seed in held_out_set(env_id, {}, args.seeds)["tight"]:
-            b = rc.oracle_episode(env, seed, 1.0, policy=blind)
-            o = rc.oracle_episode(env, seed, 1.0)
-            for k in leads:
-                leads[k].append(o[k] - b[k])
-            lines.append(f"| {contact} | {mu:g} | {seed} | {b['v1']:.0f} / {b['v0']:.0f} | {o['v1']:.0f} / {o['v0']:.0f} "
-                         f"| {o['v1'] - b['v1']:.0f} / {o['v0'] - b['v0']:.0f} | {100 * b['slipping']:.0f} % |")  # fmt: skip
-            print(lines[-1], flush=True)
-        env.close()
-    lines += ["", f"The oracle's lead over the blind policy: v1 {np.mean(leads['v1']):.0f} on average "
-              f"({min(leads['v1']):.0f} to {max(leads['v1']):.0f}), v0 {np.mean(leads['v0']):.0f} "
-              f"({min(leads['v0']):.0f} to {max(leads['v0']):.0f})."]  # fmt: skip
-    lines += ["", "## Summary", "", f"1.0 x the profile earns more than creeping (0.6 x) and overspeed (1.2 x) on the v1 reward in "
-              f"{wins['v1']} of {rows} rows and on the v0 reward in {wins['v0']} of {rows}; more than the target "
-              f"speed everywhere in {beats_target['v1']} (v1) and {beats_target['v0']} (v0) of {rows}. Its lead over "
-              f"the best other speed: v1 {min(gap['v1']):.0f} to {max(gap['v1']):.0f}, v0 {min(gap['v0']):.0f} to "
-              f"{max(gap['v0']):.0f}."]  # fmt: skip
-    atomic_write_text(args.out, "\n".join(lines) + "\n")
-    print(lines[-1])
+    jobs = []
+    for task in TASKS:
+        seeds = held_out_set(f"{task}-v3", {}, args.seeds, start=VALIDATION_SEED)
+        names = list(behaviours(zoned=task == "GimBallIce"))
+        for version, contact, mu, bucket in itertools.product(VERSIONS, CONTACTS, FRICTIONS, BUCKETS):
+            jobs += [(task, version, contact, mu, bucket, seed, n) for seed in seeds[bucket] for n in names]
+    episodes = {}
+    with Pool(args.workers) as pool:
+        for i, (job, ep) in enumerate(pool.imap_unordered(_job, jobs, chunksize=4)):
+            episodes[job] = ep
+            if i % 100 == 0:
+                print(f"{i} of {len(jobs)} episodes", flush=True)
+    for job, ep in episodes.items():  # the same physics: the same episode on v2 and v3
+        twin = episodes[(job[0], "v3" if job[1] == "v2" else "v2", *job[2:])]
+        if ep["success"] != twin["success"] or ep["reference_progress"] != twin["reference_progress"]:
+            raise RuntimeError(f"{job}: v2 and v3 episodes differ, though the physics should be the same")
+    given = sys.argv[1:] if argv is None else list(argv)
+    text, out = report(episodes, " ".join(["python benchmarks/reward_order.py", *given]), args.seeds)
+    atomic_write_text(args.out, text)
+    out["episodes"] = [[*job, ep] for job, ep in sorted(episodes.items())]
+    atomic_write_text(args.out.with_suffix(".json"), json.dumps(out, indent=1) + "\n")
+    print(text)
+    return out
 
 
 def main(argv=None):

@@ -25,9 +25,22 @@ ICE_V1_KWARGS = {**ICE_KWARGS, "reward_speed": "reference"}
 FAST_V2_KWARGS = {**FAST_KWARGS, "reward_speed": "schedule"}
 ICE_V2_KWARGS = {**ICE_KWARGS, "reward_speed": "schedule"}
 
+# v3: a reward whose return is protocol v2's score (gimball_env.core.reward_terms). The v2 reward
+# paid cross-track and heading to a robot standing on the path (two thirds of the oracle's return)
+# and asked a robot behind its reference for the reference's speed on the floor ahead. v3's one
+# income is the distance gained along the path, up to the feasible profile's speed at the robot's
+# own position (overspeed costs); tracking, heading and slipping are factors on it; the lag behind
+# 90 % of the reference distance (the success rule's share) costs, and an early end costs the lag
+# of standing still to the horizon and a fixed charge (benchmarks/reward_order.py: the ordering).
+V3_REWARD = {"reward_form": "progress", "reward_speed": "reference", "slip_weight": 5.0, "slipping_weight": 1.0,
+             "lag_weight": 0.5, "termination_weight": 10.0}
+FAST_V3_KWARGS = {**FAST_KWARGS, **V3_REWARD}
+ICE_V3_KWARGS = {**ICE_KWARGS, **V3_REWARD}
+
 for _id, _kwargs in (("GimBall-v0", {}), ("GimBallFast-v0", FAST_KWARGS), ("GimBallIce-v0", ICE_KWARGS),
                      ("GimBallFast-v1", FAST_V1_KWARGS), ("GimBallIce-v1", ICE_V1_KWARGS),
-                     ("GimBallFast-v2", FAST_V2_KWARGS), ("GimBallIce-v2", ICE_V2_KWARGS)):
+                     ("GimBallFast-v2", FAST_V2_KWARGS), ("GimBallIce-v2", ICE_V2_KWARGS),
+                     ("GimBallFast-v3", FAST_V3_KWARGS), ("GimBallIce-v3", ICE_V3_KWARGS)):
     register(
         id=_id,
         entry_point="gimball_env.env:GimBallEnv",

@@ -29,11 +29,13 @@ import numpy as np
 from gimball_env import model as mdl
 from gimball_env import randomization
 from gimball_env.contact import (SLIP_FIELDS, SLIP_SPEED_THRESHOLD, arctan2, axle_kinematics, clip, contact_slip, cos,
-                                 exp, friction_usage, hypot, shell_frame, sin)  # fmt: skip
+                                 exp, floor, friction_usage, hypot, maximum, minimum, power, shell_frame, sin,
+                                 where)  # fmt: skip
 from gimball_env.params import ContactParams
 from gimball_env.paths import SAMPLE_SPACING, Path, make_path, project
 from gimball_env.reference import braking_distance, path_profile
-from gimball_env.task import DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, RANDOM_ZONES, TaskParams, path_length_for
+from gimball_env.task import (DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, RANDOM_ZONES, REFERENCE_SHARE, TaskParams,
+                              path_length_for)  # fmt: skip
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
 _PREVIEW_OFFSETS = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]  # samples ahead
@@ -63,7 +65,7 @@ OBS_NAMES = (
 # observe_floor_ahead=True: the floor's friction at the four preview points (after "friction")
 FLOOR_AHEAD_NAMES = tuple(f"floor_friction_{d:g}m" for d in PREVIEW_DISTANCES)
 
-REWARD_TERMS = ("cross_track", "heading", "progress", "slip", "spin", "ctrl")
+REWARD_TERMS = ("cross_track", "heading", "progress", "slip", "spin", "ctrl", "lag", "termination")
 
 # the preview entries' names, (x, y) per distance (the observation's and the noise model's)
 _PREVIEW_NAMES = tuple((f"preview_x_{d:g}m", f"preview_y_{d:g}m") for d in PREVIEW_DISTANCES)
@@ -230,20 +232,90 @@ def observation_terms(k: dict, cross, path_heading, curvature, ahead_x, ahead_y,
     return out
 
 
-def reward_terms(task: TaskParams, cross, cos_heading, path_speed, reference_speed, slip_speed, spin, drive,
-                 tilt) -> tuple:  # fmt: skip
+# the progress income's cost of each m/s above the speed asked for, per m/s below it earned: with 1
+# a robot ahead of the oracle (it overspeeds where the profile brakes) would about break even, the
+# time it gains paid at the episode's end at the full speed of the path there (benchmarks/reward_order.py:
+# the oracle blind to the friction zones out-earned the oracle on 11 % of ice episodes with 1)
+OVERSPEED_COST = 2.0
+
+
+def progress_income(path_speed, asked, target_speed):
+    """(min(v_s, v_r) - OVERSPEED_COST max(v_s - v_r, 0)) / v_t: the distance gained along the
+    path per unit of time, paid up to the speed asked for, v_r; beyond it each m/s costs twice
+    what one below earns (so overspeed pays less than v_r, and from 1.5 v_r nothing); negative
+    backwards. The v3 reward's only income (``reward_form="progress"``)."""
+    return (minimum(path_speed, asked) - OVERSPEED_COST * maximum(path_speed - asked, 0.0)) / target_speed
+
+
+def future_lag(behind, remaining, step_gain):
+    """sum_{k=1..K} max(0, behind + step_gain k), K = ``remaining``: the lag (m, summed over
+    steps) a robot that stands still from now on accrues, ``behind`` the metres it is behind now
+    (negative: ahead), ``step_gain`` what the reference share gains per step. Closed form:
+    j = the number of positive terms, the sum j behind + step_gain (the last j of 1..K)."""
+    j = clip(remaining - floor(maximum(-behind, 0.0) / step_gain), 0.0, remaining)
+    rest = remaining - j
+    return j * behind + step_gain * (remaining * (remaining + 1.0) - rest * (rest + 1.0)) / 2.0
+
+
+def reward_terms(task: TaskParams, cross, cos_heading, path_speed, reference_speed, slip_speed, slipping, spin,
+                 drive, tilt, behind, early, remaining) -> tuple:  # fmt: skip
     """The weighted reward terms of REWARD_TERMS (their sum is the reward), numbers or arrays
     alike; ``reference_speed`` (the profile's speed under the robot for ``reward_speed="reference"``,
-    the reference's own speed now for ``"schedule"``) is not used by ``"target"``."""
+    the reference's own speed now for ``"schedule"``) is not used by ``"target"``. ``behind``:
+    REFERENCE_SHARE x the reference distance less the distance covered (m); ``early``: the
+    episode ends at this step before its horizon and its path's end; ``remaining``: the steps
+    from this one to the horizon (TaskParams.horizon_steps).
+
+    ``reward_form="additive"`` (v0-v2): cross-track, heading and progress each an income
+    (``progress_reward``), less the slip, spin and control costs. ``"progress"`` (v3): the one
+    income is ``progress_income``, u; where it is positive the cross-track, heading and
+    slipping factors scale it, f_x = exp(-w_x (e / scale)^2), f_h = max(cos, 0)^w_h and
+    1 - slipping, and the terms are what each factor takes from it: cross-track
+    w_p u+ (f_x - 1), heading w_p u+ f_x (f_h - 1) and, in the slip term, -w_p u+ f_x f_h
+    slipping (so the three multiply: w_p u+ f_x f_h (1 - slipping)). Both forms then charge the
+    lag (-w_lag max(behind, 0) a step, and at an early end the lag of standing still to the
+    horizon) and an early end (-w_termination).
+
+    What v3 takes from the racing and path-following literature, and why: the income is the
+    progress along the centreline gained each step, as Fuchs et al. 2021 (Gran Turismo) and
+    Song et al. 2021 (drone racing, progress along the gates' path) pay it, so that only moving
+    along the path earns; unlike a race, the score asks for the feasible profile, not the
+    fastest lap, so progress is paid only up to the profile's speed at the robot's own position
+    (not at the episode's time: v2 told a robot behind its reference on ice to go as fast as the
+    reference on the dry floor ahead) and overspeed costs. Their wall or crash penalty is the
+    termination term here, with the lag a standing robot would still owe, so that an early end
+    never pays more than stopping. Tracking and heading multiply the income instead of adding to
+    it, so that no term pays a robot that does not move (v2 paid one on the path two thirds of
+    the oracle's return). The lag term is the success rule's distance share made dense."""
     w = task.weights
-    ref = None if task.reward_speed == "target" else reference_speed
+    slip_cost = -w["slip"] * slip_speed - w["slipping"] * where(slipping, 1.0, 0.0)
+    if task.reward_form == "additive":
+        ref = None if task.reward_speed == "target" else reference_speed
+        cross_term = w["cross_track"] * cross_track_reward(cross, task.tracking_scale)
+        heading_term = w["heading"] * cos_heading
+        progress_term = w["progress"] * progress_reward(path_speed, task.target_speed, ref)
+    else:
+        asked = task.target_speed if task.reward_speed == "target" else reference_speed
+        u = progress_income(path_speed, asked, task.target_speed)
+        paid = w["progress"] * maximum(u, 0.0)
+        e = cross / task.tracking_scale
+        f_x = exp(-w["cross_track"] * (e * e))
+        f_h = power(maximum(cos_heading, 0.0), w["heading"])
+        cross_term = paid * (f_x - 1.0)
+        heading_term = paid * f_x * (f_h - 1.0)
+        progress_term = w["progress"] * u
+        slip_cost = slip_cost - paid * f_x * f_h * where(slipping, 1.0, 0.0)
+    step_gain = REFERENCE_SHARE * task.target_speed * task.dt
+    lag = maximum(behind, 0.0) + where(early, future_lag(behind, remaining, step_gain), 0.0)
     return (
-        w["cross_track"] * cross_track_reward(cross, task.tracking_scale),
-        w["heading"] * cos_heading,
-        w["progress"] * progress_reward(path_speed, task.target_speed, ref),
-        -w["slip"] * slip_speed,
+        cross_term,
+        heading_term,
+        progress_term,
+        slip_cost,
         -w["spin"] * abs(spin),
         -w["ctrl"] * (drive * drive + tilt * tilt),
+        -w["lag"] * lag,
+        -w["termination"] * where(early, 1.0, 0.0),
     )
 
 
@@ -437,6 +509,7 @@ class Tasks:
         self.hint = np.zeros(n, dtype=np.int64)  # each robot's closest path sample
         self.table = None if single else PathTable(n)  # the batch's path lookups
         self.progress = np.zeros(n)
+        self.start = np.zeros(n)  # each robot's progress at its reset (the distance covered is from there)
         self.prev_action = np.zeros((n, 2))
         self.steps = np.zeros(n, dtype=np.int64)
         self.last_obs = np.zeros((n, len(self.obs_names)))
@@ -609,7 +682,7 @@ class Tasks:
         looks = [self._look_ahead(i, pp.index) for i, pp in zip(ids, pps)]
         for i, pp in zip(ids, pps):
             self.hint[i] = pp.index
-            self.progress[i] = pp.progress
+            self.progress[i] = self.start[i] = pp.progress
             self.targets[i] = self.paths[i].points[pp.index]
         _, progress, cross, heading, kappa = np.array(pps, dtype=np.float64).T
         ax = np.array([look[0] for look in looks]).T  # (4, len(ids)): a row per preview distance
@@ -742,7 +815,8 @@ class Tasks:
         reward, term, info = self._outcome(k, terms, progress, ref_v, asked, ref_d, actions[:, 0], actions[:, 1],
                                            self.progress[sel], self.end[sel], sensordata.T, mu_c, torsion_c, zone_c,
                                            self.friction[sel], self.models[sel], bad,
-                                           self.radius if self.radii is None else self.radii[sel])  # fmt: skip
+                                           self.radius if self.radii is None else self.radii[sel], self.start[sel],
+                                           self.steps[sel])  # fmt: skip
         if self.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
             good_rows = np.flatnonzero(good)
             obs[good_rows] = self._noisy(rows[good_rows], obs[good_rows])
@@ -799,7 +873,8 @@ class Tasks:
         reward, term, info = self._outcome(k, terms, pp.progress, ref_v, asked, ref_d, action[0], action[1],
                                            float(self.progress[0]), float(self.end[0]), sensordata.tolist(), mu_c,
                                            torsion_c, zone_c, float(self.friction[0]), self.models[0], False,
-                                           self.radius if self.radii is None else float(self.radii[0]))  # fmt: skip
+                                           self.radius if self.radii is None else float(self.radii[0]),
+                                           float(self.start[0]), steps)  # fmt: skip
         if self.noise is not None:
             obs = self._noisy([0], obs[None])[0]
         self.prev_action[0] = action
@@ -810,33 +885,41 @@ class Tasks:
         return obs, reward, term, truncated, info  # Python numbers throughout (tests/test_env.py)
 
     def _outcome(self, k, obs, progress, ref_v, asked, ref_d, drive, tilt, progress_before, end, sensors, mu_c, torsion_c,
-                 zone_c, mu, models, bad, radius):  # fmt: skip
+                 zone_c, mu, models, bad, radius, start, steps):  # fmt: skip
         """(reward, terminated, info) of a step from its kinematics ``k``, observation terms
         ``obs`` and path progress: the task's reward, termination and info, one robot's numbers
         or a batch's arrays alike (``sensors``: sensordata indexed by sensor, its rows for a
-        batch; ``mu_c``, ``torsion_c``, ``zone_c``: the floor of the step's last substeps)."""
+        batch; ``mu_c``, ``torsion_c``, ``zone_c``: the floor of the step's last substeps;
+        ``start``: the progress at the reset, ``steps``: this step's count since it)."""
         task = self.task
         path_speed = (progress - progress_before) / self.dt
         w = k["w"]
         slip_speed, spin = contact_slip(k["v0"], k["v1"], w[0], w[1], w[2], radius)
         cross, cos_h, kappa = obs["cross_track_error"], obs["cos_heading_error"], obs["path_curvature"]
-        terms = reward_terms(task, cross, cos_h, path_speed, asked, slip_speed, spin, drive, tilt)
-        reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5]
+        slipping = slip_speed > SLIP_SPEED_THRESHOLD
+        term = terminated(task, cross, k["lean"], k["swing"], progress, end)
+        early = term & (progress < end)  # (not at the path's end: the task done)
+        remaining = maximum(task.horizon_steps - steps, 0) * 1.0
+        behind = REFERENCE_SHARE * ref_d - (progress - start)
+        terms = reward_terms(task, cross, cos_h, path_speed, asked, slip_speed, slipping, spin, drive, tilt, behind,
+                             early, remaining)  # fmt: skip
+        reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5] + terms[6] + terms[7]
         a = self.sensor  # the contact sensor: found, force, torque (world)
         fn = sensors[a + 3]
         cone, tors, usage = friction_usage(fn, hypot(sensors[a + 1], sensors[a + 2]), abs(sensors[a + 6]), mu_c,
                                            torsion_c)  # fmt: skip
         info = {  # in INFO_FIELDS' order
             "reward_cross_track": terms[0], "reward_heading": terms[1], "reward_progress": terms[2],
-            "reward_slip": terms[3], "reward_spin": terms[4], "reward_ctrl": terms[5], "slip_speed": slip_speed,
+            "reward_slip": terms[3], "reward_spin": terms[4], "reward_ctrl": terms[5], "reward_lag": terms[6],
+            "reward_termination": terms[7], "slip_speed": slip_speed,
             "spin_slip": spin, "cone_usage": cone, "torsion_usage": tors, "friction_usage": usage, "normal_force": fn,
-            "airborne": fn <= 0.0, "slipping": slip_speed > SLIP_SPEED_THRESHOLD, "cross_track_error": cross,
+            "airborne": fn <= 0.0, "slipping": slipping, "cross_track_error": cross,
             "path_curvature": kappa, "heading_error": arctan2(obs["sin_heading_error"], cos_h), "progress": progress,
             "path_speed": path_speed, "speed": hypot(k["v0"], k["v1"]), "lean": k["lean"], "x_position": k["x"],
             "y_position": k["y"], "friction": mu, "floor_friction": mu_c, "friction_zone": zone_c,
             "contact_model": models, "reference_speed": ref_v, "reference_distance": ref_d, "sim_unstable": bad,
         }  # fmt: skip
-        return reward, terminated(task, cross, k["lean"], k["swing"], progress, end), info
+        return reward, term, info
 
     def _extend_path(self, i: int, t: float = 0.0):
         """Grow robot i's path by half (its samples so far unchanged, paths.Path.extended), up to

@@ -23,7 +23,7 @@ import numpy as np
 from gimball_env.core import REWARD_TERMS
 
 REWARD_FIELDS = tuple(f"reward_{t}" for t in REWARD_TERMS)  # summed in this order, as the env sums them
-assert len(REWARD_FIELDS) == 6
+assert len(REWARD_FIELDS) == 8
 # the info fields an episode keeps per step (its stable steps)
 COLUMNS = ("cross_track_error", "slip_speed", "slipping", "friction_zone", "path_curvature", "speed", "progress",
            "path_speed", "spin_slip", "friction_usage", "reference_distance")  # fmt: skip
@@ -110,7 +110,7 @@ class EpisodeRecorder:
         unstable = bool(info.get("sim_unstable", False))
         if not unstable:
             r = [info[key] for key in REWARD_FIELDS]
-            ep["return"] += float(r[0] + r[1] + r[2] + r[3] + r[4] + r[5])
+            ep["return"] += float(r[0] + r[1] + r[2] + r[3] + r[4] + r[5] + r[6] + r[7])
             rows = ep["rows"]
             for key in COLUMNS:
                 rows[key].append(info[key])

@@ -40,6 +40,14 @@ CAMERA_CONFIG_KEYS = ("type", "fixedcamid", "trackbodyid", "lookat", "distance",
 # reference point at the episode's time (the schedule it sets; the v2 tasks: under the robot, a
 # robot that never leaves the start matches the from-rest profile there, speed 0, and is paid in full)
 REWARD_SPEEDS = ("target", "reference", "schedule")
+# how the reward's terms combine (gimball_env.core.reward_terms): "additive" (v0-v2: tracking,
+# heading and progress each an income, summed) or "progress" (v3: the only income is distance
+# gained along the path at the speed asked for, tracking and heading factors on it)
+REWARD_FORMS = ("additive", "progress")
+# The share of the reference distance a robot must keep up with: protocol v2's success rule
+# (agents.protocol.SUCCESS_REFERENCE is this number) and the v3 reward's lag term, which costs
+# the distance by which the robot is behind this share of the reference.
+REFERENCE_SHARE = 0.9
 WEIGHT_LIMIT = 1e6  # reward weights: above this a per-step reward can overflow a float32 buffer's range of use
 
 
@@ -148,6 +156,10 @@ class TaskParams:
     friction_zones: Any = None
     zone_update_substeps: int = 1
     reward_speed: str = "target"
+    reward_form: str = "additive"
+    lag_weight: float = 0.0
+    slipping_weight: float = 0.0
+    termination_weight: float = 0.0
     observe_floor_ahead: bool = False
     action_latency: Any = 0
     observation_noise: float = 0.0
@@ -177,7 +189,7 @@ class TaskParams:
             raise ValueError(f"target_speed must be in (0, {top:.3g}] m/s (R * drive_no_load_speed), "
                              f"got {self.target_speed!r}") from None  # fmt: skip
         for name in ("cross_track_weight", "heading_weight", "progress_weight", "slip_weight", "spin_weight",
-                     "ctrl_cost_weight"):  # fmt: skip
+                     "ctrl_cost_weight", "lag_weight", "slipping_weight", "termination_weight"):  # fmt: skip
             set_(name, real(name, getattr(self, name), lo=0.0, hi=WEIGHT_LIMIT, lo_open=False))
         set_("tracking_scale", real("tracking_scale", self.tracking_scale, lo=1e-3, hi=100.0, lo_open=False))
         set_("max_path_error", real("max_path_error", self.max_path_error, lo=0.0, hi=1e3))
@@ -216,6 +228,7 @@ class TaskParams:
                              f"robot_randomization draws ({slowest.top_speed:.3g} m/s, R * drive_no_load_speed): "
                              f"narrow its radius or drive_no_load_speed range, or lower target_speed")  # fmt: skip
         set_("reward_speed", choice("reward_speed", self.reward_speed, REWARD_SPEEDS))
+        set_("reward_form", choice("reward_form", self.reward_form, REWARD_FORMS))
         set_("friction_zones", _friction_zones(self.friction_zones))
         set_("zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1,
                                              hi=self.frame_skip))
@@ -264,15 +277,25 @@ class TaskParams:
         return self.frame_skip * self.timestep
 
     @property
+    def horizon_steps(self) -> int:
+        """The episode's length in env steps as the task knows it: ``max_episode_seconds``, else
+        the registered TimeLimit's DEFAULT_EPISODE_STEPS (what the termination term charges up to)."""
+        if self.max_episode_seconds is None:
+            return DEFAULT_EPISODE_STEPS
+        return episode_steps_for(self.max_episode_seconds, self.dt)
+
+    @property
     def friction_range(self) -> tuple[float, float] | None:
         return self.friction if isinstance(self.friction, tuple) else None
 
     @property
     def weights(self) -> dict[str, float]:
-        """Reward-term weights, keyed by term name (env.REWARD_TERMS)."""
+        """Reward-term weights, keyed by term name (env.REWARD_TERMS), and "slipping" (the slip
+        term's cost per step spent slipping)."""
         return {"cross_track": self.cross_track_weight, "heading": self.heading_weight,
                 "progress": self.progress_weight, "slip": self.slip_weight, "spin": self.spin_weight,
-                "ctrl": self.ctrl_cost_weight}  # fmt: skip
+                "ctrl": self.ctrl_cost_weight, "lag": self.lag_weight,
+                "termination": self.termination_weight, "slipping": self.slipping_weight}  # fmt: skip
 
     @property
     def fastest_robot(self) -> RobotParams:

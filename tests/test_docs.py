@@ -11,6 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
     ("docs/environment.md", "benchmarks/results/env_step.md"),
     ("docs/environment.md", "benchmarks/results/profile_step.md"),
     ("docs/slip_sweep.md", "benchmarks/results/sweep_backends.md"),
+    ("docs/protocol.md", "benchmarks/results/reward_order.md"),
     ("docs/testing.md", None),
 ])  # fmt: skip
 def test_docs_tables_are_the_scripts_output(doc, result):
@@ -26,7 +27,7 @@ def test_docs_tables_are_the_scripts_output(doc, result):
             assert f"| {score_b} | {score_a} |" in quoted, (module, quoted)
         return
     rows = [r for r in (ROOT / result).read_text().splitlines() if r.startswith("| ") and "---" not in r]
-    body = [r for r in rows if not r.startswith(("| env |", "| backend |", "| N |"))]
+    body = [r for r in rows if not r.startswith(("| env |", "| backend |", "| N |", "| behaviour |"))]
     assert body
     for r in body:
         assert r in text, (doc, r)

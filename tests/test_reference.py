@@ -235,7 +235,7 @@ REWARD_CASES = [("GimBallFast-v1", "point", 0.05), ("GimBallFast-v1", "patch", 0
 def test_the_v1_rewards_optimum_is_driving_the_reference(env_id, contact, mu):
     """On one tight test path (with its ice layout on GimBallIce-v1), the oracle at 1.0 x the
     profile earns a higher v1 return than the same controller creeping (0.6 x) or overspeeding
-    (1.2 x, which slides or strays). Margins measured (benchmarks/results/reward_order.md, 24 rows):
+    (1.2 x, which slides or strays). Margins measured (benchmarks/results/reward_order_v1.md, 24 rows):
     the 1.0 x return leads both by at least 170 over 600 steps (creeping costs 0.4 v_ref / v_t a
     step), far beyond rounding. The v0 reward orders these three the same way on these paths; it
     charges the profile's own slow-downs, which v1 does not (the table)."""

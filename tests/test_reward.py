@@ -16,6 +16,9 @@ from gimball_env.env import OBS_NAMES, REWARD_TERMS, GimBallEnv
 
 WEIGHTS = {"cross_track": "cross_track_weight", "heading": "heading_weight", "progress": "progress_weight",
            "slip": "slip_weight", "spin": "spin_weight", "ctrl": "ctrl_cost_weight"}  # fmt: skip
+# the additive form's terms (v0-v2); "lag" and "termination" are 0 there at their default weights,
+# and the v3 form's terms are tests/test_reward_v3.py's
+ADDITIVE = tuple(WEIGHTS)
 
 
 def _rollout(seed=3, steps=120, **kwargs):
@@ -35,9 +38,10 @@ def _rollout(seed=3, steps=120, **kwargs):
 
 def test_each_term_is_its_formula():
     env, steps = _rollout()
+    assert REWARD_TERMS[: len(ADDITIVE)] == ADDITIVE
     w = {t: getattr(env, "_weights")[t] for t in REWARD_TERMS}
     scale, v_t = env.tracking_scale, env.target_speed
-    seen = {t: 0.0 for t in REWARD_TERMS}
+    seen = {t: 0.0 for t in ADDITIVE}
     for a, r, info in steps:
         a = np.clip(a, -1, 1)
         expect = {
@@ -47,22 +51,25 @@ def test_each_term_is_its_formula():
             "slip": -w["slip"] * info["slip_speed"],
             "spin": -w["spin"] * abs(info["spin_slip"]),
             "ctrl": -w["ctrl"] * float(a @ a),
+            "lag": 0.0,  # (weights 0 by default)
+            "termination": 0.0,
         }
         for t in REWARD_TERMS:
             # rel 1e-12: the same double arithmetic in another order
             assert info[f"reward_{t}"] == pytest.approx(expect[t], rel=1e-12, abs=1e-15), t
-            seen[t] = max(seen[t], abs(expect[t]))
+            if t in seen:
+                seen[t] = max(seen[t], abs(expect[t]))
         assert r == pytest.approx(sum(expect.values()), rel=1e-12, abs=1e-12)
     # the episode exercised every term: each reached a tenth of its weight's scale at least
     # (slip: 1 mm/s, spin: 0.1 rad/s, ctrl: a command of 0.3)
     floor = {"cross_track": 0.1, "heading": 0.05, "progress": 0.1, "slip": 0.01, "spin": 0.005, "ctrl": 0.002}
-    for t in REWARD_TERMS:
+    for t in ADDITIVE:
         assert seen[t] > floor[t], (t, seen[t])
     # and the cross-track term was not always at its peak: the robot was off the path
     assert min(info["reward_cross_track"] for _, _, info in steps) < 0.9 * w["cross_track"]
 
 
-@pytest.mark.parametrize("term", REWARD_TERMS)
+@pytest.mark.parametrize("term", ADDITIVE)
 def test_doubling_a_weight_doubles_its_term_and_nothing_else(term):
     base_env, base = _rollout(steps=60)
     kw = {WEIGHTS[term]: 2 * base_env._weights[term]}

@@ -343,7 +343,7 @@ def test_shipped_hyperparameters_are_zoo_format():
     table = yaml.safe_load(open(train.DEFAULT_HYPERPARAMS))
     registered = {k for k, spec in gym.registry.items() if spec.entry_point == "gimball_env.env:GimBallEnv"}
     assert registered == {"GimBall-v0", "GimBallFast-v0", "GimBallIce-v0", "GimBallFast-v1", "GimBallIce-v1",
-                          "GimBallFast-v2", "GimBallIce-v2"}
+                          "GimBallFast-v2", "GimBallIce-v2", "GimBallFast-v3", "GimBallIce-v3"}
     assert set(table) == registered  # every registered task has an entry
     for env_id in registered - {"GimBall-v0"}:  # (YAML merge keys: the GimBall-v0 entry, 1M steps)
         assert {k: v for k, v in table[env_id].items() if k != "n_timesteps"} == {

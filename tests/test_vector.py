@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import gimball_env  # noqa: F401
+import gimball_env
 from gimball_env.core import INFO_FIELDS
 from gimball_env.sb3 import GimBallVecEnv
 from gimball_env.vector import GimBallVectorEnv
@@ -40,6 +40,9 @@ CASES = {
     # the v2 reward (the schedule's speed), a latency drawn per episode, the sensor noise and pushes
     "schedule_latency": dict(SHORT, friction=(0.05, 1.0), reward_speed="schedule", action_latency=(0, 3),
                              observation_noise=1.0, pushes=1.0),
+    # the v3 reward (progress the one income, the lag, the early end's charge) on the ice task's floors
+    "v3_ice": dict(SHORT, **gimball_env.V3_REWARD, contact_model=("point", "patch"), friction=(0.05, 1.0),
+                   friction_zones="random", target_speed=1.0),
 }
 
 
@@ -77,8 +80,9 @@ def _assert_info_equal(ours: dict, ref: dict, where: str):
             assert key in ref and np.array_equal(ours["_" + key], ref["_" + key]), f"{where}: extra info {key!r}"
 
 
-# the point case in the fast tier, the others (1.5-3 s each) in the slow one (docs/testing.md)
-@pytest.mark.parametrize("case", [c if c == "point" else pytest.param(c, marks=pytest.mark.slow) for c in sorted(CASES)])
+# the point and v3 cases in the fast tier, the others (1.5-3 s each) in the slow one (docs/testing.md)
+@pytest.mark.parametrize("case", [c if c in ("point", "v3_ice") else pytest.param(c, marks=pytest.mark.slow)
+                                  for c in sorted(CASES)])  # fmt: skip
 def test_gymnasium_vector_env_equals_sync_vector_env_of_single_envs(case):
     kwargs = CASES[case]
     ours = gym.make_vec("GimBall-v0", num_envs=N, vectorization_mode="vector_entry_point", max_episode_steps=60,

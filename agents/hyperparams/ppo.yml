@@ -40,3 +40,9 @@ GimBallFast-v2:
 GimBallIce-v2:
   <<: *gimball
   n_timesteps: !!float 1e6
+GimBallFast-v3:
+  <<: *gimball
+  n_timesteps: !!float 1e6
+GimBallIce-v3:
+  <<: *gimball
+  n_timesteps: !!float 1e6

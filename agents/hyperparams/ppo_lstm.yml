@@ -35,3 +35,7 @@ GimBallFast-v2:
   <<: *lstm
 GimBallIce-v2:
   <<: *lstm
+GimBallFast-v3:
+  <<: *lstm
+GimBallIce-v3:
+  <<: *lstm

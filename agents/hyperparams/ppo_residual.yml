@@ -31,3 +31,7 @@ GimBallFast-v2:
   <<: *residual
 GimBallIce-v2:
   <<: *residual
+GimBallFast-v3:
+  <<: *residual
+GimBallIce-v3:
+  <<: *residual

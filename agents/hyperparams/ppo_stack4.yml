@@ -33,3 +33,7 @@ GimBallFast-v2:
   <<: *stack
 GimBallIce-v2:
   <<: *stack
+GimBallFast-v3:
+  <<: *stack
+GimBallIce-v3:
+  <<: *stack

@@ -1,0 +1,187 @@
+"""The v3 reward (``reward_form="progress"``): each term against its formula, and its return against the score.
+
+The formula test recomputes every term from the measured quantities in ``info``, the action,
+the reset's path progress and the profile the env plans with (``env.reference``, read at the
+robot's own sample), so a term paid against the wrong speed or to the wrong robot fails it.
+The ordering tests play the scripted behaviours of :mod:`agents.behaviours` (the ways to game
+a reward) against the oracle on validation paths: the full table is
+``benchmarks/reward_order.py``'s (benchmarks/results/reward_order.md).
+"""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import gimball_env
+from gimball_env.contact import SLIP_SPEED_THRESHOLD
+from gimball_env.env import REWARD_TERMS, GimBallEnv
+
+V3 = gimball_env.V3_REWARD
+# written here, not imported: the formula's constants as the docs state them
+OVERSPEED_COST = 2.0  # each m/s above the speed asked for costs twice what one below earns
+REFERENCE_SHARE = 0.9  # the success rule's share of the reference distance (agents.protocol.SUCCESS_REFERENCE)
+
+
+def _v3_env(**kwargs):
+    return GimBallEnv(**{**V3, "path": "circle", "path_radius": 3.0, "friction": 0.05, "reset_noise_scale": 0.05,
+                         **kwargs})  # fmt: skip
+
+
+def _expected(env, info, action, start, steps, early):
+    """Every v3 term from its formula (gimball_env.core.reward_terms' docstring), written here
+    again; the end's lag summed step by step (the env sums it in closed form)."""
+    w, v_t, dt = env.task.weights, env.target_speed, env.dt
+    v_s, v_r = info["path_speed"], info["reference_speed"]
+    u = (min(v_s, v_r) - OVERSPEED_COST * max(v_s - v_r, 0.0)) / v_t
+    paid = w["progress"] * max(u, 0.0)
+    f_x = math.exp(-w["cross_track"] * (info["cross_track_error"] / env.tracking_scale) ** 2)
+    f_h = max(math.cos(info["heading_error"]), 0.0) ** w["heading"]
+    slipping = 1.0 if info["slip_speed"] > SLIP_SPEED_THRESHOLD else 0.0
+    behind = REFERENCE_SHARE * info["reference_distance"] - (info["progress"] - start)
+    lag = max(behind, 0.0)
+    if early:  # standing still to the horizon, the reference's share gaining at most v_t a step
+        lag += sum(max(0.0, behind + REFERENCE_SHARE * v_t * dt * k) for k in range(1, 600 - steps + 1))
+    return {
+        "cross_track": paid * (f_x - 1.0),
+        "heading": paid * f_x * (f_h - 1.0),
+        "progress": w["progress"] * u,
+        "slip": -paid * f_x * f_h * slipping - w["slip"] * info["slip_speed"] - w["slipping"] * slipping,
+        "spin": -w["spin"] * abs(info["spin_slip"]),
+        "ctrl": -w["ctrl"] * float(action @ action),
+        "lag": -w["lag"] * lag,
+        "termination": -w["termination"] * (1.0 if early else 0.0),
+    }
+
+
+@pytest.mark.parametrize("reverse", [False, True], ids=["lively", "off the path"])
+def test_each_v3_term_is_its_formula_with_the_speed_asked_at_the_robots_own_position(reverse):
+    """A lively episode (a sinusoidal drive and tilt at a 1 m/s target on a mu = 0.05 circle of
+    2 m: off the path, turned, sliding, faster and slower than the profile, until it leaves the
+    path) and one that drives off the path at full tilt at once (the end's charge). Each term equals its formula, where the speed asked
+    for is the profile's at the robot's closest sample (env.reference, as the oracle reads it),
+    not at the episode's time; the terms sum to the reward."""
+    env = _v3_env(path_radius=2.0, target_speed=1.0)
+    env.reset(seed=3)
+    start = env.path_progress
+    seen = {t: 0.0 for t in REWARD_TERMS}
+    over = 0
+    for i in range(1, 601):
+        if reverse:
+            a = np.array([0.6, 1.0])
+        else:
+            a = np.array([0.7 + 0.3 * math.sin(0.05 * i), 0.4 * math.sin(0.03 * i)])
+        obs, r, term, trunc, info = env.step(a)
+        # the speed asked for: the profile at the robot's own sample
+        assert info["reference_speed"] == env.reference.speed[env.path_index]
+        expect = _expected(env, info, np.clip(a, -1, 1), start, i, term)
+        for t in REWARD_TERMS:
+            # rel 1e-9: the same double arithmetic in another order (the end's lag: a closed form
+            # against a sum of up to 600 terms)
+            assert info[f"reward_{t}"] == pytest.approx(expect[t], rel=1e-9, abs=1e-12), (t, i)
+            seen[t] = max(seen[t], abs(expect[t]))
+        assert r == pytest.approx(sum(info[f"reward_{t}"] for t in REWARD_TERMS), rel=1e-12, abs=1e-12)
+        over += info["path_speed"] > info["reference_speed"] + 0.05
+        if term or trunc:
+            break
+    if reverse:
+        assert term and i < 200 and seen["termination"] == V3["termination_weight"]
+        assert -info["reward_lag"] > 100.0  # the lag of standing still for the rest: many metres x steps
+    else:
+        assert over > 20  # it ran faster than the profile asked: the overspeed cost was exercised
+        for t in REWARD_TERMS:
+            assert seen[t] > 1e-3, (t, seen[t])
+
+
+def test_a_robot_standing_on_the_path_earns_nothing_but_its_lag():
+    """The v2 flaw: cross-track and heading were paid whether or not the robot moved. On v3 a
+    robot that never moves earns no tracking, heading or progress income (none of the three
+    sums to more than 1e-3 over 200 steps; the reset's noise rolls it by millimetres, which the
+    progress term pays as distance over v_t dt: under 1 of it is under 5 cm) and pays the lag
+    of a reference that leaves it behind."""
+    env = gym.make("GimBallFast-v3", friction=0.5, contact_model="point")
+    env.reset(seed=5)
+    total = {t: 0.0 for t in REWARD_TERMS}
+    for _ in range(200):
+        *_, info = env.step(np.zeros(2, np.float32))
+        for t in REWARD_TERMS:
+            total[t] += info[f"reward_{t}"]
+    for t in ("cross_track", "heading", "progress"):
+        assert total[t] < 1e-3, (t, total[t])
+    assert abs(total["progress"]) < 1.0
+    assert total["lag"] < -100.0
+
+
+def test_v3_validates_its_arguments():
+    with pytest.raises(ValueError, match="reward_form"):
+        GimBallEnv(reward_form="multiplicative")
+    for name in ("lag_weight", "slipping_weight", "termination_weight"):
+        with pytest.raises(ValueError, match=name):
+            GimBallEnv(**{name: -1.0})
+
+
+def _returns(env_id: str, contact: str, mu: float, seed: int, names) -> dict:
+    from agents.behaviours import behaviours
+    from agents.reference_check import oracle_episode
+
+    env = gym.make(env_id, contact_model=contact, friction=mu)
+    pols = behaviours(zoned=env.unwrapped.task.friction_zones is not None)
+    out = {n: oracle_episode(env, seed, policy=pols[n]) for n in names}
+    env.close()
+    return out
+
+
+# one validation path of the tight bucket (the first seed from 5 x 10^8 whose path bends at
+# over 0.7 /m), found by agents.protocol.held_out_set("GimBallFast-v3", {}, 1, VALIDATION_SEED)
+TIGHT_VALIDATION_SEED = 500000002
+
+
+def test_the_tight_seed_is_a_validation_path_of_the_tight_bucket():
+    from agents.protocol import VALIDATION_SEED, held_out_set
+
+    assert held_out_set("GimBallFast-v3", {}, 1, start=VALIDATION_SEED)["tight"] == [TIGHT_VALIDATION_SEED]
+
+
+ALL = ("oracle", "creep_0.6", "creep_0.8", "overspeed_1.1", "overspeed_1.25", "target_speed", "stand_still",
+       "late_2s", "late_5s", "offset_4cm", "leave_path")  # fmt: skip
+
+
+@pytest.mark.parametrize("contact, mu", [("point", 0.05), pytest.param("patch", 1.0, marks=pytest.mark.slow)])
+def test_on_v3_the_oracle_out_earns_every_gaming_behaviour_and_an_early_end_never_pays(contact, mu):
+    """On a tight validation path every behaviour earns less than the oracle; standing still
+    earns at most 5 % of it (it pays the lag: far below 0), and so does driving off the path at
+    once, the early end that a mostly negative per-step reward invites (its end is charged the
+    lag of standing still to the horizon: the formula test holds that charge).
+    The same episodes on v2 (the same physics) pay standing still over half the oracle's
+    return: the defect v3 removes. Margins: the closest behaviour (offset_4cm, 0.89 of the
+    oracle in benchmarks/results/reward_order.md) is 5 % below it on this path, far above the
+    rounding spread of a return across machines (below 0.1 %)."""
+    v3 = _returns("GimBallFast-v3", contact, mu, TIGHT_VALIDATION_SEED, ALL)
+    oracle = v3["oracle"]["env"]
+    assert oracle > 0
+    for name, ep in v3.items():
+        if name != "oracle":
+            assert ep["env"] < 0.99 * oracle, (name, ep["env"], oracle)
+    assert v3["stand_still"]["env"] <= 0.05 * oracle
+    assert v3["leave_path"]["env"] <= 0.05 * oracle and v3["leave_path"]["terminated"]
+    v2 = _returns("GimBallFast-v2", contact, mu, TIGHT_VALIDATION_SEED, ("oracle", "stand_still"))
+    assert v2["stand_still"]["env"] > 0.5 * v2["oracle"]["env"]
+
+
+@pytest.mark.slow
+def test_on_ice_v3_the_oracle_out_earns_the_oracle_blind_to_the_zones():
+    """Sliding through a zone earns less than slowing before it: on ice validation paths where
+    the zone-blind oracle slides (more than 5 % of its time slipping: it fails the rule), it
+    earns less than the oracle, which slows for the zones."""
+    from agents.protocol import VALIDATION_SEED, held_out_set
+
+    seeds = held_out_set("GimBallIce-v3", {}, 3, start=VALIDATION_SEED)["tight"]
+    slid = 0
+    for seed in seeds:
+        got = _returns("GimBallIce-v3", "point", 0.2, seed, ("oracle", "zone_blind"))
+        if got["zone_blind"]["slipping"] > 0.05:
+            slid += 1
+            assert got["zone_blind"]["env"] < 0.9 * got["oracle"]["env"], seed
+        assert got["zone_blind"]["env"] <= got["oracle"]["env"] + 1e-3 * abs(got["oracle"]["env"]), seed
+    assert slid >= 1  # (the paths were chosen by the bucket rule; at least one met a zone that binds)

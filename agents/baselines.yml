@@ -27,6 +27,20 @@ baselines:
   - {name: oracle_ice_v2, label: "oracle (model-based, plans with the profile), GimBallIce-v2", env_id: GimBallIce-v2, controller: model-based}
   - {name: oracle_fast_v1, label: "oracle (model-based, plans with the profile), GimBallFast-v1", env_id: GimBallFast-v1, controller: model-based}
   - {name: oracle_ice_v1, label: "oracle (model-based, plans with the profile), GimBallIce-v1", env_id: GimBallIce-v1, controller: model-based}
+  # the v3 tasks: the reward whose return is the score, the physics at 50/12 ms (docs/protocol.md)
+  - {name: oracle_fast_v3, label: "oracle (model-based, plans with the profile), GimBallFast-v3", env_id: GimBallFast-v3, controller: model-based}
+  - {name: oracle_ice_v3, label: "oracle (model-based, plans with the profile), GimBallIce-v3", env_id: GimBallIce-v3, controller: model-based}
+  # the v3 ladder: 3 seeds of each rung (the 4-stack dropped: it succeeded in no v2 test episode)
+  - {name: fast_v3_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallFast-v3", env_id: GimBallFast-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
+  - {name: fast_v3_floor_ahead, label: "PPO, floor ahead, GimBallFast-v3", env_id: GimBallFast-v3, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: fast_v3_told, label: "PPO told μ, GimBallFast-v3", env_id: GimBallFast-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: fast_v3_lstm, label: "RecurrentPPO, LSTM, GimBallFast-v3", env_id: GimBallFast-v3, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
+  - {name: fast_v3_blind, label: "PPO, blind MLP, GimBallFast-v3", env_id: GimBallFast-v3, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: ice_v3_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallIce-v3", env_id: GimBallIce-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
+  - {name: ice_v3_floor_ahead, label: "PPO, floor ahead, GimBallIce-v3", env_id: GimBallIce-v3, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: ice_v3_told, label: "PPO told μ, GimBallIce-v3", env_id: GimBallIce-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
+  - {name: ice_v3_lstm, label: "RecurrentPPO, LSTM, GimBallIce-v3", env_id: GimBallIce-v3, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
+  - {name: ice_v3_blind, label: "PPO, blind MLP, GimBallIce-v3", env_id: GimBallIce-v3, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   # the fast task, v2 reward: 3 seeds of each rung
   - {name: fast_v2_blind, label: "PPO, blind MLP, GimBallFast-v2", env_id: GimBallFast-v2, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: fast_v2_told, label: "PPO told μ, GimBallFast-v2", env_id: GimBallFast-v2, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}

@@ -2,6 +2,7 @@
 
     python -m agents.reference_check                       # writes docs/validation/reference.md
     python -m agents.reference_check --episodes 3 --scales 1.0 1.15 --out /tmp/r.md
+    python -m agents.reference_check --env-id GimBallFast-v3 --out docs/validation/reference_v3.md
 
 The oracle (agents.model_based, planning with the profile of gimball_env.reference) drives the
 fast task's tight test paths (the protocol's tight bucket, seeds from 10^9) at ``scale`` times
@@ -76,16 +77,17 @@ def fails(ep: dict) -> bool:
     return ep["slipping"] > SLIDES or ep["max_cross_track"] > LEAVES or ep["terminated"]
 
 
-def measure(episodes: int, scales, cells=CELLS, seeds=None) -> list[dict]:
+def measure(episodes: int, scales, cells=CELLS, seeds=None, env_id: str = ENV_ID) -> list[dict]:
     from agents.protocol import held_out_set
 
-    seeds = seeds or held_out_set(ENV_ID, {}, episodes)["tight"]
+    seeds = seeds or held_out_set(env_id, {}, episodes)["tight"]
     rows = []
     for contact, mu in cells:
-        env = gym.make(ENV_ID, friction=mu, contact_model=contact)
+        env = gym.make(env_id, friction=mu, contact_model=contact)
         for scale in scales:
             eps = [oracle_episode(env, seed, scale) for seed in seeds]
-            rows.append({"contact": contact, "mu": mu, "scale": scale, "seeds": list(seeds), "episodes": eps})
+            rows.append({"contact": contact, "mu": mu, "scale": scale, "seeds": list(seeds), "episodes": eps,
+                         "env_id": env_id})
         env.close()
     return rows
 
@@ -102,7 +104,7 @@ def report(rows: list[dict], command: str) -> str:
     n = len(rows[0]["episodes"])
     lines = ["# The feasible speed profile against MuJoCo, from both sides", "",
              f"Made by `{command}`. The oracle (`agents.model_based`, planning with the profile of "
-             f"`gimball_env.reference`) drives `{ENV_ID}`'s tight "
+             f"`gimball_env.reference`) drives `{rows[0]['env_id']}`'s tight "
              f"test paths (seeds {rows[0]['seeds']}) at scale x the profile. An episode *slides* when it slips on "
              f"more than {100 * SLIDES:.0f} % of its time and *leaves the path* when its |cross-track| exceeds "
              f"{100 * LEAVES:.0f} cm at some step.", "",
@@ -133,12 +135,16 @@ def _main(argv=None):
     ap.add_argument("--episodes", type=int, default=5, help="tight test paths per cell (default 5)")
     ap.add_argument("--scales", type=float, nargs="+", default=list(SCALES), help="multiples of the profile")
     ap.add_argument("--out", type=Path, default=OUT, help="the markdown report to write")
+    ap.add_argument("--env-id", default=ENV_ID, help=f"the fast task's version (default {ENV_ID})")
     args = ap.parse_args(argv)
+    fast = [f"GimBallFast-v{v}" for v in range(4) if f"GimBallFast-v{v}" in gym.registry]
+    if args.env_id not in fast:
+        raise UsageError(f"--env-id must be one of {fast}, got {args.env_id!r}")
     if not 1 <= args.episodes <= 100:
         raise UsageError(f"--episodes must be in [1, 100], got {args.episodes}")
     if not all(math.isfinite(s) and 0.1 <= s <= 3.0 for s in args.scales):
         raise UsageError(f"--scales must be in [0.1, 3], got {args.scales}")
-    rows = measure(args.episodes, args.scales)
+    rows = measure(args.episodes, args.scales, env_id=args.env_id)
     given = sys.argv[1:] if argv is None else list(argv)
     text = report(rows, " ".join(["python -m agents.reference_check", *map(str, given)]))
     atomic_write_text(args.out, text)

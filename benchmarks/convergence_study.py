@@ -65,14 +65,15 @@ def turn(contact: ContactParams, sim: SimParams, drive=0.5, tilt=0.5):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="benchmarks/results/convergence.md")
-    ap.add_argument("--steps", default="0.5,1,2,4", help="timesteps in ms")
+    ap.add_argument("--steps", default="0.5,1,2,4,4.1666667,5,6.25", help="timesteps in ms")
+    ap.add_argument("--integrators", default="Euler,implicitfast,RK4", help="MuJoCo integrators")
     args = ap.parse_args()
     steps = [float(s) * 1e-3 for s in args.steps.split(",")]
     point = ContactParams("point", friction=0.5)
     patch = ContactParams("patch", friction=0.5, patch_diameter=0.02)
     ref = {name: turn(c, SimParams(2.5e-4, "RK4")) for name, c in (("point", point), ("patch", patch))}
     rows = []
-    for integ in ("Euler", "implicitfast", "RK4"):
+    for integ in args.integrators.split(","):
         for h in steps:
             sim = SimParams(h, integ)
             p, q = turn(point, sim), turn(patch, sim)
@@ -104,7 +105,10 @@ def main():
         f"radius {ref['point']['radius']:.4f} m. Patch (d = 20 mm) reference: lean "
         f"{ref['patch']['lean']:.4f} rad, radius {ref['patch']['radius']:.4f} m "
         f"(R/tan lean = {ref['patch']['kin_radius']:.4f} m).",
-        "Averages over t in [12, 20] s. Produced by `python benchmarks/convergence_study.py`.",
+        "Averages over t in [12, 20] s. Produced by `python benchmarks/convergence_study.py`"
+        + (f" `--steps {args.steps}`" if args.steps != ap.get_default("steps") else "")
+        + (f" `--integrators {args.integrators}`" if args.integrators != ap.get_default("integrators") else "")
+        + ".",
         "",
         head,
         "|" + "---|" * 11,

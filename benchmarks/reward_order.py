@@ -7,9 +7,9 @@ Each behaviour of :mod:`agents.behaviours` (the oracle, creeping, overspeed, the
 everywhere, standing still, late starts, a 4 cm offset, leaving the path and, on the ice task,
 the oracle blind to the zones) plays the validation paths (seeds from 5 x 10^8, never a test
 path) of the tight and medium buckets, ``--seeds`` of each, at mu = 0.05, 0.2 and 1 on both
-contact models, on ``GimBallFast-v2`` / ``-v3`` and ``GimBallIce-v2`` / ``-v3``. v2 and v3 are
-the same physics, so each episode is the same on both (checked: its success must agree) and
-only the return differs. Per task and version it gives each behaviour's mean return as a
+contact models, on ``GimBallFast-v2`` / ``-v3`` and ``GimBallIce-v2`` / ``-v3`` (v3 steps its
+physics at 50/12 ms, v2 at 2 ms: the same behaviour's episodes differ a little between them, so
+each version's success is its own). Per task and version it gives each behaviour's mean return as a
 fraction of the oracle's over the same episodes, its success (protocol v2's rule), the share
 of episodes on which the oracle's return is at least the behaviour's (a behaviour that drives
 exactly as the oracle ties it), and Goodman and Kruskal's gamma between the behaviours' mean
@@ -127,24 +127,25 @@ def report(episodes: dict, command: str, seeds: int) -> tuple[str, dict]:
              f"Made by `{command}` (see its docstring): the behaviours of `agents/behaviours.py` on the validation "
              f"paths (seeds from 5 x 10^8), {seeds} of each of the tight and medium buckets, at μ "
              f"{', '.join(f'{m:g}' for m in FRICTIONS)} on both contact models: {len(FRICTIONS) * 2 * 2 * seeds} "
-             "episodes per behaviour and task. v2 and v3 are the same physics, so each episode is the same on both "
-             "and only its return differs.", "",
+             "episodes per behaviour, task and version. v3 steps its physics at 50/12 ms and v2 at 2 ms, so a "
+             "behaviour's episodes differ a little between the versions, and each has its own success.", "",
              "*return / oracle*: the behaviour's mean return over the oracle's on the same episodes; *oracle ≥*: the "
              f"share of episodes on which the oracle's return is at least the behaviour's less {100 * TIE:g} % of the "
              "oracle's (a tie: a behaviour that drives as the oracle does where nothing tells them apart), with, in "
              "brackets, the share on which it is strictly above; *success*: protocol v2's rule; "
-             "*distance*: the distance covered over the reference distance.", ""]  # fmt: skip
+             "*distance*: the distance covered over the reference distance (v3).", ""]  # fmt: skip
     for task in TASKS:
         s = {v: summarise(episodes, task, v) for v in VERSIONS}
         out[task] = {v: {**s[v], "acceptance": {k: [bool(h), float(x)] for k, (h, x) in acceptance(s[v]).items()}}
                      for v in VERSIONS}  # fmt: skip
-        lines += [f"## {task}", "", "| behaviour | success | distance | v2 return / oracle | v2 oracle ≥ | "
-                  "v3 return / oracle | v3 oracle ≥ |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+        lines += [f"## {task}", "", "| behaviour | v2 success | v2 return / oracle | v2 oracle ≥ | v3 success | "
+                  "v3 distance | v3 return / oracle | v3 oracle ≥ |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
         for n, r3 in s["v3"]["behaviours"].items():
             r2 = s["v2"]["behaviours"][n]
-            lines.append(f"| {n} | {100 * r3['success']:.0f} % | {r3['reference_progress']:.2f} | "
-                         f"{r2['fraction']:.2f} | {100 * r2['oracle_at_least']:.0f} % ({100 * r2['oracle_above']:.0f} %) | "
-                         f"{r3['fraction']:.2f} | {100 * r3['oracle_at_least']:.0f} % ({100 * r3['oracle_above']:.0f} %) |")  # fmt: skip
+            lines.append(f"| {n} | {100 * r2['success']:.0f} % | {r2['fraction']:.2f} | "
+                         f"{100 * r2['oracle_at_least']:.0f} % ({100 * r2['oracle_above']:.0f} %) | "
+                         f"{100 * r3['success']:.0f} % | {r3['reference_progress']:.2f} | {r3['fraction']:.2f} | "
+                         f"{100 * r3['oracle_at_least']:.0f} % ({100 * r3['oracle_above']:.0f} %) |")  # fmt: skip
         lines += ["", f"Goodman and Kruskal's γ between mean return and success: v2 {s['v2']['gamma']:.2f}, "
                   f"v3 {s['v3']['gamma']:.2f}.", "", "v3's acceptance:", ""]  # fmt: skip
         a = acceptance(s["v3"])
@@ -185,15 +186,14 @@ def _main(argv=None):
             episodes[job] = ep
             if i % 100 == 0:
                 print(f"{i} of {len(jobs)} episodes", flush=True)
-    for job, ep in episodes.items():  # the same physics: the same episode on v2 and v3
-        twin = episodes[(job[0], "v3" if job[1] == "v2" else "v2", *job[2:])]
-        if ep["success"] != twin["success"] or ep["reference_progress"] != twin["reference_progress"]:
-            raise RuntimeError(f"{job}: v2 and v3 episodes differ, though the physics should be the same")
     given = sys.argv[1:] if argv is None else list(argv)
     text, out = report(episodes, " ".join(["python benchmarks/reward_order.py", *given]), args.seeds)
     atomic_write_text(args.out, text)
-    out["episodes"] = [[*job, ep] for job, ep in sorted(episodes.items())]
-    atomic_write_text(args.out.with_suffix(".json"), json.dumps(out, indent=1) + "\n")
+    # every episode, a line each (to rescore under another rule without playing them again)
+    rows = [json.dumps([*job, {k: round(v, 6) if isinstance(v, float) else v for k, v in ep.items()}])
+            for job, ep in sorted(episodes.items())]
+    body = json.dumps(out, indent=1)
+    atomic_write_text(args.out.with_suffix(".json"), body[:-2] + ',\n "episodes": [\n' + ",\n".join(rows) + "\n ]\n}\n")
     print(text)
     return out
 

@@ -8,8 +8,8 @@ zone time): its curvature, the floor's mu under it (the friction zones), the fea
 profile (info["reference_speed"]'s source, gimball_env.reference), the speed along the path
 of the oracle (agents.model_based, which plans with the profile) and of a blind policy
 (agents/ppo_robust_blind: no mu, no zones in training), each over its own episode, and the
-v3 reward each earns along the path (GimBallIce-v3; the v1, v2 and v3 ice tasks are the same
-physics, so the episodes are the ones the v1 figure showed).
+v3 reward each earns along the path: every episode on GimBallIce-v3 (its physics at 50/12 ms;
+the v1 figure's episodes, at 2 ms, look the same to the eye).
 """
 
 from __future__ import annotations

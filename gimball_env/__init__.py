@@ -2,7 +2,7 @@
 
 from gymnasium.envs.registration import register
 
-from gimball_env.params import ContactParams, RobotParams, SimParams
+from gimball_env.params import V3_SIM, ContactParams, RobotParams, SimParams
 
 __version__ = "0.1.0"
 
@@ -34,8 +34,11 @@ ICE_V2_KWARGS = {**ICE_KWARGS, "reward_speed": "schedule"}
 # of standing still to the horizon and a fixed charge (benchmarks/reward_order.py: the ordering).
 V3_REWARD = {"reward_form": "progress", "reward_speed": "reference", "slip_weight": 5.0, "slipping_weight": 1.0,
              "lag_weight": 0.5, "termination_weight": 10.0}
-FAST_V3_KWARGS = {**FAST_KWARGS, **V3_REWARD}
-ICE_V3_KWARGS = {**ICE_KWARGS, **V3_REWARD}
+# ... stepped with RK4 at 50/12 ms, 12 substeps an env step (gimball_env.params.V3_SIM: 2.1x less
+# physics per step than 2 ms at the same 50 ms dt)
+V3_STEP = {"timestep": V3_SIM.timestep, "integrator": V3_SIM.integrator, "frame_skip": round(0.05 / V3_SIM.timestep)}
+FAST_V3_KWARGS = {**FAST_KWARGS, **V3_REWARD, **V3_STEP}
+ICE_V3_KWARGS = {**ICE_KWARGS, **V3_REWARD, **V3_STEP}
 
 for _id, _kwargs in (("GimBall-v0", {}), ("GimBallFast-v0", FAST_KWARGS), ("GimBallIce-v0", ICE_KWARGS),
                      ("GimBallFast-v1", FAST_V1_KWARGS), ("GimBallIce-v1", ICE_V1_KWARGS),

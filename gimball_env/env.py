@@ -262,7 +262,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     - `GimBallFast-v2`, `GimBallIce-v2`: the same tasks with `reward_speed="schedule"`.
     - `GimBallFast-v3`, `GimBallIce-v3`: the same tasks with the v3 reward,
       `gimball_env.V3_REWARD`: `reward_form="progress"`, `reward_speed="reference"`,
-      `slip_weight=5`, `slipping_weight=1`, `lag_weight=0.5`, `termination_weight=10`.
+      `slip_weight=5`, `slipping_weight=1`, `lag_weight=0.5`, `termination_weight=10`,
+      stepped with RK4 at 50/12 ms, 12 substeps an env step (`gimball_env.V3_STEP`;
+      dt stays 50 ms).
 
     ## Notes
     With the additive form (v0-v2) and no lag or termination weight, raising the
@@ -300,9 +302,12 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       and asked a robot behind its reference for the reference's speed on the floor ahead. v3's one
       income is distance gained at up to the profile's speed at the robot's own position, tracking,
       heading and slipping are factors on it, the lag behind 0.9 of the reference distance costs, and
-      an early end costs the lag of standing still to the horizon. Dynamics, observation, termination,
-      floors and test sets are v2's; `info` gains `reward_lag` and `reward_termination` on every
-      version (0 before v3).
+      an early end costs the lag of standing still to the horizon. The physics steps with RK4 at
+      50/12 ms instead of 2 ms (12 substeps of the same 50 ms env step; `gimball_env.params.V3_SIM`,
+      chosen from `benchmarks/convergence_study.py` and checked by `benchmarks/v3_step.py`): 0.60x
+      the wall time of an oracle's env step, within 0.07 % of the converged turning radius. The
+      model, observation, termination, floors and test sets are v2's; `info` gains `reward_lag` and
+      `reward_termination` on every version (0 before v3).
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}

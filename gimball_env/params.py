@@ -234,3 +234,14 @@ class SimParams:
     @property
     def solref_timeconst(self) -> float:
         return self.solref_factor * self.timestep
+
+
+# The v3 tasks' step (GimBallFast-v3, GimBallIce-v3): RK4 at h = 50/12 ms (4.17 ms, 12 substeps
+# keep dt = 50 ms), 2.1x less physics per env step than 2 ms. python benchmarks/convergence_study.py
+# --steps 3.3333333,4.1666667,5 --integrators RK4: +0.01 % lean, -0.07 % radius, 2.3 mm after
+# 20 s and a slip floor of 0.27 mm/s (point) at 4.17 ms, below a tenth of the 5 mm/s "slipping"
+# threshold. 5 ms (10 substeps) was the first choice: its contact (solref = 2h = 10 ms) sinks the
+# resting ball by 0.12 mm, past the 0.1 mm that tests/test_model_physics.py holds; 4.17 ms sinks
+# it by 0.09 mm and passes every open-loop check there at its tolerance. benchmarks/v3_step.py
+# checks the env on it. GimBall-v0..v2 and the rigs keep their steps.
+V3_SIM = SimParams(timestep=0.05 / 12, integrator="RK4")

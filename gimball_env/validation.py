@@ -168,11 +168,13 @@ def figure6_data(mus=(0.1, 0.2, 0.4), theta: float = 0.2, accel: float = 1.0, sp
 # --------------------------------------------------------------- experiment 6
 
 
-def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, seconds: float = 20.0, window: float = 6.0):
+def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, seconds: float = 20.0, window: float = 6.0,
+               sim: SimParams = SimParams()):  # fmt: skip
     """The full GimBall model turning under constant drive and tilt commands
     (a constant-speed, constant-lean controller: the motor's back-EMF holds the
-    speed, the servo the pendulum's side angle, and the lean settles).  Returns
-    the measured steady radius, the lean, and the model's inertias."""
+    speed, the servo the pendulum's side angle, and the lean settles), stepped with
+    ``sim`` (the tasks' default step).  Returns the measured steady radius, the lean,
+    and the model's inertias."""
     from gimball_env.model import PENDULUM, SHELL, YOKE
 
     rolls, ipzs = [], []
@@ -191,7 +193,7 @@ def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, se
             ipz += izz_body + m.body_mass[b] * (r[0] ** 2 + r[1] ** 2)
         ipzs.append(ipz)
 
-    run = open_loop(drive, tilt, seconds, contact=contact, robot=ROBOT, window=window, sample=sample)
+    run = open_loop(drive, tilt, seconds, contact=contact, robot=ROBOT, sim=sim, window=window, sample=sample)
     lean, speed, yaw, ipz = run["lean"], run["speed"], run["yaw_rate"], float(np.mean(ipzs))
     R, I0, I = ROBOT.radius, ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia
     measured = speed / yaw

@@ -7,10 +7,13 @@ import numpy as np
 import pytest
 
 from gimball_env.model import build_model, mjcf
-from gimball_env.params import ContactParams, RobotParams
+from gimball_env.params import V3_SIM, ContactParams, RobotParams, SimParams
 from gimball_env.validation import lean_limit_speed, open_loop
 
 R = RobotParams().radius
+# the open-loop checks run at each step a task uses: the default 2 ms (GimBall-v0..v2) and the
+# v3 tasks' 4.17 ms (gimball_env.params.V3_SIM), with the same tolerances
+TASK_STEPS = pytest.mark.parametrize("sim", [SimParams(), V3_SIM], ids=["2ms", "v3"])
 
 
 def test_model_masses_and_inertia_come_from_params():
@@ -45,9 +48,10 @@ def test_single_friction_pair_and_no_geom_contacts():
     assert "condim=\"6\"" not in mjcf(contact=ContactParams("patch"))
 
 
-def test_rests_still():
+@TASK_STEPS
+def test_rests_still(sim):
     """Released at rest with the pendulum hanging, the ball stays put (no creep)."""
-    r = open_loop(0.0, 0.0, 5.0, window=5.0)
+    r = open_loop(0.0, 0.0, 5.0, window=5.0, sim=sim)
     # Soft contact settles by solref-limited penetration (well under 0.1 mm);
     # 1e-5 m horizontal drift is two orders below anything the env reports.
     assert abs(r["qpos"][0]) < 1e-5 and abs(r["qpos"][1]) < 1e-5
@@ -58,29 +62,31 @@ def test_rests_still():
     assert r["warnings"] == 0
 
 
-def test_constant_drive_rolls_straight_forward_at_back_emf_speed():
+@TASK_STEPS
+def test_constant_drive_rolls_straight_forward_at_back_emf_speed(sim):
     """Positive drive rolls forward (+x); with no rolling resistance the motor's
     back-EMF sets the steady speed u * R * omega0."""
-    r = open_loop(0.5, 0.0, 8.0, window=2.0)
+    r = open_loop(0.5, 0.0, 8.0, window=2.0, sim=sim)
     # 8 s towards 0.9 m/s with a ~1 s motor time constant: about 6.3 m (measured
     # 6.29); > 3 m is forward and at the right order (a wrong sign gives < 0)
     assert r["qpos"][0] > 3.0
     assert abs(r["qpos"][1]) < 1e-4  # straight: symmetric model, no tilt
     # steady state reached within 1 % (the motor time constant is ~1 s)
     assert r["speed"] == pytest.approx(0.5 * RobotParams().top_speed, rel=0.01)
-    back = open_loop(-0.5, 0.0, 4.0, window=1.0)
+    back = open_loop(-0.5, 0.0, 4.0, window=1.0, sim=sim)
     assert back["qpos"][0] < -1.0  # 4 s backwards: -2.68 m measured; any forward roll fails
 
 
-def test_tilt_leans_the_axle_and_turns_left():
+@TASK_STEPS
+def test_tilt_leans_the_axle_and_turns_left(sim):
     """Positive tilt leans the ball left (+ lean) and turns it counter-clockwise."""
-    r = open_loop(0.5, 0.5, 16.0)
+    r = open_loop(0.5, 0.5, 16.0, sim=sim)
     # half tilt at 0.9 m/s: lean 0.153 rad and yaw rate 0.46 rad/s measured; the
     # thresholds, a third and a fifth of those, fix the signs with room for
     # changes of the drive or servo tuning
     assert r["lean"] > 0.05
     assert r["yaw_rate"] > 0.1
-    right = open_loop(0.5, -0.5, 16.0)
+    right = open_loop(0.5, -0.5, 16.0, sim=sim)
     # mirror symmetry of the model: same turn to the right within 1 %
     assert right["lean"] == pytest.approx(-r["lean"], rel=0.01)
     assert right["yaw_rate"] == pytest.approx(-r["yaw_rate"], rel=0.01)
@@ -119,14 +125,15 @@ def test_documented_lean_limit_is_what_the_validation_command_gives(lean_limit):
     assert lean_limit[0] == pytest.approx(stored, abs=5e-4)  # the stored run is this code's
 
 
+@TASK_STEPS
 @pytest.mark.parametrize("drive, tilt", [(0.5, 0.5), (0.6, 1.0)])
-def test_point_contact_turns_wider_than_kinematic_patch_matches_it(drive, tilt):
+def test_point_contact_turns_wider_than_kinematic_patch_matches_it(drive, tilt, sim):
     """Point contact: dynamic model, steady radius > R / tan(lean) (eq. 17 vs 6).
     Patch: kinematic model, radius = R / tan(lean); the convergence study
     measured -0.07 % at h = 2 ms, so 1 % leaves room for the residual
     nutation in the 5 s averaging window."""
-    point = open_loop(drive, tilt, 16.0, contact=ContactParams("point", friction=0.5))
-    patch = open_loop(drive, tilt, 16.0, contact=ContactParams("patch", friction=0.5, patch_diameter=0.02))
+    point = open_loop(drive, tilt, 16.0, contact=ContactParams("point", friction=0.5), sim=sim)
+    patch = open_loop(drive, tilt, 16.0, contact=ContactParams("patch", friction=0.5, patch_diameter=0.02), sim=sim)
     # (18): r_dyn / r_kin = J / I0 >= (I/I0) cos^2 + sin^2 = 1.17 for the shell alone at
     # these leans, and the pendulum only adds to J (measured 1.31-1.37); 1.15 is
     # that shell-only bound less 2 % for the averaging window's nutation
@@ -134,7 +141,8 @@ def test_point_contact_turns_wider_than_kinematic_patch_matches_it(drive, tilt):
     assert patch["radius"] == pytest.approx(R / math.tan(patch["lean"]), rel=0.01)
 
 
-def test_slip_grows_as_friction_falls():
+@TASK_STEPS
+def test_slip_grows_as_friction_falls(sim):
     """Full drive for 5 s, then full reverse: at mu = 0.5 the ball rolls (slip
     stays at the soft-contact floor, < 1 mm/s on average); at mu = 0.05 the
     needed force exceeds the cone and the shell slides for a large share of
@@ -142,8 +150,8 @@ def test_slip_grows_as_friction_falls():
     def drive(t):
         return 1.0 if t < 5.0 else -1.0
 
-    hi = open_loop(drive, 0.0, 10.0, contact=ContactParams(friction=0.5))
-    lo = open_loop(drive, 0.0, 10.0, contact=ContactParams(friction=0.05))
+    hi = open_loop(drive, 0.0, 10.0, contact=ContactParams(friction=0.5), sim=sim)
+    lo = open_loop(drive, 0.0, 10.0, contact=ContactParams(friction=0.05), sim=sim)
     assert hi["slips"].mean() < 1e-3
     assert lo["slips"].mean() > 50 * hi["slips"].mean()
     assert np.mean(lo["slips"] > 5e-3) > 0.2

@@ -18,7 +18,7 @@ import gimball_env
 from gimball_env.contact import SLIP_SPEED_THRESHOLD
 from gimball_env.env import REWARD_TERMS, GimBallEnv
 
-V3 = gimball_env.V3_REWARD
+V3 = {**gimball_env.V3_REWARD, **gimball_env.V3_STEP}  # the v3 tasks' reward on their step
 # written here, not imported: the formula's constants as the docs state them
 OVERSPEED_COST = 2.0  # each m/s above the speed asked for costs twice what one below earns
 REFERENCE_SHARE = 0.9  # the success rule's share of the reference distance (agents.protocol.SUCCESS_REFERENCE)
@@ -86,7 +86,7 @@ def test_each_v3_term_is_its_formula_with_the_speed_asked_at_the_robots_own_posi
         if term or trunc:
             break
     if reverse:
-        assert term and i < 200 and seen["termination"] == V3["termination_weight"]
+        assert term and i < 200 and seen["termination"] == gimball_env.V3_REWARD["termination_weight"]
         assert -info["reward_lag"] > 100.0  # the lag of standing still for the rest: many metres x steps
     else:
         assert over > 20  # it ran faster than the profile asked: the overspeed cost was exercised

@@ -6,7 +6,7 @@ import pytest
 
 from gimball_env import analytic as an
 from gimball_env import validation as val
-from gimball_env.params import ContactParams
+from gimball_env.params import V3_SIM, ContactParams, SimParams
 from gimball_env.rig import RigConfig, run_rig
 
 
@@ -85,14 +85,15 @@ def test_onset_is_a_kinematic_slip():
     assert below[1] > 3 * above[1]
 
 
-def test_free_robot_turns_on_the_predicted_circles():
+@pytest.mark.parametrize("sim", [SimParams(), V3_SIM], ids=["2ms", "v3"])  # each step a task uses
+def test_free_robot_turns_on_the_predicted_circles(sim):
     """The full GimBall model (not the rig) at constant drive and tilt: point contact
     within 3 % of (17) with the model's own inertias (measured -0.6 %, the rest is the
     pendulum not being a scalar Ipz, docs/validation/results.md section 6; 3 % is far
     below the 41 % that separates (17) from (6)), patch within 1 % of (6)
     (measured 0.01 %), and the point contact clearly not kinematic."""
-    point = val.free_robot(ContactParams("point", 0.5), seconds=14.0, window=4.0)
-    patch = val.free_robot(ContactParams("patch", 0.5, 0.02), seconds=14.0, window=4.0)
+    point = val.free_robot(ContactParams("point", 0.5), seconds=14.0, window=4.0, sim=sim)
+    patch = val.free_robot(ContactParams("patch", 0.5, 0.02), seconds=14.0, window=4.0, sim=sim)
     assert point["measured_radius"] == pytest.approx(point["eq17_radius"], rel=0.03)
     assert point["measured_radius"] > 1.2 * point["eq6_radius"]
     assert patch["measured_radius"] == pytest.approx(patch["eq6_radius"], rel=0.01)

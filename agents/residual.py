@@ -105,3 +105,26 @@ class ModelBasedResidual(VecEnvWrapper):
             self.controllers[i].reset(self.views[i])
         self._obs = obs
         return obs, rewards, dones, infos
+
+
+class ModelBasedResidualCost(ModelBasedResidual):
+    """:class:`ModelBasedResidual` whose training reward also charges the residual's size,
+    ``RESIDUAL_COST`` x |action|^2 a step, so that PPO's updates leave the controller's
+    command where it already scores (the v3 ladder's residual rungs, with PPO's ``target_kl``;
+    the env's own reward, its ``info`` and the protocol's returns are untouched).
+
+    From 600 k-step pilots of the residual told mu on GimBallIce-v3 (one seed each, 5
+    evaluation episodes every 25 k steps): with no charge its deterministic policy went from
+    the oracle's 1-2 cm and 0 % slipping to 3-5 cm and 4-10 % slipping within 150 k steps;
+    with a charge of 1, or with log_std_init -3.5, likewise; with 10 and target_kl 0.01 it
+    stayed at 1.5-2.6 cm and 0.1-2.6 % through 250 k steps. Not yet checked on the ladder."""
+
+    RESIDUAL_COST = 10.0
+
+    def step_async(self, actions):
+        self._cost = self.RESIDUAL_COST * np.square(np.asarray(actions, np.float64)).sum(axis=1)
+        super().step_async(actions)
+
+    def step_wait(self):
+        obs, rewards, dones, infos = super().step_wait()
+        return obs, rewards - self._cost.astype(rewards.dtype), dones, infos

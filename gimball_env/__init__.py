@@ -33,7 +33,7 @@ ICE_V2_KWARGS = {**ICE_KWARGS, "reward_speed": "schedule"}
 # 90 % of the reference distance (the success rule's share) costs, and an early end costs the lag
 # of standing still to the horizon and a fixed charge (benchmarks/reward_order.py: the ordering).
 V3_REWARD = {"reward_form": "progress", "reward_speed": "reference", "slip_weight": 5.0, "slipping_weight": 1.0,
-             "lag_weight": 0.5, "termination_weight": 10.0}
+             "lag_weight": 1.0, "termination_weight": 10.0}
 # ... stepped with RK4 at 50/12 ms, 12 substeps an env step (gimball_env.params.V3_SIM: 2.1x less
 # physics per step than 2 ms at the same 50 ms dt)
 V3_STEP = {"timestep": V3_SIM.timestep, "integrator": V3_SIM.integrator, "frame_skip": round(0.05 / V3_SIM.timestep)}

@@ -29,7 +29,7 @@ import numpy as np
 from gimball_env import model as mdl
 from gimball_env import randomization
 from gimball_env.contact import (SLIP_FIELDS, SLIP_SPEED_THRESHOLD, arctan2, axle_kinematics, clip, contact_slip, cos,
-                                 exp, floor, friction_usage, hypot, maximum, minimum, power, shell_frame, sin,
+                                 exp, friction_usage, hypot, maximum, minimum, power, shell_frame, sin,
                                  where)  # fmt: skip
 from gimball_env.params import ContactParams
 from gimball_env.paths import SAMPLE_SPACING, Path, make_path, project
@@ -247,34 +247,33 @@ def progress_income(path_speed, asked, target_speed):
     return (minimum(path_speed, asked) - OVERSPEED_COST * maximum(path_speed - asked, 0.0)) / target_speed
 
 
-def future_lag(behind, remaining, step_gain):
-    """sum_{k=1..K} max(0, behind + step_gain k), K = ``remaining``: the lag (m, summed over
-    steps) a robot that stands still from now on accrues, ``behind`` the metres it is behind now
-    (negative: ahead), ``step_gain`` what the reference share gains per step. Closed form:
-    j = the number of positive terms, the sum j behind + step_gain (the last j of 1..K)."""
-    j = clip(remaining - floor(maximum(-behind, 0.0) / step_gain), 0.0, remaining)
-    rest = remaining - j
-    return j * behind + step_gain * (remaining * (remaining + 1.0) - rest * (rest + 1.0)) / 2.0
+# m: the lag term charges the distance behind REFERENCE_SHARE of the reference distance up to this
+# much, so that its cost a step (lag_weight x LAG_CAP at most) stays of the order of the progress
+# income's (at most progress_weight): uncapped, standing still cost 7.4 x the oracle's return and
+# the return's scale was the lag's; with the cap the behaviour table's ordering holds as well
+# (benchmarks/reward_order.py)
+LAG_CAP = 2.0
 
 
 def reward_terms(task: TaskParams, cross, cos_heading, path_speed, reference_speed, slip_speed, slipping, spin,
-                 drive, tilt, behind, early, remaining) -> tuple:  # fmt: skip
+                 drive, tilt, behind, early, future, rest) -> tuple:  # fmt: skip
     """The weighted reward terms of REWARD_TERMS (their sum is the reward), numbers or arrays
     alike; ``reference_speed`` (the profile's speed under the robot for ``reward_speed="reference"``,
     the reference's own speed now for ``"schedule"``) is not used by ``"target"``. ``behind``:
     REFERENCE_SHARE x the reference distance less the distance covered (m); ``early``: the
-    episode ends at this step before its horizon and its path's end; ``remaining``: the steps
-    from this one to the horizon (TaskParams.horizon_steps).
+    episode ends at this step before its horizon and its path's end; ``future``: where it does,
+    the lag a robot standing still from here to the horizon would accrue (Tasks.future_lag);
+    ``rest``: the steps after this one to the horizon (TaskParams.horizon_steps).
 
     ``reward_form="additive"`` (v0-v2): cross-track, heading and progress each an income
     (``progress_reward``), less the slip, spin and control costs. ``"progress"`` (v3): the one
-    income is ``progress_income``, u; where it is positive the cross-track, heading and
-    slipping factors scale it, f_x = exp(-w_x (e / scale)^2), f_h = max(cos, 0)^w_h and
-    1 - slipping, and the terms are what each factor takes from it: cross-track
-    w_p u+ (f_x - 1), heading w_p u+ f_x (f_h - 1) and, in the slip term, -w_p u+ f_x f_h
-    slipping (so the three multiply: w_p u+ f_x f_h (1 - slipping)). Both forms then charge the
-    lag (-w_lag max(behind, 0) a step, and at an early end the lag of standing still to the
-    horizon) and an early end (-w_termination).
+    income is ``progress_income``, u, lost on a step spent slipping (the slip term takes
+    w_p max(u, 0) back); tracking and heading are costs, -w_x (1 - exp(-(e / scale)^2)) and
+    -w_h (1 - cos), nothing for a robot on the path and heading along it, moving or not. Both
+    forms then charge the lag, -w_lag min(max(behind, 0), LAG_CAP) a step, and an early end,
+    -w_termination. At an early end (``rest`` steps before the horizon) every cost of standing
+    still where it ended is charged for the rest: cross-track and heading ``rest`` times more,
+    and the lag ``future`` (so that ending never pays more than stopping).
 
     What v3 takes from the racing and path-following literature, and why: the income is the
     progress along the centreline gained each step, as Fuchs et al. 2021 (Gran Turismo) and
@@ -282,13 +281,16 @@ def reward_terms(task: TaskParams, cross, cos_heading, path_speed, reference_spe
     along the path earns; unlike a race, the score asks for the feasible profile, not the
     fastest lap, so progress is paid only up to the profile's speed at the robot's own position
     (not at the episode's time: v2 told a robot behind its reference on ice to go as fast as the
-    reference on the dry floor ahead) and overspeed costs. Their wall or crash penalty is the
-    termination term here, with the lag a standing robot would still owe, so that an early end
-    never pays more than stopping. Tracking and heading multiply the income instead of adding to
-    it, so that no term pays a robot that does not move (v2 paid one on the path two thirds of
-    the oracle's return). The lag term is the success rule's distance share made dense."""
+    reference on the dry floor ahead) and overspeed costs. Their wall penalty is the tracking
+    cost here, and their crash penalty the termination term, with the costs a standing robot
+    would still owe, so that an early end never pays more than stopping. Tracking and heading
+    are costs, not incomes, so that no term pays a robot that does not move (v2 paid one on the
+    path two thirds of the oracle's return); as costs, unlike factors on the income, they still
+    teach a slow robot to stay on the path (with them as factors PPO told mu learnt to stand
+    still on GimBallFast-v3). The lag term is the success rule's distance share made dense."""
     w = task.weights
     slip_cost = -w["slip"] * slip_speed - w["slipping"] * where(slipping, 1.0, 0.0)
+    remaining = where(early, rest, 0.0)  # steps an early end charges each cost of standing still for
     if task.reward_form == "additive":
         ref = None if task.reward_speed == "target" else reference_speed
         cross_term = w["cross_track"] * cross_track_reward(cross, task.tracking_scale)
@@ -297,16 +299,11 @@ def reward_terms(task: TaskParams, cross, cos_heading, path_speed, reference_spe
     else:
         asked = task.target_speed if task.reward_speed == "target" else reference_speed
         u = progress_income(path_speed, asked, task.target_speed)
-        paid = w["progress"] * maximum(u, 0.0)
-        e = cross / task.tracking_scale
-        f_x = exp(-w["cross_track"] * (e * e))
-        f_h = power(maximum(cos_heading, 0.0), w["heading"])
-        cross_term = paid * (f_x - 1.0)
-        heading_term = paid * f_x * (f_h - 1.0)
         progress_term = w["progress"] * u
-        slip_cost = slip_cost - paid * f_x * f_h * where(slipping, 1.0, 0.0)
-    step_gain = REFERENCE_SHARE * task.target_speed * task.dt
-    lag = maximum(behind, 0.0) + where(early, future_lag(behind, remaining, step_gain), 0.0)
+        slip_cost = slip_cost - w["progress"] * maximum(u, 0.0) * where(slipping, 1.0, 0.0)
+        cross_term = -w["cross_track"] * (1.0 - cross_track_reward(cross, task.tracking_scale)) * (1.0 + remaining)
+        heading_term = -w["heading"] * (1.0 - cos_heading) * (1.0 + remaining)
+    lag = minimum(maximum(behind, 0.0), LAG_CAP) + future
     return (
         cross_term,
         heading_term,
@@ -816,7 +813,7 @@ class Tasks:
                                            self.progress[sel], self.end[sel], sensordata.T, mu_c, torsion_c, zone_c,
                                            self.friction[sel], self.models[sel], bad,
                                            self.radius if self.radii is None else self.radii[sel], self.start[sel],
-                                           self.steps[sel])  # fmt: skip
+                                           self.steps[sel], rows)  # fmt: skip
         if self.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
             good_rows = np.flatnonzero(good)
             obs[good_rows] = self._noisy(rows[good_rows], obs[good_rows])
@@ -874,7 +871,7 @@ class Tasks:
                                            float(self.progress[0]), float(self.end[0]), sensordata.tolist(), mu_c,
                                            torsion_c, zone_c, float(self.friction[0]), self.models[0], False,
                                            self.radius if self.radii is None else float(self.radii[0]),
-                                           float(self.start[0]), steps)  # fmt: skip
+                                           float(self.start[0]), steps, (0,))  # fmt: skip
         if self.noise is not None:
             obs = self._noisy([0], obs[None])[0]
         self.prev_action[0] = action
@@ -885,12 +882,13 @@ class Tasks:
         return obs, reward, term, truncated, info  # Python numbers throughout (tests/test_env.py)
 
     def _outcome(self, k, obs, progress, ref_v, asked, ref_d, drive, tilt, progress_before, end, sensors, mu_c, torsion_c,
-                 zone_c, mu, models, bad, radius, start, steps):  # fmt: skip
+                 zone_c, mu, models, bad, radius, start, steps, rows):  # fmt: skip
         """(reward, terminated, info) of a step from its kinematics ``k``, observation terms
         ``obs`` and path progress: the task's reward, termination and info, one robot's numbers
         or a batch's arrays alike (``sensors``: sensordata indexed by sensor, its rows for a
         batch; ``mu_c``, ``torsion_c``, ``zone_c``: the floor of the step's last substeps;
-        ``start``: the progress at the reset, ``steps``: this step's count since it)."""
+        ``start``: the progress at the reset, ``steps``: this step's count since it, ``rows``:
+        the robots' indices)."""
         task = self.task
         path_speed = (progress - progress_before) / self.dt
         w = k["w"]
@@ -899,10 +897,17 @@ class Tasks:
         slipping = slip_speed > SLIP_SPEED_THRESHOLD
         term = terminated(task, cross, k["lean"], k["swing"], progress, end)
         early = term & (progress < end)  # (not at the path's end: the task done)
-        remaining = maximum(task.horizon_steps - steps, 0) * 1.0
         behind = REFERENCE_SHARE * ref_d - (progress - start)
+        if not isinstance(early, np.ndarray):  # one robot
+            future = self.future_lag(rows[0], steps, progress - start) if early and task.lag_weight else 0.0
+        else:
+            future = np.zeros(len(early))
+            if task.lag_weight:
+                for j in np.flatnonzero(early & ~bad).tolist():
+                    future[j] = self.future_lag(int(rows[j]), int(steps[j]), float(progress[j] - start[j]))
+        rest = maximum(task.horizon_steps - steps, 0) * 1.0  # the steps after this one to the horizon
         terms = reward_terms(task, cross, cos_h, path_speed, asked, slip_speed, slipping, spin, drive, tilt, behind,
-                             early, remaining)  # fmt: skip
+                             early, future, rest)  # fmt: skip
         reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5] + terms[6] + terms[7]
         a = self.sensor  # the contact sensor: found, force, torque (world)
         fn = sensors[a + 3]
@@ -920,6 +925,20 @@ class Tasks:
             "contact_model": models, "reference_speed": ref_v, "reference_distance": ref_d, "sim_unstable": bad,
         }  # fmt: skip
         return reward, term, info
+
+    def future_lag(self, i: int, steps: int, covered: float) -> float:
+        """The lag (m, summed over steps) robot i would accrue standing still from step ``steps``
+        to the horizon (TaskParams.horizon_steps), having covered ``covered`` m: the sum over the
+        steps k after this one of min(max(REFERENCE_SHARE d(k dt) - covered, 0), LAG_CAP), d its
+        profile's distance (the path grown as far as the horizon needs; the episode is ending)."""
+        dt, last = self.dt, self.task.horizon_steps
+        if steps >= last:
+            return 0.0
+        spare = self.grow_margin * SAMPLE_SPACING
+        while self.grows[i] and self.profiles[i].distance_at(last * dt) + spare >= self.paths[i].length:
+            self._extend_path(i, steps * dt)
+        d = self.profiles[i].distance_at(np.arange(steps + 1, last + 1) * dt)
+        return float(np.minimum(np.maximum(REFERENCE_SHARE * d - covered, 0.0), LAG_CAP).sum())
 
     def _extend_path(self, i: int, t: float = 0.0):
         """Grow robot i's path by half (its samples so far unchanged, paths.Path.extended), up to

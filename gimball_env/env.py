@@ -162,25 +162,26 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     With `reward_form="progress"` (v3) the one income is progress, u = (min(v_s, v_r) -
     2 max(v_s - v_r, 0)) / v_t, the distance gained along the path paid up to the speed
     asked for (v_r: the profile at the robot's own sample with `reward_speed="reference"`)
-    and overspeed charged twice; where u > 0 the factors f_x = exp(-w_x (e / tracking_scale)^2),
-    f_h = max(cos(heading error), 0)^w_h and (1 - slipping) scale it, so the step pays
-    w_p u f_x f_h (1 - slipping), split into terms as what each factor takes:
+    and overspeed charged twice; a step spent slipping loses it. Tracking and heading are
+    costs, 0 for a robot on the path heading along it:
 
     | Term | Value | Weight kwarg |
     |------|-------|--------------|
     | `progress` | w_p u | `progress_weight` |
-    | `cross_track` | w_p max(u, 0) (f_x - 1) | `cross_track_weight` (w_x, an exponent) |
-    | `heading` | w_p max(u, 0) f_x (f_h - 1) | `heading_weight` (w_h, an exponent) |
-    | `slip` | -w_p max(u, 0) f_x f_h slipping - w * slip speed - w_slipping * slipping | `slip_weight`, `slipping_weight` |
+    | `cross_track` | -w (1 - exp(-(e / tracking_scale)^2)) | `cross_track_weight` |
+    | `heading` | -w (1 - cos(heading error)) | `heading_weight` |
+    | `slip` | -w_p max(u, 0) slipping - w * slip speed - w_slipping * slipping | `slip_weight`, `slipping_weight` |
     | `spin`, `ctrl` | as above | |
 
     In both forms:
 
     | Term | Value | Weight kwarg |
     |------|-------|--------------|
-    | `lag` | -w * max(0, b), b = 0.9 `reference_distance` - the distance covered since the reset (the success rule's share); at an early end also the lag a robot standing still from there would accrue to the horizon (`max_episode_seconds`, else 600 steps), the reference's share gaining 0.9 v_t a step | `lag_weight` |
+    | `lag` | -w * min(max(0, b), 2 m), b = 0.9 `reference_distance` - the distance covered since the reset (the success rule's share; `gimball_env.core.LAG_CAP`); at an early end also the lag a robot standing still from there would accrue to the horizon (`max_episode_seconds`, else 600 steps), from the profile's distances | `lag_weight` |
     | `termination` | -w at an early end (off the path, fallen; not the path's end) | `termination_weight` |
 
+    With `reward_form="progress"` an early end also charges the cross-track and heading
+    costs of where it ended for the rest of the horizon: every cost of standing still there.
     A robot standing still earns no income on v3 and pays the lag; ending the episode early
     never pays more than standing still for the rest (`benchmarks/reward_order.py`).
 
@@ -238,8 +239,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `zone_update_substeps` | `1` | with zones, the pair's friction is updated every this many MuJoCo substeps (1: every substep) |
     | `observe_floor_ahead` | `False` | append the floor's mu at the four preview points (the friction a floor camera would see ahead; zones included) |
     | `reward_speed` | `"target"` | what the progress term pays speed against: `"target"` (the fixed target speed), `"reference"` (the feasible speed profile under the robot; the v1 tasks' default: it is 0 at the start, where the profile starts from rest, so a robot that never moves is paid in full) or `"schedule"` (the speed of the profile's reference point at the episode's time; the v2 tasks' default) |
-    | `reward_form` | `"additive"` | how the reward's terms combine: `"additive"` (each an income or a cost, v0-v2) or `"progress"` (the v3 tasks: progress the one income, tracking, heading and slipping factors on it) |
-    | `lag_weight`, `slipping_weight`, `termination_weight` | `0.0`, `0.0`, `0.0` | the lag behind 0.9 of the reference distance (per m and step), each step spent slipping, an early end (the v3 tasks: 0.5, 1.0, 10.0) |
+    | `reward_form` | `"additive"` | how the reward's terms combine: `"additive"` (tracking, heading and progress each an income, v0-v2) or `"progress"` (the v3 tasks: progress the one income, tracking and heading costs) |
+    | `lag_weight`, `slipping_weight`, `termination_weight` | `0.0`, `0.0`, `0.0` | the lag behind 0.9 of the reference distance (per m, up to 2 m, and step), each step spent slipping, an early end (the v3 tasks: 1.0, 1.0, 10.0) |
     | `observe_friction` | `False` | append mu to the observation (the friction under the ball: the episode's floor, or the zone it is on), as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
     | `action_latency` | `0` | env steps an action waits before it reaches the motors: `k`, or `(lo, hi)` drawn per episode from the env's RNG (at most 20); the motors idle until the first action arrives; `previous_drive`/`previous_tilt` and the control cost are the commanded action |
     | `observation_noise` | `0.0` | scale of the sensor model `gimball_env.core.OBS_NOISE` (1: it; at most 10): each IMU rate, angle, speed and path entry gets white Gaussian noise every step and a bias drawn per episode (uniform in plus or minus half its std), from the env's seeded RNG; reward and `info` stay the true values |
@@ -262,7 +263,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     - `GimBallFast-v2`, `GimBallIce-v2`: the same tasks with `reward_speed="schedule"`.
     - `GimBallFast-v3`, `GimBallIce-v3`: the same tasks with the v3 reward,
       `gimball_env.V3_REWARD`: `reward_form="progress"`, `reward_speed="reference"`,
-      `slip_weight=5`, `slipping_weight=1`, `lag_weight=0.5`, `termination_weight=10`,
+      `slip_weight=5`, `slipping_weight=1`, `lag_weight=1`, `termination_weight=10`,
       stepped with RK4 at 50/12 ms, 12 substeps an env step (`gimball_env.V3_STEP`;
       dt stays 50 ms).
 
@@ -300,9 +301,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       v2's success rule does. v2 paid cross-track and heading to a robot standing on the path (two
       thirds of the oracle's return: a quarter of the v2 ladder's PPO runs learnt to stand still),
       and asked a robot behind its reference for the reference's speed on the floor ahead. v3's one
-      income is distance gained at up to the profile's speed at the robot's own position, tracking,
-      heading and slipping are factors on it, the lag behind 0.9 of the reference distance costs, and
-      an early end costs the lag of standing still to the horizon. The physics steps with RK4 at
+      income is distance gained at up to the profile's speed at the robot's own position, lost on a
+      step spent slipping; tracking and heading are costs; the lag behind 0.9 of the reference
+      distance costs (up to 2 m); an early end costs what standing still there would to the horizon. The physics steps with RK4 at
       50/12 ms instead of 2 ms (12 substeps of the same 50 ms env step; `gimball_env.params.V3_SIM`,
       chosen from `benchmarks/convergence_study.py` and checked by `benchmarks/v3_step.py`): 0.60x
       the wall time of an oracle's env step, within 0.07 % of the converged turning radius. The

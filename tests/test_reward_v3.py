@@ -22,6 +22,7 @@ V3 = {**gimball_env.V3_REWARD, **gimball_env.V3_STEP}  # the v3 tasks' reward on
 # written here, not imported: the formula's constants as the docs state them
 OVERSPEED_COST = 2.0  # each m/s above the speed asked for costs twice what one below earns
 REFERENCE_SHARE = 0.9  # the success rule's share of the reference distance (agents.protocol.SUCCESS_REFERENCE)
+LAG_CAP = 2.0  # m: the lag charged a step at most
 
 
 def _v3_env(**kwargs):
@@ -31,23 +32,25 @@ def _v3_env(**kwargs):
 
 def _expected(env, info, action, start, steps, early):
     """Every v3 term from its formula (gimball_env.core.reward_terms' docstring), written here
-    again; the end's lag summed step by step (the env sums it in closed form)."""
-    w, v_t, dt = env.task.weights, env.target_speed, env.dt
+    again; at an early end, each cost of standing still where it ended charged for the rest of
+    the horizon (600 steps), the lag from the profile's distances (env.reference_distance_at,
+    the accessor a stored record is scored with)."""
+    w, v_t = env.task.weights, env.target_speed
     v_s, v_r = info["path_speed"], info["reference_speed"]
     u = (min(v_s, v_r) - OVERSPEED_COST * max(v_s - v_r, 0.0)) / v_t
-    paid = w["progress"] * max(u, 0.0)
-    f_x = math.exp(-w["cross_track"] * (info["cross_track_error"] / env.tracking_scale) ** 2)
-    f_h = max(math.cos(info["heading_error"]), 0.0) ** w["heading"]
     slipping = 1.0 if info["slip_speed"] > SLIP_SPEED_THRESHOLD else 0.0
-    behind = REFERENCE_SHARE * info["reference_distance"] - (info["progress"] - start)
-    lag = max(behind, 0.0)
-    if early:  # standing still to the horizon, the reference's share gaining at most v_t a step
-        lag += sum(max(0.0, behind + REFERENCE_SHARE * v_t * dt * k) for k in range(1, 600 - steps + 1))
+    rest = 600 - steps if early else 0
+    covered = info["progress"] - start
+    lag = min(max(REFERENCE_SHARE * info["reference_distance"] - covered, 0.0), LAG_CAP)
+    if early:  # standing still from here to the horizon
+        lag += sum(min(max(REFERENCE_SHARE * env.reference_distance_at(k * env.dt) - covered, 0.0), LAG_CAP)
+                   for k in range(steps + 1, 601))
     return {
-        "cross_track": paid * (f_x - 1.0),
-        "heading": paid * f_x * (f_h - 1.0),
+        "cross_track": -w["cross_track"] * (1.0 - math.exp(-((info["cross_track_error"] / env.tracking_scale) ** 2)))
+        * (1 + rest),
+        "heading": -w["heading"] * (1.0 - math.cos(info["heading_error"])) * (1 + rest),
         "progress": w["progress"] * u,
-        "slip": -paid * f_x * f_h * slipping - w["slip"] * info["slip_speed"] - w["slipping"] * slipping,
+        "slip": -w["progress"] * max(u, 0.0) * slipping - w["slip"] * info["slip_speed"] - w["slipping"] * slipping,
         "spin": -w["spin"] * abs(info["spin_slip"]),
         "ctrl": -w["ctrl"] * float(action @ action),
         "lag": -w["lag"] * lag,
@@ -77,8 +80,8 @@ def test_each_v3_term_is_its_formula_with_the_speed_asked_at_the_robots_own_posi
         assert info["reference_speed"] == env.reference.speed[env.path_index]
         expect = _expected(env, info, np.clip(a, -1, 1), start, i, term)
         for t in REWARD_TERMS:
-            # rel 1e-9: the same double arithmetic in another order (the end's lag: a closed form
-            # against a sum of up to 600 terms)
+            # rel 1e-9: the same double arithmetic in another order (the end's lag: numpy's sum of
+            # up to 600 terms against Python's)
             assert info[f"reward_{t}"] == pytest.approx(expect[t], rel=1e-9, abs=1e-12), (t, i)
             seen[t] = max(seen[t], abs(expect[t]))
         assert r == pytest.approx(sum(info[f"reward_{t}"] for t in REWARD_TERMS), rel=1e-12, abs=1e-12)
@@ -87,7 +90,7 @@ def test_each_v3_term_is_its_formula_with_the_speed_asked_at_the_robots_own_posi
             break
     if reverse:
         assert term and i < 200 and seen["termination"] == gimball_env.V3_REWARD["termination_weight"]
-        assert -info["reward_lag"] > 100.0  # the lag of standing still for the rest: many metres x steps
+        assert -info["reward_lag"] > 100.0  # the lag of standing still for the rest: hundreds of steps at the cap
     else:
         assert over > 20  # it ran faster than the profile asked: the overspeed cost was exercised
         for t in REWARD_TERMS:
@@ -95,11 +98,11 @@ def test_each_v3_term_is_its_formula_with_the_speed_asked_at_the_robots_own_posi
 
 
 def test_a_robot_standing_on_the_path_earns_nothing_but_its_lag():
-    """The v2 flaw: cross-track and heading were paid whether or not the robot moved. On v3 a
-    robot that never moves earns no tracking, heading or progress income (none of the three
-    sums to more than 1e-3 over 200 steps; the reset's noise rolls it by millimetres, which the
-    progress term pays as distance over v_t dt: under 1 of it is under 5 cm) and pays the lag
-    of a reference that leaves it behind."""
+    """The v2 flaw: cross-track and heading were paid whether or not the robot moved. On v3
+    they are costs, and a robot that never moves earns no tracking, heading or progress income
+    (none of the three sums to more than 1e-3 over 200 steps; the reset's noise rolls it by
+    millimetres, which the progress term pays as distance over v_t dt: under 1 of it is under
+    5 cm) and pays the lag of a reference that leaves it behind."""
     env = gym.make("GimBallFast-v3", friction=0.5, contact_model="point")
     env.reset(seed=5)
     total = {t: 0.0 for t in REWARD_TERMS}

@@ -31,7 +31,13 @@ GimBallFast-v2:
   <<: *residual
 GimBallIce-v2:
   <<: *residual
+# v3: the residual's size charged in training and PPO's updates held to a KL of 0.01
+# (agents.residual.ModelBasedResidualCost: without them the residual left the oracle's level)
 GimBallFast-v3:
   <<: *residual
+  vec_env_wrapper: agents.residual.ModelBasedResidualCost
+  target_kl: 0.01
 GimBallIce-v3:
   <<: *residual
+  vec_env_wrapper: agents.residual.ModelBasedResidualCost
+  target_kl: 0.01

@@ -93,6 +93,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import gymnasium as gym
 import yaml
 
 from agents.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
@@ -299,6 +300,15 @@ def _check_task(at: str, env_id: str, env_kwargs: dict) -> None:
 # ---------------------------------------------------------------------------------- the runs
 
 
+def registered_task_hashed(env_id: str) -> bool:
+    """Whether a job's hash holds its env id's registered kwargs (the task's reward weights and
+    step): from the v3 tasks on, so that changing a registered task before its release makes
+    its records stale instead of silently reusing them. (The older ids' records predate this,
+    and their registered kwargs are frozen by Gymnasium's versioning rule.)"""
+    name, _, version = env_id.rpartition("-v")
+    return name in ("GimBallFast", "GimBallIce") and version.isdigit() and int(version) >= 3
+
+
 @dataclass(frozen=True)
 class Job:
     """One (baseline, seed): what it runs, its hash, and its parent's job."""
@@ -313,6 +323,8 @@ class Job:
         retrain). A controller trains nothing: its task only."""
         b = self.baseline
         out = {"env_id": b.env_id, "env_kwargs": b.env_kwargs}
+        if registered_task_hashed(b.env_id):  # (older ids keep their records' hashes)
+            out["registered_kwargs"] = dict(gym.spec(b.env_id).kwargs)
         if b.controller:
             return {**out, "controller": b.controller}
         return {**out, "algo": b.algo, "hyperparams": b.hyperparams_entry, "timesteps": b.timesteps, "seed": self.seed,

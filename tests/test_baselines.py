@@ -729,3 +729,18 @@ def test_the_projection_never_runs_the_remaining_runs_faster_than_the_longest_of
     text = "\n".join(bl.wall_times(m))
     assert "would take about 2.0 h of run time" in text, text
     assert "2.0 h here with two at a time, 2.0 h on 16 cores" in text and "longest run's, 2.0 h" in text, text
+
+
+def test_a_v3_jobs_hash_holds_its_registered_task_and_older_ids_keep_theirs(monkeypatch):
+    """A change to a v3 task's registered kwargs (its reward weights, its step) before its
+    release must make its records stale, not reuse them silently: the job hash holds them from
+    v3 on. The older ids' hashes do not (their records predate it; their kwargs are frozen)."""
+    import gymnasium as gym
+
+    m = bl.load_manifest()
+    v3, v2 = bl.Job(m.baseline("oracle_fast_v3"), None), bl.Job(m.baseline("oracle_fast_v2"), None)
+    before = (v3.hash, v2.hash)
+    for env_id in ("GimBallFast-v3", "GimBallFast-v2"):
+        spec = gym.spec(env_id)
+        monkeypatch.setattr(spec, "kwargs", {**spec.kwargs, "slip_weight": 6.0})
+    assert v3.hash != before[0] and v2.hash == before[1]

@@ -1,0 +1,95 @@
+"""The v3 ladder's runs from their records: does any seed stand still, and does the training return foretell the score?
+
+    python benchmarks/ladder_v3.py                 # writes benchmarks/results/ladder_v3.md
+    python benchmarks/ladder_v3.py --tasks v2      # the same of the v2 ladder, for comparison
+
+For every recorded learned run of the chosen tasks' rungs (agents/baselines.yml): its mean
+distance over the reference distance on the test episodes (protocol v2; a run that stands still
+covers ~0), its test success, its cost (wall and CPU seconds of training, from the record), and
+its best evaluation return during training (evaluations.npz). Per task: Spearman's rho between
+the best evaluation return and the test success over its learned runs (issue 36 asks >= 0.9).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from gimball_env.cli import ArgumentParser, UsageError, run as run_cli  # noqa: E402
+from gimball_env.files import atomic_write_text  # noqa: E402
+
+RESULTS = ROOT / "benchmarks" / "results" / "baselines"
+OUT = ROOT / "benchmarks" / "results" / "ladder_v3.md"
+STILL = 0.8  # the least mean distance / reference distance of a run that does not stand still (issue 36)
+
+
+def runs(version: str) -> list[dict]:
+    """Every recorded learned run of the fast and ice tasks of ``version`` ("v2", "v3")."""
+    out = []
+    for rec in sorted(RESULTS.glob(f"*_{version}_*/s*/protocol.json")):
+        folder = rec.parent
+        cfg = yaml.safe_load((folder / "run.yml").read_text())
+        cells = json.loads(rec.read_text())["cells"]
+        success = np.nanmean([np.nanmean(np.array(c["success"], float)) for c in cells])
+        reach = np.nanmean([np.nanmean(np.array(c["reference_progress"], float)) for c in cells])
+        ev = np.load(folder / "evaluations.npz")
+        best = float(np.max(ev["results"].mean(axis=1))) if len(ev["results"]) else float("nan")
+        summary = yaml.safe_load((folder / "train_summary.yml").read_text()) if (folder / "train_summary.yml").exists() else {}
+        out.append({"rung": folder.parent.name, "run": folder.name, "task": folder.parent.name.split("_")[0],
+                    "success": float(success), "reach": float(reach), "best_eval": best,
+                    "wall_s": (summary or {}).get("wall_seconds"), "cpu_s": (summary or {}).get("cpu_seconds"),
+                    "commit": cfg.get("commit")})  # fmt: skip
+    return out
+
+
+def _main(argv=None):
+    from scipy.stats import spearmanr
+
+    ap = ArgumentParser(prog="python benchmarks/ladder_v3.py", description=__doc__.splitlines()[0])
+    ap.add_argument("--tasks", default="v3", help="the tasks' version: v2 or v3 (default v3)")
+    ap.add_argument("--out", type=Path, default=None, help="the markdown to write (default: results/ladder_<v>.md)")
+    args = ap.parse_args(argv)
+    if args.tasks not in ("v2", "v3"):
+        raise UsageError(f"--tasks must be v2 or v3, got {args.tasks!r}")
+    out = args.out or OUT.with_name(f"ladder_{args.tasks}.md")
+    rows = runs(args.tasks)
+    if not rows:
+        raise UsageError(f"no recorded {args.tasks} runs under {RESULTS}")
+    given = sys.argv[1:] if argv is None else list(argv)
+    lines = [f"# The {args.tasks} ladder's runs", "", f"Made by `{' '.join(['python benchmarks/ladder_v3.py', *given])}` "
+             "(see its docstring) from the records under benchmarks/results/baselines/.", "",
+             "| rung | run | test success | distance / reference | stands still | best evaluation return | training wall (s) | "
+             "training CPU (s) |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in rows:
+        lines.append(f"| {r['rung']} | {r['run']} | {100 * r['success']:.0f} % | {r['reach']:.2f} | "
+                     f"{'yes' if r['reach'] < STILL else 'no'} | {r['best_eval']:.0f} | {r['wall_s'] or '–'} | "
+                     f"{r['cpu_s'] or '–'} |")  # fmt: skip
+    lines.append("")
+    for task in ("fast", "ice"):
+        sel = [r for r in rows if r["task"] == task]
+        if len(sel) >= 3:
+            rho = spearmanr([r["best_eval"] for r in sel], [r["success"] for r in sel]).statistic
+            lines.append(f"- {task}: {len(sel)} learned runs, {sum(r['reach'] < STILL for r in sel)} stand still "
+                         f"(distance < {STILL:g} of the reference); Spearman's ρ between the best evaluation return "
+                         f"and the test success: {rho:.2f}.")  # fmt: skip
+        elif sel:
+            lines.append(f"- {task}: {len(sel)} learned runs (too few for ρ), "
+                         f"{sum(r['reach'] < STILL for r in sel)} stand still.")  # fmt: skip
+    text = "\n".join(lines) + "\n"
+    atomic_write_text(out, text)
+    print(text)
+
+
+def main(argv=None):
+    return run_cli("python benchmarks/ladder_v3.py", _main, argv)
+
+
+if __name__ == "__main__":
+    main()

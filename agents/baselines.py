@@ -574,7 +574,7 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
     from agents.evaluate import SB3Policy, _one_torch_thread, make_policy, policy_env_id
 
     _one_torch_thread()
-    t0 = time.time()
+    t0, c0 = time.time(), time.process_time()
     b = job.baseline
     files, meta = {}, {"baseline": b.name, "label": b.label, "seed": job.seed, "hash": job.hash,
                        "train_hash": job.train_hash, "config": job.config,
@@ -586,6 +586,8 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
         if resumed:  # not the uninterrupted run's bits (SB3's checkpoints hold no env state): the record says so
             meta["resumed_from"] = resumed["resumed_from"]
         meta["train_wall_seconds"] = round(time.time() - t0, 1)
+        # this process's CPU seconds (all its threads): what the run costs whatever else ran beside it
+        meta["train_cpu_seconds"] = round(time.process_time() - c0, 1)
         if earlier is not None:  # its training's wall time is that build's, from the run's own summary
             summary = yaml.safe_load((run / "train_summary.yml").read_text()) or {}
             meta["train_wall_seconds"] = summary.get("wall_seconds")

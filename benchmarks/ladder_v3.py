@@ -6,7 +6,8 @@
 For every recorded learned run of the chosen tasks' rungs (agents/baselines.yml): its mean
 distance over the reference distance on the test episodes (protocol v2; a run that stands still
 covers ~0), its test success, its cost (wall and CPU seconds of training, from the record), and
-its best evaluation return during training (evaluations.npz). Per task: Spearman's rho between
+its best evaluation return during training (evaluations.npz). The CPU seconds are the training
+process's (run.yml's train_cpu_seconds: records made before it have none). Per task: Spearman's rho between
 the best evaluation return and the test success over its learned runs (issue 36 asks >= 0.9).
 """
 
@@ -41,10 +42,9 @@ def runs(version: str) -> list[dict]:
         reach = np.nanmean([np.nanmean(np.array(c["reference_progress"], float)) for c in cells])
         ev = np.load(folder / "evaluations.npz")
         best = float(np.max(ev["results"].mean(axis=1))) if len(ev["results"]) else float("nan")
-        summary = yaml.safe_load((folder / "train_summary.yml").read_text()) if (folder / "train_summary.yml").exists() else {}
         out.append({"rung": folder.parent.name, "run": folder.name, "task": folder.parent.name.split("_")[0],
                     "success": float(success), "reach": float(reach), "best_eval": best,
-                    "wall_s": (summary or {}).get("wall_seconds"), "cpu_s": (summary or {}).get("cpu_seconds"),
+                    "wall_s": cfg.get("train_wall_seconds"), "cpu_s": cfg.get("train_cpu_seconds"),
                     "commit": cfg.get("commit")})  # fmt: skip
     return out
 

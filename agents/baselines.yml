@@ -1,4 +1,4 @@
-# Every baseline the v1 ladder publishes, and how to rebuild it: python -m agents.baselines run
+# Every baseline the ladder publishes (v2, and v3 as it is trained), and how to rebuild it: python -m agents.baselines run
 # (agents/baselines.py describes the keys). A run's record goes to results/<name>/s<seed>-<hash>/,
 # its model and checkpoints to runs/<name>/... (ignored by git). The report renders `page` and the
 # ladder table in docs/baselines.md from the records alone: python -m agents.baselines report.

@@ -452,7 +452,7 @@ class Tasks:
         self.radius = float(model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, mdl.SHELL), 0])
         self.time_limit_steps = time_limit_steps
         # Path memory: max_episode_seconds fixes the path's length; otherwise the path starts
-        # START_PATH_LENGTH long (or as long as 600 steps at top speed need, if less) and doubles
+        # START_PATH_LENGTH long (or as long as 600 steps at top speed need, if less) and grows by PATH_GROWTH
         # as the robot nears its end, up to MAX_PATH_LENGTH (a path's samples do not depend on
         # its length, so when it grows is invisible to the robot; a short start makes resets cheap).
         # the closest-point search covers twice a step at top speed (40 samples at the default dt)

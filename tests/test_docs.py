@@ -111,3 +111,23 @@ def test_the_test_times_quoted_are_the_stored_measurement():
             _cell("benchmarks/results/test_times.md", f"| {tier} |", 4)
         for doc in (readme, testing):
             assert f"{passed} tests in {wall} s" in doc, (tier, passed, wall)
+
+
+def test_the_observation_counts_and_the_path_growth_quoted_are_the_codes():
+    """The README and docs/environment.md quote the observation's length with and without its
+    optional entries, and how the path grows: each against the code's own numbers."""
+    import re
+
+    from gimball_env.core import FLOOR_AHEAD_NAMES, PATH_GROWTH, START_PATH_LENGTH, observation_names
+    from gimball_env.task import TaskParams
+
+    base = len(observation_names(TaskParams()))
+    told = len(observation_names(TaskParams(observe_friction=True)))
+    ahead = len(observation_names(TaskParams(observe_floor_ahead=True))) - base
+    assert ahead == len(FLOOR_AHEAD_NAMES)
+    readme, env_doc = (ROOT / "README.md").read_text(), (ROOT / "docs/environment.md").read_text()
+    said = f"{base} egocentric observations\n({told} with `observe_friction=True`, {ahead} more with `observe_floor_ahead=True`)"
+    assert said in readme
+    assert f"`Box(-inf, inf, ({base},), float64)`, egocentric ({told} with `observe_friction=True`, {ahead} more" in env_doc
+    growth = re.search(r"it starts ([0-9.]+) m beyond its growth margin.*?grows by a factor of ([0-9.]+)", env_doc, re.S)
+    assert growth and (float(growth.group(1)), float(growth.group(2))) == (START_PATH_LENGTH, PATH_GROWTH)

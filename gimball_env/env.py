@@ -308,7 +308,8 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       chosen from `benchmarks/convergence_study.py` and checked by `benchmarks/v3_step.py`): 0.60x
       the wall time of an oracle's env step, within 0.07 % of the converged turning radius. The
       model, observation, termination, floors and test sets are v2's; `info` gains `reward_lag` and
-      `reward_termination` on every version (0 before v3).
+      `reward_termination` on every version (0 before v3). Not final: PPO stood still in 5 of the
+      first 9 v3 ladder runs (benchmarks/results/ladder_v3.md), so v3 may change before release.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}

@@ -157,7 +157,7 @@ def test_on_v3_the_oracle_out_earns_every_gaming_behaviour_and_an_early_end_neve
     once, the early end that a mostly negative per-step reward invites (its end is charged the
     lag of standing still to the horizon: the formula test holds that charge).
     The same episodes on v2 (the same physics) pay standing still over half the oracle's
-    return: the defect v3 removes. Margins: the closest behaviour (offset_4cm, 0.89 of the
+    return: the defect v3 removes. Margins: the closest behaviour (offset_4cm, 0.88 of the
     oracle in benchmarks/results/reward_order.md) is 5 % below it on this path, far above the
     rounding spread of a return across machines (below 0.1 %)."""
     v3 = _returns("GimBallFast-v3", contact, mu, TIGHT_VALIDATION_SEED, ALL)

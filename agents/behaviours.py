@@ -31,7 +31,7 @@ from gimball_env.env import OBS_NAMES
 from gimball_env.reference import path_profile
 
 _PREVIEW_Y = [i for i, n in enumerate(OBS_NAMES) if n.startswith("preview_y_")]
-LATE_STEPS = {"late_2s": 2.0, "late_5s": 5.0}  # s still before the oracle starts
+LATE_SECONDS = {"late_2s": 2.0, "late_5s": 5.0}  # s still before the oracle starts
 
 
 class _Still:
@@ -120,8 +120,8 @@ def behaviours(zoned: bool = False) -> dict:
         "overspeed_1.25": ModelBasedController(speed_scale=1.25),
         "target_speed": ModelBasedController(follow="target"),
         "stand_still": _Still(),
-        "late_2s": _Still(LATE_STEPS["late_2s"], ModelBasedController()),
-        "late_5s": _Still(LATE_STEPS["late_5s"], ModelBasedController()),
+        "late_2s": _Still(LATE_SECONDS["late_2s"], ModelBasedController()),
+        "late_5s": _Still(LATE_SECONDS["late_5s"], ModelBasedController()),
         "offset_4cm": _Offset(0.04),
         "leave_path": _Constant([0.6, 1.0]),
     }

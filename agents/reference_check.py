@@ -137,7 +137,7 @@ def _main(argv=None):
     ap.add_argument("--out", type=Path, default=OUT, help="the markdown report to write")
     ap.add_argument("--env-id", default=ENV_ID, help=f"the fast task's version (default {ENV_ID})")
     args = ap.parse_args(argv)
-    fast = [f"GimBallFast-v{v}" for v in range(4) if f"GimBallFast-v{v}" in gym.registry]
+    fast = sorted(k for k in gym.registry if k.startswith("GimBallFast-v"))
     if args.env_id not in fast:
         raise UsageError(f"--env-id must be one of {fast}, got {args.env_id!r}")
     if not 1 <= args.episodes <= 100:

@@ -29,9 +29,10 @@ ICE_V2_KWARGS = {**ICE_KWARGS, "reward_speed": "schedule"}
 # paid cross-track and heading to a robot standing on the path (two thirds of the oracle's return)
 # and asked a robot behind its reference for the reference's speed on the floor ahead. v3's one
 # income is the distance gained along the path, up to the feasible profile's speed at the robot's
-# own position (overspeed costs); tracking, heading and slipping are factors on it; the lag behind
-# 90 % of the reference distance (the success rule's share) costs, and an early end costs the lag
-# of standing still to the horizon and a fixed charge (benchmarks/reward_order.py: the ordering).
+# own position (overspeed costs), lost on a step spent slipping; tracking and heading are costs;
+# the lag behind 90 % of the reference distance (the success rule's share) costs, up to 2 m; an
+# early end costs a fixed charge and every cost of standing still there to the horizon
+# (benchmarks/reward_order.py: the ordering).
 V3_REWARD = {"reward_form": "progress", "reward_speed": "reference", "slip_weight": 5.0, "slipping_weight": 1.0,
              "lag_weight": 1.0, "termination_weight": 10.0}
 # ... stepped with RK4 at 50/12 ms, 12 substeps an env step (gimball_env.params.V3_SIM: 2.1x less

@@ -71,7 +71,6 @@ def _numbers_to_float(f):
 
 sin, cos, arcsin, arctan2 = (_numbers_to_float(f) for f in (np.sin, np.cos, np.arcsin, np.arctan2))
 sqrt, hypot, exp = (_numbers_to_float(f) for f in (np.sqrt, np.hypot, np.exp))
-power, floor = (_numbers_to_float(f) for f in (np.power, np.floor))
 
 
 def minimum(a, b):

@@ -29,7 +29,7 @@ import numpy as np
 from gimball_env import model as mdl
 from gimball_env import randomization
 from gimball_env.contact import (SLIP_FIELDS, SLIP_SPEED_THRESHOLD, arctan2, axle_kinematics, clip, contact_slip, cos,
-                                 exp, friction_usage, hypot, maximum, minimum, power, shell_frame, sin,
+                                 exp, friction_usage, hypot, maximum, minimum, shell_frame, sin,
                                  where)  # fmt: skip
 from gimball_env.params import ContactParams
 from gimball_env.paths import SAMPLE_SPACING, Path, make_path, project
@@ -620,17 +620,23 @@ class Tasks:
             self.pair_rows[i, z + 1] = mdl.pair_friction(c.replace(friction=mu)) if mu > 0 else self.pair_rows[i, 0]
 
     def _profile(self, i: int, previous=None) -> None:
-        """Robot i's feasible speed profile over its whole path, on its floor (zones included)
-        and contact: the one definition, gimball_env.reference.path_profile."""
-        c, path = self.contacts[i], self.paths[i]
-        mu = self.friction_at(i, path.points) if self.zoned else np.full(len(path.s), c.friction)
-        self.profiles[i] = prof = path_profile(path, mu, c.model, self.robots[i], self.task.target_speed,
-                                               c.patch_diameter, previous)  # fmt: skip
+        """Robot i's feasible speed profile over its whole path (``_floor_profile``), set with
+        what follows from it: the floor's mu list, the cursor, the path's end, the PathTable."""
+        path = self.paths[i]
+        mu, prof = self._floor_profile(i, path, previous)
+        self.profiles[i] = prof
         self.floor_mu[i] = mu.tolist()
         self.ref_cursor[i] = 0
         self.end[i] = math.inf if self.grows[i] else path.length - PREVIEW_DISTANCES[-1]
         if self.table is not None:
             self.table.put(i, path, mu, prof)
+
+    def _floor_profile(self, i: int, path: Path, previous=None):
+        """(the floor's mu under each of ``path``'s samples, its feasible profile) for robot i's
+        floor (zones included) and contact: the one definition, gimball_env.reference.path_profile."""
+        c = self.contacts[i]
+        mu = self.friction_at(i, path.points) if self.zoned else np.full(len(path.s), c.friction)
+        return mu, path_profile(path, mu, c.model, self.robots[i], self.task.target_speed, c.patch_diameter, previous)
 
     def set_path(self, i: int, path: Path) -> None:
         """Give robot i another path (it does not grow), its profile recomputed on it."""
@@ -930,14 +936,20 @@ class Tasks:
         """The lag (m, summed over steps) robot i would accrue standing still from step ``steps``
         to the horizon (TaskParams.horizon_steps), having covered ``covered`` m: the sum over the
         steps k after this one of min(max(REFERENCE_SHARE d(k dt) - covered, 0), LAG_CAP), d its
-        profile's distance (the path grown as far as the horizon needs; the episode is ending)."""
+        profile's distance over its path grown as far as the horizon needs."""
         dt, last = self.dt, self.task.horizon_steps
         if steps >= last:
             return 0.0
+        # the path grown as far as the horizon needs, as a copy: robot i's own path, profile and
+        # the batch's PathTable stay as they are (a growth here could move the table's rows that
+        # the step still reads for the other robots)
         spare = self.grow_margin * SAMPLE_SPACING
-        while self.grows[i] and self.profiles[i].distance_at(last * dt) + spare >= self.paths[i].length:
-            self._extend_path(i, steps * dt)
-        d = self.profiles[i].distance_at(np.arange(steps + 1, last + 1) * dt)
+        path, prof, grows = self.paths[i], self.profiles[i], bool(self.grows[i])
+        while grows and prof.distance_at(last * dt) + spare >= path.length:
+            new = _grown_length(path.length)
+            path, grows = path.extended(new), new < MAX_PATH_LENGTH
+            prof = self._floor_profile(i, path, prof)[1]
+        d = prof.distance_at(np.arange(steps + 1, last + 1) * dt)
         return float(np.minimum(np.maximum(REFERENCE_SHARE * d - covered, 0.0), LAG_CAP).sum())
 
     def _extend_path(self, i: int, t: float = 0.0):
@@ -946,13 +958,18 @@ class Tasks:
         Its speed profile is extended over the longer path (reference.speed_profile's
         ``previous``: the numbers of a whole recomputation, and unchanged where the robot and
         its reference are, by grow_margin), the cursor moved to time ``t``."""
-        new = min(PATH_GROWTH * self.paths[i].length, MAX_PATH_LENGTH)
+        new = _grown_length(self.paths[i].length)
         self.paths[i] = self.paths[i].extended(new)
-        if new >= MAX_PATH_LENGTH:
+        if new >= MAX_PATH_LENGTH:  # (the length asked for: the path's own may fall short of it by a sample)
             self.grows[i] = False
         self._profile(i, previous=self.profiles[i])
         self.ref_cursor[i] = self.profiles[i].cursor_at(t)
         return self.paths[i]
+
+
+def _grown_length(length: float) -> float:
+    """The length (m) a growing path of ``length`` grows to: PATH_GROWTH times it, up to MAX_PATH_LENGTH."""
+    return min(PATH_GROWTH * length, MAX_PATH_LENGTH)
 
 
 def _torsion(contact: ContactParams) -> float:

@@ -273,7 +273,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     episode early the best policy (termination carries no penalty, as in
     Gymnasium's MuJoCo envs); a PPO run with `slip_weight=100` learnt to end its
     episodes by termination within 2 s (mean length 35 steps at 250k steps). The
-    v3 reward charges an early end the lag of standing still to the horizon.
+    v3 reward charges an early end every cost of standing still there to the horizon.
 
     ## Version History
     - v0: initial release.  Since 0.1.0, `max_episode_seconds` truncates the episode

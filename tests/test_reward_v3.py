@@ -188,3 +188,19 @@ def test_on_ice_v3_the_oracle_out_earns_the_oracle_blind_to_the_zones():
             assert got["zone_blind"]["env"] < 0.9 * got["oracle"]["env"], seed
         assert got["zone_blind"]["env"] <= got["oracle"]["env"] + 1e-3 * abs(got["oracle"]["env"]), seed
     assert slid >= 1  # (the paths were chosen by the bucket rule; at least one met a zone that binds)
+
+
+def test_an_early_ends_charge_leaves_the_robots_path_as_it_was():
+    """The end's lag needs the profile up to the horizon, past the end of the path the robot has
+    so far: it is computed on a grown copy. Growing the robot's own path there would re-lay the
+    batch's PathTable under the rows the step still reads for the other robots (their target
+    markers) and change what a robot that is not reset sees."""
+    env = _v3_env(path="random", max_curvature=0.5, friction=0.5)
+    env.reset(seed=3)
+    for _ in range(600):
+        length, profile = env.path.length, env.reference
+        *_, term, trunc, info = env.step(np.array([0.6, 1.0]))
+        if term or trunc:
+            break
+    assert term and info["reward_lag"] < -50.0  # an early end whose charge needed the horizon's profile
+    assert env.path.length == length and env.reference is profile

@@ -59,47 +59,96 @@ import sys
 from pathlib import Path
 
 from agents.cli import ArgumentParser, parse_kv, run as run_cli
+
 # The training itself is agents.training's (a library: the baselines pipeline calls it too);
 # its names stay importable from here, as they were.
-from agents.training import (ALGOS, DEFAULT_HYPERPARAMS, ENV_ID, HYPERPARAMS_DIR, VEC_ENVS, Plan, TrainRequest,  # noqa: F401
-                             _eval_zoo_string, plan_run, resolve_hyperparams, train, warm_start_weights)  # fmt: skip
+from agents.training import (
+    ALGOS,
+    DEFAULT_HYPERPARAMS,  # noqa: F401
+    ENV_ID,
+    HYPERPARAMS_DIR,  # noqa: F401
+    VEC_ENVS,
+    Plan,  # noqa: F401
+    TrainRequest,  # noqa: F401
+    _eval_zoo_string,  # noqa: F401
+    plan_run,
+    resolve_hyperparams,  # noqa: F401
+    train,
+    warm_start_weights,  # noqa: F401
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = ArgumentParser(
-        prog="train.py", description="Train PPO (or recurrent PPO) on GimBall-v0 (stable-baselines3, sb3-contrib).",
-                epilog="On --resume, --env-id, --env-kwargs, --n-envs and --hyperparams default to the run's own; "
-               "a different value is refused unless --override is given.",
-    )  # fmt: skip
+        prog="train.py",
+        description="Train PPO (or recurrent PPO) on GimBall-v0 (stable-baselines3, sb3-contrib).",
+        epilog="On --resume, --env-id, --env-kwargs, --n-envs and --hyperparams default to the run's own; "
+        "a different value is refused unless --override is given.",
+    )
     ap.add_argument("--env-id", default=None, help=f"registered env id (default: {ENV_ID})")
-    ap.add_argument("--algo", choices=list(ALGOS), default=None,
-                    help="ppo: stable-baselines3 PPO; ppo_lstm: sb3-contrib RecurrentPPO (an LSTM policy), as the "
-                         "rl-zoo names them (default: ppo; on --resume the run's own)")
-    ap.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE",
-                    help="any GimBall-v0 kwarg, e.g. contact_model=patch friction=0.1 (default: none: the env's defaults)")
-    ap.add_argument("--timesteps", type=float, default=None,
-                    help="the run's total steps (default: n_timesteps of the YAML; on --resume the run's planned total)")
+    ap.add_argument(
+        "--algo",
+        choices=list(ALGOS),
+        default=None,
+        help="ppo: stable-baselines3 PPO; ppo_lstm: sb3-contrib RecurrentPPO (an LSTM policy), as the "
+        "rl-zoo names them (default: ppo; on --resume the run's own)",
+    )
+    ap.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=None,
+        metavar="KEY=VALUE",
+        help="any GimBall-v0 kwarg, e.g. contact_model=patch friction=0.1 (default: none: the env's defaults)",
+    )
+    ap.add_argument(
+        "--timesteps",
+        type=float,
+        default=None,
+        help="the run's total steps (default: n_timesteps of the YAML; on --resume the run's planned total)",
+    )
     ap.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: n_envs of the YAML)")
-    ap.add_argument("--vec-env", choices=VEC_ENVS, default=None,
-                    help="batch: every env in one mujoco.batch on C threads (gimball_env.sb3.GimBallVecEnv; the "
-                         "default for GimBall envs); dummy: DummyVecEnv (one process, the default otherwise); "
-                         "subproc: SubprocVecEnv (a process per env)")
-    ap.add_argument("--nthread", type=int, default=0,
-                    help="threads stepping the batch with --vec-env batch (default 0: one per CPU)")
-    ap.add_argument("--seed", type=int, default=None,
-                    help="seed of the model and envs (default: 0; on --resume the run's seed + its steps)")
-    ap.add_argument("--hyperparams", type=Path, default=None, help="zoo-format YAML (default: <algo>.yml in agents/hyperparams)")
+    ap.add_argument(
+        "--vec-env",
+        choices=VEC_ENVS,
+        default=None,
+        help="batch: every env in one mujoco.batch on C threads (gimball_env.sb3.GimBallVecEnv; the "
+        "default for GimBall envs); dummy: DummyVecEnv (one process, the default otherwise); "
+        "subproc: SubprocVecEnv (a process per env)",
+    )
+    ap.add_argument(
+        "--nthread",
+        type=int,
+        default=0,
+        help="threads stepping the batch with --vec-env batch (default 0: one per CPU)",
+    )
+    ap.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the model and envs (default: 0; on --resume the run's seed + its steps)",
+    )
+    ap.add_argument(
+        "--hyperparams", type=Path, default=None, help="zoo-format YAML (default: <algo>.yml in agents/hyperparams)"
+    )
     ap.add_argument("--log-dir", type=Path, default=Path("runs"), help="runs go to <log-dir>/ppo/<env-id>_<n>/")
     ap.add_argument("--resume", type=Path, default=None, help="run folder or model/checkpoint .zip to continue")
-    ap.add_argument("--trained-agent", type=Path, default=None,
-                    help="start a new run from this model's weights and statistics (a .zip, or a run or agent folder)")
-    ap.add_argument("--override", action="store_true", help="on --resume, apply command-line env kwargs / n-envs that differ from the run's")
+    ap.add_argument(
+        "--trained-agent",
+        type=Path,
+        default=None,
+        help="start a new run from this model's weights and statistics (a .zip, or a run or agent folder)",
+    )
+    ap.add_argument(
+        "--override",
+        action="store_true",
+        help="on --resume, apply command-line env kwargs / n-envs that differ from the run's",
+    )
     ap.add_argument("--eval-freq", type=int, default=25_000, help="evaluate every N total steps (0: never)")
     ap.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
     ap.add_argument("--checkpoint-freq", type=int, default=100_000, help="checkpoint every N total steps (0: never)")
     ap.add_argument("--device", default="cpu", help="torch device")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return ap  # fmt: skip
+    return ap
 
 
 def request_from_args(args: argparse.Namespace, argv: list[str]) -> TrainRequest:

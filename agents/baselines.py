@@ -104,10 +104,28 @@ from gimball_env.files import atomic_write_text
 
 REPO = Path(__file__).resolve().parent.parent
 MANIFEST = Path(__file__).resolve().parent / "baselines.yml"
-TRAINING_KEYS = ("algo", "hyperparams", "timesteps", "seeds", "n_envs", "parent", "eval_freq", "eval_episodes",
-                 "checkpoint_freq")  # fmt: skip
-KEYS = ("name", "label", "env_id", "env_kwargs", "controller", "records", "protocol_episodes", "protocol_robots",
-        *TRAINING_KEYS)  # fmt: skip
+TRAINING_KEYS = (
+    "algo",
+    "hyperparams",
+    "timesteps",
+    "seeds",
+    "n_envs",
+    "parent",
+    "eval_freq",
+    "eval_episodes",
+    "checkpoint_freq",
+)
+KEYS = (
+    "name",
+    "label",
+    "env_id",
+    "env_kwargs",
+    "controller",
+    "records",
+    "protocol_episodes",
+    "protocol_robots",
+    *TRAINING_KEYS,
+)
 TOP_KEYS = ("results", "runs", "page", "title", "intro", "ladder", "baselines", "tuning")
 ARTEFACTS = ("run.yml", "config.yml", "train_summary.yml", "evaluations.npz", "scalars.csv", "protocol.json")
 
@@ -195,18 +213,27 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
         kinds = [k for k in ("controller", "records", "algo") if k in entry]
         if len(kinds) > 1:
             raise UsageError(f"{at}: give one of 'controller', 'records' or a training ('algo' ...), not {kinds}")
-        kw = dict(label=str(entry.get("label") or name), env_id=str(entry.get("env_id", "")),
-                  env_kwargs=dict(entry.get("env_kwargs") or {}))  # fmt: skip
+        kw = dict(
+            label=str(entry.get("label") or name),
+            env_id=str(entry.get("env_id", "")),
+            env_kwargs=dict(entry.get("env_kwargs") or {}),
+        )
         _check_task(at, kw["env_id"], kw["env_kwargs"])
         episodes = entry.get("protocol_episodes", 5)
         if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
             raise UsageError(f"{at}: protocol_episodes must be a whole number >= 1, got {episodes!r}")
         kw["protocol_episodes"] = episodes
         robots = entry.get("protocol_robots", ["nominal"])
-        if (not isinstance(robots, list) or "nominal" not in robots or len(set(robots)) != len(robots)
-                or not set(robots) <= set(ROBOT_SETS)):  # fmt: skip
-            raise UsageError(f"{at}: protocol_robots must be a list of distinct test robot sets from "
-                             f"{list(ROBOT_SETS)} that includes 'nominal', got {robots!r}")  # fmt: skip
+        if (
+            not isinstance(robots, list)
+            or "nominal" not in robots
+            or len(set(robots)) != len(robots)
+            or not set(robots) <= set(ROBOT_SETS)
+        ):
+            raise UsageError(
+                f"{at}: protocol_robots must be a list of distinct test robot sets from "
+                f"{list(ROBOT_SETS)} that includes 'nominal', got {robots!r}"
+            )
         kw["protocol_robots"] = tuple(r for r in ROBOT_SETS if r in robots)
         if "records" in entry:
             files = entry["records"] if isinstance(entry["records"], list) else [entry["records"]]
@@ -219,8 +246,10 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
         if "controller" in entry:
             extra = sorted(set(entry) & set(TRAINING_KEYS))
             if entry["controller"] not in CONTROLLERS or extra:
-                raise UsageError(f"{at}: controller must be one of {CONTROLLERS} with no training keys, got "
-                                 f"{entry['controller']!r}" + (f" and {extra}" if extra else ""))  # fmt: skip
+                raise UsageError(
+                    f"{at}: controller must be one of {CONTROLLERS} with no training keys, got "
+                    f"{entry['controller']!r}" + (f" and {extra}" if extra else "")
+                )
             out.append(Baseline(name, controller=entry["controller"], **kw))
             continue
         algo = entry.get("algo")
@@ -232,12 +261,23 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
         except UsageError as e:
             raise UsageError(f"{at}: {e}") from None
         seeds = entry.get("seeds")
-        if (not isinstance(seeds, list) or not seeds or len(set(seeds)) != len(seeds)
-                or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < TRAIN_SEED_LIMIT for s in seeds)):
-            raise UsageError(f"{at}: seeds must be a list of distinct whole numbers in [0, {TRAIN_SEED_LIMIT}), "
-                             f"got {seeds!r}")  # fmt: skip
+        if (
+            not isinstance(seeds, list)
+            or not seeds
+            or len(set(seeds)) != len(seeds)
+            or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < TRAIN_SEED_LIMIT for s in seeds)
+        ):
+            raise UsageError(
+                f"{at}: seeds must be a list of distinct whole numbers in [0, {TRAIN_SEED_LIMIT}), got {seeds!r}"
+            )
         numbers = {}
-        for key, lo in (("timesteps", 1), ("n_envs", 1), ("eval_freq", 0), ("eval_episodes", 1), ("checkpoint_freq", 0)):
+        for key, lo in (
+            ("timesteps", 1),
+            ("n_envs", 1),
+            ("eval_freq", 0),
+            ("eval_episodes", 1),
+            ("checkpoint_freq", 0),
+        ):
             value = entry.get(key, hp_entry.get("n_timesteps") if key == "timesteps" else None)
             if value is None:
                 continue
@@ -248,18 +288,32 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
             numbers[key] = value
         if "timesteps" not in numbers:
             raise UsageError(f"{at}: no timesteps (nor n_timesteps in {hp})")
-        out.append(Baseline(name, algo=algo, hyperparams=hp, hyperparams_entry=hp_entry, seeds=tuple(seeds),
-                            parent=entry.get("parent"), **numbers, **kw))  # fmt: skip
+        out.append(
+            Baseline(
+                name,
+                algo=algo,
+                hyperparams=hp,
+                hyperparams_entry=hp_entry,
+                seeds=tuple(seeds),
+                parent=entry.get("parent"),
+                **numbers,
+                **kw,
+            )
+        )
     by_name = {b.name: b for b in out}
     for b in out:
         if b.parent is not None:
             p = by_name.get(b.parent)
             if p is None or not p.trained:
-                raise UsageError(f"{where}: baseline {b.name}: parent must name a trained baseline of this manifest, "
-                                 f"got {b.parent!r}")  # fmt: skip
+                raise UsageError(
+                    f"{where}: baseline {b.name}: parent must name a trained baseline of this manifest, "
+                    f"got {b.parent!r}"
+                )
             if not set(b.seeds) <= set(p.seeds):
-                raise UsageError(f"{where}: baseline {b.name}: its seeds {list(b.seeds)} must be among its parent "
-                                 f"{p.name}'s {list(p.seeds)} (seed k starts from the parent's seed k)")  # fmt: skip
+                raise UsageError(
+                    f"{where}: baseline {b.name}: its seeds {list(b.seeds)} must be among its parent "
+                    f"{p.name}'s {list(p.seeds)} (seed k starts from the parent's seed k)"
+                )
     for b in out:  # no cycle of parents
         seen, at = set(), b
         while at.parent is not None:
@@ -268,18 +322,28 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
             seen.add(at.name)
             at = by_name[at.parent]
     ladder = data.get("ladder") or {}
-    if ladder and (not isinstance(ladder, dict) or set(ladder) != {"page", "rungs"}
-                   or not set(ladder["rungs"]) <= set(by_name)):  # fmt: skip
+    if ladder and (
+        not isinstance(ladder, dict) or set(ladder) != {"page", "rungs"} or not set(ladder["rungs"]) <= set(by_name)
+    ):
         raise UsageError(f"{where}: ladder must be {{page, rungs}} with rungs naming baselines of this manifest")
     tuning = data.get("tuning") or []
     ppo = [b.name for b in out if b.trained and b.algo == "ppo"]
     if not isinstance(tuning, list) or not set(tuning) <= set(ppo) or len(set(tuning)) != len(tuning):
-        raise UsageError(f"{where}: tuning must be a list of distinct PPO baselines of this manifest (those are "
-                         f"{ppo}), got {tuning!r}")  # fmt: skip
-    return Manifest(path.resolve(), (base / str(data.get("results", "results"))).resolve(),
-                    (base / str(data.get("runs", "runs"))).resolve(),
-                    (base / data["page"]).resolve() if data.get("page") else None, str(data.get("title") or "Baselines"),
-                    str(data.get("intro") or ""), ladder, tuple(out), tuple(tuning))  # fmt: skip
+        raise UsageError(
+            f"{where}: tuning must be a list of distinct PPO baselines of this manifest (those are "
+            f"{ppo}), got {tuning!r}"
+        )
+    return Manifest(
+        path.resolve(),
+        (base / str(data.get("results", "results"))).resolve(),
+        (base / str(data.get("runs", "runs"))).resolve(),
+        (base / data["page"]).resolve() if data.get("page") else None,
+        str(data.get("title") or "Baselines"),
+        str(data.get("intro") or ""),
+        ladder,
+        tuple(out),
+        tuple(tuning),
+    )
 
 
 def _check_task(at: str, env_id: str, env_kwargs: dict) -> None:
@@ -327,9 +391,18 @@ class Job:
             out["registered_kwargs"] = dict(gym.spec(b.env_id).kwargs)
         if b.controller:
             return {**out, "controller": b.controller}
-        return {**out, "algo": b.algo, "hyperparams": b.hyperparams_entry, "timesteps": b.timesteps, "seed": self.seed,
-                "n_envs": b.n_envs, "eval_freq": b.eval_freq, "eval_episodes": b.eval_episodes,
-                "checkpoint_freq": b.checkpoint_freq, "parent": self.parent.train_hash if self.parent else None}  # fmt: skip
+        return {
+            **out,
+            "algo": b.algo,
+            "hyperparams": b.hyperparams_entry,
+            "timesteps": b.timesteps,
+            "seed": self.seed,
+            "n_envs": b.n_envs,
+            "eval_freq": b.eval_freq,
+            "eval_episodes": b.eval_episodes,
+            "checkpoint_freq": b.checkpoint_freq,
+            "parent": self.parent.train_hash if self.parent else None,
+        }
 
     @property
     def config(self) -> dict:
@@ -392,8 +465,11 @@ def jobs_of(m: Manifest, only=None, seeds=None) -> list[Job]:
         have = sorted({s for b in chosen for s in b.seeds})
         unknown = sorted(set(seeds) - set(have))
         if unknown:
-            raise UsageError(f"--seeds: {unknown} is not a training seed of "
-                             + (f"{sorted(only)}" if only else "any baseline") + f" (those are {have})")
+            raise UsageError(
+                f"--seeds: {unknown} is not a training seed of "
+                + (f"{sorted(only)}" if only else "any baseline")
+                + f" (those are {have})"
+            )
     made: dict[tuple, Job] = {}
 
     def job(b: Baseline, seed) -> Job:
@@ -405,7 +481,7 @@ def jobs_of(m: Manifest, only=None, seeds=None) -> list[Job]:
     wanted = set(only or [b.name for b in m.baselines])
     for b in m.baselines:
         if b.name in wanted and not b.records:
-            for seed in (b.seeds if b.trained else (None,)):
+            for seed in b.seeds if b.trained else (None,):
                 if seeds is None or (seed is not None and seed in seeds):
                     job(b, seed)
     return list(made.values())
@@ -429,8 +505,13 @@ def commit() -> str | None:
 def _git_commit() -> str | None:
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
-                               capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return None
     return head.stdout.strip() + ("+dirty" if dirty else "")
@@ -442,8 +523,8 @@ def _attempts(base: Path, job: Job) -> list[Path]:
     if not folder.is_dir():
         return []
     prefix = f"{job.baseline.env_id}_"
-    found = [p for p in folder.iterdir() if p.name.startswith(prefix) and p.name[len(prefix):].isdigit()]
-    return sorted(found, key=lambda p: int(p.name[len(prefix):]))
+    found = [p for p in folder.iterdir() if p.name.startswith(prefix) and p.name[len(prefix) :].isdigit()]
+    return sorted(found, key=lambda p: int(p.name[len(prefix) :]))
 
 
 def _finished(run: Path, total: int) -> bool:
@@ -463,7 +544,11 @@ def trained_run(job: Job, m: Manifest) -> Path | None:
 def _versions_problem(run: Path) -> str | None:
     """Why a training attempt was not made with this process's package versions (as its
     config.yml records them), or None when it was."""
-    made = (yaml.safe_load((run / "config.yml").read_text()) or {}).get("versions") if (run / "config.yml").is_file() else None
+    made = (
+        (yaml.safe_load((run / "config.yml").read_text()) or {}).get("versions")
+        if (run / "config.yml").is_file()
+        else None
+    )
     if made is None:
         return "its config.yml records no package versions"
     other = version_differences(made)
@@ -523,8 +608,14 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
             print(f"not resuming {r}: {why}; training anew beside it", flush=True)
             continue
         resumable.append(r)
-    common = dict(log_dir=base, nthread=nthread, no_progress=True, eval_freq=b.eval_freq, eval_episodes=b.eval_episodes,
-                  checkpoint_freq=b.checkpoint_freq)  # fmt: skip
+    common = dict(
+        log_dir=base,
+        nthread=nthread,
+        no_progress=True,
+        eval_freq=b.eval_freq,
+        eval_episodes=b.eval_episodes,
+        checkpoint_freq=b.checkpoint_freq,
+    )
     if resumable:
         request = training.TrainRequest(resume=resumable[-1], **common)
         print(f"resuming {resumable[-1]}", flush=True)
@@ -533,13 +624,26 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
     else:
         parent = trained_run(job.parent, m) if job.parent else None
         if job.parent and parent is None:
-            why = ("is recorded but its run folder is not here (python -m agents.baselines retrain --only "
-                   f"{job.parent.baseline.name} trains it again)") if is_done(job.parent, m) else "is not trained"
+            why = (
+                (
+                    "is recorded but its run folder is not here (python -m agents.baselines retrain --only "
+                    f"{job.parent.baseline.name} trains it again)"
+                )
+                if is_done(job.parent, m)
+                else "is not trained"
+            )
             raise RuntimeError(f"its parent {job.parent.key} {why}")
-        request = training.TrainRequest(env_id=b.env_id, algo=b.algo, env_kwargs=dict(b.env_kwargs),
-                                        timesteps=b.timesteps, n_envs=b.n_envs, seed=job.seed, hyperparams=b.hyperparams,
-                                        trained_agent=None if parent is None else parent / f"{b.env_id}.zip",
-                                        **common)  # fmt: skip
+        request = training.TrainRequest(
+            env_id=b.env_id,
+            algo=b.algo,
+            env_kwargs=dict(b.env_kwargs),
+            timesteps=b.timesteps,
+            n_envs=b.n_envs,
+            seed=job.seed,
+            hyperparams=b.hyperparams,
+            trained_agent=None if parent is None else parent / f"{b.env_id}.zip",
+            **common,
+        )
     run = training.run(request)  # (its config.yml records the equivalent train.py command)
     if not _finished(run, b.timesteps):
         raise RuntimeError(f"training stopped before its {b.timesteps} steps ({run})")
@@ -576,9 +680,19 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
     _one_torch_thread()
     t0, c0 = time.time(), time.process_time()
     b = job.baseline
-    files, meta = {}, {"baseline": b.name, "label": b.label, "seed": job.seed, "hash": job.hash,
-                       "train_hash": job.train_hash, "config": job.config,
-                       "commit": commit(), "versions": versions()}  # fmt: skip
+    files, meta = (
+        {},
+        {
+            "baseline": b.name,
+            "label": b.label,
+            "seed": job.seed,
+            "hash": job.hash,
+            "train_hash": job.train_hash,
+            "config": job.config,
+            "commit": commit(),
+            "versions": versions(),
+        },
+    )
     if b.trained:
         earlier = trained_here(job, m)  # trained by an earlier build (then evaluated anew: a changed protocol)
         resumed = {}
@@ -595,8 +709,11 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
         meta["run_folder"] = _rel(run)
         meta["model_sha256"] = model_digest(run / f"{b.env_id}.zip")  # (what agents.ship checks a run folder by)
         policy = SB3Policy(run / f"{b.env_id}.zip")  # the run's final model (not its best evaluation's)
-        for name, src in (("config.yml", run / "config.yml"), ("train_summary.yml", run / "train_summary.yml"),
-                          ("evaluations.npz", run / "eval" / "evaluations.npz")):  # fmt: skip
+        for name, src in (
+            ("config.yml", run / "config.yml"),
+            ("train_summary.yml", run / "train_summary.yml"),
+            ("evaluations.npz", run / "eval" / "evaluations.npz"),
+        ):
             if src.is_file():
                 files[name] = src.read_bytes()
         files["scalars.csv"] = scalars_csv(run).encode()
@@ -664,6 +781,7 @@ def record_differences(job: Job, m: Manifest, files: dict) -> list[str]:
     rec = job.results_dir(m)
     out = []
     for path in sorted(rec.glob("protocol*.json")):
+
         def plain(data):
             r = json.loads(data)
             for run in r["runs"]:
@@ -699,7 +817,9 @@ def model_differs_from_record(job: Job, m: Manifest, model: Path, evaluations: P
         got = model_digest(model)
         if got == want:
             return None
-        return f"its final model's weights are not those its record measured (sha256 {got[:12]}, the record's {want[:12]})"
+        return (
+            f"its final model's weights are not those its record measured (sha256 {got[:12]}, the record's {want[:12]})"
+        )
     if (rec / "evaluations.npz").is_file() and evaluations is not None and evaluations.is_file():
         if _same_arrays(evaluations, rec / "evaluations.npz"):
             return None
@@ -744,9 +864,13 @@ def _worker_job(payload) -> dict:
     except (UsageError, OSError) as e:
         return {"hash": planned, "error": f"the manifest cannot be read now: {e}", "log": str(manifest_path)}
     if job is None or job.hash != planned:
-        return {"hash": planned, "error": f"{manifest_path} changed since this build planned the run (its entry "
-                f"{name} seed {seed} is now {'gone' if job is None else job.hash[:12]}); nothing was run: rerun "
-                "the build", "log": str(manifest_path)}  # fmt: skip
+        return {
+            "hash": planned,
+            "error": f"{manifest_path} changed since this build planned the run (its entry "
+            f"{name} seed {seed} is now {'gone' if job is None else job.hash[:12]}); nothing was run: rerun "
+            "the build",
+            "log": str(manifest_path),
+        }
     log = job.run_base(m) / "pipeline.log"
     log.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
@@ -762,8 +886,16 @@ def _worker_job(payload) -> dict:
     return {"hash": planned, "files": files, "log": str(log), "wall": time.time() - t0}
 
 
-def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | None = None, say=print,
-        retrain: bool = False, seeds=None, replace: bool = False) -> dict:  # fmt: skip
+def run(
+    m: Manifest,
+    only=None,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    say=print,
+    retrain: bool = False,
+    seeds=None,
+    replace: bool = False,
+) -> dict:
     """Run every job of ``m`` (``only``: those baselines; ``seeds``: those seeds) that is not recorded; returns
     ``{"done": [...], "skipped": [...], "failed": {key: error}}``.
 
@@ -783,7 +915,9 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
     # seed by seed across the baselines (every rung's first seed before any rung's second), so that a
     # build cut short has the whole ladder at fewer seeds; a warm start still waits for its parent
     rank = {b.name: i for i, b in enumerate(m.baselines)}
-    order = sorted(jobs, key=lambda j: ((j.baseline.seeds.index(j.seed) if j.seed is not None else -1), rank[j.baseline.name]))
+    order = sorted(
+        jobs, key=lambda j: ((j.baseline.seeds.index(j.seed) if j.seed is not None else -1), rank[j.baseline.name])
+    )
     if retrain:
         todo = [j for j in order if j.baseline.trained and is_done(j, m) and trained_run(j, m) is None]
     else:
@@ -792,10 +926,16 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
     cores = os.cpu_count() or 1
     workers = max(1, min(workers or cores, cores, len(todo) or 1))
     nthread = max(1, cores // workers)
-    say(f"baselines: {len(jobs)} runs in {_rel(m.path)}, "
-        + (f"{len(todo)} recorded runs to train again, {len(skipped)} not (no record, a controller, or "
-           "their run folder is here) " if retrain else f"{len(skipped)} recorded, {len(todo)} to run ")
-        + f"({'Ray at ' + ray_address if ray_address else f'{workers} workers'}, {nthread} threads each)")  # fmt: skip
+    say(
+        f"baselines: {len(jobs)} runs in {_rel(m.path)}, "
+        + (
+            f"{len(todo)} recorded runs to train again, {len(skipped)} not (no record, a controller, or "
+            "their run folder is here) "
+            if retrain
+            else f"{len(skipped)} recorded, {len(todo)} to run "
+        )
+        + f"({'Ray at ' + ray_address if ray_address else f'{workers} workers'}, {nthread} threads each)"
+    )
     out = {"done": [], "skipped": skipped, "failed": {}, "replaced": []}
     if not todo:
         return out
@@ -823,13 +963,17 @@ def run(m: Manifest, only=None, workers: int | None = None, ray_address: str | N
                 dest = write_results(j, m, files)
                 out["replaced"].append(j.key)
                 was = ", ".join(f"{k} {v}" for k, v in (old.get("versions") or {}).items() if k in ("mujoco", "torch"))
-                say(f"  replaced {j.key} in {res['wall']:.0f} s: its record (commit {str(old.get('commit'))[:7]}, "
-                    f"{was}) did not reproduce ({', '.join(differ)}); recorded anew -> {_rel(dest)}")  # fmt: skip
+                say(
+                    f"  replaced {j.key} in {res['wall']:.0f} s: its record (commit {str(old.get('commit'))[:7]}, "
+                    f"{was}) did not reproduce ({', '.join(differ)}); recorded anew -> {_rel(dest)}"
+                )
                 return
             if differ:
-                out["failed"][j.key] = (f"trained again in {folder}, it does not reproduce its record: "
-                                        f"{', '.join(differ)} differ (another machine or other versions: "
-                                        "docs/baselines.md); the record stays as it was")  # fmt: skip
+                out["failed"][j.key] = (
+                    f"trained again in {folder}, it does not reproduce its record: "
+                    f"{', '.join(differ)} differ (another machine or other versions: "
+                    "docs/baselines.md); the record stays as it was"
+                )
                 say(f"  differs {j.key}: {out['failed'][j.key]}")
                 return
             out["done"].append(j.key)
@@ -908,8 +1052,9 @@ def _backend(ray_address, workers, nthread):
         import ray
 
         if not ray.is_initialized():
-            ray.init(address=None if ray_address == "local" else ray_address, ignore_reinit_error=True,
-                     log_to_driver=False)  # fmt: skip
+            ray.init(
+                address=None if ray_address == "local" else ray_address, ignore_reinit_error=True, log_to_driver=False
+            )
         remote = ray.remote(num_cpus=nthread)(_worker_job)
 
         def submit(payload):
@@ -984,18 +1129,25 @@ def render(m: Manifest) -> dict:
     intro = [m.intro] if m.intro else []
     if missing:
         intro.append("Not yet recorded: " + "; ".join(missing) + ".")
-    figures = [b for b in m.baselines if b.trained and any((j.results_dir(m) / "evaluations.npz").is_file()
-                                                               for j in jobs_of(m, [b.name]) if j.baseline is b)]  # fmt: skip
+    figures = [
+        b
+        for b in m.baselines
+        if b.trained
+        and any((j.results_dir(m) / "evaluations.npz").is_file() for j in jobs_of(m, [b.name]) if j.baseline is b)
+    ]
     if figures:
-        intro.append("Learning curves (the training-time evaluations, one line per seed): "
-                     + ", ".join(f"[{b.name}]({_link(m, m.results / f'curves_{b.name}.png')})" for b in figures) + ".")
+        intro.append(
+            "Learning curves (the training-time evaluations, one line per seed): "
+            + ", ".join(f"[{b.name}]({_link(m, m.results / f'curves_{b.name}.png')})" for b in figures)
+            + "."
+        )
     pages = {}
     if m.page is not None:
         page = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
         pages[m.page] = page + "\n".join(gaps_table(m) + robots_table(m) + tuning_section(m) + wall_times(m)) + "\n"
     if m.ladder:
         block = "\n".join(ladder_table(m))
-        for name in ([m.ladder["page"]] if isinstance(m.ladder["page"], str) else m.ladder["page"]):
+        for name in [m.ladder["page"]] if isinstance(m.ladder["page"], str) else m.ladder["page"]:
             page = (m.path.parent / name).resolve()
             text = page.read_text() if page.exists() else ""
             pages[page] = _with_block(text, block)
@@ -1044,15 +1196,24 @@ def wall_times(m: Manifest) -> list[str]:
         return []
     done = sum(sum(v) for v in walls.values()) + partial
     n_done = sum(len(v) for v in walls.values()) + n_resumed
-    out = ["## Wall times", "",
-           f"From each recorded run's run.yml: the {n_done} recorded runs' times add up to {done / 3600:.1f} h "
-           f"(about {done / 2 / 3600:.1f} h of the clock had they run two at a time on this project's 2 cores, one "
-           "thread each; each run's time is its own wall time, longer where more runs shared the cores)"
-           + (f"; {n_resumed} of them resumed an attempt that a stop interrupted, and their time is that of the "
-              "last attempt only, so the sum is a lower bound and the means below leave them out" if n_resumed else "")
-           + ".", ""]  # fmt: skip
+    out = [
+        "## Wall times",
+        "",
+        f"From each recorded run's run.yml: the {n_done} recorded runs' times add up to {done / 3600:.1f} h "
+        f"(about {done / 2 / 3600:.1f} h of the clock had they run two at a time on this project's 2 cores, one "
+        "thread each; each run's time is its own wall time, longer where more runs shared the cores)"
+        + (
+            f"; {n_resumed} of them resumed an attempt that a stop interrupted, and their time is that of the "
+            "last attempt only, so the sum is a lower bound and the means below leave them out"
+            if n_resumed
+            else ""
+        )
+        + ".",
+        "",
+    ]
     mean = {k: sum(v) / len(v) for k, v in walls.items() if v}
     if pending and "ppo" in mean:
+
         def guess(j):
             if j.baseline.controller:
                 return mean.get("controller", 0.0)
@@ -1062,15 +1223,25 @@ def wall_times(m: Manifest) -> list[str]:
         longest = max(guess(j) for j in pending)
         clock = lambda k: max(rest / k, longest) / 3600  # noqa: E731  (k at a time: never less than the longest run)
         n = len(pending)
-        lstm = (f"an LSTM run {mean['ppo_lstm'] / 60:.0f} min, measured" if "ppo_lstm" in mean else
-                f"an LSTM run at {LSTM_RATE} of its speed, benchmarks/results/memory_policy_speed.md")  # fmt: skip
-        out += [f"A projection, not a measurement: the {n} run{'s' if n > 1 else ''} not recorded yet would take about "
-                f"{rest / 3600:.1f} h of run time at the measured means (a PPO run {mean['ppo'] / 60:.0f} min with its "
-                f"evaluation; {lstm}): "
-                f"{clock(2):.1f} h here with two at a time, {clock(16):.1f} h on 16 cores with 16 at a time, and the "
-                f"longest run's, {longest / 3600:.1f} h, on a cluster with a core per run.", ""]  # fmt: skip
-    return out + ["| baseline | runs | training (s, mean of the runs not resumed) | protocol (s, mean) |",
-                  "|---|---|---|---|", *rows, ""]  # fmt: skip
+        lstm = (
+            f"an LSTM run {mean['ppo_lstm'] / 60:.0f} min, measured"
+            if "ppo_lstm" in mean
+            else f"an LSTM run at {LSTM_RATE} of its speed, benchmarks/results/memory_policy_speed.md"
+        )
+        out += [
+            f"A projection, not a measurement: the {n} run{'s' if n > 1 else ''} not recorded yet would take about "
+            f"{rest / 3600:.1f} h of run time at the measured means (a PPO run {mean['ppo'] / 60:.0f} min with its "
+            f"evaluation; {lstm}): "
+            f"{clock(2):.1f} h here with two at a time, {clock(16):.1f} h on 16 cores with 16 at a time, and the "
+            f"longest run's, {longest / 3600:.1f} h, on a cluster with a core per run.",
+            "",
+        ]
+    return out + [
+        "| baseline | runs | training (s, mean of the runs not resumed) | protocol (s, mean) |",
+        "|---|---|---|---|",
+        *rows,
+        "",
+    ]
 
 
 def _link(m: Manifest, target: Path) -> str:
@@ -1091,9 +1262,14 @@ def _with_block(text: str, block: str) -> str:
 def _bucket_header(first: str) -> list[str]:
     from agents import protocol as pr
 
-    return [f"| {first} | runs | " + " | ".join(f"success, {c}" for c in pr.CURVATURE_BUCKETS)
-            + " | " + " | ".join(f"time slipping, {c}" for c in pr.CURVATURE_BUCKETS) + " |",
-            "|---|---|---|" + "---|" * (2 * len(pr.CURVATURE_BUCKETS))]  # fmt: skip
+    return [
+        f"| {first} | runs | "
+        + " | ".join(f"success, {c}" for c in pr.CURVATURE_BUCKETS)
+        + " | "
+        + " | ".join(f"time slipping, {c}" for c in pr.CURVATURE_BUCKETS)
+        + " |",
+        "|---|---|---|" + "---|" * (2 * len(pr.CURVATURE_BUCKETS)),
+    ]
 
 
 def _bucket_row(m: Manifest, b: Baseline, second: str, robots: str = "nominal") -> str:
@@ -1105,12 +1281,18 @@ def _bucket_row(m: Manifest, b: Baseline, second: str, robots: str = "nominal") 
 
     recs = baseline_records(m, b, robots)
     if not recs:
-        return f"| {b.label} | {second or '`' + b.env_id + '`'} | 0 | " + " | ".join(
-            ["not yet run"] * 2 * len(pr.CURVATURE_BUCKETS)) + " |"
+        return (
+            f"| {b.label} | {second or '`' + b.env_id + '`'} | 0 | "
+            + " | ".join(["not yet run"] * 2 * len(pr.CURVATURE_BUCKETS))
+            + " |"
+        )
     rec = merge(recs, b.label) if len(recs) > 1 else recs[0]
     have = {c["curvature"] for c in rec["cells"]}
-    cells = [pr.format_cell(pooled(rec, metric, c), metric) if c in have else "–"
-             for metric in ("success", "slipping") for c in pr.CURVATURE_BUCKETS]  # fmt: skip
+    cells = [
+        pr.format_cell(pooled(rec, metric, c), metric) if c in have else "–"
+        for metric in ("success", "slipping")
+        for c in pr.CURVATURE_BUCKETS
+    ]
     shown = second or f"`{rec['env_id']}`"
     return f"| {b.label} | {shown} | {len(rec['runs'])} | " + " | ".join(cells) + " |"
 
@@ -1132,13 +1314,17 @@ def gaps_table(m: Manifest) -> list[str]:
     pairs = [(u, d) for (u, d) in zip(rungs, rungs[1:]) if u[1]["env_id"] == d[1]["env_id"]]
     if not pairs:
         return []
-    lines = ["## Gaps between rungs", "",
-             "Each rung of the ladder against the next one down on the same task: the difference of their "
-             "success (protocol v2) per curvature bucket, pooled over μ and contact, IQM over runs, with the "
-             "95 % interval of the difference of their two-level bootstraps. **resolved**: the interval "
-             "excludes 0; otherwise these runs and episodes cannot tell the two rungs apart there.", "",
-             "| upper rung | lower rung | runs | " + " | ".join(f"gap, {c}" for c in pr.CURVATURE_BUCKETS) + " |",
-             "|---|---|---|" + "---|" * len(pr.CURVATURE_BUCKETS)]  # fmt: skip
+    lines = [
+        "## Gaps between rungs",
+        "",
+        "Each rung of the ladder against the next one down on the same task: the difference of their "
+        "success (protocol v2) per curvature bucket, pooled over μ and contact, IQM over runs, with the "
+        "95 % interval of the difference of their two-level bootstraps. **resolved**: the interval "
+        "excludes 0; otherwise these runs and episodes cannot tell the two rungs apart there.",
+        "",
+        "| upper rung | lower rung | runs | " + " | ".join(f"gap, {c}" for c in pr.CURVATURE_BUCKETS) + " |",
+        "|---|---|---|" + "---|" * len(pr.CURVATURE_BUCKETS),
+    ]
     for (bu, ru), (bd, rd) in pairs:
         have = {c["curvature"] for c in ru["cells"]} & {c["curvature"] for c in rd["cells"]}
         cells = []
@@ -1164,10 +1350,14 @@ def tuning_section(m: Manifest) -> list[str]:
     entry's own PPO and the best one; a search not yet run says so."""
     if not m.tuning:
         return []
-    lines = ["## Hyperparameter searches", "",
-             "`python -m agents.tune NAME --trials N --timesteps T`: Optuna's TPE sampler over PPO's hyperparameters "
-             "(the rl-zoo's `sample_ppo_params` ranges), its first trial the entry's own PPO; each trial trains T steps "
-             "and is scored on the validation set (never the test set) by success rate, ties by mean return.", ""]  # fmt: skip
+    lines = [
+        "## Hyperparameter searches",
+        "",
+        "`python -m agents.tune NAME --trials N --timesteps T`: Optuna's TPE sampler over PPO's hyperparameters "
+        "(the rl-zoo's `sample_ppo_params` ranges), its first trial the entry's own PPO; each trial trains T steps "
+        "and is scored on the validation set (never the test set) by success rate, ties by mean return.",
+        "",
+    ]
     for name in m.tuning:
         path = tuning_results(m, name)
         if not path.is_file():
@@ -1178,23 +1368,36 @@ def tuning_section(m: Manifest) -> list[str]:
         start = (t.get("start") or {}).get("number")
         best = t["best"]["number"]
         keys = list(dict.fromkeys(k for trial in t["trials"] for k in trial["params"]))
-        lines += [f"### {name}", "",
-                  f"Budget: {budget['trials']} finished trials of {budget['timesteps_per_trial']:,} steps, "
-                  f"{budget['validation_episodes_per_cell']} validation episode(s) per protocol cell, seed "
-                  f"{budget['seed']} ({_link(m, path)}).", "",
-                  "| trial | " + " | ".join(keys) + " | validation success | mean return |",
-                  "|---|" + "---|" * len(keys) + "---|---|"]  # fmt: skip
+        lines += [
+            f"### {name}",
+            "",
+            f"Budget: {budget['trials']} finished trials of {budget['timesteps_per_trial']:,} steps, "
+            f"{budget['validation_episodes_per_cell']} validation episode(s) per protocol cell, seed "
+            f"{budget['seed']} ({_link(m, path)}).",
+            "",
+            "| trial | " + " | ".join(keys) + " | validation success | mean return |",
+            "|---|" + "---|" * len(keys) + "---|---|",
+        ]
         for trial in sorted(t["trials"], key=lambda x: x["number"]):
             tag = " (the entry)" if trial["number"] == start else ""
             tag += " **best**" if trial["number"] == best else ""
-            vals = [f"{trial['params'][k]:.3g}" if isinstance(trial["params"].get(k), float) else str(trial["params"].get(k, "–"))
-                    for k in keys]  # fmt: skip
-            lines.append(f"| {trial['number']}{tag} | " + " | ".join(vals)
-                         + f" | {100 * trial['success']:.1f} % | {trial['return']:.1f} |")
-        verdict = ("The entry's own PPO is the best trial: within this budget the search found nothing better."
-                   if best == start else
-                   f"Trial {best} beats the entry's own PPO on validation at {budget['timesteps_per_trial']:,} steps; "
-                   "its hyperparameters are in the file above, ready to be a manifest entry's.")  # fmt: skip
+            vals = [
+                f"{trial['params'][k]:.3g}"
+                if isinstance(trial["params"].get(k), float)
+                else str(trial["params"].get(k, "–"))
+                for k in keys
+            ]
+            lines.append(
+                f"| {trial['number']}{tag} | "
+                + " | ".join(vals)
+                + f" | {100 * trial['success']:.1f} % | {trial['return']:.1f} |"
+            )
+        verdict = (
+            "The entry's own PPO is the best trial: within this budget the search found nothing better."
+            if best == start
+            else f"Trial {best} beats the entry's own PPO on validation at {budget['timesteps_per_trial']:,} steps; "
+            "its hyperparameters are in the file above, ready to be a manifest entry's."
+        )
         lines += ["", verdict, ""]
     return lines
 
@@ -1205,12 +1408,17 @@ def robots_table(m: Manifest) -> list[str]:
     rows = [b for b in m.baselines if len(b.protocol_robots) > 1]
     if not rows:
         return []
-    lines = ["## On robots it never saw", "",
-             "Each baseline on the task's nominal robot and on the perturbed test robots (one robot per test "
-             "seed, drawn from the `\"hard\"` ranges of docs/environment.md; `python -m agents.evaluate "
-             "--protocol test --robots perturbed`), with observation noise, latency and pushes off in both. "
-             "Success (protocol v2) and time slipping per curvature bucket, pooled over μ and contact, "
-             "IQM over runs [95 % CI].", "", *_bucket_header("baseline | test robots")]
+    lines = [
+        "## On robots it never saw",
+        "",
+        "Each baseline on the task's nominal robot and on the perturbed test robots (one robot per test "
+        'seed, drawn from the `"hard"` ranges of docs/environment.md; `python -m agents.evaluate '
+        "--protocol test --robots perturbed`), with observation noise, latency and pushes off in both. "
+        "Success (protocol v2) and time slipping per curvature bucket, pooled over μ and contact, "
+        "IQM over runs [95 % CI].",
+        "",
+        *_bucket_header("baseline | test robots"),
+    ]
     lines += [_bucket_row(m, b, robots, robots) for b in rows for robots in b.protocol_robots]
     return lines + [""] + randomisation_gaps(m, rows)
 
@@ -1228,9 +1436,17 @@ def randomisation_gaps(m: Manifest, rows: list) -> list[str]:
         plain = {k: v for k, v in b.env_kwargs.items() if k not in pr.HARDWARE_KWARGS}
         if not b.trained or plain == b.env_kwargs:
             return None
-        return next((x for x in rows if x.trained and x.env_id == b.env_id and x.env_kwargs == plain
-                     and (x.algo, x.hyperparams_entry, x.timesteps) == (b.algo, b.hyperparams_entry, b.timesteps)),
-                    None)  # fmt: skip
+        return next(
+            (
+                x
+                for x in rows
+                if x.trained
+                and x.env_id == b.env_id
+                and x.env_kwargs == plain
+                and (x.algo, x.hyperparams_entry, x.timesteps) == (b.algo, b.hyperparams_entry, b.timesteps)
+            ),
+            None,
+        )
 
     pairs = [(b, base_of(b)) for b in rows if base_of(b) is not None]
     lines = []
@@ -1248,28 +1464,40 @@ def randomisation_gaps(m: Manifest, rows: list) -> list[str]:
                     cells.append("– (other test sets)")
                     continue
                 gap, lo, hi = pr.gap_interval(pooled(ra, "success", c), pooled(rb, "success", c))
-                cells.append(f"{100 * gap:+.0f} % [{100 * lo:+.0f} %, {100 * hi:+.0f} %]"
-                             + (" **resolved**" if lo > 0 or hi < 0 else ""))  # fmt: skip
-            lines.append(f"| {b.label} | {base.label} | {robots} | {len(ra['runs'])} / {len(rb['runs'])} | "
-                         + " | ".join(cells) + " |")  # fmt: skip
+                cells.append(
+                    f"{100 * gap:+.0f} % [{100 * lo:+.0f} %, {100 * hi:+.0f} %]"
+                    + (" **resolved**" if lo > 0 or hi < 0 else "")
+                )
+            lines.append(
+                f"| {b.label} | {base.label} | {robots} | {len(ra['runs'])} / {len(rb['runs'])} | "
+                + " | ".join(cells)
+                + " |"
+            )
     if not lines:
         return []
-    head = ["### What randomisation costs and buys", "",
-            "Each baseline trained with randomisation against the same PPO trained on the nominal robot alone, on "
-            "each test robot set: the difference of their success (protocol v2) per curvature bucket, pooled over μ "
-            "and contact, IQM over runs, with the 95 % interval of the difference of their two-level bootstraps "
-            "(**resolved**: it excludes 0). On the nominal robots a negative gap is what randomisation costs; on "
-            "the perturbed ones a positive gap is what it buys.", "",
-            "| trained with randomisation | trained on the nominal robot | test robots | runs | "
-            + " | ".join(f"gap, {c}" for c in pr.CURVATURE_BUCKETS) + " |",
-            "|---|---|---|---|" + "---|" * len(pr.CURVATURE_BUCKETS)]  # fmt: skip
+    head = [
+        "### What randomisation costs and buys",
+        "",
+        "Each baseline trained with randomisation against the same PPO trained on the nominal robot alone, on "
+        "each test robot set: the difference of their success (protocol v2) per curvature bucket, pooled over μ "
+        "and contact, IQM over runs, with the 95 % interval of the difference of their two-level bootstraps "
+        "(**resolved**: it excludes 0). On the nominal robots a negative gap is what randomisation costs; on "
+        "the perturbed ones a positive gap is what it buys.",
+        "",
+        "| trained with randomisation | trained on the nominal robot | test robots | runs | "
+        + " | ".join(f"gap, {c}" for c in pr.CURVATURE_BUCKETS)
+        + " |",
+        "|---|---|---|---|" + "---|" * len(pr.CURVATURE_BUCKETS),
+    ]
     return head + lines + [""]
 
 
 def ladder_table(m: Manifest) -> list[str]:
     """The ladder: per rung its runs and, per curvature bucket pooled over mu and contact, its
     success (protocol v2) and time slipping, IQM over runs [95 % CI]."""
-    return _bucket_header("rung | task") + [_bucket_row(m, m.baseline(name), None) for name in m.ladder.get("rungs", [])]
+    return _bucket_header("rung | task") + [
+        _bucket_row(m, m.baseline(name), None) for name in m.ladder.get("rungs", [])
+    ]
 
 
 def curves(m: Manifest) -> dict:
@@ -1334,18 +1562,33 @@ def report(m: Manifest, check: bool = False, say=print) -> list[Path]:
 def build_parser():
     ap = ArgumentParser(prog="python -m agents.baselines", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
-    for command, what in (("run", "train, evaluate and record every run not yet recorded; then render the pages"),
-                          ("retrain", "train again the recorded runs whose run folders are not here (a fresh clone's) "
-                           "and check that each reproduces its record; no record is rewritten but with --replace")):  # fmt: skip
+    for command, what in (
+        ("run", "train, evaluate and record every run not yet recorded; then render the pages"),
+        (
+            "retrain",
+            "train again the recorded runs whose run folders are not here (a fresh clone's) "
+            "and check that each reproduces its record; no record is rewritten but with --replace",
+        ),
+    ):
         r = sub.add_parser(command, help=what)
         if command == "retrain":
-            r.add_argument("--replace", action="store_true",
-                           help="record anew each run that does not reproduce its record (another machine's or other "
-                                "versions'), replacing that record whole, and render the pages again")  # fmt: skip
+            r.add_argument(
+                "--replace",
+                action="store_true",
+                help="record anew each run that does not reproduce its record (another machine's or other "
+                "versions'), replacing that record whole, and render the pages again",
+            )
         r.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
-        r.add_argument("--only", nargs="+", metavar="NAME", help="only these baselines (and the parents they start from)")
-        r.add_argument("--seeds", nargs="+", type=int, metavar="SEED",
-                       help="only these training seeds of the trained baselines (the controllers have none)")
+        r.add_argument(
+            "--only", nargs="+", metavar="NAME", help="only these baselines (and the parents they start from)"
+        )
+        r.add_argument(
+            "--seeds",
+            nargs="+",
+            type=int,
+            metavar="SEED",
+            help="only these training seeds of the trained baselines (the controllers have none)",
+        )
         r.add_argument("--workers", type=int, default=None, help="runs at once (default: the CPU count)")
         r.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster (local: a local one)")
     p = sub.add_parser("report", help="render the pages and figures from the recorded runs")
@@ -1366,8 +1609,13 @@ def _main(argv=None):
     if args.command == "list":
         for j in jobs_of(m):
             here = j.baseline.trained and trained_run(j, m) is not None
-            state = (("recorded" if here or not j.baseline.trained else "recorded, its run folder not here")
-                     if is_done(j, m) else "trained, not evaluated" if here else "to run")  # fmt: skip
+            state = (
+                ("recorded" if here or not j.baseline.trained else "recorded, its run folder not here")
+                if is_done(j, m)
+                else "trained, not evaluated"
+                if here
+                else "to run"
+            )
             print(f"{j.key}: {state}")
         return None
     if args.command == "report":
@@ -1381,28 +1629,42 @@ def _main(argv=None):
         raise UsageError("--workers sizes the local pool; with --ray the cluster decides")
     jobs_of(m, args.only, args.seeds)  # (--only and --seeds checked before anything runs)
     try:
-        out = run(m, args.only, args.workers, args.ray, retrain=args.command == "retrain", seeds=args.seeds,
-                  replace=getattr(args, "replace", False))  # fmt: skip
+        out = run(
+            m,
+            args.only,
+            args.workers,
+            args.ray,
+            retrain=args.command == "retrain",
+            seeds=args.seeds,
+            replace=getattr(args, "replace", False),
+        )
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the trainings under way saved their models
         import signal
 
         name = e.args[0] if e.args and e.args[0] == "SIGTERM" else "SIGINT"
-        print(f"baselines: stopped ({name}); the trainings under way saved their models short of their "
-              "steps and a rerun resumes them; nothing half-finished was recorded", file=sys.stderr)  # fmt: skip
+        print(
+            f"baselines: stopped ({name}); the trainings under way saved their models short of their "
+            "steps and a rerun resumes them; nothing half-finished was recorded",
+            file=sys.stderr,
+        )
         raise SystemExit(128 + signal.Signals[name].value) from None  # (as the slip sweep exits)
     if args.command == "retrain":
         if out["replaced"]:
             report(m)
-        print(f"baselines: {len(out['done'])} trained again and reproduced, "
-              + (f"{len(out['replaced'])} recorded anew, " if args.replace else "")
-              + f"{len(out['failed'])} failed or differ"
-              + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items())))  # fmt: skip
+        print(
+            f"baselines: {len(out['done'])} trained again and reproduced, "
+            + (f"{len(out['replaced'])} recorded anew, " if args.replace else "")
+            + f"{len(out['failed'])} failed or differ"
+            + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items()))
+        )
         if out["failed"]:
             raise SystemExit(1)
         return out
     report(m)
-    print(f"baselines: {len(out['done'])} run, {len(out['skipped'])} already recorded, {len(out['failed'])} failed"
-          + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items())))  # fmt: skip
+    print(
+        f"baselines: {len(out['done'])} run, {len(out['skipped'])} already recorded, {len(out['failed'])} failed"
+        + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items()))
+    )
     if out["failed"]:
         raise SystemExit(1)
     return out

@@ -25,8 +25,14 @@ from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from gimball_env.episodes import EpisodeRecorder
 from gimball_env.files import atomic_write
 
-METRICS = ("cross_track_mean", "slip_speed_mean", "slipping_fraction", "progress_ratio", "speed_mean",
-           "terminated_early")  # fmt: skip
+METRICS = (
+    "cross_track_mean",
+    "slip_speed_mean",
+    "slipping_fraction",
+    "progress_ratio",
+    "speed_mean",
+    "terminated_early",
+)
 
 
 class EpisodeStats:
@@ -50,11 +56,16 @@ class EpisodeStats:
         if ep is not None:
             c, n = ep.columns, len(ep.columns["cross_track_error"])
             mean = (lambda x: float(np.mean(x))) if n else (lambda x: 0.0)  # noqa: E731  (no stable step: 0)
-            self.finished.append({
-                "cross_track_mean": mean(np.abs(c["cross_track_error"])), "slip_speed_mean": mean(c["slip_speed"]),
-                "slipping_fraction": mean(c["slipping"]), "progress_ratio": mean(c["path_speed"]) / ep.target_speed,
-                "speed_mean": mean(c["speed"]), "terminated_early": float(ep.terminated),
-            })  # fmt: skip
+            self.finished.append(
+                {
+                    "cross_track_mean": mean(np.abs(c["cross_track_error"])),
+                    "slip_speed_mean": mean(c["slip_speed"]),
+                    "slipping_fraction": mean(c["slipping"]),
+                    "progress_ratio": mean(c["path_speed"]) / ep.target_speed,
+                    "speed_mean": mean(c["speed"]),
+                    "terminated_early": float(ep.terminated),
+                }
+            )
 
     def flush(self, logger, prefix: str) -> int:
         """Record every finished episode's metrics (means over episodes at the next dump)."""
@@ -112,10 +123,12 @@ class GimBallEval(EvalCallback):
             eps = self.stats.finished
             if eps and self.verbose >= 1:
                 means = {k: float(np.mean([e[k] for e in eps])) for k in METRICS}
-                print(f"Eval gimball: cross-track {100 * means['cross_track_mean']:.2f} cm, slip "
-                      f"{100 * means['slip_speed_mean']:.3f} cm/s ({100 * means['slipping_fraction']:.1f} % of the time), "
-                      f"progress {means['progress_ratio']:.3f} of schedule, speed {means['speed_mean']:.3f} m/s, "
-                      f"{int(sum(e['terminated_early'] for e in eps))} of {len(eps)} ended early")  # fmt: skip
+                print(
+                    f"Eval gimball: cross-track {100 * means['cross_track_mean']:.2f} cm, slip "
+                    f"{100 * means['slip_speed_mean']:.3f} cm/s ({100 * means['slipping_fraction']:.1f} % of the time), "
+                    f"progress {means['progress_ratio']:.3f} of schedule, speed {means['speed_mean']:.3f} m/s, "
+                    f"{int(sum(e['terminated_early'] for e in eps))} of {len(eps)} ended early"
+                )
             self.stats.flush(self.logger, "gimball/eval")
             self.logger.dump(self.num_timesteps)
             written = self._pending / "evaluations.npz"

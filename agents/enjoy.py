@@ -58,8 +58,14 @@ def build_parser():
     ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="change the agent's task")
     ap.add_argument("--seed", type=int, default=1000, help="seed of the first episode (held-out paths: >= 1000)")
     ap.add_argument("--still", type=Path, default=None, help="also save the first episode's middle frame as a PNG")
-    ap.add_argument("--size", type=int, nargs=2, default=[480, 480], metavar=("W", "H"),
-                    help="frame size in pixels (multiples of 16 for the mp4)")
+    ap.add_argument(
+        "--size",
+        type=int,
+        nargs=2,
+        default=[480, 480],
+        metavar=("W", "H"),
+        help="frame size in pixels (multiples of 16 for the mp4)",
+    )
     return ap
 
 
@@ -111,8 +117,11 @@ def _main(argv=None):
                     if still_now:
                         _save_png(args.still, frame)
             steps.append(n)
-            print(f"episode {ep + 1}: seed {args.seed + ep}, {n} steps, return {ret:.1f}, "
-                  f"{'terminated' if term else 'time limit'}", flush=True)  # fmt: skip
+            print(
+                f"episode {ep + 1}: seed {args.seed + ep}, {n} steps, return {ret:.1f}, "
+                f"{'terminated' if term else 'time limit'}",
+                flush=True,
+            )
     finally:
         if writer is not None:
             writer.close()

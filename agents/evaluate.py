@@ -25,13 +25,23 @@ import numpy as np
 import gimball_env  # noqa: F401  (registers GimBall-v0)
 from agents.cli import ArgumentParser, UsageError, check_kwargs, parse_kv, run as run_cli
 from gimball_env.cli import console_entry
-from agents.runs import (frame_stack, load_model, load_stats, model_algo, resolve_policy_files, run_config, task_kwargs,
-                         trained_normalized, vec_env_wrapper)
+from agents.runs import (
+    frame_stack,
+    load_model,
+    load_stats,
+    model_algo,
+    resolve_policy_files,
+    run_config,
+    task_kwargs,
+    trained_normalized,
+    vec_env_wrapper,
+)
 from gimball_env.files import atomic_write_text
 from gimball_env.paths import PATHS
 
 from agents.protocol import TIGHT_BEND_ACCEL  # noqa: F401  (defined with the protocol's metrics)
 from agents.controllers import CONTROLLERS, ROBOT_SETS
+
 HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
 
 
@@ -84,15 +94,22 @@ class SB3Policy:
                 raise UsageError(f"--stats: {stats} does not exist")
             vn = load_stats(stats, "--stats")
             if vn.obs_rms.mean.shape != want:
-                raise UsageError(f"--stats: {stats} holds statistics of observations of shape {vn.obs_rms.mean.shape}, "
-                                 f"but {zip_path} takes {want}: they are not this model's")  # fmt: skip
+                raise UsageError(
+                    f"--stats: {stats} holds statistics of observations of shape {vn.obs_rms.mean.shape}, "
+                    f"but {zip_path} takes {want}: they are not this model's"
+                )
             if vn.norm_obs:
                 self.normalizer = vn
         elif not allow_unnormalized and trained_normalized(config) is not False:
-            why = (f"its {cfg_path} says it was trained with VecNormalize" if config is not None
-                   else "there is no config.yml to say it was trained without VecNormalize")  # fmt: skip
-            raise UsageError(f"--policy: no VecNormalize statistics saved with {zip_path}, and {why}. Name them "
-                             "with --stats FILE, or pass --unnormalized to run it on raw observations anyway")  # fmt: skip
+            why = (
+                f"its {cfg_path} says it was trained with VecNormalize"
+                if config is not None
+                else "there is no config.yml to say it was trained without VecNormalize"
+            )
+            raise UsageError(
+                f"--policy: no VecNormalize statistics saved with {zip_path}, and {why}. Name them "
+                "with --stats FILE, or pass --unnormalized to run it on raw observations anyway"
+            )
         self.stats = stats
         self.recurrent = model_algo(zip_path) == "ppo_lstm"
         self._stack, self._state, self._start = None, None, True
@@ -114,7 +131,8 @@ class SB3Policy:
         if want != got:
             raise UsageError(
                 f"{self.name} takes observations of shape {want}, the env gives {got}"
-                + (f" ({self.frame_stack} stacked)" if self.frame_stack > 1 else "") + ": evaluate it on the task "
+                + (f" ({self.frame_stack} stacked)" if self.frame_stack > 1 else "")
+                + ": evaluate it on the task "
                 f"it was trained for (its config.yml env_kwargs {self.task}; observe_friction adds one entry)"
             )
 
@@ -147,8 +165,11 @@ class SB3Policy:
             a, s = self.act(obs[i : i + 1], s, episode_start[i : i + 1])
             rows.append(a)
             states.append(s)
-        new = None if states[0] is None else tuple(np.concatenate([s[k] for s in states], axis=1)
-                                                   for k in range(len(states[0])))  # fmt: skip
+        new = (
+            None
+            if states[0] is None
+            else tuple(np.concatenate([s[k] for s in states], axis=1) for k in range(len(states[0])))
+        )
         return np.concatenate(rows), new
 
     def _rows(self, obs):
@@ -237,8 +258,9 @@ def policy_env_id(policy, env_id: str | None = None) -> str:
     return env_id or getattr(policy, "env_id", None) or "GimBall-v0"
 
 
-def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED,
-                 traces: bool = False, env_id: str | None = None) -> tuple[EvalRow, list[dict]]:  # fmt: skip
+def run_episodes(
+    policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_SEED, traces: bool = False, env_id: str | None = None
+) -> tuple[EvalRow, list[dict]]:
     """Deterministic episodes on seeds ``seed ..`` of ``policy_env_id(policy, env_id)``
     (agents.rollout.play: side by side in one batch for a trained policy): the table row,
     pooled over every stable step of every episode, and one dict per episode (with
@@ -252,15 +274,26 @@ def run_episodes(policy, env_kwargs: dict, episodes: int, seed: int = HELD_OUT_S
         covered = c["progress"] - ep.start_progress
         lag.append(np.abs(ep.target_speed * np.cumsum(np.full(len(covered), ep.dt)) - covered))
         ratio.append(ep.covered / (ep.target_speed * ep.time))
-        per_episode.append({"seed": ep.seed, "return": ep.return_, "steps": ep.steps, "terminated": ep.terminated,
-                            "cross_track_mean": float(np.mean(np.abs(c["cross_track_error"])))})  # fmt: skip
+        per_episode.append(
+            {
+                "seed": ep.seed,
+                "return": ep.return_,
+                "steps": ep.steps,
+                "terminated": ep.terminated,
+                "cross_track_mean": float(np.mean(np.abs(c["cross_track_error"]))),
+            }
+        )
         if traces:
-            per_episode[-1].update(progress=covered.tolist(), speed=c["speed"].tolist(),
-                                   slip_speed=c["slip_speed"].tolist(), path_curvature=c["path_curvature"].tolist())
+            per_episode[-1].update(
+                progress=covered.tolist(),
+                speed=c["speed"].tolist(),
+                slip_speed=c["slip_speed"].tolist(),
+                path_curvature=c["path_curvature"].tolist(),
+            )
     pooled = {k: np.concatenate([ep.columns[k] for ep in eps]) for k in eps[0].columns}
     returns = [ep.return_ for ep in eps]
     xte, speed, slip = np.abs(pooled["cross_track_error"]), pooled["speed"], pooled["slip_speed"]
-    tight = eps[0].target_speed**2 * np.abs(pooled["path_curvature"]) > TIGHT_BEND_ACCEL
+    tight = eps[0].target_speed ** 2 * np.abs(pooled["path_curvature"]) > TIGHT_BEND_ACCEL
     row = EvalRow(
         contact_model=env_kwargs.get("contact_model", "point"),
         friction=float(env_kwargs.get("friction", 0.2)),
@@ -304,28 +337,52 @@ def format_table(rows: list[EvalRow]) -> str:
 
 
 def build_parser():
-    ap = ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0],
-                                 )  # fmt: skip
-    ap.add_argument("--policy", required=True, nargs="+",
-                    help="shipped agent name (ppo_robust), run/agent dir, .zip, 'model-based', 'zero' or 'random'; "
-                         "with --protocol, several: one per training seed")
-    ap.add_argument("--protocol", choices=["test"], default=None,
-                    help="test: the fixed held-out test set of agents/protocol.py (curvature x friction x contact "
-                         "buckets, success rate, IQM and 95%% bootstrap intervals over the policies); --episodes per bucket")
-    ap.add_argument("--robots", choices=list(ROBOT_SETS), default=None,
-                    help="with --protocol: the test robots, the task's own (nominal, the default) or one drawn per "
-                         "test seed from the 'hard' ranges (perturbed; agents/protocol.py)")
+    ap = ArgumentParser(
+        prog="python -m agents.evaluate",
+        description=__doc__.splitlines()[0],
+    )
+    ap.add_argument(
+        "--policy",
+        required=True,
+        nargs="+",
+        help="shipped agent name (ppo_robust), run/agent dir, .zip, 'model-based', 'zero' or 'random'; "
+        "with --protocol, several: one per training seed",
+    )
+    ap.add_argument(
+        "--protocol",
+        choices=["test"],
+        default=None,
+        help="test: the fixed held-out test set of agents/protocol.py (curvature x friction x contact "
+        "buckets, success rate, IQM and 95%% bootstrap intervals over the policies); --episodes per bucket",
+    )
+    ap.add_argument(
+        "--robots",
+        choices=list(ROBOT_SETS),
+        default=None,
+        help="with --protocol: the test robots, the task's own (nominal, the default) or one drawn per "
+        "test seed from the 'hard' ranges (perturbed; agents/protocol.py)",
+    )
     ap.add_argument("--env-id", default=None, help="the task's env id (default: the policy's own, from its config.yml)")
-    ap.add_argument("--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)")
-    ap.add_argument("--unnormalized", action="store_true",
-                    help="run a policy trained with VecNormalize without its statistics (diagnosis only)")
+    ap.add_argument(
+        "--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)"
+    )
+    ap.add_argument(
+        "--unnormalized",
+        action="store_true",
+        help="run a policy trained with VecNormalize without its statistics (diagnosis only)",
+    )
     ap.add_argument("--friction", type=float, nargs="+", default=[0.2], help="floor friction coefficients mu")
     ap.add_argument("--contact", nargs="+", default=["point"], choices=["point", "patch"], help="contact models")
     ap.add_argument("--path", default="random", choices=list(PATHS), help="reference path")
     ap.add_argument("--episodes", type=int, default=5, help="episodes per (contact, mu) cell")
     ap.add_argument("--seed", type=int, default=HELD_OUT_SEED, help="first held-out seed")
-    ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
-                    help="change the policy's task (default: the task of its config.yml)")
+    ap.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change the policy's task (default: the task of its config.yml)",
+    )
     ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
     ap.add_argument("--device", default="cpu", help="torch device")
     return ap
@@ -352,16 +409,21 @@ def _main(argv=None):
         raise UsageError("--policy: several policies only with --protocol (one per training seed)")
     policy = make_policy(args.policy[0], args.device, stats=args.stats, allow_unnormalized=args.unnormalized)
     task = getattr(policy, "task", {})  # a trained policy's own task; --env-kwargs change it
-    grid = [{**task, "contact_model": c, "friction": mu, "path": args.path, **extra}
-            for c in args.contact for mu in args.friction]  # fmt: skip
+    grid = [
+        {**task, "contact_model": c, "friction": mu, "path": args.path, **extra}
+        for c in args.contact
+        for mu in args.friction
+    ]
     for kw in grid:  # every cell checked before the first episode runs
         check_kwargs(kw)
     env_id = policy_env_id(policy, args.env_id)
     if args.env_id is not None:
         _check_env_id(env_id)
     rows = [run_episodes(policy, kw, args.episodes, args.seed, env_id=env_id)[0] for kw in grid]
-    print(f"policy: {getattr(policy, 'name', args.policy[0])}, {env_id}, task: {task or 'defaults'}, path: {args.path}, "
-          f"seeds {args.seed}..{args.seed + args.episodes - 1}")  # fmt: skip
+    print(
+        f"policy: {getattr(policy, 'name', args.policy[0])}, {env_id}, task: {task or 'defaults'}, path: {args.path}, "
+        f"seeds {args.seed}..{args.seed + args.episodes - 1}"
+    )
     print(format_table(rows))
     if args.json:
         atomic_write_text(args.json, json.dumps([asdict(r) for r in rows], indent=1))
@@ -377,16 +439,22 @@ def _protocol(args, extra: dict):
             raise UsageError(f"--{name}: the protocol fixes its own buckets; drop --{name}")
     if args.seed != HELD_OUT_SEED:
         raise UsageError(f"--seed: the protocol's seeds are fixed (from {pr.TEST_SEED}); drop --seed")
-    policies = [make_policy(p, args.device, stats=args.stats, allow_unnormalized=args.unnormalized) for p in args.policy]
+    policies = [
+        make_policy(p, args.device, stats=args.stats, allow_unnormalized=args.unnormalized) for p in args.policy
+    ]
     tasks = {repr(getattr(p, "task", {})) for p in policies}
     if len(tasks) > 1:
-        raise UsageError(f"--policy: the policies were trained on different tasks {sorted(tasks)}; the protocol "
-                         "aggregates runs of one task")  # fmt: skip
+        raise UsageError(
+            f"--policy: the policies were trained on different tasks {sorted(tasks)}; the protocol "
+            "aggregates runs of one task"
+        )
     task = {k: v for k, v in getattr(policies[0], "task", {}).items()}
     ids = {policy_env_id(p) for p in policies if getattr(p, "env_id", None)}
     if len(ids) > 1 and args.env_id is None:
-        raise UsageError(f"--policy: the policies were trained on different env ids {sorted(ids)}; the protocol "
-                         "aggregates runs of one task")  # fmt: skip
+        raise UsageError(
+            f"--policy: the policies were trained on different env ids {sorted(ids)}; the protocol "
+            "aggregates runs of one task"
+        )
     env_id = policy_env_id(policies[0], args.env_id)
     _check_env_id(env_id)
     for key in ("friction", "contact_model"):
@@ -399,14 +467,19 @@ def _protocol(args, extra: dict):
     check_kwargs({**kwargs, "friction": 0.2})
     seeds = pr.held_out_set(env_id, kwargs, args.episodes)
     results = pr.run_protocol(policies, env_id, kwargs, args.episodes, seeds=seeds)
-    print(f"protocol test: {env_id} {kwargs or ''}, {args.robots} robots, {len(policies)} run(s), "
-          f"{args.episodes} episodes per bucket, "
-          f"test set sha256 {pr.held_out_hash(env_id, kwargs, seeds)[:16]}")
+    print(
+        f"protocol test: {env_id} {kwargs or ''}, {args.robots} robots, {len(policies)} run(s), "
+        f"{args.episodes} episodes per bucket, "
+        f"test set sha256 {pr.held_out_hash(env_id, kwargs, seeds)[:16]}"
+    )
     print(pr.format_protocol(results))
     if args.json:
-        atomic_write_text(args.json, json.dumps(pr.results_record(policies, env_id, kwargs, args.episodes, seeds, results,
-                                                                    robots=args.robots),
-                                                indent=1))  # fmt: skip
+        atomic_write_text(
+            args.json,
+            json.dumps(
+                pr.results_record(policies, env_id, kwargs, args.episodes, seeds, results, robots=args.robots), indent=1
+            ),
+        )
     return results
 
 

@@ -22,8 +22,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agents.runs import (frame_stack, load_model, load_stats, resolve_policy_files, run_config, trained_normalized,
-                         vec_env_wrapper)
+from agents.runs import (
+    frame_stack,
+    load_model,
+    load_stats,
+    resolve_policy_files,
+    run_config,
+    trained_normalized,
+    vec_env_wrapper,
+)
 from gimball_env.cli import UsageError, check_kwargs
 
 AGENTS = Path(__file__).resolve().parent
@@ -37,8 +44,14 @@ def agent_path(name_or_path) -> Path:
     return p
 
 
-def load_agent(name_or_path, env_kwargs: dict | None = None, n_envs: int = 1, device: str = "cpu",
-               render_mode: str | None = None, stats: Path | None = None):  # fmt: skip
+def load_agent(
+    name_or_path,
+    env_kwargs: dict | None = None,
+    n_envs: int = 1,
+    device: str = "cpu",
+    render_mode: str | None = None,
+    stats: Path | None = None,
+):
     """(model, env): the PPO (or RecurrentPPO) model and a VecEnv of its task with its VecNormalize
     statistics, and VecFrameStack when the run stacked observations. A recurrent model's
     ``predict`` takes and returns its LSTM state (``state=``, ``episode_start=``), as in SB3."""
@@ -62,13 +75,16 @@ def load_agent(name_or_path, env_kwargs: dict | None = None, n_envs: int = 1, de
     if stats is not None:
         vn = load_stats(stats, "stats")
         if vn.obs_rms.mean.shape != venv.observation_space.shape:
-            raise UsageError(f"{stats} holds statistics of observations of shape {vn.obs_rms.mean.shape}, the "
-                             f"task {task} gives {venv.observation_space.shape}")  # fmt: skip
+            raise UsageError(
+                f"{stats} holds statistics of observations of shape {vn.obs_rms.mean.shape}, the "
+                f"task {task} gives {venv.observation_space.shape}"
+            )
         venv = VecNormalize.load(str(stats), venv)
         venv.training, venv.norm_reward = False, False
     elif trained_normalized(config) is not False:
-        raise UsageError(f"no VecNormalize statistics saved with {zip_path} ({cfg_path or 'no config.yml'}): "
-                         "pass stats=PATH")  # fmt: skip
+        raise UsageError(
+            f"no VecNormalize statistics saved with {zip_path} ({cfg_path or 'no config.yml'}): pass stats=PATH"
+        )
     n_stack = frame_stack(config)
     if n_stack > 1:  # the run stacked its normalised observations (the zoo's frame_stack)
         venv = VecFrameStack(venv, n_stack)

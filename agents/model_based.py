@@ -46,9 +46,16 @@ __all__ = ["ModelBasedController", "lean_for_curvature", "calibrate"]
 class ModelBasedController:
     name = "model-based"
 
-    def __init__(self, speed_scale: float = 1.0, k_lean: float = 0.5, k_lean_rate: float = 0.6,
-                 k_speed: float = 0.5, lookahead_index: int = 1, follow: str = "profile",
-                 told_robot: bool = True):  # fmt: skip
+    def __init__(
+        self,
+        speed_scale: float = 1.0,
+        k_lean: float = 0.5,
+        k_lean_rate: float = 0.6,
+        k_speed: float = 0.5,
+        lookahead_index: int = 1,
+        follow: str = "profile",
+        told_robot: bool = True,
+    ):
         """``speed_scale``: drive this multiple of the profile. ``follow="target"``: drive the
         task's target speed everywhere instead, as a controller told nothing of the floor would
         (for comparisons: benchmarks/reward_order.py).  ``told_robot``: plan with the episode's
@@ -124,7 +131,9 @@ def main(argv=None):
     from gimball_env.cli import ArgumentParser
 
     ap = ArgumentParser(prog="python -m agents.model_based", description=__doc__.splitlines()[0])
-    ap.add_argument("--calibrate", action="store_true", help="fit the lean constant V0^2 from steady turns and print it")
+    ap.add_argument(
+        "--calibrate", action="store_true", help="fit the lean constant V0^2 from steady turns and print it"
+    )
     args = ap.parse_args(argv)
     if not args.calibrate:
         ap.print_help()

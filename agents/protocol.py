@@ -96,8 +96,20 @@ SUCCESS_SLIPPING = 0.05  # protocol v2: most share of its time a successful epis
 PROTOCOL_VERSION = 2
 EPISODE_SECONDS = 30.0  # the registered TimeLimit: 600 steps of 0.05 s
 MAX_SCAN = 10_000  # seeds scanned for a bucket before giving up
-METRICS = ("success", "cross_track", "slip_speed", "slipping", "bend_speed", "zone_slip_speed", "zone_slipping",
-           "progress", "terminated", "return", "reference_progress", "success_v1")  # fmt: skip
+METRICS = (
+    "success",
+    "cross_track",
+    "slip_speed",
+    "slipping",
+    "bend_speed",
+    "zone_slip_speed",
+    "zone_slipping",
+    "progress",
+    "terminated",
+    "return",
+    "reference_progress",
+    "success_v1",
+)
 # metrics that records written before they were measured lack (read as NaN: not measured)
 LATER_METRICS = ("progress", "terminated", "return", "reference_progress", "success_v1")
 # On a floor with friction zones an episode can meet the success rule by sliding through them.
@@ -107,8 +119,14 @@ LATER_METRICS = ("progress", "terminated", "return", "reference_progress", "succ
 CLEAN_ZONE_SLIPPING = 0.05
 # The test robot sets (agents.controllers.ROBOT_SETS): each one's robot_randomization. What a
 # policy trained with to be robust, and the test does not score, is off in every set.
-HARDWARE_KWARGS = ("robot_randomization", "observation_noise", "action_latency", "pushes", "domain_randomization",
-                   "actuator_lag")
+HARDWARE_KWARGS = (
+    "robot_randomization",
+    "observation_noise",
+    "action_latency",
+    "pushes",
+    "domain_randomization",
+    "actuator_lag",
+)
 
 
 def robot_set_kwargs(env_kwargs: dict, robots: str = "nominal") -> dict:
@@ -159,8 +177,11 @@ def _with_derived(per_run: dict, version: int) -> dict:
     if version == 1:
         v1 = per_run["success"]
     else:  # stored (a v1 record merged into a v2 one keeps its own), else scored from its inputs
-        v1 = np.where(np.isfinite(per_run["success_v1"]), per_run["success_v1"],
-                      success_v1(per_run["terminated"], per_run["cross_track"], per_run["progress"]))  # fmt: skip
+        v1 = np.where(
+            np.isfinite(per_run["success_v1"]),
+            per_run["success_v1"],
+            success_v1(per_run["terminated"], per_run["cross_track"], per_run["progress"]),
+        )
     v2 = success(per_run["terminated"], per_run["cross_track"], per_run["reference_progress"], per_run["slipping"])
     return {**per_run, "success": v2, "success_v1": v1, "clean_success": clean_success(v1, per_run["zone_slipping"])}
 
@@ -200,8 +221,10 @@ def held_out_set(env_id: str, env_kwargs: dict, episodes: int, start: int = TEST
             return out
     env.close()
     short = {k: len(v) for k, v in out.items() if len(v) < episodes}
-    raise ValueError(f"{env_id} {env_kwargs}: {MAX_SCAN} seeds give too few paths for the buckets {short} "
-                     f"(max_curvature too low for them?)")  # fmt: skip
+    raise ValueError(
+        f"{env_id} {env_kwargs}: {MAX_SCAN} seeds give too few paths for the buckets {short} "
+        f"(max_curvature too low for them?)"
+    )
 
 
 def held_out_hash(env_id: str, env_kwargs: dict, seeds: dict[str, list[int]]) -> str:
@@ -235,8 +258,16 @@ class CellResult:
     per_run: dict  # metric -> (runs, episodes) array
 
 
-def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progress=None,
-                 seeds: dict | None = None, n_envs: int = DEFAULT_ENVS, rowwise: bool = True) -> list[CellResult]:  # fmt: skip
+def run_protocol(
+    policies,
+    env_id: str,
+    env_kwargs: dict,
+    episodes: int,
+    progress=None,
+    seeds: dict | None = None,
+    n_envs: int = DEFAULT_ENVS,
+    rowwise: bool = True,
+) -> list[CellResult]:
     """Every cell's episodes for each policy (one per training run), on ``seeds`` (default:
     ``held_out_set``): a cell's episodes run side by side in one batch (``agents.rollout.play``,
     ``n_envs`` at a time; ``rowwise``: the network one row at a time, so each episode is the
@@ -249,14 +280,22 @@ def run_protocol(policies, env_id: str, env_kwargs: dict, episodes: int, progres
                 per_run = {m: [] for m in METRICS}
                 kwargs = {**env_kwargs, "friction": mu, "contact_model": contact}
                 for policy in policies:
-                    eps = [episode_metrics(ep) for ep in play(policy, env_id, kwargs, seeds[cname], n_envs=n_envs,
-                                                              rowwise=rowwise)]  # fmt: skip
+                    eps = [
+                        episode_metrics(ep)
+                        for ep in play(policy, env_id, kwargs, seeds[cname], n_envs=n_envs, rowwise=rowwise)
+                    ]
                     for m in METRICS:
                         per_run[m].append([ep[m] for ep in eps])
                     if progress:
                         progress(cname, fname, contact)
-                results.append(CellResult(cname, fname, contact, _with_derived(
-                    {m: np.array(v, float) for m, v in per_run.items()}, PROTOCOL_VERSION)))
+                results.append(
+                    CellResult(
+                        cname,
+                        fname,
+                        contact,
+                        _with_derived({m: np.array(v, float) for m, v in per_run.items()}, PROTOCOL_VERSION),
+                    )
+                )
     return results
 
 
@@ -279,13 +318,20 @@ def episode_metrics(ep, tight_accel: float = TIGHT_BEND_ACCEL) -> dict:
     zone = c["friction_zone"] >= 0
     bend = c["speed"][target_speed**2 * np.abs(c["path_curvature"]) > tight_accel]
     early = ep.ended_early
-    return {"success": float(success(early, xm, ref_ratio, sl)), "cross_track": xm,
-            "slip_speed": float(np.mean(c["slip_speed"])) if n else math.nan, "slipping": sl,
-            "bend_speed": float(np.mean(bend)) if len(bend) else math.nan,
-            "zone_slip_speed": float(c["slip_speed"][zone].mean()) if zone.any() else math.nan,
-            "zone_slipping": float(np.mean(c["slipping"][zone])) if zone.any() else math.nan,
-            "progress": float(ratio), "terminated": float(early), "return": ep.return_,
-            "reference_progress": float(ref_ratio), "success_v1": float(success_v1(early, xm, ratio))}  # fmt: skip
+    return {
+        "success": float(success(early, xm, ref_ratio, sl)),
+        "cross_track": xm,
+        "slip_speed": float(np.mean(c["slip_speed"])) if n else math.nan,
+        "slipping": sl,
+        "bend_speed": float(np.mean(bend)) if len(bend) else math.nan,
+        "zone_slip_speed": float(c["slip_speed"][zone].mean()) if zone.any() else math.nan,
+        "zone_slipping": float(np.mean(c["slipping"][zone])) if zone.any() else math.nan,
+        "progress": float(ratio),
+        "terminated": float(early),
+        "return": ep.return_,
+        "reference_progress": float(ref_ratio),
+        "success_v1": float(success_v1(early, xm, ratio)),
+    }
 
 
 def validation_episodes(policy, env_id: str, env_kwargs: dict, episodes: int, n_envs: int = DEFAULT_ENVS) -> list[dict]:
@@ -305,8 +351,11 @@ def validation_scores(policy, env_id: str, env_kwargs: dict, episodes: int) -> d
     kwargs = {k: v for k, v in env_kwargs.items() if k not in ("friction", "contact_model")}  # set per cell
     seeds = held_out_set(env_id, kwargs, episodes, start=VALIDATION_SEED)
     cells = run_protocol([policy], env_id, kwargs, episodes, seeds=seeds)
-    return {"success": float(np.mean([c.per_run["success"] for c in cells])),
-            "return": float(np.mean([c.per_run["return"] for c in cells])), "episodes": episodes * len(cells)}
+    return {
+        "success": float(np.mean([c.per_run["success"] for c in cells])),
+        "return": float(np.mean([c.per_run["return"] for c in cells])),
+        "episodes": episodes * len(cells),
+    }
 
 
 def iqm(x, axis=None):
@@ -410,10 +459,20 @@ def gap_interval(a: np.ndarray, b: np.ndarray, confidence: float = 0.95, resampl
 
 
 # How each metric is shown: (scale, decimals, as a percentage)
-METRIC_FORMAT = {"success": (1, 0, True), "cross_track": (100, 2, False), "slip_speed": (100, 3, False),
-                 "slipping": (1, 0, True), "bend_speed": (1, 3, False), "zone_slip_speed": (100, 3, False),
-                 "zone_slipping": (1, 0, True), "progress": (1, 2, False), "terminated": (1, 0, True),
-                 "clean_success": (1, 0, True), "success_v1": (1, 0, True), "reference_progress": (1, 2, False)}  # fmt: skip
+METRIC_FORMAT = {
+    "success": (1, 0, True),
+    "cross_track": (100, 2, False),
+    "slip_speed": (100, 3, False),
+    "slipping": (1, 0, True),
+    "bend_speed": (1, 3, False),
+    "zone_slip_speed": (100, 3, False),
+    "zone_slipping": (1, 0, True),
+    "progress": (1, 2, False),
+    "terminated": (1, 0, True),
+    "clean_success": (1, 0, True),
+    "success_v1": (1, 0, True),
+    "reference_progress": (1, 2, False),
+}
 
 
 def cell_metric(cell: dict, metric: str) -> list:
@@ -448,12 +507,14 @@ def format_protocol(results: list[CellResult]) -> str:
     # IQM over the runs that happen to have it under a "runs x episodes" that counts them all)
     measured = all(np.isfinite(r.per_run["progress"]).all() for r in results)
     ref = all((np.isfinite(r.per_run["reference_progress"]) | (r.per_run["terminated"] == 1)).all() for r in results)
-    head = ("| curvature | μ | contact | runs × episodes | success (v2) | success (v1) | cross-track (cm) | slip (cm/s) "
-            "| time slipping "
-            "| speed on tight bends (m/s) |" + (" slip on zones (cm/s) | time slipping on zones | success without "
-                                                "sliding (v1) |" if zoned else "")
-            + (" progress / schedule | ended early |" if measured else "")
-            + (" distance / reference |" if ref else ""))  # fmt: skip
+    head = (
+        "| curvature | μ | contact | runs × episodes | success (v2) | success (v1) | cross-track (cm) | slip (cm/s) "
+        "| time slipping "
+        "| speed on tight bends (m/s) |"
+        + (" slip on zones (cm/s) | time slipping on zones | success without sliding (v1) |" if zoned else "")
+        + (" progress / schedule | ended early |" if measured else "")
+        + (" distance / reference |" if ref else "")
+    )
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
     shown = ["success", "success_v1", "cross_track", "slip_speed", "slipping", "bend_speed"]
@@ -462,16 +523,20 @@ def format_protocol(results: list[CellResult]) -> str:
     shown += ["reference_progress"] if ref else []
     for r in results:
         runs, eps = r.per_run["success"].shape
-        lines.append(f"| {r.curvature} | {FRICTION_BUCKETS[r.friction]:g} | {r.contact_model} | {runs} × {eps} | "
-                     + " | ".join(format_cell(r.per_run[m], m) for m in shown) + " |")  # fmt: skip
+        lines.append(
+            f"| {r.curvature} | {FRICTION_BUCKETS[r.friction]:g} | {r.contact_model} | {runs} × {eps} | "
+            + " | ".join(format_cell(r.per_run[m], m) for m in shown)
+            + " |"
+        )
     return "\n".join(lines)
 
 
 # ------------------------------------------------------------------ records of a protocol run
 
 
-def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds: dict, results,
-                   robots: str = "nominal") -> dict:  # fmt: skip
+def results_record(
+    policies, env_id: str, env_kwargs: dict, episodes: int, seeds: dict, results, robots: str = "nominal"
+) -> dict:
     """What ``--protocol test --json`` writes: the task, the test set's hash, each run (its
     model file and, from its run folder, its training steps, wall time and command), and every
     cell's per-run, per-episode metrics -- enough to recompute every number of the table."""
@@ -491,26 +556,55 @@ def results_record(policies, env_id: str, env_kwargs: dict, episodes: int, seeds
         if cfg is not None:
             summary = cfg.parent / "train_summary.yml"
             if summary.exists():
-                entry.update({k: v for k, v in read_yaml(summary, "train_summary").items()
-                              if k in ("timesteps", "wall_seconds", "interrupted")})  # fmt: skip
+                entry.update(
+                    {
+                        k: v
+                        for k, v in read_yaml(summary, "train_summary").items()
+                        if k in ("timesteps", "wall_seconds", "interrupted")
+                    }
+                )
             config = read_yaml(cfg, "config")
-            entry.update(command=config.get("command"), seed=config.get("seed"), algo=config.get("algo", "ppo"),
-                         vec_env=config.get("vec_env"))  # fmt: skip
+            entry.update(
+                command=config.get("command"),
+                seed=config.get("seed"),
+                algo=config.get("algo", "ppo"),
+                vec_env=config.get("vec_env"),
+            )
             if config.get("trained_from"):  # a warm start: its steps and wall time are this stage's only
                 entry["trained_from"] = {k: config["trained_from"].get(k) for k in ("model", "timesteps")}
         runs.append(entry)
-    return {"protocol": PROTOCOL_VERSION, "env_id": env_id, "env_kwargs": env_kwargs, "episodes": episodes,
-            "robots": robots, "test_set_sha256": held_out_hash(env_id, env_kwargs, seeds), "runs": runs,
-            "cells": [{"curvature": r.curvature, "friction": r.friction, "contact_model": r.contact_model,
-                       **{m: r.per_run[m].tolist() for m in METRICS}} for r in results]}  # fmt: skip
+    return {
+        "protocol": PROTOCOL_VERSION,
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "episodes": episodes,
+        "robots": robots,
+        "test_set_sha256": held_out_hash(env_id, env_kwargs, seeds),
+        "runs": runs,
+        "cells": [
+            {
+                "curvature": r.curvature,
+                "friction": r.friction,
+                "contact_model": r.contact_model,
+                **{m: r.per_run[m].tolist() for m in METRICS},
+            }
+            for r in results
+        ],
+    }
 
 
 def cells_of(record: dict) -> list[CellResult]:
     """The CellResults of a ``results_record``."""
     version = record.get("protocol", 1)
-    return [CellResult(c["curvature"], c["friction"], c["contact_model"],
-                       _with_derived({m: np.array(cell_metric(c, m), float) for m in METRICS}, version))
-            for c in record["cells"]]  # fmt: skip
+    return [
+        CellResult(
+            c["curvature"],
+            c["friction"],
+            c["contact_model"],
+            _with_derived({m: np.array(cell_metric(c, m), float) for m in METRICS}, version),
+        )
+        for c in record["cells"]
+    ]
 
 
 def as_v2(record: dict) -> dict:
@@ -532,21 +626,28 @@ def rescore_record(record: dict) -> dict:
     same episode (the same seed, mu and contact: its path, zones and profile do not depend on the
     policy). Episodes that ended early get NaN (they fail v2 whatever it is); a record without
     progress is returned unchanged (v2 cannot be scored from it). Returns a new record."""
-    if (record.get("protocol", 1) >= 2 or "rescored" in record
-            or not all("progress" in c and "terminated" in c for c in record["cells"])):  # fmt: skip
+    if (
+        record.get("protocol", 1) >= 2
+        or "rescored" in record
+        or not all("progress" in c and "terminated" in c for c in record["cells"])
+    ):
         return record
     kwargs = {k: v for k, v in record["env_kwargs"].items() if k not in ("friction", "contact_model")}
     seeds = held_out_set(record["env_id"], kwargs, record["episodes"])
     # the reference distances are those of today's paths and zones: only right if they are the record's
     now = held_out_hash(record["env_id"], kwargs, seeds)
     if now != record["test_set_sha256"]:
-        raise ValueError(f"{record['env_id']} {record['env_kwargs']}: the record's test set (sha256 "
-                         f"{record['test_set_sha256'][:16]}) is not this code's ({now[:16]}): its episodes' paths or "
-                         "zones have changed, so their reference distances cannot be recomputed")  # fmt: skip
+        raise ValueError(
+            f"{record['env_id']} {record['env_kwargs']}: the record's test set (sha256 "
+            f"{record['test_set_sha256'][:16]}) is not this code's ({now[:16]}): its episodes' paths or "
+            "zones have changed, so their reference distances cannot be recomputed"
+        )
     cells = []
     for c in record["cells"]:
-        env = gym.make(record["env_id"], **{**kwargs, "friction": FRICTION_BUCKETS[c["friction"]],
-                                            "contact_model": c["contact_model"]})  # fmt: skip
+        env = gym.make(
+            record["env_id"],
+            **{**kwargs, "friction": FRICTION_BUCKETS[c["friction"]], "contact_model": c["contact_model"]},
+        )
         u = env.unwrapped
         refs = []
         for seed in seeds[c["curvature"]]:
@@ -555,8 +656,15 @@ def rescore_record(record: dict) -> dict:
         env.close()
         rows = []
         for prog, term in zip(c["progress"], c["terminated"]):
-            rows.append([p * u.target_speed * EPISODE_SECONDS / r if (t == 0 and r > 0) else math.nan
-                         for p, t, r in zip(prog, term, refs)])  # fmt: skip
+            rows.append(
+                [
+                    p * u.target_speed * EPISODE_SECONDS / r if (t == 0 and r > 0) else math.nan
+                    for p, t, r in zip(prog, term, refs)
+                ]
+            )
         cells.append({**c, "reference_progress": rows})
-    return {**record, "cells": cells, "rescored": "reference_progress added from the stored progress by "
-            "agents.protocol.rescore_record (protocol v2)"}  # fmt: skip
+    return {
+        **record,
+        "cells": cells,
+        "rescored": "reference_progress added from the stored progress by agents.protocol.rescore_record (protocol v2)",
+    }

@@ -39,7 +39,9 @@ def load_record(spec: str) -> tuple[str, dict]:
     except (OSError, ValueError) as e:
         raise UsageError(f"baseline {label!r}: cannot read {path}: {e}") from None
     if not isinstance(record, dict) or "cells" not in record or "test_set_sha256" not in record:
-        raise UsageError(f"baseline {label!r}: {path} is not a protocol record (agents.evaluate --protocol test --json)")
+        raise UsageError(
+            f"baseline {label!r}: {path} is not a protocol record (agents.evaluate --protocol test --json)"
+        )
     return label, record
 
 
@@ -52,8 +54,10 @@ def merge(records: list[dict], label: str) -> dict:
     for r in records[1:]:
         for key in ("env_id", "env_kwargs", "episodes", "test_set_sha256"):
             if r[key] != first[key]:
-                raise UsageError(f"baseline {label!r}: its records differ in {key} ({first[key]!r} and {r[key]!r}): "
-                                 "runs of one baseline must be evaluated on the same test set")  # fmt: skip
+                raise UsageError(
+                    f"baseline {label!r}: its records differ in {key} ({first[key]!r} and {r[key]!r}): "
+                    "runs of one baseline must be evaluated on the same test set"
+                )
     out = {**first, "runs": [run for r in records for run in r["runs"]], "cells": []}
     for cells in zip(*(r["cells"] for r in records)):
         c0 = cells[0]
@@ -76,13 +80,22 @@ def run_summary(record: dict, i: int) -> str:
         warnings.simplefilter("ignore", RuntimeWarning)  # (no tight bend reached, no zone met: NaN)
         b, z = np.nanmean(bend[:, i]), np.nanmean(zone[:, i])
     scored = np.isfinite(success[:, i]).all()
-    return ((f"success {100 * success[:, i].mean():.0f} % of all episodes (protocol v2)" if scored else
-             "not scored under protocol v2 (its record lacks the progress over the schedule)")
-            + f", {100 * v1[:, i].mean():.0f} % under v1"
-            + (f" ({100 * clean[:, i].mean():.0f} % without sliding on the zones)" if math.isfinite(z) else "")
-            + ", " + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached")
-            + (f", slipping {100 * z:.0f} % of its time on friction zones (mean over the episodes that meet one)"
-               if math.isfinite(z) else ""))  # fmt: skip
+    return (
+        (
+            f"success {100 * success[:, i].mean():.0f} % of all episodes (protocol v2)"
+            if scored
+            else "not scored under protocol v2 (its record lacks the progress over the schedule)"
+        )
+        + f", {100 * v1[:, i].mean():.0f} % under v1"
+        + (f" ({100 * clean[:, i].mean():.0f} % without sliding on the zones)" if math.isfinite(z) else "")
+        + ", "
+        + (f"{b:.3f} m/s on tight bends" if math.isfinite(b) else "no tight bend reached")
+        + (
+            f", slipping {100 * z:.0f} % of its time on friction zones (mean over the episodes that meet one)"
+            if math.isfinite(z)
+            else ""
+        )
+    )
 
 
 def _runs_text(record: dict) -> list[str]:
@@ -93,18 +106,34 @@ def _runs_text(record: dict) -> list[str]:
         own = run_summary(record, i)
         if "wall_seconds" in r:
             parent = r.get("trained_from")
-            start = (f", warm-started from `{parent['model']}` (its {parent['timesteps']:,} steps not counted here)"
-                     if parent else "")  # fmt: skip
-            made = f", commit {r['commit'][:7]}" + ("+dirty" if r["commit"].endswith("+dirty") else "") if r.get("commit") else ""
+            start = (
+                f", warm-started from `{parent['model']}` (its {parent['timesteps']:,} steps not counted here)"
+                if parent
+                else ""
+            )
+            made = (
+                f", commit {r['commit'][:7]}" + ("+dirty" if r["commit"].endswith("+dirty") else "")
+                if r.get("commit")
+                else ""
+            )
             if r.get("resumed_from"):  # (train.py --resume seeds the resumed part's envs with the seed plus the steps)
-                seed, took = (f"resumed from `{r['resumed_from']}` (the resumed part's envs seeded {r.get('seed')}: the "
-                              "run's seed plus its steps then)", "steps, the resumed part in")  # fmt: skip
+                seed, took = (
+                    f"resumed from `{r['resumed_from']}` (the resumed part's envs seeded {r.get('seed')}: the "
+                    "run's seed plus its steps then)",
+                    "steps, the resumed part in",
+                )
             else:
                 seed, took = f"seed {r.get('seed')}", "steps in"
-            lines.append(f"- `{r['policy']}`: {seed}{made}, {r['timesteps']:,} {took} {r['wall_seconds']:.1f} s "
-                         f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}{start}); {own}; `{r.get('command')}`")  # fmt: skip
+            lines.append(
+                f"- `{r['policy']}`: {seed}{made}, {r['timesteps']:,} {took} {r['wall_seconds']:.1f} s "
+                f"({r.get('algo', 'ppo')}, --vec-env {r.get('vec_env')}{start}); {own}; `{r.get('command')}`"
+            )
         else:
-            made = f", commit {r['commit'][:7]}" + ("+dirty" if r["commit"].endswith("+dirty") else "") if r.get("commit") else ""
+            made = (
+                f", commit {r['commit'][:7]}" + ("+dirty" if r["commit"].endswith("+dirty") else "")
+                if r.get("commit")
+                else ""
+            )
             lines.append(f"- `{r['policy']}` (not trained{made}); {own}")
     return lines
 
@@ -133,10 +162,14 @@ def by_curvature(baselines: list[tuple[str, dict]], zoned: bool) -> list[str]:
     on tight bends in the tight bucket: IQM over runs [95 % CI]."""
     curvatures = [c for c in pr.CURVATURE_BUCKETS if any(x["curvature"] == c for x in baselines[0][1]["cells"])]
     slip = "zone_slipping" if zoned else "slipping"
-    head = (["baseline", "runs"] + [f"success, {c}" for c in curvatures] + [f"v1 success, {c}" for c in curvatures]
-            + ([f"v1 success without sliding, {c}" for c in curvatures] if zoned else [])
-            + [("time slipping on zones, " if zoned else "time slipping, ") + c for c in curvatures]
-            + (["speed on tight bends (m/s), tight"] if "tight" in curvatures else []))  # fmt: skip
+    head = (
+        ["baseline", "runs"]
+        + [f"success, {c}" for c in curvatures]
+        + [f"v1 success, {c}" for c in curvatures]
+        + ([f"v1 success without sliding, {c}" for c in curvatures] if zoned else [])
+        + [("time slipping on zones, " if zoned else "time slipping, ") + c for c in curvatures]
+        + (["speed on tight bends (m/s), tight"] if "tight" in curvatures else [])
+    )
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for label, rec in baselines:
         row = [label, str(len(rec["runs"]))]
@@ -156,25 +189,53 @@ def document(baselines: list[tuple[str, dict]], title: str, intro: list[str]) ->
         groups.setdefault(rec["test_set_sha256"], []).append((label, rec))
     for label, rec in baselines:
         n = len(rec["runs"])
-        out += [f"## {label}", "", f"`{rec['env_id']}` {rec['env_kwargs'] or ''}: {n} run(s) × {rec['episodes']} "
-                f"episodes per bucket, test set sha256 `{rec['test_set_sha256'][:16]}`.", "", *_runs_text(rec), "",
-                pr.format_protocol(pr.cells_of(rec)), ""]  # fmt: skip
+        out += [
+            f"## {label}",
+            "",
+            f"`{rec['env_id']}` {rec['env_kwargs'] or ''}: {n} run(s) × {rec['episodes']} "
+            f"episodes per bucket, test set sha256 `{rec['test_set_sha256'][:16]}`.",
+            "",
+            *_runs_text(rec),
+            "",
+            pr.format_protocol(pr.cells_of(rec)),
+            "",
+        ]
     for sha, group in groups.items():
         if len(group) < 2:
             continue
         zoned = any(np.isfinite(np.array(c["zone_slipping"], float)).any() for _, r in group for c in r["cells"])
         names = ", ".join(g[0] for g in group)
-        out += [f"## Bucket by bucket on one test set (`{sha[:16]}`): {names}", "",
-                "### By curvature bucket, its μ and contact cells pooled: IQM over runs [95 % CI]", "",
-                *by_curvature(group, zoned), ""]  # fmt: skip
-        shown = (("success", "success rate"),) + ((("clean_success", "success without sliding on the zones "
-                                                   f"(at most {100 * pr.CLEAN_ZONE_SLIPPING:.0f} % of the time on them)"),)
-                                                 if zoned else ())  # fmt: skip
-        for metric, what in (*shown, ("zone_slipping" if zoned else "slipping",
-                             "time slipping on the friction zones" if zoned else "time slipping"),
-                             ("bend_speed", "speed on tight bends (m/s)"), ("cross_track", "mean cross-track (cm)")):
-            if metric in pr.METRICS and not any(np.isfinite(np.array(c[metric], float)).any()
-                                                for _, r in group for c in r["cells"]):  # fmt: skip
+        out += [
+            f"## Bucket by bucket on one test set (`{sha[:16]}`): {names}",
+            "",
+            "### By curvature bucket, its μ and contact cells pooled: IQM over runs [95 % CI]",
+            "",
+            *by_curvature(group, zoned),
+            "",
+        ]
+        shown = (("success", "success rate"),) + (
+            (
+                (
+                    "clean_success",
+                    "success without sliding on the zones "
+                    f"(at most {100 * pr.CLEAN_ZONE_SLIPPING:.0f} % of the time on them)",
+                ),
+            )
+            if zoned
+            else ()
+        )
+        for metric, what in (
+            *shown,
+            (
+                "zone_slipping" if zoned else "slipping",
+                "time slipping on the friction zones" if zoned else "time slipping",
+            ),
+            ("bend_speed", "speed on tight bends (m/s)"),
+            ("cross_track", "mean cross-track (cm)"),
+        ):
+            if metric in pr.METRICS and not any(
+                np.isfinite(np.array(c[metric], float)).any() for _, r in group for c in r["cells"]
+            ):
                 continue  # (e.g. no tight bend on the default task's paths: a column of dashes says nothing)
             out += [f"### {what}: IQM over runs [95 % CI]", "", *compare(group, metric), ""]
     return "\n".join(out) + "\n"
@@ -192,8 +253,9 @@ def manifest_baselines(path: Path) -> tuple[dict, list[tuple[str, dict]]]:
             recs = [load_record(f"{b['label']}={Path(path).parent / f}")[1] for f in files]
             baselines.append((b["label"], merge(recs, b["label"]) if len(recs) > 1 else recs[0]))
     except (KeyError, TypeError):
-        raise UsageError(f"--manifest: {path} needs baselines: a list of {{label, record}} (record: a file or a "
-                         "list of files)") from None  # fmt: skip
+        raise UsageError(
+            f"--manifest: {path} needs baselines: a list of {{label, record}} (record: a file or a list of files)"
+        ) from None
     return m, baselines
 
 
@@ -220,8 +282,11 @@ def rescore(paths: list[Path]) -> list[str]:
         except ValueError as e:
             raise UsageError(f"--rescore: {path}: {e}") from None
         if new is record:
-            why = ("already has protocol v2's inputs" if record.get("protocol", 1) >= 2 or "rescored" in record else
-                   "lacks the progress over the schedule: it cannot be scored under protocol v2")  # fmt: skip
+            why = (
+                "already has protocol v2's inputs"
+                if record.get("protocol", 1) >= 2 or "rescored" in record
+                else "lacks the progress over the schedule: it cannot be scored under protocol v2"
+            )
             print(f"{path}: unchanged ({why})")
             continue
         atomic_write_text(path, json.dumps(new, indent=1) + "\n")
@@ -239,9 +304,15 @@ def _main(argv=None):
     ap.add_argument("baselines", nargs="*", metavar="LABEL=FILE.json", help="a protocol record per baseline")
     ap.add_argument("--manifest", type=Path, default=None, help="a YAML manifest instead (title, intro, baselines)")
     ap.add_argument("--out", type=Path, default=None, help="the markdown file to write")
-    ap.add_argument("--rescore", type=Path, nargs="+", default=None, metavar="FILE.json",
-                    help="add protocol v2's input (reference_progress) to protocol v1 records, in place, from their "
-                         "stored progress and each episode's reference distance (agents.protocol.rescore_record)")
+    ap.add_argument(
+        "--rescore",
+        type=Path,
+        nargs="+",
+        default=None,
+        metavar="FILE.json",
+        help="add protocol v2's input (reference_progress) to protocol v1 records, in place, from their "
+        "stored progress and each episode's reference distance (agents.protocol.rescore_record)",
+    )
     ap.add_argument("--title", default="Baselines on the held-out test protocol")
     ap.add_argument("--intro", default="", help="a paragraph under the title (how the records were made)")
     args = ap.parse_args(argv)

@@ -68,8 +68,14 @@ def oracle_episode(env, seed: int, scale: float = 1.0, follow: str = "profile", 
     unstable = bool(info.get("sim_unstable", False))
     ref = u.reference_distance_at(steps * u.dt) if unstable else info["reference_distance"]
     covered = (u.path_progress if unstable else info["progress"]) - s0
-    return {**total, "slipping": float(np.mean(slipping)), "cross_track": float(x.mean()),
-            "max_cross_track": float(x.max()), "reference_progress": covered / ref, "terminated": bool(term) or unstable}
+    return {
+        **total,
+        "slipping": float(np.mean(slipping)),
+        "cross_track": float(x.mean()),
+        "max_cross_track": float(x.max()),
+        "reference_progress": covered / ref,
+        "terminated": bool(term) or unstable,
+    }
 
 
 def fails(ep: dict) -> bool:
@@ -86,8 +92,9 @@ def measure(episodes: int, scales, cells=CELLS, seeds=None, env_id: str = ENV_ID
         env = gym.make(env_id, friction=mu, contact_model=contact)
         for scale in scales:
             eps = [oracle_episode(env, seed, scale) for seed in seeds]
-            rows.append({"contact": contact, "mu": mu, "scale": scale, "seeds": list(seeds), "episodes": eps,
-                         "env_id": env_id})
+            rows.append(
+                {"contact": contact, "mu": mu, "scale": scale, "seeds": list(seeds), "episodes": eps, "env_id": env_id}
+            )
         env.close()
     return rows
 
@@ -102,27 +109,39 @@ def margin(rows: list[dict], contact: str, mu: float) -> float:
 
 def report(rows: list[dict], command: str) -> str:
     n = len(rows[0]["episodes"])
-    lines = ["# The feasible speed profile against MuJoCo, from both sides", "",
-             f"Made by `{command}`. The oracle (`agents.model_based`, planning with the profile of "
-             f"`gimball_env.reference`) drives `{rows[0]['env_id']}`'s tight "
-             f"test paths (seeds {rows[0]['seeds']}) at scale x the profile. An episode *slides* when it slips on "
-             f"more than {100 * SLIDES:.0f} % of its time and *leaves the path* when its |cross-track| exceeds "
-             f"{100 * LEAVES:.0f} cm at some step.", "",
-             "| contact | μ | scale | episodes that slide or leave the path | time slipping (each episode, %) | "
-             "largest |cross-track| (cm) | mean |cross-track| (cm) | distance / reference |",
-             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "# The feasible speed profile against MuJoCo, from both sides",
+        "",
+        f"Made by `{command}`. The oracle (`agents.model_based`, planning with the profile of "
+        f"`gimball_env.reference`) drives `{rows[0]['env_id']}`'s tight "
+        f"test paths (seeds {rows[0]['seeds']}) at scale x the profile. An episode *slides* when it slips on "
+        f"more than {100 * SLIDES:.0f} % of its time and *leaves the path* when its |cross-track| exceeds "
+        f"{100 * LEAVES:.0f} cm at some step.",
+        "",
+        "| contact | μ | scale | episodes that slide or leave the path | time slipping (each episode, %) | "
+        "largest |cross-track| (cm) | mean |cross-track| (cm) | distance / reference |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         eps = r["episodes"]
         f = lambda key, k=1.0, d=0: " ".join(f"{k * e[key]:.{d}f}" for e in eps)  # noqa: E731
-        lines.append(f"| {r['contact']} | {r['mu']:g} | {r['scale']:.2f} | {sum(map(fails, eps))} of {n} | "
-                     f"{f('slipping', 100)} | {f('max_cross_track', 100)} | {f('cross_track', 100, 1)} | "
-                     f"{f('reference_progress', 1, 3)} |")  # fmt: skip
-    lines += ["", "**Measured margin** (the smallest measured scale at which most episodes of the cell slide or "
-              "leave the path; at 1.0 x none does):", ""]
+        lines.append(
+            f"| {r['contact']} | {r['mu']:g} | {r['scale']:.2f} | {sum(map(fails, eps))} of {n} | "
+            f"{f('slipping', 100)} | {f('max_cross_track', 100)} | {f('cross_track', 100, 1)} | "
+            f"{f('reference_progress', 1, 3)} |"
+        )
+    lines += [
+        "",
+        "**Measured margin** (the smallest measured scale at which most episodes of the cell slide or "
+        "leave the path; at 1.0 x none does):",
+        "",
+    ]
     for contact, mu in dict.fromkeys((r["contact"], r["mu"]) for r in rows):
         m = margin(rows, contact, mu)
-        lines.append(f"- {contact}, μ = {mu:g}: " + (f"{m:.2f} x the profile" if math.isfinite(m) else
-                                                     f"none up to {max(r['scale'] for r in rows):.2f} x"))  # fmt: skip
+        lines.append(
+            f"- {contact}, μ = {mu:g}: "
+            + (f"{m:.2f} x the profile" if math.isfinite(m) else f"none up to {max(r['scale'] for r in rows):.2f} x")
+        )
     return "\n".join(lines) + "\n"
 
 

@@ -38,9 +38,11 @@ def still_section(label: str) -> str:
     """The agent README's picture: the middle frame of its own episode on held-out path 1000."""
     if not (AGENTS / label / "still.png").exists():
         return ""
-    return (f"![{label} on held-out path 1000](still.png)\n\n*The middle frame of its episode on held-out path "
-            f"1000, in its own task: `{still_command(label)}` (add `--video {label}.mp4` for the whole "
-            "episode).*\n\n")
+    return (
+        f"![{label} on held-out path 1000](still.png)\n\n*The middle frame of its episode on held-out path "
+        f"1000, in its own task: `{still_command(label)}` (add `--video {label}.mp4` for the whole "
+        "episode).*\n\n"
+    )
 
 
 def reproduce_command(cfg: dict) -> str:
@@ -59,8 +61,12 @@ def protocol_runs(label: str, manifest: Path = PROTOCOL_MANIFEST) -> list[tuple[
 
     if not Path(manifest).exists():
         return []
-    return [(baseline, rec, i) for baseline, rec in manifest_baselines(manifest)[1]
-            for i, run in enumerate(rec["runs"]) if Path(run["policy"]).parts[:2] == ("agents", label)]  # fmt: skip
+    return [
+        (baseline, rec, i)
+        for baseline, rec in manifest_baselines(manifest)[1]
+        for i, run in enumerate(rec["runs"])
+        if Path(run["policy"]).parts[:2] == ("agents", label)
+    ]
 
 
 def _completes_none(runs: list[tuple[str, dict, int]]) -> bool:
@@ -80,15 +86,21 @@ def protocol_section(label: str, manifest: Path = PROTOCOL_MANIFEST) -> str:
     runs, lines = protocol_runs(label, manifest), []
     for baseline, rec, i in runs:
         task = f"{rec['env_id']} {rec['env_kwargs']}" if rec["env_kwargs"] else rec["env_id"]
-        lines.append(f"- {task} (test set `{rec['test_set_sha256'][:16]}`, baseline \"{baseline}\", "
-                     f"{len(rec['runs'])} run(s)): this policy's {run_summary(rec, i)}.")  # fmt: skip
+        lines.append(
+            f'- {task} (test set `{rec["test_set_sha256"][:16]}`, baseline "{baseline}", '
+            f"{len(rec['runs'])} run(s)): this policy's {run_summary(rec, i)}."
+        )
     if not lines:
         return ""
-    text = ("On the held-out test protocol (every bucket in `agents/RESULTS_protocol.md`, defined in "
-            "`docs/protocol.md`):\n\n" + "\n".join(lines) + "\n\n")
+    text = (
+        "On the held-out test protocol (every bucket in `agents/RESULTS_protocol.md`, defined in "
+        "`docs/protocol.md`):\n\n" + "\n".join(lines) + "\n\n"
+    )
     if _completes_none(runs):
-        text += ("**It completes no episode of the test set**: it is shipped as a measured negative result "
-                 "(`docs/baselines.md` says what it shows), not as a policy that does the task.\n\n")
+        text += (
+            "**It completes no episode of the test set**: it is shipped as a measured negative result "
+            "(`docs/baselines.md` says what it shows), not as a policy that does the task.\n\n"
+        )
     return text
 
 
@@ -109,7 +121,10 @@ def learning_curves(out: Path, root: Path = AGENTS):
         ax.plot(d["timesteps"], r, label=p.name)
     ax.set_xlabel("training steps")
     ax.set_ylabel("mean eval return (5 episodes)")
-    ax.set_title("PPO on GimBall-v0: EvalCallback during training\n(each run's own task and weights: the ppo_robust ones run at 1 m/s with slip_weight 30)", fontsize=10)
+    ax.set_title(
+        "PPO on GimBall-v0: EvalCallback during training\n(each run's own task and weights: the ppo_robust ones run at 1 m/s with slip_weight 30)",
+        fontsize=10,
+    )
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
@@ -134,8 +149,16 @@ def slow_down_figure(out: Path, seed: int = 1000, root: Path = AGENTS):
         ax.plot(s, v, style, lw=1.3, label=f"{name}, μ = {mu:g}")
     v_t = policy.task["target_speed"]
     tight = v_t**2 * np.abs(np.array(ep["path_curvature"])) > TIGHT_BEND_ACCEL
-    ax.fill_between(s, 0, 1, where=tight, transform=ax.get_xaxis_transform(), color="0.85", lw=0,
-                    label=f"bends needing > {TIGHT_BEND_ACCEL / GRAVITY:g} g at {v_t:g} m/s")  # fmt: skip
+    ax.fill_between(
+        s,
+        0,
+        1,
+        where=tight,
+        transform=ax.get_xaxis_transform(),
+        color="0.85",
+        lw=0,
+        label=f"bends needing > {TIGHT_BEND_ACCEL / GRAVITY:g} g at {v_t:g} m/s",
+    )
     ax.set_xlabel("distance along the path (m)")
     ax.set_ylabel("speed (m/s)")
     ax.set_ylim(0, 1.1 * v_t)
@@ -152,12 +175,18 @@ def main(argv=None):
 
 
 def _main(argv=None):
-    ap = ArgumentParser(prog="python -m agents.report", description=__doc__.splitlines()[0],
-                                 )  # fmt: skip
+    ap = ArgumentParser(
+        prog="python -m agents.report",
+        description=__doc__.splitlines()[0],
+    )
     ap.add_argument("--episodes", type=int, default=10, help="held-out episodes per (contact, mu) cell")
     ap.add_argument("--out", type=Path, default=AGENTS / "RESULTS.md", help="the markdown table (and .json beside it)")
-    ap.add_argument("--agents", type=Path, default=AGENTS,
-                    help="folder of the shipped agents (ppo_*/); their README.md and the figures are written there")
+    ap.add_argument(
+        "--agents",
+        type=Path,
+        default=AGENTS,
+        help="folder of the shipped agents (ppo_*/); their README.md and the figures are written there",
+    )
     ap.add_argument("--friction", type=float, nargs="+", default=list(FRICTIONS), help="floor friction coefficients mu")
     ap.add_argument("--contact", nargs="+", default=list(CONTACTS), choices=list(CONTACTS), help="contact models")
     args = ap.parse_args(argv)
@@ -168,12 +197,16 @@ def _main(argv=None):
     for mu in args.friction:
         check_kwargs({"friction": mu}, "--friction")
     root = args.agents
-    sections = [f"# Shipped baselines: evaluation\n\nProduced by `python -m agents.report --episodes {args.episodes}` "
-                f"(held-out seeds 1000..{999 + args.episodes}, random paths never seen in training, "
-                "deterministic actions).\n"]  # fmt: skip
+    sections = [
+        f"# Shipped baselines: evaluation\n\nProduced by `python -m agents.report --episodes {args.episodes}` "
+        f"(held-out seeds 1000..{999 + args.episodes}, random paths never seen in training, "
+        "deterministic actions).\n"
+    ]
     data = {}
-    entries = [(str(p), yaml.safe_load((p / "config.yml").read_text()).get("env_id", "GimBall-v0"), task_kwargs(p))
-               for p in shipped(root)]  # fmt: skip
+    entries = [
+        (str(p), yaml.safe_load((p / "config.yml").read_text()).get("env_id", "GimBall-v0"), task_kwargs(p))
+        for p in shipped(root)
+    ]
     # the baselines on the default task, and the model-based one also on each shipped policy's own task
     entries += [("model-based", "GimBall-v0", {}), ("zero", "GimBall-v0", {}), ("random", "GimBall-v0", {})]
     tasks = {(e, tuple(sorted((k, v) for k, v in t.items() if k != "observe_friction"))) for _, e, t in entries}
@@ -182,16 +215,23 @@ def _main(argv=None):
             entries.append(("model-based", env_id, dict(t)))
     for name, env_id, task in entries:
         policy = make_policy(name)
-        rows = [run_episodes(policy, {"contact_model": c, "friction": mu, **task}, args.episodes, env_id=env_id)[0]
-                for c in args.contact for mu in args.friction]  # fmt: skip
-        label = Path(name).name + (f" ({env_id})" if env_id != "GimBall-v0" else "") + (f" (task: {task})" if task else "")
+        rows = [
+            run_episodes(policy, {"contact_model": c, "friction": mu, **task}, args.episodes, env_id=env_id)[0]
+            for c in args.contact
+            for mu in args.friction
+        ]
+        label = (
+            Path(name).name + (f" ({env_id})" if env_id != "GimBall-v0" else "") + (f" (task: {task})" if task else "")
+        )
         extra = ""
         if Path(name).is_dir():
             label = Path(name).name
             cfg = yaml.safe_load((Path(name) / "config.yml").read_text())
             summ = yaml.safe_load((Path(name) / "train_summary.yml").read_text())
-            extra = (f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "
-                     f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores.")  # fmt: skip
+            extra = (
+                f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "
+                f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores."
+            )
         sections.append(f"## {label}{extra}\n\n{format_table(rows)}")
         if Path(name).is_dir() and not (Path(name) / "source.yml").is_file():
             # (an agent shipped from the manifest has its README from its records: agents.baselines report)
@@ -211,7 +251,7 @@ def _main(argv=None):
                 f"`python -m agents.evaluate --policy agents/{label} --friction 0.05 0.1 0.2 0.5 1.0 --contact point patch`"
                 f"\n\n{protocol_section(label)}"
                 f"Evaluation ({args.episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"
-                f"{still_section(label)}Loading executes pickled code: load only files you trust.\n"
+                f"{still_section(label)}Loading executes pickled code: load only files you trust.\n",
             )
         data[label] = {"task": task, "rows": [asdict(r) for r in rows]}
         print(sections[-1], flush=True)

@@ -64,7 +64,9 @@ def robot_views(venv) -> list:
         return [RobotView(base.engine.tasks, i) for i in range(base.num_envs)]
     if hasattr(base, "envs"):
         return [e.unwrapped for e in base.envs]
-    raise TypeError(f"the residual wrapper needs GimBall's envs (a GimBallVecEnv or a DummyVecEnv of them), got {base!r}")
+    raise TypeError(
+        f"the residual wrapper needs GimBall's envs (a GimBallVecEnv or a DummyVecEnv of them), got {base!r}"
+    )
 
 
 def make_controller():

@@ -36,8 +36,9 @@ from gimball_env.episodes import EpisodeRecorder
 DEFAULT_ENVS = 64  # episodes run side by side (at most as many as there are seeds)
 
 
-def play(policy, env_id: str, env_kwargs: dict, seeds, n_envs: int = DEFAULT_ENVS, rowwise: bool = True,
-         nthread: int = 0) -> list:  # fmt: skip
+def play(
+    policy, env_id: str, env_kwargs: dict, seeds, n_envs: int = DEFAULT_ENVS, rowwise: bool = True, nthread: int = 0
+) -> list:
     """The episodes of ``policy`` on ``env_id`` with ``env_kwargs``, one per seed of ``seeds``
     (in their order), deterministic actions."""
     seeds = [int(s) for s in seeds]
@@ -84,7 +85,9 @@ def _vec_episodes(policy, venv, seeds, one_by_one: bool, rowwise: bool) -> list:
                         out.append(ep)
             return out
         tasks = base.engine.tasks
-        rec = EpisodeRecorder(n, tasks.dt, tasks.task.target_speed, reference_at=lambda i, t: profiles[i].distance_at(t))
+        rec = EpisodeRecorder(
+            n, tasks.dt, tasks.task.target_speed, reference_at=lambda i, t: profiles[i].distance_at(t)
+        )
         queue = deque(enumerate(seeds))  # (place in the answer, seed): a seed may come more than once
         out = [None] * len(seeds)
         playing = [None] * n  # the place of the episode each env plays (None: idle)

@@ -149,7 +149,9 @@ def load_model(path: Path, what: str, device: str = "cpu", **kwargs):
     try:
         return algo_class(algo).load(str(path), device=device, **kwargs)
     except Exception as e:  # noqa: BLE001
-        raise UsageError(f"{what}: {path} is not a loadable SB3 {ALGOS[algo][1]} model ({type(e).__name__}: {e})") from None
+        raise UsageError(
+            f"{what}: {path} is not a loadable SB3 {ALGOS[algo][1]} model ({type(e).__name__}: {e})"
+        ) from None
 
 
 def frame_stack(config: dict | None) -> int:
@@ -157,8 +159,6 @@ def frame_stack(config: dict | None) -> int:
     hyperparameter: VecFrameStack over the normalised observations); 1 without stacking."""
     n = ((config or {}).get("hyperparams") or {}).get("frame_stack") or 1
     return int(n)
-
-
 
 
 def vec_env_wrapper(config: dict | None):
@@ -183,8 +183,16 @@ def wrapper_class(name):
         raise UsageError(f"vec_env_wrapper {name!r}: {e}") from None
 
 
-def write_zoo_files(folder: Path, env_id: str, entry: dict, env_kwargs: dict, seed: int, log_folder: str,
-                    trained_agent: str = "", algo: str = "ppo"):  # fmt: skip
+def write_zoo_files(
+    folder: Path,
+    env_id: str,
+    entry: dict,
+    env_kwargs: dict,
+    seed: int,
+    log_folder: str,
+    trained_agent: str = "",
+    algo: str = "ppo",
+):
     """The rl-zoo's own run files in ``folder`` (``<run>/<env-id>/``): ``config.yml``, the zoo
     hyperparameter entry as used, and ``args.yml``, the arguments its enjoy reads (env kwargs)."""
     from gimball_env.files import atomic_write_text
@@ -192,9 +200,16 @@ def write_zoo_files(folder: Path, env_id: str, entry: dict, env_kwargs: dict, se
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(folder / "config.yml", yaml.safe_dump(dict(entry), sort_keys=True))
-    args = {"algo": algo, "env": env_id, "env_kwargs": dict(env_kwargs) or None, "seed": seed,
-            "n_timesteps": entry.get("n_timesteps"), "n_envs": entry.get("n_envs"), "log_folder": log_folder,
-            "trained_agent": trained_agent}  # fmt: skip
+    args = {
+        "algo": algo,
+        "env": env_id,
+        "env_kwargs": dict(env_kwargs) or None,
+        "seed": seed,
+        "n_timesteps": entry.get("n_timesteps"),
+        "n_envs": entry.get("n_envs"),
+        "log_folder": log_folder,
+        "trained_agent": trained_agent,
+    }
     atomic_write_text(folder / "args.yml", yaml.safe_dump(args, sort_keys=True))
 
 
@@ -222,17 +237,24 @@ def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
     and the statistics saved with that model (None when there are none)."""
     path = Path(path)
     if path.is_dir() and (path / SHIPPING_MARKER).exists():
-        raise UsageError(f"{path}: an agents.ship into it was interrupted ({(path / SHIPPING_MARKER).read_text().strip()}), "
-                         "so its model and statistics may come from different runs: run that agents.ship again")  # fmt: skip
+        raise UsageError(
+            f"{path}: an agents.ship into it was interrupted ({(path / SHIPPING_MARKER).read_text().strip()}), "
+            "so its model and statistics may come from different runs: run that agents.ship again"
+        )
     if path.is_dir():
-        zip_path = (next((path / n for n in MODEL_NAMES if (path / n).exists()), None) or shipped_model(path)
-                    or next(iter(sorted(path.glob("GimBall*-v*.zip"))), None))  # a run's final <env-id>.zip
+        zip_path = (
+            next((path / n for n in MODEL_NAMES if (path / n).exists()), None)
+            or shipped_model(path)
+            or next(iter(sorted(path.glob("GimBall*-v*.zip"))), None)
+        )  # a run's final <env-id>.zip
         if zip_path is None:
             raise UsageError(f"--policy: no {' / '.join(MODEL_NAMES)} in {path}")
     elif path.suffix == ".zip" and path.is_file():
         zip_path = path
     elif not path.exists():
-        raise UsageError(f"--policy: {path} does not exist (a run or agent folder, a .zip, 'model-based', 'zero' or 'random')")
+        raise UsageError(
+            f"--policy: {path} does not exist (a run or agent folder, a .zip, 'model-based', 'zero' or 'random')"
+        )
     else:
         raise UsageError(f"--policy: {path} is neither a folder nor a .zip")
     return zip_path, stats_for(zip_path)

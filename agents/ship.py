@@ -56,8 +56,18 @@ def run_files(run: Path, model: str = "best") -> tuple[str, ...]:
 def shipped_pairs(algo: str, env_id: str, files=RUN_FILES) -> list[tuple[str, str]]:
     """(file in the run, file in the agent folder): the zoo's ``<algo>/<env-id>.zip`` and
     ``<algo>/<env-id>/vecnormalize.pkl``, and the run's own records."""
-    return list(zip(files, (f"{algo}/{env_id}.zip", f"{algo}/{env_id}/vecnormalize.pkl", "config.yml",
-                            "train_summary.yml", "evaluations.npz")))  # fmt: skip
+    return list(
+        zip(
+            files,
+            (
+                f"{algo}/{env_id}.zip",
+                f"{algo}/{env_id}/vecnormalize.pkl",
+                "config.yml",
+                "train_summary.yml",
+                "evaluations.npz",
+            ),
+        )
+    )
 
 
 def portable_model(data: bytes) -> bytes:
@@ -112,8 +122,10 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str
     models, configs = zip(*(_candidate(r, dest if dest is not None else Path("/nonexistent"), model) for r in runs))
     tasks = {repr((c["env_id"], c.get("env_kwargs") or {}, c.get("algo", "ppo"))) for c in configs}
     if len(tasks) > 1:
-        raise UsageError(f"runs: they were trained on different tasks or algorithms {sorted(tasks)}: ship picks "
-                         "among training seeds of one task")  # fmt: skip
+        raise UsageError(
+            f"runs: they were trained on different tasks or algorithms {sorted(tasks)}: ship picks "
+            "among training seeds of one task"
+        )
     _one_torch_thread()
     rows = []
     for run, zip_path, config in zip(runs, models, configs):
@@ -123,21 +135,35 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str
             name = str(run.resolve().relative_to(Path(__file__).resolve().parent.parent))
         except ValueError:
             name = str(run)
-        shown = f"{name} (as shipped before this choice)" if dest is not None and run.resolve() == dest.resolve() else name
-        rows.append({"run": shown, "seed": config.get("seed"), "success": round(score["success"], 4),
-                     "return_mean": round(score["return"], 2), "episodes": score["episodes"]})  # fmt: skip
-        print(f"{run}: seed {config.get('seed')}, validation success {100 * score['success']:.1f} %, "
-              f"mean return {score['return']:.1f} over {score['episodes']} episodes")  # fmt: skip
+        shown = (
+            f"{name} (as shipped before this choice)" if dest is not None and run.resolve() == dest.resolve() else name
+        )
+        rows.append(
+            {
+                "run": shown,
+                "seed": config.get("seed"),
+                "success": round(score["success"], 4),
+                "return_mean": round(score["return"], 2),
+                "episodes": score["episodes"],
+            }
+        )
+        print(
+            f"{run}: seed {config.get('seed')}, validation success {100 * score['success']:.1f} %, "
+            f"mean return {score['return']:.1f} over {score['episodes']} episodes"
+        )
     best = rank(rows)
-    record = {"rule": f"highest success rate of each run's {model} model on the validation set (the test protocol's "
-                      "cells on the validation seeds), ties broken by mean return",
-              "validation_seeds_from": VALIDATION_SEED, "episodes_per_cell": episodes, "runs": rows,
-              "shipped": rows[best]["run"]}  # fmt: skip
+    record = {
+        "rule": f"highest success rate of each run's {model} model on the validation set (the test protocol's "
+        "cells on the validation seeds), ties broken by mean return",
+        "validation_seeds_from": VALIDATION_SEED,
+        "episodes_per_cell": episodes,
+        "runs": rows,
+        "shipped": rows[best]["run"],
+    }
     return best, record
 
 
-def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3, model: str = "best",
-         source=None):  # fmt: skip
+def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3, model: str = "best", source=None):
     """Ship ``run`` (or the best of several runs) to ``dest``. ``model``: which of a run's
     models ("best", "final"); ``source``: a callable giving, for the shipped run, what
     ``dest/source.yml`` records of where it came from (a manifest entry and its run hash)."""
@@ -174,8 +200,9 @@ def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3,
             data = portable_model(data)
         atomic_write(dest / dst, lambda f: f.write(data))
     entry = {**config["hyperparams"], "n_timesteps": config["total_timesteps"], "n_envs": config["n_envs"]}
-    write_zoo_files(dest / algo / env_id, env_id, entry, config.get("env_kwargs") or {},
-                    config.get("seed", 0), "agents", algo=algo)  # fmt: skip
+    write_zoo_files(
+        dest / algo / env_id, env_id, entry, config.get("env_kwargs") or {}, config.get("seed", 0), "agents", algo=algo
+    )
     if selection is not None:
         atomic_write_text(dest / "selection.yml", _yaml(selection))
     elif (dest / "selection.yml").exists():  # a choice among other runs no longer describes this agent
@@ -188,8 +215,14 @@ def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3,
     print(f"shipped {run} -> {dest}")
 
 
-def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite: bool = False,
-                  validation_episodes: int = 3, seeds=None) -> None:  # fmt: skip
+def ship_baseline(
+    name: str,
+    dest: Path,
+    manifest: Path | None = None,
+    overwrite: bool = False,
+    validation_episodes: int = 3,
+    seeds=None,
+) -> None:
     """Ship a baseline of the manifest (agents/baselines.yml): the best of its trained seeds on
     the validation set, at the final model its protocol record measured; ``dest/source.yml``
     names the manifest, the entry, the seed, the run's hashes and the commit it trained at.
@@ -212,31 +245,53 @@ def ship_baseline(name: str, dest: Path, manifest: Path | None = None, overwrite
             return
     gone = [j.key for j, r in runs.items() if r is None and bl.is_done(j, m)]
     if gone:
-        raise UsageError(f"--baseline {name}: recorded, but their run folders (the models) are not here: {gone} "
-                         f"(python -m agents.baselines retrain --only {name} trains them again and checks each "
-                         "against its record)")  # fmt: skip
+        raise UsageError(
+            f"--baseline {name}: recorded, but their run folders (the models) are not here: {gone} "
+            f"(python -m agents.baselines retrain --only {name} trains them again and checks each "
+            "against its record)"
+        )
     missing = [j.key for j, r in runs.items() if r is None]
     if missing:
-        raise UsageError(f"--baseline {name}: not trained yet: {missing} (python -m agents.baselines run --only {name})")
-    unlike = {j.key: why for j, r in runs.items() if bl.is_done(j, m) and r != Path(dest)
-              and (why := bl.run_differs_from_record(j, m, r))}  # fmt: skip
+        raise UsageError(
+            f"--baseline {name}: not trained yet: {missing} (python -m agents.baselines run --only {name})"
+        )
+    unlike = {
+        j.key: why
+        for j, r in runs.items()
+        if bl.is_done(j, m) and r != Path(dest) and (why := bl.run_differs_from_record(j, m, r))
+    }
     if unlike:  # (a model its record does not describe would ship under that record's numbers)
-        raise UsageError(f"--baseline {name}: " + "; ".join(f"{k}'s run folder is not the run its record measured: {w}"
-                                                         for k, w in unlike.items())  # fmt: skip
-                         + " (trained on another machine or with other versions? ship its run folder by path, or "
-                         "remove its record and rerun python -m agents.baselines run)")
+        raise UsageError(
+            f"--baseline {name}: "
+            + "; ".join(f"{k}'s run folder is not the run its record measured: {w}" for k, w in unlike.items())
+            + " (trained on another machine or with other versions? ship its run folder by path, or "
+            "remove its record and rerun python -m agents.baselines run)"
+        )
     by_run = {r.resolve(): j for j, r in runs.items()}
 
     def source(run: Path) -> dict:
         j = by_run[run.resolve()]
         meta = j.results_dir(m) / "run.yml"
         made = read_yaml(meta, "run.yml") if meta.is_file() else {}
-        out = {"manifest": bl._rel(m.path), "baseline": name, "label": b.label, "seed": j.seed, "run_hash": j.hash,
-               "train_hash": j.train_hash, "commit": made.get("commit"), "record": bl._rel(j.results_dir(m))}
+        out = {
+            "manifest": bl._rel(m.path),
+            "baseline": name,
+            "label": b.label,
+            "seed": j.seed,
+            "run_hash": j.hash,
+            "train_hash": j.train_hash,
+            "commit": made.get("commit"),
+            "record": bl._rel(j.results_dir(m)),
+        }
         if seeds is not None:  # (a choice among some of the entry's seeds says which, and what is known of the rest)
-            out |= {"candidate_seeds": sorted(x.seed for x in jobs),
-                    "seeds_left_out": {x.seed: _left_out(x) for x in bl.jobs_of(m, [name])
-                                       if x.baseline.name == name and x.seed not in seeds}}  # fmt: skip
+            out |= {
+                "candidate_seeds": sorted(x.seed for x in jobs),
+                "seeds_left_out": {
+                    x.seed: _left_out(x)
+                    for x in bl.jobs_of(m, [name])
+                    if x.baseline.name == name and x.seed not in seeds
+                },
+            }
         return out
 
     def _left_out(j) -> str:
@@ -280,17 +335,36 @@ def _yaml(data) -> str:
 
 def main(argv=None):
     ap = ArgumentParser(prog="python -m agents.ship", description=__doc__.splitlines()[0])
-    ap.add_argument("run", type=Path, nargs="*", help="a train.py run folder, or several (training seeds of one task: "
-                    "the one with the best validation return ships; the destination itself may be one of them)")
-    ap.add_argument("--baseline", default=None, metavar="NAME",
-                    help="instead of runs: a trained baseline of the manifest (its seeds' final models compete)")
+    ap.add_argument(
+        "run",
+        type=Path,
+        nargs="*",
+        help="a train.py run folder, or several (training seeds of one task: "
+        "the one with the best validation return ships; the destination itself may be one of them)",
+    )
+    ap.add_argument(
+        "--baseline",
+        default=None,
+        metavar="NAME",
+        help="instead of runs: a trained baseline of the manifest (its seeds' final models compete)",
+    )
     ap.add_argument("--manifest", type=Path, default=None, help="with --baseline (default: agents/baselines.yml)")
-    ap.add_argument("--seeds", type=int, nargs="+", default=None, metavar="SEED",
-                    help="with --baseline: only these of its seeds compete (default: all of them)")
+    ap.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        default=None,
+        metavar="SEED",
+        help="with --baseline: only these of its seeds compete (default: all of them)",
+    )
     ap.add_argument("dest", type=Path, help="agents/<name>")
     ap.add_argument("--overwrite", action="store_true", help="replace an agent already shipped there")
-    ap.add_argument("--validation-episodes", type=int, default=3,
-                    help="validation episodes per protocol cell that rank several runs (default: 3)")
+    ap.add_argument(
+        "--validation-episodes",
+        type=int,
+        default=3,
+        help="validation episodes per protocol cell that rank several runs (default: 3)",
+    )
     a = ap.parse_args(argv)
 
     def go(_):

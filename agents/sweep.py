@@ -30,8 +30,11 @@ def check_policy(spec: str) -> str | None:
     from agents.evaluate import make_policy
 
     policy = make_policy(spec)
-    files = [Path(p) for p in (getattr(policy, "name", None), getattr(policy, "stats", None))
-             if p is not None and Path(p).is_file()]  # fmt: skip
+    files = [
+        Path(p)
+        for p in (getattr(policy, "name", None), getattr(policy, "stats", None))
+        if p is not None and Path(p).is_file()
+    ]
     if not files:
         return None
     h = hashlib.sha256()

@@ -30,9 +30,21 @@ from pathlib import Path
 import yaml
 
 from agents.cli import UsageError, check_kwargs, make_env
-from agents.runs import (ALGOS, algo_class, checkpoint_steps, find_run_config, load_model, load_stats,
-                         model_algo, read_yaml, shipped_model, stats_for, version_differences,
-                         versions, write_zoo_files)
+from agents.runs import (
+    ALGOS,
+    algo_class,
+    checkpoint_steps,
+    find_run_config,
+    load_model,
+    load_stats,
+    model_algo,
+    read_yaml,
+    shipped_model,
+    stats_for,
+    version_differences,
+    versions,
+    write_zoo_files,
+)
 from gimball_env.files import atomic_write, atomic_write_text
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
@@ -40,7 +52,14 @@ REPO = Path(__file__).resolve().parent.parent  # the repository: run configs nam
 DEFAULT_HYPERPARAMS = HYPERPARAMS_DIR / "ppo.yml"  # --algo ppo; --algo A reads HYPERPARAMS_DIR / f"{A}.yml"
 ENV_ID = "GimBall-v0"
 VEC_ENVS = ("batch", "dummy", "subproc")
-ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "frame_stack", "vec_env_wrapper")  # zoo entries that are not the algorithm's kwargs
+ZOO_KEYS = (
+    "n_envs",
+    "n_timesteps",
+    "policy",
+    "normalize",
+    "frame_stack",
+    "vec_env_wrapper",
+)  # zoo entries that are not the algorithm's kwargs
 
 
 def _eval_zoo_string(value):
@@ -83,8 +102,9 @@ class Hyperparams:
     frame_stack: int = 1  # observations stacked by VecFrameStack over the normalised ones (1: none)
 
 
-def resolve_hyperparams(entry: dict, n_envs: int | None, total: int | None, source: str,
-                        algo: str = "ppo") -> Hyperparams:  # fmt: skip
+def resolve_hyperparams(
+    entry: dict, n_envs: int | None, total: int | None, source: str, algo: str = "ppo"
+) -> Hyperparams:
     import inspect
 
     entry = dict(entry)
@@ -104,8 +124,9 @@ def resolve_hyperparams(entry: dict, n_envs: int | None, total: int | None, sour
     ppo_args = set(inspect.signature(cls).parameters)
     unknown = [k for k in entry if k not in ZOO_KEYS and k not in ppo_args]
     if unknown:
-        raise UsageError(f"{source}: unknown hyperparameters {unknown} (neither zoo keys {ZOO_KEYS} nor "
-                         f"{cls.__name__} arguments)")  # fmt: skip
+        raise UsageError(
+            f"{source}: unknown hyperparameters {unknown} (neither zoo keys {ZOO_KEYS} nor {cls.__name__} arguments)"
+        )
     stack = entry.get("frame_stack", 1)
     if isinstance(stack, bool) or not isinstance(stack, int) or stack < 1:
         raise UsageError(f"{source}: frame_stack must be a whole number >= 1, got {stack!r}")
@@ -129,14 +150,19 @@ def resolve_hyperparams(entry: dict, n_envs: int | None, total: int | None, sour
             ppo_kwargs[key] = _schedule(ppo_kwargs[key])
     policy = entry.get("policy", "MlpPolicy")
     if policy not in cls.policy_aliases:
-        hint = {"ppo": "; an LSTM policy needs --algo ppo_lstm", "ppo_lstm": "; a feed-forward one needs --algo ppo"}[algo]
-        raise UsageError(f"{source}: policy {policy!r} is not a {cls.__name__} policy (it takes "
-                         f"{sorted(cls.policy_aliases)}){hint}")  # fmt: skip
+        hint = {"ppo": "; an LSTM policy needs --algo ppo_lstm", "ppo_lstm": "; a feed-forward one needs --algo ppo"}[
+            algo
+        ]
+        raise UsageError(
+            f"{source}: policy {policy!r} is not a {cls.__name__} policy (it takes {sorted(cls.policy_aliases)}){hint}"
+        )
     policy_args = set(inspect.signature(cls.policy_aliases[policy]).parameters)
     bad = sorted(set(ppo_kwargs.get("policy_kwargs") or {}) - policy_args)
     if bad:
-        raise UsageError(f"{source}: policy_kwargs {bad} are not arguments of {cls.__name__}'s {policy}"
-                         + ("; LSTM arguments need --algo ppo_lstm" if any("lstm" in b for b in bad) else ""))  # fmt: skip
+        raise UsageError(
+            f"{source}: policy_kwargs {bad} are not arguments of {cls.__name__}'s {policy}"
+            + ("; LSTM arguments need --algo ppo_lstm" if any("lstm" in b for b in bad) else "")
+        )
     return Hyperparams(entry, policy, ppo_kwargs, norm_kwargs, n_envs, total, stack)
 
 
@@ -169,20 +195,25 @@ def resume_source(path: Path) -> ResumeSource:
         raise UsageError(f"--resume: {path} does not exist")
     cfg_path = find_run_config(path)
     if cfg_path is None:
-        raise UsageError(f"--resume: no config.yml in or above {path}: cannot tell which task and "
-                         "hyperparameters the run used")  # fmt: skip
+        raise UsageError(
+            f"--resume: no config.yml in or above {path}: cannot tell which task and hyperparameters the run used"
+        )
     config = read_yaml(cfg_path, "--resume")
     for key in ("env_id", "hyperparams"):
         if key not in config:
             raise UsageError(f"--resume: {cfg_path} has no {key!r}: not a train.py run config")
     if path.is_dir():
         final = path / f"{config['env_id']}.zip"
-        ckpts = sorted([*path.glob("rl_model_*_steps.zip"), *(path / "checkpoints").glob("rl_model_*_steps.zip")],
-                       key=checkpoint_steps)  # (older runs kept them in checkpoints/)
+        ckpts = sorted(
+            [*path.glob("rl_model_*_steps.zip"), *(path / "checkpoints").glob("rl_model_*_steps.zip")],
+            key=checkpoint_steps,
+        )  # (older runs kept them in checkpoints/)
         shipped = shipped_model(path)  # an agent shipped by agents.ship (its run's best model)
         model = final if final.exists() else (ckpts[-1] if ckpts else shipped)
         if model is None:
-            raise UsageError(f"--resume: {path} has neither {final.name}, rl_model_*_steps.zip nor a shipped <algo>/<env-id>.zip")
+            raise UsageError(
+                f"--resume: {path} has neither {final.name}, rl_model_*_steps.zip nor a shipped <algo>/<env-id>.zip"
+            )
     elif path.suffix == ".zip":
         model = path
     else:
@@ -218,33 +249,46 @@ def _check_warm_start(path: Path, algo: str, hp: Hyperparams, obs_space, act_spa
     zip_path, stats = warm_start_source(path)
     saved_by = model_algo(zip_path)
     if saved_by != algo:
-        raise UsageError(f"--trained-agent: {zip_path} was saved by {saved_by}, this run trains {algo}: "
-                         f"pass --algo {saved_by}")  # fmt: skip
+        raise UsageError(
+            f"--trained-agent: {zip_path} was saved by {saved_by}, this run trains {algo}: pass --algo {saved_by}"
+        )
     model = load_model(zip_path, "--trained-agent")
     stacked = (obs_space.shape[0] * hp.frame_stack, *obs_space.shape[1:])
     widen = hp.frame_stack > 1 and algo == "ppo" and model.observation_space.shape == obs_space.shape
     if model.observation_space.shape != stacked and not widen:
-        raise UsageError(f"--trained-agent: {zip_path} takes observations of shape {model.observation_space.shape}, "
-                         f"the env gives {stacked}" + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else "")
-                         + " (observe_friction adds one entry)")  # fmt: skip
+        raise UsageError(
+            f"--trained-agent: {zip_path} takes observations of shape {model.observation_space.shape}, "
+            f"the env gives {stacked}"
+            + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else "")
+            + " (observe_friction adds one entry)"
+        )
     if model.action_space.shape != act_space.shape:
-        raise UsageError(f"--trained-agent: {zip_path} acts with shape {model.action_space.shape}, the env takes "
-                         f"{act_space.shape}")  # fmt: skip
+        raise UsageError(
+            f"--trained-agent: {zip_path} acts with shape {model.action_space.shape}, the env takes {act_space.shape}"
+        )
     want = hp.ppo_kwargs.get("policy_kwargs") or {}
     if (model.policy_kwargs or {}) != want:
-        raise UsageError(f"--trained-agent: {zip_path}'s network has policy_kwargs {model.policy_kwargs}, the "
-                         f"hyperparameters ask for {want}: a warm start keeps the network")  # fmt: skip
+        raise UsageError(
+            f"--trained-agent: {zip_path}'s network has policy_kwargs {model.policy_kwargs}, the "
+            f"hyperparameters ask for {want}: a warm start keeps the network"
+        )
     if hp.norm_kwargs is not None:
         if stats is None:
-            raise UsageError(f"--trained-agent: no VecNormalize statistics saved with {zip_path}, and this run "
-                             "normalises its observations: the model's weights only fit the scaling it learnt with")  # fmt: skip
+            raise UsageError(
+                f"--trained-agent: no VecNormalize statistics saved with {zip_path}, and this run "
+                "normalises its observations: the model's weights only fit the scaling it learnt with"
+            )
         vn = load_stats(stats, "--trained-agent")
         if vn.obs_rms.mean.shape != obs_space.shape:
-            raise UsageError(f"--trained-agent: {stats} holds statistics of observations of shape "
-                             f"{vn.obs_rms.mean.shape}, the env gives {obs_space.shape}")  # fmt: skip
+            raise UsageError(
+                f"--trained-agent: {stats} holds statistics of observations of shape "
+                f"{vn.obs_rms.mean.shape}, the env gives {obs_space.shape}"
+            )
     elif stats is not None:
-        raise UsageError(f"--trained-agent: {zip_path} was trained on normalised observations ({stats}), and these "
-                         "hyperparameters do not normalise")  # fmt: skip
+        raise UsageError(
+            f"--trained-agent: {zip_path} was trained on normalised observations ({stats}), and these "
+            "hyperparameters do not normalise"
+        )
     digest = hashlib.sha256(zip_path.read_bytes()).hexdigest()
     return WarmStart(zip_path, stats, int(model.num_timesteps), digest, widen)
 
@@ -263,12 +307,10 @@ def warm_start_weights(parent: dict, target: dict, frame_stack: int) -> dict:
             out[key] = got.clone()
         elif frame_stack > 1 and got.ndim == 2 and want.shape == (got.shape[0], got.shape[1] * frame_stack):
             out[key] = torch.zeros_like(want)
-            out[key][:, -got.shape[1]:] = got
+            out[key][:, -got.shape[1] :] = got
         else:  # (the architecture was checked equal before the run was planned)
             raise ValueError(f"{key}: the parent's {tuple(got.shape)} does not fit {tuple(want.shape)}")
     return out
-
-
 
 
 @dataclass
@@ -353,8 +395,10 @@ def plan_run(args: TrainRequest) -> Plan:
     from agents.protocol import TRAIN_SEED_LIMIT
 
     if args.seed is not None and not 0 <= args.seed < TRAIN_SEED_LIMIT:
-        raise UsageError(f"--seed must be in [0, {TRAIN_SEED_LIMIT}): seeds from 10^9 are the held-out test set's "
-                         f"(agents/protocol.py), got {args.seed}")  # fmt: skip
+        raise UsageError(
+            f"--seed must be in [0, {TRAIN_SEED_LIMIT}): seeds from 10^9 are the held-out test set's "
+            f"(agents/protocol.py), got {args.seed}"
+        )
     if args.timesteps is not None and (args.timesteps != int(args.timesteps) or args.timesteps < 1):
         raise UsageError(f"--timesteps must be a whole number >= 1, got {args.timesteps:g}")
     cli_kwargs = dict(args.env_kwargs) if args.env_kwargs is not None else None
@@ -369,8 +413,9 @@ def plan_run(args: TrainRequest) -> Plan:
         algo = args.algo or "ppo"
         hp_file = args.hyperparams or HYPERPARAMS_DIR / f"{algo}.yml"
         _check_env_id(env_id)
-        hp = resolve_hyperparams(load_hyperparams(hp_file, env_id), args.n_envs, args.timesteps, f"--hyperparams {hp_file}",
-                                 algo)  # fmt: skip
+        hp = resolve_hyperparams(
+            load_hyperparams(hp_file, env_id), args.n_envs, args.timesteps, f"--hyperparams {hp_file}", algo
+        )
         seed = 0 if args.seed is None else args.seed
         resume, hp_source = None, _repo_relative(hp_file)
     else:
@@ -378,24 +423,35 @@ def plan_run(args: TrainRequest) -> Plan:
         cfg = resume.config
         env_id = cfg["env_id"]
         if args.env_id is not None and args.env_id != env_id:
-            raise UsageError(f"--env-id {args.env_id} conflicts with the run's env id {env_id} ({resume.config_path}): "
-                             "a run continues on its own environment")  # fmt: skip
+            raise UsageError(
+                f"--env-id {args.env_id} conflicts with the run's env id {env_id} ({resume.config_path}): "
+                "a run continues on its own environment"
+            )
         algo = cfg.get("algo", "ppo")  # (runs from before --algo were all PPO)
         if args.algo is not None and args.algo != algo:
             raise UsageError(f"--algo {args.algo} conflicts with the run's algorithm {algo} ({resume.config_path})")
         if algo not in ALGOS or model_algo(resume.model) != algo:
-            raise UsageError(f"--resume: {resume.model} was saved by {model_algo(resume.model)}, but its run config "
-                             f"{resume.config_path} says {algo!r}")  # fmt: skip
+            raise UsageError(
+                f"--resume: {resume.model} was saved by {model_algo(resume.model)}, but its run config "
+                f"{resume.config_path} says {algo!r}"
+            )
         if args.hyperparams is not None:
-            raise UsageError(f"--hyperparams conflicts with --resume: the hyperparameters come from the run "
-                             f"({resume.config_path}) and its model file")  # fmt: skip
+            raise UsageError(
+                f"--hyperparams conflicts with --resume: the hyperparameters come from the run "
+                f"({resume.config_path}) and its model file"
+            )
         if cfg.get("versions") is None:  # (a run from before config.yml recorded them)
-            print(f"--resume: {resume.config_path} records no package versions: the versions it was trained with "
-                  "are not checked against these", file=sys.stderr)  # fmt: skip
+            print(
+                f"--resume: {resume.config_path} records no package versions: the versions it was trained with "
+                "are not checked against these",
+                file=sys.stderr,
+            )
         elif other := version_differences(cfg["versions"]):
-            raise UsageError(f"--resume: {resume.config_path} was trained with {', '.join(other)}: a run trained on "
-                             "two versions of its packages is a record of neither. Start a new run from its model "
-                             "instead (--trained-agent)")  # fmt: skip
+            raise UsageError(
+                f"--resume: {resume.config_path} was trained with {', '.join(other)}: a run trained on "
+                "two versions of its packages is a record of neither. Start a new run from its model "
+                "instead (--trained-agent)"
+            )
         env_kwargs = dict(cfg.get("env_kwargs") or {})
         if cli_kwargs and _is_gimball(env_id):
             check_kwargs(cli_kwargs)  # an unknown or invalid kwarg is its own error, not a conflict
@@ -407,17 +463,25 @@ def plan_run(args: TrainRequest) -> Plan:
         if args.n_envs is not None and args.n_envs != run_n_envs:
             overrides["n_envs"] = {"run": run_n_envs, "now": args.n_envs}
         if overrides and not args.override:
-            diff = "; ".join(f"{k}: the run has {v['run']!r}, the command line {v['now']!r}" for k, v in overrides.items())
-            raise UsageError(f"--resume: the command line conflicts with the run ({resume.config_path}): {diff}. "
-                             "Drop those flags to continue the run as it was, or add --override to change them")  # fmt: skip
+            diff = "; ".join(
+                f"{k}: the run has {v['run']!r}, the command line {v['now']!r}" for k, v in overrides.items()
+            )
+            raise UsageError(
+                f"--resume: the command line conflicts with the run ({resume.config_path}): {diff}. "
+                "Drop those flags to continue the run as it was, or add --override to change them"
+            )
         env_kwargs.update(cli_kwargs or {})
         planned = cfg.get("total_timesteps") or (cfg["hyperparams"] or {}).get("n_timesteps")
         if not isinstance(planned, (int, float)) and args.timesteps is None:
             raise UsageError(f"--resume: {resume.config_path} records no total_timesteps: give --timesteps")
         planned = int(planned) if isinstance(planned, (int, float)) else None
-        hp = resolve_hyperparams(cfg["hyperparams"], args.n_envs or run_n_envs,
-                                 args.timesteps if args.timesteps is not None else planned,
-                                 f"--resume {resume.config_path}", algo)  # fmt: skip
+        hp = resolve_hyperparams(
+            cfg["hyperparams"],
+            args.n_envs or run_n_envs,
+            args.timesteps if args.timesteps is not None else planned,
+            f"--resume {resume.config_path}",
+            algo,
+        )
         seed = args.seed
         hp_source = cfg.get("hyperparams_file")
     if _is_gimball(env_id):
@@ -434,31 +498,43 @@ def plan_run(args: TrainRequest) -> Plan:
         resume.steps = int(model.num_timesteps)
         stacked = (obs_space.shape[0] * hp.frame_stack, *obs_space.shape[1:])
         if model.observation_space.shape != stacked:
-            raise UsageError(f"--resume: {resume.model} takes observations of shape {model.observation_space.shape}, "
-                             f"the env with {env_kwargs} gives {stacked}"
-                             + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else ""))  # fmt: skip
+            raise UsageError(
+                f"--resume: {resume.model} takes observations of shape {model.observation_space.shape}, "
+                f"the env with {env_kwargs} gives {stacked}"
+                + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else "")
+            )
         if model.action_space.shape != act_space.shape:
-            raise UsageError(f"--resume: {resume.model} acts with shape {model.action_space.shape}, the env takes {act_space.shape}")
+            raise UsageError(
+                f"--resume: {resume.model} acts with shape {model.action_space.shape}, the env takes {act_space.shape}"
+            )
         if hp.norm_kwargs is not None:
             if resume.stats is None:
-                raise UsageError(f"--resume: no VecNormalize statistics saved with {resume.model} (the run normalises "
-                                 "its observations; expected vecnormalize.pkl or rl_model_vecnormalize_<steps>_steps.pkl)")  # fmt: skip
+                raise UsageError(
+                    f"--resume: no VecNormalize statistics saved with {resume.model} (the run normalises "
+                    "its observations; expected vecnormalize.pkl or rl_model_vecnormalize_<steps>_steps.pkl)"
+                )
             vn = load_stats(resume.stats, "--resume")
             if vn.obs_rms.mean.shape != obs_space.shape:
-                raise UsageError(f"--resume: {resume.stats} holds statistics of observations of shape "
-                                 f"{vn.obs_rms.mean.shape}, the env gives {obs_space.shape}")  # fmt: skip
+                raise UsageError(
+                    f"--resume: {resume.stats} holds statistics of observations of shape "
+                    f"{vn.obs_rms.mean.shape}, the env gives {obs_space.shape}"
+                )
         if hp.total <= resume.steps:
             asked = "the total asked for" if args.timesteps is not None else "the run's planned total"
-            raise UsageError(f"--resume: {resume.model} already has {resume.steps} steps and {asked} is "
-                             f"{hp.total}: nothing to train. --timesteps is the total to reach (not steps to add): "
-                             f"pass more than {resume.steps}")  # fmt: skip
+            raise UsageError(
+                f"--resume: {resume.model} already has {resume.steps} steps and {asked} is "
+                f"{hp.total}: nothing to train. --timesteps is the total to reach (not steps to add): "
+                f"pass more than {resume.steps}"
+            )
         if seed is None:  # continue the env streams instead of replaying the run's first episodes
             seed = int(resume.config.get("seed") or 0) + resume.steps
     from agents.protocol import VALIDATION_SEED
 
     if seed + 10_000 + hp.n_envs > VALIDATION_SEED:  # (a resumed run's seed grows with its steps)
-        raise UsageError(f"--seed: this run would seed its envs up to {seed + 10_000 + hp.n_envs}, into the "
-                         f"validation seeds from {VALIDATION_SEED} (agents/protocol.py): pass a smaller --seed")  # fmt: skip
+        raise UsageError(
+            f"--seed: this run would seed its envs up to {seed + 10_000 + hp.n_envs}, into the "
+            f"validation seeds from {VALIDATION_SEED} (agents/protocol.py): pass a smaller --seed"
+        )
     init = None
     if args.trained_agent is not None:
         init = _check_warm_start(args.trained_agent, algo, hp, obs_space, act_space)
@@ -476,8 +552,10 @@ def _vec_env_kind(args, env_id: str) -> str:
     if args.nthread < 0:
         raise UsageError(f"--nthread must be >= 0 (0: one thread per CPU), got {args.nthread}")
     if args.vec_env == "batch" and not batched:
-        raise UsageError(f"--vec-env batch: {env_id} has no batched implementation (GimBall's envs do); "
-                         "use --vec-env dummy or subproc")  # fmt: skip
+        raise UsageError(
+            f"--vec-env batch: {env_id} has no batched implementation (GimBall's envs do); "
+            "use --vec-env dummy or subproc"
+        )
     if args.vec_env not in (None, "batch") and args.nthread:
         raise UsageError(f"--nthread applies to --vec-env batch, not {args.vec_env}")
     return args.vec_env or ("batch" if batched else "dummy")
@@ -587,16 +665,30 @@ def _plain(value):
 def resolved_ppo(model, hp: Hyperparams, vecnorm) -> dict:
     """The values the model trains with, SB3's defaults included (config.yml's ``ppo_resolved``)."""
     out = {"policy": type(model.policy).__name__}
-    for key in ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef", "vf_coef", "max_grad_norm",
-                "target_kl", "normalize_advantage", "use_sde", "sde_sample_freq"):  # fmt: skip
+    for key in (
+        "n_steps",
+        "batch_size",
+        "n_epochs",
+        "gamma",
+        "gae_lambda",
+        "ent_coef",
+        "vf_coef",
+        "max_grad_norm",
+        "target_kl",
+        "normalize_advantage",
+        "use_sde",
+        "sde_sample_freq",
+    ):
         out[key] = _plain(getattr(model, key))
     for key in ("learning_rate", "clip_range"):
         value = hp.entry.get(key, getattr(model, key) if key == "learning_rate" else 0.2)
         out[key] = _schedule_text(value) if not callable(value) else repr(value)
     out["policy_kwargs"] = _plain(model.policy_kwargs)
     if vecnorm is not None:
-        out["normalize"] = {k: _plain(getattr(vecnorm, k)) for k in ("norm_obs", "norm_reward", "clip_obs", "clip_reward",
-                                                                      "gamma", "epsilon")}  # fmt: skip
+        out["normalize"] = {
+            k: _plain(getattr(vecnorm, k))
+            for k in ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon")
+        }
     else:
         out["normalize"] = None
     return out
@@ -631,9 +723,12 @@ def train(plan: Plan) -> Path:
     else:
         vec_cls = SubprocVecEnv if plan.vec_env == "subproc" else DummyVecEnv
         env_kwargs_with_id = {"env_id": env_id, **env_kwargs}
-        venv = make_vec_env(make_env, n_envs=hp.n_envs, seed=plan.seed, env_kwargs=env_kwargs_with_id, vec_env_cls=vec_cls)
-        eval_env = make_vec_env(make_env, n_envs=args.eval_episodes, seed=plan.seed + 10_000,
-                                env_kwargs=env_kwargs_with_id)  # (the batch's episodes: the same seeds)
+        venv = make_vec_env(
+            make_env, n_envs=hp.n_envs, seed=plan.seed, env_kwargs=env_kwargs_with_id, vec_env_cls=vec_cls
+        )
+        eval_env = make_vec_env(
+            make_env, n_envs=args.eval_episodes, seed=plan.seed + 10_000, env_kwargs=env_kwargs_with_id
+        )  # (the batch's episodes: the same seeds)
 
     if hp.entry.get("vec_env_wrapper") is not None:  # (the zoo's key) e.g. the residual over the model-based controller
         from agents.runs import wrapper_class
@@ -662,16 +757,33 @@ def train(plan: Plan) -> Path:
         start_steps = model.num_timesteps
         print(f"Resuming {src.model} ({start_steps} steps, statistics {src.stats}) towards {hp.total} steps")
     elif plan.init is not None:  # the zoo's --trained-agent: its weights; this run's hyperparameters, seed, optimiser
-        model = algo_cls(hp.policy, venv, seed=plan.seed, device=args.device, verbose=0,
-                         tensorboard_log=str(run / "tb"), **hp.ppo_kwargs)  # fmt: skip
+        model = algo_cls(
+            hp.policy,
+            venv,
+            seed=plan.seed,
+            device=args.device,
+            verbose=0,
+            tensorboard_log=str(run / "tb"),
+            **hp.ppo_kwargs,
+        )
         parent = load_model(plan.init.model, "--trained-agent", device=args.device)
-        model.policy.load_state_dict(warm_start_weights(parent.policy.state_dict(), model.policy.state_dict(),
-                                                        hp.frame_stack))  # fmt: skip
-        print(f"Starting from {plan.init.model} ({plan.init.steps} steps, statistics {plan.init.stats})"
-              + (f", its input layers widened to {hp.frame_stack} stacked observations" if plan.init.widen else ""))
+        model.policy.load_state_dict(
+            warm_start_weights(parent.policy.state_dict(), model.policy.state_dict(), hp.frame_stack)
+        )
+        print(
+            f"Starting from {plan.init.model} ({plan.init.steps} steps, statistics {plan.init.stats})"
+            + (f", its input layers widened to {hp.frame_stack} stacked observations" if plan.init.widen else "")
+        )
     else:
-        model = algo_cls(hp.policy, venv, seed=plan.seed, device=args.device, verbose=0,
-                         tensorboard_log=str(run / "tb"), **hp.ppo_kwargs)  # fmt: skip
+        model = algo_cls(
+            hp.policy,
+            venv,
+            seed=plan.seed,
+            device=args.device,
+            verbose=0,
+            tensorboard_log=str(run / "tb"),
+            **hp.ppo_kwargs,
+        )
 
     config = {
         "env_id": env_id,
@@ -689,17 +801,32 @@ def train(plan: Plan) -> Path:
         # (unknown, None, where it continues a run that did not record them)
         "versions": versions() if plan.resume is None or plan.resume.config.get("versions") else None,
         "overrides": plan.overrides or None,
-        "trained_from": ({"model": str(plan.init.model), "sha256": plan.init.sha256, "timesteps": plan.init.steps,
-                          "stats": str(plan.init.stats) if plan.init.stats else None,
-                          "widened_to_frame_stack": hp.frame_stack if plan.init.widen else None}
-                         if plan.init else None),
+        "trained_from": (
+            {
+                "model": str(plan.init.model),
+                "sha256": plan.init.sha256,
+                "timesteps": plan.init.steps,
+                "stats": str(plan.init.stats) if plan.init.stats else None,
+                "widened_to_frame_stack": hp.frame_stack if plan.init.widen else None,
+            }
+            if plan.init
+            else None
+        ),
         "command": args.command or args.as_command(),
     }
     atomic_write_text(run / "config.yml", yaml.safe_dump(config, sort_keys=False))
     # the zoo's own files, read by rl_zoo3.enjoy: its hyperparameter entry and its arguments
     zoo = run / env_id
-    write_zoo_files(zoo, env_id, hp.entry, env_kwargs, plan.seed, str(args.log_dir),
-                    str((plan.resume or plan.init).model) if (plan.resume or plan.init) else "", plan.algo)  # fmt: skip
+    write_zoo_files(
+        zoo,
+        env_id,
+        hp.entry,
+        env_kwargs,
+        plan.seed,
+        str(args.log_dir),
+        str((plan.resume or plan.init).model) if (plan.resume or plan.init) else "",
+        plan.algo,
+    )
 
     class SaveBest(BaseCallback):
         """On a new best evaluation: the model and the statistics it was evaluated with."""
@@ -723,9 +850,16 @@ def train(plan: Plan) -> Path:
         callbacks.append(AtomicCheckpoint(max(args.checkpoint_freq // hp.n_envs, 1), str(run)))
     if args.eval_freq > 0:
         callbacks.append(
-            GimBallEval(eval_env, run / "eval", best_model_save_path=None,
-                        eval_freq=max(args.eval_freq // hp.n_envs, 1), n_eval_episodes=args.eval_episodes,
-                        deterministic=True, callback_on_new_best=SaveBest(), verbose=1)  # fmt: skip
+            GimBallEval(
+                eval_env,
+                run / "eval",
+                best_model_save_path=None,
+                eval_freq=max(args.eval_freq // hp.n_envs, 1),
+                n_eval_episodes=args.eval_episodes,
+                deterministic=True,
+                callback_on_new_best=SaveBest(),
+                verbose=1,
+            )
         )
 
     print(f"Training {algo_cls.__name__} on {env_id} {env_kwargs or ''} for {hp.total} steps with {hp.n_envs} envs")
@@ -734,9 +868,13 @@ def train(plan: Plan) -> Path:
     t0 = time.time()
     with _Signals() as signals:
         try:
-            model.learn(total_timesteps=hp.total - start_steps, callback=CallbackList(callbacks),
-                        progress_bar=not args.no_progress, reset_num_timesteps=plan.resume is None,
-                        tb_log_name=algo_cls.__name__)  # fmt: skip
+            model.learn(
+                total_timesteps=hp.total - start_steps,
+                callback=CallbackList(callbacks),
+                progress_bar=not args.no_progress,
+                reset_num_timesteps=plan.resume is None,
+                tb_log_name=algo_cls.__name__,
+            )
         except KeyboardInterrupt:
             signals.received = signals.received or "SIGINT"
             print(f"\nInterrupted ({signals.received}): saving the model and statistics", file=sys.stderr)
@@ -745,16 +883,20 @@ def train(plan: Plan) -> Path:
         if normalized:
             save_stats(vecnorm, zoo / "vecnormalize.pkl")
         wall = time.time() - t0
-        summary = {"timesteps": int(model.num_timesteps), "wall_seconds": round(wall, 1),
-                   "interrupted": signals.received is not None, "signal": signals.received}  # fmt: skip
+        summary = {
+            "timesteps": int(model.num_timesteps),
+            "wall_seconds": round(wall, 1),
+            "interrupted": signals.received is not None,
+            "signal": signals.received,
+        }
         atomic_write_text(run / "train_summary.yml", yaml.safe_dump(summary, sort_keys=False))
         print(f"Saved {run / (env_id + '.zip')} after {model.num_timesteps} steps in {wall:.0f} s")
         for env in (venv, eval_env):  # the run is saved: a failure to close does not fail it
             try:
                 close_vec_env(env, interrupted=signals.received is not None)
             except Exception as e:  # noqa: BLE001
-                print(f"warning: closing the envs failed after the run was saved: {type(e).__name__}: {e}",
-                      file=sys.stderr)  # fmt: skip
+                print(
+                    f"warning: closing the envs failed after the run was saved: {type(e).__name__}: {e}",
+                    file=sys.stderr,
+                )
     return run
-
-

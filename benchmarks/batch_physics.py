@@ -60,11 +60,15 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=3.0, help="time each measurement runs")
     args = ap.parse_args(argv)
     m = build_model()
-    lines = ["# Raw physics of N GimBalls", "",
-             f"`python benchmarks/batch_physics.py --seconds {args.seconds:g}`: MuJoCo {mujoco.__version__}, "
-             f"{os.cpu_count()} cores, one env step = {FRAME_SKIP} RK4 steps of 2 ms; measured in one run.", "",
-             "| N | loop of mj_step (env-steps/s) | Batch, 1 thread | Batch, 2 threads | 2 threads / loop | 2 threads / 1 thread |",
-             "|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+    lines = [
+        "# Raw physics of N GimBalls",
+        "",
+        f"`python benchmarks/batch_physics.py --seconds {args.seconds:g}`: MuJoCo {mujoco.__version__}, "
+        f"{os.cpu_count()} cores, one env step = {FRAME_SKIP} RK4 steps of 2 ms; measured in one run.",
+        "",
+        "| N | loop of mj_step (env-steps/s) | Batch, 1 thread | Batch, 2 threads | 2 threads / loop | 2 threads / 1 thread |",
+        "|---:|---:|---:|---:|---:|---:|",
+    ]
     rates = {}
     for n in (8, 64):
         loop = loop_rate(m, n, args.seconds)
@@ -74,17 +78,19 @@ def main(argv=None):
         lines.append(f"| {n} | {loop:.0f} | {one:.0f} | {two:.0f} | {two / loop:.2f} | {two / one:.2f} |")
     loop, one, two = rates[64]
     eff = two / (2 * one)
-    lines += ["",
-              f"Thread scaling at N = 64: {two / one:.2f}x from 1 to 2 threads ({100 * eff:.0f} % of linear). "
-              f"Projection (arithmetic, not measured): if that efficiency held, 16 cores would step "
-              f"{16 * one * eff:.0f} and 64 cores {64 * one * eff:.0f} env-steps/s of raw physics (N >= the "
-              "core count, so that every thread has simulations). What limits it: the simulations are "
-              f"independent and a GimBall's MjData is small (a fixed buffer of {mujoco.MjData(m).nbuffer / 1e3:.1f} kB, "
-              "data.nbuffer), so the C part should scale until memory bandwidth or the number of simulations "
-              "per thread runs out; an env "
-              "built on it adds its Python and numpy work per step (observation, reward, resets), which "
-              "runs on one core and bounds the speed-up (Amdahl): at 64 cores the physics of 64 env steps "
-              f"takes {1e6 * 64 / (64 * one * eff):.0f} us, so the per-batch Python work must stay well below that."]  # fmt: skip
+    lines += [
+        "",
+        f"Thread scaling at N = 64: {two / one:.2f}x from 1 to 2 threads ({100 * eff:.0f} % of linear). "
+        f"Projection (arithmetic, not measured): if that efficiency held, 16 cores would step "
+        f"{16 * one * eff:.0f} and 64 cores {64 * one * eff:.0f} env-steps/s of raw physics (N >= the "
+        "core count, so that every thread has simulations). What limits it: the simulations are "
+        f"independent and a GimBall's MjData is small (a fixed buffer of {mujoco.MjData(m).nbuffer / 1e3:.1f} kB, "
+        "data.nbuffer), so the C part should scale until memory bandwidth or the number of simulations "
+        "per thread runs out; an env "
+        "built on it adds its Python and numpy work per step (observation, reward, resets), which "
+        "runs on one core and bounds the speed-up (Amdahl): at 64 cores the physics of 64 env steps "
+        f"takes {1e6 * 64 / (64 * one * eff):.0f} us, so the per-batch Python work must stay well below that.",
+    ]
     write_report(OUT, lines)
 
 

@@ -96,9 +96,12 @@ def main():
         "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(f"| {r['env']} | {r['frame_skip']} | {r['raw_us']:.0f} | {r['step_us']:.0f} | {1e6 / r['step_us']:.0f} "
-                     f"| {r['ratio']:.3f} | {r['ratio_unwrapped']:.3f} |")  # fmt: skip
+        lines.append(
+            f"| {r['env']} | {r['frame_skip']} | {r['raw_us']:.0f} | {r['step_us']:.0f} | {1e6 / r['step_us']:.0f} "
+            f"| {r['ratio']:.3f} | {r['ratio_unwrapped']:.3f} |"
+        )
     write_report(OUT, lines)
+
 
 if __name__ == "__main__":
     main()

@@ -38,9 +38,24 @@ def main():
     args = ap.parse_args()
     env = {**os.environ, "GIMBALL_FUZZ_SCALE": str(args.scale), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     t0 = time.time()
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *TESTS, "-rA",
-                           "--hypothesis-show-statistics", "--hypothesis-seed=0"],
-                          cwd=ROOT, env=env, capture_output=True, text=True)  # fmt: skip
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            *TESTS,
+            "-rA",
+            "--hypothesis-show-statistics",
+            "--hypothesis-seed=0",
+        ],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     wall = time.time() - t0
     out = proc.stdout
     rows = []

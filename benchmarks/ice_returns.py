@@ -44,26 +44,34 @@ def main(argv=None):
     a = ap.parse_args(argv)
     pairs = [p.split("=", 1) if "=" in p else (p, p) for p in a.policies]
     _one_torch_thread()
-    lines = [f"# Returns on {ENV_ID}'s own reward (slip weight {SLIP_WEIGHT})", "",
-             f"`python benchmarks/ice_returns.py {' '.join(shlex.quote(p) for p in a.policies)} --episodes {a.episodes}`",
-             "", f"{a.episodes} deterministic episodes each, seeds {VALIDATION_SEED}..{VALIDATION_SEED + a.episodes - 1} "
-             "(validation: neither training's nor the test set's), μ in [0.05, 1] and the contact model drawn per "
-             "episode, random low-friction zones, as in training. Return: mean [95 % bootstrap interval over the "
-             "episodes]. A policy that returns less than another on this reward has not found what it pays for.", "",
-             "| policy | return | progress / schedule | time slipping on zones | episodes ended early |",
-             "|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        f"# Returns on {ENV_ID}'s own reward (slip weight {SLIP_WEIGHT})",
+        "",
+        f"`python benchmarks/ice_returns.py {' '.join(shlex.quote(p) for p in a.policies)} --episodes {a.episodes}`",
+        "",
+        f"{a.episodes} deterministic episodes each, seeds {VALIDATION_SEED}..{VALIDATION_SEED + a.episodes - 1} "
+        "(validation: neither training's nor the test set's), μ in [0.05, 1] and the contact model drawn per "
+        "episode, random low-friction zones, as in training. Return: mean [95 % bootstrap interval over the "
+        "episodes]. A policy that returns less than another on this reward has not found what it pays for.",
+        "",
+        "| policy | return | progress / schedule | time slipping on zones | episodes ended early |",
+        "|---|---|---|---|---|",
+    ]
     for label, spec in pairs:
         policy = make_policy(spec)
         task = dict(getattr(policy, "task", {}) or {})
         task.update({"slip_weight": SLIP_WEIGHT})
         eps = validation_episodes(policy, ENV_ID, task, a.episodes)
         ret = np.array([e["return"] for e in eps])
-        ci = bootstrap((ret,), np.mean, confidence_level=0.95, method="percentile", n_resamples=5000,
-                       random_state=0).confidence_interval  # fmt: skip
+        ci = bootstrap(
+            (ret,), np.mean, confidence_level=0.95, method="percentile", n_resamples=5000, random_state=0
+        ).confidence_interval
         zone = np.array([e["zone_slipping"] for e in eps])
-        lines.append(f"| {label} | {ret.mean():.0f} [{ci.low:.0f}, {ci.high:.0f}] | "
-                     f"{np.mean([e['progress'] for e in eps]):.2f} | {100 * np.nanmean(zone):.0f} % | "
-                     f"{int(sum(e['terminated'] for e in eps))} of {a.episodes} |")  # fmt: skip
+        lines.append(
+            f"| {label} | {ret.mean():.0f} [{ci.low:.0f}, {ci.high:.0f}] | "
+            f"{np.mean([e['progress'] for e in eps]):.2f} | {100 * np.nanmean(zone):.0f} % | "
+            f"{int(sum(e['terminated'] for e in eps))} of {a.episodes} |"
+        )
         print(lines[-1], file=sys.stderr, flush=True)
     write_report(a.out, lines)
 

@@ -42,10 +42,19 @@ def runs(version: str) -> list[dict]:
         reach = np.nanmean([np.nanmean(np.array(c["reference_progress"], float)) for c in cells])
         ev = np.load(folder / "evaluations.npz")
         best = float(np.max(ev["results"].mean(axis=1))) if len(ev["results"]) else float("nan")
-        out.append({"rung": folder.parent.name, "run": folder.name, "task": folder.parent.name.split("_")[0],
-                    "success": float(success), "reach": float(reach), "best_eval": best,
-                    "wall_s": cfg.get("train_wall_seconds"), "cpu_s": cfg.get("train_cpu_seconds"),
-                    "commit": cfg.get("commit")})  # fmt: skip
+        out.append(
+            {
+                "rung": folder.parent.name,
+                "run": folder.name,
+                "task": folder.parent.name.split("_")[0],
+                "success": float(success),
+                "reach": float(reach),
+                "best_eval": best,
+                "wall_s": cfg.get("train_wall_seconds"),
+                "cpu_s": cfg.get("train_cpu_seconds"),
+                "commit": cfg.get("commit"),
+            }
+        )
     return out
 
 
@@ -63,25 +72,37 @@ def _main(argv=None):
     if not rows:
         raise UsageError(f"no recorded {args.tasks} runs under {RESULTS}")
     given = sys.argv[1:] if argv is None else list(argv)
-    lines = [f"# The {args.tasks} ladder's runs", "", f"Made by `{' '.join(['python benchmarks/ladder_v3.py', *given])}` "
-             "(see its docstring) from the records under benchmarks/results/baselines/.", "",
-             "| rung | run | test success | distance / reference | stands still | best evaluation return | training wall (s) | "
-             "training CPU (s) |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        f"# The {args.tasks} ladder's runs",
+        "",
+        f"Made by `{' '.join(['python benchmarks/ladder_v3.py', *given])}` "
+        "(see its docstring) from the records under benchmarks/results/baselines/.",
+        "",
+        "| rung | run | test success | distance / reference | stands still | best evaluation return | training wall (s) | "
+        "training CPU (s) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        lines.append(f"| {r['rung']} | {r['run']} | {100 * r['success']:.0f} % | {r['reach']:.2f} | "
-                     f"{'yes' if r['reach'] < STILL else 'no'} | {r['best_eval']:.0f} | {r['wall_s'] or '–'} | "
-                     f"{r['cpu_s'] or '–'} |")  # fmt: skip
+        lines.append(
+            f"| {r['rung']} | {r['run']} | {100 * r['success']:.0f} % | {r['reach']:.2f} | "
+            f"{'yes' if r['reach'] < STILL else 'no'} | {r['best_eval']:.0f} | {r['wall_s'] or '–'} | "
+            f"{r['cpu_s'] or '–'} |"
+        )
     lines.append("")
     for task in ("fast", "ice"):
         sel = [r for r in rows if r["task"] == task]
         if len(sel) >= 3:
             rho = spearmanr([r["best_eval"] for r in sel], [r["success"] for r in sel]).statistic
-            lines.append(f"- {task}: {len(sel)} learned runs, {sum(r['reach'] < STILL for r in sel)} stand still "
-                         f"(distance < {STILL:g} of the reference); Spearman's ρ between the best evaluation return "
-                         f"and the test success: {rho:.2f}.")  # fmt: skip
+            lines.append(
+                f"- {task}: {len(sel)} learned runs, {sum(r['reach'] < STILL for r in sel)} stand still "
+                f"(distance < {STILL:g} of the reference); Spearman's ρ between the best evaluation return "
+                f"and the test success: {rho:.2f}."
+            )
         elif sel:
-            lines.append(f"- {task}: {len(sel)} learned runs (too few for ρ), "
-                         f"{sum(r['reach'] < STILL for r in sel)} stand still.")  # fmt: skip
+            lines.append(
+                f"- {task}: {len(sel)} learned runs (too few for ρ), "
+                f"{sum(r['reach'] < STILL for r in sel)} stand still."
+            )
     text = "\n".join(lines) + "\n"
     atomic_write_text(out, text)
     print(text)

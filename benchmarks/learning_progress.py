@@ -36,8 +36,11 @@ def evaluate_run(run: Path, episodes: int, kw: dict):
         policy = SB3Policy(ck, stats=stats)  # the checkpoint with its own statistics
         row, _ = run_episodes(policy, {**policy.task, **kw}, episodes)  # the run's own task
         rows.append((steps, row))
-        print(f"{run}: {steps} steps: {100 * row.cross_track_mean:.2f} cm, {row.progress_ratio:.3f}, "
-              f"{row.terminated} early ends", flush=True)  # fmt: skip
+        print(
+            f"{run}: {steps} steps: {100 * row.cross_track_mean:.2f} cm, {row.progress_ratio:.3f}, "
+            f"{row.terminated} early ends",
+            flush=True,
+        )
     return rows
 
 
@@ -53,17 +56,26 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=None, help="also write the tables here (markdown)")
     args = ap.parse_args(argv)
     kw = parse_kv(args.env_kwargs)
-    lines = [f"`python benchmarks/learning_progress.py {' '.join(map(str, args.runs))} --episodes {args.episodes}`: "
-             f"held-out seeds 1000..{999 + args.episodes}; threshold: cross-track <= {100 * MAX_CROSS_TRACK:g} cm, "
-             f"no early end, progress >= {MIN_PROGRESS} of the schedule.", ""]  # fmt: skip
+    lines = [
+        f"`python benchmarks/learning_progress.py {' '.join(map(str, args.runs))} --episodes {args.episodes}`: "
+        f"held-out seeds 1000..{999 + args.episodes}; threshold: cross-track <= {100 * MAX_CROSS_TRACK:g} cm, "
+        f"no early end, progress >= {MIN_PROGRESS} of the schedule.",
+        "",
+    ]
     firsts = []
     for run in args.runs:
         rows = evaluate_run(run, args.episodes, kw)
         first = next((s for s, r in rows if reached(r)), None)
         firsts.append(first)
-        lines += [f"## {run}", "", "| steps | cross-track mean (cm) | progress / schedule | terminated |",
-                  "|---|---|---|---|"]  # fmt: skip
-        lines += [f"| {s} | {100 * r.cross_track_mean:.2f} | {r.progress_ratio:.3f} | {r.terminated} |" for s, r in rows]
+        lines += [
+            f"## {run}",
+            "",
+            "| steps | cross-track mean (cm) | progress / schedule | terminated |",
+            "|---|---|---|---|",
+        ]
+        lines += [
+            f"| {s} | {100 * r.cross_track_mean:.2f} | {r.progress_ratio:.3f} | {r.terminated} |" for s, r in rows
+        ]
         lines += ["", f"Threshold first reached at: {first if first is not None else 'not reached'} steps.", ""]
     lines.append(f"Steps to threshold per run: {', '.join(str(f) for f in firsts)}.")
     if args.out:

@@ -29,9 +29,24 @@ HP = ROOT / "agents" / "hyperparams"
 def one_run(name: str, argv: list[str], timesteps: int, log: Path) -> float:
     import train
 
-    run = train.main([*argv, "--env-id", "GimBallIce-v0", "--env-kwargs", "slip_weight=30", "--timesteps",
-                      str(timesteps), "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress",
-                      "--log-dir", str(log / name)])  # fmt: skip
+    run = train.main(
+        [
+            *argv,
+            "--env-id",
+            "GimBallIce-v0",
+            "--env-kwargs",
+            "slip_weight=30",
+            "--timesteps",
+            str(timesteps),
+            "--eval-freq",
+            "0",
+            "--checkpoint-freq",
+            "0",
+            "--no-progress",
+            "--log-dir",
+            str(log / name),
+        ]
+    )
     summary = yaml.safe_load((run / "train_summary.yml").read_text())
     return summary["timesteps"] / summary["wall_seconds"]
 
@@ -60,11 +75,16 @@ def main(argv=None):
             rates[name] = one_run(str(len(rates)), extra, args.timesteps, Path(tmp))
             print(f"{name}: {rates[name]:.0f} steps/s", flush=True)
     base = rates["blind MLP (ppo.yml)"]
-    lines = ["# Training throughput of the memory policies, GimBallIce-v0", "",
-             f"`python benchmarks/memory_policy_speed.py --timesteps {args.timesteps}`: {os.cpu_count()} cores, 8 "
-             "batched envs, torch on 1 thread, slip_weight=30, measured in one run."
-             + (f" {args.note}" if args.note else ""), "",
-             "| policy | steps/s | relative to the blind MLP |", "|---|---:|---:|"]  # fmt: skip
+    lines = [
+        "# Training throughput of the memory policies, GimBallIce-v0",
+        "",
+        f"`python benchmarks/memory_policy_speed.py --timesteps {args.timesteps}`: {os.cpu_count()} cores, 8 "
+        "batched envs, torch on 1 thread, slip_weight=30, measured in one run."
+        + (f" {args.note}" if args.note else ""),
+        "",
+        "| policy | steps/s | relative to the blind MLP |",
+        "|---|---:|---:|",
+    ]
     for name, r in rates.items():
         lines.append(f"| {name} | {r:.0f} | {r / base:.2f} |")
     write_report(OUT, lines)

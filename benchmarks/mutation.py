@@ -72,24 +72,69 @@ SCOPES = {
 # subprocess, vector envs, Ray, signals, a window) and the slow end-to-end runs whose
 # physics the selected tests check piece by piece (the CLI content runs, hypothesis
 # fuzzing, Gymnasium's and SB3's env checkers, the sweep's resume and crash tests).
-EXCLUDE = " and ".join(f"not {k}" for k in (  # pytest -k matches substrings: names specific enough
-    "ray_backend", "sigterm", "sigkill", "check_env_human_mode", "subprocess_vector_env", "orphan", "full_disk",
-    "damaged_table", "resume", "quick_validation", "check_env", "valid_kwargs_step", "any_invalid_kwarg",
-    "invalid_action_raises", "cli_end_to_end", "policy_sweep_reports", "every_setting",
-))  # fmt: skip
+EXCLUDE = " and ".join(
+    f"not {k}"
+    for k in (  # pytest -k matches substrings: names specific enough
+        "ray_backend",
+        "sigterm",
+        "sigkill",
+        "check_env_human_mode",
+        "subprocess_vector_env",
+        "orphan",
+        "full_disk",
+        "damaged_table",
+        "resume",
+        "quick_validation",
+        "check_env",
+        "valid_kwargs_step",
+        "any_invalid_kwarg",
+        "invalid_action_raises",
+        "cli_end_to_end",
+        "policy_sweep_reports",
+        "every_setting",
+    )
+)
 TESTS = {
-    "contact": ["test_contact", "test_rig", "test_validation", "test_model_physics", "test_slip_sweep", "test_reward",
-                "test_observation", "test_env"],
-    "analytic": ["test_analytic", "test_validation", "test_rig", "test_slip_sweep", "test_model_based",
-                 "test_model_physics"],
+    "contact": [
+        "test_contact",
+        "test_rig",
+        "test_validation",
+        "test_model_physics",
+        "test_slip_sweep",
+        "test_reward",
+        "test_observation",
+        "test_env",
+    ],
+    "analytic": [
+        "test_analytic",
+        "test_validation",
+        "test_rig",
+        "test_slip_sweep",
+        "test_model_based",
+        "test_model_physics",
+    ],
     "paths": ["test_paths", "test_env", "test_observation", "test_reward", "test_env_input"],
-    "env": ["test_env", "test_reward", "test_observation", "test_env_input", "test_model_based", "test_slip_sweep",
-            "test_paths"],
+    "env": [
+        "test_env",
+        "test_reward",
+        "test_observation",
+        "test_env_input",
+        "test_model_based",
+        "test_slip_sweep",
+        "test_paths",
+    ],
     # (not test_vector: mutmut forks its workers from a process whose mujoco.batch thread
     # pool then hangs them; the single-env tests reach every line of core.py)
-    "core": ["test_env", "test_reward", "test_observation", "test_env_input", "test_model_based", "test_paths",
-             "test_contact"],
-}  # fmt: skip
+    "core": [
+        "test_env",
+        "test_reward",
+        "test_observation",
+        "test_env_input",
+        "test_model_based",
+        "test_paths",
+        "test_contact",
+    ],
+}
 
 EQUIVALENT_FILE = ROOT / "benchmarks" / "mutation_equivalent.toml"
 
@@ -104,8 +149,9 @@ def copy_tree(workdir: Path, rev: str | None) -> None:
         archive = subprocess.run(["git", "archive", rev], cwd=ROOT, check=True, capture_output=True).stdout
         subprocess.run(["tar", "-x", "-C", str(workdir)], input=archive, check=True)
         return
-    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, check=True,
-                           capture_output=True, text=True).stdout.split("\n")  # fmt: skip
+    files = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, check=True, capture_output=True, text=True
+    ).stdout.split("\n")
     for f in filter(None, files):
         src = ROOT / f
         if src.is_file():
@@ -198,8 +244,13 @@ def score(workdir: Path, scope: str, functions, equivalents: dict):
             counts["survived"].append((name, status, plus))
     # entries for this module that matched no surviving mutant: the code changed under
     # them, or a new test kills the mutant after all (then the entry was wrong)
-    counts["stale"] = [k for k in equivalents if k[0].startswith(module + ".") and k not in used
-                       and (functions is None or function_of(k[0] + "__mutmut_0") in functions)]  # fmt: skip
+    counts["stale"] = [
+        k
+        for k in equivalents
+        if k[0].startswith(module + ".")
+        and k not in used
+        and (functions is None or function_of(k[0] + "__mutmut_0") in functions)
+    ]
     scored = counts["mutants"] - counts["equivalent"]
     counts["score"] = counts["killed"] / scored if scored else 1.0
     return counts
@@ -212,8 +263,11 @@ def report(results: dict, minutes: dict, seconds: float, args) -> str:
         "# Mutation testing",
         "",
         f"`python benchmarks/mutation.py{rev}{scopes}` (mutmut {_mutmut_version()}, "
-        + (f"scored again from the finished run in {args.workdir} with the current equivalents list"
-           if args.score_only else f"{seconds / 60:.0f} min on {os.cpu_count()} cores")
+        + (
+            f"scored again from the finished run in {args.workdir} with the current equivalents list"
+            if args.score_only
+            else f"{seconds / 60:.0f} min on {os.cpu_count()} cores"
+        )
         + f"){' on the code and tests of ' + args.rev if args.rev else ''}.",
         "Score = killed / (mutants - equivalent); equivalent mutants and their reasons:",
         "`benchmarks/mutation_equivalent.toml`.",
@@ -222,9 +276,11 @@ def report(results: dict, minutes: dict, seconds: float, args) -> str:
         "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for scope, c in results.items():
-        out.append(f"| {scope} (`{SCOPES[scope][0]}`) | {c['mutants']} | {c['killed']} | {c['equivalent']} |"
-                   f" {len(c['survived'])} | {100 * c['score']:.1f} % | "
-                   f"{'–' if minutes[scope] is None else format(minutes[scope], '.0f')} |")  # fmt: skip
+        out.append(
+            f"| {scope} (`{SCOPES[scope][0]}`) | {c['mutants']} | {c['killed']} | {c['equivalent']} |"
+            f" {len(c['survived'])} | {100 * c['score']:.1f} % | "
+            f"{'–' if minutes[scope] is None else format(minutes[scope], '.0f')} |"
+        )
     for scope, c in results.items():
         if c["survived"]:
             out += ["", f"## Not killed: {scope}", ""]
@@ -243,8 +299,11 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "mutation.md")
     ap.add_argument("--max-children", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--reuse", action="store_true", help="keep the workdir's earlier results (mutmut caches verdicts)")
-    ap.add_argument("--score-only", action="store_true",
-                    help="do not run mutmut: score the workdir's finished run again (after editing the equivalents)")
+    ap.add_argument(
+        "--score-only",
+        action="store_true",
+        help="do not run mutmut: score the workdir's finished run again (after editing the equivalents)",
+    )
     args = ap.parse_args(argv)
     t0 = time.time()
     equivalents = load_equivalents()
@@ -262,9 +321,16 @@ def main(argv=None):
         # module functions are x_<name>, methods x<sep><Class><sep><name>
         names = [f"{module}.*"] if functions is None else [f"{module}.x*{fn}__mutmut_*" for fn in functions]
         print(f"{scope}: mutmut run in {work} ...", flush=True)
-        r = subprocess.CompletedProcess([], 0) if args.score_only else subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children), *names],
-                           cwd=work, env=dict(os.environ, MUJOCO_GL="egl", PYTHONHASHSEED="0"),
-                           stdout=subprocess.DEVNULL)  # fmt: skip
+        r = (
+            subprocess.CompletedProcess([], 0)
+            if args.score_only
+            else subprocess.run(
+                [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children), *names],
+                cwd=work,
+                env=dict(os.environ, MUJOCO_GL="egl", PYTHONHASHSEED="0"),
+                stdout=subprocess.DEVNULL,
+            )
+        )
         if r.returncode:
             raise SystemExit(f"mutmut run failed in {work} ({r.returncode})")
         results[scope] = score(work, scope, functions, equivalents)
@@ -274,6 +340,7 @@ def main(argv=None):
     args.out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out, text)
     print(text)
+
 
 if __name__ == "__main__":
     main()

@@ -29,8 +29,21 @@ KINDS = ("dummy", "batch")
 def one_run(kind: str, timesteps: int, log: Path) -> float:
     import train
 
-    run = train.main(["--vec-env", kind, "--timesteps", str(timesteps), "--eval-freq", "0", "--checkpoint-freq", "0",
-                      "--no-progress", "--log-dir", str(log / kind)])  # fmt: skip
+    run = train.main(
+        [
+            "--vec-env",
+            kind,
+            "--timesteps",
+            str(timesteps),
+            "--eval-freq",
+            "0",
+            "--checkpoint-freq",
+            "0",
+            "--no-progress",
+            "--log-dir",
+            str(log / kind),
+        ]
+    )
     summary = yaml.safe_load((run / "train_summary.yml").read_text())
     return summary["timesteps"] / summary["wall_seconds"]
 
@@ -49,11 +62,16 @@ def main(argv=None):
                 rates[kind].append(one_run(kind, args.timesteps, Path(tmp)))
                 print(f"{kind}: {rates[kind][-1]:.0f} steps/s", flush=True)
     best = {k: max(v) for k, v in rates.items()}
-    lines = ["# PPO training throughput, train.py defaults", "",
-             f"`python benchmarks/ppo_throughput.py --timesteps {args.timesteps} --repeats {args.repeats}`: "
-             f"{os.cpu_count()} cores, 8 envs, the shipped PPO hyperparameters, torch on 1 thread; best of "
-             f"{args.repeats} alternating runs, measured in one run.", "",
-             "| --vec-env | steps/s (each run) | best |", "|---|---|---:|"]  # fmt: skip
+    lines = [
+        "# PPO training throughput, train.py defaults",
+        "",
+        f"`python benchmarks/ppo_throughput.py --timesteps {args.timesteps} --repeats {args.repeats}`: "
+        f"{os.cpu_count()} cores, 8 envs, the shipped PPO hyperparameters, torch on 1 thread; best of "
+        f"{args.repeats} alternating runs, measured in one run.",
+        "",
+        "| --vec-env | steps/s (each run) | best |",
+        "|---|---|---:|",
+    ]
     for k in KINDS:
         lines.append(f"| {k} | {', '.join(f'{r:.0f}' for r in rates[k])} | {best[k]:.0f} |")
     lines += ["", f"batch / dummy: **{best['batch'] / best['dummy']:.2f}x** steps/s."]

@@ -88,8 +88,13 @@ def profile(n: int, seconds: float, nthread: int = 2) -> dict:
     s = clock.seconds
     parts = {key: s.get(key, 0.0) for key in ("mujoco", "task", "resets")}
     parts["vector env"] = total - sum(parts.values())
-    return {"n": n, "steps": steps, "step_ms": 1e3 * total / steps, "shares": {k: v / total for k, v in parts.items()},
-            "own_ms": 1e3 * (total - parts["mujoco"]) / steps}  # fmt: skip
+    return {
+        "n": n,
+        "steps": steps,
+        "step_ms": 1e3 * total / steps,
+        "shares": {k: v / total for k, v in parts.items()},
+        "own_ms": 1e3 * (total - parts["mujoco"]) / steps,
+    }
 
 
 def main(argv=None):
@@ -101,18 +106,26 @@ def main(argv=None):
     for n in args.n:
         r = profile(n, args.seconds)
         rows.append(r)
-        print(f"N = {n}: {r['step_ms']:.2f} ms per step, " + ", ".join(f"{k} {v:.1%}" for k, v in r["shares"].items()),
-              flush=True)  # fmt: skip
-    lines = ["# Where a batched step's time goes", "",
-             f"`python benchmarks/profile_step.py --seconds {args.seconds:g} --n {' '.join(map(str, args.n))}`: "
-             f"SB3 GimBallVecEnv, 2 threads, random actions (episodes end and reset), {os.cpu_count()} cores, "
-             "measured in one run (benchmarks/profile_step.py's doc says what each column holds).", "",
-             "| N | step (ms) | MuJoCo | task step | task resets | vector env | env's own time per step (ms) |",
-             "|---:|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+        print(
+            f"N = {n}: {r['step_ms']:.2f} ms per step, " + ", ".join(f"{k} {v:.1%}" for k, v in r["shares"].items()),
+            flush=True,
+        )
+    lines = [
+        "# Where a batched step's time goes",
+        "",
+        f"`python benchmarks/profile_step.py --seconds {args.seconds:g} --n {' '.join(map(str, args.n))}`: "
+        f"SB3 GimBallVecEnv, 2 threads, random actions (episodes end and reset), {os.cpu_count()} cores, "
+        "measured in one run (benchmarks/profile_step.py's doc says what each column holds).",
+        "",
+        "| N | step (ms) | MuJoCo | task step | task resets | vector env | env's own time per step (ms) |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for r in rows:
         sh = r["shares"]
-        lines.append(f"| {r['n']} | {r['step_ms']:.2f} | {sh['mujoco']:.1%} | {sh['task']:.1%} | {sh['resets']:.1%} "
-                     f"| {sh['vector env']:.1%} | {r['own_ms']:.3f} |")  # fmt: skip
+        lines.append(
+            f"| {r['n']} | {r['step_ms']:.2f} | {sh['mujoco']:.1%} | {sh['task']:.1%} | {sh['resets']:.1%} "
+            f"| {sh['vector env']:.1%} | {r['own_ms']:.3f} |"
+        )
     write_report(OUT, lines)
 
 

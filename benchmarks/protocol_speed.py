@@ -44,8 +44,11 @@ def main(argv=None):
     policy = make_policy(args.policy)
     task = {k: v for k, v in policy.task.items() if k not in ("friction", "contact_model")}
     seeds = pr.held_out_set(args.env_id, task, args.episodes)
-    ways = {"one env at a time (n_envs=1)": dict(n_envs=1), "batch, network row by row (default)": {},
-            "batch, network rows together (rowwise=False)": dict(rowwise=False)}  # fmt: skip
+    ways = {
+        "one env at a time (n_envs=1)": dict(n_envs=1),
+        "batch, network row by row (default)": {},
+        "batch, network rows together (rowwise=False)": dict(rowwise=False),
+    }
     wall = dict.fromkeys(ways, 0.0)
     metrics = {w: [] for w in ways}
     steps = 0
@@ -59,27 +62,38 @@ def main(argv=None):
                     wall[way] += time.perf_counter() - t
                     metrics[way] += [json.dumps(pr.episode_metrics(ep), sort_keys=True) for ep in eps]
                 steps += sum(ep.steps for ep in eps)
-                print(f"{cname} mu={mu} {contact}: " + ", ".join(f"{w.split(' (')[0]} {s:.1f} s" for w, s in
-                                                                   wall.items()), flush=True)  # fmt: skip
+                print(
+                    f"{cname} mu={mu} {contact}: "
+                    + ", ".join(f"{w.split(' (')[0]} {s:.1f} s" for w, s in wall.items()),
+                    flush=True,
+                )
     one, row, together = (metrics[w] for w in ways)
     if row != one:
         raise SystemExit("the batch's episodes are not the one-env loop's: a bug (tests/test_rollout.py)")
     same_fast = sum(a == b for a, b in zip(together, one))
     physics = _physics_seconds(args.env_id, task, args.episodes, steps)
     names = list(ways)
-    lines = ["# The protocol on a batch", "",
-             f"`python benchmarks/protocol_speed.py --policy {args.policy} --env-id {args.env_id} --episodes "
-             f"{args.episodes}`: every cell of the protocol ({len(one)} episodes, {steps} env steps), played three "
-             f"ways cell by cell in one run, {os.cpu_count()} cores.", "",
-             "| way | wall (s) | against one env at a time |", "|---|---:|---:|"]  # fmt: skip
+    lines = [
+        "# The protocol on a batch",
+        "",
+        f"`python benchmarks/protocol_speed.py --policy {args.policy} --env-id {args.env_id} --episodes "
+        f"{args.episodes}`: every cell of the protocol ({len(one)} episodes, {steps} env steps), played three "
+        f"ways cell by cell in one run, {os.cpu_count()} cores.",
+        "",
+        "| way | wall (s) | against one env at a time |",
+        "|---|---:|---:|",
+    ]
     for w in names:
         lines.append(f"| {w} | {wall[w]:.1f} | {wall[names[0]] / wall[w]:.2f}× |")
-    lines += ["", f"- The batch with the network row by row gave every episode's protocol metrics byte for byte "
-              f"as the one-env loop ({len(one)} of {len(one)}); with the rows together, {same_fast} of {len(one)} "
-              "(the network's rounding differs in the last bit, and a closed loop carries it on).",
-              f"- MuJoCo alone, stepping the same {steps} env steps in batches of {args.episodes} on 2 threads, "
-              f"takes about {physics:.1f} s: the floor of any way of running these episodes here "
-              f"({wall[names[0]] / physics:.1f}× below the one-env loop)."]  # fmt: skip
+    lines += [
+        "",
+        f"- The batch with the network row by row gave every episode's protocol metrics byte for byte "
+        f"as the one-env loop ({len(one)} of {len(one)}); with the rows together, {same_fast} of {len(one)} "
+        "(the network's rounding differs in the last bit, and a closed loop carries it on).",
+        f"- MuJoCo alone, stepping the same {steps} env steps in batches of {args.episodes} on 2 threads, "
+        f"takes about {physics:.1f} s: the floor of any way of running these episodes here "
+        f"({wall[names[0]] / physics:.1f}× below the one-env loop).",
+    ]
     write_report(OUT, lines)
 
 

@@ -34,9 +34,13 @@ SETTINGS = {
     "none": {},
     "mild": {"robot_randomization": "mild"},
     "hard": {"robot_randomization": "hard"},
-    "hard + noise, latency, pushes": {"robot_randomization": "hard", "observation_noise": 1.0,
-                                       "action_latency": (0, 2), "pushes": 0.2},
-}  # fmt: skip
+    "hard + noise, latency, pushes": {
+        "robot_randomization": "hard",
+        "observation_noise": 1.0,
+        "action_latency": (0, 2),
+        "pushes": 0.2,
+    },
+}
 
 
 def single(kwargs: dict, steps: int) -> tuple[float, float]:
@@ -105,8 +109,10 @@ def main(argv=None):
         "|---|---|---|---|---|---|---|",
     ]
     for name, b in best.items():
-        lines.append(f"| {name} | {b['single']:.0f} | {b['single'] / base['single']:.2f} | {1e3 * b['reset']:.2f} | "
-                     f"{b['reset'] / base['reset']:.2f} | {b['batched']:.0f} | {b['batched'] / base['batched']:.2f} |")
+        lines.append(
+            f"| {name} | {b['single']:.0f} | {b['single'] / base['single']:.2f} | {1e3 * b['reset']:.2f} | "
+            f"{b['reset'] / base['reset']:.2f} | {b['batched']:.0f} | {b['batched'] / base['batched']:.2f} |"
+        )
     write_report(args.out, lines)
 
 

@@ -68,8 +68,14 @@ def play(env_id: str, contact: str, mu: float, seed: int, name: str) -> dict:
     policy = behaviours(zoned=env.unwrapped.task.friction_zones is not None)[name]
     ep = oracle_episode(env, seed, policy=policy)
     ok = success(ep["terminated"], ep["cross_track"], ep["reference_progress"], ep["slipping"])
-    return {"return": ep["env"], "success": float(ok), "reference_progress": ep["reference_progress"],
-            "slipping": ep["slipping"], "cross_track": ep["cross_track"], "terminated": ep["terminated"]}  # fmt: skip
+    return {
+        "return": ep["env"],
+        "success": float(ok),
+        "reference_progress": ep["reference_progress"],
+        "slipping": ep["slipping"],
+        "cross_track": ep["cross_track"],
+        "terminated": ep["terminated"],
+    }
 
 
 def _job(job):
@@ -101,11 +107,17 @@ def summarise(episodes: dict, task: str, version: str) -> dict:
     ok = {n: np.array([episodes[(task, version, *c, n)]["success"] for c in cells]) for n in names}
     ref = {n: np.array([episodes[(task, version, *c, n)]["reference_progress"] for c in cells]) for n in names}
     oracle = ret["oracle"].mean()
-    rows = {n: {"fraction": float(ret[n].mean() / oracle), "success": float(ok[n].mean()),
-                "oracle_at_least": float(np.mean(ret["oracle"] >= ret[n] - TIE * np.abs(ret["oracle"]))),
-                "oracle_above": float(np.mean(ret["oracle"] > ret[n])), "reference_progress": float(ref[n].mean()),
-                "mean_return": float(ret[n].mean())}
-            for n in names}  # fmt: skip
+    rows = {
+        n: {
+            "fraction": float(ret[n].mean() / oracle),
+            "success": float(ok[n].mean()),
+            "oracle_at_least": float(np.mean(ret["oracle"] >= ret[n] - TIE * np.abs(ret["oracle"]))),
+            "oracle_above": float(np.mean(ret["oracle"] > ret[n])),
+            "reference_progress": float(ref[n].mean()),
+            "mean_return": float(ret[n].mean()),
+        }
+        for n in names
+    }
     g = gamma([rows[n]["mean_return"] for n in names], [rows[n]["success"] for n in names])
     return {"behaviours": rows, "gamma": g, "episodes": len(cells)}
 
@@ -115,46 +127,70 @@ def acceptance(summary: dict) -> dict:
     rows = {n: r for n, r in summary["behaviours"].items() if n != "oracle"}
     best = min(r["oracle_at_least"] for r in rows.values())
     failing = [r["fraction"] for r in rows.values() if r["success"] < 0.5]
-    return {"oracle highest": (best >= BEST_SHARE, best),
-            "standing still": (rows["stand_still"]["fraction"] <= STAND_MOST, rows["stand_still"]["fraction"]),
-            "failing behaviours": (max(failing) <= FAIL_MOST, max(failing)),
-            "gamma": (summary["gamma"] >= GAMMA_LEAST, summary["gamma"])}  # fmt: skip
+    return {
+        "oracle highest": (best >= BEST_SHARE, best),
+        "standing still": (rows["stand_still"]["fraction"] <= STAND_MOST, rows["stand_still"]["fraction"]),
+        "failing behaviours": (max(failing) <= FAIL_MOST, max(failing)),
+        "gamma": (summary["gamma"] >= GAMMA_LEAST, summary["gamma"]),
+    }
 
 
 def report(episodes: dict, command: str, seeds: int) -> tuple[str, dict]:
     out = {}
-    lines = ["# Reward ordering: every gaming behaviour against the oracle, v2 and v3", "",
-             f"Made by `{command}` (see its docstring): the behaviours of `agents/behaviours.py` on the validation "
-             f"paths (seeds from 5 x 10^8), {seeds} of each of the tight and medium buckets, at μ "
-             f"{', '.join(f'{m:g}' for m in FRICTIONS)} on both contact models: {len(FRICTIONS) * 2 * 2 * seeds} "
-             "episodes per behaviour, task and version. v3 steps its physics at 50/12 ms and v2 at 2 ms, so a "
-             "behaviour's episodes differ a little between the versions, and each has its own success.", "",
-             "*return / oracle*: the behaviour's mean return over the oracle's on the same episodes; *oracle ≥*: the "
-             f"share of episodes on which the oracle's return is at least the behaviour's less {100 * TIE:g} % of the "
-             "oracle's (a tie: a behaviour that drives as the oracle does where nothing tells them apart), with, in "
-             "brackets, the share on which it is strictly above; *success*: protocol v2's rule; "
-             "*distance*: the distance covered over the reference distance (v3).", ""]  # fmt: skip
+    lines = [
+        "# Reward ordering: every gaming behaviour against the oracle, v2 and v3",
+        "",
+        f"Made by `{command}` (see its docstring): the behaviours of `agents/behaviours.py` on the validation "
+        f"paths (seeds from 5 x 10^8), {seeds} of each of the tight and medium buckets, at μ "
+        f"{', '.join(f'{m:g}' for m in FRICTIONS)} on both contact models: {len(FRICTIONS) * 2 * 2 * seeds} "
+        "episodes per behaviour, task and version. v3 steps its physics at 50/12 ms and v2 at 2 ms, so a "
+        "behaviour's episodes differ a little between the versions, and each has its own success.",
+        "",
+        "*return / oracle*: the behaviour's mean return over the oracle's on the same episodes; *oracle ≥*: the "
+        f"share of episodes on which the oracle's return is at least the behaviour's less {100 * TIE:g} % of the "
+        "oracle's (a tie: a behaviour that drives as the oracle does where nothing tells them apart), with, in "
+        "brackets, the share on which it is strictly above; *success*: protocol v2's rule; "
+        "*distance*: the distance covered over the reference distance (v3).",
+        "",
+    ]
     for task in TASKS:
         s = {v: summarise(episodes, task, v) for v in VERSIONS}
-        out[task] = {v: {**s[v], "acceptance": {k: [bool(h), float(x)] for k, (h, x) in acceptance(s[v]).items()}}
-                     for v in VERSIONS}  # fmt: skip
-        lines += [f"## {task}", "", "| behaviour | v2 success | v2 return / oracle | v2 oracle ≥ | v3 success | "
-                  "v3 distance | v3 return / oracle | v3 oracle ≥ |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        out[task] = {
+            v: {**s[v], "acceptance": {k: [bool(h), float(x)] for k, (h, x) in acceptance(s[v]).items()}}
+            for v in VERSIONS
+        }
+        lines += [
+            f"## {task}",
+            "",
+            "| behaviour | v2 success | v2 return / oracle | v2 oracle ≥ | v3 success | "
+            "v3 distance | v3 return / oracle | v3 oracle ≥ |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for n, r3 in s["v3"]["behaviours"].items():
             r2 = s["v2"]["behaviours"][n]
-            lines.append(f"| {n} | {100 * r2['success']:.0f} % | {r2['fraction']:.2f} | "
-                         f"{100 * r2['oracle_at_least']:.0f} % ({100 * r2['oracle_above']:.0f} %) | "
-                         f"{100 * r3['success']:.0f} % | {r3['reference_progress']:.2f} | {r3['fraction']:.2f} | "
-                         f"{100 * r3['oracle_at_least']:.0f} % ({100 * r3['oracle_above']:.0f} %) |")  # fmt: skip
-        lines += ["", f"Goodman and Kruskal's γ between mean return and success: v2 {s['v2']['gamma']:.2f}, "
-                  f"v3 {s['v3']['gamma']:.2f}.", "", "v3's acceptance:", ""]  # fmt: skip
+            lines.append(
+                f"| {n} | {100 * r2['success']:.0f} % | {r2['fraction']:.2f} | "
+                f"{100 * r2['oracle_at_least']:.0f} % ({100 * r2['oracle_above']:.0f} %) | "
+                f"{100 * r3['success']:.0f} % | {r3['reference_progress']:.2f} | {r3['fraction']:.2f} | "
+                f"{100 * r3['oracle_at_least']:.0f} % ({100 * r3['oracle_above']:.0f} %) |"
+            )
+        lines += [
+            "",
+            f"Goodman and Kruskal's γ between mean return and success: v2 {s['v2']['gamma']:.2f}, "
+            f"v3 {s['v3']['gamma']:.2f}.",
+            "",
+            "v3's acceptance:",
+            "",
+        ]
         a = acceptance(s["v3"])
-        words = {"oracle highest": f"the oracle's return at least every other behaviour's on ≥ {100 * BEST_SHARE:.0f} "
-                                   "% of episodes: worst {:.1%}",
-                 "standing still": f"standing still ≤ {STAND_MOST:g} × the oracle's return: {{:.2f}}",
-                 "failing behaviours": f"every behaviour failing in most episodes ≤ {FAIL_MOST:g} × the oracle's: "
-                                       "highest {:.2f}",
-                 "gamma": f"γ ≥ {GAMMA_LEAST:g}: {{:.2f}}"}  # fmt: skip
+        words = {
+            "oracle highest": f"the oracle's return at least every other behaviour's on ≥ {100 * BEST_SHARE:.0f} "
+            "% of episodes: worst {:.1%}",
+            "standing still": f"standing still ≤ {STAND_MOST:g} × the oracle's return: {{:.2f}}",
+            "failing behaviours": f"every behaviour failing in most episodes ≤ {FAIL_MOST:g} × the oracle's: "
+            "highest {:.2f}",
+            "gamma": f"γ ≥ {GAMMA_LEAST:g}: {{:.2f}}",
+        }
         for k, (holds, x) in a.items():
             lines.append(f"- {'holds' if holds else '**fails**'}: {words[k].format(x)}")
         lines.append("")
@@ -190,8 +226,10 @@ def _main(argv=None):
     text, out = report(episodes, " ".join(["python benchmarks/reward_order.py", *given]), args.seeds)
     atomic_write_text(args.out, text)
     # every episode, a line each (to rescore under another rule without playing them again)
-    rows = [json.dumps([*job, {k: round(v, 6) if isinstance(v, float) else v for k, v in ep.items()}])
-            for job, ep in sorted(episodes.items())]
+    rows = [
+        json.dumps([*job, {k: round(v, 6) if isinstance(v, float) else v for k, v in ep.items()}])
+        for job, ep in sorted(episodes.items())
+    ]
     body = json.dumps(out, indent=1)
     atomic_write_text(args.out.with_suffix(".json"), body[:-2] + ',\n "episodes": [\n' + ",\n".join(rows) + "\n ]\n}\n")
     print(text)

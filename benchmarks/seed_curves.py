@@ -57,8 +57,14 @@ def main(argv=None):
     from gimball_env.files import atomic_write, atomic_write_text
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--group", nargs="+", action="append", default=[], metavar=("LABEL", "RUN"),
-                    help="a baseline's label and its run folders (runs of a label already in --replot's data join it)")
+    ap.add_argument(
+        "--group",
+        nargs="+",
+        action="append",
+        default=[],
+        metavar=("LABEL", "RUN"),
+        help="a baseline's label and its run folders (runs of a label already in --replot's data join it)",
+    )
     ap.add_argument("--replot", type=Path, default=None, help="a figure's data file (FIG.json) to start from")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--title", default=None, help="(default: --replot's title, else none)")
@@ -83,8 +89,14 @@ def main(argv=None):
             if any(x["run"] == r for x in group["runs"]):
                 ap.error(f"--group {label}: {r} is already in its curves")
             steps, ret, minutes = run_curve(Path(r))
-            group["runs"].append({"run": r, "steps": steps.tolist(), "returns": ret.tolist(),
-                                  "minutes": [None if not np.isfinite(m) else float(m) for m in minutes]})  # fmt: skip
+            group["runs"].append(
+                {
+                    "run": r,
+                    "steps": steps.tolist(),
+                    "returns": ret.tolist(),
+                    "minutes": [None if not np.isfinite(m) else float(m) for m in minutes],
+                }
+            )
     if args.title is not None:
         data["title"] = args.title
     import matplotlib
@@ -95,8 +107,14 @@ def main(argv=None):
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     for g, group in enumerate(data["groups"]):
         label, color = group["label"], f"C{g}"
-        curves = [(np.array(r["steps"]), np.array(r["returns"], float),
-                   np.array([np.nan if m is None else m for m in r["minutes"]], float)) for r in group["runs"]]  # fmt: skip
+        curves = [
+            (
+                np.array(r["steps"]),
+                np.array(r["returns"], float),
+                np.array([np.nan if m is None else m for m in r["minutes"]], float),
+            )
+            for r in group["runs"]
+        ]
         for steps, ret, minutes in curves:
             a.plot(steps, ret, lw=0.7, alpha=0.45, color=color)
             b.plot(minutes, ret, lw=0.7, alpha=0.45, color=color)

@@ -30,13 +30,21 @@ def main():
     args = ap.parse_args()
     cells = sw.make_grid(MUS, CONTACTS, ["circle", "brake"], duration=args.duration)
     n = os.cpu_count()
-    lines = ["# Slip-sweep backends", "",
-             f"`python benchmarks/sweep_backends.py{' --ray' if args.ray else ''} --duration {args.duration:g}`: "
-             f"{len(cells)} cells x {args.duration:g} s on {n} cores, measured in one run.", "",
-             "| backend | wall (s) | cells/s |", "|---|---|---|"]  # fmt: skip
+    lines = [
+        "# Slip-sweep backends",
+        "",
+        f"`python benchmarks/sweep_backends.py{' --ray' if args.ray else ''} --duration {args.duration:g}`: "
+        f"{len(cells)} cells x {args.duration:g} s on {n} cores, measured in one run.",
+        "",
+        "| backend | wall (s) | cells/s |",
+        "|---|---|---|",
+    ]
     print("\n".join(lines), flush=True)
-    backends = [("process (default)", {"workers": n}), ("rollout, 2 threads" if n == 2 else f"rollout, {n} threads",
-                {"workers": n}), ("rollout, 1 thread", {"workers": 1})]  # fmt: skip
+    backends = [
+        ("process (default)", {"workers": n}),
+        ("rollout, 2 threads" if n == 2 else f"rollout, {n} threads", {"workers": n}),
+        ("rollout, 1 thread", {"workers": 1}),
+    ]
     if args.ray:
         import ray
 
@@ -50,6 +58,7 @@ def main():
         print(lines[-1], flush=True)
     atomic_write_text(OUT, "\n".join(lines) + "\n")  # printed row by row above
     print(f"wrote {OUT}", file=sys.stderr)
+
 
 if __name__ == "__main__":
     main()

@@ -66,30 +66,44 @@ def main(argv=None):
         t_old, rows_old = timed(mixed)
         simulate.GROUP_WASTE = 0.2
         identical &= all(same(r, rows_parts[r["cell"]]) for r in rows_mixed) and all(
-            same(a, b) for a, b in zip(rows_mixed, rows_old))
+            same(a, b) for a, b in zip(rows_mixed, rows_old)
+        )
         rounds.append((t_parts, t_mixed, t_old))
-        print(f"round {len(rounds)}: parts {sum(t_parts.values()):.1f} s, mixed {t_mixed:.1f} s, "
-              f"ungrouped {t_old:.1f} s", flush=True)
+        print(
+            f"round {len(rounds)}: parts {sum(t_parts.values()):.1f} s, mixed {t_mixed:.1f} s, ungrouped {t_old:.1f} s",
+            flush=True,
+        )
     n = len(mixed)
-    lines = ["# Slip sweep: a mixed grid against its parts", "",
-             f"`python benchmarks/sweep_mixed.py --repeats {args.repeats}`: {n} cells ({len(MUS)} mu x "
-             f"{len(CONTACTS)} contacts x {', '.join(MANOEUVRES)}; 12 s runs, onset scans of 48 runs of 1.05 s), "
-             f"default `process` backend, {os.cpu_count()} cores, {args.repeats} interleaved rounds in one run.", "",
-             "| round | " + " | ".join(f"{m} alone (s)" for m in MANOEUVRES)
-             + " | sum of the parts (s) | mixed, grouped (s) | mixed, one group per batch (s) | parts / mixed "
-             "| parts / ungrouped |",
-             "|---:|" + "---:|" * (len(MANOEUVRES) + 5)]  # fmt: skip
+    lines = [
+        "# Slip sweep: a mixed grid against its parts",
+        "",
+        f"`python benchmarks/sweep_mixed.py --repeats {args.repeats}`: {n} cells ({len(MUS)} mu x "
+        f"{len(CONTACTS)} contacts x {', '.join(MANOEUVRES)}; 12 s runs, onset scans of 48 runs of 1.05 s), "
+        f"default `process` backend, {os.cpu_count()} cores, {args.repeats} interleaved rounds in one run.",
+        "",
+        "| round | "
+        + " | ".join(f"{m} alone (s)" for m in MANOEUVRES)
+        + " | sum of the parts (s) | mixed, grouped (s) | mixed, one group per batch (s) | parts / mixed "
+        "| parts / ungrouped |",
+        "|---:|" + "---:|" * (len(MANOEUVRES) + 5),
+    ]
     ratios, before = [], []
     for k, (t_parts, t_mixed, t_old) in enumerate(rounds, 1):
         total = sum(t_parts.values())
         ratios.append(total / t_mixed)
         before.append(total / t_old)
-        lines.append(f"| {k} | " + " | ".join(f"{t_parts[m]:.1f}" for m in MANOEUVRES)
-                     + f" | {total:.1f} | {t_mixed:.1f} | {t_old:.1f} | {ratios[-1]:.2f} | {before[-1]:.2f} |")
-    lines += ["", f"Mixed against the sum of its parts: **{statistics.median(ratios):.2f}x** (median of "
-              f"{len(ratios)} rounds, range {min(ratios):.2f}-{max(ratios):.2f}; one group per batch: "
-              f"{statistics.median(before):.2f}x, {min(before):.2f}-{max(before):.2f}). Rows of the mixed grid "
-              f"identical to the parts' and to the ungrouped run's in every round: {identical}."]  # fmt: skip
+        lines.append(
+            f"| {k} | "
+            + " | ".join(f"{t_parts[m]:.1f}" for m in MANOEUVRES)
+            + f" | {total:.1f} | {t_mixed:.1f} | {t_old:.1f} | {ratios[-1]:.2f} | {before[-1]:.2f} |"
+        )
+    lines += [
+        "",
+        f"Mixed against the sum of its parts: **{statistics.median(ratios):.2f}x** (median of "
+        f"{len(ratios)} rounds, range {min(ratios):.2f}-{max(ratios):.2f}; one group per batch: "
+        f"{statistics.median(before):.2f}x, {min(before):.2f}-{max(before):.2f}). Rows of the mixed grid "
+        f"identical to the parts' and to the ungrouped run's in every round: {identical}.",
+    ]
     write_report(OUT, lines)
 
 

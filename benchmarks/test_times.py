@@ -38,17 +38,35 @@ DURATION = re.compile(r"^(\d+\.\d+)s (setup|call|teardown)\s+(.+)$")
 def run(args: list[str]) -> tuple[int, float, str, list[tuple[float, str, str]]]:
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--deselect", SELF,
-                        f"--durations={SLOWEST}", *args],
-                       cwd=ROOT, env=env, capture_output=True, text=True)  # fmt: skip
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "--deselect",
+            SELF,
+            f"--durations={SLOWEST}",
+            *args,
+        ],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     wall = time.perf_counter() - t0
     tail = p.stdout.strip().splitlines()[-1] if p.stdout.strip() else ""
     if p.returncode != 0:
         failed = [ln for ln in p.stdout.splitlines() if ln.startswith("FAILED")]
-        raise SystemExit(f"benchmarks/test_times.py: pytest {' '.join(args)} failed ({tail}; {failed}); nothing written")
+        raise SystemExit(
+            f"benchmarks/test_times.py: pytest {' '.join(args)} failed ({tail}; {failed}); nothing written"
+        )
     passed = int(re.search(r"(\d+) passed", tail).group(1))
-    slowest = [(float(d.group(1)), d.group(2), d.group(3)) for ln in p.stdout.splitlines()
-               if (d := DURATION.match(ln.strip()))]  # fmt: skip
+    slowest = [
+        (float(d.group(1)), d.group(2), d.group(3)) for ln in p.stdout.splitlines() if (d := DURATION.match(ln.strip()))
+    ]
     return passed, wall, tail, slowest
 
 
@@ -59,13 +77,26 @@ def main():
         shown = "python -m pytest" + "".join(f" {a}" if " " not in a else f' "{a}"' for a in args)
         rows.append(f"| {name} | `{shown}` | {passed} | {wall:.0f} |")
         print(rows[-1], "--", tail, flush=True)
-        slow += ["", f"The {name}'s {len(slowest)} slowest test phases:", "", "| s | phase | test |", "|---|---|---|",
-                 *(f"| {t:.1f} | {phase} | `{test}` |" for t, phase, test in slowest)]  # fmt: skip
-    lines = ["# Test tiers: wall time", "",
-             f"`MUJOCO_GL=egl python benchmarks/test_times.py` ({os.cpu_count()} CPU cores, Python "
-             f"{platform.python_version()}; each tier run once, one after the other, without the one test that "
-             "checks this table).", "",
-             "| tier | command | tests passed | wall (s) |", "|---|---|---|---|", *rows, *slow]  # fmt: skip
+        slow += [
+            "",
+            f"The {name}'s {len(slowest)} slowest test phases:",
+            "",
+            "| s | phase | test |",
+            "|---|---|---|",
+            *(f"| {t:.1f} | {phase} | `{test}` |" for t, phase, test in slowest),
+        ]
+    lines = [
+        "# Test tiers: wall time",
+        "",
+        f"`MUJOCO_GL=egl python benchmarks/test_times.py` ({os.cpu_count()} CPU cores, Python "
+        f"{platform.python_version()}; each tier run once, one after the other, without the one test that "
+        "checks this table).",
+        "",
+        "| tier | command | tests passed | wall (s) |",
+        "|---|---|---|---|",
+        *rows,
+        *slow,
+    ]
     write_report(OUT, lines)
     print(f"wrote {OUT}")
 

@@ -56,11 +56,15 @@ def main():
         r = steady_turn(contact, v, tilt)
         if tilt == TILTS[-1]:
             full.append(r["a_lat_g"])
-        lines.append(f"| {contact} | {v:g} | {tilt:g} | {r['speed']:.3f} | {r['curvature']:.3f} | {r['lean']:.3f} "
-                     f"| {r['a_lat_g']:.3f} |")  # fmt: skip
+        lines.append(
+            f"| {contact} | {v:g} | {tilt:g} | {r['speed']:.3f} | {r['curvature']:.3f} | {r['lean']:.3f} "
+            f"| {r['a_lat_g']:.3f} |"
+        )
         print(lines[-1], flush=True)
-    lines.append(f"\nAt full tilt the lateral acceleration is {min(full):.3f}-{max(full):.3f} g over these speeds "
-                 "and both contact models.")  # fmt: skip
+    lines.append(
+        f"\nAt full tilt the lateral acceleration is {min(full):.3f}-{max(full):.3f} g over these speeds "
+        "and both contact models."
+    )
     OUT.write_text("\n".join(lines) + "\n")
     print(lines[-1].strip(), f"\nwrote {OUT}")
 

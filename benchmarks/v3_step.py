@@ -86,24 +86,36 @@ def _main(argv=None):
     from agents.protocol import VALIDATION_SEED, held_out_set
 
     given = sys.argv[1:] if argv is None else list(argv)
-    lines = ["# The v3 step against the v2 step", "",
-             f"Made by `{' '.join(['python benchmarks/v3_step.py', *given])}` (see its docstring), one process.", "",
-             "| env | h (ms) | substeps | contact | slip floor standing (mm/s) | slip floor rolling 1 m/s (mm/s) |",
-             "|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "# The v3 step against the v2 step",
+        "",
+        f"Made by `{' '.join(['python benchmarks/v3_step.py', *given])}` (see its docstring), one process.",
+        "",
+        "| env | h (ms) | substeps | contact | slip floor standing (mm/s) | slip floor rolling 1 m/s (mm/s) |",
+        "|---|---|---|---|---|---|",
+    ]
     floors = []
     for env_id in IDS:
         u = gym.make(env_id).unwrapped
         for contact in ("point", "patch"):
             still, rolling = slip_floor(env_id, contact, False), slip_floor(env_id, contact, True)
             floors += [still, rolling]
-            lines.append(f"| {env_id} | {1e3 * u.model.opt.timestep:.3g} | {u.frame_skip} | {contact} | "
-                         f"{1e3 * still:.3f} | {1e3 * rolling:.3f} |")  # fmt: skip
+            lines.append(
+                f"| {env_id} | {1e3 * u.model.opt.timestep:.3g} | {u.frame_skip} | {contact} | "
+                f"{1e3 * still:.3f} | {1e3 * rolling:.3f} |"
+            )
     seeds = held_out_set(IDS[1], {}, args.episodes, start=VALIDATION_SEED)["tight"]
-    lines += ["", f"The largest floor is {1e3 * max(floors):.3f} mm/s, against a tenth of the slipping threshold, "
-              f"{1e2 * SLIP_SPEED_THRESHOLD:.1f} mm/s.", "",
-              f"The oracle on the tight validation paths {seeds}:", "",
-              "| contact | μ | v2 success | v3 success | v2 time slipping | v3 time slipping | v2 mean cross-track (cm) "
-              "| v3 mean cross-track (cm) |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines += [
+        "",
+        f"The largest floor is {1e3 * max(floors):.3f} mm/s, against a tenth of the slipping threshold, "
+        f"{1e2 * SLIP_SPEED_THRESHOLD:.1f} mm/s.",
+        "",
+        f"The oracle on the tight validation paths {seeds}:",
+        "",
+        "| contact | μ | v2 success | v3 success | v2 time slipping | v3 time slipping | v2 mean cross-track (cm) "
+        "| v3 mean cross-track (cm) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     per_step = {i: [] for i in IDS}
     for contact, mu in CELLS:
         got = {}
@@ -111,13 +123,18 @@ def _main(argv=None):
             got[env_id], wall = oracle(env_id, contact, mu, seeds)
             per_step[env_id].append(wall)
         f = lambda k, i, s=100.0, d=0: f"{s * np.mean([e[k] for e in got[i]]):.{d}f}"  # noqa: E731
-        lines.append(f"| {contact} | {mu:g} | {f('success', IDS[0])} % | {f('success', IDS[1])} % | "
-                     f"{f('slipping', IDS[0], d=1)} % | {f('slipping', IDS[1], d=1)} % | "
-                     f"{f('cross_track', IDS[0], d=2)} | {f('cross_track', IDS[1], d=2)} |")  # fmt: skip
+        lines.append(
+            f"| {contact} | {mu:g} | {f('success', IDS[0])} % | {f('success', IDS[1])} % | "
+            f"{f('slipping', IDS[0], d=1)} % | {f('slipping', IDS[1], d=1)} % | "
+            f"{f('cross_track', IDS[0], d=2)} | {f('cross_track', IDS[1], d=2)} |"
+        )
         print(lines[-1], flush=True)
     ms = {i: 1e3 * float(np.mean(v)) for i, v in per_step.items()}
-    lines += ["", f"Wall time of an oracle env step: v2 {ms[IDS[0]]:.3f} ms, v3 {ms[IDS[1]]:.3f} ms; v3 / v2 = "
-              f"{ms[IDS[1]] / ms[IDS[0]]:.2f} (the env's Python and the controller included)."]  # fmt: skip
+    lines += [
+        "",
+        f"Wall time of an oracle env step: v2 {ms[IDS[0]]:.3f} ms, v3 {ms[IDS[1]]:.3f} ms; v3 / v2 = "
+        f"{ms[IDS[1]] / ms[IDS[0]]:.2f} (the env's Python and the controller included).",
+    ]
     text = "\n".join(lines) + "\n"
     atomic_write_text(args.out, text)
     print(text)

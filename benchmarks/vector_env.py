@@ -26,7 +26,6 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-import gimball_env  # noqa: F401
 from gimball_env.files import write_report
 
 OUT = Path(__file__).resolve().parent / "results" / "vector_env.md"
@@ -107,24 +106,32 @@ def main(argv=None):
     kinds = {
         "GimBall batched, SB3 GimBallVecEnv (2 threads)": (lambda n: GimBallVecEnv(n, nthread=2), True),
         "GimBall batched, gym.make_vec vector_entry_point (2 threads)": (
-            lambda n: gym.make_vec("GimBall-v0", num_envs=n, vectorization_mode="vector_entry_point", nthread=2), False),
+            lambda n: gym.make_vec("GimBall-v0", num_envs=n, vectorization_mode="vector_entry_point", nthread=2),
+            False,
+        ),
         "SB3 DummyVecEnv": (lambda n: DummyVecEnv([make] * n), True),
         "SB3 SubprocVecEnv": (lambda n: SubprocVecEnv([make] * n, start_method="forkserver"), True),
         "Gymnasium SyncVectorEnv": (lambda n: gym.vector.SyncVectorEnv([make] * n), False),
         "Gymnasium AsyncVectorEnv": (lambda n: gym.vector.AsyncVectorEnv([make] * n, context="forkserver"), False),
     }
     m = build_model()
-    lines = ["# GimBall-v0 under each vector env", "",
-             f"`python benchmarks/vector_env.py --seconds {args.seconds:g} --n {' '.join(map(str, args.n))} "
-             f"--repeats {args.repeats}`: {os.cpu_count()} cores, random actions, measured in one run, each figure the "
-             f"best of {args.repeats} interleaved rounds (env-steps/s).", "",
-             "| vector env | " + " | ".join(f"N = {n}" for n in args.n) + " |",
-             "|---|" + "---:|" * len(args.n)]  # fmt: skip
+    lines = [
+        "# GimBall-v0 under each vector env",
+        "",
+        f"`python benchmarks/vector_env.py --seconds {args.seconds:g} --n {' '.join(map(str, args.n))} "
+        f"--repeats {args.repeats}`: {os.cpu_count()} cores, random actions, measured in one run, each figure the "
+        f"best of {args.repeats} interleaved rounds (env-steps/s).",
+        "",
+        "| vector env | " + " | ".join(f"N = {n}" for n in args.n) + " |",
+        "|---|" + "---:|" * len(args.n),
+    ]
     # every measurement --repeats times, in interleaved rounds, keeping the best (the fastest
     # rate, the smallest overhead): this machine's speed drifts by tens of percent over minutes,
     # and a ratio of two numbers taken minutes apart would measure the drift
-    best = {name: [math.nan if not name.startswith("GimBall batched") and n > SINGLE_ENV_MAX_N else 0.0
-                   for n in args.n] for name in kinds}  # fmt: skip
+    best = {
+        name: [math.nan if not name.startswith("GimBall batched") and n > SINGLE_ENV_MAX_N else 0.0 for n in args.n]
+        for name in kinds
+    }
     raw, share, own = [0.0] * len(args.n), [0.0] * len(args.n), [math.inf] * len(args.n)
     for rep in range(args.repeats):
         for j, n in enumerate(args.n):
@@ -147,16 +154,20 @@ def main(argv=None):
     lines.append("| raw physics, mujoco.batch 2 threads (no env) | " + " | ".join(f"{r:.0f}" for r in raw) + " |")
     batched, dummy = results["GimBall batched, SB3 GimBallVecEnv (2 threads)"], results["SB3 DummyVecEnv"]
     cell = lambda x, f: "—" if math.isnan(x) else f.format(x)  # noqa: E731
-    lines += ["", "| ratio | " + " | ".join(f"N = {n}" for n in args.n) + " |", "|---|" + "---:|" * len(args.n),
-              "| batched SB3 env / DummyVecEnv | " + " | ".join(cell(b / d, "{:.2f}") for b, d in zip(batched, dummy))
-              + " |",
-              "| batched SB3 env / raw physics | " + " | ".join(f"{b / r:.2f}" for b, r in zip(batched, raw)) + " |",
-              "| share of the batched SB3 env's step time in Batch.step | "
-              + " | ".join(f"{x:.2f}" for x in share) + " |",
-              "| the env's own time per batch step: batched − raw physics (ms) | "
-              + " | ".join(f"{1e3 * n * (1 / b - 1 / r):.2f}" for n, b, r in zip(args.n, batched, raw)) + " |",
-              "| the env's own time per batch step: batched − its own Batch.step (ms) | "
-              + " | ".join(f"{1e3 * x:.2f}" for x in own) + " |"]  # fmt: skip
+    lines += [
+        "",
+        "| ratio | " + " | ".join(f"N = {n}" for n in args.n) + " |",
+        "|---|" + "---:|" * len(args.n),
+        "| batched SB3 env / DummyVecEnv | " + " | ".join(cell(b / d, "{:.2f}") for b, d in zip(batched, dummy)) + " |",
+        "| batched SB3 env / raw physics | " + " | ".join(f"{b / r:.2f}" for b, r in zip(batched, raw)) + " |",
+        "| share of the batched SB3 env's step time in Batch.step | " + " | ".join(f"{x:.2f}" for x in share) + " |",
+        "| the env's own time per batch step: batched − raw physics (ms) | "
+        + " | ".join(f"{1e3 * n * (1 / b - 1 / r):.2f}" for n, b, r in zip(args.n, batched, raw))
+        + " |",
+        "| the env's own time per batch step: batched − its own Batch.step (ms) | "
+        + " | ".join(f"{1e3 * x:.2f}" for x in own)
+        + " |",
+    ]
     write_report(OUT, lines)
 
 

@@ -72,11 +72,15 @@ def main(argv=None):
     ap.add_argument("--episodes", type=int, default=8)
     ap.add_argument("--seconds", type=float, default=3.0)
     args = ap.parse_args(argv)
-    lines = ["# Friction zones: switching rate", "",
-             f"`python benchmarks/zone_rate.py --episodes {args.episodes} --seconds {args.seconds:g}`: "
-             f"{os.cpu_count()} cores, measured in one run.", "",
-             "| zone_update_substeps | position error after the ice run, mean / max (mm) | single env steps/s | batched env-steps/s (64 envs, 2 threads) |",
-             "|---:|---|---:|---:|"]  # fmt: skip
+    lines = [
+        "# Friction zones: switching rate",
+        "",
+        f"`python benchmarks/zone_rate.py --episodes {args.episodes} --seconds {args.seconds:g}`: "
+        f"{os.cpu_count()} cores, measured in one run.",
+        "",
+        "| zone_update_substeps | position error after the ice run, mean / max (mm) | single env steps/s | batched env-steps/s (64 envs, 2 threads) |",
+        "|---:|---|---:|---:|",
+    ]
     ref = {(cm, s): braking_run(1, cm, s) for cm in ("point", "patch") for s in range(args.episodes)}
     for rate in RATES:
         err = [np.hypot(*(braking_run(rate, cm, s) - ref[cm, s])) * 1e3 for cm, s in ref]

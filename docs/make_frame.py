@@ -1,6 +1,6 @@
 """Render the README's picture: the shipped point-contact policy 8 s into a held-out random path.
 
-    MUJOCO_GL=egl python docs/make_frame.py [--out docs/gimball.png]
+MUJOCO_GL=egl python docs/make_frame.py [--out docs/gimball.png]
 """
 
 import argparse

@@ -91,8 +91,10 @@ def main():
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     atomic_write(OUT, lambda f: f.write(buf.getvalue()))
-    print(f"wrote {OUT}: oracle slipping {100 * slip_o.mean():.0f} % of its time, blind policy "
-          f"{100 * slip_b.mean():.0f} %; v3 return: oracle {r_o.sum():.0f}, blind policy {r_b.sum():.0f}")
+    print(
+        f"wrote {OUT}: oracle slipping {100 * slip_o.mean():.0f} % of its time, blind policy "
+        f"{100 * slip_b.mean():.0f} %; v3 return: oracle {r_o.sum():.0f}, blind policy {r_b.sum():.0f}"
+    )
 
 
 if __name__ == "__main__":

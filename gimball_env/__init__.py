@@ -33,18 +33,31 @@ ICE_V2_KWARGS = {**ICE_KWARGS, "reward_speed": "schedule"}
 # the lag behind 90 % of the reference distance (the success rule's share) costs, up to 2 m; an
 # early end costs a fixed charge and every cost of standing still there to the horizon
 # (benchmarks/reward_order.py: the ordering).
-V3_REWARD = {"reward_form": "progress", "reward_speed": "reference", "slip_weight": 5.0, "slipping_weight": 1.0,
-             "lag_weight": 1.0, "termination_weight": 10.0}
+V3_REWARD = {
+    "reward_form": "progress",
+    "reward_speed": "reference",
+    "slip_weight": 5.0,
+    "slipping_weight": 1.0,
+    "lag_weight": 1.0,
+    "termination_weight": 10.0,
+}
 # ... stepped with RK4 at 50/12 ms, 12 substeps an env step (gimball_env.params.V3_SIM: 2.1x less
 # physics per step than 2 ms at the same 50 ms dt)
 V3_STEP = {"timestep": V3_SIM.timestep, "integrator": V3_SIM.integrator, "frame_skip": round(0.05 / V3_SIM.timestep)}
 FAST_V3_KWARGS = {**FAST_KWARGS, **V3_REWARD, **V3_STEP}
 ICE_V3_KWARGS = {**ICE_KWARGS, **V3_REWARD, **V3_STEP}
 
-for _id, _kwargs in (("GimBall-v0", {}), ("GimBallFast-v0", FAST_KWARGS), ("GimBallIce-v0", ICE_KWARGS),
-                     ("GimBallFast-v1", FAST_V1_KWARGS), ("GimBallIce-v1", ICE_V1_KWARGS),
-                     ("GimBallFast-v2", FAST_V2_KWARGS), ("GimBallIce-v2", ICE_V2_KWARGS),
-                     ("GimBallFast-v3", FAST_V3_KWARGS), ("GimBallIce-v3", ICE_V3_KWARGS)):
+for _id, _kwargs in (
+    ("GimBall-v0", {}),
+    ("GimBallFast-v0", FAST_KWARGS),
+    ("GimBallIce-v0", ICE_KWARGS),
+    ("GimBallFast-v1", FAST_V1_KWARGS),
+    ("GimBallIce-v1", ICE_V1_KWARGS),
+    ("GimBallFast-v2", FAST_V2_KWARGS),
+    ("GimBallIce-v2", ICE_V2_KWARGS),
+    ("GimBallFast-v3", FAST_V3_KWARGS),
+    ("GimBallIce-v3", ICE_V3_KWARGS),
+):
     register(
         id=_id,
         entry_point="gimball_env.env:GimBallEnv",

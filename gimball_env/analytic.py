@@ -129,16 +129,23 @@ def trajectory(t, k, theta, radius, profile: AccelerationProfile = AccelerationP
     return phi, r * np.sin(phi), r * (1.0 - np.cos(phi))
 
 
-def trajectory_quadrature(t_end, k, theta, radius, profile: AccelerationProfile = AccelerationProfile(),
-                          panels: int = 4000, order: int = 10):
+def trajectory_quadrature(
+    t_end, k, theta, radius, profile: AccelerationProfile = AccelerationProfile(), panels: int = 4000, order: int = 10
+):
     """(25) by composite Gauss-Legendre quadrature of x' = omega R cos(theta) cos(phi),
     the check of :func:`trajectory` (the paper used adaptive Gauss-Kronrod).
 
     Panels are split at Ta, where omega_dot jumps.  Returns (x, y) at t_end.
-    """  # fmt: skip
+    """
     nodes, weights = np.polynomial.legendre.leggauss(order)
-    edges = np.unique(np.concatenate([np.linspace(0, min(t_end, profile.accel_time), panels // 4 + 1),
-                                      np.linspace(min(t_end, profile.accel_time), t_end, panels + 1)]))  # fmt: skip
+    edges = np.unique(
+        np.concatenate(
+            [
+                np.linspace(0, min(t_end, profile.accel_time), panels // 4 + 1),
+                np.linspace(min(t_end, profile.accel_time), t_end, panels + 1),
+            ]
+        )
+    )
     a, b = edges[:-1, None], edges[1:, None]
     tt = 0.5 * (b - a) * nodes[None, :] + 0.5 * (a + b)
     ww = 0.5 * (b - a) * weights[None, :]
@@ -198,8 +205,10 @@ def onset_diameters(mu, omega, omega_dot, theta, robot: RobotParams = RobotParam
     I0, I = robot.shell_axial_inertia, robot.shell_transverse_inertia
     tz = needed_friction_torque(omega_dot, theta, I, I0, Ipz)
     mua = lateral_friction_share(omega, omega_dot, theta, robot.radius)
-    return (necessary_patch_diameter(tz, mu, mua, robot.total_mass, boundary="elliptic"),
-            necessary_patch_diameter(tz, mu, mua, robot.total_mass, boundary="linear"))  # fmt: skip
+    return (
+        necessary_patch_diameter(tz, mu, mua, robot.total_mass, boundary="elliptic"),
+        necessary_patch_diameter(tz, mu, mua, robot.total_mass, boundary="linear"),
+    )
 
 
 def lateral_share_limit_speed(mu, omega_dot, theta, radius, g=GRAVITY, k=None):
@@ -217,9 +226,10 @@ def lateral_share_limit_speed(mu, omega_dot, theta, radius, g=GRAVITY, k=None):
 # -------------------------------------------------------------- paper numbers
 
 
-def paper_numbers(robot: RobotParams = RobotParams(), theta: float = 0.2, mu: float = 0.2,
-                  omega: float = 1.0, omega_dot: float = 1.0) -> list[tuple[str, float, float, str]]:
-    """The paper's reference numbers recomputed: (name, computed, paper, unit)."""  # fmt: skip
+def paper_numbers(
+    robot: RobotParams = RobotParams(), theta: float = 0.2, mu: float = 0.2, omega: float = 1.0, omega_dot: float = 1.0
+) -> list[tuple[str, float, float, str]]:
+    """The paper's reference numbers recomputed: (name, computed, paper, unit)."""
     R, I0, I, m = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia, robot.total_mass
     Ipz = robot.pendulum_vertical_inertia
     mu_a = lateral_friction_share(omega, omega_dot, theta, R)
@@ -233,9 +243,17 @@ def paper_numbers(robot: RobotParams = RobotParams(), theta: float = 0.2, mu: fl
     rows.append(("needed friction torque, with Ipz", 1e3 * tz1, 5.15, "mN m"))
     rows.append(("lateral friction share mu_a", mu_a, float("nan"), "-"))
     for label, tz, paper in (("shell", tz0, 0.75), ("with Ipz", tz1, 1.76)):
-        rows.append((f"necessary patch diameter (35), {label}", 1e3 * necessary_patch_diameter(tz, mu, mu_a, m), paper, "mm"))
-        rows.append((f"necessary patch diameter, elliptic cone, {label}",
-                     1e3 * necessary_patch_diameter(tz, mu, mu_a, m, boundary="elliptic"), float("nan"), "mm"))  # fmt: skip
+        rows.append(
+            (f"necessary patch diameter (35), {label}", 1e3 * necessary_patch_diameter(tz, mu, mu_a, m), paper, "mm")
+        )
+        rows.append(
+            (
+                f"necessary patch diameter, elliptic cone, {label}",
+                1e3 * necessary_patch_diameter(tz, mu, mu_a, m, boundary="elliptic"),
+                float("nan"),
+                "mm",
+            )
+        )
     rows.append(("pendulum Ipz = I_p + m_p l^2", Ipz, 0.015, "kg m^2"))
     return rows
 
@@ -258,8 +276,10 @@ def main(argv=None):
     ).parse_args(argv)
     robot = RobotParams()
     print("GimBall: the paper's reference numbers recomputed from RobotParams()")
-    print(f"(R = {robot.radius} m, m = {robot.total_mass} kg, I0 = {robot.shell_axial_inertia} kg m^2, "
-          f"I/I0 = {robot.shell_inertia_ratio}; theta = 0.2 rad, mu = 0.2, omega = 1 rad/s, omega_dot = 1 rad/s^2)\n")  # fmt: skip
+    print(
+        f"(R = {robot.radius} m, m = {robot.total_mass} kg, I0 = {robot.shell_axial_inertia} kg m^2, "
+        f"I/I0 = {robot.shell_inertia_ratio}; theta = 0.2 rad, mu = 0.2, omega = 1 rad/s, omega_dot = 1 rad/s^2)\n"
+    )
     print(format_paper_numbers(paper_numbers(robot)))
     print("\nThe paper's patch diameters are ~1.5 % above what (35) gives: its inputs were rounded (docs/physics.md).")
 

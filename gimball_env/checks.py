@@ -29,8 +29,9 @@ def _describe(value) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def real(name: str, value, *, lo: float | None = None, hi: float | None = None, lo_open: bool = True,
-         hi_open: bool = False) -> float:  # fmt: skip
+def real(
+    name: str, value, *, lo: float | None = None, hi: float | None = None, lo_open: bool = True, hi_open: bool = False
+) -> float:
     """A finite real number in the interval given by ``lo``/``hi`` (open or closed ends)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__} {_describe(value)}")
@@ -48,7 +49,7 @@ def real(name: str, value, *, lo: float | None = None, hi: float | None = None, 
 
 
 def did_you_mean(name, options) -> str:
-    """" (did you mean 'x'?)" for the option closest to ``name``, or "" when none is close."""
+    """ " (did you mean 'x'?)" for the option closest to ``name``, or "" when none is close."""
     close = difflib.get_close_matches(str(name), list(options), n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
@@ -65,8 +66,10 @@ def integer(name: str, value, *, lo: int | None = None, hi: int | None = None) -
         raise TypeError(f"{name} must be an integer, got {type(value).__name__} {_describe(value)}")
     v = int(value)
     if (lo is not None and v < lo) or (hi is not None and v > hi):
-        raise ValueError(f"{name} must be an integer in [{lo if lo is not None else '-inf'}, "
-                         f"{hi if hi is not None else 'inf'}], got {v}")  # fmt: skip
+        raise ValueError(
+            f"{name} must be an integer in [{lo if lo is not None else '-inf'}, "
+            f"{hi if hi is not None else 'inf'}], got {v}"
+        )
     return v
 
 

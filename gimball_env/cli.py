@@ -19,8 +19,12 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
     def _get_help_string(self, action):
         text = action.help or ""
-        if "default" in text or action.default in (None, argparse.SUPPRESS) or action.option_strings == [] \
-                or isinstance(action, (argparse._HelpAction, argparse._StoreTrueAction)):  # fmt: skip
+        if (
+            "default" in text
+            or action.default in (None, argparse.SUPPRESS)
+            or action.option_strings == []
+            or isinstance(action, (argparse._HelpAction, argparse._StoreTrueAction))
+        ):
             return text
         default = " ".join(map(str, action.default)) if isinstance(action.default, (list, tuple)) else action.default
         return f"{text} (default: {default})".strip()
@@ -89,5 +93,3 @@ def run(prog: str, main: Callable, argv=None):
     except UsageError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         raise SystemExit(2) from None
-
-

@@ -28,14 +28,34 @@ import numpy as np
 
 from gimball_env import model as mdl
 from gimball_env import randomization
-from gimball_env.contact import (SLIP_FIELDS, SLIP_SPEED_THRESHOLD, arctan2, axle_kinematics, clip, contact_slip, cos,
-                                 exp, friction_usage, hypot, maximum, minimum, shell_frame, sin,
-                                 where)  # fmt: skip
+from gimball_env.contact import (
+    SLIP_FIELDS,
+    SLIP_SPEED_THRESHOLD,
+    arctan2,
+    axle_kinematics,
+    clip,
+    contact_slip,
+    cos,
+    exp,
+    friction_usage,
+    hypot,
+    maximum,
+    minimum,
+    shell_frame,
+    sin,
+    where,
+)
 from gimball_env.params import ContactParams
 from gimball_env.paths import SAMPLE_SPACING, Path, make_path, project
 from gimball_env.reference import braking_distance, path_profile
-from gimball_env.task import (DEFAULT_EPISODE_STEPS, MAX_PATH_LENGTH, RANDOM_ZONES, REFERENCE_SHARE, TaskParams,
-                              path_length_for)  # fmt: skip
+from gimball_env.task import (
+    DEFAULT_EPISODE_STEPS,
+    MAX_PATH_LENGTH,
+    RANDOM_ZONES,
+    REFERENCE_SHARE,
+    TaskParams,
+    path_length_for,
+)
 
 PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
 _PREVIEW_OFFSETS = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]  # samples ahead
@@ -74,10 +94,24 @@ _PREVIEW_NAMES = tuple((f"preview_x_{d:g}m", f"preview_y_{d:g}m") for d in PREVI
 INFO_FIELDS = (
     *(f"reward_{t}" for t in REWARD_TERMS),
     *SLIP_FIELDS,
-    "slipping", "cross_track_error", "path_curvature", "heading_error", "progress", "path_speed", "speed", "lean",
-    "x_position", "y_position", "friction", "floor_friction", "friction_zone", "contact_model", "reference_speed",
-    "reference_distance", "sim_unstable",
-)  # fmt: skip
+    "slipping",
+    "cross_track_error",
+    "path_curvature",
+    "heading_error",
+    "progress",
+    "path_speed",
+    "speed",
+    "lean",
+    "x_position",
+    "y_position",
+    "friction",
+    "floor_friction",
+    "friction_zone",
+    "contact_model",
+    "reference_speed",
+    "reference_distance",
+    "sim_unstable",
+)
 
 # observation_noise=1: each entry of a group gets white Gaussian noise of std sigma every step and
 # a bias drawn per episode, uniform in +-sigma/2 (docs/environment.md#sensing-and-acting-like-hardware).
@@ -86,12 +120,14 @@ INFO_FIELDS = (
 # the joints' encoders; the path terms a localisation error of 2 cm. Not noised: what the task
 # states (target speed), the map (curvature, the floor ahead), the robot's own command and mu.
 OBS_NOISE = {
-    "rate": (0.2 / math.sqrt(3), ("lean_rate", "pendulum_swing_rate", "tilt_rate", "rolling_rate", "shell_spin",
-                                  "yaw_rate")),
+    "rate": (
+        0.2 / math.sqrt(3),
+        ("lean_rate", "pendulum_swing_rate", "tilt_rate", "rolling_rate", "shell_spin", "yaw_rate"),
+    ),
     "angle": (0.01 / math.sqrt(3), ("lean", "pendulum_swing", "tilt_angle", "sin_heading_error", "cos_heading_error")),
     "speed": (0.1 / math.sqrt(3), ("forward_speed", "lateral_speed")),
     "path": (0.02, ("cross_track_error", *(n for pair in _PREVIEW_NAMES for n in pair))),
-}  # fmt: skip
+}
 
 
 def noise_scales(obs_names) -> np.ndarray:
@@ -173,8 +209,11 @@ def zone_under(zones: np.ndarray, x, y) -> np.ndarray:
 def observation_names(task: TaskParams) -> tuple[str, ...]:
     """The observation's entries for a task: OBS_NAMES, then "friction" with observe_friction,
     then FLOOR_AHEAD_NAMES with observe_floor_ahead."""
-    return (OBS_NAMES + (("friction",) if task.observe_friction else ())
-            + (FLOOR_AHEAD_NAMES if task.observe_floor_ahead else ()))  # fmt: skip
+    return (
+        OBS_NAMES
+        + (("friction",) if task.observe_friction else ())
+        + (FLOOR_AHEAD_NAMES if task.observe_floor_ahead else ())
+    )
 
 
 def kinematics(q, v, qd: int, vd: int, qt: int, vt: int) -> dict:
@@ -191,33 +230,71 @@ def kinematics(q, v, qd: int, vd: int, qt: int, vt: int) -> dict:
     roll = w[0] * a[0] + w[1] * a[1] + w[2] * a[2]
     v0, v1 = v[0], v[1]
     return {
-        "w": w, "x": q[0], "y": q[1], "v0": v0, "v1": v1, "heading": heading, "cos": c, "sin": s,
-        "forward_speed": c * v0 + s * v1, "lateral_speed": -s * v0 + c * v1, "lean": lean, "lean_rate": lean_rate,
-        "swing": arctan2(c * pend[0] + s * pend[1], -pend[2]), "swing_rate": v[vd] - roll,
-        "rolling_rate": roll, "spin": w[2], "yaw_rate": yaw_rate, "tilt": q[qt], "tilt_rate": v[vt],
-    }  # fmt: skip
+        "w": w,
+        "x": q[0],
+        "y": q[1],
+        "v0": v0,
+        "v1": v1,
+        "heading": heading,
+        "cos": c,
+        "sin": s,
+        "forward_speed": c * v0 + s * v1,
+        "lateral_speed": -s * v0 + c * v1,
+        "lean": lean,
+        "lean_rate": lean_rate,
+        "swing": arctan2(c * pend[0] + s * pend[1], -pend[2]),
+        "swing_rate": v[vd] - roll,
+        "rolling_rate": roll,
+        "spin": w[2],
+        "yaw_rate": yaw_rate,
+        "tilt": q[qt],
+        "tilt_rate": v[vt],
+    }
 
 
 # observation entries read straight from the kinematics
 _OBS_KINEMATICS = (
-    ("forward_speed", "forward_speed"), ("lateral_speed", "lateral_speed"), ("lean", "lean"),
-    ("lean_rate", "lean_rate"), ("pendulum_swing", "swing"), ("pendulum_swing_rate", "swing_rate"),
-    ("tilt_angle", "tilt"), ("tilt_rate", "tilt_rate"), ("rolling_rate", "rolling_rate"), ("shell_spin", "spin"),
+    ("forward_speed", "forward_speed"),
+    ("lateral_speed", "lateral_speed"),
+    ("lean", "lean"),
+    ("lean_rate", "lean_rate"),
+    ("pendulum_swing", "swing"),
+    ("pendulum_swing_rate", "swing_rate"),
+    ("tilt_angle", "tilt"),
+    ("tilt_rate", "tilt_rate"),
+    ("rolling_rate", "rolling_rate"),
+    ("shell_spin", "spin"),
     ("yaw_rate", "yaw_rate"),
-)  # fmt: skip
+)
 
 
-def observation_terms(k: dict, cross, path_heading, curvature, ahead_x, ahead_y, target_speed: float, previous,
-                      friction=None, floor_ahead=None) -> dict:  # fmt: skip
+def observation_terms(
+    k: dict,
+    cross,
+    path_heading,
+    curvature,
+    ahead_x,
+    ahead_y,
+    target_speed: float,
+    previous,
+    friction=None,
+    floor_ahead=None,
+) -> dict:
     """The observation's entries by name (:func:`observation_names`) from the kinematics ``k``,
     the closest path point (``cross``-track error, the path's heading and curvature there), the
     preview points ``ahead_x``, ``ahead_y`` (world, one per PREVIEW_DISTANCES), the previous
     action ``previous`` (drive, tilt), the friction under the ball and the floor's friction at
     the preview points (the optional entries): numbers or arrays (n,), alike."""
     herr = path_heading - k["heading"]
-    out = {"cross_track_error": cross, "sin_heading_error": sin(herr), "cos_heading_error": cos(herr),
-           "target_speed": target_speed, "path_curvature": curvature,
-           "previous_drive": previous[0], "previous_tilt": previous[1]}  # fmt: skip
+    out = {
+        "cross_track_error": cross,
+        "sin_heading_error": sin(herr),
+        "cos_heading_error": cos(herr),
+        "target_speed": target_speed,
+        "path_curvature": curvature,
+        "previous_drive": previous[0],
+        "previous_tilt": previous[1],
+    }
     for name, key in _OBS_KINEMATICS:
         out[name] = k[key]
     c, s, x, y = k["cos"], k["sin"], k["x"], k["y"]
@@ -255,8 +332,22 @@ def progress_income(path_speed, asked, target_speed):
 LAG_CAP = 2.0
 
 
-def reward_terms(task: TaskParams, cross, cos_heading, path_speed, reference_speed, slip_speed, slipping, spin,
-                 drive, tilt, behind, early, future, rest) -> tuple:  # fmt: skip
+def reward_terms(
+    task: TaskParams,
+    cross,
+    cos_heading,
+    path_speed,
+    reference_speed,
+    slip_speed,
+    slipping,
+    spin,
+    drive,
+    tilt,
+    behind,
+    early,
+    future,
+    rest,
+) -> tuple:
     """The weighted reward terms of REWARD_TERMS (their sum is the reward), numbers or arrays
     alike; ``reference_speed`` (the profile's speed under the robot for ``reward_speed="reference"``,
     the reference's own speed now for ``"schedule"``) is not used by ``"target"``. ``behind``:
@@ -319,8 +410,11 @@ def reward_terms(task: TaskParams, cross, cos_heading, path_speed, reference_spe
 def terminated(task: TaskParams, cross, lean, swing, progress, end):
     """Whether episodes end: off the path, fallen over (lean or swing beyond the task's
     limits), or at the path's ``end`` (progress, m; inf while the path grows)."""
-    return (abs(cross) > task.max_path_error) | (abs(lean) > task.max_lean) | (abs(swing) > task.max_swing) | (
-        progress >= end
+    return (
+        (abs(cross) > task.max_path_error)
+        | (abs(lean) > task.max_lean)
+        | (abs(swing) > task.max_swing)
+        | (progress >= end)
     )
 
 
@@ -435,8 +529,9 @@ class Tasks:
     numpy's per-call overhead; both give the same bits (``tests/test_vector.py``).
     """
 
-    def __init__(self, task: TaskParams, model: mujoco.MjModel, n: int, time_limit_steps: int | None = None,
-                 single: bool = False):  # fmt: skip
+    def __init__(
+        self, task: TaskParams, model: mujoco.MjModel, n: int, time_limit_steps: int | None = None, single: bool = False
+    ):
         if single and n != 1:
             raise ValueError(f"single=True is a batch of one robot, got n = {n}")
         self.task, self.n, self.dt, self.single = task, n, task.dt, single
@@ -459,9 +554,14 @@ class Tasks:
         self.locate_ahead = max(40, int(math.ceil(2 * robot.top_speed * self.dt / SAMPLE_SPACING)))
         self.extend_margin = self.locate_ahead + _PREVIEW_OFFSETS[-1] + 3
         zones = task.friction_zones
-        mu_low = min((task.friction_range or (task.friction,))[0],
-                     min(z[3] for z in zones) if isinstance(zones, tuple) else
-                     RANDOM_ZONES["friction"][0] if zones == "random" else math.inf)  # fmt: skip
+        mu_low = min(
+            (task.friction_range or (task.friction,))[0],
+            min(z[3] for z in zones)
+            if isinstance(zones, tuple)
+            else RANDOM_ZONES["friction"][0]
+            if zones == "random"
+            else math.inf,
+        )
         horizon = math.ceil(2.0 * braking_distance(task.target_speed, mu_low, weak) / SAMPLE_SPACING)
         self.grow_margin = self.extend_margin + max(MIN_PROFILE_HORIZON, horizon)  # samples before a path's end
         if task.max_episode_seconds is not None:
@@ -550,8 +650,9 @@ class Tasks:
             cm = task.contact_model[int(rng.integers(len(task.contact_model)))]
             contact = self.contacts[i].replace(model=cm, friction=mu)
             self.set_contact(i, contact)
-        self.paths[i] = make_path(task.path, rng=rng, length=self.path_length, radius=task.path_radius,
-                                  max_curvature=task.max_curvature)  # fmt: skip
+        self.paths[i] = make_path(
+            task.path, rng=rng, length=self.path_length, radius=task.path_radius, max_curvature=task.max_curvature
+        )
         self.grows[i] = self.path_grows_by_default
         noise = task.reset_noise_scale
         qpos = init_qpos.copy()
@@ -718,8 +819,18 @@ class Tasks:
     def _observation(self, k, cross, heading, kappa, ax, ay, fa, previous, mu_now):
         """The observation, assembled by name (self.obs_names) from :func:`observation_terms`:
         an array (obs,) of one robot's floats, (n, obs) of a batch's arrays; and the terms."""
-        terms = observation_terms(k, cross, heading, kappa, ax, ay, self.task.target_speed, previous,
-                                  mu_now if self.task.observe_friction else None, fa)  # fmt: skip
+        terms = observation_terms(
+            k,
+            cross,
+            heading,
+            kappa,
+            ax,
+            ay,
+            self.task.target_speed,
+            previous,
+            mu_now if self.task.observe_friction else None,
+            fa,
+        )
         if not isinstance(cross, np.ndarray):
             return np.array(list(map(terms.__getitem__, self.obs_names))), terms
         obs = np.empty((len(cross), len(self.obs_names)))
@@ -799,8 +910,9 @@ class Tasks:
             for j in np.flatnonzero(near).tolist():
                 self._grow(int(rows[j]), float(t[j]))
         table = self.table
-        index, progress, cross, heading, kappa, flat = table.locate(rows, k["x"], k["y"], self.hint[sel], 15,
-                                                                    self.locate_ahead)  # fmt: skip
+        index, progress, cross, heading, kappa, flat = table.locate(
+            rows, k["x"], k["y"], self.hint[sel], 15, self.locate_ahead
+        )
         cursor, ref_d = table.advance(rows, self.ref_cursor[sel], t)
         ref_v = table.row("speed", flat)
         # reward_speed="schedule": the speed of the reference itself at this time (its last sample reached)
@@ -813,13 +925,32 @@ class Tasks:
         any_bad = not good.all()
         kept = self.prev_action[sel].copy() if any_bad else None
         self.prev_action[sel] = actions
-        obs, terms = self._observation(k, cross, heading, kappa, ahead[0].T, ahead[1].T, fa, actions.T,
-                                       self.mu_now[sel])  # fmt: skip
-        reward, term, info = self._outcome(k, terms, progress, ref_v, asked, ref_d, actions[:, 0], actions[:, 1],
-                                           self.progress[sel], self.end[sel], sensordata.T, mu_c, torsion_c, zone_c,
-                                           self.friction[sel], self.models[sel], bad,
-                                           self.radius if self.radii is None else self.radii[sel], self.start[sel],
-                                           self.steps[sel], rows)  # fmt: skip
+        obs, terms = self._observation(
+            k, cross, heading, kappa, ahead[0].T, ahead[1].T, fa, actions.T, self.mu_now[sel]
+        )
+        reward, term, info = self._outcome(
+            k,
+            terms,
+            progress,
+            ref_v,
+            asked,
+            ref_d,
+            actions[:, 0],
+            actions[:, 1],
+            self.progress[sel],
+            self.end[sel],
+            sensordata.T,
+            mu_c,
+            torsion_c,
+            zone_c,
+            self.friction[sel],
+            self.models[sel],
+            bad,
+            self.radius if self.radii is None else self.radii[sel],
+            self.start[sel],
+            self.steps[sel],
+            rows,
+        )
         if self.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
             good_rows = np.flatnonzero(good)
             obs[good_rows] = self._noisy(rows[good_rows], obs[good_rows])
@@ -871,13 +1002,32 @@ class Tasks:
         ref_v = prof.speeds[pp.index]
         asked = prof.speeds[cursor] if self.task.reward_speed == "schedule" else ref_v
         ax, ay, fa = self._look_ahead(0, pp.index)
-        obs, terms = self._observation(k, pp.cross_track, pp.heading, pp.curvature, ax, ay, fa, action,
-                                       float(self.mu_now[0]))  # fmt: skip
-        reward, term, info = self._outcome(k, terms, pp.progress, ref_v, asked, ref_d, action[0], action[1],
-                                           float(self.progress[0]), float(self.end[0]), sensordata.tolist(), mu_c,
-                                           torsion_c, zone_c, float(self.friction[0]), self.models[0], False,
-                                           self.radius if self.radii is None else float(self.radii[0]),
-                                           float(self.start[0]), steps, (0,))  # fmt: skip
+        obs, terms = self._observation(
+            k, pp.cross_track, pp.heading, pp.curvature, ax, ay, fa, action, float(self.mu_now[0])
+        )
+        reward, term, info = self._outcome(
+            k,
+            terms,
+            pp.progress,
+            ref_v,
+            asked,
+            ref_d,
+            action[0],
+            action[1],
+            float(self.progress[0]),
+            float(self.end[0]),
+            sensordata.tolist(),
+            mu_c,
+            torsion_c,
+            zone_c,
+            float(self.friction[0]),
+            self.models[0],
+            False,
+            self.radius if self.radii is None else float(self.radii[0]),
+            float(self.start[0]),
+            steps,
+            (0,),
+        )
         if self.noise is not None:
             obs = self._noisy([0], obs[None])[0]
         self.prev_action[0] = action
@@ -887,8 +1037,30 @@ class Tasks:
         truncated = self.time_limit_steps is not None and steps >= self.time_limit_steps
         return obs, reward, term, truncated, info  # Python numbers throughout (tests/test_env.py)
 
-    def _outcome(self, k, obs, progress, ref_v, asked, ref_d, drive, tilt, progress_before, end, sensors, mu_c, torsion_c,
-                 zone_c, mu, models, bad, radius, start, steps, rows):  # fmt: skip
+    def _outcome(
+        self,
+        k,
+        obs,
+        progress,
+        ref_v,
+        asked,
+        ref_d,
+        drive,
+        tilt,
+        progress_before,
+        end,
+        sensors,
+        mu_c,
+        torsion_c,
+        zone_c,
+        mu,
+        models,
+        bad,
+        radius,
+        start,
+        steps,
+        rows,
+    ):
         """(reward, terminated, info) of a step from its kinematics ``k``, observation terms
         ``obs`` and path progress: the task's reward, termination and info, one robot's numbers
         or a batch's arrays alike (``sensors``: sensordata indexed by sensor, its rows for a
@@ -912,24 +1084,49 @@ class Tasks:
                 for j in np.flatnonzero(early & ~bad).tolist():
                     future[j] = self.future_lag(int(rows[j]), int(steps[j]), float(progress[j] - start[j]))
         rest = maximum(task.horizon_steps - steps, 0) * 1.0  # the steps after this one to the horizon
-        terms = reward_terms(task, cross, cos_h, path_speed, asked, slip_speed, slipping, spin, drive, tilt, behind,
-                             early, future, rest)  # fmt: skip
+        terms = reward_terms(
+            task, cross, cos_h, path_speed, asked, slip_speed, slipping, spin, drive, tilt, behind, early, future, rest
+        )
         reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5] + terms[6] + terms[7]
         a = self.sensor  # the contact sensor: found, force, torque (world)
         fn = sensors[a + 3]
-        cone, tors, usage = friction_usage(fn, hypot(sensors[a + 1], sensors[a + 2]), abs(sensors[a + 6]), mu_c,
-                                           torsion_c)  # fmt: skip
+        cone, tors, usage = friction_usage(
+            fn, hypot(sensors[a + 1], sensors[a + 2]), abs(sensors[a + 6]), mu_c, torsion_c
+        )
         info = {  # in INFO_FIELDS' order
-            "reward_cross_track": terms[0], "reward_heading": terms[1], "reward_progress": terms[2],
-            "reward_slip": terms[3], "reward_spin": terms[4], "reward_ctrl": terms[5], "reward_lag": terms[6],
-            "reward_termination": terms[7], "slip_speed": slip_speed,
-            "spin_slip": spin, "cone_usage": cone, "torsion_usage": tors, "friction_usage": usage, "normal_force": fn,
-            "airborne": fn <= 0.0, "slipping": slipping, "cross_track_error": cross,
-            "path_curvature": kappa, "heading_error": arctan2(obs["sin_heading_error"], cos_h), "progress": progress,
-            "path_speed": path_speed, "speed": hypot(k["v0"], k["v1"]), "lean": k["lean"], "x_position": k["x"],
-            "y_position": k["y"], "friction": mu, "floor_friction": mu_c, "friction_zone": zone_c,
-            "contact_model": models, "reference_speed": ref_v, "reference_distance": ref_d, "sim_unstable": bad,
-        }  # fmt: skip
+            "reward_cross_track": terms[0],
+            "reward_heading": terms[1],
+            "reward_progress": terms[2],
+            "reward_slip": terms[3],
+            "reward_spin": terms[4],
+            "reward_ctrl": terms[5],
+            "reward_lag": terms[6],
+            "reward_termination": terms[7],
+            "slip_speed": slip_speed,
+            "spin_slip": spin,
+            "cone_usage": cone,
+            "torsion_usage": tors,
+            "friction_usage": usage,
+            "normal_force": fn,
+            "airborne": fn <= 0.0,
+            "slipping": slipping,
+            "cross_track_error": cross,
+            "path_curvature": kappa,
+            "heading_error": arctan2(obs["sin_heading_error"], cos_h),
+            "progress": progress,
+            "path_speed": path_speed,
+            "speed": hypot(k["v0"], k["v1"]),
+            "lean": k["lean"],
+            "x_position": k["x"],
+            "y_position": k["y"],
+            "friction": mu,
+            "floor_friction": mu_c,
+            "friction_zone": zone_c,
+            "contact_model": models,
+            "reference_speed": ref_v,
+            "reference_distance": ref_d,
+            "sim_unstable": bad,
+        }
         return reward, term, info
 
     def future_lag(self, i: int, steps: int, covered: float) -> float:

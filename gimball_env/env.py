@@ -15,8 +15,17 @@ from gymnasium.envs.mujoco import MujocoEnv
 
 from gimball_env import model as mdl
 from gimball_env.checks import _describe
-from gimball_env.core import (OBS_NAMES, PREVIEW_DISTANCES, REWARD_TERMS, SENTINEL, Tasks,
-                               cross_track_reward, observation_names, progress_reward, unstable_one)  # fmt: skip
+from gimball_env.core import (
+    OBS_NAMES,
+    PREVIEW_DISTANCES,
+    REWARD_TERMS,
+    SENTINEL,
+    Tasks,
+    cross_track_reward,
+    observation_names,
+    progress_reward,
+    unstable_one,
+)
 from gimball_env.params import ContactParams, RobotParams, SimParams
 from gimball_env.paths import SAMPLE_SPACING, Path
 from gimball_env.reference import SpeedProfile
@@ -25,8 +34,10 @@ from gimball_env.task import FIELDS, TaskParams, _did_you_mean, episode_steps_fo
 # GimBallEnv's signature: TaskParams' fields (keyword or positional) with their defaults
 _SIGNATURE = inspect.Signature(
     [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
-    + [inspect.Parameter(f.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=f.default, annotation=f.type)
-       for f in dataclasses.fields(TaskParams)]
+    + [
+        inspect.Parameter(f.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=f.default, annotation=f.type)
+        for f in dataclasses.fields(TaskParams)
+    ]
 )
 
 
@@ -44,7 +55,9 @@ def _check_action(action) -> tuple[float, float]:
     if isinstance(action, (str, bytes)):
         raise TypeError(f"action must be 2 real numbers, got {type(action).__name__}")
     if isinstance(action, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in action):
-        raise TypeError(f"action must be 2 real numbers, not booleans, got {_describe(action)}")  # numpy would take True as 1.0
+        raise TypeError(
+            f"action must be 2 real numbers, not booleans, got {_describe(action)}"
+        )  # numpy would take True as 1.0
     try:
         a = np.asarray(action)
     except (OverflowError, ValueError) as e:
@@ -71,18 +84,27 @@ def draw_path(viewer, path: Path, hint: int, zones=None) -> None:
     """Mark ``path`` in a Gymnasium MuJoCo viewer: a dot every 10 cm, green 4 m ahead of
     sample ``hint`` (the closest point), grey 2 m behind it; and the friction ``zones``
     ((k, 4): x, y, radius, mu; radius 0 for none) as blue discs on the floor."""
-    for x, y, r, _ in (() if zones is None else zones.tolist()):
+    for x, y, r, _ in () if zones is None else zones.tolist():
         if r > 0:
             # mjv_initGeom reads a cylinder's size as (radius, half-height, unused)
-            viewer.add_marker(pos=np.array([x, y, ZONE_HALF_HEIGHT]), size=np.array([r, ZONE_HALF_HEIGHT, 0.0]),
-                              rgba=np.array([0.25, 0.55, 0.95, 0.45]), type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                              label="")  # fmt: skip
+            viewer.add_marker(
+                pos=np.array([x, y, ZONE_HALF_HEIGHT]),
+                size=np.array([r, ZONE_HALF_HEIGHT, 0.0]),
+                rgba=np.array([0.25, 0.55, 0.95, 0.45]),
+                type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                label="",
+            )
     last = len(path.xs) - 1
     dots = [(j, (0.1, 0.6, 0.2, 0.9)) for j in range(hint, min(hint + 400, last), 10)]
     dots += [(j, (0.45, 0.45, 0.45, 0.8)) for j in range(max(hint - 200, 0), hint, 10)]
     for j, rgba in dots:
-        viewer.add_marker(pos=np.array([path.xs[j], path.ys[j], 0.002]), size=np.full(3, 0.012),
-                          rgba=np.array(rgba), type=mujoco.mjtGeom.mjGEOM_SPHERE, label="")  # fmt: skip
+        viewer.add_marker(
+            pos=np.array([path.xs[j], path.ys[j], 0.002]),
+            size=np.full(3, 0.012),
+            rgba=np.array(rgba),
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            label="",
+        )
 
 
 class GimBallEnv(MujocoEnv, utils.EzPickle):
@@ -481,7 +503,9 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             mujoco.mj_step(self.model, self.data, nstep=n)
 
     def _initialize_simulation(self):
-        model = mdl.build_model(self.task.robot, self._first_contact, self.sim, offwidth=self.width, offheight=self.height)
+        model = mdl.build_model(
+            self.task.robot, self._first_contact, self.sim, offwidth=self.width, offheight=self.height
+        )
         return model, mujoco.MjData(model)
 
     # -- Gymnasium API ------------------------------------------------------
@@ -526,8 +550,12 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         """Render as Gymnasium's MujocoEnv does, with the path drawn as markers: green dots 4 m
         ahead of the closest point, grey ones 2 m behind it."""
         if self.render_mode is not None and self.path is not None:
-            draw_path(self.mujoco_renderer._get_viewer(self.render_mode), self.path, self._hint,
-                      self._tasks.zones[0] if self._tasks.zoned else None)
+            draw_path(
+                self.mujoco_renderer._get_viewer(self.render_mode),
+                self.path,
+                self._hint,
+                self._tasks.zones[0] if self._tasks.zoned else None,
+            )
         return super().render()
 
     def _get_reset_info(self) -> dict[str, Any]:

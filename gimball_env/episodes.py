@@ -25,8 +25,19 @@ from gimball_env.core import REWARD_TERMS
 REWARD_FIELDS = tuple(f"reward_{t}" for t in REWARD_TERMS)  # summed in this order, as the env sums them
 assert len(REWARD_FIELDS) == 8
 # the info fields an episode keeps per step (its stable steps)
-COLUMNS = ("cross_track_error", "slip_speed", "slipping", "friction_zone", "path_curvature", "speed", "progress",
-           "path_speed", "spin_slip", "friction_usage", "reference_distance")  # fmt: skip
+COLUMNS = (
+    "cross_track_error",
+    "slip_speed",
+    "slipping",
+    "friction_zone",
+    "path_curvature",
+    "speed",
+    "progress",
+    "path_speed",
+    "spin_slip",
+    "friction_usage",
+    "reference_distance",
+)
 _BOOL = ("slipping",)
 _INT = ("friction_zone",)
 
@@ -96,8 +107,13 @@ class EpisodeRecorder:
         self._open = [None] * self.n
 
     def begin(self, i: int, start_progress: float, seed: int | None = None) -> None:
-        self._open[i] = {"seed": seed, "start": float(start_progress), "steps": 0, "return": 0.0,
-                         "rows": {k: [] for k in COLUMNS}}  # fmt: skip
+        self._open[i] = {
+            "seed": seed,
+            "start": float(start_progress),
+            "steps": 0,
+            "return": 0.0,
+            "rows": {k: [] for k in COLUMNS},
+        }
 
     def active(self, i: int) -> bool:
         return self._open[i] is not None
@@ -117,10 +133,22 @@ class EpisodeRecorder:
         if not (terminated or truncated):
             return None
         self._open[i] = None
-        cols = {k: np.array(v, dtype=bool if k in _BOOL else np.int64 if k in _INT else np.float64)
-                for k, v in ep["rows"].items()}  # fmt: skip
-        out = Episode(ep["seed"], ep["steps"], self.dt, self.target_speed, ep["start"], ep["return"], bool(terminated),
-                      bool(truncated), unstable, cols)  # fmt: skip
+        cols = {
+            k: np.array(v, dtype=bool if k in _BOOL else np.int64 if k in _INT else np.float64)
+            for k, v in ep["rows"].items()
+        }
+        out = Episode(
+            ep["seed"],
+            ep["steps"],
+            self.dt,
+            self.target_speed,
+            ep["start"],
+            ep["return"],
+            bool(terminated),
+            bool(truncated),
+            unstable,
+            cols,
+        )
         if not unstable:
             out.reference_end = float(info["reference_distance"])
         elif self.reference_at is not None:

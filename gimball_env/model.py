@@ -205,8 +205,20 @@ class RobotFields:
     ``set_const``.  The visual geoms (axle, marker dots) stay the nominal robot's."""
 
     # the fields write sets: a batch expands each of them per simulation
-    FIELDS = ("body_mass", "body_inertia", "body_ipos", "body_pos", "qpos0", "qpos_spring", "geom_size", "geom_rbound",
-              "geom_aabb", "actuator_gainprm", "actuator_biasprm", "dof_frictionloss")  # fmt: skip
+    FIELDS = (
+        "body_mass",
+        "body_inertia",
+        "body_ipos",
+        "body_pos",
+        "qpos0",
+        "qpos_spring",
+        "geom_size",
+        "geom_rbound",
+        "geom_aabb",
+        "actuator_gainprm",
+        "actuator_biasprm",
+        "dof_frictionloss",
+    )
 
     def __init__(self, model: mujoco.MjModel):
         body = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731

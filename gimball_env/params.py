@@ -90,8 +90,13 @@ class RobotParams:
             if name in OFFSETS:  # a centre-of-mass offset: either sign, inside the shell
                 value = real(name, getattr(self, name), lo=-self.radius, hi=self.radius, lo_open=True, hi_open=True)
             else:
-                value = real(name, getattr(self, name), lo=0.0, hi=ROBOT_LIMITS.get(name, ROBOT_LIMIT),
-                             lo_open=name not in ZERO_ALLOWED)  # fmt: skip
+                value = real(
+                    name,
+                    getattr(self, name),
+                    lo=0.0,
+                    hi=ROBOT_LIMITS.get(name, ROBOT_LIMIT),
+                    lo_open=name not in ZERO_ALLOWED,
+                )
             object.__setattr__(self, name, value)
         if self.shell_inertia_ratio < 0.5:
             # principal moments (I, I0, I) of a real body obey I0 <= I + I
@@ -105,9 +110,7 @@ class RobotParams:
                 f"{self.pendulum_mass} + {self.yoke_mass} >= {self.total_mass}"
             )
         if self.pendulum_length >= self.radius:
-            raise ValueError(
-                f"pendulum_length must be < radius ({self.radius} m), got {self.pendulum_length}"
-            )
+            raise ValueError(f"pendulum_length must be < radius ({self.radius} m), got {self.pendulum_length}")
         if math.hypot(self.pendulum_length, self.pendulum_offset_x, self.pendulum_offset_y) >= self.radius:
             raise ValueError(
                 "the pendulum's centre of mass must lie inside the shell: hypot(pendulum_length, "
@@ -226,9 +229,13 @@ class SimParams:
     solref_factor: float = 2.0
 
     def __post_init__(self):
-        object.__setattr__(self, "timestep", real("timestep", self.timestep, lo=MIN_TIMESTEP, hi=MAX_TIMESTEP, lo_open=False))
+        object.__setattr__(
+            self, "timestep", real("timestep", self.timestep, lo=MIN_TIMESTEP, hi=MAX_TIMESTEP, lo_open=False)
+        )
         # MuJoCo clamps solref below 2h; above 100 h the floor is a sponge
-        object.__setattr__(self, "solref_factor", real("solref_factor", self.solref_factor, lo=2.0, hi=100.0, lo_open=False))
+        object.__setattr__(
+            self, "solref_factor", real("solref_factor", self.solref_factor, lo=2.0, hi=100.0, lo_open=False)
+        )
         choice("integrator", self.integrator, INTEGRATORS)
 
     @property

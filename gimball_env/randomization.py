@@ -59,16 +59,36 @@ MAX_FACTOR = 5.0  # a relative range's largest factor: beyond it the robot is an
 PRESETS = {
     "none": None,
     "mild": {
-        "radius": 0.005, "shell_mass": 0.05, "shell_axial_inertia": 0.1, "shell_inertia_ratio": 0.05,
-        "pendulum_mass": 0.05, "pendulum_length": 0.05, "pendulum_inertia": 0.1, "pendulum_offset": 0.05,
-        "yoke_mass": 0.2, "drive_stall_torque": 0.1, "drive_no_load_speed": 0.1, "tilt_kp": 0.1,
-        "tilt_kv": 0.1, "joint_friction": 0.01,
+        "radius": 0.005,
+        "shell_mass": 0.05,
+        "shell_axial_inertia": 0.1,
+        "shell_inertia_ratio": 0.05,
+        "pendulum_mass": 0.05,
+        "pendulum_length": 0.05,
+        "pendulum_inertia": 0.1,
+        "pendulum_offset": 0.05,
+        "yoke_mass": 0.2,
+        "drive_stall_torque": 0.1,
+        "drive_no_load_speed": 0.1,
+        "tilt_kp": 0.1,
+        "tilt_kv": 0.1,
+        "joint_friction": 0.01,
     },
     "hard": {
-        "radius": 0.02, "shell_mass": 0.15, "shell_axial_inertia": 0.3, "shell_inertia_ratio": 0.15,
-        "pendulum_mass": 0.15, "pendulum_length": 0.15, "pendulum_inertia": 0.3, "pendulum_offset": 0.15,
-        "yoke_mass": 0.5, "drive_stall_torque": 0.3, "drive_no_load_speed": 0.25, "tilt_kp": 0.3,
-        "tilt_kv": 0.5, "joint_friction": 0.03,
+        "radius": 0.02,
+        "shell_mass": 0.15,
+        "shell_axial_inertia": 0.3,
+        "shell_inertia_ratio": 0.15,
+        "pendulum_mass": 0.15,
+        "pendulum_length": 0.15,
+        "pendulum_inertia": 0.3,
+        "pendulum_offset": 0.15,
+        "yoke_mass": 0.5,
+        "drive_stall_torque": 0.3,
+        "drive_no_load_speed": 0.25,
+        "tilt_kp": 0.3,
+        "tilt_kv": 0.5,
+        "joint_friction": 0.03,
     },
 }
 
@@ -81,6 +101,7 @@ DOMAIN_PRESETS = {
     "mild": {"robot_randomization": "mild", "observation_noise": 0.5, "action_latency": (0, 1), "pushes": 0.1},
     "hard": {"robot_randomization": "hard", "observation_noise": 1.0, "action_latency": (0, 2), "pushes": 0.2},
 }
+
 
 def _range(name: str, kind: str, value) -> tuple[float, float]:
     at = f"robot_randomization[{name!r}]"
@@ -111,18 +132,24 @@ def check(value, nominal: RobotParams) -> tuple | None:
         return None
     if isinstance(value, str):
         if value not in PRESETS:
-            raise ValueError(f"robot_randomization must be one of {tuple(PRESETS)} or a dict of ranges keyed "
-                             f"by {tuple(PARAMETERS)}, got {value!r}{did_you_mean(value, PRESETS)}")  # fmt: skip
+            raise ValueError(
+                f"robot_randomization must be one of {tuple(PRESETS)} or a dict of ranges keyed "
+                f"by {tuple(PARAMETERS)}, got {value!r}{did_you_mean(value, PRESETS)}"
+            )
         value = PRESETS[value]
         if value is None:
             return None
     if not isinstance(value, dict):
-        raise TypeError(f"robot_randomization must be a preset name {tuple(PRESETS)}, a dict of ranges or None, "
-                        f"got {type(value).__name__}")  # fmt: skip
+        raise TypeError(
+            f"robot_randomization must be a preset name {tuple(PRESETS)}, a dict of ranges or None, "
+            f"got {type(value).__name__}"
+        )
     for key in value:
         if key not in PARAMETERS:
-            raise ValueError(f"robot_randomization: unknown parameter {key!r}{did_you_mean(key, PARAMETERS)}; "
-                             f"parameters: {tuple(PARAMETERS)}")  # fmt: skip
+            raise ValueError(
+                f"robot_randomization: unknown parameter {key!r}{did_you_mean(key, PARAMETERS)}; "
+                f"parameters: {tuple(PARAMETERS)}"
+            )
     spec = tuple((name, *_range(name, PARAMETERS[name][0], value[name])) for name in PARAMETERS if name in value)
     if not spec:
         return None
@@ -141,8 +168,10 @@ def _corners(spec) -> list[dict]:
     centre of mass inside the shell)."""
     lo = {name: (a, a) for name, a, _ in spec}
     hi = {name: (b, b) for name, _, b in spec}
-    worst = {**{k: lo[k] for k in ("radius",) if k in lo},
-             **{k: hi[k] for k in ("pendulum_length", "joint_friction") if k in hi}}
+    worst = {
+        **{k: lo[k] for k in ("radius",) if k in lo},
+        **{k: hi[k] for k in ("pendulum_length", "joint_friction") if k in hi},
+    }
     if "pendulum_offset" in lo:
         big = max(abs(lo["pendulum_offset"][0]), abs(hi["pendulum_offset"][0]))
         worst["pendulum_offset"] = (big, big)
@@ -171,8 +200,16 @@ def robot(nominal: RobotParams, values: dict) -> RobotParams:
         mp = nominal.pendulum_mass * f.get("pendulum_mass", 1.0)
         my = nominal.yoke_mass * f.get("yoke_mass", 1.0)
         changes.update(total_mass=shell + mp + my, pendulum_mass=mp, yoke_mass=my)
-    for name in ("shell_axial_inertia", "shell_inertia_ratio", "pendulum_length", "pendulum_inertia", "drive_stall_torque", "drive_no_load_speed", "tilt_kp",
-                 "tilt_kv"):  # fmt: skip
+    for name in (
+        "shell_axial_inertia",
+        "shell_inertia_ratio",
+        "pendulum_length",
+        "pendulum_inertia",
+        "drive_stall_torque",
+        "drive_no_load_speed",
+        "tilt_kp",
+        "tilt_kv",
+    ):
         if name in f:
             changes[name] = getattr(nominal, name) * f[name]
     if "pendulum_offset" in values:

@@ -133,9 +133,17 @@ class SpeedProfile:
         return np.array([self._distance(self.cursor_at(x), x) for x in np.asarray(t, float).tolist()])
 
 
-def speed_profile(s, curvature, mu, contact_model: str, robot: RobotParams, target_speed: float,
-                  patch_diameter: float, start_speed: float = 0.0, previous: SpeedProfile | None = None
-                  ) -> SpeedProfile:  # fmt: skip
+def speed_profile(
+    s,
+    curvature,
+    mu,
+    contact_model: str,
+    robot: RobotParams,
+    target_speed: float,
+    patch_diameter: float,
+    start_speed: float = 0.0,
+    previous: SpeedProfile | None = None,
+) -> SpeedProfile:
     """The feasible speed profile along samples at arc lengths ``s`` (n,) with ``curvature`` (n,)
     and the floor's friction ``mu`` (n,) under each (see the module doc). ``start_speed``: the
     speed at s[0] (0: from rest).
@@ -182,8 +190,9 @@ def speed_profile(s, curvature, mu, contact_model: str, robot: RobotParams, targ
         u[:keep] = previous._forward[:keep].tolist()
     share_l, most_l = share.tolist(), most.tolist()
     forward = _forward(u, share_l, most_l, two_ds, a_pend, max(keep - 1, 0))
-    final = _backward(forward.copy(), share_l, most_l, two_ds, a_pend,
-                      None if previous is None else previous._final, keep)  # fmt: skip
+    final = _backward(
+        forward.copy(), share_l, most_l, two_ds, a_pend, None if previous is None else previous._final, keep
+    )
     v = np.sqrt(final)  # (correctly rounded, as math.sqrt)
     with np.errstate(divide="ignore"):
         dt = np.where(v[:-1] + v[1:] > 0, 2.0 * ds / (v[:-1] + v[1:]), np.inf)
@@ -236,10 +245,18 @@ def _backward(u, share, most, two_ds, a_pend, old: np.ndarray | None = None, bel
     return u
 
 
-def path_profile(path, floor_mu, contact_model: str, robot: RobotParams, target_speed: float,
-                 patch_diameter: float, previous: SpeedProfile | None = None) -> SpeedProfile:  # fmt: skip
+def path_profile(
+    path,
+    floor_mu,
+    contact_model: str,
+    robot: RobotParams,
+    target_speed: float,
+    patch_diameter: float,
+    previous: SpeedProfile | None = None,
+) -> SpeedProfile:
     """:func:`speed_profile` over a :class:`gimball_env.paths.Path`, from rest at its start,
     ``floor_mu`` the friction under each of its samples (an array, or one number); ``previous``:
     the profile of the path before it grew (its work reused, the numbers the same)."""
-    return speed_profile(path.s, path.curvature, floor_mu, contact_model, robot, target_speed, patch_diameter,
-                         previous=previous)
+    return speed_profile(
+        path.s, path.curvature, floor_mu, contact_model, robot, target_speed, patch_diameter, previous=previous
+    )

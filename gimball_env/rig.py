@@ -47,8 +47,12 @@ class RigConfig:
     drive_kv: float = 20.0  # N m s / rad
 
 
-def rig_mjcf(cfg: RigConfig, robot: RobotParams = RobotParams(), contact: ContactParams = ContactParams(),
-             sim: SimParams = RIG_SIM) -> str:  # fmt: skip
+def rig_mjcf(
+    cfg: RigConfig,
+    robot: RobotParams = RobotParams(),
+    contact: ContactParams = ContactParams(),
+    sim: SimParams = RIG_SIM,
+) -> str:
     R, I0 = robot.radius, robot.shell_axial_inertia
     I = I0 * (cfg.inertia_ratio if cfg.inertia_ratio is not None else robot.shell_inertia_ratio)
     izz = cfg.Ipz + YAW_FRAME_INERTIA  # the frame only turns about the vertical: only izz acts
@@ -121,18 +125,30 @@ def settle(model: mujoco.MjModel, data: mujoco.MjData) -> float:
     return float(data.qpos[model.joint("spin").qposadr[0]])
 
 
-def drive_commands(model: mujoco.MjModel, theta: float, kv: float, angle, omega, omega_dot,
-                   robot: RobotParams = RobotParams()) -> np.ndarray:
+def drive_commands(
+    model: mujoco.MjModel, theta: float, kv: float, angle, omega, omega_dot, robot: RobotParams = RobotParams()
+) -> np.ndarray:
     """Open-loop controls (n, 2) imposing omega(t) on the spin hinge: step i acts
     over [i h, (i+1) h] from the state at i h, with the PD target angle[i],
     velocity feed-forward kv omega[i] and inertial feed-forward i_eff omega_dot[i],
-    i_eff = I0 + m (R cos theta)^2 (the spin plus the rolling mass)."""  # fmt: skip
-    i_eff = float(model.body_inertia[model.body(SHELL).id, 1]) + robot.total_mass * (robot.radius * math.cos(theta)) ** 2
-    return np.stack([np.asarray(angle, float), kv * np.asarray(omega, float) + i_eff * np.asarray(omega_dot, float)], axis=1)
+    i_eff = I0 + m (R cos theta)^2 (the spin plus the rolling mass)."""
+    i_eff = (
+        float(model.body_inertia[model.body(SHELL).id, 1]) + robot.total_mass * (robot.radius * math.cos(theta)) ** 2
+    )
+    return np.stack(
+        [np.asarray(angle, float), kv * np.asarray(omega, float) + i_eff * np.asarray(omega_dot, float)], axis=1
+    )
 
 
-def run_rig(cfg: RigConfig = RigConfig(), duration: float = 100.0, *, robot: RobotParams = RobotParams(),
-            contact: ContactParams = ContactParams(), sim: SimParams = RIG_SIM, record_every: float = 0.05) -> RigRun:  # fmt: skip
+def run_rig(
+    cfg: RigConfig = RigConfig(),
+    duration: float = 100.0,
+    *,
+    robot: RobotParams = RobotParams(),
+    contact: ContactParams = ContactParams(),
+    sim: SimParams = RIG_SIM,
+    record_every: float = 0.05,
+) -> RigRun:
     """Run the rig from rest under ``cfg.profile`` and record every ``record_every`` s."""
     model = mujoco.MjModel.from_xml_string(rig_mjcf(cfg, robot, contact, sim))
     data = mujoco.MjData(model)
@@ -147,8 +163,9 @@ def run_rig(cfg: RigConfig = RigConfig(), duration: float = 100.0, *, robot: Rob
     prof = cfg.profile
     q0 = settle(model, data)
     t = np.arange(n) * h
-    control = drive_commands(model, cfg.theta, cfg.drive_kv, q0 + prof.angle(t), prof.omega(t),
-                             prof.omega_dot(t + 0.5 * h), robot)  # fmt: skip
+    control = drive_commands(
+        model, cfg.theta, cfg.drive_kv, q0 + prof.angle(t), prof.omega(t), prof.omega_dot(t + 0.5 * h), robot
+    )
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(model, spec))
     mujoco.mj_getState(model, data, state, spec)
@@ -156,19 +173,27 @@ def run_rig(cfg: RigConfig = RigConfig(), duration: float = 100.0, *, robot: Rob
     nq = model.nq
     rec = [state[[0, 1 + jx, 1 + jy, 1 + jyaw, 1 + jspin, 1 + nq + vyaw, 1 + nq + vspin]]]
     for i in range(0, n, every):
-        out, _ = rollout.rollout(model, data, state, control[None, i : i + every], initial_warmstart=data.qacc_warmstart)
+        out, _ = rollout.rollout(
+            model, data, state, control[None, i : i + every], initial_warmstart=data.qacc_warmstart
+        )
         state = out[0, -1]
         rec.append(state[[0, 1 + jx, 1 + jy, 1 + jyaw, 1 + jspin, 1 + nq + vyaw, 1 + nq + vspin]])
     arr = np.array(rec)
     return RigRun(*arr.T, J=J, I0=I0, theta=cfg.theta, radius=robot.radius)
 
 
-def max_friction_usage(cfg: RigConfig, contact: ContactParams, *, robot: RobotParams = RobotParams(),
-                       sim: SimParams = RIG_SIM, until: float | None = None) -> tuple[float, float]:
+def max_friction_usage(
+    cfg: RigConfig,
+    contact: ContactParams,
+    *,
+    robot: RobotParams = RobotParams(),
+    sim: SimParams = RIG_SIM,
+    until: float | None = None,
+) -> tuple[float, float]:
     """Run the acceleration phase stepping in Python and return the largest
     elliptic friction usage of the contact (the slip measure of
     :class:`gimball_env.contact.SlipMeter`, 1 = on the cone: sliding) and the
-    largest |spin slip| (rad/s) over it."""  # fmt: skip
+    largest |spin slip| (rad/s) over it."""
     from gimball_env.contact import SlipMeter
 
     model = mujoco.MjModel.from_xml_string(rig_mjcf(cfg, robot, contact, sim))
@@ -180,8 +205,9 @@ def max_friction_usage(cfg: RigConfig, contact: ContactParams, *, robot: RobotPa
     vyaw, vspin = int(model.joint("yaw").dofadr[0]), int(model.joint("spin").dofadr[0])
     n = int(round((until if until is not None else prof.accel_time) / h))
     ts = np.arange(n) * h
-    control = drive_commands(model, cfg.theta, cfg.drive_kv, q0 + prof.angle(ts), prof.omega(ts),
-                             prof.omega_dot(ts + 0.5 * h), robot)  # fmt: skip
+    control = drive_commands(
+        model, cfg.theta, cfg.drive_kv, q0 + prof.angle(ts), prof.omega(ts), prof.omega_dot(ts + 0.5 * h), robot
+    )
     usage = slip = 0.0
     sin_t = math.sin(cfg.theta)
     for i in range(n):
@@ -194,15 +220,23 @@ def max_friction_usage(cfg: RigConfig, contact: ContactParams, *, robot: RobotPa
     return usage, slip
 
 
-def slip_onset_diameter(mu: float, cfg: RigConfig = RigConfig(), *, robot: RobotParams = RobotParams(),
-                        sim: SimParams = RIG_SIM, lo: float = 5e-5, hi: float = 0.02, rtol: float = 1e-3,
-                        usage_limit: float = 1.0 - 1e-3) -> float:
+def slip_onset_diameter(
+    mu: float,
+    cfg: RigConfig = RigConfig(),
+    *,
+    robot: RobotParams = RobotParams(),
+    sim: SimParams = RIG_SIM,
+    lo: float = 5e-5,
+    hi: float = 0.02,
+    rtol: float = 1e-3,
+    usage_limit: float = 1.0 - 1e-3,
+) -> float:
     """Smallest patch diameter (m) at which the spin does not slip during the acceleration.
 
     "Slips" means the contact reaches MuJoCo's elliptic friction cone
     (usage >= ``usage_limit``: the solver's 1e-3 tolerance below 1).  Bisection
     on log d to relative width ``rtol``; lo is raised to MuJoCo's torsion floor.
-    """  # fmt: skip
+    """
     from gimball_env.params import MIN_TORSION_COEFFICIENT
 
     lo = max(lo, 3 * MIN_TORSION_COEFFICIENT / mu * 1.0001)

@@ -29,8 +29,14 @@ class GimBallVecEnv(VecEnv):
     ``gym.make`` would add (600 at the default dt).
     """
 
-    def __init__(self, num_envs: int = 1, *, nthread: int = 0, max_episode_steps: int | None = DEFAULT_EPISODE_STEPS,
-                 **env_kwargs):  # fmt: skip
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        nthread: int = 0,
+        max_episode_steps: int | None = DEFAULT_EPISODE_STEPS,
+        **env_kwargs,
+    ):
         self.engine = GimBallBatch(num_envs, nthread=nthread, max_episode_steps=max_episode_steps, **env_kwargs)
         e = self.engine
         self.obs_names = e.tasks.obs_names
@@ -98,8 +104,9 @@ class GimBallVecEnv(VecEnv):
         self._actions = None
         bad = info["sim_unstable"].tolist()
         columns = [info[k].tolist() for k in INFO_FIELDS]
-        infos = [{"sim_unstable": True} if bad[i] else dict(zip(INFO_FIELDS, row))
-                 for i, row in enumerate(zip(*columns))]  # fmt: skip
+        infos = [
+            {"sim_unstable": True} if bad[i] else dict(zip(INFO_FIELDS, row)) for i, row in enumerate(zip(*columns))
+        ]
         dones = terminated | truncated
         for info_i, limit in zip(infos, (truncated & ~terminated).tolist()):  # as DummyVecEnv, every step
             info_i["TimeLimit.truncated"] = limit
@@ -134,22 +141,31 @@ class GimBallVecEnv(VecEnv):
         per_env = {"contact": t.contacts, "path": t.paths, "np_random": self.engine.rngs}
         if attr_name in per_env:
             return [per_env[attr_name][i] for i in ids]
-        shared = {"render_mode": self.render_mode, "obs_names": self.obs_names, "task": self.engine.task,
-                  "dt": self.engine.dt, "spec": None}  # fmt: skip
+        shared = {
+            "render_mode": self.render_mode,
+            "obs_names": self.obs_names,
+            "task": self.engine.task,
+            "dt": self.engine.dt,
+            "spec": None,
+        }
         if attr_name in shared:
             return [shared[attr_name]] * len(ids)
         if attr_name in FIELDS:
             return [getattr(self.engine.task, attr_name)] * len(ids)
-        raise AttributeError(f"GimBallVecEnv has no per-env attribute {attr_name!r}; it has "
-                             f"{sorted([*per_env, *shared])}")  # fmt: skip
+        raise AttributeError(
+            f"GimBallVecEnv has no per-env attribute {attr_name!r}; it has {sorted([*per_env, *shared])}"
+        )
 
     def set_attr(self, attr_name: str, value, indices=None) -> None:
-        raise AttributeError(f"set_attr({attr_name!r}): the envs of a batch share one task definition and "
-                             "cannot be changed one by one; make a new GimBallVecEnv with the kwargs wanted")  # fmt: skip
+        raise AttributeError(
+            f"set_attr({attr_name!r}): the envs of a batch share one task definition and "
+            "cannot be changed one by one; make a new GimBallVecEnv with the kwargs wanted"
+        )
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list:
-        raise AttributeError(f"env_method({method_name!r}): a GimBallVecEnv has no per-env env objects; "
-                             "use its own reset/step/render")  # fmt: skip
+        raise AttributeError(
+            f"env_method({method_name!r}): a GimBallVecEnv has no per-env env objects; use its own reset/step/render"
+        )
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False] * len(self._get_indices(indices))

@@ -32,8 +32,7 @@ MAX_FRAME_SKIP = 100_000
 # where it ends; max_episode_seconds asking for more is refused.
 MAX_PATH_LENGTH = 1000.0  # m
 DEFAULT_EPISODE_STEPS = 600  # the registered TimeLimit (gimball_env.MAX_EPISODE_STEPS)
-CAMERA_CONFIG_KEYS = ("type", "fixedcamid", "trackbodyid", "lookat", "distance", "azimuth", "elevation",
-                      "orthographic")  # fmt: skip
+CAMERA_CONFIG_KEYS = ("type", "fixedcamid", "trackbodyid", "lookat", "distance", "azimuth", "elevation", "orthographic")
 # what the progress reward pays speed against: the fixed target speed (v0), or the feasible
 # speed profile under the robot (gimball_env.reference; the v1 tasks)
 # speed profile under the robot (gimball_env.reference; the v1 tasks), or the speed of the profile's
@@ -186,10 +185,20 @@ class TaskParams:
         try:
             set_("target_speed", real("target_speed", self.target_speed, lo=0.0, hi=top))
         except ValueError:
-            raise ValueError(f"target_speed must be in (0, {top:.3g}] m/s (R * drive_no_load_speed), "
-                             f"got {self.target_speed!r}") from None  # fmt: skip
-        for name in ("cross_track_weight", "heading_weight", "progress_weight", "slip_weight", "spin_weight",
-                     "ctrl_cost_weight", "lag_weight", "slipping_weight", "termination_weight"):  # fmt: skip
+            raise ValueError(
+                f"target_speed must be in (0, {top:.3g}] m/s (R * drive_no_load_speed), got {self.target_speed!r}"
+            ) from None
+        for name in (
+            "cross_track_weight",
+            "heading_weight",
+            "progress_weight",
+            "slip_weight",
+            "spin_weight",
+            "ctrl_cost_weight",
+            "lag_weight",
+            "slipping_weight",
+            "termination_weight",
+        ):
             set_(name, real(name, getattr(self, name), lo=0.0, hi=WEIGHT_LIMIT, lo_open=False))
         set_("tracking_scale", real("tracking_scale", self.tracking_scale, lo=1e-3, hi=100.0, lo_open=False))
         set_("max_path_error", real("max_path_error", self.max_path_error, lo=0.0, hi=1e3))
@@ -200,8 +209,10 @@ class TaskParams:
         SimParams(timestep=self.timestep, integrator=self.integrator)  # validates both
         set_("timestep", float(self.timestep))
         if self.dt > MAX_DT:
-            raise ValueError(f"frame_skip * timestep (the env's dt) must be <= {MAX_DT} s, got "
-                             f"{self.frame_skip} * {self.timestep} = {self.dt:g} s")  # fmt: skip
+            raise ValueError(
+                f"frame_skip * timestep (the env's dt) must be <= {MAX_DT} s, got "
+                f"{self.frame_skip} * {self.timestep} = {self.dt:g} s"
+            )
         if self.render_mode is not None:
             choice("render_mode", self.render_mode, RENDER_MODES)
         set_("width", integer("width", self.width, lo=1, hi=MAX_RENDER_SIZE))
@@ -218,20 +229,25 @@ class TaskParams:
         set_("observe_friction", flag("observe_friction", self.observe_friction))
         set_("observe_floor_ahead", flag("observe_floor_ahead", self.observe_floor_ahead))
         set_("action_latency", _latency(self.action_latency))
-        set_("observation_noise", real("observation_noise", self.observation_noise, lo=0.0, hi=MAX_NOISE_SCALE,
-                                       lo_open=False))
+        set_(
+            "observation_noise",
+            real("observation_noise", self.observation_noise, lo=0.0, hi=MAX_NOISE_SCALE, lo_open=False),
+        )
         set_("pushes", _pushes(self.pushes))
         set_("actuator_lag", _lag(self.actuator_lag))
         slowest = randomization.extremes(self.robot, self.robot_randomization)[2]
         if self.target_speed > slowest.top_speed:
-            raise ValueError(f"target_speed {self.target_speed:g} m/s is above the top speed of the slowest robot "
-                             f"robot_randomization draws ({slowest.top_speed:.3g} m/s, R * drive_no_load_speed): "
-                             f"narrow its radius or drive_no_load_speed range, or lower target_speed")  # fmt: skip
+            raise ValueError(
+                f"target_speed {self.target_speed:g} m/s is above the top speed of the slowest robot "
+                f"robot_randomization draws ({slowest.top_speed:.3g} m/s, R * drive_no_load_speed): "
+                f"narrow its radius or drive_no_load_speed range, or lower target_speed"
+            )
         set_("reward_speed", choice("reward_speed", self.reward_speed, REWARD_SPEEDS))
         set_("reward_form", choice("reward_form", self.reward_form, REWARD_FORMS))
         set_("friction_zones", _friction_zones(self.friction_zones))
-        set_("zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1,
-                                             hi=self.frame_skip))
+        set_(
+            "zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1, hi=self.frame_skip)
+        )
         if isinstance(self.friction_zones, tuple):
             for cm in self.contact_model:  # the torsion floor binds at the lowest zone friction too
                 ContactParams(cm, min(z[3] for z in self.friction_zones), self.patch_diameter)
@@ -243,19 +259,26 @@ class TaskParams:
         never overrides a choice silently (one given at its default value is the preset's)."""
         name = "none" if self.domain_randomization is None else self.domain_randomization
         if isinstance(name, str) and name not in randomization.DOMAIN_PRESETS:
-            raise ValueError(f"domain_randomization must be one of {tuple(randomization.DOMAIN_PRESETS)}, got "
-                             f"{name!r}{_did_you_mean(name, randomization.DOMAIN_PRESETS)}")  # fmt: skip
+            raise ValueError(
+                f"domain_randomization must be one of {tuple(randomization.DOMAIN_PRESETS)}, got "
+                f"{name!r}{_did_you_mean(name, randomization.DOMAIN_PRESETS)}"
+            )
         name = choice("domain_randomization", name, randomization.DOMAIN_PRESETS)
         preset = randomization.DOMAIN_PRESETS[name]
-        norm = {"robot_randomization": lambda v: randomization.check(v, self.robot),
-                "observation_noise": lambda v: real("observation_noise", v, lo=0.0, hi=MAX_NOISE_SCALE, lo_open=False),
-                "action_latency": _latency, "pushes": _pushes}  # fmt: skip
+        norm = {
+            "robot_randomization": lambda v: randomization.check(v, self.robot),
+            "observation_noise": lambda v: real("observation_noise", v, lo=0.0, hi=MAX_NOISE_SCALE, lo_open=False),
+            "action_latency": _latency,
+            "pushes": _pushes,
+        }
         defaults = {f.name: f.default for f in dataclasses.fields(self)}
         for key, value in preset.items():
             given = norm[key](getattr(self, key))
             if given not in (norm[key](defaults[key]), norm[key](value)):
-                raise ValueError(f"domain_randomization={name!r} sets {', '.join(preset)}; give either it or them, "
-                                 f"not both (got {key}={getattr(self, key)!r})")  # fmt: skip
+                raise ValueError(
+                    f"domain_randomization={name!r} sets {', '.join(preset)}; give either it or them, "
+                    f"not both (got {key}={getattr(self, key)!r})"
+                )
             set_(key, value)
         return name
 
@@ -292,10 +315,17 @@ class TaskParams:
     def weights(self) -> dict[str, float]:
         """Reward-term weights, keyed by term name (env.REWARD_TERMS), and "slipping" (the slip
         term's cost per step spent slipping)."""
-        return {"cross_track": self.cross_track_weight, "heading": self.heading_weight,
-                "progress": self.progress_weight, "slip": self.slip_weight, "spin": self.spin_weight,
-                "ctrl": self.ctrl_cost_weight, "lag": self.lag_weight,
-                "termination": self.termination_weight, "slipping": self.slipping_weight}  # fmt: skip
+        return {
+            "cross_track": self.cross_track_weight,
+            "heading": self.heading_weight,
+            "progress": self.progress_weight,
+            "slip": self.slip_weight,
+            "spin": self.spin_weight,
+            "ctrl": self.ctrl_cost_weight,
+            "lag": self.lag_weight,
+            "termination": self.termination_weight,
+            "slipping": self.slipping_weight,
+        }
 
     @property
     def fastest_robot(self) -> RobotParams:
@@ -365,8 +395,9 @@ def _friction_zones(zones):
     if zones is None or (isinstance(zones, str) and choice("friction_zones", zones, ("random",))):
         return zones
     if not isinstance(zones, (tuple, list)) or not zones:
-        raise TypeError(f"friction_zones must be None, 'random' or a non-empty list of (x, y, radius, mu) discs, "
-                        f"got {zones!r}")  # fmt: skip
+        raise TypeError(
+            f"friction_zones must be None, 'random' or a non-empty list of (x, y, radius, mu) discs, got {zones!r}"
+        )
     if len(zones) > MAX_ZONES:
         raise ValueError(f"friction_zones: at most {MAX_ZONES} zones, got {len(zones)}")
     out = []
@@ -374,9 +405,14 @@ def _friction_zones(zones):
         name = f"friction_zones[{k}]"
         if not isinstance(z, (tuple, list)) or len(z) != 4:
             raise TypeError(f"{name} must be (x, y, radius, mu), got {z!r}")
-        out.append((real(f"{name} x", z[0], lo=-1e4, hi=1e4, lo_open=False), real(f"{name} y", z[1], lo=-1e4, hi=1e4,
-                    lo_open=False), real(f"{name} radius", z[2], lo=0.0, hi=1e3),
-                    real(f"{name} mu", z[3], lo=0.0, hi=MAX_FRICTION)))  # fmt: skip
+        out.append(
+            (
+                real(f"{name} x", z[0], lo=-1e4, hi=1e4, lo_open=False),
+                real(f"{name} y", z[1], lo=-1e4, hi=1e4, lo_open=False),
+                real(f"{name} radius", z[2], lo=0.0, hi=1e3),
+                real(f"{name} mu", z[3], lo=0.0, hi=MAX_FRICTION),
+            )
+        )
     return tuple(out)
 
 
@@ -428,9 +464,11 @@ def check_env_kwargs(kwargs: dict) -> TaskParams:
     steps = kwargs.get("max_episode_steps") or DEFAULT_EPISODE_STEPS  # gym.make's None: the registered limit
     need = episode_steps_for(task.max_episode_seconds, task.dt) if task.max_episode_seconds is not None else 0
     if steps < need:
-        raise ValueError(f"max_episode_seconds={task.max_episode_seconds} needs {need} steps of {task.dt:g} s, but the "
-                         f"TimeLimit ends episodes after max_episode_steps={steps}: pass max_episode_steps={need} "
-                         "(or more) too")  # fmt: skip
+        raise ValueError(
+            f"max_episode_seconds={task.max_episode_seconds} needs {need} steps of {task.dt:g} s, but the "
+            f"TimeLimit ends episodes after max_episode_steps={steps}: pass max_episode_steps={need} "
+            "(or more) too"
+        )
     return task
 
 

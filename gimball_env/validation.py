@@ -47,9 +47,15 @@ POINT = ContactParams("point", friction=1.0)  # ideal point contact; mu high eno
 # --------------------------------------------------------------- experiment 1
 
 
-def figure5(ratios=(1.0, 1.18, 1.5, 2.0), with_ipz: bool = True, duration: float = 100.0,
-            theta: float = 0.2, sim: SimParams = RIG_SIM, keep_runs: bool = False):
-    """Max |MuJoCo - closed form| position difference over the run, per configuration."""  # fmt: skip
+def figure5(
+    ratios=(1.0, 1.18, 1.5, 2.0),
+    with_ipz: bool = True,
+    duration: float = 100.0,
+    theta: float = 0.2,
+    sim: SimParams = RIG_SIM,
+    keep_runs: bool = False,
+):
+    """Max |MuJoCo - closed form| position difference over the run, per configuration."""
     configs = [(r, 0.0) for r in ratios] + ([(ROBOT.shell_inertia_ratio, IPZ)] if with_ipz else [])
     rows, runs = [], []
     for ratio, ipz in configs:
@@ -58,8 +64,15 @@ def figure5(ratios=(1.0, 1.18, 1.5, 2.0), with_ipz: bool = True, duration: float
         _, x, y = an.trajectory(run.t, k, theta, ROBOT.radius)
         err = np.hypot(run.x - x, run.y - y)
         path = float(np.sum(np.hypot(np.diff(run.x), np.diff(run.y))))
-        rows.append({"I/I0": ratio, "Ipz": ipz, "distance_m": path, "max_error_mm": 1e3 * float(err.max()),
-                     "final_error_mm": 1e3 * float(err[-1])})  # fmt: skip
+        rows.append(
+            {
+                "I/I0": ratio,
+                "Ipz": ipz,
+                "distance_m": path,
+                "max_error_mm": 1e3 * float(err.max()),
+                "final_error_mm": 1e3 * float(err[-1]),
+            }
+        )
         if keep_runs:
             runs.append((ratio, ipz, run, x, y))
     return (rows, runs) if keep_runs else rows
@@ -80,8 +93,9 @@ def steady_ratio(run) -> float:
     return float(run.spin_rate[-1] * math.sin(run.theta) / run.yaw_rate[-1])
 
 
-def radius_ratio_table(ratios=(1.0, 1.18, 1.5), ipzs=(0.0, IPZ), thetas=(0.1, 0.2, 0.4), duration: float = 5.0,
-                       robot: RobotParams = ROBOT):  # fmt: skip
+def radius_ratio_table(
+    ratios=(1.0, 1.18, 1.5), ipzs=(0.0, IPZ), thetas=(0.1, 0.2, 0.4), duration: float = 5.0, robot: RobotParams = ROBOT
+):
     """``ratios``: I / I0 of the rig's shell (None: the robot's own)."""
     rows = []
     I0 = robot.shell_axial_inertia
@@ -89,60 +103,100 @@ def radius_ratio_table(ratios=(1.0, 1.18, 1.5), ipzs=(0.0, IPZ), thetas=(0.1, 0.
         for ratio in ratios:
             ratio = robot.shell_inertia_ratio if ratio is None else ratio
             for ipz in ipzs:
-                run = run_rig(RigConfig(theta=theta, inertia_ratio=ratio, Ipz=ipz), duration, contact=POINT, robot=robot)
+                run = run_rig(
+                    RigConfig(theta=theta, inertia_ratio=ratio, Ipz=ipz), duration, contact=POINT, robot=robot
+                )
                 predicted = float(an.radius_ratio(theta, ratio * I0, I0, ipz))
                 measured = steady_ratio(run)
-                rows.append({"theta": theta, "I/I0": ratio, "Ipz": ipz, "measured": measured, "eq18": predicted,
-                             "rel_diff": measured / predicted - 1})  # fmt: skip
+                rows.append(
+                    {
+                        "theta": theta,
+                        "I/I0": ratio,
+                        "Ipz": ipz,
+                        "measured": measured,
+                        "eq18": predicted,
+                        "rel_diff": measured / predicted - 1,
+                    }
+                )
     return rows
 
 
 # --------------------------------------------------------------- experiment 3
 
 
-def patch_to_kinematic(diameters=(0.02, 0.005, 0.002, 0.001, 5e-4, 3e-4, 1.6e-4), mu: float = 0.2,
-                       theta: float = 0.2, duration: float = 5.0, robot: RobotParams = ROBOT):
+def patch_to_kinematic(
+    diameters=(0.02, 0.005, 0.002, 0.001, 5e-4, 3e-4, 1.6e-4),
+    mu: float = 0.2,
+    theta: float = 0.2,
+    duration: float = 5.0,
+    robot: RobotParams = ROBOT,
+):
     """Omega/omega at the end of the acceleration (t = 1 s) and at ``duration``,
-    as a fraction f of the way from the dynamic (f = 0) to the kinematic (f = 1) value."""  # fmt: skip
+    as a fraction f of the way from the dynamic (f = 0) to the kinematic (f = 1) value."""
     I0, I = robot.shell_axial_inertia, robot.shell_transverse_inertia
     k_dyn = float(an.precession_gain("dynamic", theta, I, I0))
     k_kin = math.sin(theta)
     rows = []
     for d in diameters:
-        run = run_rig(RigConfig(theta=theta), duration, contact=ContactParams("patch", mu, d), record_every=0.01,
-                      robot=robot)  # fmt: skip
+        run = run_rig(
+            RigConfig(theta=theta), duration, contact=ContactParams("patch", mu, d), record_every=0.01, robot=robot
+        )
         i_acc = int(np.argmin(np.abs(run.t - 1.0)))
         k_acc = run.yaw_rate[i_acc] / run.spin_rate[i_acc]
         k_end = run.yaw_rate[-1] / run.spin_rate[-1]
-        rows.append({"d_mm": 1e3 * d, "Omega/omega @1s": k_acc, "Omega/omega end": k_end,
-                     "f @1s": (k_acc - k_dyn) / (k_kin - k_dyn), "f end": (k_end - k_dyn) / (k_kin - k_dyn),
-                     "end vs sin(theta)": k_end / k_kin - 1})  # fmt: skip
+        rows.append(
+            {
+                "d_mm": 1e3 * d,
+                "Omega/omega @1s": k_acc,
+                "Omega/omega end": k_end,
+                "f @1s": (k_acc - k_dyn) / (k_kin - k_dyn),
+                "f end": (k_end - k_dyn) / (k_kin - k_dyn),
+                "end vs sin(theta)": k_end / k_kin - 1,
+            }
+        )
     return rows, {"k_dynamic": k_dyn, "k_kinematic": k_kin}
 
 
 # --------------------------------------------------------------- experiment 4
 
 
-def slip_onset_table(mus=(0.1, 0.2, 0.4, 0.8), ipzs=(0.0,), theta: float = 0.2, omega_end: float = 1.0,
-                     accel: float = 1.0, rtol: float = 1e-3, robot: RobotParams = ROBOT):  # fmt: skip
+def slip_onset_table(
+    mus=(0.1, 0.2, 0.4, 0.8),
+    ipzs=(0.0,),
+    theta: float = 0.2,
+    omega_end: float = 1.0,
+    accel: float = 1.0,
+    rtol: float = 1e-3,
+    robot: RobotParams = ROBOT,
+):
     rows = []
     for ipz in ipzs:
         for mu in mus:
             cfg = RigConfig(theta=theta, Ipz=ipz, profile=an.AccelerationProfile(accel, omega_end / accel))
             measured = slip_onset_diameter(mu, cfg, rtol=rtol, robot=robot)
             ell, lin = an.onset_diameters(mu, omega_end, accel, theta, robot, ipz)
-            rows.append({"mu": mu, "Ipz": ipz, "speed_m_s": float(an.ball_speed(omega_end, theta, robot.radius)),
-                         "measured_mm": 1e3 * measured, "elliptic_mm": 1e3 * ell, "linear35_mm": 1e3 * lin,
-                         "vs_elliptic": measured / ell - 1, "linear_vs_measured": lin / measured - 1})  # fmt: skip
+            rows.append(
+                {
+                    "mu": mu,
+                    "Ipz": ipz,
+                    "speed_m_s": float(an.ball_speed(omega_end, theta, robot.radius)),
+                    "measured_mm": 1e3 * measured,
+                    "elliptic_mm": 1e3 * ell,
+                    "linear35_mm": 1e3 * lin,
+                    "vs_elliptic": measured / ell - 1,
+                    "linear_vs_measured": lin / measured - 1,
+                }
+            )
     return rows
 
 
 # --------------------------------------------------------------- experiment 5
 
 
-def figure6_data(mus=(0.1, 0.2, 0.4), theta: float = 0.2, accel: float = 1.0, speeds=None,
-                 simulate_speeds=(0.3, 0.6, 0.9)):
-    """Analytic curves d(v) for each mu (shell / with Ipz, linear / elliptic) and simulated onset points."""  # fmt: skip
+def figure6_data(
+    mus=(0.1, 0.2, 0.4), theta: float = 0.2, accel: float = 1.0, speeds=None, simulate_speeds=(0.3, 0.6, 0.9)
+):
+    """Analytic curves d(v) for each mu (shell / with Ipz, linear / elliptic) and simulated onset points."""
     R = ROBOT.radius
     speeds = np.linspace(0.02, 1.6, 200) if speeds is None else np.asarray(speeds)
     omega = speeds / (R * math.cos(theta))
@@ -160,16 +214,29 @@ def figure6_data(mus=(0.1, 0.2, 0.4), theta: float = 0.2, accel: float = 1.0, sp
                 if not np.isfinite(ell) or ell > 0.02:
                     continue
                 row = slip_onset_table((mu,), (ipz,), theta, w, accel, rtol=3e-3)[0]
-                points.append({"mu": mu, "Ipz": ipz, "speed": v, "measured_mm": row["measured_mm"],
-                               "elliptic_mm": row["elliptic_mm"]})  # fmt: skip
+                points.append(
+                    {
+                        "mu": mu,
+                        "Ipz": ipz,
+                        "speed": v,
+                        "measured_mm": row["measured_mm"],
+                        "elliptic_mm": row["elliptic_mm"],
+                    }
+                )
     return speeds, curves, points
 
 
 # --------------------------------------------------------------- experiment 6
 
 
-def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, seconds: float = 20.0, window: float = 6.0,
-               sim: SimParams = SimParams()):  # fmt: skip
+def free_robot(
+    contact: ContactParams,
+    drive: float = 0.5,
+    tilt: float = 0.6,
+    seconds: float = 20.0,
+    window: float = 6.0,
+    sim: SimParams = SimParams(),
+):
     """The full GimBall model turning under constant drive and tilt commands
     (a constant-speed, constant-lean controller: the motor's back-EMF holds the
     speed, the servo the pendulum's side angle, and the lean settles), stepped with
@@ -214,8 +281,18 @@ def free_robot(contact: ContactParams, drive: float = 0.5, tilt: float = 0.6, se
 # --------------------------------------------------------------- experiment 7
 
 
-def open_loop(drive, tilt, seconds, contact=ContactParams(friction=1.0), robot=RobotParams(),
-              sim=SimParams(), tilt_start=3.0, tilt_ramp=3.0, window=5.0, sample=None):
+def open_loop(
+    drive,
+    tilt,
+    seconds,
+    contact=ContactParams(friction=1.0),
+    robot=RobotParams(),
+    sim=SimParams(),
+    tilt_start=3.0,
+    tilt_ramp=3.0,
+    window=5.0,
+    sample=None,
+):
     """The full GimBall model from rest under a constant (or ``drive(t)``) drive
     command, the tilt command eased in from ``tilt_start`` over ``tilt_ramp`` s.
 
@@ -224,7 +301,7 @@ def open_loop(drive, tilt, seconds, contact=ContactParams(friction=1.0), robot=R
     (m/s); also the final qpos/qvel, the slip speed of every step and MuJoCo's
     warning count.  ``sample(model, data, axle, w, yaw_rate)``, if given, is called at every
     step of the window (for quantities of one experiment, e.g. :func:`free_robot`'s).
-    """  # fmt: skip
+    """
     from gimball_env.contact import SlipMeter, axle_kinematics, shell_frame
     from gimball_env.model import build_model
 
@@ -315,7 +392,9 @@ def plot_figure5(runs, path: Path):
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title("Figure 5: lean 0.2 rad, 1 rad/s² for 1 s, then 1 rad/s to 100 s\n'o' dynamic closed form, 'x' MuJoCo rig")
+    ax.set_title(
+        "Figure 5: lean 0.2 rad, 1 rad/s² for 1 s, then 1 rad/s to 100 s\n'o' dynamic closed form, 'x' MuJoCo rig"
+    )
     ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.09))
     fig.tight_layout()
     atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=110, bbox_inches="tight"))
@@ -344,15 +423,19 @@ def plot_figure6(speeds, curves, points, path: Path):
         ax.grid(alpha=0.3, which="both")
     axes[0].set_ylabel("necessary patch diameter (mm)")
     axes[0].legend(fontsize=8)
-    fig.suptitle("Figure 6: necessary patch diameter, lean 0.2 rad (dashed: with pendulum Ipz; markers: MuJoCo onset, o shell, x + Ipz)", fontsize=9)
+    fig.suptitle(
+        "Figure 6: necessary patch diameter, lean 0.2 rad (dashed: with pendulum Ipz; markers: MuJoCo onset, o shell, x + Ipz)",
+        fontsize=9,
+    )
     fig.tight_layout()
     atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=110, bbox_inches="tight"))
     plt.close(fig)
 
 
 def build_parser():
-    ap = ArgumentParser(prog="python -m gimball_env.validation",
-                                 description="MuJoCo against the paper's precession models")  # fmt: skip
+    ap = ArgumentParser(
+        prog="python -m gimball_env.validation", description="MuJoCo against the paper's precession models"
+    )
     ap.add_argument("--out", type=Path, default=Path("docs/validation"), help="folder for results.md/json and figures")
     ap.add_argument("--quick", action="store_true", help="shorter runs, fewer points (a smoke run)")
     return ap
@@ -376,10 +459,14 @@ def _main(argv=None):
     scaling = figure5_timestep_scaling(duration=20.0 if q else 100.0)
     plot_figure5(f5_runs, args.out / "figure5.png")
     results["figure5"], results["figure5_timestep"] = f5_rows, scaling
-    sections.append("## 1. Figure 5: lean rig against the dynamic closed form (19–25)\n\n"
-                    f"h = {RIG_SIM.timestep * 1e3:g} ms, {RIG_SIM.integrator}, solref = 2h, point contact.\n\n"
-                    + _md_table(f5_rows) + "\n\nTimestep scaling (I/I0 = 1.18): the error is a sideways creep of the soft contact, ∝ h.\n\n"
-                    + _md_table(scaling) + "\n\n![Figure 5](figure5.png)")  # fmt: skip
+    sections.append(
+        "## 1. Figure 5: lean rig against the dynamic closed form (19–25)\n\n"
+        f"h = {RIG_SIM.timestep * 1e3:g} ms, {RIG_SIM.integrator}, solref = 2h, point contact.\n\n"
+        + _md_table(f5_rows)
+        + "\n\nTimestep scaling (I/I0 = 1.18): the error is a sideways creep of the soft contact, ∝ h.\n\n"
+        + _md_table(scaling)
+        + "\n\n![Figure 5](figure5.png)"
+    )
     print(sections[-1], flush=True)
 
     rr = radius_ratio_table(thetas=(0.2,) if q else (0.1, 0.2, 0.4))
@@ -389,30 +476,39 @@ def _main(argv=None):
 
     pk, ks = patch_to_kinematic()
     results["patch_to_kinematic"] = {"rows": pk, **ks}
-    sections.append("## 3. Patch ⇒ kinematic path; d → 0 ⇒ dynamic path (μ = 0.2, lean 0.2)\n\n"
-                    f"f = 0: dynamic Ω/ω = {ks['k_dynamic']:.6f}; f = 1: kinematic sin θ = {ks['k_kinematic']:.6f}. "
-                    "A patch that slips during the acceleration keeps pulling the precession towards the kinematic "
-                    "value afterwards (its torque only stops when the spin does), so f grows with time; "
-                    "at d → 0 it stays at the dynamic value.\n\n" + _md_table(pk))  # fmt: skip
+    sections.append(
+        "## 3. Patch ⇒ kinematic path; d → 0 ⇒ dynamic path (μ = 0.2, lean 0.2)\n\n"
+        f"f = 0: dynamic Ω/ω = {ks['k_dynamic']:.6f}; f = 1: kinematic sin θ = {ks['k_kinematic']:.6f}. "
+        "A patch that slips during the acceleration keeps pulling the precession towards the kinematic "
+        "value afterwards (its torque only stops when the spin does), so f grows with time; "
+        "at d → 0 it stays at the dynamic value.\n\n" + _md_table(pk)
+    )
     print(sections[-1], flush=True)
 
     so = slip_onset_table(mus=(0.1, 0.2, 0.4, 0.8), ipzs=(0.0,) if q else (0.0, IPZ))
     results["slip_onset"] = so
-    sections.append("## 4. Slip onset: smallest patch diameter without spin slip (ω̇ = 1 rad/s² to 1 rad/s, lean 0.2)\n\n"
-                    "Measured by bisection on the rig (slip = the contact reaches MuJoCo's elliptic friction cone), "
-                    "against the elliptic boundary and the paper's linear (35).\n\n" + _md_table(so))  # fmt: skip
+    sections.append(
+        "## 4. Slip onset: smallest patch diameter without spin slip (ω̇ = 1 rad/s² to 1 rad/s, lean 0.2)\n\n"
+        "Measured by bisection on the rig (slip = the contact reaches MuJoCo's elliptic friction cone), "
+        "against the elliptic boundary and the paper's linear (35).\n\n" + _md_table(so)
+    )
     print(sections[-1], flush=True)
 
     speeds, curves, points = figure6_data(simulate_speeds=(0.5,) if q else (0.3, 0.6, 0.9))
     plot_figure6(speeds, curves, points, args.out / "figure6.png")
     results["figure6_points"] = points
-    sections.append("## 5. Figure 6: necessary patch diameter against speed\n\n" + _md_table(points)
-                    + "\n\n![Figure 6](figure6.png)")  # fmt: skip
+    sections.append(
+        "## 5. Figure 6: necessary patch diameter against speed\n\n"
+        + _md_table(points)
+        + "\n\n![Figure 6](figure6.png)"
+    )
     print(sections[-1], flush=True)
 
     fr = [free_robot(ContactParams("point", 0.5)), free_robot(ContactParams("patch", 0.5, 0.02))]
     for r in fr:
-        r["vs_prediction"] = r["measured_radius"] / (r["eq17_radius"] if r["contact"] == "point" else r["eq6_radius"]) - 1
+        r["vs_prediction"] = (
+            r["measured_radius"] / (r["eq17_radius"] if r["contact"] == "point" else r["eq6_radius"]) - 1
+        )
     results["free_robot"] = fr
     pt, pa = fr
     sections.append(
@@ -434,16 +530,20 @@ def _main(argv=None):
 
     v_lim, lim_rows = lean_limit_speed()
     results["lean_limit"] = {"speed": v_lim, "rows": lim_rows}
-    sections.append("## 7. Top speed on a 0.2 rad lean: the pendulum's limit\n\n"
-                    "Steady open-loop turns at full tilt (μ = 1) from rest, averaged over the last 5 s of 16 s: the "
-                    "steady lean falls with speed, the pendulum's m g l holding less gyroscopic lean.\n\n"
-                    + _md_table(lim_rows)
-                    + f"\n\nThe lean falls through 0.2 rad at **{v_lim:.2f} m/s** (linear between the bracketing "
-                    "commands; the paper: about 1.05 m/s, read off its plot).")  # fmt: skip
+    sections.append(
+        "## 7. Top speed on a 0.2 rad lean: the pendulum's limit\n\n"
+        "Steady open-loop turns at full tilt (μ = 1) from rest, averaged over the last 5 s of 16 s: the "
+        "steady lean falls with speed, the pendulum's m g l holding less gyroscopic lean.\n\n"
+        + _md_table(lim_rows)
+        + f"\n\nThe lean falls through 0.2 rad at **{v_lim:.2f} m/s** (linear between the bracketing "
+        "commands; the paper: about 1.05 m/s, read off its plot)."
+    )
     print(sections[-1], flush=True)
 
-    head = (f"# Does the simulation agree with the paper?\n\nProduced by `python -m gimball_env.validation` "
-            f"({'--quick, ' if q else ''}{time.time() - t0:.0f} s on 2 cores); numbers in results.json.\n")  # fmt: skip
+    head = (
+        f"# Does the simulation agree with the paper?\n\nProduced by `python -m gimball_env.validation` "
+        f"({'--quick, ' if q else ''}{time.time() - t0:.0f} s on 2 cores); numbers in results.json.\n"
+    )
     atomic_write_text(args.out / "results.md", head + "\n\n".join(sections) + "\n")
     atomic_write_text(args.out / "results.json", json.dumps(results, indent=1, default=float))
     print(f"\nwrote {args.out / 'results.md'}, results.json, figure5.png, figure6.png in {time.time() - t0:.0f} s")

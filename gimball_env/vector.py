@@ -56,8 +56,14 @@ class GimBallBatch:
     (:func:`gimball_env.task.check_env_kwargs`) before anything is built.
     """
 
-    def __init__(self, num_envs: int = 1, *, nthread: int = 0, max_episode_steps: int | None = DEFAULT_EPISODE_STEPS,
-                 **env_kwargs):  # fmt: skip
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        nthread: int = 0,
+        max_episode_steps: int | None = DEFAULT_EPISODE_STEPS,
+        **env_kwargs,
+    ):
         self.num_envs = integer("num_envs", num_envs, lo=1, hi=MAX_NUM_ENVS)
         self.nthread = integer("nthread", nthread, lo=0, hi=MAX_NTHREAD)
         for key in env_kwargs:
@@ -66,8 +72,10 @@ class GimBallBatch:
         task = check_env_kwargs({**env_kwargs, "max_episode_steps": max_episode_steps})
         self.max_episode_steps = optional(integer, "max_episode_steps", max_episode_steps, lo=1)
         if task.render_mode is not None and task.render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode of a batched env must be None or one of {RENDER_MODES} (it renders "
-                             f"env 0 on request), got {task.render_mode!r}")  # fmt: skip
+            raise ValueError(
+                f"render_mode of a batched env must be None or one of {RENDER_MODES} (it renders "
+                f"env 0 on request), got {task.render_mode!r}"
+            )
         self.task = task
         self.dt = task.dt
         limit = self.max_episode_steps
@@ -90,8 +98,9 @@ class GimBallBatch:
         self._impratio = b.expand("opt.impratio")
         # robot randomisation: the model fields a drawn robot sets, per simulation (model.RobotFields)
         self._robot_fields = mdl.RobotFields(self.model) if self.tasks.randomized else None
-        self._robot_arrays = ({name: b.expand(name) for name in mdl.RobotFields.FIELDS} if self.tasks.randomized
-                              else None)  # fmt: skip
+        self._robot_arrays = (
+            {name: b.expand(name) for name in mdl.RobotFields.FIELDS} if self.tasks.randomized else None
+        )
         self.init_qpos = self.model.qpos0.copy()
         self.init_qvel = np.zeros(self.model.nv)
         self.rngs: list[np.random.Generator | None] = [None] * self.num_envs
@@ -176,7 +185,12 @@ class GimBallBatch:
         if ids is None:
             qpos, qvel, userdata, sensordata = self._qpos, self._qvel, self._userdata, self._sensordata
         else:
-            qpos, qvel, userdata, sensordata = self._qpos[ids], self._qvel[ids], self._userdata[ids], self._sensordata[ids]
+            qpos, qvel, userdata, sensordata = (
+                self._qpos[ids],
+                self._qvel[ids],
+                self._userdata[ids],
+                self._sensordata[ids],
+            )
         bad = unstable(userdata, qpos, qvel)
         out = tasks.step(ids, actions, qpos, qvel, sensordata, bad)
         self._mocap[sel, self.tasks.mocap, :2] = self.tasks.targets[sel]
@@ -192,13 +206,24 @@ class GimBallBatch:
         if task.render_mode is None:
             raise ValueError("render needs render_mode='rgb_array' or 'depth_array' when the env is made")
         if self._renderer is None:
-            self._render_model = mdl.build_model(task.robot, self.tasks.contacts[0], SimParams(
-                timestep=task.timestep, integrator=task.integrator), offwidth=task.width, offheight=task.height)
+            self._render_model = mdl.build_model(
+                task.robot,
+                self.tasks.contacts[0],
+                SimParams(timestep=task.timestep, integrator=task.integrator),
+                offwidth=task.width,
+                offheight=task.height,
+            )
             self._render_data = mujoco.MjData(self._render_model)
             camera_name = task.camera_name if task.camera_name or task.camera_id is not None else mdl.CAMERA
-            self._renderer = MujocoRenderer(self._render_model, self._render_data, task.default_camera_config,
-                                            task.width, task.height, camera_id=task.camera_id,
-                                            camera_name=camera_name)  # fmt: skip
+            self._renderer = MujocoRenderer(
+                self._render_model,
+                self._render_data,
+                task.default_camera_config,
+                task.width,
+                task.height,
+                camera_id=task.camera_id,
+                camera_name=camera_name,
+            )
         m, d = self._render_model, self._render_data
         mdl.apply_contact(m, self.tasks.contacts[i])
         if self._robot_fields is not None:  # env i's drawn robot (its shell's size)
@@ -206,8 +231,12 @@ class GimBallBatch:
         d.qpos[:], d.qvel[:], d.mocap_pos[:] = self._qpos[i], self._qvel[i], self._mocap[i]
         mujoco.mj_forward(m, d)
         if self.tasks.paths[i] is not None:
-            draw_path(self._renderer._get_viewer(task.render_mode), self.tasks.paths[i], self.tasks.hint[i],
-                      self.tasks.zones[i] if self.tasks.zoned else None)
+            draw_path(
+                self._renderer._get_viewer(task.render_mode),
+                self.tasks.paths[i],
+                self.tasks.hint[i],
+                self.tasks.zones[i] if self.tasks.zoned else None,
+            )
         return self._renderer.render(task.render_mode)
 
     def close(self) -> None:
@@ -227,8 +256,16 @@ def _info_arrays(n: int, ids, info: dict, bad: np.ndarray) -> dict:
     stepped[rows] = True
     for key in INFO_FIELDS:
         value = info[key]
-        full = np.zeros(n, dtype=bool if key in _BOOL_INFO else np.int64 if key in _INT_INFO else
-                        object if key == "contact_model" else np.float64)  # fmt: skip
+        full = np.zeros(
+            n,
+            dtype=bool
+            if key in _BOOL_INFO
+            else np.int64
+            if key in _INT_INFO
+            else object
+            if key == "contact_model"
+            else np.float64,
+        )
         full[rows] = value
         out[key] = full
         out["_" + key] = (stepped if key == "sim_unstable" else have).copy()
@@ -245,8 +282,14 @@ class GimBallVectorEnv(VectorEnv):
 
     metadata = {"render_modes": list(RENDER_MODES), "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, *, nthread: int = 0, max_episode_steps: int | None = DEFAULT_EPISODE_STEPS,
-                 **env_kwargs):  # fmt: skip
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        nthread: int = 0,
+        max_episode_steps: int | None = DEFAULT_EPISODE_STEPS,
+        **env_kwargs,
+    ):
         self.engine = GimBallBatch(num_envs, nthread=nthread, max_episode_steps=max_episode_steps, **env_kwargs)
         e = self.engine
         self.num_envs = e.num_envs

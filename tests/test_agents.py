@@ -119,7 +119,9 @@ def test_a_negative_result_is_the_policy_its_record_measured(path):
     [(_, rec, i)] = [r for r in protocol_runs(path.name) if r[1]["env_id"] == ev.SB3Policy(path).env_id]
     seeds = pr.held_out_set(rec["env_id"], rec["env_kwargs"], rec["episodes"])
     assert pr.held_out_hash(rec["env_id"], rec["env_kwargs"], seeds) == rec["test_set_sha256"]
-    [cell] = [c for c in rec["cells"] if (c["curvature"], c["friction"], c["contact_model"]) == ("tight", "low", "point")]
+    [cell] = [
+        c for c in rec["cells"] if (c["curvature"], c["friction"], c["contact_model"]) == ("tight", "low", "point")
+    ]
     from agents.rollout import play
 
     policy = ev.make_policy(str(path))
@@ -176,8 +178,9 @@ def test_model_based_controller_slows_down_on_the_faster_task_at_low_friction():
     0.9 and the slip's 1 cm/s are margins for retuning, still failing a controller that ignores
     mu (it would take the bends at mu = 1's speed and slide)."""
     task = {"target_speed": 1.0, "max_curvature": 1.0}
-    rows = {mu: ev.run_episodes(ev.make_policy("model-based"), {**task, "friction": mu}, 1, SEED)[0]
-            for mu in (0.05, 1.0)}  # fmt: skip
+    rows = {
+        mu: ev.run_episodes(ev.make_policy("model-based"), {**task, "friction": mu}, 1, SEED)[0] for mu in (0.05, 1.0)
+    }
     assert rows[0.05].terminated == 0 and rows[1.0].terminated == 0
     assert rows[0.05].tight_bend_speed < 0.9 * rows[1.0].tight_bend_speed
     assert rows[0.05].slip_mean <= 0.01 and rows[0.05].cross_track_mean <= 0.05
@@ -216,8 +219,11 @@ def test_evaluate_refuses_a_normalised_policy_without_its_statistics(tmp_path, r
 
 def test_evaluate_refuses_foreign_or_broken_files_naming_them(tmp_path, refused):
     robust = AGENTS / "ppo_robust"
-    err = refused(ev.main, ["--policy", str(robust), "--stats", str(AGENTS / "ppo_point_mu0.2" / STATS),
-                            "--episodes", "1"], "python -m agents.evaluate")  # fmt: skip
+    err = refused(
+        ev.main,
+        ["--policy", str(robust), "--stats", str(AGENTS / "ppo_point_mu0.2" / STATS), "--episodes", "1"],
+        "python -m agents.evaluate",
+    )
     assert "shape (26,)" in err and "takes (27,)" in err  # 26-entry statistics for a 27-entry policy
     agent = _copy_agent(robust, tmp_path / "agent", [MODEL, "config.yml", STATS])
     raw = bytearray((agent / STATS).read_bytes())
@@ -294,10 +300,30 @@ def test_the_rl_zoo_plays_a_shipped_agent(name, tmp_path):
     pytest.importorskip("rl_zoo3")
     cfg = yaml.safe_load((AGENTS / name / "config.yml").read_text())
     algo, env_id = cfg.get("algo", "ppo"), cfg["env_id"]
-    out = subprocess.run([sys.executable, "-m", "rl_zoo3.enjoy", "--algo", algo, "--env", env_id,
-                          "--gym-packages", "gimball_env", "-f", str(AGENTS / name), "-n", "40", "--no-render",
-                          "--deterministic"], capture_output=True, text=True, timeout=300, cwd=tmp_path,
-                         env={**os.environ, "MUJOCO_GL": "egl"})  # fmt: skip
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "rl_zoo3.enjoy",
+            "--algo",
+            algo,
+            "--env",
+            env_id,
+            "--gym-packages",
+            "gimball_env",
+            "-f",
+            str(AGENTS / name),
+            "-n",
+            "40",
+            "--no-render",
+            "--deterministic",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+        env={**os.environ, "MUJOCO_GL": "egl"},
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     assert "Loading running average" in out.stdout and f"{name}/{algo}/{env_id}.zip" in out.stdout
 
@@ -333,9 +359,16 @@ def _random_policy_by_hand(mus, seeds):
                 slipping.append(info["slipping"])
             terminated += int(term)
             returns.append(total)
-        out[mu] = {"return_mean": np.mean(returns), "return_std": np.std(returns), "cross_track_mean": np.mean(xte),
-                   "cross_track_max": np.max(xte), "speed_mean": np.mean(speed), "slip_max": np.max(slip),
-                   "slipping_fraction": np.mean(slipping), "terminated": terminated}  # fmt: skip
+        out[mu] = {
+            "return_mean": np.mean(returns),
+            "return_std": np.std(returns),
+            "cross_track_mean": np.mean(xte),
+            "cross_track_max": np.max(xte),
+            "speed_mean": np.mean(speed),
+            "slip_max": np.max(slip),
+            "slipping_fraction": np.mean(slipping),
+            "terminated": terminated,
+        }
     return out
 
 
@@ -346,8 +379,9 @@ def test_evaluate_cli_reports_the_episodes_it_ran(tmp_path, capsys):
     import json
 
     out = tmp_path / "rows.json"
-    rows = ev.main(["--policy", "random", "--friction", "0.2", "0.05", "--episodes", "2", "--seed", "7",
-                    "--json", str(out)])  # fmt: skip
+    rows = ev.main(
+        ["--policy", "random", "--friction", "0.2", "0.05", "--episodes", "2", "--seed", "7", "--json", str(out)]
+    )
     printed = capsys.readouterr().out
     stored = json.loads(out.read_text())
     assert [r["friction"] for r in stored] == [0.2, 0.05] and all(r["episodes"] == 2 for r in stored)
@@ -375,12 +409,16 @@ def test_report_writes_what_evaluate_measures(tmp_path):
     results = tmp_path / "RESULTS.md"
     from agents import report
 
-    report.main(["--episodes", "1", "--friction", "0.2", "--contact", "point", "--agents", str(root),
-                 "--out", str(results)])  # fmt: skip
+    report.main(
+        ["--episodes", "1", "--friction", "0.2", "--contact", "point", "--agents", str(root), "--out", str(results)]
+    )
     data = json.loads(results.with_suffix(".json").read_text())
     assert set(data) == {"ppo_point_mu0.2", "model-based", "zero", "random"}
-    for label, spec in (("ppo_point_mu0.2", str(root / "ppo_point_mu0.2")), ("model-based", "model-based"),
-                        ("random", "random")):  # fmt: skip
+    for label, spec in (
+        ("ppo_point_mu0.2", str(root / "ppo_point_mu0.2")),
+        ("model-based", "model-based"),
+        ("random", "random"),
+    ):
         (row,) = ev.main(["--policy", spec, "--friction", "0.2", "--episodes", "1", "--seed", "1000"])
         assert json.dumps(data[label]["rows"], sort_keys=True) == json.dumps([ev.asdict(row)], sort_keys=True), label
     md = results.read_text()
@@ -408,7 +446,9 @@ def test_slow_down_figure_draws_the_robust_policies_episodes(tmp_path, monkeypat
 
     runs = []
     real = report.run_episodes
-    monkeypatch.setattr(report, "run_episodes", lambda policy, kw, *a, **k: runs.append(kw["friction"]) or real(policy, kw, *a, **k))
+    monkeypatch.setattr(
+        report, "run_episodes", lambda policy, kw, *a, **k: runs.append(kw["friction"]) or real(policy, kw, *a, **k)
+    )
     report.slow_down_figure(tmp_path / "slow.png")
     assert runs == [1.0, 0.2, 0.05, 0.05]
     assert (tmp_path / "slow.png").stat().st_size > 10_000

@@ -35,7 +35,9 @@ def test_paper_reference_numbers_within_2_percent():
 def test_uniform_shell_without_pendulum_is_kinematic():
     """I = I0, Ipz = 0: the dynamic model gives exactly the kinematic path."""
     for theta in (0.05, 0.2, 0.7):
-        assert an.dynamic_precession_rate(1.3, theta, I0, I0) == pytest.approx(an.kinematic_precession_rate(1.3, theta), rel=1e-14)
+        assert an.dynamic_precession_rate(1.3, theta, I0, I0) == pytest.approx(
+            an.kinematic_precession_rate(1.3, theta), rel=1e-14
+        )
         assert an.dynamic_path_radius(theta, R, I0, I0) == pytest.approx(an.kinematic_path_radius(theta, R), rel=1e-14)
         assert an.radius_ratio(theta, I0, I0) == pytest.approx(1.0, rel=1e-14)
         assert an.needed_friction_torque(1.0, theta, I0, I0) == pytest.approx(0.0, abs=1e-18)
@@ -47,13 +49,17 @@ def test_dynamic_equations_are_consistent():
     # (15) conserves H_Z = 0 from rest
     assert an.vertical_angular_momentum(omega, Om, theta, I, I0, IPZ) == pytest.approx(0.0, abs=1e-15)
     # (10) with (15) gives (17)
-    assert an.rolling_constraint_radius(omega, Om, theta, R) == pytest.approx(an.dynamic_path_radius(theta, R, I, I0, IPZ), rel=1e-13)
+    assert an.rolling_constraint_radius(omega, Om, theta, R) == pytest.approx(
+        an.dynamic_path_radius(theta, R, I, I0, IPZ), rel=1e-13
+    )
     # (13) reduces to (14) at constant lean, Tz = 0
     assert an.dynamic_precession_acceleration(omega, 0.7, Om, theta, 0.0, I, I0, IPZ) == pytest.approx(
-        an.dynamic_precession_acceleration_constant_lean(0.7, theta, I, I0, IPZ), rel=1e-14)
+        an.dynamic_precession_acceleration_constant_lean(0.7, theta, I, I0, IPZ), rel=1e-14
+    )
     # (13): the external torque adds Tz / J
-    d = an.dynamic_precession_acceleration(omega, 0.7, Om, theta, 0.1, I, I0, IPZ, Tz=1e-3) - \
-        an.dynamic_precession_acceleration(omega, 0.7, Om, theta, 0.1, I, I0, IPZ)
+    d = an.dynamic_precession_acceleration(
+        omega, 0.7, Om, theta, 0.1, I, I0, IPZ, Tz=1e-3
+    ) - an.dynamic_precession_acceleration(omega, 0.7, Om, theta, 0.1, I, I0, IPZ)
     assert d == pytest.approx(1e-3 / an.vertical_inertia(theta, I, I0, IPZ), rel=1e-10)
     # (13) with lean rate: d(H_Z)/dt = Tz (finite-difference check of the whole equation)
     th_dot, om_dot, tz = 0.4, 0.7, 2e-3
@@ -201,16 +207,22 @@ def test_lateral_share_and_its_limit_speed_by_hand():
     solves mu_a = mu for omega, nan where R omega_dot c alone exceeds mu g."""
     th, w, wd, g = 0.3, 1.3, 0.4, 9.81
     s, c = math.sin(th), math.cos(th)
-    assert an.lateral_friction_share(w, wd, th, R) == pytest.approx(math.hypot(R * wd * c, s * w * w * R * c) / g, rel=1e-14)
+    assert an.lateral_friction_share(w, wd, th, R) == pytest.approx(
+        math.hypot(R * wd * c, s * w * w * R * c) / g, rel=1e-14
+    )
     k = 0.21
-    assert an.lateral_friction_share(w, wd, th, R, k=k) == pytest.approx(math.hypot(R * wd * c, k * w * w * R * c) / g, rel=1e-14)
+    assert an.lateral_friction_share(w, wd, th, R, k=k) == pytest.approx(
+        math.hypot(R * wd * c, k * w * w * R * c) / g, rel=1e-14
+    )
     for kk in (None, k):
         lim = an.lateral_share_limit_speed(0.1, wd, th, R, k=kk)
         kv = s if kk is None else kk
         assert math.hypot(R * wd * c, kv * lim**2 * R * c) / g == pytest.approx(0.1, rel=1e-12)
     # R omega_dot cos(theta) = 0.226 * 5 * 0.955 = 1.08 m/s^2 > 0.1 g: no speed is slip-free
     assert math.isnan(an.lateral_share_limit_speed(0.1, 5.0, th, R))
-    np.testing.assert_array_equal(np.isnan(an.lateral_share_limit_speed(np.array([0.1, 0.5]), 5.0, th, R)), [True, False])
+    np.testing.assert_array_equal(
+        np.isnan(an.lateral_share_limit_speed(np.array([0.1, 0.5]), 5.0, th, R)), [True, False]
+    )
 
 
 def test_patch_diameter_returns_floats_for_scalars_and_arrays_for_arrays():
@@ -249,5 +261,7 @@ def test_analytic_cli_help_says_what_it_prints(capsys):
     assert e.value.code == 0
     out = capsys.readouterr().out
     assert out.startswith("usage: python -m gimball_env.analytic")
-    assert "Print the paper's reference numbers (sections 2-5) recomputed from RobotParams() with the analytic " \
-           "models of this module: precession gains, friction torques, necessary patch diameters." in " ".join(out.split())
+    assert (
+        "Print the paper's reference numbers (sections 2-5) recomputed from RobotParams() with the analytic "
+        "models of this module: precession gains, friction torques, necessary patch diameters." in " ".join(out.split())
+    )

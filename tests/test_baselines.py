@@ -26,24 +26,62 @@ import yaml
 from agents import baselines as bl
 
 REPO = Path(__file__).resolve().parent.parent
-HP = {"GimBall-v0": {"n_envs": 2, "n_timesteps": 512, "policy": "MlpPolicy",
-                     "normalize": "dict(norm_obs=True, norm_reward=True)", "n_steps": 128, "batch_size": 64,
-                     "n_epochs": 1, "policy_kwargs": "dict(net_arch=dict(pi=[16], vf=[16]))"}}  # fmt: skip
+HP = {
+    "GimBall-v0": {
+        "n_envs": 2,
+        "n_timesteps": 512,
+        "policy": "MlpPolicy",
+        "normalize": "dict(norm_obs=True, norm_reward=True)",
+        "n_steps": 128,
+        "batch_size": 64,
+        "n_epochs": 1,
+        "policy_kwargs": "dict(net_arch=dict(pi=[16], vf=[16]))",
+    }
+}
 SHORT = {"max_episode_seconds": 1.0}
 TINY = {
-    "results": "results", "runs": "runs", "page": "RESULTS.md", "title": "Tiny",
+    "results": "results",
+    "runs": "runs",
+    "page": "RESULTS.md",
+    "title": "Tiny",
     "ladder": {"page": "ladder.md", "rungs": ["small", "warm"]},
     "baselines": [
-        {"name": "small", "label": "tiny PPO", "env_id": "GimBall-v0", "env_kwargs": SHORT, "algo": "ppo",
-         "hyperparams": "hp.yml", "timesteps": 512, "seeds": [0, 1], "protocol_episodes": 1, "eval_freq": 256,
-         "eval_episodes": 1},
-        {"name": "warm", "label": "tiny PPO, warm-started", "env_id": "GimBall-v0", "env_kwargs": SHORT, "algo": "ppo",
-         "hyperparams": "hp.yml", "timesteps": 256, "seeds": [0, 1], "parent": "small", "protocol_episodes": 1,
-         "eval_freq": 0},
-        {"name": "oracle", "label": "oracle", "env_id": "GimBall-v0", "env_kwargs": SHORT, "controller": "model-based",
-         "protocol_episodes": 1},
+        {
+            "name": "small",
+            "label": "tiny PPO",
+            "env_id": "GimBall-v0",
+            "env_kwargs": SHORT,
+            "algo": "ppo",
+            "hyperparams": "hp.yml",
+            "timesteps": 512,
+            "seeds": [0, 1],
+            "protocol_episodes": 1,
+            "eval_freq": 256,
+            "eval_episodes": 1,
+        },
+        {
+            "name": "warm",
+            "label": "tiny PPO, warm-started",
+            "env_id": "GimBall-v0",
+            "env_kwargs": SHORT,
+            "algo": "ppo",
+            "hyperparams": "hp.yml",
+            "timesteps": 256,
+            "seeds": [0, 1],
+            "parent": "small",
+            "protocol_episodes": 1,
+            "eval_freq": 0,
+        },
+        {
+            "name": "oracle",
+            "label": "oracle",
+            "env_id": "GimBall-v0",
+            "env_kwargs": SHORT,
+            "controller": "model-based",
+            "protocol_episodes": 1,
+        },
     ],
-}  # fmt: skip
+}
 
 
 def _manifest(folder: Path, entries=TINY) -> Path:
@@ -73,7 +111,8 @@ def _weights(folder: Path) -> dict:
     for z in sorted((folder / "runs").rglob("GimBall-v0.zip")):
         if z.parent.parent.name == "ppo":
             out[str(z.parent.parent.parent.relative_to(folder / "runs"))] = {
-                k: v.numpy() for k, v in PPO.load(z, device="cpu").policy.state_dict().items()}
+                k: v.numpy() for k, v in PPO.load(z, device="cpu").policy.state_dict().items()
+            }
     return out
 
 
@@ -94,8 +133,9 @@ def test_a_tiny_manifest_rebuilds_from_scratch_and_a_rerun_skips_it(built):
     assert sorted(out["done"]) == sorted(keys) and len(keys) == 5 and not out["failed"]
     for j in bl.jobs_of(m):
         have = {p.name for p in j.results_dir(m).iterdir()}
-        need = {"run.yml", "protocol.json"} | ({"config.yml", "train_summary.yml", "scalars.csv"} if j.baseline.trained
-                                               else set())  # fmt: skip
+        need = {"run.yml", "protocol.json"} | (
+            {"config.yml", "train_summary.yml", "scalars.csv"} if j.baseline.trained else set()
+        )
         assert need <= have, (j.key, have)
         meta = yaml.safe_load((j.results_dir(m) / "run.yml").read_text())
         assert meta["hash"] == j.hash and meta["versions"]["mujoco"] and "commit" in meta
@@ -174,8 +214,10 @@ def test_a_build_resumes_only_an_attempt_made_with_the_package_versions_here(tmp
 
     m = bl.load_manifest(_manifest(tmp_path))
     job = next(j for j in bl.jobs_of(m) if j.baseline.name == "small")
-    here = {"python": ".".join(map(str, sys.version_info[:3])),
-            **{p: version(p) for p in ("gymnasium", "mujoco", "stable-baselines3", "sb3-contrib", "torch", "numpy")}}
+    here = {
+        "python": ".".join(map(str, sys.version_info[:3])),
+        **{p: version(p) for p in ("gymnasium", "mujoco", "stable-baselines3", "sb3-contrib", "torch", "numpy")},
+    }
     folder = job.run_base(m) / "ppo"
 
     def attempt(n, versions):
@@ -233,12 +275,26 @@ def test_a_run_resumed_from_a_stopped_training_says_so_in_its_records(tmp_path):
     m = bl.load_manifest(_manifest(tmp_path, entries))
     (job,) = bl.jobs_of(m)
     b = job.baseline
-    stopped = training.run(training.TrainRequest(env_id=b.env_id, algo=b.algo, env_kwargs=dict(b.env_kwargs),
-                                                 timesteps=256, seed=0, hyperparams=b.hyperparams,
-                                                 log_dir=job.run_base(m), nthread=1, no_progress=True, eval_freq=0,
-                                                 checkpoint_freq=0))  # fmt: skip
+    stopped = training.run(
+        training.TrainRequest(
+            env_id=b.env_id,
+            algo=b.algo,
+            env_kwargs=dict(b.env_kwargs),
+            timesteps=256,
+            seed=0,
+            hyperparams=b.hyperparams,
+            log_dir=job.run_base(m),
+            nthread=1,
+            no_progress=True,
+            eval_freq=0,
+            checkpoint_freq=0,
+        )
+    )
     # what SIGTERM leaves: the run planned for the entry's steps, saved short of them, interrupted
-    for name, key, value in (("config.yml", "total_timesteps", b.timesteps), ("train_summary.yml", "interrupted", True)):
+    for name, key, value in (
+        ("config.yml", "total_timesteps", b.timesteps),
+        ("train_summary.yml", "interrupted", True),
+    ):
         data = yaml.safe_load((stopped / name).read_text())
         data[key] = value
         (stopped / name).write_text(yaml.safe_dump(data, sort_keys=False))
@@ -265,8 +321,9 @@ def test_a_sigterm_to_the_build_saves_the_training_under_way_and_records_nothing
     m = bl.load_manifest(manifest)
     (job,) = bl.jobs_of(m)
     cmd = [sys.executable, "-m", "agents.baselines", "run", str(manifest), "--workers", "1"]
-    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
+    proc = subprocess.Popen(
+        cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
     try:
         deadline = time.time() + 120
         while time.time() < deadline and not any(bl._attempts(job.run_base(m), job)):
@@ -312,8 +369,11 @@ def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built,
         proc.wait()
     # (the kill may land while the first run's files are being written: its temporary folder is
     # no record, and the rerun must redo that run)
-    recorded = [p for p in (killed / "results").rglob("run.yml")
-                if not any(part.startswith(".") for part in p.relative_to(killed / "results").parts)]  # fmt: skip
+    recorded = [
+        p
+        for p in (killed / "results").rglob("run.yml")
+        if not any(part.startswith(".") for part in p.relative_to(killed / "results").parts)
+    ]
     assert len(recorded) < 5
     out = bl.run(bl.load_manifest(manifest), workers=2, say=lambda s: None)
     assert len(out["skipped"]) == len(recorded) and len(out["done"]) == 5 - len(recorded)
@@ -344,15 +404,23 @@ def test_the_committed_pages_are_the_reports_render():
     assert bl.report(m, check=True, say=lambda s: None) == []
 
 
-@pytest.mark.parametrize("change, words", [
-    ({"algo": "sac"}, "algo must be one of"), ({"seeds": [0, 0]}, "seeds must be a list of distinct"),
-    ({"seeds": [10**9]}, "seeds must be"), ({"env_id": "GimBall-v9"}, "env_id"),
-    ({"env_kwargs": {"frictoin": 0.2}}, "frictoin"), ({"timesteps": 0}, "timesteps must be a whole number >= 1"),
-    ({"parent": "oracle"}, "parent must name a trained baseline"), ({"colour": 1}, "unknown keys ['colour']"),
-    ({"hyperparams": "nope.yml"}, "nope.yml"), ({"controller": "model-based"}, "give one of"),
-    ({"protocol_robots": ["perturbed"]}, "protocol_robots must be"),
-    ({"protocol_robots": ["nominal", "hardest"]}, "protocol_robots must be"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        ({"algo": "sac"}, "algo must be one of"),
+        ({"seeds": [0, 0]}, "seeds must be a list of distinct"),
+        ({"seeds": [10**9]}, "seeds must be"),
+        ({"env_id": "GimBall-v9"}, "env_id"),
+        ({"env_kwargs": {"frictoin": 0.2}}, "frictoin"),
+        ({"timesteps": 0}, "timesteps must be a whole number >= 1"),
+        ({"parent": "oracle"}, "parent must name a trained baseline"),
+        ({"colour": 1}, "unknown keys ['colour']"),
+        ({"hyperparams": "nope.yml"}, "nope.yml"),
+        ({"controller": "model-based"}, "give one of"),
+        ({"protocol_robots": ["perturbed"]}, "protocol_robots must be"),
+        ({"protocol_robots": ["nominal", "hardest"]}, "protocol_robots must be"),
+    ],
+)
 def test_every_manifest_mistake_is_refused_naming_its_entry_before_anything_runs(tmp_path, change, words):
     entries = json.loads(json.dumps(TINY))
     entries["baselines"][0].update(change)
@@ -373,7 +441,9 @@ def test_seeds_picks_those_seeds_of_the_trained_baselines_and_refuses_a_seed_non
     assert {(j.baseline.name, j.seed) for j in bl.jobs_of(m, ["warm"], [0])} == {("small", 0), ("warm", 0)}
     assert {(j.baseline.name, j.seed) for j in bl.jobs_of(m, ["small"], [0, 1])} == {("small", 0), ("small", 1)}
     for command in ("run", "retrain"):
-        err = refused(bl.main, [command, str(m.path), "--only", "small", "--seeds", "1", "7"], "python -m agents.baselines")
+        err = refused(
+            bl.main, [command, str(m.path), "--only", "small", "--seeds", "1", "7"], "python -m agents.baselines"
+        )
         assert "--seeds: [7] is not a training seed of ['small'] (those are [0, 1])" in err, err
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results").exists()
 
@@ -387,9 +457,12 @@ def test_the_hash_covers_the_whole_configuration(tmp_path):
     assert len(set(base.values())) == 5
     hp = dict(HP["GimBall-v0"], n_epochs=2)
     (tmp_path / "hp2.yml").write_text(yaml.safe_dump({"GimBall-v0": hp}))
-    for change, moved in (({"hyperparams": "hp2.yml"}, {"small/s0", "small/s1", "warm/s0", "warm/s1"}),
-                          ({"label": "another label"}, set()), ({"protocol_episodes": 2}, {"small/s0", "small/s1"}),
-                          ({"protocol_robots": ["nominal", "perturbed"]}, {"small/s0", "small/s1"})):  # fmt: skip
+    for change, moved in (
+        ({"hyperparams": "hp2.yml"}, {"small/s0", "small/s1", "warm/s0", "warm/s1"}),
+        ({"label": "another label"}, set()),
+        ({"protocol_episodes": 2}, {"small/s0", "small/s1"}),
+        ({"protocol_robots": ["nominal", "perturbed"]}, {"small/s0", "small/s1"}),
+    ):
         entries = json.loads(json.dumps(TINY))
         entries["baselines"][0].update(change)
         m2 = bl.load_manifest(_manifest(tmp_path, entries))
@@ -397,7 +470,9 @@ def test_the_hash_covers_the_whole_configuration(tmp_path):
         assert {k for k in base if now[k] != base[k]} == moved, change
         trained = {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m2)}
         protocol = "protocol_episodes" in change or "protocol_robots" in change
-        assert (trained == {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m)}) == (protocol or not moved), change
+        assert (trained == {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m)}) == (protocol or not moved), (
+            change
+        )
 
 
 def test_a_worker_refuses_a_run_whose_manifest_entry_changed_since_the_build_planned_it(tmp_path):
@@ -423,8 +498,14 @@ def test_a_baseline_on_the_perturbed_robots_gets_a_record_of_each_set_and_a_row_
     (the robot sets came later: the nominal one changes nothing); protocol_perturbed.json
     names its set, draws its robots from "hard" (the episodes' paths those of the same seeds)
     and hashes them; the page gets the table of both."""
-    oracle = {"name": "oracle", "label": "oracle", "env_id": "GimBall-v0", "env_kwargs": SHORT,
-              "controller": "model-based", "protocol_episodes": 1}  # fmt: skip
+    oracle = {
+        "name": "oracle",
+        "label": "oracle",
+        "env_id": "GimBall-v0",
+        "env_kwargs": SHORT,
+        "controller": "model-based",
+        "protocol_episodes": 1,
+    }
     plain = {"results": "results", "runs": "runs", "page": "RESULTS.md", "title": "Tiny", "baselines": [oracle]}
     both = json.loads(json.dumps(plain))
     both["baselines"][0]["protocol_robots"] = ["nominal", "perturbed"]
@@ -455,16 +536,40 @@ def test_what_randomisation_costs_and_buys_pairs_each_randomised_baseline_with_i
     is known: +0 where both succeed, +100 % (resolved) where only the randomised one does; a
     baseline with other steps is no twin."""
     (template,) = (REPO / "benchmarks/results/baselines/oracle_fast_v2").glob("*/protocol.json")
-    base = dict(env_id="GimBall-v0", algo="ppo", hyperparams="hp.yml", timesteps=512, seeds=[0],
-                protocol_robots=["nominal", "perturbed"])  # fmt: skip
-    entries = {"results": "results", "runs": "runs", "page": "RESULTS.md", "title": "Tiny", "baselines": [
-        {"name": "plain", "label": "plain", "env_kwargs": SHORT, **base},
-        {"name": "mild", "label": "mild", "env_kwargs": {**SHORT, "robot_randomization": "mild"}, **base},
-        {"name": "other", "label": "other", "env_kwargs": {**SHORT, "observation_noise": 1.0}, **base, "timesteps": 256},
-    ]}  # fmt: skip
+    base = dict(
+        env_id="GimBall-v0",
+        algo="ppo",
+        hyperparams="hp.yml",
+        timesteps=512,
+        seeds=[0],
+        protocol_robots=["nominal", "perturbed"],
+    )
+    entries = {
+        "results": "results",
+        "runs": "runs",
+        "page": "RESULTS.md",
+        "title": "Tiny",
+        "baselines": [
+            {"name": "plain", "label": "plain", "env_kwargs": SHORT, **base},
+            {"name": "mild", "label": "mild", "env_kwargs": {**SHORT, "robot_randomization": "mild"}, **base},
+            {
+                "name": "other",
+                "label": "other",
+                "env_kwargs": {**SHORT, "observation_noise": 1.0},
+                **base,
+                "timesteps": 256,
+            },
+        ],
+    }
     m = bl.load_manifest(_manifest(tmp_path, entries))
-    succeeds = {("plain", "nominal"): 1, ("plain", "perturbed"): 0, ("mild", "nominal"): 1, ("mild", "perturbed"): 1,
-                ("other", "nominal"): 0, ("other", "perturbed"): 0}  # fmt: skip
+    succeeds = {
+        ("plain", "nominal"): 1,
+        ("plain", "perturbed"): 0,
+        ("mild", "nominal"): 1,
+        ("mild", "perturbed"): 1,
+        ("other", "nominal"): 0,
+        ("other", "perturbed"): 0,
+    }
     for j in bl.jobs_of(m):
         for robots in ("nominal", "perturbed"):
             rec = json.loads(template.read_text())
@@ -477,9 +582,10 @@ def test_what_randomisation_costs_and_buys_pairs_each_randomised_baseline_with_i
             (folder / bl.protocol_file(robots)).write_text(json.dumps(rec))
     lines = bl.randomisation_gaps(m, m.baselines)
     rows = [r for r in lines if r.startswith("| mild |") or r.startswith("| other |")]
-    assert rows == ["| mild | plain | nominal | 1 / 1 | +0 % [+0 %, +0 %] | +0 % [+0 %, +0 %] | +0 % [+0 %, +0 %] |",
-                    "| mild | plain | perturbed | 1 / 1 | " + " | ".join(["+100 % [+100 %, +100 %] **resolved**"] * 3)
-                    + " |"], lines  # fmt: skip
+    assert rows == [
+        "| mild | plain | nominal | 1 / 1 | +0 % [+0 %, +0 %] | +0 % [+0 %, +0 %] | +0 % [+0 %, +0 %] |",
+        "| mild | plain | perturbed | 1 / 1 | " + " | ".join(["+100 % [+100 %, +100 %] **resolved**"] * 3) + " |",
+    ], lines
 
 
 @pytest.mark.slow
@@ -498,13 +604,15 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     assert source["baseline"] == "small" and source["run_hash"] == job.hash and source["train_hash"] == job.train_hash
     run = bl.trained_run(job, m)
     same_model(dest / "ppo" / "GimBall-v0.zip", run / "GimBall-v0.zip")
-    assert (dest / "ppo" / "GimBall-v0" / "vecnormalize.pkl").read_bytes() == (run / "GimBall-v0" / "vecnormalize.pkl").read_bytes()
+    assert (dest / "ppo" / "GimBall-v0" / "vecnormalize.pkl").read_bytes() == (
+        run / "GimBall-v0" / "vecnormalize.pkl"
+    ).read_bytes()
     chosen = yaml.safe_load((dest / "selection.yml").read_text())
     assert len(chosen["runs"]) == 2 and "final model" in chosen["rule"]
     # its README, from the committed files alone: the entry, seed and run, and the run's own record
     readme = (dest / "README.md").read_text()
     assert readme == agent_readme.manifest_readme(dest)
-    assert f"entry `small` (\"tiny PPO\"), seed {source['seed']}: run `{job.hash[:12]}`" in readme
+    assert f'entry `small` ("tiny PPO"), seed {source["seed"]}: run `{job.hash[:12]}`' in readme
     rec = json.loads((job.results_dir(m) / "protocol.json").read_text())
     rows = [r.split("|")[1:-1] for r in readme.splitlines() if r.startswith(("| gentle", "| medium", "| tight"))]
     assert sum(int(r[1]) for r in rows) == sum(np.size(c["success"]) for c in rec["cells"])  # every episode, once
@@ -515,7 +623,9 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     shutil.copytree(dest, named)
     assert agent_readme.manifest_agents(m.path, root=named.parent) == [named]
     assert agent_readme.manifest_agents(tmp_path / "other.yml", root=named.parent) == []
-    err = refused(ship.main, ["--baseline", "oracle", "--manifest", str(m.path), str(tmp_path / "x")], "python -m agents.ship")
+    err = refused(
+        ship.main, ["--baseline", "oracle", "--manifest", str(m.path), str(tmp_path / "x")], "python -m agents.ship"
+    )
     assert "not a trained baseline" in err
     # --seeds: only those compete; the agent names the seeds left out (one candidate: no choice made)
     other = 1 - source["seed"]
@@ -524,12 +634,17 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     assert one["seed"] == other and one["candidate_seeds"] == [other]
     assert one["seeds_left_out"] == {source["seed"]: "its model is here"}  # (same machine, same versions)
     assert not (tmp_path / "one" / "selection.yml").exists()
-    same_model(tmp_path / "one" / "ppo" / "GimBall-v0.zip", bl.trained_run(
-        next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == other), m) / "GimBall-v0.zip")
+    same_model(
+        tmp_path / "one" / "ppo" / "GimBall-v0.zip",
+        bl.trained_run(next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == other), m)
+        / "GimBall-v0.zip",
+    )
     text = (tmp_path / "one" / "README.md").read_text()
-    assert (f"**Only seed {other} of the entry competed** (`--seeds`): with one candidate" in text
-            and f"- seed {source['seed']}: its model is here" in text
-            and f"--baseline small agents/one --seeds {other} --overwrite" in text), text
+    assert (
+        f"**Only seed {other} of the entry competed** (`--seeds`): with one candidate" in text
+        and f"- seed {source['seed']}: its model is here" in text
+        and f"--baseline small agents/one --seeds {other} --overwrite" in text
+    ), text
     assert "Only seed" not in readme  # (all seeds competed there)
     # a seed left out whose model is gone and whose record another mujoco made: both said
     copy = tmp_path / "copy"
@@ -542,7 +657,10 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     shutil.rmtree(gone.run_base(mc))
     ship.main(["--baseline", "small", "--manifest", str(mc.path), str(tmp_path / "two"), "--seeds", str(other)])
     why = yaml.safe_load((tmp_path / "two" / "source.yml").read_text())["seeds_left_out"][source["seed"]]
-    assert why == f"its run folder (the model) is not here; its record was made with mujoco 0.0.1 (here {mujoco.__version__})"
+    assert (
+        why
+        == f"its run folder (the model) is not here; its record was made with mujoco 0.0.1 (here {mujoco.__version__})"
+    )
     # the agent already shipped stands in for its seed's run folder, gone in a clone: both seeds
     # compete again, and the same validation gives the same choice, which stays
     stand = tmp_path / "stand"
@@ -550,19 +668,31 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     again = ["--baseline", "small", "--manifest", str(mc.path), "--validation-episodes", "1", str(stand), "--overwrite"]
     ship.main(again)
     kept = yaml.safe_load((stand / "selection.yml").read_text())
-    assert sorted(r["seed"] for r in kept["runs"]) == [0, 1] and kept["shipped"].endswith("(as shipped before this choice)")
+    assert sorted(r["seed"] for r in kept["runs"]) == [0, 1] and kept["shipped"].endswith(
+        "(as shipped before this choice)"
+    )
     assert [r["success"] for r in kept["runs"]] == [r["success"] for r in chosen["runs"]]
     assert yaml.safe_load((stand / "source.yml").read_text())["seed"] == source["seed"]
     same_model(stand / "ppo" / "GimBall-v0.zip", dest / "ppo" / "GimBall-v0.zip")
     # an agent whose weights are not its source's record's (here the other seed's) stands in for nothing
-    shutil.copy(bl.trained_run(next(j for j in bl.jobs_of(mc) if j.baseline.name == "small" and j.seed == other), mc)
-                / "GimBall-v0.zip", stand / "ppo" / "GimBall-v0.zip")  # fmt: skip
+    shutil.copy(
+        bl.trained_run(next(j for j in bl.jobs_of(mc) if j.baseline.name == "small" and j.seed == other), mc)
+        / "GimBall-v0.zip",
+        stand / "ppo" / "GimBall-v0.zip",
+    )
     err = refused(ship.main, again, "python -m agents.ship")
     assert "their run folders (the models) are not here" in err and "retrain" in err
-    for argv, words in ((["--baseline", "small", "--seeds", "0", "5"], "--seeds: [5] is not a training seed of ['small']"),
-                        (["--seeds", "0"], "--seeds applies to --baseline")):
-        err = refused(ship.main, [str(tmp_path / "y"), *argv, "--manifest", str(m.path)] if "--baseline" in argv
-                      else [str(folder), str(tmp_path / "y"), *argv], "python -m agents.ship")
+    for argv, words in (
+        (["--baseline", "small", "--seeds", "0", "5"], "--seeds: [5] is not a training seed of ['small']"),
+        (["--seeds", "0"], "--seeds applies to --baseline"),
+    ):
+        err = refused(
+            ship.main,
+            [str(tmp_path / "y"), *argv, "--manifest", str(m.path)]
+            if "--baseline" in argv
+            else [str(folder), str(tmp_path / "y"), *argv],
+            "python -m agents.ship",
+        )
         assert words in err, err
 
 
@@ -613,8 +743,13 @@ def test_a_clone_without_run_folders_trains_them_again_checked_against_their_rec
     # the record and its run.yml move; besides them only what holds this run's own folders and times may
     # (config.yml's command names the clone's folders, scalars.csv its time/fps, train_summary.yml its wall
     # seconds); evaluations.npz, the same bits, does not
-    assert {"protocol.json", "run.yml"} <= set(moved) <= {"config.yml", "protocol.json", "run.yml", "scalars.csv",
-                                                           "train_summary.yml"} and set(after) == set(before), moved  # fmt: skip
+    assert {"protocol.json", "run.yml"} <= set(moved) <= {
+        "config.yml",
+        "protocol.json",
+        "run.yml",
+        "scalars.csv",
+        "train_summary.yml",
+    } and set(after) == set(before), moved
     at = str(planted.results_dir(m).relative_to(clone / "results"))
     assert _records(clone)[at] == _records(folder)[at]
     meta = yaml.safe_load((planted.results_dir(m) / "run.yml").read_text())
@@ -647,8 +782,9 @@ def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_pat
 
     m = bl.load_manifest(_manifest(tmp_path))
     # the entry's own values where the space has them (64 is not among its batch sizes: sampled)
-    (tmp_path / "hp.yml").write_text(yaml.safe_dump({"GimBall-v0": {**HP["GimBall-v0"], "learning_rate": 5e-4,
-                                                                     "n_epochs": 5}}))  # fmt: skip
+    (tmp_path / "hp.yml").write_text(
+        yaml.safe_dump({"GimBall-v0": {**HP["GimBall-v0"], "learning_rate": 5e-4, "n_epochs": 5}})
+    )
     m = bl.load_manifest(m.path)
     out = tune.tune("small", trials=1, timesteps=256, manifest=m.path, say=lambda s: None)
     assert [t["number"] for t in out["trials"]] == [0]
@@ -669,7 +805,9 @@ def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_pat
     entries = {**TINY, "tuning": ["small"]}
     (tmp_path / "manifest.yml").write_text(yaml.safe_dump(entries, sort_keys=False))
     section = bl.tuning_section(bl.load_manifest(m.path))
-    assert "Budget: 2 finished trials of 256 steps, 1 validation episode(s) per protocol cell, seed 0" in "\n".join(section)
+    assert "Budget: 2 finished trials of 256 steps, 1 validation episode(s) per protocol cell, seed 0" in "\n".join(
+        section
+    )
     rows = [r for r in section if r.startswith(("| 0", "| 2"))]
     assert len(rows) == 2 and rows[0].startswith("| 0 (the entry)") and "5" in rows[0].split("|")[3]
     assert sum("**best**" in r for r in rows) == 1
@@ -685,8 +823,15 @@ def test_the_search_starts_from_the_manifests_own_ppo():
     from agents import tune
 
     entry = yaml.safe_load((REPO / "agents/hyperparams/ppo.yml").read_text())["GimBallFast-v2"]
-    assert tune.start_params(entry) == {"learning_rate": 3e-4, "n_epochs": 10, "batch_size": 256, "gamma": 0.99,
-                                        "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 1e-8}  # fmt: skip
+    assert tune.start_params(entry) == {
+        "learning_rate": 3e-4,
+        "n_epochs": 10,
+        "batch_size": 256,
+        "gamma": 0.99,
+        "gae_lambda": 0.95,
+        "clip_range": 0.2,
+        "ent_coef": 1e-8,
+    }
     assert tune.start_params({"batch_size": 64, "learning_rate": 0.5, "gamma": 0.99}) == {"gamma": 0.99}
 
 
@@ -703,8 +848,11 @@ def test_the_wall_time_section_sums_every_run_and_leaves_resumed_runs_out_of_the
         if j.seed in times:
             train, proto, resumed = times[j.seed]
             j.results_dir(m).mkdir(parents=True)
-            meta = {"train_wall_seconds": train, "protocol_wall_seconds": proto,
-                    **({"resumed_from": "runs/an-earlier-attempt"} if resumed else {})}  # fmt: skip
+            meta = {
+                "train_wall_seconds": train,
+                "protocol_wall_seconds": proto,
+                **({"resumed_from": "runs/an-earlier-attempt"} if resumed else {}),
+            }
             (j.results_dir(m) / "run.yml").write_text(yaml.safe_dump(meta))
     text = "\n".join(bl.wall_times(m))
     total = 110 + 330 + 50
@@ -724,8 +872,9 @@ def test_the_projection_never_runs_the_remaining_runs_faster_than_the_longest_of
     for j in bl.jobs_of(m):
         if j.seed in (0, 1):
             j.results_dir(m).mkdir(parents=True)
-            (j.results_dir(m) / "run.yml").write_text(yaml.safe_dump({"train_wall_seconds": 7000.0,
-                                                                       "protocol_wall_seconds": 200.0}))
+            (j.results_dir(m) / "run.yml").write_text(
+                yaml.safe_dump({"train_wall_seconds": 7000.0, "protocol_wall_seconds": 200.0})
+            )
     text = "\n".join(bl.wall_times(m))
     assert "would take about 2.0 h of run time" in text, text
     assert "2.0 h here with two at a time, 2.0 h on 16 cores" in text and "longest run's, 2.0 h" in text, text

@@ -56,11 +56,26 @@ def _train_cases():
     base = ["--log-dir", str(TMP / "runs"), "--no-progress", "--timesteps", "64"]
     return st.one_of(
         st.tuples(st.just("--env-kwargs"), env_kwarg_text()).map(lambda a: [*base, *a]),
-        st.sampled_from([["--timesteps", "0"], ["--timesteps", "-5"], ["--timesteps", "1.5"], ["--n-envs", "0"],
-                         ["--n-envs", "-2"], ["--eval-freq", "-1"], ["--eval-episodes", "0"], ["--checkpoint-freq", "-1"],
-                         ["--resume", MISSING], ["--resume", str(A_FILE)], ["--hyperparams", MISSING],
-                         ["--hyperparams", str(NOT_YAML)], ["--env-id", "Nope-v0"], ["--vec-env", "threads"],
-                         ["--override"], ["--bogus"]]).map(lambda a: [*base, *a]),  # fmt: skip
+        st.sampled_from(
+            [
+                ["--timesteps", "0"],
+                ["--timesteps", "-5"],
+                ["--timesteps", "1.5"],
+                ["--n-envs", "0"],
+                ["--n-envs", "-2"],
+                ["--eval-freq", "-1"],
+                ["--eval-episodes", "0"],
+                ["--checkpoint-freq", "-1"],
+                ["--resume", MISSING],
+                ["--resume", str(A_FILE)],
+                ["--hyperparams", MISSING],
+                ["--hyperparams", str(NOT_YAML)],
+                ["--env-id", "Nope-v0"],
+                ["--vec-env", "threads"],
+                ["--override"],
+                ["--bogus"],
+            ]
+        ).map(lambda a: [*base, *a]),
         st.tuples(st.sampled_from(["--timesteps", "--n-envs", "--seed", "--eval-freq"]), NUMBER_TEXT).map(
             lambda a: [*base, *a]
         ),
@@ -71,12 +86,25 @@ def _evaluate_cases():
     base = ["--policy", "zero", "--episodes", "1"]
     return st.one_of(
         st.tuples(st.just("--env-kwargs"), env_kwarg_text()).map(lambda a: [*base, *a]),
-        st.sampled_from([["--episodes", "0"], ["--episodes", "-1"], ["--seed", "-1"], ["--friction", "-1"],
-                         ["--friction", "0"], ["--friction", "nan"], ["--friction", "inf"], ["--friction", "20"],
-                         ["--contact", "wheel"], ["--path", "spiral"], ["--stats", MISSING], ["--bogus"]]
-                        ).map(lambda a: [*base, *a]),  # fmt: skip
-        st.sampled_from([["--policy", MISSING], ["--policy", str(A_FILE)], ["--policy", str(TMP)],
-                         ["--policy", "modelbased"], []]),  # fmt: skip
+        st.sampled_from(
+            [
+                ["--episodes", "0"],
+                ["--episodes", "-1"],
+                ["--seed", "-1"],
+                ["--friction", "-1"],
+                ["--friction", "0"],
+                ["--friction", "nan"],
+                ["--friction", "inf"],
+                ["--friction", "20"],
+                ["--contact", "wheel"],
+                ["--path", "spiral"],
+                ["--stats", MISSING],
+                ["--bogus"],
+            ]
+        ).map(lambda a: [*base, *a]),
+        st.sampled_from(
+            [["--policy", MISSING], ["--policy", str(A_FILE)], ["--policy", str(TMP)], ["--policy", "modelbased"], []]
+        ),
         st.tuples(st.sampled_from(["--episodes", "--seed", "--friction"]), NUMBER_TEXT).map(lambda a: [*base, *a]),
     ).map(lambda argv: (evaluate.main, "python -m agents.evaluate", argv))
 
@@ -84,13 +112,36 @@ def _evaluate_cases():
 def _sweep_cases():
     base = ["--mu", "0.2", "--contact", "point", "--manoeuvre", "circle", "--out", str(TMP / "sweep"), "--no-progress"]
     return st.one_of(
-        st.sampled_from([["--mu", "-1"], ["--mu", "0"], ["--mu", "nan"], ["--mu", "inf"], ["--mu", "11"],
-                         ["--contact", "wheel"], ["--contact", "patch:"], ["--contact", "patch:-2"], ["--contact", "patch:nan"],
-                         ["--manoeuvre", "spiral"], ["--manoeuvre", "policy"], ["--duration", "0"], ["--duration", "-3"],
-                         ["--duration", "1e9"], ["--theta", "0"], ["--theta", "3"], ["--omega-dot", "0"],
-                         ["--omega-end", "0"], ["--brake-decel", "-1"], ["--seeds", "-1"], ["--workers", "0"],
-                         ["--batch", "0"], ["--backend", "dask"], ["--resume", "--overwrite"], ["--bogus"],
-                         ["--manoeuvre", "policy", "--policy", MISSING]]).map(lambda a: [*base, *a]),  # fmt: skip
+        st.sampled_from(
+            [
+                ["--mu", "-1"],
+                ["--mu", "0"],
+                ["--mu", "nan"],
+                ["--mu", "inf"],
+                ["--mu", "11"],
+                ["--contact", "wheel"],
+                ["--contact", "patch:"],
+                ["--contact", "patch:-2"],
+                ["--contact", "patch:nan"],
+                ["--manoeuvre", "spiral"],
+                ["--manoeuvre", "policy"],
+                ["--duration", "0"],
+                ["--duration", "-3"],
+                ["--duration", "1e9"],
+                ["--theta", "0"],
+                ["--theta", "3"],
+                ["--omega-dot", "0"],
+                ["--omega-end", "0"],
+                ["--brake-decel", "-1"],
+                ["--seeds", "-1"],
+                ["--workers", "0"],
+                ["--batch", "0"],
+                ["--backend", "dask"],
+                ["--resume", "--overwrite"],
+                ["--bogus"],
+                ["--manoeuvre", "policy", "--policy", MISSING],
+            ]
+        ).map(lambda a: [*base, *a]),
         st.tuples(st.sampled_from(["--mu", "--duration", "--theta", "--seeds", "--workers"]), NUMBER_TEXT).map(
             lambda a: [*base, *a]
         ),
@@ -98,20 +149,22 @@ def _sweep_cases():
 
 
 def _other_cases():
-    return st.sampled_from([
-        (validation.main, "python -m gimball_env.validation", ["--out", str(A_FILE / "x")]),
-        (validation.main, "python -m gimball_env.validation", ["--bogus"]),
-        (analytic.main, "python -m gimball_env.analytic", ["--bogus"]),
-        (analytic.main, "python -m gimball_env.analytic", ["extra"]),
-        (report.main, "python -m agents.report", ["--episodes", "0"]),
-        (report.main, "python -m agents.report", ["--episodes", "x"]),
-        (enjoy.main, "python -m agents.enjoy", [MISSING]),
-        (enjoy.main, "python -m agents.enjoy", ["model-based", "--episodes", "0"]),
-        (enjoy.main, "python -m agents.enjoy", ["model-based", "--video", str(TMP / "x.avi")]),
-        (enjoy.main, "python -m agents.enjoy", ["model-based", "--still", str(TMP / "x.jpg")]),
-        (enjoy.main, "python -m agents.enjoy", ["model-based", "--size", "0"]),
-        (enjoy.main, "python -m agents.enjoy", []),
-    ])  # fmt: skip
+    return st.sampled_from(
+        [
+            (validation.main, "python -m gimball_env.validation", ["--out", str(A_FILE / "x")]),
+            (validation.main, "python -m gimball_env.validation", ["--bogus"]),
+            (analytic.main, "python -m gimball_env.analytic", ["--bogus"]),
+            (analytic.main, "python -m gimball_env.analytic", ["extra"]),
+            (report.main, "python -m agents.report", ["--episodes", "0"]),
+            (report.main, "python -m agents.report", ["--episodes", "x"]),
+            (enjoy.main, "python -m agents.enjoy", [MISSING]),
+            (enjoy.main, "python -m agents.enjoy", ["model-based", "--episodes", "0"]),
+            (enjoy.main, "python -m agents.enjoy", ["model-based", "--video", str(TMP / "x.avi")]),
+            (enjoy.main, "python -m agents.enjoy", ["model-based", "--still", str(TMP / "x.jpg")]),
+            (enjoy.main, "python -m agents.enjoy", ["model-based", "--size", "0"]),
+            (enjoy.main, "python -m agents.enjoy", []),
+        ]
+    )
 
 
 CASES = st.one_of(_train_cases(), _evaluate_cases(), _sweep_cases(), _other_cases())
@@ -137,8 +190,9 @@ def test_a_mistake_is_one_line_and_exit_status_2(case):
     assert sorted(p.name for p in TMP.rglob("*")) == before, argv  # nothing written
 
 
-@pytest.mark.parametrize("main", [train.main, evaluate.main, sw.main, validation.main, analytic.main, report.main,
-                                  enjoy.main])
+@pytest.mark.parametrize(
+    "main", [train.main, evaluate.main, sw.main, validation.main, analytic.main, report.main, enjoy.main]
+)
 def test_every_cli_honours_help(main):
     code, _ = _run(main, ["--help"])
     assert code == 0

@@ -157,9 +157,13 @@ def test_array_formulas_on_hand_values():
     from gimball_env.contact import contact_slip, friction_usage
 
     # normal forces 10, 0 (airborne), 4 (no torsional friction: a point contact), 0.5 N (a light touch)
-    cone, tors, total = friction_usage(np.array([10.0, 0.0, 4.0, 0.5]), np.array([3.0, 1.0, 1.0, 0.1]),
-                                       np.array([0.004, 1.0, 0.5, 1e-4]), 0.5,
-                                       np.array([0.001, 0.001, 0.0, 0.001]))  # fmt: skip
+    cone, tors, total = friction_usage(
+        np.array([10.0, 0.0, 4.0, 0.5]),
+        np.array([3.0, 1.0, 1.0, 0.1]),
+        np.array([0.004, 1.0, 0.5, 1e-4]),
+        0.5,
+        np.array([0.001, 0.001, 0.0, 0.001]),
+    )
     np.testing.assert_allclose(cone, [0.6, 0.0, 0.5, 0.4], rtol=1e-15)  # 3 / (0.5 * 10), -, 1 / (0.5 * 4), 0.1 / 0.25
     np.testing.assert_allclose(tors, [0.4, 0.0, 0.0, 0.2], rtol=1e-15)  # 0.004 / (0.001 * 10), -, -, 1e-4 / 5e-4
     np.testing.assert_allclose(total, [np.hypot(0.6, 0.4), 0.0, 0.5, np.hypot(0.4, 0.2)], rtol=1e-15)
@@ -227,8 +231,16 @@ def test_the_envs_slip_fields_equal_slipmeters_contact_forces(contact_model):
     the two single-step samples differ, their averages do not; the env reports the sensor.)"""
     from gimball_env.env import GimBallEnv
 
-    env = GimBallEnv(contact_model=contact_model, friction=0.1, max_path_error=50.0, max_lean=1.5, max_swing=3.1,
-                     integrator="Euler", timestep=0.0005, frame_skip=100)  # fmt: skip
+    env = GimBallEnv(
+        contact_model=contact_model,
+        friction=0.1,
+        max_path_error=50.0,
+        max_lean=1.5,
+        max_swing=3.1,
+        integrator="Euler",
+        timestep=0.0005,
+        frame_skip=100,
+    )
     env.reset(seed=2)
     meter = SlipMeter(env.model)
     sliding = airborne = 0
@@ -243,4 +255,8 @@ def test_the_envs_slip_fields_equal_slipmeters_contact_forces(contact_model):
         airborne += s.airborne
         if term or trunc:
             break
-    assert i >= 60 and sliding >= 5 and airborne >= 5, (i, sliding, airborne)  # the comparison covered the cone, where the usage saturates
+    assert i >= 60 and sliding >= 5 and airborne >= 5, (
+        i,
+        sliding,
+        airborne,
+    )  # the comparison covered the cone, where the usage saturates

@@ -7,13 +7,16 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("doc, result", [
-    ("docs/environment.md", "benchmarks/results/env_step.md"),
-    ("docs/environment.md", "benchmarks/results/profile_step.md"),
-    ("docs/slip_sweep.md", "benchmarks/results/sweep_backends.md"),
-    ("docs/protocol.md", "benchmarks/results/reward_order.md"),
-    ("docs/testing.md", None),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "doc, result",
+    [
+        ("docs/environment.md", "benchmarks/results/env_step.md"),
+        ("docs/environment.md", "benchmarks/results/profile_step.md"),
+        ("docs/slip_sweep.md", "benchmarks/results/sweep_backends.md"),
+        ("docs/protocol.md", "benchmarks/results/reward_order.md"),
+        ("docs/testing.md", None),
+    ],
+)
 def test_docs_tables_are_the_scripts_output(doc, result):
     text = (ROOT / doc).read_text()
     if result is None:  # the mutation scores: each row's numbers from the two stored tables
@@ -107,8 +110,10 @@ def test_the_test_times_quoted_are_the_stored_measurement():
     stored output (benchmarks/results/test_times.md)."""
     readme, testing = (ROOT / "README.md").read_text(), (ROOT / "docs/testing.md").read_text()
     for tier in ("fast tier", "whole suite"):
-        passed, wall = _cell("benchmarks/results/test_times.md", f"| {tier} |", 3), \
-            _cell("benchmarks/results/test_times.md", f"| {tier} |", 4)
+        passed, wall = (
+            _cell("benchmarks/results/test_times.md", f"| {tier} |", 3),
+            _cell("benchmarks/results/test_times.md", f"| {tier} |", 4),
+        )
         for doc in (readme, testing):
             assert f"{passed} tests in {wall} s" in doc, (tier, passed, wall)
 
@@ -128,6 +133,11 @@ def test_the_observation_counts_and_the_path_growth_quoted_are_the_codes():
     readme, env_doc = (ROOT / "README.md").read_text(), (ROOT / "docs/environment.md").read_text()
     said = f"{base} egocentric observations\n({told} with `observe_friction=True`, {ahead} more with `observe_floor_ahead=True`)"
     assert said in readme
-    assert f"`Box(-inf, inf, ({base},), float64)`, egocentric ({told} with `observe_friction=True`, {ahead} more" in env_doc
-    growth = re.search(r"it starts ([0-9.]+) m beyond its growth margin.*?grows by a factor of ([0-9.]+)", env_doc, re.S)
+    assert (
+        f"`Box(-inf, inf, ({base},), float64)`, egocentric ({told} with `observe_friction=True`, {ahead} more"
+        in env_doc
+    )
+    growth = re.search(
+        r"it starts ([0-9.]+) m beyond its growth margin.*?grows by a factor of ([0-9.]+)", env_doc, re.S
+    )
     assert growth and (float(growth.group(1)), float(growth.group(2))) == (START_PATH_LENGTH, PATH_GROWTH)

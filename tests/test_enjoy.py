@@ -13,8 +13,22 @@ def test_video_has_one_frame_per_step_at_the_env_fps(tmp_path):
     imageio = pytest.importorskip("imageio.v2")
     pytest.importorskip("imageio_ffmpeg")
     video, still = tmp_path / "x.mp4", tmp_path / "x.png"
-    steps = enjoy.main(["ppo_point_mu0.2", "--episodes", "2", "--video", str(video), "--still", str(still),
-                        "--size", "96", "64", "--env-kwargs", "max_episode_steps=30"])  # fmt: skip
+    steps = enjoy.main(
+        [
+            "ppo_point_mu0.2",
+            "--episodes",
+            "2",
+            "--video",
+            str(video),
+            "--still",
+            str(still),
+            "--size",
+            "96",
+            "64",
+            "--env-kwargs",
+            "max_episode_steps=30",
+        ]
+    )
     assert steps == [30, 30]
     reader = imageio.get_reader(str(video))
     meta = reader.get_meta_data()
@@ -36,10 +50,15 @@ def test_a_missing_video_dependency_names_the_extra(tmp_path, monkeypatch, refus
     assert not (tmp_path / "x.mp4").exists()
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["nope"], "does not exist"), (["model-based", "--episodes", "0"], "--episodes"),
-    (["model-based", "--video", "x.avi"], ".mp4"), (["ppo_point_mu0.2", "--env-kwargs", "frictoin=1"], "frictoin"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["nope"], "does not exist"),
+        (["model-based", "--episodes", "0"], "--episodes"),
+        (["model-based", "--video", "x.avi"], ".mp4"),
+        (["ppo_point_mu0.2", "--env-kwargs", "frictoin=1"], "frictoin"),
+    ],
+)
 def test_mistakes_are_one_line(argv, words, refused):
     assert words in refused(enjoy.main, argv, "python -m agents.enjoy")
 
@@ -51,8 +70,17 @@ def test_a_live_window_with_render_mode_human(tmp_path):
     import shutil
     import subprocess
 
-    cmd = [sys.executable, "-m", "agents.enjoy", "model-based", "--size", "64", "64", "--env-kwargs",
-           "max_episode_steps=5"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "agents.enjoy",
+        "model-based",
+        "--size",
+        "64",
+        "64",
+        "--env-kwargs",
+        "max_episode_steps=5",
+    ]
     if not os.environ.get("DISPLAY"):
         if shutil.which("xvfb-run") is None:
             pytest.skip("no DISPLAY and no xvfb-run: cannot open a window for render_mode='human'")

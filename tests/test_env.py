@@ -122,8 +122,10 @@ def test_reward_terms_sum_to_reward_and_observation_is_finite():
             break
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"contact_model": "patch", "friction": (0.05, 1.0)},
-                                    {"friction_zones": "random", "observe_friction": True}])  # fmt: skip
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"contact_model": "patch", "friction": (0.05, 1.0)}, {"friction_zones": "random", "observe_friction": True}],
+)
 def test_step_returns_python_numbers_with_info_in_its_documented_order(kwargs):
     """The single env builds its step from Python floats (gimball_env.contact's elementwise
     helpers turn numpy's scalars into floats): the reward, flags and every info value are
@@ -357,8 +359,11 @@ def test_friction_zones_are_drawn_as_flat_discs_of_their_radius():
     env.reset(seed=0)
     env.render()
     scn = env.unwrapped.mujoco_renderer._get_viewer("rgb_array").scn
-    cyl = [g for g in (scn.geoms[i] for i in range(scn.ngeom))  # markers, not the model's own geoms
-           if g.type == mujoco.mjtGeom.mjGEOM_CYLINDER and g.objtype != mujoco.mjtObj.mjOBJ_GEOM]  # fmt: skip
+    cyl = [
+        g
+        for g in (scn.geoms[i] for i in range(scn.ngeom))  # markers, not the model's own geoms
+        if g.type == mujoco.mjtGeom.mjGEOM_CYLINDER and g.objtype != mujoco.mjtObj.mjOBJ_GEOM
+    ]
     assert len(cyl) == len(zones)
     for g, (x, y, r, _) in zip(cyl, zones):
         # size is the rendered half-extent along the geom's axes: (r, r, half-height)

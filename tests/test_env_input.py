@@ -19,14 +19,16 @@ from hypothesis import strategies as st
 
 import gimball_env  # noqa: F401
 from gimball_env.env import GimBallEnv
-from gimball_env.task import MAX_PATH_LENGTH, check_env_kwargs
+from gimball_env.task import check_env_kwargs
 
 # -- valid values: each chosen so that any combination of them is valid too
 # (dt <= 50 * 5 ms, torsion mu d / 3 >= 0.01 * 5 mm / 3 > 1e-5 m, target speed
 # below the slowest robot's top speed 0.15 m * 8 rad/s)
 VALID = {
     "contact_model": st.sampled_from(["point", "patch", ("point", "patch"), ["patch"]]),
-    "friction": st.one_of(st.floats(0.01, 5.0), st.tuples(st.floats(0.01, 0.1), st.floats(0.1, 5.0)), st.integers(1, 3)),
+    "friction": st.one_of(
+        st.floats(0.01, 5.0), st.tuples(st.floats(0.01, 0.1), st.floats(0.1, 5.0)), st.integers(1, 3)
+    ),
     "patch_diameter": st.floats(0.005, 0.05),
     "path": st.sampled_from(["random", "circle", "figure8"]),
     "path_radius": st.floats(0.5, 100.0),
@@ -46,20 +48,33 @@ VALID = {
     "frame_skip": st.integers(1, 50),
     "timestep": st.floats(1e-4, 0.005),
     "integrator": st.sampled_from(["Euler", "implicitfast", "RK4"]),
-    "robot": st.one_of(st.none(), st.fixed_dictionaries({}, optional={
-        "radius": st.floats(0.15, 0.4), "shell_inertia_ratio": st.floats(0.6, 3.0), "pendulum_mass": st.floats(0.5, 2.5),
-        "drive_no_load_speed": st.floats(8.0, 20.0)})),  # fmt: skip
+    "robot": st.one_of(
+        st.none(),
+        st.fixed_dictionaries(
+            {},
+            optional={
+                "radius": st.floats(0.15, 0.4),
+                "shell_inertia_ratio": st.floats(0.6, 3.0),
+                "pendulum_mass": st.floats(0.5, 2.5),
+                "drive_no_load_speed": st.floats(8.0, 20.0),
+            },
+        ),
+    ),
     "max_episode_seconds": st.one_of(st.none(), st.floats(0.5, 60.0)),
     "observe_friction": st.booleans(),
     "observe_floor_ahead": st.booleans(),
     "reward_speed": st.sampled_from(["target", "reference", "schedule"]),
     "action_latency": st.one_of(st.integers(0, 4), st.tuples(st.integers(0, 2), st.integers(2, 5))),
     "observation_noise": st.floats(0.0, 3.0),
-    "pushes": st.one_of(st.none(), st.floats(0.0, 3.0), st.fixed_dictionaries({"rate": st.floats(0.0, 2.0)},
-                                                                                optional={"impulse": st.just((0.1, 1.0))})),
+    "pushes": st.one_of(
+        st.none(),
+        st.floats(0.0, 3.0),
+        st.fixed_dictionaries({"rate": st.floats(0.0, 2.0)}, optional={"impulse": st.just((0.1, 1.0))}),
+    ),
     "camera_id": st.sampled_from([None, -1, 0]),
-    "friction_zones": st.sampled_from([None, "random", [(1.0, 0.0, 0.5, 0.05)],
-                                       [(0.0, 0.0, 0.3, 0.1), (2.0, 1.0, 1.0, 0.03)]]),  # (mu d / 3 >= 5e-5 m)
+    "friction_zones": st.sampled_from(
+        [None, "random", [(1.0, 0.0, 0.5, 0.05)], [(0.0, 0.0, 0.3, 0.1), (2.0, 1.0, 1.0, 0.03)]]
+    ),  # (mu d / 3 >= 5e-5 m)
 }
 # GimBall-v0 and the variants built on it: every table here runs against each, with their
 # registered kwargs under the drawn ones (GimBallIce-v0: mu ranges, both contacts, random zones)
@@ -79,8 +94,10 @@ def _reals(lo_bad, hi_bad=()):
 
 INVALID = {
     "contact_model": st.sampled_from([3, None, "points", (), ("point", 3), {"point"}, True]),
-    "friction": st.one_of(_reals([0.0, -0.1], [11.0, 1e308]), st.sampled_from([(0.5, 0.1), (0.1,), (0.1, "1"),
-                                                                               (0.0, 1.0), (0.1, math.nan)])),
+    "friction": st.one_of(
+        _reals([0.0, -0.1], [11.0, 1e308]),
+        st.sampled_from([(0.5, 0.1), (0.1,), (0.1, "1"), (0.0, 1.0), (0.1, math.nan)]),
+    ),
     "patch_diameter": _reals([0.0, -0.01], [5.0, 1e308]),
     "path": st.sampled_from(["spiral", 1, None, "Random"]),
     "path_radius": _reals([0.0, -2.0, 0.01], [1e5, 1e308]),
@@ -96,25 +113,48 @@ INVALID = {
     "frame_skip": st.sampled_from([0, -1, 2.5, 25.0, True, "25", None, math.nan, math.inf, 10**400]),
     "timestep": _reals([0.0, -0.001, 5e-324], [5.0, 0.2]),
     "integrator": st.sampled_from(["RK45", "rk4", 4, None]),
-    "robot": st.sampled_from([{"shell_inertia_ratio": 0.3}, {"radius": 1e6}, {"radius": "0.2"}, {"mass": 5.0},
-                              {"total_mass": 1.0}, {"pendulum_length": 0.3}, "gimball", 3, {"radius": True}]),
+    "robot": st.sampled_from(
+        [
+            {"shell_inertia_ratio": 0.3},
+            {"radius": 1e6},
+            {"radius": "0.2"},
+            {"mass": 5.0},
+            {"total_mass": 1.0},
+            {"pendulum_length": 0.3},
+            "gimball",
+            3,
+            {"radius": True},
+        ]
+    ),
     "render_mode": st.sampled_from(["ascii", "rgb", 1, True]),
     "width": st.sampled_from([0, -1, 10**6, "x", 1.5, None, True]),
     "height": st.sampled_from([0, -1, 10**6, "64", 64.0]),
     "camera_name": st.sampled_from(["nope", 3, "Track"]),
     "camera_id": st.sampled_from([99, 1, -2, 0.0, "0", True]),
-    "default_camera_config": st.sampled_from([{"distance": -1.0}, {"zoom": 2}, "far", {"lookat": [0, 0]},
-                                              {"azimuth": "90"}]),
+    "default_camera_config": st.sampled_from(
+        [{"distance": -1.0}, {"zoom": 2}, "far", {"lookat": [0, 0]}, {"azimuth": "90"}]
+    ),
     "max_episode_seconds": st.sampled_from([math.nan, math.inf, -10.0, 0.0, "30", 1e6, True]),
     "observe_friction": st.sampled_from(["yes", 1, 0, None, "False"]),
     "observe_floor_ahead": st.sampled_from(["yes", 1, 0, None, "True"]),
     "reward_speed": st.sampled_from(["profile", "Reference", "reference ", 1, None, True, ""]),
     "action_latency": st.sampled_from([-1, 21, 1.5, "2", (3, 1), (0, 1, 2), True, None, math.nan]),
     "observation_noise": st.sampled_from([-0.1, 11.0, math.nan, math.inf, "1", True, None]),
-    "pushes": st.sampled_from([-1.0, 11.0, math.nan, "often", {"force": 1}, {"rate": 1, "impulse": (2, 1)},
-                               {"rate": 1, "impulse": 1.0}, True]),
-    "friction_zones": st.sampled_from(["ice", [], [(0.0, 0.0, 1.0)], [(0.0, 0.0, -1.0, 0.1)], [(0.0, 0.0, 1.0, 0.0)],
-                                       3, [(0.0, math.nan, 1.0, 0.1)], [(0.0, 0.0, 1.0, "0.1")]]),
+    "pushes": st.sampled_from(
+        [-1.0, 11.0, math.nan, "often", {"force": 1}, {"rate": 1, "impulse": (2, 1)}, {"rate": 1, "impulse": 1.0}, True]
+    ),
+    "friction_zones": st.sampled_from(
+        [
+            "ice",
+            [],
+            [(0.0, 0.0, 1.0)],
+            [(0.0, 0.0, -1.0, 0.1)],
+            [(0.0, 0.0, 1.0, 0.0)],
+            3,
+            [(0.0, math.nan, 1.0, 0.1)],
+            [(0.0, 0.0, 1.0, "0.1")],
+        ]
+    ),
     "zone_update_substeps": st.sampled_from([0, -1, 2.5, True, "1", None, math.nan, 10**400]),
 }
 
@@ -134,7 +174,9 @@ ACTIONS = st.one_of(
 
 
 # GimBall-v0 in the fast tier, the variants (2.6 s each) in the slow one (docs/testing.md)
-@pytest.mark.parametrize("env_id", [e if e == "GimBall-v0" else pytest.param(e, marks=pytest.mark.slow) for e in ENV_IDS])
+@pytest.mark.parametrize(
+    "env_id", [e if e == "GimBall-v0" else pytest.param(e, marks=pytest.mark.slow) for e in ENV_IDS]
+)
 @settings(max_examples=40 * SCALE, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(kwargs=st.fixed_dictionaries({}, optional=VALID), actions=st.lists(ACTIONS, min_size=50, max_size=50))
 def test_valid_kwargs_step_finite_or_truncate_unstable(env_id, kwargs, actions):
@@ -171,12 +213,30 @@ def test_any_invalid_kwarg_raises_naming_it(env_id, base, data):
 
 
 @settings(max_examples=60 * SCALE, deadline=None)
-@given(bad=st.one_of(
-    st.sampled_from(["ab", b"xy", None, [None, 0], [1j, 0], np.array([1 + 1j, 0]), np.array(["1", "0"]),
-                     [10**400, 0], [0.0], [[0.0, 0.0]], [0, 0, 0], np.ma.array([0.1, 0.2]), [True, False],
-                     {"drive": 0}, np.zeros((2, 1))]),
-    st.tuples(st.sampled_from([math.nan, math.inf, -math.inf]), st.floats(-1, 1)).map(np.array),
-))  # fmt: skip
+@given(
+    bad=st.one_of(
+        st.sampled_from(
+            [
+                "ab",
+                b"xy",
+                None,
+                [None, 0],
+                [1j, 0],
+                np.array([1 + 1j, 0]),
+                np.array(["1", "0"]),
+                [10**400, 0],
+                [0.0],
+                [[0.0, 0.0]],
+                [0, 0, 0],
+                np.ma.array([0.1, 0.2]),
+                [True, False],
+                {"drive": 0},
+                np.zeros((2, 1)),
+            ]
+        ),
+        st.tuples(st.sampled_from([math.nan, math.inf, -math.inf]), st.floats(-1, 1)).map(np.array),
+    )
+)
 def test_invalid_action_raises_and_leaves_the_simulation_untouched(bad):
     env = GimBallEnv()
     env.reset(seed=1)
@@ -241,8 +301,15 @@ def test_path_memory_follows_the_episode_and_is_capped():
     assert env.path.length == pytest.approx(start, abs=0.02)  # not the 70 m 600 steps at top speed need
     # (nearly straight and a far termination distance: the straight drive stays on it)
     # (and max_swing near pi: at dt = 0.5 s the pendulum swings far between commands)
-    slow = GimBallEnv(path="random", max_curvature=0.01, max_path_error=1e3, max_swing=3.1, frame_skip=100,
-                      timestep=0.005, reset_noise_scale=0.0)  # fmt: skip
+    slow = GimBallEnv(
+        path="random",
+        max_curvature=0.01,
+        max_path_error=1e3,
+        max_swing=3.1,
+        frame_skip=100,
+        timestep=0.005,
+        reset_noise_scale=0.0,
+    )
     slow.reset(seed=3)
     first = slow.path
     assert first.length == pytest.approx(START_PATH_LENGTH + (slow._tasks.grow_margin + 1) * SAMPLE_SPACING, abs=0.02)
@@ -285,21 +352,32 @@ def test_unknown_env_kwarg_is_named_with_a_suggestion():
         check_env_kwargs({"max_episode_steps": 0})
 
 
-@pytest.mark.parametrize("bad, kind, message", [
-    (np.ma.array([0.1, 0.2]), TypeError, "action must be a plain array of 2 real numbers, got a masked array"),
-    ("0.1 0.2", TypeError, "action must be 2 real numbers, got str"),
-    (b"ab", TypeError, "action must be 2 real numbers, got bytes"),
-    ([0.1, "x"], TypeError, r"action must be 2 real numbers, got dtype <U32 \(\[0.1, 'x'\]\)"),
-    ([0.1, None], TypeError, r"action must be 2 real numbers, got \[0.1, None\]"),
-    ([10**400, 0], ValueError, r"action must be finite, got \[1000+\.\.\."),  # the description is cut short
-    (np.array([True, False]), TypeError, r"action must be 2 real numbers, got dtype bool \(array\(\[ True, False\]\)\)"),
-    ([True, 0.5], TypeError, r"action must be 2 real numbers, not booleans, got \[True, 0.5\]"),
-    ([[0.1, 0.2], 0.3], ValueError, r"action must be 2 finite real numbers, got \[\[0.1, 0.2\], 0.3\] \(setting an "
-                                    r"array element with a sequence.*\)"),
-    ([0.1, 0.2, 0.3], ValueError, r"action must have shape \(2,\), got \(3,\)"),
-    (np.array([np.nan, 0.0]), ValueError, r"action must be finite, got array\(\[nan,  0\.\]\)"),
-    ([0.0, math.inf], ValueError, r"action must be finite, got \[0.0, inf\]"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad, kind, message",
+    [
+        (np.ma.array([0.1, 0.2]), TypeError, "action must be a plain array of 2 real numbers, got a masked array"),
+        ("0.1 0.2", TypeError, "action must be 2 real numbers, got str"),
+        (b"ab", TypeError, "action must be 2 real numbers, got bytes"),
+        ([0.1, "x"], TypeError, r"action must be 2 real numbers, got dtype <U32 \(\[0.1, 'x'\]\)"),
+        ([0.1, None], TypeError, r"action must be 2 real numbers, got \[0.1, None\]"),
+        ([10**400, 0], ValueError, r"action must be finite, got \[1000+\.\.\."),  # the description is cut short
+        (
+            np.array([True, False]),
+            TypeError,
+            r"action must be 2 real numbers, got dtype bool \(array\(\[ True, False\]\)\)",
+        ),
+        ([True, 0.5], TypeError, r"action must be 2 real numbers, not booleans, got \[True, 0.5\]"),
+        (
+            [[0.1, 0.2], 0.3],
+            ValueError,
+            r"action must be 2 finite real numbers, got \[\[0.1, 0.2\], 0.3\] \(setting an "
+            r"array element with a sequence.*\)",
+        ),
+        ([0.1, 0.2, 0.3], ValueError, r"action must have shape \(2,\), got \(3,\)"),
+        (np.array([np.nan, 0.0]), ValueError, r"action must be finite, got array\(\[nan,  0\.\]\)"),
+        ([0.0, math.inf], ValueError, r"action must be finite, got \[0.0, inf\]"),
+    ],
+)
 def test_each_bad_action_gets_its_own_message(bad, kind, message):
     """The whole message, naming what was given (re.fullmatch, not a substring)."""
     env = GimBallEnv()
@@ -309,9 +387,17 @@ def test_each_bad_action_gets_its_own_message(bad, kind, message):
     assert re.fullmatch(message, str(e.value), flags=re.S), str(e.value)
 
 
-
-@pytest.mark.parametrize("action", [[0.4, -0.3], (0.4, -0.3), np.array([0.4, -0.3], np.float32), [0.4, -0.3],
-                                    np.array([0.4, -0.3]), [np.float64(0.4), -0.3]])  # fmt: skip
+@pytest.mark.parametrize(
+    "action",
+    [
+        [0.4, -0.3],
+        (0.4, -0.3),
+        np.array([0.4, -0.3], np.float32),
+        [0.4, -0.3],
+        np.array([0.4, -0.3]),
+        [np.float64(0.4), -0.3],
+    ],
+)
 def test_any_form_of_two_real_numbers_acts_like_the_float_array(action):
     """Lists, tuples, float32 and float64 arrays: the same step as the documented float
     array (float32 rounding of 0.4 and -0.3 aside, 1e-7)."""

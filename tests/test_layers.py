@@ -17,8 +17,13 @@ LINT = [sys.executable, "-c", "import sys; from importlinter.cli import lint_imp
 
 
 def _lint(root: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([*LINT, "--config", str(root / "pyproject.toml"), "--no-cache"], cwd=root,
-                          capture_output=True, text=True, env={"PYTHONPATH": str(root), "PATH": ""})  # fmt: skip
+    return subprocess.run(
+        [*LINT, "--config", str(root / "pyproject.toml"), "--no-cache"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": str(root), "PATH": ""},
+    )
 
 
 def test_the_layers_hold():
@@ -27,16 +32,25 @@ def test_the_layers_hold():
     assert out.stdout.count("KEPT") == 3
 
 
-@pytest.mark.parametrize("module, planted, broken", [
-    ("gimball_env/slip_sweep/simulate.py", "    from agents.evaluate import make_policy\n", "gimball_env is not allowed to import agents"),
-    ("agents/protocol.py", "    from agents.evaluate import make_policy\n", "No cycles are allowed in agents"),
-    ("agents/rollout.py", "    import train\n", "agents is not allowed to import train"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "module, planted, broken",
+    [
+        (
+            "gimball_env/slip_sweep/simulate.py",
+            "    from agents.evaluate import make_policy\n",
+            "gimball_env is not allowed to import agents",
+        ),
+        ("agents/protocol.py", "    from agents.evaluate import make_policy\n", "No cycles are allowed in agents"),
+        ("agents/rollout.py", "    import train\n", "agents is not allowed to import train"),
+    ],
+)
 def test_a_planted_import_breaks_its_contract(tmp_path, module, planted, broken):
     """The contracts catch the imports they forbid, lazy ones included: a copy of the
     packages with one planted inside a function fails with that contract's message."""
     for name in ("gimball_env", "agents"):
-        shutil.copytree(REPO / name, tmp_path / name, ignore=shutil.ignore_patterns("*.zip", "*.pkl", "*.png", "__pycache__"))
+        shutil.copytree(
+            REPO / name, tmp_path / name, ignore=shutil.ignore_patterns("*.zip", "*.pkl", "*.png", "__pycache__")
+        )
     shutil.copy(REPO / "pyproject.toml", tmp_path)
     shutil.copy(REPO / "train.py", tmp_path)
     path = tmp_path / module

@@ -25,8 +25,14 @@ TASK = {"path": "circle", "max_episode_steps": 200, "friction": 0.2, "contact_mo
 @pytest.fixture
 def hp_files(tmp_path):
     stack = {"GimBall-v0": {**SMALL["GimBall-v0"], "frame_stack": 3}}
-    lstm = {"GimBall-v0": {**SMALL["GimBall-v0"], "policy": "MlpLstmPolicy", "n_steps": 64,
-                           "policy_kwargs": "dict(net_arch=[16, 16], lstm_hidden_size=8, enable_critic_lstm=False)"}}
+    lstm = {
+        "GimBall-v0": {
+            **SMALL["GimBall-v0"],
+            "policy": "MlpLstmPolicy",
+            "n_steps": 64,
+            "policy_kwargs": "dict(net_arch=[16, 16], lstm_hidden_size=8, enable_critic_lstm=False)",
+        }
+    }
     paths = {}
     for name, table in (("stack", stack), ("lstm", lstm)):
         paths[name] = tmp_path / f"{name}.yml"
@@ -64,8 +70,21 @@ def _eval_actions(policy, steps, seed):
 
 
 def test_frame_stacked_policy_sees_what_vec_frame_stack_gave_it_in_training(tmp_path, hp_files):
-    run = train.main(["--hyperparams", str(hp_files["stack"]), "--log-dir", str(tmp_path / "runs"), "--timesteps", "512",
-                      "--checkpoint-freq", "0", *QUIET, "--env-kwargs", "path=circle"])  # fmt: skip
+    run = train.main(
+        [
+            "--hyperparams",
+            str(hp_files["stack"]),
+            "--log-dir",
+            str(tmp_path / "runs"),
+            "--timesteps",
+            "512",
+            "--checkpoint-freq",
+            "0",
+            *QUIET,
+            "--env-kwargs",
+            "path=circle",
+        ]
+    )
     config = yaml.safe_load((run / "config.yml").read_text())
     assert config["hyperparams"]["frame_stack"] == 3 and config["algo"] == "ppo"
     policy = ev.SB3Policy(run)
@@ -76,6 +95,7 @@ def test_frame_stacked_policy_sees_what_vec_frame_stack_gave_it_in_training(tmp_
     # the actions (of order 1e-3 after so little training) agree to float32 rounding of the
     # network's output, far below the 1e-5 a wrong stack makes below
     np.testing.assert_allclose(ours, sb3, rtol=0, atol=1e-7)
+
     # the stack matters: the same model fed the newest observation three times acts otherwise
     class NewestOnly(ev.SB3Policy):
         def __call__(self, obs, env):
@@ -86,8 +106,23 @@ def test_frame_stacked_policy_sees_what_vec_frame_stack_gave_it_in_training(tmp_
 
 
 def test_recurrent_policy_carries_its_lstm_state_like_sb3(tmp_path, hp_files):
-    run = train.main(["--algo", "ppo_lstm", "--hyperparams", str(hp_files["lstm"]), "--log-dir", str(tmp_path / "runs"),
-                      "--timesteps", "256", "--checkpoint-freq", "0", *QUIET, "--env-kwargs", "path=circle"])  # fmt: skip
+    run = train.main(
+        [
+            "--algo",
+            "ppo_lstm",
+            "--hyperparams",
+            str(hp_files["lstm"]),
+            "--log-dir",
+            str(tmp_path / "runs"),
+            "--timesteps",
+            "256",
+            "--checkpoint-freq",
+            "0",
+            *QUIET,
+            "--env-kwargs",
+            "path=circle",
+        ]
+    )
     assert run == tmp_path / "runs" / "ppo_lstm" / "GimBall-v0_1"  # the zoo's folder for RecurrentPPO
     config = yaml.safe_load((run / "config.yml").read_text())
     assert config["algo"] == "ppo_lstm" and config["ppo_resolved"]["policy"] == "RecurrentActorCriticPolicy"
@@ -108,13 +143,40 @@ def test_recurrent_policy_carries_its_lstm_state_like_sb3(tmp_path, hp_files):
 
 
 def test_recurrent_run_resumes_with_its_own_algorithm(tmp_path, hp_files, refused):
-    run = train.main(["--algo", "ppo_lstm", "--hyperparams", str(hp_files["lstm"]), "--log-dir", str(tmp_path / "runs"),
-                      "--timesteps", "256", "--checkpoint-freq", "0", *QUIET, "--env-kwargs", "path=circle"])  # fmt: skip
-    msg = refused(train.main, ["--resume", str(run), "--algo", "ppo", "--log-dir", str(tmp_path / "runs"), *QUIET],
-                  "train.py")  # fmt: skip
+    run = train.main(
+        [
+            "--algo",
+            "ppo_lstm",
+            "--hyperparams",
+            str(hp_files["lstm"]),
+            "--log-dir",
+            str(tmp_path / "runs"),
+            "--timesteps",
+            "256",
+            "--checkpoint-freq",
+            "0",
+            *QUIET,
+            "--env-kwargs",
+            "path=circle",
+        ]
+    )
+    msg = refused(
+        train.main, ["--resume", str(run), "--algo", "ppo", "--log-dir", str(tmp_path / "runs"), *QUIET], "train.py"
+    )
     assert "--algo ppo conflicts with the run's algorithm ppo_lstm" in msg
-    resumed = train.main(["--resume", str(run), "--timesteps", "512", "--log-dir", str(tmp_path / "runs"), *QUIET,
-                          "--checkpoint-freq", "0"])  # fmt: skip
+    resumed = train.main(
+        [
+            "--resume",
+            str(run),
+            "--timesteps",
+            "512",
+            "--log-dir",
+            str(tmp_path / "runs"),
+            *QUIET,
+            "--checkpoint-freq",
+            "0",
+        ]
+    )
     assert resumed.parent.name == "ppo_lstm"
     from sb3_contrib import RecurrentPPO
 
@@ -141,8 +203,11 @@ def test_an_lstm_entry_needs_the_recurrent_algorithm(tmp_path, hp_files, refused
     p.write_text(yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "policy_kwargs": "dict(lstm_hidden_size=8)"}}))
     msg = refused(train.main, ["--hyperparams", str(p), "--log-dir", str(log), *QUIET], "train.py")
     assert "policy_kwargs ['lstm_hidden_size'] are not arguments of PPO's MlpPolicy" in msg
-    msg = refused(train.main, ["--algo", "ppo_lstm", "--hyperparams", str(hp_files["stack"]), "--log-dir", str(log),
-                               *QUIET], "train.py")  # fmt: skip
+    msg = refused(
+        train.main,
+        ["--algo", "ppo_lstm", "--hyperparams", str(hp_files["stack"]), "--log-dir", str(log), *QUIET],
+        "train.py",
+    )
     assert "policy 'MlpPolicy' is not a RecurrentPPO policy" in msg
     assert not log.exists()
 
@@ -167,16 +232,57 @@ def test_ship_and_zoo_enjoy_play_a_recurrent_run(tmp_path, hp_files, same_model)
     from agents import ship
 
     log = tmp_path / "logs"
-    run = train.main(["--algo", "ppo_lstm", "--hyperparams", str(hp_files["lstm"]), "--log-dir", str(log),
-                      "--timesteps", "256", "--eval-freq", "128", "--eval-episodes", "1", "--checkpoint-freq", "0",
-                      "--no-progress", "--env-kwargs", "path=circle", "max_episode_steps=30"])  # fmt: skip
+    run = train.main(
+        [
+            "--algo",
+            "ppo_lstm",
+            "--hyperparams",
+            str(hp_files["lstm"]),
+            "--log-dir",
+            str(log),
+            "--timesteps",
+            "256",
+            "--eval-freq",
+            "128",
+            "--eval-episodes",
+            "1",
+            "--checkpoint-freq",
+            "0",
+            "--no-progress",
+            "--env-kwargs",
+            "path=circle",
+            "max_episode_steps=30",
+        ]
+    )
     dest = tmp_path / "agents" / "tiny_lstm"
     ship.main([str(run), str(dest)])
     same_model(dest / "ppo_lstm/GimBall-v0.zip", run / "best_model.zip")
     assert ev.SB3Policy(dest).recurrent
-    out = subprocess.run([sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo_lstm", "--env", "GimBall-v0",
-                          "--gym-packages", "gimball_env", "-f", str(log), "--exp-id", "1", "-n", "70",
-                          "--no-render", "--deterministic"], capture_output=True, text=True, timeout=300,
-                         env={**os.environ, "MUJOCO_GL": "egl"}, cwd=tmp_path)  # fmt: skip
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "rl_zoo3.enjoy",
+            "--algo",
+            "ppo_lstm",
+            "--env",
+            "GimBall-v0",
+            "--gym-packages",
+            "gimball_env",
+            "-f",
+            str(log),
+            "--exp-id",
+            "1",
+            "-n",
+            "70",
+            "--no-render",
+            "--deterministic",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "MUJOCO_GL": "egl"},
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     assert "Loading running average" in out.stdout and "Episode Length 30" in out.stdout

@@ -78,9 +78,17 @@ def test_told_the_robot_the_oracle_cancels_a_pendulum_offset_along_the_axle(offs
     from agents.rollout import play
 
     seeds = pr.held_out_set("GimBallFast-v2", {}, 2)["gentle"]
-    kw = {"robot_randomization": {"pendulum_offset": (offset, offset)}, "friction": 0.5, "contact_model": "point",
-          "max_episode_seconds": 10.0}  # fmt: skip
-    cross = {told: max(pr.episode_metrics(ep)["cross_track"]
-                       for ep in play(mb.ModelBasedController(told_robot=told), "GimBallFast-v2", kw, seeds))
-             for told in (True, False)}  # fmt: skip
+    kw = {
+        "robot_randomization": {"pendulum_offset": (offset, offset)},
+        "friction": 0.5,
+        "contact_model": "point",
+        "max_episode_seconds": 10.0,
+    }
+    cross = {
+        told: max(
+            pr.episode_metrics(ep)["cross_track"]
+            for ep in play(mb.ModelBasedController(told_robot=told), "GimBallFast-v2", kw, seeds)
+        )
+        for told in (True, False)
+    }
     assert cross[True] < 0.5 * cross[False] and cross[True] < 0.02

@@ -45,7 +45,7 @@ def test_single_friction_pair_and_no_geom_contacts():
     assert patch.pair_dim[0] == 4
     assert patch.pair_friction[0, 2] == pytest.approx(0.2 * 0.012 / 3)
     assert patch.opt.impratio == pytest.approx(1e4)
-    assert "condim=\"6\"" not in mjcf(contact=ContactParams("patch"))
+    assert 'condim="6"' not in mjcf(contact=ContactParams("patch"))
 
 
 @TASK_STEPS
@@ -147,6 +147,7 @@ def test_slip_grows_as_friction_falls(sim):
     stays at the soft-contact floor, < 1 mm/s on average); at mu = 0.05 the
     needed force exceeds the cone and the shell slides for a large share of
     the run."""
+
     def drive(t):
         return 1.0 if t < 5.0 else -1.0
 

@@ -193,8 +193,10 @@ def test_every_entry_of_a_moving_robot(tilt):
     assert info["slipping"] is (info["slip_speed"] > 5e-3) and info["sim_unstable"] is False
     herr = info["heading_error"]
     assert -math.pi < herr <= math.pi
-    assert (math.sin(herr), math.cos(herr)) == (pytest.approx(o["sin_heading_error"], abs=1e-12),
-                                                pytest.approx(o["cos_heading_error"], abs=1e-12))  # fmt: skip
+    assert (math.sin(herr), math.cos(herr)) == (
+        pytest.approx(o["sin_heading_error"], abs=1e-12),
+        pytest.approx(o["cos_heading_error"], abs=1e-12),
+    )
     assert info["cross_track_error"] == o["cross_track_error"]
     # progress along the circle from its start: R times the angle swept, seen from the centre
     # (0, R), to 1 cm (the path's sampling), and the path speed its rate over the step

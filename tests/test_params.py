@@ -25,7 +25,9 @@ def test_derived_numbers_by_hand():
     assert p.pendulum_vertical_inertia == pytest.approx(0.0074 + 1.795 * 0.065**2, rel=1e-12)  # 0.0150 (paper)
     assert p.top_speed == pytest.approx(0.226 * 8.0, rel=1e-12)  # 1.808 m/s
     q = p.replace(radius=0.3, drive_no_load_speed=5.0, shell_inertia_ratio=2.0)
-    assert q.top_speed == pytest.approx(1.5, rel=1e-12) and q.shell_transverse_inertia == pytest.approx(0.1266, rel=1e-12)
+    assert q.top_speed == pytest.approx(1.5, rel=1e-12) and q.shell_transverse_inertia == pytest.approx(
+        0.1266, rel=1e-12
+    )
     assert q.pendulum_mass == p.pendulum_mass  # replace changes only what it names
 
 
@@ -74,9 +76,14 @@ def test_patch_below_mujocos_torsion_floor_is_refused_with_the_smallest_diameter
 
 @pytest.mark.parametrize(
     "kwargs, name",
-    [({"friction": 0.0}, "friction"), ({"friction": 10.5}, "friction"), ({"model": "soft"}, "contact_model"),
-     ({"patch_diameter": 1.5}, "patch_diameter"), ({"patch_impratio": -1.0}, "patch_impratio")],
-)  # fmt: skip
+    [
+        ({"friction": 0.0}, "friction"),
+        ({"friction": 10.5}, "friction"),
+        ({"model": "soft"}, "contact_model"),
+        ({"patch_diameter": 1.5}, "patch_diameter"),
+        ({"patch_impratio": -1.0}, "patch_impratio"),
+    ],
+)
 def test_bad_contact_is_refused_by_name(kwargs, name):
     with pytest.raises(ValueError, match=name):
         ContactParams(**kwargs)
@@ -87,7 +94,11 @@ def test_sim_settings():
     assert (s.timestep, s.integrator, s.solref_factor) == (0.002, "RK4", 2.0)
     assert s.solref_timeconst == pytest.approx(0.004, rel=1e-15)
     assert SimParams(timestep=1e-5).timestep == 1e-5 and SimParams(timestep=0.01).timestep == 0.01  # bounds inclusive
-    for kwargs, name in (({"timestep": 9e-6}, "timestep"), ({"timestep": 0.011}, "timestep"),
-                         ({"solref_factor": 1.9}, "solref_factor"), ({"integrator": "RK45"}, "integrator")):  # fmt: skip
+    for kwargs, name in (
+        ({"timestep": 9e-6}, "timestep"),
+        ({"timestep": 0.011}, "timestep"),
+        ({"solref_factor": 1.9}, "solref_factor"),
+        ({"integrator": "RK45"}, "integrator"),
+    ):
         with pytest.raises(ValueError, match=name):
             SimParams(**kwargs)

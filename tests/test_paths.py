@@ -138,20 +138,58 @@ def test_held_out_path_1000_is_the_one_the_published_results_were_measured_on():
     n = len(drawn.points) - 2  # growing leaves every sample as it was (the last two use one-sided differences)
     np.testing.assert_array_equal(p.points[: n + 2], drawn.points)
     np.testing.assert_array_equal(p.curvature[:n], drawn.curvature[:n])
-    np.testing.assert_allclose(p.points[[500, 1500, 3000, 5000, 7000]], [
-        [4.68678598982, -1.428741861864], [13.708043432458, -3.186445600553], [26.524867915812, -7.480252856734],
-        [43.317256609185, -13.233268726516], [61.850325440493, -19.030447268508]], rtol=0, atol=1e-9)  # fmt: skip
-    np.testing.assert_allclose(p.curvature[[500, 1500, 3000, 5000, 7000]],
-                               [-0.094238513499, -0.357951910252, -0.242907360476, -0.083544306779, 0.11605652476],
-                               rtol=0, atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        p.points[[500, 1500, 3000, 5000, 7000]],
+        [
+            [4.68678598982, -1.428741861864],
+            [13.708043432458, -3.186445600553],
+            [26.524867915812, -7.480252856734],
+            [43.317256609185, -13.233268726516],
+            [61.850325440493, -19.030447268508],
+        ],
+        rtol=0,
+        atol=1e-9,
+    )
+    np.testing.assert_allclose(
+        p.curvature[[500, 1500, 3000, 5000, 7000]],
+        [-0.094238513499, -0.357951910252, -0.242907360476, -0.083544306779, 0.11605652476],
+        rtol=0,
+        atol=1e-9,
+    )
     # and the reset state the robot starts that episode from (noise of scale 0.01 on
     # position, yaw, both hinges and every velocity)
     d = env.unwrapped.data
-    np.testing.assert_allclose(d.qpos, [-0.00105517106218, -0.009649735817908, 0.226, 0.99999781647129, 0.0, 0.0,
-                                        -0.002089749423048, -0.002375267781382, -0.003579441757226], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(d.qvel, [-0.004392343400424, -0.005921735314516, 0.002501293709049, 0.003052086317241,
-                                        0.007976150574969, 0.009495275614143, -0.006921352609956, 0.003981785507402],
-                               rtol=0, atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        d.qpos,
+        [
+            -0.00105517106218,
+            -0.009649735817908,
+            0.226,
+            0.99999781647129,
+            0.0,
+            0.0,
+            -0.002089749423048,
+            -0.002375267781382,
+            -0.003579441757226,
+        ],
+        rtol=0,
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(
+        d.qvel,
+        [
+            -0.004392343400424,
+            -0.005921735314516,
+            0.002501293709049,
+            0.003052086317241,
+            0.007976150574969,
+            0.009495275614143,
+            -0.006921352609956,
+            0.003981785507402,
+        ],
+        rtol=0,
+        atol=1e-12,
+    )
 
 
 def test_path_names_and_the_smallest_path():

@@ -45,10 +45,14 @@ def test_the_test_set_is_fixed_bucketed_and_disjoint_from_training():
     every seed's path really has its bucket's largest curvature (recomputed here); the
     seeds start at 10^9, and train.py refuses seeds that could reach them."""
     seeds = pr.held_out_set("GimBallFast-v0", {}, 3)
-    assert seeds == {"gentle": [1000000011, 1000000013, 1000000020], "medium": [1000000000, 1000000001, 1000000002],
-                     "tight": [1000000003, 1000000006, 1000000007]}  # fmt: skip
+    assert seeds == {
+        "gentle": [1000000011, 1000000013, 1000000020],
+        "medium": [1000000000, 1000000001, 1000000002],
+        "tight": [1000000003, 1000000006, 1000000007],
+    }
     assert pr.held_out_hash("GimBallFast-v0", {}, seeds) == (
-        "262e403f260df83514f951725ba6f308895e97b64acb68e647994ef6acc26f6d")
+        "262e403f260df83514f951725ba6f308895e97b64acb68e647994ef6acc26f6d"
+    )
     env = gym.make("GimBallFast-v0", friction=0.2, contact_model="point").unwrapped
     for name, (lo, hi) in pr.CURVATURE_BUCKETS.items():
         for seed in seeds[name]:
@@ -129,11 +133,25 @@ def test_the_protocol_cli_runs_every_cell_for_every_run(capsys):
     """Two 'runs' (the zero and the random policy) on a 1-second task: 18 cells (3 curvature x
     3 friction x 2 contact buckets), each with both runs; a policy that does not move never
     succeeds."""
-    results = ev.main(["--protocol", "test", "--policy", "zero", "random", "--episodes", "1", "--env-id",
-                       "GimBallFast-v0", "--env-kwargs", "max_episode_seconds=1.0"])  # fmt: skip
+    results = ev.main(
+        [
+            "--protocol",
+            "test",
+            "--policy",
+            "zero",
+            "random",
+            "--episodes",
+            "1",
+            "--env-id",
+            "GimBallFast-v0",
+            "--env-kwargs",
+            "max_episode_seconds=1.0",
+        ]
+    )
     assert len(results) == 18
     assert {(r.curvature, r.friction, r.contact_model) for r in results} == {
-        (c, f, m) for c in pr.CURVATURE_BUCKETS for f in pr.FRICTION_BUCKETS for m in pr.CONTACTS}
+        (c, f, m) for c in pr.CURVATURE_BUCKETS for f in pr.FRICTION_BUCKETS for m in pr.CONTACTS
+    }
     for r in results:
         assert r.per_run["success"].shape == (2, 1)
         assert r.per_run["success"][0, 0] == 0.0  # the zero policy covers none of the schedule
@@ -141,14 +159,17 @@ def test_the_protocol_cli_runs_every_cell_for_every_run(capsys):
     assert "test set sha256" in out and out.count("| tight |") == 6
 
 
-@pytest.mark.parametrize("argv, match", [
-    (["--friction", "0.1"], "--friction"),
-    (["--seed", "5"], "--seed"),
-    (["--env-kwargs", "contact_model=patch"], "contact_model"),
-    (["--env-kwargs", "robot_randomization='mild'"], "--robots"),
-    (["--env-kwargs", "observation_noise=1.0"], "--robots"),
-    (["--robots", "hard"], "--robots"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["--friction", "0.1"], "--friction"),
+        (["--seed", "5"], "--seed"),
+        (["--env-kwargs", "contact_model=patch"], "contact_model"),
+        (["--env-kwargs", "robot_randomization='mild'"], "--robots"),
+        (["--env-kwargs", "observation_noise=1.0"], "--robots"),
+        (["--robots", "hard"], "--robots"),
+    ],
+)
 def test_the_protocol_refuses_what_it_fixes_itself(argv, match, refused):
     err = refused(ev.main, ["--protocol", "test", "--policy", "zero", *argv], "python -m agents.evaluate")
     assert match in err
@@ -162,8 +183,13 @@ def test_the_perturbed_test_robots_are_the_seeds_hard_draws_on_the_nominal_paths
     """The perturbed set: each test seed's robot is the one "hard" draws for it (drawn after
     the path: the buckets and paths are the nominal set's); the sensing a policy trained with
     is off in both sets; the hash covers the robots (another range, another hash)."""
-    task = {"observe_floor_ahead": True, "robot_randomization": "mild", "observation_noise": 1.0,
-            "action_latency": (0, 2), "pushes": 0.2}  # fmt: skip
+    task = {
+        "observe_floor_ahead": True,
+        "robot_randomization": "mild",
+        "observation_noise": 1.0,
+        "action_latency": (0, 2),
+        "pushes": 0.2,
+    }
     assert pr.robot_set_kwargs(task) == {"observe_floor_ahead": True}
     perturbed = pr.robot_set_kwargs(task, "perturbed")
     assert perturbed == {"observe_floor_ahead": True, "robot_randomization": "hard"}
@@ -178,15 +204,18 @@ def test_the_perturbed_test_robots_are_the_seeds_hard_draws_on_the_nominal_paths
     env = gym.make("GimBallFast-v2", robot_randomization="hard")
     _, info = env.reset(seed=seed)
     assert RobotParams(**info["robot"]) != RobotParams()
-    hashes = {pr.held_out_hash("GimBallFast-v2", kw, nominal_seeds)
-              for kw in ({}, perturbed, {**perturbed, "robot_randomization": "mild"})}
+    hashes = {
+        pr.held_out_hash("GimBallFast-v2", kw, nominal_seeds)
+        for kw in ({}, perturbed, {**perturbed, "robot_randomization": "mild"})
+    }
     assert len(hashes) == 3
     # the perturbed set the committed records were scored on (benchmarks/results/baselines/*/
     # protocol_perturbed.json): the seeds' paths to 1e-6 m and their robots' numbers to 1e-9, so a
     # change of the ranges, of the draws or of their order cannot change the test set unnoticed
     five = pr.held_out_set("GimBallFast-v2", {}, 5)
     assert pr.held_out_hash("GimBallFast-v2", {"robot_randomization": "hard"}, five) == (
-        "0282a1f4dacded6c97fd828445b25e44991fe4309fa3668031c37d91a8023836")
+        "0282a1f4dacded6c97fd828445b25e44991fe4309fa3668031c37d91a8023836"
+    )
 
 
 def test_the_zone_slip_measures_cover_exactly_the_steps_on_zones():
@@ -213,18 +242,33 @@ def test_the_protocol_record_rebuilds_the_table_and_compares_on_one_test_set(tmp
     protocol printed, and puts baselines on the same test set (same hash) side by side."""
     from agents import protocol_results as prs
 
-    base = ["--protocol", "test", "--episodes", "1", "--env-id", "GimBallFast-v0", "--env-kwargs",
-            "max_episode_seconds=1.0"]  # fmt: skip
+    base = [
+        "--protocol",
+        "test",
+        "--episodes",
+        "1",
+        "--env-id",
+        "GimBallFast-v0",
+        "--env-kwargs",
+        "max_episode_seconds=1.0",
+    ]
     results = ev.main([*base, "--policy", "zero", "random", "--json", str(tmp_path / "a.json")])
     ev.main([*base, "--policy", "model-based", "--json", str(tmp_path / "b.json")])
-    text = prs.main([f"zero and random={tmp_path / 'a.json'}", f"model-based={tmp_path / 'b.json'}",
-                     "--out", str(tmp_path / "r.md")])  # fmt: skip
+    text = prs.main(
+        [
+            f"zero and random={tmp_path / 'a.json'}",
+            f"model-based={tmp_path / 'b.json'}",
+            "--out",
+            str(tmp_path / "r.md"),
+        ]
+    )
     assert pr.format_protocol(results) in text  # the table, rebuilt from the record
     assert "Bucket by bucket on one test set" in text and "| zero and random | model-based |" in text
     record = json.loads((tmp_path / "a.json").read_text())
     assert [r["policy"] for r in record["runs"]] == ["zero", "random"] and len(record["cells"]) == 18
-    assert "expected LABEL=FILE.json" in refused(prs.main, [str(tmp_path / "a.json"), "--out", str(tmp_path / "x.md")],
-                                                 "python -m agents.protocol_results")  # fmt: skip
+    assert "expected LABEL=FILE.json" in refused(
+        prs.main, [str(tmp_path / "a.json"), "--out", str(tmp_path / "x.md")], "python -m agents.protocol_results"
+    )
 
 
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
@@ -233,8 +277,16 @@ def test_records_of_one_baseline_evaluated_apart_merge_into_one(tmp_path, refuse
     on another test set are refused."""
     from agents import protocol_results as prs
 
-    base = ["--protocol", "test", "--episodes", "1", "--env-id", "GimBallFast-v0", "--env-kwargs",
-            "max_episode_seconds=1.0"]  # fmt: skip
+    base = [
+        "--protocol",
+        "test",
+        "--episodes",
+        "1",
+        "--env-id",
+        "GimBallFast-v0",
+        "--env-kwargs",
+        "max_episode_seconds=1.0",
+    ]
     together = ev.main([*base, "--policy", "zero", "random"])
     for name in ("zero", "random"):
         ev.main([*base, "--policy", name, "--json", str(tmp_path / f"{name}.json")])
@@ -243,7 +295,9 @@ def test_records_of_one_baseline_evaluated_apart_merge_into_one(tmp_path, refuse
     assert pr.format_protocol(together) in prs.render_manifest(manifest)
     ev.main([*base[:-1], "max_episode_seconds=2.0", "--policy", "zero", "--json", str(tmp_path / "other.json")])
     manifest.write_text("baselines:\n  - {label: mixed, record: [zero.json, other.json]}\n")
-    msg = refused(prs.main, ["--manifest", str(manifest), "--out", str(tmp_path / "x.md")], "python -m agents.protocol_results")
+    msg = refused(
+        prs.main, ["--manifest", str(manifest), "--out", str(tmp_path / "x.md")], "python -m agents.protocol_results"
+    )
     assert "its records differ in env_kwargs" in msg
 
 
@@ -253,12 +307,24 @@ def test_the_default_task_runs_its_twelve_cells_and_compares_what_it_measures(tm
     comparison leaves out the column of dashes a tight-bend speed would be."""
     from agents import protocol_results as prs
 
-    base = ["--protocol", "test", "--episodes", "1", "--env-id", "GimBall-v0", "--env-kwargs", "max_episode_seconds=1.0"]
+    base = [
+        "--protocol",
+        "test",
+        "--episodes",
+        "1",
+        "--env-id",
+        "GimBall-v0",
+        "--env-kwargs",
+        "max_episode_seconds=1.0",
+    ]
     results = ev.main([*base, "--policy", "zero", "--json", str(tmp_path / "a.json")])
     assert {(r.curvature, r.friction, r.contact_model) for r in results} == {
-        (c, f, m) for c in ("gentle", "medium") for f in pr.FRICTION_BUCKETS for m in pr.CONTACTS}
+        (c, f, m) for c in ("gentle", "medium") for f in pr.FRICTION_BUCKETS for m in pr.CONTACTS
+    }
     ev.main([*base, "--policy", "model-based", "--json", str(tmp_path / "b.json")])
-    text = prs.main([f"zero={tmp_path / 'a.json'}", f"model-based={tmp_path / 'b.json'}", "--out", str(tmp_path / "r.md")])
+    text = prs.main(
+        [f"zero={tmp_path / 'a.json'}", f"model-based={tmp_path / 'b.json'}", "--out", str(tmp_path / "r.md")]
+    )
     assert "### success rate" in text and "### mean cross-track (cm)" in text
     assert "### speed on tight bends" not in text
 
@@ -269,19 +335,33 @@ def test_each_runs_line_gives_its_own_success_bend_speed_and_zone_slip():
     from agents import protocol_results as prs
 
     nan = math.nan
-    cell = {"curvature": "tight", "friction": "low", "contact_model": "point",
-            **{m: [[nan, nan], [nan, nan]] for m in pr.METRICS}}  # fmt: skip
-    a = {**cell, "success": [[1, 0], [0, 0]], "bend_speed": [[0.5, nan], [0.2, 0.2]],
-         "zone_slipping": [[0.04, nan], [0.9, 0.9]]}  # fmt: skip
-    b = {**cell, "success": [[1, 1], [0, 0]], "bend_speed": [[0.7, 0.6], [0.2, 0.2]],
-         "zone_slipping": [[0.4, nan], [0.9, 0.9]]}  # fmt: skip
+    cell = {
+        "curvature": "tight",
+        "friction": "low",
+        "contact_model": "point",
+        **{m: [[nan, nan], [nan, nan]] for m in pr.METRICS},
+    }
+    a = {
+        **cell,
+        "success": [[1, 0], [0, 0]],
+        "bend_speed": [[0.5, nan], [0.2, 0.2]],
+        "zone_slipping": [[0.04, nan], [0.9, 0.9]],
+    }
+    b = {
+        **cell,
+        "success": [[1, 1], [0, 0]],
+        "bend_speed": [[0.7, 0.6], [0.2, 0.2]],
+        "zone_slipping": [[0.4, nan], [0.9, 0.9]],
+    }
     record = {"runs": [{"policy": "one"}, {"policy": "two"}], "cells": [a, b]}
     one, two = prs._runs_text(record)
     # run one: successes at 4 % (clean), 40 % (not) and with no zone met (clean): 2 of 4 episodes
     # (a v1 record without the progress over the schedule: not scored under protocol v2)
-    assert ("not scored under protocol v2 (its record lacks the progress over the schedule), 75 % under v1 "
-            "(50 % without sliding on the zones), 0.600 m/s on tight bends, "
-            "slipping 22 % of its time on friction zones") in one  # fmt: skip
+    assert (
+        "not scored under protocol v2 (its record lacks the progress over the schedule), 75 % under v1 "
+        "(50 % without sliding on the zones), 0.600 m/s on tight bends, "
+        "slipping 22 % of its time on friction zones"
+    ) in one
     assert "75 % under v1" in one and "0 % under v1 (0 % without sliding on the zones), 0.200 m/s on tight" in two
     record["cells"] = [{**c, "zone_slipping": [[nan, nan], [nan, nan]]} for c in (a, b)]
     assert "friction zones" not in prs._runs_text(record)[0]  # a task without zones says nothing of them
@@ -296,19 +376,33 @@ def test_the_curvature_summary_pools_a_buckets_cells_per_run():
     nan = math.nan
 
     def cell(curv, fric, success, bend, zone):
-        return {"curvature": curv, "friction": fric, "contact_model": "point",
-                **{m: [[nan, nan]] for m in pr.METRICS}, "success": [success], "bend_speed": [bend],
-                "zone_slipping": [zone]}  # fmt: skip
+        return {
+            "curvature": curv,
+            "friction": fric,
+            "contact_model": "point",
+            **{m: [[nan, nan]] for m in pr.METRICS},
+            "success": [success],
+            "bend_speed": [bend],
+            "zone_slipping": [zone],
+        }
 
-    record = {"runs": [{"policy": "one"}], "cells": [
-        cell("gentle", "low", [1, 0], [nan, nan], [0.1, 0.3]), cell("gentle", "high", [1, 1], [nan, nan], [0.04, 0.2]),
-        cell("tight", "low", [0, 0], [0.5, 0.7], [0.9, 0.9]), cell("tight", "high", [0, 1], [0.9, 0.9], [0.5, 0.5])]}
+    record = {
+        "runs": [{"policy": "one"}],
+        "cells": [
+            cell("gentle", "low", [1, 0], [nan, nan], [0.1, 0.3]),
+            cell("gentle", "high", [1, 1], [nan, nan], [0.04, 0.2]),
+            cell("tight", "low", [0, 0], [0.5, 0.7], [0.9, 0.9]),
+            cell("tight", "high", [0, 1], [0.9, 0.9], [0.5, 0.5]),
+        ],
+    }
     # (a v1 record: its stored success is v1's; without the progress it cannot be scored under v2)
     np.testing.assert_array_equal(prs.pooled(record, "success_v1", "gentle"), [[1, 0, 1, 1]])
     assert np.isnan(prs.pooled(record, "success", "gentle")).all()
     head, _, row = prs.by_curvature([("one", record)], zoned=True)
-    assert ("success, gentle | success, tight | v1 success, gentle | v1 success, tight | v1 success without sliding, "
-            "gentle | v1 success without sliding, tight | time slipping on zones, gentle") in head  # fmt: skip
+    assert (
+        "success, gentle | success, tight | v1 success, gentle | v1 success, tight | v1 success without sliding, "
+        "gentle | v1 success without sliding, tight | time slipping on zones, gentle"
+    ) in head
     assert "medium" not in head
     assert row.startswith("| one | 1 | ")  # then each cell's point estimate, its interval after it
     cols = row.split(" | ")
@@ -331,14 +425,30 @@ def test_an_agents_readme_says_what_the_protocol_measured_of_it_and_when_it_neve
     nan = math.nan
 
     def record(policies, success):
-        cell = {"curvature": "tight", "friction": "low", "contact_model": "point",
-                **{m: [[nan, nan] for _ in policies] for m in pr.METRICS}, "success": success}  # fmt: skip
-        return {"env_id": "GimBallIce-v0", "env_kwargs": {"slip_weight": 30}, "episodes": 2,
-                "test_set_sha256": "ab" * 32, "runs": [{"policy": p} for p in policies], "cells": [cell]}  # fmt: skip
+        cell = {
+            "curvature": "tight",
+            "friction": "low",
+            "contact_model": "point",
+            **{m: [[nan, nan] for _ in policies] for m in pr.METRICS},
+            "success": success,
+        }
+        return {
+            "env_id": "GimBallIce-v0",
+            "env_kwargs": {"slip_weight": 30},
+            "episodes": 2,
+            "test_set_sha256": "ab" * 32,
+            "runs": [{"policy": p} for p in policies],
+            "cells": [cell],
+        }
 
-    (tmp_path / "a.json").write_text(json.dumps(record(
-        ["agents/mem/ppo_lstm/GimBallIce-v0.zip", "runs/mem_s2/best_model.zip", "agents/mem2/ppo/x.zip"],
-        [[0, 0], [1, 1], [1, 0]])))  # fmt: skip
+    (tmp_path / "a.json").write_text(
+        json.dumps(
+            record(
+                ["agents/mem/ppo_lstm/GimBallIce-v0.zip", "runs/mem_s2/best_model.zip", "agents/mem2/ppo/x.zip"],
+                [[0, 0], [1, 1], [1, 0]],
+            )
+        )
+    )
     manifest = tmp_path / "m.yml"
     manifest.write_text("baselines:\n  - {label: memory, record: a.json}\n")
     text = protocol_section("mem", manifest)
@@ -382,8 +492,16 @@ def test_records_written_before_progress_was_measured_still_render_and_say_nothi
     over only the runs that have it."""
     from agents import protocol_results as prs
 
-    base = ["--protocol", "test", "--episodes", "1", "--env-id", "GimBallFast-v0", "--env-kwargs",
-            "max_episode_seconds=1.0"]  # fmt: skip
+    base = [
+        "--protocol",
+        "test",
+        "--episodes",
+        "1",
+        "--env-id",
+        "GimBallFast-v0",
+        "--env-kwargs",
+        "max_episode_seconds=1.0",
+    ]
     ev.main([*base, "--policy", "zero", "--json", str(tmp_path / "new.json")])
     record = json.loads((tmp_path / "new.json").read_text())
     assert "progress / schedule" in pr.format_protocol(pr.cells_of(record))
@@ -403,14 +521,26 @@ def test_a_warm_started_runs_line_says_what_it_started_from():
     from agents import protocol_results as prs
 
     nan = math.nan
-    cell = ({"curvature": "tight", "friction": "low", "contact_model": "point"} | {m: [[nan]] for m in pr.METRICS}
-            | {"success": [[1.0]]})  # fmt: skip
-    run = {"policy": "runs/x/best_model.zip", "seed": 0, "timesteps": 503808, "wall_seconds": 700.0, "algo": "ppo",
-           "vec_env": "batch", "command": "python train.py ...",
-           "trained_from": {"model": "agents/ppo_robust_blind/ppo/GimBall-v0.zip", "timesteps": 875000}}  # fmt: skip
+    cell = (
+        {"curvature": "tight", "friction": "low", "contact_model": "point"}
+        | {m: [[nan]] for m in pr.METRICS}
+        | {"success": [[1.0]]}
+    )
+    run = {
+        "policy": "runs/x/best_model.zip",
+        "seed": 0,
+        "timesteps": 503808,
+        "wall_seconds": 700.0,
+        "algo": "ppo",
+        "vec_env": "batch",
+        "command": "python train.py ...",
+        "trained_from": {"model": "agents/ppo_robust_blind/ppo/GimBall-v0.zip", "timesteps": 875000},
+    }
     (line,) = prs._runs_text({"runs": [run], "cells": [cell]})
-    assert ("503,808 steps in 700.0 s (ppo, --vec-env batch, warm-started from "
-            "`agents/ppo_robust_blind/ppo/GimBall-v0.zip` (its 875,000 steps not counted here))") in line
+    assert (
+        "503,808 steps in 700.0 s (ppo, --vec-env batch, warm-started from "
+        "`agents/ppo_robust_blind/ppo/GimBall-v0.zip` (its 875,000 steps not counted here))"
+    ) in line
     (plain,) = prs._runs_text({"runs": [{k: v for k, v in run.items() if k != "trained_from"}], "cells": [cell]})
     assert "warm-started" not in plain
 
@@ -427,8 +557,11 @@ def test_rescoring_a_v1_record_gives_what_v2_measured_live():
     live = json.loads((root / "benchmarks/results/protocol/oracle_gimballfastv1.json").read_text())
     keep = [c for c in live["cells"] if (c["curvature"], c["friction"]) in (("tight", "low"), ("gentle", "high"))]
     old = {k: v for k, v in live.items() if k != "protocol"} | {
-        "cells": [{k: v for k, v in c.items() if k not in ("reference_progress", "success_v1")} | {
-            "success": c["success_v1"]} for c in keep]}  # fmt: skip
+        "cells": [
+            {k: v for k, v in c.items() if k not in ("reference_progress", "success_v1")} | {"success": c["success_v1"]}
+            for c in keep
+        ]
+    }
     assert np.isnan(pr.cells_of(old)[0].per_run["success"]).all()  # v1's form: not scored under v2
     new = pr.rescore_record(old)
     assert new is not old and pr.rescore_record(new) is new  # (done once)
@@ -453,12 +586,25 @@ def test_records_written_under_both_rules_merge_each_keeping_its_own():
 
     nan = math.nan
     base = {"env_id": "GimBall-v0", "env_kwargs": {}, "episodes": 2, "test_set_sha256": "ab" * 32}
-    c1 = {"curvature": "gentle", "friction": "low", "contact_model": "point",
-          **{m: [[nan, nan]] for m in pr.METRICS if m not in pr.LATER_METRICS}, "success": [[1.0, 0.0]]}  # fmt: skip
+    c1 = {
+        "curvature": "gentle",
+        "friction": "low",
+        "contact_model": "point",
+        **{m: [[nan, nan]] for m in pr.METRICS if m not in pr.LATER_METRICS},
+        "success": [[1.0, 0.0]],
+    }
     v1 = {**base, "runs": [{"policy": "a"}], "cells": [c1]}
-    c2 = {**c1, "success": [[1.0, 0.0]], "success_v1": [[1.0, 1.0]], "cross_track": [[0.01, 0.01]],
-          "terminated": [[0.0, 0.0]], "reference_progress": [[0.95, 0.8]], "slipping": [[0.0, 0.0]],
-          "progress": [[0.95, 0.95]], "return": [[1.0, 1.0]]}  # fmt: skip
+    c2 = {
+        **c1,
+        "success": [[1.0, 0.0]],
+        "success_v1": [[1.0, 1.0]],
+        "cross_track": [[0.01, 0.01]],
+        "terminated": [[0.0, 0.0]],
+        "reference_progress": [[0.95, 0.8]],
+        "slipping": [[0.0, 0.0]],
+        "progress": [[0.95, 0.95]],
+        "return": [[1.0, 1.0]],
+    }
     v2 = {**base, "protocol": 2, "runs": [{"policy": "b"}], "cells": [c2]}
     for merged in (prs.merge([v1, v2], "x"), prs.merge([v2, v1], "x")):
         (cell,) = pr.cells_of(merged)
@@ -532,14 +678,26 @@ def test_a_resumed_runs_line_gives_the_resumed_parts_seed_and_time_as_such():
     from agents import protocol_results as prs
 
     nan = math.nan
-    cell = ({"curvature": "tight", "friction": "low", "contact_model": "point"} | {m: [[nan]] for m in pr.METRICS}
-            | {"success": [[0.0]]})  # fmt: skip
-    run = {"policy": "runs/b/s2-x/ppo/GimBallFast-v2_2/GimBallFast-v2.zip", "seed": 196490, "timesteps": 1003400,
-           "wall_seconds": 906.6, "algo": "ppo", "vec_env": "batch", "command": "python train.py --resume ...",
-           "resumed_from": "runs/b/s2-x/ppo/GimBallFast-v2_1"}  # fmt: skip
+    cell = (
+        {"curvature": "tight", "friction": "low", "contact_model": "point"}
+        | {m: [[nan]] for m in pr.METRICS}
+        | {"success": [[0.0]]}
+    )
+    run = {
+        "policy": "runs/b/s2-x/ppo/GimBallFast-v2_2/GimBallFast-v2.zip",
+        "seed": 196490,
+        "timesteps": 1003400,
+        "wall_seconds": 906.6,
+        "algo": "ppo",
+        "vec_env": "batch",
+        "command": "python train.py --resume ...",
+        "resumed_from": "runs/b/s2-x/ppo/GimBallFast-v2_1",
+    }
     (line,) = prs._runs_text({"runs": [run], "cells": [cell]})
-    assert ("resumed from `runs/b/s2-x/ppo/GimBallFast-v2_1` (the resumed part's envs seeded 196490: the run's seed "
-            "plus its steps then), 1,003,400 steps, the resumed part in 906.6 s") in line, line
+    assert (
+        "resumed from `runs/b/s2-x/ppo/GimBallFast-v2_1` (the resumed part's envs seeded 196490: the run's seed "
+        "plus its steps then), 1,003,400 steps, the resumed part in 906.6 s"
+    ) in line, line
     assert "seed 196490" not in line
     (plain,) = prs._runs_text({"runs": [{k: v for k, v in run.items() if k != "resumed_from"}], "cells": [cell]})
     assert "seed 196490, 1,003,400 steps in 906.6 s" in plain

@@ -107,8 +107,9 @@ def test_the_slip_measure_uses_the_drawn_radius():
     """A ball 30 % larger than nominal rolling straight on a grippy floor does not slip: its
     slip speed stays at the soft contact's creep (measured below 2e-3 m/s). A measure with the
     nominal radius would read the 30 % of the speed the wrong R omega leaves (about 0.2 m/s)."""
-    env = gym.make("GimBall-v0", robot_randomization={"radius": (1.3, 1.3)}, friction=1.0, path="circle",
-                   path_radius=1000.0)
+    env = gym.make(
+        "GimBall-v0", robot_randomization={"radius": (1.3, 1.3)}, friction=1.0, path="circle", path_radius=1000.0
+    )
     env.reset(seed=0)
     assert env.unwrapped.robot.radius == pytest.approx(1.3 * NOMINAL.radius, rel=1e-12)
     assert env.unwrapped.data.qpos[2] == env.unwrapped.robot.radius  # it starts resting on the floor
@@ -124,16 +125,19 @@ def test_the_slip_measure_uses_the_drawn_radius():
 def _factors(robot: RobotParams) -> dict:
     n = NOMINAL
     return {
-        "radius": robot.radius / n.radius, "shell_mass": robot.shell_mass / n.shell_mass,
+        "radius": robot.radius / n.radius,
+        "shell_mass": robot.shell_mass / n.shell_mass,
         "shell_axial_inertia": robot.shell_axial_inertia / n.shell_axial_inertia,
         "shell_inertia_ratio": robot.shell_inertia_ratio / n.shell_inertia_ratio,
         "pendulum_mass": robot.pendulum_mass / n.pendulum_mass,
         "pendulum_length": robot.pendulum_length / n.pendulum_length,
-        "pendulum_inertia": robot.pendulum_inertia / n.pendulum_inertia, "yoke_mass": robot.yoke_mass / n.yoke_mass,
+        "pendulum_inertia": robot.pendulum_inertia / n.pendulum_inertia,
+        "yoke_mass": robot.yoke_mass / n.yoke_mass,
         "drive_stall_torque": robot.drive_stall_torque / n.drive_stall_torque,
         "drive_no_load_speed": robot.drive_no_load_speed / n.drive_no_load_speed,
-        "tilt_kp": robot.tilt_kp / n.tilt_kp, "tilt_kv": robot.tilt_kv / n.tilt_kv,
-    }  # fmt: skip
+        "tilt_kp": robot.tilt_kp / n.tilt_kp,
+        "tilt_kv": robot.tilt_kv / n.tilt_kv,
+    }
 
 
 @pytest.mark.parametrize("preset", ["mild", "hard"])
@@ -155,7 +159,10 @@ def test_the_drawn_robot_lies_within_its_ranges_and_changes_with_the_seed(preset
         assert lo * NOMINAL.tilt_torque_limit <= robot.tilt_friction <= hi * NOMINAL.tilt_torque_limit
         # the unranged numbers stay the nominal robot's exactly
         assert (robot.drive_torque_limit, robot.tilt_range, robot.tilt_torque_limit) == (
-            NOMINAL.drive_torque_limit, NOMINAL.tilt_range, NOMINAL.tilt_torque_limit)
+            NOMINAL.drive_torque_limit,
+            NOMINAL.tilt_range,
+            NOMINAL.tilt_torque_limit,
+        )
     robots = [r for r, _ in drawn]
     assert len(set(robots)) == len(robots)  # every seed its own robot
     assert robots[:5] == [r for r, _ in _drawn(preset, range(5))]  # the same seed, the same robot
@@ -174,8 +181,9 @@ def test_hard_keeps_every_number_within_half_of_nominal():
             nominal, value = getattr(NOMINAL, f.name), getattr(robot, f.name)
             if nominal != 0:
                 assert 0.5 <= value / nominal <= 1.5, f.name
-    assert all(hi <= 1.5 and lo >= 0.5 for name, lo, hi in rz.check("hard", NOMINAL)
-               if rz.PARAMETERS[name][0] == rz.RELATIVE)  # fmt: skip
+    assert all(
+        hi <= 1.5 and lo >= 0.5 for name, lo, hi in rz.check("hard", NOMINAL) if rz.PARAMETERS[name][0] == rz.RELATIVE
+    )
 
 
 def test_the_reference_profile_is_the_drawn_robots():
@@ -237,8 +245,14 @@ def test_gymnasiums_env_checker_passes_on_randomised_robots():
     hardware kwargs on too: the robot, noise and pushes all come from the seeded generator."""
     from gymnasium.utils.env_checker import check_env
 
-    env = gym.make("GimBall-v0", robot_randomization="hard", observation_noise=1.0, pushes=0.5,
-                   action_latency=(0, 2), actuator_lag=(0.02, 0.2)).unwrapped  # fmt: skip
+    env = gym.make(
+        "GimBall-v0",
+        robot_randomization="hard",
+        observation_noise=1.0,
+        pushes=0.5,
+        action_latency=(0, 2),
+        actuator_lag=(0.02, 0.2),
+    ).unwrapped
     check_env(env, skip_render_check=True)
 
 
@@ -285,13 +299,19 @@ def test_domain_randomization_is_its_four_kwargs_given_by_hand(preset):
         assert np.array_equal(venv.step(np.stack([a, -a]))[0], by_hand.step(np.stack([a, -a]))[0])
 
 
-@pytest.mark.parametrize("kw, words", [
-    (dict(domain_randomization="hrad"), "did you mean 'hard'"),
-    (dict(domain_randomization=2), "domain_randomization must be one of ('none', 'mild', 'hard')"),
-    (dict(domain_randomization="hard", observation_noise=0.3), "give either it or them, not both (got observation_noise=0.3)"),
-    (dict(domain_randomization="mild", robot_randomization="hard"), "not both (got robot_randomization='hard')"),
-    (dict(domain_randomization="mild", action_latency=3), "not both (got action_latency=3)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "kw, words",
+    [
+        (dict(domain_randomization="hrad"), "did you mean 'hard'"),
+        (dict(domain_randomization=2), "domain_randomization must be one of ('none', 'mild', 'hard')"),
+        (
+            dict(domain_randomization="hard", observation_noise=0.3),
+            "give either it or them, not both (got observation_noise=0.3)",
+        ),
+        (dict(domain_randomization="mild", robot_randomization="hard"), "not both (got robot_randomization='hard')"),
+        (dict(domain_randomization="mild", action_latency=3), "not both (got action_latency=3)"),
+    ],
+)
 def test_domain_randomization_never_overrides_a_kwarg_given_beside_it(kw, words):
     with pytest.raises((TypeError, ValueError)) as e:
         TaskParams(**kw)
@@ -312,20 +332,23 @@ def test_domain_randomization_beside_its_own_values_or_defaults_is_the_preset():
 # -- refusals ------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("bad, words", [
-    ("harsh", "one of ('none', 'mild', 'hard')"),
-    ({"radious": 0.1}, "did you mean 'radius'"),
-    ({"shell_mass": -0.1}, "robot_randomization['shell_mass'] must be in [0, 1)"),
-    ({"shell_mass": 1.0}, "[0, 1)"),
-    ({"pendulum_mass": (1.2, 0.8)}, "lo <= hi"),
-    ({"pendulum_mass": (0.0, 1.2)}, "(0, 5]"),
-    ({"tilt_kp": (0.5, 1.0, 2.0)}, "a number or a pair"),
-    ({"shell_inertia_ratio": (0.4, 1.0)}, "I0 <= 2 I"),
-    ({"pendulum_length": (3.0, 3.5)}, "pendulum_length must be < radius"),
-    ({"pendulum_offset": 0.99, "pendulum_length": (2.5, 3.0)}, "inside the shell"),
-    ({"drive_no_load_speed": (0.2, 1.0)}, "top speed of the slowest robot"),
-    (3, "a preset name"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad, words",
+    [
+        ("harsh", "one of ('none', 'mild', 'hard')"),
+        ({"radious": 0.1}, "did you mean 'radius'"),
+        ({"shell_mass": -0.1}, "robot_randomization['shell_mass'] must be in [0, 1)"),
+        ({"shell_mass": 1.0}, "[0, 1)"),
+        ({"pendulum_mass": (1.2, 0.8)}, "lo <= hi"),
+        ({"pendulum_mass": (0.0, 1.2)}, "(0, 5]"),
+        ({"tilt_kp": (0.5, 1.0, 2.0)}, "a number or a pair"),
+        ({"shell_inertia_ratio": (0.4, 1.0)}, "I0 <= 2 I"),
+        ({"pendulum_length": (3.0, 3.5)}, "pendulum_length must be < radius"),
+        ({"pendulum_offset": 0.99, "pendulum_length": (2.5, 3.0)}, "inside the shell"),
+        ({"drive_no_load_speed": (0.2, 1.0)}, "top speed of the slowest robot"),
+        (3, "a preset name"),
+    ],
+)
 def test_bad_ranges_are_refused_with_one_clear_line(bad, words):
     with pytest.raises((TypeError, ValueError)) as e:
         gym.make("GimBall-v0", robot_randomization=bad, target_speed=1.0)
@@ -347,8 +370,9 @@ def test_the_rig_checks_hold_on_five_hard_robots():
     from gimball_env.params import MIN_TORSION_COEFFICIENT
 
     for robot, _ in _drawn("hard", range(5)):
-        for row in val.radius_ratio_table(ratios=(None,), ipzs=(0.0, robot.pendulum_vertical_inertia),
-                                          thetas=(0.2,), duration=3.0, robot=robot):  # fmt: skip
+        for row in val.radius_ratio_table(
+            ratios=(None,), ipzs=(0.0, robot.pendulum_vertical_inertia), thetas=(0.2,), duration=3.0, robot=robot
+        ):
             assert abs(row["rel_diff"]) <= 1e-4
         rows, ks = val.patch_to_kinematic(diameters=(0.02,), duration=1.5, robot=robot)
         assert abs(rows[0]["Omega/omega @1s"] / ks["k_kinematic"] - 1) <= 1e-4

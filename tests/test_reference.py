@@ -89,10 +89,12 @@ def test_on_a_patch_the_turns_torque_takes_its_share_of_the_ellipse():
         share = math.hypot(a, v0 * v0 * kappa) / GRAVITY  # (29-31): forward and centripetal
         if contact == "patch":
             k = math.sin(theta)
-            assert share == pytest.approx(an.lateral_friction_share(omega, omega_dot, theta, ROBOT.radius, k=k),
-                                          rel=1e-6)  # fmt: skip
-            tz = an.needed_friction_torque(omega_dot, theta, ROBOT.shell_transverse_inertia, ROBOT.shell_axial_inertia,
-                                           ROBOT.pendulum_inertia)  # fmt: skip
+            assert share == pytest.approx(
+                an.lateral_friction_share(omega, omega_dot, theta, ROBOT.radius, k=k), rel=1e-6
+            )
+            tz = an.needed_friction_torque(
+                omega_dot, theta, ROBOT.shell_transverse_inertia, ROBOT.shell_axial_inertia, ROBOT.pendulum_inertia
+            )
             tz_max = an.patch_torque_capacity(mu, ROBOT.total_mass, d)
             used = (share / (0.8 * mu)) ** 2 + (tz / (0.8 * tz_max)) ** 2
         else:
@@ -185,8 +187,9 @@ def test_the_env_reports_the_profile_under_the_robot_and_its_distance_since_the_
     assert len(got) == 600 and got[-1][1] > 5.0  # the whole episode, and it went somewhere
     assert path.length > 20.0  # (it grew from its first 20 m, or 26 m with zones)
     # the batched env reports the same numbers (one definition of the task)
-    venv = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", friction=0.05,
-                        contact_model="patch")
+    venv = gym.make_vec(
+        env_id, num_envs=2, vectorization_mode="vector_entry_point", friction=0.05, contact_model="patch"
+    )
     venv.reset(seed=7)
     env.reset(seed=7)
     rng = np.random.default_rng(1)
@@ -217,8 +220,12 @@ def test_on_mujoco_the_profile_is_the_limit_from_both_sides():
     rows = rc.measure(len(seeds), (1.0, 1.15), seeds=seeds)
     for r in rows:
         failed = [rc.fails(e) for e in r["episodes"]]
-        where = (r["contact"], r["mu"], r["scale"], [(round(e["slipping"], 3), round(e["max_cross_track"], 3))
-                                                     for e in r["episodes"]])  # fmt: skip
+        where = (
+            r["contact"],
+            r["mu"],
+            r["scale"],
+            [(round(e["slipping"], 3), round(e["max_cross_track"], 3)) for e in r["episodes"]],
+        )
         if r["scale"] == 1.0:
             assert not any(failed), where
             assert all(e["reference_progress"] >= 0.9 for e in r["episodes"]), where
@@ -226,8 +233,14 @@ def test_on_mujoco_the_profile_is_the_limit_from_both_sides():
             assert all(failed), where
 
 
-REWARD_CASES = [("GimBallFast-v1", "point", 0.05), ("GimBallFast-v1", "patch", 0.05), ("GimBallFast-v1", "point", 1.0),
-                ("GimBallFast-v1", "patch", 1.0), ("GimBallIce-v1", "point", 1.0), ("GimBallIce-v1", "patch", 1.0)]
+REWARD_CASES = [
+    ("GimBallFast-v1", "point", 0.05),
+    ("GimBallFast-v1", "patch", 0.05),
+    ("GimBallFast-v1", "point", 1.0),
+    ("GimBallFast-v1", "patch", 1.0),
+    ("GimBallIce-v1", "point", 1.0),
+    ("GimBallIce-v1", "patch", 1.0),
+]
 
 
 @pytest.mark.parametrize("env_id,contact,mu", REWARD_CASES)
@@ -262,9 +275,16 @@ def test_the_oracle_succeeds_in_every_cell(env_id):
 
     cells = run_protocol([ModelBasedController()], env_id, {}, 2)
     assert len(cells) == (12 if env_id == "GimBall-v0" else 18)
-    bad = [(c.curvature, c.friction, c.contact_model, {m: c.per_run[m][0].tolist() for m in
-            ("cross_track", "reference_progress", "slipping", "terminated")}) for c in cells
-           if (c.per_run["success"][0] != 1.0).any()]  # fmt: skip
+    bad = [
+        (
+            c.curvature,
+            c.friction,
+            c.contact_model,
+            {m: c.per_run[m][0].tolist() for m in ("cross_track", "reference_progress", "slipping", "terminated")},
+        )
+        for c in cells
+        if (c.per_run["success"][0] != 1.0).any()
+    ]
     assert not bad
 
 

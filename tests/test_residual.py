@@ -54,16 +54,35 @@ def test_a_residual_run_plays_the_same_episodes_in_a_batch_one_env_and_the_viewe
 
     entry = yaml.safe_load(open(train.HYPERPARAMS_DIR / "ppo_residual.yml"))["GimBallFast-v1"]
     hp = tmp_path / "residual.yml"
-    hp.write_text(yaml.safe_dump({"GimBallFast-v1": {**SMALL["GimBall-v0"], "vec_env_wrapper": entry["vec_env_wrapper"]}}))
-    run = train.main(["--env-id", "GimBallFast-v1", "--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"),
-                      "--timesteps", "256", "--checkpoint-freq", "0", *QUIET, "--env-kwargs", "observe_friction=True"])  # fmt: skip
+    hp.write_text(
+        yaml.safe_dump({"GimBallFast-v1": {**SMALL["GimBall-v0"], "vec_env_wrapper": entry["vec_env_wrapper"]}})
+    )
+    run = train.main(
+        [
+            "--env-id",
+            "GimBallFast-v1",
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(tmp_path / "runs"),
+            "--timesteps",
+            "256",
+            "--checkpoint-freq",
+            "0",
+            *QUIET,
+            "--env-kwargs",
+            "observe_friction=True",
+        ]
+    )
     policy = SB3Policy(run / "GimBallFast-v1.zip")
     assert policy.wrapper is ModelBasedResidual
     kw = {**policy.task, **KW}
     seeds = [21, 22, 23, 24]
     one = play(policy, "GimBallFast-v1", kw, seeds, n_envs=1)
     batch = play(policy, "GimBallFast-v1", kw, seeds, n_envs=3)
-    assert [e.columns["cross_track_error"].tolist() for e in batch] == [e.columns["cross_track_error"].tolist() for e in one]
+    assert [e.columns["cross_track_error"].tolist() for e in batch] == [
+        e.columns["cross_track_error"].tolist() for e in one
+    ]
     import gymnasium as gym
 
     env = gym.make("GimBallFast-v1", **kw)

@@ -14,8 +14,14 @@ import pytest
 
 from gimball_env.env import OBS_NAMES, REWARD_TERMS, GimBallEnv
 
-WEIGHTS = {"cross_track": "cross_track_weight", "heading": "heading_weight", "progress": "progress_weight",
-           "slip": "slip_weight", "spin": "spin_weight", "ctrl": "ctrl_cost_weight"}  # fmt: skip
+WEIGHTS = {
+    "cross_track": "cross_track_weight",
+    "heading": "heading_weight",
+    "progress": "progress_weight",
+    "slip": "slip_weight",
+    "spin": "spin_weight",
+    "ctrl": "ctrl_cost_weight",
+}
 # the additive form's terms (v0-v2); "lag" and "termination" are 0 there at their default weights,
 # and the v3 form's terms are tests/test_reward_v3.py's
 ADDITIVE = tuple(WEIGHTS)
@@ -188,8 +194,10 @@ def test_path_end_terminates_two_metres_before_the_last_sample(beyond):
     if beyond > 0:  # the 2 m preview has reached the end: it shows the last sample (robot heading +x)
         o = dict(zip(OBS_NAMES, obs))
         x, y = env.data.qpos[0], env.data.qpos[1]
-        assert (o["preview_x_2m"], o["preview_y_2m"]) == (pytest.approx(p.xs[-1] - x, abs=1e-6),
-                                                          pytest.approx(p.ys[-1] - y, abs=1e-6))  # fmt: skip
+        assert (o["preview_x_2m"], o["preview_y_2m"]) == (
+            pytest.approx(p.xs[-1] - x, abs=1e-6),
+            pytest.approx(p.ys[-1] - y, abs=1e-6),
+        )
 
 
 def test_reset_draws_noise_within_its_scale_and_observes_the_state_it_set():

@@ -26,8 +26,9 @@ LAG_CAP = 2.0  # m: the lag charged a step at most
 
 
 def _v3_env(**kwargs):
-    return GimBallEnv(**{**V3, "path": "circle", "path_radius": 3.0, "friction": 0.05, "reset_noise_scale": 0.05,
-                         **kwargs})  # fmt: skip
+    return GimBallEnv(
+        **{**V3, "path": "circle", "path_radius": 3.0, "friction": 0.05, "reset_noise_scale": 0.05, **kwargs}
+    )
 
 
 def _expected(env, info, action, start, steps, early):
@@ -43,10 +44,13 @@ def _expected(env, info, action, start, steps, early):
     covered = info["progress"] - start
     lag = min(max(REFERENCE_SHARE * info["reference_distance"] - covered, 0.0), LAG_CAP)
     if early:  # standing still from here to the horizon
-        lag += sum(min(max(REFERENCE_SHARE * env.reference_distance_at(k * env.dt) - covered, 0.0), LAG_CAP)
-                   for k in range(steps + 1, 601))
+        lag += sum(
+            min(max(REFERENCE_SHARE * env.reference_distance_at(k * env.dt) - covered, 0.0), LAG_CAP)
+            for k in range(steps + 1, 601)
+        )
     return {
-        "cross_track": -w["cross_track"] * (1.0 - math.exp(-((info["cross_track_error"] / env.tracking_scale) ** 2)))
+        "cross_track": -w["cross_track"]
+        * (1.0 - math.exp(-((info["cross_track_error"] / env.tracking_scale) ** 2)))
         * (1 + rest),
         "heading": -w["heading"] * (1.0 - math.cos(info["heading_error"])) * (1 + rest),
         "progress": w["progress"] * u,
@@ -146,8 +150,19 @@ def test_the_tight_seed_is_a_validation_path_of_the_tight_bucket():
     assert held_out_set("GimBallFast-v3", {}, 1, start=VALIDATION_SEED)["tight"] == [TIGHT_VALIDATION_SEED]
 
 
-ALL = ("oracle", "creep_0.6", "creep_0.8", "overspeed_1.1", "overspeed_1.25", "target_speed", "stand_still",
-       "late_2s", "late_5s", "offset_4cm", "leave_path")  # fmt: skip
+ALL = (
+    "oracle",
+    "creep_0.6",
+    "creep_0.8",
+    "overspeed_1.1",
+    "overspeed_1.25",
+    "target_speed",
+    "stand_still",
+    "late_2s",
+    "late_5s",
+    "offset_4cm",
+    "leave_path",
+)
 
 
 @pytest.mark.parametrize("contact, mu", [("point", 0.05), pytest.param("patch", 1.0, marks=pytest.mark.slow)])

@@ -34,9 +34,13 @@ def _columns(eps):
     return [{k: v.tolist() for k, v in ep.columns.items()} for ep in eps]
 
 
-@pytest.mark.parametrize(("agent", "env_id", "contact"), [("ppo_robust", "GimBallFast-v0", "patch"),
-                                                          pytest.param("ppo_lstm_ice", "GimBallIce-v0", "point",
-                                                                       marks=pytest.mark.slow)])  # fmt: skip  (the LSTM's: 3 s)
+@pytest.mark.parametrize(
+    ("agent", "env_id", "contact"),
+    [
+        ("ppo_robust", "GimBallFast-v0", "patch"),
+        pytest.param("ppo_lstm_ice", "GimBallIce-v0", "point", marks=pytest.mark.slow),
+    ],
+)  # (the LSTM's: 3 s)
 def test_a_batch_of_episodes_is_the_one_env_loop_to_the_bit(agent, env_id, contact):
     """A shipped MLP and the shipped LSTM (its state per env) on a low-mu cell: 5 seeds in a
     batch of 3 (so that two envs take a second seed mid-run) against one env at a time:
@@ -64,14 +68,28 @@ def test_a_frame_stacked_policy_clears_each_envs_stack_at_its_episodes_start(tmp
 
     hp = tmp_path / "stack.yml"
     hp.write_text(yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "frame_stack": 3}}))
-    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "256",
-                      "--checkpoint-freq", "0", *QUIET, "--env-kwargs", "path=circle"])  # fmt: skip
+    run = train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(tmp_path / "runs"),
+            "--timesteps",
+            "256",
+            "--checkpoint-freq",
+            "0",
+            *QUIET,
+            "--env-kwargs",
+            "path=circle",
+        ]
+    )
     policy = SB3Policy(run)
     assert policy.frame_stack == 3
     kw = {"path": "circle", "max_episode_seconds": 3.0, "max_path_error": 0.3}
     seeds = [11, 12, 13, 14]
-    assert _columns(play(policy, "GimBall-v0", kw, seeds, n_envs=2)) == _columns(play(policy, "GimBall-v0", kw, seeds,
-                                                                                       n_envs=1))  # fmt: skip
+    assert _columns(play(policy, "GimBall-v0", kw, seeds, n_envs=2)) == _columns(
+        play(policy, "GimBall-v0", kw, seeds, n_envs=1)
+    )
 
 
 def test_rows_together_differ_only_in_the_networks_rounding():
@@ -149,8 +167,10 @@ def test_the_protocols_records_from_the_batch_equal_the_one_env_loops_to_the_byt
     one = pr.run_protocol([policy], "GimBallFast-v0", task, 2, seeds=seeds, n_envs=1)
 
     def record(cells):
-        return json.dumps([(c.curvature, c.friction, c.contact_model, {k: v.tolist() for k, v in c.per_run.items()})
-                           for c in cells], sort_keys=True)  # fmt: skip
+        return json.dumps(
+            [(c.curvature, c.friction, c.contact_model, {k: v.tolist() for k, v in c.per_run.items()}) for c in cells],
+            sort_keys=True,
+        )
 
     assert len(batch) == 12 and record(batch) == record(one)
 

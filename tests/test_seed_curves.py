@@ -18,8 +18,12 @@ def _run(folder: Path, returns) -> Path:
     """A run folder as a shipped agent keeps it: evaluations.npz only (no TensorBoard)."""
     folder.mkdir(parents=True)
     r = np.asarray(returns, float)
-    np.savez(folder / "evaluations.npz", timesteps=np.arange(1, len(r) + 1) * 1000,
-             results=np.stack([r - 1, r + 1], axis=1), ep_lengths=np.full((len(r), 2), 600))  # fmt: skip
+    np.savez(
+        folder / "evaluations.npz",
+        timesteps=np.arange(1, len(r) + 1) * 1000,
+        results=np.stack([r - 1, r + 1], axis=1),
+        ep_lengths=np.full((len(r), 2), 600),
+    )
     return folder
 
 
@@ -38,20 +42,36 @@ def test_curves_are_stored_and_a_replot_extends_them(tmp_path):
             p.unlink()
         f.rmdir()
     d = _run(tmp_path / "d", [5, 6, 7])
-    seed_curves.main(["--replot", str(tmp_path / "f.json"), "--group", "one", str(d), "--group", "two", str(c),
-                      "--out", str(tmp_path / "g.png")])  # fmt: skip
+    seed_curves.main(
+        [
+            "--replot",
+            str(tmp_path / "f.json"),
+            "--group",
+            "one",
+            str(d),
+            "--group",
+            "two",
+            str(c),
+            "--out",
+            str(tmp_path / "g.png"),
+        ]
+    )
     data = json.loads((tmp_path / "g.json").read_text())
     assert data["title"] == "T" and (tmp_path / "g.png").stat().st_size > 0
     assert [(g["label"], [r["run"] for r in g["runs"]]) for g in data["groups"]] == [
-        ("one", [str(a), str(b), str(d)]), ("two", [str(c)])]
+        ("one", [str(a), str(b), str(d)]),
+        ("two", [str(c)]),
+    ]
 
 
 def test_a_run_twice_in_one_group_and_a_missing_data_file_are_refused(tmp_path, capsys):
     a = _run(tmp_path / "a", [1, 2])
     seed_curves.main(["--group", "one", str(a), "--out", str(tmp_path / "f.png")])
-    for argv, says in ((["--replot", str(tmp_path / "f.json"), "--group", "one", str(a)], "already in its curves"),
-                       (["--replot", str(tmp_path / "nope.json")], "--replot"),
-                       ([], "--group LABEL RUN")):  # fmt: skip
+    for argv, says in (
+        (["--replot", str(tmp_path / "f.json"), "--group", "one", str(a)], "already in its curves"),
+        (["--replot", str(tmp_path / "nope.json")], "--replot"),
+        ([], "--group LABEL RUN"),
+    ):
         with pytest.raises(SystemExit) as e:
             seed_curves.main([*argv, "--out", str(tmp_path / "x.png")])
         assert e.value.code == 2 and says in capsys.readouterr().err

@@ -55,9 +55,13 @@ def test_latency_k_delays_each_action_by_exactly_k_steps(k):
     for t, a in enumerate(ACTIONS):
         _, _, _, _, i_late = late.step(a)
         _, _, _, _, i_now = now.step(ACTIONS[t - k] if t >= k else np.zeros(2, np.float32))
-        assert (i_late["x_position"], i_late["lean"], i_late["speed"]) == (i_now["x_position"], i_now["lean"], i_now["speed"])
+        assert (i_late["x_position"], i_late["lean"], i_late["speed"]) == (
+            i_now["x_position"],
+            i_now["lean"],
+            i_now["speed"],
+        )
     # the commanded action is what the observation and the control cost see
-    obs, *_ , info = late.step(np.array([0.5, -0.25], np.float32))
+    obs, *_, info = late.step(np.array([0.5, -0.25], np.float32))
     assert obs[list(late.unwrapped.obs_names).index("previous_drive")] == 0.5
     assert info["reward_ctrl"] == pytest.approx(-0.02 * (0.25 + 0.0625))
 
@@ -74,8 +78,16 @@ def test_a_drawn_latency_is_the_seeds_and_the_batch_applies_it_as_single_envs_do
     _step_side_by_side(venv, singles, seed=1)
 
 
-@pytest.mark.parametrize("bad, words", [(-1, "action_latency"), (21, "action_latency"), ((3, 1), "lo <= hi"),
-                                        ((0, 1, 2), "pair"), (1.5, "action_latency")])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad, words",
+    [
+        (-1, "action_latency"),
+        (21, "action_latency"),
+        ((3, 1), "lo <= hi"),
+        ((0, 1, 2), "pair"),
+        (1.5, "action_latency"),
+    ],
+)
 def test_a_bad_latency_is_refused_naming_it(bad, words):
     with pytest.raises((TypeError, ValueError), match=words):
         gym.make("GimBall-v0", action_latency=bad)
@@ -87,7 +99,10 @@ def _noise(seed: int, steps: int = 2000, scale: float = 1.0):
     from a noiseless twin of the same seed fed the same actions; and the model's stds."""
     from gimball_env.core import noise_scales
 
-    noisy, true = gym.make("GimBall-v0", observation_noise=scale, max_episode_steps=steps), gym.make("GimBall-v0", max_episode_steps=steps)
+    noisy, true = (
+        gym.make("GimBall-v0", observation_noise=scale, max_episode_steps=steps),
+        gym.make("GimBall-v0", max_episode_steps=steps),
+    )
     o1, _ = noisy.reset(seed=seed)
     o0, _ = true.reset(seed=seed)
     diff, a = [o1 - o0], np.zeros(2, np.float32)
@@ -157,8 +172,16 @@ def test_a_drawn_lag_is_the_seeds_and_the_batch_applies_it_as_single_envs_do():
     _step_side_by_side(venv, singles, seed=2)
 
 
-@pytest.mark.parametrize("bad, words", [(-0.1, "actuator_lag"), (1.5, "actuator_lag"), ((0.3, 0.1), "lo <= hi"),
-                                        ((0.1, 0.2, 0.3), "pair"), ("fast", "actuator_lag")])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad, words",
+    [
+        (-0.1, "actuator_lag"),
+        (1.5, "actuator_lag"),
+        ((0.3, 0.1), "lo <= hi"),
+        ((0.1, 0.2, 0.3), "pair"),
+        ("fast", "actuator_lag"),
+    ],
+)
 def test_a_bad_lag_is_refused_naming_it(bad, words):
     with pytest.raises((TypeError, ValueError), match=words):
         gym.make("GimBall-v0", actuator_lag=bad)
@@ -230,8 +253,16 @@ def test_pushes_change_the_trajectory_reproducibly_and_the_batch_pushes_as_singl
                     assert np.array_equal(o, obs[i])
 
 
-@pytest.mark.parametrize("bad, words", [(-1.0, "pushes"), (11.0, "pushes"), ({"rate": 1, "force": 2}, "pushes"),
-                                        ({"rate": 1, "impulse": (2.0, 1.0)}, "lo <= hi"), ("often", "pushes")])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad, words",
+    [
+        (-1.0, "pushes"),
+        (11.0, "pushes"),
+        ({"rate": 1, "force": 2}, "pushes"),
+        ({"rate": 1, "impulse": (2.0, 1.0)}, "lo <= hi"),
+        ("often", "pushes"),
+    ],
+)
 def test_bad_pushes_are_refused_naming_them(bad, words):
     with pytest.raises((TypeError, ValueError), match=words):
         gym.make("GimBall-v0", pushes=bad)

@@ -32,8 +32,24 @@ def small():
 
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_cli_end_to_end_writes_documented_columns_and_plots(tmp_path):
-    rows = sw.main(["--mu", "0.1", "0.4", "--contact", "point", "patch:1", "--manoeuvre", "circle", "onset",
-                    "--duration", "1.5", "--out", str(tmp_path), "--no-progress"])  # fmt: skip
+    rows = sw.main(
+        [
+            "--mu",
+            "0.1",
+            "0.4",
+            "--contact",
+            "point",
+            "patch:1",
+            "--manoeuvre",
+            "circle",
+            "onset",
+            "--duration",
+            "1.5",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ]
+    )
     with open(tmp_path / "cells.csv") as f:
         reader = csv.DictReader(f)
         assert reader.fieldnames == sw.COLUMNS
@@ -47,8 +63,15 @@ def test_cli_end_to_end_writes_documented_columns_and_plots(tmp_path):
     stored = sw.read_csv(tmp_path / "cells.csv")
     assert {r["cell"] for r in stored} == set(direct)
     for r in stored:
-        for k in ("slip_mean", "slip_max", "spin_slip_mean", "friction_usage_max", "radius_measured", "onset_d_mm",
-                  "pred_d_elliptic_mm"):  # fmt: skip
+        for k in (
+            "slip_mean",
+            "slip_max",
+            "spin_slip_mean",
+            "friction_usage_max",
+            "radius_measured",
+            "onset_d_mm",
+            "pred_d_elliptic_mm",
+        ):
             want = direct[r["cell"]][k]
             got = float(r[k]) if r[k] not in ("", "nan") else math.nan
             assert (math.isnan(want) and math.isnan(got)) or got == pytest.approx(want, rel=1e-12), (r["cell"], k)
@@ -165,15 +188,32 @@ def test_ray_backend_matches_local(small):
 
 def test_resume_skips_finished_cells(tmp_path, monkeypatch):
     # in-process backend, so that the counting stand-in for run_cells is the one called
-    args = ["--mu", "0.2", "--contact", "point", "--manoeuvre", "circle", "--duration", "1", "--out", str(tmp_path),
-            "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
+    args = [
+        "--mu",
+        "0.2",
+        "--contact",
+        "point",
+        "--manoeuvre",
+        "circle",
+        "--duration",
+        "1",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+        "--no-plots",
+        "--backend",
+        "rollout",
+    ]
     sw.main(args)
     from gimball_env.slip_sweep import simulate
 
     calls = []
     real = simulate.run_cells
-    monkeypatch.setattr(simulate, "run_cells",
-                        lambda cells, nthread=1, policy_rows=None: calls.append(len(cells)) or real(cells, nthread))
+    monkeypatch.setattr(
+        simulate,
+        "run_cells",
+        lambda cells, nthread=1, policy_rows=None: calls.append(len(cells)) or real(cells, nthread),
+    )
     rows = sw.main(args + ["--resume"])
     assert calls == [] and len(rows) == 1
     sw.main(["--mu", "0.2", "0.4"] + args[2:] + ["--resume"])  # one new cell
@@ -188,8 +228,22 @@ def test_resuming_a_finished_sweep_on_the_process_pool_starts_no_pool(tmp_path, 
     cells waiting 5 minutes on 0.8 s of CPU); here a pool would fail the test."""
     import multiprocessing
 
-    args = ["--mu", "0.2", "--contact", "point", "--manoeuvre", "circle", "--duration", "1", "--out", str(tmp_path),
-            "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
+    args = [
+        "--mu",
+        "0.2",
+        "--contact",
+        "point",
+        "--manoeuvre",
+        "circle",
+        "--duration",
+        "1",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+        "--no-plots",
+        "--backend",
+        "rollout",
+    ]
     sw.main(args)
 
     def no_pool(*a, **k):
@@ -237,8 +291,9 @@ def test_policy_manoeuvre_runs_the_env():
     # > 0.5 m: two thirds of the measured distance, 10x what the zero policy's drift
     # could give; 3 cm mean cross-track is 10x the measured, a tracker's bound
     assert row["progress_m"] > 0.5 and row["cross_track_mean"] < 0.03
-    (zero,) = sw.run_sweep(sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=3.0), progress=False,
-                           policy_rows=policy_rows)  # fmt: skip
+    (zero,) = sw.run_sweep(
+        sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=3.0), progress=False, policy_rows=policy_rows
+    )
     assert zero["progress_m"] < 0.05 and zero["slip_max"] < 0.005 and zero["left_path"] is False
 
 
@@ -250,8 +305,26 @@ import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-GRID = ["--mu", "0.1", "0.4", "--contact", "point", "patch:1", "--manoeuvre", "circle", "brake", "ramp",
-        "--duration", "6", "--batch", "2", "--workers", "2", "--no-progress", "--no-plots"]  # fmt: skip
+GRID = [
+    "--mu",
+    "0.1",
+    "0.4",
+    "--contact",
+    "point",
+    "patch:1",
+    "--manoeuvre",
+    "circle",
+    "brake",
+    "ramp",
+    "--duration",
+    "6",
+    "--batch",
+    "2",
+    "--workers",
+    "2",
+    "--no-progress",
+    "--no-plots",
+]
 
 
 @pytest.fixture(scope="module")
@@ -315,8 +388,22 @@ def _refused(refused):
 
 
 def test_resume_with_other_settings_is_refused(tmp_path, _refused):
-    args = ["--mu", "0.2", "--contact", "point", "--manoeuvre", "circle", "--duration", "1", "--out", str(tmp_path),
-            "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
+    args = [
+        "--mu",
+        "0.2",
+        "--contact",
+        "point",
+        "--manoeuvre",
+        "circle",
+        "--duration",
+        "1",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+        "--no-plots",
+        "--backend",
+        "rollout",
+    ]
     sw.main(args)
     before = (tmp_path / "cells.csv").read_bytes()
     err = _refused([*args[:6], "--duration", "5", *args[8:], "--resume"])
@@ -327,19 +414,33 @@ def test_resume_with_other_settings_is_refused(tmp_path, _refused):
     assert (tmp_path / "cells.csv").read_bytes() == before
 
 
-@pytest.mark.parametrize("bad, name", [
-    (["--duration", "0"], "duration"), (["--duration", "-1"], "duration"), (["--duration", "nan"], "duration"),
-    (["--duration", "1e9"], "duration"), (["--omega-dot", "0"], "omega_dot"), (["--omega-end", "-1"], "omega_end"),
-    (["--theta", "2"], "theta"), (["--brake-decel", "0"], "brake_decel"), (["--mu", "inf"], "mu"),
-    (["--seeds", "-1"], "seed"), (["--contact", "patch:abc"], "contact"), (["--workers", "0"], "workers"),
-    (["--manoeuvre", "brake", "--duration", "1.5"], "duration must cover the brake"),
-    (["--manoeuvre", "policy"], "policy"), (["--manoeuvre", "policy", "--policy", "model-based"], "agents package"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad, name",
+    [
+        (["--duration", "0"], "duration"),
+        (["--duration", "-1"], "duration"),
+        (["--duration", "nan"], "duration"),
+        (["--duration", "1e9"], "duration"),
+        (["--omega-dot", "0"], "omega_dot"),
+        (["--omega-end", "-1"], "omega_end"),
+        (["--theta", "2"], "theta"),
+        (["--brake-decel", "0"], "brake_decel"),
+        (["--mu", "inf"], "mu"),
+        (["--seeds", "-1"], "seed"),
+        (["--contact", "patch:abc"], "contact"),
+        (["--workers", "0"], "workers"),
+        (["--manoeuvre", "brake", "--duration", "1.5"], "duration must cover the brake"),
+        (["--manoeuvre", "policy"], "policy"),
+        (["--manoeuvre", "policy", "--policy", "model-based"], "agents package"),
+    ],
+)
 def test_every_setting_is_validated_before_anything_runs(tmp_path, _refused, bad, name):
     base = {"--mu": ["0.2"], "--contact": ["point"], "--manoeuvre": ["circle"]}
     for i in range(0, len(bad), 2):
         base[bad[i]] = [bad[i + 1]]
-    argv = [x for k, v in base.items() for x in (k, *v)] + [a for a in bad if a not in base and a not in sum(base.values(), [])]
+    argv = [x for k, v in base.items() for x in (k, *v)] + [
+        a for a in bad if a not in base and a not in sum(base.values(), [])
+    ]
     err = _refused([*argv, "--out", str(tmp_path / "o"), "--no-progress"])
     assert name in err
     assert not (tmp_path / "o").exists()  # nothing written
@@ -390,8 +491,26 @@ def test_policy_sweep_reports_and_plots_its_episodes(tmp_path, monkeypatch):
     monkeypatch.setattr(rp, "_nothing", lambda ax, what: empty.append(what) or real(ax, what))
     from agents import sweep
 
-    sweep.main(["--mu", "0.05", "0.5", "--contact", "point", "--manoeuvre", "policy", "--policy", "model-based",
-             "--duration", "2", "--out", str(tmp_path), "--no-progress", "--backend", "rollout"])  # fmt: skip
+    sweep.main(
+        [
+            "--mu",
+            "0.05",
+            "0.5",
+            "--contact",
+            "point",
+            "--manoeuvre",
+            "policy",
+            "--policy",
+            "model-based",
+            "--duration",
+            "2",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+            "--backend",
+            "rollout",
+        ]
+    )
     text = (tmp_path / "report.md").read_text()
     assert "## Policy episodes" in text
     assert "| point | 0.05 | 0 |" in text and "| point | 0.5 | 0 |" in text
@@ -486,8 +605,24 @@ def test_resume_refuses_a_policy_retrained_at_the_same_path(tmp_path, refused):
 
     agent = tmp_path / "agent"
     shutil.copytree(agent_path("ppo_point_mu0.2"), agent)
-    args = ["--mu", "0.5", "--contact", "point", "--manoeuvre", "policy", "--policy", str(agent), "--duration", "0.5",
-            "--out", str(tmp_path / "out"), "--no-progress", "--no-plots", "--backend", "rollout"]  # fmt: skip
+    args = [
+        "--mu",
+        "0.5",
+        "--contact",
+        "point",
+        "--manoeuvre",
+        "policy",
+        "--policy",
+        str(agent),
+        "--duration",
+        "0.5",
+        "--out",
+        str(tmp_path / "out"),
+        "--no-progress",
+        "--no-plots",
+        "--backend",
+        "rollout",
+    ]
     from agents import sweep
 
     sweep.main(args)
@@ -510,11 +645,16 @@ def test_length_groups_by_hand():
 def test_a_mixed_batch_gives_the_rows_of_its_parts():
     """Onset scans (1.05 s runs) batched with 3 s circles: grouped by length, each row is
     what the manoeuvre gives alone, bit for bit, final speed and yaw rate included."""
-    mixed = sw.run_sweep(sw.make_grid([0.2], ["patch:2", "point"], ["circle", "onset"], duration=3.0),
-                         backend="rollout", progress=False)  # fmt: skip
-    alone = {r["cell"]: r for m in ("circle", "onset")
-             for r in sw.run_sweep(sw.make_grid([0.2], ["patch:2", "point"], [m], duration=3.0), backend="rollout",
-                                   progress=False)}  # fmt: skip
+    mixed = sw.run_sweep(
+        sw.make_grid([0.2], ["patch:2", "point"], ["circle", "onset"], duration=3.0), backend="rollout", progress=False
+    )
+    alone = {
+        r["cell"]: r
+        for m in ("circle", "onset")
+        for r in sw.run_sweep(
+            sw.make_grid([0.2], ["patch:2", "point"], [m], duration=3.0), backend="rollout", progress=False
+        )
+    }
     assert len(mixed) == len(alone) == 3  # two circles, one onset scan (a point contact has none)
     for r in mixed:
         _same(r, alone[r["cell"]])
@@ -522,7 +662,11 @@ def test_a_mixed_batch_gives_the_rows_of_its_parts():
 
 # -- onto ice: a floor whose friction changes under the rig ---------------------------------
 
-ICE = {"duration": 6.0, "omega_end": 3.0, "omega_dot": 2.0}  # 0.6 m/s at lean 0.2: the ice turn needs a share of 0.034-0.040
+ICE = {
+    "duration": 6.0,
+    "omega_end": 3.0,
+    "omega_dot": 2.0,
+}  # 0.6 m/s at lean 0.2: the ice turn needs a share of 0.034-0.040
 
 
 def test_ice_stepping_is_rollouts_when_the_ice_is_the_floor():
@@ -588,18 +732,46 @@ def test_ice_manoeuvres_are_validated():
 
 
 def test_ice_sweep_cli_reports_prediction_beside_measurement(tmp_path, refused):
-    sw.main(["--mu", "0.3", "--contact", "point", "--manoeuvre", "ice_brake", "ice_turn", "--ice-mu", "0.02",
-             "--omega-end", "3", "--omega-dot", "2", "--duration", "6", "--out", str(tmp_path), "--no-progress",
-             "--no-plots", "--backend", "rollout"])  # fmt: skip
+    sw.main(
+        [
+            "--mu",
+            "0.3",
+            "--contact",
+            "point",
+            "--manoeuvre",
+            "ice_brake",
+            "ice_turn",
+            "--ice-mu",
+            "0.02",
+            "--omega-end",
+            "3",
+            "--omega-dot",
+            "2",
+            "--duration",
+            "6",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+            "--no-plots",
+            "--backend",
+            "rollout",
+        ]
+    )
     text = (tmp_path / "report.md").read_text()
     assert "## Onto ice" in text and "2 of 2 ice cells agree with the prediction" in text
     rows = {r["manoeuvre"]: r for r in csv.DictReader(open(tmp_path / "cells.csv"))}
     assert rows["ice_brake"]["pred_ice_slip"] == "True" and float(rows["ice_brake"]["ice_slip_fraction"]) > 0
-    err = refused(sw.main, ["--manoeuvre", "ice_brake", "--ice-mu", "0", "--out", str(tmp_path / "o"), "--no-progress"],
-                  "python -m gimball_env.slip_sweep")  # fmt: skip
+    err = refused(
+        sw.main,
+        ["--manoeuvre", "ice_brake", "--ice-mu", "0", "--out", str(tmp_path / "o"), "--no-progress"],
+        "python -m gimball_env.slip_sweep",
+    )
     assert "ice_mu" in err and not (tmp_path / "o").exists()
-    err = refused(sw.main, ["--manoeuvre", "circle", "--ice-mu", "-1", "--out", str(tmp_path / "o"), "--no-progress"],
-                  "python -m gimball_env.slip_sweep")  # fmt: skip
+    err = refused(
+        sw.main,
+        ["--manoeuvre", "circle", "--ice-mu", "-1", "--out", str(tmp_path / "o"), "--no-progress"],
+        "python -m gimball_env.slip_sweep",
+    )
     assert "ice_mu" in err and not (tmp_path / "o").exists()  # (refused though no ice manoeuvre runs)
 
 
@@ -616,8 +788,9 @@ def test_a_policy_episode_reports_its_slip_on_friction_zones(monkeypatch):
     monkeypatch.setattr(ev, "make_policy", lambda spec, *a, **k: policy)
     from agents.sweep import policy_rows
 
-    (row,) = sw.run_cells(sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=2.0),
-                          policy_rows=policy_rows)  # fmt: skip
+    (row,) = sw.run_cells(
+        sw.make_grid([0.5], ["point"], ["policy"], policy="zero", duration=2.0), policy_rows=policy_rows
+    )
     env = gym.make("GimBall-v0", friction_zones=zones, friction=0.5, contact_model="point")
     env.reset(seed=0)
     on = [env.step([0.0, 0.0])[4]["friction_zone"] >= 0 for _ in range(40)]

@@ -21,8 +21,13 @@ def fast_tests(path: Path) -> list[str]:
             values = node.value.elts if isinstance(node.value, (ast.List, ast.Tuple)) else [node.value]
             if any(_is_slow(v) for v in values):
                 return []
-    return [n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))
-            and n.name.startswith("test_") and not any(_is_slow(d) for d in n.decorator_list)]  # fmt: skip
+    return [
+        n.name
+        for n in tree.body
+        if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))
+        and n.name.startswith("test_")
+        and not any(_is_slow(d) for d in n.decorator_list)
+    ]
 
 
 def test_every_test_module_keeps_a_fast_test():
@@ -36,8 +41,10 @@ def test_the_slow_marker_is_seen(tmp_path):
     """The check reads the markers as pytest does: a decorated test is slow, a plain one is not,
     and a module-level pytestmark makes every test slow."""
     f = tmp_path / "test_x.py"
-    f.write_text("import pytest\n\n@pytest.mark.slow\ndef test_a(): pass\n\n\n@pytest.mark.slow()\ndef test_b(): pass\n"
-                 "\n\ndef test_c(): pass\n")  # fmt: skip
+    f.write_text(
+        "import pytest\n\n@pytest.mark.slow\ndef test_a(): pass\n\n\n@pytest.mark.slow()\ndef test_b(): pass\n"
+        "\n\ndef test_c(): pass\n"
+    )
     assert fast_tests(f) == ["test_c"]
     f.write_text("import pytest\n\npytestmark = [pytest.mark.slow]\n\n\ndef test_c(): pass\n")
     assert fast_tests(f) == []

@@ -55,13 +55,38 @@ def _usage_error(refused):
 
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
-    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "1024",
-                      "--eval-freq", "512", "--eval-episodes", "1", "--checkpoint-freq", "512", "--no-progress",
-                      "--env-kwargs", "path=circle", "friction=0.3"])  # fmt: skip
+    run = train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(tmp_path / "runs"),
+            "--timesteps",
+            "1024",
+            "--eval-freq",
+            "512",
+            "--eval-episodes",
+            "1",
+            "--checkpoint-freq",
+            "512",
+            "--no-progress",
+            "--env-kwargs",
+            "path=circle",
+            "friction=0.3",
+        ]
+    )
     assert run == tmp_path / "runs" / "ppo" / "GimBall-v0_1"
-    for f in ("GimBall-v0.zip", "GimBall-v0/vecnormalize.pkl", "GimBall-v0/config.yml", "GimBall-v0/args.yml",
-              "best_model.zip", "vecnormalize_best.pkl", "config.yml", "rl_model_512_steps.zip",
-              "rl_model_vecnormalize_512_steps.pkl"):  # the zoo's layout, and this project's config
+    for f in (
+        "GimBall-v0.zip",
+        "GimBall-v0/vecnormalize.pkl",
+        "GimBall-v0/config.yml",
+        "GimBall-v0/args.yml",
+        "best_model.zip",
+        "vecnormalize_best.pkl",
+        "config.yml",
+        "rl_model_512_steps.zip",
+        "rl_model_vecnormalize_512_steps.pkl",
+    ):  # the zoo's layout, and this project's config
         assert (run / f).exists(), f
     assert not list(run.rglob(".*.tmp"))  # every atomic write renamed into place
     config = yaml.safe_load((run / "config.yml").read_text())
@@ -93,9 +118,27 @@ def test_train_save_reload_with_statistics_and_evaluate(tmp_path, hp):
 def patch_run(tmp_path, hp):
     """A finished run on a non-default task: patch contact, mu = 0.1, 3 envs, 768 steps."""
     log = tmp_path / "runs"
-    run = train.main(["--hyperparams", str(hp), "--log-dir", str(log), "--timesteps", "768", "--n-envs", "3",
-                      "--checkpoint-freq", "384", "--seed", "5", *QUIET,
-                      "--env-kwargs", "contact_model=patch", "friction=0.1", "path=circle"])  # fmt: skip
+    run = train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(log),
+            "--timesteps",
+            "768",
+            "--n-envs",
+            "3",
+            "--checkpoint-freq",
+            "384",
+            "--seed",
+            "5",
+            *QUIET,
+            "--env-kwargs",
+            "contact_model=patch",
+            "friction=0.1",
+            "path=circle",
+        ]
+    )
     return log, run
 
 
@@ -130,15 +173,41 @@ def test_resume_refuses_conflicts_and_no_ops_before_writing_anything(patch_run, 
     assert "already has 768 steps" in err and "planned total is 768" in err
     err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "500", *QUIET])
     assert "already has 768 steps" in err and "not steps to add" in err
-    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000", "--n-envs", "8",
-                                "--env-kwargs", "friction=0.2", *QUIET])  # fmt: skip
+    err = _usage_error(
+        [
+            "--log-dir",
+            str(log),
+            "--resume",
+            str(run),
+            "--timesteps",
+            "2000",
+            "--n-envs",
+            "8",
+            "--env-kwargs",
+            "friction=0.2",
+            *QUIET,
+        ]
+    )
     assert "friction: the run has 0.1, the command line 0.2" in err and "n_envs: the run has 3" in err
     assert "--override" in err
-    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000",
-                                "--env-kwargs", "frictoin=0.2", *QUIET])  # fmt: skip
+    err = _usage_error(
+        ["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000", "--env-kwargs", "frictoin=0.2", *QUIET]
+    )
     assert "did you mean 'friction'" in err
-    err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--timesteps", "2000",
-                                "--env-kwargs", "observe_friction=True", "--override", *QUIET])  # fmt: skip
+    err = _usage_error(
+        [
+            "--log-dir",
+            str(log),
+            "--resume",
+            str(run),
+            "--timesteps",
+            "2000",
+            "--env-kwargs",
+            "observe_friction=True",
+            "--override",
+            *QUIET,
+        ]
+    )
     assert "(26,)" in err and "(27,)" in err
     err = _usage_error(["--log-dir", str(log), "--resume", str(run), "--hyperparams", "x.yml", *QUIET])
     assert "--hyperparams" in err
@@ -148,8 +217,9 @@ def test_resume_refuses_conflicts_and_no_ops_before_writing_anything(patch_run, 
     assert _runs(log) == before  # no folder for any refused resume
 
 
-def test_a_run_records_its_package_versions_and_a_resume_with_other_versions_is_refused(patch_run, _usage_error,
-                                                                                         capsys):  # fmt: skip
+def test_a_run_records_its_package_versions_and_a_resume_with_other_versions_is_refused(
+    patch_run, _usage_error, capsys
+):
     """A run trained on two versions of mujoco (or torch...) is a record of neither: config.yml
     records the versions the run had, read here from the installed packages' metadata, and a
     resume with others is refused, naming them; a run from before the versions were recorded
@@ -177,8 +247,20 @@ def test_a_run_records_its_package_versions_and_a_resume_with_other_versions_is_
 
 def test_resume_override_applies_and_is_recorded(patch_run):
     log, run = patch_run
-    run2 = train.main(["--log-dir", str(log), "--resume", str(run), "--timesteps", "1152", "--override",
-                       "--env-kwargs", "friction=0.2", *QUIET])  # fmt: skip
+    run2 = train.main(
+        [
+            "--log-dir",
+            str(log),
+            "--resume",
+            str(run),
+            "--timesteps",
+            "1152",
+            "--override",
+            "--env-kwargs",
+            "friction=0.2",
+            *QUIET,
+        ]
+    )
     cfg = yaml.safe_load((run2 / "config.yml").read_text())
     assert cfg["env_kwargs"] == {"contact_model": "patch", "friction": 0.2, "path": "circle"}
     assert cfg["overrides"] == {"env_kwargs.friction": {"run": 0.1, "now": 0.2}}
@@ -201,8 +283,21 @@ def test_bad_arguments_fail_clearly_and_write_nothing(tmp_path, hp, _usage_error
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_subproc_vec_env_trains(tmp_path, hp):
     """--vec-env subproc: forkserver workers import gimball_env themselves (agents.cli.make_env)."""
-    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
-                      "--vec-env", "subproc", "--checkpoint-freq", "0", *QUIET])  # fmt: skip
+    run = train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(tmp_path),
+            "--timesteps",
+            "256",
+            "--vec-env",
+            "subproc",
+            "--checkpoint-freq",
+            "0",
+            *QUIET,
+        ]
+    )
     assert yaml.safe_load((run / "train_summary.yml").read_text())["timesteps"] == 256
     assert yaml.safe_load((run / "config.yml").read_text())["vec_env"] == "subproc"
 
@@ -217,9 +312,26 @@ def test_batch_vec_env_trains_the_same_model_as_dummy_vec_env(tmp_path, hp):
 
     runs = {}
     for kind in ("batch", "dummy"):
-        runs[kind] = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / kind), "--timesteps", "512",
-                                 "--checkpoint-freq", "0", "--vec-env", kind, "--seed", "3", *QUIET,
-                                 "--env-kwargs", "contact_model=['point','patch']", "friction=[0.1,0.5]"])  # fmt: skip
+        runs[kind] = train.main(
+            [
+                "--hyperparams",
+                str(hp),
+                "--log-dir",
+                str(tmp_path / kind),
+                "--timesteps",
+                "512",
+                "--checkpoint-freq",
+                "0",
+                "--vec-env",
+                kind,
+                "--seed",
+                "3",
+                *QUIET,
+                "--env-kwargs",
+                "contact_model=['point','patch']",
+                "friction=[0.1,0.5]",
+            ]
+        )
     assert yaml.safe_load((runs["batch"] / "config.yml").read_text())["vec_env"] == "batch"
     a, b = (PPO.load(runs[k] / "GimBall-v0.zip").policy.state_dict() for k in ("batch", "dummy"))
     assert all(torch.equal(a[k], b[k]) for k in a)
@@ -236,8 +348,20 @@ def test_batch_vec_env_refusals(tmp_path, hp, _usage_error):
 
 
 def _start_long_run(tmp_path, hp, *extra):
-    cmd = [sys.executable, str(REPO / "train.py"), "--hyperparams", str(hp), "--log-dir", str(tmp_path),
-           "--timesteps", "10000000", "--checkpoint-freq", "0", *QUIET, *extra]  # fmt: skip
+    cmd = [
+        sys.executable,
+        str(REPO / "train.py"),
+        "--hyperparams",
+        str(hp),
+        "--log-dir",
+        str(tmp_path),
+        "--timesteps",
+        "10000000",
+        "--checkpoint-freq",
+        "0",
+        *QUIET,
+        *extra,
+    ]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env)
     for line in proc.stdout:  # training has started once it names its folder
@@ -280,8 +404,9 @@ def test_a_signal_during_the_final_save_cannot_break_it(tmp_path, hp, monkeypatc
         original(model, path)
 
     monkeypatch.setattr(training, "save_model", save_with_interrupt)
-    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
-                      "--checkpoint-freq", "0", *QUIET])  # fmt: skip
+    run = train.main(
+        ["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256", "--checkpoint-freq", "0", *QUIET]
+    )
     from stable_baselines3 import PPO
 
     assert PPO.load(run / "GimBall-v0.zip").num_timesteps == 256
@@ -328,7 +453,12 @@ def test_help_shows_defaults(capsys, monkeypatch):
         train.main(["--help"])
     assert e.value.code == 0
     out = capsys.readouterr().out
-    assert "(default: 25000)" in out and "(default: runs)" in out and "the default for GimBall envs" in out and "--override" in out
+    assert (
+        "(default: 25000)" in out
+        and "(default: runs)" in out
+        and "the default for GimBall envs" in out
+        and "--override" in out
+    )
 
 
 def test_shipped_hyperparameters_are_zoo_format():
@@ -342,12 +472,22 @@ def test_shipped_hyperparameters_are_zoo_format():
 
     table = yaml.safe_load(open(train.DEFAULT_HYPERPARAMS))
     registered = {k for k, spec in gym.registry.items() if spec.entry_point == "gimball_env.env:GimBallEnv"}
-    assert registered == {"GimBall-v0", "GimBallFast-v0", "GimBallIce-v0", "GimBallFast-v1", "GimBallIce-v1",
-                          "GimBallFast-v2", "GimBallIce-v2", "GimBallFast-v3", "GimBallIce-v3"}
+    assert registered == {
+        "GimBall-v0",
+        "GimBallFast-v0",
+        "GimBallIce-v0",
+        "GimBallFast-v1",
+        "GimBallIce-v1",
+        "GimBallFast-v2",
+        "GimBallIce-v2",
+        "GimBallFast-v3",
+        "GimBallIce-v3",
+    }
     assert set(table) == registered  # every registered task has an entry
     for env_id in registered - {"GimBall-v0"}:  # (YAML merge keys: the GimBall-v0 entry, 1M steps)
         assert {k: v for k, v in table[env_id].items() if k != "n_timesteps"} == {
-            k: v for k, v in table["GimBall-v0"].items() if k != "n_timesteps"} and table[env_id]["n_timesteps"] == 1e6
+            k: v for k, v in table["GimBall-v0"].items() if k != "n_timesteps"
+        } and table[env_id]["n_timesteps"] == 1e6
     entry = table["GimBall-v0"]
     zoo_keys = {"n_envs", "n_timesteps", "policy", "normalize", "policy_kwargs", "env_wrapper", "frame_stack"}
     ppo_args = set(inspect.signature(PPO).parameters)
@@ -362,7 +502,10 @@ def test_parse_env_kwargs():
     from agents.cli import UsageError
 
     assert parse_kv(["contact_model=patch", "friction=(0.05, 1.0)", "path_radius=3"]) == {
-        "contact_model": "patch", "friction": (0.05, 1.0), "path_radius": 3}  # fmt: skip
+        "contact_model": "patch",
+        "friction": (0.05, 1.0),
+        "path_radius": 3,
+    }
     with pytest.raises(UsageError, match="key=value"):
         parse_kv(["friction"])
 
@@ -374,8 +517,9 @@ def test_an_error_closing_the_envs_after_the_save_does_not_fail_the_run(tmp_path
     from agents import training
 
     monkeypatch.setattr(training, "close_vec_env", broken_close)
-    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256",
-                      "--checkpoint-freq", "0", *QUIET])  # fmt: skip
+    run = train.main(
+        ["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "256", "--checkpoint-freq", "0", *QUIET]
+    )
     assert (run / "GimBall-v0.zip").exists() and (run / "GimBall-v0" / "vecnormalize.pkl").exists()
     assert "closing the envs failed after the run was saved" in capsys.readouterr().err
 
@@ -388,10 +532,29 @@ def test_tensorboard_gets_the_task_metrics(tmp_path, hp):
 
     from agents.callbacks import METRICS
 
-    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "1024", "--eval-freq",
-                      "512", "--eval-episodes", "2", "--checkpoint-freq", "0", "--no-progress",
-                      "--env-kwargs", "path=circle", "max_episode_steps=60", "max_path_error=1000",
-                      f"max_lean={math.pi / 2!r}", f"max_swing={math.pi!r}"])  # fmt: skip
+    run = train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(tmp_path),
+            "--timesteps",
+            "1024",
+            "--eval-freq",
+            "512",
+            "--eval-episodes",
+            "2",
+            "--checkpoint-freq",
+            "0",
+            "--no-progress",
+            "--env-kwargs",
+            "path=circle",
+            "max_episode_steps=60",
+            "max_path_error=1000",
+            f"max_lean={math.pi / 2!r}",
+            f"max_swing={math.pi!r}",
+        ]
+    )
     (events,) = list((run / "tb").rglob("events.out.tfevents.*"))
     ea = EventAccumulator(str(events))
     ea.Reload()
@@ -415,12 +578,49 @@ def test_rl_zoo_enjoy_plays_a_run_with_its_statistics_and_env_kwargs(tmp_path, h
     length comes from them too)."""
     pytest.importorskip("rl_zoo3")
     log = tmp_path / "logs"
-    train.main(["--hyperparams", str(hp), "--log-dir", str(log), "--timesteps", "256", "--checkpoint-freq", "0",
-                *QUIET, "--env-kwargs", "observe_friction=True", "max_episode_steps=30", "path=circle"])  # fmt: skip
-    out = subprocess.run([sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", "GimBall-v0",
-                          "--gym-packages", "gimball_env", "-f", str(log), "--exp-id", "1", "-n", "70",
-                          "--no-render", "--deterministic"], capture_output=True, text=True, timeout=300,
-                         env={**os.environ, "MUJOCO_GL": "egl"}, cwd=tmp_path)  # fmt: skip
+    train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(log),
+            "--timesteps",
+            "256",
+            "--checkpoint-freq",
+            "0",
+            *QUIET,
+            "--env-kwargs",
+            "observe_friction=True",
+            "max_episode_steps=30",
+            "path=circle",
+        ]
+    )
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "rl_zoo3.enjoy",
+            "--algo",
+            "ppo",
+            "--env",
+            "GimBall-v0",
+            "--gym-packages",
+            "gimball_env",
+            "-f",
+            str(log),
+            "--exp-id",
+            "1",
+            "-n",
+            "70",
+            "--no-render",
+            "--deterministic",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "MUJOCO_GL": "egl"},
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     assert "Loading running average" in out.stdout
     assert "Episode Length 30" in out.stdout
@@ -429,13 +629,37 @@ def test_rl_zoo_enjoy_plays_a_run_with_its_statistics_and_env_kwargs(tmp_path, h
 def test_ship_copies_the_best_model_in_the_zoo_layout(tmp_path, hp, refused, same_model):
     from agents import ship
 
-    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "512",
-                      "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "0", "--no-progress",
-                      "--env-kwargs", "path=circle", "max_episode_steps=40"])  # fmt: skip
+    run = train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(tmp_path / "runs"),
+            "--timesteps",
+            "512",
+            "--eval-freq",
+            "256",
+            "--eval-episodes",
+            "1",
+            "--checkpoint-freq",
+            "0",
+            "--no-progress",
+            "--env-kwargs",
+            "path=circle",
+            "max_episode_steps=40",
+        ]
+    )
     dest = tmp_path / "agents" / "tiny"
     ship.main([str(run), str(dest)])
-    for f in ("ppo/GimBall-v0.zip", "ppo/GimBall-v0/vecnormalize.pkl", "ppo/GimBall-v0/config.yml",
-              "ppo/GimBall-v0/args.yml", "config.yml", "train_summary.yml", "evaluations.npz"):
+    for f in (
+        "ppo/GimBall-v0.zip",
+        "ppo/GimBall-v0/vecnormalize.pkl",
+        "ppo/GimBall-v0/config.yml",
+        "ppo/GimBall-v0/args.yml",
+        "config.yml",
+        "train_summary.yml",
+        "evaluations.npz",
+    ):
         assert (dest / f).exists(), f
     same_model(dest / "ppo/GimBall-v0.zip", run / "best_model.zip")
     assert (dest / "ppo/GimBall-v0/vecnormalize.pkl").read_bytes() == (run / "vecnormalize_best.pkl").read_bytes()
@@ -475,8 +699,11 @@ def _validation_returns_by_hand(agent: Path, episodes: int) -> list[float]:
 def test_ship_ranks_by_validation_success_then_return():
     from agents.ship import rank
 
-    rows = [{"success": 0.5, "return_mean": 900.0}, {"success": 0.6, "return_mean": 500.0},
-            {"success": 0.6, "return_mean": 400.0}]  # fmt: skip
+    rows = [
+        {"success": 0.5, "return_mean": 900.0},
+        {"success": 0.6, "return_mean": 500.0},
+        {"success": 0.6, "return_mean": 400.0},
+    ]
     assert rank(rows) == 1  # success first: the return of a run that succeeds less does not count
     assert rank([{"success": 0.0, "return_mean": 1.0}, {"success": 0.0, "return_mean": 2.0}]) == 1
 
@@ -492,9 +719,29 @@ def test_ship_of_several_seeds_ships_the_best_on_the_validation_set(tmp_path, hp
     from agents import ship
 
     kw = ["--env-kwargs", "max_episode_steps=40"]
-    runs = [train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / f"s{s}"), "--timesteps", "512",
-                        "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "0", "--no-progress",
-                        "--seed", str(s), *kw]) for s in (0, 1, 2)]  # fmt: skip
+    runs = [
+        train.main(
+            [
+                "--hyperparams",
+                str(hp),
+                "--log-dir",
+                str(tmp_path / f"s{s}"),
+                "--timesteps",
+                "512",
+                "--eval-freq",
+                "256",
+                "--eval-episodes",
+                "1",
+                "--checkpoint-freq",
+                "0",
+                "--no-progress",
+                "--seed",
+                str(s),
+                *kw,
+            ]
+        )
+        for s in (0, 1, 2)
+    ]
     dest = tmp_path / "agents" / "tiny"
     ship.main([*map(str, runs), str(dest), "--validation-episodes", "1"])
     record = yaml.safe_load((dest / "selection.yml").read_text())
@@ -521,9 +768,26 @@ def test_ship_of_several_seeds_ships_the_best_on_the_validation_set(tmp_path, hp
     # one run shipped over it: the choice among the others no longer describes the agent
     ship.main([str(runs[0]), str(dest), "--overwrite"])
     assert not (dest / "selection.yml").exists()
-    other = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "other"), "--timesteps", "256",
-                        "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "0", "--no-progress",
-                        "--env-kwargs", "path=circle", "max_episode_steps=30"])  # fmt: skip
+    other = train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(tmp_path / "other"),
+            "--timesteps",
+            "256",
+            "--eval-freq",
+            "256",
+            "--eval-episodes",
+            "1",
+            "--checkpoint-freq",
+            "0",
+            "--no-progress",
+            "--env-kwargs",
+            "path=circle",
+            "max_episode_steps=30",
+        ]
+    )
     err = refused(ship.main, [str(runs[0]), str(other), str(tmp_path / "mixed")], "python -m agents.ship")
     assert "different tasks" in err
     assert not (tmp_path / "mixed").exists()  # refused before anything is written
@@ -546,15 +810,59 @@ def test_trained_agent_starts_a_new_run_from_the_models_weights_and_statistics(t
     hp0 = tmp_path / "hp0.yml"
     hp0.write_text(yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "learning_rate": 0.0}}))
     kw = ["--env-kwargs", "path=circle", "max_episode_steps=40"]
-    parent = train.main(["--hyperparams", str(hp0), "--log-dir", str(tmp_path / "a"), "--timesteps", "256",
-                         *QUIET, "--checkpoint-freq", "0", *kw])  # fmt: skip
-    child = train.main(["--hyperparams", str(hp0), "--log-dir", str(tmp_path / "b"), "--timesteps", "256", *QUIET,
-                        "--checkpoint-freq", "0", "--seed", "7", "--trained-agent", str(parent / "GimBall-v0.zip"),
-                        "--env-kwargs", "path=circle", "friction=0.05", "max_episode_steps=40"])  # fmt: skip
+    parent = train.main(
+        [
+            "--hyperparams",
+            str(hp0),
+            "--log-dir",
+            str(tmp_path / "a"),
+            "--timesteps",
+            "256",
+            *QUIET,
+            "--checkpoint-freq",
+            "0",
+            *kw,
+        ]
+    )
+    child = train.main(
+        [
+            "--hyperparams",
+            str(hp0),
+            "--log-dir",
+            str(tmp_path / "b"),
+            "--timesteps",
+            "256",
+            *QUIET,
+            "--checkpoint-freq",
+            "0",
+            "--seed",
+            "7",
+            "--trained-agent",
+            str(parent / "GimBall-v0.zip"),
+            "--env-kwargs",
+            "path=circle",
+            "friction=0.05",
+            "max_episode_steps=40",
+        ]
+    )
     a, b = _params(parent / "GimBall-v0.zip"), _params(child / "GimBall-v0.zip")
     assert a.keys() == b.keys() and all(torch_equal(a[k], b[k]) for k in a)
-    fresh = train.main(["--hyperparams", str(hp0), "--log-dir", str(tmp_path / "c"), "--timesteps", "256", *QUIET,
-                        "--checkpoint-freq", "0", "--seed", "7", *kw])  # fmt: skip
+    fresh = train.main(
+        [
+            "--hyperparams",
+            str(hp0),
+            "--log-dir",
+            str(tmp_path / "c"),
+            "--timesteps",
+            "256",
+            *QUIET,
+            "--checkpoint-freq",
+            "0",
+            "--seed",
+            "7",
+            *kw,
+        ]
+    )
     c = _params(fresh / "GimBall-v0.zip")
     assert not any(torch_equal(a[k], c[k]) for k in a if k.endswith("weight"))  # the check can fail
     stats = [pickle.loads((r / "GimBall-v0/vecnormalize.pkl").read_bytes()).obs_rms.count for r in (parent, child)]
@@ -564,9 +872,13 @@ def test_trained_agent_starts_a_new_run_from_the_models_weights_and_statistics(t
     assert PPO.load(str(child / "GimBall-v0.zip")).num_timesteps == 256
     config = yaml.safe_load((child / "config.yml").read_text())
     digest = hashlib.sha256((parent / "GimBall-v0.zip").read_bytes()).hexdigest()
-    assert config["trained_from"] == {"model": str(parent / "GimBall-v0.zip"), "sha256": digest, "timesteps": 256,
-                                      "stats": str(parent / "GimBall-v0/vecnormalize.pkl"),
-                                      "widened_to_frame_stack": None}  # fmt: skip
+    assert config["trained_from"] == {
+        "model": str(parent / "GimBall-v0.zip"),
+        "sha256": digest,
+        "timesteps": 256,
+        "stats": str(parent / "GimBall-v0/vecnormalize.pkl"),
+        "widened_to_frame_stack": None,
+    }
     assert config["env_kwargs"]["friction"] == 0.05 and config["seed"] == 7
 
 
@@ -583,17 +895,49 @@ def test_a_one_observation_model_starts_a_frame_stacked_run_acting_exactly_as_it
     hp4 = tmp_path / "hp4.yml"
     hp4.write_text(yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "learning_rate": 0.0, "frame_stack": 4}}))
     kw = ["--env-kwargs", "path=circle", "max_episode_steps=40"]
-    parent = train.main(["--hyperparams", str(hp0), "--log-dir", str(tmp_path / "a"), "--timesteps", "256", *QUIET,
-                         "--checkpoint-freq", "0", *kw])  # fmt: skip
-    child = train.main(["--hyperparams", str(hp4), "--log-dir", str(tmp_path / "b"), "--timesteps", "256", *QUIET,
-                        "--checkpoint-freq", "0", "--trained-agent", str(parent / "GimBall-v0.zip"), *kw])  # fmt: skip
+    parent = train.main(
+        [
+            "--hyperparams",
+            str(hp0),
+            "--log-dir",
+            str(tmp_path / "a"),
+            "--timesteps",
+            "256",
+            *QUIET,
+            "--checkpoint-freq",
+            "0",
+            *kw,
+        ]
+    )
+    child = train.main(
+        [
+            "--hyperparams",
+            str(hp4),
+            "--log-dir",
+            str(tmp_path / "b"),
+            "--timesteps",
+            "256",
+            *QUIET,
+            "--checkpoint-freq",
+            "0",
+            "--trained-agent",
+            str(parent / "GimBall-v0.zip"),
+            *kw,
+        ]
+    )
     a, b = PPO.load(str(parent / "GimBall-v0.zip")), PPO.load(str(child / "GimBall-v0.zip"))
     assert b.observation_space.shape == (4 * 26,)
     obs = np.random.default_rng(0).normal(size=(16, 4, 26)).astype(np.float32)
     with torch.no_grad():
-        act_a, val_a = a.policy.predict(obs[:, -1], deterministic=True)[0], a.policy.predict_values(torch.as_tensor(obs[:, -1]))
+        act_a, val_a = (
+            a.policy.predict(obs[:, -1], deterministic=True)[0],
+            a.policy.predict_values(torch.as_tensor(obs[:, -1])),
+        )
         stacked = obs.reshape(16, -1)
-        act_b, val_b = b.policy.predict(stacked, deterministic=True)[0], b.policy.predict_values(torch.as_tensor(stacked))
+        act_b, val_b = (
+            b.policy.predict(stacked, deterministic=True)[0],
+            b.policy.predict_values(torch.as_tensor(stacked)),
+        )
         act_c = b.policy.predict(obs[:, [3, 2, 1, 0]].reshape(16, -1), deterministic=True)[0]
     np.testing.assert_allclose(act_b, act_a, atol=1e-6)
     np.testing.assert_allclose(val_b.numpy(), val_a.numpy(), atol=1e-5)
@@ -609,22 +953,50 @@ def torch_equal(x, y) -> bool:
 
 
 def test_trained_agent_refuses_a_model_that_does_not_fit_before_writing(tmp_path, hp, _usage_error):
-    parent = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "a"), "--timesteps", "256", *QUIET,
-                         "--checkpoint-freq", "0", "--env-kwargs", "path=circle", "max_episode_steps=40"])  # fmt: skip
+    parent = train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(tmp_path / "a"),
+            "--timesteps",
+            "256",
+            *QUIET,
+            "--checkpoint-freq",
+            "0",
+            "--env-kwargs",
+            "path=circle",
+            "max_episode_steps=40",
+        ]
+    )
     log = tmp_path / "b"
     base = ["--hyperparams", str(hp), "--log-dir", str(log), "--timesteps", "256", *QUIET]
     err = _usage_error([*base, "--trained-agent", str(parent), "--env-kwargs", "observe_friction=True"])
     assert "takes observations of shape (26,), the env gives (27,)" in err
     bigger = tmp_path / "big.yml"
-    bigger.write_text(yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "policy_kwargs": "dict(net_arch=[32, 32])"}}))
-    err = _usage_error(["--hyperparams", str(bigger), "--log-dir", str(log), "--timesteps", "256", *QUIET,
-                        "--trained-agent", str(parent)])  # fmt: skip
+    bigger.write_text(
+        yaml.safe_dump({"GimBall-v0": {**SMALL["GimBall-v0"], "policy_kwargs": "dict(net_arch=[32, 32])"}})
+    )
+    err = _usage_error(
+        [
+            "--hyperparams",
+            str(bigger),
+            "--log-dir",
+            str(log),
+            "--timesteps",
+            "256",
+            *QUIET,
+            "--trained-agent",
+            str(parent),
+        ]
+    )
     assert "policy_kwargs" in err and "a warm start keeps the network" in err
     assert "give one of them" in _usage_error([*base, "--trained-agent", str(parent), "--resume", str(parent)])
     assert "does not exist" in _usage_error([*base, "--trained-agent", str(tmp_path / "nowhere")])
     if importlib.util.find_spec("sb3_contrib") is not None:
-        assert "pass --algo ppo" in _usage_error(["--log-dir", str(log), "--timesteps", "256", *QUIET, "--algo", "ppo_lstm",
-                                                        "--trained-agent", str(parent)])  # fmt: skip
+        assert "pass --algo ppo" in _usage_error(
+            ["--log-dir", str(log), "--timesteps", "256", *QUIET, "--algo", "ppo_lstm", "--trained-agent", str(parent)]
+        )
     assert not log.exists() or not any(log.rglob("config.yml"))  # refused before a run folder was written
 
 
@@ -634,9 +1006,26 @@ def test_an_interrupted_ship_leaves_a_folder_every_loader_refuses(tmp_path, hp, 
     from agents import ship
     from agents.cli import UsageError
 
-    run = train.main(["--hyperparams", str(hp), "--log-dir", str(tmp_path / "runs"), "--timesteps", "256",
-                      "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "0", "--no-progress",
-                      "--env-kwargs", "path=circle", "max_episode_steps=40"])  # fmt: skip
+    run = train.main(
+        [
+            "--hyperparams",
+            str(hp),
+            "--log-dir",
+            str(tmp_path / "runs"),
+            "--timesteps",
+            "256",
+            "--eval-freq",
+            "256",
+            "--eval-episodes",
+            "1",
+            "--checkpoint-freq",
+            "0",
+            "--no-progress",
+            "--env-kwargs",
+            "path=circle",
+            "max_episode_steps=40",
+        ]
+    )
     dest = tmp_path / "agents" / "tiny"
     real, calls = ship.atomic_write, []
 

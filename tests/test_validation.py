@@ -1,6 +1,5 @@
 """MuJoCo on the ideal lean rig against the analytic models (reduced experiments 1-4)."""
 
-
 import numpy as np
 import pytest
 
@@ -151,7 +150,9 @@ def test_quick_validation_run_writes_what_it_measured(tmp_path):
     for p in res["figure6_points"]:
         # the bisection's 0.3 % width plus the boundary's 0.1-0.3 % offset (test above)
         assert p["measured_mm"] == pytest.approx(p["elliptic_mm"], rel=0.01)
-        assert 1e-3 * p["elliptic_mm"] == pytest.approx(float(_elliptic_diameter_by_hand(p["mu"], p["speed"], p["Ipz"])), rel=1e-12)
+        assert 1e-3 * p["elliptic_mm"] == pytest.approx(
+            float(_elliptic_diameter_by_hand(p["mu"], p["speed"], p["Ipz"])), rel=1e-12
+        )
     point, patch = res["free_robot"]
     assert abs(point["vs_prediction"]) <= 0.03 and abs(patch["vs_prediction"]) <= 0.01
     assert res["lean_limit"]["speed"] == pytest.approx(1.05, rel=0.05)  # tests/test_model_physics.py

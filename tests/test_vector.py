@@ -34,15 +34,26 @@ CASES = {
     "friction_range": dict(SHORT, friction=(0.05, 1.0), observe_friction=True),
     "mixed_range_figure8": dict(SHORT, contact_model=("patch", "point"), friction=(0.1, 0.6), path="figure8"),
     # friction zones where the robots start and drive (switching mid-step), and random ones
-    "zones": dict(SHORT, contact_model=("point", "patch"), friction_zones=[(0.0, 0.0, 0.15, 0.03), (0.3, 0.1, 0.3, 0.06)],
-                  observe_friction=True),
+    "zones": dict(
+        SHORT,
+        contact_model=("point", "patch"),
+        friction_zones=[(0.0, 0.0, 0.15, 0.03), (0.3, 0.1, 0.3, 0.06)],
+        observe_friction=True,
+    ),
     "ice": dict(SHORT, contact_model=("point", "patch"), friction=(0.05, 1.0), friction_zones="random"),
     # the v2 reward (the schedule's speed), a latency drawn per episode, the sensor noise and pushes
-    "schedule_latency": dict(SHORT, friction=(0.05, 1.0), reward_speed="schedule", action_latency=(0, 3),
-                             observation_noise=1.0, pushes=1.0),
+    "schedule_latency": dict(
+        SHORT, friction=(0.05, 1.0), reward_speed="schedule", action_latency=(0, 3), observation_noise=1.0, pushes=1.0
+    ),
     # the v3 reward (progress the one income, the lag, the early end's charge) on the ice task's floors
-    "v3_ice": dict(SHORT, **gimball_env.V3_REWARD, contact_model=("point", "patch"), friction=(0.05, 1.0),
-                   friction_zones="random", target_speed=1.0),
+    "v3_ice": dict(
+        SHORT,
+        **gimball_env.V3_REWARD,
+        contact_model=("point", "patch"),
+        friction=(0.05, 1.0),
+        friction_zones="random",
+        target_speed=1.0,
+    ),
 }
 
 
@@ -81,12 +92,14 @@ def _assert_info_equal(ours: dict, ref: dict, where: str):
 
 
 # the point and v3 cases in the fast tier, the others (1.5-3 s each) in the slow one (docs/testing.md)
-@pytest.mark.parametrize("case", [c if c in ("point", "v3_ice") else pytest.param(c, marks=pytest.mark.slow)
-                                  for c in sorted(CASES)])  # fmt: skip
+@pytest.mark.parametrize(
+    "case", [c if c in ("point", "v3_ice") else pytest.param(c, marks=pytest.mark.slow) for c in sorted(CASES)]
+)
 def test_gymnasium_vector_env_equals_sync_vector_env_of_single_envs(case):
     kwargs = CASES[case]
-    ours = gym.make_vec("GimBall-v0", num_envs=N, vectorization_mode="vector_entry_point", max_episode_steps=60,
-                        nthread=2, **kwargs)  # fmt: skip
+    ours = gym.make_vec(
+        "GimBall-v0", num_envs=N, vectorization_mode="vector_entry_point", max_episode_steps=60, nthread=2, **kwargs
+    )
     ref = gym.make_vec("GimBall-v0", num_envs=N, vectorization_mode="sync", max_episode_steps=60, **kwargs)
     assert isinstance(ours.unwrapped, GimBallVectorEnv)
     o1, i1 = ours.reset(seed=11)
@@ -119,8 +132,9 @@ def test_gymnasium_vector_env_equals_sync_vector_env_of_single_envs(case):
 def test_both_kinds_of_end_occur_in_the_comparison():
     """The comparison above is only as good as the events it crosses: with these kwargs a
     run of 240 steps has terminations (off the path) and truncations (the 60-step limit)."""
-    env = gym.make_vec("GimBall-v0", num_envs=N, vectorization_mode="vector_entry_point", max_episode_steps=60,
-                       **CASES["point"])  # fmt: skip
+    env = gym.make_vec(
+        "GimBall-v0", num_envs=N, vectorization_mode="vector_entry_point", max_episode_steps=60, **CASES["point"]
+    )
     env.reset(seed=11)
     te_n = tr_n = 0
     for a in _actions(240):
@@ -217,17 +231,20 @@ def test_reset_seeds_each_env_as_gymnasium_does():
         env.reset(seed=0, options={"reset_mask": [True] * 3})
 
 
-@pytest.mark.parametrize("bad, exc, match", [
-    (dict(num_envs=0), ValueError, "num_envs"),
-    (dict(num_envs=-2), ValueError, "num_envs"),
-    (dict(num_envs=2.0), TypeError, "num_envs must be an integer"),
-    (dict(num_envs=True), TypeError, "num_envs must be an integer"),
-    (dict(nthread=-1), ValueError, "nthread"),
-    (dict(nthread=1.5), TypeError, "nthread must be an integer"),
-    (dict(max_episode_steps=0), ValueError, "max_episode_steps"),
-    (dict(render_mode="human"), ValueError, "render_mode of a batched env"),
-    (dict(disable_env_checker=True), TypeError, "gym.make argument"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad, exc, match",
+    [
+        (dict(num_envs=0), ValueError, "num_envs"),
+        (dict(num_envs=-2), ValueError, "num_envs"),
+        (dict(num_envs=2.0), TypeError, "num_envs must be an integer"),
+        (dict(num_envs=True), TypeError, "num_envs must be an integer"),
+        (dict(nthread=-1), ValueError, "nthread"),
+        (dict(nthread=1.5), TypeError, "nthread must be an integer"),
+        (dict(max_episode_steps=0), ValueError, "max_episode_steps"),
+        (dict(render_mode="human"), ValueError, "render_mode of a batched env"),
+        (dict(disable_env_checker=True), TypeError, "gym.make argument"),
+    ],
+)
 def test_bad_batch_arguments_are_refused_naming_them(bad, exc, match):
     kwargs = {"num_envs": 2, **bad}
     with pytest.raises(exc, match=match):
@@ -236,10 +253,18 @@ def test_bad_batch_arguments_are_refused_naming_them(bad, exc, match):
         GimBallVecEnv(**kwargs)
 
 
-@pytest.mark.parametrize("kwargs", [
-    dict(friction=-0.1), dict(friction=(0.5, 0.1)), dict(contact_model="ice"), dict(frame_skip=0),
-    dict(target_speed=9.0), dict(tracking_scale="big"), dict(robot={"radius": -1.0}),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(friction=-0.1),
+        dict(friction=(0.5, 0.1)),
+        dict(contact_model="ice"),
+        dict(frame_skip=0),
+        dict(target_speed=9.0),
+        dict(tracking_scale="big"),
+        dict(robot={"radius": -1.0}),
+    ],
+)
 def test_env_kwargs_are_refused_with_the_single_envs_error(kwargs):
     """One validation (gimball_env.task.TaskParams): the batched env refuses what
     GimBallEnv refuses, with the same exception and message."""
@@ -269,8 +294,12 @@ def test_bad_actions_are_refused_before_the_batch_steps():
     env = GimBallVectorEnv(2)
     env.reset(seed=0)
     qpos = env.engine._qpos.copy()
-    for actions, exc in [(np.zeros((3, 2)), ValueError), (np.zeros(4), ValueError), ([[0, np.nan], [0, 0]], ValueError),
-                         (np.array([["a", "b"], ["c", "d"]]), TypeError)]:  # fmt: skip
+    for actions, exc in [
+        (np.zeros((3, 2)), ValueError),
+        (np.zeros(4), ValueError),
+        ([[0, np.nan], [0, 0]], ValueError),
+        (np.array([["a", "b"], ["c", "d"]]), TypeError),
+    ]:
         with pytest.raises(exc, match="actions"):
             env.step(actions)
     np.testing.assert_array_equal(env.engine._qpos, qpos)
@@ -337,8 +366,16 @@ def test_the_single_envs_check_is_the_batchs_rule():
 
     m = build_model()
     d = mujoco.MjData(m)
-    cases = [("qpos", 4, np.nan), ("qvel", 7, np.inf), ("qpos", 0, -1.0001e10), ("qvel", 2, 1.0001e10),
-             ("qpos", 1, -1e10), ("qvel", 1, 1e10), ("userdata", 0, 0.0), (None, 0, 0.0)]  # fmt: skip
+    cases = [
+        ("qpos", 4, np.nan),
+        ("qvel", 7, np.inf),
+        ("qpos", 0, -1.0001e10),
+        ("qvel", 2, 1.0001e10),
+        ("qpos", 1, -1e10),
+        ("qvel", 1, 1e10),
+        ("userdata", 0, 0.0),
+        (None, 0, 0.0),
+    ]
     for field, j, value in cases:
         mujoco.mj_resetData(m, d)
         d.userdata[0] = SENTINEL
@@ -377,8 +414,14 @@ def test_the_kinematics_of_a_batch_are_each_robots_and_mujocos_frame():
         a, w = rot[:, 1], rot @ qvel[i, 3:6]  # the axle (shell y); w in world
         adot = np.cross(w, a)
         h = math.hypot(a[0], a[1])
-        want = {"heading": math.atan2(-a[0], a[1]), "lean": -math.asin(a[2]), "lean_rate": -adot[2] / h,
-                "yaw_rate": (a[0] * adot[1] - a[1] * adot[0]) / h**2, "rolling_rate": w @ a, "spin": w[2]}  # fmt: skip
+        want = {
+            "heading": math.atan2(-a[0], a[1]),
+            "lean": -math.asin(a[2]),
+            "lean_rate": -adot[2] / h,
+            "yaw_rate": (a[0] * adot[1] - a[1] * adot[0]) / h**2,
+            "rolling_rate": w @ a,
+            "spin": w[2],
+        }
         for key, value in want.items():
             assert k[key][i] == pytest.approx(value, rel=1e-12, abs=1e-14), (i, key)
     assert np.abs(k["lean"]).max() > 0.8  # the draw covered large leans, where 1 / cos(lean)^2 matters
@@ -423,7 +466,9 @@ def test_the_batchs_path_lookups_are_each_paths_own_across_growth_and_resets():
         for i in range(64):
             path = tasks.paths[i]
             pp = path.locate((float(x[i]), float(y[i])), int(hint[i]), ahead=tasks.locate_ahead)
-            assert (int(index[i]), float(progress[i]), float(cross[i]), float(heading[i]), float(kappa[i])) == tuple(pp), i
+            assert (int(index[i]), float(progress[i]), float(cross[i]), float(heading[i]), float(kappa[i])) == tuple(
+                pp
+            ), i
             c, d = tasks.profiles[i].advance(int(cursor[i]), float(t[i]))
             assert (int(c_new[i]), float(dist[i])) == (c, d), i
             assert float(table.row("speed", flat[i])) == tasks.profiles[i].speeds[pp.index]
@@ -439,7 +484,10 @@ def test_the_batch_of_an_env_id_is_what_gym_make_gives_one_env_of():
     kw = dict(max_episode_steps=None, disable_env_checker=True, friction=0.3)
     venv = GimBallVecEnv.make("GimBallIce-v1", 2, **kw)
     single = gym.make("GimBallIce-v1", **kw)
-    assert venv.engine.task == single.unwrapped.task and venv.engine.tasks.time_limit_steps == single.spec.max_episode_steps
+    assert (
+        venv.engine.task == single.unwrapped.task
+        and venv.engine.tasks.time_limit_steps == single.spec.max_episode_steps
+    )
     short = GimBallVecEnv.make("GimBall-v0", 1, max_episode_steps=7)
     assert short.engine.tasks.time_limit_steps == 7
     venv.seed(3)

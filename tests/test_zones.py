@@ -17,8 +17,9 @@ from gimball_env import model as mdl
 from gimball_env.env import GimBallEnv
 from gimball_env.params import ContactParams
 
-STRAIGHT = dict(path="random", max_curvature=1e-6, max_path_error=50.0, max_lean=1.5, max_swing=3.1,
-                reset_noise_scale=0.0)  # fmt: skip
+STRAIGHT = dict(
+    path="random", max_curvature=1e-6, max_path_error=50.0, max_lean=1.5, max_swing=3.1, reset_noise_scale=0.0
+)
 
 
 def _inside(x, y, zone):
@@ -115,7 +116,7 @@ def test_braking_onto_ice_slides_on_the_ice_and_not_before(contact_model):
     dt, (speed, _, _, braking) = _brake_run(contact_model, None)
     start = int(np.argmax(braking))
     dv = -np.diff(speed[start:])
-    a = dv[: max(int(np.argmax(speed[start + 1:] < 0.15)), 3)].mean() / dt  # while it still rolls on
+    a = dv[: max(int(np.argmax(speed[start + 1 :] < 0.15)), 3)].mean() / dt  # while it still rolls on
     assert mu_ice * g < a < 1.0 * g, a
     _, (speed, slipping, zone, braking) = _brake_run(contact_model, [(1.3, 0.0, 0.4, mu_ice)])
     on_ice = zone == 0
@@ -174,15 +175,18 @@ def test_the_registered_variants_are_the_documented_tasks():
     assert gym.make("GimBall-v0").unwrapped.task.friction_zones is None
 
 
-@pytest.mark.parametrize("zones, exc, match", [
-    ("ice", ValueError, "friction_zones"),
-    ([], TypeError, "friction_zones"),
-    ([(0.0, 0.0, 1.0)], TypeError, r"friction_zones\[0\] must be \(x, y, radius, mu\)"),
-    ([(0.0, 0.0, -1.0, 0.1)], ValueError, r"friction_zones\[0\] radius"),
-    ([(0.0, 0.0, 1.0, 0.0)], ValueError, r"friction_zones\[0\] mu"),
-    ([(0.0, float("nan"), 1.0, 0.1)], ValueError, r"friction_zones\[0\] y"),
-    ([(0.0, 0.0, 1.0, 1e-4)], ValueError, "patch_diameter"),  # torsion mu d / 3 below MuJoCo's floor
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "zones, exc, match",
+    [
+        ("ice", ValueError, "friction_zones"),
+        ([], TypeError, "friction_zones"),
+        ([(0.0, 0.0, 1.0)], TypeError, r"friction_zones\[0\] must be \(x, y, radius, mu\)"),
+        ([(0.0, 0.0, -1.0, 0.1)], ValueError, r"friction_zones\[0\] radius"),
+        ([(0.0, 0.0, 1.0, 0.0)], ValueError, r"friction_zones\[0\] mu"),
+        ([(0.0, float("nan"), 1.0, 0.1)], ValueError, r"friction_zones\[0\] y"),
+        ([(0.0, 0.0, 1.0, 1e-4)], ValueError, "patch_diameter"),  # torsion mu d / 3 below MuJoCo's floor
+    ],
+)
 def test_bad_zones_are_refused_naming_them(zones, exc, match):
     with pytest.raises(exc, match=match):
         GimBallEnv(contact_model="patch", friction_zones=zones)
@@ -225,6 +229,7 @@ def test_friction_at_is_the_friction_the_contact_meets_there():
             break
     assert {0.4, 0.03} <= seen  # it crossed from the floor onto the zones
     # the lowest mu where zones overlap; the floor elsewhere
-    np.testing.assert_array_equal(env.friction_at([(0.55, 0.0), (0.9, 0.0), (-5.0, -5.0), (2.0, 2.0)]),
-                                  [0.03, 0.06, 0.5, 0.4])
+    np.testing.assert_array_equal(
+        env.friction_at([(0.55, 0.0), (0.9, 0.0), (-5.0, -5.0), (2.0, 2.0)]), [0.03, 0.06, 0.5, 0.4]
+    )
     assert GimBallEnv().friction_at([(0.0, 0.0)])[0] == 0.2  # no zones: the floor

@@ -39,5 +39,21 @@ from gimball_env.slip_sweep.store import COLUMNS, DATA_COLUMNS, read_csv
 
 from gimball_env.slip_sweep.cli import main  # noqa: E402  (last: it uses the modules above)
 
-__all__ = ["BACKENDS", "COLUMNS", "DATA_COLUMNS", "MANOEUVRES", "ONSET_SCAN", "USAGE_SLIP", "Cell", "main",
-           "make_grid", "parse_contact", "plots", "read_csv", "report", "run_cells", "run_sweep", "simulate_batch"]
+__all__ = [
+    "BACKENDS",
+    "COLUMNS",
+    "DATA_COLUMNS",
+    "MANOEUVRES",
+    "ONSET_SCAN",
+    "USAGE_SLIP",
+    "Cell",
+    "main",
+    "make_grid",
+    "parse_contact",
+    "plots",
+    "read_csv",
+    "report",
+    "run_cells",
+    "run_sweep",
+    "simulate_batch",
+]

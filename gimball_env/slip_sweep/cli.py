@@ -21,25 +21,43 @@ from gimball_env.slip_sweep.simulate import BACKENDS, Stopped, run_sweep
 
 
 def build_parser():
-    ap = ArgumentParser(prog="python -m gimball_env.slip_sweep",
-                                 description="Slip across friction settings (GimBall lean rig and env)")  # fmt: skip
+    ap = ArgumentParser(
+        prog="python -m gimball_env.slip_sweep", description="Slip across friction settings (GimBall lean rig and env)"
+    )
     ap.add_argument("--mu", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.4, 0.8], help="friction coefficients")
-    ap.add_argument("--contact", nargs="+", default=["point", "patch:0.5", "patch:1", "patch:2"],
-                    help="'point' or 'patch:<diameter mm>'")
-    ap.add_argument("--manoeuvre", nargs="+", default=["circle", "brake", "ramp", "onset"], choices=MANOEUVRES,
-                    metavar="MANOEUVRE", help=f"any of {', '.join(MANOEUVRES)}")
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="0: the nominal manoeuvre; others jitter it by 5 %%")
+    ap.add_argument(
+        "--contact",
+        nargs="+",
+        default=["point", "patch:0.5", "patch:1", "patch:2"],
+        help="'point' or 'patch:<diameter mm>'",
+    )
+    ap.add_argument(
+        "--manoeuvre",
+        nargs="+",
+        default=["circle", "brake", "ramp", "onset"],
+        choices=MANOEUVRES,
+        metavar="MANOEUVRE",
+        help=f"any of {', '.join(MANOEUVRES)}",
+    )
+    ap.add_argument(
+        "--seeds", type=int, nargs="+", default=[0], help="0: the nominal manoeuvre; others jitter it by 5 %%"
+    )
     ap.add_argument("--duration", type=float, default=10.0, help="s per scripted run or policy episode")
     ap.add_argument("--theta", type=float, default=0.2, help="the rig's lean (rad)")
     ap.add_argument("--omega-dot", type=float, default=1.0, help="rolling acceleration (rad/s^2)")
     ap.add_argument("--omega-end", type=float, default=1.0, help="final rolling rate (rad/s)")
     ap.add_argument("--brake-decel", type=float, default=4.0, help="brake deceleration (rad/s^2)")
-    ap.add_argument("--ice-mu", type=float, nargs="+", default=[0.02],
-                    help="friction on the ice of the ice_brake / ice_turn manoeuvres, one cell each (--mu: the floor "
-                         "before it)")  # fmt: skip
+    ap.add_argument(
+        "--ice-mu",
+        type=float,
+        nargs="+",
+        default=[0.02],
+        help="friction on the ice of the ice_brake / ice_turn manoeuvres, one cell each (--mu: the floor before it)",
+    )
     ap.add_argument("--policy", default=None, help="for manoeuvre 'policy': SB3 zip / run dir, or 'model-based'")
-    ap.add_argument("--backend", choices=BACKENDS, default="process",
-                    help="process (fastest here), rollout (threads), ray")
+    ap.add_argument(
+        "--backend", choices=BACKENDS, default="process", help="process (fastest here), rollout (threads), ray"
+    )
     ap.add_argument("--workers", type=int, default=None, help="processes / threads (default: the CPU count)")
     ap.add_argument("--batch", type=int, default=25, help="cells per batch: the table is saved after each")
     ap.add_argument("--address", default=None, help="Ray cluster address (backend ray)")
@@ -49,7 +67,6 @@ def build_parser():
     ap.add_argument("--no-plots", action="store_true", help="no PNGs")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     return ap
-
 
 
 def main(argv=None):
@@ -72,17 +89,28 @@ def _main(argv=None, policies=None, prog: str = "python -m gimball_env.slip_swee
         if value is not None and value < 1:
             raise UsageError(f"--{name} must be >= 1, got {value}")
     try:
-        cells = make_grid(args.mu, args.contact, args.manoeuvre, args.seeds, duration=args.duration,
-                          theta=args.theta, omega_dot=args.omega_dot, omega_end=args.omega_end,
-                          brake_decel=args.brake_decel, policy=args.policy,
-                          ice_mu=args.ice_mu)  # fmt: skip
+        cells = make_grid(
+            args.mu,
+            args.contact,
+            args.manoeuvre,
+            args.seeds,
+            duration=args.duration,
+            theta=args.theta,
+            omega_dot=args.omega_dot,
+            omega_end=args.omega_end,
+            brake_decel=args.brake_decel,
+            policy=args.policy,
+            ice_mu=args.ice_mu,
+        )
     except (TypeError, ValueError) as e:
         raise UsageError(str(e)) from None
     settings = store.result_settings(args)
     if args.policy is not None and "policy" in args.manoeuvre:
         if policies is None:
-            raise UsageError("--manoeuvre policy runs trained policies, which live in the agents package: "
-                             "python -m agents.sweep takes the same flags (so does gimball-sweep)")  # fmt: skip
+            raise UsageError(
+                "--manoeuvre policy runs trained policies, which live in the agents package: "
+                "python -m agents.sweep takes the same flags (so does gimball-sweep)"
+            )
         # a missing or unreadable policy is refused before anything runs; the same path may hold a
         # retrained model: a resume must not reuse rows of the old one
         settings["policy_sha256"] = policies.check_policy(args.policy)
@@ -95,11 +123,14 @@ def _main(argv=None, policies=None, prog: str = "python -m gimball_env.slip_swee
         except store.StoreError as e:
             raise UsageError(str(e)) from None
         if damaged:
-            print(f"slip_sweep: {len(damaged)} damaged rows in {csv_path} will be computed again: {damaged}",
-                  file=sys.stderr)  # fmt: skip
+            print(
+                f"slip_sweep: {len(damaged)} damaged rows in {csv_path} will be computed again: {damaged}",
+                file=sys.stderr,
+            )
     elif csv_path.exists() and not args.overwrite:
-        raise UsageError(f"{csv_path} exists: pass --resume to continue it, --overwrite to replace it, "
-                         "or another --out")  # fmt: skip
+        raise UsageError(
+            f"{csv_path} exists: pass --resume to continue it, --overwrite to replace it, or another --out"
+        )
     keys = [c.key for c in cells]
     done = {r["cell"] for r in rows}
     todo = [c for c in cells if c.key not in done]
@@ -122,19 +153,33 @@ def _main(argv=None, policies=None, prog: str = "python -m gimball_env.slip_swee
     # SIGINT / SIGTERM ask the sweep to stop (polled by run_sweep): no exception is raised
     # inside the pool's locks, and the workers are terminated on the way out
     received = []
-    old = {sig: signal.signal(sig, lambda signum, frame: received.append(signum)) for sig in (signal.SIGTERM, signal.SIGINT)}
+    old = {
+        sig: signal.signal(sig, lambda signum, frame: received.append(signum))
+        for sig in (signal.SIGTERM, signal.SIGINT)
+    }
     t0 = time.time()
     try:
-        run_sweep(todo, args.backend, args.workers, args.address, progress=not args.no_progress, on_rows=record,
-                  batch=args.batch, stop=lambda: bool(received),
-                  policy_rows=None if policies is None else policies.policy_rows)  # fmt: skip
+        run_sweep(
+            todo,
+            args.backend,
+            args.workers,
+            args.address,
+            progress=not args.no_progress,
+            on_rows=record,
+            batch=args.batch,
+            stop=lambda: bool(received),
+            policy_rows=None if policies is None else policies.policy_rows,
+        )
         if received:
             raise Stopped()
     except Stopped:
         signum = received[0]
         recorded = len(set(keys) & {r["cell"] for r in rows})
-        print(f"\nslip_sweep: stopped by {signal.Signals(signum).name}: {recorded} of "
-              f"{len(cells)} cells are recorded in {csv_path}; rerun with --resume to compute the rest", file=sys.stderr)
+        print(
+            f"\nslip_sweep: stopped by {signal.Signals(signum).name}: {recorded} of "
+            f"{len(cells)} cells are recorded in {csv_path}; rerun with --resume to compute the rest",
+            file=sys.stderr,
+        )
         raise SystemExit(128 + signum) from None
     except WriteFailed as e:
         print(f"slip_sweep: cannot write {csv_path}: {e}; the cells recorded before are kept", file=sys.stderr)
@@ -145,8 +190,10 @@ def _main(argv=None, policies=None, prog: str = "python -m gimball_env.slip_swee
     wall = time.time() - t0
     store.write_table(csv_path, store.ordered(rows, keys))
     rows = store.read_csv(csv_path)
-    print(f"{len(todo)} cells run ({len(cells) - len(todo)} skipped) in {wall:.1f} s"
-          f" ({len(todo) / wall if wall > 0 and todo else 0:.1f} cells/s, backend {args.backend}); wrote {csv_path}")  # fmt: skip
+    print(
+        f"{len(todo)} cells run ({len(cells) - len(todo)} skipped) in {wall:.1f} s"
+        f" ({len(todo) / wall if wall > 0 and todo else 0:.1f} cells/s, backend {args.backend}); wrote {csv_path}"
+    )
     from gimball_env.files import atomic_write_text
 
     atomic_write_text(args.out / "report.md", report(rows))

@@ -68,17 +68,23 @@ class Cell:
             raise ValueError("manoeuvre 'policy' needs policy= (an SB3 .zip / run dir, or 'model-based')")
         accel = self.omega_end / (self.omega_dot * 0.95)  # the slowest seed's acceleration time
         if self.manoeuvre == "onset" and accel + 0.05 > MAX_DURATION:
-            raise ValueError(f"omega_end / omega_dot must be <= {MAX_DURATION - 0.05:g} s for an onset scan, "
-                             f"got {self.omega_end:g} / {self.omega_dot:g}")  # fmt: skip
+            raise ValueError(
+                f"omega_end / omega_dot must be <= {MAX_DURATION - 0.05:g} s for an onset scan, "
+                f"got {self.omega_end:g} / {self.omega_dot:g}"
+            )
         if self.manoeuvre == "ice_turn" and self.duration < accel + ICE_TURN_AFTER + ICE_TURN_MIN_ON_ICE:
-            raise ValueError(f"duration must cover the ice turn (accelerate, {ICE_TURN_AFTER:g} s to the ice, "
-                             f"{ICE_TURN_MIN_ON_ICE:g} s on it): >= {accel + ICE_TURN_AFTER + ICE_TURN_MIN_ON_ICE:.3g} s, "
-                             f"got {self.duration:g}")  # fmt: skip
+            raise ValueError(
+                f"duration must cover the ice turn (accelerate, {ICE_TURN_AFTER:g} s to the ice, "
+                f"{ICE_TURN_MIN_ON_ICE:g} s on it): >= {accel + ICE_TURN_AFTER + ICE_TURN_MIN_ON_ICE:.3g} s, "
+                f"got {self.duration:g}"
+            )
         if self.manoeuvre in ("brake", "ice_brake"):
             need = accel + BRAKE_HOLD + self.omega_end / self.brake_decel
             if self.duration < need:
-                raise ValueError(f"duration must cover the brake manoeuvre (accelerate, hold {BRAKE_HOLD:g} s, "
-                                 f"brake to rest): >= {need:.3g} s, got {self.duration:g}")  # fmt: skip
+                raise ValueError(
+                    f"duration must cover the brake manoeuvre (accelerate, hold {BRAKE_HOLD:g} s, "
+                    f"brake to rest): >= {need:.3g} s, got {self.duration:g}"
+                )
 
     @property
     def key(self) -> str:

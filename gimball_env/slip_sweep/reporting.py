@@ -34,8 +34,9 @@ def _slid(r) -> bool:
 
 
 def _nothing(ax, what: str):
-    ax.text(0.5, 0.5, f"no {what} in this sweep", ha="center", va="center", transform=ax.transAxes,
-            fontsize=11, color="0.4")  # fmt: skip
+    ax.text(
+        0.5, 0.5, f"no {what} in this sweep", ha="center", va="center", transform=ax.transAxes, fontsize=11, color="0.4"
+    )
     ax.set_xticks([])
     ax.set_yticks([])
 
@@ -69,8 +70,14 @@ def plots(rows: list[dict], out: Path):
         ax.set_xscale("log")
         ax.set_xlabel("μ")
         ax.set_ylabel("time on the friction cone (% of the run)")
-        ax.set_title({"circle": "circle: accelerate to 1 rad/s at lean θ, hold", "brake": "circle, then brake to rest",
-                      "policy": "policy episodes in GimBall-v0"}[man], fontsize=10)  # fmt: skip
+        ax.set_title(
+            {
+                "circle": "circle: accelerate to 1 rad/s at lean θ, hold",
+                "brake": "circle, then brake to rest",
+                "policy": "policy episodes in GimBall-v0",
+            }[man],
+            fontsize=10,
+        )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     save(fig, "slip_vs_mu.png")
@@ -83,10 +90,18 @@ def plots(rows: list[dict], out: Path):
         _nothing(ax, "patch circle or onset cells")
     else:
         for r in circles:
-            ax.plot(f(r, "mu"), f(r, "patch_diameter_mm"), "x" if _slid(r) else "o",
-                    color="C3" if _slid(r) else "C2", mfc="none", ms=8)  # fmt: skip
+            ax.plot(
+                f(r, "mu"),
+                f(r, "patch_diameter_mm"),
+                "x" if _slid(r) else "o",
+                color="C3" if _slid(r) else "C2",
+                mfc="none",
+                ms=8,
+            )
         if on:
-            ax.plot([f(r, "mu") for r in on], [f(r, "onset_d_mm") for r in on], "k*", ms=10, label="measured onset (scan)")
+            ax.plot(
+                [f(r, "mu") for r in on], [f(r, "onset_d_mm") for r in on], "k*", ms=10, label="measured onset (scan)"
+            )
         ref = (on or circles)[0]
         theta, wd, we = f(ref, "theta"), f(ref, "omega_dot"), f(ref, "omega_end")
         mus = np.geomspace(0.03, 1.5, 200)
@@ -137,25 +152,42 @@ def report(rows: list[dict]) -> str:
     on = sorted(_seed0(rows, "onset"), key=lambda r: f(r, "mu"))
     if on:
         r0 = on[0]
-        out += [f"## Onset diameter (acceleration {f(r0, 'omega_dot'):g} rad/s² to {f(r0, 'omega_end'):g} rad/s, "
-                f"lean {f(r0, 'theta'):g} rad): scan vs prediction", "",
-                "| μ | measured (mm) | elliptic (mm) | diff | paper's (35) (mm) | (35) vs measured |", "|---|---|---|---|---|---|"]  # fmt: skip
+        out += [
+            f"## Onset diameter (acceleration {f(r0, 'omega_dot'):g} rad/s² to {f(r0, 'omega_end'):g} rad/s, "
+            f"lean {f(r0, 'theta'):g} rad): scan vs prediction",
+            "",
+            "| μ | measured (mm) | elliptic (mm) | diff | paper's (35) (mm) | (35) vs measured |",
+            "|---|---|---|---|---|---|",
+        ]
         for r in on:
-            out.append(f"| {f(r, 'mu'):g} | {f(r, 'onset_d_mm'):.4f} | {f(r, 'pred_d_elliptic_mm'):.4f} "
-                       f"| {100 * (f(r, 'onset_d_mm') / f(r, 'pred_d_elliptic_mm') - 1):+.2f} % | {f(r, 'pred_d_linear_mm'):.4f} "
-                       f"| {100 * (f(r, 'pred_d_linear_mm') / f(r, 'onset_d_mm') - 1):+.1f} % |")  # fmt: skip
+            out.append(
+                f"| {f(r, 'mu'):g} | {f(r, 'onset_d_mm'):.4f} | {f(r, 'pred_d_elliptic_mm'):.4f} "
+                f"| {100 * (f(r, 'onset_d_mm') / f(r, 'pred_d_elliptic_mm') - 1):+.2f} % | {f(r, 'pred_d_linear_mm'):.4f} "
+                f"| {100 * (f(r, 'pred_d_linear_mm') / f(r, 'onset_d_mm') - 1):+.1f} % |"
+            )
         diffs = [f(r, "onset_d_mm") / f(r, "pred_d_elliptic_mm") - 1 for r in on]
         lin = [f(r, "pred_d_linear_mm") / f(r, "onset_d_mm") - 1 for r in on]
-        spread = (f"{100 * min(diffs):+.2f} %" if round(min(diffs), 4) == round(max(diffs), 4)
-                  else f"{100 * min(diffs):+.2f} % to {100 * max(diffs):+.2f} %")  # fmt: skip
-        out += ["", f"The measured onset lies {spread} from the elliptic "
-                "boundary, which is what MuJoCo's cone implements (the scan's diameters are ~1 % apart). The paper's "
-                f"linear budget (35) lies {100 * min(lin):+.1f} % to {100 * max(lin):+.1f} % from the measured onset"
-                + (", most at low μ." if lin[0] >= lin[-1] else "."), ""]  # fmt: skip
+        spread = (
+            f"{100 * min(diffs):+.2f} %"
+            if round(min(diffs), 4) == round(max(diffs), 4)
+            else f"{100 * min(diffs):+.2f} % to {100 * max(diffs):+.2f} %"
+        )
+        out += [
+            "",
+            f"The measured onset lies {spread} from the elliptic "
+            "boundary, which is what MuJoCo's cone implements (the scan's diameters are ~1 % apart). The paper's "
+            f"linear budget (35) lies {100 * min(lin):+.1f} % to {100 * max(lin):+.1f} % from the measured onset"
+            + (", most at low μ." if lin[0] >= lin[-1] else "."),
+            "",
+        ]
     ramp = sorted(_seed0(rows, "ramp"), key=lambda r: (r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu")))
     if ramp:
-        out += ["## Onset speed under a speed ramp: measured vs predicted", "",
-                "| contact | μ | measured (m/s) | predicted (m/s) | diff |", "|---|---|---|---|---|"]  # fmt: skip
+        out += [
+            "## Onset speed under a speed ramp: measured vs predicted",
+            "",
+            "| contact | μ | measured (m/s) | predicted (m/s) | diff |",
+            "|---|---|---|---|---|",
+        ]
         for r in ramp:
             m, p = f(r, "onset_speed"), f(r, "pred_onset_speed")
             if p == 0.0:
@@ -165,9 +197,13 @@ def report(rows: list[dict]) -> str:
             else:
                 diff = "no slip in the run" if math.isfinite(p) else "–"
             out.append(f"| {_label(r)} | {f(r, 'mu'):g} | {m:.4f} | {p:.4f} | {diff} |")
-        out += ["", "Predicted: the speed at which the lateral share (29-31) on the model's path (kinematic for a "
-                "patch, dynamic for a point contact) exhausts μ, reduced on a patch by the torsion it must carry "
-                "(elliptic cone). 'no slip in the run': the ramp ended before the predicted speed.", ""]  # fmt: skip
+        out += [
+            "",
+            "Predicted: the speed at which the lateral share (29-31) on the model's path (kinematic for a "
+            "patch, dynamic for a point contact) exhausts μ, reduced on a patch by the torsion it must carry "
+            "(elliptic cone). 'no slip in the run': the ramp ended before the predicted speed.",
+            "",
+        ]
     circ = _seed0(rows, "circle")
     if circ:
         out += ["## Circles", ""] + _circle_findings(circ) + [""]
@@ -181,46 +217,75 @@ def report(rows: list[dict]) -> str:
         for label, rs in sorted(per.items()):
             s_mu = sorted(f(r, "mu") for r in rs if _slid(r))
             h_mu = sorted(f(r, "mu") for r in rs if not _slid(r))
-            parts.append(f"{label}: slid at μ = {', '.join(f'{m:g}' for m in s_mu) or 'none'}, held at μ = "
-                         f"{', '.join(f'{m:g}' for m in h_mu) or 'none'}")  # fmt: skip
-        out += ["## Brake", "", f"{len(slid)} of {len(brake)} brake cells (the circle, then braking to rest) reached "
-                "the friction cone. " + "; ".join(parts) + ".", ""]  # fmt: skip
+            parts.append(
+                f"{label}: slid at μ = {', '.join(f'{m:g}' for m in s_mu) or 'none'}, held at μ = "
+                f"{', '.join(f'{m:g}' for m in h_mu) or 'none'}"
+            )
+        out += [
+            "## Brake",
+            "",
+            f"{len(slid)} of {len(brake)} brake cells (the circle, then braking to rest) reached "
+            "the friction cone. " + "; ".join(parts) + ".",
+            "",
+        ]
     out += _ice_section(rows)
     pol = sorted(_seed0(rows, "policy"), key=lambda r: (r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu")))
     if pol:
-        out += ["## Policy episodes", "", "| contact | μ | seed | slip mean / max (cm/s) | spin slip mean (rad/s) "
-                "| time slipping | first slip (s) | left the path |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        out += [
+            "## Policy episodes",
+            "",
+            "| contact | μ | seed | slip mean / max (cm/s) | spin slip mean (rad/s) "
+            "| time slipping | first slip (s) | left the path |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         zoned = any(f(r, "ice_time") > 0 for r in pol)
         if zoned:
             out[-2] = out[-2] + " on zones: time / slip mean (cm/s) / time slipping |"
             out[-1] = out[-1] + "---|"
-        for r in sorted((r for r in rows if r["manoeuvre"] == "policy"),
-                        key=lambda r: (r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu"), int(r["seed"]))):  # fmt: skip
+        for r in sorted(
+            (r for r in rows if r["manoeuvre"] == "policy"),
+            key=lambda r: (r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu"), int(r["seed"])),
+        ):
             first = f(r, "first_slip_time")
             zone = ""
             if zoned:
-                zone = (f" {f(r, 'ice_time'):.1f} s / {100 * f(r, 'ice_slip_mean'):.3f} / {100 * f(r, 'ice_slip_fraction'):.1f} % |"
-                        if f(r, "ice_time") > 0 else " never on one |")  # fmt: skip
-            out.append(f"| {_label(r)} | {f(r, 'mu'):g} | {r['seed']} | {100 * f(r, 'slip_mean'):.3f} / "
-                       f"{100 * f(r, 'slip_max'):.2f} | {f(r, 'spin_slip_mean'):.4f} | {100 * f(r, 'slip_fraction'):.1f} % "
-                       f"| {'never' if math.isnan(first) else f'{first:.2f}'} | {r['left_path']} |" + zone)  # fmt: skip
+                zone = (
+                    f" {f(r, 'ice_time'):.1f} s / {100 * f(r, 'ice_slip_mean'):.3f} / {100 * f(r, 'ice_slip_fraction'):.1f} % |"
+                    if f(r, "ice_time") > 0
+                    else " never on one |"
+                )
+            out.append(
+                f"| {_label(r)} | {f(r, 'mu'):g} | {r['seed']} | {100 * f(r, 'slip_mean'):.3f} / "
+                f"{100 * f(r, 'slip_max'):.2f} | {f(r, 'spin_slip_mean'):.4f} | {100 * f(r, 'slip_fraction'):.1f} % "
+                f"| {'never' if math.isnan(first) else f'{first:.2f}'} | {r['left_path']} |" + zone
+            )
         ended = sum(r["left_path"] == "True" for r in pol)
         worst = max(pol, key=lambda r: f(r, "slip_fraction"))
-        out += ["", f"Episodes of {f(pol[0], 'duration'):g} s. {ended} of {len(pol)} ended early; the most slip: "
-                f"{_label(worst)} at μ = {f(worst, 'mu'):g}, on the cone {100 * f(worst, 'slip_fraction'):.1f} % of "
-                "the time.", ""]  # fmt: skip
+        out += [
+            "",
+            f"Episodes of {f(pol[0], 'duration'):g} s. {ended} of {len(pol)} ended early; the most slip: "
+            f"{_label(worst)} at μ = {f(worst, 'mu'):g}, on the cone {100 * f(worst, 'slip_fraction'):.1f} % of "
+            "the time.",
+            "",
+        ]
     return "\n".join(out) + "\n"
 
 
 def _ice_section(rows: list[dict]) -> list[str]:
     """The ice manoeuvres: slip on the ice against the analytic prediction, cell by cell."""
-    ice = sorted((r for r in rows if r["manoeuvre"] in ("ice_brake", "ice_turn") and int(r["seed"]) == 0),
-                 key=lambda r: (r["manoeuvre"], r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu"), f(r, "ice_mu")))
+    ice = sorted(
+        (r for r in rows if r["manoeuvre"] in ("ice_brake", "ice_turn") and int(r["seed"]) == 0),
+        key=lambda r: (r["manoeuvre"], r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu"), f(r, "ice_mu")),
+    )
     if not ice:
         return []
-    out = ["## Onto ice: slip on the ice vs the analytic prediction", "",
-           "| manoeuvre | contact | floor μ | ice μ | needed share on the ice (29-31) | predicted | first slip on the ice (s) "
-           "| time slipping on the ice | slip on the ice (cm/s) | agrees |", "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    out = [
+        "## Onto ice: slip on the ice vs the analytic prediction",
+        "",
+        "| manoeuvre | contact | floor μ | ice μ | needed share on the ice (29-31) | predicted | first slip on the ice (s) "
+        "| time slipping on the ice | slip on the ice (cm/s) | agrees |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     agree = 0
     for r in ice:
         pred = r["pred_ice_slip"] == "True"
@@ -229,14 +294,20 @@ def _ice_section(rows: list[dict]) -> list[str]:
         # the onset agrees when it comes within 10 rig steps (2.5 ms) of the predicted time
         ok = pred == slid and (not pred or abs(first - pt) <= 10 * 2.5e-4)
         agree += ok
-        out.append(f"| {r['manoeuvre']} | {_label(r)} | {f(r, 'mu'):g} | {f(r, 'ice_mu'):g} | {f(r, 'pred_ice_mu_a'):.4f} "
-                   f"| {f'slides from {pt:.3f} s' if pred else 'holds'} | {'never' if math.isnan(first) else f'{first:.4f}'} "
-                   f"| {100 * f(r, 'ice_slip_fraction'):.1f} % | {100 * f(r, 'ice_slip_mean'):.3f} | {'yes' if ok else 'NO'} |")  # fmt: skip
-    out += ["", f"{agree} of {len(ice)} ice cells agree with the prediction (slide or hold, and the first slip on the ice "
-            "within 2.5 ms of the predicted time). The rig rolls from the floor onto an ice disc whose edge it reaches "
-            "at the predicted entry time; ice_brake holds its speed on the ice, then brakes (its demand is largest at "
-            "the brake's start), ice_turn turns onto it at steady speed. Predicted: the lateral share (29-31) on the "
-            "model's path exceeds the ice's μ, reduced on a patch by the torsion (27) it must carry (elliptic cone).", ""]
+        out.append(
+            f"| {r['manoeuvre']} | {_label(r)} | {f(r, 'mu'):g} | {f(r, 'ice_mu'):g} | {f(r, 'pred_ice_mu_a'):.4f} "
+            f"| {f'slides from {pt:.3f} s' if pred else 'holds'} | {'never' if math.isnan(first) else f'{first:.4f}'} "
+            f"| {100 * f(r, 'ice_slip_fraction'):.1f} % | {100 * f(r, 'ice_slip_mean'):.3f} | {'yes' if ok else 'NO'} |"
+        )
+    out += [
+        "",
+        f"{agree} of {len(ice)} ice cells agree with the prediction (slide or hold, and the first slip on the ice "
+        "within 2.5 ms of the predicted time). The rig rolls from the floor onto an ice disc whose edge it reaches "
+        "at the predicted entry time; ice_brake holds its speed on the ice, then brakes (its demand is largest at "
+        "the brake's start), ice_turn turns onto it at steady speed. Predicted: the lateral share (29-31) on the "
+        "model's path exceeds the ice's μ, reduced on a patch by the torsion (27) it must carry (elliptic cone).",
+        "",
+    ]
     return out
 
 
@@ -250,7 +321,9 @@ def _circle_findings(circ: list[dict]) -> list[str]:
     if kin:
         text += f" Their steady radius matches the kinematic R/tan θ (patch) within {_pct(max(kin))}"
     if dyn:
-        text += (" and" if kin else " Their steady radius matches") + f" the dynamic (17) (point) within {_pct(max(dyn))}"
+        text += (
+            " and" if kin else " Their steady radius matches"
+        ) + f" the dynamic (17) (point) within {_pct(max(dyn))}"
     lines.append(text + ("." if kin or dyn else ""))
     if slid:
         ends = {"kinematic": [], "dynamic": [], "between": [], "neither": []}
@@ -273,14 +346,22 @@ def _circle_findings(circ: list[dict]) -> list[str]:
             cells = ", ".join(f"{_label(r)} at μ = {f(r, 'mu'):g}" for r in rs)
             if where == "kinematic":
                 worst = max(abs(f(r, "radius_err_kinematic")) for r in rs)
-                parts.append(f"{len(rs)} {'ends' if len(rs) == 1 else 'end'} on the kinematic radius (within {_pct(worst)}): {cells}")
+                parts.append(
+                    f"{len(rs)} {'ends' if len(rs) == 1 else 'end'} on the kinematic radius (within {_pct(worst)}): {cells}"
+                )
             elif where == "dynamic":
                 worst = max(abs(f(r, "radius_err_dynamic")) for r in rs)
-                parts.append(f"{len(rs)} {'ends' if len(rs) == 1 else 'end'} on the dynamic radius (within {_pct(worst)}): {cells}")
+                parts.append(
+                    f"{len(rs)} {'ends' if len(rs) == 1 else 'end'} on the dynamic radius (within {_pct(worst)}): {cells}"
+                )
             elif where == "between":
                 parts.append(f"{len(rs)} {'ends' if len(rs) == 1 else 'end'} between the two models: {cells}")
             else:
-                parts.append(f"{len(rs)} {'ends' if len(rs) == 1 else 'end'} off both models (flagged in `left_path` when by more than 5 %): {cells}")
-        lines.append(f"{len(slid)} reached the friction cone during the run (on a patch: too small to carry the "
-                     "torque (27) the precession needs while accelerating). Of those, " + "; ".join(parts) + ".")  # fmt: skip
+                parts.append(
+                    f"{len(rs)} {'ends' if len(rs) == 1 else 'end'} off both models (flagged in `left_path` when by more than 5 %): {cells}"
+                )
+        lines.append(
+            f"{len(slid)} reached the friction cone during the run (on a patch: too small to carry the "
+            "torque (27) the precession needs while accelerating). Of those, " + "; ".join(parts) + "."
+        )
     return lines

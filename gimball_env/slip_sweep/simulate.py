@@ -99,8 +99,9 @@ def usable_lateral_mu(contact, omega_dot: float, theta: float, robot: RobotParam
     (mu_a/mu)^2 + (Tz/Tz_max)^2 <= 1 with Tz (27) and Tz_max (33), 0 if Tz_max <= |Tz|."""
     if contact.model == "point":
         return contact.friction
-    tz = abs(float(an.needed_friction_torque(omega_dot, theta, robot.shell_transverse_inertia,
-                                             robot.shell_axial_inertia)))  # fmt: skip
+    tz = abs(
+        float(an.needed_friction_torque(omega_dot, theta, robot.shell_transverse_inertia, robot.shell_axial_inertia))
+    )
     cap = float(an.patch_torque_capacity(contact.friction, robot.total_mass, contact.patch_diameter))
     return 0.0 if cap <= tz else contact.friction * math.sqrt(1.0 - (tz / cap) ** 2)
 
@@ -120,8 +121,12 @@ def ice_prediction(cell: Cell, theta: float, omega_dot: float, contact, robot: R
         brake = float(an.lateral_friction_share(cell.omega_end, cell.brake_decel, theta, R, k=k))
         phases.append((t_b, brake, usable_lateral_mu(ice, -cell.brake_decel, theta, robot)))
     slide = [t for t, need, can in phases if need > can]
-    return {"pred_ice_mu_a": max(p[1] for p in phases), "pred_ice_slip": bool(slide),
-            "pred_ice_slip_time": min(slide) if slide else math.nan, "pred_ice_entry_time": t_e}
+    return {
+        "pred_ice_mu_a": max(p[1] for p in phases),
+        "pred_ice_slip": bool(slide),
+        "pred_ice_slip_time": min(slide) if slide else math.nan,
+        "pred_ice_entry_time": t_e,
+    }
 
 
 def _ice_zone(cell: Cell, m, theta: float, omega_dot: float, contact, robot: RobotParams):
@@ -204,9 +209,24 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
         mujoco.mj_getState(m, d, s, spec)
         initial.append(s)
         models.append(m)
-        stats.append({"n": 0, "slip_sum": 0.0, "slip_max": 0.0, "spin_sum": 0.0, "spin_max": 0.0, "first": math.nan,
-                      "slipping": 0, "usage_max": 0.0, "onset_speed": math.nan, "ice_n": 0, "ice_slip_sum": 0.0,
-                      "ice_slipping": 0, "ice_entry": math.nan, "ice_first": math.nan})  # fmt: skip
+        stats.append(
+            {
+                "n": 0,
+                "slip_sum": 0.0,
+                "slip_max": 0.0,
+                "spin_sum": 0.0,
+                "spin_max": 0.0,
+                "first": math.nan,
+                "slipping": 0,
+                "usage_max": 0.0,
+                "onset_speed": math.nan,
+                "ice_n": 0,
+                "ice_slip_sum": 0.0,
+                "ice_slipping": 0,
+                "ice_entry": math.nan,
+                "ice_first": math.nan,
+            }
+        )
     nq = models[0].nq
     jx, jy, jyaw, jspin = (int(models[0].joint(n).qposadr[0]) for n in ("x", "y", "yaw", "spin"))
     vx, vy, vyaw, vspin = (int(models[0].joint(n).dofadr[0]) for n in ("x", "y", "yaw", "spin"))
@@ -275,7 +295,7 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
                 seg = cc[c0:c1]
                 ctrl[g, : len(seg)] = seg
                 if len(seg) < c1 - c0:  # shorter cells hold their last command
-                    ctrl[g, len(seg):] = cc[-1]
+                    ctrl[g, len(seg) :] = cc[-1]
             out, sens = mujoco.rollout.rollout(gm, datas, state, ctrl, initial_warmstart=warm)
             state = out[:, -1]
             if out.shape[1] >= 2:
@@ -296,31 +316,54 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
     for b, (cell, m, theta, omega_dot, contact) in enumerate(items):
         st = stats[b]
         qvb = final[b, 1 + nq :]
-        results.append({
-            "theta": theta, "omega_dot": omega_dot, "contact": contact,
-            "slip_mean": st["slip_sum"] / max(st["n"], 1), "slip_max": st["slip_max"],
-            "spin_slip_mean": st["spin_sum"] / max(st["n"], 1), "spin_slip_max": st["spin_max"],
-            "first_slip_time": st["first"], "slip_fraction": st["slipping"] / max(st["n"], 1),
-            "friction_usage_max": st["usage_max"], "onset_speed": st["onset_speed"],
-            "final_speed": float(np.hypot(qvb[vx], qvb[vy])), "final_yaw_rate": float(qvb[vyaw]),
-            "final_xy": (float(final[b, 1 + jx]), float(final[b, 1 + jy])),
-            "ice_time": st["ice_n"] * h, "ice_entry_time": st["ice_entry"], "ice_first_slip_time": st["ice_first"],
-            "ice_slip_mean": st["ice_slip_sum"] / st["ice_n"] if st["ice_n"] else math.nan,
-            "ice_slip_fraction": st["ice_slipping"] / st["ice_n"] if st["ice_n"] else math.nan,
-        })  # fmt: skip
+        results.append(
+            {
+                "theta": theta,
+                "omega_dot": omega_dot,
+                "contact": contact,
+                "slip_mean": st["slip_sum"] / max(st["n"], 1),
+                "slip_max": st["slip_max"],
+                "spin_slip_mean": st["spin_sum"] / max(st["n"], 1),
+                "spin_slip_max": st["spin_max"],
+                "first_slip_time": st["first"],
+                "slip_fraction": st["slipping"] / max(st["n"], 1),
+                "friction_usage_max": st["usage_max"],
+                "onset_speed": st["onset_speed"],
+                "final_speed": float(np.hypot(qvb[vx], qvb[vy])),
+                "final_yaw_rate": float(qvb[vyaw]),
+                "final_xy": (float(final[b, 1 + jx]), float(final[b, 1 + jy])),
+                "ice_time": st["ice_n"] * h,
+                "ice_entry_time": st["ice_entry"],
+                "ice_first_slip_time": st["ice_first"],
+                "ice_slip_mean": st["ice_slip_sum"] / st["ice_n"] if st["ice_n"] else math.nan,
+                "ice_slip_fraction": st["ice_slipping"] / st["ice_n"] if st["ice_n"] else math.nan,
+            }
+        )
     return results
 
 
 def _scripted_row(cell: Cell, res: list[dict]) -> dict:
     robot = RobotParams()
-    R, I0, I, m = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia, robot.total_mass
+    R, I0, I = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia
     theta, omega_dot = res[0]["theta"], res[0]["omega_dot"]
     row = {k: math.nan for k in COLUMNS}
-    row.update(cell=cell.key, mu=cell.mu, manoeuvre=cell.manoeuvre, seed=cell.seed, theta=theta, omega_dot=omega_dot,
-               omega_end=cell.omega_end, duration=cell.duration, contact_model=res[0]["contact"].model)  # fmt: skip
+    row.update(
+        cell=cell.key,
+        mu=cell.mu,
+        manoeuvre=cell.manoeuvre,
+        seed=cell.seed,
+        theta=theta,
+        omega_dot=omega_dot,
+        omega_end=cell.omega_end,
+        duration=cell.duration,
+        contact_model=res[0]["contact"].model,
+    )
     ell, lin = (float(d) for d in an.onset_diameters(cell.mu, cell.omega_end, omega_dot, theta))
-    row.update(pred_d_elliptic_mm=1e3 * ell, pred_d_linear_mm=1e3 * lin,
-               pred_mu_a=float(an.lateral_friction_share(cell.omega_end, omega_dot, theta, R)))  # fmt: skip
+    row.update(
+        pred_d_elliptic_mm=1e3 * ell,
+        pred_d_linear_mm=1e3 * lin,
+        pred_mu_a=float(an.lateral_friction_share(cell.omega_end, omega_dot, theta, R)),
+    )
     if cell.manoeuvre == "onset":
         not_slipped = [r["contact"].patch_diameter for r in res if r["friction_usage_max"] < USAGE_SLIP]
         row["onset_d_mm"] = 1e3 * min(not_slipped) if not_slipped else math.inf
@@ -330,8 +373,16 @@ def _scripted_row(cell: Cell, res: list[dict]) -> dict:
         worst = res[0]
         c = worst["contact"]
         row["patch_diameter_mm"] = 1e3 * c.patch_diameter if c.model == "patch" else 0.0
-    for k in ("slip_mean", "slip_max", "spin_slip_mean", "spin_slip_max", "first_slip_time", "slip_fraction",
-              "friction_usage_max", "onset_speed"):  # fmt: skip
+    for k in (
+        "slip_mean",
+        "slip_max",
+        "spin_slip_mean",
+        "spin_slip_max",
+        "first_slip_time",
+        "slip_fraction",
+        "friction_usage_max",
+        "onset_speed",
+    ):
         row[k] = worst[k]
     r_kin = float(an.kinematic_path_radius(theta, R))
     r_dyn = float(an.dynamic_path_radius(theta, R, I, I0))
@@ -346,11 +397,20 @@ def _scripted_row(cell: Cell, res: list[dict]) -> dict:
     if cell.manoeuvre == "ramp":
         c = worst["contact"]
         usable = usable_lateral_mu(c, omega_dot, theta, robot)  # 0: the patch cannot carry (27): slips at once
-        w = an.lateral_share_limit_speed(usable, omega_dot, theta, R, k=path_gain(c, theta, robot)) if usable > 0 else 0.0
+        w = (
+            an.lateral_share_limit_speed(usable, omega_dot, theta, R, k=path_gain(c, theta, robot))
+            if usable > 0
+            else 0.0
+        )
         row["pred_onset_speed"] = float(an.ball_speed(w, theta, R))
     if cell.manoeuvre in ICE_MANOEUVRES:
-        row.update(ice_mu=cell.ice_mu, **{k: worst[k] for k in ("ice_time", "ice_entry_time", "ice_first_slip_time",
-                                                                 "ice_slip_mean", "ice_slip_fraction")})  # fmt: skip
+        row.update(
+            ice_mu=cell.ice_mu,
+            **{
+                k: worst[k]
+                for k in ("ice_time", "ice_entry_time", "ice_first_slip_time", "ice_slip_mean", "ice_slip_fraction")
+            },
+        )
         row.update(ice_prediction(cell, theta, omega_dot, worst["contact"], robot))
     return row
 
@@ -367,19 +427,34 @@ def policy_row(cell: Cell, ep) -> dict:
     t = (np.arange(len(slips)) + 1) * ep.dt  # each stable step's end (an unstable one can only be the last)
     con = cell.contact_params()
     row = {k: math.nan for k in COLUMNS}
-    row.update(cell=cell.key, mu=cell.mu, contact_model=con.model, manoeuvre="policy", seed=cell.seed,
-               duration=cell.duration, patch_diameter_mm=1e3 * con.patch_diameter if con.model == "patch" else 0.0,
-               slip_mean=float(slips.mean()), slip_max=float(slips.max()),
-               spin_slip_mean=float(np.abs(c["spin_slip"]).mean()), spin_slip_max=float(np.abs(c["spin_slip"]).max()),
-               first_slip_time=float(t[slipping][0]) if slipping.any() else math.nan,
-               slip_fraction=float(slipping.mean()), friction_usage_max=float(c["friction_usage"].max()),
-               left_path=bool(ep.terminated), progress_m=float(c["progress"][-1]),
-               cross_track_mean=float(np.abs(c["cross_track_error"]).mean()))  # fmt: skip
+    row.update(
+        cell=cell.key,
+        mu=cell.mu,
+        contact_model=con.model,
+        manoeuvre="policy",
+        seed=cell.seed,
+        duration=cell.duration,
+        patch_diameter_mm=1e3 * con.patch_diameter if con.model == "patch" else 0.0,
+        slip_mean=float(slips.mean()),
+        slip_max=float(slips.max()),
+        spin_slip_mean=float(np.abs(c["spin_slip"]).mean()),
+        spin_slip_max=float(np.abs(c["spin_slip"]).max()),
+        first_slip_time=float(t[slipping][0]) if slipping.any() else math.nan,
+        slip_fraction=float(slipping.mean()),
+        friction_usage_max=float(c["friction_usage"].max()),
+        left_path=bool(ep.terminated),
+        progress_m=float(c["progress"][-1]),
+        cross_track_mean=float(np.abs(c["cross_track_error"]).mean()),
+    )
     if zone.any():  # slip on the friction zones (the same flag as slip_fraction)
         on = slipping[zone]
-        row.update(ice_time=float(zone.sum() * ep.dt), ice_entry_time=float(t[zone][0]),
-                   ice_slip_mean=float(slips[zone].mean()), ice_slip_fraction=float(on.mean()),
-                   ice_first_slip_time=float(t[zone][on][0]) if on.any() else math.nan)  # fmt: skip
+        row.update(
+            ice_time=float(zone.sum() * ep.dt),
+            ice_entry_time=float(t[zone][0]),
+            ice_slip_mean=float(slips[zone].mean()),
+            ice_slip_fraction=float(on.mean()),
+            ice_first_slip_time=float(t[zone][on][0]) if on.any() else math.nan,
+        )
     return row
 
 
@@ -411,8 +486,10 @@ def run_cells(cells: list[Cell], nthread: int = 1, policy_rows=None) -> list[dic
     policy_cells = [c for c in cells if c.manoeuvre == "policy"]
     if policy_cells:
         if policy_rows is None:
-            raise NoPolicyRunner("policy cells need a policy runner (policy_rows=agents.sweep.policy_rows; "
-                                 "the command: python -m agents.sweep)")  # fmt: skip
+            raise NoPolicyRunner(
+                "policy cells need a policy runner (policy_rows=agents.sweep.policy_rows; "
+                "the command: python -m agents.sweep)"
+            )
         rows.update(policy_rows(policy_cells))
     return [rows[c.key] for c in cells]
 
@@ -446,20 +523,31 @@ class Stopped(Exception):
     """``run_sweep`` stopped early because ``stop()`` said so (the finished batches were handed out)."""
 
 
-def run_sweep(cells: list[Cell], backend: str = "process", workers: int | None = None, address: str | None = None,
-              progress: bool = True, on_rows=None, batch: int = 25, stop=None, policy_rows=None) -> list[dict]:
+def run_sweep(
+    cells: list[Cell],
+    backend: str = "process",
+    workers: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+    on_rows=None,
+    batch: int = 25,
+    stop=None,
+    policy_rows=None,
+) -> list[dict]:
     """Run ``cells`` on a backend; ``on_rows`` is called with each finished batch of rows,
     in grid order. ``stop``: a callable polled while batches run (every 0.1 s for the process
     pool, between batches otherwise); when it returns true the sweep raises :class:`Stopped`.
     However it ends, the process pool's workers are terminated before it returns.
     ``policy_rows``: what runs policy cells (:func:`run_cells`), refused here, before any
-    worker starts, when policy cells come without it."""  # fmt: skip
+    worker starts, when policy cells come without it."""
     stop = stop or (lambda: False)
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if policy_rows is None and any(c.manoeuvre == "policy" for c in cells):
-        raise NoPolicyRunner("policy cells need a policy runner (policy_rows=agents.sweep.policy_rows; "
-                             "the command: python -m agents.sweep)")  # fmt: skip
+        raise NoPolicyRunner(
+            "policy cells need a policy runner (policy_rows=agents.sweep.policy_rows; "
+            "the command: python -m agents.sweep)"
+        )
     if not cells:  # (a resume of a finished sweep) no pool: terminating one whose workers are still
         return []  # starting can hang for good (CPython issue 78178), and there is nothing to run
     workers = workers or os.cpu_count() or 1

@@ -31,21 +31,62 @@ from pathlib import Path
 from gimball_env.files import atomic_write_text
 
 DATA_COLUMNS = [
-    "cell", "mu", "contact_model", "patch_diameter_mm", "manoeuvre", "seed", "theta", "omega_dot", "omega_end",
-    "duration", "slip_mean", "slip_max", "spin_slip_mean", "spin_slip_max", "first_slip_time", "slip_fraction",
-    "friction_usage_max", "radius_measured", "radius_kinematic", "radius_dynamic", "radius_err_kinematic",
-    "radius_err_dynamic", "left_path", "onset_speed", "pred_mu_a", "pred_d_linear_mm", "pred_d_elliptic_mm",
-    "pred_onset_speed", "onset_d_mm", "progress_m", "cross_track_mean",
+    "cell",
+    "mu",
+    "contact_model",
+    "patch_diameter_mm",
+    "manoeuvre",
+    "seed",
+    "theta",
+    "omega_dot",
+    "omega_end",
+    "duration",
+    "slip_mean",
+    "slip_max",
+    "spin_slip_mean",
+    "spin_slip_max",
+    "first_slip_time",
+    "slip_fraction",
+    "friction_usage_max",
+    "radius_measured",
+    "radius_kinematic",
+    "radius_dynamic",
+    "radius_err_kinematic",
+    "radius_err_dynamic",
+    "left_path",
+    "onset_speed",
+    "pred_mu_a",
+    "pred_d_linear_mm",
+    "pred_d_elliptic_mm",
+    "pred_onset_speed",
+    "onset_d_mm",
+    "progress_m",
+    "cross_track_mean",
     # on the ice (the ice manoeuvres' disc; a policy episode's friction zones): time on it, the
     # first step on it, slip there, and the analytic prediction of the ice manoeuvres
-    "ice_mu", "ice_time", "ice_entry_time", "ice_slip_mean", "ice_slip_fraction", "ice_first_slip_time",
-    "pred_ice_entry_time", "pred_ice_mu_a", "pred_ice_slip", "pred_ice_slip_time",
-]  # fmt: skip
+    "ice_mu",
+    "ice_time",
+    "ice_entry_time",
+    "ice_slip_mean",
+    "ice_slip_fraction",
+    "ice_first_slip_time",
+    "pred_ice_entry_time",
+    "pred_ice_mu_a",
+    "pred_ice_slip",
+    "pred_ice_slip_time",
+]
 COLUMNS = DATA_COLUMNS + ["row_checksum"]
 STORE_VERSION = 4  # 2: row checksums, full cell keys; 3: policy progress and cross-track columns; 4: ice columns
 # The settings that change a cell's result (the rig's own numerics are fixed by the
 # code: gimball_env.rig.RIG_SIM, recorded under "rig").
-RESULT_SETTINGS = ("duration", "theta", "omega_dot", "omega_end", "brake_decel", "policy")  # (ice_mu, like mu, is a grid axis: in each cell key)
+RESULT_SETTINGS = (
+    "duration",
+    "theta",
+    "omega_dot",
+    "omega_end",
+    "brake_decel",
+    "policy",
+)  # (ice_mu, like mu, is a grid axis: in each cell key)
 
 
 class StoreError(Exception):
@@ -96,11 +137,15 @@ def read_rows(path: Path) -> tuple[list[dict], list[str]]:
         if expected.startswith(header) and len(lines) <= 2 and not "".join(lines[1:]).strip():
             return [], []  # a header cut short: nothing was recorded
         if header.split(",") == DATA_COLUMNS:
-            raise StoreError(f"{path} was written by an older version of the sweep (no row checksums): its rows "
-                             "cannot be checked. Move it away or use another --out")  # fmt: skip
+            raise StoreError(
+                f"{path} was written by an older version of the sweep (no row checksums): its rows "
+                "cannot be checked. Move it away or use another --out"
+            )
         if header.startswith("cell,mu,"):
-            raise StoreError(f"{path} was written by another version of the sweep (its columns differ from this "
-                             "version's): move it away or use another --out")  # fmt: skip
+            raise StoreError(
+                f"{path} was written by another version of the sweep (its columns differ from this "
+                "version's): move it away or use another --out"
+            )
         raise StoreError(f"{path} is not a slip-sweep table (its header is not the sweep's columns)")
     rows, damaged = [], []
     for n, fields in enumerate(csv.reader(io.StringIO("\n".join(lines[1:]))), start=2):
@@ -131,8 +176,11 @@ def result_settings(args_or_cell) -> dict:
     from gimball_env.rig import RIG_SIM
 
     settings = {k: getattr(args_or_cell, k) for k in RESULT_SETTINGS}
-    settings["rig"] = {"timestep": RIG_SIM.timestep, "integrator": RIG_SIM.integrator,
-                       "solref_factor": RIG_SIM.solref_factor}  # fmt: skip
+    settings["rig"] = {
+        "timestep": RIG_SIM.timestep,
+        "integrator": RIG_SIM.integrator,
+        "solref_factor": RIG_SIM.solref_factor,
+    }
     settings["store_version"] = STORE_VERSION
     return settings
 
@@ -149,12 +197,19 @@ def check_resume(out: Path, settings: dict):
     except (OSError, ValueError) as e:
         raise StoreError(f"{path} is not readable JSON ({e}); move it away or use another --out") from None
     stored = stored.get("results", stored)  # version 1 kept the settings at the top level
-    diff = [f"{k}: {stored.get(k, '<absent>')!r} in {path.name}, {v!r} now" for k, v in settings.items()
-            if stored.get(k, "<absent>") != v]  # fmt: skip
+    diff = [
+        f"{k}: {stored.get(k, '<absent>')!r} in {path.name}, {v!r} now"
+        for k, v in settings.items()
+        if stored.get(k, "<absent>") != v
+    ]
     if diff:
-        raise StoreError(f"--resume: {out} holds results computed with other settings ({'; '.join(diff)}). "
-                         "Rerun with the stored settings, or use another --out")  # fmt: skip
+        raise StoreError(
+            f"--resume: {out} holds results computed with other settings ({'; '.join(diff)}). "
+            "Rerun with the stored settings, or use another --out"
+        )
 
 
 def write_settings(out: Path, settings: dict, invocation: dict):
-    atomic_write_text(Path(out) / "settings.json", json.dumps({"results": settings, "invocation": invocation}, indent=1))
+    atomic_write_text(
+        Path(out) / "settings.json", json.dumps({"results": settings, "invocation": invocation}, indent=1)
+    )

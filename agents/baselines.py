@@ -181,7 +181,7 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
     """Read and check a manifest: every entry, before anything runs or is written. A mistake
     is a UsageError naming the entry and the key."""
     from agents.training import ALGOS, load_hyperparams
-    from agents.protocol import TRAIN_SEED_LIMIT
+    from agents.seeds import TRAIN_SEED_LIMIT
 
     path = Path(path)
     try:

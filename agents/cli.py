@@ -22,3 +22,13 @@ def make_env(env_id: str, **kwargs):
     if multiprocessing.parent_process() is not None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     return gym.make(env_id, **kwargs)
+
+
+def check_env_id(env_id: str) -> None:
+    """A UsageError naming ``--env-id`` unless ``env_id`` is a registered Gymnasium id."""
+    import gymnasium as gym
+
+    try:
+        gym.spec(env_id)
+    except gym.error.Error as e:
+        raise UsageError(f"--env-id: {e}") from None

@@ -19,11 +19,10 @@ import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 
 import gimball_env  # noqa: F401  (registers GimBall-v0)
-from agents.cli import ArgumentParser, UsageError, check_kwargs, parse_kv, run as run_cli
+from agents.cli import ArgumentParser, UsageError, check_env_id, check_kwargs, parse_kv, run as run_cli
 from gimball_env.cli import console_entry
 from agents.runs import (
     frame_stack,
@@ -41,8 +40,10 @@ from gimball_env.paths import PATHS
 
 from agents.protocol import TIGHT_BEND_ACCEL  # noqa: F401  (defined with the protocol's metrics)
 from agents.controllers import CONTROLLERS, ROBOT_SETS
+from agents.seeds import QUICK_CHECK_SEED
 
-HELD_OUT_SEED = 1000  # training uses seeds < 1000 (train.py: seed, seed + 10000 for its eval env... see README)
+# the quick check's first seed: not a held-out set (agents/seeds.py says why; the protocol's sets are)
+HELD_OUT_SEED = QUICK_CHECK_SEED
 
 
 @dataclass
@@ -375,7 +376,12 @@ def build_parser():
     ap.add_argument("--contact", nargs="+", default=["point"], choices=["point", "patch"], help="contact models")
     ap.add_argument("--path", default="random", choices=list(PATHS), help="reference path")
     ap.add_argument("--episodes", type=int, default=5, help="episodes per (contact, mu) cell")
-    ap.add_argument("--seed", type=int, default=HELD_OUT_SEED, help="first held-out seed")
+    ap.add_argument(
+        "--seed",
+        type=int,
+        default=HELD_OUT_SEED,
+        help="first seed of the quick check (not a held-out set: agents/seeds.py; the protocol's sets are)",
+    )
     ap.add_argument(
         "--env-kwargs",
         nargs="*",
@@ -418,7 +424,7 @@ def _main(argv=None):
         check_kwargs(kw)
     env_id = policy_env_id(policy, args.env_id)
     if args.env_id is not None:
-        _check_env_id(env_id)
+        check_env_id(env_id)
     rows = [run_episodes(policy, kw, args.episodes, args.seed, env_id=env_id)[0] for kw in grid]
     print(
         f"policy: {getattr(policy, 'name', args.policy[0])}, {env_id}, task: {task or 'defaults'}, path: {args.path}, "
@@ -456,7 +462,7 @@ def _protocol(args, extra: dict):
             "aggregates runs of one task"
         )
     env_id = policy_env_id(policies[0], args.env_id)
-    _check_env_id(env_id)
+    check_env_id(env_id)
     for key in ("friction", "contact_model"):
         if key in {**task, **extra}:
             raise UsageError(f"--env-kwargs {key}: the protocol sets it per bucket")
@@ -491,13 +497,6 @@ def _one_torch_thread():
     except ImportError:  # (the analytic controllers need no torch)
         return
     torch.set_num_threads(1)
-
-
-def _check_env_id(env_id: str):
-    try:
-        gym.spec(env_id)
-    except gym.error.Error as e:
-        raise UsageError(f"--env-id: {e}") from None
 
 
 cli = console_entry(main)  # the console script (pyproject.toml)

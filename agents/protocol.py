@@ -71,6 +71,7 @@ import numpy as np
 import gimball_env  # noqa: F401
 from agents.controllers import ROBOT_SETS
 from agents.rollout import DEFAULT_ENVS, play
+from agents.seeds import TEST_SEED, TRAIN_SEED_LIMIT, VALIDATION_SEED  # noqa: F401  (re-exported: imported from here)
 from gimball_env.params import GRAVITY
 from gimball_env.task import REFERENCE_SHARE
 
@@ -79,13 +80,8 @@ from gimball_env.task import REFERENCE_SHARE
 # paths at every mu, so the speed there shows whether a policy slows down where friction demands
 # it (agents.evaluate imports it from here; the protocol imports nothing of agents.evaluate).
 TIGHT_BEND_ACCEL = 0.05 * GRAVITY
-TEST_SEED = 10**9
-TRAIN_SEED_LIMIT = 10**8  # train.py --seed must stay below this
-# Validation episodes (choosing which training seed to ship: agents.ship) reset with seeds from
-# here: above every seed training derives (its --seed < 10^8, plus 10,000 for its evaluation env,
-# plus the steps done on --resume) and below the test set's, so a choice made on them has seen
-# neither the training episodes nor the test set.
-VALIDATION_SEED = 5 * 10**8
+# (TEST_SEED, VALIDATION_SEED: the test and validation sets' first seeds, from agents/seeds.py,
+# which states the rule between every seed range)
 CURVATURE_BUCKETS = {"gentle": (0.0, 0.4), "medium": (0.4, 0.7), "tight": (0.7, math.inf)}  # 1/m, largest |curvature|
 FRICTION_BUCKETS = {"low": 0.05, "mid": 0.2, "high": 1.0}
 CONTACTS = ("point", "patch")

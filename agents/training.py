@@ -29,7 +29,8 @@ from pathlib import Path
 
 import yaml
 
-from agents.cli import UsageError, check_kwargs, make_env
+from agents.cli import UsageError, check_env_id, check_kwargs, make_env
+from agents.seeds import EVAL_SEED_OFFSET, TRAIN_SEED_LIMIT, VALIDATION_SEED
 from agents.runs import (
     ALGOS,
     algo_class,
@@ -392,8 +393,6 @@ def plan_run(args: TrainRequest) -> Plan:
     for name in ("eval_freq", "eval_episodes", "checkpoint_freq"):
         if getattr(args, name) < 0 or (name == "eval_episodes" and args.eval_episodes < 1):
             raise UsageError(f"--{name.replace('_', '-')} must be >= {1 if name == 'eval_episodes' else 0}")
-    from agents.protocol import TRAIN_SEED_LIMIT
-
     if args.seed is not None and not 0 <= args.seed < TRAIN_SEED_LIMIT:
         raise UsageError(
             f"--seed must be in [0, {TRAIN_SEED_LIMIT}): seeds from 10^9 are the held-out test set's "
@@ -412,7 +411,7 @@ def plan_run(args: TrainRequest) -> Plan:
         env_kwargs = cli_kwargs or {}
         algo = args.algo or "ppo"
         hp_file = args.hyperparams or HYPERPARAMS_DIR / f"{algo}.yml"
-        _check_env_id(env_id)
+        check_env_id(env_id)
         hp = resolve_hyperparams(
             load_hyperparams(hp_file, env_id), args.n_envs, args.timesteps, f"--hyperparams {hp_file}", algo
         )
@@ -528,12 +527,10 @@ def plan_run(args: TrainRequest) -> Plan:
             )
         if seed is None:  # continue the env streams instead of replaying the run's first episodes
             seed = int(resume.config.get("seed") or 0) + resume.steps
-    from agents.protocol import VALIDATION_SEED
-
-    if seed + 10_000 + hp.n_envs > VALIDATION_SEED:  # (a resumed run's seed grows with its steps)
+    if seed + EVAL_SEED_OFFSET + hp.n_envs > VALIDATION_SEED:  # (a resumed run's seed grows with its steps)
         raise UsageError(
-            f"--seed: this run would seed its envs up to {seed + 10_000 + hp.n_envs}, into the "
-            f"validation seeds from {VALIDATION_SEED} (agents/protocol.py): pass a smaller --seed"
+            f"--seed: this run would seed its envs up to {seed + EVAL_SEED_OFFSET + hp.n_envs}, into the "
+            f"validation seeds from {VALIDATION_SEED} (agents/seeds.py): pass a smaller --seed"
         )
     init = None
     if args.trained_agent is not None:
@@ -559,15 +556,6 @@ def _vec_env_kind(args, env_id: str) -> str:
     if args.vec_env not in (None, "batch") and args.nthread:
         raise UsageError(f"--nthread applies to --vec-env batch, not {args.vec_env}")
     return args.vec_env or ("batch" if batched else "dummy")
-
-
-def _check_env_id(env_id: str):
-    import gymnasium as gym
-
-    try:
-        gym.spec(env_id)
-    except gym.error.Error as e:
-        raise UsageError(f"--env-id: {e}") from None
 
 
 def _repo_relative(path: Path) -> str:
@@ -719,7 +707,7 @@ def train(plan: Plan) -> Path:
         venv = make_batch_env(env_id, env_kwargs, hp.n_envs, plan.seed, args.nthread)
         # the evaluation's episodes side by side, one env each (SB3's evaluate_policy gives
         # env i of n the i-th of n episodes); stepped while training waits, on every thread
-        eval_env = make_batch_env(env_id, env_kwargs, args.eval_episodes, plan.seed + 10_000, args.nthread)
+        eval_env = make_batch_env(env_id, env_kwargs, args.eval_episodes, plan.seed + EVAL_SEED_OFFSET, args.nthread)
     else:
         vec_cls = SubprocVecEnv if plan.vec_env == "subproc" else DummyVecEnv
         env_kwargs_with_id = {"env_id": env_id, **env_kwargs}
@@ -727,7 +715,7 @@ def train(plan: Plan) -> Path:
             make_env, n_envs=hp.n_envs, seed=plan.seed, env_kwargs=env_kwargs_with_id, vec_env_cls=vec_cls
         )
         eval_env = make_vec_env(
-            make_env, n_envs=args.eval_episodes, seed=plan.seed + 10_000, env_kwargs=env_kwargs_with_id
+            make_env, n_envs=args.eval_episodes, seed=plan.seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs_with_id
         )  # (the batch's episodes: the same seeds)
 
     if hp.entry.get("vec_env_wrapper") is not None:  # (the zoo's key) e.g. the residual over the model-based controller

@@ -141,3 +141,18 @@ def test_the_observation_counts_and_the_path_growth_quoted_are_the_codes():
         r"it starts ([0-9.]+) m beyond its growth margin.*?grows by a factor of ([0-9.]+)", env_doc, re.S
     )
     assert growth and (float(growth.group(1)), float(growth.group(2))) == (START_PATH_LENGTH, PATH_GROWTH)
+
+
+def test_the_readme_layout_names_every_module():
+    """A newcomer finds every module from the README's Layout: each .py of gimball_env/, its
+    slip_sweep/ and agents/ (their __init__ and __main__ aside) is named there."""
+    text = (ROOT / "README.md").read_text()
+    layout = text[text.index("## Layout") :]
+    layout = layout[: layout.index("```", layout.index("```") + 3)]
+    missing = [
+        str(p.relative_to(ROOT))
+        for folder in ("gimball_env", "gimball_env/slip_sweep", "agents")
+        for p in sorted((ROOT / folder).glob("*.py"))
+        if p.name not in ("__init__.py", "__main__.py") and p.name not in layout
+    ]
+    assert not missing, missing

@@ -70,6 +70,12 @@ def test_the_test_set_is_fixed_bucketed_and_disjoint_from_training():
     val = pr.held_out_set("GimBallFast-v0", {}, 3, start=pr.VALIDATION_SEED)
     flat = [x for v in val.values() for x in v]
     assert all(pr.VALIDATION_SEED <= x < pr.VALIDATION_SEED + pr.MAX_SCAN < pr.TEST_SEED for x in flat)
+    # the ranges are agents.seeds' (defined once): a training run's seeds, its evaluation envs'
+    # offset included, stay below the validation set's
+    from agents import seeds as sd
+
+    assert (pr.TEST_SEED, pr.VALIDATION_SEED) == (sd.TEST_SEED, sd.VALIDATION_SEED)
+    assert sd.TRAIN_SEED_LIMIT + sd.EVAL_SEED_OFFSET < sd.VALIDATION_SEED
     for name, (lo, hi) in pr.CURVATURE_BUCKETS.items():
         for seed in val[name]:
             env.reset(seed=seed)

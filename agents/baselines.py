@@ -1578,7 +1578,7 @@ def build_parser():
                 help="record anew each run that does not reproduce its record (another machine's or other "
                 "versions'), replacing that record whole, and render the pages again",
             )
-        r.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
+        _manifest_args(r)
         r.add_argument(
             "--only", nargs="+", metavar="NAME", help="only these baselines (and the parents they start from)"
         )
@@ -1592,11 +1592,39 @@ def build_parser():
         r.add_argument("--workers", type=int, default=None, help="runs at once (default: the CPU count)")
         r.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster (local: a local one)")
     p = sub.add_parser("report", help="render the pages and figures from the recorded runs")
-    p.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
+    _manifest_args(p)
     p.add_argument("--check", action="store_true", help="write nothing: exit 1 if a page differs from its render")
     s = sub.add_parser("list", help="each run, its hash and whether it is recorded")
-    s.add_argument("manifest", nargs="?", type=Path, default=MANIFEST)
+    _manifest_args(s)
     return ap
+
+
+def _manifest_args(p) -> None:
+    p.add_argument(
+        "manifest", nargs="?", type=Path, default=None, help="default: the checkout's agents/baselines.yml (--root)"
+    )
+    p.add_argument(
+        "--root",
+        type=Path,
+        default=None,
+        help="the checkout whose manifest and records to use (default: the current folder if it is one, else "
+        "the checkout this package runs from)",
+    )
+
+
+def checkout_manifest(root: Path | None) -> Path:
+    """The manifest of a checkout, ``<root>/agents/baselines.yml`` beside its ``benchmarks/results``:
+    ``root``, else the current folder, else the checkout this package runs from. An installed
+    package is no checkout (its records are not installed): a UsageError says so in one line."""
+    for base in [root] if root is not None else [Path.cwd(), REPO]:
+        manifest = base / "agents" / "baselines.yml"
+        if manifest.is_file() and (base / "benchmarks" / "results").is_dir():
+            return manifest
+    where = f"--root {root} is not" if root is not None else f"neither the current folder ({Path.cwd()}) nor {REPO} is"
+    raise UsageError(
+        f"{where} a checkout of the GimBall repository (agents/baselines.yml beside benchmarks/results/): the "
+        "pipeline's records live in a clone, not in the installed package; run it from a clone's root or pass --root"
+    )
 
 
 def main(argv=None):
@@ -1605,7 +1633,7 @@ def main(argv=None):
 
 def _main(argv=None):
     args = build_parser().parse_args(argv)
-    m = load_manifest(args.manifest)
+    m = load_manifest(args.manifest if args.manifest is not None else checkout_manifest(args.root))
     if args.command == "list":
         for j in jobs_of(m):
             here = j.baseline.trained and trained_run(j, m) is not None

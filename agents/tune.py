@@ -10,6 +10,18 @@ and hyperparameter entry) with some of PPO's hyperparameters drawn by Optuna's T
 validation seeds, ``--validation-episodes`` each: never the test set), by success rate, ties
 by mean return, as ``agents.ship`` ranks seeds.
 
+``--space cost`` searches what a run costs instead: the batch's envs (``n_envs``), the rollout
+(``n_steps``), the minibatch, the epochs and the learning rate, scored on two objectives, the
+validation success and the trial's CPU seconds (Optuna's multi-objective TPE). Its pick is the
+cheapest trial of the Pareto front whose validation success is at least the entry's own (trial
+0), written to ``<results>/tuning/<baseline>_cost.yml`` with every trial's CPU and wall seconds:
+
+    python -m agents.tune fast_v3_told --space cost --trials 10 --timesteps 1000000 --workers 2
+
+``--workers N`` runs N processes on the one study (Optuna's shared storage), each a trial at a
+time, until the study holds ``--trials`` finished trials (one more may finish, as a worker's last
+trial was under way when the count was reached).
+
 The study lives in a SQLite file under the manifest's runs (``<runs>/tune/<baseline>.db``), so
 a killed search continues where it was: finished trials are kept, a trial that was cut off is
 marked failed and the search goes on to ``--trials`` finished ones. The trials and the best
@@ -33,114 +45,258 @@ from gimball_env.cli import console_entry
 from gimball_env.files import atomic_write_text
 
 TUNED = ("learning_rate", "n_epochs", "batch_size", "gamma", "gae_lambda", "clip_range", "ent_coef")
+# --space cost: what a run's cost depends on (the batch's envs and rollout, the update's epochs and
+# minibatches) and the learning rate that a larger batch may want, scored on success and CPU seconds
+COST_TUNED = ("n_envs", "n_steps", "batch_size", "n_epochs", "learning_rate")
 
 
-def sample_ppo_params(trial) -> dict:
+def sample_ppo_params(trial, space: str = "ppo") -> dict:
     """PPO's hyperparameters for one trial (the rl-zoo's sample_ppo_params, its ranges around
-    this project's PPO entry)."""
+    this project's PPO entry; ``space="cost"``: COST_TUNED's)."""
+    keys, choices, bounds = SPACES[space]
     out = {}
-    for key in TUNED:
-        if key in CHOICES:
-            out[key] = trial.suggest_categorical(key, list(CHOICES[key]))
+    for key in keys:
+        if key in choices:
+            out[key] = trial.suggest_categorical(key, list(choices[key]))
         else:
-            out[key] = trial.suggest_float(key, *BOUNDS[key], log=True)
+            out[key] = trial.suggest_float(key, *bounds[key], log=True)
     return out
 
 
 # The search space's choices and bounds (sample_ppo_params'), to place the entry's own values in it
-CHOICES = {"n_epochs": (5, 10, 20), "batch_size": (128, 256, 512), "gamma": (0.98, 0.99, 0.995),
-           "gae_lambda": (0.9, 0.95, 0.98), "clip_range": (0.1, 0.2, 0.3)}  # fmt: skip
+CHOICES = {
+    "n_epochs": (5, 10, 20),
+    "batch_size": (128, 256, 512),
+    "gamma": (0.98, 0.99, 0.995),
+    "gae_lambda": (0.9, 0.95, 0.98),
+    "clip_range": (0.1, 0.2, 0.3),
+}
 BOUNDS = {"learning_rate": (1e-4, 1e-3), "ent_coef": (1e-8, 1e-2)}
+COST_CHOICES = {
+    "n_envs": (8, 16, 32, 64),
+    "n_steps": (64, 128, 256, 512),
+    "batch_size": (256, 512, 1024, 2048),
+    "n_epochs": (3, 5, 10),
+}
+SPACES = {"ppo": (TUNED, CHOICES, BOUNDS), "cost": (COST_TUNED, COST_CHOICES, BOUNDS)}
 
 
-def start_params(entry: dict) -> dict:
+def start_params(entry: dict, space: str = "ppo") -> dict:
     """The baseline's own hyperparameters as a point of the search space, Optuna's first trial
     (``enqueue_trial``): the search starts from what the manifest trains, so its best trial is
     at least as good on validation as the entry at the same steps. A value outside the space is
     left to the sampler; an entropy coefficient of 0 is the space's floor, 1e-8 (the same PPO to
     float rounding: its entropy bonus is 1e-8 times an entropy of order 1)."""
+    keys, choices, bounds = SPACES[space]
     out = {}
-    for key in TUNED:
+    for key in keys:
         if key not in entry:
             continue
-        value = float(entry[key]) if key in BOUNDS else entry[key]
-        if key in CHOICES and value in CHOICES[key]:
+        value = float(entry[key]) if key in bounds else entry[key]
+        if key in choices and value in choices[key]:
             out[key] = value
-        elif key in BOUNDS:
-            lo, hi = BOUNDS[key]
+        elif key in bounds:
+            lo, hi = bounds[key]
             value = lo if key == "ent_coef" and value == 0.0 else value
             if lo <= value <= hi:
                 out[key] = value
     return out
 
 
-def tune(name: str, trials: int, timesteps: int, manifest: Path | None = None, validation_episodes: int = 1,
-         seed: int = 0, say=print) -> dict:  # fmt: skip
-    """Run the search to ``trials`` finished trials; returns what it writes to ``<results>/tuning/<name>.yml``."""
+class _Objective:
+    """One trial: train the baseline's entry with the trial's hyperparameters, score it on the
+    validation set. Picklable, so that ``--workers`` processes each run trials of one study."""
+
+    def __init__(self, baseline, folder: Path, timesteps: int, seed: int, validation_episodes: int, space: str):
+        self.b, self.folder, self.timesteps, self.seed = baseline, folder, timesteps, seed
+        self.validation_episodes, self.space = validation_episodes, space
+
+    def __call__(self, trial):
+        import os
+
+        from agents import training
+        from agents.evaluate import SB3Policy, _one_torch_thread
+        from agents.protocol import validation_scores
+
+        _one_torch_thread()
+        b = self.b
+        entry = {**b.hyperparams_entry, **sample_ppo_params(trial, self.space), "n_timesteps": self.timesteps}
+        with tempfile.TemporaryDirectory(dir=self.folder) as tmp:
+            hp = Path(tmp) / "hp.yml"
+            hp.write_text(yaml.safe_dump({b.env_id: entry}))
+            request = training.TrainRequest(
+                env_id=b.env_id,
+                algo="ppo",
+                env_kwargs=dict(b.env_kwargs),
+                timesteps=self.timesteps,
+                seed=self.seed,
+                hyperparams=hp,
+                log_dir=self.folder / f"trial_{trial.number}",
+                no_progress=True,
+                eval_freq=0,
+                checkpoint_freq=0,
+            )
+            c0 = os.times()
+            run = training.run(request)
+            c1 = os.times()
+        cpu = (c1.user - c0.user) + (c1.system - c0.system)  # this process's, every thread: one trial at a time
+        wall = float(yaml.safe_load((run / "train_summary.yml").read_text())["wall_seconds"])
+        policy = SB3Policy(run / f"{b.env_id}.zip")
+        score = validation_scores(policy, b.env_id, policy.task, self.validation_episodes)
+        trial.set_user_attr("success", score["success"])
+        trial.set_user_attr("return", score["return"])
+        trial.set_user_attr("episodes", score["episodes"])
+        trial.set_user_attr("cpu_seconds", cpu)
+        trial.set_user_attr("wall_seconds", wall)
+        print(
+            f"trial {trial.number}: validation success {100 * score['success']:.1f} %, return "
+            f"{score['return']:.1f}, {cpu:.0f} CPU s",
+            flush=True,
+        )
+        value = score["success"] + 1e-6 * math.tanh(score["return"] / 1e4)  # (ties broken by return)
+        return (value, cpu) if self.space == "cost" else value
+
+
+def _work(study_name: str, storage: str, objective, trials: int, seed: int) -> None:
+    """A worker process: trials of the shared study until it holds ``trials`` finished ones."""
+    import optuna
+    from optuna.study import MaxTrialsCallback
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.load_study(study_name=study_name, storage=storage, sampler=optuna.samplers.TPESampler(seed=seed))
+    done = (optuna.trial.TrialState.COMPLETE,)
+    if len(study.get_trials(deepcopy=False, states=done)) < trials:
+        study.optimize(objective, callbacks=[MaxTrialsCallback(trials, states=done)])
+
+
+def tune(
+    name: str,
+    trials: int,
+    timesteps: int,
+    manifest: Path | None = None,
+    validation_episodes: int = 1,
+    seed: int = 0,
+    say=print,
+    space: str = "ppo",
+    workers: int = 1,
+) -> dict:
+    """Run the search to ``trials`` finished trials; returns what it writes to
+    ``<results>/tuning/<name>.yml`` (``space="cost"``: ``<name>_cost.yml``)."""
     import optuna
 
     from agents import baselines as bl
-    from agents import training
-    from agents.evaluate import SB3Policy, _one_torch_thread
-    from agents.protocol import validation_scores
 
     m = bl.load_manifest(manifest or bl.MANIFEST)
     b = next((x for x in m.baselines if x.name == name), None)
     if b is None or not b.trained or b.algo != "ppo":
-        raise UsageError(f"baseline: {name!r} is not a PPO baseline of {m.path} (those are "
-                         f"{[x.name for x in m.baselines if x.trained and x.algo == 'ppo']})")  # fmt: skip
-    for what, value, lo in (("--trials", trials, 1), ("--timesteps", timesteps, 1),
-                            ("--validation-episodes", validation_episodes, 1)):  # fmt: skip
+        raise UsageError(
+            f"baseline: {name!r} is not a PPO baseline of {m.path} (those are "
+            f"{[x.name for x in m.baselines if x.trained and x.algo == 'ppo']})"
+        )
+    for what, value, lo in (
+        ("--trials", trials, 1),
+        ("--timesteps", timesteps, 1),
+        ("--validation-episodes", validation_episodes, 1),
+        ("--workers", workers, 1),
+    ):
         if value < lo:
             raise UsageError(f"{what} must be >= {lo}, got {value}")
-    folder = m.runs / "tune" / name
+    if space not in SPACES:
+        raise UsageError(f"--space must be one of {sorted(SPACES)}, got {space!r}")
+    study_name = name if space == "ppo" else f"{name}_{space}"
+    folder = m.runs / "tune" / study_name
     folder.mkdir(parents=True, exist_ok=True)
+    storage = f"sqlite:///{folder / 'study.db'}"
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(study_name=name, storage=f"sqlite:///{folder / 'study.db'}", load_if_exists=True,
-                                direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))  # fmt: skip
+    directions = ["maximize", "minimize"] if space == "cost" else ["maximize"]
+    study = optuna.create_study(
+        study_name=study_name,
+        storage=storage,
+        load_if_exists=True,
+        directions=directions,
+        sampler=optuna.samplers.TPESampler(seed=seed),
+    )
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):  # cut off by a kill
         study.tell(t.number, state=optuna.trial.TrialState.FAIL)
-    start = start_params(b.hyperparams_entry)
+    start = start_params(b.hyperparams_entry, space)
     if start and not study.get_trials(deepcopy=False):  # a new study: its first trial is the entry itself
         study.enqueue_trial(start)
-    _one_torch_thread()
+    objective = _Objective(b, folder, timesteps, seed, validation_episodes, space)
+    if workers == 1:
+        _work(study_name, storage, objective, trials, seed)
+    else:  # processes (the trials are CPU-bound Python), each with its own sampler seed
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
 
-    def objective(trial) -> float:
-        entry = {**b.hyperparams_entry, **sample_ppo_params(trial), "n_timesteps": timesteps}
-        with tempfile.TemporaryDirectory(dir=folder) as tmp:
-            hp = Path(tmp) / "hp.yml"
-            hp.write_text(yaml.safe_dump({b.env_id: entry}))
-            request = training.TrainRequest(env_id=b.env_id, algo="ppo", env_kwargs=dict(b.env_kwargs),
-                                            timesteps=timesteps, seed=seed, hyperparams=hp,
-                                            log_dir=folder / f"trial_{trial.number}", no_progress=True, eval_freq=0,
-                                            checkpoint_freq=0)  # fmt: skip
-            run = training.run(request)
-        policy = SB3Policy(run / f"{b.env_id}.zip")
-        score = validation_scores(policy, b.env_id, policy.task, validation_episodes)
-        trial.set_user_attr("return", score["return"])
-        trial.set_user_attr("episodes", score["episodes"])
-        say(f"trial {trial.number}: validation success {100 * score['success']:.1f} %, return {score['return']:.1f}")
-        return score["success"] + 1e-6 * math.tanh(score["return"] / 1e4)  # (ties broken by return)
-
-    done = len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
-    if done < trials:
-        study.optimize(objective, n_trials=trials - done)
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+            for f in [pool.submit(_work, study_name, storage, objective, trials, seed + k) for k in range(workers)]:
+                f.result()
     complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
-    best = max(complete, key=lambda t: t.value)
     trial0 = next((t for t in complete if t.number == 0), None)
-    out = {"baseline": name, "env_id": b.env_id, "env_kwargs": b.env_kwargs, "budget": {"trials": trials,
-           "timesteps_per_trial": timesteps, "validation_episodes_per_cell": validation_episodes, "seed": seed},
-           "sampler": "optuna TPESampler", "objective": "validation success rate, ties broken by mean return",
-           "start": ({"number": 0, "params": start} if start and trial0 is not None
-                     and all(trial0.params.get(k) == v for k, v in start.items()) else None),
-           "trials": [{"number": t.number, "params": t.params, "success": round(t.value, 6),
-                       "return": round(t.user_attrs.get("return", math.nan), 2)} for t in complete],
-           "best": {"number": best.number, "hyperparams": {b.env_id: {**b.hyperparams_entry, **best.params}}}}  # fmt: skip
-    path = bl.tuning_results(m, name)  # (<results>/tuning/: the page shows it where the manifest's tuning names it)
+    if space == "cost":
+        best, front = _cheapest_as_good(study, trial0)
+    else:
+        best, front = max(complete, key=lambda t: t.value), None
+    out = {
+        "baseline": name,
+        "env_id": b.env_id,
+        "env_kwargs": b.env_kwargs,
+        "budget": {
+            "trials": trials,
+            "timesteps_per_trial": timesteps,
+            "validation_episodes_per_cell": validation_episodes,
+            "seed": seed,
+        },
+        "sampler": "optuna TPESampler",
+        "objective": (
+            "validation success rate (ties broken by mean return) and the trial's CPU seconds; best: the cheapest "
+            "trial of the Pareto front whose success is at least the entry's (trial 0)"
+            if space == "cost"
+            else "validation success rate, ties broken by mean return"
+        ),
+        "start": (
+            {"number": 0, "params": start}
+            if start and trial0 is not None and all(trial0.params.get(k) == v for k, v in start.items())
+            else None
+        ),
+        "trials": [
+            {
+                "number": t.number,
+                "params": t.params,
+                "success": round(t.user_attrs.get("success", t.values[0]), 6),
+                "return": round(t.user_attrs.get("return", math.nan), 2),
+                **(
+                    {
+                        "cpu_seconds": round(t.user_attrs.get("cpu_seconds", math.nan), 1),
+                        "wall_seconds": round(t.user_attrs.get("wall_seconds", math.nan), 1),
+                    }
+                    if space == "cost"
+                    else {}
+                ),
+            }
+            for t in complete
+        ],
+        **({"pareto_front": [t.number for t in front]} if front is not None else {}),
+        "best": {"number": best.number, "hyperparams": {b.env_id: {**b.hyperparams_entry, **best.params}}},
+    }
+    path = bl.tuning_results(
+        m, study_name
+    )  # (<results>/tuning/: the page shows it where the manifest's tuning names it)
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, yaml.safe_dump(bl._plain(out), sort_keys=False, allow_unicode=True))
-    say(f"best: trial {best.number}, validation success {100 * best.value:.1f} %; wrote {path}")
+    say(
+        f"best: trial {best.number}, validation success {100 * best.user_attrs.get('success', best.values[0]):.1f} %; wrote {path}"
+    )
     return out
+
+
+def _cheapest_as_good(study, trial0):
+    """The cost search's pick: of the Pareto front (success up, CPU seconds down), the cheapest
+    trial whose success is at least the entry's (trial 0), else the front's most successful."""
+    front = sorted(study.best_trials, key=lambda t: t.values[1])
+    floor = trial0.values[0] if trial0 is not None else -math.inf
+    good = [t for t in front if t.values[0] >= floor]
+    return (good[0] if good else max(front, key=lambda t: t.values[0])), front
 
 
 def main(argv=None):
@@ -151,9 +307,29 @@ def main(argv=None):
     ap.add_argument("--validation-episodes", type=int, default=1, help="validation episodes per protocol cell")
     ap.add_argument("--manifest", type=Path, default=None, help="default: agents/baselines.yml")
     ap.add_argument("--seed", type=int, default=0, help="the trials' training seed and the sampler's")
+    ap.add_argument(
+        "--space",
+        choices=sorted(SPACES),
+        default="ppo",
+        help="ppo: the learning hyperparameters (the zoo's), by validation success; cost: the batch's envs and "
+        "rollout, the epochs, minibatch and learning rate, by validation success and CPU seconds (default ppo)",
+    )
+    ap.add_argument("--workers", type=int, default=1, help="processes running trials of the study at once (default 1)")
     a = ap.parse_args(argv)
-    return run_cli("python -m agents.tune", lambda _: tune(a.baseline, a.trials, a.timesteps, a.manifest,
-                                                           a.validation_episodes, a.seed), None)  # fmt: skip
+    return run_cli(
+        "python -m agents.tune",
+        lambda _: tune(
+            a.baseline,
+            a.trials,
+            a.timesteps,
+            a.manifest,
+            a.validation_episodes,
+            a.seed,
+            space=a.space,
+            workers=a.workers,
+        ),
+        None,
+    )
 
 
 cli = console_entry(main)

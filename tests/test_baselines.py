@@ -893,3 +893,36 @@ def test_a_v3_jobs_hash_holds_its_registered_task_and_older_ids_keep_theirs(monk
         spec = gym.spec(env_id)
         monkeypatch.setattr(spec, "kwargs", {**spec.kwargs, "slip_weight": 6.0})
     assert v3.hash != before[0] and v2.hash == before[1]
+
+
+def test_the_cost_search_picks_the_cheapest_trial_that_succeeds_as_often_as_the_entry():
+    """agents.tune --space cost: of the Pareto front (success up, CPU seconds down), the cheapest
+    trial whose validation success is at least the entry's (trial 0); where none is, the front's
+    most successful. Trials made by hand (optuna.trial.create_trial) with known values."""
+    import optuna
+
+    from agents import tune
+
+    dist = optuna.distributions.CategoricalDistribution([8, 16, 32, 64])
+
+    def study_of(points):
+        study = optuna.create_study(directions=["maximize", "minimize"])
+        for n_envs, (success, cpu) in points:
+            study.add_trial(
+                optuna.trial.create_trial(
+                    params={"n_envs": n_envs}, distributions={"n_envs": dist}, values=[success, cpu]
+                )
+            )
+        return study
+
+    # trial 0 (the entry) 0.7 at 380 s; trial 2 as good at 250 s; trial 3 cheaper but worse; trial 1 dominated
+    study = study_of([(8, (0.7, 380.0)), (16, (0.6, 400.0)), (32, (0.72, 250.0)), (64, (0.1, 200.0))])
+    best, front = tune._cheapest_as_good(study, study.trials[0])
+    assert best.number == 2 and sorted(t.number for t in front) == [2, 3]
+    # nothing as good as the entry but the entry itself: the entry
+    study = study_of([(8, (0.7, 380.0)), (64, (0.1, 200.0))])
+    assert tune._cheapest_as_good(study, study.trials[0])[0].number == 0
+    # the cost space places the entry's own cost knobs in it (64 steps is in it; 3e-4 within the bounds)
+    assert tune.start_params(
+        {"n_envs": 8, "n_steps": 512, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.99}, "cost"
+    ) == {"n_envs": 8, "n_steps": 512, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4}

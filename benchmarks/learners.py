@@ -1,0 +1,279 @@
+"""The learner's own cost: the ladder's PPO entry against its candidates, side by side in one run.
+
+    python benchmarks/learners.py                       # -> benchmarks/results/learners.md (+ .json)
+    python benchmarks/learners.py --steps 200000 --seeds 0 --out /tmp/l.md   # a quick look
+
+Each candidate trains PPO told mu on ``GimBallFast-v3`` (the ladder's ``fast_v3_told`` rung, the
+v3 step) for ``--steps`` steps, in a process of its own, ``--workers`` at a time on this
+machine's cores (2 at a time here, so each number is measured beside another candidate's run, as
+the pipeline runs the ladder). It records the run's wall time (its ``learn``), the process's CPU
+seconds over the same span (``os.times``: every thread, user and system), and the model's
+validation success and return (``agents.protocol.validation_scores``: the test protocol's cells
+on the validation seeds, never the test set).
+
+Candidates (``CANDIDATES``):
+
+- ``sb3``: the configuration before the cost search, stable-baselines3 PPO with
+  ``agents/hyperparams/ppo.yml``'s ``GimBallFast-v3`` entry at ``BEFORE`` (8 envs of 512 steps,
+  minibatches of 256, 10 epochs: the entry at commit 3541fca), trained by ``agents.training`` as
+  the pipeline trains it;
+- ``sb3_tuned``: the same with the pick of ``python -m agents.tune fast_v3_told --space cost``
+  (``benchmarks/results/baselines/tuning/fast_v3_told_cost.yml``), when that search has been run;
+- ``sbx``: SBX (``sbx-rl``, stable-baselines' JAX port) PPO with ``sb3``'s entry (its activation
+  mapped to flax's), on the same batched env and VecNormalize, when ``sbx`` is installed
+  (``pip install sbx-rl``): otherwise its row says so.
+
+PufferLib 3's PPO is not a candidate: its trainer takes a ``pufferlib.PufferEnv`` (its own
+vectorisation and buffers), so driving it would need a second definition of the task's step;
+``docs/training.md`` says so.
+
+A candidate's finished result is kept (``<out>.json``, written then renamed), so a killed run
+continues with the candidates it has not finished; one whose settings differ from the
+command's is run again.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from gimball_env.cli import ArgumentParser, UsageError, run as run_cli  # noqa: E402
+from gimball_env.files import atomic_write_text  # noqa: E402
+
+OUT = ROOT / "benchmarks" / "results" / "learners.md"
+ENV_ID = "GimBallFast-v3"
+ENV_KWARGS = {"observe_friction": True}
+HYPERPARAMS = ROOT / "agents" / "hyperparams" / "ppo.yml"
+TUNING = ROOT / "benchmarks" / "results" / "baselines" / "tuning" / "fast_v3_told_cost.yml"
+CANDIDATES = ("sb3", "sb3_tuned", "sbx")
+# the cost knobs of the ladder's PPO entry before the cost search (agents/hyperparams/ppo.yml at 3541fca)
+BEFORE = {"n_envs": 8, "n_steps": 512, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4}
+
+
+def entry_of(name: str) -> dict | None:
+    """The zoo entry a candidate trains with, or None where it is not available."""
+    from agents.training import load_hyperparams
+
+    if name == "sb3_tuned":
+        if not TUNING.is_file():
+            return None
+        return dict(yaml.safe_load(TUNING.read_text())["best"]["hyperparams"][ENV_ID])
+    return {**load_hyperparams(HYPERPARAMS, ENV_ID), **BEFORE}
+
+
+def unavailable(name: str) -> str | None:
+    """Why a candidate cannot run here, or None."""
+    if name == "sb3_tuned" and entry_of(name) is None:
+        return f"no search yet: run python -m agents.tune fast_v3_told --space cost (writes {TUNING.relative_to(ROOT)})"
+    if name == "sbx":
+        try:
+            import sbx  # noqa: F401
+        except ImportError:
+            return "sbx-rl is not installed (pip install sbx-rl)"
+    return None
+
+
+class SBXPolicy:
+    """An SBX PPO model with its frozen VecNormalize statistics, as agents.rollout plays a
+    policy: ``wrap`` a VecEnv in the statistics, ``act`` deterministically on a batch."""
+
+    def __init__(self, model, stats: Path):
+        self.model, self.stats = model, stats
+
+    def wrap(self, venv):
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        venv = VecNormalize.load(str(self.stats), venv)
+        venv.training, venv.norm_reward = False, False
+        return venv
+
+    def act(self, obs, state, episode_start, rowwise: bool = False):
+        return self.model.predict(obs, deterministic=True)[0], None
+
+
+def _train_sb3(entry: dict, steps: int, seed: int, folder: Path):
+    from agents import training
+    from agents.evaluate import SB3Policy
+
+    hp = folder / "hp.yml"
+    hp.write_text(yaml.safe_dump({ENV_ID: {**entry, "n_timesteps": steps}}))
+    request = training.TrainRequest(
+        env_id=ENV_ID,
+        algo="ppo",
+        env_kwargs=dict(ENV_KWARGS),
+        timesteps=steps,
+        seed=seed,
+        hyperparams=hp,
+        log_dir=folder / "runs",
+        no_progress=True,
+        eval_freq=0,
+        checkpoint_freq=0,
+    )
+    t0, c0 = time.perf_counter(), os.times()
+    run = training.run(request)
+    wall, c1 = time.perf_counter() - t0, os.times()
+    return SB3Policy(run / f"{ENV_ID}.zip"), wall, (c1.user - c0.user) + (c1.system - c0.system)
+
+
+def _train_sbx(entry: dict, steps: int, seed: int, folder: Path):
+    import flax.linen as fnn
+    import torch
+    from sbx import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.training import make_batch_env, resolve_hyperparams
+
+    hp = resolve_hyperparams({**entry, "n_timesteps": steps}, None, steps, str(HYPERPARAMS))
+    kwargs = dict(hp.ppo_kwargs)
+    policy_kwargs = dict(kwargs.pop("policy_kwargs", {}) or {})
+    act = policy_kwargs.get("activation_fn")
+    if act is not None:  # torch's module class -> flax's function of the same name
+        policy_kwargs["activation_fn"] = getattr(fnn, act.__name__.lower())
+    t0, c0 = time.perf_counter(), os.times()  # (the same span as sb3's training.run: envs, model, learn, save)
+    venv = VecNormalize(make_batch_env(ENV_ID, ENV_KWARGS, hp.n_envs, seed, 0), **(hp.norm_kwargs or {}))
+    torch.set_num_threads(1)
+    model = PPO(hp.policy, venv, seed=seed, verbose=0, policy_kwargs=policy_kwargs, **kwargs)
+    model.learn(steps)
+    stats = folder / "vecnormalize.pkl"
+    venv.save(str(stats))
+    model.save(str(folder / "model.zip"))
+    venv.close()
+    wall, c1 = time.perf_counter() - t0, os.times()
+    return SBXPolicy(model, stats), wall, (c1.user - c0.user) + (c1.system - c0.system)
+
+
+def child(name: str, steps: int, seed: int, episodes: int, out: Path) -> None:
+    """Train and score one candidate; its result to ``out`` (JSON, written then renamed)."""
+    from agents.protocol import validation_scores
+
+    entry = entry_of(name)
+    with tempfile.TemporaryDirectory() as tmp:
+        train = _train_sbx if name == "sbx" else _train_sb3
+        policy, wall, cpu = train(entry, steps, seed, Path(tmp))
+        score = validation_scores(policy, ENV_ID, ENV_KWARGS, episodes)
+    atomic_write_text(out, json.dumps({"wall_s": wall, "cpu_s": cpu, **score}))
+
+
+def settings(name: str, steps: int, seed: int, episodes: int) -> dict:
+    return {"candidate": name, "steps": steps, "seed": seed, "validation_episodes": episodes, "entry": entry_of(name)}
+
+
+def run_one(key: str, cfg: dict, folder: Path) -> dict:
+    out = folder / f"{key}.json"
+    cmd = [
+        sys.executable,
+        __file__,
+        "--child",
+        cfg["candidate"],
+        "--steps",
+        str(cfg["steps"]),
+        "--seeds",
+        str(cfg["seed"]),
+        "--validation-episodes",
+        str(cfg["validation_episodes"]),
+        "--child-out",
+        str(out),
+    ]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{key} failed ({done.returncode}): {done.stderr.strip().splitlines()[-1:]}")
+    return json.loads(out.read_text())
+
+
+def render(results: dict, args) -> str:
+    lines = [
+        "# The learner's own cost: PPO told mu on GimBallFast-v3, each candidate side by side",
+        "",
+        f"`python benchmarks/learners.py --steps {args.steps} --seeds {' '.join(map(str, args.seeds))} "
+        f"--validation-episodes {args.validation_episodes} --workers {args.workers}` (its docstring says what each "
+        f"candidate is): {os.cpu_count()} cores, {args.workers} runs at a time, measured in one run. *wall*: the "
+        "run's (its envs, model, learn and save); *CPU*: the process's CPU seconds over the same span (every thread); *success*: validation "
+        f"success over the protocol's cells ({args.validation_episodes} validation episodes each), mean over seeds.",
+        "",
+        "| candidate | seeds | wall (s) | CPU (s) | wall / sb3's | validation success | validation return |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    base = [r["wall_s"] for k, r in results.items() if r and r.get("candidate") == "sb3" and "wall_s" in r]
+    base_wall = sum(base) / len(base) if base else math.nan
+    for name in CANDIDATES:
+        rows = [r for r in results.values() if r and r.get("candidate") == name]
+        why = next((r["unavailable"] for r in rows if "unavailable" in r), None)
+        if why is not None or not rows:
+            lines.append(f"| {name} | – | – | – | – | {why or 'not run'} | – |")
+            continue
+        mean = lambda k: sum(r[k] for r in rows) / len(rows)  # noqa: E731
+        lines.append(
+            f"| {name} | {len(rows)} | {mean('wall_s'):.0f} | {mean('cpu_s'):.0f} | "
+            f"{mean('wall_s') / base_wall:.2f} | {100 * mean('success'):.1f} % | {mean('return'):.0f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    ap = ArgumentParser(prog="python benchmarks/learners.py", description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=1_000_000, help="steps per run (default 1000000)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds per candidate (default 0)")
+    ap.add_argument("--validation-episodes", type=int, default=1, help="validation episodes per protocol cell")
+    ap.add_argument("--workers", type=int, default=2, help="runs at once (default 2)")
+    ap.add_argument("--only", nargs="+", choices=CANDIDATES, default=list(CANDIDATES), help="these candidates")
+    ap.add_argument("--out", type=Path, default=OUT, help=f"the report (default {OUT.relative_to(ROOT)})")
+    ap.add_argument("--child", choices=CANDIDATES, help=argparse_hidden())
+    ap.add_argument("--child-out", type=Path, help=argparse_hidden())
+    a = ap.parse_args(argv)
+
+    def go(_):
+        for what, value in (
+            ("--steps", a.steps),
+            ("--validation-episodes", a.validation_episodes),
+            ("--workers", a.workers),
+        ):
+            if value < 1:
+                raise UsageError(f"{what} must be >= 1, got {value}")
+        if a.child is not None:
+            return child(a.child, a.steps, a.seeds[0], a.validation_episodes, a.child_out)
+        store = a.out.with_suffix(".json")
+        results = json.loads(store.read_text()) if store.is_file() else {}
+        todo = {}
+        for name in a.only:
+            for seed in a.seeds:
+                key, cfg = f"{name}_s{seed}", settings(name, a.steps, seed, a.validation_episodes)
+                why = unavailable(name)
+                if why is not None:
+                    results[key] = {**cfg, "unavailable": why}
+                elif results.get(key, {}).get("settings") != cfg:
+                    todo[key] = cfg
+        with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(a.workers) as pool:
+            futures = {key: pool.submit(run_one, key, cfg, Path(tmp)) for key, cfg in todo.items()}
+            for key, fut in futures.items():
+                results[key] = {"settings": todo[key], "candidate": todo[key]["candidate"], **fut.result()}
+                atomic_write_text(store, json.dumps(results, indent=1, sort_keys=True))
+                print(
+                    f"{key}: {results[key]['wall_s']:.0f} s, validation success {100 * results[key]['success']:.1f} %"
+                )
+        atomic_write_text(store, json.dumps(results, indent=1, sort_keys=True))
+        atomic_write_text(a.out, render(results, a))
+        print(f"wrote {a.out}")
+
+    return run_cli("python benchmarks/learners.py", go, None)
+
+
+def argparse_hidden():
+    import argparse
+
+    return argparse.SUPPRESS
+
+
+if __name__ == "__main__":
+    main()

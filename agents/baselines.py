@@ -99,7 +99,7 @@ import yaml
 from agents.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
 from agents.controllers import CONTROLLERS, ROBOT_SETS
 from agents.runs import version_differences, versions
-from gimball_env.cli import console_entry
+from gimball_env.cli import console_entry, pool_worker_init
 from gimball_env.files import atomic_write_text
 
 REPO = Path(__file__).resolve().parent.parent
@@ -1070,9 +1070,7 @@ def _backend(ray_address, workers, nthread):
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    from gimball_env.slip_sweep.simulate import _worker_init
-
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init)
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=pool_worker_init)
 
     def submit(payload):
         return pool.submit(_worker_job, payload)

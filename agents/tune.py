@@ -228,7 +228,10 @@ def tune(
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+        from gimball_env.cli import pool_worker_init
+
+        # (each worker dies with this process: a killed search leaves no trial running unseen)
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=pool_worker_init) as pool:
             for f in [pool.submit(_work, study_name, storage, objective, trials, seed + k) for k in range(workers)]:
                 f.result()
     complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))

@@ -186,7 +186,9 @@ def run_one(key: str, cfg: dict, folder: Path) -> dict:
         "--child-out",
         str(out),
     ]
-    done = subprocess.run(cmd, capture_output=True, text=True)
+    from gimball_env.cli import die_with_parent
+
+    done = subprocess.run(cmd, capture_output=True, text=True, preexec_fn=die_with_parent)  # (dies with this run)
     if done.returncode != 0:
         raise RuntimeError(f"{key} failed ({done.returncode}): {done.stderr.strip().splitlines()[-1:]}")
     return json.loads(out.read_text())

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import signal
 import sys
 from typing import Callable
 
@@ -93,3 +94,24 @@ def run(prog: str, main: Callable, argv=None):
     except UsageError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         raise SystemExit(2) from None
+
+
+def die_with_parent() -> None:
+    """On Linux, have the kernel kill this process when its parent dies, even a parent killed
+    with SIGKILL (PR_SET_PDEATHSIG): a worker never outlives the command that started it."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+        except OSError:
+            pass
+
+
+def pool_worker_init() -> None:
+    """A process pool's worker: Ctrl-C is the parent's to handle (it stops the pool); SIGTERM,
+    which the pool sends to stop them, ends them (a forked worker inherits the parent's handler);
+    and it dies with its parent (:func:`die_with_parent`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    die_with_parent()

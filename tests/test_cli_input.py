@@ -9,6 +9,7 @@ out or writes anything.
 import ast
 import contextlib
 import io
+import sys
 import tempfile
 from pathlib import Path
 
@@ -203,3 +204,44 @@ def test_the_example_that_once_leaked_a_traceback():
     code, err = _run(train.main, ["--log-dir", str(TMP / "runs"), "--env-kwargs", "frictoin=0.1"])
     assert code == 2 and "did you mean 'friction'" in err
     assert not (TMP / "runs").exists() or not any((TMP / "runs").rglob("GimBall-v0_*"))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_a_worker_dies_with_its_parent_even_one_killed_with_sigkill(tmp_path):
+    """gimball_env.cli.die_with_parent (every pool's worker initialiser, and the children of
+    benchmarks/learners.py): a parent that starts a worker and is then SIGKILLed, as a killed
+    search or pipeline is, leaves no worker running (it held CPU for 30 min once, unseen)."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    pidfile = tmp_path / "child.pid"
+    parent = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import subprocess, sys, time; from gimball_env.cli import die_with_parent; "
+            "c = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'], preexec_fn=die_with_parent); "
+            f"open({str(pidfile)!r}, 'w').write(str(c.pid)); time.sleep(60)",
+        ]
+    )
+    for _ in range(200):
+        if pidfile.is_file() and pidfile.read_text():
+            break
+        time.sleep(0.05)
+    child = int(pidfile.read_text())
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait(timeout=10)
+    for _ in range(100):  # the kernel's signal, delivered at once; reaped by init
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            break
+        with open(f"/proc/{child}/stat") as f:
+            if f.read().split()[2] == "Z":  # a zombie: dead, awaiting its reaper
+                break
+        time.sleep(0.05)
+    else:
+        os.kill(child, signal.SIGKILL)
+        pytest.fail("the worker outlived its SIGKILLed parent")

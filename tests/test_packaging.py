@@ -88,8 +88,16 @@ def test_the_wheel_works_as_users_install_it_outside_a_checkout(tmp_path):
     import sysconfig
     import zipfile
 
+    # built from a copy of the tracked files: setuptools writes build/ beside its source, and a
+    # build/ left in the checkout would put its stale modules into the next wheel
+    src = tmp_path / "src"
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True).stdout
+    for name in filter(None, files.decode().split("\0")):
+        if (ROOT / name).is_file():
+            (src / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, src / name)
     wheels = tmp_path / "wheels"
-    build = [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation", "-q", "-w"]
+    build = [sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "--no-build-isolation", "-q", "-w"]
     subprocess.run([*build, str(wheels)], check=True, capture_output=True, timeout=600)
     wheel = next(wheels.glob("gimball*.whl"))
     names = zipfile.ZipFile(wheel).namelist()

@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import math
 import os
-import signal
-import sys
 
 import mujoco
 import numpy as np
 
 from gimball_env import analytic as an
+from gimball_env.cli import pool_worker_init
 from gimball_env.contact import contact_slip, friction_usage
 from gimball_env.params import RobotParams
 from gimball_env.rig import RIG_SIM, RigConfig, drive_commands, rig_mjcf, settle
@@ -24,6 +23,7 @@ from gimball_env.model import pair_friction
 from gimball_env.slip_sweep.grid import BRAKE_HOLD, ICE_MANOEUVRES, Cell
 from gimball_env.slip_sweep.store import COLUMNS
 
+_worker_init = pool_worker_init  # (the name pools started before it moved to gimball_env.cli unpickle)
 USAGE_SLIP = 1.0 - 1e-3  # on the cone, to the solver's tolerance
 ONSET_SCAN = 48  # diameters in an onset scan
 CHUNK = 200  # rollout steps per chunk (0.05 s at h = 0.25 ms)
@@ -499,21 +499,6 @@ def _chunks(cells, n):
     return [cells[i::n] for i in range(n)]
 
 
-def _worker_init():
-    """Pool workers: Ctrl-C is the parent's to handle (it stops the pool); SIGTERM, which the
-    pool sends to stop them, ends them (a forked worker inherits the parent's handler); on
-    Linux a worker dies with its parent, even one killed with SIGKILL (PR_SET_PDEATHSIG)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        try:
-            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
-        except OSError:
-            pass
-
-
 def _run_cells_in_worker(job):
     cells, policy_rows = job
     return run_cells(cells, policy_rows=policy_rows)
@@ -583,7 +568,7 @@ def run_sweep(
             import multiprocessing
 
             # Pool's context manager terminates its workers on the way out, exception or not
-            with multiprocessing.get_context().Pool(workers, initializer=_worker_init) as pool:
+            with multiprocessing.get_context().Pool(workers, initializer=pool_worker_init) as pool:
                 for b in batches:  # a batch's cells split over the workers, rows back in grid order
                     pending = pool.map_async(_run_cells_in_worker, [(c, policy_rows) for c in _chunks(b, workers)])
                     while True:  # wait in short steps, so that a stop request is seen within 0.1 s

@@ -156,3 +156,27 @@ def test_the_readme_layout_names_every_module():
         if p.name not in ("__init__.py", "__main__.py") and p.name not in layout
     ]
     assert not missing, missing
+
+
+def test_the_cost_search_quoted_in_training_md_is_its_stored_result():
+    """docs/training.md's cost-search table is benchmarks/results/baselines/tuning/fast_v3_told_cost.yml:
+    every trial's knobs, validation success and CPU seconds, and the pick named as the entry."""
+    import yaml
+
+    saved = yaml.safe_load((ROOT / "benchmarks/results/baselines/tuning/fast_v3_told_cost.yml").read_text())
+    text = (ROOT / "docs/training.md").read_text()
+    table = text[text.index("<!-- cost search:") : text.index("<!-- cost search end -->")]
+    rows = [r for r in table.splitlines() if r.startswith("| ") and r[2].isdigit()]
+    assert len(rows) == len(saved["trials"])
+    for row, t in zip(rows, saved["trials"]):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        p = t["params"]
+        assert cells[0].split()[0] == str(t["number"])
+        assert cells[1:5] == [
+            f"{p['n_envs']} × {p['n_steps']}",
+            str(p["batch_size"]),
+            str(p["n_epochs"]),
+            f"{p['learning_rate']:.1e}",
+        ]
+        assert cells[5] == f"{100 * t['success']:.1f} %" and cells[6] == f"{t['cpu_seconds']:.0f}"
+    assert saved["best"]["number"] == 0 and "the search's pick is the entry itself" in text

@@ -641,7 +641,7 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
             n_envs=b.n_envs,
             seed=job.seed,
             hyperparams=b.hyperparams,
-            trained_agent=None if parent is None else parent / f"{b.env_id}.zip",
+            trained_agent=None if parent is None else parent / f"{job.parent.baseline.env_id}.zip",  # (its own task)
             **common,
         )
     run = training.run(request)  # (its config.yml records the equivalent train.py command)

@@ -926,3 +926,36 @@ def test_the_cost_search_picks_the_cheapest_trial_that_succeeds_as_often_as_the_
     assert tune.start_params(
         {"n_envs": 8, "n_steps": 512, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.99}, "cost"
     ) == {"n_envs": 8, "n_steps": 512, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4}
+
+
+def test_a_child_on_another_task_starts_from_its_parents_model_under_the_parents_env_id(tmp_path, monkeypatch):
+    """A warm start across tasks (an ice rung from the fast rung's run): the child is asked to
+    start from ``<parent run>/<parent's env id>.zip``, the file the parent's training saved, not
+    from a file named after the child's own task (which never exists: every v3 ice run failed so)."""
+    from agents import training
+
+    entries = dict(TINY)
+    entries["baselines"] = [dict(b) for b in TINY["baselines"]]
+    warm = next(b for b in entries["baselines"] if b["name"] == "warm")
+    warm["env_id"] = "GimBallFast-v0"  # (the same observations as GimBall-v0's: a warm start can take them)
+    (tmp_path / "hp.yml").write_text(yaml.safe_dump({**HP, "GimBallFast-v0": HP["GimBall-v0"]}))
+    (tmp_path / "manifest.yml").write_text(yaml.safe_dump(entries, sort_keys=False))
+    m = bl.load_manifest(tmp_path / "manifest.yml")
+    child = next(j for j in bl.jobs_of(m) if j.baseline.name == "warm" and j.seed == 0)
+    parent_run = child.parent.run_base(m) / "ppo" / "GimBall-v0_1"
+    parent_run.mkdir(parents=True)
+    (parent_run / "train_summary.yml").write_text(yaml.safe_dump({"timesteps": child.parent.baseline.timesteps}))
+    (parent_run / "GimBall-v0.zip").write_bytes(b"")  # (never loaded: training.run is stubbed)
+    monkeypatch.setattr(bl, "trained_run", lambda job, m: parent_run if job is child.parent else None)
+    asked = []
+
+    def fake_run(request):
+        asked.append(request)
+        done = tmp_path / "done"
+        done.mkdir()
+        (done / "train_summary.yml").write_text(yaml.safe_dump({"timesteps": child.baseline.timesteps}))
+        return done
+
+    monkeypatch.setattr(training, "run", fake_run)
+    bl._train(child, m, nthread=1)
+    assert asked[0].env_id == "GimBallFast-v0" and asked[0].trained_agent == parent_run / "GimBall-v0.zip"

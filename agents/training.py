@@ -244,6 +244,35 @@ def warm_start_source(path: Path) -> tuple[Path, Path | None]:
         raise UsageError(str(e).replace("--policy", "--trained-agent", 1)) from None
 
 
+def check_model_fits(
+    what: str, model, model_path: Path, stats: Path | None, hp: Hyperparams, obs_space, act_space, hint: str = ""
+) -> None:
+    """The one check that a saved model fits the run's env, for ``--resume`` and ``--trained-agent``
+    alike: its observations (with the run's frame stacking), its actions, and the VecNormalize
+    statistics that a normalising run needs (``hint``: what the message adds where there are none)."""
+    stacked = (obs_space.shape[0] * hp.frame_stack, *obs_space.shape[1:])
+    if model.observation_space.shape != stacked:
+        raise UsageError(
+            f"{what}: {model_path} takes observations of shape {model.observation_space.shape}, "
+            f"the env gives {stacked}"
+            + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else "")
+            + " (observe_friction adds one entry)"
+        )
+    if model.action_space.shape != act_space.shape:
+        raise UsageError(
+            f"{what}: {model_path} acts with shape {model.action_space.shape}, the env takes {act_space.shape}"
+        )
+    if hp.norm_kwargs is not None:
+        if stats is None:
+            raise UsageError(f"{what}: no VecNormalize statistics saved with {model_path}, and this run {hint}")
+        vn = load_stats(stats, what)
+        if vn.obs_rms.mean.shape != obs_space.shape:
+            raise UsageError(
+                f"{what}: {stats} holds statistics of observations of shape "
+                f"{vn.obs_rms.mean.shape}, the env gives {obs_space.shape}"
+            )
+
+
 def _check_warm_start(path: Path, algo: str, hp: Hyperparams, obs_space, act_space) -> WarmStart:
     import hashlib
 
@@ -254,38 +283,18 @@ def _check_warm_start(path: Path, algo: str, hp: Hyperparams, obs_space, act_spa
             f"--trained-agent: {zip_path} was saved by {saved_by}, this run trains {algo}: pass --algo {saved_by}"
         )
     model = load_model(zip_path, "--trained-agent")
-    stacked = (obs_space.shape[0] * hp.frame_stack, *obs_space.shape[1:])
+    # a one-observation PPO may start a frame-stacked run: its input layers are widened
     widen = hp.frame_stack > 1 and algo == "ppo" and model.observation_space.shape == obs_space.shape
-    if model.observation_space.shape != stacked and not widen:
-        raise UsageError(
-            f"--trained-agent: {zip_path} takes observations of shape {model.observation_space.shape}, "
-            f"the env gives {stacked}"
-            + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else "")
-            + " (observe_friction adds one entry)"
-        )
-    if model.action_space.shape != act_space.shape:
-        raise UsageError(
-            f"--trained-agent: {zip_path} acts with shape {model.action_space.shape}, the env takes {act_space.shape}"
-        )
+    fits = dataclasses.replace(hp, frame_stack=1) if widen else hp
+    hint = "normalises its observations: the model's weights only fit the scaling it learnt with"
+    check_model_fits("--trained-agent", model, zip_path, stats, fits, obs_space, act_space, hint)
     want = hp.ppo_kwargs.get("policy_kwargs") or {}
     if (model.policy_kwargs or {}) != want:
         raise UsageError(
             f"--trained-agent: {zip_path}'s network has policy_kwargs {model.policy_kwargs}, the "
             f"hyperparameters ask for {want}: a warm start keeps the network"
         )
-    if hp.norm_kwargs is not None:
-        if stats is None:
-            raise UsageError(
-                f"--trained-agent: no VecNormalize statistics saved with {zip_path}, and this run "
-                "normalises its observations: the model's weights only fit the scaling it learnt with"
-            )
-        vn = load_stats(stats, "--trained-agent")
-        if vn.obs_rms.mean.shape != obs_space.shape:
-            raise UsageError(
-                f"--trained-agent: {stats} holds statistics of observations of shape "
-                f"{vn.obs_rms.mean.shape}, the env gives {obs_space.shape}"
-            )
-    elif stats is not None:
+    if hp.norm_kwargs is None and stats is not None:
         raise UsageError(
             f"--trained-agent: {zip_path} was trained on normalised observations ({stats}), and these "
             "hyperparameters do not normalise"
@@ -386,147 +395,17 @@ def _is_gimball(env_id: str) -> bool:
 def plan_run(args: TrainRequest) -> Plan:
     """Validate every input of a run (files, env id, env kwargs, hyperparameters, resume
     source) and resolve it; nothing is written."""
-    import gymnasium as gym
-
     import gimball_env  # noqa: F401  (registers GimBall-v0)
 
-    for name in ("eval_freq", "eval_episodes", "checkpoint_freq"):
-        if getattr(args, name) < 0 or (name == "eval_episodes" and args.eval_episodes < 1):
-            raise UsageError(f"--{name.replace('_', '-')} must be >= {1 if name == 'eval_episodes' else 0}")
-    if args.seed is not None and not 0 <= args.seed < TRAIN_SEED_LIMIT:
-        raise UsageError(
-            f"--seed must be in [0, {TRAIN_SEED_LIMIT}): seeds from 10^9 are the held-out test set's "
-            f"(agents/protocol.py), got {args.seed}"
-        )
-    if args.timesteps is not None and (args.timesteps != int(args.timesteps) or args.timesteps < 1):
-        raise UsageError(f"--timesteps must be a whole number >= 1, got {args.timesteps:g}")
-    cli_kwargs = dict(args.env_kwargs) if args.env_kwargs is not None else None
-    overrides = {}
+    _check_flags(args)
     if args.resume is not None and args.trained_agent is not None:
         raise UsageError("--trained-agent starts a new run from a model, --resume continues a run: give one of them")
-    if args.resume is None:
-        if args.override:
-            raise UsageError("--override only applies with --resume")
-        env_id = args.env_id or ENV_ID
-        env_kwargs = cli_kwargs or {}
-        algo = args.algo or "ppo"
-        hp_file = args.hyperparams or HYPERPARAMS_DIR / f"{algo}.yml"
-        check_env_id(env_id)
-        hp = resolve_hyperparams(
-            load_hyperparams(hp_file, env_id), args.n_envs, args.timesteps, f"--hyperparams {hp_file}", algo
-        )
-        seed = 0 if args.seed is None else args.seed
-        resume, hp_source = None, _repo_relative(hp_file)
-    else:
-        resume = resume_source(args.resume)
-        cfg = resume.config
-        env_id = cfg["env_id"]
-        if args.env_id is not None and args.env_id != env_id:
-            raise UsageError(
-                f"--env-id {args.env_id} conflicts with the run's env id {env_id} ({resume.config_path}): "
-                "a run continues on its own environment"
-            )
-        algo = cfg.get("algo", "ppo")  # (runs from before --algo were all PPO)
-        if args.algo is not None and args.algo != algo:
-            raise UsageError(f"--algo {args.algo} conflicts with the run's algorithm {algo} ({resume.config_path})")
-        if algo not in ALGOS or model_algo(resume.model) != algo:
-            raise UsageError(
-                f"--resume: {resume.model} was saved by {model_algo(resume.model)}, but its run config "
-                f"{resume.config_path} says {algo!r}"
-            )
-        if args.hyperparams is not None:
-            raise UsageError(
-                f"--hyperparams conflicts with --resume: the hyperparameters come from the run "
-                f"({resume.config_path}) and its model file"
-            )
-        if cfg.get("versions") is None:  # (a run from before config.yml recorded them)
-            print(
-                f"--resume: {resume.config_path} records no package versions: the versions it was trained with "
-                "are not checked against these",
-                file=sys.stderr,
-            )
-        elif other := version_differences(cfg["versions"]):
-            raise UsageError(
-                f"--resume: {resume.config_path} was trained with {', '.join(other)}: a run trained on "
-                "two versions of its packages is a record of neither. Start a new run from its model "
-                "instead (--trained-agent)"
-            )
-        env_kwargs = dict(cfg.get("env_kwargs") or {})
-        if cli_kwargs and _is_gimball(env_id):
-            check_kwargs(cli_kwargs)  # an unknown or invalid kwarg is its own error, not a conflict
-        for key, value in (cli_kwargs or {}).items():  # command-line kwargs change the run's, one by one
-            old = env_kwargs.get(key, "<default>")
-            if _plain(old) != _plain(value):  # (a YAML list is the tuple it was given as)
-                overrides[f"env_kwargs.{key}"] = {"run": old, "now": value}
-        run_n_envs = int(cfg.get("n_envs") or cfg["hyperparams"].get("n_envs", 1))
-        if args.n_envs is not None and args.n_envs != run_n_envs:
-            overrides["n_envs"] = {"run": run_n_envs, "now": args.n_envs}
-        if overrides and not args.override:
-            diff = "; ".join(
-                f"{k}: the run has {v['run']!r}, the command line {v['now']!r}" for k, v in overrides.items()
-            )
-            raise UsageError(
-                f"--resume: the command line conflicts with the run ({resume.config_path}): {diff}. "
-                "Drop those flags to continue the run as it was, or add --override to change them"
-            )
-        env_kwargs.update(cli_kwargs or {})
-        planned = cfg.get("total_timesteps") or (cfg["hyperparams"] or {}).get("n_timesteps")
-        if not isinstance(planned, (int, float)) and args.timesteps is None:
-            raise UsageError(f"--resume: {resume.config_path} records no total_timesteps: give --timesteps")
-        planned = int(planned) if isinstance(planned, (int, float)) else None
-        hp = resolve_hyperparams(
-            cfg["hyperparams"],
-            args.n_envs or run_n_envs,
-            args.timesteps if args.timesteps is not None else planned,
-            f"--resume {resume.config_path}",
-            algo,
-        )
-        seed = args.seed
-        hp_source = cfg.get("hyperparams_file")
-    if _is_gimball(env_id):
-        check_kwargs(env_kwargs)
-    try:
-        probe = gym.make(env_id, **env_kwargs)
-    except (TypeError, ValueError) as e:
-        raise UsageError(f"--env-kwargs: {e}") from None
-    obs_space, act_space = probe.observation_space, probe.action_space
-    probe.close()
-
+    cli_kwargs = dict(args.env_kwargs) if args.env_kwargs is not None else None
+    plan = _plan_fresh(args, cli_kwargs) if args.resume is None else _plan_resume(args, cli_kwargs)
+    env_id, env_kwargs, algo, hp, seed, resume, hp_source, overrides = plan
+    obs_space, act_space = _env_spaces(env_id, env_kwargs)
     if resume is not None:
-        model = load_model(resume.model, "--resume")
-        resume.steps = int(model.num_timesteps)
-        stacked = (obs_space.shape[0] * hp.frame_stack, *obs_space.shape[1:])
-        if model.observation_space.shape != stacked:
-            raise UsageError(
-                f"--resume: {resume.model} takes observations of shape {model.observation_space.shape}, "
-                f"the env with {env_kwargs} gives {stacked}"
-                + (f" ({hp.frame_stack} stacked)" if hp.frame_stack > 1 else "")
-            )
-        if model.action_space.shape != act_space.shape:
-            raise UsageError(
-                f"--resume: {resume.model} acts with shape {model.action_space.shape}, the env takes {act_space.shape}"
-            )
-        if hp.norm_kwargs is not None:
-            if resume.stats is None:
-                raise UsageError(
-                    f"--resume: no VecNormalize statistics saved with {resume.model} (the run normalises "
-                    "its observations; expected vecnormalize.pkl or rl_model_vecnormalize_<steps>_steps.pkl)"
-                )
-            vn = load_stats(resume.stats, "--resume")
-            if vn.obs_rms.mean.shape != obs_space.shape:
-                raise UsageError(
-                    f"--resume: {resume.stats} holds statistics of observations of shape "
-                    f"{vn.obs_rms.mean.shape}, the env gives {obs_space.shape}"
-                )
-        if hp.total <= resume.steps:
-            asked = "the total asked for" if args.timesteps is not None else "the run's planned total"
-            raise UsageError(
-                f"--resume: {resume.model} already has {resume.steps} steps and {asked} is "
-                f"{hp.total}: nothing to train. --timesteps is the total to reach (not steps to add): "
-                f"pass more than {resume.steps}"
-            )
-        if seed is None:  # continue the env streams instead of replaying the run's first episodes
-            seed = int(resume.config.get("seed") or 0) + resume.steps
+        seed = _check_resume_model(args, resume, hp, obs_space, act_space, seed)
     if seed + EVAL_SEED_OFFSET + hp.n_envs > VALIDATION_SEED:  # (a resumed run's seed grows with its steps)
         raise UsageError(
             f"--seed: this run would seed its envs up to {seed + EVAL_SEED_OFFSET + hp.n_envs}, into the "
@@ -539,6 +418,151 @@ def plan_run(args: TrainRequest) -> Plan:
     if vec_env == "batch" and "autoreset" in env_kwargs:
         raise UsageError("--env-kwargs autoreset: a gym.make wrapper; the batched env resets as SB3's VecEnvs do")
     return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source, vec_env, algo, init, args)
+
+
+def _check_flags(args: TrainRequest) -> None:
+    """The numeric flags, each in its range."""
+    for name in ("eval_freq", "eval_episodes", "checkpoint_freq"):
+        if getattr(args, name) < 0 or (name == "eval_episodes" and args.eval_episodes < 1):
+            raise UsageError(f"--{name.replace('_', '-')} must be >= {1 if name == 'eval_episodes' else 0}")
+    if args.seed is not None and not 0 <= args.seed < TRAIN_SEED_LIMIT:
+        raise UsageError(
+            f"--seed must be in [0, {TRAIN_SEED_LIMIT}): seeds from 10^9 are the held-out test set's "
+            f"(agents/protocol.py), got {args.seed}"
+        )
+    if args.timesteps is not None and (args.timesteps != int(args.timesteps) or args.timesteps < 1):
+        raise UsageError(f"--timesteps must be a whole number >= 1, got {args.timesteps:g}")
+
+
+def _plan_fresh(args: TrainRequest, cli_kwargs: dict | None) -> tuple:
+    """A new run's (env id, env kwargs, algo, hyperparameters, seed, None, their file, {})."""
+    if args.override:
+        raise UsageError("--override only applies with --resume")
+    env_id = args.env_id or ENV_ID
+    algo = args.algo or "ppo"
+    hp_file = args.hyperparams or HYPERPARAMS_DIR / f"{algo}.yml"
+    check_env_id(env_id)
+    hp = resolve_hyperparams(
+        load_hyperparams(hp_file, env_id), args.n_envs, args.timesteps, f"--hyperparams {hp_file}", algo
+    )
+    seed = 0 if args.seed is None else args.seed
+    return env_id, cli_kwargs or {}, algo, hp, seed, None, _repo_relative(hp_file), {}
+
+
+def _plan_resume(args: TrainRequest, cli_kwargs: dict | None) -> tuple:
+    """A resumed run's (env id, env kwargs, algo, hyperparameters, seed, source, their file,
+    overrides): the run's own, a command-line value that differs refused unless --override."""
+    resume = resume_source(args.resume)
+    cfg = resume.config
+    env_id = cfg["env_id"]
+    if args.env_id is not None and args.env_id != env_id:
+        raise UsageError(
+            f"--env-id {args.env_id} conflicts with the run's env id {env_id} ({resume.config_path}): "
+            "a run continues on its own environment"
+        )
+    algo = cfg.get("algo", "ppo")  # (runs from before --algo were all PPO)
+    if args.algo is not None and args.algo != algo:
+        raise UsageError(f"--algo {args.algo} conflicts with the run's algorithm {algo} ({resume.config_path})")
+    if algo not in ALGOS or model_algo(resume.model) != algo:
+        raise UsageError(
+            f"--resume: {resume.model} was saved by {model_algo(resume.model)}, but its run config "
+            f"{resume.config_path} says {algo!r}"
+        )
+    if args.hyperparams is not None:
+        raise UsageError(
+            f"--hyperparams conflicts with --resume: the hyperparameters come from the run "
+            f"({resume.config_path}) and its model file"
+        )
+    _check_resume_versions(resume)
+    env_kwargs, overrides, run_n_envs = _resume_overrides(args, resume, cli_kwargs, env_id)
+    planned = cfg.get("total_timesteps") or (cfg["hyperparams"] or {}).get("n_timesteps")
+    if not isinstance(planned, (int, float)) and args.timesteps is None:
+        raise UsageError(f"--resume: {resume.config_path} records no total_timesteps: give --timesteps")
+    planned = int(planned) if isinstance(planned, (int, float)) else None
+    hp = resolve_hyperparams(
+        cfg["hyperparams"],
+        args.n_envs or run_n_envs,
+        args.timesteps if args.timesteps is not None else planned,
+        f"--resume {resume.config_path}",
+        algo,
+    )
+    return env_id, env_kwargs, algo, hp, args.seed, resume, cfg.get("hyperparams_file"), overrides
+
+
+def _check_resume_versions(resume: ResumeSource) -> None:
+    """A run continues only on the package versions it was trained with (where it recorded them)."""
+    cfg = resume.config
+    if cfg.get("versions") is None:  # (a run from before config.yml recorded them)
+        print(
+            f"--resume: {resume.config_path} records no package versions: the versions it was trained with "
+            "are not checked against these",
+            file=sys.stderr,
+        )
+    elif other := version_differences(cfg["versions"]):
+        raise UsageError(
+            f"--resume: {resume.config_path} was trained with {', '.join(other)}: a run trained on "
+            "two versions of its packages is a record of neither. Start a new run from its model "
+            "instead (--trained-agent)"
+        )
+
+
+def _resume_overrides(args: TrainRequest, resume: ResumeSource, cli_kwargs: dict | None, env_id: str) -> tuple:
+    """(env kwargs, overrides, the run's n_envs): the run's env kwargs and n_envs with the
+    command line's where --override allows them, each difference named."""
+    cfg = resume.config
+    env_kwargs = dict(cfg.get("env_kwargs") or {})
+    if cli_kwargs and _is_gimball(env_id):
+        check_kwargs(cli_kwargs)  # an unknown or invalid kwarg is its own error, not a conflict
+    overrides = {}
+    for key, value in (cli_kwargs or {}).items():  # command-line kwargs change the run's, one by one
+        old = env_kwargs.get(key, "<default>")
+        if _plain(old) != _plain(value):  # (a YAML list is the tuple it was given as)
+            overrides[f"env_kwargs.{key}"] = {"run": old, "now": value}
+    run_n_envs = int(cfg.get("n_envs") or cfg["hyperparams"].get("n_envs", 1))
+    if args.n_envs is not None and args.n_envs != run_n_envs:
+        overrides["n_envs"] = {"run": run_n_envs, "now": args.n_envs}
+    if overrides and not args.override:
+        diff = "; ".join(f"{k}: the run has {v['run']!r}, the command line {v['now']!r}" for k, v in overrides.items())
+        raise UsageError(
+            f"--resume: the command line conflicts with the run ({resume.config_path}): {diff}. "
+            "Drop those flags to continue the run as it was, or add --override to change them"
+        )
+    env_kwargs.update(cli_kwargs or {})
+    return env_kwargs, overrides, run_n_envs
+
+
+def _env_spaces(env_id: str, env_kwargs: dict) -> tuple:
+    """The env's (observation space, action space), its kwargs checked by making it once."""
+    import gymnasium as gym
+
+    if _is_gimball(env_id):
+        check_kwargs(env_kwargs)
+    try:
+        probe = gym.make(env_id, **env_kwargs)
+    except (TypeError, ValueError) as e:
+        raise UsageError(f"--env-kwargs: {e}") from None
+    spaces = probe.observation_space, probe.action_space
+    probe.close()
+    return spaces
+
+
+def _check_resume_model(args: TrainRequest, resume: ResumeSource, hp: Hyperparams, obs_space, act_space, seed):
+    """The resumed model fits the env and has steps left to train; returns the run's seed
+    (by default its own plus its steps: the env streams go on instead of replaying)."""
+    model = load_model(resume.model, "--resume")
+    resume.steps = int(model.num_timesteps)
+    hint = (
+        "normalises its observations (expected vecnormalize.pkl or rl_model_vecnormalize_<steps>_steps.pkl beside it)"
+    )
+    check_model_fits("--resume", model, resume.model, resume.stats, hp, obs_space, act_space, hint)
+    if hp.total <= resume.steps:
+        asked = "the total asked for" if args.timesteps is not None else "the run's planned total"
+        raise UsageError(
+            f"--resume: {resume.model} already has {resume.steps} steps and {asked} is "
+            f"{hp.total}: nothing to train. --timesteps is the total to reach (not steps to add): "
+            f"pass more than {resume.steps}"
+        )
+    return int(resume.config.get("seed") or 0) + resume.steps if seed is None else seed
 
 
 def _vec_env_kind(args, env_id: str) -> str:
@@ -687,22 +711,28 @@ def run(request: TrainRequest) -> Path:
     return train(plan_run(request))
 
 
-def train(plan: Plan) -> Path:
-    """Train the run ``plan`` resolves (:func:`plan_run`) and return its folder, once its
-    model, statistics and summary are saved (also when SIGINT or SIGTERM stopped it)."""
-    args = plan.request
+@dataclasses.dataclass
+class RunEnvs:
+    """A run's training and evaluation VecEnvs, wrapped as the zoo wraps them; ``vecnorm`` is
+    the VecNormalize layer whose statistics are saved (None when the run does not normalise)."""
 
-    import torch
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
+    venv: object
+    eval_env: object
+    vecnorm: object | None
 
-    from agents.callbacks import GimBallEval, RolloutMetrics
+    @property
+    def normalized(self) -> bool:
+        return self.vecnorm is not None
+
+
+def create_envs(plan: Plan) -> RunEnvs:
+    """The zoo's create_envs: the batch (or SB3's vector envs), the entry's VecEnv wrapper,
+    VecNormalize (a resumed or warm-started run's statistics), then VecFrameStack over the
+    normalised observations (the rl-zoo's order)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecFrameStack, VecNormalize
 
-    hp, env_id, env_kwargs = plan.hp, plan.env_id, plan.env_kwargs
-    algo_cls = algo_class(plan.algo)
-    run = next_run_dir(args.log_dir, env_id, plan.algo)
-    torch.set_num_threads(1)
+    args, hp, env_id, env_kwargs = plan.request, plan.hp, plan.env_id, plan.env_kwargs
     if plan.vec_env == "batch":
         venv = make_batch_env(env_id, env_kwargs, hp.n_envs, plan.seed, args.nthread)
         # the evaluation's episodes side by side, one env each (SB3's evaluate_policy gives
@@ -717,15 +747,11 @@ def train(plan: Plan) -> Path:
         eval_env = make_vec_env(
             make_env, n_envs=args.eval_episodes, seed=plan.seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs_with_id
         )  # (the batch's episodes: the same seeds)
-
     if hp.entry.get("vec_env_wrapper") is not None:  # (the zoo's key) e.g. the residual over the model-based controller
         from agents.runs import wrapper_class
 
         wrapper = wrapper_class(hp.entry["vec_env_wrapper"])
         venv, eval_env = wrapper(venv), wrapper(eval_env)
-    start_steps = 0
-    # VecNormalize over the envs, then VecFrameStack over the normalised observations (the
-    # rl-zoo's order); ``vecnorm`` is the layer whose statistics are saved.
     vecnorm = None
     parent = plan.resume or plan.init  # the statistics a resumed or warm-started run goes on from
     if parent is not None and hp.norm_kwargs is not None:
@@ -734,26 +760,34 @@ def train(plan: Plan) -> Path:
     elif hp.norm_kwargs is not None:
         vecnorm = VecNormalize(venv, **hp.norm_kwargs)
     venv = vecnorm if vecnorm is not None else venv
-    normalized = vecnorm is not None
-    if normalized:
+    if vecnorm is not None:
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, gamma=vecnorm.gamma)
     if hp.frame_stack > 1:
         venv, eval_env = VecFrameStack(venv, hp.frame_stack), VecFrameStack(eval_env, hp.frame_stack)
+    return RunEnvs(venv, eval_env, vecnorm)
+
+
+def build_model(plan: Plan, envs: RunEnvs, run: Path):
+    """The zoo's setup_experiment's model: loaded to resume, built and given a trained model's
+    weights (``--trained-agent``: this run's hyperparameters, seed and optimiser), or built
+    fresh. Returns (model, the steps it already has)."""
+    args, hp = plan.request, plan.hp
+    algo_cls = algo_class(plan.algo)
     if plan.resume is not None:
         src = plan.resume
-        model = algo_cls.load(str(src.model), env=venv, device=args.device, tensorboard_log=str(run / "tb"))
-        start_steps = model.num_timesteps
-        print(f"Resuming {src.model} ({start_steps} steps, statistics {src.stats}) towards {hp.total} steps")
-    elif plan.init is not None:  # the zoo's --trained-agent: its weights; this run's hyperparameters, seed, optimiser
-        model = algo_cls(
-            hp.policy,
-            venv,
-            seed=plan.seed,
-            device=args.device,
-            verbose=0,
-            tensorboard_log=str(run / "tb"),
-            **hp.ppo_kwargs,
-        )
+        model = algo_cls.load(str(src.model), env=envs.venv, device=args.device, tensorboard_log=str(run / "tb"))
+        print(f"Resuming {src.model} ({model.num_timesteps} steps, statistics {src.stats}) towards {hp.total} steps")
+        return model, model.num_timesteps
+    model = algo_cls(
+        hp.policy,
+        envs.venv,
+        seed=plan.seed,
+        device=args.device,
+        verbose=0,
+        tensorboard_log=str(run / "tb"),
+        **hp.ppo_kwargs,
+    )
+    if plan.init is not None:
         parent = load_model(plan.init.model, "--trained-agent", device=args.device)
         model.policy.load_state_dict(
             warm_start_weights(parent.policy.state_dict(), model.policy.state_dict(), hp.frame_stack)
@@ -762,21 +796,16 @@ def train(plan: Plan) -> Path:
             f"Starting from {plan.init.model} ({plan.init.steps} steps, statistics {plan.init.stats})"
             + (f", its input layers widened to {hp.frame_stack} stacked observations" if plan.init.widen else "")
         )
-    else:
-        model = algo_cls(
-            hp.policy,
-            venv,
-            seed=plan.seed,
-            device=args.device,
-            verbose=0,
-            tensorboard_log=str(run / "tb"),
-            **hp.ppo_kwargs,
-        )
+    return model, 0
 
+
+def write_run_config(plan: Plan, model, envs: RunEnvs, run: Path, start_steps: int) -> None:
+    """The run's config.yml (everything about it) and the zoo's own files (rl_zoo3.enjoy reads them)."""
+    args, hp, env_id, env_kwargs = plan.request, plan.hp, plan.env_id, plan.env_kwargs
     config = {
         "env_id": env_id,
         "algo": plan.algo,
-        "ppo_resolved": resolved_ppo(model, hp, vecnorm),
+        "ppo_resolved": resolved_ppo(model, hp, envs.vecnorm),
         "env_kwargs": env_kwargs,
         "hyperparams": hp.entry,  # zoo format, as used: n_envs and n_timesteps are this run's
         "hyperparams_file": plan.hyperparams_file,
@@ -803,10 +832,8 @@ def train(plan: Plan) -> Path:
         "command": args.command or args.as_command(),
     }
     atomic_write_text(run / "config.yml", yaml.safe_dump(config, sort_keys=False))
-    # the zoo's own files, read by rl_zoo3.enjoy: its hyperparameter entry and its arguments
-    zoo = run / env_id
     write_zoo_files(
-        zoo,
+        run / env_id,
         env_id,
         hp.entry,
         env_kwargs,
@@ -816,21 +843,31 @@ def train(plan: Plan) -> Path:
         plan.algo,
     )
 
+
+def make_callbacks(plan: Plan, envs: RunEnvs, run: Path) -> list:
+    """The zoo's create_callbacks: the task's rollout metrics, atomic checkpoints (model and
+    statistics) and the evaluation, which saves the best model with its statistics."""
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
+
+    from agents.callbacks import GimBallEval, RolloutMetrics
+
+    args, hp = plan.request, plan.hp
+
     class SaveBest(BaseCallback):
         """On a new best evaluation: the model and the statistics it was evaluated with."""
 
         def _on_step(self) -> bool:
             save_model(self.model, run / "best_model.zip")
-            if normalized:
-                save_stats(vecnorm, run / "vecnormalize_best.pkl")
+            if envs.normalized:
+                save_stats(envs.vecnorm, run / "vecnormalize_best.pkl")
             return True
 
     class AtomicCheckpoint(CheckpointCallback):
         def _on_step(self) -> bool:
             if self.n_calls % self.save_freq == 0:
                 save_model(self.model, Path(self._checkpoint_path(extension="zip")))
-                if normalized:
-                    save_stats(vecnorm, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
+                if envs.normalized:
+                    save_stats(envs.vecnorm, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
             return True
 
     callbacks = [RolloutMetrics()]  # gimball/rollout/* in TensorBoard (agents/callbacks.py)
@@ -839,7 +876,7 @@ def train(plan: Plan) -> Path:
     if args.eval_freq > 0:
         callbacks.append(
             GimBallEval(
-                eval_env,
+                envs.eval_env,
                 run / "eval",
                 best_model_save_path=None,
                 eval_freq=max(args.eval_freq // hp.n_envs, 1),
@@ -849,8 +886,17 @@ def train(plan: Plan) -> Path:
                 verbose=1,
             )
         )
+    return callbacks
 
-    print(f"Training {algo_cls.__name__} on {env_id} {env_kwargs or ''} for {hp.total} steps with {hp.n_envs} envs")
+
+def learn_and_save(plan: Plan, model, envs: RunEnvs, run: Path, callbacks: list, start_steps: int) -> None:
+    """Learn to the run's total; then, also when SIGINT or SIGTERM stopped it, save the model,
+    its statistics and train_summary.yml, and close the envs."""
+    from stable_baselines3.common.callbacks import CallbackList
+
+    args, hp, env_id = plan.request, plan.hp, plan.env_id
+    name = type(model).__name__
+    print(f"Training {name} on {env_id} {plan.env_kwargs or ''} for {hp.total} steps with {hp.n_envs} envs")
     print(f"Writing to {run}")
     print(f"Watch it with: tensorboard --logdir {run / 'tb'}", flush=True)
     t0 = time.time()
@@ -861,15 +907,15 @@ def train(plan: Plan) -> Path:
                 callback=CallbackList(callbacks),
                 progress_bar=not args.no_progress,
                 reset_num_timesteps=plan.resume is None,
-                tb_log_name=algo_cls.__name__,
+                tb_log_name=name,
             )
         except KeyboardInterrupt:
             signals.received = signals.received or "SIGINT"
             print(f"\nInterrupted ({signals.received}): saving the model and statistics", file=sys.stderr)
         signals.saving = True
         save_model(model, run / f"{env_id}.zip")
-        if normalized:
-            save_stats(vecnorm, zoo / "vecnormalize.pkl")
+        if envs.normalized:
+            save_stats(envs.vecnorm, run / env_id / "vecnormalize.pkl")
         wall = time.time() - t0
         summary = {
             "timesteps": int(model.num_timesteps),
@@ -879,7 +925,7 @@ def train(plan: Plan) -> Path:
         }
         atomic_write_text(run / "train_summary.yml", yaml.safe_dump(summary, sort_keys=False))
         print(f"Saved {run / (env_id + '.zip')} after {model.num_timesteps} steps in {wall:.0f} s")
-        for env in (venv, eval_env):  # the run is saved: a failure to close does not fail it
+        for env in (envs.venv, envs.eval_env):  # the run is saved: a failure to close does not fail it
             try:
                 close_vec_env(env, interrupted=signals.received is not None)
             except Exception as e:  # noqa: BLE001
@@ -887,4 +933,18 @@ def train(plan: Plan) -> Path:
                     f"warning: closing the envs failed after the run was saved: {type(e).__name__}: {e}",
                     file=sys.stderr,
                 )
+
+
+def train(plan: Plan) -> Path:
+    """Train the run ``plan`` resolves (:func:`plan_run`) and return its folder, once its
+    model, statistics and summary are saved (also when SIGINT or SIGTERM stopped it): the
+    steps of the rl-zoo's ExperimentManager, each its own function."""
+    import torch
+
+    run = next_run_dir(plan.request.log_dir, plan.env_id, plan.algo)
+    torch.set_num_threads(1)
+    envs = create_envs(plan)
+    model, start_steps = build_model(plan, envs, run)
+    write_run_config(plan, model, envs, run, start_steps)
+    learn_and_save(plan, model, envs, run, make_callbacks(plan, envs, run), start_steps)
     return run

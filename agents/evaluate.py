@@ -220,7 +220,7 @@ class SB3Policy:
         if base is not None:
             from agents.residual import residual_action
 
-            return residual_action(base, action[0])
+            return residual_action(base, action[0], getattr(self.wrapper, "SCALE", 1.0))
         return action[0]
 
 

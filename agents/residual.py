@@ -75,15 +75,18 @@ def make_controller():
     return ModelBasedController()
 
 
-def residual_action(base, action) -> np.ndarray:
-    """The robot's action: the controller's plus the policy's, clipped to [-1, 1] (in float64:
-    the controller's float32 command plus a zero action is the command itself)."""
-    return np.clip(np.asarray(base, np.float64) + np.asarray(action, np.float64), -1.0, 1.0)
+def residual_action(base, action, scale: float = 1.0) -> np.ndarray:
+    """The robot's action: the controller's plus ``scale`` x the policy's, clipped to [-1, 1]
+    (in float64: the controller's float32 command plus a zero action is the command itself, and
+    a scale of 1 leaves the policy's action's bits as they are)."""
+    return np.clip(np.asarray(base, np.float64) + scale * np.asarray(action, np.float64), -1.0, 1.0)
 
 
 class ModelBasedResidual(VecEnvWrapper):
-    """``venv`` driven by the model-based controller plus the actions given (one controller
-    per env, reset with its env's episodes)."""
+    """``venv`` driven by the model-based controller plus ``SCALE`` x the actions given (one
+    controller per env, reset with its env's episodes)."""
+
+    SCALE = 1.0  # the residual's authority: the most it moves a command (the action box is [-1, 1])
 
     def __init__(self, venv):
         super().__init__(venv)
@@ -99,7 +102,7 @@ class ModelBasedResidual(VecEnvWrapper):
 
     def step_async(self, actions):
         base = [c(o, v) for c, o, v in zip(self.controllers, self._obs, self.views)]
-        self.venv.step_async(residual_action(base, actions))
+        self.venv.step_async(residual_action(base, actions, self.SCALE))
 
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()
@@ -130,3 +133,14 @@ class ModelBasedResidualCost(ModelBasedResidual):
     def step_wait(self):
         obs, rewards, dones, infos = super().step_wait()
         return obs, rewards - self._cost.astype(rewards.dtype), dones, infos
+
+
+class ModelBasedResidualSmall(ModelBasedResidualCost):
+    """:class:`ModelBasedResidualCost` with a residual of a tenth of the action box (``SCALE``
+    0.1): the policy's exploration noise and any drift of its mean reach the robot at a tenth
+    of their size (residual RL's usual bound on the correction, as Johannink et al. 2019 and
+    Silver et al. 2018 scale theirs). On GimBallIce-v3 a tilt noise of 0.03 already makes the
+    oracle slip 21 % of its time (docs/baselines.md), so PPO's noise of 0.135 on an unscaled
+    residual is what its updates learn to make up for."""
+
+    SCALE = 0.1

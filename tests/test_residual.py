@@ -97,3 +97,27 @@ def test_a_residual_run_plays_the_same_episodes_in_a_batch_one_env_and_the_viewe
     # the residual is not the controller alone: a trained policy adds something
     alone = play(make_policy("model-based"), "GimBallFast-v1", kw, seeds[:1])[0]
     assert alone.columns["cross_track_error"].tolist() != xte
+
+
+def test_the_small_residual_moves_the_command_by_a_tenth_of_its_action():
+    """ModelBasedResidualSmall (SCALE 0.1): its action a drives the robot as ModelBasedResidual's
+    action a / 10 does, to the bit, on the same episodes (the controller is the same; only the
+    residual's authority differs)."""
+    from agents.residual import ModelBasedResidualSmall, residual_action
+
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (40, 2, 2))
+    out = []
+    for cls, scale in ((ModelBasedResidualSmall, 1.0), (ModelBasedResidual, 0.1)):
+        venv = GimBallVecEnv.make("GimBallFast-v1", 2, **KW)
+        for i, s in enumerate((21, 22)):
+            venv.seed_next(i, s)
+        env = cls(venv)
+        obs = [env.reset()]
+        for a in actions:
+            obs.append(env.step(scale * a)[0])
+        out.append(np.array(obs))
+        env.close()
+    np.testing.assert_array_equal(out[0], out[1])
+    assert ModelBasedResidualSmall.SCALE == 0.1 and ModelBasedResidual.SCALE == 1.0
+    assert residual_action([0.5, 0.0], [1.0, -1.0], 0.1).tolist() == [0.6, -0.1]

@@ -52,7 +52,9 @@ def test_the_speed_figures_quoted_are_the_stored_outputs():
     for doc in (readme, env_doc):
         assert f"**{vs_dummy}×**" in doc and f"**{ppo.rstrip('x')}×**" in doc
         assert f"{single}×" in doc and f"{threads}×" in doc
-    assert f"| {vs_raw} |" in readme and f"**{vs_raw}**" in env_doc
+    share = _cell("benchmarks/results/vector_env.md", "| share of the batched SB3 env's step time in Batch.step", 3)
+    assert f"| {share} | a share: the env's own Python is the other {100 - round(100 * float(share))} %" in readme
+    assert f"**{vs_raw}**" in env_doc
 
 
 def test_the_ice_sweep_agreement_quoted_is_the_stored_report():

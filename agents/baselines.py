@@ -98,7 +98,7 @@ import yaml
 
 from agents.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
 from agents.controllers import CONTROLLERS, ROBOT_SETS
-from agents.runs import version_differences, versions
+from agents.runs import repo_relative, version_differences, versions
 from gimball_env.cli import console_entry, pool_worker_init
 from gimball_env.files import atomic_write_text
 
@@ -439,14 +439,15 @@ class Job:
 
 
 def _digest(config: dict) -> str:
-    return hashlib.sha256(json.dumps(_plain(config), sort_keys=True).encode()).hexdigest()
+    return hashlib.sha256(json.dumps(plain_data(config), sort_keys=True).encode()).hexdigest()
 
 
-def _plain(value):
+def plain_data(value):
+    """A YAML-safe copy of a record's data: keys as strings, tuples as lists, paths as strings."""
     if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): plain_data(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [plain_data(v) for v in value]
     if isinstance(value, Path):
         return str(value)
     return value
@@ -620,7 +621,7 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
         request = training.TrainRequest(resume=resumable[-1], **common)
         print(f"resuming {resumable[-1]}", flush=True)
         if resumed is not None:
-            resumed["resumed_from"] = _rel(resumable[-1])
+            resumed["resumed_from"] = repo_relative(resumable[-1])
     else:
         parent = trained_run(job.parent, m) if job.parent else None
         if job.parent and parent is None:
@@ -650,13 +651,6 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
     return run
 
 
-def _rel(path: Path) -> str:
-    try:
-        return str(Path(path).resolve().relative_to(REPO))
-    except ValueError:
-        return str(path)
-
-
 def scalars_csv(run: Path) -> str:
     """The run's TensorBoard scalars as CSV (tag, step, value), in tag then step order."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
@@ -675,9 +669,9 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
     """Train (unless trained) and evaluate one job on the protocol: ``{name: bytes}`` of its
     artefacts (ARTEFACTS), which the caller writes into its results folder."""
     from agents import protocol as pr
-    from agents.evaluate import SB3Policy, _one_torch_thread, make_policy, policy_env_id
+    from agents.evaluate import SB3Policy, one_torch_thread, make_policy, policy_env_id
 
-    _one_torch_thread()
+    one_torch_thread()
     t0, c0 = time.time(), time.process_time()
     b = job.baseline
     files, meta = (
@@ -706,7 +700,7 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
             summary = yaml.safe_load((run / "train_summary.yml").read_text()) or {}
             meta["train_wall_seconds"] = summary.get("wall_seconds")
             meta["trained_by_an_earlier_build"] = True
-        meta["run_folder"] = _rel(run)
+        meta["run_folder"] = repo_relative(run)
         meta["model_sha256"] = model_digest(run / f"{b.env_id}.zip")  # (what agents.ship checks a run folder by)
         policy = SB3Policy(run / f"{b.env_id}.zip")  # the run's final model (not its best evaluation's)
         for name, src in (
@@ -733,7 +727,7 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
                 r["resumed_from"] = meta["resumed_from"]
         files[protocol_file(robots)] = (json.dumps(record, indent=1) + "\n").encode()
     meta["protocol_wall_seconds"] = round(time.time() - t1, 1)
-    files["run.yml"] = yaml.safe_dump(_plain(meta), sort_keys=False).encode()
+    files["run.yml"] = yaml.safe_dump(plain_data(meta), sort_keys=False).encode()
     return files
 
 
@@ -927,7 +921,7 @@ def run(
     workers = max(1, min(workers or cores, cores, len(todo) or 1))
     nthread = max(1, cores // workers)
     say(
-        f"baselines: {len(jobs)} runs in {_rel(m.path)}, "
+        f"baselines: {len(jobs)} runs in {repo_relative(m.path)}, "
         + (
             f"{len(todo)} recorded runs to train again, {len(skipped)} not (no record, a controller, or "
             "their run folder is here) "
@@ -959,13 +953,13 @@ def run(
                 old = yaml.safe_load((j.results_dir(m) / "run.yml").read_text()) or {}
                 meta = yaml.safe_load(res["files"]["run.yml"]) or {}
                 meta["replaces"] = {"commit": old.get("commit"), "versions": old.get("versions"), "differed": differ}
-                files = {**res["files"], "run.yml": yaml.safe_dump(_plain(meta), sort_keys=False).encode()}
+                files = {**res["files"], "run.yml": yaml.safe_dump(plain_data(meta), sort_keys=False).encode()}
                 dest = write_results(j, m, files)
                 out["replaced"].append(j.key)
                 was = ", ".join(f"{k} {v}" for k, v in (old.get("versions") or {}).items() if k in ("mujoco", "torch"))
                 say(
                     f"  replaced {j.key} in {res['wall']:.0f} s: its record (commit {str(old.get('commit'))[:7]}, "
-                    f"{was}) did not reproduce ({', '.join(differ)}); recorded anew -> {_rel(dest)}"
+                    f"{was}) did not reproduce ({', '.join(differ)}); recorded anew -> {repo_relative(dest)}"
                 )
                 return
             if differ:
@@ -981,7 +975,7 @@ def run(
             return
         dest = write_results(j, m, res["files"])
         out["done"].append(j.key)
-        say(f"  done    {j.key} in {res['wall']:.0f} s -> {_rel(dest)}")
+        say(f"  done    {j.key} in {res['wall']:.0f} s -> {repo_relative(dest)}")
 
     submit, collect = _backend(ray_address, workers, nthread)
     with _stop_on_sigterm():  # SIGTERM stops the build as Ctrl-C does (the finally below runs)
@@ -998,7 +992,7 @@ def run(
                     elif len(running) < workers and ready(j):
                         waiting.remove(j)
                         running[j.key] = (j, submit((str(m.path), j.baseline.name, j.seed, nthread, j.hash)))
-                        say(f"  started {j.key} (log {_rel(j.run_base(m) / 'pipeline.log')})")
+                        say(f"  started {j.key} (log {repo_relative(j.run_base(m) / 'pipeline.log')})")
                 if not running:
                     if waiting:  # (parents neither done nor running: cannot happen with parents first)
                         raise RuntimeError(f"runs waiting on parents that never ran: {[j.key for j in waiting]}")
@@ -1085,7 +1079,7 @@ def _backend(ray_address, workers, nthread):
 
     def close(stopped: bool):
         if stopped:  # SIGTERM: a training saves its model and stops (train.py's handler); a rerun resumes it
-            for p in list(getattr(pool, "_processes", {}).values()):
+            for p in multiprocessing.active_children():  # (the pool's workers: this pool is the only one here)
                 p.terminate()
         pool.shutdown(wait=True, cancel_futures=True)
 
@@ -1550,7 +1544,7 @@ def report(m: Manifest, check: bool = False, say=print) -> list[Path]:
         for path, png in curves(m).items():
             atomic_write(path, lambda f, png=png: f.write(png))
     for p in differ:
-        say(f"{'differs' if check else 'wrote'}: {_rel(p)}")
+        say(f"{'differs' if check else 'wrote'}: {repo_relative(p)}")
     return differ
 
 

@@ -400,7 +400,7 @@ def main(argv=None):
 
 def _main(argv=None):
     args = build_parser().parse_args(argv)
-    _one_torch_thread()
+    one_torch_thread()
     if args.episodes < 1:
         raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
     if args.seed < 0:
@@ -489,7 +489,7 @@ def _protocol(args, extra: dict):
     return results
 
 
-def _one_torch_thread():
+def one_torch_thread():
     """One env, one small network, a call per step: torch's own threads only contend (with
     the physics and with a training run beside it), as train.py also decides."""
     try:

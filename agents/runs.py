@@ -32,6 +32,7 @@ SHIPPED_MODEL = "ppo/GimBall-v0.zip"
 MODEL_NAMES = ("best_model.zip", SHIPPED_MODEL, "GimBall-v0.zip", "model.zip")  # in a run/agent folder, in this order
 # The algorithms train.py trains, by the rl-zoo's names (its run folders: <log-dir>/<algo>/<env-id>_<n>/):
 # the name, and the module and class that load it.
+REPO = Path(__file__).resolve().parent.parent  # the checkout (where a run's files are named from)
 ALGOS = {"ppo": ("stable_baselines3", "PPO"), "ppo_lstm": ("sb3_contrib", "RecurrentPPO")}
 
 
@@ -57,6 +58,15 @@ def version_differences(made: dict, here: dict | None = None) -> list[str]:
     ``"mujoco 4.1.0 (here 4.2.0)"``; empty where they agree."""
     here = versions() if here is None else here
     return [f"{k} {v} (here {here.get(k)})" for k, v in made.items() if here.get(k) != v]
+
+
+def repo_relative(path: Path) -> str:
+    """``path`` relative to this repository when inside it (no machine paths in configs and
+    records), else as given."""
+    try:
+        return str(Path(path).resolve().relative_to(REPO))
+    except ValueError:
+        return str(path)
 
 
 def algo_class(algo: str):

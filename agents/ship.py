@@ -116,7 +116,7 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str
     """The index of the run to ship among runs of one task, and the record of the choice:
     each run's best model on the validation set (the test protocol's cells, ``episodes`` per
     cell, on the validation seeds)."""
-    from agents.evaluate import SB3Policy, _one_torch_thread
+    from agents.evaluate import SB3Policy, one_torch_thread
     from agents.protocol import VALIDATION_SEED, validation_scores
 
     models, configs = zip(*(_candidate(r, dest if dest is not None else Path("/nonexistent"), model) for r in runs))
@@ -126,7 +126,7 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str
             f"runs: they were trained on different tasks or algorithms {sorted(tasks)}: ship picks "
             "among training seeds of one task"
         )
-    _one_torch_thread()
+    one_torch_thread()
     rows = []
     for run, zip_path, config in zip(runs, models, configs):
         policy = SB3Policy(zip_path)
@@ -274,14 +274,14 @@ def ship_baseline(
         meta = j.results_dir(m) / "run.yml"
         made = read_yaml(meta, "run.yml") if meta.is_file() else {}
         out = {
-            "manifest": bl._rel(m.path),
+            "manifest": bl.repo_relative(m.path),
             "baseline": name,
             "label": b.label,
             "seed": j.seed,
             "run_hash": j.hash,
             "train_hash": j.train_hash,
             "commit": made.get("commit"),
-            "record": bl._rel(j.results_dir(m)),
+            "record": bl.repo_relative(j.results_dir(m)),
         }
         if seeds is not None:  # (a choice among some of the entry's seeds says which, and what is known of the rest)
             out |= {

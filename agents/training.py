@@ -32,6 +32,7 @@ import yaml
 from agents.cli import UsageError, check_env_id, check_kwargs, make_env
 from agents.seeds import EVAL_SEED_OFFSET, TRAIN_SEED_LIMIT, VALIDATION_SEED
 from agents.runs import (
+    repo_relative,
     ALGOS,
     algo_class,
     checkpoint_steps,
@@ -362,7 +363,7 @@ class TrainRequest:
             elif f.name == "env_kwargs":
                 out += [flag, *(f"{k}={v!r}" for k, v in value.items())]  # (Python literals: parse_kv)
             elif isinstance(value, Path):
-                out += [flag, _repo_relative(value)]
+                out += [flag, repo_relative(value)]
             else:
                 out += [flag, f"{value:g}" if isinstance(value, float) else str(value)]
         return shlex.join(out)
@@ -446,7 +447,7 @@ def _plan_fresh(args: TrainRequest, cli_kwargs: dict | None) -> tuple:
         load_hyperparams(hp_file, env_id), args.n_envs, args.timesteps, f"--hyperparams {hp_file}", algo
     )
     seed = 0 if args.seed is None else args.seed
-    return env_id, cli_kwargs or {}, algo, hp, seed, None, _repo_relative(hp_file), {}
+    return env_id, cli_kwargs or {}, algo, hp, seed, None, repo_relative(hp_file), {}
 
 
 def _plan_resume(args: TrainRequest, cli_kwargs: dict | None) -> tuple:
@@ -580,14 +581,6 @@ def _vec_env_kind(args, env_id: str) -> str:
     if args.vec_env not in (None, "batch") and args.nthread:
         raise UsageError(f"--nthread applies to --vec-env batch, not {args.vec_env}")
     return args.vec_env or ("batch" if batched else "dummy")
-
-
-def _repo_relative(path: Path) -> str:
-    """``path`` relative to this repository when inside it (no machine paths in configs)."""
-    try:
-        return str(Path(path).resolve().relative_to(REPO))
-    except ValueError:
-        return str(path)
 
 
 class _Signals:
@@ -813,7 +806,7 @@ def write_run_config(plan: Plan, model, envs: RunEnvs, run: Path, start_steps: i
         "total_timesteps": hp.total,
         "seed": plan.seed,
         "vec_env": plan.vec_env,
-        "resumed_from": _repo_relative(plan.resume.model) if plan.resume else None,
+        "resumed_from": repo_relative(plan.resume.model) if plan.resume else None,
         "resumed_at_timesteps": start_steps if plan.resume else None,
         # (unknown, None, where it continues a run that did not record them)
         "versions": versions() if plan.resume is None or plan.resume.config.get("versions") else None,

@@ -115,10 +115,10 @@ class _Objective:
         import os
 
         from agents import training
-        from agents.evaluate import SB3Policy, _one_torch_thread
+        from agents.evaluate import SB3Policy, one_torch_thread
         from agents.protocol import validation_scores
 
-        _one_torch_thread()
+        one_torch_thread()
         b = self.b
         entry = {**b.hyperparams_entry, **sample_ppo_params(trial, self.space), "n_timesteps": self.timesteps}
         with tempfile.TemporaryDirectory(dir=self.folder) as tmp:
@@ -286,7 +286,7 @@ def tune(
         m, study_name
     )  # (<results>/tuning/: the page shows it where the manifest's tuning names it)
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(path, yaml.safe_dump(bl._plain(out), sort_keys=False, allow_unicode=True))
+    atomic_write_text(path, yaml.safe_dump(bl.plain_data(out), sort_keys=False, allow_unicode=True))
     say(
         f"best: trial {best.number}, validation success {100 * best.user_attrs.get('success', best.values[0]):.1f} %; wrote {path}"
     )

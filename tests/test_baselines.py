@@ -247,7 +247,7 @@ def test_a_build_resumes_only_an_attempt_made_with_the_package_versions_here(tmp
     same = attempt(3, here)
     resumed = {}
     bl._train(job, m, nthread=1, resumed=resumed)
-    assert asked[-1].resume == same and resumed == {"resumed_from": bl._rel(same)}
+    assert asked[-1].resume == same and resumed == {"resumed_from": bl.repo_relative(same)}
     # a finished attempt is the job's run only where it was trained with the versions here: else a
     # record made from it would name versions its training did not have
     (same / "GimBall-v0.zip").write_bytes(b"")
@@ -303,7 +303,9 @@ def test_a_run_resumed_from_a_stopped_training_says_so_in_its_records(tmp_path):
     assert out["done"] == [job.key], out
     meta = yaml.safe_load((job.results_dir(m) / "run.yml").read_text())
     record = json.loads((job.results_dir(m) / "protocol.json").read_text())
-    assert meta["resumed_from"] == bl._rel(stopped) and record["runs"][0]["resumed_from"] == meta["resumed_from"]
+    assert (
+        meta["resumed_from"] == bl.repo_relative(stopped) and record["runs"][0]["resumed_from"] == meta["resumed_from"]
+    )
 
 
 @pytest.mark.slow

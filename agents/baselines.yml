@@ -33,15 +33,15 @@ baselines:
   # the v3 ladder: 3 seeds of each rung (the 4-stack dropped: it succeeded in no v2 test episode). The ice
   # rungs (but the residual, which starts as the oracle) start from the fast rung's run of the same seed
   # (a curriculum, train.py --trained-agent): from scratch, 4 of 5 ice runs stood still (docs/baselines.md).
-  # In the order the pipeline trains them: each parent before its child, the LSTMs (the slowest) last
+  # In the order the pipeline trains them: the residuals, then each parent before its child, the LSTMs (the slowest) last
+  - {name: fast_v3_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallFast-v3", env_id: GimBallFast-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
+  - {name: ice_v3_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallIce-v3", env_id: GimBallIce-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
   - {name: fast_v3_floor_ahead, label: "PPO, floor ahead, GimBallFast-v3", env_id: GimBallFast-v3, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: fast_v3_told, label: "PPO told μ, GimBallFast-v3", env_id: GimBallFast-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: ice_v3_told, label: "PPO told μ, GimBallIce-v3, from the fast task's run", parent: fast_v3_told, env_id: GimBallIce-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: fast_v3_blind, label: "PPO, blind MLP, GimBallFast-v3", env_id: GimBallFast-v3, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: ice_v3_floor_ahead, label: "PPO, floor ahead, GimBallIce-v3, from the fast task's run", parent: fast_v3_floor_ahead, env_id: GimBallIce-v3, env_kwargs: {observe_floor_ahead: true}, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
   - {name: ice_v3_blind, label: "PPO, blind MLP, GimBallIce-v3, from the fast task's run", parent: fast_v3_blind, env_id: GimBallIce-v3, algo: ppo, hyperparams: hyperparams/ppo.yml, seeds: [0, 1, 2]}
-  - {name: fast_v3_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallFast-v3", env_id: GimBallFast-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
-  - {name: ice_v3_residual_told, label: "residual PPO over the model-based controller, told μ, GimBallIce-v3", env_id: GimBallIce-v3, env_kwargs: {observe_friction: true}, algo: ppo, hyperparams: hyperparams/ppo_residual.yml, seeds: [0, 1, 2]}
   - {name: fast_v3_lstm, label: "RecurrentPPO, LSTM, GimBallFast-v3", env_id: GimBallFast-v3, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
   - {name: ice_v3_lstm, label: "RecurrentPPO, LSTM, GimBallIce-v3, from the fast task's run", parent: fast_v3_lstm, env_id: GimBallIce-v3, algo: ppo_lstm, hyperparams: hyperparams/ppo_lstm.yml, seeds: [0, 1, 2]}
   # the fast task, v2 reward: 3 seeds of each rung

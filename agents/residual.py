@@ -141,6 +141,11 @@ class ModelBasedResidualSmall(ModelBasedResidualCost):
     of their size (residual RL's usual bound on the correction, as Johannink et al. 2019 and
     Silver et al. 2018 scale theirs). On GimBallIce-v3 a tilt noise of 0.03 already makes the
     oracle slip 21 % of its time (docs/baselines.md), so PPO's noise of 0.135 on an unscaled
-    residual is what its updates learn to make up for."""
+    residual is what its updates learn to make up for.
+
+    The v3 residual rungs' wrapper. A pilot, told mu on GimBallIce-v3, seed 0, 1 M steps
+    (``agents/hyperparams/ppo_residual.yml``'s entry with this wrapper): 100 % success in every
+    cell of the test protocol (``python -m agents.evaluate --protocol test``), as the oracle;
+    ModelBasedResidualCost's recorded run of the same seed succeeded in 59 % of them."""
 
     SCALE = 0.1

@@ -35,9 +35,9 @@ GimBallIce-v2:
 # (agents.residual.ModelBasedResidualCost: without them the residual left the oracle's level)
 GimBallFast-v3:
   <<: *residual
-  vec_env_wrapper: agents.residual.ModelBasedResidualCost
+  vec_env_wrapper: agents.residual.ModelBasedResidualSmall
   target_kl: 0.01
 GimBallIce-v3:
   <<: *residual
-  vec_env_wrapper: agents.residual.ModelBasedResidualCost
+  vec_env_wrapper: agents.residual.ModelBasedResidualSmall
   target_kl: 0.01

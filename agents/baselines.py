@@ -20,7 +20,7 @@ records kept from runs this manifest cannot rebuild (their folders are gone), sh
 records and small artefacts go, committed), ``runs`` (where run folders go, ignored by git),
 ``page`` (the protocol page the report renders), ``title`` and ``intro``, and ``ladder``
 (``page``: the pages, one or a list, whose ladder table it renders between its markers;
-``rungs``: the baselines of the table).
+``rungs``: the baselines of the table; or a list of such tables, one per page).
 
 **A run** is a (baseline, seed), identified by the sha256 of its whole configuration: the
 env id and kwargs, the algorithm, the hyperparameter *entry* (its content, not its file name),
@@ -169,7 +169,7 @@ class Manifest:
     page: Path | None
     title: str
     intro: str
-    ladder: dict
+    ladder: tuple  # ({page, rungs}, ...): a ladder table per page or pages
     baselines: tuple
     tuning: tuple = ()  # the PPO baselines whose hyperparameter searches (agents.tune) the page shows
 
@@ -321,11 +321,15 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
                 raise UsageError(f"{where}: baseline {b.name}: its parents form a cycle")
             seen.add(at.name)
             at = by_name[at.parent]
-    ladder = data.get("ladder") or {}
-    if ladder and (
-        not isinstance(ladder, dict) or set(ladder) != {"page", "rungs"} or not set(ladder["rungs"]) <= set(by_name)
+    ladder = data.get("ladder") or []
+    ladder = [ladder] if isinstance(ladder, dict) else ladder
+    if not isinstance(ladder, list) or any(
+        not isinstance(x, dict) or set(x) != {"page", "rungs"} or not set(x["rungs"]) <= set(by_name) for x in ladder
     ):
-        raise UsageError(f"{where}: ladder must be {{page, rungs}} with rungs naming baselines of this manifest")
+        raise UsageError(
+            f"{where}: ladder must be {{page, rungs}}, or a list of them (a table per page), with rungs naming "
+            "baselines of this manifest"
+        )
     tuning = data.get("tuning") or []
     ppo = [b.name for b in out if b.trained and b.algo == "ppo"]
     if not isinstance(tuning, list) or not set(tuning) <= set(ppo) or len(set(tuning)) != len(tuning):
@@ -340,7 +344,7 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
         (base / data["page"]).resolve() if data.get("page") else None,
         str(data.get("title") or "Baselines"),
         str(data.get("intro") or ""),
-        ladder,
+        tuple(ladder),
         tuple(out),
         tuple(tuning),
     )
@@ -1137,11 +1141,11 @@ def render(m: Manifest) -> dict:
     if m.page is not None:
         page = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
         pages[m.page] = page + "\n".join(gaps_table(m) + robots_table(m) + tuning_section(m) + wall_times(m)) + "\n"
-    if m.ladder:
-        block = "\n".join(ladder_table(m))
-        for name in [m.ladder["page"]] if isinstance(m.ladder["page"], str) else m.ladder["page"]:
+    for ladder in m.ladder:  # each ladder table into its pages
+        block = "\n".join(ladder_table(m, ladder["rungs"]))
+        for name in [ladder["page"]] if isinstance(ladder["page"], str) else ladder["page"]:
             page = (m.path.parent / name).resolve()
-            text = page.read_text() if page.exists() else ""
+            text = pages[page] if page in pages else page.read_text() if page.exists() else ""
             pages[page] = _with_block(text, block)
     from agents.agent_readme import manifest_agents, manifest_readme
 
@@ -1298,7 +1302,7 @@ def gaps_table(m: Manifest) -> list[str]:
     from agents.protocol_results import merge, pooled
 
     rungs = []
-    for name in m.ladder.get("rungs", []):
+    for name in ladder_rungs(m):
         b = m.baseline(name)
         recs = baseline_records(m, b)
         if recs:
@@ -1484,11 +1488,17 @@ def randomisation_gaps(m: Manifest, rows: list) -> list[str]:
     return head + lines + [""]
 
 
-def ladder_table(m: Manifest) -> list[str]:
-    """The ladder: per rung its runs and, per curvature bucket pooled over mu and contact, its
-    success (protocol v2) and time slipping, IQM over runs [95 % CI]."""
+def ladder_rungs(m: Manifest) -> list[str]:
+    """Every rung of the manifest's ladder tables, in their order, each once."""
+    return list(dict.fromkeys(name for ladder in m.ladder for name in ladder["rungs"]))
+
+
+def ladder_table(m: Manifest, rungs=None) -> list[str]:
+    """A ladder table (``rungs``; default: every rung of the manifest's tables): per rung its runs
+    and, per curvature bucket pooled over mu and contact, its success (protocol v2) and time
+    slipping, IQM over runs [95 % CI]."""
     return _bucket_header("rung | task") + [
-        _bucket_row(m, m.baseline(name), None) for name in m.ladder.get("rungs", [])
+        _bucket_row(m, m.baseline(name), None) for name in (ladder_rungs(m) if rungs is None else rungs)
     ]
 
 

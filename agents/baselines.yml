@@ -15,10 +15,14 @@ intro: >-
   The ladder trains on the v2 tasks: the v1 tasks' reward pays a robot that never moves in full
   (the profile under it is 0 at the start), and the two v1 runs kept here learnt exactly that.
 ladder:
-  page: [../docs/baselines.md, ../README.md]
-  rungs: [oracle_fast_v2, fast_v2_residual_told, fast_v2_floor_ahead, fast_v2_told, fast_v2_lstm, fast_v2_stack4,
-          fast_v2_blind, oracle_ice_v2, ice_v2_residual_told, ice_v2_floor_ahead, ice_v2_told, ice_v2_lstm,
-          ice_v2_stack4, ice_v2_blind, fast_v1_told, fast_v1_blind, default_point, default_patch]
+  # the README: the v3 ladder (the current tasks); docs/baselines.md: the v2 ladder, the previous version
+  - page: ../README.md
+    rungs: [oracle_fast_v3, fast_v3_residual_told, fast_v3_floor_ahead, fast_v3_told, fast_v3_lstm, fast_v3_blind,
+            oracle_ice_v3, ice_v3_residual_told, ice_v3_floor_ahead, ice_v3_told, ice_v3_lstm, ice_v3_blind]
+  - page: ../docs/baselines.md
+    rungs: [oracle_fast_v2, fast_v2_residual_told, fast_v2_floor_ahead, fast_v2_told, fast_v2_lstm, fast_v2_stack4,
+            fast_v2_blind, oracle_ice_v2, ice_v2_residual_told, ice_v2_floor_ahead, ice_v2_told, ice_v2_lstm,
+            ice_v2_stack4, ice_v2_blind, fast_v1_told, fast_v1_blind, default_point, default_patch]
 # the hyperparameter searches the protocol page shows (python -m agents.tune NAME; docs/baselines.md)
 tuning: [fast_v2_floor_ahead]
 baselines:

@@ -961,3 +961,25 @@ def test_a_child_on_another_task_starts_from_its_parents_model_under_the_parents
     monkeypatch.setattr(training, "run", fake_run)
     bl._train(child, m, nthread=1)
     assert asked[0].env_id == "GimBallFast-v0" and asked[0].trained_agent == parent_run / "GimBall-v0.zip"
+
+
+def test_a_ladder_may_be_a_table_per_page(tmp_path):
+    """The manifest's ladder: one {page, rungs} (as the tiny manifest's), or a list of them, each
+    page its own rungs (the README's v3 ladder, docs/baselines.md's v2); the gaps section takes
+    every rung once, in order. A rung that is not a baseline is refused, in either form."""
+    entries = {**TINY, "ladder": [{"page": "a.md", "rungs": ["small"]}, {"page": "b.md", "rungs": ["warm", "small"]}]}
+    (tmp_path / "hp.yml").write_text(yaml.safe_dump(HP))
+    (tmp_path / "manifest.yml").write_text(yaml.safe_dump(entries, sort_keys=False))
+    m = bl.load_manifest(tmp_path / "manifest.yml")
+    assert [x["rungs"] for x in m.ladder] == [["small"], ["warm", "small"]]
+    assert bl.ladder_rungs(m) == ["small", "warm"]
+    for name in ("a.md", "b.md"):
+        (tmp_path / name).write_text(f"# {name}\n\n{bl.BEGIN}\n{bl.END}\n")
+    pages = {p.name: text for p, text in bl.render(m).items()}
+    rows = {name: [r for r in pages[name].splitlines() if r.startswith("| tiny")] for name in ("a.md", "b.md")}
+    assert [r.split(" | ")[0] for r in rows["a.md"]] == ["| tiny PPO"]
+    assert [r.split(" | ")[0] for r in rows["b.md"]] == ["| tiny PPO, warm-started", "| tiny PPO"]
+    for bad in ([{"page": "a.md", "rungs": ["nope"]}], {"page": "a.md", "rungs": ["nope"]}, [{"page": "a.md"}]):
+        (tmp_path / "manifest.yml").write_text(yaml.safe_dump({**TINY, "ladder": bad}, sort_keys=False))
+        with pytest.raises(bl.UsageError, match="ladder must be"):
+            bl.load_manifest(tmp_path / "manifest.yml")

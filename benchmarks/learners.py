@@ -24,8 +24,8 @@ Candidates (``CANDIDATES``):
   (``pip install sbx-rl``): otherwise its row says so.
 
 PufferLib 3's PPO is not a candidate: its trainer takes a ``pufferlib.PufferEnv`` (its own
-vectorisation and buffers), so driving it would need a second definition of the task's step;
-``docs/training.md`` says so.
+vectorisation and buffers), so driving it would need a second definition of the task's step,
+which this project does not keep (one definition of the task, gimball_env.core).
 
 A candidate's finished result is kept (``<out>.json``, written then renamed), so a killed run
 continues with the candidates it has not finished; one whose settings differ from the

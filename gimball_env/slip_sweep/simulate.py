@@ -23,7 +23,6 @@ from gimball_env.model import pair_friction
 from gimball_env.slip_sweep.grid import BRAKE_HOLD, ICE_MANOEUVRES, Cell
 from gimball_env.slip_sweep.store import COLUMNS
 
-_worker_init = pool_worker_init  # (the name pools started before it moved to gimball_env.cli unpickle)
 USAGE_SLIP = 1.0 - 1e-3  # on the cone, to the solver's tolerance
 ONSET_SCAN = 48  # diameters in an onset scan
 CHUNK = 200  # rollout steps per chunk (0.05 s at h = 0.25 ms)

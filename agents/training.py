@@ -813,10 +813,10 @@ def write_run_config(plan: Plan, model, envs: RunEnvs, run: Path, start_steps: i
         "overrides": plan.overrides or None,
         "trained_from": (
             {
-                "model": str(plan.init.model),
+                "model": repo_relative(plan.init.model),  # (no machine paths in a run's record)
                 "sha256": plan.init.sha256,
                 "timesteps": plan.init.steps,
-                "stats": str(plan.init.stats) if plan.init.stats else None,
+                "stats": repo_relative(plan.init.stats) if plan.init.stats else None,
                 "widened_to_frame_stack": hp.frame_stack if plan.init.widen else None,
             }
             if plan.init

@@ -157,7 +157,9 @@ def _train_sbx(entry: dict, steps: int, seed: int, folder: Path):
 def child(name: str, steps: int, seed: int, episodes: int, out: Path) -> None:
     """Train and score one candidate; its result to ``out`` (JSON, written then renamed)."""
     from agents.protocol import validation_scores
+    from gimball_env.cli import die_with_parent
 
+    die_with_parent()  # (set here, not as a preexec_fn: the parent starts its children from threads)
     entry = entry_of(name)
     with tempfile.TemporaryDirectory() as tmp:
         train = _train_sbx if name == "sbx" else _train_sb3
@@ -186,9 +188,7 @@ def run_one(key: str, cfg: dict, folder: Path) -> dict:
         "--child-out",
         str(out),
     ]
-    from gimball_env.cli import die_with_parent
-
-    done = subprocess.run(cmd, capture_output=True, text=True, preexec_fn=die_with_parent)  # (dies with this run)
+    done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"{key} failed ({done.returncode}): {done.stderr.strip().splitlines()[-1:]}")
     return json.loads(out.read_text())

@@ -30,7 +30,9 @@ ICE_V2_KWARGS = {**ICE_KWARGS, "reward_speed": "schedule"}
 # and asked a robot behind its reference for the reference's speed on the floor ahead. v3's one
 # income is the distance gained along the path, up to the feasible profile's speed at the robot's
 # own position (overspeed costs), lost on a step spent slipping; tracking and heading are costs;
-# the lag behind 90 % of the reference distance (the success rule's share) costs, up to 2 m; an
+# the lag behind 90 % of the reference distance (the success rule's share) costs each step (the
+# share of it short) and at the end (its final shortfall, as a potential's rise: lag_form
+# "share+final"; capped flat at 2 m a step, PPO from scratch stood still); an
 # early end costs a fixed charge and every cost of standing still there to the horizon
 # (benchmarks/reward_order.py: the ordering).
 V3_REWARD = {
@@ -39,6 +41,7 @@ V3_REWARD = {
     "slip_weight": 5.0,
     "slipping_weight": 1.0,
     "lag_weight": 1.0,
+    "lag_form": "share+final",
     "termination_weight": 10.0,
 }
 # ... stepped with RK4 at 50/12 ms, 12 substeps an env step (gimball_env.params.V3_SIM: 2.1x less

@@ -43,6 +43,7 @@ from gimball_env.contact import (
     minimum,
     shell_frame,
     sin,
+    sqrt,
     where,
 )
 from gimball_env.params import ContactParams
@@ -324,12 +325,68 @@ def progress_income(path_speed, asked, target_speed):
     return (minimum(path_speed, asked) - OVERSPEED_COST * maximum(path_speed - asked, 0.0)) / target_speed
 
 
-# m: the lag term charges the distance behind REFERENCE_SHARE of the reference distance up to this
-# much, so that its cost a step (lag_weight x LAG_CAP at most) stays of the order of the progress
-# income's (at most progress_weight): uncapped, standing still cost 7.4 x the oracle's return and
-# the return's scale was the lag's; with the cap the behaviour table's ordering holds as well
+# m: the lag term charges the distance behind REFERENCE_SHARE of the reference distance, d_due, up
+# to this much, and beyond d_due = LAG_CAP the same share of LAG_CAP as the shortfall is of d_due
+# (lag_charge), so that its cost a step (lag_weight x LAG_CAP at most) stays of the order of the
+# progress income's (at most progress_weight): uncapped, standing still cost 7.4 x the oracle's
+# return and the return's scale was the lag's; capped at 2 m flat, every robot more than 2 m behind
+# paid the same as one standing still, so that PPO from scratch found no gain in moving slowly and
+# stood still (benchmarks/results/ladder_v3.md); as a share, creeping at half the profile pays
+# about half of what standing pays, and the behaviour table's ordering holds
 # (benchmarks/reward_order.py)
 LAG_CAP = 2.0
+
+
+def shortfall_share(behind, due):
+    """The share of the due distance (REFERENCE_SHARE x the reference distance) not covered,
+    ``behind`` / ``due``, in [0, 1]; while the due distance is under LAG_CAP, ``behind`` /
+    LAG_CAP (so that the first steps, where both are near 0, are not a ratio of small numbers)."""
+    return minimum(maximum(behind, 0.0) / maximum(due, LAG_CAP), 1.0)
+
+
+def lag_charge(behind, due, form: str = "capped"):
+    """The per-step lag forms' charge a step (m), before its weight, from the shortfall
+    ``behind`` of the distance covered from ``due``, b, never below 0 and at most LAG_CAP.
+    ``form`` (TaskParams.lag_form): ``"capped"``, min(b, LAG_CAP); ``"share"``, LAG_CAP x
+    shortfall_share(b, due); ``"blend"``, half of each. A robot standing still pays LAG_CAP in
+    all three once its due distance passes LAG_CAP; one creeping at half the profile, LAG_CAP
+    too capped, 0.44 LAG_CAP as a share, 0.72 LAG_CAP blended. (``"final"``: lag_potential.)"""
+    if form == "share":
+        return LAG_CAP * shortfall_share(behind, due)
+    capped = minimum(maximum(behind, 0.0), LAG_CAP)
+    if form == "capped":
+        return capped
+    if form == "blend":
+        return 0.5 * (capped + LAG_CAP * shortfall_share(behind, due))
+    raise ValueError(f"lag_charge: form must be capped, share or blend, got {form!r}")
+
+
+# lag_form="final": the cost of a final shortfall share s, ((s + e)^(1/4) - e^(1/4)) / ((1 + e)^(1/4) -
+# e^(1/4)), 0 at 0 and 1 at 1, concave: a share of 0.12 short (creeping at 0.8 x the profile, which
+# fails the success rule) costs 0.59 of standing still, so that it earns less than driving the
+# target speed everywhere, which mostly passes (benchmarks/lag_forms.py); e keeps its slope at 0
+# finite (43 instead of infinite). A fourth root, two square roots: correctly rounded, so that one
+# robot's Python floats and a batch's arrays give the same bits
+FINAL_EPS = 1e-3
+FINAL_LAG_FORMS = ("final", "share+final")  # the lag forms with the final shortfall's potential
+_FINAL_AT_0 = math.sqrt(math.sqrt(FINAL_EPS))
+_FINAL_SCALE = math.sqrt(math.sqrt(1.0 + FINAL_EPS)) - _FINAL_AT_0
+
+
+def final_shortfall_cost(share):
+    """The cost of a shortfall share in [0, 1], 0 to 1 (FINAL_EPS)."""
+    return (sqrt(sqrt(share + FINAL_EPS)) - _FINAL_AT_0) / _FINAL_SCALE
+
+
+def lag_potential(behind, due, steps, horizon):
+    """``lag_form="final"``'s potential after ``steps`` steps: LAG_CAP x min(steps, horizon) x
+    final_shortfall_cost(shortfall_share(behind, due)). Each step charges its rise (the lag term
+    is minus the potential's change, 0 at the reset), so that an episode's lag sums to its value
+    at the end: LAG_CAP x horizon x the cost of the final shortfall share, the success rule's
+    distance share and nothing else (a late start that catches up pays nothing), paid as it
+    happens (a robot falling behind late in the episode pays at once). A robot standing still
+    pays LAG_CAP a step."""
+    return LAG_CAP * minimum(steps, horizon) * final_shortfall_cost(shortfall_share(behind, due))
 
 
 def reward_terms(
@@ -343,28 +400,27 @@ def reward_terms(
     spin,
     drive,
     tilt,
-    behind,
+    lag,
     early,
-    future,
     rest,
 ) -> tuple:
     """The weighted reward terms of REWARD_TERMS (their sum is the reward), numbers or arrays
     alike; ``reference_speed`` (the profile's speed under the robot for ``reward_speed="reference"``,
-    the reference's own speed now for ``"schedule"``) is not used by ``"target"``. ``behind``:
-    REFERENCE_SHARE x the reference distance less the distance covered (m); ``early``: the
-    episode ends at this step before its horizon and its path's end; ``future``: where it does,
-    the lag a robot standing still from here to the horizon would accrue (Tasks.future_lag);
-    ``rest``: the steps after this one to the horizon (TaskParams.horizon_steps).
+    the reference's own speed now for ``"schedule"``) is not used by ``"target"``. ``lag``: the
+    lag term's charge this step before its weight (Tasks.lag_step: lag_charge, or the rise of
+    lag_potential, with at an early end what standing still to the horizon would add);
+    ``early``: the episode ends at this step before its horizon and its path's end; ``rest``:
+    the steps after this one to the horizon (TaskParams.horizon_steps).
 
     ``reward_form="additive"`` (v0-v2): cross-track, heading and progress each an income
     (``progress_reward``), less the slip, spin and control costs. ``"progress"`` (v3): the one
     income is ``progress_income``, u, lost on a step spent slipping (the slip term takes
     w_p max(u, 0) back); tracking and heading are costs, -w_x (1 - exp(-(e / scale)^2)) and
     -w_h (1 - cos), nothing for a robot on the path and heading along it, moving or not. Both
-    forms then charge the lag, -w_lag min(max(behind, 0), LAG_CAP) a step, and an early end,
+    forms then charge the lag, -w_lag lag (TaskParams.lag_form), and an early end,
     -w_termination. At an early end (``rest`` steps before the horizon) every cost of standing
     still where it ended is charged for the rest: cross-track and heading ``rest`` times more,
-    and the lag ``future`` (so that ending never pays more than stopping).
+    and the lag in ``lag`` (so that ending never pays more than stopping).
 
     What v3 takes from the racing and path-following literature, and why: the income is the
     progress along the centreline gained each step, as Fuchs et al. 2021 (Gran Turismo) and
@@ -394,7 +450,6 @@ def reward_terms(
         slip_cost = slip_cost - w["progress"] * maximum(u, 0.0) * where(slipping, 1.0, 0.0)
         cross_term = -w["cross_track"] * (1.0 - cross_track_reward(cross, task.tracking_scale)) * (1.0 + remaining)
         heading_term = -w["heading"] * (1.0 - cos_heading) * (1.0 + remaining)
-    lag = minimum(maximum(behind, 0.0), LAG_CAP) + future
     return (
         cross_term,
         heading_term,
@@ -609,6 +664,7 @@ class Tasks:
         self.start = np.zeros(n)  # each robot's progress at its reset (the distance covered is from there)
         self.prev_action = np.zeros((n, 2))
         self.steps = np.zeros(n, dtype=np.int64)
+        self.lag_phi = np.zeros(n)  # each robot's lag potential (lag_form="final": Tasks.lag_step)
         self.last_obs = np.zeros((n, len(self.obs_names)))
         self.targets = np.zeros((n, 2))  # the closest path point of each robot (the target marker)
         # action latency: each robot's delay (env steps) and its last actions, a ring of most + 1
@@ -685,6 +741,7 @@ class Tasks:
         self.hint[i] = 0
         self.prev_action[i] = 0.0
         self.steps[i] = 0
+        self.lag_phi[i] = 0.0
         return contact, qpos, qvel
 
     def set_contact(self, i: int, contact: ContactParams) -> None:
@@ -928,7 +985,7 @@ class Tasks:
         obs, terms = self._observation(
             k, cross, heading, kappa, ahead[0].T, ahead[1].T, fa, actions.T, self.mu_now[sel]
         )
-        reward, term, info = self._outcome(
+        reward, term, info, phi = self._outcome(
             k,
             terms,
             progress,
@@ -950,6 +1007,7 @@ class Tasks:
             self.start[sel],
             self.steps[sel],
             rows,
+            self.lag_phi[sel],
         )
         if self.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
             good_rows = np.flatnonzero(good)
@@ -962,6 +1020,7 @@ class Tasks:
             self.hint[sel], self.ref_cursor[sel] = index, cursor
             self.targets[sel] = table.row(("x", "y"), flat).T
             self.progress[sel] = progress
+            self.lag_phi[sel] = phi
             self.last_obs[sel] = obs
         else:  # the unstable robots keep their task state; their rows are the last finite ones
             rows_bad, rows_good = np.flatnonzero(bad), np.flatnonzero(good)
@@ -969,6 +1028,7 @@ class Tasks:
             self.hint[g], self.ref_cursor[g] = index[rows_good], cursor[rows_good]
             self.targets[g] = table.row(("x", "y"), flat[rows_good]).T
             self.progress[g] = progress[rows_good]
+            self.lag_phi[g] = np.broadcast_to(phi, len(rows))[rows_good]
             self.last_obs[g] = obs[rows_good]
             b = rows[rows_bad]
             self.prev_action[b] = kept[rows_bad]
@@ -1005,7 +1065,7 @@ class Tasks:
         obs, terms = self._observation(
             k, pp.cross_track, pp.heading, pp.curvature, ax, ay, fa, action, float(self.mu_now[0])
         )
-        reward, term, info = self._outcome(
+        reward, term, info, phi = self._outcome(
             k,
             terms,
             pp.progress,
@@ -1027,11 +1087,13 @@ class Tasks:
             float(self.start[0]),
             steps,
             (0,),
+            float(self.lag_phi[0]),
         )
         if self.noise is not None:
             obs = self._noisy([0], obs[None])[0]
         self.prev_action[0] = action
         self.hint[0], self.ref_cursor[0], self.progress[0] = pp.index, cursor, pp.progress
+        self.lag_phi[0] = phi
         self.targets[0] = path.points[pp.index]
         self.last_obs[0] = obs
         truncated = self.time_limit_steps is not None and steps >= self.time_limit_steps
@@ -1060,13 +1122,14 @@ class Tasks:
         start,
         steps,
         rows,
+        phi_before,
     ):
-        """(reward, terminated, info) of a step from its kinematics ``k``, observation terms
+        """(reward, terminated, info, lag potential) of a step from its kinematics ``k``, observation terms
         ``obs`` and path progress: the task's reward, termination and info, one robot's numbers
         or a batch's arrays alike (``sensors``: sensordata indexed by sensor, its rows for a
         batch; ``mu_c``, ``torsion_c``, ``zone_c``: the floor of the step's last substeps;
         ``start``: the progress at the reset, ``steps``: this step's count since it, ``rows``:
-        the robots' indices)."""
+        the robots' indices, ``phi_before``: their lag potentials before the step, Tasks.lag_step)."""
         task = self.task
         path_speed = (progress - progress_before) / self.dt
         w = k["w"]
@@ -1075,17 +1138,22 @@ class Tasks:
         slipping = slip_speed > SLIP_SPEED_THRESHOLD
         term = terminated(task, cross, k["lean"], k["swing"], progress, end)
         early = term & (progress < end)  # (not at the path's end: the task done)
-        behind = REFERENCE_SHARE * ref_d - (progress - start)
-        if not isinstance(early, np.ndarray):  # one robot
-            future = self.future_lag(rows[0], steps, progress - start) if early and task.lag_weight else 0.0
-        else:
-            future = np.zeros(len(early))
-            if task.lag_weight:
-                for j in np.flatnonzero(early & ~bad).tolist():
-                    future[j] = self.future_lag(int(rows[j]), int(steps[j]), float(progress[j] - start[j]))
+        lag, phi = self.lag_step(ref_d, progress - start, steps, early, bad, rows, phi_before)
         rest = maximum(task.horizon_steps - steps, 0) * 1.0  # the steps after this one to the horizon
         terms = reward_terms(
-            task, cross, cos_h, path_speed, asked, slip_speed, slipping, spin, drive, tilt, behind, early, future, rest
+            task,
+            cross,
+            cos_h,
+            path_speed,
+            asked,
+            slip_speed,
+            slipping,
+            spin,
+            drive,
+            tilt,
+            lag,
+            early,
+            rest,
         )
         reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5] + terms[6] + terms[7]
         a = self.sensor  # the contact sensor: found, force, torque (world)
@@ -1127,16 +1195,62 @@ class Tasks:
             "reference_distance": ref_d,
             "sim_unstable": bad,
         }
-        return reward, term, info
+        return reward, term, info, phi
 
-    def future_lag(self, i: int, steps: int, covered: float) -> float:
-        """The lag (m, summed over steps) robot i would accrue standing still from step ``steps``
-        to the horizon (TaskParams.horizon_steps), having covered ``covered`` m: the sum over the
-        steps k after this one of min(max(REFERENCE_SHARE d(k dt) - covered, 0), LAG_CAP), d its
-        profile's distance over its path grown as far as the horizon needs."""
+    def lag_step(self, ref_d, covered, steps, early, bad, rows, phi_before):
+        """The lag term's charge this step before its weight, and the robots' lag potential after
+        it (0 but for ``lag_form="final"``), one robot's numbers or a batch's arrays alike, from
+        the reference distance ``ref_d``, the distance ``covered`` since the reset and the step
+        count. The per-step forms charge lag_charge; ``"final"`` the rise of lag_potential. At an
+        early end (not for ``bad`` rows) either adds what standing still from there to the horizon
+        would: the per-step charges to come, or the potential at the horizon
+        (:meth:`standing_lag`)."""
+        task = self.task
+        if not task.lag_weight:
+            return 0.0 * ref_d, phi_before
+        due = REFERENCE_SHARE * ref_d
+        form = task.lag_form
+        final = form in FINAL_LAG_FORMS
+        lag = 0.0 * ref_d
+        if form != "final":  # a per-step charge
+            lag = lag + lag_charge(due - covered, due, form.removesuffix("+final"))
+        phi = phi_before
+        if final:
+            phi = lag_potential(due - covered, due, steps, task.horizon_steps)
+            lag = lag + (phi - phi_before)
+        if not isinstance(early, np.ndarray):  # one robot
+            if early:
+                lag = lag + self.standing_lag(rows[0], steps, covered) - (phi if final else 0.0)
+            return lag, phi
+        ends = np.flatnonzero(early & ~bad)
+        if len(ends):
+            lag = np.array(lag, dtype=float)
+            for j in ends.tolist():
+                lag[j] += self.standing_lag(int(rows[j]), int(steps[j]), float(covered[j])) - (phi[j] if final else 0.0)
+        return lag, phi
+
+    def standing_lag(self, i: int, steps: int, covered: float) -> float:
+        """What robot i would be charged for the lag standing still from step ``steps`` to the
+        horizon (TaskParams.horizon_steps), having covered ``covered`` m, from its profile's
+        distance d over its path grown as far as the horizon needs: the per-step charges to come
+        (the sum over the steps k after this one of lag_charge(REFERENCE_SHARE d(k dt) - covered,
+        REFERENCE_SHARE d(k dt))), and for the forms with ``"final"`` the rise of the lag potential
+        from this step's to the horizon's."""
+        task = self.task
+        dt, last, form = self.dt, task.horizon_steps, task.lag_form
+        covered_due = lambda d: (REFERENCE_SHARE * d - covered, REFERENCE_SHARE * d)  # noqa: E731
+        out = 0.0
+        if steps < last and form != "final":
+            out += float(lag_charge(*covered_due(self._horizon_distances(i, steps)), form.removesuffix("+final")).sum())
+        if form in FINAL_LAG_FORMS:
+            d = self._horizon_distances(i, steps)[-1] if steps < last else self.profiles[i].distance_at(steps * dt)
+            out += float(lag_potential(*covered_due(d), max(steps, last), last))
+        return out
+
+    def _horizon_distances(self, i: int, steps: int) -> np.ndarray:
+        """Robot i's reference distance at each step after ``steps`` to the horizon, from its
+        profile over its path grown as far as the horizon needs."""
         dt, last = self.dt, self.task.horizon_steps
-        if steps >= last:
-            return 0.0
         # the path grown as far as the horizon needs, as a copy: robot i's own path, profile and
         # the batch's PathTable stay as they are (a growth here could move the table's rows that
         # the step still reads for the other robots)
@@ -1146,8 +1260,7 @@ class Tasks:
             new = _grown_length(path.length)
             path, grows = path.extended(new), new < MAX_PATH_LENGTH
             prof = self._floor_profile(i, path, prof)[1]
-        d = prof.distance_at(np.arange(steps + 1, last + 1) * dt)
-        return float(np.minimum(np.maximum(REFERENCE_SHARE * d - covered, 0.0), LAG_CAP).sum())
+        return prof.distance_at(np.arange(steps + 1, last + 1) * dt)
 
     def _extend_path(self, i: int, t: float = 0.0):
         """Grow robot i's path by half (its samples so far unchanged, paths.Path.extended), up to

@@ -199,7 +199,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     | Term | Value | Weight kwarg |
     |------|-------|--------------|
-    | `lag` | -w * min(max(0, b), 2 m), b = 0.9 `reference_distance` - the distance covered since the reset (the success rule's share; `gimball_env.core.LAG_CAP`); at an early end also the lag a robot standing still from there would accrue to the horizon (`max_episode_seconds`, else 600 steps), from the profile's distances | `lag_weight` |
+    | `lag` | `lag_form="capped"` (the default): -w * min(max(0, b), 2 m) a step, b = d_due - the distance covered since the reset, d_due = 0.9 `reference_distance` (the success rule's share; `gimball_env.core.LAG_CAP`); `"share"`: -w * 2 m * s, s = max(0, b) / max(d_due, 2 m) the share of the due distance short; `"blend"`: half of each; at an early end also the lag a robot standing still from there would accrue to the horizon (`max_episode_seconds`, else 600 steps), from the profile's distances. `"final"`: -w times the rise over the step of the potential 2 m * min(k, K) * f(s), k the step, K the horizon, f(s) = ((s + e)^(1/4) - e^(1/4)) / ((1 + e)^(1/4) - e^(1/4)), e = 0.001, so that an episode's lag sums to -w * 2 m * K * f(s) of its last step (of standing still to the horizon, after an early end): the cost of the final shortfall, which the success rule counts, paid as it happens; `"share+final"` (the v3 tasks): both `"share"` and `"final"` | `lag_weight` |
     | `termination` | -w at an early end (off the path, fallen; not the path's end) | `termination_weight` |
 
     With `reward_form="progress"` an early end also charges the cross-track and heading
@@ -263,6 +263,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `reward_speed` | `"target"` | what the progress term pays speed against: `"target"` (the fixed target speed), `"reference"` (the feasible speed profile under the robot; the v1 tasks' default: it is 0 at the start, where the profile starts from rest, so a robot that never moves is paid in full) or `"schedule"` (the speed of the profile's reference point at the episode's time; the v2 tasks' default) |
     | `reward_form` | `"additive"` | how the reward's terms combine: `"additive"` (tracking, heading and progress each an income, v0-v2) or `"progress"` (the v3 tasks: progress the one income, tracking and heading costs) |
     | `lag_weight`, `slipping_weight`, `termination_weight` | `0.0`, `0.0`, `0.0` | the lag behind 0.9 of the reference distance (per m, up to 2 m, and step), each step spent slipping, an early end (the v3 tasks: 1.0, 1.0, 10.0) |
+    | `lag_form` | `"capped"` | how the lag is charged: each step, `"capped"` (the shortfall, up to 2 m), `"share"` (the shortfall's share of the due distance, times 2 m) or `"blend"` (half of each); `"final"` (as the rise of a potential, so that an episode pays the cost of its final shortfall); or `"share+final"` (the v3 tasks: both) |
     | `observe_friction` | `False` | append mu to the observation (the friction under the ball: the episode's floor, or the zone it is on), as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
     | `action_latency` | `0` | env steps an action waits before it reaches the motors: `k`, or `(lo, hi)` drawn per episode from the env's RNG (at most 20); the motors idle until the first action arrives; `previous_drive`/`previous_tilt` and the control cost are the commanded action |
     | `observation_noise` | `0.0` | scale of the sensor model `gimball_env.core.OBS_NOISE` (1: it; at most 10): each IMU rate, angle, speed and path entry gets white Gaussian noise every step and a bias drawn per episode (uniform in plus or minus half its std), from the env's seeded RNG; reward and `info` stay the true values |
@@ -325,13 +326,17 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
       and asked a robot behind its reference for the reference's speed on the floor ahead. v3's one
       income is distance gained at up to the profile's speed at the robot's own position, lost on a
       step spent slipping; tracking and heading are costs; the lag behind 0.9 of the reference
-      distance costs (up to 2 m); an early end costs what standing still there would to the horizon. The physics steps with RK4 at
+      distance costs each step (its share of that distance) and at the episode's end (charged as a
+      potential's rise); an early end costs what standing still there would to the horizon. The physics steps with RK4 at
       50/12 ms instead of 2 ms (12 substeps of the same 50 ms env step; `gimball_env.params.V3_SIM`,
       chosen from `benchmarks/convergence_study.py` and checked by `benchmarks/v3_step.py`): 0.60x
       the wall time of an oracle's env step, within 0.07 % of the converged turning radius. The
       model, observation, termination, floors and test sets are v2's; `info` gains `reward_lag` and
-      `reward_termination` on every version (0 before v3). Not final: PPO stood still in 5 of the
-      first 9 v3 ladder runs (benchmarks/results/ladder_v3.md), so v3 may change before release.
+      `reward_termination` on every version (0 before v3). Changed before release: the lag was
+      first capped flat at 2 m (`lag_form="capped"`), which charged every robot more than 2 m
+      behind what it charged one standing still; PPO from scratch stood still in 5 of the first 10
+      fast-task runs, so v3 charges the share short each step and the final shortfall
+      (`lag_form="share+final"`, `benchmarks/lag_forms.py`) and its ladder was trained again.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}

@@ -43,6 +43,17 @@ REWARD_SPEEDS = ("target", "reference", "schedule")
 # heading and progress each an income, summed) or "progress" (v3: the only income is distance
 # gained along the path at the speed asked for, tracking and heading factors on it)
 REWARD_FORMS = ("additive", "progress")
+# how the lag term charges the shortfall b behind REFERENCE_SHARE of the reference distance, d_due
+# (gimball_env.core.lag_charge, lag_potential): per step, "capped", min(b, 2 m) (v3 as first
+# registered), "share", 2 m x b / d_due, or "blend", half of each; "final", each step the rise of a
+# potential whose value at the horizon is the cost of the final shortfall share, so that an
+# episode's lag is what the success rule's distance share counts; "share+final" (the v3 tasks),
+# both. Capped, every robot more than 2 m behind paid what one standing still paid, and PPO from
+# scratch stood still; as a share alone, creeping at 0.8 x the profile, which fails the rule,
+# out-earned driving the target speed everywhere, which mostly passes it; the final shortfall
+# alone left PPO's blind MLP standing still in a pilot, where the share alone moved it
+# (benchmarks/lag_forms.py)
+LAG_FORMS = ("capped", "share", "blend", "final", "share+final")
 # The share of the reference distance a robot must keep up with: protocol v2's success rule
 # (agents.protocol.SUCCESS_REFERENCE is this number) and the v3 reward's lag term, which costs
 # the distance by which the robot is behind this share of the reference.
@@ -157,6 +168,7 @@ class TaskParams:
     reward_speed: str = "target"
     reward_form: str = "additive"
     lag_weight: float = 0.0
+    lag_form: str = "capped"
     slipping_weight: float = 0.0
     termination_weight: float = 0.0
     observe_floor_ahead: bool = False
@@ -244,6 +256,7 @@ class TaskParams:
             )
         set_("reward_speed", choice("reward_speed", self.reward_speed, REWARD_SPEEDS))
         set_("reward_form", choice("reward_form", self.reward_form, REWARD_FORMS))
+        set_("lag_form", choice("lag_form", self.lag_form, LAG_FORMS))
         set_("friction_zones", _friction_zones(self.friction_zones))
         set_(
             "zone_update_substeps", integer("zone_update_substeps", self.zone_update_substeps, lo=1, hi=self.frame_skip)

@@ -16,13 +16,31 @@ import pytest
 
 import gimball_env
 from gimball_env.contact import SLIP_SPEED_THRESHOLD
+from agents.model_based import ModelBasedController
 from gimball_env.env import REWARD_TERMS, GimBallEnv
 
 V3 = {**gimball_env.V3_REWARD, **gimball_env.V3_STEP}  # the v3 tasks' reward on their step
 # written here, not imported: the formula's constants as the docs state them
 OVERSPEED_COST = 2.0  # each m/s above the speed asked for costs twice what one below earns
 REFERENCE_SHARE = 0.9  # the success rule's share of the reference distance (agents.protocol.SUCCESS_REFERENCE)
-LAG_CAP = 2.0  # m: the lag charged a step at most
+LAG_CAP = 2.0  # the lag charged a step standing still; m: the due distance below which the shortfall is its share of it
+HORIZON = 600  # steps: the episode the v3 tasks know (30 s at 50 ms)
+FINAL_POWER, FINAL_EPS = 0.25, 1e-3  # the final shortfall's cost, ((s + e)^p - e^p) / ((1 + e)^p - e^p)
+
+
+def _share(due, covered):
+    """The lag's charge a step: LAG_CAP x the share of the due distance short, b / max(due,
+    LAG_CAP) in [0, 1] (b = due - covered)."""
+    return LAG_CAP * min(max(due - covered, 0.0) / max(due, LAG_CAP), 1.0)
+
+
+def _potential(due, covered, steps):
+    """The lag's potential after ``steps`` steps: LAG_CAP x min(steps, HORIZON) x the cost of
+    the share of the due distance short, ((s + e)^p - e^p) / ((1 + e)^p - e^p)."""
+    share = _share(due, covered) / LAG_CAP
+    e, p = FINAL_EPS, FINAL_POWER
+    cost = ((share + e) ** p - e**p) / ((1 + e) ** p - e**p)
+    return LAG_CAP * min(steps, HORIZON) * cost
 
 
 def _v3_env(**kwargs):
@@ -31,23 +49,27 @@ def _v3_env(**kwargs):
     )
 
 
-def _expected(env, info, action, start, steps, early):
+def _expected(env, info, action, start, steps, early, before):
     """Every v3 term from its formula (gimball_env.core.reward_terms' docstring), written here
-    again; at an early end, each cost of standing still where it ended charged for the rest of
-    the horizon (600 steps), the lag from the profile's distances (env.reference_distance_at,
-    the accessor a stored record is scored with)."""
+    again, and the lag's potential after the step (``before``: before it); the lag is the share
+    of the due distance short this step and the potential's rise; at an early end, each cost of
+    standing still where it ended charged for the rest of the horizon (600 steps): the lag's
+    share at each step to it and the potential there, from the profile's distances
+    (env.reference_distance_at, the accessor a stored record is scored with)."""
     w, v_t = env.task.weights, env.target_speed
     v_s, v_r = info["path_speed"], info["reference_speed"]
     u = (min(v_s, v_r) - OVERSPEED_COST * max(v_s - v_r, 0.0)) / v_t
     slipping = 1.0 if info["slip_speed"] > SLIP_SPEED_THRESHOLD else 0.0
-    rest = 600 - steps if early else 0
+    rest = HORIZON - steps if early else 0
     covered = info["progress"] - start
-    lag = min(max(REFERENCE_SHARE * info["reference_distance"] - covered, 0.0), LAG_CAP)
-    if early:  # standing still from here to the horizon
-        lag += sum(
-            min(max(REFERENCE_SHARE * env.reference_distance_at(k * env.dt) - covered, 0.0), LAG_CAP)
-            for k in range(steps + 1, 601)
-        )
+    due = REFERENCE_SHARE * info["reference_distance"]
+    after = _potential(due, covered, steps)
+    lag = _share(due, covered) + after - before  # the share short this step, and the potential's rise
+    if early:  # standing still from here to the horizon: each step's share, and the potential there
+        dues = [REFERENCE_SHARE * env.reference_distance_at(k * env.dt) for k in range(steps + 1, HORIZON + 1)]
+        lag += sum(_share(d, covered) for d in dues)
+        stand = _potential(dues[-1], covered, HORIZON)
+        lag, after = lag + stand - after, stand
     return {
         "cross_track": -w["cross_track"]
         * (1.0 - math.exp(-((info["cross_track_error"] / env.tracking_scale) ** 2)))
@@ -59,7 +81,7 @@ def _expected(env, info, action, start, steps, early):
         "ctrl": -w["ctrl"] * float(action @ action),
         "lag": -w["lag"] * lag,
         "termination": -w["termination"] * (1.0 if early else 0.0),
-    }
+    }, after
 
 
 @pytest.mark.parametrize("reverse", [False, True], ids=["lively", "off the path"])
@@ -73,7 +95,7 @@ def test_each_v3_term_is_its_formula_with_the_speed_asked_at_the_robots_own_posi
     env.reset(seed=3)
     start = env.path_progress
     seen = {t: 0.0 for t in REWARD_TERMS}
-    over = 0
+    over, potential = 0, 0.0
     for i in range(1, 601):
         if reverse:
             a = np.array([0.6, 1.0])
@@ -82,11 +104,11 @@ def test_each_v3_term_is_its_formula_with_the_speed_asked_at_the_robots_own_posi
         obs, r, term, trunc, info = env.step(a)
         # the speed asked for: the profile at the robot's own sample
         assert info["reference_speed"] == env.reference.speed[env.path_index]
-        expect = _expected(env, info, np.clip(a, -1, 1), start, i, term)
+        expect, potential = _expected(env, info, np.clip(a, -1, 1), start, i, term, potential)
         for t in REWARD_TERMS:
-            # rel 1e-9: the same double arithmetic in another order (the end's lag: numpy's sum of
-            # up to 600 terms against Python's)
-            assert info[f"reward_{t}"] == pytest.approx(expect[t], rel=1e-9, abs=1e-12), (t, i)
+            # rel 1e-9, abs 1e-9: the same double arithmetic in another order (the lag: a difference
+            # of potentials of up to 1200, so its absolute rounding is of 1e-13)
+            assert info[f"reward_{t}"] == pytest.approx(expect[t], rel=1e-9, abs=1e-9), (t, i)
             seen[t] = max(seen[t], abs(expect[t]))
         assert r == pytest.approx(sum(info[f"reward_{t}"] for t in REWARD_TERMS), rel=1e-12, abs=1e-12)
         over += info["path_speed"] > info["reference_speed"] + 0.05
@@ -94,7 +116,7 @@ def test_each_v3_term_is_its_formula_with_the_speed_asked_at_the_robots_own_posi
             break
     if reverse:
         assert term and i < 200 and seen["termination"] == gimball_env.V3_REWARD["termination_weight"]
-        assert -info["reward_lag"] > 100.0  # the lag of standing still for the rest: hundreds of steps at the cap
+        assert -info["reward_lag"] > 100.0  # the lag of standing still for the rest: hundreds of steps' worth
     else:
         assert over > 20  # it ran faster than the profile asked: the overspeed cost was exercised
         for t in REWARD_TERMS:
@@ -120,9 +142,52 @@ def test_a_robot_standing_on_the_path_earns_nothing_but_its_lag():
     assert total["lag"] < -100.0
 
 
+def test_the_lag_charges_the_share_short_and_the_final_shortfall_and_pays_a_slow_robot_for_what_it_covers():
+    """The lag has two parts: each step, 2 x the share of the due distance (0.9 x the reference
+    distance) short, and the cost of the final shortfall, 1200 x ((s + e)^p - e^p) / ((1 + e)^p
+    - e^p), s the share short at the end, charged as a potential's rise. Played on one validation
+    path and summed against hand computations from the episode's own distances:
+
+    - standing still pays both in full: about 2 a step, and 1200 (rel 1e-9);
+    - creeping at half the profile covers 0.5 of the reference, 1 - 0.5 / 0.9 = 0.44 short: it
+      pays 0.44 of the per-step part and 0.81 of the final one, 0.6-0.7 of what standing still
+      pays in all. The lag first capped flat at 2 m a step charged every robot more than 2 m
+      behind as much as one standing still: creeping saved 3 % of it, and PPO stood still;
+    - starting 2 s late and then driving as the oracle ends above 0.9 of the reference (0.93 in
+      benchmarks/results/reward_order.md): the final part charges it nothing (within 1e-6),
+      though it was behind for 20 s.
+
+    One env plays the three, reset between them: each episode's lag starts from nothing."""
+    from agents.behaviours import behaviours
+
+    e, p = FINAL_EPS, FINAL_POWER
+    cost = lambda s: ((s + e) ** p - e**p) / ((1 + e) ** p - e**p)  # noqa: E731
+    lag, per_step, final_share = {}, {}, {}
+    env = gym.make("GimBallFast-v3", friction=1.0, contact_model="point")
+    for name in ("stand_still", "creep", "late_2s"):
+        policy = ModelBasedController(speed_scale=0.5) if name == "creep" else behaviours()[name]
+        obs, _ = env.reset(seed=500_000_003)
+        policy.reset(env.unwrapped)
+        start, lag[name], per_step[name] = env.unwrapped.path_progress, 0.0, 0.0
+        for _ in range(HORIZON):
+            obs, _, term, trunc, info = env.step(policy(obs, env.unwrapped))
+            lag[name] += info["reward_lag"]
+            due, covered = REFERENCE_SHARE * info["reference_distance"], info["progress"] - start
+            per_step[name] += _share(due, covered)
+            assert not term
+        final_share[name] = _share(due, covered) / LAG_CAP
+    for name in lag:  # rel 1e-9: sums of the same doubles in another order
+        assert lag[name] == pytest.approx(-per_step[name] - 1200.0 * cost(final_share[name]), rel=1e-9), name
+    assert final_share["stand_still"] > 0.999 and per_step["stand_still"] > 1100.0
+    assert 0.6 < lag["creep"] / lag["stand_still"] < 0.7, lag
+    assert final_share["late_2s"] == 0.0 and abs(lag["late_2s"] + per_step["late_2s"]) < 1e-6, lag
+
+
 def test_v3_validates_its_arguments():
     with pytest.raises(ValueError, match="reward_form"):
         GimBallEnv(reward_form="multiplicative")
+    with pytest.raises(ValueError, match="lag_form"):
+        GimBallEnv(lag_form="uncapped")
     for name in ("lag_weight", "slipping_weight", "termination_weight"):
         with pytest.raises(ValueError, match=name):
             GimBallEnv(**{name: -1.0})

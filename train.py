@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 
 from agents.train_cli import *  # noqa: F403  (the command's names, importable from here as before)
-from agents.train_cli import _eval_zoo_string, _main, cli, main  # noqa: F401
+from agents.train_cli import eval_zoo_string, _main, cli, main  # noqa: F401
 
 if __name__ == "__main__":
     sys.exit(cli())

@@ -29,6 +29,7 @@ from agents.runs import (
     load_model,
     load_stats,
     model_algo,
+    MODEL_CHOICES,
     resolve_policy_files,
     run_config,
     task_kwargs,
@@ -75,14 +76,22 @@ class SB3Policy:
     ``policy(obs, env)`` on one env's observations (the controllers' interface, for the
     viewer), it normalises and stacks with the same SB3 code, one env at a time.
 
-    ``path``: an agent/run directory or a .zip; ``stats``: its VecNormalize file when it
+    ``path``: an agent/run directory or a .zip (``model``: which of a run directory's models,
+    agents.runs.MODEL_CHOICES); ``stats``: its VecNormalize file when it
     is not the one saved beside the model (e.g. a checkpoint's). A policy trained with
     VecNormalize (its config.yml says so, or there is no config.yml to say otherwise)
     is refused when no statistics can be found, unless ``allow_unnormalized``: without
     them its observations reach it unscaled and it acts on nonsense."""
 
-    def __init__(self, path: Path, device: str = "cpu", stats: Path | None = None, allow_unnormalized: bool = False):
-        zip_path, found = resolve_policy_files(Path(path))
+    def __init__(
+        self,
+        path: Path,
+        device: str = "cpu",
+        stats: Path | None = None,
+        allow_unnormalized: bool = False,
+        model: str = "best",
+    ):
+        zip_path, found = resolve_policy_files(Path(path), model)
         stats = Path(stats) if stats is not None else found
         self.model = load_model(zip_path, "--policy", device=device)
         config, cfg_path = run_config(zip_path)
@@ -237,7 +246,9 @@ class ConstantPolicy:
         return self.rng.uniform(-1, 1, 2).astype(np.float32)
 
 
-def make_policy(spec: str, device: str = "cpu", stats: Path | None = None, allow_unnormalized: bool = False):
+def make_policy(
+    spec: str, device: str = "cpu", stats: Path | None = None, allow_unnormalized: bool = False, model: str = "best"
+):
     if spec in ("zero", "random") + CONTROLLERS and stats is not None:
         raise UsageError(f"--stats applies to a trained policy, not to {spec!r}")
     if spec in ("zero", "random"):
@@ -249,7 +260,7 @@ def make_policy(spec: str, device: str = "cpu", stats: Path | None = None, allow
         return ModelBasedController(told_robot=spec == "model-based")
     from agents.load import agent_path  # a shipped agent by name (ppo_robust), else a path
 
-    return SB3Policy(agent_path(spec), device=device, stats=stats, allow_unnormalized=allow_unnormalized)
+    return SB3Policy(agent_path(spec), device=device, stats=stats, allow_unnormalized=allow_unnormalized, model=model)
 
 
 def policy_env_id(policy, env_id: str | None = None) -> str:
@@ -368,6 +379,13 @@ def build_parser():
         "--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)"
     )
     ap.add_argument(
+        "--model",
+        choices=MODEL_CHOICES,
+        default="best",
+        help="which model of a run folder: best (its best evaluation's during training, best_model.zip) or "
+        "final (its last, <env-id>.zip, what the baselines pipeline records) (default: best)",
+    )
+    ap.add_argument(
         "--unnormalized",
         action="store_true",
         help="run a policy trained with VecNormalize without its statistics (diagnosis only)",
@@ -413,7 +431,9 @@ def _main(argv=None):
         return _protocol(args, extra)
     if len(args.policy) > 1:
         raise UsageError("--policy: several policies only with --protocol (one per training seed)")
-    policy = make_policy(args.policy[0], args.device, stats=args.stats, allow_unnormalized=args.unnormalized)
+    policy = make_policy(
+        args.policy[0], args.device, stats=args.stats, allow_unnormalized=args.unnormalized, model=args.model
+    )
     task = getattr(policy, "task", {})  # a trained policy's own task; --env-kwargs change it
     grid = [
         {**task, "contact_model": c, "friction": mu, "path": args.path, **extra}
@@ -446,7 +466,8 @@ def _protocol(args, extra: dict):
     if args.seed != HELD_OUT_SEED:
         raise UsageError(f"--seed: the protocol's seeds are fixed (from {pr.TEST_SEED}); drop --seed")
     policies = [
-        make_policy(p, args.device, stats=args.stats, allow_unnormalized=args.unnormalized) for p in args.policy
+        make_policy(p, args.device, stats=args.stats, allow_unnormalized=args.unnormalized, model=args.model)
+        for p in args.policy
     ]
     tasks = {repr(getattr(p, "task", {})) for p in policies}
     if len(tasks) > 1:

@@ -51,15 +51,18 @@ def load_agent(
     device: str = "cpu",
     render_mode: str | None = None,
     stats: Path | None = None,
+    model: str = "best",
 ):
     """(model, env): the PPO (or RecurrentPPO) model and a VecEnv of its task with its VecNormalize
     statistics, and VecFrameStack when the run stacked observations. A recurrent model's
-    ``predict`` takes and returns its LSTM state (``state=``, ``episode_start=``), as in SB3."""
+    ``predict`` takes and returns its LSTM state (``state=``, ``episode_start=``), as in SB3.
+    ``model``: which of a run folder's models, ``"best"`` (its best evaluation's during training)
+    or ``"final"`` (its last: what the baselines pipeline records); an agent folder holds one."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecNormalize
 
     from agents.cli import make_env
 
-    zip_path, found = resolve_policy_files(agent_path(name_or_path))
+    zip_path, found = resolve_policy_files(agent_path(name_or_path), model)
     stats = Path(stats) if stats is not None else found
     config, cfg_path = run_config(zip_path)
     task = dict((config or {}).get("env_kwargs") or {})

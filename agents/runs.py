@@ -30,6 +30,10 @@ EVAL_GRID_KWARGS = ("contact_model", "friction", "path")
 # zoo's GimBall-v0/{vecnormalize.pkl, config.yml, args.yml} beside it.
 SHIPPED_MODEL = "ppo/GimBall-v0.zip"
 MODEL_NAMES = ("best_model.zip", SHIPPED_MODEL, "GimBall-v0.zip", "model.zip")  # in a run/agent folder, in this order
+# Which of a run folder's models a command reads (--model): "best", its best evaluation's during
+# training (best_model.zip, what the rl-zoo ships; an agent folder's shipped model), or "final",
+# the model its last step saved (<env-id>.zip, what the baselines pipeline records and ships)
+MODEL_CHOICES = ("best", "final")
 # The algorithms train.py trains, by the rl-zoo's names (its run folders: <log-dir>/<algo>/<env-id>_<n>/):
 # the name, and the module and class that load it.
 REPO = Path(__file__).resolve().parent.parent  # the checkout (where a run's files are named from)
@@ -242,21 +246,35 @@ def trained_normalized(config: dict | None) -> bool | None:
 SHIPPING_MARKER = ".shipping"  # in an agent folder while agents.ship copies into it
 
 
-def resolve_policy_files(path: Path) -> tuple[Path, Path | None]:
-    """A run/agent directory (its best_model.zip, model.zip or final model) or a .zip;
-    and the statistics saved with that model (None when there are none)."""
+def final_model(run: Path) -> Path | None:
+    """A run folder's final model, the <env-id>.zip its last step saved (None when it has none)."""
+    return next(iter(sorted(Path(run).glob("GimBall*-v*.zip"))), None)
+
+
+def resolve_policy_files(path: Path, model: str = "best") -> tuple[Path, Path | None]:
+    """A run/agent directory's model or a .zip, and the statistics saved with that model (None
+    when there are none). ``model`` (MODEL_CHOICES) picks in a directory: ``"best"``, its
+    best_model.zip, else its shipped or model.zip, else its final model; ``"final"``, a run's
+    final model (an agent folder, which holds one model, is refused). A .zip is itself."""
     path = Path(path)
+    if model not in MODEL_CHOICES:
+        raise UsageError(f"--model must be one of {', '.join(MODEL_CHOICES)}, got {model!r}")
     if path.is_dir() and (path / SHIPPING_MARKER).exists():
         raise UsageError(
             f"{path}: an agents.ship into it was interrupted ({(path / SHIPPING_MARKER).read_text().strip()}), "
             "so its model and statistics may come from different runs: run that agents.ship again"
         )
-    if path.is_dir():
+    if path.is_dir() and model == "final":
+        zip_path = final_model(path)
+        if zip_path is None:
+            what = "an agent folder holds the one model it shipped" if shipped_model(path) else "no GimBall*-v*.zip"
+            raise UsageError(f"--policy: --model final needs a run folder's final model, and {path} has none ({what})")
+    elif path.is_dir():
         zip_path = (
             next((path / n for n in MODEL_NAMES if (path / n).exists()), None)
             or shipped_model(path)
-            or next(iter(sorted(path.glob("GimBall*-v*.zip"))), None)
-        )  # a run's final <env-id>.zip
+            or final_model(path)
+        )
         if zip_path is None:
             raise UsageError(f"--policy: no {' / '.join(MODEL_NAMES)} in {path}")
     elif path.suffix == ".zip" and path.is_file():

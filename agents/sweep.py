@@ -71,9 +71,9 @@ def policy_rows(cells) -> dict:
 
 
 def main(argv=None):
-    from gimball_env.slip_sweep.cli import _main
+    from gimball_env.slip_sweep.cli import command
 
-    return run_cli(PROG, lambda a: _main(a, policies=sys.modules[__name__], prog=PROG), argv)
+    return run_cli(PROG, lambda a: command(a, policies=sys.modules[__name__], prog=PROG), argv)
 
 
 cli = console_entry(main)  # the console script gimball-sweep (pyproject.toml)

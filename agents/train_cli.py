@@ -70,7 +70,7 @@ from agents.training import (
     VEC_ENVS,
     Plan,  # noqa: F401
     TrainRequest,  # noqa: F401
-    _eval_zoo_string,  # noqa: F401
+    eval_zoo_string,  # noqa: F401
     plan_run,
     resolve_hyperparams,  # noqa: F401
     train,

@@ -64,7 +64,7 @@ ZOO_KEYS = (
 )  # zoo entries that are not the algorithm's kwargs
 
 
-def _eval_zoo_string(value):
+def eval_zoo_string(value):
     """Zoo hyperparameter strings such as ``"dict(net_arch=[64, 64], activation_fn=nn.Tanh)"``."""
     if not isinstance(value, str):
         return value
@@ -142,9 +142,9 @@ def resolve_hyperparams(
             raise UsageError(f"{source}: {e}") from None
     normalize = entry.get("normalize", False)
     try:
-        norm_kwargs = _eval_zoo_string(normalize) if isinstance(normalize, str) else ({} if normalize else None)
+        norm_kwargs = eval_zoo_string(normalize) if isinstance(normalize, str) else ({} if normalize else None)
         if "policy_kwargs" in ppo_kwargs:
-            ppo_kwargs["policy_kwargs"] = _eval_zoo_string(ppo_kwargs["policy_kwargs"])
+            ppo_kwargs["policy_kwargs"] = eval_zoo_string(ppo_kwargs["policy_kwargs"])
     except Exception as e:  # noqa: BLE001  (a typo in the YAML's Python expression)
         raise UsageError(f"{source}: cannot evaluate normalize / policy_kwargs: {e}") from None
     for key in ("learning_rate", "clip_range"):

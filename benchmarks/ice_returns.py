@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import bootstrap
 
-from agents.evaluate import _one_torch_thread, make_policy
+from agents.evaluate import one_torch_thread, make_policy
 from agents.protocol import VALIDATION_SEED, validation_episodes
 from gimball_env.files import write_report
 
@@ -43,7 +43,7 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=OUT)
     a = ap.parse_args(argv)
     pairs = [p.split("=", 1) if "=" in p else (p, p) for p in a.policies]
-    _one_torch_thread()
+    one_torch_thread()
     lines = [
         f"# Returns on {ENV_ID}'s own reward (slip weight {SLIP_WEIGHT})",
         "",

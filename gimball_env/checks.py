@@ -24,7 +24,8 @@ from typing import Iterable
 import numpy as np
 
 
-def _describe(value) -> str:
+def describe(value) -> str:
+    """``value`` as an error message quotes it: its repr, cut to 60 characters."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
@@ -34,17 +35,17 @@ def real(
 ) -> float:
     """A finite real number in the interval given by ``lo``/``hi`` (open or closed ends)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {_describe(value)}")
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {describe(value)}")
     try:
         v = float(value)
     except (OverflowError, ValueError):  # an int too large for a float
-        raise ValueError(f"{name} must be a finite real number, got {_describe(value)}") from None
+        raise ValueError(f"{name} must be a finite real number, got {describe(value)}") from None
     if not math.isfinite(v):
-        raise ValueError(f"{name} must be a finite real number, got {_describe(value)}")
+        raise ValueError(f"{name} must be a finite real number, got {describe(value)}")
     below = lo is not None and (v <= lo if lo_open else v < lo)
     above = hi is not None and (v >= hi if hi_open else v > hi)
     if below or above:
-        raise ValueError(f"{name} must be in {interval(lo, hi, lo_open, hi_open)}, got {_describe(value)}")
+        raise ValueError(f"{name} must be in {interval(lo, hi, lo_open, hi_open)}, got {describe(value)}")
     return v
 
 
@@ -63,7 +64,7 @@ def interval(lo, hi, lo_open=True, hi_open=False) -> str:
 def integer(name: str, value, *, lo: int | None = None, hi: int | None = None) -> int:
     """An integer (Python or numpy; not a bool, not a float) in [lo, hi]."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {_describe(value)}")
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {describe(value)}")
     v = int(value)
     if (lo is not None and v < lo) or (hi is not None and v > hi):
         raise ValueError(
@@ -75,16 +76,16 @@ def integer(name: str, value, *, lo: int | None = None, hi: int | None = None) -
 
 def flag(name: str, value) -> bool:
     if not isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name} must be True or False, got {type(value).__name__} {_describe(value)}")
+        raise TypeError(f"{name} must be True or False, got {type(value).__name__} {describe(value)}")
     return bool(value)
 
 
 def choice(name: str, value, options: Iterable[str]) -> str:
     options = tuple(options)
     if not isinstance(value, str):
-        raise TypeError(f"{name} must be one of {options}, got {type(value).__name__} {_describe(value)}")
+        raise TypeError(f"{name} must be one of {options}, got {type(value).__name__} {describe(value)}")
     if value not in options:
-        raise ValueError(f"{name} must be one of {options}, got {_describe(value)}")
+        raise ValueError(f"{name} must be one of {options}, got {describe(value)}")
     return value
 
 

@@ -14,7 +14,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco import MujocoEnv
 
 from gimball_env import model as mdl
-from gimball_env.checks import _describe
+from gimball_env.checks import describe, did_you_mean
 from gimball_env.core import (
     OBS_NAMES,
     PREVIEW_DISTANCES,
@@ -29,7 +29,7 @@ from gimball_env.core import (
 from gimball_env.params import ContactParams, RobotParams, SimParams
 from gimball_env.paths import SAMPLE_SPACING, Path
 from gimball_env.reference import SpeedProfile
-from gimball_env.task import FIELDS, TaskParams, _did_you_mean, episode_steps_for
+from gimball_env.task import FIELDS, TaskParams, episode_steps_for
 
 # GimBallEnv's signature: TaskParams' fields (keyword or positional) with their defaults
 _SIGNATURE = inspect.Signature(
@@ -56,21 +56,21 @@ def _check_action(action) -> tuple[float, float]:
         raise TypeError(f"action must be 2 real numbers, got {type(action).__name__}")
     if isinstance(action, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in action):
         raise TypeError(
-            f"action must be 2 real numbers, not booleans, got {_describe(action)}"
+            f"action must be 2 real numbers, not booleans, got {describe(action)}"
         )  # numpy would take True as 1.0
     try:
         a = np.asarray(action)
     except (OverflowError, ValueError) as e:
-        raise ValueError(f"action must be 2 finite real numbers, got {_describe(action)} ({e})") from None
+        raise ValueError(f"action must be 2 finite real numbers, got {describe(action)} ({e})") from None
     if a.dtype == object:  # e.g. Python ints beyond float range, or mixed objects
         if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) for v in a.ravel()):
-            raise TypeError(f"action must be 2 real numbers, got {_describe(action)}")
+            raise TypeError(f"action must be 2 real numbers, got {describe(action)}")
         try:
             a = np.array([float(v) for v in a.ravel()]).reshape(a.shape)
         except OverflowError:
-            raise ValueError(f"action must be finite, got {_describe(action)}") from None
+            raise ValueError(f"action must be finite, got {describe(action)}") from None
     if a.dtype.kind not in "iuf":
-        raise TypeError(f"action must be 2 real numbers, got dtype {a.dtype} ({_describe(action)})")
+        raise TypeError(f"action must be 2 real numbers, got dtype {a.dtype} ({describe(action)})")
     if a.shape != (2,):
         raise ValueError(f"action must have shape (2,), got {a.shape}")
     a0, a1 = float(a[0]), float(a[1])
@@ -350,7 +350,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             bound = _SIGNATURE.bind(None, *args, **kwargs)
         except TypeError as e:  # a wrong name or count, as Python would say it, with the closest name
             unknown = [k for k in kwargs if k not in FIELDS]
-            raise TypeError(f"GimBallEnv() {e}{_did_you_mean(unknown[0], FIELDS) if unknown else ''}") from None
+            raise TypeError(f"GimBallEnv() {e}{did_you_mean(unknown[0], FIELDS) if unknown else ''}") from None
         arguments = dict(list(bound.arguments.items())[1:])
         utils.EzPickle.__init__(self, **arguments)
         task = TaskParams(**arguments)  # every argument is checked here, once, before MuJoCo is touched
@@ -520,7 +520,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         else:
             a0, a1 = _check_action(action)
         if not (math.isfinite(a0) and math.isfinite(a1)):
-            raise ValueError(f"action must be finite, got {_describe(action)}")
+            raise ValueError(f"action must be finite, got {describe(action)}")
         a0, a1 = min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))  # clipped, as documented
         d = self.data
         tasks = self._tasks

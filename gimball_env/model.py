@@ -44,7 +44,8 @@ CONTACT_SENSOR = "floor_contact"  # found, force (3), torque (3)
 CAMERA = "track"
 
 
-def _f(x: float) -> str:
+def xml_float(x: float) -> str:
+    """A float as the MJCF text writes it: its shortest repr, exact on reading back."""
     return repr(float(x))
 
 
@@ -62,17 +63,17 @@ def pair_friction(contact: ContactParams) -> tuple[float, float, float, float, f
 def option_xml(contact: ContactParams, sim: SimParams) -> str:
     """The ``<option>`` both the robot and the validation rig use."""
     return (
-        f'<option timestep="{_f(sim.timestep)}" integrator="{sim.integrator}" cone="elliptic" '
-        f'solver="Newton" impratio="{_f(contact.impratio)}"/>'
+        f'<option timestep="{xml_float(sim.timestep)}" integrator="{sim.integrator}" cone="elliptic" '
+        f'solver="Newton" impratio="{xml_float(contact.impratio)}"/>'
     )
 
 
 def pair_xml(contact: ContactParams, sim: SimParams, geom1: str = FLOOR, geom2: str = SHELL) -> str:
     """The one floor-shell ``<pair>``: condim, friction triple and solref from the contact model."""
-    friction = " ".join(_f(x) for x in pair_friction(contact))
+    friction = " ".join(xml_float(x) for x in pair_friction(contact))
     return (
         f'<pair name="{PAIR}" geom1="{geom1}" geom2="{geom2}" condim="{contact.condim}" '
-        f'friction="{friction}" solref="{_f(sim.solref_timeconst)} 1"/>'
+        f'friction="{friction}" solref="{xml_float(sim.solref_timeconst)} 1"/>'
     )
 
 
@@ -96,7 +97,7 @@ def mjcf(
     # small dots on the shell's great circle normal to the axle: they show the rolling
     markers = "\n".join(
         f'      <geom name="shell_mark{i}" class="visual" type="sphere" size="0.012" '
-        f'pos="{_f(R * math.cos(a))} 0 {_f(R * math.sin(a))}" rgba="0.15 0.25 0.5 0.9"/>'
+        f'pos="{xml_float(R * math.cos(a))} 0 {xml_float(R * math.sin(a))}" rgba="0.15 0.25 0.5 0.9"/>'
         for i, a in enumerate(2 * math.pi * k / 8 for k in range(8))
     )
     return f"""
@@ -127,25 +128,25 @@ def mjcf(
     <body name="{TARGET}" mocap="true">
       <geom name="target_marker" class="visual" type="cylinder" size="0.03 0.002" rgba="0.1 0.7 0.2 0.8"/>
     </body>
-    <body name="{SHELL}" pos="0 0 {_f(R)}">
+    <body name="{SHELL}" pos="0 0 {xml_float(R)}">
       <joint name="{ROOT_JOINT}" type="free"/>
-      <inertial pos="0 0 0" mass="{_f(robot.shell_mass)}" diaginertia="{_f(I)} {_f(I0)} {_f(I)}"/>
-      <geom name="{SHELL}" type="sphere" size="{_f(R)}" material="shell" contype="0" conaffinity="0"/>
+      <inertial pos="0 0 0" mass="{xml_float(robot.shell_mass)}" diaginertia="{xml_float(I)} {xml_float(I0)} {xml_float(I)}"/>
+      <geom name="{SHELL}" type="sphere" size="{xml_float(R)}" material="shell" contype="0" conaffinity="0"/>
 {markers}
       <camera name="{CAMERA}" mode="trackcom" pos="-1.6 -1.6 1.3" xyaxes="0.7071 -0.7071 0 0.35 0.35 0.87"/>
       <body name="{YOKE}">
-        <joint name="{DRIVE}" type="hinge" axis="0 -1 0" frictionloss="{_f(robot.drive_friction)}"/>
-        <inertial pos="0 0 0" mass="{_f(robot.yoke_mass)}" diaginertia="1e-5 1e-5 1e-5"/>
+        <joint name="{DRIVE}" type="hinge" axis="0 -1 0" frictionloss="{xml_float(robot.drive_friction)}"/>
+        <inertial pos="0 0 0" mass="{xml_float(robot.yoke_mass)}" diaginertia="1e-5 1e-5 1e-5"/>
         <geom name="axle" class="visual" type="capsule" size="0.008"
-              fromto="0 {_f(-0.95 * R)} 0 0 {_f(0.95 * R)} 0" rgba="0.3 0.3 0.3 1"/>
+              fromto="0 {xml_float(-0.95 * R)} 0 0 {xml_float(0.95 * R)} 0" rgba="0.3 0.3 0.3 1"/>
         <body name="{PENDULUM}">
-          <joint name="{TILT}" type="hinge" axis="1 0 0" range="{_f(-robot.tilt_range - 0.1)} {_f(robot.tilt_range + 0.1)}"
-                 frictionloss="{_f(robot.tilt_friction)}"/>
-          <inertial pos="{_f(robot.pendulum_offset_x)} {_f(robot.pendulum_offset_y)} {_f(-l)}" mass="{_f(robot.pendulum_mass)}" diaginertia="{_f(Ip)} {_f(Ip)} {_f(Ip)}"/>
-          <geom name="pendulum_rod" class="visual" type="capsule" size="0.01" fromto="0 0 0 0 0 {_f(-l)}"
+          <joint name="{TILT}" type="hinge" axis="1 0 0" range="{xml_float(-robot.tilt_range - 0.1)} {xml_float(robot.tilt_range + 0.1)}"
+                 frictionloss="{xml_float(robot.tilt_friction)}"/>
+          <inertial pos="{xml_float(robot.pendulum_offset_x)} {xml_float(robot.pendulum_offset_y)} {xml_float(-l)}" mass="{xml_float(robot.pendulum_mass)}" diaginertia="{xml_float(Ip)} {xml_float(Ip)} {xml_float(Ip)}"/>
+          <geom name="pendulum_rod" class="visual" type="capsule" size="0.01" fromto="0 0 0 0 0 {xml_float(-l)}"
                 material="pendulum"/>
-          <geom name="pendulum_bob" class="visual" type="box" pos="0 0 {_f(-l)}"
-                size="{_f(bob / 2)} {_f(bob / 2)} {_f(bob / 4)}" material="pendulum"/>
+          <geom name="pendulum_bob" class="visual" type="box" pos="0 0 {xml_float(-l)}"
+                size="{xml_float(bob / 2)} {xml_float(bob / 2)} {xml_float(bob / 4)}" material="pendulum"/>
         </body>
       </body>
     </body>
@@ -160,12 +161,12 @@ def mjcf(
   </sensor>
   <actuator>
     <general name="{DRIVE}" joint="{DRIVE}" ctrlrange="-1 1"
-             forcerange="{_f(-robot.drive_torque_limit)} {_f(robot.drive_torque_limit)}"
-             gainprm="{_f(k)}" biastype="affine" biasprm="0 0 {_f(-k / robot.drive_no_load_speed)}"/>
+             forcerange="{xml_float(-robot.drive_torque_limit)} {xml_float(robot.drive_torque_limit)}"
+             gainprm="{xml_float(k)}" biastype="affine" biasprm="0 0 {xml_float(-k / robot.drive_no_load_speed)}"/>
     <general name="{TILT}" joint="{TILT}" ctrlrange="-1 1"
-             forcerange="{_f(-robot.tilt_torque_limit)} {_f(robot.tilt_torque_limit)}"
-             gainprm="{_f(kp * robot.tilt_range)}" biastype="affine"
-             biasprm="0 {_f(-kp)} {_f(-robot.tilt_kv)}"/>
+             forcerange="{xml_float(-robot.tilt_torque_limit)} {xml_float(robot.tilt_torque_limit)}"
+             gainprm="{xml_float(kp * robot.tilt_range)}" biastype="affine"
+             biasprm="0 {xml_float(-kp)} {xml_float(-robot.tilt_kv)}"/>
   </actuator>
 </mujoco>
 """

@@ -27,7 +27,7 @@ import numpy as np
 from mujoco import rollout
 
 from gimball_env import analytic as an
-from gimball_env.model import FLOOR, SHELL, _f, option_xml, pair_xml
+from gimball_env.model import FLOOR, SHELL, option_xml, pair_xml, xml_float
 from gimball_env.params import ContactParams, RobotParams, SimParams
 
 # Rig numerics: Euler with solref = 2h; the point contact creeps (docs/physics.md)
@@ -62,18 +62,18 @@ def rig_mjcf(
   {option_xml(contact, sim)}
   <worldbody>
     <geom name="{FLOOR}" type="plane" size="0 0 0.05" contype="0" conaffinity="0"/>
-    <body name="carriage" pos="0 0 {_f(R)}">
+    <body name="carriage" pos="0 0 {xml_float(R)}">
       <joint name="x" type="slide" axis="1 0 0"/>
       <joint name="y" type="slide" axis="0 1 0"/>
       <joint name="z" type="slide" axis="0 0 1"/>
-      <inertial pos="0 0 0" mass="{_f(CARRIAGE_MASS)}" diaginertia="1e-9 1e-9 1e-9"/>
+      <inertial pos="0 0 0" mass="{xml_float(CARRIAGE_MASS)}" diaginertia="1e-9 1e-9 1e-9"/>
       <body name="yaw_frame">
         <joint name="yaw" type="hinge" axis="0 0 1"/>
-        <inertial pos="0 0 0" mass="{_f(CARRIAGE_MASS)}" diaginertia="{_f(izz / 2)} {_f(izz / 2)} {_f(izz)}"/>
-        <body name="{SHELL}" euler="{_f(-cfg.theta)} 0 0">
+        <inertial pos="0 0 0" mass="{xml_float(CARRIAGE_MASS)}" diaginertia="{xml_float(izz / 2)} {xml_float(izz / 2)} {xml_float(izz)}"/>
+        <body name="{SHELL}" euler="{xml_float(-cfg.theta)} 0 0">
           <joint name="spin" type="hinge" axis="0 1 0"/>
-          <inertial pos="0 0 0" mass="{_f(robot.total_mass)}" diaginertia="{_f(I)} {_f(I0)} {_f(I)}"/>
-          <geom name="{SHELL}" type="sphere" size="{_f(R)}" contype="0" conaffinity="0"/>
+          <inertial pos="0 0 0" mass="{xml_float(robot.total_mass)}" diaginertia="{xml_float(I)} {xml_float(I0)} {xml_float(I)}"/>
+          <geom name="{SHELL}" type="sphere" size="{xml_float(R)}" contype="0" conaffinity="0"/>
         </body>
       </body>
     </body>
@@ -86,8 +86,8 @@ def rig_mjcf(
     <contact name="floor_contact" geom1="{FLOOR}" geom2="{SHELL}" data="found force torque" reduce="netforce"/>
   </sensor>
   <actuator>
-    <general name="drive_pd" joint="spin" gainprm="{_f(cfg.drive_kp)}" biastype="affine"
-             biasprm="0 {_f(-cfg.drive_kp)} {_f(-cfg.drive_kv)}"/>
+    <general name="drive_pd" joint="spin" gainprm="{xml_float(cfg.drive_kp)}" biastype="affine"
+             biasprm="0 {xml_float(-cfg.drive_kp)} {xml_float(-cfg.drive_kv)}"/>
     <motor name="drive_ff" joint="spin"/>
   </actuator>
 </mujoco>

@@ -18,7 +18,7 @@ from typing import Any
 from gimball_env import model as mdl
 from gimball_env import randomization
 from gimball_env.checks import choice, flag, integer, optional, real
-from gimball_env.checks import did_you_mean as _did_you_mean
+from gimball_env.checks import did_you_mean
 from gimball_env.params import CONTACT_MODELS, MAX_FRICTION, ContactParams, RobotParams, SimParams
 from gimball_env.paths import PATHS
 
@@ -274,7 +274,7 @@ class TaskParams:
         if isinstance(name, str) and name not in randomization.DOMAIN_PRESETS:
             raise ValueError(
                 f"domain_randomization must be one of {tuple(randomization.DOMAIN_PRESETS)}, got "
-                f"{name!r}{_did_you_mean(name, randomization.DOMAIN_PRESETS)}"
+                f"{name!r}{did_you_mean(name, randomization.DOMAIN_PRESETS)}"
             )
         name = choice("domain_randomization", name, randomization.DOMAIN_PRESETS)
         preset = randomization.DOMAIN_PRESETS[name]
@@ -373,7 +373,7 @@ def _robot(robot) -> RobotParams:
     names = [f.name for f in dataclasses.fields(RobotParams)]
     for key in robot:
         if key not in names:
-            raise TypeError(f"robot: unknown field {key!r}{_did_you_mean(key, names)}; fields: {names}")
+            raise TypeError(f"robot: unknown field {key!r}{did_you_mean(key, names)}; fields: {names}")
     try:
         return RobotParams(**robot)
     except (TypeError, ValueError) as e:
@@ -472,7 +472,7 @@ def check_env_kwargs(kwargs: dict) -> TaskParams:
                 optional(integer, key, value, lo=1)
             continue
         if key not in FIELDS:
-            raise TypeError(f"unknown env kwarg {key!r}{_did_you_mean(key, FIELDS + MAKE_KWARGS)}")
+            raise TypeError(f"unknown env kwarg {key!r}{did_you_mean(key, FIELDS + MAKE_KWARGS)}")
     task = TaskParams(**{k: v for k, v in kwargs.items() if k in FIELDS})
     steps = kwargs.get("max_episode_steps") or DEFAULT_EPISODE_STEPS  # gym.make's None: the registered limit
     need = episode_steps_for(task.max_episode_seconds, task.dt) if task.max_episode_seconds is not None else 0

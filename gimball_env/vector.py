@@ -34,7 +34,7 @@ from gymnasium.vector.utils import batch_space
 from mujoco.batch import Batch
 
 from gimball_env import model as mdl
-from gimball_env.checks import _describe, integer, optional
+from gimball_env.checks import describe, integer, optional
 from gimball_env.core import INFO_FIELDS, SENTINEL, Tasks, unstable
 from gimball_env.params import ContactParams, SimParams
 from gimball_env.task import DEFAULT_EPISODE_STEPS, MAKE_KWARGS, check_env_kwargs, episode_steps_for
@@ -152,7 +152,7 @@ class GimBallBatch:
         """(num_envs, 2) finite real numbers, clipped to [-1, 1]; else TypeError/ValueError."""
         a = np.asarray(actions)
         if a.dtype.kind not in "iuf":
-            raise TypeError(f"actions must be real numbers, got dtype {a.dtype} ({_describe(actions)})")
+            raise TypeError(f"actions must be real numbers, got dtype {a.dtype} ({describe(actions)})")
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape (num_envs, 2) = ({self.num_envs}, 2), got {a.shape}")
         a = a.astype(np.float64)

@@ -193,6 +193,28 @@ def test_policy_paths_resolve_only_inside_what_the_user_names(tmp_path):
         ev.resolve_policy_files(tmp_path)
 
 
+def test_a_run_folders_model_is_the_one_named(tmp_path):
+    """A run folder holds two models: best_model.zip (its best evaluation's during training, with
+    vecnormalize_best.pkl) and its final <env-id>.zip (with <env-id>/vecnormalize.pkl, the zoo's
+    layout). ``model`` picks one and its own statistics, never the other's; an agent folder holds
+    one model, so "final" there is refused with the reason; another choice names the flag."""
+    run = tmp_path / "run"
+    (run / "GimBallFast-v3").mkdir(parents=True)
+    for f in ("best_model.zip", "vecnormalize_best.pkl", "GimBallFast-v3.zip", "GimBallFast-v3/vecnormalize.pkl"):
+        (run / f).write_bytes(b"x")
+    assert ev.resolve_policy_files(run) == (run / "best_model.zip", run / "vecnormalize_best.pkl")
+    assert ev.resolve_policy_files(run, "best") == (run / "best_model.zip", run / "vecnormalize_best.pkl")
+    final = (run / "GimBallFast-v3.zip", run / "GimBallFast-v3" / "vecnormalize.pkl")
+    assert ev.resolve_policy_files(run, "final") == final
+    agent = tmp_path / "agent"
+    (agent / "ppo").mkdir(parents=True)
+    (agent / MODEL).write_bytes(b"x")
+    with pytest.raises(ValueError, match="agent folder holds the one model"):
+        ev.resolve_policy_files(agent, "final")
+    with pytest.raises(ValueError, match="--model must be one of best, final"):
+        ev.resolve_policy_files(run, "last")
+
+
 MODEL, STATS = "ppo/GimBall-v0.zip", "ppo/GimBall-v0/vecnormalize.pkl"  # a shipped agent's (the zoo's layout)
 
 

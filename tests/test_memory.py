@@ -222,8 +222,8 @@ def test_shipped_hyperparameters_of_the_memory_policies_are_the_ppo_entry_plus_m
     other = ("policy", "policy_kwargs")
     assert {k: v for k, v in lstm.items() if k not in other} == {k: v for k, v in base.items() if k not in other}
     assert lstm["policy"] == "MlpLstmPolicy"
-    kw = train._eval_zoo_string(lstm["policy_kwargs"])
-    assert {k: v for k, v in kw.items() if "lstm" not in k} == train._eval_zoo_string(base["policy_kwargs"])
+    kw = train.eval_zoo_string(lstm["policy_kwargs"])
+    assert {k: v for k, v in kw.items() if "lstm" not in k} == train.eval_zoo_string(base["policy_kwargs"])
 
 
 @pytest.mark.slow  # (see docs/testing.md: the tiers)

@@ -493,9 +493,9 @@ def test_shipped_hyperparameters_are_zoo_format():
     ppo_args = set(inspect.signature(PPO).parameters)
     assert set(entry) - zoo_keys <= ppo_args
     assert isinstance(entry["n_timesteps"], float) and entry["n_envs"] >= 1
-    kwargs = train._eval_zoo_string(entry["policy_kwargs"])
+    kwargs = train.eval_zoo_string(entry["policy_kwargs"])
     assert isinstance(kwargs, dict) and "net_arch" in kwargs
-    assert isinstance(train._eval_zoo_string(entry["normalize"]), dict)
+    assert isinstance(train.eval_zoo_string(entry["normalize"]), dict)
 
 
 def test_parse_env_kwargs():

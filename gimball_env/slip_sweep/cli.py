@@ -70,10 +70,10 @@ def build_parser():
 
 
 def main(argv=None):
-    return run_cli("python -m gimball_env.slip_sweep", _main, argv)
+    return run_cli("python -m gimball_env.slip_sweep", command, argv)
 
 
-def _main(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sweep"):
+def command(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sweep"):
     """The command. ``policies``: what runs policy cells, the agents package's
     (``agents.sweep``, whose ``python -m agents.sweep`` is this command with it): an object
     with ``check_policy(spec) -> digest`` (refusing a policy that cannot be loaded) and

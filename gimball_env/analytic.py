@@ -95,6 +95,39 @@ def precession_gain(model: str, theta, I=None, I0=None, Ipz=0.0):
 # --------------------------------------------------------------- trajectories
 
 
+# ------------------------------------------- beyond the paper: the offset pendulum (36)-(38)
+
+
+def pose_vertical_inertia(masses, izz, offsets):
+    """Ipz(pose) = sum_b [Izz_b + m_b |(x_b - O)_h|^2]: the inertia about the vertical through the
+    ball centre O of the bodies that precess with the frame (yoke, pendulum) at their pose, from
+    their masses, their own inertia about the world vertical through their centres (``izz``) and
+    their centres' offsets from O (``offsets``, (n, 3) or (n, 2): the horizontal part counts)."""
+    offsets = np.asarray(offsets, float)
+    return float(np.sum(np.asarray(izz, float) + np.asarray(masses, float) * np.sum(offsets[:, :2] ** 2, axis=1)))
+
+
+def accrued_momentum_rate(mass, com_offset, centre_acceleration):
+    """(36)'s source: M [(G - O) x a_O]_Z, the rate at which the vertical angular momentum about
+    the ball centre O (velocities relative to O) changes while O accelerates with its centre of
+    mass G off O (the pendulum swung forward to drive, or sideways to hold a lean), in the
+    paper's sign (H_Z = I0 omega sin(theta) - Omega J). Arrays of (..., 3) alike."""
+    g, a = np.asarray(com_offset, float), np.asarray(centre_acceleration, float)
+    return mass * (g[..., 0] * a[..., 1] - g[..., 1] * a[..., 0])
+
+
+def exact_precession_rate(omega, theta, I, I0, Ipz, accrued=0.0):
+    """(38) Omega = (I0 omega sin(theta) - H_acc) / J(theta), J with the pose's Ipz: (15) with
+    the vertical momentum the robot accrued, H_acc = integral of (36)'s source from rest (0 for
+    a robot whose centre of mass stays at the ball centre: then (15) exactly)."""
+    return (I0 * omega * np.sin(theta) - accrued) / vertical_inertia(theta, I, I0, Ipz)
+
+
+def exact_path_radius(omega, theta, radius, I, I0, Ipz, accrued=0.0):
+    """(38)'s radius, omega R cos(theta) / Omega: (17) when ``accrued`` is 0."""
+    return ball_speed(omega, theta, radius) / exact_precession_rate(omega, theta, I, I0, Ipz, accrued)
+
+
 @dataclass(frozen=True)
 class AccelerationProfile:
     """(19-21) omega_dot = a for 0 <= t <= Ta, else 0; omega = a min(t, Ta)."""

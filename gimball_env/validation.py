@@ -521,9 +521,9 @@ def _main(argv=None):
         f"kg m², and Ipz = {pt['pendulum_Ipz']:.4f} kg m² that the pendulum and yoke contribute about the vertical "
         f"through the ball centre at their steady pose (the paper's worst case is {IPZ:.4f}); without the pendulum (17) "
         f"would be {100 * (pt['measured_radius'] / pt['eq17_no_pendulum'] - 1):+.1f} % off. The residual is the "
-        "pendulum not being a scalar Ipz: it hangs off-centre and sideways, so its linear momentum on its own circle "
-        "adds vertical angular momentum about the ball centre, and its inertia about the vertical changes with the "
-        f"tilt. Patch: the radius is {100 * pa['vs_prediction']:+.3f} % from the kinematic R/tan(lean) (6). "
+        "vertical angular momentum the robot accrued on the way, its centre of mass off the ball centre while the ball "
+        "accelerated and turned ((36)-(38) in docs/physics.md: with it the precession rate is exact to 0.003 %, "
+        "tests/test_validation.py); the pose's Ipz itself is exact. Patch: the radius is {100 * pa['vs_prediction']:+.3f} % from the kinematic R/tan(lean) (6). "
         "The rolling constraint (10) holds in both (last column)."
     )
     print(sections[-1], flush=True)

@@ -5,7 +5,7 @@ import pytest
 
 from gimball_env import analytic as an
 from gimball_env import validation as val
-from gimball_env.params import V3_SIM, ContactParams, SimParams
+from gimball_env.params import V3_SIM, ContactParams, RobotParams, SimParams
 from gimball_env.rig import RigConfig, run_rig
 
 
@@ -88,7 +88,7 @@ def test_onset_is_a_kinematic_slip():
 def test_free_robot_turns_on_the_predicted_circles(sim):
     """The full GimBall model (not the rig) at constant drive and tilt: point contact
     within 3 % of (17) with the model's own inertias (measured -0.6 %, the rest is the
-    pendulum not being a scalar Ipz, docs/validation/results.md section 6; 3 % is far
+    momentum the offset pendulum accrued, test_the_offset_pendulums_accrued_momentum_...; 3 % is far
     below the 41 % that separates (17) from (6)), patch within 1 % of (6)
     (measured 0.01 %), and the point contact clearly not kinematic."""
     point = val.free_robot(ContactParams("point", 0.5), seconds=14.0, window=4.0, sim=sim)
@@ -97,6 +97,83 @@ def test_free_robot_turns_on_the_predicted_circles(sim):
     assert point["measured_radius"] > 1.2 * point["eq6_radius"]
     assert patch["measured_radius"] == pytest.approx(patch["eq6_radius"], rel=0.01)
     assert 0.005 < point["pendulum_Ipz"] < val.IPZ  # the pendulum adds less than the paper's worst case
+
+
+def _free_robot_momentum(seconds=14.0, window=4.0, drive=0.5, tilt=0.6):
+    """The full GimBall model on a point contact (mu = 1) from rest: constant drive, the tilt
+    eased in over 3-6 s (validation.open_loop's manoeuvre), stepped at 2 ms. Each step, from
+    MuJoCo's own quantities: the vertical angular momentum about the ball centre O with velocities
+    relative to O, H = H_G + M (G - O) x (v_G - v_O) from mj_subtreeAngmom's H_G about the centre
+    of mass G, in the paper's sign (minus the world's z); the offset G - O; O's velocity; the
+    yaw rate, the roll rate and axle of shell_frame; the yoke's and pendulum's Ipz at their pose."""
+    import mujoco
+
+    from gimball_env.contact import axle_kinematics, shell_frame
+    from gimball_env.model import PENDULUM, SHELL, YOKE, build_model
+
+    m = build_model(RobotParams(), ContactParams("point", 1.0), SimParams())
+    d = mujoco.MjData(m)
+    h, sh = m.opt.timestep, m.body(SHELL).id
+    mass = float(m.body_subtreemass[sh])
+    out = {k: [] for k in ("H", "offset", "v_O", "yaw", "omega", "theta", "ipz")}
+    res = np.zeros(6)
+    for i in range(int(round(seconds / h))):
+        d.ctrl[0], d.ctrl[1] = drive, tilt * min(1.0, max(0.0, (i * h - 3.0) / 3.0))
+        mujoco.mj_step(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, sh, res, 0)
+        G, v_G, H_G, O, v_O = d.subtree_com[sh], d.subtree_linvel[sh], d.subtree_angmom[sh], d.xipos[sh], res[3:]
+        out["H"].append(-(H_G + mass * np.cross(G - O, v_G - v_O))[2])
+        out["offset"].append(G - O)
+        out["v_O"].append(v_O.copy())
+        _, a, _, w = shell_frame(d.qpos, d.qvel)
+        _, _, yaw, _ = axle_kinematics(a, w)
+        out["yaw"].append(yaw)
+        roll = float(np.dot(w, a)) - yaw * a[2]  # the rolling rate relative to the precessing frame
+        out["omega"].append(abs(roll))
+        out["theta"].append(np.arcsin(-np.sign(roll) * a[2]))  # the lean, in the sense of omega sin(theta) > 0
+        bodies = [m.body(PENDULUM).id, m.body(YOKE).id]
+        izz = [
+            float((d.ximat[b].reshape(3, 3) @ np.diag(m.body_inertia[b]) @ d.ximat[b].reshape(3, 3).T)[2, 2])
+            for b in bodies
+        ]
+        out["ipz"].append(an.pose_vertical_inertia(m.body_mass[bodies], izz, d.xipos[bodies] - O))
+    out = {k: np.array(v) for k, v in out.items()}
+    out["steady"] = np.arange(len(out["H"])) * h >= seconds - window
+    return out, mass, h
+
+
+def test_the_offset_pendulums_accrued_momentum_is_the_free_robots_residual():
+    """Beyond the paper, (36)-(38) (docs/physics.md): on the free robot the vertical angular
+    momentum about the ball centre is not conserved on a point contact. It changes at (36)'s
+    M [(G - O) x a_O]_Z, the centre of mass G off the ball centre O while O accelerates, so the
+    steady turn keeps what the manoeuvre accrued, and (38) with it predicts the precession.
+
+    - (36): MuJoCo's own momentum (mj_subtreeAngmom, independent of the formula) equals the
+      integral of accrued_momentum_rate over the run (O's acceleration by central differences of
+      MuJoCo's velocity) within 1e-3 of the accrued value (measured 5e-5: the differences' error
+      at 2 ms);
+    - (38) with that accrued momentum gives the measured yaw rate over the last 4 s within 0.02 %
+      (measured 0.003 %: what remains is the nutation the average smooths);
+    - (15) with the pose's Ipz alone, the accrued momentum left out, is off by over 0.3 % (measured
+      0.54 %: the residual that docs/validation.md put down to the pendulum not being a scalar
+      Ipz is this momentum; the pose's Ipz itself is exact)."""
+    run, mass, h = _free_robot_momentum()
+    a_O = np.gradient(run["v_O"], h, axis=0)
+    rate = an.accrued_momentum_rate(mass, run["offset"], a_O)
+    accrued = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * h)])
+    assert abs(run["H"][0]) < 1e-9 and abs(run["H"][-1]) > 1e-4  # from rest; then a momentum to explain
+    assert run["H"][-1] == pytest.approx(accrued[-1], rel=1e-3)
+    p = RobotParams()
+    I0, I, s = p.shell_axial_inertia, p.shell_transverse_inertia, run["steady"]
+    measured = run["yaw"][s].mean()
+    exact = an.exact_precession_rate(run["omega"], run["theta"], I, I0, run["ipz"], accrued)[s].mean()
+    pose_only = an.exact_precession_rate(run["omega"], run["theta"], I, I0, run["ipz"])[s].mean()
+    assert pose_only == pytest.approx(
+        an.dynamic_precession_rate(run["omega"], run["theta"], I, I0, run["ipz"])[s].mean()
+    )
+    assert exact == pytest.approx(measured, rel=2e-4)
+    assert abs(pose_only / measured - 1) > 3e-3
 
 
 def _elliptic_diameter_by_hand(mu, v, ipz, theta=0.2, accel=1.0):

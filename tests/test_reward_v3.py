@@ -150,7 +150,7 @@ def test_the_lag_charges_the_share_short_and_the_final_shortfall_and_pays_a_slow
 
     - standing still pays both in full: about 2 a step, and 1200 (rel 1e-9);
     - creeping at half the profile covers 0.5 of the reference, 1 - 0.5 / 0.9 = 0.44 short: it
-      pays 0.44 of the per-step part and 0.81 of the final one, 0.6-0.7 of what standing still
+      pays 0.44 of the per-step part and 0.78 of the final one, 0.6-0.7 of what standing still
       pays in all. The lag first capped flat at 2 m a step charged every robot more than 2 m
       behind as much as one standing still: creeping saved 3 % of it, and PPO stood still;
     - starting 2 s late and then driving as the oracle ends above 0.9 of the reference (0.93 in

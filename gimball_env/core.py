@@ -365,7 +365,7 @@ def lag_charge(behind, due, form: str = "capped"):
 # e^(1/4)), 0 at 0 and 1 at 1, concave: a share of 0.12 short (creeping at 0.8 x the profile, which
 # fails the success rule) costs 0.50 of standing still, so that it earns less than driving the
 # target speed everywhere, which mostly passes (benchmarks/lag_forms.py); e keeps its slope at 0
-# finite (43 instead of infinite). A fourth root, two square roots: correctly rounded, so that one
+# finite (54 instead of infinite). A fourth root, two square roots: correctly rounded, so that one
 # robot's Python floats and a batch's arrays give the same bits
 FINAL_EPS = 1e-3
 FINAL_LAG_FORMS = ("final", "share+final")  # the lag forms with the final shortfall's potential

@@ -19,7 +19,6 @@ gain*: creeping at 0.6 x the profile's return less standing still's, over the or
 
 from __future__ import annotations
 
-import itertools
 import sys
 from multiprocessing import Pool
 from pathlib import Path
@@ -31,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import reward_order  # noqa: E402  (benchmarks/reward_order.py: its summary and acceptance)
 
-from gimball_env.cli import ArgumentParser, UsageError, run as run_cli  # noqa: E402
+from gimball_env.cli import run as run_cli  # noqa: E402
 from gimball_env.files import atomic_write_text  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "results" / "lag_forms.md"
@@ -69,10 +68,17 @@ def play(job) -> tuple:
     after = (
         [REFERENCE_SHARE * u.reference_distance_at(k * u.dt) for k in range(steps + 1, horizon + 1)] if early else []
     )
-    ok = success(
-        float(early), float(np.mean(cross)), covered[-1] / (due[-1] / REFERENCE_SHARE), float(np.mean(slipping))
-    )
-    return job, {"rest": rest, "due": due, "covered": covered, "after": after, "success": ok, "horizon": horizon}
+    progress = covered[-1] / info["reference_distance"] if info["reference_distance"] > 0 else 0.0
+    ok = success(float(early), float(np.mean(cross)), progress, float(np.mean(slipping)))
+    return job, {
+        "rest": rest,
+        "due": due,
+        "covered": covered,
+        "after": after,
+        "success": ok,
+        "horizon": horizon,
+        "reference_progress": progress,
+    }
 
 
 def lag_return(ep: dict, form: str) -> float:
@@ -104,7 +110,7 @@ def report(played: dict, command: str, seeds: int) -> str:
             episodes[(task, form, contact, mu, bucket, seed, name)] = {
                 "return": ep["rest"] + lag_return(ep, form),
                 "success": ep["success"],
-                "reference_progress": ep["covered"][-1] / (ep["due"][-1] / 0.9),
+                "reference_progress": ep["reference_progress"],
             }
     lines = [
         "# The v3 reward's lag forms: how each orders the behaviours",
@@ -153,26 +159,8 @@ def report(played: dict, command: str, seeds: int) -> str:
 
 
 def _main(argv=None):
-    ap = ArgumentParser(prog="python benchmarks/lag_forms.py", description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=5, help="validation paths per bucket (default 5)")
-    ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
-    ap.add_argument("--out", type=Path, default=OUT, help="the markdown to write")
-    args = ap.parse_args(argv)
-    if not 1 <= args.seeds <= 50:
-        raise UsageError(f"--seeds must be in [1, 50], got {args.seeds}")
-    if not 1 <= args.workers <= 64:
-        raise UsageError(f"--workers must be in [1, 64], got {args.workers}")
-    from agents.behaviours import behaviours
-    from agents.protocol import VALIDATION_SEED, held_out_set
-
-    jobs = []
-    for task in reward_order.TASKS:
-        seeds = held_out_set(f"{task}-v3", {}, args.seeds, start=VALIDATION_SEED)
-        names = list(behaviours(zoned=task == "GimBallIce"))
-        for contact, mu, bucket in itertools.product(
-            reward_order.CONTACTS, reward_order.FRICTIONS, reward_order.BUCKETS
-        ):
-            jobs += [(task, contact, mu, bucket, seed, n) for seed in seeds[bucket] for n in names]
+    args = reward_order.parse("python benchmarks/lag_forms.py", __doc__.splitlines()[0], OUT, argv)
+    jobs = list(reward_order.cells(args.seeds))
     with Pool(args.workers) as pool:
         played = dict(pool.imap_unordered(play, jobs, chunksize=4))
     given = sys.argv[1:] if argv is None else list(argv)

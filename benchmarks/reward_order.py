@@ -197,25 +197,43 @@ def report(episodes: dict, command: str, seeds: int) -> tuple[str, dict]:
     return "\n".join(lines), out
 
 
-def _main(argv=None):
-    ap = ArgumentParser(prog="python benchmarks/reward_order.py", description=__doc__.splitlines()[0])
+def parse(prog: str, description: str, out: Path, argv=None, out_help: str = "the markdown to write"):
+    """The validation benchmarks' command line (this one's and benchmarks/lag_forms.py's):
+    --seeds, --workers and --out, checked."""
+    ap = ArgumentParser(prog=prog, description=description)
     ap.add_argument("--seeds", type=int, default=5, help="validation paths per bucket (default 5)")
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
-    ap.add_argument("--out", type=Path, default=OUT, help="the markdown to write (and its .json beside it)")
+    ap.add_argument("--out", type=Path, default=out, help=out_help)
     args = ap.parse_args(argv)
     if not 1 <= args.seeds <= 50:
         raise UsageError(f"--seeds must be in [1, 50], got {args.seeds}")
     if not 1 <= args.workers <= 64:
         raise UsageError(f"--workers must be in [1, 64], got {args.workers}")
+    return args
+
+
+def cells(seeds: int):
+    """Every (task, contact, mu, bucket, seed, behaviour) the table plays: ``seeds`` validation
+    paths (from 5 x 10^8) of each bucket, the behaviours of agents.behaviours for the task."""
     from agents.behaviours import behaviours
     from agents.protocol import VALIDATION_SEED, held_out_set
 
-    jobs = []
     for task in TASKS:
-        seeds = held_out_set(f"{task}-v3", {}, args.seeds, start=VALIDATION_SEED)
+        paths = held_out_set(f"{task}-v3", {}, seeds, start=VALIDATION_SEED)
         names = list(behaviours(zoned=task == "GimBallIce"))
-        for version, contact, mu, bucket in itertools.product(VERSIONS, CONTACTS, FRICTIONS, BUCKETS):
-            jobs += [(task, version, contact, mu, bucket, seed, n) for seed in seeds[bucket] for n in names]
+        for contact, mu, bucket in itertools.product(CONTACTS, FRICTIONS, BUCKETS):
+            yield from ((task, contact, mu, bucket, seed, n) for seed in paths[bucket] for n in names)
+
+
+def _main(argv=None):
+    args = parse(
+        "python benchmarks/reward_order.py",
+        __doc__.splitlines()[0],
+        OUT,
+        argv,
+        "the markdown to write (and its .json beside it)",
+    )
+    jobs = [(task, v, *rest) for task, *rest in cells(args.seeds) for v in VERSIONS]
     episodes = {}
     with Pool(args.workers) as pool:
         for i, (job, ep) in enumerate(pool.imap_unordered(_job, jobs, chunksize=4)):

@@ -1141,19 +1141,7 @@ class Tasks:
         lag, phi = self.lag_step(ref_d, progress - start, steps, early, bad, rows, phi_before)
         rest = maximum(task.horizon_steps - steps, 0) * 1.0  # the steps after this one to the horizon
         terms = reward_terms(
-            task,
-            cross,
-            cos_h,
-            path_speed,
-            asked,
-            slip_speed,
-            slipping,
-            spin,
-            drive,
-            tilt,
-            lag,
-            early,
-            rest,
+            task, cross, cos_h, path_speed, asked, slip_speed, slipping, spin, drive, tilt, lag, early, rest
         )
         reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5] + terms[6] + terms[7]
         a = self.sensor  # the contact sensor: found, force, torque (world)
@@ -1199,9 +1187,10 @@ class Tasks:
 
     def lag_step(self, ref_d, covered, steps, early, bad, rows, phi_before):
         """The lag term's charge this step before its weight, and the robots' lag potential after
-        it (0 but for ``lag_form="final"``), one robot's numbers or a batch's arrays alike, from
+        it (unchanged but for the forms of FINAL_LAG_FORMS), one robot's numbers or a batch's arrays alike, from
         the reference distance ``ref_d``, the distance ``covered`` since the reset and the step
-        count. The per-step forms charge lag_charge; ``"final"`` the rise of lag_potential. At an
+        count. The per-step forms charge lag_charge, the final ones the rise of lag_potential (and
+        ``"share+final"`` both). At an
         early end (not for ``bad`` rows) either adds what standing still from there to the horizon
         would: the per-step charges to come, or the potential at the horizon
         (:meth:`standing_lag`)."""
@@ -1240,10 +1229,11 @@ class Tasks:
         dt, last, form = self.dt, task.horizon_steps, task.lag_form
         covered_due = lambda d: (REFERENCE_SHARE * d - covered, REFERENCE_SHARE * d)  # noqa: E731
         out = 0.0
-        if steps < last and form != "final":
-            out += float(lag_charge(*covered_due(self._horizon_distances(i, steps)), form.removesuffix("+final")).sum())
+        ahead = self._horizon_distances(i, steps) if steps < last else None  # (once: it may grow a path copy)
+        if ahead is not None and form != "final":
+            out += float(lag_charge(*covered_due(ahead), form.removesuffix("+final")).sum())
         if form in FINAL_LAG_FORMS:
-            d = self._horizon_distances(i, steps)[-1] if steps < last else self.profiles[i].distance_at(steps * dt)
+            d = ahead[-1] if ahead is not None else self.profiles[i].distance_at(steps * dt)
             out += float(lag_potential(*covered_due(d), max(steps, last), last))
         return out
 

@@ -40,9 +40,12 @@ GimBallFast-v2:
 GimBallIce-v2:
   <<: *gimball
   n_timesteps: !!float 1e6
-GimBallFast-v3:
+# v3: the reward whose return is the score. The learning rate decays linearly to 0 (the zoo's
+# lin_ schedule): on GimBallFast-v3 told mu, seeds 0 and 1, the final models' test success rose
+# from 44 % / 52 % (a constant 3e-4) to 81 % / 71 % (docs/baselines.md, "The v3 learning rate").
+GimBallFast-v3: &v3
   <<: *gimball
   n_timesteps: !!float 1e6
+  learning_rate: lin_3e-4
 GimBallIce-v3:
-  <<: *gimball
-  n_timesteps: !!float 1e6
+  <<: *v3

@@ -35,7 +35,9 @@ GimBallFast-v2:
   <<: *lstm
 GimBallIce-v2:
   <<: *lstm
-GimBallFast-v3:
+# v3: the PPO entry's linear learning-rate decay (agents/hyperparams/ppo.yml)
+GimBallFast-v3: &lstm_v3
   <<: *lstm
+  learning_rate: lin_3e-4
 GimBallIce-v3:
-  <<: *lstm
+  <<: *lstm_v3

@@ -485,8 +485,11 @@ def test_shipped_hyperparameters_are_zoo_format():
     }
     assert set(table) == registered  # every registered task has an entry
     for env_id in registered - {"GimBall-v0"}:  # (YAML merge keys: the GimBall-v0 entry, 1M steps)
+        # v3 decays the learning rate linearly (the zoo's lin_ schedule: agents.training)
+        lr = {"learning_rate": "lin_3e-4"} if env_id.endswith("-v3") else {}
         assert {k: v for k, v in table[env_id].items() if k != "n_timesteps"} == {
-            k: v for k, v in table["GimBall-v0"].items() if k != "n_timesteps"
+            **{k: v for k, v in table["GimBall-v0"].items() if k != "n_timesteps"},
+            **lr,
         } and table[env_id]["n_timesteps"] == 1e6
     entry = table["GimBall-v0"]
     zoo_keys = {"n_envs", "n_timesteps", "policy", "normalize", "policy_kwargs", "env_wrapper", "frame_stack"}

@@ -27,7 +27,7 @@ class RobotView:
     @property
     def robot(self):
         """Robot i's robot this episode (drawn, under robot_randomization)."""
-        return self._tasks.robots[self._i]
+        return self._tasks.robots.params[self._i]
 
     @property
     def task(self):
@@ -51,7 +51,7 @@ class RobotView:
 
     @property
     def contact(self):
-        return self._tasks.contacts[self._i]
+        return self._tasks.floor.contacts[self._i]
 
 
 def robot_views(venv) -> list:

@@ -28,6 +28,7 @@ import numpy as np
 
 from gimball_env import model as mdl
 from gimball_env import randomization
+from gimball_env.components import Actuation, Disturbances, Floor, Robots
 from gimball_env.contact import (
     SLIP_FIELDS,
     SLIP_SPEED_THRESHOLD,
@@ -46,7 +47,6 @@ from gimball_env.contact import (
     sqrt,
     where,
 )
-from gimball_env.params import ContactParams
 from gimball_env.paths import SAMPLE_SPACING, Path, make_path, project
 from gimball_env.reference import braking_distance, path_profile
 from gimball_env.task import (
@@ -196,15 +196,6 @@ def unstable_one(model: mujoco.MjModel, data: mujoco.MjData) -> bool:
     mujoco.mj_checkPos(model, data)
     mujoco.mj_checkVel(model, data)
     return data.userdata[0] != SENTINEL
-
-
-def zone_under(zones: np.ndarray, x, y) -> np.ndarray:
-    """The friction zone under each floor point (x[j], y[j]) among its discs ``zones[j]``
-    ((m, k, 4): x, y, radius, mu; radius 0 for none): the lowest-mu disc that contains the
-    point, -1 where none does. The one rule of which zone a contact meets."""
-    inside = (x[:, None] - zones[:, :, 0]) ** 2 + (y[:, None] - zones[:, :, 1]) ** 2 < zones[:, :, 2] ** 2
-    k = np.where(inside, zones[:, :, 3], np.inf).argmin(axis=1)
-    return np.where(inside.any(axis=1), k, -1)
 
 
 def observation_names(task: TaskParams) -> tuple[str, ...]:
@@ -628,27 +619,15 @@ class Tasks:
             start = START_PATH_LENGTH + (self.grow_margin + 1) * SAMPLE_SPACING
             self.path_length = min(need, start, MAX_PATH_LENGTH)
             self.path_grows_by_default = self.path_length < MAX_PATH_LENGTH
-        self.draws = task.friction_range is not None or len(task.contact_model) > 1
-        lo, hi = task.friction_range or (task.friction, task.friction)
-        first = ContactParams(task.contact_model[0], math.sqrt(lo * hi), task.patch_diameter)
-        # per robot
+        # the parts that own per-robot state (gimball_env.components); the tracking is this class's
         self._all = list(range(n))
-        self.contacts = [first] * n
-        self.models = np.array([first.model] * n, dtype=object)  # info["contact_model"]
-        self.friction = np.full(n, first.friction)  # the episode's floor
-        # friction zones: discs (x, y, radius, mu) per robot (radius 0: no zone), and each robot's
-        # pair-friction rows, [the episode's floor, zone 0, zone 1, ...] (model.pair_friction)
-        fixed = task.friction_zones if isinstance(task.friction_zones, tuple) else ()
-        self.zoned = task.friction_zones is not None
-        nz = len(fixed) if fixed else (RANDOM_ZONES["count"][1] if self.zoned else 0)
-        self.zones = np.zeros((n, nz, 4))
-        if fixed:
-            self.zones[:] = fixed
-        self.pair_rows = np.tile(np.array(mdl.pair_friction(first)), (n, nz + 1, 1))
-        self.zone_now = np.full(n, -1, dtype=np.int64)  # the zone under each contact point, -1: none
-        self.mu_now = self.friction.copy()  # the friction under each contact point
-        self.torsion_now = np.full(n, _torsion(first))
-        self.substeps = task.zone_update_substeps if self.zoned else task.frame_skip
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.floor = Floor(task, n)
+        self.actuation = Actuation(task, n, self.steps)
+        noise = noise_scales(self.obs_names) * task.observation_noise if task.observation_noise > 0 else None
+        self.disturbances = Disturbances(task, n, noise, self.dt)
+        self.robots = Robots(task, n, self.radius)
+        self.shell = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mdl.SHELL))  # the body pushes act on
         self.paths = [None] * n
         self.grows = np.zeros(n, dtype=bool)
         self.end = np.full(n, math.inf)  # the progress at which each path ends the episode (inf while it grows)
@@ -663,33 +642,9 @@ class Tasks:
         self.progress = np.zeros(n)
         self.start = np.zeros(n)  # each robot's progress at its reset (the distance covered is from there)
         self.prev_action = np.zeros((n, 2))
-        self.steps = np.zeros(n, dtype=np.int64)
         self.lag_phi = np.zeros(n)  # each robot's lag potential (lag_form="final": Tasks.lag_step)
         self.last_obs = np.zeros((n, len(self.obs_names)))
         self.targets = np.zeros((n, 2))  # the closest path point of each robot (the target marker)
-        # action latency: each robot's delay (env steps) and its last actions, a ring of most + 1
-        # slots written at slot steps % (most + 1) (None without latency: actions go straight through)
-        lo, most = task.latency_range
-        self.latency = np.full(n, lo, dtype=np.int64)
-        self.sent = np.zeros((n, most + 1, 2)) if most > 0 else None
-        # actuator lag: each robot's command follows its (delayed) action through a first-order
-        # lag, u += alpha (a - u) once per env step, alpha = 1 - exp(-dt / tau) (1: no lag), held
-        # over the step's substeps (None without it)
-        self.lag_alpha = np.ones(n)
-        self.lagged = np.zeros((n, 2)) if task.lag_range[1] > 0 else None
-        self.acts_later = self.sent is not None or self.lagged is not None  # (else actions go straight through)
-        # observation noise: each entry's std (0: none), each robot's bias for the episode and the
-        # generator its noise comes from (the owner's: the single env's np_random, the batch's per env)
-        self.noise = noise_scales(self.obs_names) * task.observation_noise if task.observation_noise > 0 else None
-        self.bias = np.zeros((n, len(self.obs_names)))
-        self.rngs = [None] * n
-        self.shell = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mdl.SHELL))  # the body pushes act on
-        # robot randomisation: each robot's drawn RobotParams (gimball_env.randomization), which its
-        # owner writes into its model (model.RobotFields), and their radii for the slip measure
-        # (None without it: the nominal robot, self.radius)
-        self.randomized = task.robot_randomization is not None
-        self.robots = [task.robot] * n
-        self.radii = np.full(n, self.radius) if self.randomized else None
 
     # -- reset ---------------------------------------------------------------
     def deal(self, i: int, rng: np.random.Generator, init_qpos: np.ndarray, init_qvel: np.ndarray):
@@ -697,15 +652,7 @@ class Tasks:
         path and its start state from ``rng``.  Returns ``(contact, qpos, qvel)``, contact
         the :class:`ContactParams` the owner must apply, or None when it is unchanged."""
         task = self.task
-        contact = None
-        if self.draws:
-            mu = self.contacts[i].friction
-            if task.friction_range is not None:
-                lo, hi = task.friction_range
-                mu = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-            cm = task.contact_model[int(rng.integers(len(task.contact_model)))]
-            contact = self.contacts[i].replace(model=cm, friction=mu)
-            self.set_contact(i, contact)
+        contact = self.floor.draw_contact(i, rng)
         self.paths[i] = make_path(
             task.path, rng=rng, length=self.path_length, radius=task.path_radius, max_curvature=task.max_curvature
         )
@@ -718,64 +665,21 @@ class Tasks:
         qpos[3:7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
         qpos[self.qd] += rng.uniform(-noise, noise)
         qpos[self.qt] += rng.uniform(-noise, noise)
-        if self.zoned:
-            self._deal_zones(i, rng)
-        if self.sent is not None:  # (drawn last: the other draws of a seed are as without latency)
-            lo, hi = self.task.latency_range
-            self.latency[i] = lo if lo == hi else int(rng.integers(lo, hi + 1))
-            self.sent[i] = 0.0  # an episode starts with the motors idle
-        if self.noise is not None:  # (drawn last too)
-            self.bias[i] = self.noise * rng.uniform(-0.5, 0.5, len(self.noise))
-        if self.noise is not None or self.task.pushes is not None:
-            self.rngs[i] = rng  # the episode's noise and pushes come from the owner's generator
-        if self.randomized:  # (drawn last as well); the owner writes it into its model
-            self.robots[i] = robot = randomization.draw(task.robot, task.robot_randomization, rng)
-            self.radii[i] = robot.radius
+        # each later part draws after the ones before, so that a seed's other draws stay as they were
+        if self.floor.zoned:
+            self.paths[i] = self.floor.deal_zones(i, rng, self.paths[i], bool(self.grows[i]))
+        self.actuation.deal_latency(i, rng)
+        self.disturbances.deal(i, rng)
+        robot = self.robots.deal(i, rng)  # the owner writes it into its model
+        if robot is not None:
             qpos[2] = robot.radius  # resting on the floor
-        if self.lagged is not None:  # (drawn after everything else)
-            lo, hi = task.lag_range
-            tau = lo if lo == hi else float(rng.uniform(lo, hi))
-            self.lag_alpha[i] = 1.0 if tau == 0.0 else -math.expm1(-task.dt / tau)
-            self.lagged[i] = 0.0  # the motors start idle
+        self.actuation.deal_lag(i, rng)
         self._profile(i)
         self.hint[i] = 0
         self.prev_action[i] = 0.0
         self.steps[i] = 0
         self.lag_phi[i] = 0.0
         return contact, qpos, qvel
-
-    def set_contact(self, i: int, contact: ContactParams) -> None:
-        self.contacts[i] = contact
-        self.models[i] = contact.model
-        self.friction[i] = contact.friction
-        self.mu_now[i], self.torsion_now[i], self.zone_now[i] = contact.friction, _torsion(contact), -1
-        self.pair_rows[i, 0] = mdl.pair_friction(contact)
-
-    def _deal_zones(self, i: int, rng: np.random.Generator) -> None:
-        """Robot i's friction zones: the fixed list, or "random" ones drawn near its path
-        (RANDOM_ZONES), drawn after everything else so that the other draws stay as they were."""
-        c = self.contacts[i]
-        if self.task.friction_zones == "random":
-            spec = RANDOM_ZONES
-            count = int(rng.integers(spec["count"][0], spec["count"][1] + 1))
-            self.zones[i] = 0.0
-            far = spec["arc_length"][1]
-            if self.paths[i].length < far + 1.0 and self.grows[i]:  # (its samples stay as they were)
-                self.paths[i] = self.paths[i].extended(far + 1.0)
-            path = self.paths[i]
-            # a fixed path shorter than the range (max_episode_seconds): zones along the path there is
-            s_hi = min(far, path.length)
-            s_lo = min(spec["arc_length"][0], s_hi)
-            for z in range(count):
-                s_c = rng.uniform(s_lo, s_hi)
-                radius = rng.uniform(*spec["radius"])
-                side = rng.uniform(-spec["offset"], spec["offset"]) * radius
-                mu = float(np.exp(rng.uniform(*np.log(spec["friction"]))))
-                j = min(int(np.searchsorted(path.s, s_c)), len(path.s) - 1)
-                (x, y), (tx, ty) = path.points[j], path.tangent[j]
-                self.zones[i, z] = (x - ty * side, y + tx * side, radius, mu)
-        for z, mu in enumerate(self.zones[i, :, 3].tolist()):
-            self.pair_rows[i, z + 1] = mdl.pair_friction(c.replace(friction=mu)) if mu > 0 else self.pair_rows[i, 0]
 
     def _profile(self, i: int, previous=None) -> None:
         """Robot i's feasible speed profile over its whole path (``_floor_profile``), set with
@@ -792,9 +696,11 @@ class Tasks:
     def _floor_profile(self, i: int, path: Path, previous=None):
         """(the floor's mu under each of ``path``'s samples, its feasible profile) for robot i's
         floor (zones included) and contact: the one definition, gimball_env.reference.path_profile."""
-        c = self.contacts[i]
-        mu = self.friction_at(i, path.points) if self.zoned else np.full(len(path.s), c.friction)
-        return mu, path_profile(path, mu, c.model, self.robots[i], self.task.target_speed, c.patch_diameter, previous)
+        c = self.floor.contacts[i]
+        mu = self.floor.friction_at(i, path.points) if self.floor.zoned else np.full(len(path.s), c.friction)
+        return mu, path_profile(
+            path, mu, c.model, self.robots.params[i], self.task.target_speed, c.patch_diameter, previous
+        )
 
     def set_path(self, i: int, path: Path) -> None:
         """Give robot i another path (it does not grow), its profile recomputed on it."""
@@ -802,42 +708,11 @@ class Tasks:
         self.grows[i] = False
         self._profile(i)
 
-    def locate_floor(self, sel, x, y) -> None:
-        """The zone and friction under the contact points (x, y) of robots ``sel`` (the ball
-        touches the flat floor below its centre): the lowest-mu zone that contains it, else
-        the episode's floor.  Sets zone_now, mu_now and torsion_now."""
-        zone = zone_under(self.zones[sel], x, y)
-        self.zone_now[sel] = zone
-        rows = self.pair_rows[sel][np.arange(len(zone)), zone + 1]
-        self.mu_now[sel] = rows[:, 0]
-        self.torsion_now[sel] = np.where(self.models[sel] == "patch", rows[:, 2], 0.0)
-
-    def friction_at(self, i: int, points) -> np.ndarray:
-        """The floor's friction at ``points`` (m, 2) for robot ``i``, by locate_floor's rule: the
-        lowest-mu zone that contains a point, else the episode's floor (a map of the floor, for
-        controllers that are given one)."""
-        pts = np.asarray(points, float).reshape(-1, 2)
-        z = self.zones[i]
-        if not len(z):
-            return np.full(len(pts), self.friction[i])
-        zone = zone_under(np.broadcast_to(z, (len(pts), *z.shape)), pts[:, 0], pts[:, 1])
-        return np.where(zone >= 0, z[zone, 3], self.friction[i])
-
-    def floor_rows(self, sel) -> np.ndarray:
-        """The pair-friction rows (m, 5) robots ``sel`` step on now (their zone_now)."""
-        zone = self.zone_now[sel]
-        return self.pair_rows[sel][np.arange(len(zone)), zone + 1]
-
-    def chunks(self) -> list[int]:
-        """Substeps of one env step between friction updates: the whole step without zones."""
-        fs, k = self.task.frame_skip, self.substeps
-        return [k] * (fs // k) + ([fs % k] if fs % k else [])
-
     def begin(self, ids, qpos, qvel) -> np.ndarray:
         """Observations (len(ids), obs) of robots ``ids`` at the start states the owner set."""
         k = kinematics(qpos.T, qvel.T, self.qd, self.vd, self.qt, self.vt)
-        if self.zoned:
-            self.locate_floor(ids, k["x"], k["y"])
+        if self.floor.zoned:
+            self.floor.locate(ids, k["x"], k["y"])
         xs, ys = k["x"].tolist(), k["y"].tolist()
         pps = [self.paths[i].locate((x, y), 0) for i, x, y in zip(ids, xs, ys)]
         looks = [self._look_ahead(i, pp.index) for i, pp in zip(ids, pps)]
@@ -849,17 +724,13 @@ class Tasks:
         ax = np.array([look[0] for look in looks]).T  # (4, len(ids)): a row per preview distance
         ay = np.array([look[1] for look in looks]).T
         fa = np.array([look[2] for look in looks]).T if self.task.observe_floor_ahead else None
-        obs, _ = self._observation(k, cross, heading, kappa, ax, ay, fa, self.prev_action[ids].T, self.mu_now[ids])
-        if self.noise is not None:
-            obs = self._noisy(ids, obs)
+        obs, _ = self._observation(
+            k, cross, heading, kappa, ax, ay, fa, self.prev_action[ids].T, self.floor.mu_now[ids]
+        )
+        if self.disturbances.noise is not None:
+            obs = self.disturbances.noisy(ids, obs)
         self.last_obs[ids] = obs
         return obs
-
-    def _noisy(self, rows, obs: np.ndarray) -> np.ndarray:
-        """``obs`` (len(rows), obs) as the robots' sensors give it: plus each robot's bias and a
-        draw of white noise from its generator (one draw per robot and step, in row order)."""
-        white = np.array([self.rngs[i].standard_normal(len(self.noise)) for i in rows])
-        return obs + self.bias[rows] + self.noise * white
 
     def _look_ahead(self, i: int, index: int):
         """Robot i's preview points (x at PREVIEW_DISTANCES, then y) and the floor's mu there
@@ -902,41 +773,34 @@ class Tasks:
             path = self._extend_path(i, t)
 
     # -- step ----------------------------------------------------------------
-    def delayed(self, ids, actions: np.ndarray) -> np.ndarray:
-        """The actions that reach robots ``ids``' motors this step (rows of (len, 2), or one
-        robot's (2,) for ``ids`` an int): each its own, ``latency`` env steps late (zeros
-        before its episode has that many), then through its actuator lag; ``actions`` the
-        policy's, now. Call it once per step, before the physics."""
-        rows = self._all if ids is None else ids
-        if self.sent is not None:
-            ring = self.sent.shape[1]
-            now = self.steps[rows] % ring
-            self.sent[rows, now] = actions
-            actions = self.sent[rows, (self.steps[rows] - self.latency[rows]) % ring]
-        if self.lagged is not None:
-            alpha = self.lag_alpha[rows]
-            u = self.lagged[rows]
-            u = u + (alpha if np.ndim(alpha) == 0 else alpha[:, None]) * (np.asarray(actions, float) - u)
-            self.lagged[rows] = u
-            return u
-        return actions
+    def physics(self, sim, rows, sel, ids, actions, delay_rows) -> None:
+        """The physics of one env step, the one sequence both envs run over their backend ``sim``
+        (:class:`gimball_env.simulators.DataSim`, :class:`~gimball_env.simulators.BatchSim`):
+        this step's pushes on, the actions through the latency and lag to the motors, the
+        substeps (:meth:`substeps`), the pushes off. ``rows``: the robots' indices (a list),
+        ``sel`` the same as the backend indexes its arrays, ``ids`` as it steps (None: all),
+        ``delay_rows`` as the actuation takes them (an int: one robot's (2,) actions)."""
+        push = None if self.task.pushes is None else self.disturbances.push_forces(rows)
+        if push is not None:  # through the whole step, then off
+            sim.push(sel, push)
+        sim.control(sel, actions if not self.actuation.acts_later else self.actuation.delayed(delay_rows, actions))
+        self.substeps(sim, sel, ids, self.task.frame_skip)
+        if push is not None:
+            sim.push(sel, 0.0)
 
-    def push_forces(self, rows) -> np.ndarray | None:
-        """The forces (len(rows), 3) to apply to each robot's shell through this step (world,
-        horizontal), or None when no robot of ``rows`` is pushed: each robot is pushed with
-        probability rate * dt per step (a Poisson process of the ``pushes`` rate), its impulse
-        uniform in the range and its direction uniform, spread over the step (force = impulse /
-        dt). One draw per robot and step from its generator, in row order, before the physics."""
-        rate, lo, hi = self.task.pushes
-        out = None
-        for j, i in enumerate(rows):
-            rng = self.rngs[i]
-            if rng.random() < rate * self.dt:
-                impulse, angle = rng.uniform(lo, hi), rng.uniform(-math.pi, math.pi)
-                if out is None:
-                    out = np.zeros((len(rows), 3))
-                out[j, 0], out[j, 1] = impulse / self.dt * math.cos(angle), impulse / self.dt * math.sin(angle)
-        return out
+    def substeps(self, sim, sel, ids, nstep: int) -> None:
+        """``nstep`` MuJoCo steps of robots ``sel`` / ``ids`` on ``sim``; with friction zones, the
+        pair's friction follows the floor under each contact point between chunks of
+        zone_update_substeps (Floor.chunks of an env step)."""
+        floor = self.floor
+        if not floor.zoned:
+            sim.advance(ids, nstep)
+            return
+        for c, n in enumerate(floor.chunks() if nstep == self.task.frame_skip else [nstep]):
+            if c:
+                floor.locate(sel, *sim.contact_points(sel))
+            sim.floor(sel, floor.rows(sel))
+            sim.advance(ids, n)
 
     def step(self, ids, actions, qpos, qvel, sensordata, bad):
         """One env step of robots ``ids`` (a list, or None for all), whose physics the owner has just stepped
@@ -955,10 +819,11 @@ class Tasks:
         self.steps[sel] += 1
         k = kinematics(qpos.T, qvel.T, self.qd, self.vd, self.qt, self.vt)
         # the floor the contact had in the step's last substeps (the slip measures'), then the one under it now
-        mu_c, torsion_c, zone_c = self.mu_now[sel], self.torsion_now[sel], self.zone_now[sel]
-        if self.zoned:
+        floor = self.floor
+        mu_c, torsion_c, zone_c = floor.mu_now[sel], floor.torsion_now[sel], floor.zone_now[sel]
+        if floor.zoned:
             mu_c, torsion_c, zone_c = mu_c.copy(), torsion_c.copy(), zone_c.copy()
-            self.locate_floor(sel, k["x"], k["y"])
+            floor.locate(sel, k["x"], k["y"])
         good = ~bad
         t = self.steps[sel] * self.dt
         if self.grows[sel].any():  # a growing path is extended before the robot nears its end
@@ -983,7 +848,7 @@ class Tasks:
         kept = self.prev_action[sel].copy() if any_bad else None
         self.prev_action[sel] = actions
         obs, terms = self._observation(
-            k, cross, heading, kappa, ahead[0].T, ahead[1].T, fa, actions.T, self.mu_now[sel]
+            k, cross, heading, kappa, ahead[0].T, ahead[1].T, fa, actions.T, floor.mu_now[sel]
         )
         reward, term, info, phi = self._outcome(
             k,
@@ -1000,18 +865,18 @@ class Tasks:
             mu_c,
             torsion_c,
             zone_c,
-            self.friction[sel],
-            self.models[sel],
+            floor.friction[sel],
+            floor.models[sel],
             bad,
-            self.radius if self.radii is None else self.radii[sel],
+            self.robots.radius_of(sel),
             self.start[sel],
             self.steps[sel],
             rows,
             self.lag_phi[sel],
         )
-        if self.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
+        if self.disturbances.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
             good_rows = np.flatnonzero(good)
-            obs[good_rows] = self._noisy(rows[good_rows], obs[good_rows])
+            obs[good_rows] = self.disturbances.noisy(rows[good_rows], obs[good_rows])
         if self.time_limit_steps is None:
             truncated = np.zeros(len(ids), dtype=bool)
         else:
@@ -1049,9 +914,10 @@ class Tasks:
             return self.last_obs[0].copy(), 0.0, False, True, {"sim_unstable": True}
         q, v = qpos.tolist(), qvel.tolist()
         k = kinematics(q, v, self.qd, self.vd, self.qt, self.vt)
-        mu_c, torsion_c, zone_c = float(self.mu_now[0]), float(self.torsion_now[0]), int(self.zone_now[0])
-        if self.zoned:
-            self.locate_floor(_ONE, np.array([k["x"]]), np.array([k["y"]]))
+        floor = self.floor
+        mu_c, torsion_c, zone_c = float(floor.mu_now[0]), float(floor.torsion_now[0]), int(floor.zone_now[0])
+        if floor.zoned:
+            floor.locate(_ONE, np.array([k["x"]]), np.array([k["y"]]))
         steps = int(self.steps[0])
         t = steps * self.dt
         if self.grows[0]:
@@ -1063,7 +929,7 @@ class Tasks:
         asked = prof.speeds[cursor] if self.task.reward_speed == "schedule" else ref_v
         ax, ay, fa = self._look_ahead(0, pp.index)
         obs, terms = self._observation(
-            k, pp.cross_track, pp.heading, pp.curvature, ax, ay, fa, action, float(self.mu_now[0])
+            k, pp.cross_track, pp.heading, pp.curvature, ax, ay, fa, action, float(floor.mu_now[0])
         )
         reward, term, info, phi = self._outcome(
             k,
@@ -1080,17 +946,17 @@ class Tasks:
             mu_c,
             torsion_c,
             zone_c,
-            float(self.friction[0]),
-            self.models[0],
+            float(floor.friction[0]),
+            floor.models[0],
             False,
-            self.radius if self.radii is None else float(self.radii[0]),
+            self.robots.radius if self.robots.radii is None else float(self.robots.radii[0]),
             float(self.start[0]),
             steps,
             (0,),
             float(self.lag_phi[0]),
         )
-        if self.noise is not None:
-            obs = self._noisy([0], obs[None])[0]
+        if self.disturbances.noise is not None:
+            obs = self.disturbances.noisy([0], obs[None])[0]
         self.prev_action[0] = action
         self.hint[0], self.ref_cursor[0], self.progress[0] = pp.index, cursor, pp.progress
         self.lag_phi[0] = phi
@@ -1270,8 +1136,3 @@ class Tasks:
 def _grown_length(length: float) -> float:
     """The length (m) a growing path of ``length`` grows to: PATH_GROWTH times it, up to MAX_PATH_LENGTH."""
     return min(PATH_GROWTH * length, MAX_PATH_LENGTH)
-
-
-def _torsion(contact: ContactParams) -> float:
-    """The torsion coefficient the slip measure divides by: 0 for the point contact (condim 3, no torsion)."""
-    return contact.torsion_coefficient if contact.model == "patch" else 0.0

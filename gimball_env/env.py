@@ -15,6 +15,7 @@ from gymnasium.envs.mujoco import MujocoEnv
 
 from gimball_env import model as mdl
 from gimball_env.checks import describe, did_you_mean
+from gimball_env.simulators import DataSim
 from gimball_env.core import (
     OBS_NAMES,
     PREVIEW_DISTANCES,
@@ -398,30 +399,31 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self.obs_names = self._tasks.obs_names
         self._mocap = self._tasks.mocap
         self._pair = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PAIR, mdl.PAIR)
+        self._sim = DataSim(self.model, self.data, self._pair, self._tasks.shell)
         self._qd, self._qt = self._tasks.qd, self._tasks.qt
         # robot randomisation: where the drawn robot goes in the model, and a scratch MjData for
         # mj_setConst (which must not touch the episode's data: its warm start is the batch's too)
-        self._robot_fields = mdl.RobotFields(self.model) if self._tasks.randomized else None
-        self._const_data = mujoco.MjData(self.model) if self._tasks.randomized else None
+        self._robot_fields = mdl.RobotFields(self.model) if self._tasks.robots.randomized else None
+        self._const_data = mujoco.MjData(self.model) if self._tasks.robots.randomized else None
 
     @property
     def robot(self) -> RobotParams:
         """This episode's robot: the nominal one (``task.robot``), or the one ``robot_randomization``
         drew at the last reset."""
-        return self._tasks.robots[0]
+        return self._tasks.robots.params[0]
 
     # -- the task state of the one robot (gimball_env.core.Tasks, row 0) -----------
     @property
     def contact(self) -> ContactParams:
         """This episode's floor contact (model and friction)."""
-        return self._tasks.contacts[0]
+        return self._tasks.floor.contacts[0]
 
     def friction_at(self, points) -> np.ndarray:
         """The floor's friction at floor points (m, 2): the episode's floor, or the friction
         zone's where one covers the point (the lowest mu where zones overlap), as the contact
         would meet it there. A map of the floor: the model-based controller reads it; the
         observation carries only the friction under the ball, and only with observe_friction."""
-        return self._tasks.friction_at(0, points)
+        return self._tasks.floor.friction_at(0, points)
 
     @property
     def reference(self) -> SpeedProfile | None:
@@ -444,7 +446,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     def friction_zone_discs(self) -> np.ndarray | None:
         """This episode's friction zones, (k, 4): x, y, radius, mu (radius 0 for none drawn), or
         None on a floor without zones."""
-        return self._tasks.zones[0] if self._tasks.zoned else None
+        return self._tasks.floor.zones[0] if self._tasks.floor.zoned else None
 
     @property
     def path_progress(self) -> float:
@@ -494,18 +496,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     def _step_mujoco_simulation(self, ctrl, n_frames):
         # No mj_rnePostConstraint: nothing here reads cacc/cfrc, and it costs per step.
         self.data.ctrl[:] = ctrl
-        tasks = self._tasks
-        if not tasks.zoned:
-            mujoco.mj_step(self.model, self.data, nstep=n_frames)
-            return
-        # friction zones: the pair's friction follows the floor under the contact point
-        # every zone_update_substeps substeps (gimball_env.core.Tasks.chunks)
-        q = self.data.qpos
-        for c, n in enumerate(tasks.chunks()):
-            if c:
-                tasks.locate_floor(_ROW, q[0:1], q[1:2])
-            self.model.pair_friction[self._pair] = tasks.floor_rows(_ROW)[0]
-            mujoco.mj_step(self.model, self.data, nstep=n)
+        self._tasks.substeps(self._sim, _ROW, None, n_frames)
 
     def _initialize_simulation(self):
         model = mdl.build_model(
@@ -523,13 +514,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
             raise ValueError(f"action must be finite, got {describe(action)}")
         a0, a1 = min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1))  # clipped, as documented
         d = self.data
-        tasks = self._tasks
-        push = None if tasks.task.pushes is None else tasks.push_forces(_ROW)
-        if push is not None:  # through the whole step (Tasks.push_forces), then off
-            d.xfrc_applied[tasks.shell, :3] = push[0]
-        self._step_mujoco_simulation((a0, a1) if not tasks.acts_later else tasks.delayed(0, (a0, a1)), self.frame_skip)
-        if push is not None:
-            d.xfrc_applied[tasks.shell, :3] = 0.0
+        self._tasks.physics(self._sim, _ROW, _ROW, None, (a0, a1), 0)
         bad = unstable_one(self.model, d)
         out = self._tasks.step_one((a0, a1), d.qpos, d.qvel, d.sensordata, bad)
         if not bad:
@@ -559,13 +544,13 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
                 self.mujoco_renderer._get_viewer(self.render_mode),
                 self.path,
                 self._hint,
-                self._tasks.zones[0] if self._tasks.zoned else None,
+                self._tasks.floor.zones[0] if self._tasks.floor.zoned else None,
             )
         return super().render()
 
     def _get_reset_info(self) -> dict[str, Any]:
         info = {"friction": self.contact.friction, "contact_model": self.contact.model, "path": self.path_kind}
-        if self._tasks.randomized:  # the drawn robot's numbers: RobotParams(**info["robot"]) rebuilds it
+        if self._tasks.robots.randomized:  # the drawn robot's numbers: RobotParams(**info["robot"]) rebuilds it
             info["robot"] = dataclasses.asdict(self.robot)
         return info
 

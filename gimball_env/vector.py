@@ -35,6 +35,7 @@ from mujoco.batch import Batch
 
 from gimball_env import model as mdl
 from gimball_env.checks import describe, integer, optional
+from gimball_env.simulators import BatchSim
 from gimball_env.core import INFO_FIELDS, SENTINEL, Tasks, unstable
 from gimball_env.params import ContactParams, SimParams
 from gimball_env.task import DEFAULT_EPISODE_STEPS, MAKE_KWARGS, check_env_kwargs, episode_steps_for
@@ -96,10 +97,11 @@ class GimBallBatch:
         self._pair = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PAIR, mdl.PAIR)
         self._pair_dim, self._pair_friction = b.expand("pair_dim"), b.expand("pair_friction")
         self._impratio = b.expand("opt.impratio")
+        self._sim = BatchSim(b, self._qpos, self._ctrl, self._xfrc, self._pair_friction, self._pair, self.tasks.shell)
         # robot randomisation: the model fields a drawn robot sets, per simulation (model.RobotFields)
-        self._robot_fields = mdl.RobotFields(self.model) if self.tasks.randomized else None
+        self._robot_fields = mdl.RobotFields(self.model) if self.tasks.robots.randomized else None
         self._robot_arrays = (
-            {name: b.expand(name) for name in mdl.RobotFields.FIELDS} if self.tasks.randomized else None
+            {name: b.expand(name) for name in mdl.RobotFields.FIELDS} if self.tasks.robots.randomized else None
         )
         self.init_qpos = self.model.qpos0.copy()
         self.init_qvel = np.zeros(self.model.nv)
@@ -127,7 +129,9 @@ class GimBallBatch:
                     mdl.contact_fields(contact)
                 )
             if self._robot_fields is not None:
-                self._robot_fields.write({name: a[i] for name, a in self._robot_arrays.items()}, self.tasks.robots[i])
+                self._robot_fields.write(
+                    {name: a[i] for name, a in self._robot_arrays.items()}, self.tasks.robots.params[i]
+                )
             starts.append((qpos, qvel))
         if self._robot_fields is not None:  # MuJoCo's constants derived from the drawn robots (before
             self.batch.set_const(ids)  # the reset: the episode's data starts as the single env's)
@@ -142,10 +146,10 @@ class GimBallBatch:
         return obs
 
     def reset_info(self, i: int) -> dict:
-        c = self.tasks.contacts[i]
+        c = self.tasks.floor.contacts[i]
         info = {"friction": c.friction, "contact_model": c.model, "path": self.task.path}
-        if self.tasks.randomized:  # as the single env's: RobotParams(**info["robot"]) rebuilds the drawn robot
-            info["robot"] = dataclasses.asdict(self.tasks.robots[i])
+        if self.tasks.robots.randomized:  # as the single env's: RobotParams(**info["robot"]) rebuilds the drawn robot
+            info["robot"] = dataclasses.asdict(self.tasks.robots.params[i])
         return info
 
     def check_actions(self, actions) -> np.ndarray:
@@ -168,20 +172,8 @@ class GimBallBatch:
         sel = slice(None) if ids is None else ids
         if ids is not None:
             actions = actions[ids]
-        push = None if self.task.pushes is None else tasks.push_forces(tasks._all if ids is None else ids)
-        if push is not None:  # through the whole step (Tasks.push_forces), then off
-            self._xfrc[sel, tasks.shell, :3] = push
-        self._ctrl[sel] = actions if not tasks.acts_later else tasks.delayed(ids, actions)  # (latency, lag)
-        if not tasks.zoned:
-            self.batch.step(ids, nstep=self.task.frame_skip)
-        else:  # the pair's friction follows the floor under each contact point (Tasks.chunks)
-            for c, n in enumerate(tasks.chunks()):
-                if c:
-                    tasks.locate_floor(sel, self._qpos[sel, 0], self._qpos[sel, 1])
-                self._pair_friction[sel, self._pair] = tasks.floor_rows(sel)
-                self.batch.step(ids, nstep=n)
-        if push is not None:
-            self._xfrc[sel, tasks.shell, :3] = 0.0
+        rows = tasks._all if ids is None else ids
+        tasks.physics(self._sim, rows, sel, ids, actions, rows)
         if ids is None:
             qpos, qvel, userdata, sensordata = self._qpos, self._qvel, self._userdata, self._sensordata
         else:
@@ -208,7 +200,7 @@ class GimBallBatch:
         if self._renderer is None:
             self._render_model = mdl.build_model(
                 task.robot,
-                self.tasks.contacts[0],
+                self.tasks.floor.contacts[0],
                 SimParams(timestep=task.timestep, integrator=task.integrator),
                 offwidth=task.width,
                 offheight=task.height,
@@ -225,9 +217,9 @@ class GimBallBatch:
                 camera_name=camera_name,
             )
         m, d = self._render_model, self._render_data
-        mdl.apply_contact(m, self.tasks.contacts[i])
+        mdl.apply_contact(m, self.tasks.floor.contacts[i])
         if self._robot_fields is not None:  # env i's drawn robot (its shell's size)
-            self._robot_fields.write(self._robot_fields.of_model(m), self.tasks.robots[i])
+            self._robot_fields.write(self._robot_fields.of_model(m), self.tasks.robots.params[i])
         d.qpos[:], d.qvel[:], d.mocap_pos[:] = self._qpos[i], self._qvel[i], self._mocap[i]
         mujoco.mj_forward(m, d)
         if self.tasks.paths[i] is not None:
@@ -235,7 +227,7 @@ class GimBallBatch:
                 self._renderer._get_viewer(task.render_mode),
                 self.tasks.paths[i],
                 self.tasks.hint[i],
-                self.tasks.zones[i] if self.tasks.zoned else None,
+                self.tasks.floor.zones[i] if self.tasks.floor.zoned else None,
             )
         return self._renderer.render(task.render_mode)
 
@@ -353,7 +345,7 @@ class GimBallVectorEnv(VectorEnv):
         n = self.num_envs
         out = {}
         rows = [self.engine.reset_info(i) for i in ids]
-        for key in RESET_INFO + (("robot",) if self.engine.tasks.randomized else ()):
+        for key in RESET_INFO + (("robot",) if self.engine.tasks.robots.randomized else ()):
             full = np.zeros(n, dtype=np.float64 if key == "friction" else object)
             full[ids] = [r[key] for r in rows]
             out[key] = full

@@ -70,8 +70,8 @@ def test_a_drawn_latency_is_the_seeds_and_the_batch_applies_it_as_single_envs_do
     kw = {"action_latency": (0, 4)}
     seeds = [1, 2, 3, 4]
     venv, singles = _batch_and_singles(kw, seeds)
-    drawn = venv.engine.tasks.latency.tolist()
-    assert drawn == [int(e.unwrapped._tasks.latency[0]) for e in singles] and len(set(drawn)) > 1
+    drawn = venv.engine.tasks.actuation.latency.tolist()
+    assert drawn == [int(e.unwrapped._tasks.actuation.latency[0]) for e in singles] and len(set(drawn)) > 1
     plain = gym.make("GimBall-v0")  # the same seed's path without latency: the latency is drawn last
     plain.reset(seed=seeds[0])
     assert np.array_equal(plain.unwrapped.path.points, singles[0].unwrapped.path.points)
@@ -161,14 +161,16 @@ def test_a_drawn_lag_is_the_seeds_and_the_batch_applies_it_as_single_envs_do():
     kw = {"actuator_lag": (0.02, 0.3), "action_latency": (0, 2)}
     seeds = [1, 2, 3, 4]
     venv, singles = _batch_and_singles(kw, seeds)
-    drawn = venv.engine.tasks.lag_alpha.tolist()
-    assert drawn == [float(e.unwrapped._tasks.lag_alpha[0]) for e in singles] and len(set(drawn)) == len(seeds)
+    drawn = venv.engine.tasks.actuation.lag_alpha.tolist()
+    assert drawn == [float(e.unwrapped._tasks.actuation.lag_alpha[0]) for e in singles] and len(set(drawn)) == len(
+        seeds
+    )
     dt = singles[0].unwrapped.task.dt
     assert all(-np.expm1(-dt / 0.02) >= x >= -np.expm1(-dt / 0.3) for x in drawn)  # tau within (0.02, 0.3)
     plain = gym.make("GimBall-v0", action_latency=(0, 2))  # the lag is drawn after everything else
     plain.reset(seed=seeds[0])
     assert np.array_equal(plain.unwrapped.path.points, singles[0].unwrapped.path.points)
-    assert plain.unwrapped._tasks.latency[0] == singles[0].unwrapped._tasks.latency[0]
+    assert plain.unwrapped._tasks.actuation.latency[0] == singles[0].unwrapped._tasks.actuation.latency[0]
     _step_side_by_side(venv, singles, seed=2)
 
 

@@ -133,7 +133,7 @@ def test_random_zones_lie_near_the_path_within_the_documented_ranges():
     counts = set()
     for seed in range(20):
         env.reset(seed=seed)
-        z = env._tasks.zones[0]
+        z = env._tasks.floor.zones[0]
         live = z[z[:, 2] > 0]
         counts.add(len(live))
         lo, hi = RANDOM_ZONES["radius"]
@@ -204,7 +204,7 @@ def test_random_zones_on_a_short_fixed_path_lie_along_it():
     env = GimBallEnv(friction_zones="random", max_episode_seconds=2.0)  # a 9.4 m path
     for seed in range(10):
         env.reset(seed=seed)
-        live = env._tasks.zones[0][env._tasks.zones[0][:, 2] > 0]
+        live = env._tasks.floor.zones[0][env._tasks.floor.zones[0][:, 2] > 0]
         for x, y, r, _ in live:
             pp = env.path.locate((x, y), 0, back=0, ahead=len(env.path.s))
             assert 3.0 - 0.02 <= pp.progress <= env.path.length - 0.01

@@ -43,11 +43,11 @@ class RobotView:
 
     @property
     def reference(self):
-        return self._tasks.profiles[self._i]
+        return self._tasks.tracking.profiles[self._i]
 
     @property
     def path_index(self) -> int:
-        return int(self._tasks.hint[self._i])
+        return int(self._tasks.tracking.hint[self._i])
 
     @property
     def contact(self):

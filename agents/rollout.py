@@ -98,11 +98,11 @@ def _vec_episodes(policy, venv, seeds, one_by_one: bool, rowwise: bool) -> list:
             playing[i] = (k, s)
         obs = wrapped.reset()
         for i in range(n):
-            rec.begin(i, float(tasks.progress[i]), playing[i][1])
+            rec.begin(i, float(tasks.tracking.progress[i]), playing[i][1])
             pending[i] = _arm(base, i, queue)
         state, start, left = None, np.ones(n, bool), len(seeds)
         while left:
-            profiles[:] = tasks.profiles
+            profiles[:] = tasks.tracking.profiles
             actions, state = policy.act(obs, state, start, rowwise)
             obs, _, start, infos = wrapped.step(actions)
             for i, done in enumerate(start.tolist()):
@@ -113,7 +113,7 @@ def _vec_episodes(policy, venv, seeds, one_by_one: bool, rowwise: bool) -> list:
                     playing[i] = None
                 if done and pending[i] is not None:  # reset with its next seed: that episode starts
                     playing[i] = pending[i]
-                    rec.begin(i, float(tasks.progress[i]), playing[i][1])
+                    rec.begin(i, float(tasks.tracking.progress[i]), playing[i][1])
                     pending[i] = _arm(base, i, queue)
         return out
     finally:

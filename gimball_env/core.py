@@ -27,8 +27,8 @@ import mujoco
 import numpy as np
 
 from gimball_env import model as mdl
-from gimball_env import randomization
 from gimball_env.components import Actuation, Disturbances, Floor, Robots
+from gimball_env.tracking import PREVIEW_DISTANCES, PREVIEW_OFFSETS_ARRAY, Tracking
 from gimball_env.contact import (
     SLIP_FIELDS,
     SLIP_SPEED_THRESHOLD,
@@ -47,20 +47,10 @@ from gimball_env.contact import (
     sqrt,
     where,
 )
-from gimball_env.paths import SAMPLE_SPACING, Path, make_path, project
-from gimball_env.reference import braking_distance, path_profile
 from gimball_env.task import (
-    DEFAULT_EPISODE_STEPS,
-    MAX_PATH_LENGTH,
-    RANDOM_ZONES,
     REFERENCE_SHARE,
     TaskParams,
-    path_length_for,
 )
-
-PREVIEW_DISTANCES = np.array([0.5, 1.0, 1.5, 2.0])  # m of path ahead shown in the observation
-_PREVIEW_OFFSETS = [int(round(d / SAMPLE_SPACING)) for d in PREVIEW_DISTANCES]  # samples ahead
-_PREVIEW_OFFSETS_ARRAY = np.array(_PREVIEW_OFFSETS)
 
 OBS_NAMES = (
     "cross_track_error",
@@ -140,16 +130,6 @@ def noise_scales(obs_names) -> np.ndarray:
 _ONE = slice(0, 1)  # the single robot's row
 # m: a growing path's first length beyond its growth margin (10.4 m in all for the default task);
 # each reset builds one and its profile, about 0.1 ms per metre here
-START_PATH_LENGTH = 3.0
-PATH_GROWTH = 1.5  # a growing path grows by this factor
-
-# samples: a growing path is extended while the robot or the reference point (the profile's
-# distance since the reset) is within this many samples of its end, besides the search's own
-# margin, so that the profile's backward pass never sees the path's end where the robot or its
-# reference is: twice the profile's braking distance from the target speed at the task's lowest
-# mu (a bend brakes less hard than a straight), and at least this (5 m)
-MIN_PROFILE_HORIZON = 500
-
 # MuJoCo's bound on a sane state value (mjMAXVAL): mj_step resets the data above it
 _MAXVAL = 1e10
 
@@ -464,105 +444,6 @@ def terminated(task: TaskParams, cross, lean, swing, progress, end):
     )
 
 
-class PathTable:
-    """Every robot's path samples and speed profile as rows of one flat array, a ragged layout
-    (robot i's samples at ``offset[i] .. offset[i] + length[i]``), so that the per-step lookups
-    of a batch (:meth:`locate`, :meth:`ahead`, :meth:`advance`) are a few numpy calls whatever
-    N is.  The numbers are the paths' and profiles' own, copied; the lookups give the bits of
-    :meth:`gimball_env.paths.Path.locate` and
-    :meth:`gimball_env.reference.SpeedProfile.advance` (``tests/test_vector.py``)."""
-
-    ROWS = ("x", "y", "tx", "ty", "s", "heading", "curvature", "mu", "speed", "time")
-    _X, _Y, _S, _MU, _SPEED, _TIME = 0, 1, 4, 7, 8, 9
-    ADVANCE_WINDOW = 16  # profile samples looked at per pass of advance (a step passes a few)
-
-    def __init__(self, n: int):
-        self.data = np.zeros((len(self.ROWS), 0))
-        self.offset = np.zeros(n, dtype=np.int64)
-        self.length = np.zeros(n, dtype=np.int64)
-        self.capacity = np.zeros(n, dtype=np.int64)
-        self.used = 0
-        self._advance = np.arange(1, self.ADVANCE_WINDOW + 1)
-
-    def put(self, i: int, path: Path, mu: np.ndarray, profile) -> None:
-        """Robot i's rows: its path's samples, the floor's mu under each, its profile."""
-        n = len(path.s)
-        if n > self.capacity[i]:
-            self._allocate(i, n)
-        o = int(self.offset[i])
-        block = self.data[:, o : o + n]
-        block[:7] = path._table.T
-        block[self._MU], block[self._SPEED], block[self._TIME] = mu, profile.speed, profile.time
-        self.length[i] = n
-
-    def _allocate(self, i: int, n: int) -> None:
-        """A slot of n samples for robot i at the end of the data (its old one freed), the
-        live slots compacted into a data array twice their size when the end is reached."""
-        self.capacity[i] = 0
-        if self.used + n > self.data.shape[1]:
-            size = 2 * (int(self.capacity.sum()) + n)
-            data, at = np.empty((len(self.ROWS), size)), 0
-            for j in np.flatnonzero(self.capacity).tolist():
-                o, m = int(self.offset[j]), int(self.length[j])
-                data[:, at : at + m] = self.data[:, o : o + m]
-                self.offset[j] = at
-                at += int(self.capacity[j])
-            self.data, self.used = data, at
-        self.offset[i], self.capacity[i] = self.used, n
-        self.used += n
-
-    def locate(self, rows, x, y, hint, back: int, ahead: int):
-        """:meth:`gimball_env.paths.Path.locate` for robots ``rows`` (arrays): the closest sample
-        to (x, y) among ``hint - back .. hint + ahead - 1`` of each one's path.  Returns
-        ``(index, progress, cross_track, heading, curvature, flat)``, flat the sample's column
-        in :attr:`data` (for :meth:`row`)."""
-        off, n = self.offset[rows], self.length[rows]
-        lo = np.maximum(hint - back, 0)
-        last = np.minimum(hint + ahead, n) - 1
-        # the window, its end repeated where the path ends sooner (argmin keeps the first)
-        win = np.minimum(lo[:, None] + np.arange(back + ahead), last[:, None]) + off[:, None]
-        dx = self.data[self._X][win] - x[:, None]
-        dy = self.data[self._Y][win] - y[:, None]
-        flat = win[np.arange(len(win)), (dx * dx + dy * dy).argmin(axis=1)]
-        px, py, tx, ty, s, heading, kappa = self.data[:7, flat]
-        progress, cross = project(x, y, px, py, tx, ty, s)
-        return flat - off, progress, cross, heading, kappa, flat
-
-    def row(self, names, flat):
-        """Rows ``names`` (a name, or a tuple of them) at the flat columns ``flat`` (any shape):
-        one gather, shape ``flat.shape`` for a name, ``(len(names), *flat.shape)`` for a tuple."""
-        if isinstance(names, str):
-            return self.data[self.ROWS.index(names), flat]
-        which = np.array([self.ROWS.index(n) for n in names]).reshape(-1, *(1,) * np.ndim(flat))
-        return self.data[which, flat]
-
-    def ahead(self, rows, index, offsets):
-        """The flat columns (len(rows), len(offsets)) ``offsets`` samples past ``index`` on each
-        path of ``rows`` (its last sample where the path ends sooner), for :meth:`row`."""
-        last = self.length[rows] - 1
-        return np.minimum(index[:, None] + offsets, last[:, None]) + self.offset[rows][:, None]
-
-    def advance(self, rows, cursor, t):
-        """:meth:`gimball_env.reference.SpeedProfile.advance` for robots ``rows``: ``(cursor,
-        distance)`` at times ``t``, the cursors (the last profile sample reached) searched forward
-        from ``cursor`` (the profile's times do not decrease)."""
-        off, last = self.offset[rows], self.length[rows] - 1
-        time, s = self.data[self._TIME], self.data[self._S]
-        while True:
-            nxt = cursor[:, None] + self._advance
-            ok = (nxt <= last[:, None]) & (time[np.minimum(nxt, last[:, None]) + off[:, None]] <= t[:, None])
-            passed = ok.sum(axis=1)
-            cursor = cursor + passed
-            if not (passed == self.ADVANCE_WINDOW).any():
-                break
-        c, c1 = cursor + off, np.minimum(cursor + 1, last) + off
-        t0, t1 = time[c], time[c1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f = np.where((t0 < t1) & (t1 < math.inf), (t - t0) / (t1 - t0), 0.0)
-        d = s[c] + np.minimum(1.0, np.maximum(0.0, f)) * (s[c1] - s[c]) - s[off]
-        return cursor, np.where(cursor >= last, s[last + off] - s[off], d)
-
-
 class Tasks:
     """The task state of ``n`` robots on one compiled GimBall ``model`` (see the module doc).
 
@@ -581,9 +462,6 @@ class Tasks:
         if single and n != 1:
             raise ValueError(f"single=True is a batch of one robot, got n = {n}")
         self.task, self.n, self.dt, self.single = task, n, task.dt, single
-        # the path and its horizons are sized for the fastest robot and the weakest brakes that
-        # robot_randomization draws (the nominal robot without it)
-        robot, weak, _ = randomization.extremes(task.robot, task.robot_randomization)
         self.obs_names = observation_names(task)
         joint = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
         self.qd, self.qt = (int(model.jnt_qposadr[joint(j)]) for j in (mdl.DRIVE, mdl.TILT))
@@ -592,34 +470,7 @@ class Tasks:
         self.sensor = int(model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, mdl.CONTACT_SENSOR)])
         self.radius = float(model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, mdl.SHELL), 0])
         self.time_limit_steps = time_limit_steps
-        # Path memory: max_episode_seconds fixes the path's length; otherwise the path starts
-        # START_PATH_LENGTH long (or as long as 600 steps at top speed need, if less) and grows by PATH_GROWTH
-        # as the robot nears its end, up to MAX_PATH_LENGTH (a path's samples do not depend on
-        # its length, so when it grows is invisible to the robot; a short start makes resets cheap).
-        # the closest-point search covers twice a step at top speed (40 samples at the default dt)
-        self.locate_ahead = max(40, int(math.ceil(2 * robot.top_speed * self.dt / SAMPLE_SPACING)))
-        self.extend_margin = self.locate_ahead + _PREVIEW_OFFSETS[-1] + 3
-        zones = task.friction_zones
-        mu_low = min(
-            (task.friction_range or (task.friction,))[0],
-            min(z[3] for z in zones)
-            if isinstance(zones, tuple)
-            else RANDOM_ZONES["friction"][0]
-            if zones == "random"
-            else math.inf,
-        )
-        horizon = math.ceil(2.0 * braking_distance(task.target_speed, mu_low, weak) / SAMPLE_SPACING)
-        self.grow_margin = self.extend_margin + max(MIN_PROFILE_HORIZON, horizon)  # samples before a path's end
-        if task.max_episode_seconds is not None:
-            self.path_length, self.path_grows_by_default = path_length_for(task.max_episode_seconds, robot), False
-        else:
-            need = path_length_for(DEFAULT_EPISODE_STEPS * self.dt, robot)
-            # START_PATH_LENGTH beyond the growth margin: short, so that a reset is cheap (a growth
-            # computes only what it adds)
-            start = START_PATH_LENGTH + (self.grow_margin + 1) * SAMPLE_SPACING
-            self.path_length = min(need, start, MAX_PATH_LENGTH)
-            self.path_grows_by_default = self.path_length < MAX_PATH_LENGTH
-        # the parts that own per-robot state (gimball_env.components); the tracking is this class's
+        # the parts that own per-robot state (gimball_env.components, gimball_env.tracking)
         self._all = list(range(n))
         self.steps = np.zeros(n, dtype=np.int64)
         self.floor = Floor(task, n)
@@ -627,24 +478,11 @@ class Tasks:
         noise = noise_scales(self.obs_names) * task.observation_noise if task.observation_noise > 0 else None
         self.disturbances = Disturbances(task, n, noise, self.dt)
         self.robots = Robots(task, n, self.radius)
+        self.tracking = Tracking(task, n, self.floor, self.robots, single)
         self.shell = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mdl.SHELL))  # the body pushes act on
-        self.paths = [None] * n
-        self.grows = np.zeros(n, dtype=bool)
-        self.end = np.full(n, math.inf)  # the progress at which each path ends the episode (inf while it grows)
-        # the feasible speed profile of each robot's path and floor (gimball_env.reference), the
-        # floor's mu under each sample (a list, for the observation's floor ahead) and the last
-        # profile sample reached in the episode's time (SpeedProfile.advance)
-        self.profiles = [None] * n
-        self.floor_mu = [None] * n
-        self.ref_cursor = np.zeros(n, dtype=np.int64)
-        self.hint = np.zeros(n, dtype=np.int64)  # each robot's closest path sample
-        self.table = None if single else PathTable(n)  # the batch's path lookups
-        self.progress = np.zeros(n)
-        self.start = np.zeros(n)  # each robot's progress at its reset (the distance covered is from there)
         self.prev_action = np.zeros((n, 2))
         self.lag_phi = np.zeros(n)  # each robot's lag potential (lag_form="final": Tasks.lag_step)
         self.last_obs = np.zeros((n, len(self.obs_names)))
-        self.targets = np.zeros((n, 2))  # the closest path point of each robot (the target marker)
 
     # -- reset ---------------------------------------------------------------
     def deal(self, i: int, rng: np.random.Generator, init_qpos: np.ndarray, init_qvel: np.ndarray):
@@ -653,10 +491,7 @@ class Tasks:
         the :class:`ContactParams` the owner must apply, or None when it is unchanged."""
         task = self.task
         contact = self.floor.draw_contact(i, rng)
-        self.paths[i] = make_path(
-            task.path, rng=rng, length=self.path_length, radius=task.path_radius, max_curvature=task.max_curvature
-        )
-        self.grows[i] = self.path_grows_by_default
+        self.tracking.deal(i, rng)
         noise = task.reset_noise_scale
         qpos = init_qpos.copy()
         qvel = init_qvel + rng.uniform(-noise, noise, len(init_qvel))
@@ -667,46 +502,19 @@ class Tasks:
         qpos[self.qt] += rng.uniform(-noise, noise)
         # each later part draws after the ones before, so that a seed's other draws stay as they were
         if self.floor.zoned:
-            self.paths[i] = self.floor.deal_zones(i, rng, self.paths[i], bool(self.grows[i]))
+            self.tracking.paths[i] = self.floor.deal_zones(i, rng, self.tracking.paths[i], bool(self.tracking.grows[i]))
         self.actuation.deal_latency(i, rng)
         self.disturbances.deal(i, rng)
         robot = self.robots.deal(i, rng)  # the owner writes it into its model
         if robot is not None:
             qpos[2] = robot.radius  # resting on the floor
         self.actuation.deal_lag(i, rng)
-        self._profile(i)
-        self.hint[i] = 0
+        self.tracking.profile(i)
+        self.tracking.hint[i] = 0
         self.prev_action[i] = 0.0
         self.steps[i] = 0
         self.lag_phi[i] = 0.0
         return contact, qpos, qvel
-
-    def _profile(self, i: int, previous=None) -> None:
-        """Robot i's feasible speed profile over its whole path (``_floor_profile``), set with
-        what follows from it: the floor's mu list, the cursor, the path's end, the PathTable."""
-        path = self.paths[i]
-        mu, prof = self._floor_profile(i, path, previous)
-        self.profiles[i] = prof
-        self.floor_mu[i] = mu.tolist()
-        self.ref_cursor[i] = 0
-        self.end[i] = math.inf if self.grows[i] else path.length - PREVIEW_DISTANCES[-1]
-        if self.table is not None:
-            self.table.put(i, path, mu, prof)
-
-    def _floor_profile(self, i: int, path: Path, previous=None):
-        """(the floor's mu under each of ``path``'s samples, its feasible profile) for robot i's
-        floor (zones included) and contact: the one definition, gimball_env.reference.path_profile."""
-        c = self.floor.contacts[i]
-        mu = self.floor.friction_at(i, path.points) if self.floor.zoned else np.full(len(path.s), c.friction)
-        return mu, path_profile(
-            path, mu, c.model, self.robots.params[i], self.task.target_speed, c.patch_diameter, previous
-        )
-
-    def set_path(self, i: int, path: Path) -> None:
-        """Give robot i another path (it does not grow), its profile recomputed on it."""
-        self.paths[i] = path
-        self.grows[i] = False
-        self._profile(i)
 
     def begin(self, ids, qpos, qvel) -> np.ndarray:
         """Observations (len(ids), obs) of robots ``ids`` at the start states the owner set."""
@@ -714,12 +522,12 @@ class Tasks:
         if self.floor.zoned:
             self.floor.locate(ids, k["x"], k["y"])
         xs, ys = k["x"].tolist(), k["y"].tolist()
-        pps = [self.paths[i].locate((x, y), 0) for i, x, y in zip(ids, xs, ys)]
-        looks = [self._look_ahead(i, pp.index) for i, pp in zip(ids, pps)]
+        pps = [self.tracking.paths[i].locate((x, y), 0) for i, x, y in zip(ids, xs, ys)]
+        looks = [self.tracking.look_ahead(i, pp.index) for i, pp in zip(ids, pps)]
         for i, pp in zip(ids, pps):
-            self.hint[i] = pp.index
-            self.progress[i] = self.start[i] = pp.progress
-            self.targets[i] = self.paths[i].points[pp.index]
+            self.tracking.hint[i] = pp.index
+            self.tracking.progress[i] = self.tracking.start[i] = pp.progress
+            self.tracking.targets[i] = self.tracking.paths[i].points[pp.index]
         _, progress, cross, heading, kappa = np.array(pps, dtype=np.float64).T
         ax = np.array([look[0] for look in looks]).T  # (4, len(ids)): a row per preview distance
         ay = np.array([look[1] for look in looks]).T
@@ -731,18 +539,6 @@ class Tasks:
             obs = self.disturbances.noisy(ids, obs)
         self.last_obs[ids] = obs
         return obs
-
-    def _look_ahead(self, i: int, index: int):
-        """Robot i's preview points (x at PREVIEW_DISTANCES, then y) and the floor's mu there
-        (None without observe_floor_ahead), read from its path's lists."""
-        path = self.paths[i]
-        xs, ys, last = path.xs, path.ys, len(path.xs) - 1
-        m0, m1, m2, m3 = (min(index + o, last) for o in _PREVIEW_OFFSETS)
-        fa = None
-        if self.task.observe_floor_ahead:
-            mu = self.floor_mu[i]
-            fa = (mu[m0], mu[m1], mu[m2], mu[m3])
-        return (xs[m0], xs[m1], xs[m2], xs[m3]), (ys[m0], ys[m1], ys[m2], ys[m3]), fa
 
     def _observation(self, k, cross, heading, kappa, ax, ay, fa, previous, mu_now):
         """The observation, assembled by name (self.obs_names) from :func:`observation_terms`:
@@ -765,12 +561,6 @@ class Tasks:
         for j, name in enumerate(self.obs_names):
             obs[:, j] = terms[name]
         return obs, terms
-
-    def _grow(self, i: int, t: float) -> None:
-        """Extend robot i's path while it or its reference is within grow_margin of its end."""
-        path, ahead = self.paths[i], max(int(self.hint[i]), int(self.ref_cursor[i]))
-        while self.grows[i] and ahead + self.grow_margin >= len(path.xs):
-            path = self._extend_path(i, t)
 
     # -- step ----------------------------------------------------------------
     def physics(self, sim, rows, sel, ids, actions, delay_rows) -> None:
@@ -826,21 +616,17 @@ class Tasks:
             floor.locate(sel, k["x"], k["y"])
         good = ~bad
         t = self.steps[sel] * self.dt
-        if self.grows[sel].any():  # a growing path is extended before the robot nears its end
-            near = self.grows[sel] & good
-            near &= np.maximum(self.hint[sel], self.ref_cursor[sel]) + self.grow_margin >= self.table.length[sel]
-            for j in np.flatnonzero(near).tolist():
-                self._grow(int(rows[j]), float(t[j]))
-        table = self.table
+        self.tracking.grow_near(sel, rows, t, good)  # a growing path is extended before the robot nears its end
+        table = self.tracking.table
         index, progress, cross, heading, kappa, flat = table.locate(
-            rows, k["x"], k["y"], self.hint[sel], 15, self.locate_ahead
+            rows, k["x"], k["y"], self.tracking.hint[sel], 15, self.tracking.locate_ahead
         )
-        cursor, ref_d = table.advance(rows, self.ref_cursor[sel], t)
+        cursor, ref_d = table.advance(rows, self.tracking.ref_cursor[sel], t)
         ref_v = table.row("speed", flat)
         # reward_speed="schedule": the speed of the reference itself at this time (its last sample reached)
         asked = table.row("speed", table.offset[rows] + cursor) if self.task.reward_speed == "schedule" else ref_v
         floor_ahead = self.task.observe_floor_ahead
-        at = table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY)  # the preview points' columns, once
+        at = table.ahead(rows, index, PREVIEW_OFFSETS_ARRAY)  # the preview points' columns, once
         look = table.row(("x", "y", "mu") if floor_ahead else ("x", "y"), at)
         ahead = look[:2]
         fa = look[2].T if floor_ahead else None
@@ -859,8 +645,8 @@ class Tasks:
             ref_d,
             actions[:, 0],
             actions[:, 1],
-            self.progress[sel],
-            self.end[sel],
+            self.tracking.progress[sel],
+            self.tracking.end[sel],
             sensordata.T,
             mu_c,
             torsion_c,
@@ -869,7 +655,7 @@ class Tasks:
             floor.models[sel],
             bad,
             self.robots.radius_of(sel),
-            self.start[sel],
+            self.tracking.start[sel],
             self.steps[sel],
             rows,
             self.lag_phi[sel],
@@ -882,17 +668,17 @@ class Tasks:
         else:
             truncated = self.steps[sel] >= self.time_limit_steps
         if not any_bad:
-            self.hint[sel], self.ref_cursor[sel] = index, cursor
-            self.targets[sel] = table.row(("x", "y"), flat).T
-            self.progress[sel] = progress
+            self.tracking.hint[sel], self.tracking.ref_cursor[sel] = index, cursor
+            self.tracking.targets[sel] = table.row(("x", "y"), flat).T
+            self.tracking.progress[sel] = progress
             self.lag_phi[sel] = phi
             self.last_obs[sel] = obs
         else:  # the unstable robots keep their task state; their rows are the last finite ones
             rows_bad, rows_good = np.flatnonzero(bad), np.flatnonzero(good)
             g = rows[rows_good]
-            self.hint[g], self.ref_cursor[g] = index[rows_good], cursor[rows_good]
-            self.targets[g] = table.row(("x", "y"), flat[rows_good]).T
-            self.progress[g] = progress[rows_good]
+            self.tracking.hint[g], self.tracking.ref_cursor[g] = index[rows_good], cursor[rows_good]
+            self.tracking.targets[g] = table.row(("x", "y"), flat[rows_good]).T
+            self.tracking.progress[g] = progress[rows_good]
             self.lag_phi[g] = np.broadcast_to(phi, len(rows))[rows_good]
             self.last_obs[g] = obs[rows_good]
             b = rows[rows_bad]
@@ -920,14 +706,14 @@ class Tasks:
             floor.locate(_ONE, np.array([k["x"]]), np.array([k["y"]]))
         steps = int(self.steps[0])
         t = steps * self.dt
-        if self.grows[0]:
-            self._grow(0, t)
-        path, prof = self.paths[0], self.profiles[0]
-        pp = path.locate((k["x"], k["y"]), int(self.hint[0]), ahead=self.locate_ahead)
-        cursor, ref_d = prof.advance(int(self.ref_cursor[0]), t)
+        if self.tracking.grows[0]:
+            self.tracking.grow(0, t)
+        path, prof = self.tracking.paths[0], self.tracking.profiles[0]
+        pp = path.locate((k["x"], k["y"]), int(self.tracking.hint[0]), ahead=self.tracking.locate_ahead)
+        cursor, ref_d = prof.advance(int(self.tracking.ref_cursor[0]), t)
         ref_v = prof.speeds[pp.index]
         asked = prof.speeds[cursor] if self.task.reward_speed == "schedule" else ref_v
-        ax, ay, fa = self._look_ahead(0, pp.index)
+        ax, ay, fa = self.tracking.look_ahead(0, pp.index)
         obs, terms = self._observation(
             k, pp.cross_track, pp.heading, pp.curvature, ax, ay, fa, action, float(floor.mu_now[0])
         )
@@ -940,8 +726,8 @@ class Tasks:
             ref_d,
             action[0],
             action[1],
-            float(self.progress[0]),
-            float(self.end[0]),
+            float(self.tracking.progress[0]),
+            float(self.tracking.end[0]),
             sensordata.tolist(),
             mu_c,
             torsion_c,
@@ -950,7 +736,7 @@ class Tasks:
             floor.models[0],
             False,
             self.robots.radius if self.robots.radii is None else float(self.robots.radii[0]),
-            float(self.start[0]),
+            float(self.tracking.start[0]),
             steps,
             (0,),
             float(self.lag_phi[0]),
@@ -958,9 +744,9 @@ class Tasks:
         if self.disturbances.noise is not None:
             obs = self.disturbances.noisy([0], obs[None])[0]
         self.prev_action[0] = action
-        self.hint[0], self.ref_cursor[0], self.progress[0] = pp.index, cursor, pp.progress
+        self.tracking.hint[0], self.tracking.ref_cursor[0], self.tracking.progress[0] = pp.index, cursor, pp.progress
         self.lag_phi[0] = phi
-        self.targets[0] = path.points[pp.index]
+        self.tracking.targets[0] = path.points[pp.index]
         self.last_obs[0] = obs
         truncated = self.time_limit_steps is not None and steps >= self.time_limit_steps
         return obs, reward, term, truncated, info  # Python numbers throughout (tests/test_env.py)
@@ -1095,44 +881,10 @@ class Tasks:
         dt, last, form = self.dt, task.horizon_steps, task.lag_form
         covered_due = lambda d: (REFERENCE_SHARE * d - covered, REFERENCE_SHARE * d)  # noqa: E731
         out = 0.0
-        ahead = self._horizon_distances(i, steps) if steps < last else None  # (once: it may grow a path copy)
+        ahead = self.tracking.horizon_distances(i, steps) if steps < last else None  # (once: it may grow a path copy)
         if ahead is not None and form != "final":
             out += float(lag_charge(*covered_due(ahead), form.removesuffix("+final")).sum())
         if form in FINAL_LAG_FORMS:
-            d = ahead[-1] if ahead is not None else self.profiles[i].distance_at(steps * dt)
+            d = ahead[-1] if ahead is not None else self.tracking.profiles[i].distance_at(steps * dt)
             out += float(lag_potential(*covered_due(d), max(steps, last), last))
         return out
-
-    def _horizon_distances(self, i: int, steps: int) -> np.ndarray:
-        """Robot i's reference distance at each step after ``steps`` to the horizon, from its
-        profile over its path grown as far as the horizon needs."""
-        dt, last = self.dt, self.task.horizon_steps
-        # the path grown as far as the horizon needs, as a copy: robot i's own path, profile and
-        # the batch's PathTable stay as they are (a growth here could move the table's rows that
-        # the step still reads for the other robots)
-        spare = self.grow_margin * SAMPLE_SPACING
-        path, prof, grows = self.paths[i], self.profiles[i], bool(self.grows[i])
-        while grows and prof.distance_at(last * dt) + spare >= path.length:
-            new = _grown_length(path.length)
-            path, grows = path.extended(new), new < MAX_PATH_LENGTH
-            prof = self._floor_profile(i, path, prof)[1]
-        return prof.distance_at(np.arange(steps + 1, last + 1) * dt)
-
-    def _extend_path(self, i: int, t: float = 0.0):
-        """Grow robot i's path by half (its samples so far unchanged, paths.Path.extended), up to
-        MAX_PATH_LENGTH; at the cap it stops growing and the episode ends where it runs out.
-        Its speed profile is extended over the longer path (reference.speed_profile's
-        ``previous``: the numbers of a whole recomputation, and unchanged where the robot and
-        its reference are, by grow_margin), the cursor moved to time ``t``."""
-        new = _grown_length(self.paths[i].length)
-        self.paths[i] = self.paths[i].extended(new)
-        if new >= MAX_PATH_LENGTH:  # (the length asked for: the path's own may fall short of it by a sample)
-            self.grows[i] = False
-        self._profile(i, previous=self.profiles[i])
-        self.ref_cursor[i] = self.profiles[i].cursor_at(t)
-        return self.paths[i]
-
-
-def _grown_length(length: float) -> float:
-    """The length (m) a growing path of ``length`` grows to: PATH_GROWTH times it, up to MAX_PATH_LENGTH."""
-    return min(PATH_GROWTH * length, MAX_PATH_LENGTH)

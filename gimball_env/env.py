@@ -429,7 +429,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     def reference(self) -> SpeedProfile | None:
         """This episode's feasible speed profile over its path (gimball_env.reference): what
         info["reference_speed"] and info["reference_distance"] read, and the oracle plans with."""
-        return self._tasks.profiles[0]
+        return self._tasks.tracking.profiles[0]
 
     def reference_distance_at(self, seconds: float) -> float:
         """The distance the profile covers in ``seconds`` from this episode's reset (what
@@ -437,10 +437,10 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         (its samples, and the profile where the robot has been, unchanged): for scoring an
         episode after the fact, e.g. a stored record."""
         tasks = self._tasks
-        spare = tasks.grow_margin * SAMPLE_SPACING  # as Tasks.step grows it
-        while tasks.grows[0] and tasks.profiles[0].distance_at(seconds) + spare >= self.path.length:
-            tasks._extend_path(0, 0.0)
-        return float(tasks.profiles[0].distance_at(seconds))
+        spare = tasks.tracking.grow_margin * SAMPLE_SPACING  # as Tasks.step grows it
+        while tasks.tracking.grows[0] and tasks.tracking.profiles[0].distance_at(seconds) + spare >= self.path.length:
+            tasks.tracking.extend_path(0, 0.0)
+        return float(tasks.tracking.profiles[0].distance_at(seconds))
 
     @property
     def friction_zone_discs(self) -> np.ndarray | None:
@@ -451,42 +451,42 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     @property
     def path_progress(self) -> float:
         """Arc length (m) of the closest path point at the last reset or step (info["progress"])."""
-        return float(self._tasks.progress[0])
+        return float(self._tasks.tracking.progress[0])
 
     @property
     def path_index(self) -> int:
         """The path sample closest to the robot at the last reset or step."""
-        return int(self._tasks.hint[0])
+        return int(self._tasks.tracking.hint[0])
 
     @property
     def path(self) -> Path | None:
         """This episode's reference path."""
-        return self._tasks.paths[0]
+        return self._tasks.tracking.paths[0]
 
     @path.setter
     def path(self, value: Path) -> None:
         """Drive another path from now on (it does not grow; its speed profile is recomputed)."""
-        self._tasks.set_path(0, value)
+        self._tasks.tracking.set_path(0, value)
 
     @property
     def _hint(self) -> int:
-        return int(self._tasks.hint[0])
+        return int(self._tasks.tracking.hint[0])
 
     @_hint.setter
     def _hint(self, value: int) -> None:
-        self._tasks.hint[0] = int(value)
+        self._tasks.tracking.hint[0] = int(value)
 
     @property
     def _progress(self) -> float:
-        return float(self._tasks.progress[0])
+        return float(self._tasks.tracking.progress[0])
 
     @_progress.setter
     def _progress(self, value: float) -> None:
-        self._tasks.progress[0] = value
+        self._tasks.tracking.progress[0] = value
 
     @property
     def _path_grows(self) -> bool:
-        return bool(self._tasks.grows[0])
+        return bool(self._tasks.tracking.grows[0])
 
     @property
     def _steps(self) -> int:
@@ -518,7 +518,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         bad = unstable_one(self.model, d)
         out = self._tasks.step_one((a0, a1), d.qpos, d.qvel, d.sensordata, bad)
         if not bad:
-            d.mocap_pos[self._mocap, :2] = self._tasks.targets[0]
+            d.mocap_pos[self._mocap, :2] = self._tasks.tracking.targets[0]
             if self.render_mode == "human":
                 self.render()
         return out
@@ -533,7 +533,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
         self.set_state(qpos, qvel)
         self.data.userdata[0] = SENTINEL
         obs = self._tasks.begin(_ROW, self.data.qpos[None], self.data.qvel[None])[0]
-        self.data.mocap_pos[self._mocap, :2] = self._tasks.targets[0]
+        self.data.mocap_pos[self._mocap, :2] = self._tasks.tracking.targets[0]
         return obs
 
     def render(self):

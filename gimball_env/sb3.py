@@ -138,7 +138,7 @@ class GimBallVecEnv(VecEnv):
         ``GimBall-v0`` argument, e.g. ``target_speed``)."""
         ids = self._get_indices(indices)
         t = self.engine.tasks
-        per_env = {"contact": t.floor.contacts, "path": t.paths, "np_random": self.engine.rngs}
+        per_env = {"contact": t.floor.contacts, "path": t.tracking.paths, "np_random": self.engine.rngs}
         if attr_name in per_env:
             return [per_env[attr_name][i] for i in ids]
         shared = {

@@ -142,7 +142,7 @@ class GimBallBatch:
         self._userdata[ids, 0] = SENTINEL
         self.batch.forward(ids)
         obs = self.tasks.begin(ids, self._qpos[ids], self._qvel[ids])
-        self._mocap[ids, self.tasks.mocap, :2] = self.tasks.targets[ids]
+        self._mocap[ids, self.tasks.mocap, :2] = self.tasks.tracking.targets[ids]
         return obs
 
     def reset_info(self, i: int) -> dict:
@@ -185,7 +185,7 @@ class GimBallBatch:
             )
         bad = unstable(userdata, qpos, qvel)
         out = tasks.step(ids, actions, qpos, qvel, sensordata, bad)
-        self._mocap[sel, self.tasks.mocap, :2] = self.tasks.targets[sel]
+        self._mocap[sel, self.tasks.mocap, :2] = self.tasks.tracking.targets[sel]
         return out
 
     def render(self, i: int = 0):
@@ -222,11 +222,11 @@ class GimBallBatch:
             self._robot_fields.write(self._robot_fields.of_model(m), self.tasks.robots.params[i])
         d.qpos[:], d.qvel[:], d.mocap_pos[:] = self._qpos[i], self._qvel[i], self._mocap[i]
         mujoco.mj_forward(m, d)
-        if self.tasks.paths[i] is not None:
+        if self.tasks.tracking.paths[i] is not None:
             draw_path(
                 self._renderer._get_viewer(task.render_mode),
-                self.tasks.paths[i],
-                self.tasks.hint[i],
+                self.tasks.tracking.paths[i],
+                self.tasks.tracking.hint[i],
                 self.tasks.floor.zones[i] if self.tasks.floor.zoned else None,
             )
         return self._renderer.render(task.render_mode)

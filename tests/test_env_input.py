@@ -291,13 +291,13 @@ def test_path_memory_follows_the_episode_and_is_capped():
     had unchanged; at MAX_PATH_LENGTH it stops and the episode ends there. An env with
     dt = 0.5 s no longer allocates its 300 s path up front."""
     from gimball_env import task
-    from gimball_env.core import PATH_GROWTH, SAMPLE_SPACING
+    from gimball_env.tracking import PATH_GROWTH, SAMPLE_SPACING
 
     env = gym.make("GimBall-v0", path="circle").unwrapped
     env.reset(seed=0)
-    from gimball_env.core import START_PATH_LENGTH
+    from gimball_env.tracking import START_PATH_LENGTH
 
-    start = START_PATH_LENGTH + (env._tasks.grow_margin + 1) * SAMPLE_SPACING
+    start = START_PATH_LENGTH + (env._tasks.tracking.grow_margin + 1) * SAMPLE_SPACING
     assert env.path.length == pytest.approx(start, abs=0.02)  # not the 70 m 600 steps at top speed need
     # (nearly straight and a far termination distance: the straight drive stays on it)
     # (and max_swing near pi: at dt = 0.5 s the pendulum swings far between commands)
@@ -312,7 +312,9 @@ def test_path_memory_follows_the_episode_and_is_capped():
     )
     slow.reset(seed=3)
     first = slow.path
-    assert first.length == pytest.approx(START_PATH_LENGTH + (slow._tasks.grow_margin + 1) * SAMPLE_SPACING, abs=0.02)
+    assert first.length == pytest.approx(
+        START_PATH_LENGTH + (slow._tasks.tracking.grow_margin + 1) * SAMPLE_SPACING, abs=0.02
+    )
     short = GimBallEnv(frame_skip=1)  # 600 steps of 2 ms at top speed need less than the start length
     short.reset(seed=0)
     assert short.path.length == pytest.approx(short.robot.top_speed * 1.2 * 1.2 + 5.0, abs=0.02)
@@ -328,7 +330,7 @@ def test_path_memory_follows_the_episode_and_is_capped():
     # the growth stops at the cap, and the path then ends the episode
     old = task.MAX_PATH_LENGTH
     try:
-        import gimball_env.core as envmod  # the task's path memory lives there
+        import gimball_env.tracking as envmod  # the task's path memory lives there
 
         envmod.MAX_PATH_LENGTH = 30.0
         capped = GimBallEnv(path="random", max_curvature=0.01, max_path_error=1e3, reset_noise_scale=0.0)
@@ -419,7 +421,7 @@ def test_any_form_of_two_real_numbers_acts_like_the_float_array(action):
 def test_a_path_that_starts_at_the_cap_does_not_grow(monkeypatch):
     """A cap below the start length: the path starts at the cap (MAX_PATH_LENGTH) and is
     not extended; the episode ends where it runs out."""
-    import gimball_env.core as core
+    import gimball_env.tracking as core
 
     monkeypatch.setattr(core, "MAX_PATH_LENGTH", 10.0)
     env = GimBallEnv(path="circle", path_radius=50.0)

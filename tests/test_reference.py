@@ -130,7 +130,7 @@ def test_a_grown_path_keeps_its_profile_where_the_robot_and_its_reference_are():
     long = short.extended(2 * short.length)
     a = ref.path_profile(short, 0.05, "patch", env.robot, 1.0, 0.01)
     b = ref.path_profile(long, 0.05, "patch", env.robot, 1.0, 0.01)
-    keep = len(short.s) - env._tasks.grow_margin
+    keep = len(short.s) - env._tasks.tracking.grow_margin
     np.testing.assert_array_equal(a.speed[:keep], b.speed[:keep])
     np.testing.assert_array_equal(a.time[:keep], b.time[:keep])
 
@@ -141,7 +141,7 @@ def test_a_grown_profile_is_the_whole_recomputation_to_the_bit():
     stretches (so that braking reaches back), grown 10 -> 15 -> 22.5 -> 34 m as the env grows
     them, every sample's speed, cap and time equal a recomputation from scratch (a reuse one
     sample too far, or a stop before the passes agree, changes the last samples' numbers)."""
-    from gimball_env.core import PATH_GROWTH
+    from gimball_env.tracking import PATH_GROWTH
     from gimball_env.paths import make_path
 
     rng = np.random.default_rng(5)
@@ -293,7 +293,8 @@ def test_observe_floor_ahead_shows_the_floors_mu_at_the_preview_points():
     the closest sample), as env.friction_at (the map, zones included) gives it there: over an ice
     episode that meets a zone, so the values change; off, the observation is as before."""
     from agents.model_based import ModelBasedController
-    from gimball_env.core import FLOOR_AHEAD_NAMES, OBS_NAMES, PREVIEW_DISTANCES
+    from gimball_env.core import FLOOR_AHEAD_NAMES, OBS_NAMES
+    from gimball_env.tracking import PREVIEW_DISTANCES
 
     env = gym.make("GimBallIce-v1", friction=0.2, contact_model="point", observe_floor_ahead=True)
     u = env.unwrapped

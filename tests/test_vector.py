@@ -440,41 +440,46 @@ def test_the_batchs_path_lookups_are_each_paths_own_across_growth_and_resets():
     at random points near and far from each path (windows cut by the path's start and end
     included), as the paths grow and as robots are dealt new episodes (their slots reused or
     moved in the table)."""
-    from gimball_env.core import _PREVIEW_OFFSETS, _PREVIEW_OFFSETS_ARRAY
+    from gimball_env.tracking import (
+        PREVIEW_OFFSETS as _PREVIEW_OFFSETS,
+        PREVIEW_OFFSETS_ARRAY as _PREVIEW_OFFSETS_ARRAY,
+    )
 
     env = GimBallVectorEnv(64, friction_zones="random", contact_model=("point", "patch"))
     env.reset(seed=1)
     e = env.engine
-    tasks, table = e.tasks, e.tasks.table
+    tasks, table = e.tasks, e.tasks.tracking.table
     rng = np.random.default_rng(2)
     rows = np.arange(64)
     for round_ in range(6):
         if round_ in (2, 4):  # some robots' paths grow, others are dealt a new episode
             for i in rng.choice(64, 20, replace=False).tolist():
-                tasks._extend_path(i, 0.0)
+                tasks.tracking.extend_path(i, 0.0)
             e.reset_envs(sorted(rng.choice(64, 10, replace=False).tolist()))
         n = table.length.copy()
         hint = rng.integers(0, n)  # any sample, the first and last ones included
         hint[:4] = [0, 3, n[2] - 1, n[3] - 20]
-        base = np.array([tasks.paths[i].points[h] for i, h in enumerate(hint.tolist())])
+        base = np.array([tasks.tracking.paths[i].points[h] for i, h in enumerate(hint.tolist())])
         x, y = (base + rng.normal(0.0, [[0.02], [0.3], [3.0], [0.1]][round_ % 4], base.shape)).T
-        index, progress, cross, heading, kappa, flat = table.locate(rows, x, y, hint, 15, tasks.locate_ahead)
+        index, progress, cross, heading, kappa, flat = table.locate(rows, x, y, hint, 15, tasks.tracking.locate_ahead)
         t = rng.uniform(0.0, 40.0, 64)
-        cursor = np.array([tasks.profiles[i].cursor_at(max(0.0, ti - 1.0)) for i, ti in enumerate(t.tolist())])
+        cursor = np.array([tasks.tracking.profiles[i].cursor_at(max(0.0, ti - 1.0)) for i, ti in enumerate(t.tolist())])
         c_new, dist = table.advance(rows, cursor, t)
         ahead_x, mu_ahead = table.row(("x", "mu"), table.ahead(rows, index, _PREVIEW_OFFSETS_ARRAY))
         for i in range(64):
-            path = tasks.paths[i]
-            pp = path.locate((float(x[i]), float(y[i])), int(hint[i]), ahead=tasks.locate_ahead)
+            path = tasks.tracking.paths[i]
+            pp = path.locate((float(x[i]), float(y[i])), int(hint[i]), ahead=tasks.tracking.locate_ahead)
             assert (int(index[i]), float(progress[i]), float(cross[i]), float(heading[i]), float(kappa[i])) == tuple(
                 pp
             ), i
-            c, d = tasks.profiles[i].advance(int(cursor[i]), float(t[i]))
+            c, d = tasks.tracking.profiles[i].advance(int(cursor[i]), float(t[i]))
             assert (int(c_new[i]), float(dist[i])) == (c, d), i
-            assert float(table.row("speed", flat[i])) == tasks.profiles[i].speeds[pp.index]
+            assert float(table.row("speed", flat[i])) == tasks.tracking.profiles[i].speeds[pp.index]
             last = len(path.xs) - 1
             assert ahead_x[i].tolist() == [path.xs[min(pp.index + o, last)] for o in _PREVIEW_OFFSETS], i
-            assert mu_ahead[i].tolist() == [tasks.floor_mu[i][min(pp.index + o, last)] for o in _PREVIEW_OFFSETS], i
+            assert mu_ahead[i].tolist() == [
+                tasks.tracking.floor_mu[i][min(pp.index + o, last)] for o in _PREVIEW_OFFSETS
+            ], i
 
 
 def test_the_batch_of_an_env_id_is_what_gym_make_gives_one_env_of():

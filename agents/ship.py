@@ -228,22 +228,25 @@ def ship_baseline(
     names the manifest, the entry, the seed, the run's hashes and the commit it trained at.
     ``seeds``: only those seeds compete (the others' records still stand on the pages); source.yml
     and the README name the seeds left out of the choice."""
-    from agents import baselines as bl
+    from agents.pipeline import jobs as pjobs
+    from agents.pipeline import manifest as pmanifest
+    from agents.pipeline import store as pstore
+    from agents.runs import repo_relative
 
-    m = bl.load_manifest(manifest or bl.MANIFEST)
+    m = pmanifest.load_manifest(manifest or pmanifest.MANIFEST)
     b = next((x for x in m.baselines if x.name == name), None)
     if b is None or not b.trained:
         trained = [x.name for x in m.baselines if x.trained]
         raise UsageError(f"--baseline: {name!r} is not a trained baseline of {m.path} (those are {trained})")
-    jobs = [j for j in bl.jobs_of(m, [name], seeds) if j.baseline.name == name]  # (refuses a seed not the entry's)
-    runs = {j: bl.trained_run(j, m) for j in jobs}
+    jobs = [j for j in pjobs.jobs_of(m, [name], seeds) if j.baseline.name == name]  # (refuses a seed not the entry's)
+    runs = {j: pstore.trained_run(j, m) for j in jobs}
     shipped = _shipped_from(Path(dest), name, jobs, m)
     if shipped is not None and runs[shipped] is None:  # the agent already there competes for its seed
         runs[shipped] = Path(dest)
         if len(runs) == 1:
             print(f"{dest} already holds seed {shipped.seed}, the only candidate: kept")
             return
-    gone = [j.key for j, r in runs.items() if r is None and bl.is_done(j, m)]
+    gone = [j.key for j, r in runs.items() if r is None and pstore.is_done(j, m)]
     if gone:
         raise UsageError(
             f"--baseline {name}: recorded, but their run folders (the models) are not here: {gone} "
@@ -258,7 +261,7 @@ def ship_baseline(
     unlike = {
         j.key: why
         for j, r in runs.items()
-        if bl.is_done(j, m) and r != Path(dest) and (why := bl.run_differs_from_record(j, m, r))
+        if pstore.is_done(j, m) and r != Path(dest) and (why := pstore.run_differs_from_record(j, m, r))
     }
     if unlike:  # (a model its record does not describe would ship under that record's numbers)
         raise UsageError(
@@ -274,21 +277,21 @@ def ship_baseline(
         meta = j.results_dir(m) / "run.yml"
         made = read_yaml(meta, "run.yml") if meta.is_file() else {}
         out = {
-            "manifest": bl.repo_relative(m.path),
+            "manifest": repo_relative(m.path),
             "baseline": name,
             "label": b.label,
             "seed": j.seed,
             "run_hash": j.hash,
             "train_hash": j.train_hash,
             "commit": made.get("commit"),
-            "record": bl.repo_relative(j.results_dir(m)),
+            "record": repo_relative(j.results_dir(m)),
         }
         if seeds is not None:  # (a choice among some of the entry's seeds says which, and what is known of the rest)
             out |= {
                 "candidate_seeds": sorted(x.seed for x in jobs),
                 "seeds_left_out": {
                     x.seed: _left_out(x)
-                    for x in bl.jobs_of(m, [name])
+                    for x in pjobs.jobs_of(m, [name])
                     if x.baseline.name == name and x.seed not in seeds
                 },
             }
@@ -297,10 +300,12 @@ def ship_baseline(
     def _left_out(j) -> str:
         """What this machine knows of a seed left out of the choice: is its model here, and was its
         record made with the package versions here (else a retrain cannot reproduce it)."""
-        if not bl.is_done(j, m):
+        if not pstore.is_done(j, m):
             return "not trained yet"
         other = version_differences(read_yaml(j.results_dir(m) / "run.yml", "run.yml").get("versions") or {})
-        folder = "its model is here" if bl.trained_run(j, m) is not None else "its run folder (the model) is not here"
+        folder = (
+            "its model is here" if pstore.trained_run(j, m) is not None else "its run folder (the model) is not here"
+        )
         return folder + (f"; its record was made with {', '.join(other)}" if other else "")
 
     ship(list(runs.values()), dest, overwrite, validation_episodes, model="final", source=source)
@@ -315,14 +320,18 @@ def _shipped_from(dest: Path, name: str, jobs, m):
     """The job (of ``jobs``, the baseline ``name``'s) that the agent already shipped at ``dest``
     came from, when its ``source.yml`` names that run and its weights are the ones the run's
     record measured; else None. Such an agent stands in for its run folder, which a clone lacks."""
-    from agents import baselines as bl
+    from agents.pipeline import store as pstore
 
     model = shipped_model(dest)
     if model is None or not (dest / "source.yml").is_file():
         return None
     src = read_yaml(dest / "source.yml", "source.yml")
     job = next((j for j in jobs if src.get("baseline") == name and src.get("run_hash") == j.hash), None)
-    if job is None or not bl.is_done(job, m) or bl.model_differs_from_record(job, m, model, dest / "evaluations.npz"):
+    if (
+        job is None
+        or not pstore.is_done(job, m)
+        or pstore.model_differs_from_record(job, m, model, dest / "evaluations.npz")
+    ):
         return None
     return job
 

@@ -184,9 +184,11 @@ def tune(
     ``<results>/tuning/<name>.yml`` (``space="cost"``: ``<name>_cost.yml``)."""
     import optuna
 
-    from agents import baselines as bl
+    from agents.pipeline import jobs as pjobs
+    from agents.pipeline import manifest as pmanifest
+    from agents.reporting import pages
 
-    m = bl.load_manifest(manifest or bl.MANIFEST)
+    m = pmanifest.load_manifest(manifest or pmanifest.MANIFEST)
     b = next((x for x in m.baselines if x.name == name), None)
     if b is None or not b.trained or b.algo != "ppo":
         raise UsageError(
@@ -282,11 +284,11 @@ def tune(
         **({"pareto_front": [t.number for t in front]} if front is not None else {}),
         "best": {"number": best.number, "hyperparams": {b.env_id: {**b.hyperparams_entry, **best.params}}},
     }
-    path = bl.tuning_results(
+    path = pages.tuning_results(
         m, study_name
     )  # (<results>/tuning/: the page shows it where the manifest's tuning names it)
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(path, yaml.safe_dump(bl.plain_data(out), sort_keys=False, allow_unicode=True))
+    atomic_write_text(path, yaml.safe_dump(pjobs.plain_data(out), sort_keys=False, allow_unicode=True))
     say(
         f"best: trial {best.number}, validation success {100 * best.user_attrs.get('success', best.values[0]):.1f} %; wrote {path}"
     )

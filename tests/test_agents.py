@@ -92,17 +92,18 @@ def test_an_agent_shipped_from_the_manifest_is_the_model_its_record_measured(pat
     record made before the digest existed, its evaluations during training are the record's."""
     import yaml
 
-    from agents import baselines as bl
+    from agents.pipeline import manifest as pmanifest
+    from agents.pipeline import store as pstore
     from agents.runs import shipped_model
 
     source = yaml.safe_load((path / "source.yml").read_text())
-    record = bl.REPO / source["record"]
+    record = pmanifest.REPO / source["record"]
     meta = yaml.safe_load((record / "run.yml").read_text())
     assert (meta["baseline"], meta["seed"], meta["hash"]) == (source["baseline"], source["seed"], source["run_hash"])
     if meta.get("model_sha256"):
-        assert bl.model_digest(shipped_model(path)) == meta["model_sha256"]
+        assert pstore.model_digest(shipped_model(path)) == meta["model_sha256"]
     else:
-        assert bl._same_arrays(path / "evaluations.npz", record / "evaluations.npz")
+        assert pstore._same_arrays(path / "evaluations.npz", record / "evaluations.npz")
 
 
 @pytest.mark.parametrize("path", NEGATIVE, ids=lambda p: p.name)

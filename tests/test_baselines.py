@@ -23,7 +23,14 @@ import numpy as np
 import pytest
 import yaml
 
-from agents import baselines as bl
+from agents import baselines as pcli
+from agents.pipeline import jobs as pjobs
+from agents.pipeline import manifest as pmanifest
+from agents.reporting import pages
+from agents.pipeline import scheduler as pscheduler
+from agents.pipeline import store as pstore
+from agents.cli import UsageError
+from agents.runs import repo_relative
 
 REPO = Path(__file__).resolve().parent.parent
 HP = {
@@ -120,18 +127,18 @@ def _weights(folder: Path) -> dict:
 def built(tmp_path_factory):
     """The tiny manifest built once, uninterrupted, on the local pool of 2."""
     folder = tmp_path_factory.mktemp("build")
-    out = bl.run(bl.load_manifest(_manifest(folder)), workers=2, say=lambda s: None)
-    bl.report(bl.load_manifest(folder / "manifest.yml"), say=lambda s: None)
+    out = pscheduler.run(pmanifest.load_manifest(_manifest(folder)), workers=2, say=lambda s: None)
+    pages.report(pmanifest.load_manifest(folder / "manifest.yml"), say=lambda s: None)
     return folder, out
 
 
 @pytest.mark.slow  # (trains 4 tiny runs; the fixture is shared by this module's slow tests)
 def test_a_tiny_manifest_rebuilds_from_scratch_and_a_rerun_skips_it(built):
     folder, out = built
-    m = bl.load_manifest(folder / "manifest.yml")
-    keys = [j.key for j in bl.jobs_of(m)]
+    m = pmanifest.load_manifest(folder / "manifest.yml")
+    keys = [j.key for j in pjobs.jobs_of(m)]
     assert sorted(out["done"]) == sorted(keys) and len(keys) == 5 and not out["failed"]
-    for j in bl.jobs_of(m):
+    for j in pjobs.jobs_of(m):
         have = {p.name for p in j.results_dir(m).iterdir()}
         need = {"run.yml", "protocol.json"} | (
             {"config.yml", "train_summary.yml", "scalars.csv"} if j.baseline.trained else set()
@@ -141,19 +148,19 @@ def test_a_tiny_manifest_rebuilds_from_scratch_and_a_rerun_skips_it(built):
         assert meta["hash"] == j.hash and meta["versions"]["mujoco"] and "commit" in meta
         assert "resumed_from" not in meta  # uninterrupted
     # the warm start began from its parent's final model of the same seed
-    warm = next(j for j in bl.jobs_of(m) if j.baseline.name == "warm" and j.seed == 1)
+    warm = next(j for j in pjobs.jobs_of(m) if j.baseline.name == "warm" and j.seed == 1)
     cfg = yaml.safe_load((warm.results_dir(m) / "config.yml").read_text())
     parent = warm.parent.run_base(m).relative_to(m.runs)
     assert cfg["trained_from"]["model"].endswith(f"{parent}/ppo/GimBall-v0_1/GimBall-v0.zip")
     # the progress line's steps: the last evaluation's (none without evaluations or checkpoints)
-    small = next(j for j in bl.jobs_of(m) if j.baseline.name == "small")
-    assert bl.training_steps(small, m) == 512 and bl.training_steps(warm, m) is None
+    small = next(j for j in pjobs.jobs_of(m) if j.baseline.name == "small")
+    assert pscheduler.training_steps(small, m) == 512 and pscheduler.training_steps(warm, m) is None
     # every page is its render; a rerun runs nothing and changes no page
-    assert bl.report(m, check=True, say=lambda s: None) == []
-    again = bl.run(m, workers=2, say=lambda s: None)
+    assert pages.report(m, check=True, say=lambda s: None) == []
+    again = pscheduler.run(m, workers=2, say=lambda s: None)
     assert again["done"] == [] and sorted(again["skipped"]) == sorted(keys)
     page = (folder / "RESULTS.md").read_text()
-    assert page.count(f", commit {bl.commit()[:7]}") == 5  # each run's line names its commit (the oracle's too)
+    assert page.count(f", commit {pjobs.commit()[:7]}") == 5  # each run's line names its commit (the oracle's too)
     assert "## Gaps between rungs" in page and "| tiny PPO | tiny PPO, warm-started | 2 / 2 |" in page
     text = (folder / "ladder.md").read_text()
     assert "| tiny PPO | `GimBall-v0` | 2 |" in text and "| tiny PPO, warm-started | `GimBall-v0` | 2 |" in text
@@ -166,15 +173,15 @@ def test_the_same_entries_give_the_same_bits_and_a_changed_entry_retrains(built,
     warm-started from it (their hash covers the parent's), and skips the rest."""
     folder, _ = built
     other = tmp_path / "other"
-    bl.run(bl.load_manifest(_manifest(other)), workers=1, say=lambda s: None)
+    pscheduler.run(pmanifest.load_manifest(_manifest(other)), workers=1, say=lambda s: None)
     assert _records(other) == _records(folder)
     a, b = _weights(folder), _weights(other)
     assert a.keys() == b.keys() and len(a) == 4
     assert all(np.array_equal(a[k][p], b[k][p]) for k in a for p in a[k])
     changed = json.loads(json.dumps(TINY))
     changed["baselines"][0]["timesteps"] = 384
-    m = bl.load_manifest(_manifest(other, changed))
-    out = bl.run(m, workers=2, say=lambda s: None)
+    m = pmanifest.load_manifest(_manifest(other, changed))
+    out = pscheduler.run(m, workers=2, say=lambda s: None)
     assert sorted(k.split("/")[0] for k in out["done"]) == ["small", "small", "warm", "warm"]
     assert [k.split("/")[0] for k in out["skipped"]] == ["oracle"]
 
@@ -191,12 +198,12 @@ def test_a_changed_protocol_evaluates_anew_and_keeps_the_trainings_wall_time(bui
     shutil.copytree(folder, other)
     changed = json.loads(json.dumps(TINY))
     changed["baselines"][0]["protocol_episodes"] = 2
-    m = bl.load_manifest(_manifest(other, changed))
+    m = pmanifest.load_manifest(_manifest(other, changed))
     attempts = sorted(p.name for p in (other / "runs").rglob("GimBall-v0_*"))
-    out = bl.run(m, workers=1, only=["small"], say=lambda s: None)
+    out = pscheduler.run(m, workers=1, only=["small"], say=lambda s: None)
     assert sorted(k.split("/")[0] for k in out["done"]) == ["small", "small"]
     assert sorted(p.name for p in (other / "runs").rglob("GimBall-v0_*")) == attempts
-    for j in (j for j in bl.jobs_of(m, ["small"]) if j.baseline.name == "small"):
+    for j in (j for j in pjobs.jobs_of(m, ["small"]) if j.baseline.name == "small"):
         meta = yaml.safe_load((j.results_dir(m) / "run.yml").read_text())
         summary = yaml.safe_load((j.results_dir(m) / "train_summary.yml").read_text())
         assert meta["trained_by_an_earlier_build"] and meta["train_wall_seconds"] == summary["wall_seconds"] > 0
@@ -212,8 +219,8 @@ def test_a_build_resumes_only_an_attempt_made_with_the_package_versions_here(tmp
 
     from agents import training
 
-    m = bl.load_manifest(_manifest(tmp_path))
-    job = next(j for j in bl.jobs_of(m) if j.baseline.name == "small")
+    m = pmanifest.load_manifest(_manifest(tmp_path))
+    job = next(j for j in pjobs.jobs_of(m) if j.baseline.name == "small")
     here = {
         "python": ".".join(map(str, sys.version_info[:3])),
         **{p: version(p) for p in ("gymnasium", "mujoco", "stable-baselines3", "sb3-contrib", "torch", "numpy")},
@@ -239,24 +246,24 @@ def test_a_build_resumes_only_an_attempt_made_with_the_package_versions_here(tmp
     monkeypatch.setattr(training, "run", fake_run)
     old = attempt(1, {**here, "mujoco": "4.1.0"})
     unknown = attempt(2, None)
-    bl._train(job, m, nthread=1)
+    pscheduler._train(job, m, nthread=1)
     assert asked[-1].resume is None and asked[-1].seed == job.seed  # trained anew
     out = capsys.readouterr().out
     assert f"not resuming {old}: trained with mujoco 4.1.0 (here {here['mujoco']})" in out
     assert f"not resuming {unknown}: its config.yml records no package versions" in out
     same = attempt(3, here)
     resumed = {}
-    bl._train(job, m, nthread=1, resumed=resumed)
-    assert asked[-1].resume == same and resumed == {"resumed_from": bl.repo_relative(same)}
+    pscheduler._train(job, m, nthread=1, resumed=resumed)
+    assert asked[-1].resume == same and resumed == {"resumed_from": repo_relative(same)}
     # a finished attempt is the job's run only where it was trained with the versions here: else a
     # record made from it would name versions its training did not have
     (same / "GimBall-v0.zip").write_bytes(b"")
     (same / "train_summary.yml").write_text(yaml.safe_dump({"timesteps": job.baseline.timesteps}))
     n = len(asked)
-    assert bl._train(job, m, nthread=1) == same and len(asked) == n  # (not trained again)
+    assert pscheduler._train(job, m, nthread=1) == same and len(asked) == n  # (not trained again)
     (same / "config.yml").write_text(yaml.safe_dump({"env_id": "GimBall-v0", "versions": {**here, "torch": "0.0.1"}}))
-    assert bl.trained_here(job, m) is None
-    bl._train(job, m, nthread=1)
+    assert pstore.trained_here(job, m) is None
+    pscheduler._train(job, m, nthread=1)
     assert len(asked) == n + 1 and asked[-1].resume is None
     assert f"not using the finished {same}: trained with torch 0.0.1 (here {here['torch']})" in capsys.readouterr().out
 
@@ -272,8 +279,8 @@ def test_a_run_resumed_from_a_stopped_training_says_so_in_its_records(tmp_path):
     entries["baselines"] = [entries["baselines"][0]]
     entries["baselines"][0]["seeds"] = [0]
     entries.pop("ladder")
-    m = bl.load_manifest(_manifest(tmp_path, entries))
-    (job,) = bl.jobs_of(m)
+    m = pmanifest.load_manifest(_manifest(tmp_path, entries))
+    (job,) = pjobs.jobs_of(m)
     b = job.baseline
     stopped = training.run(
         training.TrainRequest(
@@ -298,14 +305,12 @@ def test_a_run_resumed_from_a_stopped_training_says_so_in_its_records(tmp_path):
         data = yaml.safe_load((stopped / name).read_text())
         data[key] = value
         (stopped / name).write_text(yaml.safe_dump(data, sort_keys=False))
-    assert not bl._finished(stopped, b.timesteps) and bl.trained_run(job, m) is None
-    out = bl.run(m, workers=1, say=lambda s: None)
+    assert not pstore.run_finished(stopped, b.timesteps) and pstore.trained_run(job, m) is None
+    out = pscheduler.run(m, workers=1, say=lambda s: None)
     assert out["done"] == [job.key], out
     meta = yaml.safe_load((job.results_dir(m) / "run.yml").read_text())
     record = json.loads((job.results_dir(m) / "protocol.json").read_text())
-    assert (
-        meta["resumed_from"] == bl.repo_relative(stopped) and record["runs"][0]["resumed_from"] == meta["resumed_from"]
-    )
+    assert meta["resumed_from"] == repo_relative(stopped) and record["runs"][0]["resumed_from"] == meta["resumed_from"]
 
 
 @pytest.mark.slow
@@ -320,17 +325,17 @@ def test_a_sigterm_to_the_build_saves_the_training_under_way_and_records_nothing
     entries["baselines"] = [dict(entries["baselines"][0], seeds=[0], timesteps=10_000_000, eval_freq=0)]
     entries.pop("ladder")
     manifest = _manifest(tmp_path, entries)
-    m = bl.load_manifest(manifest)
-    (job,) = bl.jobs_of(m)
+    m = pmanifest.load_manifest(manifest)
+    (job,) = pjobs.jobs_of(m)
     cmd = [sys.executable, "-m", "agents.baselines", "run", str(manifest), "--workers", "1"]
     proc = subprocess.Popen(
         cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
     )
     try:
         deadline = time.time() + 120
-        while time.time() < deadline and not any(bl._attempts(job.run_base(m), job)):
+        while time.time() < deadline and not any(pstore.attempts(job.run_base(m), job)):
             time.sleep(0.1)
-        (attempt,) = bl._attempts(job.run_base(m), job)
+        (attempt,) = pstore.attempts(job.run_base(m), job)
         while time.time() < deadline and not list(attempt.glob("tb/**/events.out.tfevents.*")):
             time.sleep(0.1)
         time.sleep(0.5)  # (a rollout or so into its ten million steps)
@@ -347,7 +352,7 @@ def test_a_sigterm_to_the_build_saves_the_training_under_way_and_records_nothing
     assert summary["interrupted"] and summary["signal"] == "SIGTERM", summary
     assert 0 < summary["timesteps"] < job.baseline.timesteps
     assert (attempt / "GimBall-v0.zip").is_file() and (attempt / "GimBall-v0" / "vecnormalize.pkl").is_file()
-    assert bl.trained_run(job, m) is None and not list((tmp_path / "results").rglob("protocol.json"))
+    assert pstore.trained_run(job, m) is None and not list((tmp_path / "results").rglob("protocol.json"))
 
 
 @pytest.mark.slow
@@ -377,7 +382,7 @@ def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built,
         if not any(part.startswith(".") for part in p.relative_to(killed / "results").parts)
     ]
     assert len(recorded) < 5
-    out = bl.run(bl.load_manifest(manifest), workers=2, say=lambda s: None)
+    out = pscheduler.run(pmanifest.load_manifest(manifest), workers=2, say=lambda s: None)
     assert len(out["skipped"]) == len(recorded) and len(out["done"]) == 5 - len(recorded)
     assert _records(killed) == _records(folder)
     assert not [p for p in (killed / "results").rglob(".*") if p.is_dir()]  # no temporary folder left
@@ -392,7 +397,7 @@ def test_a_local_ray_cluster_gives_the_pools_records(built, tmp_path):
     other = tmp_path / "ray"
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        out = bl.run(bl.load_manifest(_manifest(other)), ray_address="local", say=lambda s: None)
+        out = pscheduler.run(pmanifest.load_manifest(_manifest(other)), ray_address="local", say=lambda s: None)
     finally:
         ray.shutdown()
     assert len(out["done"]) == 5 and not out["failed"]
@@ -402,8 +407,8 @@ def test_a_local_ray_cluster_gives_the_pools_records(built, tmp_path):
 def test_the_committed_pages_are_the_reports_render():
     """agents/baselines.yml: its protocol page and ladder table equal what the report renders
     from the committed records (python -m agents.baselines report rewrites them)."""
-    m = bl.load_manifest()
-    assert bl.report(m, check=True, say=lambda s: None) == []
+    m = pmanifest.load_manifest()
+    assert pages.report(m, check=True, say=lambda s: None) == []
 
 
 @pytest.mark.parametrize(
@@ -426,8 +431,8 @@ def test_the_committed_pages_are_the_reports_render():
 def test_every_manifest_mistake_is_refused_naming_its_entry_before_anything_runs(tmp_path, change, words):
     entries = json.loads(json.dumps(TINY))
     entries["baselines"][0].update(change)
-    with pytest.raises(bl.UsageError) as e:
-        bl.load_manifest(_manifest(tmp_path, entries))
+    with pytest.raises(UsageError) as e:
+        pmanifest.load_manifest(_manifest(tmp_path, entries))
     assert words in str(e.value) and "baseline small" in str(e.value)
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results").exists()
 
@@ -436,15 +441,15 @@ def test_seeds_picks_those_seeds_of_the_trained_baselines_and_refuses_a_seed_non
     """--seeds 1: seed 1 of each trained baseline (the warm start's parent of seed 1 with it), no
     controller (it has no seed); a seed no chosen baseline trains is one line, exit 2, before
     anything is made."""
-    m = bl.load_manifest(_manifest(tmp_path))
-    every = {(j.baseline.name, j.seed) for j in bl.jobs_of(m)}
+    m = pmanifest.load_manifest(_manifest(tmp_path))
+    every = {(j.baseline.name, j.seed) for j in pjobs.jobs_of(m)}
     assert every == {("small", 0), ("small", 1), ("warm", 0), ("warm", 1), ("oracle", None)}
-    assert {(j.baseline.name, j.seed) for j in bl.jobs_of(m, seeds=[1])} == {("small", 1), ("warm", 1)}
-    assert {(j.baseline.name, j.seed) for j in bl.jobs_of(m, ["warm"], [0])} == {("small", 0), ("warm", 0)}
-    assert {(j.baseline.name, j.seed) for j in bl.jobs_of(m, ["small"], [0, 1])} == {("small", 0), ("small", 1)}
+    assert {(j.baseline.name, j.seed) for j in pjobs.jobs_of(m, seeds=[1])} == {("small", 1), ("warm", 1)}
+    assert {(j.baseline.name, j.seed) for j in pjobs.jobs_of(m, ["warm"], [0])} == {("small", 0), ("warm", 0)}
+    assert {(j.baseline.name, j.seed) for j in pjobs.jobs_of(m, ["small"], [0, 1])} == {("small", 0), ("small", 1)}
     for command in ("run", "retrain"):
         err = refused(
-            bl.main, [command, str(m.path), "--only", "small", "--seeds", "1", "7"], "python -m agents.baselines"
+            pcli.main, [command, str(m.path), "--only", "small", "--seeds", "1", "7"], "python -m agents.baselines"
         )
         assert "--seeds: [7] is not a training seed of ['small'] (those are [0, 1])" in err, err
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results").exists()
@@ -454,8 +459,8 @@ def test_the_hash_covers_the_whole_configuration(tmp_path):
     """The run hash changes with every input of a run (the hyperparameter entry's content, not
     its file's name; the parent's training) and only with them; a changed protocol changes
     the record's hash, not the training's (nothing retrains)."""
-    m = bl.load_manifest(_manifest(tmp_path))
-    base = {j.key.split("-")[0]: j.hash for j in bl.jobs_of(m)}
+    m = pmanifest.load_manifest(_manifest(tmp_path))
+    base = {j.key.split("-")[0]: j.hash for j in pjobs.jobs_of(m)}
     assert len(set(base.values())) == 5
     hp = dict(HP["GimBall-v0"], n_epochs=2)
     (tmp_path / "hp2.yml").write_text(yaml.safe_dump({"GimBall-v0": hp}))
@@ -467,12 +472,12 @@ def test_the_hash_covers_the_whole_configuration(tmp_path):
     ):
         entries = json.loads(json.dumps(TINY))
         entries["baselines"][0].update(change)
-        m2 = bl.load_manifest(_manifest(tmp_path, entries))
-        now = {j.key.split("-")[0]: j.hash for j in bl.jobs_of(m2)}
+        m2 = pmanifest.load_manifest(_manifest(tmp_path, entries))
+        now = {j.key.split("-")[0]: j.hash for j in pjobs.jobs_of(m2)}
         assert {k for k in base if now[k] != base[k]} == moved, change
-        trained = {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m2)}
+        trained = {j.key.split("-")[0]: j.train_hash for j in pjobs.jobs_of(m2)}
         protocol = "protocol_episodes" in change or "protocol_robots" in change
-        assert (trained == {j.key.split("-")[0]: j.train_hash for j in bl.jobs_of(m)}) == (protocol or not moved), (
+        assert (trained == {j.key.split("-")[0]: j.train_hash for j in pjobs.jobs_of(m)}) == (protocol or not moved), (
             change
         )
 
@@ -481,15 +486,15 @@ def test_a_worker_refuses_a_run_whose_manifest_entry_changed_since_the_build_pla
     """The driver plans a run by its hash; a worker reads the manifest again. An entry changed
     (or removed) in between would train another configuration under the planned record: the
     worker runs nothing and says why; an unreadable manifest is a failed run too, not a crash."""
-    m = bl.load_manifest(_manifest(tmp_path))
-    job = next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == 0)
+    m = pmanifest.load_manifest(_manifest(tmp_path))
+    job = next(j for j in pjobs.jobs_of(m) if j.baseline.name == "small" and j.seed == 0)
     changed = json.loads(json.dumps(TINY))
     changed["baselines"][0]["timesteps"] = 384
     _manifest(tmp_path, changed)
-    res = bl._worker_job((str(m.path), "small", 0, 1, job.hash))
+    res = pscheduler._worker_job((str(m.path), "small", 0, 1, job.hash))
     assert "changed since this build planned the run" in res["error"] and "files" not in res
     (tmp_path / "manifest.yml").write_text("baselines: [oops")
-    assert "cannot be read" in bl._worker_job((str(m.path), "small", 0, 1, job.hash))["error"]
+    assert "cannot be read" in pscheduler._worker_job((str(m.path), "small", 0, 1, job.hash))["error"]
     assert not (tmp_path / "runs").exists()
 
 
@@ -512,9 +517,9 @@ def test_a_baseline_on_the_perturbed_robots_gets_a_record_of_each_set_and_a_row_
     both = json.loads(json.dumps(plain))
     both["baselines"][0]["protocol_robots"] = ["nominal", "perturbed"]
     for name, entries in (("plain", plain), ("both", both)):
-        m = bl.load_manifest(_manifest(tmp_path / name, entries))
-        assert not bl.run(m, workers=1, say=lambda s: None)["failed"]
-        bl.report(m, say=lambda s: None)
+        m = pmanifest.load_manifest(_manifest(tmp_path / name, entries))
+        assert not pscheduler.run(m, workers=1, say=lambda s: None)["failed"]
+        pages.report(m, say=lambda s: None)
     (a,) = (tmp_path / "plain" / "results").rglob("protocol.json")
     (b,) = (tmp_path / "both" / "results").rglob("protocol.json")
     (c,) = (tmp_path / "both" / "results").rglob("protocol_perturbed.json")
@@ -563,7 +568,7 @@ def test_what_randomisation_costs_and_buys_pairs_each_randomised_baseline_with_i
             },
         ],
     }
-    m = bl.load_manifest(_manifest(tmp_path, entries))
+    m = pmanifest.load_manifest(_manifest(tmp_path, entries))
     succeeds = {
         ("plain", "nominal"): 1,
         ("plain", "perturbed"): 0,
@@ -572,7 +577,7 @@ def test_what_randomisation_costs_and_buys_pairs_each_randomised_baseline_with_i
         ("other", "nominal"): 0,
         ("other", "perturbed"): 0,
     }
-    for j in bl.jobs_of(m):
+    for j in pjobs.jobs_of(m):
         for robots in ("nominal", "perturbed"):
             rec = json.loads(template.read_text())
             for c in rec["cells"]:  # (the oracle succeeds in every episode; one ended early fails)
@@ -581,8 +586,8 @@ def test_what_randomisation_costs_and_buys_pairs_each_randomised_baseline_with_i
                 c["terminated"] = [[1 - ok] * len(c["terminated"][0])]
             folder = j.results_dir(m)
             folder.mkdir(parents=True, exist_ok=True)
-            (folder / bl.protocol_file(robots)).write_text(json.dumps(rec))
-    lines = bl.randomisation_gaps(m, m.baselines)
+            (folder / pstore.protocol_file(robots)).write_text(json.dumps(rec))
+    lines = pages.randomisation_gaps(m, m.baselines)
     rows = [r for r in lines if r.startswith("| mild |") or r.startswith("| other |")]
     assert rows == [
         "| mild | plain | nominal | 1 / 1 | +0 % [+0 %, +0 %] | +0 % [+0 %, +0 %] | +0 % [+0 %, +0 %] |",
@@ -598,13 +603,13 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     from agents import agent_readme, ship
 
     folder, _ = built
-    m = bl.load_manifest(folder / "manifest.yml")
+    m = pmanifest.load_manifest(folder / "manifest.yml")
     dest = tmp_path / "agent"
     ship.main(["--baseline", "small", "--manifest", str(m.path), "--validation-episodes", "1", str(dest)])
     source = yaml.safe_load((dest / "source.yml").read_text())
-    job = next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == source["seed"])
+    job = next(j for j in pjobs.jobs_of(m) if j.baseline.name == "small" and j.seed == source["seed"])
     assert source["baseline"] == "small" and source["run_hash"] == job.hash and source["train_hash"] == job.train_hash
-    run = bl.trained_run(job, m)
+    run = pstore.trained_run(job, m)
     same_model(dest / "ppo" / "GimBall-v0.zip", run / "GimBall-v0.zip")
     assert (dest / "ppo" / "GimBall-v0" / "vecnormalize.pkl").read_bytes() == (
         run / "GimBall-v0" / "vecnormalize.pkl"
@@ -638,7 +643,7 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     assert not (tmp_path / "one" / "selection.yml").exists()
     same_model(
         tmp_path / "one" / "ppo" / "GimBall-v0.zip",
-        bl.trained_run(next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == other), m)
+        pstore.trained_run(next(j for j in pjobs.jobs_of(m) if j.baseline.name == "small" and j.seed == other), m)
         / "GimBall-v0.zip",
     )
     text = (tmp_path / "one" / "README.md").read_text()
@@ -651,8 +656,8 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     # a seed left out whose model is gone and whose record another mujoco made: both said
     copy = tmp_path / "copy"
     shutil.copytree(folder, copy)
-    mc = bl.load_manifest(copy / "manifest.yml")
-    gone = next(j for j in bl.jobs_of(mc) if j.baseline.name == "small" and j.seed == source["seed"])
+    mc = pmanifest.load_manifest(copy / "manifest.yml")
+    gone = next(j for j in pjobs.jobs_of(mc) if j.baseline.name == "small" and j.seed == source["seed"])
     meta = yaml.safe_load((gone.results_dir(mc) / "run.yml").read_text())
     meta["versions"]["mujoco"] = "0.0.1"
     (gone.results_dir(mc) / "run.yml").write_text(yaml.safe_dump(meta))
@@ -678,7 +683,7 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     same_model(stand / "ppo" / "GimBall-v0.zip", dest / "ppo" / "GimBall-v0.zip")
     # an agent whose weights are not its source's record's (here the other seed's) stands in for nothing
     shutil.copy(
-        bl.trained_run(next(j for j in bl.jobs_of(mc) if j.baseline.name == "small" and j.seed == other), mc)
+        pstore.trained_run(next(j for j in pjobs.jobs_of(mc) if j.baseline.name == "small" and j.seed == other), mc)
         / "GimBall-v0.zip",
         stand / "ppo" / "GimBall-v0.zip",
     )
@@ -715,30 +720,30 @@ def test_a_clone_without_run_folders_trains_them_again_checked_against_their_rec
     for name in ("manifest.yml", "hp.yml"):
         shutil.copy(folder / name, clone / name)
     shutil.copytree(folder / "results", clone / "results")
-    m = bl.load_manifest(clone / "manifest.yml")
+    m = pmanifest.load_manifest(clone / "manifest.yml")
     ship_small = ["--baseline", "small", "--manifest", str(m.path), "--validation-episodes", "1", "--overwrite"]
     err = refused(ship.main, [*ship_small, str(tmp_path / "a")], "python -m agents.ship")
     assert "run folders (the models) are not here" in err and "retrain --only small" in err
-    planted = next(j for j in bl.jobs_of(m) if j.baseline.name == "warm" and j.seed == 1)
+    planted = next(j for j in pjobs.jobs_of(m) if j.baseline.name == "warm" and j.seed == 1)
     rec = planted.results_dir(m) / "protocol.json"
     r = json.loads(rec.read_text())
     r["cells"][-1]["cross_track"] = (np.asarray(r["cells"][-1]["cross_track"]) + 1e-9).tolist()
     rec.write_text(json.dumps(r, indent=1) + "\n")
     before = {p: p.read_bytes() for p in (clone / "results").rglob("*") if p.is_file()}
-    out = bl.run(m, workers=2, say=lambda s: None, retrain=True)
-    trained = sorted(j.key for j in bl.jobs_of(m) if j.baseline.trained)
+    out = pscheduler.run(m, workers=2, say=lambda s: None, retrain=True)
+    trained = sorted(j.key for j in pjobs.jobs_of(m) if j.baseline.trained)
     assert sorted(out["done"]) == [k for k in trained if k != planted.key], out
     assert list(out["failed"]) == [planted.key] and "protocol.json differ" in out["failed"][planted.key]
     assert {p: p.read_bytes() for p in (clone / "results").rglob("*") if p.is_file()} == before  # no record rewritten
     mine, theirs = _weights(clone), _weights(folder)
     assert sorted(mine) == sorted(theirs) and len(mine) == 4
     assert all(np.array_equal(mine[k][t], theirs[k][t]) for k in mine for t in mine[k])
-    assert bl.run(m, workers=2, say=lambda s: None, retrain=True)["done"] == []  # every folder is here now
+    assert pscheduler.run(m, workers=2, say=lambda s: None, retrain=True)["done"] == []  # every folder is here now
     # --replace: the planted record, its folder gone, is recorded anew from the run trained again
     # here: this machine's record (the build's, bit for bit), naming what it replaced; nothing else moves
-    shutil.rmtree(bl.trained_run(planted, m))
+    shutil.rmtree(pstore.trained_run(planted, m))
     before = {p: p.read_bytes() for p in (clone / "results").rglob("*") if p.is_file()}
-    out = bl.run(m, workers=2, say=lambda s: None, retrain=True, replace=True)
+    out = pscheduler.run(m, workers=2, say=lambda s: None, retrain=True, replace=True)
     assert out["replaced"] == [planted.key] and out["done"] == [] and out["failed"] == {}, out
     after = {p: p.read_bytes() for p in (clone / "results").rglob("*") if p.is_file()}
     moved = sorted(p.relative_to(planted.results_dir(m)).as_posix() for p in after if after[p] != before.get(p))
@@ -755,11 +760,11 @@ def test_a_clone_without_run_folders_trains_them_again_checked_against_their_rec
     at = str(planted.results_dir(m).relative_to(clone / "results"))
     assert _records(clone)[at] == _records(folder)[at]
     meta = yaml.safe_load((planted.results_dir(m) / "run.yml").read_text())
-    assert meta["replaces"]["differed"] == ["protocol.json"] and meta["replaces"]["commit"] == bl.commit()
-    assert meta["model_sha256"] == bl.model_digest(bl.trained_run(planted, m) / "GimBall-v0.zip")
+    assert meta["replaces"]["differed"] == ["protocol.json"] and meta["replaces"]["commit"] == pjobs.commit()
+    assert meta["model_sha256"] == pstore.model_digest(pstore.trained_run(planted, m) / "GimBall-v0.zip")
     ship.main([*ship_small, str(tmp_path / "a")])  # (ships: each folder is its record's run)
-    s0, s1 = (next(j for j in bl.jobs_of(m) if j.baseline.name == "small" and j.seed == s) for s in (0, 1))
-    r0, r1 = bl.trained_run(s0, m), bl.trained_run(s1, m)
+    s0, s1 = (next(j for j in pjobs.jobs_of(m) if j.baseline.name == "small" and j.seed == s) for s in (0, 1))
+    r0, r1 = pstore.trained_run(s0, m), pstore.trained_run(s1, m)
     own = (r0 / "GimBall-v0.zip").read_bytes()
     shutil.copy(r1 / "GimBall-v0.zip", r0 / "GimBall-v0.zip")
     err = refused(ship.main, [*ship_small, str(tmp_path / "b")], "python -m agents.ship")
@@ -782,12 +787,12 @@ def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_pat
 
     from agents import tune
 
-    m = bl.load_manifest(_manifest(tmp_path))
+    m = pmanifest.load_manifest(_manifest(tmp_path))
     # the entry's own values where the space has them (64 is not among its batch sizes: sampled)
     (tmp_path / "hp.yml").write_text(
         yaml.safe_dump({"GimBall-v0": {**HP["GimBall-v0"], "learning_rate": 5e-4, "n_epochs": 5}})
     )
-    m = bl.load_manifest(m.path)
+    m = pmanifest.load_manifest(m.path)
     out = tune.tune("small", trials=1, timesteps=256, manifest=m.path, say=lambda s: None)
     assert [t["number"] for t in out["trials"]] == [0]
     assert out["start"]["params"] == {"learning_rate": 5e-4, "n_epochs": 5}  # trial 0: the entry itself
@@ -806,7 +811,7 @@ def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_pat
     # the manifest's tuning list puts the search on the page: the budget and a row per finished trial
     entries = {**TINY, "tuning": ["small"]}
     (tmp_path / "manifest.yml").write_text(yaml.safe_dump(entries, sort_keys=False))
-    section = bl.tuning_section(bl.load_manifest(m.path))
+    section = pages.tuning_section(pmanifest.load_manifest(m.path))
     assert "Budget: 2 finished trials of 256 steps, 1 validation episode(s) per protocol cell, seed 0" in "\n".join(
         section
     )
@@ -815,8 +820,8 @@ def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_pat
     assert sum("**best**" in r for r in rows) == 1
     for bad in (["oracle"], ["nope"], "small"):
         (tmp_path / "manifest.yml").write_text(yaml.safe_dump({**TINY, "tuning": bad}, sort_keys=False))
-        with pytest.raises(bl.UsageError, match="tuning must be a list of distinct PPO baselines"):
-            bl.load_manifest(m.path)
+        with pytest.raises(UsageError, match="tuning must be a list of distinct PPO baselines"):
+            pmanifest.load_manifest(m.path)
 
 
 def test_the_search_starts_from_the_manifests_own_ppo():
@@ -844,9 +849,9 @@ def test_the_wall_time_section_sums_every_run_and_leaves_resumed_runs_out_of_the
     is projected at that mean (220 s)."""
     entries = {k: v for k, v in TINY.items() if k != "ladder"}
     entries["baselines"] = [{**TINY["baselines"][0], "seeds": [0, 1, 2, 3]}]
-    m = bl.load_manifest(_manifest(tmp_path, entries))
+    m = pmanifest.load_manifest(_manifest(tmp_path, entries))
     times = {0: (100.0, 10.0, False), 1: (300.0, 30.0, False), 2: (40.0, 10.0, True)}
-    for j in bl.jobs_of(m):
+    for j in pjobs.jobs_of(m):
         if j.seed in times:
             train, proto, resumed = times[j.seed]
             j.results_dir(m).mkdir(parents=True)
@@ -856,7 +861,7 @@ def test_the_wall_time_section_sums_every_run_and_leaves_resumed_runs_out_of_the
                 **({"resumed_from": "runs/an-earlier-attempt"} if resumed else {}),
             }
             (j.results_dir(m) / "run.yml").write_text(yaml.safe_dump(meta))
-    text = "\n".join(bl.wall_times(m))
+    text = "\n".join(pages.wall_times(m))
     total = 110 + 330 + 50
     assert f"the 3 recorded runs' times add up to {total / 3600:.1f} h" in text, text
     assert "1 of them resumed" in text and "lower bound" in text
@@ -870,14 +875,14 @@ def test_the_projection_never_runs_the_remaining_runs_faster_than_the_longest_of
     cores gave 1.0 and 0.1 h)."""
     entries = {k: v for k, v in TINY.items() if k != "ladder"}
     entries["baselines"] = [{**TINY["baselines"][0], "seeds": [0, 1, 2]}]
-    m = bl.load_manifest(_manifest(tmp_path, entries))
-    for j in bl.jobs_of(m):
+    m = pmanifest.load_manifest(_manifest(tmp_path, entries))
+    for j in pjobs.jobs_of(m):
         if j.seed in (0, 1):
             j.results_dir(m).mkdir(parents=True)
             (j.results_dir(m) / "run.yml").write_text(
                 yaml.safe_dump({"train_wall_seconds": 7000.0, "protocol_wall_seconds": 200.0})
             )
-    text = "\n".join(bl.wall_times(m))
+    text = "\n".join(pages.wall_times(m))
     assert "would take about 2.0 h of run time" in text, text
     assert "2.0 h here with two at a time, 2.0 h on 16 cores" in text and "longest run's, 2.0 h" in text, text
 
@@ -888,8 +893,8 @@ def test_a_v3_jobs_hash_holds_its_registered_task_and_older_ids_keep_theirs(monk
     v3 on. The older ids' hashes do not (their records predate it; their kwargs are frozen)."""
     import gymnasium as gym
 
-    m = bl.load_manifest()
-    v3, v2 = bl.Job(m.baseline("oracle_fast_v3"), None), bl.Job(m.baseline("oracle_fast_v2"), None)
+    m = pmanifest.load_manifest()
+    v3, v2 = pjobs.Job(m.baseline("oracle_fast_v3"), None), pjobs.Job(m.baseline("oracle_fast_v2"), None)
     before = (v3.hash, v2.hash)
     for env_id in ("GimBallFast-v3", "GimBallFast-v2"):
         spec = gym.spec(env_id)
@@ -942,13 +947,13 @@ def test_a_child_on_another_task_starts_from_its_parents_model_under_the_parents
     warm["env_id"] = "GimBallFast-v0"  # (the same observations as GimBall-v0's: a warm start can take them)
     (tmp_path / "hp.yml").write_text(yaml.safe_dump({**HP, "GimBallFast-v0": HP["GimBall-v0"]}))
     (tmp_path / "manifest.yml").write_text(yaml.safe_dump(entries, sort_keys=False))
-    m = bl.load_manifest(tmp_path / "manifest.yml")
-    child = next(j for j in bl.jobs_of(m) if j.baseline.name == "warm" and j.seed == 0)
+    m = pmanifest.load_manifest(tmp_path / "manifest.yml")
+    child = next(j for j in pjobs.jobs_of(m) if j.baseline.name == "warm" and j.seed == 0)
     parent_run = child.parent.run_base(m) / "ppo" / "GimBall-v0_1"
     parent_run.mkdir(parents=True)
     (parent_run / "train_summary.yml").write_text(yaml.safe_dump({"timesteps": child.parent.baseline.timesteps}))
     (parent_run / "GimBall-v0.zip").write_bytes(b"")  # (never loaded: training.run is stubbed)
-    monkeypatch.setattr(bl, "trained_run", lambda job, m: parent_run if job is child.parent else None)
+    monkeypatch.setattr(pscheduler, "trained_run", lambda job, m: parent_run if job is child.parent else None)
     asked = []
 
     def fake_run(request):
@@ -959,7 +964,7 @@ def test_a_child_on_another_task_starts_from_its_parents_model_under_the_parents
         return done
 
     monkeypatch.setattr(training, "run", fake_run)
-    bl._train(child, m, nthread=1)
+    pscheduler._train(child, m, nthread=1)
     assert asked[0].env_id == "GimBallFast-v0" and asked[0].trained_agent == parent_run / "GimBall-v0.zip"
 
 
@@ -970,16 +975,16 @@ def test_a_ladder_may_be_a_table_per_page(tmp_path):
     entries = {**TINY, "ladder": [{"page": "a.md", "rungs": ["small"]}, {"page": "b.md", "rungs": ["warm", "small"]}]}
     (tmp_path / "hp.yml").write_text(yaml.safe_dump(HP))
     (tmp_path / "manifest.yml").write_text(yaml.safe_dump(entries, sort_keys=False))
-    m = bl.load_manifest(tmp_path / "manifest.yml")
+    m = pmanifest.load_manifest(tmp_path / "manifest.yml")
     assert [x["rungs"] for x in m.ladder] == [["small"], ["warm", "small"]]
-    assert bl.ladder_rungs(m) == ["small", "warm"]
+    assert pages.ladder_rungs(m) == ["small", "warm"]
     for name in ("a.md", "b.md"):
-        (tmp_path / name).write_text(f"# {name}\n\n{bl.BEGIN}\n{bl.END}\n")
-    pages = {p.name: text for p, text in bl.render(m).items()}
-    rows = {name: [r for r in pages[name].splitlines() if r.startswith("| tiny")] for name in ("a.md", "b.md")}
+        (tmp_path / name).write_text(f"# {name}\n\n{pages.BEGIN}\n{pages.END}\n")
+    rendered = {p.name: text for p, text in pages.render(m).items()}
+    rows = {name: [r for r in rendered[name].splitlines() if r.startswith("| tiny")] for name in ("a.md", "b.md")}
     assert [r.split(" | ")[0] for r in rows["a.md"]] == ["| tiny PPO"]
     assert [r.split(" | ")[0] for r in rows["b.md"]] == ["| tiny PPO, warm-started", "| tiny PPO"]
     for bad in ([{"page": "a.md", "rungs": ["nope"]}], {"page": "a.md", "rungs": ["nope"]}, [{"page": "a.md"}]):
         (tmp_path / "manifest.yml").write_text(yaml.safe_dump({**TINY, "ladder": bad}, sort_keys=False))
-        with pytest.raises(bl.UsageError, match="ladder must be"):
-            bl.load_manifest(tmp_path / "manifest.yml")
+        with pytest.raises(UsageError, match="ladder must be"):
+            pmanifest.load_manifest(tmp_path / "manifest.yml")

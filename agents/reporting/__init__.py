@@ -1,0 +1,1 @@
+"""What the project renders from its records: the pipeline's pages (:mod:`agents.reporting.pages`)."""

@@ -93,9 +93,6 @@ class Manifest:
 def load_manifest(path: Path = MANIFEST) -> Manifest:
     """Read and check a manifest: every entry, before anything runs or is written. A mistake
     is a UsageError naming the entry and the key."""
-    from agents.training import ALGOS, load_hyperparams
-    from agents.seeds import TRAIN_SEED_LIMIT
-
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text())
@@ -110,109 +107,142 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
     base = path.resolve().parent
     out, names = [], set()
     for i, entry in enumerate(data["baselines"]):
-        at = f"{where}: baselines[{i}]"
-        if not isinstance(entry, dict):
-            raise UsageError(f"{at}: an entry is a mapping")
-        name = entry.get("name")
-        if not isinstance(name, str) or not name.isidentifier():
-            raise UsageError(f"{at}: 'name' must be an identifier, got {name!r}")
-        at = f"{where}: baseline {name}"
-        if name in names:
-            raise UsageError(f"{at}: the name is used twice")
-        names.add(name)
-        unknown = sorted(set(entry) - set(KEYS))
-        if unknown:
-            raise UsageError(f"{at}: unknown keys {unknown} (an entry takes {list(KEYS)})")
-        kinds = [k for k in ("controller", "records", "algo") if k in entry]
-        if len(kinds) > 1:
-            raise UsageError(f"{at}: give one of 'controller', 'records' or a training ('algo' ...), not {kinds}")
-        kw = dict(
-            label=str(entry.get("label") or name),
-            env_id=str(entry.get("env_id", "")),
-            env_kwargs=dict(entry.get("env_kwargs") or {}),
-        )
-        _check_task(at, kw["env_id"], kw["env_kwargs"])
-        episodes = entry.get("protocol_episodes", 5)
-        if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-            raise UsageError(f"{at}: protocol_episodes must be a whole number >= 1, got {episodes!r}")
-        kw["protocol_episodes"] = episodes
-        robots = entry.get("protocol_robots", ["nominal"])
-        if (
-            not isinstance(robots, list)
-            or "nominal" not in robots
-            or len(set(robots)) != len(robots)
-            or not set(robots) <= set(ROBOT_SETS)
-        ):
+        out.append(_baseline(entry, f"{where}: baselines[{i}]", where, base, names))
+    _check_parents(out, where)
+    ladder, tuning = _pages(data, out, where)
+    return Manifest(
+        path.resolve(),
+        (base / str(data.get("results", "results"))).resolve(),
+        (base / str(data.get("runs", "runs"))).resolve(),
+        (base / data["page"]).resolve() if data.get("page") else None,
+        str(data.get("title") or "Baselines"),
+        str(data.get("intro") or ""),
+        tuple(ladder),
+        tuple(out),
+        tuple(tuning),
+    )
+
+
+def _baseline(entry, at: str, where: str, base: Path, names: set) -> Baseline:
+    """One entry of the manifest, checked (``at``: where it is, for the errors; ``names``: the
+    names so far, which it joins); its task's keys first, then what kind of baseline it is."""
+    if not isinstance(entry, dict):
+        raise UsageError(f"{at}: an entry is a mapping")
+    name = entry.get("name")
+    if not isinstance(name, str) or not name.isidentifier():
+        raise UsageError(f"{at}: 'name' must be an identifier, got {name!r}")
+    at = f"{where}: baseline {name}"
+    if name in names:
+        raise UsageError(f"{at}: the name is used twice")
+    names.add(name)
+    unknown = sorted(set(entry) - set(KEYS))
+    if unknown:
+        raise UsageError(f"{at}: unknown keys {unknown} (an entry takes {list(KEYS)})")
+    kinds = [k for k in ("controller", "records", "algo") if k in entry]
+    if len(kinds) > 1:
+        raise UsageError(f"{at}: give one of 'controller', 'records' or a training ('algo' ...), not {kinds}")
+    kw = _task_fields(entry, name, at)
+    if "records" in entry:
+        files = entry["records"] if isinstance(entry["records"], list) else [entry["records"]]
+        paths = tuple((base / f).resolve() for f in files)
+        missing = [str(p) for p in paths if not p.is_file()]
+        if missing:
+            raise UsageError(f"{at}: records not found: {missing}")
+        return Baseline(name, records=paths, **kw)
+    if "controller" in entry:
+        extra = sorted(set(entry) & set(TRAINING_KEYS))
+        if entry["controller"] not in CONTROLLERS or extra:
             raise UsageError(
-                f"{at}: protocol_robots must be a list of distinct test robot sets from "
-                f"{list(ROBOT_SETS)} that includes 'nominal', got {robots!r}"
+                f"{at}: controller must be one of {CONTROLLERS} with no training keys, got "
+                f"{entry['controller']!r}" + (f" and {extra}" if extra else "")
             )
-        kw["protocol_robots"] = tuple(r for r in ROBOT_SETS if r in robots)
-        if "records" in entry:
-            files = entry["records"] if isinstance(entry["records"], list) else [entry["records"]]
-            paths = tuple((base / f).resolve() for f in files)
-            missing = [str(p) for p in paths if not p.is_file()]
-            if missing:
-                raise UsageError(f"{at}: records not found: {missing}")
-            out.append(Baseline(name, records=paths, **kw))
-            continue
-        if "controller" in entry:
-            extra = sorted(set(entry) & set(TRAINING_KEYS))
-            if entry["controller"] not in CONTROLLERS or extra:
-                raise UsageError(
-                    f"{at}: controller must be one of {CONTROLLERS} with no training keys, got "
-                    f"{entry['controller']!r}" + (f" and {extra}" if extra else "")
-                )
-            out.append(Baseline(name, controller=entry["controller"], **kw))
-            continue
-        algo = entry.get("algo")
-        if algo not in ALGOS:
-            raise UsageError(f"{at}: algo must be one of {list(ALGOS)}, got {algo!r}")
-        hp = base / str(entry.get("hyperparams", f"hyperparams/{algo}.yml"))
-        try:
-            hp_entry = load_hyperparams(hp, kw["env_id"])
-        except UsageError as e:
-            raise UsageError(f"{at}: {e}") from None
-        seeds = entry.get("seeds")
-        if (
-            not isinstance(seeds, list)
-            or not seeds
-            or len(set(seeds)) != len(seeds)
-            or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < TRAIN_SEED_LIMIT for s in seeds)
-        ):
-            raise UsageError(
-                f"{at}: seeds must be a list of distinct whole numbers in [0, {TRAIN_SEED_LIMIT}), got {seeds!r}"
-            )
-        numbers = {}
-        for key, lo in (
-            ("timesteps", 1),
-            ("n_envs", 1),
-            ("eval_freq", 0),
-            ("eval_episodes", 1),
-            ("checkpoint_freq", 0),
-        ):
-            value = entry.get(key, hp_entry.get("n_timesteps") if key == "timesteps" else None)
-            if value is None:
-                continue
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-                raise UsageError(f"{at}: {key} must be a whole number >= {lo}, got {value!r}")
-            numbers[key] = value
-        if "timesteps" not in numbers:
-            raise UsageError(f"{at}: no timesteps (nor n_timesteps in {hp})")
-        out.append(
-            Baseline(
-                name,
-                algo=algo,
-                hyperparams=hp,
-                hyperparams_entry=hp_entry,
-                seeds=tuple(seeds),
-                parent=entry.get("parent"),
-                **numbers,
-                **kw,
-            )
+        return Baseline(name, controller=entry["controller"], **kw)
+    return _training(entry, name, at, base, kw)
+
+
+def _task_fields(entry: dict, name: str, at: str) -> dict:
+    """The fields every kind of baseline has: its label, task and protocol, checked."""
+    kw = dict(
+        label=str(entry.get("label") or name),
+        env_id=str(entry.get("env_id", "")),
+        env_kwargs=dict(entry.get("env_kwargs") or {}),
+    )
+    _check_task(at, kw["env_id"], kw["env_kwargs"])
+    episodes = entry.get("protocol_episodes", 5)
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise UsageError(f"{at}: protocol_episodes must be a whole number >= 1, got {episodes!r}")
+    kw["protocol_episodes"] = episodes
+    robots = entry.get("protocol_robots", ["nominal"])
+    if (
+        not isinstance(robots, list)
+        or "nominal" not in robots
+        or len(set(robots)) != len(robots)
+        or not set(robots) <= set(ROBOT_SETS)
+    ):
+        raise UsageError(
+            f"{at}: protocol_robots must be a list of distinct test robot sets from "
+            f"{list(ROBOT_SETS)} that includes 'nominal', got {robots!r}"
         )
+    kw["protocol_robots"] = tuple(r for r in ROBOT_SETS if r in robots)
+    return kw
+
+
+def _training(entry: dict, name: str, at: str, base: Path, kw: dict) -> Baseline:
+    """A trained baseline: its algorithm, hyperparameter entry, seeds and step counts, checked."""
+    from agents.seeds import TRAIN_SEED_LIMIT
+    from agents.training import ALGOS, load_hyperparams
+
+    algo = entry.get("algo")
+    if algo not in ALGOS:
+        raise UsageError(f"{at}: algo must be one of {list(ALGOS)}, got {algo!r}")
+    hp = base / str(entry.get("hyperparams", f"hyperparams/{algo}.yml"))
+    try:
+        hp_entry = load_hyperparams(hp, kw["env_id"])
+    except UsageError as e:
+        raise UsageError(f"{at}: {e}") from None
+    seeds = entry.get("seeds")
+    if (
+        not isinstance(seeds, list)
+        or not seeds
+        or len(set(seeds)) != len(seeds)
+        or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < TRAIN_SEED_LIMIT for s in seeds)
+    ):
+        raise UsageError(
+            f"{at}: seeds must be a list of distinct whole numbers in [0, {TRAIN_SEED_LIMIT}), got {seeds!r}"
+        )
+    numbers = {}
+    for key, lo in (
+        ("timesteps", 1),
+        ("n_envs", 1),
+        ("eval_freq", 0),
+        ("eval_episodes", 1),
+        ("checkpoint_freq", 0),
+    ):
+        value = entry.get(key, hp_entry.get("n_timesteps") if key == "timesteps" else None)
+        if value is None:
+            continue
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+            raise UsageError(f"{at}: {key} must be a whole number >= {lo}, got {value!r}")
+        numbers[key] = value
+    if "timesteps" not in numbers:
+        raise UsageError(f"{at}: no timesteps (nor n_timesteps in {hp})")
+    return Baseline(
+        name,
+        algo=algo,
+        hyperparams=hp,
+        hyperparams_entry=hp_entry,
+        seeds=tuple(seeds),
+        parent=entry.get("parent"),
+        **numbers,
+        **kw,
+    )
+
+
+def _check_parents(out: list, where: str) -> None:
+    """Each parent names a trained baseline of the manifest that has the child's seeds, and no
+    parents form a cycle."""
     by_name = {b.name: b for b in out}
     for b in out:
         if b.parent is not None:
@@ -234,10 +264,15 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
                 raise UsageError(f"{where}: baseline {b.name}: its parents form a cycle")
             seen.add(at.name)
             at = by_name[at.parent]
+
+
+def _pages(data: dict, out: list, where: str) -> tuple[list, list]:
+    """The manifest's ``ladder`` tables (a list of {page, rungs}) and ``tuning`` baselines, checked."""
+    names = {b.name for b in out}
     ladder = data.get("ladder") or []
     ladder = [ladder] if isinstance(ladder, dict) else ladder
     if not isinstance(ladder, list) or any(
-        not isinstance(x, dict) or set(x) != {"page", "rungs"} or not set(x["rungs"]) <= set(by_name) for x in ladder
+        not isinstance(x, dict) or set(x) != {"page", "rungs"} or not set(x["rungs"]) <= names for x in ladder
     ):
         raise UsageError(
             f"{where}: ladder must be {{page, rungs}}, or a list of them (a table per page), with rungs naming "
@@ -250,17 +285,7 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
             f"{where}: tuning must be a list of distinct PPO baselines of this manifest (those are "
             f"{ppo}), got {tuning!r}"
         )
-    return Manifest(
-        path.resolve(),
-        (base / str(data.get("results", "results"))).resolve(),
-        (base / str(data.get("runs", "runs"))).resolve(),
-        (base / data["page"]).resolve() if data.get("page") else None,
-        str(data.get("title") or "Baselines"),
-        str(data.get("intro") or ""),
-        tuple(ladder),
-        tuple(out),
-        tuple(tuning),
-    )
+    return ladder, tuning
 
 
 def _check_task(at: str, env_id: str, env_kwargs: dict) -> None:

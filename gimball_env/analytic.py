@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimball_env.params import GRAVITY, RobotParams
+from gimball_env.params import GRAVITY, YOKE_INERTIA, RobotParams
 
 # ---------------------------------------------------------------- kinematics
 
@@ -90,6 +90,139 @@ def precession_gain(model: str, theta, I=None, I0=None, Ipz=0.0):
     if model == "dynamic":
         return I0 * np.sin(theta) / vertical_inertia(theta, I, I0, Ipz)
     raise ValueError(f"model must be 'kinematic' or 'dynamic', got {model!r}")
+
+
+def _turn_balance(omega, theta, Omega, swing, side, robot: RobotParams, g=GRAVITY):
+    """The steady turn's momentum balance about the ball centre O, in the heading frame (x forward,
+    y left, z up) of a robot rolling at ``omega`` (relative to the frame that precesses at
+    ``Omega`` about the vertical) with its axle at lean ``theta`` (+ left end down, the project's
+    sign) and its yoke and pendulum at rest in that frame at ``swing`` (the drive hinge, + the
+    pendulum forward) and ``side`` (the tilt hinge). Every body's angular momentum H about O with
+    velocities relative to O (the shell axisymmetric about its axle, the yoke and pendulum turning
+    at Omega with the frame); in a steady turn H is constant in the frame, so
+    Omega z x H = (torque about O) - M (G - O) x a_O, a_O = Omega v y. The torque is gravity's
+    and the floor's: its force M a_G + M g z acts at the contact point R below O.
+
+    Returns (residual of the whole robot's balance (3,), residual of the yoke and pendulum's
+    balance about the drive hinge (their net joint torque is 0 at constant speed: the motor only
+    holds its own friction), the vertical torque the floor must supply (the balance's z), H (3,),
+    the pendulum's centre off O (3,), the tilt hinge's axis (3,), the torque the tilt servo
+    holds about it)."""
+    R, l, mp, my = robot.radius, robot.pendulum_length, robot.pendulum_mass, robot.yoke_mass
+    I0, I, Ip = robot.shell_axial_inertia, robot.shell_transverse_inertia, robot.pendulum_inertia
+    M = robot.total_mass
+    c, s = math.cos(theta), math.sin(theta)
+    axle, up = np.array([0.0, c, -s]), np.array([0.0, s, c])
+    frame = np.column_stack([[1.0, 0.0, 0.0], axle, up])  # the axle frame: forward, axle, its up
+    cw, sw, ct, st = math.cos(swing), math.sin(swing), math.cos(side), math.sin(side)
+    yoke = frame @ np.array([[cw, 0.0, -sw], [0.0, 1.0, 0.0], [sw, 0.0, cw]])  # turned -swing about the axle
+    pend = yoke @ np.array([[1.0, 0.0, 0.0], [0.0, ct, -st], [0.0, st, ct]])  # then side about the yoke's x
+    r = pend @ np.array([robot.pendulum_offset_x, robot.pendulum_offset_y, -l])
+    z = np.array([0.0, 0.0, 1.0])
+    w = Omega * z + omega * axle  # the shell's angular velocity
+    spin = float(w @ axle)
+    h_shell = I0 * spin * axle + I * (w - spin * axle)
+    h_pend = Ip * Omega * z + mp * np.cross(r, np.cross(Omega * z, r))
+    h_yoke = YOKE_INERTIA * Omega * z
+    v = R * omega * c
+    a_O = np.array([0.0, Omega * v, 0.0])
+    centripetal = np.cross(Omega * z, np.cross(Omega * z, r))  # of the pendulum's centre about O
+    gravity = mp * np.cross(r, -g * z)  # the shell's and yoke's centres are at O
+    floor = np.cross(-R * z, M * a_O + mp * centripetal)
+    whole = np.cross(Omega * z, h_shell + h_pend + h_yoke) - gravity - floor + mp * np.cross(r, a_O)
+    upper = np.cross(Omega * z, h_pend + h_yoke) - gravity + mp * np.cross(r, a_O)
+    tilt_axis = yoke[:, 0]
+    return whole, float(-upper @ axle), float(-whole[2]), h_shell + h_pend + h_yoke, r, tilt_axis, float(upper @ tilt_axis)
+
+
+def exact_steady_turn(
+    speed, lean, robot: RobotParams = RobotParams(), contact_model: str = "point", vertical_momentum: float = 0.0
+) -> dict:
+    """(39)-(41): the steady turn of the whole robot (shell, yoke and pendulum) rolling at
+    ``speed`` (m/s, the ball centre's) with its axle at ``lean`` (rad, the paper's sign: the
+    precession ``omega sin(lean)`` is positive), the pendulum at its actual pose and its centre
+    of mass off the ball centre (docs/physics.md, "The exact steady turn").
+
+    The pose is solved for, not assumed: the yoke and pendulum hang at rest in the precessing
+    frame where their balance about the drive hinge needs no net torque (the swing: the robot
+    rolls at constant speed, so the motor holds only its own friction) and the whole robot's
+    balance about the forward axis holds (the side angle that holds the lean against gravity,
+    the gyroscopic torque and the floor's centripetal force). On a ``"point"`` contact the
+    floor has no vertical moment, so the vertical angular momentum about the ball centre (in the
+    paper's sign, I0 omega sin(theta) - Omega J) is what the manoeuvre left (36)-(37): steady
+    turns at one speed and lean form a family labelled by it, ``vertical_momentum`` (0: the
+    paper's (15), from rest with the centre of mass on the axle). On a ``"patch"`` that holds
+    (no spin) the precession is the kinematic omega sin(theta) (3), and the floor supplies the
+    vertical torque the balance needs (``floor_torque``).
+
+    Returns a dict: ``precession_rate`` (rad/s), ``radius`` (m, speed / precession_rate: signed as the lean),
+    ``Ipz`` (kg m^2, the yoke's and pendulum's inertia about the vertical through O at the pose:
+    the exact value for the paper's scalar), ``J`` (I cos^2 + I0 sin^2 + Ipz), ``swing`` and
+    ``side`` (rad, the drive and tilt hinges' angles: the pendulum's steady pose), ``tilt_torque``
+    (N m, what the tilt servo holds), ``tilt_command`` (the servo command in [-1, 1] units that
+    holds the side angle: (side + tilt_torque / kp) / tilt_range), ``drive_command`` (the drive
+    command that keeps the speed: omega / no-load speed + friction / stall torque),
+    ``floor_torque`` (N m), ``residual`` (the largest left in the balance, N m), and in the heading
+    frame (x forward, y left, z up; the world's sign): ``momentum`` (3,), H about the ball centre
+    with velocities relative to it, and ``pendulum_centre`` (3,), the pendulum's centre of mass
+    off the ball centre (m)."""
+    from scipy.optimize import fsolve
+
+    if contact_model not in ("point", "patch"):
+        raise ValueError(f"contact_model must be 'point' or 'patch', got {contact_model!r}")
+    sign = 1.0 if lean >= 0 else -1.0
+    theta = abs(float(lean))  # solved for a left turn; a right turn is its mirror image
+    if not 0.0 < theta < math.pi / 2:
+        raise ValueError(f"lean must be in (-pi/2, pi/2) and not 0 (a straight line has no turn), got {lean!r}")
+    if not speed > 0:
+        raise ValueError(f"speed must be > 0, got {speed!r}")
+    R, I0, I = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia
+    omega = float(speed) / (R * math.cos(theta))
+    kinematic = omega * math.sin(theta)
+
+    def equations(x):
+        swing, side, Omega = x
+        if contact_model == "patch":
+            Omega = kinematic
+        whole, upper, _, H, *_ = _turn_balance(omega, theta, Omega, swing, side, robot)
+        third = (-H[2] - sign * vertical_momentum) if contact_model == "point" else x[2] - kinematic
+        return [upper, whole[0], third]
+
+    found = []
+    for hang in (0.1, 0.4, 0.8, 1.2, 1.5):  # the pendulum's angle from the vertical, towards the turn's inside
+        guess = [0.0, theta + hang, float(dynamic_precession_rate(omega, theta, I, I0, 0.0098))]
+        (swing, side, Omega), _, ok, _ = fsolve(equations, guess, full_output=True, xtol=1e-13)
+        if contact_model == "patch":
+            Omega = kinematic
+        swing, side = (math.remainder(float(x), 2 * math.pi) for x in (swing, side))  # the hinges' angles in (-pi, pi]
+        whole, upper, floor_torque, H, r, _, tilt_torque = _turn_balance(omega, theta, Omega, swing, side, robot)
+        residual = float(np.max(np.abs(np.append(whole[:2] if contact_model == "patch" else whole, upper))))
+        if ok == 1 and residual < 1e-9 and r[2] < 0:  # converged, with the pendulum below the axle
+            found.append((abs(math.atan2(r[1], -r[2])), swing, side, Omega))
+    if not found:
+        raise ValueError(
+            f"no steady turn at speed {speed!r} m/s and lean {lean!r} rad: the pendulum hanging below the axle "
+            f"cannot hold that lean at that speed (beyond the pendulum's limit, docs/physics.md)"
+        )
+    _, swing, side, Omega = min(found)  # the pose nearest hanging straight down: the one a turn eases into
+    whole, upper, floor_torque, H, r, _, tilt_torque = _turn_balance(omega, theta, Omega, swing, side, robot)
+    residual = float(np.max(np.abs(np.append(whole[:2] if contact_model == "patch" else whole, upper))))
+    ipz = YOKE_INERTIA + robot.pendulum_inertia + robot.pendulum_mass * float(r[0] ** 2 + r[1] ** 2)
+    return {
+        "precession_rate": sign * Omega,
+        "radius": float(speed) / (sign * Omega),
+        "Ipz": ipz,
+        "J": float(vertical_inertia(theta, I, I0, ipz)),
+        "swing": swing,
+        "side": sign * side,
+        "tilt_torque": sign * tilt_torque,
+        "tilt_command": sign * (side + tilt_torque / robot.tilt_kp) / robot.tilt_range,
+        "drive_command": omega / robot.drive_no_load_speed + robot.drive_friction / robot.drive_stall_torque,
+        "floor_torque": sign * floor_torque,
+        "residual": residual,
+        "momentum": H * np.array([sign, 1.0, sign]),  # a pseudovector: mirrored in y, its x and z flip
+        "pendulum_centre": r * np.array([1.0, sign, 1.0]),
+    }
 
 
 # --------------------------------------------------------------- trajectories

@@ -28,7 +28,7 @@ import math
 
 import mujoco
 
-from gimball_env.params import ContactParams, RobotParams, SimParams
+from gimball_env.params import YOKE_INERTIA, ContactParams, RobotParams, SimParams
 
 # Name constants used by the env, the slip measure and the tests.
 FLOOR = "floor"
@@ -136,7 +136,7 @@ def mjcf(
       <camera name="{CAMERA}" mode="trackcom" pos="-1.6 -1.6 1.3" xyaxes="0.7071 -0.7071 0 0.35 0.35 0.87"/>
       <body name="{YOKE}">
         <joint name="{DRIVE}" type="hinge" axis="0 -1 0" frictionloss="{xml_float(robot.drive_friction)}"/>
-        <inertial pos="0 0 0" mass="{xml_float(robot.yoke_mass)}" diaginertia="1e-5 1e-5 1e-5"/>
+        <inertial pos="0 0 0" mass="{xml_float(robot.yoke_mass)}" diaginertia="{xml_float(YOKE_INERTIA)} {xml_float(YOKE_INERTIA)} {xml_float(YOKE_INERTIA)}"/>
         <geom name="axle" class="visual" type="capsule" size="0.008"
               fromto="0 {xml_float(-0.95 * R)} 0 0 {xml_float(0.95 * R)} 0" rgba="0.3 0.3 0.3 1"/>
         <body name="{PENDULUM}">

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from gimball_env.checks import choice, real
 
 GRAVITY = 9.81  # m/s^2, as in the paper and docs/physics.md
+YOKE_INERTIA = 1e-5  # kg m^2, the light yoke's moment of inertia about each axis through the ball centre
 
 # Upper bounds of the robot's numbers: far beyond any hand-held spherical robot,
 # there only so that no value overflows the model's arithmetic.

@@ -278,6 +278,107 @@ def free_robot(
     }
 
 
+# --------------------------------------------------------------- experiment 8
+
+
+def vertical_momentum(m, d, shell: int) -> float:
+    """The robot's vertical angular momentum about the ball centre O, velocities relative to O's,
+    in the paper's sign (minus the world's z): H = H_G + M (G - O) x (v_G - v_O), from MuJoCo's
+    own mj_subtreeAngmom H_G about the centre of mass G (needs mj_subtreeVel first)."""
+    res = np.zeros(6)
+    mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, shell, res, 0)
+    G, v_G, H_G, O = d.subtree_com[shell], d.subtree_linvel[shell], d.subtree_angmom[shell], d.xipos[shell]
+    return float(-(H_G + m.body_subtreemass[shell] * np.cross(G - O, v_G - res[3:]))[2])
+
+
+def exact_turn_grid(
+    drives=(0.3, 0.45, 0.6),
+    tilts=(0.25, 0.5, 0.75, 1.0),
+    seconds: float = 24.0,
+    window: float = 6.0,
+    tilt_ramp: float = 8.0,
+    sim: SimParams = SimParams(),
+    fine: SimParams | None = None,
+):
+    """The free robot on a point contact (mu = 1) across drive x tilt commands (open_loop's
+    manoeuvre: drive from rest, the tilt eased in over 3-6 s), its steady radius over the last
+    ``window`` s against (17) with the worst-case Ipz, (17) with the pose's Ipz (MuJoCo's
+    bodies, as free_robot) and the exact steady turn (analytic.exact_steady_turn at the measured
+    speed and lean) with no vertical momentum (the paper's assumption) and with the robot's own
+    (MuJoCo's mj_subtreeAngmom about the ball centre). Also the exact model's tilt command for
+    the measured turn against the command given: the pose it solves for, checked. ``fine``:
+    the same cell stepped again at a finer step (MuJoCo's own convergence of the radius)."""
+    from gimball_env.model import PENDULUM, SHELL, YOKE
+
+    R, I0, I = ROBOT.radius, ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia
+    rows = []
+    for drive in drives:
+        for tilt in tilts:
+            hs, ipzs = [], []
+
+            def sample(m, d, a, w, yaw):
+                mujoco.mj_subtreeVel(m, d)
+                sh = m.body(SHELL).id
+                hs.append(vertical_momentum(m, d, sh))
+                bodies = [m.body(PENDULUM).id, m.body(YOKE).id]
+                izz = [float((d.ximat[b].reshape(3, 3) @ np.diag(m.body_inertia[b]) @ d.ximat[b].reshape(3, 3).T)[2, 2]) for b in bodies]
+                ipzs.append(an.pose_vertical_inertia(m.body_mass[bodies], izz, d.xipos[bodies] - d.xipos[sh]))
+
+            kw = dict(contact=POINT, robot=ROBOT, tilt_ramp=tilt_ramp, window=window)
+            run = open_loop(drive, tilt, seconds, sim=sim, sample=sample, **kw)
+            lean, speed, measured = run["lean"], run["speed"], run["radius"]
+            H = float(np.mean(hs))
+            free = an.exact_steady_turn(speed, lean, ROBOT)
+            held = an.exact_steady_turn(speed, lean, ROBOT, vertical_momentum=H)
+            row = {
+                "drive": drive,
+                "tilt": tilt,
+                "speed": speed,
+                "lean": lean,
+                "lean_ptp": run["lean_ptp"],
+                "measured_radius": measured,
+                "H_share": H / (I0 * speed / (R * math.cos(lean)) * math.sin(lean)),
+                "eq17_worst_pct": 100 * (float(an.dynamic_path_radius(lean, R, I, I0, IPZ)) / measured - 1),
+                "eq17_pose_pct": 100 * (float(an.dynamic_path_radius(lean, R, I, I0, float(np.mean(ipzs)))) / measured - 1),
+                "exact_H0_pct": 100 * (free["radius"] / measured - 1),
+                "exact_pct": 100 * (held["radius"] / measured - 1),
+                "tilt_command_exact": held["tilt_command"],
+            }
+            if fine is not None:
+                row["fine_pct"] = 100 * (open_loop(drive, tilt, seconds, sim=fine, **kw)["radius"] / measured - 1)
+            rows.append(row)
+    return rows
+
+
+def plot_exact_turn(rows, path: Path):
+    """Each model's radius error against MuJoCo's, cell by cell (exact_turn_grid)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [f"{r['drive']:g}/{r['tilt']:g}" for r in rows]
+    x = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for key, name, marker in (
+        ("eq17_worst_pct", "(17), worst-case Ipz", "v"),
+        ("eq17_pose_pct", "(17), the pose's Ipz", "s"),
+        ("exact_H0_pct", "exact (39)-(41), H = 0", "^"),
+        ("exact_pct", "exact (39)-(41), the robot's H", "o"),
+    ):
+        ax.plot(x, [r[key] for r in rows], marker=marker, linestyle="none", label=name)
+    ax.axhspan(-0.1, 0.1, color="0.85", label="±0.1 %")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xticks(x, labels, rotation=45)
+    ax.set_xlabel("drive / tilt command")
+    ax.set_ylabel("radius error against MuJoCo (%)")
+    ax.set_title("The free robot's steady radius (point contact, μ = 1)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    plt.close(fig)
+
+
 # --------------------------------------------------------------- experiment 7
 
 

@@ -5,7 +5,8 @@ rolling axis, omega the rolling rate relative to the precessing frame, Omega
 the precession (heading) rate, Tz the external vertical torque on the ball,
 counted positive in the sense of Omega.  Inertias: I0 about the rolling axis,
 I about the two others, Ipz an extra inertia about the ground vertical (the
-pendulum).  No MuJoCo import: controllers, plots and tests use this alone.
+pendulum).  No MuJoCo import: controllers, plots and tests use this alone (the exact
+steady turn, (39)-(41), solves its balance with scipy).
 
 ``python -m gimball_env.analytic`` prints the paper's reference numbers
 recomputed from :class:`gimball_env.params.RobotParams`.
@@ -108,7 +109,7 @@ def _turn_balance(omega, theta, Omega, swing, side, robot: RobotParams, g=GRAVIT
     holds its own friction), the vertical torque the floor must supply (the balance's z), H (3,),
     the pendulum's centre off O (3,), the tilt hinge's axis (3,), the torque the tilt servo
     holds about it)."""
-    R, l, mp, my = robot.radius, robot.pendulum_length, robot.pendulum_mass, robot.yoke_mass
+    R, l, mp = robot.radius, robot.pendulum_length, robot.pendulum_mass  # the yoke's centre is at O
     I0, I, Ip = robot.shell_axial_inertia, robot.shell_transverse_inertia, robot.pendulum_inertia
     M = robot.total_mass
     c, s = math.cos(theta), math.sin(theta)
@@ -132,7 +133,15 @@ def _turn_balance(omega, theta, Omega, swing, side, robot: RobotParams, g=GRAVIT
     whole = np.cross(Omega * z, h_shell + h_pend + h_yoke) - gravity - floor + mp * np.cross(r, a_O)
     upper = np.cross(Omega * z, h_pend + h_yoke) - gravity + mp * np.cross(r, a_O)
     tilt_axis = yoke[:, 0]
-    return whole, float(-upper @ axle), float(-whole[2]), h_shell + h_pend + h_yoke, r, tilt_axis, float(upper @ tilt_axis)
+    return (
+        whole,
+        float(-upper @ axle),
+        float(-whole[2]),
+        h_shell + h_pend + h_yoke,
+        r,
+        tilt_axis,
+        float(upper @ tilt_axis),
+    )
 
 
 def exact_steady_turn(

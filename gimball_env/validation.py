@@ -18,6 +18,13 @@ Experiments (each a function returning numbers):
    and (6) (patch).
 7. :func:`lean_limit_speed` -- the speed at which the steady lean at full tilt
    falls through 0.2 rad (the pendulum's limit), from :func:`open_loop` runs.
+8. :func:`exact_turn_grid` -- beyond the paper: the free robot's steady turns across
+   drive x tilt commands against (17) with the worst-case and the pose's Ipz and
+   the exact steady turn (39)-(41).
+9. :func:`transients` -- the precession rate through an acceleration at a held tilt
+   and a tilt step, against (13) with each Ipz and (38).
+10. :func:`slip_budget` -- (27) and (35) with the exact Ipz against the worst case,
+    and the rig's onsets measured with it.
 
 ``python -m gimball_env.validation [--quick] [--out docs/validation]`` prints
 the tables, writes ``results.md``, ``results.json`` and the PNGs.
@@ -321,7 +328,10 @@ def exact_turn_grid(
                 sh = m.body(SHELL).id
                 hs.append(vertical_momentum(m, d, sh))
                 bodies = [m.body(PENDULUM).id, m.body(YOKE).id]
-                izz = [float((d.ximat[b].reshape(3, 3) @ np.diag(m.body_inertia[b]) @ d.ximat[b].reshape(3, 3).T)[2, 2]) for b in bodies]
+                izz = [
+                    float((d.ximat[b].reshape(3, 3) @ np.diag(m.body_inertia[b]) @ d.ximat[b].reshape(3, 3).T)[2, 2])
+                    for b in bodies
+                ]
                 ipzs.append(an.pose_vertical_inertia(m.body_mass[bodies], izz, d.xipos[bodies] - d.xipos[sh]))
 
             kw = dict(contact=POINT, robot=ROBOT, tilt_ramp=tilt_ramp, window=window)
@@ -339,7 +349,8 @@ def exact_turn_grid(
                 "measured_radius": measured,
                 "H_share": H / (I0 * speed / (R * math.cos(lean)) * math.sin(lean)),
                 "eq17_worst_pct": 100 * (float(an.dynamic_path_radius(lean, R, I, I0, IPZ)) / measured - 1),
-                "eq17_pose_pct": 100 * (float(an.dynamic_path_radius(lean, R, I, I0, float(np.mean(ipzs)))) / measured - 1),
+                "eq17_pose_pct": 100
+                * (float(an.dynamic_path_radius(lean, R, I, I0, float(np.mean(ipzs)))) / measured - 1),
                 "exact_H0_pct": 100 * (free["radius"] / measured - 1),
                 "exact_pct": 100 * (held["radius"] / measured - 1),
                 "tilt_command_exact": held["tilt_command"],
@@ -374,6 +385,144 @@ def plot_exact_turn(rows, path: Path):
     ax.set_ylabel("radius error against MuJoCo (%)")
     ax.set_title("The free robot's steady radius (point contact, μ = 1)")
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    plt.close(fig)
+
+
+def _pose_ipz(m, d, shell: int) -> float:
+    """The yoke's and pendulum's inertia about the vertical through the ball centre at their pose,
+    from MuJoCo's bodies (analytic.pose_vertical_inertia)."""
+    from gimball_env.model import PENDULUM, YOKE
+
+    bodies = [m.body(PENDULUM).id, m.body(YOKE).id]
+    izz = [
+        float((d.ximat[b].reshape(3, 3) @ np.diag(m.body_inertia[b]) @ d.ximat[b].reshape(3, 3).T)[2, 2])
+        for b in bodies
+    ]
+    return an.pose_vertical_inertia(m.body_mass[bodies], izz, d.xipos[bodies] - d.xipos[shell])
+
+
+MANOEUVRES = {
+    # name: (drive(t), tilt(t), seconds): the paper's (14)-(15) case, from rest at a held tilt; a tilt step at speed
+    "accelerate at a held tilt": (lambda t: 0.5, lambda t: 0.6, 10.0),
+    "tilt step at speed": (lambda t: 0.5, lambda t: 0.6 if t >= 6.0 else 0.0, 14.0),
+}
+
+
+def transients(mu: float = 1.0, sim: SimParams = SimParams(), every: int = 5):
+    """The free robot on a point contact through :data:`MANOEUVRES`, its precession rate over time
+    against (13) integrated with Tz = 0 (on a point contact the floor has no vertical moment; from
+    rest it is (15) at every instant, Omega = I0 omega sin(theta) / J, the pendulum as a scalar Ipz):
+    with the paper's worst-case Ipz, with the pose's Ipz (MuJoCo's bodies, its rate in J's), and
+    (38) with the pose's Ipz and the momentum (36) accrued (MuJoCo's mj_subtreeAngmom). Also the
+    slip budget along the way: the friction torque (27) a patch would have to supply to hold the
+    kinematic path, with the worst-case and the pose's Ipz. Returns (rows, series): per manoeuvre
+    the error of each model over it (RMS and largest, rad/s, after the first 0.5 s) and the peak
+    torques; ``series``, every ``every``-th step's values for the figure."""
+    from gimball_env.contact import axle_kinematics, shell_frame
+    from gimball_env.model import SHELL, build_model
+
+    I0, I = ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia
+    rows, series = [], {}
+    for name, (drive, tilt, seconds) in MANOEUVRES.items():
+        m = build_model(ROBOT, ContactParams("point", mu), sim)
+        d = mujoco.MjData(m)
+        sh, h = m.body(SHELL).id, m.opt.timestep
+        rec = {k: [] for k in ("t", "yaw", "omega", "theta", "H", "ipz")}
+        for i in range(int(round(seconds / h))):
+            t = i * h
+            d.ctrl[0], d.ctrl[1] = drive(t), tilt(t)
+            mujoco.mj_step(m, d)
+            mujoco.mj_subtreeVel(m, d)
+            _, a, _, w = shell_frame(d.qpos, d.qvel)
+            _, lean, yaw, _ = axle_kinematics(a, w)
+            rec["t"].append(t + h)
+            rec["yaw"].append(yaw)
+            rec["omega"].append(float(np.dot(w, a)) - yaw * a[2])
+            rec["theta"].append(lean)
+            rec["H"].append(vertical_momentum(m, d, sh))
+            rec["ipz"].append(_pose_ipz(m, d, sh))
+        rec = {k: np.array(v) for k, v in rec.items()}
+        om, th = rec["omega"], rec["theta"]  # the forward roll (about the axle, + forward) and the lean (+ left)
+        models = {
+            "eq13_worst": an.dynamic_precession_rate(om, th, I, I0, IPZ),
+            "eq13_pose": an.dynamic_precession_rate(om, th, I, I0, rec["ipz"]),
+            "eq38": an.exact_precession_rate(om, th, I, I0, rec["ipz"], rec["H"]),
+        }
+        after = rec["t"] >= 0.5
+        row = {"manoeuvre": name, "measured_rms": float(np.sqrt(np.mean(rec["yaw"][after] ** 2)))}
+        for key, pred in models.items():
+            err = (pred - rec["yaw"])[after]
+            row[f"{key}_rms"] = float(np.sqrt(np.mean(err**2)))
+            row[f"{key}_max"] = float(np.max(np.abs(err)))
+        omega_dot = np.gradient(om, h)
+        tz_worst = an.needed_friction_torque(omega_dot, th, I, I0, IPZ)
+        tz_pose = an.needed_friction_torque(omega_dot, th, I, I0, rec["ipz"])
+        peak = int(np.argmax(np.abs(tz_worst)))
+        row["tz27_worst_peak"] = float(abs(tz_worst[peak]))
+        row["tz27_pose_at_it"] = float(abs(tz_pose[peak]))
+        row["worst_over_asks_pct"] = 100 * (abs(tz_worst[peak]) / abs(tz_pose[peak]) - 1)
+        rows.append(row)
+        series[name] = {
+            "t": rec["t"][::every],
+            "measured": rec["yaw"][::every],
+            **{k: v[::every] for k, v in models.items()},
+        }
+    return rows, series
+
+
+def slip_budget(speeds=(0.3, 0.5, 0.7, 0.9), leans=(0.05, 0.1, 0.2, 0.3), omega_dot: float = 1.0, mu: float = 0.2):
+    """(27) and (35) with the exact inertia: at each speed and lean where the pendulum can hold the
+    turn, the exact steady turn's Ipz (analytic.exact_steady_turn, on a patch: the kinematic path
+    (27) asks for), the friction torque (27) needs while the ball accelerates at ``omega_dot``
+    with it and with the paper's worst case, and the elliptic-cone patch diameters (35) at ``mu``
+    (analytic.onset_diameters, its elliptic value). ``over_asks_pct``: how much more the worst case asks for."""
+    R, I0, I = ROBOT.radius, ROBOT.shell_axial_inertia, ROBOT.shell_transverse_inertia
+    rows = []
+    for v in speeds:
+        for lean in leans:
+            try:
+                ipz = an.exact_steady_turn(v, lean, ROBOT, contact_model="patch")["Ipz"]
+            except ValueError:  # beyond the pendulum's limit: no such turn
+                continue
+            omega = v / (R * math.cos(lean))
+            tz_exact = float(an.needed_friction_torque(omega_dot, lean, I, I0, ipz))
+            tz_worst = float(an.needed_friction_torque(omega_dot, lean, I, I0, IPZ))
+            d_exact = an.onset_diameters(mu, omega, omega_dot, lean, ROBOT, Ipz=ipz)
+            d_worst = an.onset_diameters(mu, omega, omega_dot, lean, ROBOT, Ipz=IPZ)
+            rows.append(
+                {
+                    "speed": v,
+                    "lean": lean,
+                    "Ipz_exact": ipz,
+                    "tz27_exact": tz_exact,
+                    "tz27_worst": tz_worst,
+                    "d35_exact_mm": 1e3 * d_exact[0],
+                    "d35_worst_mm": 1e3 * d_worst[0],
+                    "over_asks_pct": 100 * (tz_worst / tz_exact - 1),
+                }
+            )
+    return rows
+
+
+def plot_transients(series, path: Path):
+    """The precession rate over each manoeuvre: MuJoCo's and each model's (transients)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(series), figsize=(11, 4))
+    for ax, (name, s) in zip(np.atleast_1d(axes), series.items()):
+        ax.plot(s["t"], s["measured"], "k", lw=2.2, label="MuJoCo")
+        ax.plot(s["t"], s["eq13_worst"], "--", label="(13), worst-case Ipz")
+        ax.plot(s["t"], s["eq13_pose"], ":", label="(13), the pose's Ipz")
+        ax.plot(s["t"], s["eq38"], "-", lw=0.9, label="(38), the pose's Ipz and accrued H")
+        ax.set_title(name)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("precession rate (rad/s)")
+    np.atleast_1d(axes)[0].legend(fontsize=8)
     fig.tight_layout()
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
     plt.close(fig)
@@ -641,13 +790,73 @@ def _main(argv=None):
     )
     print(sections[-1], flush=True)
 
+    grid = exact_turn_grid(
+        drives=(0.45,) if q else (0.3, 0.45, 0.6),
+        tilts=(0.5, 1.0) if q else (0.25, 0.5, 0.75, 1.0),
+        fine=None if q else SimParams(timestep=SimParams().timestep / 2),
+    )
+    plot_exact_turn(grid, args.out / "exact_turn.png")
+    results["exact_turn"] = grid
+    worst = max(abs(r["exact_pct"]) for r in grid)
+    sections.append(
+        "## 8. Beyond the paper: the exact steady turn (39)–(41) on the free robot\n\n"
+        "The free robot on a point contact (μ = 1) from rest at each drive command, the tilt command eased in over "
+        "3–11 s; radius = speed / yaw rate over the last 6 s of 24. Each model's radius error against MuJoCo's, in %: "
+        "(17) with the paper's worst-case Ipz; (17) with the pose's Ipz (MuJoCo's bodies); the exact steady turn "
+        "(`analytic.exact_steady_turn` at the measured speed and lean) with no vertical momentum (the paper's "
+        "assumption) and with the robot's own, H (MuJoCo's mj_subtreeAngmom about the ball centre, as a share of "
+        "I0 ω sin θ). tilt_command_exact: the tilt command the exact model solves for to hold that turn (the pose, "
+        "checked against the command given)."
+        + ("" if q else " fine_pct: MuJoCo's own radius at half the step, against the table's (its convergence).")
+        + "\n\n"
+        + _md_table(grid)
+        + f"\n\nThe exact model with the robot's momentum is within **{worst:.3f} %** of MuJoCo's steady radius in "
+        "every cell; the largest errors are where the nutation the 6 s average leaves is largest (lean_ptp).\n\n"
+        "![The exact steady turn](exact_turn.png)"
+    )
+    print(sections[-1], flush=True)
+
+    tr_rows, tr_series = transients()
+    plot_transients(tr_series, args.out / "transients.png")
+    results["transients"] = tr_rows
+    sections.append(
+        "## 9. Transients: the precession rate through two manoeuvres\n\n"
+        "The free robot on a point contact (μ = 1): from rest at drive 0.5 with the tilt command 0.6 held from the start "
+        "(the paper's (14)–(15) case, as near as a free robot comes: its lean settles as it speeds up), and at drive 0.5 "
+        "a tilt step 0 → 0.6 at 6 s. Both steps set off the nutation of the lean. MuJoCo's yaw rate against (13) "
+        "integrated with Tz = 0 (from rest on a point contact, (15) at every instant) at the measured roll rate and "
+        "lean, with the worst-case Ipz and with the pose's (MuJoCo's bodies), and (38) with the pose's Ipz and the "
+        "momentum accrued (36). Errors in rad/s after the first 0.5 s (measured_rms: the yaw rate's own RMS there, for scale). tz27_*: the friction torque (27) a patch "
+        "would need to hold the kinematic path, at the worst case's peak, with each Ipz.\n\n"
+        + _md_table(tr_rows)
+        + "\n\n![Transients](transients.png)"
+    )
+    print(sections[-1], flush=True)
+
+    budget = slip_budget(speeds=(0.5, 0.9) if q else (0.3, 0.5, 0.7, 0.9))
+    ipz_rig = an.exact_steady_turn(an.ball_speed(1.0, 0.2, ROBOT.radius), 0.2, ROBOT, contact_model="patch")["Ipz"]
+    onset = slip_onset_table(mus=(0.2,) if q else (0.1, 0.2, 0.4, 0.8), ipzs=(ipz_rig,))
+    results["slip_budget"] = {"rows": budget, "rig_onsets": onset}
+    sections.append(
+        "## 10. The slip budget with the exact inertia\n\n"
+        "(27)'s friction torque while the ball accelerates at 1 rad/s² and (35)'s patch diameter (elliptic cone, "
+        "μ = 0.2), with the exact steady turn's Ipz (on a patch: the kinematic path) and with the paper's worst "
+        "case, wherever the pendulum can hold the turn; over_asks_pct: how much more the worst case asks for.\n\n"
+        + _md_table(budget)
+        + f"\n\nThe rig's measured onsets (section 4's manoeuvre) with the exact Ipz at its pose, {ipz_rig:.5f} kg m² "
+        "(against the worst case's rows in section 4):\n\n" + _md_table(onset)
+    )
+    print(sections[-1], flush=True)
+
     head = (
         f"# Does the simulation agree with the paper?\n\nProduced by `python -m gimball_env.validation` "
         f"({'--quick, ' if q else ''}{time.time() - t0:.0f} s on 2 cores); numbers in results.json.\n"
     )
     atomic_write_text(args.out / "results.md", head + "\n\n".join(sections) + "\n")
     atomic_write_text(args.out / "results.json", json.dumps(results, indent=1, default=float))
-    print(f"\nwrote {args.out / 'results.md'}, results.json, figure5.png, figure6.png in {time.time() - t0:.0f} s")
+    print(
+        f"\nwrote {args.out / 'results.md'}, results.json, figure5.png, figure6.png, exact_turn.png, transients.png in {time.time() - t0:.0f} s"
+    )
 
 
 cli = console_entry(main)  # the console script (pyproject.toml)

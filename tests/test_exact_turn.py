@@ -17,7 +17,9 @@ P = RobotParams()
 I0, I, R = P.shell_axial_inertia, P.shell_transverse_inertia, P.radius
 
 
-@pytest.mark.parametrize("speed, lean, H", [(0.5, 0.1, 0.0), (0.9, 0.3, 0.0), (0.4, 0.7, 0.0), (0.8, 0.2, -4e-4), (0.8, -0.2, 4e-4)])
+@pytest.mark.parametrize(
+    "speed, lean, H", [(0.5, 0.1, 0.0), (0.9, 0.3, 0.0), (0.4, 0.7, 0.0), (0.8, 0.2, -4e-4), (0.8, -0.2, 4e-4)]
+)
 def test_the_exact_turn_is_15_and_17_with_the_poses_inertia(speed, lean, H):
     """Its precession is (15) (with the momentum it is given, (38)) and its radius (17), evaluated
     here from the paper's J = I cos^2 + I0 sin^2 + Ipz with the Ipz of its own pose, written out:
@@ -36,6 +38,28 @@ def test_the_exact_turn_is_15_and_17_with_the_poses_inertia(speed, lean, H):
     assert t["residual"] < 1e-9
     mirror = an.exact_steady_turn(speed, -lean, vertical_momentum=-H)
     assert mirror["radius"] == pytest.approx(-t["radius"], rel=1e-9) and mirror["side"] == pytest.approx(-t["side"])
+
+
+@pytest.mark.parametrize("speed, lean, H", [(0.8, 0.2, 0.0), (0.5, 0.5, -3e-4), (0.3, 0.9, 2e-4)])
+def test_the_side_balance_is_41_written_out(speed, lean, H):
+    """GimBall's pendulum (no offsets) swings 0 in the steady turn and hangs at phi = side - lean
+    from the vertical, where (41), written out here as a scalar from the paper's symbols, holds:
+    m_p g l sin(phi) = Omega [(I0 omega - (I0 - I) Omega sin) cos + m_p l^2 Omega sin(phi) cos(phi)
+    + M R v - m_p l (R Omega sin(phi) + v cos(phi))], and its Ipz is (40)'s Ip + I_yoke +
+    m_p l^2 sin^2(phi). The model solves (39) as vectors; the two agree to rounding (1e-12 N m,
+    1e-15 kg m^2)."""
+    t = an.exact_steady_turn(speed, lean, vertical_momentum=H)
+    mp, l, M = P.pendulum_mass, P.pendulum_length, P.total_mass
+    omega, Om, phi = speed / (R * math.cos(lean)), t["precession_rate"], t["side"] - lean
+    assert abs(t["swing"]) < 1e-12 and 0 < phi < math.pi / 2
+    rhs = Om * (
+        (I0 * omega - (I0 - I) * Om * math.sin(lean)) * math.cos(lean)
+        + mp * l * l * Om * math.sin(phi) * math.cos(phi)
+        + M * R * speed
+        - mp * l * (R * Om * math.sin(phi) + speed * math.cos(phi))
+    )
+    assert mp * 9.81 * l * math.sin(phi) == pytest.approx(rhs, abs=1e-12)
+    assert t["Ipz"] == pytest.approx(P.pendulum_inertia + YOKE_INERTIA + mp * l * l * math.sin(phi) ** 2, abs=1e-15)
 
 
 def test_the_patch_turn_is_the_kinematic_one():

@@ -233,10 +233,21 @@ def test_quick_validation_run_writes_what_it_measured(tmp_path):
     point, patch = res["free_robot"]
     assert abs(point["vs_prediction"]) <= 0.03 and abs(patch["vs_prediction"]) <= 0.01
     assert res["lean_limit"]["speed"] == pytest.approx(1.05, rel=0.05)  # tests/test_model_physics.py
-    for header in ("## 1.", "## 2.", "## 3.", "## 4.", "## 5.", "## 6.", "## 7."):
+    # beyond the paper: the exact turn within the issue's 0.1 % (tests/test_exact_turn.py) and
+    # the tilt command it solves for within 0.02 of the one given; (17) with the pose off by more
+    for r in res["exact_turn"]:
+        assert abs(r["exact_pct"]) <= 0.1 and r["tilt_command_exact"] == pytest.approx(r["tilt"], abs=0.02)
+        assert abs(r["eq17_pose_pct"]) > 3 * abs(r["exact_pct"])
+    for r in res["transients"]:  # (38) follows the transients closer than (13) with the worst case
+        assert r["eq38_rms"] < r["eq13_pose_rms"] < r["eq13_worst_rms"]
+    # the worst case asks (27) for more torque everywhere (its Ipz is the largest a pose can have)
+    assert all(r["over_asks_pct"] > 0 for r in res["slip_budget"]["rows"])
+    for r in res["slip_budget"]["rig_onsets"]:  # the rig's onset with the exact Ipz, as section 4's
+        assert abs(r["vs_elliptic"]) <= 0.01
+    for header in ("## 1.", "## 2.", "## 3.", "## 4.", "## 5.", "## 6.", "## 7.", "## 8.", "## 9.", "## 10."):
         assert header in md
     assert f"**{res['lean_limit']['speed']:.2f} m/s**" in md
-    for png in ("figure5.png", "figure6.png"):
+    for png in ("figure5.png", "figure6.png", "exact_turn.png", "transients.png"):
         assert (tmp_path / png).stat().st_size > 10_000
 
 

@@ -62,6 +62,21 @@ def test_the_side_balance_is_41_written_out(speed, lean, H):
     assert t["Ipz"] == pytest.approx(P.pendulum_inertia + YOKE_INERTIA + mp * l * l * math.sin(phi) ** 2, abs=1e-15)
 
 
+def test_a_slow_turn_is_the_paper_with_the_pendulum_on_the_axis():
+    """The paper's limit: rolling slowly, the moments (41) asks the pendulum to hold vanish as
+    omega^2, so it hangs on the vertical through the ball centre (phi -> 0) and the exact turn is
+    (17) with Ipz = Ip + I_yoke, the pendulum's mass on the axis adding nothing about the vertical.
+    At 1 cm/s phi is ~1e-4 rad, so Ipz is within m l^2 phi^2 ~ 1e-10 of it and the radius within
+    1e-8. (The shell alone, no pendulum, has no steady turn at a lean: nothing would hold it; it
+    is (38)'s Ipz = 0.)"""
+    t = an.exact_steady_turn(0.01, 0.2)
+    assert abs(t["side"] - 0.2) < 1e-3  # the side angle is the lean: the pendulum straight down
+    assert t["Ipz"] == pytest.approx(P.pendulum_inertia + YOKE_INERTIA, abs=1e-9)
+    assert t["radius"] == pytest.approx(
+        an.dynamic_path_radius(0.2, R, I, I0, P.pendulum_inertia + YOKE_INERTIA), rel=1e-8
+    )
+
+
 def test_the_patch_turn_is_the_kinematic_one():
     """On a patch that holds (no spin) the precession is (3)'s omega sin(theta) and the radius
     (6)'s R / tan(theta) (rel 1e-12: rounding); in the steady turn the floor then needs no

@@ -144,6 +144,44 @@ def _turn_balance(omega, theta, Omega, swing, side, robot: RobotParams, g=GRAVIT
     )
 
 
+def _steady_pose(omega, theta, robot: RobotParams, contact_model: str, momentum: float, speed, lean):
+    """(swing, side, Omega) of the left turn at roll rate ``omega`` and lean ``theta`` > 0 with
+    vertical momentum ``momentum`` (the paper's sign): (39)'s x component and the drive hinge's
+    balance, with (38) on a point contact or (3) on a patch, solved from several hanging angles;
+    the pose nearest hanging straight down of those with the pendulum below the axle.
+    ``speed``, ``lean``: the caller's, for the error where the pendulum cannot hold the turn."""
+    from scipy.optimize import fsolve
+
+    I0, I = robot.shell_axial_inertia, robot.shell_transverse_inertia
+    kinematic = omega * math.sin(theta)
+
+    def equations(x):
+        swing, side, Omega = x
+        if contact_model == "patch":
+            Omega = kinematic
+        whole, upper, _, H, *_ = _turn_balance(omega, theta, Omega, swing, side, robot)
+        third = (-H[2] - momentum) if contact_model == "point" else x[2] - kinematic
+        return [upper, whole[0], third]
+
+    found = []
+    for hang in (0.1, 0.4, 0.8, 1.2, 1.5):  # the pendulum's angle from the vertical, towards the turn's inside
+        guess = [0.0, theta + hang, float(dynamic_precession_rate(omega, theta, I, I0, 0.0098))]
+        (swing, side, Omega), _, ok, _ = fsolve(equations, guess, full_output=True, xtol=1e-13)
+        if contact_model == "patch":
+            Omega = kinematic
+        swing, side = (math.remainder(float(x), 2 * math.pi) for x in (swing, side))  # the hinges' angles in (-pi, pi]
+        whole, upper, _, _, r, _, _ = _turn_balance(omega, theta, Omega, swing, side, robot)
+        residual = float(np.max(np.abs(np.append(whole[:2] if contact_model == "patch" else whole, upper))))
+        if ok == 1 and residual < 1e-9 and r[2] < 0:  # converged, with the pendulum below the axle
+            found.append((abs(math.atan2(r[1], -r[2])), swing, side, Omega))
+    if not found:
+        raise ValueError(
+            f"no steady turn at speed {speed!r} m/s and lean {lean!r} rad: the pendulum hanging below the axle "
+            f"cannot hold that lean at that speed (beyond the pendulum's limit, docs/physics.md)"
+        )
+    return min(found)[1:]  # the pose nearest hanging straight down: the one a turn eases into
+
+
 def exact_steady_turn(
     speed, lean, robot: RobotParams = RobotParams(), contact_model: str = "point", vertical_momentum: float = 0.0
 ) -> dict:
@@ -175,8 +213,6 @@ def exact_steady_turn(
     frame (x forward, y left, z up; the world's sign): ``momentum`` (3,), H about the ball centre
     with velocities relative to it, and ``pendulum_centre`` (3,), the pendulum's centre of mass
     off the ball centre (m)."""
-    from scipy.optimize import fsolve
-
     if contact_model not in ("point", "patch"):
         raise ValueError(f"contact_model must be 'point' or 'patch', got {contact_model!r}")
     sign = 1.0 if lean >= 0 else -1.0
@@ -187,33 +223,7 @@ def exact_steady_turn(
         raise ValueError(f"speed must be > 0, got {speed!r}")
     R, I0, I = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia
     omega = float(speed) / (R * math.cos(theta))
-    kinematic = omega * math.sin(theta)
-
-    def equations(x):
-        swing, side, Omega = x
-        if contact_model == "patch":
-            Omega = kinematic
-        whole, upper, _, H, *_ = _turn_balance(omega, theta, Omega, swing, side, robot)
-        third = (-H[2] - sign * vertical_momentum) if contact_model == "point" else x[2] - kinematic
-        return [upper, whole[0], third]
-
-    found = []
-    for hang in (0.1, 0.4, 0.8, 1.2, 1.5):  # the pendulum's angle from the vertical, towards the turn's inside
-        guess = [0.0, theta + hang, float(dynamic_precession_rate(omega, theta, I, I0, 0.0098))]
-        (swing, side, Omega), _, ok, _ = fsolve(equations, guess, full_output=True, xtol=1e-13)
-        if contact_model == "patch":
-            Omega = kinematic
-        swing, side = (math.remainder(float(x), 2 * math.pi) for x in (swing, side))  # the hinges' angles in (-pi, pi]
-        whole, upper, floor_torque, H, r, _, tilt_torque = _turn_balance(omega, theta, Omega, swing, side, robot)
-        residual = float(np.max(np.abs(np.append(whole[:2] if contact_model == "patch" else whole, upper))))
-        if ok == 1 and residual < 1e-9 and r[2] < 0:  # converged, with the pendulum below the axle
-            found.append((abs(math.atan2(r[1], -r[2])), swing, side, Omega))
-    if not found:
-        raise ValueError(
-            f"no steady turn at speed {speed!r} m/s and lean {lean!r} rad: the pendulum hanging below the axle "
-            f"cannot hold that lean at that speed (beyond the pendulum's limit, docs/physics.md)"
-        )
-    _, swing, side, Omega = min(found)  # the pose nearest hanging straight down: the one a turn eases into
+    swing, side, Omega = _steady_pose(omega, theta, robot, contact_model, sign * vertical_momentum, speed, lean)
     whole, upper, floor_torque, H, r, _, tilt_torque = _turn_balance(omega, theta, Omega, swing, side, robot)
     residual = float(np.max(np.abs(np.append(whole[:2] if contact_model == "patch" else whole, upper))))
     ipz = YOKE_INERTIA + robot.pendulum_inertia + robot.pendulum_mass * float(r[0] ** 2 + r[1] ** 2)

@@ -695,21 +695,13 @@ def main(argv=None):
     return run_cli("python -m gimball_env.validation", _main, argv)
 
 
-def _main(argv=None):
-    args = build_parser().parse_args(argv)
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"--out: cannot create {args.out}: {e.strerror or e}") from None
-    q = args.quick
-    t0 = time.time()
-    sections, results = [], {}
-
+def _section_figure5(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on figure5 (its numbers into ``results``); ``q``: --quick."""
     f5_rows, f5_runs = figure5(duration=20.0 if q else 100.0, keep_runs=True)
     scaling = figure5_timestep_scaling(duration=20.0 if q else 100.0)
-    plot_figure5(f5_runs, args.out / "figure5.png")
+    plot_figure5(f5_runs, out / "figure5.png")
     results["figure5"], results["figure5_timestep"] = f5_rows, scaling
-    sections.append(
+    return (
         "## 1. Figure 5: lean rig against the dynamic closed form (19–25)\n\n"
         f"h = {RIG_SIM.timestep * 1e3:g} ms, {RIG_SIM.integrator}, solref = 2h, point contact.\n\n"
         + _md_table(f5_rows)
@@ -717,43 +709,53 @@ def _main(argv=None):
         + _md_table(scaling)
         + "\n\n![Figure 5](figure5.png)"
     )
-    print(sections[-1], flush=True)
 
+
+def _section_radius_ratio(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on radius ratio (its numbers into ``results``); ``q``: --quick."""
     rr = radius_ratio_table(thetas=(0.2,) if q else (0.1, 0.2, 0.4))
     results["radius_ratio"] = rr
-    sections.append("## 2. Steady radius ratio r_dynamic / r_kinematic against (18)\n\n" + _md_table(rr))
-    print(sections[-1], flush=True)
+    return "## 2. Steady radius ratio r_dynamic / r_kinematic against (18)\n\n" + _md_table(rr)
 
+
+def _section_patch_to_kinematic(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on patch to kinematic (its numbers into ``results``); ``q``: --quick."""
     pk, ks = patch_to_kinematic()
     results["patch_to_kinematic"] = {"rows": pk, **ks}
-    sections.append(
+    return (
         "## 3. Patch ⇒ kinematic path; d → 0 ⇒ dynamic path (μ = 0.2, lean 0.2)\n\n"
         f"f = 0: dynamic Ω/ω = {ks['k_dynamic']:.6f}; f = 1: kinematic sin θ = {ks['k_kinematic']:.6f}. "
         "A patch that slips during the acceleration keeps pulling the precession towards the kinematic "
         "value afterwards (its torque only stops when the spin does), so f grows with time; "
         "at d → 0 it stays at the dynamic value.\n\n" + _md_table(pk)
     )
-    print(sections[-1], flush=True)
 
+
+def _section_slip_onset(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on slip onset (its numbers into ``results``); ``q``: --quick."""
     so = slip_onset_table(mus=(0.1, 0.2, 0.4, 0.8), ipzs=(0.0,) if q else (0.0, IPZ))
     results["slip_onset"] = so
-    sections.append(
+    return (
         "## 4. Slip onset: smallest patch diameter without spin slip (ω̇ = 1 rad/s² to 1 rad/s, lean 0.2)\n\n"
         "Measured by bisection on the rig (slip = the contact reaches MuJoCo's elliptic friction cone), "
         "against the elliptic boundary and the paper's linear (35).\n\n" + _md_table(so)
     )
-    print(sections[-1], flush=True)
 
+
+def _section_figure6(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on figure6 (its numbers into ``results``); ``q``: --quick."""
     speeds, curves, points = figure6_data(simulate_speeds=(0.5,) if q else (0.3, 0.6, 0.9))
-    plot_figure6(speeds, curves, points, args.out / "figure6.png")
+    plot_figure6(speeds, curves, points, out / "figure6.png")
     results["figure6_points"] = points
-    sections.append(
+    return (
         "## 5. Figure 6: necessary patch diameter against speed\n\n"
         + _md_table(points)
         + "\n\n![Figure 6](figure6.png)"
     )
-    print(sections[-1], flush=True)
 
+
+def _section_free_robot(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on free robot (its numbers into ``results``); ``q``: --quick."""
     fr = [free_robot(ContactParams("point", 0.5)), free_robot(ContactParams("patch", 0.5, 0.02))]
     for r in fr:
         r["vs_prediction"] = (
@@ -761,7 +763,7 @@ def _main(argv=None):
         )
     results["free_robot"] = fr
     pt, pa = fr
-    sections.append(
+    return (
         "## 6. The free robot (full GimBall model), drive 0.5, tilt 0.6\n\n"
         "Constant drive and tilt commands: the motor's back-EMF holds the speed and the servo the pendulum's side "
         "angle; the lean settles (a small nutation remains, lean_ptp). Radius = speed / yaw rate over the last 6 s.\n\n"
@@ -776,11 +778,13 @@ def _main(argv=None):
         "tests/test_validation.py); the pose's Ipz itself is exact. Patch: the radius is {100 * pa['vs_prediction']:+.3f} % from the kinematic R/tan(lean) (6). "
         "The rolling constraint (10) holds in both (last column)."
     )
-    print(sections[-1], flush=True)
 
+
+def _section_lean_limit(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on lean limit (its numbers into ``results``); ``q``: --quick."""
     v_lim, lim_rows = lean_limit_speed()
     results["lean_limit"] = {"speed": v_lim, "rows": lim_rows}
-    sections.append(
+    return (
         "## 7. Top speed on a 0.2 rad lean: the pendulum's limit\n\n"
         "Steady open-loop turns at full tilt (μ = 1) from rest, averaged over the last 5 s of 16 s: the "
         "steady lean falls with speed, the pendulum's m g l holding less gyroscopic lean.\n\n"
@@ -788,17 +792,19 @@ def _main(argv=None):
         + f"\n\nThe lean falls through 0.2 rad at **{v_lim:.2f} m/s** (linear between the bracketing "
         "commands; the paper: about 1.05 m/s, read off its plot)."
     )
-    print(sections[-1], flush=True)
 
+
+def _section_exact_turn(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on exact turn (its numbers into ``results``); ``q``: --quick."""
     grid = exact_turn_grid(
         drives=(0.45,) if q else (0.3, 0.45, 0.6),
         tilts=(0.5, 1.0) if q else (0.25, 0.5, 0.75, 1.0),
         fine=None if q else SimParams(timestep=SimParams().timestep / 2),
     )
-    plot_exact_turn(grid, args.out / "exact_turn.png")
+    plot_exact_turn(grid, out / "exact_turn.png")
     results["exact_turn"] = grid
     worst = max(abs(r["exact_pct"]) for r in grid)
-    sections.append(
+    return (
         "## 8. Beyond the paper: the exact steady turn (39)–(41) on the free robot\n\n"
         "The free robot on a point contact (μ = 1) from rest at each drive command, the tilt command eased in over "
         "3–11 s; radius = speed / yaw rate over the last 6 s of 24. Each model's radius error against MuJoCo's, in %: "
@@ -814,12 +820,14 @@ def _main(argv=None):
         "every cell; the largest errors are where the nutation the 6 s average leaves is largest (lean_ptp).\n\n"
         "![The exact steady turn](exact_turn.png)"
     )
-    print(sections[-1], flush=True)
 
+
+def _section_transients(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on transients (its numbers into ``results``); ``q``: --quick."""
     tr_rows, tr_series = transients()
-    plot_transients(tr_series, args.out / "transients.png")
+    plot_transients(tr_series, out / "transients.png")
     results["transients"] = tr_rows
-    sections.append(
+    return (
         "## 9. Transients: the precession rate through two manoeuvres\n\n"
         "The free robot on a point contact (μ = 1): from rest at drive 0.5 with the tilt command 0.6 held from the start "
         "(the paper's (14)–(15) case, as near as a free robot comes: its lean settles as it speeds up), and at drive 0.5 "
@@ -831,13 +839,15 @@ def _main(argv=None):
         + _md_table(tr_rows)
         + "\n\n![Transients](transients.png)"
     )
-    print(sections[-1], flush=True)
 
+
+def _section_slip_budget(q: bool, out: Path, results: dict) -> str:
+    """results.md's section on slip budget (its numbers into ``results``); ``q``: --quick."""
     budget = slip_budget(speeds=(0.5, 0.9) if q else (0.3, 0.5, 0.7, 0.9))
     ipz_rig = an.exact_steady_turn(an.ball_speed(1.0, 0.2, ROBOT.radius), 0.2, ROBOT, contact_model="patch")["Ipz"]
     onset = slip_onset_table(mus=(0.2,) if q else (0.1, 0.2, 0.4, 0.8), ipzs=(ipz_rig,))
     results["slip_budget"] = {"rows": budget, "rig_onsets": onset}
-    sections.append(
+    return (
         "## 10. The slip budget with the exact inertia\n\n"
         "(27)'s friction torque while the ball accelerates at 1 rad/s² and (35)'s patch diameter (elliptic cone, "
         "μ = 0.2), with the exact steady turn's Ipz (on a patch: the kinematic path) and with the paper's worst "
@@ -846,7 +856,34 @@ def _main(argv=None):
         + f"\n\nThe rig's measured onsets (section 4's manoeuvre) with the exact Ipz at its pose, {ipz_rig:.5f} kg m² "
         "(against the worst case's rows in section 4):\n\n" + _md_table(onset)
     )
-    print(sections[-1], flush=True)
+
+
+SECTIONS = (
+    _section_figure5,
+    _section_radius_ratio,
+    _section_patch_to_kinematic,
+    _section_slip_onset,
+    _section_figure6,
+    _section_free_robot,
+    _section_lean_limit,
+    _section_exact_turn,
+    _section_transients,
+    _section_slip_budget,
+)  # results.md's sections, in order
+
+
+def _main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"--out: cannot create {args.out}: {e.strerror or e}") from None
+    q = args.quick
+    t0 = time.time()
+    sections, results = [], {}
+    for section in SECTIONS:
+        sections.append(section(q, args.out, results))
+        print(sections[-1], flush=True)
 
     head = (
         f"# Does the simulation agree with the paper?\n\nProduced by `python -m gimball_env.validation` "

@@ -817,7 +817,10 @@ def _section_exact_turn(q: bool, out: Path, results: dict) -> str:
         + "\n\n"
         + _md_table(grid)
         + f"\n\nThe exact model with the robot's momentum is within **{worst:.3f} %** of MuJoCo's steady radius in "
-        "every cell; the largest errors are where the nutation the 6 s average leaves is largest (lean_ptp).\n\n"
+        "every cell; the largest errors are where the nutation the 6 s average leaves is largest (lean_ptp). Each "
+        "model's error in the precession rate is its radius error's, opposite in sign to first order (both at the measured speed: "
+        "r_model / r_MuJoCo = Ω_MuJoCo / Ω_model)."
+        "\n\n"
         "![The exact steady turn](exact_turn.png)"
     )
 

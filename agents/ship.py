@@ -107,6 +107,24 @@ def _candidate(run: Path, dest: Path, model: str = "best") -> tuple[Path, dict]:
     return run / run_files(run, model)[0], config
 
 
+def training_seed(config: dict) -> int | None:
+    """The training seed of a run from its config: a resumed attempt's own seed is its origin's
+    plus the steps it resumed at (agents.training), so the origin's, following ``resumed_from``
+    back through the attempts (paths relative to the checkout, or absolute) while their configs
+    are there."""
+    root = Path(__file__).resolve().parent.parent
+    for _ in range(100):  # (a chain of resumes is short; a cycle cannot be)
+        origin = config.get("resumed_from")
+        if not origin:
+            break
+        model = Path(origin) if Path(origin).is_absolute() else root / origin
+        folder = model.parent if model.suffix == ".zip" else model
+        if not (folder / "config.yml").is_file():
+            return None  # (the origin's folder is gone: its seed is not known here)
+        config = read_yaml(folder / "config.yml", "config")
+    return config.get("seed")
+
+
 def rank(rows: list[dict]) -> int:
     """The run to ship: the highest validation success rate, ties broken by mean return."""
     return max(range(len(rows)), key=lambda i: (rows[i]["success"], rows[i]["return_mean"]))
@@ -141,7 +159,7 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str
         rows.append(
             {
                 "run": shown,
-                "seed": config.get("seed"),
+                "seed": training_seed(config),
                 "success": round(score["success"], 4),
                 "return_mean": round(score["return"], 2),
                 "episodes": score["episodes"],

@@ -474,3 +474,25 @@ def test_slow_down_figure_draws_the_robust_policies_episodes(tmp_path, monkeypat
     report.slow_down_figure(tmp_path / "slow.png")
     assert runs == [1.0, 0.2, 0.05, 0.05]
     assert (tmp_path / "slow.png").stat().st_size > 10_000
+
+
+def test_a_resumed_runs_training_seed_is_its_origins(tmp_path):
+    """agents.ship's selection table names each competing run by its training seed. A resumed
+    attempt's config holds the seed its envs were reseeded with (its origin's plus the steps it
+    resumed at: agents.training), so the seed is followed back through ``resumed_from``: two
+    resumes of seed 3 are seed 3 (a run that showed 588905 for seed 1 before); an origin whose
+    folder is gone gives None, not a wrong seed."""
+    import yaml
+
+    from agents.ship import training_seed
+
+    def attempt(name, config):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "config.yml").write_text(yaml.safe_dump(config))
+        return str(tmp_path / name / "GimBallFast-v3.zip")
+
+    first = attempt("a_1", {"seed": 3})
+    second = attempt("a_2", {"seed": 3 + 1000, "resumed_from": first, "resumed_at_timesteps": 1000})
+    third = {"seed": 3 + 1000 + 5000, "resumed_from": second, "resumed_at_timesteps": 5000}
+    assert training_seed(third) == 3 and training_seed({"seed": 7}) == 7
+    assert training_seed({"seed": 99, "resumed_from": str(tmp_path / "gone" / "m.zip")}) is None

@@ -125,6 +125,16 @@ class Floor:
         self.mu_now[sel] = rows[:, 0]
         self.torsion_now[sel] = np.where(self.models[sel] == "patch", rows[:, 2], 0.0)
 
+    def moved(self, sel, x, y):
+        """The floor robots ``sel`` had in their step's last substeps, (mu, torsion, zone) arrays (what
+        the slip measures read); then :meth:`locate` the one under them now, at (x, y)."""
+        passed = self.mu_now[sel], self.torsion_now[sel], self.zone_now[sel]
+        if not self.zoned:  # (the floor does not change under them)
+            return passed
+        passed = tuple(a.copy() for a in passed)
+        self.locate(sel, x, y)
+        return passed
+
     def friction_at(self, i: int, points) -> np.ndarray:
         """The floor's friction at ``points`` (m, 2) for robot ``i``, by :meth:`locate`'s rule: the
         lowest-mu zone that contains a point, else the episode's floor (a map of the floor, for

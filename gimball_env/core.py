@@ -22,6 +22,7 @@ order the single env always drew them), the owner writes that state and runs
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -444,6 +445,93 @@ def terminated(task: TaskParams, cross, lean, swing, progress, end):
     )
 
 
+class _Place(NamedTuple):
+    """Robots' place on their paths after a step (arrays over them): the closest sample ``index`` and
+    its ``flat`` column in the PathTable, the ``progress`` and ``cross`` / ``heading`` errors and
+    curvature ``kappa`` there, the reference's ``cursor`` and distance ``ref_d`` at the step's time,
+    the profile's speed at the robot ``ref_v`` and the speed the reward asks, ``asked``."""
+
+    index: np.ndarray
+    progress: np.ndarray
+    cross: np.ndarray
+    heading: np.ndarray
+    kappa: np.ndarray
+    flat: np.ndarray
+    cursor: np.ndarray
+    ref_d: np.ndarray
+    ref_v: np.ndarray
+    asked: np.ndarray
+
+
+class _Where(NamedTuple):
+    """What the reward and the termination read of a step's place on the path (one robot's numbers
+    or a batch's arrays): progress now and ``before`` the step, the path's ``end``, the progress at
+    the reset ``start``, the step's count since it ``steps``."""
+
+    progress: object
+    ref_v: object
+    asked: object
+    ref_d: object
+    before: object
+    end: object
+    start: object
+    steps: object
+
+
+class _Contact(NamedTuple):
+    """The floor under a step: ``mu_c``, ``torsion_c``, ``zone_c`` of its last substeps (the slip
+    measures'), the episode's base friction ``mu``, the contact ``models`` and the ball's ``radius``."""
+
+    mu_c: object
+    torsion_c: object
+    zone_c: object
+    mu: object
+    models: object
+    radius: object
+
+
+def _info(k, obs, terms, measured, where, path_speed, contact, bad) -> dict:
+    """A step's info (in INFO_FIELDS' order) from its kinematics, observation terms, reward
+    ``terms``, the contact's ``measured`` (slip speed, spin, cone / torsion / friction usage,
+    normal force, airborne, slipping), its place and its floor."""
+    slip_speed, spin, cone, tors, usage, fn, airborne, slipping = measured
+    cos_h = obs["cos_heading_error"]
+    return {
+        "reward_cross_track": terms[0],
+        "reward_heading": terms[1],
+        "reward_progress": terms[2],
+        "reward_slip": terms[3],
+        "reward_spin": terms[4],
+        "reward_ctrl": terms[5],
+        "reward_lag": terms[6],
+        "reward_termination": terms[7],
+        "slip_speed": slip_speed,
+        "spin_slip": spin,
+        "cone_usage": cone,
+        "torsion_usage": tors,
+        "friction_usage": usage,
+        "normal_force": fn,
+        "airborne": airborne,
+        "slipping": slipping,
+        "cross_track_error": obs["cross_track_error"],
+        "path_curvature": obs["path_curvature"],
+        "heading_error": arctan2(obs["sin_heading_error"], cos_h),
+        "progress": where.progress,
+        "path_speed": path_speed,
+        "speed": hypot(k["v0"], k["v1"]),
+        "lean": k["lean"],
+        "x_position": k["x"],
+        "y_position": k["y"],
+        "friction": contact.mu,
+        "floor_friction": contact.mu_c,
+        "friction_zone": contact.zone_c,
+        "contact_model": contact.models,
+        "reference_speed": where.ref_v,
+        "reference_distance": where.ref_d,
+        "sim_unstable": bad,
+    }
+
+
 class Tasks:
     """The task state of ``n`` robots on one compiled GimBall ``model`` (see the module doc).
 
@@ -608,15 +696,54 @@ class Tasks:
             sel = rows = np.asarray(ids, dtype=np.int64)
         self.steps[sel] += 1
         k = kinematics(qpos.T, qvel.T, self.qd, self.vd, self.qt, self.vt)
-        # the floor the contact had in the step's last substeps (the slip measures'), then the one under it now
         floor = self.floor
-        mu_c, torsion_c, zone_c = floor.mu_now[sel], floor.torsion_now[sel], floor.zone_now[sel]
-        if floor.zoned:
-            mu_c, torsion_c, zone_c = mu_c.copy(), torsion_c.copy(), zone_c.copy()
-            floor.locate(sel, k["x"], k["y"])
+        mu_c, torsion_c, zone_c = floor.moved(sel, k["x"], k["y"])
         good = ~bad
         t = self.steps[sel] * self.dt
         self.tracking.grow_near(sel, rows, t, good)  # a growing path is extended before the robot nears its end
+        place, ahead, fa = self._place(sel, rows, k, t)
+        any_bad = not good.all()
+        kept = self.prev_action[sel].copy() if any_bad else None
+        self.prev_action[sel] = actions
+        obs, terms = self._observation(
+            k, place.cross, place.heading, place.kappa, ahead[0].T, ahead[1].T, fa, actions.T, floor.mu_now[sel]
+        )
+        tracking = self.tracking
+        where = _Where(
+            place.progress,
+            place.ref_v,
+            place.asked,
+            place.ref_d,
+            tracking.progress[sel],
+            tracking.end[sel],
+            tracking.start[sel],
+            self.steps[sel],
+        )
+        contact = _Contact(mu_c, torsion_c, zone_c, floor.friction[sel], floor.models[sel], self.robots.radius_of(sel))
+        reward, term, info, phi = self._outcome(
+            k, terms, where, contact, actions[:, 0], actions[:, 1], sensordata.T, bad, rows, self.lag_phi[sel]
+        )
+        if self.disturbances.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
+            good_rows = np.flatnonzero(good)
+            obs[good_rows] = self.disturbances.noisy(rows[good_rows], obs[good_rows])
+        limit = self.time_limit_steps
+        truncated = np.zeros(len(ids), dtype=bool) if limit is None else self.steps[sel] >= limit
+        if not any_bad:
+            self._keep(sel, place, phi, obs)
+        else:  # the unstable robots keep their task state; their rows are the last finite ones
+            good_rows = np.flatnonzero(good)
+            phi = np.broadcast_to(phi, len(rows))[good_rows]
+            self._keep(rows[good_rows], _Place(*(a[good_rows] for a in place)), phi, obs[good_rows])
+            bad_rows = np.flatnonzero(bad)
+            b = rows[bad_rows]
+            self.prev_action[b] = kept[bad_rows]
+            obs[bad_rows] = self.last_obs[b]
+            reward[bad_rows], term[bad_rows], truncated[bad_rows] = 0.0, False, True
+        return obs, reward, term, truncated, info
+
+    def _place(self, sel, rows, k, t):
+        """Robots ``rows``' place on their paths after a step (a :class:`_Place` of arrays), with the
+        preview points ahead (x, y rows) and, with ``observe_floor_ahead``, the friction there."""
         table = self.tracking.table
         index, progress, cross, heading, kappa, flat = table.locate(
             rows, k["x"], k["y"], self.tracking.hint[sel], 15, self.tracking.locate_ahead
@@ -628,66 +755,17 @@ class Tasks:
         floor_ahead = self.task.observe_floor_ahead
         at = table.ahead(rows, index, PREVIEW_OFFSETS_ARRAY)  # the preview points' columns, once
         look = table.row(("x", "y", "mu") if floor_ahead else ("x", "y"), at)
-        ahead = look[:2]
-        fa = look[2].T if floor_ahead else None
-        any_bad = not good.all()
-        kept = self.prev_action[sel].copy() if any_bad else None
-        self.prev_action[sel] = actions
-        obs, terms = self._observation(
-            k, cross, heading, kappa, ahead[0].T, ahead[1].T, fa, actions.T, floor.mu_now[sel]
-        )
-        reward, term, info, phi = self._outcome(
-            k,
-            terms,
-            progress,
-            ref_v,
-            asked,
-            ref_d,
-            actions[:, 0],
-            actions[:, 1],
-            self.tracking.progress[sel],
-            self.tracking.end[sel],
-            sensordata.T,
-            mu_c,
-            torsion_c,
-            zone_c,
-            floor.friction[sel],
-            floor.models[sel],
-            bad,
-            self.robots.radius_of(sel),
-            self.tracking.start[sel],
-            self.steps[sel],
-            rows,
-            self.lag_phi[sel],
-        )
-        if self.disturbances.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
-            good_rows = np.flatnonzero(good)
-            obs[good_rows] = self.disturbances.noisy(rows[good_rows], obs[good_rows])
-        if self.time_limit_steps is None:
-            truncated = np.zeros(len(ids), dtype=bool)
-        else:
-            truncated = self.steps[sel] >= self.time_limit_steps
-        if not any_bad:
-            self.tracking.hint[sel], self.tracking.ref_cursor[sel] = index, cursor
-            self.tracking.targets[sel] = table.row(("x", "y"), flat).T
-            self.tracking.progress[sel] = progress
-            self.lag_phi[sel] = phi
-            self.last_obs[sel] = obs
-        else:  # the unstable robots keep their task state; their rows are the last finite ones
-            rows_bad, rows_good = np.flatnonzero(bad), np.flatnonzero(good)
-            g = rows[rows_good]
-            self.tracking.hint[g], self.tracking.ref_cursor[g] = index[rows_good], cursor[rows_good]
-            self.tracking.targets[g] = table.row(("x", "y"), flat[rows_good]).T
-            self.tracking.progress[g] = progress[rows_good]
-            self.lag_phi[g] = np.broadcast_to(phi, len(rows))[rows_good]
-            self.last_obs[g] = obs[rows_good]
-            b = rows[rows_bad]
-            self.prev_action[b] = kept[rows_bad]
-            obs[rows_bad] = self.last_obs[b]
-            reward[rows_bad] = 0.0
-            term[rows_bad] = False
-            truncated[rows_bad] = True
-        return obs, reward, term, truncated, info
+        place = _Place(index, progress, cross, heading, kappa, flat, cursor, ref_d, ref_v, asked)
+        return place, look[:2], look[2].T if floor_ahead else None
+
+    def _keep(self, where, place, phi, obs) -> None:
+        """Store the task state of the robots ``where`` (a slice or indices) after a good step."""
+        tracking = self.tracking
+        tracking.hint[where], tracking.ref_cursor[where] = place.index, place.cursor
+        tracking.targets[where] = tracking.table.row(("x", "y"), place.flat).T
+        tracking.progress[where] = place.progress
+        self.lag_phi[where] = phi
+        self.last_obs[where] = obs
 
     def step_one(self, action, qpos, qvel, sensordata, bad: bool):
         """:meth:`step` of a single robot (``single=True``) on Python floats: ``action`` (drive,
@@ -706,136 +784,71 @@ class Tasks:
             floor.locate(_ONE, np.array([k["x"]]), np.array([k["y"]]))
         steps = int(self.steps[0])
         t = steps * self.dt
-        if self.tracking.grows[0]:
-            self.tracking.grow(0, t)
-        path, prof = self.tracking.paths[0], self.tracking.profiles[0]
-        pp = path.locate((k["x"], k["y"]), int(self.tracking.hint[0]), ahead=self.tracking.locate_ahead)
-        cursor, ref_d = prof.advance(int(self.tracking.ref_cursor[0]), t)
+        tracking = self.tracking
+        if tracking.grows[0]:
+            tracking.grow(0, t)
+        path, prof = tracking.paths[0], tracking.profiles[0]
+        pp = path.locate((k["x"], k["y"]), int(tracking.hint[0]), ahead=tracking.locate_ahead)
+        cursor, ref_d = prof.advance(int(tracking.ref_cursor[0]), t)
         ref_v = prof.speeds[pp.index]
         asked = prof.speeds[cursor] if self.task.reward_speed == "schedule" else ref_v
-        ax, ay, fa = self.tracking.look_ahead(0, pp.index)
+        ax, ay, fa = tracking.look_ahead(0, pp.index)
         obs, terms = self._observation(
             k, pp.cross_track, pp.heading, pp.curvature, ax, ay, fa, action, float(floor.mu_now[0])
         )
-        reward, term, info, phi = self._outcome(
-            k,
-            terms,
+        where = _Where(
             pp.progress,
             ref_v,
             asked,
             ref_d,
-            action[0],
-            action[1],
-            float(self.tracking.progress[0]),
-            float(self.tracking.end[0]),
-            sensordata.tolist(),
-            mu_c,
-            torsion_c,
-            zone_c,
-            float(floor.friction[0]),
-            floor.models[0],
-            False,
-            self.robots.radius if self.robots.radii is None else float(self.robots.radii[0]),
-            float(self.tracking.start[0]),
+            float(tracking.progress[0]),
+            float(tracking.end[0]),
+            float(tracking.start[0]),
             steps,
-            (0,),
-            float(self.lag_phi[0]),
+        )
+        radius = self.robots.radius if self.robots.radii is None else float(self.robots.radii[0])
+        contact = _Contact(mu_c, torsion_c, zone_c, float(floor.friction[0]), floor.models[0], radius)
+        reward, term, info, phi = self._outcome(
+            k, terms, where, contact, action[0], action[1], sensordata.tolist(), False, (0,), float(self.lag_phi[0])
         )
         if self.disturbances.noise is not None:
             obs = self.disturbances.noisy([0], obs[None])[0]
         self.prev_action[0] = action
-        self.tracking.hint[0], self.tracking.ref_cursor[0], self.tracking.progress[0] = pp.index, cursor, pp.progress
+        tracking.hint[0], tracking.ref_cursor[0], tracking.progress[0] = pp.index, cursor, pp.progress
         self.lag_phi[0] = phi
-        self.tracking.targets[0] = path.points[pp.index]
+        tracking.targets[0] = path.points[pp.index]
         self.last_obs[0] = obs
         truncated = self.time_limit_steps is not None and steps >= self.time_limit_steps
         return obs, reward, term, truncated, info  # Python numbers throughout (tests/test_env.py)
 
-    def _outcome(
-        self,
-        k,
-        obs,
-        progress,
-        ref_v,
-        asked,
-        ref_d,
-        drive,
-        tilt,
-        progress_before,
-        end,
-        sensors,
-        mu_c,
-        torsion_c,
-        zone_c,
-        mu,
-        models,
-        bad,
-        radius,
-        start,
-        steps,
-        rows,
-        phi_before,
-    ):
+    def _outcome(self, k, obs, where, contact, drive, tilt, sensors, bad, rows, phi_before):
         """(reward, terminated, info, lag potential) of a step from its kinematics ``k``, observation terms
-        ``obs`` and path progress: the task's reward, termination and info, one robot's numbers
-        or a batch's arrays alike (``sensors``: sensordata indexed by sensor, its rows for a
-        batch; ``mu_c``, ``torsion_c``, ``zone_c``: the floor of the step's last substeps;
-        ``start``: the progress at the reset, ``steps``: this step's count since it, ``rows``:
-        the robots' indices, ``phi_before``: their lag potentials before the step, Tasks.lag_step)."""
+        ``obs``, its place on the path ``where`` (:class:`_Where`) and the floor under it ``contact``
+        (:class:`_Contact`): the task's reward, termination and info, one robot's numbers or a
+        batch's arrays alike (``sensors``: sensordata indexed by sensor, its rows for a batch;
+        ``rows``: the robots' indices, ``phi_before``: their lag potentials before the step, Tasks.lag_step)."""
         task = self.task
-        path_speed = (progress - progress_before) / self.dt
+        progress = where.progress
+        path_speed = (progress - where.before) / self.dt
         w = k["w"]
-        slip_speed, spin = contact_slip(k["v0"], k["v1"], w[0], w[1], w[2], radius)
-        cross, cos_h, kappa = obs["cross_track_error"], obs["cos_heading_error"], obs["path_curvature"]
+        slip_speed, spin = contact_slip(k["v0"], k["v1"], w[0], w[1], w[2], contact.radius)
+        cross, cos_h = obs["cross_track_error"], obs["cos_heading_error"]
         slipping = slip_speed > SLIP_SPEED_THRESHOLD
-        term = terminated(task, cross, k["lean"], k["swing"], progress, end)
-        early = term & (progress < end)  # (not at the path's end: the task done)
-        lag, phi = self.lag_step(ref_d, progress - start, steps, early, bad, rows, phi_before)
-        rest = maximum(task.horizon_steps - steps, 0) * 1.0  # the steps after this one to the horizon
+        term = terminated(task, cross, k["lean"], k["swing"], progress, where.end)
+        early = term & (progress < where.end)  # (not at the path's end: the task done)
+        lag, phi = self.lag_step(where.ref_d, progress - where.start, where.steps, early, bad, rows, phi_before)
+        rest = maximum(task.horizon_steps - where.steps, 0) * 1.0  # the steps after this one to the horizon
         terms = reward_terms(
-            task, cross, cos_h, path_speed, asked, slip_speed, slipping, spin, drive, tilt, lag, early, rest
+            task, cross, cos_h, path_speed, where.asked, slip_speed, slipping, spin, drive, tilt, lag, early, rest
         )
         reward = terms[0] + terms[1] + terms[2] + terms[3] + terms[4] + terms[5] + terms[6] + terms[7]
         a = self.sensor  # the contact sensor: found, force, torque (world)
         fn = sensors[a + 3]
-        cone, tors, usage = friction_usage(
-            fn, hypot(sensors[a + 1], sensors[a + 2]), abs(sensors[a + 6]), mu_c, torsion_c
+        usage = friction_usage(
+            fn, hypot(sensors[a + 1], sensors[a + 2]), abs(sensors[a + 6]), contact.mu_c, contact.torsion_c
         )
-        info = {  # in INFO_FIELDS' order
-            "reward_cross_track": terms[0],
-            "reward_heading": terms[1],
-            "reward_progress": terms[2],
-            "reward_slip": terms[3],
-            "reward_spin": terms[4],
-            "reward_ctrl": terms[5],
-            "reward_lag": terms[6],
-            "reward_termination": terms[7],
-            "slip_speed": slip_speed,
-            "spin_slip": spin,
-            "cone_usage": cone,
-            "torsion_usage": tors,
-            "friction_usage": usage,
-            "normal_force": fn,
-            "airborne": fn <= 0.0,
-            "slipping": slipping,
-            "cross_track_error": cross,
-            "path_curvature": kappa,
-            "heading_error": arctan2(obs["sin_heading_error"], cos_h),
-            "progress": progress,
-            "path_speed": path_speed,
-            "speed": hypot(k["v0"], k["v1"]),
-            "lean": k["lean"],
-            "x_position": k["x"],
-            "y_position": k["y"],
-            "friction": mu,
-            "floor_friction": mu_c,
-            "friction_zone": zone_c,
-            "contact_model": models,
-            "reference_speed": ref_v,
-            "reference_distance": ref_d,
-            "sim_unstable": bad,
-        }
-        return reward, term, info, phi
+        measured = (slip_speed, spin, *usage, fn, fn <= 0.0, slipping)
+        return reward, term, _info(k, obs, terms, measured, where, path_speed, contact, bad), phi
 
     def lag_step(self, ref_d, covered, steps, early, bad, rows, phi_before):
         """The lag term's charge this step before its weight, and the robots' lag potential after

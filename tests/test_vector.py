@@ -195,11 +195,16 @@ def test_an_unstable_simulation_truncates_that_env_only_and_is_reset():
         np.testing.assert_array_equal(obs[i], o2[i])
         assert r[i] == r2[i] and tr[i] == tr2[i]
     obs, r, te, tr, info = env.step(a)  # env 1 starts a new episode; the others go on
-    o2, *_ = twin.step(a)
+    o2, r2, *_ = twin.step(a)
     assert np.isfinite(obs).all() and r[1] == 0.0 and not tr[1] and info["_path"][1]
     np.testing.assert_array_equal(obs[[0, 2]], o2[[0, 2]])
+    # the others' task state (path progress, reference cursor, lag potential) was kept through the
+    # unstable step: their rewards, which read the progress made since it, are the twin's
+    np.testing.assert_array_equal(r[[0, 2]], r2[[0, 2]])
     obs, r, te, tr, info = env.step(a)
+    o2, r2, *_ = twin.step(a)
     assert not info["sim_unstable"].any() and np.isfinite(obs).all()
+    np.testing.assert_array_equal(r[[0, 2]], r2[[0, 2]])
 
 
 def test_the_sb3_vec_env_resets_an_unstable_env_in_the_same_step():

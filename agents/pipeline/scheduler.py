@@ -250,16 +250,7 @@ def run(
     for stale in m.results.glob("*/.*"):  # a write cut short by a kill (write_results' temporary folders)
         if stale.is_dir():
             shutil.rmtree(stale, ignore_errors=True)
-    # seed by seed across the baselines (every rung's first seed before any rung's second), so that a
-    # build cut short has the whole ladder at fewer seeds; a warm start still waits for its parent
-    rank = {b.name: i for i, b in enumerate(m.baselines)}
-    order = sorted(
-        jobs, key=lambda j: ((j.baseline.seeds.index(j.seed) if j.seed is not None else -1), rank[j.baseline.name])
-    )
-    if retrain:
-        todo = [j for j in order if j.baseline.trained and is_done(j, m) and trained_run(j, m) is None]
-    else:
-        todo = [j for j in order if not is_done(j, m)]
+    todo = _todo(jobs, m, retrain)
     skipped = [j.key for j in jobs if j not in todo]
     cores = os.cpu_count() or 1
     workers = max(1, min(workers or cores, cores, len(todo) or 1))
@@ -277,8 +268,6 @@ def run(
     out = {"done": [], "skipped": skipped, "failed": {}, "replaced": []}
     if not todo:
         return out
-    waiting = list(todo)
-    blocked = set()  # jobs whose parent failed
 
     def ready(j: Job) -> bool:
         if j.parent is None:
@@ -289,72 +278,96 @@ def run(
         if "error" in res:
             out["failed"][j.key] = res["error"]
             say(f"  failed  {j.key}: {res['error']} (log {res['log']})")
-            return
-        if retrain:
-            folder = (yaml.safe_load(res["files"]["run.yml"]) or {}).get("run_folder")
-            differ = record_differences(j, m, res["files"])
-            if differ and replace:
-                old = yaml.safe_load((j.results_dir(m) / "run.yml").read_text()) or {}
-                meta = yaml.safe_load(res["files"]["run.yml"]) or {}
-                meta["replaces"] = {"commit": old.get("commit"), "versions": old.get("versions"), "differed": differ}
-                files = {**res["files"], "run.yml": yaml.safe_dump(plain_data(meta), sort_keys=False).encode()}
-                dest = write_results(j, m, files)
-                out["replaced"].append(j.key)
-                was = ", ".join(f"{k} {v}" for k, v in (old.get("versions") or {}).items() if k in ("mujoco", "torch"))
-                say(
-                    f"  replaced {j.key} in {res['wall']:.0f} s: its record (commit {str(old.get('commit'))[:7]}, "
-                    f"{was}) did not reproduce ({', '.join(differ)}); recorded anew -> {repo_relative(dest)}"
-                )
-                return
-            if differ:
-                out["failed"][j.key] = (
-                    f"trained again in {folder}, it does not reproduce its record: "
-                    f"{', '.join(differ)} differ (another machine or other versions: "
-                    "docs/baselines.md); the record stays as it was"
-                )
-                say(f"  differs {j.key}: {out['failed'][j.key]}")
-                return
+        elif retrain:
+            _finish_retrained(j, m, res, replace, out, say)
+        else:
+            dest = write_results(j, m, res["files"])
             out["done"].append(j.key)
-            say(f"  reproduced {j.key} in {res['wall']:.0f} s: its record, bit for bit; its model in {folder}")
-            return
-        dest = write_results(j, m, res["files"])
-        out["done"].append(j.key)
-        say(f"  done    {j.key} in {res['wall']:.0f} s -> {repo_relative(dest)}")
+            say(f"  done    {j.key} in {res['wall']:.0f} s -> {repo_relative(dest)}")
 
     submit, collect = _backend(ray_address, workers, nthread)
     with _stop_on_sigterm():  # SIGTERM stops the build as Ctrl-C does (the finally below runs)
-        running = {}
         stopped = True
         try:
-            while waiting or running:
-                for j in list(waiting):
-                    if j.parent is not None and (j.parent.key in out["failed"] or j.parent.key in blocked):
-                        waiting.remove(j)
-                        blocked.add(j.key)
-                        out["failed"][j.key] = f"its parent {j.parent.key} failed"
-                        say(f"  skipped {j.key}: its parent {j.parent.key} failed")
-                    elif len(running) < workers and ready(j):
-                        waiting.remove(j)
-                        running[j.key] = (j, submit((str(m.path), j.baseline.name, j.seed, nthread, j.hash)))
-                        say(f"  started {j.key} (log {repo_relative(j.run_base(m) / 'pipeline.log')})")
-                if not running:
-                    if waiting:  # (parents neither done nor running: cannot happen with parents first)
-                        raise RuntimeError(f"runs waiting on parents that never ran: {[j.key for j in waiting]}")
-                    break
-                got = collect(running, PROGRESS_EVERY)
-                if got is None:  # none ended within the interval: where each running one is
-                    for j, _ in running.values():
-                        steps = training_steps(j, m)
-                        if steps is not None:
-                            say(f"  running {j.key}: {steps:,} of {j.baseline.timesteps:,} steps")
-                    continue
-                key, res = got
-                j, _ = running.pop(key)
-                finish(j, res)
+            _drive(m, todo, workers, nthread, submit, collect, ready, finish, out, say)
             stopped = False
         finally:
             submit.close(stopped)  # stopped (Ctrl-C, SIGTERM, an error): the workers' trainings save and stop
     return out
+
+
+def _todo(jobs, m: Manifest, retrain: bool) -> list:
+    """The jobs to run, seed by seed across the baselines (every rung's first seed before any rung's
+    second), so that a build cut short has the whole ladder at fewer seeds; a warm start still waits
+    for its parent. ``retrain``: the recorded trained runs whose run folder is not here."""
+    rank = {b.name: i for i, b in enumerate(m.baselines)}
+    order = sorted(
+        jobs, key=lambda j: ((j.baseline.seeds.index(j.seed) if j.seed is not None else -1), rank[j.baseline.name])
+    )
+    if retrain:
+        return [j for j in order if j.baseline.trained and is_done(j, m) and trained_run(j, m) is None]
+    return [j for j in order if not is_done(j, m)]
+
+
+def _drive(m: Manifest, todo, workers, nthread, submit, collect, ready, finish, out, say) -> None:
+    """Start ``todo``'s jobs as workers free up and their parents are ready, ``finish`` each as it ends,
+    and say every PROGRESS_EVERY seconds where the running ones are; a job whose parent failed is
+    skipped (failed, with the reason)."""
+    waiting, running, blocked = list(todo), {}, set()  # blocked: jobs whose parent failed
+    while waiting or running:
+        for j in list(waiting):
+            if j.parent is not None and (j.parent.key in out["failed"] or j.parent.key in blocked):
+                waiting.remove(j)
+                blocked.add(j.key)
+                out["failed"][j.key] = f"its parent {j.parent.key} failed"
+                say(f"  skipped {j.key}: its parent {j.parent.key} failed")
+            elif len(running) < workers and ready(j):
+                waiting.remove(j)
+                running[j.key] = (j, submit((str(m.path), j.baseline.name, j.seed, nthread, j.hash)))
+                say(f"  started {j.key} (log {repo_relative(j.run_base(m) / 'pipeline.log')})")
+        if not running:
+            if waiting:  # (parents neither done nor running: cannot happen with parents first)
+                raise RuntimeError(f"runs waiting on parents that never ran: {[j.key for j in waiting]}")
+            return
+        got = collect(running, PROGRESS_EVERY)
+        if got is None:  # none ended within the interval: where each running one is
+            for j, _ in running.values():
+                steps = training_steps(j, m)
+                if steps is not None:
+                    say(f"  running {j.key}: {steps:,} of {j.baseline.timesteps:,} steps")
+            continue
+        key, res = got
+        j, _ = running.pop(key)
+        finish(j, res)
+
+
+def _finish_retrained(j: Job, m: Manifest, res: dict, replace: bool, out: dict, say) -> None:
+    """A retrained run's end: "done" if it reproduces its record bit for bit; else, with ``replace``,
+    recorded anew (its run.yml naming what it replaced), or "failed" with what differs."""
+    folder = (yaml.safe_load(res["files"]["run.yml"]) or {}).get("run_folder")
+    differ = record_differences(j, m, res["files"])
+    if differ and replace:
+        old = yaml.safe_load((j.results_dir(m) / "run.yml").read_text()) or {}
+        meta = yaml.safe_load(res["files"]["run.yml"]) or {}
+        meta["replaces"] = {"commit": old.get("commit"), "versions": old.get("versions"), "differed": differ}
+        files = {**res["files"], "run.yml": yaml.safe_dump(plain_data(meta), sort_keys=False).encode()}
+        dest = write_results(j, m, files)
+        out["replaced"].append(j.key)
+        was = ", ".join(f"{k} {v}" for k, v in (old.get("versions") or {}).items() if k in ("mujoco", "torch"))
+        say(
+            f"  replaced {j.key} in {res['wall']:.0f} s: its record (commit {str(old.get('commit'))[:7]}, "
+            f"{was}) did not reproduce ({', '.join(differ)}); recorded anew -> {repo_relative(dest)}"
+        )
+    elif differ:
+        out["failed"][j.key] = (
+            f"trained again in {folder}, it does not reproduce its record: "
+            f"{', '.join(differ)} differ (another machine or other versions: "
+            "docs/baselines.md); the record stays as it was"
+        )
+        say(f"  differs {j.key}: {out['failed'][j.key]}")
+    else:
+        out["done"].append(j.key)
+        say(f"  reproduced {j.key} in {res['wall']:.0f} s: its record, bit for bit; its model in {folder}")
 
 
 @contextlib.contextmanager

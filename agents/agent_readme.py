@@ -20,17 +20,32 @@ def manifest_readme(dest: Path, repo: Path | None = None) -> str | None:
     trained it, how its seed was picked (selection.yml), and what the held-out protocol measured
     of this run (its committed records: per curvature bucket, μ and contact pooled; one table
     per test robot set it was evaluated on). None for an agent shipped otherwise."""
-    import json
-
-    import numpy as np
-
-    from agents import protocol as pr
-
     repo = Path(repo) if repo is not None else Path(__file__).resolve().parent.parent
     dest = Path(dest)
     if not (dest / "source.yml").is_file():
         return None
     src = read_yaml(dest / "source.yml", "source.yml")
+    name = dest.name
+    record_dir = repo / src["record"]
+    sets = [
+        (robots, record_dir / pr_file)
+        for robots, pr_file in (("nominal", "protocol.json"), ("perturbed", "protocol_perturbed.json"))
+    ]
+    lines = _origin(dest, src) + _selection(dest, src) + _measured(sets)
+    lines += [
+        "",
+        f"Evaluate: `python -m agents.evaluate --protocol test --policy agents/{name}`"
+        + (" (add `--robots perturbed` for robots it never saw)" if sets[1][1].is_file() else "")
+        + ".",
+        "",
+        "Loading executes pickled code: load only files you trust.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _origin(dest: Path, src: dict) -> list[str]:
+    """The README's head: what the agent is, where it comes from, how it was trained and rebuilt."""
     cfg = read_yaml(dest / "config.yml", "config.yml")
     summary = (
         read_yaml(dest / "train_summary.yml", "train_summary.yml") if (dest / "train_summary.yml").is_file() else {}
@@ -79,26 +94,39 @@ def manifest_readme(dest: Path, repo: Path | None = None) -> str | None:
             f"({'their records' if len(left) > 1 else 'its record'} still on the ladder and the protocol page):",
         ]
         lines += [""] + [f"- seed {k}: {why}" for k, why in left.items()]
-    if (dest / "selection.yml").is_file():
-        sel = read_yaml(dest / "selection.yml", "selection.yml")
-        lines += [
-            "",
-            f"**Which seed ships.** {sel['rule'][0].upper()}{sel['rule'][1:]} "
-            f"({sel['episodes_per_cell']} episodes per cell, seeds from {sel['validation_seeds_from']}):",
-            "",
-            "| seed | validation success | mean return | episodes |",
-            "|---|---|---|---|",
-        ]
-        for r in sel["runs"]:
-            mark = " (shipped)" if r["run"] == sel["shipped"] else ""
-            lines.append(
-                f"| {r.get('seed')}{mark} | {100 * r['success']:.1f} % | {r['return_mean']:.1f} | {r['episodes']} |"
-            )
-    record_dir = repo / src["record"]
-    sets = [
-        (robots, record_dir / pr_file)
-        for robots, pr_file in (("nominal", "protocol.json"), ("perturbed", "protocol_perturbed.json"))
+    return lines
+
+
+def _selection(dest: Path, src: dict) -> list[str]:
+    """Which seed ships and why (the agent's selection.yml), if it was chosen among seeds."""
+    if not (dest / "selection.yml").is_file():
+        return []
+    sel = read_yaml(dest / "selection.yml", "selection.yml")
+    lines = [
+        "",
+        f"**Which seed ships.** {sel['rule'][0].upper()}{sel['rule'][1:]} "
+        f"({sel['episodes_per_cell']} episodes per cell, seeds from {sel['validation_seeds_from']}):",
+        "",
+        "| seed | validation success | mean return | episodes |",
+        "|---|---|---|---|",
     ]
+    for r in sel["runs"]:
+        mark = " (shipped)" if r["run"] == sel["shipped"] else ""
+        lines.append(
+            f"| {r.get('seed')}{mark} | {100 * r['success']:.1f} % | {r['return_mean']:.1f} | {r['episodes']} |"
+        )
+    return lines
+
+
+def _measured(sets) -> list[str]:
+    """What the held-out protocol measured of the run (its committed records ``sets``: (robots, path)),
+    a table per curvature bucket, μ and contact pooled, per test robot set."""
+    import json
+
+    import numpy as np
+
+    from agents import protocol as pr
+
     tables = []
     for robots, path in sets:
         if not path.is_file():
@@ -126,35 +154,27 @@ def manifest_readme(dest: Path, repo: Path | None = None) -> str | None:
                 else f"| {bucket} | {succ.size} | – | – | – | – |"
             )
         tables += ["", head, "", *rows]
-    if tables:
+    if not tables:
+        return []
+    lines = [
+        "",
+        "**What the held-out test protocol measured of this run** (docs/protocol.md; every cell and "
+        "the other seeds: `benchmarks/results/baselines/RESULTS.md`):",
+        *tables,
+    ]
+    never = all(
+        not np.nansum(np.array(c["success"], float))
+        for _, p in sets
+        if p.is_file()
+        for c in json.loads(p.read_text())["cells"]
+    )
+    if never:
         lines += [
             "",
-            "**What the held-out test protocol measured of this run** (docs/protocol.md; every cell and "
-            "the other seeds: `benchmarks/results/baselines/RESULTS.md`):",
-            *tables,
+            "**It completes no episode of the test set**: it is shipped as a measured negative result, "
+            "not as a policy that does the task.",
         ]
-        never = all(
-            not np.nansum(np.array(c["success"], float))
-            for _, p in sets
-            if p.is_file()
-            for c in json.loads(p.read_text())["cells"]
-        )
-        if never:
-            lines += [
-                "",
-                "**It completes no episode of the test set**: it is shipped as a measured negative result, "
-                "not as a policy that does the task.",
-            ]
-    lines += [
-        "",
-        f"Evaluate: `python -m agents.evaluate --protocol test --policy agents/{name}`"
-        + (" (add `--robots perturbed` for robots it never saw)" if sets[1][1].is_file() else "")
-        + ".",
-        "",
-        "Loading executes pickled code: load only files you trust.",
-        "",
-    ]
-    return "\n".join(lines)
+    return lines
 
 
 def manifest_agents(manifest: Path, root: Path | None = None) -> list[Path]:

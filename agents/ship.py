@@ -327,7 +327,7 @@ def ship_baseline(
         return folder + (f"; its record was made with {', '.join(other)}" if other else "")
 
     ship(list(runs.values()), dest, overwrite, validation_episodes, model="final", source=source)
-    from agents.agent_readme import manifest_readme
+    from agents.reporting.agent_readme import manifest_readme
 
     readme = manifest_readme(dest)
     if readme is not None:  # (agents.baselines report renders it again from the same files)

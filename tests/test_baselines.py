@@ -600,7 +600,8 @@ def test_a_baseline_ships_from_the_manifest_at_the_model_its_record_measured(bui
     """agents.ship --baseline: the seeds of a manifest baseline compete on the validation set
     at their final models (the ones the protocol records measured); the agent folder holds
     that run's final model (byte for byte but the TensorBoard folder's path), and source.yml names the entry and the run hash."""
-    from agents import agent_readme, ship
+    from agents import ship
+    from agents.reporting import agent_readme
 
     folder, _ = built
     m = pmanifest.load_manifest(folder / "manifest.yml")

@@ -55,7 +55,7 @@ def render(m: Manifest) -> dict:
             page = (m.path.parent / name).resolve()
             text = pages[page] if page in pages else page.read_text() if page.exists() else ""
             pages[page] = _with_block(text, block)
-    from agents.agent_readme import manifest_agents, manifest_readme
+    from agents.reporting.agent_readme import manifest_agents, manifest_readme
 
     for agent in manifest_agents(m.path):  # the agents shipped from this manifest: their READMEs from the records
         pages[agent / "README.md"] = manifest_readme(agent)

@@ -20,7 +20,7 @@ def manifest_readme(dest: Path, repo: Path | None = None) -> str | None:
     trained it, how its seed was picked (selection.yml), and what the held-out protocol measured
     of this run (its committed records: per curvature bucket, μ and contact pooled; one table
     per test robot set it was evaluated on). None for an agent shipped otherwise."""
-    repo = Path(repo) if repo is not None else Path(__file__).resolve().parent.parent
+    repo = Path(repo) if repo is not None else Path(__file__).resolve().parents[2]
     dest = Path(dest)
     if not (dest / "source.yml").is_file():
         return None
@@ -179,7 +179,7 @@ def _measured(sets) -> list[str]:
 
 def manifest_agents(manifest: Path, root: Path | None = None) -> list[Path]:
     """The shipped agents (``root``: agents/) whose source.yml names ``manifest``."""
-    root = Path(root) if root is not None else Path(__file__).resolve().parent
+    root = Path(root) if root is not None else Path(__file__).resolve().parents[1]
     repo = root.parent
     out = []
     for d in sorted(root.glob("ppo_*")):

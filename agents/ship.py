@@ -246,24 +246,42 @@ def ship_baseline(
     names the manifest, the entry, the seed, the run's hashes and the commit it trained at.
     ``seeds``: only those seeds compete (the others' records still stand on the pages); source.yml
     and the README name the seeds left out of the choice."""
-    from agents.pipeline import jobs as pjobs
     from agents.pipeline import manifest as pmanifest
-    from agents.pipeline import store as pstore
-    from agents.runs import repo_relative
 
     m = pmanifest.load_manifest(manifest or pmanifest.MANIFEST)
     b = next((x for x in m.baselines if x.name == name), None)
     if b is None or not b.trained:
         trained = [x.name for x in m.baselines if x.trained]
         raise UsageError(f"--baseline: {name!r} is not a trained baseline of {m.path} (those are {trained})")
+    found = _candidates(m, name, Path(dest), seeds)
+    if found is None:
+        return
+    jobs, runs = found
+    source = _source_of(m, b, jobs, runs, seeds)
+    ship(list(runs.values()), dest, overwrite, validation_episodes, model="final", source=source)
+    from agents.reporting.agent_readme import manifest_readme
+
+    readme = manifest_readme(dest)
+    if readme is not None:  # (agents.baselines report renders it again from the same files)
+        atomic_write_text(Path(dest) / "README.md", readme)
+
+
+def _candidates(m, name: str, dest: Path, seeds):
+    """The jobs of baseline ``name`` (``seeds``: those seeds) and their run folders, each checked to be
+    here and to be the run its record measured (the agent already at ``dest`` competes for its seed);
+    None when that agent is the only candidate (nothing to do). A missing or unlike run is a
+    UsageError that says how to get it."""
+    from agents.pipeline import jobs as pjobs
+    from agents.pipeline import store as pstore
+
     jobs = [j for j in pjobs.jobs_of(m, [name], seeds) if j.baseline.name == name]  # (refuses a seed not the entry's)
     runs = {j: pstore.trained_run(j, m) for j in jobs}
-    shipped = _shipped_from(Path(dest), name, jobs, m)
+    shipped = _shipped_from(dest, name, jobs, m)
     if shipped is not None and runs[shipped] is None:  # the agent already there competes for its seed
-        runs[shipped] = Path(dest)
+        runs[shipped] = dest
         if len(runs) == 1:
             print(f"{dest} already holds seed {shipped.seed}, the only candidate: kept")
-            return
+            return None
     gone = [j.key for j, r in runs.items() if r is None and pstore.is_done(j, m)]
     if gone:
         raise UsageError(
@@ -279,7 +297,7 @@ def ship_baseline(
     unlike = {
         j.key: why
         for j, r in runs.items()
-        if pstore.is_done(j, m) and r != Path(dest) and (why := pstore.run_differs_from_record(j, m, r))
+        if pstore.is_done(j, m) and r != dest and (why := pstore.run_differs_from_record(j, m, r))
     }
     if unlike:  # (a model its record does not describe would ship under that record's numbers)
         raise UsageError(
@@ -288,7 +306,29 @@ def ship_baseline(
             + " (trained on another machine or with other versions? ship its run folder by path, or "
             "remove its record and rerun python -m agents.baselines run)"
         )
+    return jobs, runs
+
+
+def _source_of(m, b, jobs, runs: dict, seeds):
+    """The function that gives the shipped run's source.yml: the manifest, the entry, the seed, the
+    run's hashes, the commit it trained at and its record; with ``seeds``, the candidates and what
+    is known of each seed left out of the choice."""
+    from agents.pipeline import jobs as pjobs
+    from agents.pipeline import store as pstore
+    from agents.runs import repo_relative
+
     by_run = {r.resolve(): j for j, r in runs.items()}
+
+    def left_out(j) -> str:
+        """What this machine knows of a seed left out of the choice: is its model here, and was its
+        record made with the package versions here (else a retrain cannot reproduce it)."""
+        if not pstore.is_done(j, m):
+            return "not trained yet"
+        other = version_differences(read_yaml(j.results_dir(m) / "run.yml", "run.yml").get("versions") or {})
+        folder = (
+            "its model is here" if pstore.trained_run(j, m) is not None else "its run folder (the model) is not here"
+        )
+        return folder + (f"; its record was made with {', '.join(other)}" if other else "")
 
     def source(run: Path) -> dict:
         j = by_run[run.resolve()]
@@ -296,7 +336,7 @@ def ship_baseline(
         made = read_yaml(meta, "run.yml") if meta.is_file() else {}
         out = {
             "manifest": repo_relative(m.path),
-            "baseline": name,
+            "baseline": b.name,
             "label": b.label,
             "seed": j.seed,
             "run_hash": j.hash,
@@ -308,30 +348,14 @@ def ship_baseline(
             out |= {
                 "candidate_seeds": sorted(x.seed for x in jobs),
                 "seeds_left_out": {
-                    x.seed: _left_out(x)
-                    for x in pjobs.jobs_of(m, [name])
-                    if x.baseline.name == name and x.seed not in seeds
+                    x.seed: left_out(x)
+                    for x in pjobs.jobs_of(m, [b.name])
+                    if x.baseline.name == b.name and x.seed not in seeds
                 },
             }
         return out
 
-    def _left_out(j) -> str:
-        """What this machine knows of a seed left out of the choice: is its model here, and was its
-        record made with the package versions here (else a retrain cannot reproduce it)."""
-        if not pstore.is_done(j, m):
-            return "not trained yet"
-        other = version_differences(read_yaml(j.results_dir(m) / "run.yml", "run.yml").get("versions") or {})
-        folder = (
-            "its model is here" if pstore.trained_run(j, m) is not None else "its run folder (the model) is not here"
-        )
-        return folder + (f"; its record was made with {', '.join(other)}" if other else "")
-
-    ship(list(runs.values()), dest, overwrite, validation_episodes, model="final", source=source)
-    from agents.reporting.agent_readme import manifest_readme
-
-    readme = manifest_readme(dest)
-    if readme is not None:  # (agents.baselines report renders it again from the same files)
-        atomic_write_text(Path(dest) / "README.md", readme)
+    return source
 
 
 def _shipped_from(dest: Path, name: str, jobs, m):

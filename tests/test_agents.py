@@ -16,13 +16,23 @@ NEGATIVE = [p for p in shipped() if never_succeeds(p.name)]
 SEED = 4242  # a fixed held-out seed: training used seeds 1-3 (+ offsets < 1000 per env)
 
 
-@pytest.fixture(scope="module")
-def trivial():
-    kw = {"friction": 0.2}
-    return {name: ev.run_episodes(ev.make_policy(name), kw, 1, SEED)[0] for name in ("zero", "random")}
+_TRIVIAL: dict = {}
 
 
-def _check_beats(row, trivial, max_cross_track=0.02, min_progress=0.9):
+def trivial_on(env_id: str, kwargs: dict) -> dict:
+    """The zero and random policies' rows on the shipped policy's own task (its env id and kwargs, the
+    same seed): a v3 task's return is on another scale than GimBall-v0's, and standing still earns
+    almost nothing there, so a trivial policy is only a bar on the task it is compared on."""
+    key = (env_id, repr(sorted(kwargs.items())))
+    if key not in _TRIVIAL:
+        _TRIVIAL[key] = {
+            name: ev.run_episodes(ev.make_policy(name), kwargs, 1, SEED, env_id=env_id)[0]
+            for name in ("zero", "random")
+        }
+    return _TRIVIAL[key]
+
+
+def _check_beats(row, trivial, max_cross_track=0.02, min_progress=0.9, margin=300.0):
     # The default task asks for 0.5 m/s along a new random path.  The shipped PPO
     # trackers hold 0.3-1.4 cm mean cross-track and 0.96-0.99 of the schedule on
     # held-out paths (docs/baselines.md, from `python -m agents.report`); 2 cm and
@@ -37,10 +47,13 @@ def _check_beats(row, trivial, max_cross_track=0.02, min_progress=0.9):
     rnd = trivial["random"]
     assert rnd.terminated > 0 or rnd.cross_track_mean > 5 * row.cross_track_mean
     assert rnd.progress_ratio < 0.5 < row.progress_ratio
-    # returns over the 600-step episode: standing still earns the tracking and heading
-    # terms, 895, a tracker 1477 (ppo_point_mu0.2; both at mu 0.2 over held-out seeds
-    # 1000-1009, agents/RESULTS.md), random actions about 0; 300 is half the margin
-    assert row.return_mean > trivial["zero"].return_mean + 300 and row.return_mean > trivial["random"].return_mean + 300
+    # returns over the 600-step episode of GimBall-v0: standing still earns the tracking and
+    # heading terms, 895, a tracker 1477 (ppo_point_mu0.2; both at mu 0.2 over held-out seeds
+    # 1000-1009, agents/RESULTS.md), random actions about 0; 300 is half the margin. On the v3
+    # tasks standing still earns at most 5 % of the oracle's ~500 (benchmarks/results/reward_order.md)
+    # and the residual agents ~500, so the same 300 holds there
+    assert row.return_mean > trivial["zero"].return_mean + margin
+    assert row.return_mean > trivial["random"].return_mean + margin
 
 
 def test_policies_are_shipped():
@@ -53,7 +66,7 @@ def test_policies_are_shipped():
 
 @pytest.mark.parametrize("path", SOLVERS, ids=lambda p: p.name)
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
-def test_shipped_policy_beats_zero_and_random(path, trivial):
+def test_shipped_policy_beats_zero_and_random(path):
     from agents.report import task_kwargs
 
     policy = ev.SB3Policy(path)
@@ -61,7 +74,9 @@ def test_shipped_policy_beats_zero_and_random(path, trivial):
     contact = "patch" if "patch" in path.name else "point"
     task = task_kwargs(path)  # the task the policy was trained for
     assert policy.task == task
-    row, _ = ev.run_episodes(policy, {"friction": 0.2, "contact_model": contact, **task}, 1, SEED)
+    kwargs = {"friction": 0.2, "contact_model": contact, **task}
+    row, _ = ev.run_episodes(policy, kwargs, 1, SEED)
+    trivial = trivial_on(ev.policy_env_id(policy), kwargs)
     import gymnasium as gym
 
     # the task's target speed: its kwargs', else its env id's registered one (GimBallFast-v2: 1 m/s)
@@ -75,7 +90,10 @@ def test_shipped_policy_beats_zero_and_random(path, trivial):
         # 5 cm fails a typical episode of theirs (that agent: 5.09 cm on this one). Held to 10 cm,
         # twice the rule's, which a policy that does not track misses by far (the random one:
         # metres off or knocked over; the zero one: no progress), and 80 % of the schedule.
-        _check_beats(row, trivial, max_cross_track=0.10, min_progress=0.8)
+        # Its reward pays standing on the path 0.66 of the oracle's return (issue 36's table: why v3
+        # exists): on this seed standing still earns 937, the oracle 1421 on the test set's mean, so the margin is 150,
+        # a third of that gap (ppo_ice_residual_told: 1212, 275 above standing still).
+        _check_beats(row, trivial, max_cross_track=0.10, min_progress=0.8, margin=150.0)
     else:
         # The faster task (1 m/s, curvature up to 1/m) asks for more lateral acceleration
         # on its tight bends than the pendulum can lean for (about 0.075 g at full tilt),
@@ -164,12 +182,12 @@ def test_friction_robust_policy_slows_down_on_low_friction_instead_of_sliding():
     assert slow.cross_track_mean <= 0.05
 
 
-def test_model_based_controller_beats_zero_and_random(trivial):
+def test_model_based_controller_beats_zero_and_random():
     """The analytic baseline cuts corners (pure pursuit 1 m ahead; 1.5-1.6 cm mean over
     held-out seeds 1000-1009 in agents/RESULTS.md):
     held to the random-path target of 5 cm instead of PPO's 2 cm."""
     row, _ = ev.run_episodes(ev.make_policy("model-based"), {"friction": 0.2}, 1, SEED)
-    _check_beats(row, trivial, max_cross_track=0.05)
+    _check_beats(row, trivial_on("GimBall-v0", {"friction": 0.2}), max_cross_track=0.05)
 
 
 def test_model_based_controller_slows_down_on_the_faster_task_at_low_friction():

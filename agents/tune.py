@@ -182,8 +182,6 @@ def tune(
 ) -> dict:
     """Run the search to ``trials`` finished trials; returns what it writes to
     ``<results>/tuning/<name>.yml`` (``space="cost"``: ``<name>_cost.yml``)."""
-    import optuna
-
     from agents.pipeline import jobs as pjobs
     from agents.pipeline import manifest as pmanifest
     from agents.reporting import pages
@@ -209,6 +207,27 @@ def tune(
     folder = m.runs / "tune" / study_name
     folder.mkdir(parents=True, exist_ok=True)
     storage = f"sqlite:///{folder / 'study.db'}"
+    study = _study(study_name, storage, space, seed)
+    start = start_params(b.hyperparams_entry, space)
+    if start and not study.get_trials(deepcopy=False):  # a new study: its first trial is the entry itself
+        study.enqueue_trial(start)
+    objective = _Objective(b, folder, timesteps, seed, validation_episodes, space)
+    _search(study_name, storage, objective, trials, seed, workers)
+    budget = {"trials": trials, "timesteps_per_trial": timesteps, "validation_episodes_per_cell": validation_episodes}
+    out, best = _results(study, b, space, start, {**budget, "seed": seed})
+    path = pages.tuning_results(m, study_name)  # (<results>/tuning/: the page shows it where the manifest names it)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, yaml.safe_dump(pjobs.plain_data(out), sort_keys=False, allow_unicode=True))
+    say(
+        f"best: trial {best.number}, validation success {100 * best.user_attrs.get('success', best.values[0]):.1f} %; wrote {path}"
+    )
+    return out
+
+
+def _study(study_name: str, storage: str, space: str, seed: int):
+    """The Optuna study (created, or loaded to go on), its trials that a kill cut off marked failed."""
+    import optuna
+
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     directions = ["maximize", "minimize"] if space == "cost" else ["maximize"]
     study = optuna.create_study(
@@ -220,38 +239,50 @@ def tune(
     )
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):  # cut off by a kill
         study.tell(t.number, state=optuna.trial.TrialState.FAIL)
-    start = start_params(b.hyperparams_entry, space)
-    if start and not study.get_trials(deepcopy=False):  # a new study: its first trial is the entry itself
-        study.enqueue_trial(start)
-    objective = _Objective(b, folder, timesteps, seed, validation_episodes, space)
+    return study
+
+
+def _search(study_name: str, storage: str, objective, trials: int, seed: int, workers: int) -> None:
+    """Run trials to ``trials`` finished ones, in this process or in ``workers`` processes (the trials
+    are CPU-bound Python), each with its own sampler seed."""
     if workers == 1:
         _work(study_name, storage, objective, trials, seed)
-    else:  # processes (the trials are CPU-bound Python), each with its own sampler seed
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
 
-        from gimball_env.cli import pool_worker_init
+    from gimball_env.cli import pool_worker_init
 
-        # (each worker dies with this process: a killed search leaves no trial running unseen)
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=pool_worker_init) as pool:
-            for f in [pool.submit(_work, study_name, storage, objective, trials, seed + k) for k in range(workers)]:
-                f.result()
+    # (each worker dies with this process: a killed search leaves no trial running unseen)
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=pool_worker_init) as pool:
+        for f in [pool.submit(_work, study_name, storage, objective, trials, seed + k) for k in range(workers)]:
+            f.result()
+
+
+def _results(study, b, space: str, start, budget: dict):
+    """What the search writes (the baseline, its budget, the objective, every finished trial, the
+    best and, for the cost search, the Pareto front), and the best trial."""
+    import optuna
+
     complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     trial0 = next((t for t in complete if t.number == 0), None)
     if space == "cost":
         best, front = _cheapest_as_good(study, trial0)
     else:
         best, front = max(complete, key=lambda t: t.value), None
+    cost = lambda t: (  # noqa: E731
+        {
+            "cpu_seconds": round(t.user_attrs.get("cpu_seconds", math.nan), 1),
+            "wall_seconds": round(t.user_attrs.get("wall_seconds", math.nan), 1),
+        }
+        if space == "cost"
+        else {}
+    )
     out = {
-        "baseline": name,
+        "baseline": b.name,
         "env_id": b.env_id,
         "env_kwargs": b.env_kwargs,
-        "budget": {
-            "trials": trials,
-            "timesteps_per_trial": timesteps,
-            "validation_episodes_per_cell": validation_episodes,
-            "seed": seed,
-        },
+        "budget": budget,
         "sampler": "optuna TPESampler",
         "objective": (
             "validation success rate (ties broken by mean return) and the trial's CPU seconds; best: the cheapest "
@@ -270,29 +301,14 @@ def tune(
                 "params": t.params,
                 "success": round(t.user_attrs.get("success", t.values[0]), 6),
                 "return": round(t.user_attrs.get("return", math.nan), 2),
-                **(
-                    {
-                        "cpu_seconds": round(t.user_attrs.get("cpu_seconds", math.nan), 1),
-                        "wall_seconds": round(t.user_attrs.get("wall_seconds", math.nan), 1),
-                    }
-                    if space == "cost"
-                    else {}
-                ),
+                **cost(t),
             }
             for t in complete
         ],
         **({"pareto_front": [t.number for t in front]} if front is not None else {}),
         "best": {"number": best.number, "hyperparams": {b.env_id: {**b.hyperparams_entry, **best.params}}},
     }
-    path = pages.tuning_results(
-        m, study_name
-    )  # (<results>/tuning/: the page shows it where the manifest's tuning names it)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(path, yaml.safe_dump(pjobs.plain_data(out), sort_keys=False, allow_unicode=True))
-    say(
-        f"best: trial {best.number}, validation success {100 * best.user_attrs.get('success', best.values[0]):.1f} %; wrote {path}"
-    )
-    return out
+    return out, best
 
 
 def _cheapest_as_good(study, trial0):

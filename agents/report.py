@@ -174,7 +174,7 @@ def main(argv=None):
     return run_cli("python -m agents.report", _main, argv)
 
 
-def _main(argv=None):
+def _parser() -> ArgumentParser:
     ap = ArgumentParser(
         prog="python -m agents.report",
         description=__doc__.splitlines()[0],
@@ -189,7 +189,11 @@ def _main(argv=None):
     )
     ap.add_argument("--friction", type=float, nargs="+", default=list(FRICTIONS), help="floor friction coefficients mu")
     ap.add_argument("--contact", nargs="+", default=list(CONTACTS), choices=list(CONTACTS), help="contact models")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _main(argv=None):
+    args = _parser().parse_args(argv)
     if args.episodes < 1:
         raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
     if not args.agents.is_dir():
@@ -203,17 +207,7 @@ def _main(argv=None):
         "deterministic actions).\n"
     ]
     data = {}
-    entries = [
-        (str(p), yaml.safe_load((p / "config.yml").read_text()).get("env_id", "GimBall-v0"), task_kwargs(p))
-        for p in shipped(root)
-    ]
-    # the baselines on the default task, and the model-based one also on each shipped policy's own task
-    entries += [("model-based", "GimBall-v0", {}), ("zero", "GimBall-v0", {}), ("random", "GimBall-v0", {})]
-    tasks = {(e, tuple(sorted((k, v) for k, v in t.items() if k != "observe_friction"))) for _, e, t in entries}
-    for env_id, t in sorted(tasks):
-        if t or env_id != "GimBall-v0":  # the model-based controller reads mu itself: observe_friction is moot
-            entries.append(("model-based", env_id, dict(t)))
-    for name, env_id, task in entries:
+    for name, env_id, task in _entries(root):
         policy = make_policy(name)
         rows = [
             run_episodes(policy, {"contact_model": c, "friction": mu, **task}, args.episodes, env_id=env_id)[0]
@@ -235,24 +229,7 @@ def _main(argv=None):
         sections.append(f"## {label}{extra}\n\n{format_table(rows)}")
         if Path(name).is_dir() and not (Path(name) / "source.yml").is_file():
             # (an agent shipped from the manifest has its README from its records: agents.baselines report)
-            algo, env_id = cfg.get("algo", "ppo"), cfg["env_id"]
-            kind = {"ppo": "PPO", "ppo_lstm": "Recurrent PPO (LSTM)"}[algo]
-            stack = (cfg.get("hyperparams") or {}).get("frame_stack")
-            kind += f" with {stack} stacked observations" if stack else ""
-            atomic_write_text(
-                Path(name) / "README.md",
-                f"# {label}\n\n{kind} policy for {env_id}: `{algo}/{env_id}.zip` with its VecNormalize statistics "
-                f"`{algo}/{env_id}/vecnormalize.pkl`, laid out as the rl-zoo's (`python -m rl_zoo3.enjoy --algo {algo} "
-                f"--env {env_id} --gym-packages gimball_env -f agents/{label}` plays it); hyperparameters and env "
-                f"kwargs in `config.yml` "
-                f"(from `{cfg['hyperparams_file'].split('/')[-1]}`, zoo format), evaluation history in "
-                f"`evaluations.npz`.{extra}\n\nReproduce: `{reproduce_command(cfg)}`, then "
-                f"`python -m agents.ship runs/.../{env_id}_1 agents/{label}`.\n\nEvaluate: "
-                f"`python -m agents.evaluate --policy agents/{label} --friction 0.05 0.1 0.2 0.5 1.0 --contact point patch`"
-                f"\n\n{protocol_section(label)}"
-                f"Evaluation ({args.episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"
-                f"{still_section(label)}Loading executes pickled code: load only files you trust.\n",
-            )
+            _write_readme(Path(name), label, cfg, extra, rows, args.episodes)
         data[label] = {"task": task, "rows": [asdict(r) for r in rows]}
         print(sections[-1], flush=True)
     if shipped(root):
@@ -264,6 +241,44 @@ def _main(argv=None):
     atomic_write_text(args.out, "\n\n".join(sections) + "\n")
     atomic_write_text(args.out.with_suffix(".json"), json.dumps(data, indent=1))
     print(f"wrote {args.out}")
+
+
+def _entries(root: Path) -> list:
+    """(policy, env id, task kwargs) to evaluate: each shipped agent on its own task, the baselines on
+    the default task, and the model-based one also on each shipped policy's own task."""
+    entries = [
+        (str(p), yaml.safe_load((p / "config.yml").read_text()).get("env_id", "GimBall-v0"), task_kwargs(p))
+        for p in shipped(root)
+    ]
+    entries += [("model-based", "GimBall-v0", {}), ("zero", "GimBall-v0", {}), ("random", "GimBall-v0", {})]
+    tasks = {(e, tuple(sorted((k, v) for k, v in t.items() if k != "observe_friction"))) for _, e, t in entries}
+    for env_id, t in sorted(tasks):
+        if t or env_id != "GimBall-v0":  # the model-based controller reads mu itself: observe_friction is moot
+            entries.append(("model-based", env_id, dict(t)))
+    return entries
+
+
+def _write_readme(folder: Path, label: str, cfg: dict, extra: str, rows, episodes: int) -> None:
+    """The README of an agent shipped by path (not from the manifest): what it is, how to reproduce and
+    evaluate it, its protocol records and this evaluation's table."""
+    algo, env_id = cfg.get("algo", "ppo"), cfg["env_id"]
+    kind = {"ppo": "PPO", "ppo_lstm": "Recurrent PPO (LSTM)"}[algo]
+    stack = (cfg.get("hyperparams") or {}).get("frame_stack")
+    kind += f" with {stack} stacked observations" if stack else ""
+    atomic_write_text(
+        folder / "README.md",
+        f"# {label}\n\n{kind} policy for {env_id}: `{algo}/{env_id}.zip` with its VecNormalize statistics "
+        f"`{algo}/{env_id}/vecnormalize.pkl`, laid out as the rl-zoo's (`python -m rl_zoo3.enjoy --algo {algo} "
+        f"--env {env_id} --gym-packages gimball_env -f agents/{label}` plays it); hyperparameters and env "
+        f"kwargs in `config.yml` "
+        f"(from `{cfg['hyperparams_file'].split('/')[-1]}`, zoo format), evaluation history in "
+        f"`evaluations.npz`.{extra}\n\nReproduce: `{reproduce_command(cfg)}`, then "
+        f"`python -m agents.ship runs/.../{env_id}_1 agents/{label}`.\n\nEvaluate: "
+        f"`python -m agents.evaluate --policy agents/{label} --friction 0.05 0.1 0.2 0.5 1.0 --contact point patch`"
+        f"\n\n{protocol_section(label)}"
+        f"Evaluation ({episodes} held-out seeds each, `python -m agents.report`):\n\n{format_table(rows)}\n\n"
+        f"{still_section(label)}Loading executes pickled code: load only files you trust.\n",
+    )
 
 
 if __name__ == "__main__":

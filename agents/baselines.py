@@ -77,6 +77,11 @@ on another machine, or with other versions: their run.yml says which): the new r
 measured from the model now here, replaces the old one whole (written beside it, then renamed),
 its run.yml keeps the old one's commit, versions and what differed (``replaces``), and the
 pages are rendered again. A kill leaves each record either the old or the new one.
+
+**Where it lives.** This command sits above both halves it drives: ``agents.pipeline`` runs
+and records, ``agents.reporting`` renders pages from the records (and so imports the
+pipeline's store). Inside either package it would close an import cycle between them, which
+the suite's import-linter contract refuses; so it stays here, beside them.
 """
 
 from __future__ import annotations
@@ -170,34 +175,45 @@ def _main(argv=None):
     args = build_parser().parse_args(argv)
     m = load_manifest(args.manifest if args.manifest is not None else checkout_manifest(args.root))
     if args.command == "list":
-        for j in jobs_of(m):
-            here = j.baseline.trained and trained_run(j, m) is not None
-            state = (
-                ("recorded" if here or not j.baseline.trained else "recorded, its run folder not here")
-                if is_done(j, m)
-                else "trained, not evaluated"
-                if here
-                else "to run"
-            )
-            print(f"{j.key}: {state}")
-        return None
+        return _list(m)
     if args.command == "report":
         differ = report(m, check=args.check)
         if args.check and differ:
             raise SystemExit(1)
         return differ
+    return _run(m, args)
+
+
+def _list(m) -> None:
+    """Each run of the manifest and its state, one line each."""
+    for j in jobs_of(m):
+        here = j.baseline.trained and trained_run(j, m) is not None
+        state = (
+            ("recorded" if here or not j.baseline.trained else "recorded, its run folder not here")
+            if is_done(j, m)
+            else "trained, not evaluated"
+            if here
+            else "to run"
+        )
+        print(f"{j.key}: {state}")
+
+
+def _run(m, args):
+    """``run`` and ``retrain``: the arguments checked before anything runs, the runs, the summary
+    (exit status 1 if any failed; 128 + the signal's number if stopped)."""
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
     if args.ray is not None and args.workers is not None:
         raise UsageError("--workers sizes the local pool; with --ray the cluster decides")
     jobs_of(m, args.only, args.seeds)  # (--only and --seeds checked before anything runs)
+    retrain = args.command == "retrain"
     try:
         out = run(
             m,
             args.only,
             args.workers,
             args.ray,
-            retrain=args.command == "retrain",
+            retrain=retrain,
             seeds=args.seeds,
             replace=getattr(args, "replace", False),
         )
@@ -211,23 +227,17 @@ def _main(argv=None):
             file=sys.stderr,
         )
         raise SystemExit(128 + signal.Signals[name].value) from None  # (as the slip sweep exits)
-    if args.command == "retrain":
-        if out["replaced"]:
-            report(m)
-        print(
-            f"baselines: {len(out['done'])} trained again and reproduced, "
+    if not retrain or out["replaced"]:
+        report(m)
+    if retrain:
+        summary = (
+            f"{len(out['done'])} trained again and reproduced, "
             + (f"{len(out['replaced'])} recorded anew, " if args.replace else "")
             + f"{len(out['failed'])} failed or differ"
-            + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items()))
         )
-        if out["failed"]:
-            raise SystemExit(1)
-        return out
-    report(m)
-    print(
-        f"baselines: {len(out['done'])} run, {len(out['skipped'])} already recorded, {len(out['failed'])} failed"
-        + ("".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items()))
-    )
+    else:
+        summary = f"{len(out['done'])} run, {len(out['skipped'])} already recorded, {len(out['failed'])} failed"
+    print("baselines: " + summary + "".join(f"\n  failed: {k}: {e}" for k, e in out["failed"].items()))
     if out["failed"]:
         raise SystemExit(1)
     return out

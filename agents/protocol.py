@@ -530,6 +530,27 @@ def format_protocol(results: list[CellResult]) -> str:
 # ------------------------------------------------------------------ records of a protocol run
 
 
+def load_record(spec: str) -> tuple[str, dict]:
+    """``LABEL=FILE.json``: the label and the protocol record that ``--protocol test --json`` wrote there;
+    a UsageError naming the label if the file is missing, unreadable or not such a record."""
+    import json
+
+    from gimball_env.cli import UsageError
+
+    label, sep, path = spec.rpartition("=")
+    if not sep or not label:
+        raise UsageError(f"baseline {spec!r}: expected LABEL=FILE.json")
+    try:
+        record = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise UsageError(f"baseline {label!r}: cannot read {path}: {e}") from None
+    if not isinstance(record, dict) or "cells" not in record or "test_set_sha256" not in record:
+        raise UsageError(
+            f"baseline {label!r}: {path} is not a protocol record (agents.evaluate --protocol test --json)"
+        )
+    return label, record
+
+
 def results_record(
     policies, env_id: str, env_kwargs: dict, episodes: int, seeds: dict, results, robots: str = "nominal"
 ) -> dict:

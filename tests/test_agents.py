@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from agents import evaluate as ev
-from agents.report import never_succeeds, protocol_runs, shipped
+from agents.reporting.shipped import never_succeeds, protocol_runs, shipped
 
 AGENTS = Path(ev.__file__).resolve().parent
 # Shipped agents that do their task, and those shipped as a measured negative result: the
@@ -67,7 +67,7 @@ def test_policies_are_shipped():
 @pytest.mark.parametrize("path", SOLVERS, ids=lambda p: p.name)
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_shipped_policy_beats_zero_and_random(path):
-    from agents.report import task_kwargs
+    from agents.reporting.shipped import task_kwargs
 
     policy = ev.SB3Policy(path)
     assert policy.obs_rms is not None  # VecNormalize statistics shipped and loaded
@@ -448,7 +448,7 @@ def test_report_writes_what_evaluate_measures(tmp_path):
     root = tmp_path / "agents"
     shutil.copytree(AGENTS / "ppo_point_mu0.2", root / "ppo_point_mu0.2")
     results = tmp_path / "RESULTS.md"
-    from agents import report
+    from agents.reporting import shipped as report
 
     report.main(
         ["--episodes", "1", "--friction", "0.2", "--contact", "point", "--agents", str(root), "--out", str(results)]
@@ -470,7 +470,7 @@ def test_report_writes_what_evaluate_measures(tmp_path):
 
 
 def test_report_refuses_bad_arguments(tmp_path, refused):
-    from agents import report
+    from agents.reporting import shipped as report
 
     prog = "python -m agents.report"
     assert "--episodes" in refused(report.main, ["--episodes", "0"], prog)
@@ -483,7 +483,7 @@ def test_slow_down_figure_draws_the_robust_policies_episodes(tmp_path, monkeypat
     """agents.report's figure of ppo_robust slowing down: it runs the four documented episodes
     (ppo_robust at mu 1, 0.2, 0.05 and the blind one at 0.05) on held-out path 1000 and draws
     each one's speed against distance."""
-    from agents import report
+    from agents.reporting import shipped as report
 
     runs = []
     real = report.run_episodes

@@ -18,7 +18,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import train
-from agents import enjoy, evaluate, report
+from agents import enjoy, evaluate
+from agents.reporting import shipped as report
 from gimball_env import analytic, validation
 from gimball_env import slip_sweep as sw
 from test_env_input import INVALID, SCALE

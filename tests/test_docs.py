@@ -73,7 +73,7 @@ def test_the_ice_sweep_agreement_quoted_is_the_stored_report():
 def test_the_protocol_results_page_is_its_records_rendered():
     """agents/RESULTS_protocol.md is what agents.protocol_results renders from the stored records
     (benchmarks/results/protocol/): every number on it comes from an episode a record holds."""
-    from agents.protocol_results import render_manifest
+    from agents.reporting.tables import render_manifest
 
     page = (ROOT / "agents/RESULTS_protocol.md").read_text()
     assert render_manifest(ROOT / "benchmarks/results/protocol/manifest.yml") == page

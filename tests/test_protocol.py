@@ -246,7 +246,7 @@ def test_the_zone_slip_measures_cover_exactly_the_steps_on_zones():
 def test_the_protocol_record_rebuilds_the_table_and_compares_on_one_test_set(tmp_path, refused):
     """--json keeps every episode: agents.protocol_results renders from it the very table the
     protocol printed, and puts baselines on the same test set (same hash) side by side."""
-    from agents import protocol_results as prs
+    from agents.reporting import tables as prs
 
     base = [
         "--protocol",
@@ -281,7 +281,7 @@ def test_the_protocol_record_rebuilds_the_table_and_compares_on_one_test_set(tmp
 def test_records_of_one_baseline_evaluated_apart_merge_into_one(tmp_path, refused):
     """Two runs evaluated apart give, merged, the table of the two evaluated together; records
     on another test set are refused."""
-    from agents import protocol_results as prs
+    from agents.reporting import tables as prs
 
     base = [
         "--protocol",
@@ -311,7 +311,7 @@ def test_the_default_task_runs_its_twelve_cells_and_compares_what_it_measures(tm
     """GimBall-v0: 2 curvature buckets x 3 mu x 2 contacts; its paths have no tight bend (0.5 m/s
     on |curvature| <= 0.5/m is at most 0.013 g, below the 0.05 g that marks one), so the
     comparison leaves out the column of dashes a tight-bend speed would be."""
-    from agents import protocol_results as prs
+    from agents.reporting import tables as prs
 
     base = [
         "--protocol",
@@ -338,7 +338,7 @@ def test_the_default_task_runs_its_twelve_cells_and_compares_what_it_measures(tm
 def test_each_runs_line_gives_its_own_success_bend_speed_and_zone_slip():
     """A hand-made record of two runs: each run's line averages its own episodes over every cell
     (episodes without a tight bend or a zone left out), not the other run's."""
-    from agents import protocol_results as prs
+    from agents.reporting import tables as prs
 
     nan = math.nan
     cell = {
@@ -377,7 +377,7 @@ def test_the_curvature_summary_pools_a_buckets_cells_per_run():
     """by_curvature pools a bucket's (mu, contact) cells episode by episode per run: with one run,
     success 1 of 2 episodes in one gentle cell and 2 of 2 in the other is 75 %; the tight bucket's
     bend speed is over its own cells only."""
-    from agents import protocol_results as prs
+    from agents.reporting import tables as prs
 
     nan = math.nan
 
@@ -426,7 +426,7 @@ def test_an_agents_readme_says_what_the_protocol_measured_of_it_and_when_it_neve
     succeeds in none is, in those words."""
     import json
 
-    from agents.report import protocol_section
+    from agents.reporting.shipped import protocol_section
 
     nan = math.nan
 
@@ -496,7 +496,7 @@ def test_records_written_before_progress_was_measured_still_render_and_say_nothi
     """A record without the later metrics renders as before (no progress column) instead of
     failing; merged with a record that has them, the column is left out rather than shown
     over only the runs that have it."""
-    from agents import protocol_results as prs
+    from agents.reporting import tables as prs
 
     base = [
         "--protocol",
@@ -524,7 +524,7 @@ def test_records_written_before_progress_was_measured_still_render_and_say_nothi
 def test_a_warm_started_runs_line_says_what_it_started_from():
     """A run continued from another model (train.py --trained-agent) counts only its own steps
     and wall time: its line names the parent and that the parent's steps are not in them."""
-    from agents import protocol_results as prs
+    from agents.reporting import tables as prs
 
     nan = math.nan
     cell = (
@@ -588,7 +588,7 @@ def test_records_written_under_both_rules_merge_each_keeping_its_own():
     """A baseline whose runs were evaluated under v1 (a record without the progress) and under v2:
     merged, the v1 run keeps its stored v1 success and is not scored under v2 (NaN), the v2 run
     keeps both of its own."""
-    from agents import protocol_results as prs
+    from agents.reporting import tables as prs
 
     nan = math.nan
     base = {"env_id": "GimBall-v0", "env_kwargs": {}, "episodes": 2, "test_set_sha256": "ab" * 32}
@@ -681,7 +681,7 @@ def test_a_resumed_runs_line_gives_the_resumed_parts_seed_and_time_as_such():
     """train.py --resume seeds the resumed part's envs with the run's seed plus the steps it had
     (196,490 for seed 2 resumed at 196,488), and times only that part: the line must not give
     that number as the run's seed, nor that time as the run's."""
-    from agents import protocol_results as prs
+    from agents.reporting import tables as prs
 
     nan = math.nan
     cell = (

@@ -203,7 +203,7 @@ def write_results(job: Job, m: Manifest, files: dict) -> Path:
 def baseline_records(m: Manifest, b: Baseline, robots: str = "nominal") -> list[dict]:
     """The records of a baseline on the test robot set ``robots``: its recorded runs of the
     manifest's configuration (seed order), or its kept records (nominal robots)."""
-    from agents.protocol_results import load_record
+    from agents.protocol import load_record
 
     if b.records:
         return [load_record(f"{b.name}={p}")[1] for p in b.records] if robots == "nominal" else []

@@ -21,7 +21,7 @@ def render(m: Manifest) -> dict:
     """{path: text} of every page the manifest's records give: the protocol page and the ladder
     table in its docs page (between its markers). Baselines without a record yet are listed
     as such."""
-    from agents.protocol_results import document, merge
+    from agents.reporting.tables import document, merge
 
     have, missing = [], []
     for b in m.baselines:
@@ -181,7 +181,7 @@ def _bucket_row(m: Manifest, b: Baseline, second: str, robots: str = "nominal") 
     (None: the records' env id), its runs and, per curvature bucket pooled over mu and contact,
     its success (protocol v2) and time slipping, IQM over runs [95 % CI]."""
     from agents import protocol as pr
-    from agents.protocol_results import merge, pooled
+    from agents.reporting.tables import merge, pooled
 
     recs = baseline_records(m, b, robots)
     if not recs:
@@ -207,7 +207,7 @@ def gaps_table(m: Manifest) -> list[str]:
     the 95 % interval of the difference of their bootstraps (agents.protocol.gap_interval);
     a gap is resolved where that interval excludes 0."""
     from agents import protocol as pr
-    from agents.protocol_results import merge, pooled
+    from agents.reporting.tables import merge, pooled
 
     rungs = []
     for name in ladder_rungs(m):
@@ -334,7 +334,7 @@ def randomisation_gaps(m: Manifest, rows: list) -> list[str]:
     per test robot set and curvature bucket, with the 95 % interval of the difference
     (agents.protocol.gap_interval, as the gaps between rungs)."""
     from agents import protocol as pr
-    from agents.protocol_results import merge, pooled
+    from agents.reporting.tables import merge, pooled
 
     def base_of(b):
         plain = {k: v for k, v in b.env_kwargs.items() if k not in pr.HARDWARE_KWARGS}

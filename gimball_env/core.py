@@ -29,6 +29,16 @@ import numpy as np
 
 from gimball_env import model as mdl
 from gimball_env.components import Actuation, Disturbances, Floor, Robots
+from gimball_env.lag import (  # noqa: F401  (the lag's functions, also imported from here)
+    FINAL_EPS,
+    FINAL_LAG_FORMS,
+    LAG_CAP,
+    Lag,
+    final_shortfall_cost,
+    lag_charge,
+    lag_potential,
+    shortfall_share,
+)
 from gimball_env.tracking import PREVIEW_DISTANCES, PREVIEW_OFFSETS_ARRAY, Tracking
 from gimball_env.contact import (
     SLIP_FIELDS,
@@ -45,11 +55,9 @@ from gimball_env.contact import (
     minimum,
     shell_frame,
     sin,
-    sqrt,
     where,
 )
 from gimball_env.task import (
-    REFERENCE_SHARE,
     TaskParams,
 )
 
@@ -297,70 +305,6 @@ def progress_income(path_speed, asked, target_speed):
     return (minimum(path_speed, asked) - OVERSPEED_COST * maximum(path_speed - asked, 0.0)) / target_speed
 
 
-# m: the lag term charges the distance behind REFERENCE_SHARE of the reference distance, d_due, up
-# to this much, and beyond d_due = LAG_CAP the same share of LAG_CAP as the shortfall is of d_due
-# (lag_charge), so that its cost a step (lag_weight x LAG_CAP at most) stays of the order of the
-# progress income's (at most progress_weight): uncapped, standing still cost 7.4 x the oracle's
-# return and the return's scale was the lag's; capped at 2 m flat, every robot more than 2 m behind
-# paid the same as one standing still, so that PPO from scratch found no gain in moving slowly and
-# stood still (benchmarks/results/ladder_v3.md); as a share, creeping at half the profile pays
-# about half of what standing pays, and the behaviour table's ordering holds
-# (benchmarks/reward_order.py)
-LAG_CAP = 2.0
-
-
-def shortfall_share(behind, due):
-    """The share of the due distance (REFERENCE_SHARE x the reference distance) not covered,
-    ``behind`` / ``due``, in [0, 1]; while the due distance is under LAG_CAP, ``behind`` /
-    LAG_CAP (so that the first steps, where both are near 0, are not a ratio of small numbers)."""
-    return minimum(maximum(behind, 0.0) / maximum(due, LAG_CAP), 1.0)
-
-
-def lag_charge(behind, due, form: str = "capped"):
-    """The per-step lag forms' charge a step (m), before its weight, from the shortfall
-    ``behind`` of the distance covered from ``due``, b, never below 0 and at most LAG_CAP.
-    ``form`` (TaskParams.lag_form): ``"capped"``, min(b, LAG_CAP); ``"share"``, LAG_CAP x
-    shortfall_share(b, due); ``"blend"``, half of each. A robot standing still pays LAG_CAP in
-    all three once its due distance passes LAG_CAP; one creeping at half the profile, LAG_CAP
-    too capped, 0.44 LAG_CAP as a share, 0.72 LAG_CAP blended. (``"final"``: lag_potential.)"""
-    if form == "share":
-        return LAG_CAP * shortfall_share(behind, due)
-    capped = minimum(maximum(behind, 0.0), LAG_CAP)
-    if form == "capped":
-        return capped
-    if form == "blend":
-        return 0.5 * (capped + LAG_CAP * shortfall_share(behind, due))
-    raise ValueError(f"lag_charge: form must be capped, share or blend, got {form!r}")
-
-
-# lag_form="final": the cost of a final shortfall share s, ((s + e)^(1/4) - e^(1/4)) / ((1 + e)^(1/4) -
-# e^(1/4)), 0 at 0 and 1 at 1, concave: a share of 0.12 short (creeping at 0.8 x the profile, which
-# fails the success rule) costs 0.50 of standing still, so that it earns less than driving the
-# target speed everywhere, which mostly passes (benchmarks/lag_forms.py); e keeps its slope at 0
-# finite (54 instead of infinite). A fourth root, two square roots: correctly rounded, so that one
-# robot's Python floats and a batch's arrays give the same bits
-FINAL_EPS = 1e-3
-FINAL_LAG_FORMS = ("final", "share+final")  # the lag forms with the final shortfall's potential
-_FINAL_AT_0 = math.sqrt(math.sqrt(FINAL_EPS))
-_FINAL_SCALE = math.sqrt(math.sqrt(1.0 + FINAL_EPS)) - _FINAL_AT_0
-
-
-def final_shortfall_cost(share):
-    """The cost of a shortfall share in [0, 1], 0 to 1 (FINAL_EPS)."""
-    return (sqrt(sqrt(share + FINAL_EPS)) - _FINAL_AT_0) / _FINAL_SCALE
-
-
-def lag_potential(behind, due, steps, horizon):
-    """``lag_form="final"``'s potential after ``steps`` steps: LAG_CAP x min(steps, horizon) x
-    final_shortfall_cost(shortfall_share(behind, due)). Each step charges its rise (the lag term
-    is minus the potential's change, 0 at the reset), so that an episode's lag sums to its value
-    at the end: LAG_CAP x horizon x the cost of the final shortfall share, the success rule's
-    distance share and nothing else (a late start that catches up pays nothing), paid as it
-    happens (a robot falling behind late in the episode pays at once). A robot standing still
-    pays LAG_CAP a step."""
-    return LAG_CAP * minimum(steps, horizon) * final_shortfall_cost(shortfall_share(behind, due))
-
-
 def reward_terms(
     task: TaskParams,
     cross,
@@ -379,7 +323,7 @@ def reward_terms(
     """The weighted reward terms of REWARD_TERMS (their sum is the reward), numbers or arrays
     alike; ``reference_speed`` (the profile's speed under the robot for ``reward_speed="reference"``,
     the reference's own speed now for ``"schedule"``) is not used by ``"target"``. ``lag``: the
-    lag term's charge this step before its weight (Tasks.lag_step: lag_charge, or the rise of
+    lag term's charge this step before its weight (Lag.step: lag_charge, or the rise of
     lag_potential, with at an early end what standing still to the horizon would add);
     ``early``: the episode ends at this step before its horizon and its path's end; ``rest``:
     the steps after this one to the horizon (TaskParams.horizon_steps).
@@ -569,7 +513,7 @@ class Tasks:
         self.tracking = Tracking(task, n, self.floor, self.robots, single)
         self.shell = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mdl.SHELL))  # the body pushes act on
         self.prev_action = np.zeros((n, 2))
-        self.lag_phi = np.zeros(n)  # each robot's lag potential (lag_form="final": Tasks.lag_step)
+        self.lag = Lag(task, n, self.tracking)
         self.last_obs = np.zeros((n, len(self.obs_names)))
 
     # -- reset ---------------------------------------------------------------
@@ -601,7 +545,7 @@ class Tasks:
         self.tracking.hint[i] = 0
         self.prev_action[i] = 0.0
         self.steps[i] = 0
-        self.lag_phi[i] = 0.0
+        self.lag.phi[i] = 0.0
         return contact, qpos, qvel
 
     def begin(self, ids, qpos, qvel) -> np.ndarray:
@@ -721,7 +665,7 @@ class Tasks:
         )
         contact = _Contact(mu_c, torsion_c, zone_c, floor.friction[sel], floor.models[sel], self.robots.radius_of(sel))
         reward, term, info, phi = self._outcome(
-            k, terms, where, contact, actions[:, 0], actions[:, 1], sensordata.T, bad, rows, self.lag_phi[sel]
+            k, terms, where, contact, actions[:, 0], actions[:, 1], sensordata.T, bad, rows, self.lag.phi[sel]
         )
         if self.disturbances.noise is not None:  # (the unstable robots draw none: their rows are replaced below)
             good_rows = np.flatnonzero(good)
@@ -764,7 +708,7 @@ class Tasks:
         tracking.hint[where], tracking.ref_cursor[where] = place.index, place.cursor
         tracking.targets[where] = tracking.table.row(("x", "y"), place.flat).T
         tracking.progress[where] = place.progress
-        self.lag_phi[where] = phi
+        self.lag.phi[where] = phi
         self.last_obs[where] = obs
 
     def step_one(self, action, qpos, qvel, sensordata, bad: bool):
@@ -809,13 +753,13 @@ class Tasks:
         radius = self.robots.radius if self.robots.radii is None else float(self.robots.radii[0])
         contact = _Contact(mu_c, torsion_c, zone_c, float(floor.friction[0]), floor.models[0], radius)
         reward, term, info, phi = self._outcome(
-            k, terms, where, contact, action[0], action[1], sensordata.tolist(), False, (0,), float(self.lag_phi[0])
+            k, terms, where, contact, action[0], action[1], sensordata.tolist(), False, (0,), float(self.lag.phi[0])
         )
         if self.disturbances.noise is not None:
             obs = self.disturbances.noisy([0], obs[None])[0]
         self.prev_action[0] = action
         tracking.hint[0], tracking.ref_cursor[0], tracking.progress[0] = pp.index, cursor, pp.progress
-        self.lag_phi[0] = phi
+        self.lag.phi[0] = phi
         tracking.targets[0] = path.points[pp.index]
         self.last_obs[0] = obs
         truncated = self.time_limit_steps is not None and steps >= self.time_limit_steps
@@ -826,7 +770,7 @@ class Tasks:
         ``obs``, its place on the path ``where`` (:class:`_Where`) and the floor under it ``contact``
         (:class:`_Contact`): the task's reward, termination and info, one robot's numbers or a
         batch's arrays alike (``sensors``: sensordata indexed by sensor, its rows for a batch;
-        ``rows``: the robots' indices, ``phi_before``: their lag potentials before the step, Tasks.lag_step)."""
+        ``rows``: the robots' indices, ``phi_before``: their lag potentials before the step, Lag.step)."""
         task = self.task
         progress = where.progress
         path_speed = (progress - where.before) / self.dt
@@ -836,7 +780,7 @@ class Tasks:
         slipping = slip_speed > SLIP_SPEED_THRESHOLD
         term = terminated(task, cross, k["lean"], k["swing"], progress, where.end)
         early = term & (progress < where.end)  # (not at the path's end: the task done)
-        lag, phi = self.lag_step(where.ref_d, progress - where.start, where.steps, early, bad, rows, phi_before)
+        lag, phi = self.lag.step(where.ref_d, progress - where.start, where.steps, early, bad, rows, phi_before)
         rest = maximum(task.horizon_steps - where.steps, 0) * 1.0  # the steps after this one to the horizon
         terms = reward_terms(
             task, cross, cos_h, path_speed, where.asked, slip_speed, slipping, spin, drive, tilt, lag, early, rest
@@ -849,55 +793,3 @@ class Tasks:
         )
         measured = (slip_speed, spin, *usage, fn, fn <= 0.0, slipping)
         return reward, term, _info(k, obs, terms, measured, where, path_speed, contact, bad), phi
-
-    def lag_step(self, ref_d, covered, steps, early, bad, rows, phi_before):
-        """The lag term's charge this step before its weight, and the robots' lag potential after
-        it (unchanged but for the forms of FINAL_LAG_FORMS), one robot's numbers or a batch's arrays alike, from
-        the reference distance ``ref_d``, the distance ``covered`` since the reset and the step
-        count. The per-step forms charge lag_charge, the final ones the rise of lag_potential (and
-        ``"share+final"`` both). At an
-        early end (not for ``bad`` rows) either adds what standing still from there to the horizon
-        would: the per-step charges to come, or the potential at the horizon
-        (:meth:`standing_lag`)."""
-        task = self.task
-        if not task.lag_weight:
-            return 0.0 * ref_d, phi_before
-        due = REFERENCE_SHARE * ref_d
-        form = task.lag_form
-        final = form in FINAL_LAG_FORMS
-        lag = 0.0 * ref_d
-        if form != "final":  # a per-step charge
-            lag = lag + lag_charge(due - covered, due, form.removesuffix("+final"))
-        phi = phi_before
-        if final:
-            phi = lag_potential(due - covered, due, steps, task.horizon_steps)
-            lag = lag + (phi - phi_before)
-        if not isinstance(early, np.ndarray):  # one robot
-            if early:
-                lag = lag + self.standing_lag(rows[0], steps, covered) - (phi if final else 0.0)
-            return lag, phi
-        ends = np.flatnonzero(early & ~bad)
-        if len(ends):
-            lag = np.array(lag, dtype=float)
-            for j in ends.tolist():
-                lag[j] += self.standing_lag(int(rows[j]), int(steps[j]), float(covered[j])) - (phi[j] if final else 0.0)
-        return lag, phi
-
-    def standing_lag(self, i: int, steps: int, covered: float) -> float:
-        """What robot i would be charged for the lag standing still from step ``steps`` to the
-        horizon (TaskParams.horizon_steps), having covered ``covered`` m, from its profile's
-        distance d over its path grown as far as the horizon needs: the per-step charges to come
-        (the sum over the steps k after this one of lag_charge(REFERENCE_SHARE d(k dt) - covered,
-        REFERENCE_SHARE d(k dt))), and for the forms with ``"final"`` the rise of the lag potential
-        from this step's to the horizon's."""
-        task = self.task
-        dt, last, form = self.dt, task.horizon_steps, task.lag_form
-        covered_due = lambda d: (REFERENCE_SHARE * d - covered, REFERENCE_SHARE * d)  # noqa: E731
-        out = 0.0
-        ahead = self.tracking.horizon_distances(i, steps) if steps < last else None  # (once: it may grow a path copy)
-        if ahead is not None and form != "final":
-            out += float(lag_charge(*covered_due(ahead), form.removesuffix("+final")).sum())
-        if form in FINAL_LAG_FORMS:
-            d = ahead[-1] if ahead is not None else self.tracking.profiles[i].distance_at(steps * dt)
-            out += float(lag_potential(*covered_due(d), max(steps, last), last))
-        return out

@@ -76,7 +76,10 @@ checks every candidate run folder against its record the same way before it comp
 on another machine, or with other versions: their run.yml says which): the new record,
 measured from the model now here, replaces the old one whole (written beside it, then renamed),
 its run.yml keeps the old one's commit, versions and what differed (``replaces``), and the
-pages are rendered again. A kill leaves each record either the old or the new one.
+pages are rendered again. A kill leaves each record either the old or the new one. A run folder
+that a plain ``retrain`` left because it did not reproduce its record is recorded anew from that
+folder by ``retrain --replace`` (evaluated, not trained again); until then a warm start refuses it
+as a parent: its child's record would name a parent run that the folder is not.
 
 **Where it lives.** This command sits above both halves it drives: ``agents.pipeline`` runs
 and records, ``agents.reporting`` renders pages from the records (and so imports the

@@ -778,6 +778,43 @@ def test_a_clone_without_run_folders_trains_them_again_checked_against_their_rec
     assert f"{s1.key}'s run folder is not the run its record measured: its evaluations during training" in err, err
 
 
+@pytest.mark.slow  # (the module's tiny build; trains one 256-step warm start)
+def test_a_warm_start_refuses_a_parent_folder_that_is_not_its_records_run_and_replace_records_it_anew(built, tmp_path):
+    """A retrain on another machine keeps its run folder but not its record (the record is the
+    other machine's run). A warm start from that folder would be recorded as the child of the
+    recorded parent, which it is not: the build refuses it, naming the command that records the
+    parent anew. retrain alone leaves the folder; retrain --replace records it anew from the
+    folder, evaluated, not trained again (no new attempt), after which the child runs. Planted:
+    the parent's record names other weights (its run.yml model_sha256), as another machine's
+    record does."""
+    folder, _ = built
+    clone = tmp_path / "clone"
+    shutil.copytree(folder, clone)
+    m = pmanifest.load_manifest(clone / "manifest.yml")
+    parent, child = (
+        next(j for j in pjobs.jobs_of(m) if j.baseline.name == n and j.seed == 1) for n in ("small", "warm")
+    )
+    meta_file = parent.results_dir(m) / "run.yml"
+    meta = yaml.safe_load(meta_file.read_text())
+    own = meta["model_sha256"]
+    meta_file.write_text(yaml.safe_dump({**meta, "model_sha256": "0" * 64}, sort_keys=False))
+    shutil.rmtree(child.results_dir(m))
+    shutil.rmtree(pstore.trained_run(child, m))
+    out = pscheduler.run(m, only=["warm"], seeds=[1], workers=1, say=lambda s: None)
+    err = out["failed"].get(child.key, "")
+    assert out["done"] == [] and "is not the run its record measured" in err, out
+    assert "retrain --replace --only small --seeds 1" in err and not child.results_dir(m).exists()
+    assert pscheduler.run(m, only=["small"], seeds=[1], workers=1, say=lambda s: None, retrain=True)["done"] == []
+    attempts = sorted(p.name for p in parent.run_base(m).iterdir())
+    out = pscheduler.run(m, only=["small"], seeds=[1], workers=1, say=lambda s: None, retrain=True, replace=True)
+    assert out["replaced"] == [parent.key] and out["failed"] == {}, out
+    assert sorted(p.name for p in parent.run_base(m).iterdir()) == attempts  # evaluated from the folder, not trained
+    meta = yaml.safe_load(meta_file.read_text())
+    assert meta["model_sha256"] == own and "the model's weights (run.yml model_sha256)" in meta["replaces"]["differed"]
+    out = pscheduler.run(m, only=["warm"], seeds=[1], workers=1, say=lambda s: None)
+    assert out["done"] == [child.key] and out["failed"] == {}, out
+
+
 @pytest.mark.slow
 def test_a_tuning_search_scores_on_validation_and_continues_after_a_kill(tmp_path):
     """agents.tune on the tiny manifest: a trial scored on the validation set; a trial left

@@ -27,6 +27,7 @@ from agents.pipeline.store import (
     model_digest,
     protocol_file,
     record_differences,
+    run_differs_from_record,
     scalars_csv,
     trained_here,
     trained_run,
@@ -107,6 +108,14 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
                 else "is not trained"
             )
             raise RuntimeError(f"its parent {job.parent.key} {why}")
+        differs = run_differs_from_record(job.parent, m, parent) if parent and is_done(job.parent, m) else None
+        if differs:  # (a retrain on another machine: its folder is kept, its record is not its model's)
+            raise RuntimeError(
+                f"its parent {job.parent.key}'s run folder is not the run its record measured ({differs}): "
+                "a warm start from it would not be the run this record names as its parent; python -m "
+                f"agents.baselines retrain --replace --only {job.parent.baseline.name} --seeds {job.parent.seed} "
+                "records the parent anew from that folder"
+            )
         request = training.TrainRequest(
             env_id=b.env_id,
             algo=b.algo,
@@ -243,14 +252,16 @@ def run(
     (protocol records, evaluations, weights), "failed" the others, with what differs. Its
     record is never rewritten; the run folder stays, for agents.ship, which checks it again.
     ``replace`` (with ``retrain``): a run that differs from its record is recorded anew instead
-    (its new record replaces the old one whole, and its run.yml names what it replaced): "replaced"."""
+    (its new record replaces the old one whole, and its run.yml names what it replaced): "replaced";
+    a run folder here that a plain ``retrain`` left because it differed is recorded anew from it,
+    without training again. A warm start refuses a parent folder that is not its record's run."""
     if replace and not retrain:
         raise ValueError("replace applies to retrain only")
     jobs = jobs_of(m, only, seeds)
     for stale in m.results.glob("*/.*"):  # a write cut short by a kill (write_results' temporary folders)
         if stale.is_dir():
             shutil.rmtree(stale, ignore_errors=True)
-    todo = _todo(jobs, m, retrain)
+    todo = _todo(jobs, m, retrain, replace)
     skipped = [j.key for j in jobs if j not in todo]
     cores = os.cpu_count() or 1
     workers = max(1, min(workers or cores, cores, len(todo) or 1))
@@ -296,17 +307,26 @@ def run(
     return out
 
 
-def _todo(jobs, m: Manifest, retrain: bool) -> list:
+def _todo(jobs, m: Manifest, retrain: bool, replace: bool = False) -> list:
     """The jobs to run, seed by seed across the baselines (every rung's first seed before any rung's
     second), so that a build cut short has the whole ladder at fewer seeds; a warm start still waits
-    for its parent. ``retrain``: the recorded trained runs whose run folder is not here."""
+    for its parent. ``retrain``: the recorded trained runs whose run folder is not here (and with
+    ``replace``, those whose folder here is not their record's run: _to_retrain)."""
     rank = {b.name: i for i, b in enumerate(m.baselines)}
     order = sorted(
         jobs, key=lambda j: ((j.baseline.seeds.index(j.seed) if j.seed is not None else -1), rank[j.baseline.name])
     )
     if retrain:
-        return [j for j in order if j.baseline.trained and is_done(j, m) and trained_run(j, m) is None]
+        return [j for j in order if j.baseline.trained and is_done(j, m) and _to_retrain(j, m, replace)]
     return [j for j in order if not is_done(j, m)]
+
+
+def _to_retrain(j: Job, m: Manifest, replace: bool) -> bool:
+    """A recorded run ``retrain`` takes: its run folder is not here; or, with ``replace``, it is
+    here but not the run its record measured (trained again on another machine, whose record
+    was kept): then it is evaluated from that folder, not trained, and recorded anew."""
+    here = trained_run(j, m)
+    return here is None or (replace and run_differs_from_record(j, m, here) is not None)
 
 
 def _drive(m: Manifest, todo, workers, nthread, submit, collect, ready, finish, out, say) -> None:

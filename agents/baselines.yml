@@ -23,6 +23,11 @@ ladder:
     rungs: [oracle_fast_v2, fast_v2_residual_told, fast_v2_floor_ahead, fast_v2_told, fast_v2_lstm, fast_v2_stack4,
             fast_v2_blind, oracle_ice_v2, ice_v2_residual_told, ice_v2_floor_ahead, ice_v2_told, ice_v2_lstm,
             ice_v2_stack4, ice_v2_blind, fast_v1_told, fast_v1_blind, default_point, default_patch]
+# the results this page folds in, so that it is the one results page: the shipped agents' protocol
+# records from before the pipeline, and agents.report's held-out evaluation of every shipped agent
+fold:
+  protocol_records: ../benchmarks/results/protocol/manifest.yml
+  held_out: RESULTS.json
 # the hyperparameter searches the protocol page shows (python -m agents.tune NAME; docs/baselines.md)
 tuning: [fast_v2_floor_ahead]
 baselines:

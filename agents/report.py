@@ -1,5 +1,5 @@
-"""``python -m agents.report``: evaluate every shipped policy; write agents/RESULTS.md, the shipped
-agents' READMEs and the learning curves. The command lives in :mod:`agents.reporting.shipped`."""
+"""``python -m agents.report``: evaluate every shipped policy; write agents/RESULTS.json, the shipped
+agents' READMEs and the learning curves, and render the one results page from them. The command lives in :mod:`agents.reporting.shipped`."""
 
 from agents.reporting.shipped import main
 

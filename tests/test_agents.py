@@ -49,7 +49,7 @@ def _check_beats(row, trivial, max_cross_track=0.02, min_progress=0.9, margin=30
     assert rnd.progress_ratio < 0.5 < row.progress_ratio
     # returns over the 600-step episode of GimBall-v0: standing still earns the tracking and
     # heading terms, 895, a tracker 1477 (ppo_point_mu0.2; both at mu 0.2 over held-out seeds
-    # 1000-1009, agents/RESULTS.md), random actions about 0; 300 is half the margin. On the v3
+    # 1000-1009, the results page), random actions about 0; 300 is half the margin. On the v3
     # tasks standing still earns at most 5 % of the oracle's ~500 (benchmarks/results/reward_order.md)
     # and the residual agents ~500, so the same 300 holds there
     assert row.return_mean > trivial["zero"].return_mean + margin
@@ -184,7 +184,7 @@ def test_friction_robust_policy_slows_down_on_low_friction_instead_of_sliding():
 
 def test_model_based_controller_beats_zero_and_random():
     """The analytic baseline cuts corners (pure pursuit 1 m ahead; 1.5-1.6 cm mean over
-    held-out seeds 1000-1009 in agents/RESULTS.md):
+    held-out seeds 1000-1009 on the results page):
     held to the random-path target of 5 cm instead of PPO's 2 cm."""
     row, _ = ev.run_episodes(ev.make_policy("model-based"), {"friction": 0.2}, 1, SEED)
     _check_beats(row, trivial_on("GimBall-v0", {"friction": 0.2}), max_cross_track=0.05)
@@ -440,20 +440,20 @@ def test_evaluate_cli_reports_the_episodes_it_ran(tmp_path, capsys):
 def test_report_writes_what_evaluate_measures(tmp_path):
     """`python -m agents.report` on one shipped agent (copied, so the checkout is not
     rewritten), one cell, one episode: its RESULTS.json rows are what `agents.evaluate`
-    gives for the same policy, cell and held-out seed; the agent's README carries
-    the same table; the learning-curve figure is drawn from the agent's history."""
+    gives for the same policy, cell and held-out seed; the results page's part and the
+    agent's README carry the same table; the learning-curve figure is drawn from the agent's history."""
     import json
     import shutil
 
     root = tmp_path / "agents"
     shutil.copytree(AGENTS / "ppo_point_mu0.2", root / "ppo_point_mu0.2")
-    results = tmp_path / "RESULTS.md"
+    results = tmp_path / "RESULTS.json"
     from agents.reporting import shipped as report
 
     report.main(
         ["--episodes", "1", "--friction", "0.2", "--contact", "point", "--agents", str(root), "--out", str(results)]
     )
-    data = json.loads(results.with_suffix(".json").read_text())
+    data = json.loads(results.read_text())
     assert set(data) == {"ppo_point_mu0.2", "model-based", "zero", "random"}
     for label, spec in (
         ("ppo_point_mu0.2", str(root / "ppo_point_mu0.2")),
@@ -462,7 +462,7 @@ def test_report_writes_what_evaluate_measures(tmp_path):
     ):
         (row,) = ev.main(["--policy", spec, "--friction", "0.2", "--episodes", "1", "--seed", "1000"])
         assert json.dumps(data[label]["rows"], sort_keys=True) == json.dumps([ev.asdict(row)], sort_keys=True), label
-    md = results.read_text()
+    md = "\n".join(report.held_out_sections(data, root, str))  # (the results page's part for them)
     assert "--episodes 1" in md and ev.format_table([ev.EvalRow(**data["zero"]["rows"][0])]) in md
     readme = (root / "ppo_point_mu0.2" / "README.md").read_text()
     assert ev.format_table([ev.EvalRow(**data["ppo_point_mu0.2"]["rows"][0])]) in readme

@@ -437,6 +437,18 @@ def test_every_manifest_mistake_is_refused_naming_its_entry_before_anything_runs
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results").exists()
 
 
+@pytest.mark.parametrize(
+    "fold, words",
+    [({"colour": "x.json"}, "fold must be a mapping with keys among"), ({"held_out": "none.json"}, "is not a file")],
+)
+def test_a_fold_mistake_is_refused_naming_the_key(tmp_path, fold, words):
+    """The page's ``fold`` (the earlier results it renders in): only its two keys, each a file."""
+    entries = {**json.loads(json.dumps(TINY)), "fold": fold}
+    with pytest.raises(UsageError) as e:
+        pmanifest.load_manifest(_manifest(tmp_path, entries))
+    assert words in str(e.value) and "fold" in str(e.value)
+
+
 def test_seeds_picks_those_seeds_of_the_trained_baselines_and_refuses_a_seed_none_has(tmp_path, refused):
     """--seeds 1: seed 1 of each trained baseline (the warm start's parent of seed 1 with it), no
     controller (it has no seed); a seed no chosen baseline trains is one line, exit 2, before

@@ -69,22 +69,14 @@ def test_the_ice_sweep_agreement_quoted_is_the_stored_report():
     assert count == f"{n_yes} of {len(rows)}"
 
 
-@pytest.mark.slow  # (see docs/testing.md: the tiers)
-def test_the_protocol_results_page_is_its_records_rendered():
-    """agents/RESULTS_protocol.md is what agents.protocol_results renders from the stored records
-    (benchmarks/results/protocol/): every number on it comes from an episode a record holds."""
-    from agents.reporting.tables import render_manifest
-
-    page = (ROOT / "agents/RESULTS_protocol.md").read_text()
-    assert render_manifest(ROOT / "benchmarks/results/protocol/manifest.yml") == page
-
-
 def _results_rows() -> dict:
-    """agents/RESULTS.md's rows by (section, contact, mu): its cells, stripped."""
+    """The results page's held-out rows (agents.report's, rendered from agents/RESULTS.json) by
+    (policy, contact, mu): its cells, stripped."""
     rows, section = {}, None
-    for line in (ROOT / "agents/RESULTS.md").read_text().splitlines():
-        if line.startswith("## "):
-            section = line[3:].strip()
+    page = (ROOT / "benchmarks/results/baselines/RESULTS.md").read_text()
+    for line in page[page.index("## The shipped agents on held-out seeds") :].splitlines():
+        if line.startswith("### "):
+            section = line[4:].strip()
         elif section and line.startswith("| ") and not line.startswith("| contact"):
             cells = [c.strip() for c in line.strip("|").split("|")]
             rows[(section, cells[0], cells[1])] = cells
@@ -93,7 +85,7 @@ def _results_rows() -> dict:
 
 def test_the_fast_task_table_in_baselines_md_quotes_results_md():
     """docs/baselines.md's fast-task table (each friction-robust policy and the model-based
-    controller at 1 m/s) quotes agents/RESULTS.md, which agents.report writes: cross-track,
+    controller at 1 m/s) quotes the results page's held-out rows, which agents.report measures: cross-track,
     speed, speed on tight bends, slip, time slipping and early ends, row by row."""
     rows, doc = _results_rows(), (ROOT / "docs/baselines.md").read_text()
     fast = "model-based (task: {'max_curvature': 1.0, 'slip_weight': 30, 'target_speed': 1.0})"

@@ -121,7 +121,7 @@ def test_generated_paths_extend_with_identical_samples_and_others_refuse():
 
 def test_held_out_path_1000_is_the_one_the_published_results_were_measured_on():
     """GimBall-v0's random paths and reset states are part of the benchmark's definition: every published
-    evaluation (docs/baselines.md, agents/RESULTS.md) ran on held-out seeds 1000.., so a
+    evaluation (docs/baselines.md, the results page) ran on held-out seeds 1000.., so a
     change to the generator (its wavelengths, phases, weights, amplitude, ease-in) or to
     the order in which reset draws from the RNG silently changes the task and must come
     with a new env version.  Points of held-out path 1000 as GimBall-v0 draws it, recorded

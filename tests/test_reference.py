@@ -268,7 +268,7 @@ def test_the_oracle_succeeds_in_every_cell(env_id):
     """The benchmark's calibration: the model-based controller, given mu and the map through the
     profile, meets protocol v2's rule in every cell (curvature x mu x contact) of the task's test
     set, on the first two test paths of each bucket here (the full table, 5 paths a cell, is on
-    agents/RESULTS_protocol.md: every cell 100 %). A profile that asked for more than the floor
+    the results page's earlier records: every cell 100 %). A profile that asked for more than the floor
     gives, or a rule stricter than physics allows, fails here."""
     from agents.model_based import ModelBasedController
     from agents.protocol import run_protocol

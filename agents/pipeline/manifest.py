@@ -43,7 +43,8 @@ KEYS = (
     *TRAINING_KEYS,
 )
 
-TOP_KEYS = ("results", "runs", "page", "title", "intro", "ladder", "baselines", "tuning")
+TOP_KEYS = ("results", "runs", "page", "title", "intro", "ladder", "baselines", "tuning", "fold")
+FOLD_KEYS = ("protocol_records", "held_out")  # what the page folds in besides the manifest's own records
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,11 @@ class Manifest:
     ladder: tuple  # ({page, rungs}, ...): a ladder table per page or pages
     baselines: tuple
     tuning: tuple = ()  # the PPO baselines whose hyperparameter searches (agents.tune) the page shows
+    # the earlier results the page folds in (``fold``): a protocol records manifest (agents.protocol_results'
+    # format: the shipped agents' records from before the pipeline) and agents.report's held-out
+    # evaluation of the shipped agents (its RESULTS.json), each a path or None
+    protocol_records: Path | None = None
+    held_out: Path | None = None
 
     def baseline(self, name: str) -> Baseline:
         return next(b for b in self.baselines if b.name == name)
@@ -110,6 +116,7 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
         out.append(_baseline(entry, f"{where}: baselines[{i}]", where, base, names))
     _check_parents(out, where)
     ladder, tuning = _pages(data, out, where)
+    fold = _fold(data.get("fold"), base, where)
     return Manifest(
         path.resolve(),
         (base / str(data.get("results", "results"))).resolve(),
@@ -120,7 +127,24 @@ def load_manifest(path: Path = MANIFEST) -> Manifest:
         tuple(ladder),
         tuple(out),
         tuple(tuning),
+        **fold,
     )
+
+
+def _fold(fold, base: Path, where: str) -> dict:
+    """The manifest's ``fold``: {protocol_records: a records manifest, held_out: a RESULTS.json},
+    each relative to the manifest and there."""
+    if fold is None:
+        return {}
+    if not isinstance(fold, dict) or not set(fold) <= set(FOLD_KEYS):
+        raise UsageError(f"{where}: fold must be a mapping with keys among {list(FOLD_KEYS)}, got {fold!r}")
+    out = {}
+    for key, name in fold.items():
+        path = (base / str(name)).resolve()
+        if not path.is_file():
+            raise UsageError(f"{where}: fold: {key}: {path} is not a file")
+        out[key] = path
+    return out
 
 
 def _baseline(entry, at: str, where: str, base: Path, names: set) -> Baseline:

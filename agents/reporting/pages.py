@@ -48,7 +48,8 @@ def render(m: Manifest) -> dict:
     pages = {}
     if m.page is not None:
         page = document(have, m.title, intro) if have else f"# {m.title}\n\nNothing recorded yet.\n"
-        pages[m.page] = page + "\n".join(gaps_table(m) + robots_table(m) + tuning_section(m) + wall_times(m)) + "\n"
+        parts = gaps_table(m) + robots_table(m) + tuning_section(m) + wall_times(m) + folded(m)
+        pages[m.page] = page + "\n".join(parts) + "\n"
     for ladder in m.ladder:  # each ladder table into its pages
         block = "\n".join(ladder_table(m, ladder["rungs"]))
         for name in [ladder["page"]] if isinstance(ladder["page"], str) else ladder["page"]:
@@ -60,6 +61,32 @@ def render(m: Manifest) -> dict:
     for agent in manifest_agents(m.path):  # the agents shipped from this manifest: their READMEs from the records
         pages[agent / "README.md"] = manifest_readme(agent)
     return pages
+
+
+def folded(m: Manifest) -> list[str]:
+    """The earlier results the manifest's ``fold`` names, as the page's last sections: the shipped
+    agents' protocol records from before the pipeline (a records manifest, agents.protocol_results'
+    format; its headings one level down) and agents.report's held-out evaluation (RESULTS.json)."""
+    import json
+
+    out = []
+    if m.protocol_records is not None:
+        from agents.reporting.tables import render_manifest
+
+        lines = render_manifest(m.protocol_records).splitlines()
+        out += [
+            "## Earlier records: the shipped agents on the held-out test protocol",
+            "",
+            f"From the records that [{m.protocol_records.name}]({_link(m, m.protocol_records)}) lists (made "
+            "before this pipeline, by `python -m agents.evaluate --protocol test --json`).",
+            *("#" + line if line.startswith("## ") or line.startswith("### ") else line for line in lines[1:]),
+        ]
+    if m.held_out is not None:
+        from agents.reporting.shipped import held_out_sections
+
+        data = json.loads(m.held_out.read_text())
+        out += held_out_sections(data, m.held_out.parent, lambda p: _link(m, p))
+    return out
 
 
 LSTM_RATE = 0.41  # RecurrentPPO's steps/s over the MLP's here (benchmarks/results/memory_policy_speed.md)

@@ -1,4 +1,5 @@
-"""Evaluate every shipped policy and the baselines; write agents/RESULTS.md and the learning curves.
+"""Evaluate every shipped policy and the baselines; write agents/RESULTS.json, the learning curves and the
+results page's part for them (benchmarks/results/baselines/RESULTS.md, the one results page).
 
     python -m agents.report [--episodes 10]
 
@@ -19,7 +20,7 @@ import numpy as np
 import yaml
 
 from agents.runs import shipped_model
-from agents.evaluate import TIGHT_BEND_ACCEL, format_table, make_policy, run_episodes, task_kwargs
+from agents.evaluate import TIGHT_BEND_ACCEL, EvalRow, format_table, make_policy, run_episodes, task_kwargs
 from gimball_env.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
 from gimball_env.files import atomic_write, atomic_write_text
 from gimball_env.params import GRAVITY
@@ -56,7 +57,7 @@ def reproduce_command(cfg: dict) -> str:
 
 def protocol_runs(label: str, manifest: Path = PROTOCOL_MANIFEST) -> list[tuple[str, dict, int]]:
     """(baseline label, merged record, run index) of every run of agents/<label> in the held-out
-    protocol's records (those behind agents/RESULTS_protocol.md)."""
+    protocol's records (benchmarks/results/protocol/manifest.yml: the results page's earlier records)."""
     from agents.reporting.tables import manifest_baselines
 
     if not Path(manifest).exists():
@@ -93,7 +94,7 @@ def protocol_section(label: str, manifest: Path = PROTOCOL_MANIFEST) -> str:
     if not lines:
         return ""
     text = (
-        "On the held-out test protocol (every bucket in `agents/RESULTS_protocol.md`, defined in "
+        "On the held-out test protocol (every bucket on the results page, `benchmarks/results/baselines/RESULTS.md`, defined in "
         "`docs/protocol.md`):\n\n" + "\n".join(lines) + "\n\n"
     )
     if _completes_none(runs):
@@ -180,7 +181,13 @@ def _parser() -> ArgumentParser:
         description=__doc__.splitlines()[0],
     )
     ap.add_argument("--episodes", type=int, default=10, help="held-out episodes per (contact, mu) cell")
-    ap.add_argument("--out", type=Path, default=AGENTS / "RESULTS.md", help="the markdown table (and .json beside it)")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=AGENTS / "RESULTS.json",
+        help="the measured rows (JSON); the checkout's one results page (benchmarks/results/baselines/RESULTS.md) "
+        "is rendered from the default one",
+    )
     ap.add_argument(
         "--agents",
         type=Path,
@@ -201,11 +208,6 @@ def _main(argv=None):
     for mu in args.friction:
         check_kwargs({"friction": mu}, "--friction")
     root = args.agents
-    sections = [
-        f"# Shipped baselines: evaluation\n\nProduced by `python -m agents.report --episodes {args.episodes}` "
-        f"(held-out seeds 1000..{999 + args.episodes}, random paths never seen in training, "
-        "deterministic actions).\n"
-    ]
     data = {}
     for name, env_id, task in _entries(root):
         policy = make_policy(name)
@@ -214,33 +216,76 @@ def _main(argv=None):
             for c in args.contact
             for mu in args.friction
         ]
-        label = (
-            Path(name).name + (f" ({env_id})" if env_id != "GimBall-v0" else "") + (f" (task: {task})" if task else "")
-        )
-        extra = ""
-        if Path(name).is_dir():
-            label = Path(name).name
-            cfg = yaml.safe_load((Path(name) / "config.yml").read_text())
-            summ = yaml.safe_load((Path(name) / "train_summary.yml").read_text())
-            extra = (
-                f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "
-                f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores."
-            )
-        sections.append(f"## {label}{extra}\n\n{format_table(rows)}")
+        label = Path(name).name if Path(name).is_dir() else _label(name, env_id, task)
         if Path(name).is_dir() and not (Path(name) / "source.yml").is_file():
             # (an agent shipped from the manifest has its README from its records: agents.baselines report)
-            _write_readme(Path(name), label, cfg, extra, rows, args.episodes)
+            cfg = yaml.safe_load((Path(name) / "config.yml").read_text())
+            _write_readme(Path(name), label, cfg, _trained_line(Path(name)), rows, args.episodes)
         data[label] = {"task": task, "rows": [asdict(r) for r in rows]}
-        print(sections[-1], flush=True)
+        print(f"## {label}\n\n{format_table(rows)}\n", flush=True)
     if shipped(root):
         learning_curves(root / "learning_curves.png", root)
-        sections.append("![learning curves](learning_curves.png)")
     if {"ppo_robust", "ppo_robust_blind"} <= {p.name for p in shipped(root)}:
         slow_down_figure(root / "slow_down.png", root=root)
-        sections.append("![ppo_robust slows down on low friction](slow_down.png)")
-    atomic_write_text(args.out, "\n\n".join(sections) + "\n")
-    atomic_write_text(args.out.with_suffix(".json"), json.dumps(data, indent=1))
+    atomic_write_text(args.out, json.dumps(data, indent=1))
     print(f"wrote {args.out}")
+    _render_the_page(args.out)
+
+
+def _label(name: str, env_id: str, task: dict) -> str:
+    return name + (f" ({env_id})" if env_id != "GimBall-v0" else "") + (f" (task: {task})" if task else "")
+
+
+def _trained_line(folder: Path) -> str:
+    """How a shipped agent was trained, from its config.yml and train_summary.yml ("" if it has none)."""
+    if not (folder / "config.yml").is_file() or not (folder / "train_summary.yml").is_file():
+        return ""
+    cfg = yaml.safe_load((folder / "config.yml").read_text())
+    summ = yaml.safe_load((folder / "train_summary.yml").read_text())
+    return (
+        f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "
+        f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores."
+    )
+
+
+def held_out_sections(data: dict, root: Path, link) -> list[str]:
+    """The results page's part for agents.report's evaluation (``data``: its RESULTS.json): each
+    policy's table per contact and mu on the held-out seeds, the shipped agents' training lines
+    from their folders under ``root``, and the figures beside it (``link``: a path as the page links it)."""
+    episodes = next((r["episodes"] for v in data.values() for r in v["rows"]), 0)
+    out = [
+        "## The shipped agents on held-out seeds, per contact and μ",
+        "",
+        f"Measured by `python -m agents.report --episodes {episodes}` (held-out seeds 1000..{999 + episodes}, "
+        "random paths never seen in training, deterministic actions), which writes "
+        f"[{Path(link(root / 'RESULTS.json')).name}]({link(root / 'RESULTS.json')}); rendered here from it.",
+        "",
+    ]
+    for label, entry in data.items():
+        rows = [EvalRow(**r) for r in entry["rows"]]
+        out += [f"### {label}{_trained_line(root / label)}", "", format_table(rows), ""]
+    for figure, what in (
+        ("learning_curves.png", "learning curves"),
+        ("slow_down.png", "ppo_robust slows down on low friction"),
+    ):
+        if (root / figure).is_file():
+            out += [f"![{what}]({link(root / figure)})", ""]
+    return out
+
+
+def _render_the_page(results: Path) -> None:
+    """Render the one results page when ``results`` is the one the checkout's manifest folds in."""
+    from agents.pipeline.manifest import MANIFEST, load_manifest
+    from agents.reporting.pages import report
+
+    if not MANIFEST.is_file():
+        print("no checkout manifest here (an installed package): the results page is not rendered")
+        return
+    m = load_manifest(MANIFEST)
+    if m.held_out is not None and m.held_out == Path(results).resolve():
+        report(m)
+    else:
+        print(f"{results} is not what {MANIFEST} folds into its page: no page rendered")
 
 
 def _entries(root: Path) -> list:

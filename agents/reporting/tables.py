@@ -1,8 +1,8 @@
 """The baselines' table on the held-out test protocol, from the records ``--protocol test --json`` wrote.
 
     python -m agents.evaluate --protocol test --policy RUN_A RUN_B RUN_C --episodes 5 --json a.json
-    python -m agents.protocol_results "PPO, mu told=a.json" "model-based=b.json" --out agents/RESULTS_protocol.md
-    python -m agents.protocol_results --manifest benchmarks/results/protocol/manifest.yml --out agents/RESULTS_protocol.md
+    python -m agents.protocol_results "PPO, mu told=a.json" "model-based=b.json" --out page.md
+    python -m agents.protocol_results --manifest benchmarks/results/protocol/manifest.yml --out page.md
 
 A manifest (YAML) holds ``title``, ``intro`` and ``baselines``, a list of ``{label, record}``
 with record paths relative to the manifest (``record`` may be a list: the runs of one baseline

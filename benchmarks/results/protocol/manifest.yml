@@ -2,8 +2,8 @@ title: "Baselines on the held-out test protocol"
 intro: >-
   Each record is the output of `MUJOCO_GL=egl python -m agents.evaluate --protocol test --policy RUN [RUN ...]
   --episodes 5 --json FILE` (its command, runs and wall times are in the record; docs/protocol.md defines the test
-  set, the buckets, the success rule and the interval). This page is rendered from the records alone:
-  `python -m agents.protocol_results --manifest benchmarks/results/protocol/manifest.yml --out agents/RESULTS_protocol.md`.
+  set, the buckets, the success rule and the interval). They are rendered from the records alone into the one results page,
+  benchmarks/results/baselines/RESULTS.md, by `python -m agents.baselines report` (agents/baselines.yml folds this list in).
   Every cell: IQM over the training runs [95 % two-level bootstrap interval over runs and their 5 episodes].
   The training runs ran one at a time on this project's 2-core machine, each alongside one protocol evaluation or
   the test suite for part of its time: their wall times are an upper bound on an idle machine's. Those trained on

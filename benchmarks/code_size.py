@@ -5,7 +5,8 @@
 
 Reads every .py under gimball_env/ and agents/ (the shipped agents' folders have none) with
 ``ast``: a function's or class's size is its lines from its ``def``/``class`` to its last line
-(decorators not counted, its docstring counted). ``--before REV`` reads the same files as git
+(decorators not counted, its docstring counted; a second column gives the docstrings' share, so
+that a class whose length is its documentation, such as the env's Gymnasium docstring, reads as such). ``--before REV`` reads the same files as git
 holds them at that commit, so a refactor's before and after come from one command. The aim the
 codebase keeps (issue "A codebase the next maintainer can live in"): no function over about 60
 lines, no class over about 250.
@@ -47,8 +48,18 @@ def sources(rev: str | None) -> dict[str, str]:
     return out
 
 
-def sizes(texts: dict[str, str]) -> list[tuple[int, str, str]]:
-    """(lines, kind, path:qualified name) of every function and class, largest first."""
+def _docstring_lines(node) -> int:
+    """Lines of the docstrings of ``node`` and of every function and class inside it."""
+    count = 0
+    for n in ast.walk(node):
+        if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and ast.get_docstring(n) is not None:
+            doc = n.body[0]
+            count += doc.end_lineno - doc.lineno + 1
+    return count
+
+
+def sizes(texts: dict[str, str]) -> list[tuple[int, str, str, int]]:
+    """(lines, kind, path:qualified name, docstring lines) of every function and class, largest first."""
     out = []
     for path, text in texts.items():
         tree = ast.parse(text)
@@ -58,7 +69,7 @@ def sizes(texts: dict[str, str]) -> list[tuple[int, str, str]]:
                 if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
                     name = f"{prefix}{child.name}"
                     kind = "class" if isinstance(child, ast.ClassDef) else "function"
-                    out.append((child.end_lineno - child.lineno + 1, kind, f"{path}:{name}"))
+                    out.append((child.end_lineno - child.lineno + 1, kind, f"{path}:{name}", _docstring_lines(child)))
                     walk(child, f"{name}.")
 
         walk(tree, "")
@@ -70,8 +81,14 @@ def table(rows, kind: str, top: int) -> list[str]:
     chosen = [r for r in rows if r[1] == kind][:top]
     over = sum(1 for r in rows if r[1] == kind and r[0] > aim)
     plural = "classes" if kind == "class" else "functions"
-    lines = [f"{over} {plural} over {aim} lines; the {len(chosen)} largest:", "", "| lines | where |", "|---:|---|"]
-    lines += [f"| {n} | `{where}` |" for n, _, where in chosen]
+    lines = [
+        f"{over} {plural} over {aim} lines; the {len(chosen)} largest (docstrings: the lines of its own and its "
+        "methods' docstrings, counted in its lines):",
+        "",
+        "| lines | docstrings | where |",
+        "|---:|---:|---|",
+    ]
+    lines += [f"| {n} | {doc} | `{where}` |" for n, _, where, doc in chosen]
     return lines + [""]
 
 

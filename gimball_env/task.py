@@ -181,6 +181,15 @@ class TaskParams:
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
+        # in this order: a later group's checks may read an earlier group's validated values
+        self._check_robot_and_floor(set_)
+        self._check_path_and_weights(set_)
+        self._check_simulation_and_rendering(set_)
+        self._check_observation_and_disturbances(set_)
+        self._check_reward_forms_and_zones(set_)
+
+    def _check_robot_and_floor(self, set_) -> None:
+        """Validate the robot, its randomisation, the floor's friction and contact."""
         set_("robot", _robot(self.robot))
         set_("domain_randomization", self._domain_preset(set_))
         set_("robot_randomization", randomization.check(self.robot_randomization, self.robot))
@@ -190,6 +199,9 @@ class TaskParams:
         lo = self.friction[0] if isinstance(self.friction, tuple) else self.friction
         for cm in self.contact_model:  # the torsion floor binds at the lowest friction
             ContactParams(cm, lo, self.patch_diameter)
+
+    def _check_path_and_weights(self, set_) -> None:
+        """Validate the path, the target speed, the reward's weights and the episode's limits."""
         set_("path", choice("path", self.path, PATHS))
         set_("path_radius", real("path_radius", self.path_radius, lo=0.1, hi=1e4, lo_open=False))
         set_("max_curvature", real("max_curvature", self.max_curvature, lo=0.0, hi=10.0))
@@ -217,6 +229,9 @@ class TaskParams:
         set_("max_lean", real("max_lean", self.max_lean, lo=0.0, hi=math.pi / 2))
         set_("max_swing", real("max_swing", self.max_swing, lo=0.0, hi=math.pi))
         set_("reset_noise_scale", real("reset_noise_scale", self.reset_noise_scale, lo=0.0, hi=1.0, lo_open=False))
+
+    def _check_simulation_and_rendering(self, set_) -> None:
+        """Validate the step, the integrator, rendering and the episode's length."""
         set_("frame_skip", integer("frame_skip", self.frame_skip, lo=1, hi=MAX_FRAME_SKIP))
         SimParams(timestep=self.timestep, integrator=self.integrator)  # validates both
         set_("timestep", float(self.timestep))
@@ -238,6 +253,9 @@ class TaskParams:
         set_("max_episode_seconds", optional(real, "max_episode_seconds", self.max_episode_seconds, lo=0.0))
         if self.max_episode_seconds is not None:
             self.check_path_length(self.max_episode_seconds, "max_episode_seconds")
+
+    def _check_observation_and_disturbances(self, set_) -> None:
+        """Validate what the policy observes, latency, noise, pushes and actuator lag."""
         set_("observe_friction", flag("observe_friction", self.observe_friction))
         set_("observe_floor_ahead", flag("observe_floor_ahead", self.observe_floor_ahead))
         set_("action_latency", _latency(self.action_latency))
@@ -254,6 +272,9 @@ class TaskParams:
                 f"robot_randomization draws ({slowest.top_speed:.3g} m/s, R * drive_no_load_speed): "
                 f"narrow its radius or drive_no_load_speed range, or lower target_speed"
             )
+
+    def _check_reward_forms_and_zones(self, set_) -> None:
+        """Validate the reward's forms and the friction zones."""
         set_("reward_speed", choice("reward_speed", self.reward_speed, REWARD_SPEEDS))
         set_("reward_form", choice("reward_form", self.reward_form, REWARD_FORMS))
         set_("lag_form", choice("lag_form", self.lag_form, LAG_FORMS))

@@ -462,7 +462,9 @@ def test_report_writes_what_evaluate_measures(tmp_path):
     ):
         (row,) = ev.main(["--policy", spec, "--friction", "0.2", "--episodes", "1", "--seed", "1000"])
         assert json.dumps(data[label]["rows"], sort_keys=True) == json.dumps([ev.asdict(row)], sort_keys=True), label
-    md = "\n".join(report.held_out_sections(data, root, str))  # (the results page's part for them)
+    from agents.reporting.pages import held_out_sections
+
+    md = "\n".join(held_out_sections(data, root, str))  # (the results page's part for them)
     assert "--episodes 1" in md and ev.format_table([ev.EvalRow(**data["zero"]["rows"][0])]) in md
     readme = (root / "ppo_point_mu0.2" / "README.md").read_text()
     assert ev.format_table([ev.EvalRow(**data["ppo_point_mu0.2"]["rows"][0])]) in readme

@@ -263,19 +263,8 @@ def run(
             shutil.rmtree(stale, ignore_errors=True)
     todo = _todo(jobs, m, retrain, replace)
     skipped = [j.key for j in jobs if j not in todo]
-    cores = os.cpu_count() or 1
-    workers = max(1, min(workers or cores, cores, len(todo) or 1))
-    nthread = max(1, cores // workers)
-    say(
-        f"baselines: {len(jobs)} runs in {repo_relative(m.path)}, "
-        + (
-            f"{len(todo)} recorded runs to train again, {len(skipped)} not (no record, a controller, or "
-            "their run folder is here) "
-            if retrain
-            else f"{len(skipped)} recorded, {len(todo)} to run "
-        )
-        + f"({'Ray at ' + ray_address if ray_address else f'{workers} workers'}, {nthread} threads each)"
-    )
+    workers, nthread = _sizes(workers, len(todo))
+    say(_plan_line(m, len(jobs), len(todo), len(skipped), retrain, ray_address, workers, nthread))
     out = {"done": [], "skipped": skipped, "failed": {}, "replaced": []}
     if not todo:
         return out
@@ -359,6 +348,28 @@ def _drive(m: Manifest, todo, workers, nthread, submit, collect, ready, finish, 
         key, res = got
         j, _ = running.pop(key)
         finish(j, res)
+
+
+def _sizes(workers: int | None, n: int) -> tuple[int, int]:
+    """(workers, threads each) for ``n`` runs: never more runs at once than cores (default: the
+    CPU count), the cores shared out among them."""
+    cores = os.cpu_count() or 1
+    workers = max(1, min(workers or cores, cores, n or 1))
+    return workers, max(1, cores // workers)
+
+
+def _plan_line(m: Manifest, n_jobs, n_todo, n_skipped, retrain, ray_address, workers, nthread) -> str:
+    """The build's first line: how many runs, how many to run, on what."""
+    return (
+        f"baselines: {n_jobs} runs in {repo_relative(m.path)}, "
+        + (
+            f"{n_todo} recorded runs to train again, {n_skipped} not (no record, a controller, or "
+            "their run folder is here) "
+            if retrain
+            else f"{n_skipped} recorded, {n_todo} to run "
+        )
+        + f"({'Ray at ' + ray_address if ray_address else f'{workers} workers'}, {nthread} threads each)"
+    )
 
 
 def _finish_retrained(j: Job, m: Manifest, res: dict, replace: bool, out: dict, say) -> None:

@@ -82,14 +82,79 @@ def folded(m: Manifest) -> list[str]:
             *("#" + line if line.startswith("## ") or line.startswith("### ") else line for line in lines[1:]),
         ]
     if m.held_out is not None:
-        from agents.reporting.shipped import held_out_sections
-
         data = json.loads(m.held_out.read_text())
         out += held_out_sections(data, m.held_out.parent, lambda p: _link(m, p))
     return out
 
 
+def trained_line(folder: Path) -> str:
+    """How a shipped agent was trained, from its config.yml and train_summary.yml ("" if it has none)."""
+    if not (folder / "config.yml").is_file() or not (folder / "train_summary.yml").is_file():
+        return ""
+    cfg = yaml.safe_load((folder / "config.yml").read_text())
+    summ = yaml.safe_load((folder / "train_summary.yml").read_text())
+    return (
+        f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "
+        f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores."
+    )
+
+
+def held_out_sections(data: dict, root: Path, link) -> list[str]:
+    """The results page's part for agents.report's evaluation (``data``: its RESULTS.json): each
+    policy's table per contact and mu on the held-out seeds, the shipped agents' training lines
+    from their folders under ``root``, and the figures beside it (``link``: a path as the page links it)."""
+    from agents.evaluate import EvalRow, format_table
+
+    episodes = next((r["episodes"] for v in data.values() for r in v["rows"]), 0)
+    out = [
+        "## The shipped agents on held-out seeds, per contact and μ",
+        "",
+        f"Measured by `python -m agents.report --episodes {episodes}` (held-out seeds 1000..{999 + episodes}, "
+        "random paths never seen in training, deterministic actions), which writes "
+        f"[{Path(link(root / 'RESULTS.json')).name}]({link(root / 'RESULTS.json')}); rendered here from it.",
+        "",
+    ]
+    for label, entry in data.items():
+        rows = [EvalRow(**r) for r in entry["rows"]]
+        out += [f"### {label}{trained_line(root / label)}", "", format_table(rows), ""]
+    for figure, what in (
+        ("learning_curves.png", "learning curves"),
+        ("slow_down.png", "ppo_robust slows down on low friction"),
+    ):
+        if (root / figure).is_file():
+            out += [f"![{what}]({link(root / figure)})", ""]
+    return out
+
+
 LSTM_RATE = 0.41  # RecurrentPPO's steps/s over the MLP's here (benchmarks/results/memory_policy_speed.md)
+
+
+def _projection(pending: list, mean: dict) -> list[str]:
+    """What the runs not recorded yet (``pending``) would take at the measured mean wall times
+    (``mean``, by kind): a projection, two at a time here, 16 on 16 cores, and on a cluster."""
+
+    def guess(j):
+        if j.baseline.controller:
+            return mean.get("controller", 0.0)
+        return mean.get(j.baseline.algo, mean["ppo"] / (LSTM_RATE if j.baseline.algo == "ppo_lstm" else 1.0))
+
+    rest = sum(guess(j) for j in pending)
+    longest = max(guess(j) for j in pending)
+    clock = lambda k: max(rest / k, longest) / 3600  # noqa: E731  (k at a time: never less than the longest run)
+    n = len(pending)
+    lstm = (
+        f"an LSTM run {mean['ppo_lstm'] / 60:.0f} min, measured"
+        if "ppo_lstm" in mean
+        else f"an LSTM run at {LSTM_RATE} of its speed, benchmarks/results/memory_policy_speed.md"
+    )
+    return [
+        f"A projection, not a measurement: the {n} run{'s' if n > 1 else ''} not recorded yet would take about "
+        f"{rest / 3600:.1f} h of run time at the measured means (a PPO run {mean['ppo'] / 60:.0f} min with its "
+        f"evaluation; {lstm}): "
+        f"{clock(2):.1f} h here with two at a time, {clock(16):.1f} h on 16 cores with 16 at a time, and the "
+        f"longest run's, {longest / 3600:.1f} h, on a cluster with a core per run.",
+        "",
+    ]
 
 
 def wall_times(m: Manifest) -> list[str]:
@@ -144,29 +209,7 @@ def wall_times(m: Manifest) -> list[str]:
     ]
     mean = {k: sum(v) / len(v) for k, v in walls.items() if v}
     if pending and "ppo" in mean:
-
-        def guess(j):
-            if j.baseline.controller:
-                return mean.get("controller", 0.0)
-            return mean.get(j.baseline.algo, mean["ppo"] / (LSTM_RATE if j.baseline.algo == "ppo_lstm" else 1.0))
-
-        rest = sum(guess(j) for j in pending)
-        longest = max(guess(j) for j in pending)
-        clock = lambda k: max(rest / k, longest) / 3600  # noqa: E731  (k at a time: never less than the longest run)
-        n = len(pending)
-        lstm = (
-            f"an LSTM run {mean['ppo_lstm'] / 60:.0f} min, measured"
-            if "ppo_lstm" in mean
-            else f"an LSTM run at {LSTM_RATE} of its speed, benchmarks/results/memory_policy_speed.md"
-        )
-        out += [
-            f"A projection, not a measurement: the {n} run{'s' if n > 1 else ''} not recorded yet would take about "
-            f"{rest / 3600:.1f} h of run time at the measured means (a PPO run {mean['ppo'] / 60:.0f} min with its "
-            f"evaluation; {lstm}): "
-            f"{clock(2):.1f} h here with two at a time, {clock(16):.1f} h on 16 cores with 16 at a time, and the "
-            f"longest run's, {longest / 3600:.1f} h, on a cluster with a core per run.",
-            "",
-        ]
+        out += _projection(pending, mean)
     return out + [
         "| baseline | runs | training (s, mean of the runs not resumed) | protocol (s, mean) |",
         "|---|---|---|---|",

@@ -20,7 +20,8 @@ import numpy as np
 import yaml
 
 from agents.runs import shipped_model
-from agents.evaluate import TIGHT_BEND_ACCEL, EvalRow, format_table, make_policy, run_episodes, task_kwargs
+from agents.evaluate import TIGHT_BEND_ACCEL, format_table, make_policy, run_episodes, task_kwargs
+from agents.reporting.pages import trained_line
 from gimball_env.cli import ArgumentParser, UsageError, check_kwargs, run as run_cli
 from gimball_env.files import atomic_write, atomic_write_text
 from gimball_env.params import GRAVITY
@@ -220,7 +221,7 @@ def _main(argv=None):
         if Path(name).is_dir() and not (Path(name) / "source.yml").is_file():
             # (an agent shipped from the manifest has its README from its records: agents.baselines report)
             cfg = yaml.safe_load((Path(name) / "config.yml").read_text())
-            _write_readme(Path(name), label, cfg, _trained_line(Path(name)), rows, args.episodes)
+            _write_readme(Path(name), label, cfg, trained_line(Path(name)), rows, args.episodes)
         data[label] = {"task": task, "rows": [asdict(r) for r in rows]}
         print(f"## {label}\n\n{format_table(rows)}\n", flush=True)
     if shipped(root):
@@ -234,43 +235,6 @@ def _main(argv=None):
 
 def _label(name: str, env_id: str, task: dict) -> str:
     return name + (f" ({env_id})" if env_id != "GimBall-v0" else "") + (f" (task: {task})" if task else "")
-
-
-def _trained_line(folder: Path) -> str:
-    """How a shipped agent was trained, from its config.yml and train_summary.yml ("" if it has none)."""
-    if not (folder / "config.yml").is_file() or not (folder / "train_summary.yml").is_file():
-        return ""
-    cfg = yaml.safe_load((folder / "config.yml").read_text())
-    summ = yaml.safe_load((folder / "train_summary.yml").read_text())
-    return (
-        f"\n\nTrained with `{cfg['command']}` (env kwargs {cfg['env_kwargs'] or 'defaults'}): "
-        f"{summ['timesteps']} steps in {summ['wall_seconds'] / 60:.1f} min on 2 CPU cores."
-    )
-
-
-def held_out_sections(data: dict, root: Path, link) -> list[str]:
-    """The results page's part for agents.report's evaluation (``data``: its RESULTS.json): each
-    policy's table per contact and mu on the held-out seeds, the shipped agents' training lines
-    from their folders under ``root``, and the figures beside it (``link``: a path as the page links it)."""
-    episodes = next((r["episodes"] for v in data.values() for r in v["rows"]), 0)
-    out = [
-        "## The shipped agents on held-out seeds, per contact and μ",
-        "",
-        f"Measured by `python -m agents.report --episodes {episodes}` (held-out seeds 1000..{999 + episodes}, "
-        "random paths never seen in training, deterministic actions), which writes "
-        f"[{Path(link(root / 'RESULTS.json')).name}]({link(root / 'RESULTS.json')}); rendered here from it.",
-        "",
-    ]
-    for label, entry in data.items():
-        rows = [EvalRow(**r) for r in entry["rows"]]
-        out += [f"### {label}{_trained_line(root / label)}", "", format_table(rows), ""]
-    for figure, what in (
-        ("learning_curves.png", "learning curves"),
-        ("slow_down.png", "ppo_robust slows down on low friction"),
-    ):
-        if (root / figure).is_file():
-            out += [f"![{what}]({link(root / figure)})", ""]
-    return out
 
 
 def _render_the_page(results: Path) -> None:

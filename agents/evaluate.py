@@ -374,6 +374,13 @@ def build_parser():
         help="with --protocol: the test robots, the task's own (nominal, the default) or one drawn per "
         "test seed from the 'hard' ranges (perturbed; agents/protocol.py)",
     )
+    _policy_task_arguments(ap)
+    _episode_arguments(ap)
+    return ap
+
+
+def _policy_task_arguments(ap) -> None:
+    """How the policy is played: its env id, its statistics and which model file of a run folder."""
     ap.add_argument("--env-id", default=None, help="the task's env id (default: the policy's own, from its config.yml)")
     ap.add_argument(
         "--stats", type=Path, default=None, help="VecNormalize statistics (default: those saved with the model)"
@@ -390,6 +397,10 @@ def build_parser():
         action="store_true",
         help="run a policy trained with VecNormalize without its statistics (diagnosis only)",
     )
+
+
+def _episode_arguments(ap) -> None:
+    """The cells and episodes played, and where the rows go."""
     ap.add_argument("--friction", type=float, nargs="+", default=[0.2], help="floor friction coefficients mu")
     ap.add_argument("--contact", nargs="+", default=["point"], choices=["point", "patch"], help="contact models")
     ap.add_argument("--path", default="random", choices=list(PATHS), help="reference path")
@@ -409,7 +420,6 @@ def build_parser():
     )
     ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
     ap.add_argument("--device", default="cpu", help="torch device")
-    return ap
 
 
 def main(argv=None):

@@ -85,6 +85,14 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="On --resume, --env-id, --env-kwargs, --n-envs and --hyperparams default to the run's own; "
         "a different value is refused unless --override is given.",
     )
+    _task_arguments(ap)
+    _training_arguments(ap)
+    _run_folder_arguments(ap)
+    return ap
+
+
+def _task_arguments(ap) -> None:
+    """The env and the algorithm: --env-id, --algo, --env-kwargs."""
     ap.add_argument("--env-id", default=None, help=f"registered env id (default: {ENV_ID})")
     ap.add_argument(
         "--algo",
@@ -100,6 +108,10 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="any GimBall-v0 kwarg, e.g. contact_model=patch friction=0.1 (default: none: the env's defaults)",
     )
+
+
+def _training_arguments(ap) -> None:
+    """How it trains: steps, envs and their stepping, seed, hyperparameters."""
     ap.add_argument(
         "--timesteps",
         type=float,
@@ -130,6 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--hyperparams", type=Path, default=None, help="zoo-format YAML (default: <algo>.yml in agents/hyperparams)"
     )
+
+
+def _run_folder_arguments(ap) -> None:
+    """Where the run goes and what it continues or starts from; evaluations, checkpoints, device."""
     ap.add_argument("--log-dir", type=Path, default=Path("runs"), help="runs go to <log-dir>/ppo/<env-id>_<n>/")
     ap.add_argument("--resume", type=Path, default=None, help="run folder or model/checkpoint .zip to continue")
     ap.add_argument(
@@ -148,7 +164,6 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--checkpoint-freq", type=int, default=100_000, help="checkpoint every N total steps (0: never)")
     ap.add_argument("--device", default="cpu", help="torch device")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return ap
 
 
 def request_from_args(args: argparse.Namespace, argv: list[str]) -> TrainRequest:

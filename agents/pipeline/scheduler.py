@@ -62,6 +62,47 @@ def training_steps(job: Job, m: Manifest) -> int | None:
     return max(found) if found else None
 
 
+def _resumable(job: Job, base: Path) -> list[Path]:
+    """The job's stopped attempts (a model or a checkpoint, its steps short) made with this
+    process's package versions, oldest first; the others are said and left."""
+    b, out = job.baseline, []
+    for r in attempts(base, job):
+        if not ((r / f"{b.env_id}.zip").exists() or any(r.glob("rl_model_*_steps.zip"))) or run_finished(
+            r, b.timesteps
+        ):
+            continue
+        if why := versions_problem(r):  # (one run trained with two versions of its packages is neither's record)
+            print(f"not resuming {r}: {why}; training anew beside it", flush=True)
+            continue
+        out.append(r)
+    return out
+
+
+def _parent_folder(job: Job, m: Manifest) -> Path | None:
+    """The run folder a warm start begins from (None without a parent): trained, and the run its
+    record measured; else a RuntimeError that says what to run."""
+    parent = trained_run(job.parent, m) if job.parent else None
+    if job.parent and parent is None:
+        why = (
+            (
+                "is recorded but its run folder is not here (python -m agents.baselines retrain --only "
+                f"{job.parent.baseline.name} trains it again)"
+            )
+            if is_done(job.parent, m)
+            else "is not trained"
+        )
+        raise RuntimeError(f"its parent {job.parent.key} {why}")
+    differs = run_differs_from_record(job.parent, m, parent) if parent and is_done(job.parent, m) else None
+    if differs:  # (a retrain on another machine: its folder is kept, its record is not its model's)
+        raise RuntimeError(
+            f"its parent {job.parent.key}'s run folder is not the run its record measured ({differs}): "
+            "a warm start from it would not be the run this record names as its parent; python -m "
+            f"agents.baselines retrain --replace --only {job.parent.baseline.name} --seeds {job.parent.seed} "
+            "records the parent anew from that folder"
+        )
+    return parent
+
+
 def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> Path:
     """Train the job (or resume its stopped training) unless it is trained: its run folder.
     ``resumed``: filled with the attempt it resumed, where it resumed one."""
@@ -73,16 +114,7 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
     b, base = job.baseline, job.run_base(m)
     if (other := trained_run(job, m)) is not None:
         print(f"not using the finished {other}: {versions_problem(other)}; training anew beside it", flush=True)
-    resumable = []
-    for r in attempts(base, job):
-        if not ((r / f"{b.env_id}.zip").exists() or any(r.glob("rl_model_*_steps.zip"))) or run_finished(
-            r, b.timesteps
-        ):
-            continue
-        if why := versions_problem(r):  # (one run trained with two versions of its packages is neither's record)
-            print(f"not resuming {r}: {why}; training anew beside it", flush=True)
-            continue
-        resumable.append(r)
+    resumable = _resumable(job, base)
     common = dict(
         log_dir=base,
         nthread=nthread,
@@ -97,25 +129,7 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
         if resumed is not None:
             resumed["resumed_from"] = repo_relative(resumable[-1])
     else:
-        parent = trained_run(job.parent, m) if job.parent else None
-        if job.parent and parent is None:
-            why = (
-                (
-                    "is recorded but its run folder is not here (python -m agents.baselines retrain --only "
-                    f"{job.parent.baseline.name} trains it again)"
-                )
-                if is_done(job.parent, m)
-                else "is not trained"
-            )
-            raise RuntimeError(f"its parent {job.parent.key} {why}")
-        differs = run_differs_from_record(job.parent, m, parent) if parent and is_done(job.parent, m) else None
-        if differs:  # (a retrain on another machine: its folder is kept, its record is not its model's)
-            raise RuntimeError(
-                f"its parent {job.parent.key}'s run folder is not the run its record measured ({differs}): "
-                "a warm start from it would not be the run this record names as its parent; python -m "
-                f"agents.baselines retrain --replace --only {job.parent.baseline.name} --seeds {job.parent.seed} "
-                "records the parent anew from that folder"
-            )
+        parent = _parent_folder(job, m)
         request = training.TrainRequest(
             env_id=b.env_id,
             algo=b.algo,

@@ -147,11 +147,43 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
     return run
 
 
+def _trained_policy(job: Job, m: Manifest, nthread: int, meta: dict, files: dict, t0: float, c0: float):
+    """Train the job (unless trained), fill ``meta`` with its training's times, folder and model
+    digest and ``files`` with the run's artefacts; its final model as a policy."""
+    from agents.evaluate import SB3Policy
+
+    b = job.baseline
+    earlier = trained_here(job, m)  # trained by an earlier build (then evaluated anew: a changed protocol)
+    resumed = {}
+    run = _train(job, m, nthread, resumed)
+    if resumed:  # not the uninterrupted run's bits (SB3's checkpoints hold no env state): the record says so
+        meta["resumed_from"] = resumed["resumed_from"]
+    meta["train_wall_seconds"] = round(time.time() - t0, 1)
+    # this process's CPU seconds (all its threads): what the run costs whatever else ran beside it
+    meta["train_cpu_seconds"] = round(time.process_time() - c0, 1)
+    if earlier is not None:  # its training's wall time is that build's, from the run's own summary
+        summary = yaml.safe_load((run / "train_summary.yml").read_text()) or {}
+        meta["train_wall_seconds"] = summary.get("wall_seconds")
+        meta["trained_by_an_earlier_build"] = True
+    meta["run_folder"] = repo_relative(run)
+    meta["model_sha256"] = model_digest(run / f"{b.env_id}.zip")  # (what agents.ship checks a run folder by)
+    policy = SB3Policy(run / f"{b.env_id}.zip")  # the run's final model (not its best evaluation's)
+    for name, src in (
+        ("config.yml", run / "config.yml"),
+        ("train_summary.yml", run / "train_summary.yml"),
+        ("evaluations.npz", run / "eval" / "evaluations.npz"),
+    ):
+        if src.is_file():
+            files[name] = src.read_bytes()
+    files["scalars.csv"] = scalars_csv(run).encode()
+    return policy
+
+
 def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
     """Train (unless trained) and evaluate one job on the protocol: ``{name: bytes}`` of its
     artefacts (ARTEFACTS), which the caller writes into its results folder."""
     from agents import protocol as pr
-    from agents.evaluate import SB3Policy, one_torch_thread, make_policy, policy_env_id
+    from agents.evaluate import one_torch_thread, make_policy, policy_env_id
 
     one_torch_thread()
     t0, c0 = time.time(), time.process_time()
@@ -170,31 +202,8 @@ def run_job(job: Job, m: Manifest, nthread: int = 1) -> dict:
         },
     )
     if b.trained:
-        earlier = trained_here(job, m)  # trained by an earlier build (then evaluated anew: a changed protocol)
-        resumed = {}
-        run = _train(job, m, nthread, resumed)
-        if resumed:  # not the uninterrupted run's bits (SB3's checkpoints hold no env state): the record says so
-            meta["resumed_from"] = resumed["resumed_from"]
-        meta["train_wall_seconds"] = round(time.time() - t0, 1)
-        # this process's CPU seconds (all its threads): what the run costs whatever else ran beside it
-        meta["train_cpu_seconds"] = round(time.process_time() - c0, 1)
-        if earlier is not None:  # its training's wall time is that build's, from the run's own summary
-            summary = yaml.safe_load((run / "train_summary.yml").read_text()) or {}
-            meta["train_wall_seconds"] = summary.get("wall_seconds")
-            meta["trained_by_an_earlier_build"] = True
-        meta["run_folder"] = repo_relative(run)
-        meta["model_sha256"] = model_digest(run / f"{b.env_id}.zip")  # (what agents.ship checks a run folder by)
-        policy = SB3Policy(run / f"{b.env_id}.zip")  # the run's final model (not its best evaluation's)
-        for name, src in (
-            ("config.yml", run / "config.yml"),
-            ("train_summary.yml", run / "train_summary.yml"),
-            ("evaluations.npz", run / "eval" / "evaluations.npz"),
-        ):
-            if src.is_file():
-                files[name] = src.read_bytes()
-        files["scalars.csv"] = scalars_csv(run).encode()
-        env_id = policy_env_id(policy)
-        kwargs = dict(policy.task)
+        policy = _trained_policy(job, m, nthread, meta, files, t0, c0)
+        env_id, kwargs = policy_env_id(policy), dict(policy.task)
     else:
         policy, env_id, kwargs = make_policy(b.controller), b.env_id, dict(b.env_kwargs)
     t1 = time.time()

@@ -149,6 +149,17 @@ def report(rows: list[dict]) -> str:
     out = ["# Slip sweep report", ""]
     if not rows:
         return "\n".join(out + ["No cells in this sweep.", ""])
+    out += _onset_section(rows) + _ramp_section(rows)
+    circ = _seed0(rows, "circle")
+    if circ:
+        out += ["## Circles", ""] + _circle_findings(circ) + [""]
+    out += _brake_section(rows) + _ice_section(rows) + _policy_section(rows)
+    return "\n".join(out) + "\n"
+
+
+def _onset_section(rows: list[dict]) -> list[str]:
+    """The onset diameters: the scan against the elliptic boundary and the paper's (35)."""
+    out = []
     on = sorted(_seed0(rows, "onset"), key=lambda r: f(r, "mu"))
     if on:
         r0 = on[0]
@@ -180,6 +191,12 @@ def report(rows: list[dict]) -> str:
             + (", most at low μ." if lin[0] >= lin[-1] else "."),
             "",
         ]
+    return out
+
+
+def _ramp_section(rows: list[dict]) -> list[str]:
+    """The onset speeds under a speed ramp against the prediction."""
+    out = []
     ramp = sorted(_seed0(rows, "ramp"), key=lambda r: (r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu")))
     if ramp:
         out += [
@@ -204,9 +221,12 @@ def report(rows: list[dict]) -> str:
             "(elliptic cone). 'no slip in the run': the ramp ended before the predicted speed.",
             "",
         ]
-    circ = _seed0(rows, "circle")
-    if circ:
-        out += ["## Circles", ""] + _circle_findings(circ) + [""]
+    return out
+
+
+def _brake_section(rows: list[dict]) -> list[str]:
+    """Which brake cells slid, per contact."""
+    out = []
     brake = _seed0(rows, "brake")
     if brake:
         slid = [r for r in brake if _slid(r)]
@@ -228,7 +248,12 @@ def report(rows: list[dict]) -> str:
             "the friction cone. " + "; ".join(parts) + ".",
             "",
         ]
-    out += _ice_section(rows)
+    return out
+
+
+def _policy_section(rows: list[dict]) -> list[str]:
+    """The policy episodes: slip, time slipping, first slip, early ends (and on the zones)."""
+    out = []
     pol = sorted(_seed0(rows, "policy"), key=lambda r: (r["contact_model"], f(r, "patch_diameter_mm"), f(r, "mu")))
     if pol:
         out += [
@@ -268,7 +293,7 @@ def report(rows: list[dict]) -> str:
             "the time.",
             "",
         ]
-    return "\n".join(out) + "\n"
+    return out
 
 
 def _ice_section(rows: list[dict]) -> list[str]:

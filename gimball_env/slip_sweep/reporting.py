@@ -49,11 +49,19 @@ def plots(rows: list[dict], out: Path):
 
     from gimball_env.files import atomic_write
 
-    def save(fig, name):
+    for name, draw in (
+        ("slip_vs_mu.png", _slip_figure),
+        ("onset_map.png", _onset_map_figure),
+        ("onset_speed.png", _onset_speed_figure),
+    ):
+        fig = draw(plt, rows)
         fig.tight_layout()
         atomic_write(Path(out) / name, lambda fh: fig.savefig(fh, format="png", dpi=110))
         plt.close(fig)
 
+
+def _slip_figure(plt, rows: list[dict]):
+    """Time on the friction cone against μ, a panel per manoeuvre that ran (circle, brake, policy)."""
     # 1. time on the friction cone vs mu, one panel per manoeuvre that ran (circle, brake, policy)
     shown = [m for m in ("circle", "brake", "policy") if _seed0(rows, m)] or ["circle"]
     fig, axes = plt.subplots(1, len(shown), figsize=(5.5 * len(shown), 4), squeeze=False)
@@ -80,8 +88,11 @@ def plots(rows: list[dict], out: Path):
         )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    save(fig, "slip_vs_mu.png")
+    return fig
 
+
+def _onset_map_figure(plt, rows: list[dict]):
+    """The onset map over (μ, d): the patch circle cells and the onset scans, the two boundaries."""
     # 2. onset map over (mu, d): circle cells with a patch, plus the onset scans
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     circles = [r for r in _seed0(rows, "circle") if r["contact_model"] == "patch"]
@@ -117,8 +128,11 @@ def plots(rows: list[dict], out: Path):
         ax.set_title(f"Slip onset, lean {theta:g} rad, {wd:g} rad/s² to {we:g} rad/s")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
-    save(fig, "onset_map.png")
+    return fig
 
+
+def _onset_speed_figure(plt, rows: list[dict]):
+    """The onset speed against μ under the speed ramp, measured and predicted."""
     # 3. onset speed vs mu (ramp)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     groups = {}
@@ -137,7 +151,7 @@ def plots(rows: list[dict], out: Path):
         ax.set_title(f"Speed ramp ({f(r0, 'omega_dot'):g} rad/s², lean {f(r0, 'theta'):g} rad) until slip")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    save(fig, "onset_speed.png")
+    return fig
 
 
 def _pct(x: float) -> str:

@@ -82,6 +82,38 @@ def command(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sw
     ap = build_parser()
     ap.prog = prog
     args = ap.parse_args(argv)
+    cells = _checked_grid(args)
+    settings = _settings(args, policies)
+    csv_path = args.out / "cells.csv"
+    rows = _rows_so_far(args, settings, csv_path)
+    keys = [c.key for c in cells]
+    done = {r["cell"] for r in rows}
+    todo = [c for c in cells if c.key not in done]
+    args.out.mkdir(parents=True, exist_ok=True)
+    invocation = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
+    store.write_settings(args.out, settings, {**invocation, "cells": len(cells), "skipped": len(cells) - len(todo)})
+    if not args.resume or not csv_path.exists():
+        store.write_table(csv_path, store.ordered(rows, keys))
+    t0 = time.time()
+    _run_recording(args, todo, rows, keys, csv_path, len(cells), policies)
+    wall = time.time() - t0
+    store.write_table(csv_path, store.ordered(rows, keys))
+    rows = store.read_csv(csv_path)
+    print(
+        f"{len(todo)} cells run ({len(cells) - len(todo)} skipped) in {wall:.1f} s"
+        f" ({len(todo) / wall if wall > 0 and todo else 0:.1f} cells/s, backend {args.backend}); wrote {csv_path}"
+    )
+    from gimball_env.files import atomic_write_text
+
+    atomic_write_text(args.out / "report.md", report(rows))
+    if not args.no_plots:
+        plots(rows, args.out)
+        print(f"plots: {args.out}/slip_vs_mu.png, onset_map.png, onset_speed.png; report: {args.out}/report.md")
+    return rows
+
+
+def _checked_grid(args) -> list:
+    """The sweep's cells from the arguments, every mistake a UsageError before anything runs."""
     if args.resume and args.overwrite:
         raise UsageError("--resume and --overwrite exclude each other")
     for name in ("workers", "batch"):
@@ -89,7 +121,7 @@ def command(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sw
         if value is not None and value < 1:
             raise UsageError(f"--{name} must be >= 1, got {value}")
     try:
-        cells = make_grid(
+        return make_grid(
             args.mu,
             args.contact,
             args.manoeuvre,
@@ -104,6 +136,10 @@ def command(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sw
         )
     except (TypeError, ValueError) as e:
         raise UsageError(str(e)) from None
+
+
+def _settings(args, policies) -> dict:
+    """What the results depend on (a resume must match it), the policy's digest included."""
     settings = store.result_settings(args)
     if args.policy is not None and "policy" in args.manoeuvre:
         if policies is None:
@@ -114,7 +150,12 @@ def command(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sw
         # a missing or unreadable policy is refused before anything runs; the same path may hold a
         # retrained model: a resume must not reuse rows of the old one
         settings["policy_sha256"] = policies.check_policy(args.policy)
-    csv_path = args.out / "cells.csv"
+    return settings
+
+
+def _rows_so_far(args, settings: dict, csv_path: Path) -> list:
+    """The rows a ``--resume`` continues (checked against ``settings``; damaged rows dropped and
+    said), else none, refusing to replace a table without ``--overwrite``."""
     rows = []
     if args.resume:
         try:
@@ -131,24 +172,24 @@ def command(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sw
         raise UsageError(
             f"{csv_path} exists: pass --resume to continue it, --overwrite to replace it, or another --out"
         )
-    keys = [c.key for c in cells]
-    done = {r["cell"] for r in rows}
-    todo = [c for c in cells if c.key not in done]
-    args.out.mkdir(parents=True, exist_ok=True)
-    invocation = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
-    store.write_settings(args.out, settings, {**invocation, "cells": len(cells), "skipped": len(cells) - len(todo)})
-    if not args.resume or not csv_path.exists():
-        store.write_table(csv_path, store.ordered(rows, keys))
+    return rows
 
-    class WriteFailed(Exception):
-        pass
+
+class _WriteFailed(Exception):
+    pass
+
+
+def _run_recording(args, todo, rows: list, keys, csv_path: Path, n_cells: int, policies) -> None:
+    """Run ``todo``, each batch of rows appended to ``rows`` and the table rewritten (write, then
+    rename); SIGINT or SIGTERM stops it with the cells so far recorded (exit 128 + the signal),
+    a failed write with the last complete table kept (exit 1)."""
 
     def record(new_rows):
         rows.extend({k: store._text(v) for k, v in r.items()} for r in new_rows)
         try:
             store.write_table(csv_path, store.ordered(rows, keys))
         except OSError as e:  # the table on disk is still the last complete one
-            raise WriteFailed(e.strerror or str(e)) from None
+            raise _WriteFailed(e.strerror or str(e)) from None
 
     # SIGINT / SIGTERM ask the sweep to stop (polled by run_sweep): no exception is raised
     # inside the pool's locks, and the workers are terminated on the way out
@@ -157,7 +198,6 @@ def command(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sw
         sig: signal.signal(sig, lambda signum, frame: received.append(signum))
         for sig in (signal.SIGTERM, signal.SIGINT)
     }
-    t0 = time.time()
     try:
         run_sweep(
             todo,
@@ -177,30 +217,16 @@ def command(argv=None, policies=None, prog: str = "python -m gimball_env.slip_sw
         recorded = len(set(keys) & {r["cell"] for r in rows})
         print(
             f"\nslip_sweep: stopped by {signal.Signals(signum).name}: {recorded} of "
-            f"{len(cells)} cells are recorded in {csv_path}; rerun with --resume to compute the rest",
+            f"{n_cells} cells are recorded in {csv_path}; rerun with --resume to compute the rest",
             file=sys.stderr,
         )
         raise SystemExit(128 + signum) from None
-    except WriteFailed as e:
+    except _WriteFailed as e:
         print(f"slip_sweep: cannot write {csv_path}: {e}; the cells recorded before are kept", file=sys.stderr)
         raise SystemExit(1) from None
     finally:
         for sig, handler in old.items():
             signal.signal(sig, handler)
-    wall = time.time() - t0
-    store.write_table(csv_path, store.ordered(rows, keys))
-    rows = store.read_csv(csv_path)
-    print(
-        f"{len(todo)} cells run ({len(cells) - len(todo)} skipped) in {wall:.1f} s"
-        f" ({len(todo) / wall if wall > 0 and todo else 0:.1f} cells/s, backend {args.backend}); wrote {csv_path}"
-    )
-    from gimball_env.files import atomic_write_text
-
-    atomic_write_text(args.out / "report.md", report(rows))
-    if not args.no_plots:
-        plots(rows, args.out)
-        print(f"plots: {args.out}/slip_vs_mu.png, onset_map.png, onset_speed.png; report: {args.out}/report.md")
-    return rows
 
 
 cli = console_entry(main)  # the console script (pyproject.toml)

@@ -192,64 +192,87 @@ def length_groups(lengths, waste: float | None = None) -> list[list[int]]:
 def simulate_batch(items, nthread: int = 1) -> list[dict]:
     """Run rig items ``[(cell, model, theta, omega_dot, contact)]`` in one batched
     ``mujoco.rollout``, chunk by chunk, and reduce each to per-step statistics."""
-    robot = RobotParams()
-    R = robot.radius
-    h = RIG_SIM.timestep
-    models, ctrls, initial, stats, zones = [], [], [], [], []
-    kv = RigConfig().drive_kv
-    for cell, m, theta, omega_dot, contact in items:
-        zones.append(_ice_zone(cell, m, theta, omega_dot, contact, robot))
-        t, w, wd, angle = _omega_profile(cell, theta, omega_dot)
-        d = mujoco.MjData(m)
-        q0 = settle(m, d)
-        ctrls.append(drive_commands(m, theta, kv, q0 + angle, w, wd, robot))
-        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        s = np.empty(mujoco.mj_stateSize(m, spec))
-        mujoco.mj_getState(m, d, s, spec)
-        initial.append(s)
-        models.append(m)
-        stats.append(
-            {
-                "n": 0,
-                "slip_sum": 0.0,
-                "slip_max": 0.0,
-                "spin_sum": 0.0,
-                "spin_max": 0.0,
-                "first": math.nan,
-                "slipping": 0,
-                "usage_max": 0.0,
-                "onset_speed": math.nan,
-                "ice_n": 0,
-                "ice_slip_sum": 0.0,
-                "ice_slipping": 0,
-                "ice_entry": math.nan,
-                "ice_first": math.nan,
-            }
-        )
-    nq = models[0].nq
-    jx, jy, jyaw, jspin = (int(models[0].joint(n).qposadr[0]) for n in ("x", "y", "yaw", "spin"))
-    vx, vy, vyaw, vspin = (int(models[0].joint(n).dofadr[0]) for n in ("x", "y", "yaw", "spin"))
-    datas = [mujoco.MjData(models[0]) for _ in range(max(nthread, 1))]
-    nv = models[0].nv
-    final = np.array(initial)
-    # qacc warm start carried across chunks: with the rig's Euler integrator
-    # qvel(n+1) = qvel(n) + h qacc(n) exactly, so the last two states give it.
-    # (A cold start at every chunk let the stiff torsion solve stop early and
-    # moved the onset by 2 % at mu = 0.07.)
-    assert RIG_SIM.integrator == "Euler"
+    run = _BatchRun(items, nthread)
+    # items on a floor whose friction changes under them step one by one in Python (rollout
+    # keeps a model's friction fixed); the others in batched rollouts
+    for b, zone in enumerate(run.zones):
+        if zone is not None:
+            for c0, c1, out, sens, on_ice in _zoned_chunks(run.models[b], run.initial[b], run.ctrls[b], zone, *run.jxy):
+                run.account(b, out, sens, c0, on_ice)
+    plain = [b for b, zone in enumerate(run.zones) if zone is None]
+    for group in length_groups([len(run.ctrls[b]) for b in plain]):
+        run.roll([plain[i] for i in group])
+    return [run.result(b) for b in range(len(items))]
 
-    def account(b, out, sens, c0, on_ice=None):
+
+def _new_stats() -> dict:
+    """An item's running statistics before its first step."""
+    return {
+        "n": 0,
+        "slip_sum": 0.0,
+        "slip_max": 0.0,
+        "spin_sum": 0.0,
+        "spin_max": 0.0,
+        "first": math.nan,
+        "slipping": 0,
+        "usage_max": 0.0,
+        "onset_speed": math.nan,
+        "ice_n": 0,
+        "ice_slip_sum": 0.0,
+        "ice_slipping": 0,
+        "ice_entry": math.nan,
+        "ice_first": math.nan,
+    }
+
+
+class _BatchRun:
+    """simulate_batch's items: each one's model, commands, settled start state, ice zone and
+    running statistics, and the steps that fill them (:meth:`account`, :meth:`roll`)."""
+
+    def __init__(self, items, nthread: int):
+        robot = RobotParams()
+        self.items, self.R, self.h = items, robot.radius, RIG_SIM.timestep
+        self.models, self.ctrls, self.initial, self.stats, self.zones = [], [], [], [], []
+        kv = RigConfig().drive_kv
+        for cell, m, theta, omega_dot, contact in items:
+            self.zones.append(_ice_zone(cell, m, theta, omega_dot, contact, robot))
+            t, w, wd, angle = _omega_profile(cell, theta, omega_dot)
+            d = mujoco.MjData(m)
+            q0 = settle(m, d)
+            self.ctrls.append(drive_commands(m, theta, kv, q0 + angle, w, wd, robot))
+            spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+            s = np.empty(mujoco.mj_stateSize(m, spec))
+            mujoco.mj_getState(m, d, s, spec)
+            self.initial.append(s)
+            self.models.append(m)
+            self.stats.append(_new_stats())
+        m0 = self.models[0]
+        self.nq, self.nv = m0.nq, m0.nv
+        jx, jy, self.jyaw, _ = (int(m0.joint(n).qposadr[0]) for n in ("x", "y", "yaw", "spin"))
+        self.jxy = (jx, jy)
+        self.dofs = tuple(int(m0.joint(n).dofadr[0]) for n in ("x", "y", "yaw", "spin"))
+        self.datas = [mujoco.MjData(m0) for _ in range(max(nthread, 1))]
+        self.final = np.array(self.initial)
+        # qacc warm start carried across chunks: with the rig's Euler integrator
+        # qvel(n+1) = qvel(n) + h qacc(n) exactly, so the last two states give it.
+        # (A cold start at every chunk let the stiff torsion solve stop early and
+        # moved the onset by 2 % at mu = 0.07.)
+        assert RIG_SIM.integrator == "Euler"
+
+    def account(self, b, out, sens, c0, on_ice=None):
         """Item b's statistics from its states and sensor rows of steps c0 .. (after each step)."""
-        cell, m, theta, omega_dot, contact = items[b]
-        n_valid = min(len(ctrls[b]), c0 + len(out)) - c0
+        cell, m, theta, omega_dot, contact = self.items[b]
+        nq, nv, h = self.nq, self.nv, self.h
+        vx, vy = self.dofs[:2]
+        n_valid = min(len(self.ctrls[b]), c0 + len(out)) - c0
         if n_valid <= 0:
             return
         out, sens = out[:n_valid], sens[:n_valid]
         on_ice = np.zeros(n_valid, bool) if on_ice is None else on_ice[:n_valid]
-        st = stats[b]
-        slip, spin = rig_shell_slip(out[:, 1 + nq : 1 + nq + nv], out[:, 1 + jyaw], theta, (vx, vy, vyaw, vspin), R)
+        st = self.stats[b]
+        slip, spin = rig_shell_slip(out[:, 1 + nq : 1 + nq + nv], out[:, 1 + self.jyaw], theta, self.dofs, self.R)
         # the friction in effect at each step: the floor's, or the ice's where the step began on it
-        ice = zones[b][4] if zones[b] is not None else contact
+        ice = self.zones[b][4] if self.zones[b] is not None else contact
         mu = np.where(on_ice, ice.friction, contact.friction)
         mu_t = np.where(on_ice, ice.torsion_coefficient, contact.torsion_coefficient)  # 0 for a point contact
         _, _, usage = friction_usage(sens[:, 3], np.hypot(sens[:, 1], sens[:, 2]), np.abs(sens[:, 6]), mu, mu_t)
@@ -276,15 +299,16 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
                 st["ice_entry"] = float(t[int(np.argmax(on_ice))])
             if math.isnan(st["ice_first"]) and (slipping & on_ice).any():
                 st["ice_first"] = float(t[int(np.argmax(slipping & on_ice))])
-        if c0 + n_valid == len(ctrls[b]):  # the item's own last step: its final state
-            final[b] = out[n_valid - 1]
+        if c0 + n_valid == len(self.ctrls[b]):  # the item's own last step: its final state
+            self.final[b] = out[n_valid - 1]
 
-    def roll(group):
+    def roll(self, group):
         """Step the items ``group`` together for the longest one's steps (the others hold
         their last command past their end, unrecorded)."""
+        ctrls, nq, nv = self.ctrls, self.nq, self.nv
         nstep = max(len(ctrls[b]) for b in group)
-        state = np.array([initial[b] for b in group])
-        gm = [models[b] for b in group]
+        state = np.array([self.initial[b] for b in group])
+        gm = [self.models[b] for b in group]
         warm = np.zeros((len(group), nv))
         for c0 in range(0, nstep, CHUNK):
             c1 = min(c0 + CHUNK, nstep)
@@ -295,50 +319,41 @@ def simulate_batch(items, nthread: int = 1) -> list[dict]:
                 ctrl[g, : len(seg)] = seg
                 if len(seg) < c1 - c0:  # shorter cells hold their last command
                     ctrl[g, len(seg) :] = cc[-1]
-            out, sens = mujoco.rollout.rollout(gm, datas, state, ctrl, initial_warmstart=warm)
+            out, sens = mujoco.rollout.rollout(gm, self.datas, state, ctrl, initial_warmstart=warm)
             state = out[:, -1]
             if out.shape[1] >= 2:
-                warm = (out[:, -1, 1 + nq : 1 + nq + nv] - out[:, -2, 1 + nq : 1 + nq + nv]) / h
+                warm = (out[:, -1, 1 + nq : 1 + nq + nv] - out[:, -2, 1 + nq : 1 + nq + nv]) / self.h
             for g, b in enumerate(group):
-                account(b, out[g], sens[g], c0)
+                self.account(b, out[g], sens[g], c0)
 
-    # items on a floor whose friction changes under them step one by one in Python (rollout
-    # keeps a model's friction fixed); the others in batched rollouts
-    for b, zone in enumerate(zones):
-        if zone is not None:
-            for c0, c1, out, sens, on_ice in _zoned_chunks(models[b], initial[b], ctrls[b], zone, jx, jy):
-                account(b, out, sens, c0, on_ice)
-    plain = [b for b, zone in enumerate(zones) if zone is None]
-    for group in length_groups([len(ctrls[b]) for b in plain]):
-        roll([plain[i] for i in group])
-    results = []
-    for b, (cell, m, theta, omega_dot, contact) in enumerate(items):
-        st = stats[b]
-        qvb = final[b, 1 + nq :]
-        results.append(
-            {
-                "theta": theta,
-                "omega_dot": omega_dot,
-                "contact": contact,
-                "slip_mean": st["slip_sum"] / max(st["n"], 1),
-                "slip_max": st["slip_max"],
-                "spin_slip_mean": st["spin_sum"] / max(st["n"], 1),
-                "spin_slip_max": st["spin_max"],
-                "first_slip_time": st["first"],
-                "slip_fraction": st["slipping"] / max(st["n"], 1),
-                "friction_usage_max": st["usage_max"],
-                "onset_speed": st["onset_speed"],
-                "final_speed": float(np.hypot(qvb[vx], qvb[vy])),
-                "final_yaw_rate": float(qvb[vyaw]),
-                "final_xy": (float(final[b, 1 + jx]), float(final[b, 1 + jy])),
-                "ice_time": st["ice_n"] * h,
-                "ice_entry_time": st["ice_entry"],
-                "ice_first_slip_time": st["ice_first"],
-                "ice_slip_mean": st["ice_slip_sum"] / st["ice_n"] if st["ice_n"] else math.nan,
-                "ice_slip_fraction": st["ice_slipping"] / st["ice_n"] if st["ice_n"] else math.nan,
-            }
-        )
-    return results
+    def result(self, b) -> dict:
+        """Item b's row of statistics, after its last step."""
+        cell, m, theta, omega_dot, contact = self.items[b]
+        st, h = self.stats[b], self.h
+        vx, vy, vyaw, _ = self.dofs
+        jx, jy = self.jxy
+        qvb = self.final[b, 1 + self.nq :]
+        return {
+            "theta": theta,
+            "omega_dot": omega_dot,
+            "contact": contact,
+            "slip_mean": st["slip_sum"] / max(st["n"], 1),
+            "slip_max": st["slip_max"],
+            "spin_slip_mean": st["spin_sum"] / max(st["n"], 1),
+            "spin_slip_max": st["spin_max"],
+            "first_slip_time": st["first"],
+            "slip_fraction": st["slipping"] / max(st["n"], 1),
+            "friction_usage_max": st["usage_max"],
+            "onset_speed": st["onset_speed"],
+            "final_speed": float(np.hypot(qvb[vx], qvb[vy])),
+            "final_yaw_rate": float(qvb[vyaw]),
+            "final_xy": (float(self.final[b, 1 + jx]), float(self.final[b, 1 + jy])),
+            "ice_time": st["ice_n"] * h,
+            "ice_entry_time": st["ice_entry"],
+            "ice_first_slip_time": st["ice_first"],
+            "ice_slip_mean": st["ice_slip_sum"] / st["ice_n"] if st["ice_n"] else math.nan,
+            "ice_slip_fraction": st["ice_slipping"] / st["ice_n"] if st["ice_n"] else math.nan,
+        }
 
 
 def _scripted_row(cell: Cell, res: list[dict]) -> dict:

@@ -522,6 +522,49 @@ class Stopped(Exception):
     """``run_sweep`` stopped early because ``stop()`` said so (the finished batches were handed out)."""
 
 
+def _run_rollout(batches, done, rank, stop, workers, address, policy_rows) -> None:
+    """run_sweep's batches in this process, each a batched rollout on ``workers`` threads."""
+    for b in batches:
+        if stop():
+            raise Stopped()
+        done(run_cells(b, nthread=workers, policy_rows=policy_rows))
+
+
+def _run_process(batches, done, rank, stop, workers, address, policy_rows) -> None:
+    """run_sweep's batches on a process pool, each batch's cells split over the workers."""
+    import multiprocessing
+
+    # Pool's context manager terminates its workers on the way out, exception or not
+    with multiprocessing.get_context().Pool(workers, initializer=pool_worker_init) as pool:
+        for b in batches:  # a batch's cells split over the workers, rows back in grid order
+            pending = pool.map_async(_run_cells_in_worker, [(c, policy_rows) for c in _chunks(b, workers)])
+            while True:  # wait in short steps, so that a stop request is seen within 0.1 s
+                try:
+                    parts = pending.get(timeout=0.1)
+                    break
+                except multiprocessing.TimeoutError:
+                    if stop():
+                        raise Stopped() from None
+            done(sorted((r for rows in parts for r in rows), key=rank))
+
+
+def _run_ray(batches, done, rank, stop, workers, address, policy_rows) -> None:
+    """run_sweep's batches as Ray tasks (``address``: the cluster; started if none is)."""
+    import ray
+
+    if not ray.is_initialized():
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    remote = ray.remote(run_cells)
+    for b in batches:
+        if stop():
+            raise Stopped()
+        futures = [remote.remote(c, policy_rows=policy_rows) for c in _chunks(b, workers)]
+        done(sorted((r for f in futures for r in ray.get(f)), key=rank))
+
+
+_BACKEND_RUNS = {"rollout": _run_rollout, "process": _run_process, "ray": _run_ray}  # (BACKENDS' runners)
+
+
 def run_sweep(
     cells: list[Cell],
     backend: str = "process",
@@ -573,37 +616,7 @@ def run_sweep(
             bar.update(len(rows))
 
     try:
-        if backend == "rollout":
-            for b in batches:
-                if stop():
-                    raise Stopped()
-                done(run_cells(b, nthread=workers, policy_rows=policy_rows))
-        elif backend == "process":
-            import multiprocessing
-
-            # Pool's context manager terminates its workers on the way out, exception or not
-            with multiprocessing.get_context().Pool(workers, initializer=pool_worker_init) as pool:
-                for b in batches:  # a batch's cells split over the workers, rows back in grid order
-                    pending = pool.map_async(_run_cells_in_worker, [(c, policy_rows) for c in _chunks(b, workers)])
-                    while True:  # wait in short steps, so that a stop request is seen within 0.1 s
-                        try:
-                            parts = pending.get(timeout=0.1)
-                            break
-                        except multiprocessing.TimeoutError:
-                            if stop():
-                                raise Stopped() from None
-                    done(sorted((r for rows in parts for r in rows), key=rank))
-        else:
-            import ray
-
-            if not ray.is_initialized():
-                ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-            remote = ray.remote(run_cells)
-            for b in batches:
-                if stop():
-                    raise Stopped()
-                futures = [remote.remote(c, policy_rows=policy_rows) for c in _chunks(b, workers)]
-                done(sorted((r for f in futures for r in ray.get(f)), key=rank))
+        _BACKEND_RUNS[backend](batches, done, rank, stop, workers, address, policy_rows)
     finally:
         if bar is not None:
             bar.close()

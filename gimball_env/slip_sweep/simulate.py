@@ -356,9 +356,45 @@ class _BatchRun:
         }
 
 
+def _predictions(cell: Cell, worst: dict, theta: float, omega_dot: float, robot: RobotParams) -> dict:
+    """A scripted row's models beside its measurement: both path radii (and a circle's measured
+    one against them), a ramp's predicted onset speed, an ice manoeuvre's prediction."""
+    R, I0, I = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia
+    row = {}
+    r_kin = float(an.kinematic_path_radius(theta, R))
+    r_dyn = float(an.dynamic_path_radius(theta, R, I, I0))
+    row.update(radius_kinematic=r_kin, radius_dynamic=r_dyn)
+    if cell.manoeuvre == "circle" and abs(worst["final_yaw_rate"]) > 1e-9:
+        r = worst["final_speed"] / worst["final_yaw_rate"]
+        row.update(radius_measured=r, radius_err_kinematic=r / r_kin - 1, radius_err_dynamic=r / r_dyn - 1)
+        # left the path: the steady circle is neither model's (off both by > 5 %)
+        row["left_path"] = bool(min(abs(r / r_kin - 1), abs(r / r_dyn - 1)) > 0.05)
+    else:
+        row["left_path"] = False
+    if cell.manoeuvre == "ramp":
+        c = worst["contact"]
+        usable = usable_lateral_mu(c, omega_dot, theta, robot)  # 0: the patch cannot carry (27): slips at once
+        w = (
+            an.lateral_share_limit_speed(usable, omega_dot, theta, R, k=path_gain(c, theta, robot))
+            if usable > 0
+            else 0.0
+        )
+        row["pred_onset_speed"] = float(an.ball_speed(w, theta, R))
+    if cell.manoeuvre in ICE_MANOEUVRES:
+        row.update(
+            ice_mu=cell.ice_mu,
+            **{
+                k: worst[k]
+                for k in ("ice_time", "ice_entry_time", "ice_first_slip_time", "ice_slip_mean", "ice_slip_fraction")
+            },
+        )
+        row.update(ice_prediction(cell, theta, omega_dot, worst["contact"], robot))
+    return row
+
+
 def _scripted_row(cell: Cell, res: list[dict]) -> dict:
     robot = RobotParams()
-    R, I0, I = robot.radius, robot.shell_axial_inertia, robot.shell_transverse_inertia
+    R = robot.radius
     theta, omega_dot = res[0]["theta"], res[0]["omega_dot"]
     row = {k: math.nan for k in COLUMNS}
     row.update(
@@ -398,34 +434,7 @@ def _scripted_row(cell: Cell, res: list[dict]) -> dict:
         "onset_speed",
     ):
         row[k] = worst[k]
-    r_kin = float(an.kinematic_path_radius(theta, R))
-    r_dyn = float(an.dynamic_path_radius(theta, R, I, I0))
-    row.update(radius_kinematic=r_kin, radius_dynamic=r_dyn)
-    if cell.manoeuvre == "circle" and abs(worst["final_yaw_rate"]) > 1e-9:
-        r = worst["final_speed"] / worst["final_yaw_rate"]
-        row.update(radius_measured=r, radius_err_kinematic=r / r_kin - 1, radius_err_dynamic=r / r_dyn - 1)
-        # left the path: the steady circle is neither model's (off both by > 5 %)
-        row["left_path"] = bool(min(abs(r / r_kin - 1), abs(r / r_dyn - 1)) > 0.05)
-    else:
-        row["left_path"] = False
-    if cell.manoeuvre == "ramp":
-        c = worst["contact"]
-        usable = usable_lateral_mu(c, omega_dot, theta, robot)  # 0: the patch cannot carry (27): slips at once
-        w = (
-            an.lateral_share_limit_speed(usable, omega_dot, theta, R, k=path_gain(c, theta, robot))
-            if usable > 0
-            else 0.0
-        )
-        row["pred_onset_speed"] = float(an.ball_speed(w, theta, R))
-    if cell.manoeuvre in ICE_MANOEUVRES:
-        row.update(
-            ice_mu=cell.ice_mu,
-            **{
-                k: worst[k]
-                for k in ("ice_time", "ice_entry_time", "ice_first_slip_time", "ice_slip_mean", "ice_slip_fraction")
-            },
-        )
-        row.update(ice_prediction(cell, theta, omega_dot, worst["contact"], robot))
+    row.update(_predictions(cell, worst, theta, omega_dot, robot))
     return row
 
 

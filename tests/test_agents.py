@@ -3,12 +3,14 @@
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from agents import evaluate as ev
 from agents.reporting.shipped import never_succeeds, protocol_runs, shipped
 
 AGENTS = Path(ev.__file__).resolve().parent
+REPO = AGENTS.parent
 # Shipped agents that do their task, and those shipped as a measured negative result: the
 # held-out protocol's records (benchmarks/results/protocol) show no successful episode of them.
 SOLVERS = [p for p in shipped() if not never_succeeds(p.name)]
@@ -64,6 +66,21 @@ def test_policies_are_shipped():
     assert {p.name for p in NEGATIVE} == {"ppo_lstm_ice"}
 
 
+def _record_success(agent: Path):
+    """The share of its record's test episodes that succeed, for an agent shipped from the manifest
+    (its source.yml names the record); None for the others."""
+    import json
+
+    import yaml
+
+    source = agent / "source.yml"
+    if not source.is_file():
+        return None
+    record = json.loads((REPO / yaml.safe_load(source.read_text())["record"] / "protocol.json").read_text())
+    values = np.concatenate([np.ravel(np.asarray(c["success"], float)) for c in record["cells"]])
+    return float(np.nanmean(values))
+
+
 @pytest.mark.parametrize("path", SOLVERS, ids=lambda p: p.name)
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_shipped_policy_beats_zero_and_random(path):
@@ -83,6 +100,12 @@ def test_shipped_policy_beats_zero_and_random(path):
     target = gym.make(ev.policy_env_id(policy), **task).unwrapped.task.target_speed
     if target == 0.5:
         _check_beats(row, trivial)
+    elif _record_success(path) is not None and _record_success(path) < 0.5:
+        # A partial solver shipped from the manifest (its record: under half of the test episodes
+        # succeed; the v3 LSTM rung, 21 %, tracks this episode at 8.8 cm): held as the v2 ice rungs
+        # below, to 10 cm, twice the success rule's, and 80 % of the schedule, which the random
+        # policy (metres off or knocked over) and the zero one (no progress) miss by far.
+        _check_beats(row, trivial, max_cross_track=0.10, min_progress=0.8)
     elif ev.policy_env_id(policy) == "GimBallIce-v2":
         # The v2 ice task's rungs are partial solvers (their records: 20-73 % of the test
         # episodes succeed), and on its medium and tight bends their mean cross-track runs

@@ -1,0 +1,4 @@
+timesteps: 1003520
+wall_seconds: 1779.6
+interrupted: false
+signal: null

@@ -58,6 +58,35 @@ def runs(version: str) -> list[dict]:
     return out
 
 
+def _floor_ahead_against_blind(version: str) -> list[str]:
+    """The floor-ahead MLP's success less the blind MLP's per curvature bucket on each task (issue 36
+    asks that it be resolved on the ice task's tight bends): IQM over runs with the 95 % interval of the
+    difference of their two-level bootstraps (agents.protocol.gap_interval, as the pages' gap table)."""
+    from agents import protocol as pr
+    from agents.pipeline.manifest import load_manifest
+    from agents.pipeline.store import baseline_records
+    from agents.reporting.tables import merge, pooled
+
+    m = load_manifest()
+    out = ["", "The floor-ahead MLP against the blind MLP, success per bucket (IQM over runs [95 % interval]):", ""]
+    for task in ("fast", "ice"):
+        recs = []
+        for name in (f"{task}_{version}_floor_ahead", f"{task}_{version}_blind"):
+            got = baseline_records(m, m.baseline(name)) if any(b.name == name for b in m.baselines) else []
+            recs.append(merge(got, name) if len(got) > 1 else got[0] if got else None)
+        if None in recs:
+            continue
+        cells = []
+        for c in pr.CURVATURE_BUCKETS:
+            gap, lo, hi = pr.gap_interval(pooled(recs[0], "success", c), pooled(recs[1], "success", c))
+            cells.append(
+                f"{c} {100 * gap:+.0f} % [{100 * lo:+.0f} %, {100 * hi:+.0f} %]"
+                + (" resolved" if lo > 0 or hi < 0 else "")
+            )
+        out.append(f"- {task} ({len(recs[0]['runs'])} / {len(recs[1]['runs'])} runs): " + ", ".join(cells) + ".")
+    return out
+
+
 def _main(argv=None):
     from scipy.stats import spearmanr
 
@@ -103,6 +132,7 @@ def _main(argv=None):
                 f"- {task}: {len(sel)} learned runs (too few for ρ), "
                 f"{sum(r['reach'] < STILL for r in sel)} stand still."
             )
+    lines += _floor_ahead_against_blind(args.tasks)
     text = "\n".join(lines) + "\n"
     atomic_write_text(out, text)
     print(text)

@@ -100,12 +100,6 @@ def test_shipped_policy_beats_zero_and_random(path):
     target = gym.make(ev.policy_env_id(policy), **task).unwrapped.task.target_speed
     if target == 0.5:
         _check_beats(row, trivial)
-    elif _record_success(path) is not None and _record_success(path) < 0.5:
-        # A partial solver shipped from the manifest (its record: under half of the test episodes
-        # succeed; the v3 LSTM rung, 21 %, tracks this episode at 8.8 cm): held as the v2 ice rungs
-        # below, to 10 cm, twice the success rule's, and 80 % of the schedule, which the random
-        # policy (metres off or knocked over) and the zero one (no progress) miss by far.
-        _check_beats(row, trivial, max_cross_track=0.10, min_progress=0.8)
     elif ev.policy_env_id(policy) == "GimBallIce-v2":
         # The v2 ice task's rungs are partial solvers (their records: 20-73 % of the test
         # episodes succeed), and on its medium and tight bends their mean cross-track runs
@@ -117,6 +111,12 @@ def test_shipped_policy_beats_zero_and_random(path):
         # exists): on this seed standing still earns 937, the oracle 1421 on the test set's mean, so the margin is 150,
         # a third of that gap (ppo_ice_residual_told: 1212, 275 above standing still).
         _check_beats(row, trivial, max_cross_track=0.10, min_progress=0.8, margin=150.0)
+    elif _record_success(path) is not None and _record_success(path) < 0.5:
+        # A partial solver shipped from the manifest (its record: under half of the test episodes
+        # succeed; the v3 LSTM rung, 21 %, tracks this episode at 8.8 cm): held as the v2 ice rungs
+        # above, to 10 cm, twice the success rule's, and 80 % of the schedule, which the random
+        # policy (metres off or knocked over) and the zero one (no progress) miss by far.
+        _check_beats(row, trivial, max_cross_track=0.10, min_progress=0.8)
     else:
         # The faster task (1 m/s, curvature up to 1/m) asks for more lateral acceleration
         # on its tight bends than the pendulum can lean for (about 0.075 g at full tilt),

@@ -65,12 +65,20 @@ def version_differences(made: dict, here: dict | None = None) -> list[str]:
 
 
 def repo_relative(path: Path) -> str:
-    """``path`` relative to this repository when inside it (no machine paths in configs and
-    records), else as given."""
-    try:
-        return str(Path(path).resolve().relative_to(REPO))
-    except ValueError:
-        return str(path)
+    """``path`` relative to this repository when inside it, else relative to the GimBall checkout
+    it lies in (a folder with agents/baselines.yml beside benchmarks/results: the pipeline's
+    ``--root``, whose run folders the records name), else as given: no machine paths in configs
+    and records."""
+    p = Path(path).resolve()
+    for base in (REPO, *p.parents):
+        if base == REPO or (
+            (base / "agents" / "baselines.yml").is_file() and (base / "benchmarks" / "results").is_dir()
+        ):
+            try:
+                return str(p.relative_to(base))
+            except ValueError:
+                continue
+    return str(path)
 
 
 def algo_class(algo: str):

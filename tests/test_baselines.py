@@ -1038,3 +1038,19 @@ def test_a_ladder_may_be_a_table_per_page(tmp_path):
         (tmp_path / "manifest.yml").write_text(yaml.safe_dump({**TINY, "ladder": bad}, sort_keys=False))
         with pytest.raises(UsageError, match="ladder must be"):
             pmanifest.load_manifest(tmp_path / "manifest.yml")
+
+
+def test_a_path_in_another_checkout_is_written_relative_to_it(tmp_path):
+    """The pipeline run with --root another checkout writes that checkout's run folders into
+    configs and records: relative to it (records made with --root once named
+    the other checkout's absolute run folders), as a path in this repository is relative to it; a path in no
+    checkout stays as given."""
+    other = tmp_path / "clone"
+    (other / "agents").mkdir(parents=True)
+    (other / "agents" / "baselines.yml").write_text("baselines: []\n")
+    (other / "benchmarks" / "results").mkdir(parents=True)
+    run = other / "runs" / "baselines" / "x" / "s0-abc"
+    assert repo_relative(run) == "runs/baselines/x/s0-abc"
+    assert repo_relative(pmanifest.REPO / "agents" / "baselines.yml") == "agents/baselines.yml"
+    loose = tmp_path / "elsewhere" / "run"
+    assert repo_relative(loose) == str(loose)

@@ -53,7 +53,7 @@ hyperparams:
   vf_coef: 0.5
   policy_kwargs: dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128,
     128], vf=[128, 128]))
-hyperparams_file: /work/train/agents/hyperparams/ppo.yml
+hyperparams_file: agents/hyperparams/ppo.yml
 n_envs: 8
 total_timesteps: 1000000
 seed: 2
@@ -71,5 +71,5 @@ versions:
 overrides: null
 trained_from: null
 command: python train.py --env-id GimBallFast-v3 --algo ppo --env-kwargs observe_floor_ahead=True
-  --timesteps 1000000 --nthread 2 --seed 2 --hyperparams /work/train/agents/hyperparams/ppo.yml
-  --log-dir /work/train/runs/baselines/fast_v3_floor_ahead/s2-e254b157e1fc --no-progress
+  --timesteps 1000000 --nthread 2 --seed 2 --hyperparams agents/hyperparams/ppo.yml
+  --log-dir runs/baselines/fast_v3_floor_ahead/s2-e254b157e1fc --no-progress

@@ -53,7 +53,7 @@ hyperparams:
   vf_coef: 0.5
   policy_kwargs: dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[128,
     128], vf=[128, 128]))
-hyperparams_file: /work/train/agents/hyperparams/ppo.yml
+hyperparams_file: agents/hyperparams/ppo.yml
 n_envs: 8
 total_timesteps: 1000000
 seed: 2
@@ -70,13 +70,13 @@ versions:
   numpy: 2.4.6
 overrides: null
 trained_from:
-  model: /work/train/runs/baselines/fast_v3_floor_ahead/s2-e254b157e1fc/ppo/GimBallFast-v3_1/GimBallFast-v3.zip
+  model: runs/baselines/fast_v3_floor_ahead/s2-e254b157e1fc/ppo/GimBallFast-v3_1/GimBallFast-v3.zip
   sha256: cc854e9f79e57e3f38c29d4fe4ab461cc3ad9f6ef63ba7d120bcda1489dbbfcb
   timesteps: 1003520
-  stats: /work/train/runs/baselines/fast_v3_floor_ahead/s2-e254b157e1fc/ppo/GimBallFast-v3_1/GimBallFast-v3/vecnormalize.pkl
+  stats: runs/baselines/fast_v3_floor_ahead/s2-e254b157e1fc/ppo/GimBallFast-v3_1/GimBallFast-v3/vecnormalize.pkl
   widened_to_frame_stack: null
 command: python train.py --env-id GimBallIce-v3 --algo ppo --env-kwargs observe_floor_ahead=True
-  --timesteps 1000000 --nthread 2 --seed 2 --hyperparams /work/train/agents/hyperparams/ppo.yml
-  --log-dir /work/train/runs/baselines/ice_v3_floor_ahead/s2-2c753ab63efe --trained-agent
-  /work/train/runs/baselines/fast_v3_floor_ahead/s2-e254b157e1fc/ppo/GimBallFast-v3_1/GimBallFast-v3.zip
+  --timesteps 1000000 --nthread 2 --seed 2 --hyperparams agents/hyperparams/ppo.yml
+  --log-dir runs/baselines/ice_v3_floor_ahead/s2-2c753ab63efe --trained-agent
+  runs/baselines/fast_v3_floor_ahead/s2-e254b157e1fc/ppo/GimBallFast-v3_1/GimBallFast-v3.zip
   --no-progress

@@ -41,9 +41,9 @@ def oracle_episode(env, seed: int, scale: float = 1.0, follow: str = "profile", 
     share of time slipping, mean and largest |cross-track|, distance over the reference distance,
     whether it ended early, and its return on the env's own reward and, from the same steps, on
     the v0 reward (progress paid against the target speed) and the v1 reward (against the
-    profile under the robot): core.progress_reward either way."""
+    profile under the robot): scoring.progress_reward either way."""
     from agents.model_based import ModelBasedController
-    from gimball_env.core import progress_reward
+    from gimball_env.scoring import progress_reward
 
     policy = policy or ModelBasedController(speed_scale=scale, follow=follow)
     obs, _ = env.reset(seed=seed)

@@ -9,7 +9,7 @@ scratch stood still in 5 of 10 fast-task runs. This plays the behaviours of
 :mod:`agents.behaviours` once on the v3 tasks (the same validation paths, contacts and mu as
 ``benchmarks/reward_order.py``) and scores each episode under every form of
 :data:`gimball_env.task.LAG_FORMS`, with the functions the env uses
-(:func:`gimball_env.core.lag_charge`, :func:`gimball_env.core.lag_potential`): the physics does
+(:func:`gimball_env.lag.lag_charge`, :func:`gimball_env.lag.lag_potential`): the physics does
 not depend on the reward, so one play serves every form. Per form and task it gives
 ``reward_order.py``'s acceptance (the oracle highest, standing still, the failing behaviours'
 best, Goodman and Kruskal's gamma) and what the form pays a robot for moving slowly, *creep
@@ -85,7 +85,7 @@ def lag_return(ep: dict, form: str) -> float:
     """The episode's lag term summed, under ``form`` (minus: a cost), as the env charges it: the
     per-step charges (to the horizon after an early end, standing still), and for the forms with
     the final shortfall the potential at the end (at the horizon after an early end)."""
-    from gimball_env.core import FINAL_LAG_FORMS, lag_charge, lag_potential
+    from gimball_env.lag import FINAL_LAG_FORMS, lag_charge, lag_potential
 
     due, covered, horizon = np.array(ep["due"]), np.array(ep["covered"]), ep["horizon"]
     total = 0.0

@@ -30,8 +30,11 @@ Scopes and what is scored:
   Construction and rendering are not in the scope (their own tests check them:
   ``tests/test_env_input.py``, ``tests/test_enjoy.py``);
 - ``core``: every function of ``gimball_env/core.py``, the task over a batch
-  axis (reward shapes, instability test, reset draws, kinematics, observation,
-  step) that the single and the batched envs share.
+  axis (instability test, reset draws, step) that the single and the batched envs
+  share; ``scoring`` and ``observables``: its reward, termination and info
+  (``gimball_env/scoring.py``) and its kinematics and observation
+  (``gimball_env/observables.py``), which were ``core``'s until issue 39 (the stored
+  tables before it count them under ``core``).
 
 The score per scope is killed / (mutants - equivalent); mutmut's "timeout"
 (the mutant made the tests run past 3x their normal time + 10 s, e.g. an endless loop)
@@ -64,6 +67,8 @@ SCOPES = {
     "paths": ("gimball_env/paths.py", None),
     "env": ("gimball_env/env.py", ("_check_action", "step", "reset_model")),
     "core": ("gimball_env/core.py", None),
+    "scoring": ("gimball_env/scoring.py", None),
+    "observables": ("gimball_env/observables.py", None),
 }
 
 # The tests mutmut runs for each scope: the test files that exercise its module
@@ -135,6 +140,7 @@ TESTS = {
         "test_contact",
     ],
 }
+TESTS["scoring"] = TESTS["observables"] = TESTS["core"]  # (the same tests reach them, through the same step)
 
 EQUIVALENT_FILE = ROOT / "benchmarks" / "mutation_equivalent.toml"
 

@@ -25,7 +25,7 @@ ICE_V1_KWARGS = {**ICE_KWARGS, "reward_speed": "reference"}
 FAST_V2_KWARGS = {**FAST_KWARGS, "reward_speed": "schedule"}
 ICE_V2_KWARGS = {**ICE_KWARGS, "reward_speed": "schedule"}
 
-# v3: a reward whose return is protocol v2's score (gimball_env.core.reward_terms). The v2 reward
+# v3: a reward whose return is protocol v2's score (gimball_env.scoring.reward_terms). The v2 reward
 # paid cross-track and heading to a robot standing on the path (two thirds of the oracle's return)
 # and asked a robot behind its reference for the reference's speed on the floor ahead. v3's one
 # income is the distance gained along the path, up to the feasible profile's speed at the robot's

@@ -16,17 +16,10 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gimball_env import model as mdl
 from gimball_env.checks import describe, did_you_mean
 from gimball_env.simulators import DataSim
-from gimball_env.core import (
-    OBS_NAMES,
-    PREVIEW_DISTANCES,
-    REWARD_TERMS,
-    SENTINEL,
-    Tasks,
-    cross_track_reward,
-    observation_names,
-    progress_reward,
-    unstable_one,
-)
+from gimball_env.core import SENTINEL, Tasks, unstable_one
+from gimball_env.observables import OBS_NAMES, observation_names
+from gimball_env.scoring import REWARD_TERMS, cross_track_reward, progress_reward
+from gimball_env.tracking import PREVIEW_DISTANCES
 from gimball_env.params import ContactParams, RobotParams, SimParams
 from gimball_env.paths import SAMPLE_SPACING, Path
 from gimball_env.reference import SpeedProfile
@@ -165,7 +158,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | next 4 | only with `observe_floor_ahead=True`: the floor's mu at the four preview points (0.5, 1, 1.5, 2 m ahead on the path), zones included, as a floor camera would see it | - |
 
     The names are `env.obs_names` (`gimball_env.env.OBS_NAMES` without the optional ones,
-    `gimball_env.core.FLOOR_AHEAD_NAMES` for the floor ahead).
+    `gimball_env.observables.FLOOR_AHEAD_NAMES` for the floor ahead).
 
     ## Rewards
     reward = cross_track + heading + progress + slip + spin + ctrl + lag + termination,
@@ -200,7 +193,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
 
     | Term | Value | Weight kwarg |
     |------|-------|--------------|
-    | `lag` | `lag_form="capped"` (the default): -w * min(max(0, b), 2 m) a step, b = d_due - the distance covered since the reset, d_due = 0.9 `reference_distance` (the success rule's share; `gimball_env.core.LAG_CAP`); `"share"`: -w * 2 m * s, s = max(0, b) / max(d_due, 2 m) the share of the due distance short; `"blend"`: half of each; at an early end also the lag a robot standing still from there would accrue to the horizon (`max_episode_seconds`, else 600 steps), from the profile's distances. `"final"`: -w times the rise over the step of the potential 2 m * min(k, K) * f(s), k the step, K the horizon, f(s) = ((s + e)^(1/4) - e^(1/4)) / ((1 + e)^(1/4) - e^(1/4)), e = 0.001, so that an episode's lag sums to -w * 2 m * K * f(s) of its last step (of standing still to the horizon, after an early end): the cost of the final shortfall, which the success rule counts, paid as it happens; `"share+final"` (the v3 tasks): both `"share"` and `"final"` | `lag_weight` |
+    | `lag` | `lag_form="capped"` (the default): -w * min(max(0, b), 2 m) a step, b = d_due - the distance covered since the reset, d_due = 0.9 `reference_distance` (the success rule's share; `gimball_env.lag.LAG_CAP`); `"share"`: -w * 2 m * s, s = max(0, b) / max(d_due, 2 m) the share of the due distance short; `"blend"`: half of each; at an early end also the lag a robot standing still from there would accrue to the horizon (`max_episode_seconds`, else 600 steps), from the profile's distances. `"final"`: -w times the rise over the step of the potential 2 m * min(k, K) * f(s), k the step, K the horizon, f(s) = ((s + e)^(1/4) - e^(1/4)) / ((1 + e)^(1/4) - e^(1/4)), e = 0.001, so that an episode's lag sums to -w * 2 m * K * f(s) of its last step (of standing still to the horizon, after an early end): the cost of the final shortfall, which the success rule counts, paid as it happens; `"share+final"` (the v3 tasks): both `"share"` and `"final"` | `lag_weight` |
     | `termination` | -w at an early end (off the path, fallen; not the path's end) | `termination_weight` |
 
     With `reward_form="progress"` an early end also charges the cross-track and heading
@@ -267,7 +260,7 @@ class GimBallEnv(MujocoEnv, utils.EzPickle):
     | `lag_form` | `"capped"` | how the lag is charged: each step, `"capped"` (the shortfall, up to 2 m), `"share"` (the shortfall's share of the due distance, times 2 m) or `"blend"` (half of each); `"final"` (as the rise of a potential, so that an episode pays the cost of its final shortfall); or `"share+final"` (the v3 tasks: both) |
     | `observe_friction` | `False` | append mu to the observation (the friction under the ball: the episode's floor, or the zone it is on), as for a robot told which floor it is on (a privileged observation); off, a policy can only infer mu from how the ball slides |
     | `action_latency` | `0` | env steps an action waits before it reaches the motors: `k`, or `(lo, hi)` drawn per episode from the env's RNG (at most 20); the motors idle until the first action arrives; `previous_drive`/`previous_tilt` and the control cost are the commanded action |
-    | `observation_noise` | `0.0` | scale of the sensor model `gimball_env.core.OBS_NOISE` (1: it; at most 10): each IMU rate, angle, speed and path entry gets white Gaussian noise every step and a bias drawn per episode (uniform in plus or minus half its std), from the env's seeded RNG; reward and `info` stay the true values |
+    | `observation_noise` | `0.0` | scale of the sensor model `gimball_env.observables.OBS_NOISE` (1: it; at most 10): each IMU rate, angle, speed and path entry gets white Gaussian noise every step and a bias drawn per episode (uniform in plus or minus half its std), from the env's seeded RNG; reward and `info` stay the true values |
     | `pushes` | `None` | random horizontal pushes on the shell: a rate (per second; impulses uniform in 0.5-2 N s) or `{"rate": r, "impulse": (lo, hi)}`; each env step a push comes with probability rate * dt, its direction uniform, spread over that step through `xfrc_applied`, from the env's seeded RNG |
     | `robot_randomization` | `None` | a robot drawn per episode about `robot` from the env's seeded RNG: `"none"` (the nominal robot, bit for bit), `"mild"` (of the order of +-10 %), `"hard"` (of the order of +-30 %, nothing beyond +-50 %) or a dict of ranges keyed by `gimball_env.randomization.PARAMETERS` (a number r: factors 1 +- r; a pair: the factors); masses, inertias, pendulum length and offset, radius, actuator gains, no-load speed, servo damping and joint friction (docs/environment.md, "Randomised robots"); `env.robot` and the reset `info["robot"]` give the drawn robot, and the reference speed profile is the drawn robot's |
     | `domain_randomization` | `None` | the four kwargs above at once, as a preset: `"none"` (sets nothing), `"mild"` (robot `"mild"`, observation_noise 0.5, action_latency (0, 1), pushes 0.1) or `"hard"` (robot `"hard"`, 1.0, (0, 2), 0.2); a kwarg given beside it with another value than its default or the preset's is refused (`gimball_env.randomization.DOMAIN_PRESETS`) |

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gimball_env.core import REWARD_TERMS
+from gimball_env.scoring import REWARD_TERMS
 
 REWARD_FIELDS = tuple(f"reward_{t}" for t in REWARD_TERMS)  # summed in this order, as the env sums them
 assert len(REWARD_FIELDS) == 8

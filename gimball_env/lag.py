@@ -1,6 +1,6 @@
 """The lag term of the v3 reward: the charge for falling behind the reference, and its state.
 
-The reward (gimball_env.core.reward_terms) pays distance gained along the path; the lag term
+The reward (gimball_env.scoring.reward_terms) pays distance gained along the path; the lag term
 charges the distance a robot is behind ``REFERENCE_SHARE`` of its reference distance (the
 success rule's share). Its forms (``TaskParams.lag_form``): per step, the shortfall capped or as
 a share of the due distance (:func:`lag_charge`); at the end, the final shortfall share, paid as

@@ -88,7 +88,7 @@ class Path:
 def project(x, y, px, py, tx, ty, s):
     """(progress, signed cross-track) of the floor point (x, y) on the path's tangent at a
     sample (px, py), unit tangent (tx, ty), arc length s: numbers, or arrays over a batch of
-    robots (gimball_env.core.PathTable.locate), alike."""
+    robots (gimball_env.tracking.PathTable.locate), alike."""
     rx, ry = x - px, y - py
     along = rx * tx + ry * ty
     return s + along, tx * ry - ty * rx

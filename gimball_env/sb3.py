@@ -16,7 +16,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from gimball_env.core import INFO_FIELDS
+from gimball_env.scoring import INFO_FIELDS
 from gimball_env.task import DEFAULT_EPISODE_STEPS, FIELDS
 from gimball_env.vector import GimBallBatch
 

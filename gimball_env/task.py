@@ -39,12 +39,12 @@ CAMERA_CONFIG_KEYS = ("type", "fixedcamid", "trackbodyid", "lookat", "distance",
 # reference point at the episode's time (the schedule it sets; the v2 tasks: under the robot, a
 # robot that never leaves the start matches the from-rest profile there, speed 0, and is paid in full)
 REWARD_SPEEDS = ("target", "reference", "schedule")
-# how the reward's terms combine (gimball_env.core.reward_terms): "additive" (v0-v2: tracking,
+# how the reward's terms combine (gimball_env.scoring.reward_terms): "additive" (v0-v2: tracking,
 # heading and progress each an income, summed) or "progress" (v3: the only income is distance
 # gained along the path at the speed asked for, tracking and heading factors on it)
 REWARD_FORMS = ("additive", "progress")
 # how the lag term charges the shortfall b behind REFERENCE_SHARE of the reference distance, d_due
-# (gimball_env.core.lag_charge, lag_potential): per step, "capped", min(b, 2 m) (v3 as first
+# (gimball_env.lag.lag_charge, lag_potential): per step, "capped", min(b, 2 m) (v3 as first
 # registered), "share", 2 m x b / d_due, or "blend", half of each; "final", each step the rise of a
 # potential whose value at the horizon is the cost of the final shortfall share, so that an
 # episode's lag is what the success rule's distance share counts; "share+final" (the v3 tasks),
@@ -61,7 +61,7 @@ REFERENCE_SHARE = 0.9
 WEIGHT_LIMIT = 1e6  # reward weights: above this a per-step reward can overflow a float32 buffer's range of use
 
 
-MAX_NOISE_SCALE = 10.0  # observation_noise: at most 10x the sensor model (gimball_env.core.OBS_NOISE)
+MAX_NOISE_SCALE = 10.0  # observation_noise: at most 10x the sensor model (gimball_env.observables.OBS_NOISE)
 MAX_LATENCY = 20  # env steps (1 s at the default dt): an action older than that drives nothing real
 
 

@@ -11,6 +11,7 @@ lookups go through a :class:`PathTable` of every robot's samples in one array.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -134,6 +135,24 @@ class PathTable:
         return cursor, np.where(cursor >= last, s[last + off] - s[off], d)
 
 
+class Place(NamedTuple):
+    """Robots' place on their paths after a step (arrays over them): the closest sample ``index`` and
+    its ``flat`` column in the PathTable, the ``progress`` and ``cross`` / ``heading`` errors and
+    curvature ``kappa`` there, the reference's ``cursor`` and distance ``ref_d`` at the step's time,
+    the profile's speed at the robot ``ref_v`` and the speed the reward asks, ``asked``."""
+
+    index: np.ndarray
+    progress: np.ndarray
+    cross: np.ndarray
+    heading: np.ndarray
+    kappa: np.ndarray
+    flat: np.ndarray
+    cursor: np.ndarray
+    ref_d: np.ndarray
+    ref_v: np.ndarray
+    asked: np.ndarray
+
+
 class Tracking:
     """The paths of ``n`` robots and their profiles, on the ``floor`` and for the ``robots`` of
     the task (their contacts, zones and drawn robots shape each profile); ``single``: one robot
@@ -194,6 +213,23 @@ class Tracking:
             task.path, rng=rng, length=self.path_length, radius=task.path_radius, max_curvature=task.max_curvature
         )
         self.grows[i] = self.path_grows_by_default
+
+    def place(self, sel, rows, k, t):
+        """Robots ``rows``' place on their paths after a step (a :class:`Place` of arrays; ``k``: their :func:`gimball_env.observables.kinematics`), with the
+        preview points ahead (x, y rows) and, with ``observe_floor_ahead``, the friction there."""
+        table = self.table
+        index, progress, cross, heading, kappa, flat = table.locate(
+            rows, k["x"], k["y"], self.hint[sel], 15, self.locate_ahead
+        )
+        cursor, ref_d = table.advance(rows, self.ref_cursor[sel], t)
+        ref_v = table.row("speed", flat)
+        # reward_speed="schedule": the speed of the reference itself at this time (its last sample reached)
+        asked = table.row("speed", table.offset[rows] + cursor) if self.task.reward_speed == "schedule" else ref_v
+        floor_ahead = self.task.observe_floor_ahead
+        at = table.ahead(rows, index, PREVIEW_OFFSETS_ARRAY)  # the preview points' columns, once
+        look = table.row(("x", "y", "mu") if floor_ahead else ("x", "y"), at)
+        place = Place(index, progress, cross, heading, kappa, flat, cursor, ref_d, ref_v, asked)
+        return place, look[:2], look[2].T if floor_ahead else None
 
     def grow_near(self, sel, rows, t, good) -> None:
         """Grow the paths of robots ``sel`` (rows ``rows``, times ``t``) that are not ``good``-less

@@ -36,7 +36,8 @@ from mujoco.batch import Batch
 from gimball_env import model as mdl
 from gimball_env.checks import describe, integer, optional
 from gimball_env.simulators import BatchSim
-from gimball_env.core import INFO_FIELDS, SENTINEL, Tasks, unstable
+from gimball_env.core import SENTINEL, Tasks, unstable
+from gimball_env.scoring import INFO_FIELDS
 from gimball_env.params import ContactParams, SimParams
 from gimball_env.task import DEFAULT_EPISODE_STEPS, MAKE_KWARGS, check_env_kwargs, episode_steps_for
 

@@ -1,4 +1,5 @@
 import os
+import shutil
 
 import pytest
 
@@ -46,3 +47,24 @@ def same_model():
         assert fields == want_fields
 
     return check
+
+
+@pytest.fixture
+def on_a_window():
+    """``on_a_window(cmd)``: the command line that runs ``cmd`` where it can open a window: as it
+    is on a display, else under Xvfb (``xvfb-run``, which .ci/run installs); skips where neither.
+    Each pytest-xdist worker starts its search for a free X display at a number of its own:
+    ``xvfb-run -a`` alone starts every search at 99, and two workers opening windows at once
+    (tests/test_env.py and tests/test_enjoy.py, one per worker under ``-n 2``) can both find 99
+    free and then collide on it."""
+
+    def wrap(cmd):
+        if os.environ.get("DISPLAY"):
+            return list(cmd)
+        if shutil.which("xvfb-run") is None:
+            pytest.skip("no DISPLAY and no xvfb-run: cannot open a window for render_mode='human'")
+        worker = os.environ.get("PYTEST_XDIST_WORKER", "gw-1")  # "gw0", "gw1", ...; none without -n
+        start = 200 + 20 * (int(worker[2:]) + 1)
+        return ["xvfb-run", "-a", "-n", str(start), *cmd]
+
+    return wrap

@@ -117,7 +117,7 @@ def test_the_observation_counts_and_the_path_growth_quoted_are_the_codes():
     optional entries, and how the path grows: each against the code's own numbers."""
     import re
 
-    from gimball_env.core import FLOOR_AHEAD_NAMES, observation_names
+    from gimball_env.observables import FLOOR_AHEAD_NAMES, observation_names
     from gimball_env.tracking import PATH_GROWTH, START_PATH_LENGTH
     from gimball_env.task import TaskParams
 

@@ -63,11 +63,10 @@ def test_mistakes_are_one_line(argv, words, refused):
     assert words in refused(enjoy.main, argv, "python -m agents.enjoy")
 
 
-def test_a_live_window_with_render_mode_human(tmp_path):
+def test_a_live_window_with_render_mode_human(tmp_path, on_a_window):
     """Without --video/--still, enjoy opens a window: on the display, or under Xvfb when there is
     none (.ci/run installs it). A subprocess, because GLFW aborts without a display."""
     import os
-    import shutil
     import subprocess
 
     cmd = [
@@ -81,10 +80,7 @@ def test_a_live_window_with_render_mode_human(tmp_path):
         "--env-kwargs",
         "max_episode_steps=5",
     ]
-    if not os.environ.get("DISPLAY"):
-        if shutil.which("xvfb-run") is None:
-            pytest.skip("no DISPLAY and no xvfb-run: cannot open a window for render_mode='human'")
-        cmd = ["xvfb-run", "-a", *cmd]
+    cmd = on_a_window(cmd)
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}  # the window needs GLFW, not EGL
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-2000:]

@@ -2,7 +2,6 @@
 
 import os
 import pickle
-import shutil
 import subprocess
 import sys
 
@@ -52,14 +51,10 @@ print("HUMAN_OK")
 """
 
 
-def test_gymnasium_check_env_human_mode():
+def test_gymnasium_check_env_human_mode(on_a_window):
     """'human' opens a window: run it on the display, or under Xvfb when there is none
     (.ci/run installs xvfb).  A subprocess, because GLFW aborts without a display."""
-    cmd = [sys.executable, "-c", HUMAN_CHECK]
-    if not os.environ.get("DISPLAY"):
-        if shutil.which("xvfb-run") is None:
-            pytest.skip("no DISPLAY and no xvfb-run: cannot open a window for render_mode='human'")
-        cmd = ["xvfb-run", "-a"] + cmd
+    cmd = on_a_window([sys.executable, "-c", HUMAN_CHECK])
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env={**os.environ, "MUJOCO_GL": "egl"})
     assert "HUMAN_OK" in out.stdout, out.stderr[-2000:]
 
@@ -131,7 +126,7 @@ def test_step_returns_python_numbers_with_info_in_its_documented_order(kwargs):
     helpers turn numpy's scalars into floats): the reward, flags and every info value are
     exactly the Python type the docs promise (a numpy scalar leaking in would be a float
     subclass but a bool_ is no bool, and both are slow), in INFO_FIELDS' order."""
-    from gimball_env.core import INFO_FIELDS
+    from gimball_env.scoring import INFO_FIELDS
 
     kinds = {"airborne": bool, "slipping": bool, "sim_unstable": bool, "friction_zone": int, "contact_model": str}
     env = gym.make("GimBall-v0", **kwargs)

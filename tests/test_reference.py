@@ -293,7 +293,7 @@ def test_observe_floor_ahead_shows_the_floors_mu_at_the_preview_points():
     the closest sample), as env.friction_at (the map, zones included) gives it there: over an ice
     episode that meets a zone, so the values change; off, the observation is as before."""
     from agents.model_based import ModelBasedController
-    from gimball_env.core import FLOOR_AHEAD_NAMES, OBS_NAMES
+    from gimball_env.observables import FLOOR_AHEAD_NAMES, OBS_NAMES
     from gimball_env.tracking import PREVIEW_DISTANCES
 
     env = gym.make("GimBallIce-v1", friction=0.2, contact_model="point", observe_floor_ahead=True)

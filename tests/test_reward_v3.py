@@ -50,7 +50,7 @@ def _v3_env(**kwargs):
 
 
 def _expected(env, info, action, start, steps, early, before):
-    """Every v3 term from its formula (gimball_env.core.reward_terms' docstring), written here
+    """Every v3 term from its formula (gimball_env.scoring.reward_terms' docstring), written here
     again, and the lag's potential after the step (``before``: before it); the lag is the share
     of the due distance short this step and the potential's rise; at an early end, each cost of
     standing still where it ended charged for the rest of the horizon (600 steps): the lag's

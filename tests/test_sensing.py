@@ -97,7 +97,7 @@ def _noise(seed: int, steps: int = 2000, scale: float = 1.0):
     """(noisy - true observations) over ``steps`` steps of the robot standing (so that no episode
     ends early; the noise does not depend on the state), the true ones
     from a noiseless twin of the same seed fed the same actions; and the model's stds."""
-    from gimball_env.core import noise_scales
+    from gimball_env.observables import noise_scales
 
     noisy, true = (
         gym.make("GimBall-v0", observation_noise=scale, max_episode_steps=steps),

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import gimball_env
-from gimball_env.core import INFO_FIELDS
+from gimball_env.scoring import INFO_FIELDS
 from gimball_env.sb3 import GimBallVecEnv
 from gimball_env.vector import GimBallVectorEnv
 
@@ -392,14 +392,14 @@ def test_the_single_envs_check_is_the_batchs_rule():
 
 
 def test_the_kinematics_of_a_batch_are_each_robots_and_mujocos_frame():
-    """gimball_env.core.kinematics on a batch's arrays equals it on each robot's floats bit for
+    """gimball_env.observables.kinematics on a batch's arrays equals it on each robot's floats bit for
     bit (the single env's and the batch's one definition), and its heading, lean and rates
     match a computation from MuJoCo's own rotation (mju_quat2Mat) and angular velocity, on
     random states with leans up to 80 deg (rel 1e-12: a different but exact formula, rounding
     only; a wrong axis, sign or frame is off by order 1)."""
     import mujoco
 
-    from gimball_env.core import kinematics
+    from gimball_env.observables import kinematics
 
     tasks = GimBallVectorEnv(1).engine.tasks
     idx = (tasks.qd, tasks.vd, tasks.qt, tasks.vt)

@@ -13,10 +13,17 @@ on the validation seeds, never the test set).
 
 Candidates (``CANDIDATES``):
 
+- ``today``: the configuration before issue 37, the baseline of every ratio: ``sb3``'s entry on the
+  step every task had then (RK4 at 2 ms, 25 substeps of the same 50 ms env step) instead of the v3
+  step (RK4 at 50/12 ms, 12 substeps);
 - ``sb3``: the configuration before the cost search, stable-baselines3 PPO with
   ``agents/hyperparams/ppo.yml``'s ``GimBallFast-v3`` entry at ``BEFORE`` (8 envs of 512 steps,
   minibatches of 256, 10 epochs: the entry at commit 3541fca), trained by ``agents.training`` as
   the pipeline trains it;
+- ``sb3_lean``: ``sb3`` with the cost knobs ``LEAN`` (16 envs of 256 steps: the same 4096-step
+  rollout in half the calls of the batched env and of the policy; minibatches of 512 and 5 epochs:
+  40 gradient steps per rollout instead of 160), the direction of the cost search's Pareto front
+  (16 envs, 5 epochs) with the v3 entry's learning-rate decay kept;
 - ``sb3_tuned``: the same with the pick of ``python -m agents.tune fast_v3_told --space cost``
   (``benchmarks/results/baselines/tuning/fast_v3_told_cost.yml``), when that search has been run;
 - ``sbx``: SBX (``sbx-rl``, stable-baselines' JAX port) PPO with ``sb3``'s entry (its activation
@@ -41,7 +48,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 import yaml
@@ -57,9 +64,26 @@ ENV_ID = "GimBallFast-v3"
 ENV_KWARGS = {"observe_friction": True}
 HYPERPARAMS = ROOT / "agents" / "hyperparams" / "ppo.yml"
 TUNING = ROOT / "benchmarks" / "results" / "baselines" / "tuning" / "fast_v3_told_cost.yml"
-CANDIDATES = ("sb3", "sb3_tuned", "sbx")
+CANDIDATES = ("today", "sb3", "sb3_lean", "sb3_tuned", "sbx")
 # the cost knobs of the ladder's PPO entry before the cost search (agents/hyperparams/ppo.yml at 3541fca)
-BEFORE = {"n_envs": 8, "n_steps": 512, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4}
+BEFORE = {"n_envs": 8, "n_steps": 512, "batch_size": 256, "n_epochs": 10}
+LEAN = {"n_envs": 16, "n_steps": 256, "batch_size": 512, "n_epochs": 5}
+# the step every task had before issue 37 (and GimBall-v0 and the v0-v2 tasks keep)
+TODAY_STEP = {"timestep": 0.002, "integrator": "RK4", "frame_skip": 25}
+BASELINE = "today"  # every ratio is against its mean wall
+
+
+def env_kwargs_of(name: str) -> dict:
+    """The env kwargs a candidate trains and is scored with."""
+    return {**ENV_KWARGS, **(TODAY_STEP if name == "today" else {})}
+
+
+def gimball_step() -> float:
+    import gymnasium as gym
+
+    import gimball_env  # noqa: F401
+
+    return gym.spec(ENV_ID).kwargs["timestep"]
 
 
 def entry_of(name: str) -> dict | None:
@@ -70,13 +94,20 @@ def entry_of(name: str) -> dict | None:
         if not TUNING.is_file():
             return None
         return dict(yaml.safe_load(TUNING.read_text())["best"]["hyperparams"][ENV_ID])
-    return {**load_hyperparams(HYPERPARAMS, ENV_ID), **BEFORE}
+    return {**load_hyperparams(HYPERPARAMS, ENV_ID), **BEFORE, **(LEAN if name == "sb3_lean" else {})}
 
 
 def unavailable(name: str) -> str | None:
     """Why a candidate cannot run here, or None."""
     if name == "sb3_tuned" and entry_of(name) is None:
         return f"no search yet: run python -m agents.tune fast_v3_told --space cost (writes {TUNING.relative_to(ROOT)})"
+    if name == "sb3_tuned":
+        search = yaml.safe_load(TUNING.read_text())
+        if search["best"]["number"] == search["start"]["number"]:
+            return (
+                f"not run: the cost search ({TUNING.relative_to(ROOT)}) picked its start, the entry itself "
+                f"({search['start']['params']})"
+            )
     if name == "sbx":
         try:
             import sbx  # noqa: F401
@@ -103,7 +134,7 @@ class SBXPolicy:
         return self.model.predict(obs, deterministic=True)[0], None
 
 
-def _train_sb3(entry: dict, steps: int, seed: int, folder: Path):
+def _train_sb3(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Path):
     from agents import training
     from agents.evaluate import SB3Policy
 
@@ -112,7 +143,7 @@ def _train_sb3(entry: dict, steps: int, seed: int, folder: Path):
     request = training.TrainRequest(
         env_id=ENV_ID,
         algo="ppo",
-        env_kwargs=dict(ENV_KWARGS),
+        env_kwargs=dict(env_kwargs),
         timesteps=steps,
         seed=seed,
         hyperparams=hp,
@@ -127,7 +158,7 @@ def _train_sb3(entry: dict, steps: int, seed: int, folder: Path):
     return SB3Policy(run / f"{ENV_ID}.zip"), wall, (c1.user - c0.user) + (c1.system - c0.system)
 
 
-def _train_sbx(entry: dict, steps: int, seed: int, folder: Path):
+def _train_sbx(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Path):
     import flax.linen as fnn
     import torch
     from sbx import PPO
@@ -142,7 +173,7 @@ def _train_sbx(entry: dict, steps: int, seed: int, folder: Path):
     if act is not None:  # torch's module class -> flax's function of the same name
         policy_kwargs["activation_fn"] = getattr(fnn, act.__name__.lower())
     t0, c0 = time.perf_counter(), os.times()  # (the same span as sb3's training.run: envs, model, learn, save)
-    venv = VecNormalize(make_batch_env(ENV_ID, ENV_KWARGS, hp.n_envs, seed, 0), **(hp.norm_kwargs or {}))
+    venv = VecNormalize(make_batch_env(ENV_ID, env_kwargs, hp.n_envs, seed, 0), **(hp.norm_kwargs or {}))
     torch.set_num_threads(1)
     model = PPO(hp.policy, venv, seed=seed, verbose=0, policy_kwargs=policy_kwargs, **kwargs)
     model.learn(steps)
@@ -163,13 +194,20 @@ def child(name: str, steps: int, seed: int, episodes: int, out: Path) -> None:
     entry = entry_of(name)
     with tempfile.TemporaryDirectory() as tmp:
         train = _train_sbx if name == "sbx" else _train_sb3
-        policy, wall, cpu = train(entry, steps, seed, Path(tmp))
-        score = validation_scores(policy, ENV_ID, ENV_KWARGS, episodes)
+        policy, wall, cpu = train(entry, env_kwargs_of(name), steps, seed, Path(tmp))
+        score = validation_scores(policy, ENV_ID, env_kwargs_of(name), episodes)
     atomic_write_text(out, json.dumps({"wall_s": wall, "cpu_s": cpu, **score}))
 
 
 def settings(name: str, steps: int, seed: int, episodes: int) -> dict:
-    return {"candidate": name, "steps": steps, "seed": seed, "validation_episodes": episodes, "entry": entry_of(name)}
+    return {
+        "candidate": name,
+        "steps": steps,
+        "seed": seed,
+        "validation_episodes": episodes,
+        "entry": entry_of(name),
+        "env_kwargs": env_kwargs_of(name),
+    }
 
 
 def run_one(key: str, cfg: dict, folder: Path) -> dict:
@@ -189,8 +227,9 @@ def run_one(key: str, cfg: dict, folder: Path) -> dict:
         str(out),
     ]
     done = subprocess.run(cmd, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise RuntimeError(f"{key} failed ({done.returncode}): {done.stderr.strip().splitlines()[-1:]}")
+    if done.returncode != 0:  # recorded as the candidate's row, not lost with the others' results
+        last = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
+        return {"failed": f"exit {done.returncode}: {last[:200]}"}
     return json.loads(out.read_text())
 
 
@@ -198,27 +237,55 @@ def render(results: dict, args) -> str:
     lines = [
         "# The learner's own cost: PPO told mu on GimBallFast-v3, each candidate side by side",
         "",
-        f"`python benchmarks/learners.py --steps {args.steps} --seeds {' '.join(map(str, args.seeds))} "
-        f"--validation-episodes {args.validation_episodes} --workers {args.workers}` (its docstring says what each "
-        f"candidate is): {os.cpu_count()} cores, {args.workers} runs at a time, measured in one run. *wall*: the "
-        "run's (its envs, model, learn and save); *CPU*: the process's CPU seconds over the same span (every thread); *success*: validation "
-        f"success over the protocol's cells ({args.validation_episodes} validation episodes each), mean over seeds.",
+        "Each row is `python benchmarks/learners.py --only CANDIDATE --seeds SEEDS --steps STEPS "
+        "--validation-episodes EPISODES` with the row's own settings, kept in the table's JSON (the docstring says "
+        f"what each candidate is); {os.cpu_count()} cores, {args.workers} runs at a time (the last run of a command "
+        "runs alone once the others have ended, so its wall is the lower). *wall*: the run's (its envs, model, learn "
+        "and save); *CPU*: the process's CPU seconds over the same span (every thread); *success*: validation "
+        "success over the protocol's cells (EPISODES validation episodes each), mean over seeds. Steps "
+        "and validation episodes per row: "
+        + ", ".join(
+            f"{r['settings']['candidate']} s{r['settings']['seed']} {r['settings']['steps']} / "
+            f"{r['settings']['validation_episodes']}"
+            for r in sorted(
+                results.values(), key=lambda r: (r.get("candidate", ""), r.get("settings", {}).get("seed", 0))
+            )
+            if r and "settings" in r and "wall_s" in r
+        )
+        + ".",
         "",
-        "| candidate | seeds | wall (s) | CPU (s) | wall / sb3's | validation success | validation return |",
-        "|---|---|---:|---:|---:|---:|---:|",
+        "| candidate | step | seeds | wall (s) | CPU (s) | wall / today's | CPU / today's | validation success "
+        "(per seed) | validation return |",
+        "|---|---|---|---:|---:|---:|---:|---|---:|",
     ]
-    base = [r["wall_s"] for k, r in results.items() if r and r.get("candidate") == "sb3" and "wall_s" in r]
-    base_wall = sum(base) / len(base) if base else math.nan
+
+    def done(name):
+        return [r for r in results.values() if r and r.get("candidate") == name and "wall_s" in r]
+
+    base = done(BASELINE)
+    base_wall = sum(r["wall_s"] for r in base) / len(base) if base else math.nan
+    base_cpu = sum(r["cpu_s"] for r in base) / len(base) if base else math.nan
     for name in CANDIDATES:
-        rows = [r for r in results.values() if r and r.get("candidate") == name]
-        why = next((r["unavailable"] for r in rows if "unavailable" in r), None)
-        if why is not None or not rows:
-            lines.append(f"| {name} | – | – | – | – | {why or 'not run'} | – |")
+        rows = sorted(done(name), key=lambda r: r["settings"]["seed"])
+        step = env_kwargs_of(name).get("timestep", gimball_step())
+        step = f"RK4 {1e3 * step:.3g} ms"
+        why = next(
+            (
+                r.get("unavailable") or r.get("failed")
+                for r in results.values()
+                if r and r.get("candidate") == name and ("unavailable" in r or "failed" in r)
+            ),
+            None,
+        )
+        if not rows:
+            lines.append(f"| {name} | {step} | – | – | – | – | – | {why or unavailable(name) or 'not run'} | – |")
             continue
         mean = lambda k: sum(r[k] for r in rows) / len(rows)  # noqa: E731
+        per_seed = ", ".join(f"{100 * r['success']:.0f} %" for r in rows)
         lines.append(
-            f"| {name} | {len(rows)} | {mean('wall_s'):.0f} | {mean('cpu_s'):.0f} | "
-            f"{mean('wall_s') / base_wall:.2f} | {100 * mean('success'):.1f} % | {mean('return'):.0f} |"
+            f"| {name} | {step} | {', '.join(str(r['settings']['seed']) for r in rows)} | {mean('wall_s'):.0f} | "
+            f"{mean('cpu_s'):.0f} | {mean('wall_s') / base_wall:.2f} | {mean('cpu_s') / base_cpu:.2f} | "
+            f"{100 * mean('success'):.1f} % ({per_seed}) | {mean('return'):.0f} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -254,15 +321,20 @@ def main(argv=None):
                 why = unavailable(name)
                 if why is not None:
                     results[key] = {**cfg, "unavailable": why}
-                elif results.get(key, {}).get("settings") != cfg:
+                elif results.get(key, {}).get("settings") != cfg or "failed" in results[key]:  # a failure runs again
                     todo[key] = cfg
         with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(a.workers) as pool:
-            futures = {key: pool.submit(run_one, key, cfg, Path(tmp)) for key, cfg in todo.items()}
-            for key, fut in futures.items():
+            futures = {pool.submit(run_one, key, cfg, Path(tmp)): key for key, cfg in todo.items()}
+            for fut in as_completed(futures):  # each result kept as it finishes
+                key = futures[fut]
                 results[key] = {"settings": todo[key], "candidate": todo[key]["candidate"], **fut.result()}
                 atomic_write_text(store, json.dumps(results, indent=1, sort_keys=True))
+                r = results[key]
                 print(
-                    f"{key}: {results[key]['wall_s']:.0f} s, validation success {100 * results[key]['success']:.1f} %"
+                    f"{key}: {r['failed']}"
+                    if "failed" in r
+                    else f"{key}: {r['wall_s']:.0f} s, validation success {100 * r['success']:.1f} %",
+                    flush=True,
                 )
         atomic_write_text(store, json.dumps(results, indent=1, sort_keys=True))
         atomic_write_text(a.out, render(results, a))

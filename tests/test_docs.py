@@ -175,3 +175,24 @@ def test_the_cost_search_quoted_in_training_md_is_its_stored_result():
         ]
         assert cells[5] == f"{100 * t['success']:.1f} %" and cells[6] == f"{t['cpu_seconds']:.0f}"
     assert saved["best"]["number"] == 0 and "the search's pick is the entry itself" in text
+
+
+def test_the_learner_cost_table_in_training_md_is_the_stored_benchmark():
+    """docs/training.md's learner table is benchmarks/results/learners.md's, row for row, and that
+    file is what benchmarks/learners.py renders from its stored per-run results (the JSON): a
+    number typed into either by hand, or a result re-measured without re-rendering, fails here."""
+    import importlib.util
+    import json
+    from types import SimpleNamespace
+
+    spec = importlib.util.spec_from_file_location("learners", ROOT / "benchmarks" / "learners.py")
+    learners = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learners)
+    stored = (ROOT / "benchmarks/results/learners.md").read_text()
+    results = json.loads((ROOT / "benchmarks/results/learners.json").read_text())
+    rendered = learners.render(results, SimpleNamespace(workers=2))
+    table = lambda text: [r for r in text.splitlines() if r.startswith("|")]  # noqa: E731
+    assert table(rendered) == table(stored)
+    text = (ROOT / "docs/training.md").read_text()
+    quoted = text[text.index("<!-- learners:") : text.index("<!-- learners end -->")]
+    assert table(quoted) == table(stored)

@@ -7,7 +7,9 @@ A refactor must not slow the single env (issue "A codebase the next maintainer c
 Timings on a shared machine drift by more than the difference sought, so the two versions are
 measured in alternation: ``--rounds`` rounds, each timing ``--steps`` ``env.step`` calls of
 ``gym.make(ENV_ID)`` (fixed actions after one reset, seed 0) in a fresh process of each version,
-the order within a round alternating. The earlier commit runs from a temporary ``git worktree``
+the order within a round alternating; each time is the process's CPU time (``time.process_time``:
+the single env runs on one thread, and a process's CPU time moves less than its wall time when
+something else runs beside it). The earlier commit runs from a temporary ``git worktree``
 (removed after), the same interpreter and packages. Each round gives a ratio (now / before);
 the table has every round and their median, which a load change during one round moves little.
 """
@@ -41,12 +43,12 @@ a = np.array([0.5, 0.2], dtype=np.float32)
 for _ in range(200):
     env.step(a)
 n = int(sys.argv[3])
-t = time.perf_counter()
+t = time.process_time()
 for _ in range(n):
     _, _, term, trunc, _ = env.step(a)
     if term or trunc:
         env.reset(seed=0)
-print((time.perf_counter() - t) / n * 1e6)
+print((time.process_time() - t) / n * 1e6)
 """
 
 
@@ -99,7 +101,7 @@ def main(argv=None):
             f"# env.step now ({head.stdout.strip()}, with the working tree's changes) against {a.before}, paired",
             "",
             f"`python benchmarks/env_step_paired.py --before {a.before} --rounds {a.rounds} --steps {a.steps}` "
-            "(see its docstring): µs per `env.step` of `gym.make(ENV_ID)`, each round timing both versions in "
+            "(see its docstring): CPU µs per `env.step` of `gym.make(ENV_ID)`, each round timing both versions in "
             "fresh processes, alternately first.",
             "",
             "| env | round | before (µs) | now (µs) | now / before |",

@@ -28,9 +28,9 @@ OUT = ROOT / "benchmarks" / "results" / "test_times.md"
 # the test that checks the docs against this script's table is left out of the measurement (it
 # cannot pass before the table exists): one test fewer than the tier holds
 SELF = "tests/test_docs.py::test_the_test_times_quoted_are_the_stored_measurement"
-# the edit loop on both cores (pytest-xdist, a file per worker: pyproject's --dist loadfile); the whole
-# suite as the README and .ci/run run it, in one process
-TIERS = (("fast tier", ["-n", "2", "-m", "not slow"]), ("whole suite", []))
+# both tiers on both cores (pytest-xdist, a file per worker: pyproject's --dist loadfile), the whole
+# suite as the README and .ci/run run it
+TIERS = (("fast tier", ["-n", "2", "-m", "not slow"]), ("whole suite", ["-n", "2"]))
 SLOWEST = 12  # tests listed per tier
 DURATION = re.compile(r"^(\d+\.\d+)s (setup|call|teardown)\s+(.+)$")
 

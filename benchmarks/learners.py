@@ -278,7 +278,8 @@ def render(results: dict, args) -> str:
             None,
         )
         if not rows:
-            lines.append(f"| {name} | {step} | – | – | – | – | – | {why or unavailable(name) or 'not run'} | – |")
+            why = why or unavailable(name) or "not run"
+            lines.append(f"| {name} | {step} | – | – | – | – | – | {why} | – |")
             continue
         mean = lambda k: sum(r[k] for r in rows) / len(rows)  # noqa: E731
         per_seed = ", ".join(f"{100 * r['success']:.0f} %" for r in rows)

@@ -45,8 +45,6 @@ from gimball_env.task import TaskParams
 from gimball_env.tracking import Place, Tracking
 
 _ONE = slice(0, 1)  # the single robot's row
-# m: a growing path's first length beyond its growth margin (10.4 m in all for the default task);
-# each reset builds one and its profile, about 0.1 ms per metre here
 # MuJoCo's bound on a sane state value (mjMAXVAL): mj_step resets the data above it
 _MAXVAL = 1e10
 

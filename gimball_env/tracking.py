@@ -215,8 +215,9 @@ class Tracking:
         self.grows[i] = self.path_grows_by_default
 
     def place(self, sel, rows, k, t):
-        """Robots ``rows``' place on their paths after a step (a :class:`Place` of arrays; ``k``: their :func:`gimball_env.observables.kinematics`), with the
-        preview points ahead (x, y rows) and, with ``observe_floor_ahead``, the friction there."""
+        """Robots ``rows``' place on their paths after a step (a :class:`Place` of arrays), from their
+        kinematics ``k`` (:func:`gimball_env.observables.kinematics`) at time ``t``, with the preview
+        points ahead (x, y rows) and, with ``observe_floor_ahead``, the friction there."""
         table = self.table
         index, progress, cross, heading, kappa, flat = table.locate(
             rows, k["x"], k["y"], self.hint[sel], 15, self.locate_ahead

@@ -354,24 +354,33 @@ def validation_scores(policy, env_id: str, env_kwargs: dict, episodes: int) -> d
     }
 
 
+def _trim_mean(x: np.ndarray, axis: int) -> np.ndarray:
+    """scipy.stats.trim_mean(x, 0.25, axis) for a float NumPy array with values along ``axis``:
+    its own steps (a partition at the cuts, NumPy's mean of the middle), so the same bits,
+    without its array-API wrapper, which costs more than the sum itself on the few values of a
+    cell (a report asks for thousands of them)."""
+    n = x.shape[axis]
+    lowercut = int(0.25 * n)
+    part = np.partition(x, (lowercut, n - lowercut - 1), axis)
+    middle = [slice(None)] * part.ndim
+    middle[axis] = slice(lowercut, n - lowercut)
+    return part[tuple(middle)].mean(axis=axis)
+
+
 def iqm(x, axis=None):
     """Interquartile mean: the mean of the middle 50 % (scipy.stats.trim_mean, 25 % cut each
     side); non-finite values are left out (axis None only)."""
-    from scipy.stats import trim_mean
-
     x = np.asarray(x, float)
     if axis is not None:
-        if x.ndim == 2 and axis == 1 and x.shape[1] > 0:
-            # trim_mean's own steps (a partition at the cuts, the mean of the middle), without the
-            # array-API wrapper's overhead: the bootstraps call it thousands of times per report
-            lowercut = int(0.25 * x.shape[1])
-            part = np.partition(x, (lowercut, x.shape[1] - lowercut - 1), axis=1)
-            return part[:, lowercut : x.shape[1] - lowercut].mean(axis=1)
-        return trim_mean(x, 0.25, axis=axis)
+        if x.shape[axis] == 0:
+            from scipy.stats import trim_mean
+
+            return trim_mean(x, 0.25, axis=axis)
+        return _trim_mean(x, axis)
     x = x[np.isfinite(x)]
     if len(x) <= 2:  # trim_mean cuts nothing from 1 or 2 values: their mean, the same bits, faster
         return float(np.mean(x)) if len(x) else math.nan
-    return float(trim_mean(x, 0.25))
+    return float(_trim_mean(x, 0))
 
 
 def _iqm_rows(x: np.ndarray) -> np.ndarray:

@@ -7,14 +7,15 @@ import numpy as np
 import pytest
 
 from agents import evaluate as ev
-from agents.reporting.shipped import never_succeeds, protocol_runs, shipped
+from agents.reporting.shipped import never_succeeding, protocol_runs, shipped
 
 AGENTS = Path(ev.__file__).resolve().parent
 REPO = AGENTS.parent
 # Shipped agents that do their task, and those shipped as a measured negative result: the
 # held-out protocol's records (benchmarks/results/protocol) show no successful episode of them.
-SOLVERS = [p for p in shipped() if not never_succeeds(p.name)]
-NEGATIVE = [p for p in shipped() if never_succeeds(p.name)]
+_NEVER = never_succeeding()  # (the records read once: never_succeeds of each name)
+SOLVERS = [p for p in shipped() if p.name not in _NEVER]
+NEGATIVE = [p for p in shipped() if p.name in _NEVER]
 SEED = 4242  # a fixed held-out seed: training used seeds 1-3 (+ offsets < 1000 per env)
 
 

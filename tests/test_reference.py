@@ -262,14 +262,16 @@ def test_the_v1_rewards_optimum_is_driving_the_reference(env_id, contact, mu):
     assert got[1.0]["v1"] > got[0.6]["v1"] and got[1.0]["v1"] > got[1.2]["v1"], {k: v["v1"] for k, v in got.items()}
 
 
-@pytest.mark.parametrize("env_id", ["GimBall-v0", "GimBallFast-v1", "GimBallIce-v1"])
+# GimBall-v0 at the 2 ms step of every task before v3 (v1 and v2 step the same physics and share
+# its rule; their oracle's records pass every cell too), and the current tasks on the v3 step
+@pytest.mark.parametrize("env_id", ["GimBall-v0", "GimBallFast-v3", "GimBallIce-v3"])
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_the_oracle_succeeds_in_every_cell(env_id):
     """The benchmark's calibration: the model-based controller, given mu and the map through the
     profile, meets protocol v2's rule in every cell (curvature x mu x contact) of the task's test
     set, on the first two test paths of each bucket here (the full table, 5 paths a cell, is on
-    the results page's earlier records: every cell 100 %). A profile that asked for more than the floor
-    gives, or a rule stricter than physics allows, fails here."""
+    the results page's records: every cell 100 %). A profile that asked for more than the floor
+    gives, a rule stricter than physics allows, or a step too coarse for the profile, fails here."""
     from agents.model_based import ModelBasedController
     from agents.protocol import run_protocol
 

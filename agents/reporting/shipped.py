@@ -56,19 +56,26 @@ def reproduce_command(cfg: dict) -> str:
     return cmd.replace("python train.py", f"python train.py --timesteps {int(cfg['total_timesteps'])}", 1)
 
 
-def protocol_runs(label: str, manifest: Path = PROTOCOL_MANIFEST) -> list[tuple[str, dict, int]]:
-    """(baseline label, merged record, run index) of every run of agents/<label> in the held-out
-    protocol's records (benchmarks/results/protocol/manifest.yml: the results page's earlier records)."""
+def _runs_by_agent(manifest: Path) -> dict[str, list[tuple[str, dict, int]]]:
+    """agents/<label> -> (baseline label, merged record, run index) of each of its runs in the
+    held-out protocol's records (the manifest's records read once)."""
     from agents.reporting.tables import manifest_baselines
 
     if not Path(manifest).exists():
-        return []
-    return [
-        (baseline, rec, i)
-        for baseline, rec in manifest_baselines(manifest)[1]
-        for i, run in enumerate(rec["runs"])
-        if Path(run["policy"]).parts[:2] == ("agents", label)
-    ]
+        return {}
+    runs: dict[str, list[tuple[str, dict, int]]] = {}
+    for baseline, rec in manifest_baselines(manifest)[1]:
+        for i, run in enumerate(rec["runs"]):
+            parts = Path(run["policy"]).parts
+            if len(parts) >= 2 and parts[0] == "agents":
+                runs.setdefault(parts[1], []).append((baseline, rec, i))
+    return runs
+
+
+def protocol_runs(label: str, manifest: Path = PROTOCOL_MANIFEST) -> list[tuple[str, dict, int]]:
+    """(baseline label, merged record, run index) of every run of agents/<label> in the held-out
+    protocol's records (benchmarks/results/protocol/manifest.yml: the results page's earlier records)."""
+    return _runs_by_agent(manifest).get(label, [])
 
 
 def _completes_none(runs: list[tuple[str, dict, int]]) -> bool:
@@ -78,6 +85,11 @@ def _completes_none(runs: list[tuple[str, dict, int]]) -> bool:
 def never_succeeds(label: str, manifest: Path = PROTOCOL_MANIFEST) -> bool:
     """Whether agents/<label> was evaluated on the protocol and completed no episode of any test set."""
     return _completes_none(protocol_runs(label, manifest))
+
+
+def never_succeeding(manifest: Path = PROTOCOL_MANIFEST) -> set[str]:
+    """The labels of which ``never_succeeds`` holds, the records read once for all of them."""
+    return {label for label, runs in _runs_by_agent(manifest).items() if _completes_none(runs)}
 
 
 def protocol_section(label: str, manifest: Path = PROTOCOL_MANIFEST) -> str:

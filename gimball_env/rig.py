@@ -189,11 +189,13 @@ def max_friction_usage(
     robot: RobotParams = RobotParams(),
     sim: SimParams = RIG_SIM,
     until: float | None = None,
+    stop_at: float | None = None,
 ) -> tuple[float, float]:
     """Run the acceleration phase stepping in Python and return the largest
     elliptic friction usage of the contact (the slip measure of
     :class:`gimball_env.contact.SlipMeter`, 1 = on the cone: sliding) and the
-    largest |spin slip| (rad/s) over it."""
+    largest |spin slip| (rad/s) over it. ``stop_at``: stop as soon as the usage
+    reaches it (the maxima so far: enough to say that the contact got there)."""
     from gimball_env.contact import SlipMeter
 
     model = mujoco.MjModel.from_xml_string(rig_mjcf(cfg, robot, contact, sim))
@@ -217,6 +219,8 @@ def max_friction_usage(
         if t > 0.02:  # past the start-up transient of the drive
             usage = max(usage, meter(data).friction_usage)
             slip = max(slip, abs(data.qvel[vyaw] - data.qvel[vspin] * sin_t))
+            if stop_at is not None and usage >= stop_at:
+                break
     return usage, slip
 
 
@@ -242,7 +246,8 @@ def slip_onset_diameter(
     lo = max(lo, 3 * MIN_TORSION_COEFFICIENT / mu * 1.0001)
 
     def slips(d):
-        return max_friction_usage(cfg, ContactParams("patch", mu, d), robot=robot, sim=sim)[0] >= usage_limit
+        contact = ContactParams("patch", mu, d)
+        return max_friction_usage(cfg, contact, robot=robot, sim=sim, stop_at=usage_limit)[0] >= usage_limit
 
     if not slips(lo):
         return lo

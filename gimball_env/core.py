@@ -273,10 +273,7 @@ class Tasks:
 
     def _keep(self, where, place, phi, obs) -> None:
         """Store the task state of the robots ``where`` (a slice or indices) after a good step."""
-        tracking = self.tracking
-        tracking.hint[where], tracking.ref_cursor[where] = place.index, place.cursor
-        tracking.targets[where] = tracking.table.row(("x", "y"), place.flat).T
-        tracking.progress[where] = place.progress
+        self.tracking.keep(where, place)
         self.lag.phi[where] = phi
         self.last_obs[where] = obs
 
@@ -327,9 +324,8 @@ class Tasks:
         if self.disturbances.noise is not None:
             obs = self.disturbances.noisy([0], obs[None])[0]
         self.prev_action[0] = action
-        tracking.hint[0], tracking.ref_cursor[0], tracking.progress[0] = pp.index, cursor, pp.progress
+        tracking.keep_one(pp.index, cursor, pp.progress, path.points[pp.index])
         self.lag.phi[0] = phi
-        tracking.targets[0] = path.points[pp.index]
         self.last_obs[0] = obs
         truncated = self.time_limit_steps is not None and steps >= self.time_limit_steps
         return obs, reward, term, truncated, info  # Python numbers throughout (tests/test_env.py)

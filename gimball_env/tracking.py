@@ -214,6 +214,19 @@ class Tracking:
         )
         self.grows[i] = self.path_grows_by_default
 
+    def keep(self, where, place: Place) -> None:
+        """Store the place of the robots ``where`` (a slice or indices) after a good step: the
+        closest sample (the next search's hint), the reference's cursor, the target point there
+        and the progress."""
+        self.hint[where], self.ref_cursor[where] = place.index, place.cursor
+        self.targets[where] = self.table.row(("x", "y"), place.flat).T
+        self.progress[where] = place.progress
+
+    def keep_one(self, index: int, cursor: int, progress: float, target) -> None:
+        """:meth:`keep` for the single robot on Python numbers (``Tasks.step_one``)."""
+        self.hint[0], self.ref_cursor[0], self.progress[0] = index, cursor, progress
+        self.targets[0] = target
+
     def place(self, sel, rows, k, t):
         """Robots ``rows``' place on their paths after a step (a :class:`Place` of arrays), from their
         kinematics ``k`` (:func:`gimball_env.observables.kinematics`) at time ``t``, with the preview

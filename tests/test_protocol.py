@@ -650,10 +650,11 @@ def test_the_gap_between_two_rungs_and_whether_its_interval_resolves_it():
     assert gap == pytest.approx(0.4, abs=1e-12) and lo > 0.2 and hi < 0.6
 
 
-def test_the_row_iqm_is_scipys_trim_mean_to_the_bit():
-    """iqm(x, axis=1) runs trim_mean's own steps without its wrapper (the bootstraps call it
-    thousands of times a report): on rows of every width from 1 to 12, with ties (success is
-    0 or 1), it gives scipy's bits."""
+def test_the_iqm_is_scipys_trim_mean_to_the_bit():
+    """iqm runs trim_mean's own steps without its wrapper (a report asks for thousands): on rows
+    and columns of every width from 1 to 12 and on flat arrays of 3 to 40 values, with ties
+    (success is 0 or 1) and values spread over six decades (where a changed summation order
+    would show in the last bit), it gives scipy's bits."""
     from scipy.stats import trim_mean
 
     rng = np.random.default_rng(0)
@@ -662,6 +663,12 @@ def test_the_row_iqm_is_scipys_trim_mean_to_the_bit():
             x = rng.random((rows, n))
             x[rng.random(x.shape) < 0.4] = 1.0
             assert np.array_equal(pr.iqm(x, axis=1), trim_mean(x, 0.25, axis=1)), (rows, n)
+            assert np.array_equal(pr.iqm(x.T, axis=0), trim_mean(x.T, 0.25, axis=0)), (rows, n)
+    for n in range(3, 41):
+        for _ in range(20):
+            x = rng.standard_normal(n) * 10.0 ** rng.uniform(-3, 3, n)
+            x[rng.random(n) < 0.3] = 1.0
+            assert pr.iqm(x) == float(trim_mean(x, 0.25)), n
 
 
 @pytest.mark.parametrize("value", [0.0, 1.0])

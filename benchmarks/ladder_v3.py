@@ -8,7 +8,10 @@ distance over the reference distance on the test episodes (protocol v2; a run th
 covers ~0), its test success, its cost (wall and CPU seconds of training, from the record), and
 its best evaluation return during training (evaluations.npz). The CPU seconds are the training
 process's (run.yml's train_cpu_seconds: records made before it have none). Per task: Spearman's rho between
-the best evaluation return and the test success over its learned runs (issue 36 asks >= 0.9).
+the best evaluation return and the test success over its learned runs (issue 36 asks >= 0.9). Per
+rung: each test episode's return over the oracle's on the same seed and cell (the task's oracle
+record), for the episodes that succeed and those that fail, and how many failures earn at least the
+oracle's return (a reward that pays what the score refuses).
 """
 
 from __future__ import annotations
@@ -87,6 +90,51 @@ def _floor_ahead_against_blind(version: str) -> list[str]:
     return out
 
 
+def _returns_against_the_oracle(version: str) -> list[str]:
+    """Each learned rung's test episodes' return over the oracle's on the same episode (the same
+    test seed in the same cell of the oracle's record), split by the protocol's success: the median
+    and the 10th-90th percentiles, and the failures that earn at least the oracle's return."""
+    out = [
+        "",
+        "Each rung's test episodes' return over the oracle's on the same seed and cell, median "
+        "[10th, 90th percentile], for the episodes that succeed and those that fail:",
+        "",
+        "| rung | succeed | return / oracle's | fail | return / oracle's | failures earning ≥ the oracle's |",
+        "|---|---:|---|---:|---|---:|",
+    ]
+    for task in ("fast", "ice"):
+        oracle = sorted(RESULTS.glob(f"oracle_{task}_{version}/*/protocol.json"))
+        if not oracle:
+            continue
+        o = json.loads(oracle[0].read_text())
+        at = {(c["curvature"], c["friction"], c["contact_model"]): np.array(c["return"], float)[0] for c in o["cells"]}
+        for rung in sorted({p.parent.parent.name for p in RESULTS.glob(f"{task}_{version}_*/s*/protocol.json")}):
+            share = {1.0: [], 0.0: []}
+            for rec in sorted(RESULTS.glob(f"{rung}/s*/protocol.json")):
+                r = json.loads(rec.read_text())
+                if r["test_set_sha256"] != o["test_set_sha256"]:
+                    continue  # (another test set: its episodes are not the oracle's)
+                for c in r["cells"]:
+                    ref = at[(c["curvature"], c["friction"], c["contact_model"])]
+                    rets, oks = np.array(c["return"], float)[0], np.array(c["success"], float)[0]
+                    assert len(rets) == len(ref)  # (the same test set: the same episodes, in order)
+                    for ret, ok, base in zip(rets, oks, ref):
+                        share[float(ok)].append(float(ret / base))
+
+            def quote(x):
+                if not x:
+                    return "–"
+                p10, p50, p90 = np.percentile(x, [10, 50, 90])
+                return f"{p50:.2f} [{p10:.2f}, {p90:.2f}]"
+
+            high = sum(x >= 1.0 for x in share[0.0])
+            out.append(
+                f"| {rung} | {len(share[1.0])} | {quote(share[1.0])} | {len(share[0.0])} | {quote(share[0.0])} | "
+                f"{high} |"
+            )
+    return out
+
+
 def _main(argv=None):
     from scipy.stats import spearmanr
 
@@ -133,6 +181,7 @@ def _main(argv=None):
                 f"{sum(r['reach'] < STILL for r in sel)} stand still."
             )
     lines += _floor_ahead_against_blind(args.tasks)
+    lines += _returns_against_the_oracle(args.tasks)
     text = "\n".join(lines) + "\n"
     atomic_write_text(out, text)
     print(text)

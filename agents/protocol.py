@@ -566,18 +566,14 @@ def results_record(
     """What ``--protocol test --json`` writes: the task, the test set's hash, each run (its
     model file and, from its run folder, its training steps, wall time and command), and every
     cell's per-run, per-episode metrics -- enough to recompute every number of the table."""
-    from agents.runs import find_run_config, read_yaml
+    from agents.runs import find_run_config, read_yaml, repo_relative
 
-    root = Path(__file__).resolve().parents[1]
     runs = []
     for p in policies:
         model = getattr(p, "name", None)
         shown = str(model or p)
-        try:  # a model inside this repository by its repository path (no machine paths in records)
-            shown = str(Path(shown).resolve().relative_to(root)) if shown.endswith(".zip") else shown
-        except ValueError:
-            pass
-        entry = {"policy": shown}
+        # a model inside a checkout by its path there (no machine paths in records)
+        entry = {"policy": repo_relative(Path(shown)) if shown.endswith(".zip") else shown}
         cfg = find_run_config(Path(model)) if model and model.endswith(".zip") else None
         if cfg is not None:
             summary = cfg.parent / "train_summary.yml"

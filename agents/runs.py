@@ -12,6 +12,7 @@ Loading a model or statistics file unpickles code: load only files you trust.
 
 from __future__ import annotations
 
+import os
 import pickle
 import re
 import sys
@@ -68,16 +69,17 @@ def repo_relative(path: Path) -> str:
     """``path`` relative to this repository when inside it, else relative to the GimBall checkout
     it lies in (a folder with agents/baselines.yml beside benchmarks/results: the pipeline's
     ``--root``, whose run folders the records name), else as given: no machine paths in configs
-    and records."""
-    p = Path(path).resolve()
-    for base in (REPO, *p.parents):
-        if base == REPO or (
-            (base / "agents" / "baselines.yml").is_file() and (base / "benchmarks" / "results").is_dir()
-        ):
-            try:
-                return str(p.relative_to(base))
-            except ValueError:
-                continue
+    and records. The path as written (made absolute, its links kept: a checkout's ``runs`` may be a
+    link to a disk elsewhere) is tried before the path its links lead to."""
+    for p in dict.fromkeys((Path(os.path.abspath(path)), Path(path).resolve())):
+        for base in (REPO, *p.parents):
+            if base == REPO or (
+                (base / "agents" / "baselines.yml").is_file() and (base / "benchmarks" / "results").is_dir()
+            ):
+                try:
+                    return str(p.relative_to(base))
+                except ValueError:
+                    continue
     return str(path)
 
 

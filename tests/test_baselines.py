@@ -1054,3 +1054,21 @@ def test_a_path_in_another_checkout_is_written_relative_to_it(tmp_path):
     assert repo_relative(pmanifest.REPO / "agents" / "baselines.yml") == "agents/baselines.yml"
     loose = tmp_path / "elsewhere" / "run"
     assert repo_relative(loose) == str(loose)
+
+
+def test_a_run_folder_behind_a_link_is_written_by_its_path_in_the_checkout(tmp_path):
+    """A checkout whose runs/ is a link to a disk outside it (a worktree sharing another's run
+    folders): a model there is named by the checkout's runs/ path in the protocol record, not by
+    the machine path the link leads to (three v3 records once carried /work/train/runs/...)."""
+    from agents.protocol import results_record
+
+    checkout, disk = tmp_path / "clone", tmp_path / "disk"
+    (checkout / "agents").mkdir(parents=True)
+    (checkout / "agents" / "baselines.yml").write_text("baselines: []\n")
+    (checkout / "benchmarks" / "results").mkdir(parents=True)
+    (disk / "baselines" / "x" / "s0-abc").mkdir(parents=True)
+    (checkout / "runs").symlink_to(disk)
+    model = checkout / "runs" / "baselines" / "x" / "s0-abc" / "GimBall-v0.zip"
+    assert repo_relative(model) == "runs/baselines/x/s0-abc/GimBall-v0.zip"
+    record = results_record([str(model)], "GimBall-v0", {}, 1, {"tight": [10**9]}, [])
+    assert record["runs"][0]["policy"] == "runs/baselines/x/s0-abc/GimBall-v0.zip"

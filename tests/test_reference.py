@@ -263,7 +263,10 @@ def test_the_v1_rewards_optimum_is_driving_the_reference(env_id, contact, mu):
 
 
 # GimBall-v0 at the 2 ms step of every task before v3 (v1 and v2 step the same physics and share
-# its rule; their oracle's records pass every cell too), and the current tasks on the v3 step
+# its rule; their oracle's records pass every cell too), and the current tasks on the v3 step. The
+# margin to the rule on v3 (the oracle's records, every test episode): at most 4.05 cm mean
+# cross-track, 2.5 % of the time slipping, 0.98 of the reference distance, against 5 cm, 5 % and
+# 0.9: far wider than the spread a closed loop's rounding gives from one CPU to another
 @pytest.mark.parametrize("env_id", ["GimBall-v0", "GimBallFast-v3", "GimBallIce-v3"])
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_the_oracle_succeeds_in_every_cell(env_id):

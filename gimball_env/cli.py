@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import signal
 import sys
 from typing import Callable
@@ -109,9 +110,29 @@ def die_with_parent() -> None:
 
 
 def pool_worker_init() -> None:
-    """A process pool's worker: Ctrl-C is the parent's to handle (it stops the pool); SIGTERM,
-    which the pool sends to stop them, ends them (a forked worker inherits the parent's handler);
-    and it dies with its parent (:func:`die_with_parent`)."""
+    """A process pool's worker: Ctrl-C is the parent's to handle (it stops the pool); SIGTERM is
+    ignored while the worker waits for a job, and stops a job under way (:func:`sigterm_stops_job`);
+    and it dies with its parent (:func:`die_with_parent`). An idle worker that died of SIGTERM
+    could die holding the pool's queue lock (the idle ones wait for a job holding it), and then
+    the workers still running could never take their way out and the pool's shutdown hung: the
+    pool's own end (a None job) is how an idle worker leaves."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     die_with_parent()
+
+
+@contextlib.contextmanager
+def sigterm_stops_job():
+    """In a pool worker, while a job runs: SIGTERM raises KeyboardInterrupt("SIGTERM") in it, as
+    Ctrl-C would (a training under way saves its model: its own handler, set inside, does so);
+    once the job ends, SIGTERM is ignored again (:func:`pool_worker_init`)."""
+
+    def stop(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise KeyboardInterrupt("SIGTERM")
+
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)

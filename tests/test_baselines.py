@@ -314,31 +314,38 @@ def test_a_run_resumed_from_a_stopped_training_says_so_in_its_records(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_sigterm_to_the_build_saves_the_training_under_way_and_records_nothing(tmp_path):
+def test_a_sigterm_to_the_build_saves_the_training_under_way_and_keeps_what_finished(tmp_path):
     """SIGTERM to the driver alone (as a scheduler or ``kill`` sends it) stops the build in
     order: the training under way saves its model short of its steps (interrupted, SIGTERM),
-    nothing is recorded, and the command says so in one line with status 143 (128 + 15). (Before the
-    driver handled SIGTERM it died at once, its workers with it, and no model was saved: a
-    rerun could only go back to a periodic checkpoint.) What the rerun does with such a
-    stopped run is the test above."""
+    the run that finished before keeps its record, nothing else is recorded, and the command
+    says so in one line with status 143 (128 + 15). (Before the driver handled SIGTERM it died
+    at once, its workers with it, and no model was saved: a rerun could only go back to a
+    periodic checkpoint.) Two workers, one of them idle once the oracle's run has ended: the
+    stop used to SIGTERM every worker, and the idle one died holding the pool's queue lock, so
+    the training worker, its model saved, never got its way out and the driver hung in the
+    pool's shutdown. What the rerun does with such a stopped run is the test above."""
     entries = json.loads(json.dumps(TINY))
-    entries["baselines"] = [dict(entries["baselines"][0], seeds=[0], timesteps=10_000_000, eval_freq=0)]
+    ppo, _, oracle = entries["baselines"]
+    entries["baselines"] = [dict(oracle), dict(ppo, seeds=[0], timesteps=10_000_000, eval_freq=0)]
     entries.pop("ladder")
     manifest = _manifest(tmp_path, entries)
     m = pmanifest.load_manifest(manifest)
-    (job,) = pjobs.jobs_of(m)
-    cmd = [sys.executable, "-m", "agents.baselines", "run", str(manifest), "--workers", "1"]
+    done, job = pjobs.jobs_of(m)
+    assert done.baseline.name == "oracle" and job.baseline.name == "small"
+    cmd = [sys.executable, "-m", "agents.baselines", "run", str(manifest), "--workers", "2"]
     proc = subprocess.Popen(
         cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
     )
     try:
         deadline = time.time() + 120
+        while time.time() < deadline and not (done.results_dir(m) / "protocol.json").is_file():
+            time.sleep(0.1)
         while time.time() < deadline and not any(pstore.attempts(job.run_base(m), job)):
             time.sleep(0.1)
         (attempt,) = pstore.attempts(job.run_base(m), job)
         while time.time() < deadline and not list(attempt.glob("tb/**/events.out.tfevents.*")):
             time.sleep(0.1)
-        time.sleep(0.5)  # (a rollout or so into its ten million steps)
+        time.sleep(0.5)  # (a rollout or so into its ten million steps; the oracle's worker idle)
         assert proc.poll() is None, "the build ended before it could be stopped"
         proc.send_signal(signal.SIGTERM)  # the driver only, not its process group
         _, err = proc.communicate(timeout=120)
@@ -352,7 +359,8 @@ def test_a_sigterm_to_the_build_saves_the_training_under_way_and_records_nothing
     assert summary["interrupted"] and summary["signal"] == "SIGTERM", summary
     assert 0 < summary["timesteps"] < job.baseline.timesteps
     assert (attempt / "GimBall-v0.zip").is_file() and (attempt / "GimBall-v0" / "vecnormalize.pkl").is_file()
-    assert pstore.trained_run(job, m) is None and not list((tmp_path / "results").rglob("protocol.json"))
+    assert pstore.trained_run(job, m) is None
+    assert [p.parent for p in (tmp_path / "results").rglob("protocol.json")] == [done.results_dir(m)]
 
 
 @pytest.mark.slow

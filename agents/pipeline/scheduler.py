@@ -16,7 +16,7 @@ import yaml
 
 from agents.cli import UsageError
 from agents.runs import repo_relative, versions
-from gimball_env.cli import pool_worker_init
+from gimball_env.cli import pool_worker_init, sigterm_stops_job
 from agents.pipeline.jobs import Job, commit, jobs_of, plain_data
 from agents.pipeline.manifest import Manifest, load_manifest
 from agents.pipeline.store import (
@@ -247,7 +247,8 @@ def _worker_job(payload) -> dict:
     with open(log, "a") as f, contextlib.redirect_stdout(f), contextlib.redirect_stderr(f):
         print(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')} {job.key}", flush=True)
         try:
-            files = run_job(job, m, nthread)
+            with sigterm_stops_job():  # (the pool's close SIGTERMs every worker; an idle one ignores it)
+                files = run_job(job, m, nthread)
         except BaseException as e:  # noqa: BLE001  (a failed run is reported, the others go on)
             import traceback
 
@@ -491,7 +492,7 @@ def _backend(ray_address, workers, nthread):
     def close(stopped: bool):
         if stopped:  # SIGTERM: a training saves its model and stops (train.py's handler); a rerun resumes it
             for p in multiprocessing.active_children():  # (the pool's workers: this pool is the only one here)
-                p.terminate()
+                p.terminate()  # (an idle worker ignores it and leaves at the shutdown: pool_worker_init)
         pool.shutdown(wait=True, cancel_futures=True)
 
     submit.close = close

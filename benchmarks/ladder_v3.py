@@ -55,6 +55,7 @@ def runs(version: str) -> list[dict]:
                 "best_eval": best,
                 "wall_s": cfg.get("train_wall_seconds"),
                 "cpu_s": cfg.get("train_cpu_seconds"),
+                "resumed": "resumed_from" in cfg,  # (its costs are the last attempt's alone)
                 "commit": cfg.get("commit"),
             }
         )
@@ -159,12 +160,15 @@ def _main(argv=None):
         "training CPU (s) |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    mark = lambda r: " †" if r["resumed"] else ""  # noqa: E731
     for r in rows:
         lines.append(
             f"| {r['rung']} | {r['run']} | {100 * r['success']:.0f} % | {r['reach']:.2f} | "
-            f"{'yes' if r['reach'] < STILL else 'no'} | {r['best_eval']:.0f} | {r['wall_s'] or '–'} | "
-            f"{r['cpu_s'] or '–'} |"
+            f"{'yes' if r['reach'] < STILL else 'no'} | {r['best_eval']:.0f} | {r['wall_s'] or '–'}{mark(r)} | "
+            f"{r['cpu_s'] or '–'}{mark(r)} |"
         )
+    if any(r["resumed"] for r in rows):
+        lines += ["", "†: resumed from a stopped attempt; the costs are the last attempt's alone, not the run's."]
     lines.append("")
     for task in ("fast", "ice"):
         sel = [r for r in rows if r["task"] == task]

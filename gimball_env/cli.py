@@ -110,22 +110,30 @@ def die_with_parent() -> None:
 
 
 def pool_worker_init() -> None:
-    """A process pool's worker: Ctrl-C is the parent's to handle (it stops the pool); SIGTERM is
-    ignored while the worker waits for a job, and stops a job under way (:func:`sigterm_stops_job`);
-    and it dies with its parent (:func:`die_with_parent`). An idle worker that died of SIGTERM
-    could die holding the pool's queue lock (the idle ones wait for a job holding it), and then
-    the workers still running could never take their way out and the pool's shutdown hung: the
-    pool's own end (a None job) is how an idle worker leaves."""
+    """A process pool's worker: Ctrl-C is the parent's to handle (it stops the pool); SIGTERM,
+    which the pool sends to stop them (``Pool.terminate``), ends them (a forked worker inherits
+    the parent's handler); and it dies with its parent (:func:`die_with_parent`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     die_with_parent()
+
+
+def job_pool_worker_init() -> None:
+    """A worker of a pool whose jobs stop on SIGTERM (:func:`sigterm_stops_job`; the pipeline's
+    trainings): as :func:`pool_worker_init`, but SIGTERM is ignored while it waits for a job, and
+    the pool's own end (its shutdown's None job) is how it leaves. A stop sends SIGTERM to every
+    worker; an idle one that died of it could die holding the pool's queue lock (the idle ones
+    wait for a job holding it), and then a worker still running could never take its way out
+    and the pool's shutdown hung."""
+    pool_worker_init()
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 @contextlib.contextmanager
 def sigterm_stops_job():
     """In a pool worker, while a job runs: SIGTERM raises KeyboardInterrupt("SIGTERM") in it, as
     Ctrl-C would (a training under way saves its model: its own handler, set inside, does so);
-    once the job ends, SIGTERM is ignored again (:func:`pool_worker_init`)."""
+    once the job ends, SIGTERM is ignored again (:func:`job_pool_worker_init`)."""
 
     def stop(signum, frame):
         signal.signal(signal.SIGTERM, signal.SIG_IGN)

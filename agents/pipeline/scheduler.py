@@ -16,7 +16,7 @@ import yaml
 
 from agents.cli import UsageError
 from agents.runs import repo_relative, versions
-from gimball_env.cli import pool_worker_init, sigterm_stops_job
+from gimball_env.cli import job_pool_worker_init, sigterm_stops_job
 from agents.pipeline.jobs import Job, commit, jobs_of, plain_data
 from agents.pipeline.manifest import Manifest, load_manifest
 from agents.pipeline.store import (
@@ -476,7 +476,9 @@ def _backend(ray_address, workers, nthread):
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=pool_worker_init)
+    pool = ProcessPoolExecutor(
+        workers, mp_context=multiprocessing.get_context("spawn"), initializer=job_pool_worker_init
+    )
 
     def submit(payload):
         return pool.submit(_worker_job, payload)
@@ -492,7 +494,7 @@ def _backend(ray_address, workers, nthread):
     def close(stopped: bool):
         if stopped:  # SIGTERM: a training saves its model and stops (train.py's handler); a rerun resumes it
             for p in multiprocessing.active_children():  # (the pool's workers: this pool is the only one here)
-                p.terminate()  # (an idle worker ignores it and leaves at the shutdown: pool_worker_init)
+                p.terminate()  # (an idle worker ignores it and leaves at the shutdown: job_pool_worker_init)
         pool.shutdown(wait=True, cancel_futures=True)
 
     submit.close = close

@@ -65,6 +65,10 @@ class Floor:
         self.mu_now = self.friction.copy()  # the friction under each contact point
         self.torsion_now = np.full(n, torsion(first))
         self.substeps = task.zone_update_substeps if self.zoned else task.frame_skip
+        # where each robot's contact point was at its last locate, and how far it may move from
+        # there without crossing a zone's edge (-inf: locate again; see :meth:`unchanged`)
+        self.anchor = np.zeros((2, n))
+        self.clear = np.full(n, -np.inf)
 
     def draw_contact(self, i: int, rng: np.random.Generator) -> ContactParams | None:
         """Robot i's contact for the episode, drawn from ``rng`` and set, when the task draws one
@@ -87,6 +91,7 @@ class Floor:
         self.friction[i] = contact.friction
         self.mu_now[i], self.torsion_now[i], self.zone_now[i] = contact.friction, torsion(contact), -1
         self.pair_rows[i, 0] = mdl.pair_friction(contact)
+        self.clear[i] = -np.inf
 
     def deal_zones(self, i: int, rng: np.random.Generator, path: Path, grows: bool) -> Path:
         """Robot i's friction zones: the fixed list, or "random" ones drawn near ``path``
@@ -113,17 +118,34 @@ class Floor:
                 self.zones[i, z] = (x - ty * side, y + tx * side, radius, mu)
         for z, mu in enumerate(self.zones[i, :, 3].tolist()):
             self.pair_rows[i, z + 1] = mdl.pair_friction(c.replace(friction=mu)) if mu > 0 else self.pair_rows[i, 0]
+        self.clear[i] = -np.inf
         return path
 
     def locate(self, sel, x, y) -> None:
         """The zone and friction under the contact points (x, y) of robots ``sel`` (the ball
         touches the flat floor below its centre): the lowest-mu zone that contains it, else
         the episode's floor.  Sets zone_now, mu_now and torsion_now."""
-        zone = zone_under(self.zones[sel], x, y)
+        zones = self.zones[sel]
+        zone = zone_under(zones, x, y)
         self.zone_now[sel] = zone
         rows = self.pair_rows[sel][np.arange(len(zone)), zone + 1]
         self.mu_now[sel] = rows[:, 0]
         self.torsion_now[sel] = np.where(self.models[sel] == "patch", rows[:, 2], 0.0)
+        self.anchor[0, sel], self.anchor[1, sel] = x, y
+        edge = np.abs(np.hypot(x[:, None] - zones[:, :, 0], y[:, None] - zones[:, :, 1]) - zones[:, :, 2])
+        self.clear[sel] = np.where(zones[:, :, 2] > 0, edge, np.inf).min(axis=1, initial=np.inf)
+
+    def unchanged(self, sel, x, y) -> bool:
+        """Whether the contact points (x, y) of robots ``sel`` are each nearer to where
+        :meth:`locate` last put them than to any zone's edge was from there: then no disc's
+        containment can have changed (the triangle inequality), so their zone, friction and
+        pair rows are locate's of now, to the bit, and the substeps may skip it. (A margin of
+        1 nm stands for the rounding of the squared distances zone_under compares.)"""
+        if len(x) == 1:  # (one robot, the single env's every substep: floats, a tenth of the arrays' cost)
+            i = 0 if isinstance(sel, slice) else int(sel[0])
+            return math.hypot(x[0] - self.anchor[0, i], y[0] - self.anchor[1, i]) < self.clear[i] - 1e-9
+        moved = np.hypot(x - self.anchor[0, sel], y - self.anchor[1, sel])
+        return bool((moved < self.clear[sel] - 1e-9).all())
 
     def moved(self, sel, x, y):
         """The floor robots ``sel`` had in their step's last substeps, (mu, torsion, zone) arrays (what

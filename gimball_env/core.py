@@ -206,7 +206,11 @@ class Tasks:
             return
         for c, n in enumerate(floor.chunks() if nstep == self.task.frame_skip else [nstep]):
             if c:
-                floor.locate(sel, *sim.contact_points(sel))
+                x, y = sim.contact_points(sel)
+                if floor.unchanged(sel, x, y):  # (no zone's edge within reach: the floor as it was)
+                    sim.advance(ids, n)
+                    continue
+                floor.locate(sel, x, y)
             sim.floor(sel, floor.rows(sel))
             sim.advance(ids, n)
 

@@ -118,15 +118,43 @@ def pool_worker_init() -> None:
     die_with_parent()
 
 
-def job_pool_worker_init() -> None:
+def die_with(pid: int) -> None:
+    """Have this process killed (SIGKILL) as soon as process ``pid`` ends, also where ``pid`` is
+    not its parent: a fork server's worker and the driver whose pool it serves (the fork server
+    lives on while any worker does, so :func:`die_with_parent` alone would keep them both). A
+    daemon thread waits on a pidfd of ``pid`` (Linux 5.3+; elsewhere nothing is done)."""
+    import os
+    import select
+    import threading
+
+    if not hasattr(os, "pidfd_open"):
+        return
+    try:
+        fd = os.pidfd_open(pid)
+    except ProcessLookupError:  # (gone already)
+        os.kill(os.getpid(), signal.SIGKILL)
+    except OSError:
+        return
+
+    def wait():
+        select.select([fd], [], [])
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    threading.Thread(target=wait, name=f"die-with-{pid}", daemon=True).start()
+
+
+def job_pool_worker_init(driver: int | None = None) -> None:
     """A worker of a pool whose jobs stop on SIGTERM (:func:`sigterm_stops_job`; the pipeline's
     trainings): as :func:`pool_worker_init`, but SIGTERM is ignored while it waits for a job, and
-    the pool's own end (its shutdown's None job) is how it leaves. A stop sends SIGTERM to every
-    worker; an idle one that died of it could die holding the pool's queue lock (the idle ones
-    wait for a job holding it), and then a worker still running could never take its way out
-    and the pool's shutdown hung."""
+    the pool's own end (its shutdown's None job) is how it leaves; and it dies with ``driver``
+    (:func:`die_with`), the process whose pool it is. A stop sends SIGTERM to every worker; an
+    idle one that died of it could die holding the pool's queue lock (the idle ones wait for a
+    job holding it), and then a worker still running could never take its way out and the
+    pool's shutdown hung."""
     pool_worker_init()
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    if driver is not None:
+        die_with(driver)
 
 
 @contextlib.contextmanager

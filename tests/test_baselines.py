@@ -123,6 +123,19 @@ def _weights(folder: Path) -> dict:
     return out
 
 
+def _session(sid: int) -> list[int]:
+    """The processes of session ``sid`` (Linux's /proc; a command started with start_new_session)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()  # (after the command's name)
+        except OSError:
+            continue
+        if fields[0] != "Z" and int(fields[3]) == sid:  # state, ppid, pgrp, session
+            out.append(int(stat.parent.name))
+    return out
+
+
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     """The tiny manifest built once, uninterrupted, on the local pool of 2."""
@@ -365,9 +378,11 @@ def test_a_sigterm_to_the_build_saves_the_training_under_way_and_keeps_what_fini
 
 @pytest.mark.slow
 def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built, tmp_path):
-    """The command is killed (SIGKILL, the whole process group) as its first run's record is
-    being written or just after; the rerun skips what was recorded, redoes what was cut off,
-    and every record equals the uninterrupted build's (no half-written run folder is left in
+    """The command is killed (SIGKILL, the driver alone) as its first run's record is being
+    written or just after; its pool's workers and their fork server end with it (no process of
+    its session is left: a worker is the fork server's child, and outlived the driver until it
+    watched the driver itself); the rerun skips what was recorded, redoes what was cut off, and
+    every record equals the uninterrupted build's (no half-written run folder is left in
     results: a CI run once killed it inside the temporary folder's writing)."""
     folder, _ = built
     killed = tmp_path / "killed"
@@ -379,8 +394,14 @@ def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built,
         while time.time() < deadline and not list((killed / "results").rglob("run.yml")):
             time.sleep(0.05)
         assert proc.poll() is None, "the build ended before it could be killed"
-        os.killpg(proc.pid, signal.SIGKILL)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        while time.time() < deadline + 20 and _session(proc.pid):
+            time.sleep(0.1)
+        assert not _session(proc.pid), "processes of the killed build live on"
     finally:
+        if _session(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     # (the kill may land while the first run's files are being written: its temporary folder is
     # no record, and the rerun must redo that run)
@@ -398,6 +419,9 @@ def test_a_sigkill_mid_build_then_a_rerun_gives_the_uninterrupted_records(built,
 
 @pytest.mark.slow
 def test_a_local_ray_cluster_gives_the_pools_records(built, tmp_path):
+    """A warm start and its parent (seed 0 of the tiny manifest's chain: the parent's folder handed
+    from one Ray task to the next) built on a local Ray cluster give the local pool's records, bit
+    for bit. (One chain, not the whole manifest: each Ray worker imports the training stack anew.)"""
     pytest.importorskip("ray")
     import ray
 
@@ -405,11 +429,14 @@ def test_a_local_ray_cluster_gives_the_pools_records(built, tmp_path):
     other = tmp_path / "ray"
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        out = pscheduler.run(pmanifest.load_manifest(_manifest(other)), ray_address="local", say=lambda s: None)
+        m = pmanifest.load_manifest(_manifest(other))
+        out = pscheduler.run(m, only=["warm"], seeds=[0], ray_address="local", say=lambda s: None)
     finally:
         ray.shutdown()
-    assert len(out["done"]) == 5 and not out["failed"]
-    assert _records(other) == _records(folder)
+    assert sorted(out["done"]) == sorted(j.key for j in pjobs.jobs_of(m, ["warm"], [0])) and not out["failed"]
+    assert len(out["done"]) == 2
+    mine = _records(other)
+    assert mine == {k: v for k, v in _records(folder).items() if k in mine}
 
 
 def test_the_committed_pages_are_the_reports_render():

@@ -451,6 +451,28 @@ def _stop_on_sigterm():
         signal.signal(signal.SIGTERM, old)
 
 
+# what the pool's fork server imports once, so that each worker starts with the training stack loaded
+# (torch._dynamo: a torch optimiser's first step imports it, sympy with it, 1.2 s of CPU)
+PRELOAD = ["agents.pipeline.scheduler", "agents.training", "stable_baselines3", "sb3_contrib", "torch._dynamo"]
+
+
+def _pool_context():
+    """The local pool's start method: a fork server where the platform has one (Linux, macOS), which
+    imports :data:`PRELOAD` once per driver and forks each worker from that clean, single-threaded
+    process; else spawn. (Spawned, every worker of every build imported torch and SB3 anew: 2-3 s
+    of CPU a worker.) The server starts at the driver's first pool, with its environment and working
+    folder then; a worker reads what it needs from the manifest's absolute paths. The server outlives
+    a killed driver while any worker lives (each holds its end of the server's pipe), so each worker
+    dies with the driver itself (gimball_env.cli.die_with), not only with its parent, the server."""
+    import multiprocessing
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(PRELOAD)
+    return ctx
+
+
 def _backend(ray_address, workers, nthread):
     """(submit, collect): submit(payload) -> handle; collect(running) -> (key, result) of the
     first run to end."""
@@ -477,7 +499,7 @@ def _backend(ray_address, workers, nthread):
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     pool = ProcessPoolExecutor(
-        workers, mp_context=multiprocessing.get_context("spawn"), initializer=job_pool_worker_init
+        workers, mp_context=_pool_context(), initializer=job_pool_worker_init, initargs=(os.getpid(),)
     )
 
     def submit(payload):

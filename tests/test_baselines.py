@@ -220,6 +220,7 @@ def test_a_changed_protocol_evaluates_anew_and_keeps_the_trainings_wall_time(bui
         meta = yaml.safe_load((j.results_dir(m) / "run.yml").read_text())
         summary = yaml.safe_load((j.results_dir(m) / "train_summary.yml").read_text())
         assert meta["trained_by_an_earlier_build"] and meta["train_wall_seconds"] == summary["wall_seconds"] > 0
+        assert meta["train_cpu_seconds"] is None  # (unknown to this build; its own were ~0)
 
 
 def test_a_build_resumes_only_an_attempt_made_with_the_package_versions_here(tmp_path, monkeypatch, capsys):

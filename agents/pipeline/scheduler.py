@@ -164,6 +164,7 @@ def _trained_policy(job: Job, m: Manifest, nthread: int, meta: dict, files: dict
     if earlier is not None:  # its training's wall time is that build's, from the run's own summary
         summary = yaml.safe_load((run / "train_summary.yml").read_text()) or {}
         meta["train_wall_seconds"] = summary.get("wall_seconds")
+        meta["train_cpu_seconds"] = None  # (not known: this process's were ~0, which a projection would believe)
         meta["trained_by_an_earlier_build"] = True
     meta["run_folder"] = repo_relative(run)
     meta["model_sha256"] = model_digest(run / f"{b.env_id}.zip")  # (what agents.ship checks a run folder by)

@@ -43,7 +43,7 @@ is evaluated from its saved model. A run whose training was stopped resumes from
 checkpoint (``train.py --resume``: the final model a SIGINT/SIGTERM saved, else the last
 periodic checkpoint). Ctrl-C or SIGTERM to the command stops its pool in order: each training
 under way saves its model short of its steps, nothing is recorded, and it exits with 128 + the
-signal's number; SIGKILL leaves the periodic checkpoints only; SB3's checkpoints hold the weights, optimiser and statistics but not the
+signal's number; SIGKILL leaves the periodic checkpoints only (and ends the pool's workers with it); SB3's checkpoints hold the weights, optimiser and statistics but not the
 envs' state or the sampler's random stream, so a run resumed mid-training is a valid run of
 its configuration but not the bits an uninterrupted one gives, and its run.yml and protocol
 record say so (``resumed_from``: the attempt it continued). A run killed before its first

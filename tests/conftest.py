@@ -68,3 +68,24 @@ def on_a_window():
         return ["xvfb-run", "-a", "-n", str(start), *cmd]
 
     return wrap
+
+
+# The longest test files first (their test time summed, benchmarks/results/test_times.md's run and
+# `pytest --durations=0`): under `-n 2 --dist loadfile --no-loadscope-reorder` (pyproject.toml) the
+# files are handed to the workers in collection order, and a long file of few tests handed out last
+# (xdist's own order puts the files with most tests first: test_validation.py came last) left one
+# worker running alone at the end. Within a file the order is unchanged.
+LONGEST_FIRST = (
+    "test_agents.py",
+    "test_baselines.py",
+    "test_train.py",
+    "test_reference.py",
+    "test_validation.py",
+    "test_vector.py",
+    "test_slip_sweep.py",
+)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # (stable: a file's own order kept)

@@ -1095,7 +1095,7 @@ def test_a_path_in_another_checkout_is_written_relative_to_it(tmp_path):
 def test_a_run_folder_behind_a_link_is_written_by_its_path_in_the_checkout(tmp_path):
     """A checkout whose runs/ is a link to a disk outside it (a worktree sharing another's run
     folders): a model there is named by the checkout's runs/ path in the protocol record, not by
-    the machine path the link leads to (three v3 records once carried /work/train/runs/...)."""
+    the machine path the link leads to (three v3 records once carried the linked disk's absolute path)."""
     from agents.protocol import results_record
 
     checkout, disk = tmp_path / "clone", tmp_path / "disk"

@@ -234,12 +234,21 @@ def slip_onset_diameter(
     hi: float = 0.02,
     rtol: float = 1e-3,
     usage_limit: float = 1.0 - 1e-3,
+    guess: float | None = None,
+    bracket: float = 0.02,
 ) -> float:
     """Smallest patch diameter (m) at which the spin does not slip during the acceleration.
 
     "Slips" means the contact reaches MuJoCo's elliptic friction cone
     (usage >= ``usage_limit``: the solver's 1e-3 tolerance below 1).  Bisection
     on log d to relative width ``rtol``; lo is raised to MuJoCo's torsion floor.
+
+    ``guess`` (a prediction, e.g. the elliptic boundary) only saves runs: the bisection
+    starts from ``guess / (1 + bracket)`` and ``guess (1 + bracket)`` where those two runs
+    bracket the onset, and otherwise goes on from the side of them the onset lies on, out to
+    ``lo`` or ``hi``. Either way the answer is the onset within ``rtol``, whatever the guess
+    (``tests/test_validation.py`` gives it a wrong one): about half the runs of the full
+    range when the guess is within the bracket.
     """
     from gimball_env.params import MIN_TORSION_COEFFICIENT
 
@@ -249,9 +258,18 @@ def slip_onset_diameter(
         contact = ContactParams("patch", mu, d)
         return max_friction_usage(cfg, contact, robot=robot, sim=sim, stop_at=usage_limit)[0] >= usage_limit
 
-    if not slips(lo):
+    slips_lo = slips_hi = None  # slips(lo), slips(hi) where already run
+    if guess is not None and lo < guess / (1 + bracket) and guess * (1 + bracket) < hi:
+        g_lo, g_hi = guess / (1 + bracket), guess * (1 + bracket)
+        if not slips(g_lo):
+            hi, slips_hi = g_lo, False  # the onset is below the bracket
+        elif slips(g_hi):
+            lo, slips_lo = g_hi, True  # ... above it
+        else:
+            lo, hi, slips_lo, slips_hi = g_lo, g_hi, True, False
+    if not (slips_lo if slips_lo is not None else slips(lo)):
         return lo
-    if slips(hi):
+    if slips_hi if slips_hi is not None else slips(hi):
         return math.inf
     while hi / lo - 1 > rtol:
         mid = math.sqrt(lo * hi)

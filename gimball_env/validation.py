@@ -180,8 +180,10 @@ def slip_onset_table(
     for ipz in ipzs:
         for mu in mus:
             cfg = RigConfig(theta=theta, Ipz=ipz, profile=an.AccelerationProfile(accel, omega_end / accel))
-            measured = slip_onset_diameter(mu, cfg, rtol=rtol, robot=robot)
             ell, lin = an.onset_diameters(mu, omega_end, accel, theta, robot, ipz)
+            # the elliptic boundary as the bisection's first bracket (it saves runs, not accuracy)
+            guess = float(ell) if np.isfinite(ell) else None
+            measured = slip_onset_diameter(mu, cfg, rtol=rtol, robot=robot, guess=guess)
             rows.append(
                 {
                     "mu": mu,

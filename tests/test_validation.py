@@ -61,13 +61,44 @@ def test_large_patch_gives_the_kinematic_path_and_tiny_patch_the_dynamic():
 @pytest.mark.parametrize("mu", [0.2, 0.8])
 def test_slip_onset_on_the_elliptic_boundary(mu):
     """Onset diameter by bisection within 1 % of the elliptic boundary (measured
-    0.07-0.14 %); the paper's linear (35) is conservative: larger by ~11 % at
+    0.06-0.12 %); the paper's linear (35) is conservative: larger by ~11 % at
     mu = 0.2 (a 10.5-13.5 % band for its mu-dependence)."""
     row = val.slip_onset_table(mus=(mu,), rtol=2e-3)[0]
     assert abs(row["vs_elliptic"]) <= 0.01
     if mu == 0.2:
         assert 0.105 <= row["linear_vs_measured"] <= 0.135
     assert row["linear35_mm"] > row["measured_mm"]
+
+
+def test_the_bisections_guess_saves_runs_but_never_moves_the_onset():
+    """slip_onset_table brackets its bisection at the elliptic prediction: the onset it finds
+    must not depend on that. With guesses 30 % low and 30 % high (the bracket misses on
+    either side) and none, the three answers agree within the bisection's width (rtol: each
+    is the onset to within it), and the prediction's own bracket costs fewer rig runs. (A
+    short manoeuvre, 4 rad/s^2 to 0.5 rad/s, to keep the 40-odd rig runs cheap.)"""
+    from gimball_env import rig
+
+    cfg = RigConfig(theta=0.2, profile=an.AccelerationProfile(4.0, 0.5 / 4.0))
+    ell, _ = an.onset_diameters(0.2, 0.5, 4.0, 0.2)
+    runs = []
+    real_usage = rig.max_friction_usage
+
+    def counted(*a, **k):
+        runs[-1] += 1
+        return real_usage(*a, **k)
+
+    got = {}
+    rtol = 3e-3
+    for name, guess in (("none", None), ("low", 0.7 * ell), ("high", 1.3 * ell), ("prediction", ell)):
+        runs.append(0)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(rig, "max_friction_usage", counted)
+            got[name] = rig.slip_onset_diameter(0.2, cfg, rtol=rtol, guess=float(guess) if guess else None)
+    for name in ("low", "high", "prediction"):
+        # two answers each within rtol of the onset are within a factor 1 + rtol of each other
+        assert got[name] / got["none"] == pytest.approx(1.0, abs=rtol * 1.01), name
+    assert abs(got["prediction"] / ell - 1) <= 0.01  # (the boundary itself: the test above)
+    assert runs[3] < runs[0] * 0.7, runs  # measured: 13 runs with no guess or a wrong one, 6 with the prediction
 
 
 def test_onset_is_a_kinematic_slip():

@@ -70,19 +70,23 @@ def on_a_window():
     return wrap
 
 
-# The longest test files first (their test time summed, benchmarks/results/test_times.md's run and
-# `pytest --durations=0`): under `-n 2 --dist loadfile --no-loadscope-reorder` (pyproject.toml) the
-# files are handed to the workers in collection order, and a long file of few tests handed out last
-# (xdist's own order puts the files with most tests first: test_validation.py came last) left one
-# worker running alone at the end. Within a file the order is unchanged.
+# The longest test files first (their test time summed, `pytest -n 0 --durations=0`: on 2026-12-25
+# test_agents 77 s, test_baselines 68, test_reference 62, test_train 55, test_validation 35,
+# test_slip_sweep 32, test_vector 30, test_packaging 16, test_rollout 13, every other file under
+# 10): under `-n 2 --dist loadfile --no-loadscope-reorder` (pyproject.toml) the files are handed
+# to the workers in collection order, and a long file of few tests handed out last (xdist's own
+# order puts the files with most tests first: test_validation.py came last) left one worker
+# running alone at the end. Within a file the order is unchanged.
 LONGEST_FIRST = (
     "test_agents.py",
     "test_baselines.py",
-    "test_train.py",
     "test_reference.py",
+    "test_train.py",
     "test_validation.py",
-    "test_vector.py",
     "test_slip_sweep.py",
+    "test_vector.py",
+    "test_packaging.py",
+    "test_rollout.py",
 )
 
 

@@ -25,8 +25,11 @@ _TRIVIAL: dict = {}
 def trivial_on(env_id: str, kwargs: dict) -> dict:
     """The zero and random policies' rows on the shipped policy's own task (its env id and kwargs, the
     same seed): a v3 task's return is on another scale than GimBall-v0's, and standing still earns
-    almost nothing there, so a trivial policy is only a bar on the task it is compared on."""
-    key = (env_id, repr(sorted(kwargs.items())))
+    almost nothing there, so a trivial policy is only a bar on the task it is compared on. Played
+    once per task and physics: neither policy reads its observations, so what a task lets the
+    policy observe (``observe_*``) cannot change their episodes (checked on both v3 tasks: told,
+    floor ahead and blind give the same rows to the bit), and the 22 agents need 8 tasks' rows."""
+    key = (env_id, repr(sorted((k, v) for k, v in kwargs.items() if not k.startswith("observe_"))))
     if key not in _TRIVIAL:
         _TRIVIAL[key] = {
             name: ev.run_episodes(ev.make_policy(name), kwargs, 1, SEED, env_id=env_id)[0]

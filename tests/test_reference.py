@@ -206,18 +206,22 @@ def test_the_env_reports_the_profile_under_the_robot_and_its_distance_since_the_
 
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_on_mujoco_the_profile_is_the_limit_from_both_sides():
-    """The oracle on the fast task's tight test paths (three of them), at mu = 0.05 (friction binds)
-    and mu = 1 (the lean binds), on both contacts: at 1.0 x the profile no episode slides (> 5 % of
-    its time slipping) or leaves the path (|cross-track| > 15 cm at some step); at 1.15 x every one
-    does. Measured (docs/validation/reference.md, 5 paths): at 1.0 x at most 0 % slipping and
-    11 cm; at 1.15 x these three paths slip on 63-91 % of their time at mu = 0.05 and stray 21-44 cm
-    at mu = 1, so both bounds have room for another CPU's rounding. A profile without its
-    friction margin or its lean limit fails the first half; one 15 % too conservative the second."""
+    """The oracle on the current fast task's (GimBallFast-v3, its 50/12 ms step) tight test paths
+    (three of them), at mu = 0.05 (friction binds) and mu = 1 (the lean binds), on both contacts:
+    at 1.0 x the profile no episode slides (> 5 % of its time slipping) or leaves the path
+    (|cross-track| > 15 cm at some step); at 1.15 x every one does. Measured
+    (docs/validation/reference_v3.md, 5 paths): at 1.0 x 0 % slipping and at most 11 cm (these
+    three paths: 10 cm); at 1.15 x these three paths slip on 63-92 % of their time at mu = 0.05 and
+    stray 21-44 cm at mu = 1, so both bounds have room for another CPU's rounding. A profile
+    without its friction margin or its lean limit fails the first half; one 15 % too conservative
+    the second. (The 2 ms step of v1-v2 has its record in docs/validation/reference.md: the same
+    margins.)"""
     from agents import reference_check as rc
     from agents.protocol import held_out_set
 
-    seeds = held_out_set(rc.ENV_ID, {}, 4)["tight"][1:4]
-    rows = rc.measure(len(seeds), (1.0, 1.15), seeds=seeds)
+    env_id = "GimBallFast-v3"
+    seeds = held_out_set(env_id, {}, 4)["tight"][1:4]
+    rows = rc.measure(len(seeds), (1.0, 1.15), seeds=seeds, env_id=env_id)
     for r in rows:
         failed = [rc.fails(e) for e in r["episodes"]]
         where = (

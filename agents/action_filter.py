@@ -4,14 +4,16 @@ command the robot got the step before (0 at an episode's start, as the env's own
 action). The env observes ``a_{t-1}`` (its "previous action" entries), so the filtered task
 stays Markov for the policy.
 
-Why: a PPO policy from scratch commands in steps 50 times the oracle's (a mean |change| of 0.06
-a step in drive against 0.001) and lunges from rest; at mu 0.05 that alone makes it slip through
-its first 20 steps, most of the 5 % of the time the success rule allows, where the oracle slips
-in one (``docs/baselines.md``, "Action noise at low friction"). The filter bounds the command's
-rate and turns PPO's white exploration noise into noise correlated over about 1 / ALPHA steps
-at a third of its size (the variance of filtered white noise is ALPHA / (2 - ALPHA) of it):
-temporally correlated exploration, as Eberhard et al. 2023 ("Pink noise is all you need") and
-the smoothness priors of Mysore et al. 2021 (CAPS) ask for, without a change to PPO itself.
+Why it was tried: a PPO policy from scratch changes its command in large steps from one env
+step to the next where the oracle's glides, and at mu 0.05 even the task's gentle cells, with no
+bend to slow for, slide 4-6.5 % of their time (the success rule allows 5 %). The filter bounds
+the command's rate and turns PPO's white exploration noise into noise correlated over about
+1 / ALPHA steps at a third of its size (the variance of filtered white noise is ALPHA /
+(2 - ALPHA) of it): temporally correlated exploration, as Eberhard et al. 2023 ("Pink noise is
+all you need") and the smoothness priors of Mysore et al. 2021 (CAPS) ask for, without a change
+to PPO itself. What it gave (told mu on GimBallFast-v3, two seeds): the gentle cells pass, the
+bends at mu 0.05 still slide, so no rung uses it (docs/baselines.md, "Told μ: what else was
+tried"; agents/hyperparams/ppo_lowpass.yml has the command).
 
 It is a VecEnv wrapper in the rl-zoo's sense, named by the ``vec_env_wrapper`` hyperparameter,
 as :mod:`agents.residual` is, so every reader of a run (the protocol, ``load_agent``, the viewer,

@@ -6,7 +6,7 @@
 For every recorded learned run of the chosen tasks' rungs (agents/baselines.yml): its mean
 distance over the reference distance on the test episodes (protocol v2; a run that stands still
 covers ~0), its test success, its cost (wall and CPU seconds of training, from the record), and
-its best evaluation return during training (evaluations.npz). The CPU seconds are the training
+its best evaluation return during training (evaluations.npz) and its mean test return. The CPU seconds are the training
 process's (run.yml's train_cpu_seconds: records made before it have none). Per task: Spearman's rho between
 the best evaluation return and the test success over its learned runs (issue 36 asks >= 0.9). Per
 rung: each test episode's return over the oracle's on the same seed and cell (the task's oracle
@@ -43,6 +43,7 @@ def runs(version: str) -> list[dict]:
         cells = json.loads(rec.read_text())["cells"]
         success = np.nanmean([np.nanmean(np.array(c["success"], float)) for c in cells])
         reach = np.nanmean([np.nanmean(np.array(c["reference_progress"], float)) for c in cells])
+        test_return = np.nanmean([np.nanmean(np.array(c["return"], float)) for c in cells])
         ev = np.load(folder / "evaluations.npz")
         best = float(np.max(ev["results"].mean(axis=1))) if len(ev["results"]) else float("nan")
         out.append(
@@ -52,6 +53,7 @@ def runs(version: str) -> list[dict]:
                 "task": folder.parent.name.split("_")[0],
                 "success": float(success),
                 "reach": float(reach),
+                "test_return": float(test_return),
                 "best_eval": best,
                 "wall_s": cfg.get("train_wall_seconds"),
                 "cpu_s": cfg.get("train_cpu_seconds"),
@@ -156,15 +158,16 @@ def _main(argv=None):
         f"Made by `{' '.join(['python benchmarks/ladder_v3.py', *given])}` "
         "(see its docstring) from the records under benchmarks/results/baselines/.",
         "",
-        "| rung | run | test success | distance / reference | stands still | best evaluation return | training wall (s) | "
-        "training CPU (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| rung | run | test success | distance / reference | stands still | test return | best evaluation return | "
+        "training wall (s) | training CPU (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     mark = lambda r: " †" if r["resumed"] else ""  # noqa: E731
     for r in rows:
         lines.append(
             f"| {r['rung']} | {r['run']} | {100 * r['success']:.0f} % | {r['reach']:.2f} | "
-            f"{'yes' if r['reach'] < STILL else 'no'} | {r['best_eval']:.0f} | {r['wall_s'] or '–'}{mark(r)} | "
+            f"{'yes' if r['reach'] < STILL else 'no'} | {r['test_return']:.0f} | {r['best_eval']:.0f} | "
+            f"{r['wall_s'] or '–'}{mark(r)} | "
             f"{r['cpu_s'] or '–'}{mark(r)} |"
         )
     if any(r["resumed"] for r in rows):
@@ -174,10 +177,12 @@ def _main(argv=None):
         sel = [r for r in rows if r["task"] == task]
         if len(sel) >= 3:
             rho = spearmanr([r["best_eval"] for r in sel], [r["success"] for r in sel]).statistic
+            rho_test = spearmanr([r["test_return"] for r in sel], [r["success"] for r in sel]).statistic
             lines.append(
                 f"- {task}: {len(sel)} learned runs, {sum(r['reach'] < STILL for r in sel)} stand still "
                 f"(distance < {STILL:g} of the reference); Spearman's ρ between the best evaluation return "
-                f"and the test success: {rho:.2f}."
+                f"and the test success: {rho:.2f}; between the test return (the same episodes as the "
+                f"success) and the test success: {rho_test:.2f}."
             )
         elif sel:
             lines.append(

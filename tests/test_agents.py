@@ -353,7 +353,11 @@ def test_load_agent_acts_in_its_own_task_like_the_evaluation(name):
     assert total == pytest.approx(row.return_mean, rel=1e-6)
 
 
-@pytest.mark.parametrize("name", ["ppo_point_mu0.2", "ppo_robust", "ppo_lstm_ice"])
+# One MLP and one recurrent agent: the zoo finds and loads every shipped MLP agent the same way
+# (its <algo>/<env-id>.zip, the statistics beside it, its config.yml's env_kwargs), and
+# ppo_robust is the one of them whose task differs from its env id's defaults (observe_friction,
+# target_speed, max_curvature): a plain agent such as ppo_point_mu0.2 adds a zoo start-up, not a path
+@pytest.mark.parametrize("name", ["ppo_robust", "ppo_lstm_ice"])
 @pytest.mark.slow  # (see docs/testing.md: the tiers)
 def test_the_rl_zoo_plays_a_shipped_agent(name, tmp_path):
     """-f agents/<name> with the zoo's default --exp-id 0 finds <algo>/<env-id>.zip, loads its

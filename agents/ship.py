@@ -166,7 +166,7 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str
             }
         )
         print(
-            f"{run}: seed {config.get('seed')}, validation success {100 * score['success']:.1f} %, "
+            f"{run}: seed {rows[-1]['seed']}, validation success {100 * score['success']:.1f} %, "
             f"mean return {score['return']:.1f} over {score['episodes']} episodes"
         )
     best = rank(rows)

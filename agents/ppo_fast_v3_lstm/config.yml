@@ -60,7 +60,7 @@ hyperparams:
 hyperparams_file: agents/hyperparams/ppo_lstm.yml
 n_envs: 8
 total_timesteps: 1000000
-seed: 1
+seed: 2
 vec_env: batch
 resumed_from: null
 resumed_at_timesteps: null
@@ -75,5 +75,5 @@ versions:
 overrides: null
 trained_from: null
 command: python train.py --env-id GimBallFast-v3 --algo ppo_lstm --env-kwargs --timesteps
-  1000000 --nthread 2 --seed 1 --hyperparams agents/hyperparams/ppo_lstm.yml --log-dir
-  runs/baselines/fast_v3_lstm/s1-85cf287c878c --no-progress
+  1000000 --nthread 1 --seed 2 --hyperparams agents/hyperparams/ppo_lstm.yml --log-dir
+  runs/baselines/fast_v3_lstm/s2-56f646df72e3 --no-progress

@@ -1,4 +1,4 @@
 timesteps: 1003520
-wall_seconds: 4453.1
+wall_seconds: 3143.5
 interrupted: false
 signal: null

@@ -1,0 +1,4 @@
+timesteps: 1003520
+wall_seconds: 929.7
+interrupted: false
+signal: null

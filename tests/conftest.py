@@ -1,10 +1,23 @@
 import os
 import shutil
+import sys
 
 import pytest
 
 # Headless rendering on machines without a display (MuJoCo's EGL backend works here).
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+# One thread for torch's and the BLAS libraries' own pools in each test process (and, through the
+# environment, in the CLIs the tests start), as train.py and agents.evaluate decide for theirs:
+# the suite runs a pytest-xdist worker per core, and a torch op's second thread then waits for the
+# core the other worker holds. Beside one busy process a shipped agent's predict took 4.8x (the
+# LSTM) and 6.8x (an MLP) as long on 2 threads as on 1, and 1.1-1.2x when idle
+# (benchmarks/results/torch_threads.md). Set before torch is imported (it reads OMP_NUM_THREADS
+# once); a value the caller set is kept.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+if "torch" in sys.modules:  # (imported by a plugin before this file: set it there too)
+    sys.modules["torch"].set_num_threads(int(os.environ["OMP_NUM_THREADS"]))
 
 
 @pytest.fixture

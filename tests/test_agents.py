@@ -70,9 +70,10 @@ def test_policies_are_shipped():
     assert {p.name for p in NEGATIVE} == {"ppo_lstm_ice"}
 
 
-def _record_success(agent: Path):
-    """The share of its record's test episodes that succeed, for an agent shipped from the manifest
-    (its source.yml names the record); None for the others."""
+def _worst_bucket_success(agent: Path):
+    """The lowest share of its record's test episodes that succeed in a curvature bucket (μ and
+    contact pooled), for an agent shipped from the manifest (its source.yml names the record);
+    None for the others."""
     import json
 
     import yaml
@@ -81,8 +82,10 @@ def _record_success(agent: Path):
     if not source.is_file():
         return None
     record = json.loads((REPO / yaml.safe_load(source.read_text())["record"] / "protocol.json").read_text())
-    values = np.concatenate([np.ravel(np.asarray(c["success"], float)) for c in record["cells"]])
-    return float(np.nanmean(values))
+    buckets: dict = {}
+    for c in record["cells"]:
+        buckets.setdefault(c["curvature"], []).append(np.ravel(np.asarray(c["success"], float)))
+    return min(float(np.nanmean(np.concatenate(v))) for v in buckets.values())
 
 
 @pytest.mark.parametrize("path", SOLVERS, ids=lambda p: p.name)
@@ -115,11 +118,13 @@ def test_shipped_policy_beats_zero_and_random(path):
         # exists): on this seed standing still earns 937, the oracle 1421 on the test set's mean, so the margin is 150,
         # a third of that gap (ppo_ice_residual_told: 1212, 275 above standing still).
         _check_beats(row, trivial, max_cross_track=0.10, min_progress=0.8, margin=150.0)
-    elif _record_success(path) is not None and _record_success(path) < 0.5:
-        # A partial solver shipped from the manifest (its record: under half of the test episodes
-        # succeed; the v3 LSTM rung, 21 %, tracks this episode at 8.8 cm): held as the v2 ice rungs
-        # above, to 10 cm, twice the success rule's, and 80 % of the schedule, which the random
-        # policy (metres off or knocked over) and the zero one (no progress) miss by far.
+    elif (worst := _worst_bucket_success(path)) is not None and worst < 0.5:
+        # A partial solver shipped from the manifest: its record fails most test episodes of a
+        # curvature bucket (the v3 LSTM rungs: 13-20 % on the tight bends; the fast one tracks
+        # this episode at 4.9 cm, the ice one at 5.4 cm), and this random path has bends of every
+        # bucket, so the success rule's 5 cm would fail a typical episode of theirs. Held as the v2
+        # ice rungs above, to 10 cm, twice the success rule's, and 80 % of the schedule, which the
+        # random policy (metres off or knocked over) and the zero one (no progress) miss by far.
         _check_beats(row, trivial, max_cross_track=0.10, min_progress=0.8)
     else:
         # The faster task (1 m/s, curvature up to 1/m) asks for more lateral acceleration

@@ -149,10 +149,7 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str
     for run, zip_path, config in zip(runs, models, configs):
         policy = SB3Policy(zip_path)
         score = validation_scores(policy, config["env_id"], policy.task, episodes)
-        try:  # (the repository-relative path: no machine's folder in a committed agent)
-            name = str(run.resolve().relative_to(Path(__file__).resolve().parent.parent))
-        except ValueError:
-            name = str(run)
+        name = repo_relative(run)  # (no machine's folder in a committed agent)
         shown = (
             f"{name} (as shipped before this choice)" if dest is not None and run.resolve() == dest.resolve() else name
         )
@@ -179,6 +176,19 @@ def select(runs: list[Path], episodes: int, dest: Path | None = None, model: str
         "shipped": rows[best]["run"],
     }
     return best, record
+
+
+def repo_relative(path: Path, repo: Path = Path(__file__).resolve().parent.parent) -> str:
+    """``path`` as the repository names it: relative to ``repo``, also where it lies behind a link
+    at the repository's top (``runs`` may be one, to another disk, and the manifest's run folders
+    are resolved through it), else as given."""
+    path = Path(path)
+    target = path.resolve()
+    for base, name in [(repo, None)] + [(link.resolve(), link.name) for link in repo.iterdir() if link.is_symlink()]:
+        if target.is_relative_to(base):
+            rel = target.relative_to(base)
+            return str(rel if name is None else Path(name) / rel)
+    return str(path)
 
 
 def ship(run, dest: Path, overwrite: bool = False, validation_episodes: int = 3, model: str = "best", source=None):

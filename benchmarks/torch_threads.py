@@ -35,6 +35,7 @@ from gimball_env.files import write_report  # noqa: E402
 OUT = ROOT / "benchmarks" / "results" / "torch_threads.md"
 AGENTS = ("ppo_lstm_ice_v2", "ppo_robust")
 STEPS, WARM = 300, 20
+BUSY = "import os, sys\nwhile os.getppid() == int(sys.argv[1]):\n    pass"  # spins while its parent lives
 
 
 def per_call_ms(policy, obs) -> float:
@@ -54,7 +55,9 @@ def main() -> None:
     for beside in ("idle", "one busy process"):
         busy = None
         if beside != "idle":
-            busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+            # (it spins until this process ends, however it ends: a busy loop left behind holds a
+            # core and slows whatever runs next, unseen)
+            busy = subprocess.Popen([sys.executable, "-c", BUSY, str(os.getpid())])
             time.sleep(1.0)
         try:
             for name, policy in policies.items():

@@ -553,3 +553,30 @@ def test_a_resumed_runs_training_seed_is_its_origins(tmp_path):
     third = {"seed": 3 + 1000 + 5000, "resumed_from": second, "resumed_at_timesteps": 5000}
     assert training_seed(third) == 3 and training_seed({"seed": 7}) == 7
     assert training_seed({"seed": 99, "resumed_from": str(tmp_path / "gone" / "m.zip")}) is None
+
+
+def test_a_run_is_named_relative_to_the_repository_also_behind_a_linked_runs_folder(tmp_path):
+    """agents.ship names the competing runs in a committed selection.yml relative to the
+    repository. The manifest resolves its ``runs`` folder, and where that is a link to another
+    disk the resolved path is not under the checkout: it must still be named ``runs/...``, not the
+    machine's folder (ppo_fast_v3_lstm's table once named /work/train/runs/...)."""
+    from agents.ship import repo_relative
+
+    repo, disk = tmp_path / "repo", tmp_path / "disk"
+    (repo / "agents").mkdir(parents=True)
+    (disk / "baselines" / "x").mkdir(parents=True)
+    (repo / "runs").symlink_to(disk)
+    run = disk / "baselines" / "x"
+    assert repo_relative(run, repo) == "runs/baselines/x"  # the resolved path, as the manifest gives it
+    assert repo_relative(repo / "runs" / "baselines" / "x", repo) == "runs/baselines/x"
+    assert repo_relative(repo / "agents", repo) == "agents"
+    assert repo_relative(tmp_path / "elsewhere", repo) == str(tmp_path / "elsewhere")  # outside: as given
+
+
+@pytest.mark.parametrize("path", sorted(AGENTS.glob("*/selection.yml")), ids=lambda p: p.parent.name)
+def test_a_shipped_selection_names_no_machines_folder(path):
+    import yaml
+
+    table = yaml.safe_load(path.read_text())
+    for name in [r["run"] for r in table["runs"]] + [table["shipped"]]:
+        assert not Path(name.split(" (")[0]).is_absolute(), name

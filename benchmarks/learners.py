@@ -2,6 +2,7 @@
 
     python benchmarks/learners.py                       # -> benchmarks/results/learners.md (+ .json)
     python benchmarks/learners.py --steps 200000 --seeds 0 --out /tmp/l.md   # a quick look
+    python benchmarks/learners.py --only today sb3_wide --seeds 0 1 2 --baseline-seeds 0 --out OTHER.md
 
 Each candidate trains PPO told mu on ``GimBallFast-v3`` (the ladder's ``fast_v3_told`` rung, the
 v3 step) for ``--steps`` steps, in a process of its own, ``--workers`` at a time on this
@@ -24,6 +25,13 @@ Candidates (``CANDIDATES``):
   rollout in half the calls of the batched env and of the policy; minibatches of 512 and 5 epochs:
   40 gradient steps per rollout instead of 160), the direction of the cost search's Pareto front
   (16 envs, 5 epochs) with the v3 entry's learning-rate decay kept;
+- ``sb3_wide``: ``sb3`` with the same 4096-step rollout from 64 envs of 64 steps (``WIDE``: a
+  sixteenth of the calls of the batched env, the policy and VecNormalize per sample) and 5 epochs
+  of the same minibatches of 256 (80 gradient steps per rollout instead of 160): where
+  ``benchmarks/results/learners.md``'s profile says the time goes (the rollout's per-call Python
+  and PPO's epochs), keeping the minibatch and the learning rate;
+- ``sb3_wide_small``: ``WIDE`` with ``sb3``'s 10 epochs and policy and value networks of 64 x 64
+  (SB3's default size) instead of 128 x 128;
 - ``sb3_tuned``: the same with the pick of ``python -m agents.tune fast_v3_told --space cost``
   (``benchmarks/results/baselines/tuning/fast_v3_told_cost.yml``), when that search has been run;
 - ``sbx``: SBX (``sbx-rl``, stable-baselines' JAX port) PPO with ``sb3``'s entry (its activation
@@ -64,10 +72,17 @@ ENV_ID = "GimBallFast-v3"
 ENV_KWARGS = {"observe_friction": True}
 HYPERPARAMS = ROOT / "agents" / "hyperparams" / "ppo.yml"
 TUNING = ROOT / "benchmarks" / "results" / "baselines" / "tuning" / "fast_v3_told_cost.yml"
-CANDIDATES = ("today", "sb3", "sb3_lean", "sb3_tuned", "sbx")
+CANDIDATES = ("today", "sb3", "sb3_lean", "sb3_wide", "sb3_wide_small", "sb3_tuned", "sbx")
 # the cost knobs of the ladder's PPO entry before the cost search (agents/hyperparams/ppo.yml at 3541fca)
 BEFORE = {"n_envs": 8, "n_steps": 512, "batch_size": 256, "n_epochs": 10}
 LEAN = {"n_envs": 16, "n_steps": 256, "batch_size": 512, "n_epochs": 5}
+WIDE = {"n_envs": 64, "n_steps": 64}
+SMALL_NET = "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+KNOBS = {
+    "sb3_lean": LEAN,
+    "sb3_wide": {**WIDE, "n_epochs": 5},
+    "sb3_wide_small": {**WIDE, "policy_kwargs": SMALL_NET},
+}
 # the step every task had before issue 37 (and GimBall-v0 and the v0-v2 tasks keep)
 TODAY_STEP = {"timestep": 0.002, "integrator": "RK4", "frame_skip": 25}
 BASELINE = "today"  # every ratio is against its mean wall
@@ -94,7 +109,7 @@ def entry_of(name: str) -> dict | None:
         if not TUNING.is_file():
             return None
         return dict(yaml.safe_load(TUNING.read_text())["best"]["hyperparams"][ENV_ID])
-    return {**load_hyperparams(HYPERPARAMS, ENV_ID), **BEFORE, **(LEAN if name == "sb3_lean" else {})}
+    return {**load_hyperparams(HYPERPARAMS, ENV_ID), **BEFORE, **KNOBS.get(name, {})}
 
 
 def unavailable(name: str) -> str | None:
@@ -295,6 +310,12 @@ def main(argv=None):
     ap = ArgumentParser(prog="python benchmarks/learners.py", description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=1_000_000, help="steps per run (default 1000000)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds per candidate (default 0)")
+    ap.add_argument(
+        "--baseline-seeds",
+        type=int,
+        nargs="+",
+        help=f"training seeds of the baseline ({BASELINE}) when it differs from --seeds",
+    )
     ap.add_argument("--validation-episodes", type=int, default=1, help="validation episodes per protocol cell")
     ap.add_argument("--workers", type=int, default=2, help="runs at once (default 2)")
     ap.add_argument("--only", nargs="+", choices=CANDIDATES, default=list(CANDIDATES), help="these candidates")
@@ -311,13 +332,16 @@ def main(argv=None):
         ):
             if value < 1:
                 raise UsageError(f"{what} must be >= 1, got {value}")
+        for what, seeds in (("--seeds", a.seeds), ("--baseline-seeds", a.baseline_seeds or [])):
+            if any(seed < 0 for seed in seeds):
+                raise UsageError(f"{what} must be >= 0, got {min(seeds)}")
         if a.child is not None:
             return child(a.child, a.steps, a.seeds[0], a.validation_episodes, a.child_out)
         store = a.out.with_suffix(".json")
         results = json.loads(store.read_text()) if store.is_file() else {}
         todo = {}
         for name in a.only:
-            for seed in a.seeds:
+            for seed in a.baseline_seeds if name == BASELINE and a.baseline_seeds else a.seeds:
                 key, cfg = f"{name}_s{seed}", settings(name, a.steps, seed, a.validation_episodes)
                 why = unavailable(name)
                 if why is not None:

@@ -13,7 +13,8 @@
 identifier), ``label`` (its line on the pages), ``env_id`` and ``env_kwargs``, and then either
 a training (``algo``, ``hyperparams``: a zoo-format file relative to the manifest, its entry
 for the env id; ``timesteps``; ``seeds``; optionally ``n_envs``, ``parent``: the baseline whose
-run of the same seed it warm-starts from, ``eval_freq``, ``checkpoint_freq``), or a
+run of the same seed it warm-starts from, ``eval_freq``, ``eval_episodes``, ``eval_set``: ``fixed`` for
+the same episodes at every evaluation, ``checkpoint_freq``), or a
 ``controller`` (``model-based``: the oracle; evaluated, never trained), or ``records``: protocol
 records kept from runs this manifest cannot rebuild (their folders are gone), shown as such.
 ``protocol_episodes`` (default 5) sets the test set. Top-level keys: ``results`` (where the

@@ -102,9 +102,15 @@ class RolloutMetrics(BaseCallback):
 class GimBallEval(EvalCallback):
     """EvalCallback that also logs ``gimball/eval/*`` and prints one line of them per evaluation,
     and writes ``<log_dir>/evaluations.npz`` atomically (SB3 writes it in place: a kill in the
-    middle of ``np.savez`` would leave a broken learning curve)."""
+    middle of ``np.savez`` would leave a broken learning curve).
 
-    def __init__(self, eval_env, log_dir: Path, **kwargs):
+    ``fixed_seed``: every evaluation first seeds the eval envs with it (env i: ``fixed_seed + i``
+    at the reset that starts the evaluation, SB3's ``VecEnv.seed``), so each plays the same
+    episodes; with ``n_eval_episodes`` a multiple of the envs, each env plays its own seeds'
+    episodes. None: each evaluation goes on with the envs' random stream (SB3's behaviour)."""
+
+    def __init__(self, eval_env, log_dir: Path, fixed_seed: int | None = None, **kwargs):
+        self._fixed_seed = fixed_seed
         self._final = Path(log_dir) / "evaluations.npz"
         self._pending = Path(log_dir) / ".pending"
         super().__init__(eval_env, log_path=str(self._pending), **kwargs)
@@ -118,6 +124,8 @@ class GimBallEval(EvalCallback):
         evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
         if evaluating:
             self.stats.clear()
+            if self._fixed_seed is not None:
+                self.eval_env.seed(self._fixed_seed)
         keep_going = super()._on_step()
         if evaluating:
             eps = self.stats.finished

@@ -66,6 +66,7 @@ from agents.training import (
     ALGOS,
     DEFAULT_HYPERPARAMS,  # noqa: F401
     ENV_ID,
+    EVAL_SETS,
     HYPERPARAMS_DIR,  # noqa: F401
     VEC_ENVS,
     Plan,  # noqa: F401
@@ -161,6 +162,13 @@ def _run_folder_arguments(ap) -> None:
     )
     ap.add_argument("--eval-freq", type=int, default=25_000, help="evaluate every N total steps (0: never)")
     ap.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
+    ap.add_argument(
+        "--eval-set",
+        choices=EVAL_SETS,
+        default="draw",
+        help="draw: each evaluation draws new episodes (the zoo's EvalCallback); fixed: every evaluation "
+        "plays the same episodes (agents.seeds.EVAL_SET_SEED on), so the best model is picked on one set",
+    )
     ap.add_argument("--checkpoint-freq", type=int, default=100_000, help="checkpoint every N total steps (0: never)")
     ap.add_argument("--device", default="cpu", help="torch device")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")

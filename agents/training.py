@@ -30,7 +30,7 @@ from pathlib import Path
 import yaml
 
 from agents.cli import UsageError, check_env_id, check_kwargs, make_env
-from agents.seeds import EVAL_SEED_OFFSET, TRAIN_SEED_LIMIT, VALIDATION_SEED
+from agents.seeds import EVAL_SEED_OFFSET, EVAL_SET_SEED, TRAIN_SEED_LIMIT, VALIDATION_SEED
 from agents.runs import (
     repo_relative,
     ALGOS,
@@ -54,6 +54,10 @@ REPO = Path(__file__).resolve().parent.parent  # the repository: run configs nam
 DEFAULT_HYPERPARAMS = HYPERPARAMS_DIR / "ppo.yml"  # --algo ppo; --algo A reads HYPERPARAMS_DIR / f"{A}.yml"
 ENV_ID = "GimBall-v0"
 VEC_ENVS = ("batch", "dummy", "subproc")
+# what each evaluation during training plays: "draw", new episodes each time (the zoo's
+# EvalCallback: the eval envs' random stream goes on); "fixed", the same episodes every time,
+# seeds EVAL_SET_SEED + i (agents.seeds), the same for every run of a task
+EVAL_SETS = ("draw", "fixed")
 ZOO_KEYS = (
     "n_envs",
     "n_timesteps",
@@ -346,6 +350,7 @@ class TrainRequest:
     override: bool = False
     eval_freq: int = 25_000
     eval_episodes: int = 5
+    eval_set: str = "draw"
     checkpoint_freq: int = 100_000
     device: str = "cpu"
     no_progress: bool = False
@@ -407,10 +412,16 @@ def plan_run(args: TrainRequest) -> Plan:
     obs_space, act_space = _env_spaces(env_id, env_kwargs)
     if resume is not None:
         seed = _check_resume_model(args, resume, hp, obs_space, act_space, seed)
-    if seed + EVAL_SEED_OFFSET + hp.n_envs > VALIDATION_SEED:  # (a resumed run's seed grows with its steps)
+    top = seed + EVAL_SEED_OFFSET + max(hp.n_envs, args.eval_episodes)  # (a resumed run's seed grows with its steps)
+    if top > EVAL_SET_SEED:
         raise UsageError(
-            f"--seed: this run would seed its envs up to {seed + EVAL_SEED_OFFSET + hp.n_envs}, into the "
-            f"validation seeds from {VALIDATION_SEED} (agents/seeds.py): pass a smaller --seed"
+            f"--seed: this run would seed its envs up to {top}, into the fixed evaluation set's seeds from "
+            f"{EVAL_SET_SEED} and the validation seeds above them (agents/seeds.py): pass a smaller --seed"
+        )
+    if args.eval_set == "fixed" and EVAL_SET_SEED + args.eval_episodes > VALIDATION_SEED:
+        raise UsageError(
+            f"--eval-episodes: a fixed set of {args.eval_episodes} episodes would reach the validation seeds from "
+            f"{VALIDATION_SEED} (agents/seeds.py)"
         )
     init = None
     if args.trained_agent is not None:
@@ -426,6 +437,8 @@ def _check_flags(args: TrainRequest) -> None:
     for name in ("eval_freq", "eval_episodes", "checkpoint_freq"):
         if getattr(args, name) < 0 or (name == "eval_episodes" and args.eval_episodes < 1):
             raise UsageError(f"--{name.replace('_', '-')} must be >= {1 if name == 'eval_episodes' else 0}")
+    if args.eval_set not in EVAL_SETS:
+        raise UsageError(f"--eval-set must be one of {', '.join(EVAL_SETS)}, got {args.eval_set!r}")
     if args.seed is not None and not 0 <= args.seed < TRAIN_SEED_LIMIT:
         raise UsageError(
             f"--seed must be in [0, {TRAIN_SEED_LIMIT}): seeds from 10^9 are the held-out test set's "
@@ -806,6 +819,7 @@ def write_run_config(plan: Plan, model, envs: RunEnvs, run: Path, start_steps: i
         "total_timesteps": hp.total,
         "seed": plan.seed,
         "vec_env": plan.vec_env,
+        "evaluation": {"freq": args.eval_freq, "episodes": args.eval_episodes, "set": args.eval_set},
         "resumed_from": repo_relative(plan.resume.model) if plan.resume else None,
         "resumed_at_timesteps": start_steps if plan.resume else None,
         # (unknown, None, where it continues a run that did not record them)
@@ -874,6 +888,7 @@ def make_callbacks(plan: Plan, envs: RunEnvs, run: Path) -> list:
                 best_model_save_path=None,
                 eval_freq=max(args.eval_freq // hp.n_envs, 1),
                 n_eval_episodes=args.eval_episodes,
+                fixed_seed=EVAL_SET_SEED if args.eval_set == "fixed" else None,
                 deterministic=True,
                 callback_on_new_best=SaveBest(),
                 verbose=1,

@@ -462,6 +462,7 @@ def test_the_committed_pages_are_the_reports_render():
         ({"controller": "model-based"}, "give one of"),
         ({"protocol_robots": ["perturbed"]}, "protocol_robots must be"),
         ({"protocol_robots": ["nominal", "hardest"]}, "protocol_robots must be"),
+        ({"eval_set": "random"}, "eval_set must be one of draw, fixed"),
     ],
 )
 def test_every_manifest_mistake_is_refused_naming_its_entry_before_anything_runs(tmp_path, change, words):
@@ -517,6 +518,8 @@ def test_the_hash_covers_the_whole_configuration(tmp_path):
         ({"label": "another label"}, set()),
         ({"protocol_episodes": 2}, {"small/s0", "small/s1"}),
         ({"protocol_robots": ["nominal", "perturbed"]}, {"small/s0", "small/s1"}),
+        ({"eval_set": "fixed"}, {"small/s0", "small/s1", "warm/s0", "warm/s1"}),
+        ({"eval_set": "draw"}, set()),  # (the default: the records from before the key keep their hashes)
     ):
         entries = json.loads(json.dumps(TINY))
         entries["baselines"][0].update(change)
@@ -1108,3 +1111,27 @@ def test_a_run_folder_behind_a_link_is_written_by_its_path_in_the_checkout(tmp_p
     assert repo_relative(model) == "runs/baselines/x/s0-abc/GimBall-v0.zip"
     record = results_record([str(model)], "GimBall-v0", {}, 1, {"tight": [10**9]}, [])
     assert record["runs"][0]["policy"] == "runs/baselines/x/s0-abc/GimBall-v0.zip"
+
+
+def test_a_manifests_eval_set_reaches_the_training_it_plans(tmp_path, monkeypatch):
+    """eval_set: fixed is in the run's hash, so the training must be asked for it too (a
+    scheduler that dropped it would train the zoo's draw under the fixed set's record)."""
+    from agents import training
+
+    entries = json.loads(json.dumps(TINY))
+    entries["baselines"][0]["eval_set"] = "fixed"
+    m = pmanifest.load_manifest(_manifest(tmp_path, entries))
+    asked = []
+
+    def fake_run(request):
+        asked.append(request)
+        raise KeyboardInterrupt  # (stop there: nothing is trained)
+
+    monkeypatch.setattr(training, "run", fake_run)
+    for name, want in (("small", "fixed"), ("warm", "draw")):
+        job = next(j for j in pjobs.jobs_of(m) if j.baseline.name == name and j.seed == 0)
+        if job.parent is not None:
+            monkeypatch.setattr(pscheduler, "_parent_folder", lambda job, m: tmp_path)
+        with pytest.raises(KeyboardInterrupt):
+            pscheduler._train(job, m, 1)
+        assert asked[-1].eval_set == want, name

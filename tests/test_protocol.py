@@ -75,7 +75,7 @@ def test_the_test_set_is_fixed_bucketed_and_disjoint_from_training():
     from agents import seeds as sd
 
     assert (pr.TEST_SEED, pr.VALIDATION_SEED) == (sd.TEST_SEED, sd.VALIDATION_SEED)
-    assert sd.TRAIN_SEED_LIMIT + sd.EVAL_SEED_OFFSET < sd.VALIDATION_SEED
+    assert sd.TRAIN_SEED_LIMIT + sd.EVAL_SEED_OFFSET < sd.EVAL_SET_SEED < sd.VALIDATION_SEED
     for name, (lo, hi) in pr.CURVATURE_BUCKETS.items():
         for seed in val[name]:
             env.reset(seed=seed)

@@ -1046,3 +1046,60 @@ def test_an_interrupted_ship_leaves_a_folder_every_loader_refuses(tmp_path, hp, 
     monkeypatch.setattr(ship, "atomic_write", real)
     ship.main([str(run), str(dest), "--overwrite"])
     assert ev.SB3Policy(dest).stats == dest / "ppo/GimBall-v0/vecnormalize.pkl"
+
+
+def _returns_by_hand(model_zip: Path, seeds, env_kwargs: dict) -> list[float]:
+    """Each seed's episode of a model without normalisation, played one env at a time through
+    gym.make (not the batch the evaluation steps): its undiscounted return."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    model = PPO.load(str(model_zip), device="cpu")
+    out = []
+    for seed in seeds:
+        env = gym.make("GimBall-v0", **env_kwargs)
+        obs, _ = env.reset(seed=int(seed))
+        total, done = 0.0, False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, r, terminated, truncated, _ = env.step(action)
+            total, done = total + float(r), terminated or truncated
+        out.append(total)
+        env.close()
+    return out
+
+
+@pytest.mark.parametrize("eval_set", ["fixed", "draw"])
+def test_a_fixed_evaluation_set_plays_the_same_episodes_at_every_evaluation(tmp_path, eval_set):
+    """--eval-set fixed: every evaluation plays seeds EVAL_SET_SEED + i. With a learning rate of
+    0 and no normalisation the policy never changes, so its evaluations must agree to the bit,
+    and each episode must be the one its seed gives played by hand (another code path: one
+    gym.make env, float32 returns summed in float64 against VecMonitor's float32 sum, hence
+    rtol 1e-5). "draw" (the zoo's behaviour) must not: its evaluations go on drawing paths."""
+    from agents.seeds import EVAL_SET_SEED
+
+    hp = tmp_path / "hp.yml"
+    frozen = {**SMALL["GimBall-v0"], "normalize": False, "learning_rate": 0.0}
+    hp.write_text(yaml.safe_dump({"GimBall-v0": frozen}))
+    kwargs = {"max_episode_steps": 30, "max_path_error": 1000.0}
+    run = train.main(
+        ["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--timesteps", "768", "--eval-freq", "256"]
+        + ["--eval-episodes", "3", "--eval-set", eval_set, "--checkpoint-freq", "0", "--no-progress"]
+        + ["--env-kwargs", *(f"{k}={v!r}" for k, v in kwargs.items())]
+    )
+    results = np.load(run / "eval" / "evaluations.npz")["results"]
+    assert results.shape == (3, 3)
+    by_hand = _returns_by_hand(run / "GimBall-v0.zip", range(EVAL_SET_SEED, EVAL_SET_SEED + 3), kwargs)
+    if eval_set == "fixed":
+        assert (results == results[0]).all(), results
+        np.testing.assert_allclose(results[0], by_hand, rtol=1e-5)
+        assert yaml.safe_load((run / "config.yml").read_text())["evaluation"]["set"] == "fixed"
+        assert "--eval-set fixed" in yaml.safe_load((run / "config.yml").read_text())["command"]
+    else:
+        assert not (results == results[0]).all(), results
+        assert not np.allclose(results[0], by_hand, rtol=1e-5)
+
+
+def test_an_unknown_eval_set_is_refused(tmp_path, hp, _usage_error):
+    _usage_error(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--eval-set", "random"])
+    assert _runs(tmp_path) == []

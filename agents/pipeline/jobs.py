@@ -46,6 +46,8 @@ class Job:
             "eval_episodes": b.eval_episodes,
             "checkpoint_freq": b.checkpoint_freq,
             "parent": self.parent.train_hash if self.parent else None,
+            # (the runs from before the fixed set, each evaluation's own draw, keep their hashes)
+            **({"eval_set": b.eval_set} if b.eval_set != "draw" else {}),
         }
 
     @property

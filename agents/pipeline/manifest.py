@@ -28,6 +28,7 @@ TRAINING_KEYS = (
     "parent",
     "eval_freq",
     "eval_episodes",
+    "eval_set",
     "checkpoint_freq",
 )
 
@@ -68,6 +69,7 @@ class Baseline:
     parent: str | None = None
     eval_freq: int = 25_000
     eval_episodes: int = 5
+    eval_set: str = "draw"  # agents.training.EVAL_SETS: what each evaluation during training plays
     checkpoint_freq: int = 100_000
 
     @property
@@ -252,6 +254,13 @@ def _training(entry: dict, name: str, at: str, base: Path, kw: dict) -> Baseline
         numbers[key] = value
     if "timesteps" not in numbers:
         raise UsageError(f"{at}: no timesteps (nor n_timesteps in {hp})")
+    from agents.training import EVAL_SETS
+
+    eval_set = entry.get("eval_set", "draw")
+    if eval_set not in EVAL_SETS:
+        raise UsageError(f"{at}: eval_set must be one of {', '.join(EVAL_SETS)}, got {eval_set!r}")
+    if eval_set != "draw":
+        numbers["eval_set"] = eval_set
     return Baseline(
         name,
         algo=algo,

@@ -121,6 +121,7 @@ def _train(job: Job, m: Manifest, nthread: int, resumed: dict | None = None) -> 
         no_progress=True,
         eval_freq=b.eval_freq,
         eval_episodes=b.eval_episodes,
+        eval_set=b.eval_set,
         checkpoint_freq=b.checkpoint_freq,
     )
     if resumable:

@@ -365,8 +365,8 @@ class TrainRequest:
                 continue
             if isinstance(value, bool):
                 out.append(flag)
-            elif f.name == "env_kwargs":
-                out += [flag, *(f"{k}={v!r}" for k, v in value.items())]  # (Python literals: parse_kv)
+            elif f.name == "env_kwargs":  # (none given: no flag, not a bare --env-kwargs)
+                out += [flag, *(f"{k}={v!r}" for k, v in value.items())] if value else []  # (literals: parse_kv)
             elif isinstance(value, Path):
                 out += [flag, repo_relative(value)]
             else:

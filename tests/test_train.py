@@ -1103,3 +1103,24 @@ def test_a_fixed_evaluation_set_plays_the_same_episodes_at_every_evaluation(tmp_
 def test_an_unknown_eval_set_is_refused(tmp_path, hp, _usage_error):
     _usage_error(["--hyperparams", str(hp), "--log-dir", str(tmp_path), "--eval-set", "random"])
     assert _runs(tmp_path) == []
+
+
+def test_the_recorded_command_asks_for_the_same_run():
+    """TrainRequest.as_command (the command a pipeline run's config.yml records): parsed back by
+    train.py's own parser it gives the same request; no env kwargs give no bare --env-kwargs."""
+    import shlex
+
+    from agents.train_cli import build_parser, request_from_args
+    from agents.training import TrainRequest
+
+    for req in (
+        TrainRequest(env_id="GimBallFast-v3", env_kwargs={}, timesteps=1000, seed=2, eval_set="fixed"),
+        TrainRequest(env_id="GimBallIce-v3", env_kwargs={"observe_friction": True, "friction": 0.2}, nthread=1),
+    ):
+        line = req.as_command()
+        argv = shlex.split(line)[2:]
+        assert not line.split("--env-kwargs")[-1].startswith(" --"), line
+        again = request_from_args(build_parser().parse_args(argv), argv)
+        assert {k: v for k, v in vars(again).items() if k != "command"} == {
+            k: v for k, v in vars(req).items() if k != "command"
+        } | {"env_kwargs": req.env_kwargs or None}, line

@@ -293,7 +293,9 @@ def render(results: dict, args) -> str:
             None,
         )
         if not rows:
-            why = why or unavailable(name) or "not run"
+            why = why or unavailable(name)
+            if why is None:  # (a candidate this table's command did not ask for)
+                continue
             lines.append(f"| {name} | {step} | – | – | – | – | – | {why} | – |")
             continue
         mean = lambda k: sum(r[k] for r in rows) / len(rows)  # noqa: E731

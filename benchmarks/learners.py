@@ -7,7 +7,9 @@
 Each candidate trains PPO told mu on ``GimBallFast-v3`` (the ladder's ``fast_v3_told`` rung, the
 v3 step) for ``--steps`` steps, in a process of its own, ``--workers`` at a time on this
 machine's cores (2 at a time here, so each number is measured beside another candidate's run, as
-the pipeline runs the ladder). It records the run's wall time (its ``learn``), the process's CPU
+the pipeline runs the ladder), each run's physics on cores // workers threads as the pipeline gives
+them (the rows stored before this took one thread per core each: two runs' four threads on two
+cores, their settings say ``nthread`` 0). It records the run's wall time (its ``learn``), the process's CPU
 seconds over the same span (``os.times``: every thread, user and system), and the model's
 validation success and return (``agents.protocol.validation_scores``: the test protocol's cells
 on the validation seeds, never the test set).
@@ -149,7 +151,7 @@ class SBXPolicy:
         return self.model.predict(obs, deterministic=True)[0], None
 
 
-def _train_sb3(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Path):
+def _train_sb3(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Path, nthread: int):
     from agents import training
     from agents.evaluate import SB3Policy
 
@@ -164,6 +166,7 @@ def _train_sb3(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Pat
         hyperparams=hp,
         log_dir=folder / "runs",
         no_progress=True,
+        nthread=nthread,
         eval_freq=0,
         checkpoint_freq=0,
     )
@@ -173,7 +176,7 @@ def _train_sb3(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Pat
     return SB3Policy(run / f"{ENV_ID}.zip"), wall, (c1.user - c0.user) + (c1.system - c0.system)
 
 
-def _train_sbx(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Path):
+def _train_sbx(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Path, nthread: int):
     import flax.linen as fnn
     import torch
     from sbx import PPO
@@ -188,7 +191,7 @@ def _train_sbx(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Pat
     if act is not None:  # torch's module class -> flax's function of the same name
         policy_kwargs["activation_fn"] = getattr(fnn, act.__name__.lower())
     t0, c0 = time.perf_counter(), os.times()  # (the same span as sb3's training.run: envs, model, learn, save)
-    venv = VecNormalize(make_batch_env(ENV_ID, env_kwargs, hp.n_envs, seed, 0), **(hp.norm_kwargs or {}))
+    venv = VecNormalize(make_batch_env(ENV_ID, env_kwargs, hp.n_envs, seed, nthread), **(hp.norm_kwargs or {}))
     torch.set_num_threads(1)
     model = PPO(hp.policy, venv, seed=seed, verbose=0, policy_kwargs=policy_kwargs, **kwargs)
     model.learn(steps)
@@ -200,7 +203,7 @@ def _train_sbx(entry: dict, env_kwargs: dict, steps: int, seed: int, folder: Pat
     return SBXPolicy(model, stats), wall, (c1.user - c0.user) + (c1.system - c0.system)
 
 
-def child(name: str, steps: int, seed: int, episodes: int, out: Path) -> None:
+def child(name: str, steps: int, seed: int, episodes: int, out: Path, nthread: int) -> None:
     """Train and score one candidate; its result to ``out`` (JSON, written then renamed)."""
     from agents.protocol import validation_scores
     from gimball_env.cli import die_with_parent
@@ -209,12 +212,12 @@ def child(name: str, steps: int, seed: int, episodes: int, out: Path) -> None:
     entry = entry_of(name)
     with tempfile.TemporaryDirectory() as tmp:
         train = _train_sbx if name == "sbx" else _train_sb3
-        policy, wall, cpu = train(entry, env_kwargs_of(name), steps, seed, Path(tmp))
+        policy, wall, cpu = train(entry, env_kwargs_of(name), steps, seed, Path(tmp), nthread)
         score = validation_scores(policy, ENV_ID, env_kwargs_of(name), episodes)
     atomic_write_text(out, json.dumps({"wall_s": wall, "cpu_s": cpu, **score}))
 
 
-def settings(name: str, steps: int, seed: int, episodes: int) -> dict:
+def settings(name: str, steps: int, seed: int, episodes: int, nthread: int) -> dict:
     return {
         "candidate": name,
         "steps": steps,
@@ -222,6 +225,7 @@ def settings(name: str, steps: int, seed: int, episodes: int) -> dict:
         "validation_episodes": episodes,
         "entry": entry_of(name),
         "env_kwargs": env_kwargs_of(name),
+        "nthread": nthread,
     }
 
 
@@ -238,6 +242,8 @@ def run_one(key: str, cfg: dict, folder: Path) -> dict:
         str(cfg["seed"]),
         "--validation-episodes",
         str(cfg["validation_episodes"]),
+        "--nthread",
+        str(cfg["nthread"]),
         "--child-out",
         str(out),
     ]
@@ -257,11 +263,11 @@ def render(results: dict, args) -> str:
         f"what each candidate is); {os.cpu_count()} cores, {args.workers} runs at a time (the last run of a command "
         "runs alone once the others have ended, so its wall is the lower). *wall*: the run's (its envs, model, learn "
         "and save); *CPU*: the process's CPU seconds over the same span (every thread); *success*: validation "
-        "success over the protocol's cells (EPISODES validation episodes each), mean over seeds. Steps "
-        "and validation episodes per row: "
+        "success over the protocol's cells (EPISODES validation episodes each), mean over seeds. Steps, "
+        "validation episodes and the physics' threads per run (0: one per core, each run's) per row: "
         + ", ".join(
             f"{r['settings']['candidate']} s{r['settings']['seed']} {r['settings']['steps']} / "
-            f"{r['settings']['validation_episodes']}"
+            f"{r['settings']['validation_episodes']} / {r['settings'].get('nthread', 0)}"
             for r in sorted(
                 results.values(), key=lambda r: (r.get("candidate", ""), r.get("settings", {}).get("seed", 0))
             )
@@ -324,6 +330,7 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=OUT, help=f"the report (default {OUT.relative_to(ROOT)})")
     ap.add_argument("--child", choices=CANDIDATES, help=argparse_hidden())
     ap.add_argument("--child-out", type=Path, help=argparse_hidden())
+    ap.add_argument("--nthread", type=int, default=0, help=argparse_hidden())
     a = ap.parse_args(argv)
 
     def go(_):
@@ -338,13 +345,14 @@ def main(argv=None):
             if any(seed < 0 for seed in seeds):
                 raise UsageError(f"{what} must be >= 0, got {min(seeds)}")
         if a.child is not None:
-            return child(a.child, a.steps, a.seeds[0], a.validation_episodes, a.child_out)
+            return child(a.child, a.steps, a.seeds[0], a.validation_episodes, a.child_out, a.nthread)
         store = a.out.with_suffix(".json")
         results = json.loads(store.read_text()) if store.is_file() else {}
         todo = {}
+        nthread = max((os.cpu_count() or 1) // a.workers, 1)  # (the pipeline's: cores // workers each)
         for name in a.only:
             for seed in a.baseline_seeds if name == BASELINE and a.baseline_seeds else a.seeds:
-                key, cfg = f"{name}_s{seed}", settings(name, a.steps, seed, a.validation_episodes)
+                key, cfg = f"{name}_s{seed}", settings(name, a.steps, seed, a.validation_episodes, nthread)
                 why = unavailable(name)
                 if why is not None:
                     results[key] = {**cfg, "unavailable": why}

@@ -188,11 +188,17 @@ def test_the_learner_cost_table_in_training_md_is_the_stored_benchmark():
     spec = importlib.util.spec_from_file_location("learners", ROOT / "benchmarks" / "learners.py")
     learners = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(learners)
-    stored = (ROOT / "benchmarks/results/learners.md").read_text()
-    results = json.loads((ROOT / "benchmarks/results/learners.json").read_text())
-    rendered = learners.render(results, SimpleNamespace(workers=2))
     table = lambda text: [r for r in text.splitlines() if r.startswith("|")]  # noqa: E731
-    assert table(rendered) == table(stored)
     text = (ROOT / "docs/training.md").read_text()
-    quoted = text[text.index("<!-- learners:") : text.index("<!-- learners end -->")]
-    assert table(quoted) == table(stored)
+    quotes = text.split("<!-- learners: ")[1:]
+    assert [q.split(" -->")[0] for q in quotes] == [
+        "benchmarks/results/learners.md",
+        "benchmarks/results/learners_wide.md",
+    ]
+    for quote in quotes:
+        md = ROOT / quote.split(" -->")[0]
+        stored = md.read_text()
+        results = json.loads(md.with_suffix(".json").read_text())
+        rendered = learners.render(results, SimpleNamespace(workers=2))
+        assert table(rendered) == table(stored), md
+        assert table(quote[: quote.index("<!-- learners end -->")]) == table(stored), md

@@ -51,7 +51,9 @@ def runs(version: str) -> list[dict]:
                 "rung": folder.parent.name,
                 "run": folder.name,
                 "task": folder.parent.name.split("_")[0],
-                "success": float(success),
+                # (rounded: a share of whole episodes, whose float sums over cells differ in the last
+                # bit, 0.5333...32 against ...34, and a rank would break the tie they are)
+                "success": round(float(success), 12),
                 "reach": float(reach),
                 "test_return": float(test_return),
                 "best_eval": best,

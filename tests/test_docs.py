@@ -202,3 +202,25 @@ def test_the_learner_cost_table_in_training_md_is_the_stored_benchmark():
         rendered = learners.render(results, SimpleNamespace(workers=2))
         assert table(rendered) == table(stored), md
         assert table(quote[: quote.index("<!-- learners end -->")]) == table(stored), md
+
+
+def test_the_eval_set_pilot_quoted_in_training_md_is_its_stored_output():
+    """docs/training.md quotes benchmarks/results/eval_set_size.md's rho lines, task by task, and
+    those are what benchmarks/eval_set_size.py renders from its stored returns and the records."""
+    import importlib.util
+    import json
+
+    spec = importlib.util.spec_from_file_location("eval_set_size", ROOT / "benchmarks" / "eval_set_size.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    stored = (ROOT / "benchmarks/results/eval_set_size.md").read_text()
+    results = json.loads((ROOT / "benchmarks/results/eval_set_size.json").read_text())
+    assert mod.render(results, 60) == stored
+    for task, rows in results.items():  # the successes are the records' (not typed in)
+        assert [r["success"] for r in rows] == [s for _, _, s in mod.policies(task)], task
+    rho = [
+        line.removeprefix("Spearman's ρ: ").rstrip(".") for line in stored.splitlines() if line.startswith("Spearman")
+    ]
+    text = (ROOT / "docs/training.md").read_text()
+    quoted = text[text.index("<!-- eval_set_size -->") + 22 : text.index("<!-- /eval_set_size -->")]
+    assert quoted == f"{rho[0]} on GimBallFast-v3 and {rho[1]} on GimBallIce-v3"

@@ -24,7 +24,7 @@ written to a temporary file and renamed into place, so a kill at any instant
 leaves the previous file or the new one, never a broken one.
 
 Resuming: ``--resume RUN_OR_MODEL`` continues the same run in a new run folder.
-The env id, env kwargs, number of envs, hyperparameters and normalisation come
+The env id, env kwargs, number of envs, hyperparameters, normalisation and evaluation set come
 from the run's ``config.yml`` (and the model file); a command-line value that
 conflicts with the run's is refused, naming both, unless ``--override`` is
 given (then the new config records it). ``--timesteps`` is the run's *total*
@@ -165,9 +165,10 @@ def _run_folder_arguments(ap) -> None:
     ap.add_argument(
         "--eval-set",
         choices=EVAL_SETS,
-        default="draw",
-        help="draw: each evaluation draws new episodes (the zoo's EvalCallback); fixed: every evaluation "
-        "plays the same episodes (agents.seeds.EVAL_SET_SEED on), so the best model is picked on one set",
+        default=None,
+        help="draw (the default): each evaluation draws new episodes (the zoo's EvalCallback); fixed: every "
+        "evaluation plays the same episodes (agents.seeds.EVAL_SET_SEED on), so the best model is picked on one "
+        "set. On --resume: the run's own",
     )
     ap.add_argument("--checkpoint-freq", type=int, default=100_000, help="checkpoint every N total steps (0: never)")
     ap.add_argument("--device", default="cpu", help="torch device")

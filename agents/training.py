@@ -350,7 +350,7 @@ class TrainRequest:
     override: bool = False
     eval_freq: int = 25_000
     eval_episodes: int = 5
-    eval_set: str = "draw"
+    eval_set: str | None = None  # None: "draw" for a new run, the run's own on --resume
     checkpoint_freq: int = 100_000
     device: str = "cpu"
     no_progress: bool = False
@@ -390,6 +390,7 @@ class Plan:
     algo: str = "ppo"
     init: WarmStart | None = None  # --trained-agent
     request: TrainRequest = field(default_factory=TrainRequest)
+    eval_set: str = "draw"  # what its evaluations play (EVAL_SETS): the request's, or the resumed run's
 
 
 def _is_gimball(env_id: str) -> bool:
@@ -418,7 +419,8 @@ def plan_run(args: TrainRequest) -> Plan:
             f"--seed: this run would seed its envs up to {top}, into the fixed evaluation set's seeds from "
             f"{EVAL_SET_SEED} and the validation seeds above them (agents/seeds.py): pass a smaller --seed"
         )
-    if args.eval_set == "fixed" and EVAL_SET_SEED + args.eval_episodes > VALIDATION_SEED:
+    eval_set = _eval_set(args, resume, overrides)
+    if eval_set == "fixed" and EVAL_SET_SEED + args.eval_episodes > VALIDATION_SEED:
         raise UsageError(
             f"--eval-episodes: a fixed set of {args.eval_episodes} episodes would reach the validation seeds from "
             f"{VALIDATION_SEED} (agents/seeds.py)"
@@ -429,7 +431,27 @@ def plan_run(args: TrainRequest) -> Plan:
     vec_env = _vec_env_kind(args, env_id)
     if vec_env == "batch" and "autoreset" in env_kwargs:
         raise UsageError("--env-kwargs autoreset: a gym.make wrapper; the batched env resets as SB3's VecEnvs do")
-    return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source, vec_env, algo, init, args)
+    return Plan(env_id, env_kwargs, hp, seed, resume, overrides, hp_source, vec_env, algo, init, args, eval_set)
+
+
+def _eval_set(args: TrainRequest, resume: ResumeSource | None, overrides: dict) -> str:
+    """The run's evaluation set: the command line's (default "draw"); on --resume the run's own
+    (its config.yml; "draw" for runs from before it was recorded), as its env kwargs are: a
+    resumed run whose best model was picked on a fixed set keeps picking on it, and another
+    set on the command line is refused unless --override (then recorded in ``overrides``)."""
+    if resume is None:
+        return args.eval_set or "draw"
+    run_set = (resume.config.get("evaluation") or {}).get("set") or "draw"
+    if args.eval_set is None or args.eval_set == run_set:
+        return run_set
+    if not args.override:
+        raise UsageError(
+            f"--resume: --eval-set {args.eval_set} conflicts with the run's evaluation set {run_set!r} "
+            f"({resume.config_path}): its best model so far was picked on that set. Drop --eval-set to "
+            "continue the run as it was, or add --override to change it"
+        )
+    overrides["eval_set"] = {"run": run_set, "now": args.eval_set}
+    return args.eval_set
 
 
 def _check_flags(args: TrainRequest) -> None:
@@ -437,7 +459,7 @@ def _check_flags(args: TrainRequest) -> None:
     for name in ("eval_freq", "eval_episodes", "checkpoint_freq"):
         if getattr(args, name) < 0 or (name == "eval_episodes" and args.eval_episodes < 1):
             raise UsageError(f"--{name.replace('_', '-')} must be >= {1 if name == 'eval_episodes' else 0}")
-    if args.eval_set not in EVAL_SETS:
+    if args.eval_set is not None and args.eval_set not in EVAL_SETS:
         raise UsageError(f"--eval-set must be one of {', '.join(EVAL_SETS)}, got {args.eval_set!r}")
     if args.seed is not None and not 0 <= args.seed < TRAIN_SEED_LIMIT:
         raise UsageError(
@@ -819,7 +841,7 @@ def write_run_config(plan: Plan, model, envs: RunEnvs, run: Path, start_steps: i
         "total_timesteps": hp.total,
         "seed": plan.seed,
         "vec_env": plan.vec_env,
-        "evaluation": {"freq": args.eval_freq, "episodes": args.eval_episodes, "set": args.eval_set},
+        "evaluation": {"freq": args.eval_freq, "episodes": args.eval_episodes, "set": plan.eval_set},
         "resumed_from": repo_relative(plan.resume.model) if plan.resume else None,
         "resumed_at_timesteps": start_steps if plan.resume else None,
         # (unknown, None, where it continues a run that did not record them)
@@ -888,7 +910,7 @@ def make_callbacks(plan: Plan, envs: RunEnvs, run: Path) -> list:
                 best_model_save_path=None,
                 eval_freq=max(args.eval_freq // hp.n_envs, 1),
                 n_eval_episodes=args.eval_episodes,
-                fixed_seed=EVAL_SET_SEED if args.eval_set == "fixed" else None,
+                fixed_seed=EVAL_SET_SEED if plan.eval_set == "fixed" else None,
                 deterministic=True,
                 callback_on_new_best=SaveBest(),
                 verbose=1,

@@ -559,7 +559,7 @@ def test_a_run_is_named_relative_to_the_repository_also_behind_a_linked_runs_fol
     """agents.ship names the competing runs in a committed selection.yml relative to the
     repository. The manifest resolves its ``runs`` folder, and where that is a link to another
     disk the resolved path is not under the checkout: it must still be named ``runs/...``, not the
-    machine's folder (ppo_fast_v3_lstm's table once named /work/train/runs/...)."""
+    machine's folder (ppo_fast_v3_lstm's table once named the other disk's absolute path)."""
     from agents.ship import repo_relative
 
     repo, disk = tmp_path / "repo", tmp_path / "disk"

@@ -1124,3 +1124,40 @@ def test_the_recorded_command_asks_for_the_same_run():
         assert {k: v for k, v in vars(again).items() if k != "command"} == {
             k: v for k, v in vars(req).items() if k != "command"
         } | {"env_kwargs": req.env_kwargs or None}, line
+
+
+def test_a_resumed_run_keeps_its_evaluation_set(tmp_path, hp, _usage_error):
+    """--resume continues on the run's own --eval-set (its best model so far was picked on it),
+    as it continues on its env kwargs: another set is refused, naming both, unless --override,
+    which records it."""
+    log = tmp_path / "runs"
+    short = ["--checkpoint-freq", "0", "--no-progress", "--eval-freq", "0"]
+    run = train.main(
+        ["--hyperparams", str(hp), "--log-dir", str(log), "--timesteps", "256", "--eval-set", "fixed", *short]
+    )
+    evaluation = lambda r: yaml.safe_load((r / "config.yml").read_text())["evaluation"]  # noqa: E731
+    assert evaluation(run)["set"] == "fixed"
+    again = train.main(["--log-dir", str(log), "--resume", str(run), "--timesteps", "512", *short])
+    assert evaluation(again)["set"] == "fixed"
+    before = _runs(log)
+    err = _usage_error(
+        ["--log-dir", str(log), "--resume", str(again), "--timesteps", "768", "--eval-set", "draw", *short]
+    )
+    assert "--eval-set draw conflicts with the run's evaluation set 'fixed'" in err, err
+    assert _runs(log) == before
+    other = train.main(
+        [
+            "--log-dir",
+            str(log),
+            "--resume",
+            str(again),
+            "--timesteps",
+            "768",
+            "--eval-set",
+            "draw",
+            "--override",
+            *short,
+        ]
+    )
+    cfg = yaml.safe_load((other / "config.yml").read_text())
+    assert cfg["evaluation"]["set"] == "draw" and cfg["overrides"]["eval_set"] == {"run": "fixed", "now": "draw"}
